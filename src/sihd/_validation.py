@@ -1,0 +1,122 @@
+"""Input checks shared by every differentiator, with messages that name the
+parameter, its value and the allowed range."""
+
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Range:
+    """An allowed interval for a real parameter.
+
+    ``lo``/``hi`` may be infinite; ``lo_closed``/``hi_closed`` say whether the
+    end point itself is allowed. ``integer`` restricts to whole numbers.
+    """
+
+    lo: float = -math.inf
+    hi: float = math.inf
+    lo_closed: bool = True
+    hi_closed: bool = True
+    integer: bool = False
+
+    def __str__(self) -> str:
+        left = "[" if self.lo_closed and math.isfinite(self.lo) else "("
+        right = "]" if self.hi_closed and math.isfinite(self.hi) else ")"
+        lo = "-inf" if self.lo == -math.inf else f"{self.lo:g}"
+        hi = "inf" if self.hi == math.inf else f"{self.hi:g}"
+        kind = "an integer in " if self.integer else ""
+        return f"{kind}{left}{lo}, {hi}{right}"
+
+    def contains(self, v: float) -> bool:
+        if not math.isfinite(v):
+            return False
+        if self.integer and v != int(v):
+            return False
+        above = v >= self.lo if self.lo_closed else v > self.lo
+        below = v <= self.hi if self.hi_closed else v < self.hi
+        return above and below
+
+
+POSITIVE = Range(0.0, math.inf, lo_closed=False)
+THETA = Range(0.0, 1.0, hi_closed=False)
+
+
+def check_real(name: str, value, allowed: Range) -> float:
+    """Return ``value`` as a float if it is a real number inside ``allowed``.
+
+    Raises
+    ------
+    TypeError
+        If ``value`` is not a real number (bool included).
+    ValueError
+        If it is not finite or lies outside ``allowed``; the message names the
+        parameter, the value and the range.
+    """
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "fiu":
+            value = value.item()
+        else:
+            raise TypeError(f"{name} must be a real number, got {value!r} ({type(value).__name__})")
+    v = float(value)
+    if not allowed.contains(v):
+        raise ValueError(f"{name}={value!r} is out of range: {name} must be {allowed}")
+    if allowed.integer:
+        return int(v)
+    return v
+
+
+def as_signal(y, name: str = "y") -> tuple[np.ndarray, bool]:
+    """Return ``y`` as a float64 (n, m) array and whether it was 1-D.
+
+    Accepts any real array-like of shape (n,) or (n, m) with n >= 1, m >= 1.
+    Values are not checked for finiteness here (the kernels do it per sample
+    so that ``nan_policy`` applies).
+    """
+    if isinstance(y, (str, bytes)):
+        raise TypeError(f"{name} must be an array of real numbers, got {type(y).__name__}")
+    try:
+        a = np.asarray(y)
+    except Exception as exc:  # ragged lists and the like
+        raise TypeError(f"{name} must be an array of real numbers: {exc}") from None
+    if a.dtype.kind == "b" or a.dtype.kind not in "fiu":
+        raise TypeError(f"{name} must hold real numbers, got dtype {a.dtype}")
+    if a.ndim not in (1, 2):
+        raise ValueError(f"{name} must have shape (n,) or (n, m), got shape {a.shape}")
+    if a.shape[0] == 0 or (a.ndim == 2 and a.shape[1] == 0):
+        raise ValueError(f"{name} is empty (shape {a.shape}): need at least one sample")
+    one_d = a.ndim == 1
+    a2 = np.ascontiguousarray(a.reshape(a.shape[0], -1), dtype=np.float64)
+    return a2, one_d
+
+
+def as_times(t, n: int, name: str = "t") -> np.ndarray:
+    """Return timestamps as a float64 (n,) array, finite and strictly increasing."""
+    try:
+        a = np.asarray(t, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be an array of real timestamps: {exc}") from None
+    if a.ndim != 1 or a.shape[0] != n:
+        raise ValueError(f"{name} must have shape ({n},) like the samples, got shape {a.shape}")
+    bad = np.flatnonzero(~np.isfinite(a))
+    if bad.size:
+        raise ValueError(f"{name}[{bad[0]}]={a[bad[0]]!r} is not finite")
+    d = np.diff(a)
+    bad = np.flatnonzero(~(d > 0))
+    if bad.size:
+        k = bad[0] + 1
+        raise ValueError(
+            f"{name} must be strictly increasing: {name}[{k}]={a[k]!r} <= {name}[{k - 1}]={a[k - 1]!r}"
+        )
+    return np.ascontiguousarray(a)
+
+
+def check_choice(name: str, value, choices) -> str:
+    """Return ``value`` if it is one of ``choices`` (strings)."""
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f"{name}={value!r} is not allowed: {name} must be one of {sorted(choices)}")
+    return value

@@ -1,0 +1,1 @@
+"""Signals: the paper's RC circuit, the scope model, test signals, loaders."""
