@@ -104,13 +104,13 @@ def as_times(t, n: int, name: str = "t") -> np.ndarray:
         raise ValueError(f"{name} must have shape ({n},) like the samples, got shape {a.shape}")
     bad = np.flatnonzero(~np.isfinite(a))
     if bad.size:
-        raise ValueError(f"{name}[{bad[0]}]={a[bad[0]]!r} is not finite")
+        raise ValueError(f"{name}[{bad[0]}]={float(a[bad[0]])!r} is not finite")
     d = np.diff(a)
     bad = np.flatnonzero(~(d > 0))
     if bad.size:
         k = bad[0] + 1
         raise ValueError(
-            f"{name} must be strictly increasing: {name}[{k}]={a[k]!r} <= {name}[{k - 1}]={a[k - 1]!r}"
+            f"{name} must be strictly increasing: {name}[{k}]={float(a[k])!r} <= {name}[{k - 1}]={float(a[k - 1])!r}"
         )
     return np.ascontiguousarray(a)
 

@@ -142,8 +142,9 @@ class Differentiator:
                 if a.ndim > 1 or not np.all(np.isfinite(a)):
                     raise ValueError(f"{name} must be a finite scalar or a 1-D array, got {v!r}")
         self._pending = (x1, x2)
-        self._st: np.ndarray | None = None
-        self._t_last = math.nan
+        self._set_state(None)
+        self._t_last = math.nan  # timestamp of the last sample, if known
+        self._h_last = self.h  # period of the last step
 
     def process(self, y, t=None) -> Estimate:
         """Differentiate a block of samples, continuing from the current state.
@@ -183,9 +184,17 @@ class Differentiator:
         self._ensure_state(y2)
         x1, x2 = self._run(y2, tt, self._t_last)
         if t is not None:
+            if tt.shape[0] > 1:
+                self._h_last = float(tt[-1] - tt[-2])
+            elif not math.isnan(self._t_last):
+                self._h_last = float(tt[0] - self._t_last)
+            else:
+                self._h_last = self.h
             self._t_last = float(tt[-1])
-        elif not math.isnan(self._t_last):
-            self._t_last += y2.shape[0] * self.h
+        else:
+            self._h_last = self.h
+            if not math.isnan(self._t_last):
+                self._t_last += y2.shape[0] * self.h
         if one_d:
             return Estimate(x1[:, 0], x2[:, 0])
         return Estimate(x1, x2)
@@ -205,7 +214,7 @@ class Differentiator:
         (x1, x2) : floats, or (m,) arrays for a multi-channel stream
             The same values, bit for bit, as :meth:`process` would give.
         """
-        if t is None and isinstance(y, float) and self._st is not None and self._st.shape[0] == 1:
+        if t is None and isinstance(y, float) and self._row is not None:
             return self._step1(y)
         if np.ndim(y) == 0:
             est = self.process(np.reshape(np.asarray(y), (1,)), None if t is None else [t])
@@ -226,6 +235,7 @@ class Differentiator:
             "nan_policy": self.nan_policy,
             "internal": None if self._st is None else self._st.tolist(),
             "t_last": None if math.isnan(self._t_last) else self._t_last,
+            "h_last": self._h_last,
             "pending": pending,
         }
 
@@ -243,9 +253,11 @@ class Differentiator:
             st = np.array(state["internal"], dtype=np.float64)
             if st.ndim < 1 or st.shape[0] < 1 or not np.all(np.isfinite(st)):
                 raise ValueError("state['internal'] must be a non-empty finite array")
-            obj._st = st
+            obj._set_state(st)
         if state.get("t_last") is not None:
             obj._t_last = float(state["t_last"])
+        if state.get("h_last") is not None:
+            obj._h_last = check_real("state['h_last']", state["h_last"], POSITIVE)
         return obj
 
     @property
@@ -284,7 +296,12 @@ class Differentiator:
                     f"the first sample y[0] (channel {bad[0]}) is {y0[bad[0]]!r}: the state starts "
                     "from the first sample, so it must be finite (or call reset(x1=...) first)"
                 )
-        self._st = np.ascontiguousarray(self._init_state(y0, x1, x2), dtype=np.float64)
+        self._set_state(np.ascontiguousarray(self._init_state(y0, x1, x2), dtype=np.float64))
+
+    def _set_state(self, st: np.ndarray | None) -> None:
+        # _row: the single channel's state row, a view used by fast step() paths
+        self._st = st
+        self._row = st[0] if st is not None and st.shape[0] == 1 else None
 
 
 _NO_TIMES = np.empty(0, dtype=np.float64)

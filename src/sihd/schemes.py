@@ -52,7 +52,8 @@ class _KernelScheme(Differentiator):
         )
         self._c = np.empty(K.N_CONSTS)
         K.compute_consts(self._code, self._p, self.h, self._c)
-        self._scratch = np.empty(K.N_CONSTS)
+        self._k = K.KERNELS[self._code]
+        self._step_once = self._k.step_once
 
     @property
     def consts(self) -> dict[str, float]:
@@ -86,26 +87,56 @@ class _KernelScheme(Differentiator):
 
     def _run(self, y, t, t_prev):
         n, m = y.shape
+        h_prev = self._h_last
+        saved = None
+        if t.shape[0] == 0 and h_prev != self.h:
+            # a regular block after an irregular one: its first step has period h
+            saved = self._st.copy()
+            self._move_horizon(self.h - h_prev)
+            h_prev = self.h
         out1 = np.empty((n, m))
         out2 = np.empty((n, m))
         predict = self.nan_policy == "predict"
         nthreads = _threads()
         if m >= _PARALLEL_MIN_CHANNELS and n * m >= _PARALLEL_MIN_WORK and nthreads > 1:
-            s, k, j = K.run_parallel(
-                self._code, self._p, self._c, y, t, t_prev, self._st, predict, out1, out2, min(nthreads, m)
+            s, k, j = self._k.run_parallel(
+                self._p, self._c, y, t, t_prev, h_prev, self._st, predict, out1, out2, min(nthreads, m)
             )
         else:
-            s, k, j = K.run_serial(self._code, self._p, self._c, y, t, t_prev, self._st, predict, out1, out2)
+            s, k, j = self._k.run(self._p, self._c, y, t, t_prev, h_prev, self._st, predict, out1, out2, 0, m)
         if s != K.OK:
-            self._raise(s, k, j, y[k, j])
+            if saved is not None:
+                self._st[:] = saved
+            self._raise(s, k, j, float(y[k, j]))
         return out1, out2
 
+    def _move_horizon(self, dh: float) -> None:
+        # x1 of the SIHD and explicit schemes predicts the next sample over one
+        # period: move that prediction when the period changes (see make_kernels)
+        if self._k.prior:
+            self._st[:, 0] += dh * self._st[:, 1]
+
+    def step(self, y, t=None):
+        # fast path of Differentiator.step: one float into a one-channel stream
+        row = self._row
+        if row is not None and t is None and isinstance(y, float) and self._h_last == self.h:
+            s, x1, x2 = self._step_once(self._c, row, y)
+            if s == K.OK:
+                return x1, x2
+            return self._step_failed(s, y)
+        return super().step(y, t)
+
+    step.__doc__ = Differentiator.step.__doc__
+
     def _step1(self, y: float):
-        s, x1, x2 = K.step_once(self._code, self._c, self._st[0], y)
+        s, x1, x2 = self._step_once(self._c, self._row, y)
         if s == K.OK:
             return x1, x2
+        return self._step_failed(s, y)
+
+    def _step_failed(self, s: int, y: float):
         if s == K.BAD_NAN and self.nan_policy == "predict":
-            s, x1, x2 = K.predict_once(self._c, self._st[0])
+            s, x1, x2 = K.predict_once(self._c, self._row)
             if s == K.OK:
                 return x1, x2
         self._raise(s, 0, 0, y, one=True)

@@ -11,20 +11,10 @@ from .steps import (
     SIHD2,
     compute_consts,
 )
-from .driver import (
-    BAD_INF,
-    BAD_NAN,
-    BAD_OVERFLOW,
-    OK,
-    predict_once,
-    run_parallel,
-    run_serial,
-    sse_population,
-    step_once,
-)
+from .driver import BAD_INF, BAD_NAN, BAD_OVERFLOW, KERNELS, OK, make_kernels, predict_once, sse_population
 
 __all__ = [
     "EXPLICIT", "IMPLICIT_HOMOGENEOUS", "IMPLICIT_LEVANT", "N_CONSTS", "N_PARAMS",
     "SIHD1", "SIHD2", "compute_consts", "BAD_INF", "BAD_NAN", "BAD_OVERFLOW", "OK",
-    "predict_once", "run_parallel", "run_serial", "sse_population", "step_once",
+    "KERNELS", "make_kernels", "predict_once", "sse_population",
 ]

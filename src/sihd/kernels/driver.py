@@ -3,6 +3,11 @@
 Plain floats and arrays in, arrays out; no validation, no allocation inside
 the loops. The Python objects of :mod:`sihd.schemes` validate and call these.
 
+The loops are built once per scheme by :func:`make_kernels`, with the
+scheme a compile-time constant so that its step function is inlined: a loop
+that dispatched on the scheme at every sample would run three to four times
+slower. Numba caches each specialisation on disk (``cache=True``).
+
 Status codes returned by the loops (with the index of the offending sample):
 
 - ``OK``: every sample used;
@@ -14,11 +19,12 @@ On any status other than ``OK`` the state array is left untouched.
 """
 
 import math
+from types import SimpleNamespace
 
 import numba as nb
 import numpy as np
 
-from .steps import N_CONSTS, compute_consts, step_any
+from . import steps as S
 
 OK = 0
 BAD_NAN = 1
@@ -28,115 +34,220 @@ BAD_OVERFLOW = 3
 _BIG = 1.7976931348623157e308
 
 
-@nb.njit(cache=True, nogil=True)
-def _run_range(code, p, c0, y, t, t_prev, state, nan_predict, out1, out2, j0, j1):
-    """Run channels ``j0:j1`` of ``y`` (n, m) through scheme ``code``.
+@nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _period(k, t, t_prev, h0):
+    """Period of the step that uses sample ``k`` (see :func:`make_kernels`)."""
+    if k > 0:
+        return t[k] - t[k - 1]
+    if t_prev == t_prev:
+        return t[0] - t_prev
+    return h0
 
-    ``c0`` holds the constants at the nominal period. ``t`` is empty for
-    regular sampling; otherwise the step before sample ``k`` uses
-    ``t[k] - t[k-1]`` (``t[0] - t_prev`` for the first one, or the nominal
-    period when ``t_prev`` is NaN) and the constants are recomputed for it.
-    ``state`` is (m, 2): column 0 is x1, column 1 is x2; it is updated at the end.
-    """
+
+@nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _sample(code, c, x1, x2, yk, nan_predict):
+    """One sample with the NaN/inf policy and the overflow check."""
+    if abs(yk) <= _BIG:
+        x1, x2 = S.step_any(code, c, x1, x2, yk)
+    elif yk != yk and nan_predict:
+        x1 = x1 + c[0] * x2
+    elif yk != yk:
+        return BAD_NAN, x1, x2
+    else:
+        return BAD_INF, x1, x2
+    if abs(x1) <= _BIG and abs(x2) <= _BIG:
+        return OK, x1, x2
+    return BAD_OVERFLOW, x1, x2
+
+
+@nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _run(code, prior, p, c0, y, t, t_prev, h_prev, state, nan_predict, out1, out2, j0, j1):
+    """The block loop (see :func:`make_kernels`); ``code`` is a compile-time constant."""
     n = y.shape[0]
     irregular = t.shape[0] > 0
-    c = np.empty(N_CONSTS)
-    c[:] = c0
-    hk_last = c0[0]
-    # work on local copies so that an error leaves the state untouched
-    w = np.empty((j1 - j0, 2))
-    for j in range(j0, j1):
-        w[j - j0, 0] = state[j, 0]
-        w[j - j0, 1] = state[j, 1]
-    for k in range(n):
-        if irregular:
-            if k > 0:
-                hk = t[k] - t[k - 1]
-            elif t_prev == t_prev:
-                hk = t[0] - t_prev
-            else:
-                hk = c0[0]
-            if hk != hk_last:
-                compute_consts(code, p, hk, c)
-                hk_last = hk
-        for j in range(j0, j1):
-            yk = y[k, j]
-            x1 = w[j - j0, 0]
-            x2 = w[j - j0, 1]
-            if abs(yk) <= _BIG:
-                x1, x2 = step_any(code, c, x1, x2, yk)
-            elif yk != yk and nan_predict:
-                x1 = x1 + c[0] * x2
-            elif yk != yk:
-                return BAD_NAN, k, j
-            else:
-                return BAD_INF, k, j
-            if not (abs(x1) <= _BIG and abs(x2) <= _BIG):
-                return BAD_OVERFLOW, k, j
-            w[j - j0, 0] = x1
-            w[j - j0, 1] = x2
-            out1[k, j] = x1
-            out2[k, j] = x2
-    for j in range(j0, j1):
-        state[j, 0] = w[j - j0, 0]
-        state[j, 1] = w[j - j0, 1]
+    c = c0.copy()
+    w = state[j0:j1].copy()
+    j = j0
+    while j < j1:
+        if j + 4 <= j1:
+            # four independent channels interleaved
+            c[:] = c0
+            hl = c0[0]
+            hp = h_prev
+            a1, a2 = w[j - j0, 0], w[j - j0, 1]
+            b1, b2 = w[j - j0 + 1, 0], w[j - j0 + 1, 1]
+            d1, d2 = w[j - j0 + 2, 0], w[j - j0 + 2, 1]
+            e1, e2 = w[j - j0 + 3, 0], w[j - j0 + 3, 1]
+            for k in range(n):
+                if irregular:
+                    hk = _period(k, t, t_prev, c0[0])
+                    if hk != hl:
+                        S.compute_consts(code, p, hk, c)
+                        hl = hk
+                    if prior and hk != hp:
+                        a1 += (hk - hp) * a2
+                        b1 += (hk - hp) * b2
+                        d1 += (hk - hp) * d2
+                        e1 += (hk - hp) * e2
+                    hp = hk
+                sa, a1, a2 = _sample(code, c, a1, a2, y[k, j], nan_predict)
+                sb, b1, b2 = _sample(code, c, b1, b2, y[k, j + 1], nan_predict)
+                sd, d1, d2 = _sample(code, c, d1, d2, y[k, j + 2], nan_predict)
+                se, e1, e2 = _sample(code, c, e1, e2, y[k, j + 3], nan_predict)
+                if sa | sb | sd | se:
+                    if sa:
+                        return sa, k, j
+                    if sb:
+                        return sb, k, j + 1
+                    if sd:
+                        return sd, k, j + 2
+                    return se, k, j + 3
+                out1[k, j] = a1
+                out2[k, j] = a2
+                out1[k, j + 1] = b1
+                out2[k, j + 1] = b2
+                out1[k, j + 2] = d1
+                out2[k, j + 2] = d2
+                out1[k, j + 3] = e1
+                out2[k, j + 3] = e2
+            w[j - j0, 0], w[j - j0, 1] = a1, a2
+            w[j - j0 + 1, 0], w[j - j0 + 1, 1] = b1, b2
+            w[j - j0 + 2, 0], w[j - j0 + 2, 1] = d1, d2
+            w[j - j0 + 3, 0], w[j - j0 + 3, 1] = e1, e2
+            j += 4
+        else:
+            c[:] = c0
+            hl = c0[0]
+            hp = h_prev
+            x1, x2 = w[j - j0, 0], w[j - j0, 1]
+            for k in range(n):
+                if irregular:
+                    hk = _period(k, t, t_prev, c0[0])
+                    if hk != hl:
+                        S.compute_consts(code, p, hk, c)
+                        hl = hk
+                    if prior and hk != hp:
+                        x1 += (hk - hp) * x2
+                    hp = hk
+                s, x1, x2 = _sample(code, c, x1, x2, y[k, j], nan_predict)
+                if s:
+                    return s, k, j
+                out1[k, j] = x1
+                out2[k, j] = x2
+            w[j - j0, 0], w[j - j0, 1] = x1, x2
+            j += 1
+    state[j0:j1] = w
     return OK, -1, -1
 
 
-@nb.njit(cache=True, nogil=True)
-def run_serial(code, p, c0, y, t, t_prev, state, nan_predict, out1, out2):
-    """Run every channel of ``y`` in one thread (see :func:`_run_range`)."""
-    return _run_range(code, p, c0, y, t, t_prev, state, nan_predict, out1, out2, 0, y.shape[1])
+def make_kernels(code, prior):
+    """Build the loops of scheme ``code`` (a constant of :mod:`.steps`).
 
+    The loops are closures over ``code`` and ``prior`` only (plain constants,
+    so numba folds the dispatch of :func:`sihd.kernels.steps.step_any` away and
+    can cache the compiled loops on disk; a closure over a compiled function
+    would be recompiled in every process).
 
-@nb.njit(cache=True, nogil=True, parallel=True)
-def run_parallel(code, p, c0, y, t, t_prev, state, nan_predict, out1, out2, nchunks):
-    """Run the channels of ``y`` split into ``nchunks`` groups, one per thread.
+    ``prior`` says that the scheme's x1 after a step is a prediction of the
+    next sample over one period (SIHD-1, SIHD-2, explicit: ``x1 <- ... +
+    h*x2``); with irregular sampling, a step of period ``h_k`` following one
+    of period ``h_prev`` first moves that prediction to the new horizon,
+    ``x1 <- x1 + (h_k - h_prev)*x2``, so that each step predicts across the
+    interval that actually elapsed (a ramp is then followed exactly whatever
+    the jitter). The implicit schemes keep the corrected x1 of the current
+    sample and predict inside the step: they need no such move.
 
-    Channels are independent, so the result is bit for bit that of
-    :func:`run_serial`. The state is only committed when every group
-    succeeded; otherwise the first error (smallest sample index) is returned.
+    Returns a namespace with:
+
+    ``run(p, c0, y, t, t_prev, h_prev, state, nan_predict, out1, out2, j0, j1)``
+        Run channels ``j0:j1`` of ``y`` (n, m) from ``state`` (m, 2: x1, x2),
+        writing the estimates after each sample to ``out1``/``out2`` (n, m)
+        and the final state back to ``state``. ``c0`` holds the constants at
+        the nominal period. ``t`` is empty for regular sampling; otherwise the
+        step that uses sample ``k`` has period ``t[k] - t[k-1]``
+        (``t[0] - t_prev`` for the first one, the nominal period when
+        ``t_prev`` is NaN) and the constants are recomputed for it;
+        ``h_prev`` is the period of the step before this block.
+        Channels are run four at a time so that their independent
+        recursions overlap in the processor. Returns ``(status, k, j)``.
+    ``run_parallel(..., nchunks)``
+        The same, channels split into ``nchunks`` groups run on threads
+        (bit for bit the result of ``run``).
+    ``step_once(c, state, y)``
+        One sample of a single-channel stream, ``state`` = [x1, x2]; returns
+        ``(status, x1, x2)``.
+    ``sse_population(P, y, ref, h, i0, out)``
+        Score parameter rows ``P`` (npop, 6) in parallel: for each row, each
+        record (column) of ``y`` (n, r) is differentiated from the default
+        initial state and ``out[i]`` gets the mean over records of
+        ``mean((x2[i0:] - ref[i0:])**2)`` (the paper's SSE, footnote 2);
+        +inf when the state overflows.
     """
-    m = y.shape[1]
-    st = np.empty((nchunks, 3), dtype=np.int64)
-    work = state.copy()
-    for g in nb.prange(nchunks):
-        j0 = (g * m) // nchunks
-        j1 = ((g + 1) * m) // nchunks
-        s, k, j = _run_range(code, p, c0, y, t, t_prev, work, nan_predict, out1, out2, j0, j1)
-        st[g, 0] = s
-        st[g, 1] = k
-        st[g, 2] = j
-    best = -1
-    for g in range(nchunks):
-        if st[g, 0] != OK and (best < 0 or st[g, 1] < st[best, 1]):
-            best = g
-    if best >= 0:
-        return st[best, 0], st[best, 1], st[best, 2]
-    state[:, :] = work
-    return OK, -1, -1
+
+    @nb.njit(cache=True, nogil=True, error_model="numpy")
+    def run(p, c0, y, t, t_prev, h_prev, state, nan_predict, out1, out2, j0, j1):
+        return _run(code, prior, p, c0, y, t, t_prev, h_prev, state, nan_predict, out1, out2, j0, j1)
+
+    @nb.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
+    def run_parallel(p, c0, y, t, t_prev, h_prev, state, nan_predict, out1, out2, nchunks):
+        m = y.shape[1]
+        st = np.empty((nchunks, 3), dtype=np.int64)
+        work = state.copy()
+        for g in nb.prange(nchunks):
+            j0 = (g * m) // nchunks
+            j1 = ((g + 1) * m) // nchunks
+            s, k, jj = _run(code, prior, p, c0, y, t, t_prev, h_prev, work, nan_predict, out1, out2, j0, j1)
+            st[g, 0] = s
+            st[g, 1] = k
+            st[g, 2] = jj
+        best = -1
+        for g in range(nchunks):
+            if st[g, 0] != OK and (best < 0 or st[g, 1] < st[best, 1]):
+                best = g
+        if best >= 0:
+            return st[best, 0], st[best, 1], st[best, 2]
+        state[:, :] = work
+        return OK, -1, -1
+
+    @nb.njit(cache=True, nogil=True, error_model="numpy")
+    def step_once(c, state, y):
+        s, x1, x2 = _sample(code, c, state[0], state[1], y, False)
+        if s == OK:
+            state[0] = x1
+            state[1] = x2
+            return OK, x1, x2
+        return s, state[0], state[1]
+
+    @nb.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
+    def sse_population(P, y, ref, h, i0, out):
+        npop = P.shape[0]
+        n = y.shape[0]
+        r = y.shape[1]
+        for i in nb.prange(npop):
+            c = np.empty(S.N_CONSTS)
+            S.compute_consts(code, P[i], h, c)
+            total = 0.0
+            for j in range(r):
+                x1 = y[0, j]
+                x2 = 0.0
+                acc = 0.0
+                for k in range(n):
+                    x1, x2 = S.step_any(code, c, x1, x2, y[k, j])
+                    if k >= i0:
+                        d = x2 - ref[k, j]
+                        acc += d * d
+                if not (abs(x1) <= _BIG and abs(x2) <= _BIG and acc <= _BIG):
+                    total = math.inf
+                    break
+                total += acc / (n - i0)
+            out[i] = total / r if total <= _BIG else math.inf
+
+    return SimpleNamespace(
+        code=code, prior=prior, run=run, run_parallel=run_parallel, step_once=step_once, sse_population=sse_population
+    )
 
 
-@nb.njit(cache=True, nogil=True)
-def step_once(code, c, state, y):
-    """One sample through a single-channel scheme; ``state`` = [x1, x2].
-
-    Returns ``(status, x1, x2)``; the state is updated only when status is OK.
-    Same arithmetic as the block loops (the same inlined step function).
-    """
-    x1 = state[0]
-    x2 = state[1]
-    if not abs(y) <= _BIG:
-        return (BAD_NAN if y != y else BAD_INF), x1, x2
-    x1, x2 = step_any(code, c, x1, x2, y)
-    if not (abs(x1) <= _BIG and abs(x2) <= _BIG):
-        return BAD_OVERFLOW, state[0], state[1]
-    state[0] = x1
-    state[1] = x2
-    return OK, x1, x2
-
-
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def predict_once(c, state):
     """Advance a single-channel state without correction (a missing sample)."""
     x1 = state[0] + c[0] * state[1]
@@ -146,36 +257,21 @@ def predict_once(c, state):
     return OK, x1, state[1]
 
 
-@nb.njit(cache=True, nogil=True, parallel=True)
-def sse_population(code, P, y, ref, h, i0, out):
-    """Score a population of parameter vectors in parallel.
+#: the loops of each scheme, by scheme code
+KERNELS = {
+    S.EXPLICIT: make_kernels(S.EXPLICIT, True),
+    S.SIHD1: make_kernels(S.SIHD1, True),
+    S.SIHD2: make_kernels(S.SIHD2, True),
+    S.IMPLICIT_LEVANT: make_kernels(S.IMPLICIT_LEVANT, False),
+    S.IMPLICIT_HOMOGENEOUS: make_kernels(S.IMPLICIT_HOMOGENEOUS, False),
+}
 
-    ``P`` is (npop, 6), rows ``[alpha, mu, lambda1, lambda2, theta1, theta2]``;
-    ``y`` and ``ref`` are (n, r): r records of the signal and of the reference
-    derivative, all sampled at period ``h``. For each row, every record is
-    differentiated from the default initial state (x1 = y[0], x2 = 0) and
-    ``out[i]`` receives the mean over records of the SSE of x2 against
-    ``ref`` over samples ``i0:`` (the paper's footnote 2 with ``i0 = n//2``).
-    A candidate whose state overflows scores +inf.
+
+def sse_population(code, P, y, ref, h, i0, out):
+    """Score a population of parameter rows for scheme ``code``.
+
+    ``P`` is (npop, 6) with rows ``[alpha, mu, lambda1, lambda2, theta1,
+    theta2]``; ``y``/``ref`` are (n, r) float64 (r records), ``out`` (npop,).
+    See :func:`make_kernels` for the score.
     """
-    npop = P.shape[0]
-    n = y.shape[0]
-    r = y.shape[1]
-    for i in nb.prange(npop):
-        c = np.empty(N_CONSTS)
-        compute_consts(code, P[i], h, c)
-        total = 0.0
-        for j in range(r):
-            x1 = y[0, j]
-            x2 = 0.0
-            acc = 0.0
-            for k in range(n):
-                x1, x2 = step_any(code, c, x1, x2, y[k, j])
-                if k >= i0:
-                    d = x2 - ref[k, j]
-                    acc += d * d
-            if not (abs(x1) <= _BIG and abs(x2) <= _BIG and acc <= _BIG):
-                total = math.inf
-                break
-            total += acc / (n - i0)
-        out[i] = total / r if total <= _BIG else math.inf
+    KERNELS[code].sse_population(P, y, ref, h, i0, out)

@@ -41,20 +41,25 @@ IMPLICIT_HOMOGENEOUS = 4
 N_PARAMS = 6
 N_CONSTS = 11
 
-_JIT = dict(cache=True, nogil=True, inline="always")
+_JIT = dict(cache=True, nogil=True, inline="always", error_model="numpy")
 
 
 @nb.njit(**_JIT)
 def spow(e, a):
-    """Signed power ``[e]^a = |e|^a * sign(e)``; exactly 0 at ``e = 0``."""
-    if e > 0.0:
-        return e**a
-    if e < 0.0:
-        return -((-e) ** a)
-    return 0.0
+    """Signed power ``[e]^a = |e|^a * sign(e)``, ``a >= 0``; exactly 0 at ``e = 0``.
+
+    Computed as ``copysign(exp(a*log|e|), e)``: no branch on the sign of e
+    (it is random on noisy input, and a mispredicted branch costs more than
+    the arithmetic), and exp/log are faster than pow. The relative error is a
+    few ulp. The test ``e == 0`` keeps ``0 * log(0)`` from ever being formed.
+    """
+    ae = abs(e)
+    if ae == 0.0:
+        return 0.0
+    return math.copysign(math.exp(a * math.log(ae)), e)
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def compute_consts(code, p, h, c):
     """Fill ``c`` with the constants of scheme ``code`` at period ``h``.
 
@@ -187,28 +192,38 @@ def step_implicit_levant(c, x1, x2, y):
     return nx1, nx2
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def implicit_root(bb, hl1, h2l2, a, a2):
     """Unique root ``u`` in ``[0, bb]`` of ``u + hl1*u^a + h2l2*u^a2 = bb``.
 
-    ``bb >= 0``, ``0 < a2 = 2a - 1 < a < 1``. The left side is strictly
-    increasing and concave, so Newton's method started right of the root
-    converges monotonically from the left after one step; it is safeguarded by
-    a bracket ``[lo, hi]`` (bisection whenever an iterate leaves it) and runs
-    until the bracket or the step is at machine precision.
+    ``bb >= 0``, ``0 < a2 = 2a - 1 < a < 1``. In ``v = log(u)`` the left side
+    ``g(v) = e^v + hl1*e^(a v) + h2l2*e^(a2 v)`` is increasing and convex, so
+    Newton's method in v started right of the root converges monotonically
+    and quadratically, whatever the exponents (Newton in u crawls when a2 is
+    small, where u^a2 is nearly flat). The iterates are kept inside a bracket
+    ``[lo, hi]`` (geometric bisection if one leaves it). The start ``hi`` is
+    the smallest u at which one term alone reaches bb; ``lo`` the smallest u
+    at which one term reaches bb/3 (below it the sum cannot reach bb).
     """
     if bb <= 0.0:
         return 0.0
     hi = bb
+    lo = bb / 3.0
     if hl1 > 0.0:
         hi = min(hi, (bb / hl1) ** (1.0 / a))
+        lo = min(lo, (bb / (3.0 * hl1)) ** (1.0 / a))
     if h2l2 > 0.0:
         hi = min(hi, (bb / h2l2) ** (1.0 / a2))
-    lo = 0.0
+        lo = min(lo, (bb / (3.0 * h2l2)) ** (1.0 / a2))
+    # the powers above are rounded (their relative error grows like 1/a2):
+    # widen hi so that it stays a true upper bound (bb itself always is one)
+    hi = min(bb, hi * (1.0 + 32.0 * 2.3e-16 / a2))
+    if hi <= 0.0:
+        return 0.0  # the root is below the smallest double
     u = hi
-    for _ in range(200):
-        ua2 = u**a2
+    for _ in range(100):
         ua = u**a
+        ua2 = u**a2
         f = u + hl1 * ua + h2l2 * ua2 - bb
         if f == 0.0:
             return u
@@ -216,18 +231,18 @@ def implicit_root(bb, hl1, h2l2, a, a2):
             hi = u
         else:
             lo = u
-        if hi - lo <= 4.0e-16 * hi:
+        if hi - lo <= 2.3e-16 * hi:
             break
-        if u > 0.0:
-            df = 1.0 + hl1 * a * ua / u + h2l2 * a2 * ua2 / u
-            un = u - f / df
-        else:
-            un = -1.0
+        g = u + hl1 * a * ua + h2l2 * a2 * ua2  # u * f'(u) = dg/dv
+        un = u * math.exp(-f / g)
         if not (lo < un < hi):
-            un = 0.5 * (lo + hi)
-        if abs(un - u) <= 2.0e-16 * u:
-            u = un
-            break
+            if hi - lo <= 1e-12 * hi:
+                # Newton points outside a bracket this narrow only when f is
+                # at the level of its own rounding: u is the root
+                return u
+            un = lo * math.sqrt(hi / lo) if lo > 0.0 else 0.5 * hi
+        if abs(un - u) <= 2.3e-16 * u:
+            return un
         u = un
     return u
 

@@ -1,0 +1,136 @@
+"""Time per step of the C code written by ``sihd export-c`` on this machine.
+
+    python benchmarks/bench_export_c.py [--n N] [--repeat R]
+
+For every exportable method, the generated double and float code is compiled
+with ``cc -O2`` together with a driver that runs the step function over the
+paper's RC record (h = 2e-4 s, simulated scope, repeated to N samples) and
+reports the best of R runs in nanoseconds per step (clock_gettime, monotonic
+clock). The Python ``step()`` and ``process()`` costs per sample are printed
+for comparison. Nothing is asserted: these are measurements.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+import sihd
+from sihd.export_c import generate_c
+
+CASES = {
+    # (label: method[/note]) -> parameters; the first two are SIHD-2 in its two regimes
+    "sihd2/linear": dict(alpha=0.75, mu=1e4, theta1=0.9, theta2=0.9),  # both projectors unsaturated: no pow
+    "sihd2": dict(alpha=0.94, mu=0.36, theta1=0.986, theta2=0.15),  # tuned on RC h=2e-4: N2 saturated
+    "sihd1": dict(alpha=0.94, mu=0.36, theta1=0.986),
+    "explicit_homogeneous": dict(alpha=0.7, mu=1.0, lambda1=100.0, lambda2=2e4),
+    "explicit_levant": dict(mu=1.0, lambda1=50.0, lambda2=5e4),
+    "high_gain": dict(mu=1.0, lambda1=200.0, lambda2=1e4),
+    "implicit_levant": dict(mu=0.3),
+    "implicit_homogeneous": dict(alpha=0.75, mu=0.3),
+}
+
+DRIVER = r"""
+#define _POSIX_C_SOURCE 199309L
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+#include "gen.h"
+int main(int argc, char **argv)
+{
+    long n = atol(argv[1]), m, k, r, reps = atol(argv[2]);
+    FILE *f = fopen(argv[3], "rb");
+    double *buf, best = 1e300, sink = 0;
+    REAL *y;
+    if (!f) return 1;
+    buf = malloc(sizeof(double) * n);
+    y = malloc(sizeof(REAL) * n);
+    m = (long)fread(buf, sizeof(double), n, f);
+    fclose(f);
+    for (k = 0; k < n; ++k) y[k] = (REAL)buf[k % m];
+    for (r = 0; r < reps; ++r) {
+        struct timespec t0, t1;
+        gen_state s;
+        double dt;
+        gen_init(&s);
+        clock_gettime(CLOCK_MONOTONIC, &t0);
+        for (k = 0; k < n; ++k) sink += gen_step(&s, y[k]);
+        clock_gettime(CLOCK_MONOTONIC, &t1);
+        dt = (t1.tv_sec - t0.tv_sec) * 1e9 + (t1.tv_nsec - t0.tv_nsec);
+        if (dt < best) best = dt;
+    }
+    printf("%.3f %g\n", best / n, sink);
+    return 0;
+}
+"""
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--n", type=int, default=2_000_000, help="steps per run")
+    ap.add_argument("--repeat", type=int, default=5, help="runs (best is reported)")
+    a = ap.parse_args(argv)
+    cc = shutil.which("cc")
+    if cc is None:
+        print("no C compiler 'cc' found", file=sys.stderr)
+        return 1
+    from sihd.signals.rc import rc_experiment
+
+    h = 2e-4
+    y = rc_experiment(h, seed=0).v_c
+    ver = subprocess.run([cc, "--version"], capture_output=True, text=True).stdout.splitlines()[0]
+    print(f"# {platform.processor() or platform.machine()}, {os.cpu_count()} cpu(s); {ver}; cc -O2; "
+          f"{a.n} steps, best of {a.repeat}; RC record h = {h:g} s")
+    print("| method | C double (ns/step) | C float (ns/step) | Python step() (us/step) | Python process() (ns/sample) |")
+    print("|---|---|---|---|---|")
+    with tempfile.TemporaryDirectory() as tmp:
+        data = os.path.join(tmp, "y.bin")
+        y.astype(np.float64).tofile(data)
+        with open(os.path.join(tmp, "drv.c"), "w") as fh:
+            fh.write(DRIVER)
+        for label, params in CASES.items():
+            method = label.split("/")[0]
+            d = sihd.make(method, h, **params)
+            row = []
+            for single in (False, True):
+                hdr, src = generate_c(d, prefix="gen", single=single)
+                with open(os.path.join(tmp, "gen.h"), "w") as fh:
+                    fh.write(hdr)
+                with open(os.path.join(tmp, "gen.c"), "w") as fh:
+                    fh.write(src)
+                exe = os.path.join(tmp, "drv")
+                subprocess.run([cc, "-std=c99", "-O2", f"-DREAL={'float' if single else 'double'}", "drv.c",
+                                "gen.c", "-lm", "-o", exe], cwd=tmp, check=True)
+                out = subprocess.run([exe, str(a.n), str(a.repeat), data], capture_output=True, text=True,
+                                     check=True).stdout.split()
+                row.append(float(out[0]))
+            d.reset()
+            d.step(float(y[0]))  # first sample (block path), then the one-sample fast path, both compiled now
+            d.step(float(y[1]))
+            m = 20000
+            yy = [float(v) for v in y[:m]]
+            t0 = time.perf_counter()
+            for v in yy:
+                d.step(v)
+            t_step = (time.perf_counter() - t0) / m * 1e6
+            d.reset()
+            d.process(y)
+            t0 = time.perf_counter()
+            for _ in range(5):
+                d.reset()
+                d.process(y)
+            t_proc = (time.perf_counter() - t0) / (5 * y.size) * 1e9
+            print(f"| {label} | {row[0]:.2f} | {row[1]:.2f} | {t_step:.2f} | {t_proc:.1f} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

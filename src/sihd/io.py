@@ -1,0 +1,408 @@
+"""Reading tables of signals and writing outputs atomically.
+
+Input formats
+-------------
+- CSV with one header row (comma separated, ``#`` comment lines and blank
+  lines ignored, optional UTF-8 byte-order mark); ``"-"`` reads standard input.
+- NumPy ``.npz`` archives (one array per column).
+- MATLAB ``.mat`` files read with :func:`scipy.io.loadmat`; vectors stored as
+  (n, 1) or (1, n) matrices are squeezed to shape (n,).
+
+Every problem in an input file raises :class:`sihd.errors.InputError` whose
+message names the file and, for CSV, the line and column at fault. Inputs are
+only ever opened for reading.
+
+Outputs
+-------
+:func:`atomic_open`, :func:`atomic_write_bytes`, :func:`atomic_write_text`
+and :func:`write_table` write into a temporary file in the destination
+directory, flush and ``fsync`` it, then move it under the final name in one
+step. An existing file is never replaced unless ``force=True``
+(:class:`sihd.errors.OutputExistsError` otherwise). If anything fails,
+including ``KeyboardInterrupt``, the temporary file is removed and nothing
+appears under the final name.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import math
+import os
+import sys
+import tempfile
+from typing import Iterable, Iterator, Mapping
+
+import numpy as np
+
+from .errors import InputError, OutputExistsError
+
+__all__ = [
+    "read_table",
+    "write_table",
+    "atomic_open",
+    "atomic_write_bytes",
+    "atomic_write_text",
+    "table_format",
+]
+
+_STDIO = "-"
+
+
+def _label(path) -> str:
+    return "<stdin>" if str(path) == _STDIO else str(path)
+
+
+def table_format(path) -> str:
+    """Return ``"npz"``, ``"mat"`` or ``"csv"`` from the name ``path``.
+
+    Anything that is not ``.npz`` or ``.mat`` (``"-"`` included) is CSV.
+    """
+    p = str(path).lower()
+    if p.endswith(".npz"):
+        return "npz"
+    if p.endswith(".mat"):
+        return "mat"
+    return "csv"
+
+
+# --------------------------------------------------------------------- reading
+def read_table(path, columns: Iterable[str] | None = None, *, allow_nonfinite: bool = False) -> dict[str, np.ndarray]:
+    """Read named numeric columns from a CSV, ``.npz`` or ``.mat`` file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file; ``"-"`` reads CSV from standard input.
+    columns : iterable of str, optional
+        Names to return, in this order. Default: every numeric column.
+    allow_nonfinite : bool, default False
+        Accept ``nan``/``inf`` cells in CSV (otherwise they are an error naming
+        the line and column).
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        One float64 array per column; CSV columns have shape (n,), ``.npz``
+        and ``.mat`` arrays keep their shape after squeezing singleton axes.
+
+    Raises
+    ------
+    sihd.errors.InputError
+        The file is missing, empty, unreadable, has a non-numeric cell, a
+        ragged row, or lacks a requested column. The message names the file,
+        and for CSV the line number (1 = header) and the column.
+    """
+    label = _label(path)
+    wanted = None if columns is None else [str(c) for c in columns]
+    if wanted is not None and len(set(wanted)) != len(wanted):
+        dup = sorted({c for c in wanted if wanted.count(c) > 1})
+        raise InputError(f"{label}: column(s) requested twice: {', '.join(dup)}")
+    fmt = table_format(path)
+    if str(path) != _STDIO and not os.path.isfile(path):
+        if os.path.exists(path):
+            raise InputError(f"{label}: not a regular file")
+        raise InputError(f"{label}: no such file")
+    if fmt == "csv":
+        return _read_csv(path, label, wanted, allow_nonfinite)
+    if fmt == "npz":
+        arrays = _load_npz(path, label)
+    else:
+        arrays = _load_mat(path, label)
+    return _select(arrays, label, wanted)
+
+
+def _read_csv(path, label, wanted, allow_nonfinite):
+    try:
+        if str(path) == _STDIO:
+            text = sys.stdin.read()
+        else:
+            with open(path, "r", encoding="utf-8-sig", newline="") as fh:
+                text = fh.read()
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{label}: not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
+    except OSError as exc:
+        raise InputError(f"{label}: cannot read: {exc.strerror or exc}") from None
+    if text.startswith("\ufeff"):
+        text = text[1:]
+
+    reader = csv.reader(io.StringIO(text, newline=""))
+    header = None
+    header_line = 0
+    rows: list[tuple[int, list[str]]] = []
+    try:
+        for fields in reader:
+            lineno = reader.line_num
+            if not fields or all(not f.strip() for f in fields):
+                continue
+            if fields[0].lstrip().startswith("#"):
+                continue
+            if header is None:
+                header = [f.strip() for f in fields]
+                header_line = lineno
+            else:
+                rows.append((lineno, fields))
+    except csv.Error as exc:
+        raise InputError(f"{label}, line {reader.line_num}: malformed CSV: {exc}") from None
+
+    if header is None:
+        raise InputError(f"{label}: empty file (no header row)")
+    for j, name in enumerate(header):
+        if not name:
+            raise InputError(f"{label}, line {header_line}: header cell {j + 1} is empty")
+    seen = set()
+    for name in header:
+        if name in seen:
+            raise InputError(f"{label}, line {header_line}: column {name!r} appears twice in the header")
+        seen.add(name)
+    if not rows:
+        raise InputError(f"{label}: no data rows after the header")
+
+    ncol = len(header)
+    if wanted is None:
+        sel = list(range(ncol))
+    else:
+        missing = [c for c in wanted if c not in header]
+        if missing:
+            raise InputError(
+                f"{label}: no column named {', '.join(repr(m) for m in missing)}; "
+                f"the header has {', '.join(repr(h) for h in header)}"
+            )
+        sel = [header.index(c) for c in wanted]
+
+    out = np.empty((len(rows), len(sel)), dtype=np.float64)
+    for i, (lineno, fields) in enumerate(rows):
+        if len(fields) != ncol:
+            raise InputError(
+                f"{label}, line {lineno}: ragged row with {len(fields)} cell(s), the header has {ncol}"
+            )
+        for k, j in enumerate(sel):
+            cell = fields[j].strip()
+            try:
+                v = float(cell)
+            except ValueError:
+                shown = cell if len(cell) <= 40 else cell[:37] + "..."
+                raise InputError(
+                    f"{label}, line {lineno}, column {j + 1} ({header[j]!r}): "
+                    f"{'empty cell' if not cell else 'not a number: ' + repr(shown)}"
+                ) from None
+            if not allow_nonfinite and not math.isfinite(v):
+                raise InputError(f"{label}, line {lineno}, column {j + 1} ({header[j]!r}): non-finite value {cell!r}")
+            out[i, k] = v
+    return {header[j]: np.ascontiguousarray(out[:, k]) for k, j in enumerate(sel)}
+
+
+def _load_npz(path, label):
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError) as exc:
+        raise InputError(f"{label}: not a readable .npz archive ({exc})") from None
+    except Exception as exc:  # zipfile.BadZipFile and friends
+        raise InputError(f"{label}: not a readable .npz archive ({type(exc).__name__}: {exc})") from None
+
+
+def _load_mat(path, label):
+    try:
+        import scipy.io
+    except ImportError:  # pragma: no cover - scipy is a dependency
+        raise InputError(f"{label}: reading .mat files needs scipy") from None
+    try:
+        raw = scipy.io.loadmat(path, squeeze_me=False)
+    except NotImplementedError:
+        raise InputError(f"{label}: MATLAB v7.3 (HDF5) files are not supported; save with -v7") from None
+    except Exception as exc:
+        raise InputError(f"{label}: not a readable .mat file ({type(exc).__name__}: {exc})") from None
+    return {k: v for k, v in raw.items() if not k.startswith("__")}
+
+
+def _select(arrays: Mapping[str, np.ndarray], label, wanted):
+    def numeric(a):
+        return isinstance(a, np.ndarray) and a.dtype.kind in "biuf" and a.size > 0
+
+    if wanted is None:
+        names = [k for k, a in arrays.items() if numeric(a)]
+        if not names:
+            raise InputError(f"{label}: contains no numeric array")
+    else:
+        missing = [c for c in wanted if c not in arrays]
+        if missing:
+            raise InputError(
+                f"{label}: no variable named {', '.join(repr(m) for m in missing)}; "
+                f"it has {', '.join(repr(k) for k in arrays) or 'none'}"
+            )
+        for c in wanted:
+            if not numeric(arrays[c]):
+                a = arrays[c]
+                what = f"dtype {a.dtype}" if isinstance(a, np.ndarray) else type(a).__name__
+                raise InputError(f"{label}: variable {c!r} is not a non-empty real numeric array ({what})")
+        names = wanted
+    out = {}
+    for k in names:
+        a = np.asarray(arrays[k], dtype=np.float64)
+        a = np.squeeze(a) if a.ndim > 1 else a
+        if a.ndim == 0:
+            a = a.reshape(1)
+        out[k] = np.array(a, dtype=np.float64, copy=True)
+    return out
+
+
+# --------------------------------------------------------------------- writing
+@contextlib.contextmanager
+def atomic_open(path, mode: str = "w", *, force: bool = False, encoding: str | None = "utf-8",
+                newline: str | None = None) -> Iterator:
+    """Open ``path`` for writing through a temporary file renamed at the end.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Final name; ``"-"`` writes to standard output directly.
+    mode : {"w", "wb"}
+        Text or binary.
+    force : bool, default False
+        Replace an existing ``path``; otherwise
+        :class:`~sihd.errors.OutputExistsError` is raised, both before writing
+        starts and (if the file appeared meanwhile) at the rename.
+    encoding, newline : str, optional
+        As for :func:`open` (text mode only).
+
+    Yields
+    ------
+    file object
+        Write the content to it. When the ``with`` block ends normally the
+        data are flushed, ``fsync``-ed and moved under ``path``; when it ends
+        by an exception (``KeyboardInterrupt`` included) the temporary file is
+        deleted and ``path`` is untouched.
+    """
+    if mode not in ("w", "wb"):
+        raise ValueError(f"mode={mode!r} is not allowed: mode must be 'w' or 'wb'")
+    binary = mode == "wb"
+    if str(path) == _STDIO:
+        stream = sys.stdout.buffer if binary else sys.stdout
+        yield stream
+        stream.flush()
+        return
+    path = os.fspath(path)
+    if os.path.isdir(path):
+        raise OutputExistsError(f"{path}: is a directory")
+    if not force and os.path.lexists(path):
+        raise OutputExistsError(f"{path}: already exists (use --force to replace it)")
+    directory = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(directory):
+        raise InputError(f"{path}: the directory {directory} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=directory)
+    done = False
+    try:
+        if binary:
+            fh = os.fdopen(fd, "wb")
+        else:
+            fh = os.fdopen(fd, "w", encoding=encoding, newline=newline)
+        with fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+        try:
+            mask = os.umask(0)
+            os.umask(mask)
+            os.chmod(tmp, 0o666 & ~mask)
+        except OSError:  # pragma: no cover - best effort
+            pass
+        if force:
+            os.replace(tmp, path)
+        else:
+            _rename_no_clobber(tmp, path)
+        done = True
+        _fsync_dir(directory)
+    finally:
+        if not done:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+
+
+def _rename_no_clobber(tmp: str, path: str) -> None:
+    """Move ``tmp`` to ``path`` failing if ``path`` exists (hard link when possible)."""
+    try:
+        os.link(tmp, path)
+    except FileExistsError:
+        raise OutputExistsError(f"{path}: already exists (use --force to replace it)") from None
+    except OSError:  # file system without hard links: check, then rename
+        if os.path.lexists(path):
+            raise OutputExistsError(f"{path}: already exists (use --force to replace it)") from None
+        os.replace(tmp, path)
+        return
+    os.unlink(tmp)
+
+
+def _fsync_dir(directory: str) -> None:
+    try:
+        dfd = os.open(directory, os.O_RDONLY)
+    except OSError:  # pragma: no cover - e.g. not permitted
+        return
+    try:
+        os.fsync(dfd)
+    except OSError:  # pragma: no cover
+        pass
+    finally:
+        os.close(dfd)
+
+
+def atomic_write_bytes(path, data: bytes, *, force: bool = False) -> None:
+    """Write ``data`` to ``path`` atomically (see :func:`atomic_open`)."""
+    with atomic_open(path, "wb", force=force) as fh:
+        fh.write(data)
+
+
+def atomic_write_text(path, text: str, *, force: bool = False, encoding: str = "utf-8") -> None:
+    """Write ``text`` to ``path`` atomically (see :func:`atomic_open`)."""
+    with atomic_open(path, "w", force=force, encoding=encoding, newline="") as fh:
+        fh.write(text)
+
+
+def write_table(path, columns: Mapping[str, np.ndarray], *, force: bool = False) -> None:
+    """Write equal-length 1-D columns to CSV or ``.npz``, atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        ``.npz`` writes a NumPy archive; anything else (``"-"`` = standard
+        output included) writes CSV with a header row, numbers printed with 17
+        significant digits so they read back exactly.
+    columns : mapping of str to array_like
+        Column name -> values of shape (n,); all the same n.
+    force : bool, default False
+        Replace an existing file.
+
+    Raises
+    ------
+    ValueError
+        Empty mapping, a column that is not 1-D, unequal lengths, or a name
+        unusable as a CSV header cell.
+    sihd.errors.OutputExistsError
+        ``path`` exists and ``force`` is False.
+    """
+    if not columns:
+        raise ValueError("write_table needs at least one column")
+    names = [str(k) for k in columns]
+    arrays = []
+    n = None
+    for name, values in zip(names, columns.values()):
+        a = np.asarray(values, dtype=np.float64)
+        if a.ndim != 1:
+            raise ValueError(f"column {name!r} must be 1-D, got shape {a.shape}")
+        if n is None:
+            n = a.shape[0]
+        elif a.shape[0] != n:
+            raise ValueError(f"column {name!r} has {a.shape[0]} values, the first column has {n}")
+        arrays.append(a)
+    if table_format(path) == "npz":
+        with atomic_open(path, "wb", force=force) as fh:
+            np.savez(fh, **dict(zip(names, arrays)))
+        return
+    for name in names:
+        if not name or any(ch in name for ch in ',"\n\r') or name.lstrip().startswith("#"):
+            raise ValueError(f"column name {name!r} cannot be a CSV header cell")
+    data = np.column_stack(arrays)
+    with atomic_open(path, "w", force=force, newline="") as fh:
+        fh.write(",".join(names) + "\n")
+        np.savetxt(fh, data, fmt="%.17g", delimiter=",", newline="\n")

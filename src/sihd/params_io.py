@@ -1,0 +1,170 @@
+"""Parameter files in TOML: what ``sihd tune`` writes and the other tools read.
+
+Format::
+
+    # written by sihd tune ...
+    method = "sihd2"
+
+    [params]
+    h = 0.0002
+    alpha = 0.76
+    mu = 0.74
+    lambda1 = 1000000.0
+    lambda2 = 1000000.0
+    theta1 = 0.98
+    theta2 = 0.37
+
+``method`` is optional (a tool then needs ``--method``); ``[params]`` holds the
+keyword arguments of the method's class in the Python API (``h`` in seconds
+included when known). Files are read with the standard library's
+:mod:`tomllib`; :func:`dump_params` writes floats with :func:`repr`, so every
+value reads back bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import tomllib
+from typing import Mapping
+
+from .errors import InputError
+
+__all__ = ["load_params", "loads_params", "dump_params", "dumps_params", "validate_params"]
+
+_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
+
+
+def loads_params(text: str, *, source: str = "<string>") -> tuple[str | None, dict]:
+    """Parse TOML text into ``(method, params)``; see :func:`load_params`."""
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{source}: not valid TOML: {exc}") from None
+    unknown = sorted(set(doc) - {"method", "params"})
+    if unknown:
+        raise InputError(f"{source}: unknown top-level key(s) {unknown}; allowed are 'method' and a [params] table")
+    method = doc.get("method")
+    if method is not None and not isinstance(method, str):
+        raise InputError(f"{source}: method must be a string, got {method!r}")
+    params = doc.get("params", {})
+    if not isinstance(params, dict):
+        raise InputError(f"{source}: params must be a table ([params]), got {type(params).__name__}")
+    out = {}
+    for k, v in params.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise InputError(f"{source}: [params] {k} = {v!r} is not a number")
+        if not math.isfinite(v):
+            raise InputError(f"{source}: [params] {k} = {v!r} is not finite")
+        out[k] = float(v) if isinstance(v, float) else int(v)
+    if method is not None:
+        validate_params(method, out, source=source)
+    return method, out
+
+
+def load_params(path) -> tuple[str | None, dict]:
+    """Read a parameter file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A TOML file as described in this module.
+
+    Returns
+    -------
+    method : str or None
+        The top-level ``method``, or None when the file has none.
+    params : dict
+        The ``[params]`` table (numbers only; ``h`` in seconds when present).
+
+    Raises
+    ------
+    sihd.errors.InputError
+        The file is missing or not valid TOML, a value is not a finite
+        number, or (when ``method`` is given) a key is not a parameter of
+        that method or ``method`` is unknown. Values are range-checked when
+        the differentiator is built.
+
+    Examples
+    --------
+    >>> import sihd.params_io as pio
+    >>> pio.loads_params('method = "sihd2"\\n[params]\\nalpha = 0.75\\n')
+    ('sihd2', {'alpha': 0.75})
+    """
+    label = os.fspath(path)
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read()
+    except FileNotFoundError:
+        raise InputError(f"{label}: no such file") from None
+    except OSError as exc:
+        raise InputError(f"{label}: cannot read: {exc.strerror or exc}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise InputError(f"{label}: not a UTF-8 text file") from None
+    return loads_params(text, source=label)
+
+
+def validate_params(method: str, params: Mapping, *, source: str = "parameters") -> None:
+    """Check that every key of ``params`` is a parameter of ``method`` (or ``h``).
+
+    Raises :class:`~sihd.errors.InputError` naming the unknown keys and the
+    allowed ones, or the unknown method.
+    """
+    from .methods import get_method
+
+    try:
+        cls = get_method(method)
+    except ValueError as exc:
+        raise InputError(f"{source}: {exc}") from None
+    allowed = {"h", *cls.param_ranges}
+    unknown = sorted(set(params) - allowed)
+    if unknown:
+        raise InputError(
+            f"{source}: unknown parameter(s) {unknown} for method {method!r}; its parameters are {sorted(allowed)}"
+        )
+
+
+def _fmt_value(v) -> str:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise TypeError(f"parameter values must be numbers, got {v!r}")
+    if isinstance(v, int):
+        return str(v)
+    v = float(v)
+    if not math.isfinite(v):
+        raise ValueError(f"parameter value {v!r} is not finite")
+    return repr(v)  # shortest repr round-trips exactly; TOML accepts it (e.g. 1e-06, 0.5)
+
+
+def dumps_params(method: str | None, params: Mapping, *, comment: str | None = None) -> str:
+    """TOML text for ``(method, params)``; floats written with ``repr``.
+
+    ``comment`` (one or more lines) is written at the top as ``#`` comments.
+    """
+    lines = []
+    if comment:
+        lines += ["# " + ln if ln else "#" for ln in str(comment).splitlines()]
+    if method is not None:
+        if not isinstance(method, str) or not _BARE_KEY.match(method):
+            raise ValueError(f"method={method!r} is not a valid method name")
+        lines.append(f'method = "{method}"')
+        lines.append("")
+    lines.append("[params]")
+    order = sorted(params, key=lambda k: (k != "h", 0))  # h first, then as given
+    for k in order:
+        if not isinstance(k, str) or not _BARE_KEY.match(k):
+            raise ValueError(f"parameter name {k!r} cannot be a TOML bare key")
+        lines.append(f"{k} = {_fmt_value(params[k])}")
+    return "\n".join(lines) + "\n"
+
+
+def dump_params(path, method: str | None, params: Mapping, *, force: bool = False,
+                comment: str | None = None) -> None:
+    """Write a parameter file atomically (never clobbering without ``force``)."""
+    from .io import atomic_write_text
+
+    if method is not None:
+        validate_params(method, params, source=os.fspath(path))
+    atomic_write_text(path, dumps_params(method, params, comment=comment), force=force)

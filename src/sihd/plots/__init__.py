@@ -1,0 +1,1 @@
+"""Figures, drawn from results (never recomputing them); one module per report."""

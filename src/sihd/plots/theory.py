@@ -1,0 +1,196 @@
+"""Figures of ``sihd theory``: Figs. 1-3 of the paper and the theorem checks.
+
+Every function takes the results dict of
+:func:`sihd.experiments.theory_report.compute` (with its ``"series"``) and a
+path or binary file, and draws; nothing is recomputed here. Matplotlib runs
+on the Agg backend.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["fig1", "fig2", "fig3", "fig_theorem_vs_h", "fig_theorem_vs_theta"]
+
+_COLORS = {"SIHD2": "tab:blue", "SIHD1": "tab:green", "Explicit": "tab:red", "ImplicitLevant": "tab:purple"}
+_MARKERS = {"SIHD2": "o", "SIHD1": "s", "Explicit": "^", "ImplicitLevant": "v"}
+#: floor drawn for errors at rounding level (log axes cannot show 0)
+_FLOOR = 1e-16
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, target, dpi):
+    fig.savefig(target, dpi=dpi, format="png")
+    _plt().close(fig)
+
+
+def _quarters(ax, lim):
+    """Shade the quarters cut by the diagonals (red lines) and number them."""
+    s = np.array([-lim, lim])
+    ax.plot(s, s, color="red", lw=1.0)
+    ax.plot(s, -s, color="red", lw=1.0)
+    unstable = dict(color="tab:red", alpha=0.07, lw=0)
+    stable = dict(color="tab:green", alpha=0.07, lw=0)
+    ax.fill([0, -lim, lim], [0, lim, lim], **unstable)  # 1: top
+    ax.fill([0, -lim, -lim], [0, lim, -lim], **stable)  # 2: left
+    ax.fill([0, -lim, lim], [0, -lim, -lim], **unstable)  # 3: bottom
+    ax.fill([0, lim, lim], [0, -lim, lim], **stable)  # 4: right
+    for q, (x, y), kind in ((1, (0, 0.8), "unstable"), (2, (-0.8, 0), "stable"),
+                            (3, (0, -0.8), "unstable"), (4, (0.8, 0), "stable")):
+        ax.text(x * lim, y * lim, f"quarter {q}\n{kind}", ha="center", va="center", fontsize=7, color="0.3")
+
+
+def _map_axes(ax, lim, title):
+    ax.set_xlim(-lim, lim)
+    ax.set_ylim(-lim, lim)
+    ax.set_aspect("equal")
+    ax.axhline(0, color="0.6", lw=0.5)
+    ax.axvline(0, color="0.6", lw=0.5)
+    ax.set_xlabel("z")
+    ax.set_ylabel("z+")
+    ax.set_title(title, fontsize=9)
+
+
+def fig1(res: dict, target, dpi: int = 110) -> None:
+    """Fig. 1: z+ versus z of (5) for alpha = 0.75, quarters, limit cycle and orbit from z0."""
+    plt = _plt()
+    r, s = res["fig1"], res["series"]["fig1"]
+    lim = float(np.max(np.abs(s["z"])))
+    fig, ax = plt.subplots(figsize=(5.2, 5.2), layout="constrained")
+    _quarters(ax, lim)
+    ax.plot(s["z"], s["zp"], color="tab:blue", lw=1.5, label="z+ (5)")
+    orb = s["orbit"]
+    ax.plot(orb[:-1], orb[1:], "o:", color="0.3", lw=0.6, ms=2.5, label="orbit (z_k, z_k+1) from z0")
+    ax.plot([orb[0]], [orb[1]], "o", color="k", ms=6, label=f"z0 = {r['z0']:g}")
+    ax.plot([r["z_os1"]], [r["z_os2"]], "D", color="green", ms=7, label=f"z_os1 = {r['z_os1']:.4f}")
+    ax.plot([r["z_os2"]], [r["z_os1"]], "D", color="magenta", ms=7, label=f"z_os2 = {r['z_os2']:.4f}")
+    _map_axes(ax, lim, f"Fig. 1: h*a = {r['ha']:g}, h*b = {r['hb']:g}, alpha = {r['alpha']:g}\n"
+                       f"limit cycle of period {r['period']}, amplitude {r['amplitude']:.4f}")
+    ax.legend(fontsize=7, loc="lower left")
+    _save(fig, target, dpi)
+
+
+def fig2(res: dict, target, dpi: int = 110) -> None:
+    """Fig. 2: z versus t from z(0) = 1, with bound (9) and the measured amplitude."""
+    plt = _plt()
+    r, s = res["fig2"], res["series"]["fig2"]
+    fig, ax = plt.subplots(figsize=(6.4, 3.4), layout="constrained")
+    ax.plot(s["t"], s["z"], ".-", color="tab:blue", lw=0.8, ms=3, label="z (5)")
+    for sign in (1, -1):
+        ax.axhline(sign * r["bound9"], color="tab:orange", ls="--", lw=1,
+                   label="bound (9)" if sign > 0 else None)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("z")
+    ax.set_title(f"Fig. 2: z(0) = {r['z0']:g}; measured amplitude {r['amplitude']:.4f}, "
+                 f"bound (9) = {r['bound9']:.4f}, bound (10) = {r['bound10']:.3g}", fontsize=8)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper right")
+    _save(fig, target, dpi)
+
+
+def fig3(res: dict, target, dpi: int = 110) -> None:
+    """Fig. 3: z+ versus z for alpha = 2, the diamonds of the attraction domain, two orbits."""
+    plt = _plt()
+    r, s = res["fig3"], res["series"]["fig3"]
+    lim = float(np.max(np.abs(s["z"])))
+    fig, ax = plt.subplots(figsize=(5.2, 5.2), layout="constrained")
+    _quarters(ax, lim)
+    ax.plot(s["z"], s["zp"], color="tab:blue", lw=1.5, label="z+ (5)")
+    ax.plot([r["z_minus"]], [-r["z_minus"]], "D", color="green", ms=7, label=f"diamond z = {r['z_minus']:.4f}")
+    ax.plot([r["z_plus"]], [-r["z_plus"]], "D", color="magenta", ms=7, label=f"diamond z = {r['z_plus']:.4f}")
+    for key, color, lab in (("inside_orbit", "0.2", "from inside: converges"),
+                            ("outside_orbit", "tab:red", "from outside: diverges")):
+        orb = s[key][np.isfinite(s[key])]
+        ax.plot(orb[:-1], orb[1:], "o:", color=color, ms=3, lw=0.7, label=lab)
+    _map_axes(ax, lim, f"Fig. 3: alpha = {r['alpha']:g}; e_eq stable (slope {r['slope']:.3f}),\n"
+                       f"converges for |z| < {r['inner']:.3f}, diverges for |z| > {r['outer']:.3f}")
+    ax.legend(fontsize=7, loc="lower left")
+    _save(fig, target, dpi)
+
+
+def _floor(v):
+    a = np.array([np.nan if x is None else x for x in v], dtype=np.float64)
+    return np.where(a > _FLOOR, a, _FLOOR)
+
+
+def fig_theorem_vs_h(res: dict, target, dpi: int = 110) -> None:
+    """Steady-state max|e1|, max|e2| versus h on log-log axes, with Theorem 1/2 bounds."""
+    plt = _plt()
+    rows = res["theorem2"]
+    fig, axes = plt.subplots(1, 2, figsize=(10.5, 5.4), layout="constrained")
+    for ax, k, unit in ((axes[0], "e1", "unit of y"), (axes[1], "e2", "unit of y / s")):
+        h = np.asarray(rows["SIHD2"]["h"])
+        bottom = 1e-3 * float(np.min(rows["SIHD2"][f"bound_{k}"]))
+        for key, row in rows.items():
+            v = _floor(row[f"max_{k}"])
+            if np.all(v <= 1e-8 * np.asarray(row[f"bound_{k}"])):
+                # exact up to rounding: drawn on the bottom edge, the true values in the label
+                lab = f"{row['label']}: exact on (13), max {np.max(v):.1e} (rounding), drawn at the axis"
+                ax.loglog(np.asarray(row["h"]), np.full(v.size, 1.3 * bottom), marker=_MARKERS[key],
+                          color=_COLORS[key], lw=0, ms=5, label=lab, clip_on=False)
+            else:
+                ax.loglog(np.asarray(row["h"]), v, marker=_MARKERS[key], color=_COLORS[key], lw=1, ms=4,
+                          label=row["label"])
+        ax.set_ylim(bottom=bottom)
+        ax.loglog(h, rows["SIHD2"][f"bound_{k}"], "k--", lw=1.2,
+                  label=f"Theorem 2: {'h^2' if k == 'e1' else 'h'}*p_M (slope {2 if k == 'e1' else 1})")
+        s1 = rows["SIHD1"]
+        ax.loglog(h, s1[f"bound_{k}"], color="tab:green", ls="-.", lw=1, label="Theorem 1, exponents restored")
+        if f"bound_{k}_printed" in s1:
+            ax.loglog(h, s1[f"bound_{k}_printed"], color="tab:green", ls=":", lw=1,
+                      label="Theorem 1 as printed (22)-(23)")
+        ax.set_xlabel("h (s)")
+        ax.set_ylabel(f"steady-state max|{k}| ({unit})")
+        ax.grid(alpha=0.3, which="both")
+    handles, labels = axes[0].get_legend_handles_labels()
+    labels = [lab.replace("h^2*p_M (slope 2)", "h^2*p_M (left, slope 2), h*p_M (right, slope 1)") for lab in labels]
+    h2, l2 = axes[1].get_legend_handles_labels()
+    labels = [lab.replace("ImplicitLevant:", "ImplicitLevant e1:") for lab in labels]
+    for hd, lab in zip(h2, l2):  # the rounding-level values differ between panels
+        if "exact on (13)" in lab:
+            labels.append(lab.replace("ImplicitLevant:", "ImplicitLevant e2:"))
+            handles.append(hd)
+    fig.legend(handles, labels, loc="outside lower center", ncol=3, fontsize=7)
+    cfg = res["config"]
+    fig.suptitle(f"Errors on the double integrator (13), p(t) = {cfg['p']}, p_M = {cfg['p_M']:g}\n"
+                 f"SIHD: alpha = {cfg['alpha']:g}, lambda1 = {cfg['lambda1']:g}, lambda2 = {cfg['lambda2']:g}, "
+                 f"theta = 0, mu = {cfg['mu']:g} (SIHD-2), {cfg['mu_sihd1']:g} (SIHD-1); "
+                 f"Levant gains {cfg['levant_gains']['lambda1']:.3g}, {cfg['levant_gains']['lambda2']:.3g}",
+                 fontsize=8)
+    _save(fig, target, dpi)
+
+
+def fig_theorem_vs_theta(res: dict, target, dpi: int = 110) -> None:
+    """Noise/convergence trade-off of Section V: noisy steady-state errors and clean settling time vs theta."""
+    plt = _plt()
+    th = res["theta"]
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.9), layout="constrained")
+    for key in ("SIHD2", "SIHD1"):
+        row = th[key]
+        x = np.asarray(row["theta"])
+        c, m = _COLORS[key], _MARKERS[key]
+        axes[0].semilogy(x, _floor(row["max_e1"]), marker=m, color=c, lw=1, label=row["label"])
+        axes[1].semilogy(x, _floor(row["max_e2"]), marker=m, color=c, lw=1, label=f"{row['label']}: max")
+        axes[1].semilogy(x, _floor(row["rms_e2"]), marker=m, color=c, lw=1, ls="--", label=f"{row['label']}: rms")
+        st = np.array([np.nan if v is None else v for v in row["settling_time"]], dtype=np.float64)
+        axes[2].plot(x, st, marker=m, color=c, lw=1, label=row["label"])
+    axes[0].axhline(th["bound_e1"], color="k", ls="--", lw=1, label="h^2*p_M (Theorem 2, theta = 0, clean)")
+    axes[1].axhline(th["bound_e2"], color="k", ls="--", lw=1, label="h*p_M (Theorem 2, theta = 0, clean)")
+    axes[0].set_ylabel("noisy steady-state max|e1|")
+    axes[1].set_ylabel("noisy steady-state |e2|")
+    axes[2].set_ylabel("clean settling time (s)")
+    for ax in axes:
+        ax.set_xlabel("theta")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=6.5)
+    axes[2].set_title("missing point: not settled within the run", fontsize=7)
+    fig.suptitle(f"Section V trade-off at h = {th['h']:g} s, noise std {th['noise_std']:g}", fontsize=9)
+    _save(fig, target, dpi)

@@ -1,0 +1,82 @@
+"""The paper's baseline: a first-order Butterworth high-pass used as a differentiator.
+
+Section VI compares SIHD-1/2 with "a discrete first order high pass
+filtering" designed by Matlab's ``butter`` at a cutoff of 100 Hz. A
+first-order high-pass ``H(s) = s / (s + wc)`` times ``wc = 2 pi fc`` is
+``s wc / (s + wc)``: a derivative followed by a first-order low-pass at fc,
+so its output times ``2 pi fc`` estimates the derivative (NOTES.md).
+``scipy.signal.butter`` uses the same bilinear design as Matlab's.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._validation import POSITIVE, check_real
+
+__all__ = ["butterworth_coefficients", "butterworth_derivative", "CUTOFF_DEFAULT"]
+
+CUTOFF_DEFAULT = 100.0  # Hz, as in the paper
+
+
+def butterworth_coefficients(h: float, cutoff: float = CUTOFF_DEFAULT) -> tuple[np.ndarray, np.ndarray]:
+    """Coefficients ``(b, a)`` of the first-order digital Butterworth high-pass.
+
+    Parameters
+    ----------
+    h : float
+        Sampling period in seconds, > 0.
+    cutoff : float
+        Cutoff frequency in Hz, in (0, 1/(2h)).
+
+    Returns
+    -------
+    b, a : ndarray, shape (2,)
+        ``scipy.signal.butter(1, cutoff, "high", fs=1/h)``.
+    """
+    from scipy.signal import butter
+
+    h = check_real("h", h, POSITIVE)
+    cutoff = check_real("cutoff", cutoff, POSITIVE)
+    if cutoff >= 0.5 / h:
+        raise ValueError(f"cutoff={cutoff} Hz must be below the Nyquist frequency 1/(2h) = {0.5 / h:g} Hz")
+    b, a = butter(1, cutoff, "high", fs=1.0 / h)
+    return np.asarray(b, dtype=np.float64), np.asarray(a, dtype=np.float64)
+
+
+def butterworth_derivative(y, h: float, cutoff: float = CUTOFF_DEFAULT) -> np.ndarray:
+    """Derivative estimate of the paper's baseline: high-pass output times ``2 pi cutoff``.
+
+    Applied causally (``scipy.signal.lfilter``, zero initial state, as
+    Matlab's ``filter``) along the first axis.
+
+    Parameters
+    ----------
+    y : array_like, shape (n,) or (n, r)
+        Samples (unit U) at period ``h``.
+    h : float
+        Sampling period in seconds.
+    cutoff : float
+        Cutoff in Hz (default 100).
+
+    Returns
+    -------
+    ndarray, shaped like ``y``
+        Estimate of dy/dt in U/s.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> h = 1e-4; t = np.arange(20000) * h
+    >>> d = butterworth_derivative(2.0 * t, h)   # a ramp of slope 2
+    >>> x = np.pi * 100 * h                        # on a ramp: slope * x / tan(x)
+    >>> bool(np.isclose(d[-1], 2.0 * x / np.tan(x)))
+    True
+    """
+    from scipy.signal import lfilter
+
+    b, a = butterworth_coefficients(h, cutoff)
+    y = np.asarray(y, dtype=np.float64)
+    return lfilter(b, a, y, axis=0) * (2.0 * math.pi * cutoff)

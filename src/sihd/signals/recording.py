@@ -1,0 +1,141 @@
+"""Loading a real RC recording (the paper's Section VI data, or the user's own).
+
+A recording is a table with columns ``t`` (s), ``v_c`` (V) and ``v_r`` (V),
+in CSV (one header row) or ``.npz`` (one array per column), read by
+:func:`sihd.io.read_table`. The reference derivative is ``v_r / (R C)``,
+equation (39), with R and C given by the caller (the paper's 100 ohm and
+100 uF by default).
+
+Checks, each failing with :class:`sihd.errors.InputError` naming the file, the
+row (sample index, 0-based, and the data row counted from 1) and the column:
+every value finite; ``t`` strictly increasing and regularly sampled (every
+step within 1 % of the median step: the tuner and the schemes' batch kernels
+assume a constant period); equal column lengths; at least
+:data:`MIN_SAMPLES` samples.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._validation import POSITIVE, check_real
+from ..errors import InputError
+from .rc import C_DEFAULT, R_DEFAULT, RCRecord
+
+__all__ = ["load_rc_recording", "check_rc_columns", "MIN_SAMPLES", "JITTER_TOL"]
+
+#: fewest samples accepted: the SSE is taken over the second half of the record
+MIN_SAMPLES = 200
+#: largest allowed relative deviation of a time step from the median step
+JITTER_TOL = 0.01
+
+COLUMNS = ("t", "v_c", "v_r")
+
+
+def _where(k: int) -> str:
+    return f"row {k + 1} (sample {k})"
+
+
+def check_rc_columns(label: str, cols: dict[str, np.ndarray], names=COLUMNS) -> float:
+    """Check the columns of a recording; return the sampling period (s).
+
+    Parameters
+    ----------
+    label : str
+        File name used in messages.
+    cols : dict
+        Column name -> array.
+    names : tuple of str
+        Names of the time, capacitor-voltage and resistor-voltage columns.
+
+    Raises
+    ------
+    sihd.errors.InputError
+        On the first problem found, naming the row and the column.
+    """
+    tn = names[0]
+    n = None
+    for name in names:
+        if name not in cols:
+            raise InputError(f"{label}: no column {name!r}; found {sorted(cols)}")
+        a = np.asarray(cols[name])
+        if a.ndim != 1:
+            raise InputError(f"{label}: column {name!r} must be 1-D, got shape {a.shape}")
+        if n is None:
+            n = a.shape[0]
+        elif a.shape[0] != n:
+            raise InputError(f"{label}: column {name!r} has {a.shape[0]} rows, column {tn!r} has {n}")
+        bad = np.flatnonzero(~np.isfinite(a))
+        if bad.size:
+            k = int(bad[0])
+            raise InputError(f"{label}, {_where(k)}, column {name!r}: non-finite value {a[k]!r}")
+    if n < MIN_SAMPLES:
+        raise InputError(f"{label}: {n} rows, need at least {MIN_SAMPLES} samples (the SSE uses the second half)")
+    t = np.asarray(cols[tn], dtype=np.float64)
+    d = np.diff(t)
+    bad = np.flatnonzero(~(d > 0))
+    if bad.size:
+        k = int(bad[0]) + 1
+        raise InputError(
+            f"{label}, {_where(k)}, column {tn!r}: time not strictly increasing "
+            f"({tn}={t[k]!r} after {t[k - 1]!r})"
+        )
+    h = float(np.median(d))
+    dev = np.abs(d - h) / h
+    bad = np.flatnonzero(dev > JITTER_TOL)
+    if bad.size:
+        k = int(bad[0]) + 1
+        raise InputError(
+            f"{label}, {_where(k)}, column {tn!r}: irregular sampling, step {d[k - 1]!r} s "
+            f"differs from the median step {h!r} s by more than {JITTER_TOL:.0%}"
+        )
+    return h
+
+
+def load_rc_recording(path, *, R: float = R_DEFAULT, C: float = C_DEFAULT, columns=COLUMNS) -> RCRecord:
+    """Read an RC recording from CSV or ``.npz``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file (CSV with a header row, or ``.npz``).
+    R, C : float
+        Resistance (ohm) and capacitance (farad) of the circuit, > 0; the
+        reference derivative is ``v_r / (R C)`` (39).
+    columns : tuple of 3 str
+        Names of the time (s), v_c (V) and v_r (V) columns.
+
+    Returns
+    -------
+    RCRecord
+        ``t`` shifted to start at 0, ``h`` the median step, no noiseless
+        signals (``v_c_true`` etc. are None).
+
+    Raises
+    ------
+    sihd.errors.InputError
+        A missing or unreadable file, a missing column, a non-numeric or
+        non-finite value, non-increasing or irregular times, or too few rows;
+        the message names the file, the row and the column.
+    """
+    from ..io import read_table
+
+    R = check_real("R", R, POSITIVE)
+    C = check_real("C", C, POSITIVE)
+    if len(columns) != 3:
+        raise ValueError(f"columns must name 3 columns (t, v_c, v_r), got {columns!r}")
+    cols = read_table(path, list(columns))
+    label = str(path)
+    h = check_rc_columns(label, cols, tuple(columns))
+    t = np.asarray(cols[columns[0]], dtype=np.float64)
+    t0 = float(t[0])
+    v_c = np.ascontiguousarray(cols[columns[1]], dtype=np.float64)
+    v_r = np.ascontiguousarray(cols[columns[2]], dtype=np.float64)
+    if not math.isfinite(h) or h <= 0:  # pragma: no cover - excluded by the checks
+        raise InputError(f"{label}: cannot infer a sampling period")
+    return RCRecord(
+        t=t - t0, h=h, v_c=v_c, v_r=v_r, reference=v_r / (R * C), R=R, C=C,
+        config={"data": label, "R": R, "C": C, "h": h, "n": int(t.size), "t0": t0},
+    )

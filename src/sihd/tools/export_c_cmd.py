@@ -1,0 +1,54 @@
+"""Write a dependency-free C99 step function with the parameters baked in.
+
+    sihd export-c --method M --params FILE [--float|--double] -o DIR [--name PREFIX] [--force]
+
+Writes ``DIR/PREFIX.h`` and ``DIR/PREFIX.c`` (PREFIX defaults to
+``sihd_<method>``): a state struct, ``PREFIX_init``, ``PREFIX_init_at`` and
+``PREFIX_step``, with the semantics of ``step()`` (see :mod:`sihd.export_c`).
+The parameter file must give ``h`` (or pass ``--h``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..errors import InputError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--method", "-m", metavar="M", help="method name (default: the params file's)")
+    parser.add_argument("--params", metavar="FILE", help="TOML parameter file (as written by 'sihd tune')")
+    parser.add_argument("--param", "-p", action="append", default=[], metavar="K=V",
+                        help="a parameter, overriding the file's (repeatable)")
+    parser.add_argument("--h", type=float, metavar="H", help="sampling period in seconds (overrides the file's)")
+    prec = parser.add_mutually_exclusive_group()
+    prec.add_argument("--double", dest="single", action="store_false", help="double arithmetic (default)")
+    prec.add_argument("--float", dest="single", action="store_true", help="float (single precision) arithmetic")
+    parser.set_defaults(single=False)
+    parser.add_argument("--output", "-o", required=True, metavar="DIR", help="directory for the .h/.c pair")
+    parser.add_argument("--name", metavar="PREFIX", help="C identifier prefix and file name (default sihd_<method>)")
+    parser.add_argument("--force", "-f", action="store_true", help="replace existing files")
+    parser.add_argument("--quiet", "-q", action="store_true", help="print nothing but errors")
+
+
+def run(args) -> int:
+    from ..export_c import EXPORTABLE, write_c
+    from ..methods import make
+    from .differentiate_cmd import resolve_method
+
+    if not args.params and not args.method:
+        raise InputError("give --params FILE (and/or --method M)")
+    method, params = resolve_method(args)
+    if method not in EXPORTABLE:
+        raise InputError(f"method {method!r} cannot be exported to C; exportable: {sorted(EXPORTABLE)}")
+    h = args.h if args.h is not None else params.get("h")
+    if h is None:
+        raise InputError("the sampling period is unknown: put h in the --params file or pass --h")
+    params.pop("h", None)
+    d = make(method, h, **params)
+    hpath, cpath = write_c(d, args.output, prefix=args.name, single=args.single, force=args.force,
+                           comment=f"parameters from {args.params}" if args.params else "")
+    if not args.quiet:
+        print(f"sihd export-c: {d!r} ({'float' if args.single else 'double'}) -> {hpath}, {cpath}", file=sys.stderr)
+    return 0

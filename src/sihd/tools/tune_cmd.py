@@ -1,0 +1,179 @@
+"""Tune a method's parameters on a file, with or without a reference derivative.
+
+    sihd tune IN --column NAME (--h H | --time-column T) [--reference COLUMN]
+        --method M -o params.toml [--plot FILE.png] [--force] [--quiet]
+
+With ``--reference`` the SSE of the derivative estimate against that column
+(second half of the record, the paper's footnote 2) is minimized; without
+it, the reference-free criterion of :mod:`sihd.criteria`. Several
+``--column`` are tuned together as records of the same signal (one
+``--reference`` per column, in the same order). The result is written as a
+TOML parameter file (``h`` included) that ``sihd differentiate --params`` and
+``sihd export-c --params`` read.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+import numpy as np
+
+from ..errors import InputError
+from .differentiate_cmd import add_common, check_output, load_signal, parse_kv, resolve_method
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_common(parser)
+    parser.add_argument("--reference", "-r", action="append", default=[], metavar="COLUMN",
+                        help="column holding the reference derivative (one per --column)")
+    parser.add_argument("--output", "-o", required=True, metavar="FILE.toml", help="parameter file to write")
+    parser.add_argument("--plot", metavar="FILE.png", help="draw the signal, the estimate and the reference")
+    parser.add_argument("--fix", action="append", default=[], metavar="K=V",
+                        help="hold a searched parameter fixed, e.g. --fix alpha=0.75 (repeatable)")
+    parser.add_argument("--maxiter", type=int, default=60, help="generations of differential evolution (60)")
+    parser.add_argument("--popsize", type=int, default=16, help="population size per searched parameter (16)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the optimizer (0)")
+    parser.add_argument("--start", type=int, help="first scored sample (default n//2 with a reference, n//10 without)")
+    parser.add_argument("--window", type=int, default=None,
+                        help="reference-free criterion: future samples per polynomial fit (10)")
+    parser.add_argument("--degree", type=int, default=None,
+                        help="reference-free criterion: polynomial degree (3)")
+
+
+def _tuning_h(t, h, label) -> float:
+    if t is None:
+        return h
+    dt = np.diff(t)
+    if dt.size and np.max(np.abs(dt - h)) > 1e-6 * h:
+        k = int(np.argmax(np.abs(dt - h))) + 1
+        raise InputError(f"{label}: tuning needs regular sampling; the time column's step at row {k} is "
+                         f"{dt[k - 1]!r} s, the median step is {h!r} s")
+    return h
+
+
+def run(args) -> int:
+    from .. import criteria
+    from ..methods import make
+    from ..params_io import dump_params
+    from ..tuning import get_space, tune
+
+    method, given = resolve_method(args)
+    columns = list(args.column)
+    refs = list(args.reference)
+    if refs and len(refs) != len(columns):
+        raise InputError(f"give one --reference per --column: {len(columns)} column(s), {len(refs)} reference(s)")
+    check_output(args.output, args.force)
+    if args.plot:
+        check_output(args.plot, args.force)
+    if refs and (args.window is not None or args.degree is not None):
+        raise InputError("--window/--degree set the reference-free criterion; they do not apply with --reference")
+    table, t, h = load_signal(args, columns, refs)
+    label = "<stdin>" if args.input == "-" else args.input
+    if h is None:
+        h = given.get("h")
+    if h is None:
+        raise InputError("the sampling period is unknown: give --h, --time-column, or h in the --params file")
+    h = _tuning_h(t, float(h), label)
+    given.pop("h", None)
+    fixed = {**given, **parse_kv(args.fix, "--fix")}
+    y = np.column_stack([table[c] for c in columns])
+    n = y.shape[0]
+    if n < 20:
+        raise InputError(f"{label}: {n} samples are too few to tune (need at least 20)")
+    for j, c in enumerate(columns):
+        bad = np.flatnonzero(~np.isfinite(y[:, j]))
+        if bad.size:
+            raise InputError(f"{label}: column {c!r} has a non-finite value at data row {bad[0] + 1}")
+    space = get_space(method)
+    allowed = set(space.names) | set(space.fixed)
+    unknown = sorted(set(fixed) - allowed)
+    if unknown:
+        raise InputError(f"parameter(s) {unknown} can be neither searched nor fixed for {method!r} "
+                         f"(searched: {sorted(space.names)}, fixed: {sorted(space.fixed)})")
+    fixed_space = fixed
+    progress = None if not args.quiet else False
+    if refs:
+        ref = np.column_stack([table[r] for r in refs])
+        objective = None
+        crit_name = "SSE vs reference"
+        res = tune(method, y, h, reference=ref, fixed=fixed_space or None, maxiter=args.maxiter,
+                   popsize=args.popsize, seed=args.seed, start=args.start, progress=progress,
+                   desc=f"tuning {method}")
+    else:
+        ref = None
+        kw = {}
+        if args.window is not None:
+            kw["window"] = args.window
+        if args.degree is not None:
+            kw["degree"] = args.degree
+        objective = criteria.reference_free_objective(method, y, h, fixed=fixed_space or None, start=args.start, **kw)
+        crit_name = "reference-free criterion"
+        res = tune(method, y, h, objective=objective, maxiter=args.maxiter, popsize=args.popsize,
+                   seed=args.seed, progress=progress, desc=f"tuning {method}")
+    if not math.isfinite(res.score):
+        raise RuntimeError(f"no candidate of {method!r} gave a finite {crit_name} on this signal")
+    params = {"h": h, **res.params}
+    d = make(method, h, **res.params)
+    est = d.process(y)
+    comment = (f"written by sihd tune: {method} on {label} column(s) {', '.join(columns)}\n"
+               f"{crit_name} = {res.score!r}; seed {res.seed}, {res.nit} generations, {res.nfev} candidates")
+    dump_params(args.output, method, params, force=args.force, comment=comment)
+
+    if refs:
+        i0 = n // 2 if args.start is None else args.start
+        err = est.x2[i0:] - ref[i0:]
+        rms_ref = float(np.sqrt(np.mean(ref[i0:] ** 2)))
+        rmse = float(np.sqrt(np.mean(err ** 2)))
+        quality = (f"RMS error {rmse:.4g} = {100 * rmse / rms_ref:.3g}% of the reference RMS {rms_ref:.4g} "
+                   f"(samples {i0}..{n - 1})") if rms_ref > 0 else f"RMS error {rmse:.4g}"
+    else:
+        sig = criteria.noise_std(y, objective.window, objective.degree)
+        est_sse = criteria.estimated_sse(objective, res.score)
+        if est_sse > 0:
+            err_txt = f"estimated RMS derivative error ~ {math.sqrt(est_sse):.3g} (rough: criterion minus the proxy's own noise)"
+        else:
+            err_txt = "RMS derivative error not resolvable (the criterion is within the proxy's own noise)"
+        quality = f"signal noise std ~ {sig:.3g}; {err_txt}"
+    if not args.quiet:
+        print(f"method {method}, h = {h!r} s")
+        for k, v in res.params.items():
+            print(f"  {k} = {v!r}")
+        print(f"{crit_name}: {res.score:.6g}" + (f"  (on a search bound: {', '.join(res.on_bound)})" if res.on_bound else ""))
+        print(f"quality: {quality}")
+        print(f"wrote {args.output}")
+    if args.plot:
+        _plot(args.plot, columns[0], y[:, 0], est.x1[:, 0], est.x2[:, 0], None if ref is None else ref[:, 0],
+              np.arange(n) * h if t is None else t, method, args.force)
+        if not args.quiet:
+            print(f"wrote {args.plot}")
+    return 0
+
+
+def _plot(path, name, y, x1, x2, ref, t, method, force):
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..io import atomic_write_bytes
+
+    fig, (a1, a2) = plt.subplots(2, 1, sharex=True, figsize=(8, 5.5))
+    a1.plot(t, y, lw=0.8, color="0.5", label=f"{name} (measured)")
+    a1.plot(t, x1, lw=0.9, color="C0", label="x1 (estimate)")
+    a1.set_ylabel(name)
+    a1.legend(loc="upper right", fontsize=8)
+    if ref is not None:
+        a2.plot(t, ref, lw=0.8, color="0.5", label="reference")
+    a2.plot(t, x2, lw=0.9, color="C1", label=f"x2 ({method})")
+    a2.set_ylabel(f"d{name}/dt (per s)")
+    a2.set_xlabel("t (s)")
+    a2.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fmt = "png" if not str(path).lower().endswith((".pdf", ".svg")) else str(path).rsplit(".", 1)[1].lower()
+    fig.savefig(buf, format=fmt, dpi=110)
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue(), force=force)

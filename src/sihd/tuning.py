@@ -1,0 +1,570 @@
+"""Tuning a differentiator's parameters: search spaces, objectives, optimizer.
+
+The paper (Section VI) obtains theta1, theta2, alpha and mu "thanks to an
+optimization procedure" minimizing the SSE of footnote 2 against the measured
+reference, with lambda1 = lambda2 = 1e6 fixed. This module is that procedure,
+written once for every method of :data:`sihd.METHODS`:
+
+- a :class:`SearchSpace` says which parameters are searched, over which
+  bounds, on a linear or a log scale, and which are held fixed; the registry
+  :data:`SPACES` holds one per method (:func:`register_space` adds more);
+- an *objective* is any object with ``score_population(X) -> ndarray`` (lower
+  is better) scoring a whole population of candidates at once;
+  :class:`SSEObjective` is the paper's SSE, evaluated for the kernel schemes
+  by one parallel numba call per population
+  (:func:`sihd.kernels.sse_population`) and for any other
+  :class:`~sihd.base.Differentiator` by building and running each candidate;
+- :func:`tune` runs scipy's differential evolution (seeded, vectorized,
+  deferred updating) on it and returns a :class:`TuneResult`.
+
+Without a reference, :func:`tune` asks :mod:`sihd.criteria` for a
+reference-free objective.
+
+Examples
+--------
+>>> import numpy as np
+>>> from sihd.tuning import tune
+>>> h = 1e-3
+>>> t = np.arange(2000) * h
+>>> y = np.sin(2 * np.pi * 2 * t) + 1e-3 * np.random.default_rng(0).standard_normal(t.size)
+>>> r = tune("sihd2", y, h, reference=4 * np.pi * np.cos(4 * np.pi * t), maxiter=5, popsize=6)
+>>> sorted(r.params)
+['alpha', 'lambda1', 'lambda2', 'mu', 'theta1', 'theta2']
+>>> r.params["lambda1"]
+1000000.0
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Protocol, Sequence
+
+import numpy as np
+
+from . import kernels as K
+
+__all__ = [
+    "Param", "SearchSpace", "SPACES", "register_space", "get_space", "Objective",
+    "SSEObjective", "TuneResult", "tune", "KERNEL_CODES",
+]
+
+#: methods evaluated by :func:`sihd.kernels.sse_population`, with their kernel code
+#: and the parameters their class fixes (not exposed to the user)
+KERNEL_CODES: dict[str, tuple[int, dict[str, float]]] = {
+    "explicit_homogeneous": (K.EXPLICIT, {}),
+    "explicit_levant": (K.EXPLICIT, {"alpha": 0.5}),
+    "high_gain": (K.EXPLICIT, {"alpha": 1.0}),
+    "sihd1": (K.SIHD1, {}),
+    "sihd2": (K.SIHD2, {}),
+    "implicit_levant": (K.IMPLICIT_LEVANT, {"alpha": 0.5}),
+    "implicit_homogeneous": (K.IMPLICIT_HOMOGENEOUS, {}),
+}
+
+#: order of the kernels' parameter vector (see :mod:`sihd.kernels.steps`)
+KERNEL_PARAMS = ("alpha", "mu", "lambda1", "lambda2", "theta1", "theta2")
+
+#: score given to the optimizer for an unusable candidate (squares stay finite)
+_HUGE = 1e150
+
+#: largest theta searched: theta must stay in [0, 1) (the projectors divide by 1 - theta)
+THETA_MAX = 1.0 - 1e-9
+
+
+# --------------------------------------------------------------------------- spaces
+@dataclass(frozen=True)
+class Param:
+    """One searched parameter.
+
+    Parameters
+    ----------
+    name : str
+        Name as in the Python API (``alpha``, ``mu``, ``theta1``...).
+    lo, hi : float
+        Closed search bounds, ``lo < hi``; both > 0 when ``log``.
+    log : bool
+        Search ``log10(value)`` uniformly instead of ``value``.
+    """
+
+    name: str
+    lo: float
+    hi: float
+    log: bool = False
+
+    def __post_init__(self):
+        if not (math.isfinite(self.lo) and math.isfinite(self.hi) and self.lo < self.hi):
+            raise ValueError(f"search bounds of {self.name!r} must be finite with lo < hi, got [{self.lo}, {self.hi}]")
+        if self.log and self.lo <= 0:
+            raise ValueError(f"log-scale bounds of {self.name!r} must be > 0, got lo={self.lo}")
+
+    @property
+    def internal_bounds(self) -> tuple[float, float]:
+        """Bounds in the optimizer's coordinate (log10 for a log-scale parameter)."""
+        if self.log:
+            return math.log10(self.lo), math.log10(self.hi)
+        return self.lo, self.hi
+
+
+@dataclass(frozen=True)
+class SearchSpace:
+    """Parameters searched for one method, and those held fixed.
+
+    Parameters
+    ----------
+    params : sequence of Param
+        The searched parameters, in the order of the columns of a candidate
+        matrix.
+    fixed : dict, optional
+        Parameters held at a value (e.g. ``lambda1 = lambda2 = 1e6`` as in the
+        paper); reported in every result.
+
+    Examples
+    --------
+    >>> s = SPACES["sihd2"]
+    >>> s.names
+    ('alpha', 'mu', 'theta1', 'theta2')
+    >>> s.with_fixed(alpha=0.75).names
+    ('mu', 'theta1', 'theta2')
+    """
+
+    params: tuple[Param, ...]
+    fixed: dict[str, float] = field(default_factory=dict)
+
+    def __post_init__(self):
+        object.__setattr__(self, "params", tuple(self.params))
+        object.__setattr__(self, "fixed", dict(self.fixed))
+        names = [p.name for p in self.params]
+        if len(set(names)) != len(names):
+            raise ValueError(f"duplicate parameter names in search space: {names}")
+        both = sorted(set(names) & set(self.fixed))
+        if both:
+            raise ValueError(f"parameters {both} are both searched and fixed")
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Names of the searched parameters (columns of a candidate matrix)."""
+        return tuple(p.name for p in self.params)
+
+    @property
+    def dim(self) -> int:
+        return len(self.params)
+
+    def internal_bounds(self) -> list[tuple[float, float]]:
+        return [p.internal_bounds for p in self.params]
+
+    def to_natural(self, U: np.ndarray) -> np.ndarray:
+        """Map optimizer coordinates (..., d) to parameter values (..., d)."""
+        X = np.array(U, dtype=np.float64, copy=True)
+        for j, p in enumerate(self.params):
+            if p.log:
+                X[..., j] = 10.0 ** X[..., j]
+            X[..., j] = np.clip(X[..., j], p.lo, p.hi)  # 10**log10(hi) may round past hi
+        return X
+
+    def to_internal(self, X: np.ndarray) -> np.ndarray:
+        """Map parameter values (..., d) to optimizer coordinates."""
+        U = np.array(X, dtype=np.float64, copy=True)
+        for j, p in enumerate(self.params):
+            if p.log:
+                U[..., j] = np.log10(U[..., j])
+        return U
+
+    def as_dict(self, x: Sequence[float]) -> dict[str, float]:
+        """One candidate (d,) as a full parameter dict, fixed values included."""
+        return {**self.fixed, **{n: float(v) for n, v in zip(self.names, x)}}
+
+    def as_matrix(self, candidates) -> np.ndarray:
+        """A population as an (npop, d) matrix of searched values.
+
+        ``candidates`` is an (npop, d) array (columns :attr:`names`) or a list
+        of dicts holding at least the searched names.
+        """
+        if isinstance(candidates, np.ndarray) or (
+            len(candidates) and not isinstance(candidates[0], dict)
+        ):
+            X = np.atleast_2d(np.asarray(candidates, dtype=np.float64))
+            if X.shape[1] != self.dim:
+                raise ValueError(f"candidate matrix must have {self.dim} columns {self.names}, got shape {X.shape}")
+            return X
+        rows = []
+        for c in candidates:
+            missing = [n for n in self.names if n not in c]
+            if missing:
+                raise ValueError(f"candidate {c!r} lacks searched parameter(s) {missing}")
+            rows.append([float(c[n]) for n in self.names])
+        return np.array(rows, dtype=np.float64).reshape(len(rows), self.dim)
+
+    def on_bound(self, x: Sequence[float], rtol: float = 1e-3) -> list[str]:
+        """Names of the parameters within ``rtol`` of the search span from a bound."""
+        u = self.to_internal(np.asarray(x, dtype=np.float64))
+        out = []
+        for j, p in enumerate(self.params):
+            lo, hi = p.internal_bounds
+            tol = rtol * (hi - lo)
+            if u[j] <= lo + tol or u[j] >= hi - tol:
+                out.append(p.name)
+        return out
+
+    def with_fixed(self, **values: float) -> "SearchSpace":
+        """A copy where the named parameters are fixed (searched ones are removed)."""
+        params = tuple(p for p in self.params if p.name not in values)
+        return SearchSpace(params, {**self.fixed, **{k: float(v) for k, v in values.items()}})
+
+    def with_bounds(self, **bounds: tuple[float, float]) -> "SearchSpace":
+        """A copy with new bounds for the named searched parameters."""
+        names = set(self.names)
+        unknown = sorted(set(bounds) - names)
+        if unknown:
+            raise ValueError(f"{unknown} are not searched parameters of this space {sorted(names)}")
+        params = tuple(
+            Param(p.name, float(bounds[p.name][0]), float(bounds[p.name][1]), p.log) if p.name in bounds else p
+            for p in self.params
+        )
+        return SearchSpace(params, self.fixed)
+
+
+_MU = Param("mu", 1e-4, 1e5, log=True)
+_MU_EXPLICIT = Param("mu", 1e-7, 1e4, log=True)  # explicit schemes need h*lambda1*mu < 2
+_ALPHA = Param("alpha", 0.5 + 1e-9, 1.0 - 1e-9)
+_THETA1 = Param("theta1", 0.0, THETA_MAX)
+_THETA2 = Param("theta2", 0.0, THETA_MAX)
+_LAMBDAS = {"lambda1": 1e6, "lambda2": 1e6}
+
+#: method name -> default search space (see :func:`register_space`)
+SPACES: dict[str, SearchSpace] = {}
+
+
+def register_space(method: str, space: SearchSpace) -> SearchSpace:
+    """Register (or replace) the default search space of ``method``."""
+    if not isinstance(space, SearchSpace):
+        raise TypeError(f"space must be a SearchSpace, got {type(space).__name__}")
+    SPACES[method] = space
+    return space
+
+
+register_space("sihd1", SearchSpace((_ALPHA, _MU, _THETA1), _LAMBDAS))
+register_space("sihd2", SearchSpace((_ALPHA, _MU, _THETA1, _THETA2), _LAMBDAS))
+register_space("explicit_homogeneous", SearchSpace((Param("alpha", 0.5, 1.0), _MU_EXPLICIT), _LAMBDAS))
+register_space("explicit_levant", SearchSpace((_MU_EXPLICIT,), _LAMBDAS))
+register_space("high_gain", SearchSpace((_MU_EXPLICIT,), _LAMBDAS))
+register_space("implicit_levant", SearchSpace((Param("mu", 1e-4, 1e5, log=True),), _LAMBDAS))
+register_space("implicit_homogeneous", SearchSpace((_ALPHA, _MU), _LAMBDAS))
+
+
+def get_space(method: str, space: SearchSpace | None = None, fixed: dict | None = None) -> SearchSpace:
+    """The search space to use: ``space`` or the registered one, with ``fixed`` applied."""
+    if space is None:
+        if method not in SPACES:
+            raise ValueError(
+                f"no search space registered for method={method!r}; pass space= or call "
+                f"sihd.tuning.register_space (registered: {sorted(SPACES)})"
+            )
+        space = SPACES[method]
+    if fixed:
+        space = space.with_fixed(**fixed)
+    return space
+
+
+# ------------------------------------------------------------------- objectives
+class Objective(Protocol):
+    """What :func:`tune` minimizes.
+
+    ``space`` is the :class:`SearchSpace` the candidates live in;
+    ``score_population(X)`` takes an (npop, d) matrix (columns
+    ``space.names``) or a list of parameter dicts and returns an (npop,)
+    float64 array, lower is better, ``+inf`` for an unusable candidate.
+    """
+
+    space: SearchSpace
+
+    def score_population(self, X) -> np.ndarray: ...
+
+
+def _records(a, name: str) -> np.ndarray:
+    arr = np.asarray(a, dtype=np.float64)
+    if arr.ndim == 1:
+        arr = arr[:, None]
+    if arr.ndim != 2 or arr.shape[0] < 2 or arr.shape[1] < 1:
+        raise ValueError(f"{name} must have shape (n,) or (n, r) with n >= 2, got shape {np.shape(a)}")
+    if not np.all(np.isfinite(arr)):
+        i, j = np.argwhere(~np.isfinite(arr))[0]
+        raise ValueError(f"{name}[{i}, {j}]={arr[i, j]!r} is not finite")
+    return np.ascontiguousarray(arr)
+
+
+class SSEObjective:
+    """The paper's SSE (footnote 2) against a reference, averaged over records.
+
+    Parameters
+    ----------
+    method : str
+        A name of :data:`sihd.METHODS`.
+    y : array_like, shape (n,) or (n, r)
+        Signal samples: r independent records of n samples at period ``h``.
+    h : float
+        Sampling period in seconds, > 0.
+    reference : array_like, shape like ``y``
+        Reference derivative of each record, in unit of y per second.
+    start : int, optional
+        First scored sample; default ``n // 2`` (the second half).
+    space : SearchSpace, optional
+        Search space; default the registered one of ``method``.
+    fixed : dict, optional
+        Extra parameters held fixed.
+
+    Notes
+    -----
+    Every record is differentiated from the default initial state
+    (x1 = y[0], x2 = 0). For the kernel schemes (:data:`KERNEL_CODES`) a
+    population is scored by one call of :func:`sihd.kernels.sse_population`,
+    parallel over candidates. Any other method is built with ``make`` and run
+    by ``process`` once per candidate; a candidate whose parameters are
+    rejected or whose estimate overflows scores ``+inf``.
+    """
+
+    def __init__(self, method: str, y, h: float, reference, start: int | None = None, *,
+                 space: SearchSpace | None = None, fixed: dict | None = None):
+        from ._validation import POSITIVE, check_real
+        from .methods import get_method
+
+        self.cls = get_method(method)
+        self.method = method
+        self.h = check_real("h", h, POSITIVE)
+        self.y = _records(y, "y")
+        self.reference = _records(reference, "reference")
+        if self.reference.shape != self.y.shape:
+            raise ValueError(f"reference shape {self.reference.shape} differs from y shape {self.y.shape}")
+        n = self.y.shape[0]
+        self.start = n // 2 if start is None else int(start)
+        if not 0 <= self.start < n:
+            raise ValueError(f"start={start!r} must be in [0, {n - 1}]")
+        self.space = get_space(method, space, fixed)
+        self.nfev = 0
+        self._kernel = KERNEL_CODES.get(method) if method in KERNEL_CODES else None
+        if self._kernel is not None:
+            code, cls_fixed = self._kernel
+            base = {**self.cls.defaults, **cls_fixed, **self.space.fixed}
+            self._base = np.array([float(base.get(k, 0.0)) for k in KERNEL_PARAMS])
+            self._cols = [KERNEL_PARAMS.index(nm) for nm in self.space.names]
+
+    def params_of(self, x: Sequence[float]) -> dict[str, float]:
+        """Full keyword parameters of one candidate, in the Python API's names."""
+        d = self.space.as_dict(x)
+        return {k: v for k, v in d.items() if k in self.cls.param_ranges}
+
+    def score_population(self, X) -> np.ndarray:
+        X = self.space.as_matrix(X)
+        self.nfev += X.shape[0]
+        if self._kernel is not None:
+            return self._score_kernel(X)
+        return np.array([self._score_one(x) for x in X])
+
+    def _score_kernel(self, X: np.ndarray) -> np.ndarray:
+        P = np.empty((X.shape[0], len(KERNEL_PARAMS)))
+        P[:] = self._base
+        P[:, self._cols] = X
+        out = np.empty(X.shape[0])
+        K.sse_population(self._kernel[0], P, self.y, self.reference, self.h, self.start, out)
+        return out
+
+    def _score_one(self, x) -> float:
+        try:
+            d = self.cls(h=self.h, **self.params_of(x))
+            est = d.process(self.y).x2
+        except (ValueError, OverflowError, FloatingPointError, ZeroDivisionError):
+            return math.inf
+        err = np.asarray(est, dtype=np.float64).reshape(self.y.shape)[self.start:] - self.reference[self.start:]
+        v = float(np.mean(np.mean(err * err, axis=0)))
+        return v if math.isfinite(v) else math.inf
+
+
+# ----------------------------------------------------------------------- tuner
+@dataclass
+class TuneResult:
+    """Outcome of :func:`tune`.
+
+    Attributes
+    ----------
+    method : str
+    params : dict
+        Keyword parameters for ``sihd.make(method, h, **params)`` (Python API
+        names, fixed values such as lambda1/lambda2 included; ``h`` excluded).
+    score : float
+        Objective at ``params`` (SSE in (unit/s)^2 for :class:`SSEObjective`).
+    on_bound : list of str
+        Searched parameters that ended on (within 1e-3 of the span of) a bound
+        of their search range: widen the range if one is listed.
+    nfev : int
+        Candidates evaluated.
+    nit : int
+        Generations run.
+    elapsed : float
+        Wall-clock seconds.
+    seed : int
+    space : SearchSpace
+    message : str
+        The optimizer's stopping message.
+    """
+
+    method: str
+    params: dict[str, float]
+    score: float
+    on_bound: list[str]
+    nfev: int
+    nit: int
+    elapsed: float
+    seed: int
+    space: SearchSpace
+    message: str = ""
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-friendly summary."""
+        return {
+            "method": self.method, "params": dict(self.params), "score": self.score,
+            "on_bound": list(self.on_bound), "nfev": self.nfev, "nit": self.nit,
+            "elapsed_s": self.elapsed, "seed": self.seed, "message": self.message,
+        }
+
+
+def _want_progress(progress) -> bool:
+    if progress is None:
+        try:
+            return sys.stderr.isatty()
+        except (AttributeError, ValueError):
+            return False
+    return bool(progress)
+
+
+def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None = None,
+         fixed: dict | None = None, maxiter: int = 60, popsize: int = 16, seed: int = 0,
+         start: int | None = None, progress: bool | None = False, objective: Objective | None = None,
+         tol: float = 0.0, init: str | np.ndarray = "latinhypercube", mutation=(0.5, 1.0),
+         recombination: float = 0.7, tie_break: Callable[[dict], float] | None = None,
+         tie_rtol: float = 1e-3, desc: str | None = None) -> TuneResult:
+    """Tune ``method``'s parameters on records ``y`` by differential evolution.
+
+    Parameters
+    ----------
+    method : str
+        A name of :data:`sihd.METHODS`.
+    y : array_like, shape (n,) or (n, r)
+        Signal, r records at period ``h``.
+    h : float
+        Sampling period in seconds.
+    reference : array_like like ``y``, optional
+        Reference derivative: minimize the SSE (:class:`SSEObjective`). When
+        None, the reference-free criterion of
+        ``sihd.criteria.reference_free_objective`` is minimized.
+    space : SearchSpace, optional
+        Default: ``SPACES[method]`` (lambda1 = lambda2 = 1e6 fixed as in the
+        paper, mu on a log scale, theta in [0, 1 - 1e-9], alpha in (0.5, 1)).
+    fixed : dict, optional
+        Parameters to hold fixed (removed from the search).
+    maxiter, popsize : int
+        Differential-evolution generations and population size multiplier
+        (the population holds ``popsize * d`` candidates).
+    seed : int
+        Seed of the optimizer; same inputs and seed give the same result.
+    start : int, optional
+        First scored sample (default n // 2).
+    progress : bool or None
+        Show a tqdm bar (None: only when stderr is a terminal).
+    objective : Objective, optional
+        Minimize this instead (its ``space`` is used).
+    tol : float
+        Relative convergence tolerance of the population (scipy's ``tol``);
+        0 runs every generation.
+    init, mutation, recombination
+        Passed to :func:`scipy.optimize.differential_evolution`.
+    tie_break : callable, optional
+        ``tie_break(params) -> float``: among final-population candidates whose
+        score is within ``tie_rtol`` (relative) of the best, return the one
+        with the smallest ``tie_break`` value (e.g. a sensitivity measure).
+    tie_rtol : float
+        Relative score margin counted as a tie.
+    desc : str, optional
+        Label of the progress bar.
+
+    Returns
+    -------
+    TuneResult
+    """
+    from scipy.optimize import differential_evolution
+
+    t0 = time.perf_counter()
+    maxiter = int(maxiter)
+    popsize = int(popsize)
+    if maxiter < 1:
+        raise ValueError(f"maxiter={maxiter} must be >= 1")
+    if popsize < 2:
+        raise ValueError(f"popsize={popsize} must be >= 2")
+    if objective is None:
+        if reference is None:
+            from . import criteria  # written by the tools issue
+
+            objective = criteria.reference_free_objective(method, y, h, space=space, fixed=fixed)
+        else:
+            objective = SSEObjective(method, y, h, reference, start, space=space, fixed=fixed)
+    sp = objective.space
+    if sp.dim == 0:
+        raise ValueError(f"nothing to tune for {method!r}: every parameter is fixed")
+
+    count = [0]
+
+    def func(U):  # U: (d, S) in internal coordinates
+        count[0] += np.shape(U)[1] if np.ndim(U) == 2 else 1
+        X = sp.to_natural(np.asarray(U, dtype=np.float64).T)
+        f = np.asarray(objective.score_population(X), dtype=np.float64)
+        return np.where(np.isfinite(f) & (f < _HUGE), f, _HUGE)
+
+    bar = None
+    if _want_progress(progress):
+        try:
+            from tqdm.auto import tqdm
+        except ImportError:  # the bar is a convenience: run without it
+            tqdm = None
+        if tqdm is not None:
+            bar = tqdm(total=maxiter, desc=desc or f"tuning {method}", leave=False, file=sys.stderr)
+
+    def callback(intermediate_result=None, *a):
+        if bar is not None:
+            bar.update(1)
+        return False
+
+    kw = dict(
+        strategy="best1bin", maxiter=maxiter, popsize=popsize, tol=tol, atol=0.0, mutation=mutation,
+        recombination=recombination, init=init, polish=False, updating="deferred", vectorized=True,
+        callback=callback,
+    )
+    import inspect
+
+    if "rng" in inspect.signature(differential_evolution).parameters:
+        kw["rng"] = np.random.default_rng(int(seed))
+    else:  # pragma: no cover - older scipy
+        kw["seed"] = int(seed)
+    try:
+        res = differential_evolution(func, sp.internal_bounds(), **kw)
+    finally:
+        if bar is not None:
+            bar.close()
+    x = sp.to_natural(np.asarray(res.x))
+    score = float(res.fun)
+    if tie_break is not None:
+        pop = sp.to_natural(np.asarray(res.population))
+        en = np.asarray(res.population_energies, dtype=np.float64)
+        ok = np.flatnonzero(en <= score * (1.0 + tie_rtol) + 0.0)
+        keys = [tie_break(sp.as_dict(pop[i])) for i in ok]
+        i = ok[int(np.argmin(keys))]
+        x, score = pop[i], float(en[i])
+    if score >= _HUGE:
+        score = math.inf
+    params = sp.as_dict(x)
+    if hasattr(objective, "params_of"):
+        params = objective.params_of(x)
+    return TuneResult(
+        method=method, params=params, score=score, on_bound=sp.on_bound(x), nfev=count[0],
+        nit=int(res.nit), elapsed=time.perf_counter() - t0, seed=int(seed), space=sp,
+        message=str(res.message),
+    )

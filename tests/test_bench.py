@@ -1,0 +1,265 @@
+"""The benchmark: test signals, the servo loader, the run end to end."""
+
+import csv
+import math
+import os
+
+import numpy as np
+import pytest
+
+import sihd
+from sihd import cli
+from sihd.errors import InputError, OutputExistsError
+from sihd.experiments import bench as B
+from sihd.signals import servo
+from sihd.signals import testsignals as T
+
+
+# ------------------------------------------------------------ test signals
+def test_chirp_reference_is_derivative():
+    s = T.chirp(1e-3, duration=2.0, f0=0.5, f1=10.0, noise_std=0.0)
+    c = s.clean
+    d = (c[2:] - c[:-2]) / (2 * s.h)
+    # central difference error is O(h^2 * x''') <= h^2/6 * (2 pi f1)^3
+    assert np.max(np.abs(d - s.reference[1:-1])) <= 1e-6 / 6 * (2 * math.pi * 10) ** 3
+    assert s.name == "chirp_h1e-3_noise0"
+    noisy = T.chirp(1e-3, noise_std=0.1, seed=4)
+    assert np.std(noisy.y - noisy.clean) == pytest.approx(0.1, rel=0.05)
+    np.testing.assert_array_equal(noisy.y, T.chirp(1e-3, noise_std=0.1, seed=4).y)
+
+
+def test_double_integrator_exact():
+    h, pm = 1e-3, 10.0
+    s = T.double_integrator(h, duration=1.0, p_max=pm, period=0.1, noise_std=0.0)
+    x, v = s.clean, s.reference
+    dv = np.diff(v)
+    # the acceleration is +-p_max, switching half-way between samples
+    assert np.all(np.abs(dv) <= h * pm * (1 + 1e-9))
+    full = np.isclose(np.abs(dv), h * pm)
+    assert full.mean() > 0.9 and np.all(np.isclose(dv[~full], 0.0, atol=1e-12))
+    # exact kinematics on a full interval of constant acceleration: x(k+1) = x + h v + h^2/2 a
+    k = np.flatnonzero(full)[:-1]
+    a = dv[k] / h
+    np.testing.assert_allclose(x[k + 1], x[k] + h * v[k] + 0.5 * h * h * a, rtol=0, atol=1e-12)
+    assert abs(np.mean(v)) < 0.05 * pm * 0.1  # zero-mean triangle wave
+
+
+def test_rc_square_satisfies_ode():
+    h, tau = 2e-4, 1e-2
+    s = T.rc_square(h, duration=0.3, amplitude=5.0, frequency=10.0, noise_std=0.0)
+    vc, d = s.clean, s.reference
+    vin = d * tau + vc
+    assert set(np.round(np.unique(vin), 9)) == {-5.0, 5.0}
+    same = vin[1:] == vin[:-1]
+    # between two samples with the same input the exact step is exponential
+    np.testing.assert_allclose(vc[1:][same], (vin[:-1] + (vc[:-1] - vin[:-1]) * math.exp(-h / tau))[same],
+                               rtol=0, atol=1e-12)
+
+
+def test_rc_sine_uses_shared_rc_module():
+    s = T.rc_sine(2e-3, noise_std=0.05, seed=1)
+    assert s.name == "rc_h2e-3_noise0.05"
+    assert s.y.size == 500 and np.all(np.isfinite(s.reference))
+    assert np.std(s.y - s.clean) == pytest.approx(0.05, rel=0.15)
+
+
+def test_noise_only():
+    s = T.noise_only(1e-3, n=5000, noise_std=2.0, seed=3)
+    assert not np.any(s.reference)
+    assert np.std(s.y) == pytest.approx(2.0, rel=0.05)
+
+
+def test_signal_validation():
+    with pytest.raises(ValueError, match="Nyquist"):
+        T.chirp(1e-2, f1=60.0)
+    with pytest.raises(ValueError, match="noise_std"):
+        T.double_integrator(1e-3, noise_std=-1.0)
+    with pytest.raises(ValueError, match="samples"):
+        T.rc_square(1e-1, duration=0.3)
+
+
+# ------------------------------------------------------------ servo
+needs_servo = pytest.mark.skipif(not servo.servo_available(), reason="servo recordings absent")
+
+
+@needs_servo
+def test_servo_loader_on_shared_files():
+    d = servo.load_servo()
+    # the README: encoder slope over tach 0.986..0.998, tach leads by 1..2 samples
+    assert 0.98 < d.gain < 1.01
+    assert 0 <= d.lag <= 2
+    assert d.identification.h == d.experiment.h == 0.01
+    assert d.identification.y.size == 5001 - d.lag
+    assert d.experiment.y.size == 1700 - d.lag
+    # the aligned reference is the tach itself, scaled and shifted
+    raw = servo.load_mat_columns(servo.default_folder() / "experiment3.mat", ("angle_real", "tach_raw"))
+    np.testing.assert_allclose(d.experiment.reference, d.gain * raw["tach_raw"][1:1701 - d.lag])
+    np.testing.assert_array_equal(d.experiment.y, raw["angle_real"][1 + d.lag:])
+    # and it is close to the encoder's slope (RMS residual about the tach noise)
+    bd = sihd.make("backward_difference", 0.01).process(d.experiment.y).x2
+    assert sihd.metrics.rmse(bd, d.experiment.reference) < 0.1 * sihd.metrics.rms(d.experiment.reference)
+
+
+def test_fit_tach_alignment_recovers_shift():
+    rng = np.random.default_rng(0)
+    h = 0.01
+    t = np.arange(3000) * h
+    speed = 20 * np.sin(2 * np.pi * 0.3 * t) + 5 * np.sin(2 * np.pi * 1.1 * t)
+    angle = np.cumsum(speed) * h
+    slope = np.empty_like(angle)
+    slope[1:-1] = (angle[2:] - angle[:-2]) / (2 * h)
+    tach = np.empty_like(angle)
+    tach[:-2] = slope[2:] / 0.97 + 0.01 * rng.standard_normal(t.size - 2)  # leads by 2 samples
+    tach[-2:] = tach[-3]
+    g, lag, _ = servo.fit_tach_alignment(angle, tach, h)
+    assert lag == 2
+    assert g == pytest.approx(0.97, rel=1e-3)
+
+
+def test_servo_absent_and_malformed(tmp_path):
+    assert not servo.servo_available(tmp_path)
+    with pytest.raises(FileNotFoundError):
+        servo.load_servo(tmp_path)
+    from scipy.io import savemat
+
+    savemat(tmp_path / "identification_tacho.mat", {"enc": np.arange(100.0), "tach": np.ones(100)})
+    savemat(tmp_path / "experiment3.mat", {"angle_real": np.arange(100.0)})
+    assert servo.servo_available(tmp_path)
+    with pytest.raises(InputError, match="tach_raw"):
+        servo.load_servo(tmp_path)
+    (tmp_path / "experiment3.mat").write_bytes(b"not a mat file")
+    with pytest.raises(InputError, match="experiment3"):
+        servo.load_servo(tmp_path)
+    bad = np.ones(100)
+    bad[7] = np.nan
+    savemat(tmp_path / "experiment3.mat", {"angle_real": bad, "tach_raw": np.ones(100)})
+    with pytest.raises(InputError, match=r"angle_real\[7\]"):
+        servo.load_servo(tmp_path)
+
+
+# ------------------------------------------------------------ the benchmark
+def _tiny():
+    return B.BenchConfig(
+        signals=[B.SignalSpec("rc", dict(h=2e-3, noise_std=0.05, duration=0.4)),
+                 B.SignalSpec("double_integrator", dict(h=2e-3, duration=0.4, p_max=10.0, period=0.1,
+                                                        noise_std=1e-3)),
+                 B.SignalSpec("pynumdiff", dict(problem="sine", dt=0.01, noise_std=0.1))],
+        methods=("sihd2", "butterworth_highpass", "savitzky_golay_causal", "kalman_ca", "alpha_beta",
+                 "backward_difference", "zero"),
+        maxiter=2, popsize=3, heldout_seeds=(1, 2), throughput_samples=500, offline=False, label="custom")
+
+
+@pytest.fixture(scope="module")
+def tiny_result():
+    return B.run_benchmark(_tiny())
+
+
+def test_bench_end_to_end(tiny_result, tmp_path):
+    res = tiny_result
+    cfg = _tiny()
+    n_sig = len(res["signals"])
+    assert n_sig == (3 if B._pynumdiff_available() else 2)
+    assert len(res["rows"]) == n_sig * len(cfg.methods)
+    out = tmp_path / "out"
+    docs = tmp_path / "benchmarks.md"
+    written = B.write_outputs(res, str(out), docs=str(docs))
+    for f in B.OUTPUT_FILES:
+        assert (out / f).is_file() and (out / f).stat().st_size > 0
+    for f in B.OUTPUT_FILES:
+        if f.endswith(".png"):
+            assert (out / f).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert str(docs) in written
+    with open(out / "leaderboard.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == len(res["rows"])
+    for col in ("signal", "method", "rmse", "nrmse", "sse", "peak_error", "delay", "rmse_delay_compensated",
+                "noise_gain", "throughput", "train_rmse", "params"):
+        assert col in rows[0]
+    assert {r["method"] for r in rows} == set(cfg.methods)
+    assert "rc_h2e-3_noise0.05" in {r["signal"] for r in rows}
+    for r in rows:
+        if r["method"] == "zero":
+            assert float(r["nrmse"]) == 1.0
+            assert float(r["noise_gain"]) == 0.0
+        if r["method"] == "butterworth_highpass":
+            assert "cutoff" in r["params"]
+    # ranks: a permutation per signal, by held-out RMSE
+    for s in res["signals"]:
+        rs = sorted((r for r in res["rows"] if r["signal"] == s), key=lambda r: r["rank"])
+        assert [r["rank"] for r in rs] == list(range(1, len(cfg.methods) + 1))
+        assert all(a["rmse"] <= b["rmse"] for a, b in zip(rs, rs[1:]))
+    md = (out / "leaderboard.md").read_text()
+    assert "Overall rank" in md and "`rc_h2e-3_noise0.05`" in md
+    page = docs.read_text()
+    assert "Protocol" in page and res["date"] in page and "sihd bench" in page
+    assert ("SIHD loses" in page) or ("SIHD wins" in page)
+    assert "excerpts.png" in page
+    # never clobber without force
+    with pytest.raises(OutputExistsError):
+        B.write_outputs(res, str(out))
+    B.write_outputs(res, str(out), force=True)
+
+
+def test_bench_train_and_heldout_differ(tiny_result):
+    # the held-out records are other noise seeds: scores are not the training scores
+    rs = [r for r in tiny_result["rows"] if r["method"] == "sihd2"]
+    assert all(r["rmse"] != r["train_rmse"] for r in rs)
+    info = tiny_result["signals"]["rc_h2e-3_noise0.05"]
+    assert "seed 1" in info["heldout"][0] and "seed 2" in info["heldout"][1]
+
+
+@pytest.mark.parametrize("method", ["butterworth_highpass", "savitzky_golay_causal", "sihd2"])
+def test_bench_scores_reproducible(tiny_result, method):
+    # the reported training SSE and held-out RMSE are those of the reported parameters
+    row = next(r for r in tiny_result["rows"] if r["signal"] == "rc_h2e-3_noise0.05" and r["method"] == method)
+    tr = T.rc_sine(2e-3, noise_std=0.05, duration=0.4, seed=0)
+    est = sihd.make(method, 2e-3, **row["params"]).process(tr.y).x2
+    assert sihd.metrics.sse(est, tr.reference) == pytest.approx(row["train_sse"], rel=1e-9)
+    held = [T.rc_sine(2e-3, noise_std=0.05, duration=0.4, seed=s) for s in (1, 2)]
+    rm = [sihd.metrics.rmse(sihd.make(method, 2e-3, **row["params"]).process(r.y).x2, r.reference) for r in held]
+    assert np.mean(rm) == pytest.approx(row["rmse"], rel=1e-9)
+
+
+def test_max_lag_for_periodic_signal():
+    h = 1e-3
+    t = np.arange(4000) * h
+    ref = np.cos(2 * np.pi * 10 * t)  # period 100 samples
+    lag = B.max_lag_for(ref, h, cap=1000)
+    assert 1 <= lag <= 25
+
+
+def test_config_validation():
+    with pytest.raises(ValueError, match="unknown"):
+        B.BenchConfig(signals=_tiny().signals, methods=("nope",)).validate()
+    with pytest.raises(ValueError, match="train_seed"):
+        B.BenchConfig(signals=_tiny().signals, heldout_seeds=(0,)).validate()
+    with pytest.raises(ValueError, match="signal"):
+        B.BenchConfig(signals=[]).validate()
+    assert B.BenchConfig.quick().validate().label == "quick"
+    assert len(B.BenchConfig.full().signals) >= 10
+
+
+def test_cli_refuses_existing_output(tmp_path, capsys):
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "leaderboard.csv").write_text("x")
+    code = cli.main(["bench", "--quick", "--quiet", "--out", str(out)])
+    assert code == 2
+    assert "--force" in capsys.readouterr().err
+    assert (out / "leaderboard.csv").read_text() == "x"
+
+
+def test_baseline_spaces_registered():
+    from sihd.tuning import SPACES
+
+    for m in ("butterworth_highpass", "butterworth_lowpass_difference", "savitzky_golay_causal", "kalman_ca",
+              "alpha_beta"):
+        assert m in SPACES
+
+
+@pytest.mark.slow
+def test_cli_quick(tmp_path):
+    out = tmp_path / "q"
+    assert cli.main(["bench", "--quick", "--quiet", "--out", str(out)]) == 0
+    for f in B.OUTPUT_FILES:
+        assert (out / f).is_file()

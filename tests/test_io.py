@@ -1,0 +1,138 @@
+"""sihd.io: table reading with located errors, atomic writes."""
+
+import io
+import os
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from sihd.errors import InputError, OutputExistsError
+from sihd.io import atomic_open, atomic_write_bytes, atomic_write_text, read_table, write_table
+
+
+def _write(p, text):
+    p.write_text(text, encoding="utf-8")
+    return str(p)
+
+
+def test_csv_roundtrip_exact(tmp_path):
+    rng = np.random.default_rng(0)
+    cols = {"t": np.arange(50) * 1e-3, "y": rng.standard_normal(50) * 1e5, "z": rng.standard_normal(50) * 1e-300}
+    p = str(tmp_path / "a.csv")
+    write_table(p, cols)
+    back = read_table(p)
+    assert list(back) == ["t", "y", "z"]
+    for k in cols:
+        np.testing.assert_array_equal(back[k], cols[k])  # 17 significant digits: exact
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.floats(allow_nan=False, allow_infinity=False, width=64), min_size=1, max_size=30))
+def test_csv_roundtrip_property(tmp_path_factory, values):
+    p = str(tmp_path_factory.mktemp("rt") / "v.csv")
+    write_table(p, {"v": np.array(values)})
+    np.testing.assert_array_equal(read_table(p, ["v"])["v"], np.array(values))
+
+
+def test_npz_and_mat(tmp_path):
+    import scipy.io
+
+    p = str(tmp_path / "a.npz")
+    write_table(p, {"a": [1.0, 2.0], "b": [3.0, 4.0]})
+    assert read_table(p, ["b"])["b"].tolist() == [3.0, 4.0]
+    m = str(tmp_path / "a.mat")
+    scipy.io.savemat(m, {"col": np.arange(5.0)[:, None], "row": np.arange(5.0)[None, :], "s": "text"})
+    d = read_table(m)
+    assert d["col"].shape == (5,) and d["row"].shape == (5,) and "s" not in d
+    with pytest.raises(InputError, match=r"a\.mat.*'s'.*not a non-empty real numeric"):
+        read_table(m, ["s"])
+    with pytest.raises(InputError, match=r"a\.mat: no variable named 'zz'"):
+        read_table(m, ["zz"])
+
+
+@pytest.mark.parametrize("text,match", [
+    ("t,y\n1,2\n3,abc\n", r"bad\.csv, line 3, column 2 \('y'\): not a number: 'abc'"),
+    ("t,y\n1,2\n3\n", r"bad\.csv, line 3: ragged row with 1 cell"),
+    ("t,y\n1,2\n3,\n", r"line 3, column 2 \('y'\): empty cell"),
+    ("", r"bad\.csv: empty file"),
+    ("# only a comment\n\n", r"bad\.csv: empty file"),
+    ("t,y\n", r"no data rows"),
+    ("t,t\n1,2\n", r"appears twice"),
+    ("t,y\n1,inf\n", r"line 2, column 2 \('y'\): non-finite"),
+])
+def test_csv_errors_name_file_row_column(tmp_path, text, match):
+    p = _write(tmp_path / "bad.csv", text)
+    before = open(p, "rb").read()
+    with pytest.raises(InputError, match=match):
+        read_table(p)
+    assert open(p, "rb").read() == before  # the input is never modified
+
+
+def test_missing_column_and_file(tmp_path):
+    p = _write(tmp_path / "a.csv", "t,y\n1,2\n")
+    with pytest.raises(InputError, match=r"no column named 'q'; the header has 't', 'y'"):
+        read_table(p, ["q"])
+    with pytest.raises(InputError, match="no such file"):
+        read_table(str(tmp_path / "none.csv"))
+    with pytest.raises(InputError, match="not a readable .npz"):
+        read_table(_write(tmp_path / "x.npz", "not a zip"))
+
+
+def test_comments_bom_and_stdin(tmp_path, monkeypatch):
+    p = tmp_path / "b.csv"
+    p.write_bytes("\ufeff# comment\nt, y\n\n0,1\n1,2\n".encode("utf-8"))
+    assert read_table(str(p))["y"].tolist() == [1.0, 2.0]
+    monkeypatch.setattr(sys, "stdin", io.StringIO("a\n5\n"))
+    assert read_table("-")["a"].tolist() == [5.0]
+
+
+def test_atomic_no_clobber_and_force(tmp_path):
+    p = str(tmp_path / "o.txt")
+    atomic_write_text(p, "one")
+    with pytest.raises(OutputExistsError):
+        atomic_write_text(p, "two")
+    assert open(p).read() == "one"
+    atomic_write_bytes(p, b"three", force=True)
+    assert open(p).read() == "three"
+    assert os.listdir(tmp_path) == ["o.txt"]
+
+
+@pytest.mark.parametrize("exc", [RuntimeError, KeyboardInterrupt])
+def test_atomic_interrupted_leaves_nothing(tmp_path, exc):
+    p = str(tmp_path / "o.csv")
+    with pytest.raises(exc):
+        with atomic_open(p) as fh:
+            fh.write("partial")
+            raise exc()
+    assert os.listdir(tmp_path) == []
+    # an existing file survives an interrupted forced rewrite
+    atomic_write_text(p, "kept")
+    with pytest.raises(exc):
+        with atomic_open(p, force=True) as fh:
+            fh.write("partial")
+            raise exc()
+    assert open(p).read() == "kept" and os.listdir(tmp_path) == ["o.csv"]
+
+
+def test_file_appearing_during_write_is_not_clobbered(tmp_path):
+    p = str(tmp_path / "o.txt")
+    with pytest.raises(OutputExistsError):
+        with atomic_open(p) as fh:
+            fh.write("mine")
+            with open(p, "w") as other:
+                other.write("theirs")
+    assert open(p).read() == "theirs" and sorted(os.listdir(tmp_path)) == ["o.txt"]
+
+
+def test_write_table_validation_and_stdout(tmp_path, capsys):
+    with pytest.raises(ValueError, match="has 1 values"):
+        write_table(str(tmp_path / "x.csv"), {"a": [1.0, 2.0], "b": [1.0]})
+    with pytest.raises(ValueError, match="1-D"):
+        write_table(str(tmp_path / "x.csv"), {"a": [[1.0]]})
+    with pytest.raises(ValueError, match="header cell"):
+        write_table(str(tmp_path / "x.csv"), {"a,b": [1.0]})
+    write_table("-", {"a": [0.5]})
+    assert capsys.readouterr().out == "a\n0.5\n"
+    assert os.listdir(tmp_path) == []

@@ -1,0 +1,202 @@
+"""The RC circuit and scope models, the Butterworth baseline and the recording loader."""
+
+import math
+
+import numpy as np
+import pytest
+
+from sihd.errors import InputError
+from sihd.signals import rc
+from sihd.signals.filters import butterworth_coefficients, butterworth_derivative
+from sihd.signals.recording import MIN_SAMPLES, load_rc_recording
+
+
+# ------------------------------------------------------------------ circuit
+@pytest.mark.parametrize("h", [2e-4, 2e-3, 7e-3])
+def test_closed_form_matches_exact_discretization(h):
+    n = int(round(1.0 / h))
+    t = np.arange(n) * h
+    v_c, _, _ = rc.rc_response(t)
+    v_d = rc.rc_response_discrete(n, h)
+    assert np.max(np.abs(v_c - v_d)) < 1e-11 * rc.AMPLITUDE_DEFAULT
+
+
+@pytest.mark.parametrize("R,C,omega,A", [(100.0, 100e-6, 64.71, 5.0), (1e3, 1e-6, 2000.0, -2.0), (10.0, 1e-3, 3.0, 1.0)])
+def test_closed_form_solves_the_ode_from_rest(R, C, omega, A):
+    tau = R * C
+    t = np.linspace(0.0, 5 * tau + 2 * math.pi / omega, 301)
+    v_c, v_r, d = rc.rc_response(t, R, C, omega, A)
+    assert v_c[0] == pytest.approx(0.0, abs=1e-15 * abs(A))
+    # v_r = v_in - v_c, and (39) dv_c/dt = v_r/(RC)
+    np.testing.assert_allclose(v_r, A * np.sin(omega * t) - v_c, rtol=0, atol=1e-14 * abs(A))
+    np.testing.assert_allclose(d, v_r / tau, rtol=1e-14, atol=0)
+    # the returned derivative is the derivative of v_c (central differences, O(dt^2) error)
+    dt = 1e-6 * min(tau, 1 / omega)
+    vp, _, _ = rc.rc_response(t + dt, R, C, omega, A)
+    vm, _, _ = rc.rc_response(t + 3 * dt, R, C, omega, A)
+    # derivative at t + 2dt by central difference of t+dt and t+3dt
+    _, _, d2 = rc.rc_response(t + 2 * dt, R, C, omega, A)
+    scale = abs(A) / tau
+    np.testing.assert_allclose((vm - vp) / (2 * dt), d2, rtol=0, atol=1e-6 * scale)
+
+
+def test_steady_state_amplitude_and_phase():
+    R, C, w, A = 100.0, 100e-6, 64.71, 5.0
+    wt = w * R * C
+    t = np.linspace(1.0, 1.0 + 2 * math.pi / w, 20001)  # transient exp(-100 s^-1 * 1 s) is gone
+    v_c, _, _ = rc.rc_response(t, R, C, w, A)
+    assert np.max(v_c) == pytest.approx(A / math.sqrt(1 + wt * wt), rel=1e-6)
+
+
+# -------------------------------------------------------------------- scope
+def test_scope_noise_statistics():
+    n = 200_000
+    rng = np.random.default_rng(123)
+    x = np.zeros(n)
+    y = rc.scope(x, rng, noise_std=0.05)
+    s = 0.05
+    assert abs(np.mean(y)) < 5 * s / math.sqrt(n)
+    assert abs(np.std(y) - s) < 5 * s / math.sqrt(2 * n)
+    r1 = np.corrcoef(y[:-1], y[1:])[0, 1]
+    assert abs(r1) < 5 / math.sqrt(n)  # white
+    # Gaussian: fourth standardized moment 3 (its std is sqrt(96/n))
+    k = np.mean((y / np.std(y)) ** 4)
+    assert abs(k - 3.0) < 5 * math.sqrt(96 / n)
+
+
+def test_channels_independent_and_seeded():
+    a = rc.rc_experiment(2e-4, seed=7)
+    b = rc.rc_experiment(2e-4, seed=7)
+    c = rc.rc_experiment(2e-4, seed=8)
+    np.testing.assert_array_equal(a.v_c, b.v_c)
+    np.testing.assert_array_equal(a.v_r, b.v_r)
+    assert not np.array_equal(a.v_c, c.v_c)
+    nc = a.v_c - a.v_c_true
+    nr = a.v_r - a.v_r_true
+    n = nc.size
+    assert abs(np.corrcoef(nc, nr)[0, 1]) < 5 / math.sqrt(n)
+    np.testing.assert_allclose(a.reference, a.v_r / (a.R * a.C), rtol=1e-15)
+    np.testing.assert_allclose(a.reference_true, a.v_r_true / (a.R * a.C), rtol=1e-15)
+    assert a.t.size == 5000 and a.t[1] == pytest.approx(2e-4)
+
+
+def test_quantization_on_grid_and_within_half_step():
+    rng = np.random.default_rng(0)
+    x = np.linspace(-6.0, 6.0, 10001)
+    y = rc.scope(x, rng, noise_std=0.0, bits=8, full_scale=5.0)
+    q = 10.0 / 255
+    levels = (y + 5.0) / q
+    np.testing.assert_allclose(levels, np.round(levels), atol=1e-9)
+    inside = np.abs(x) <= 5.0
+    assert np.max(np.abs(y[inside] - x[inside])) <= q / 2 + 1e-12
+    assert np.max(y) == pytest.approx(5.0) and np.min(y) == pytest.approx(-5.0)
+    assert len(np.unique(np.round(levels))) == 256
+
+
+def test_hum_is_a_sinusoid_of_given_amplitude():
+    rng = np.random.default_rng(1)
+    t = np.arange(10000) * 1e-4
+    y = rc.scope(np.zeros_like(t), rng, noise_std=0.0, t=t, hum_amplitude=0.3, hum_frequency=50.0, hum_phase=0.5)
+    np.testing.assert_allclose(y, 0.3 * np.sin(2 * math.pi * 50 * t + 0.5), atol=1e-15)
+    with pytest.raises(ValueError, match="t is required"):
+        rc.scope(np.zeros(3), rng, hum_amplitude=0.1)
+
+
+def test_bad_parameters_named():
+    with pytest.raises(ValueError, match="noise_std"):
+        rc.rc_experiment(1e-3, noise_std=-1)
+    with pytest.raises(ValueError, match="R="):
+        rc.rc_response([0.0], R=0.0)
+    with pytest.raises(ValueError, match="full_scale"):
+        rc.rc_experiment(1e-3, bits=8)
+
+
+# --------------------------------------------------------------- Butterworth
+@pytest.mark.parametrize("h,fc", [(2e-4, 100.0), (2e-3, 100.0), (1e-3, 7.5)])
+def test_butterworth_matches_bilinear_design_and_scipy(h, fc):
+    from scipy.signal import butter
+
+    b, a = butterworth_coefficients(h, fc)
+    bs, as_ = butter(1, fc, "high", fs=1 / h)
+    np.testing.assert_allclose(b, bs, rtol=1e-14)
+    np.testing.assert_allclose(a, as_, rtol=1e-14)
+    # the first-order bilinear high-pass with prewarped cutoff, written by hand
+    K = math.tan(math.pi * fc * h)
+    np.testing.assert_allclose(b, [1 / (1 + K), -1 / (1 + K)], rtol=1e-13)
+    np.testing.assert_allclose(a, [1.0, (K - 1) / (1 + K)], rtol=1e-13)
+
+
+def test_butterworth_derivative_is_causal_and_exact_on_a_ramp():
+    h = 1e-4
+    t = np.arange(20000) * h
+    y = 3.0 * t
+    d = butterworth_derivative(y, h)
+    # steady state on a ramp: slope * x / tan(x), x = pi*fc*h (the bilinear transform's prewarping)
+    x = math.pi * 100.0 * h
+    assert d[-1] == pytest.approx(3.0 * x / math.tan(x), rel=1e-9)
+    y2 = y.copy()
+    y2[500:] += 1.0
+    d2 = butterworth_derivative(y2, h)
+    np.testing.assert_array_equal(d[:500], d2[:500])  # causal
+    with pytest.raises(ValueError, match="Nyquist"):
+        butterworth_derivative(y, h, cutoff=6000.0)
+
+
+# -------------------------------------------------------------- recordings
+def _write_csv(path, t, vc, vr, header="t,v_c,v_r"):
+    with open(path, "w") as fh:
+        fh.write(header + "\n")
+        for a, b, c in zip(t, vc, vr):
+            fh.write(f"{float(a)!r},{float(b)!r},{float(c)!r}\n")
+
+
+def test_load_recording_csv_and_npz(tmp_path):
+    rec = rc.rc_experiment(2e-3, seed=3)
+    p = tmp_path / "rec.csv"
+    _write_csv(p, rec.t + 5.0, rec.v_c, rec.v_r)
+    got = load_rc_recording(p, R=100.0, C=100e-6)
+    np.testing.assert_array_equal(got.v_c, rec.v_c)
+    np.testing.assert_allclose(got.reference, rec.reference, rtol=1e-15)
+    assert got.h == pytest.approx(2e-3, rel=1e-12) and got.t[0] == 0.0
+    q = tmp_path / "rec.npz"
+    np.savez(q, t=rec.t, v_c=rec.v_c, v_r=rec.v_r)
+    got2 = load_rc_recording(q)
+    np.testing.assert_array_equal(got2.v_r, rec.v_r)
+
+
+@pytest.mark.parametrize(
+    "mutate,pattern",
+    [
+        (lambda t, c, r: (t.__setitem__(300, t[299]), (t, c, r))[1], r"row 301 \(sample 300\), column 't'.*increasing"),
+        (lambda t, c, r: (t.__setitem__(300, t[300] + 0.5 * (t[1] - t[0])), (t, c, r))[1], r"row 301.*column 't'.*irregular"),
+        (lambda t, c, r: (t[:100], c[:100], r[:100]), rf"100 rows, need at least {MIN_SAMPLES}"),
+    ],
+)
+def test_malformed_recordings_name_row_and_column(tmp_path, mutate, pattern):
+    rec = rc.rc_experiment(2e-3, seed=0)
+    t, c, r = mutate(rec.t.copy(), rec.v_c.copy(), rec.v_r.copy())
+    p = tmp_path / "bad.csv"
+    _write_csv(p, t, c, r)
+    with pytest.raises(InputError, match=pattern):
+        load_rc_recording(p)
+
+
+def test_malformed_npz_nonfinite_and_missing_column(tmp_path):
+    rec = rc.rc_experiment(2e-3, seed=0)
+    vc = rec.v_c.copy()
+    vc[42] = np.nan
+    p = tmp_path / "bad.npz"
+    np.savez(p, t=rec.t, v_c=vc, v_r=rec.v_r)
+    with pytest.raises(InputError, match=r"row 43 \(sample 42\), column 'v_c': non-finite"):
+        load_rc_recording(p)
+    q = tmp_path / "nocol.npz"
+    np.savez(q, t=rec.t, v_c=rec.v_c)
+    with pytest.raises(InputError, match="v_r"):
+        load_rc_recording(q)
+    s = tmp_path / "text.csv"
+    _write_csv(s, rec.t, rec.v_c, rec.v_r)
+    lines = s.read_text().splitlines()
+    lines[10] = lines[10].replace(",", ",abc", 1)
+    s.write_text("\n".join(lines) + "\n")
+    with pytest.raises(InputError, match=r"line 11, column 2 \('v_c'\)"):
+        load_rc_recording(s)

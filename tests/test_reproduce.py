@@ -1,0 +1,180 @@
+"""`sihd reproduce` end to end on tiny configurations, and its failure modes."""
+
+import json
+import math
+import os
+
+import pytest
+
+import sihd
+from sihd import metrics
+from sihd.cli import main
+from sihd.experiments import reproduce as rp
+from sihd.io import read_table
+from sihd.signals.rc import rc_experiment
+
+TINY = ["--duration", "0.3", "--maxiter", "4", "--popsize", "4", "--restarts", "1", "--robust", "2",
+        "--heldout", "2", "--quiet"]
+ROW_KEYS = {"h", "method", "sse", "normalized_sse", "params", "heldout_normalized_sse", "robust_params"}
+
+
+def _tiny_config(**kw):
+    base = dict(duration=0.3, maxiter=4, popsize=4, restarts=1, robust=2, heldout=2)
+    base.update(kw)
+    return rp.ReproduceConfig(**base)
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rep") / "out"
+    code = main(["reproduce", "--out", str(out), "--seed", "2", *TINY])
+    return code, out
+
+
+def test_end_to_end_writes_every_file(tiny_run):
+    code, out = tiny_run
+    assert code == 0
+    names = set(os.listdir(out))
+    want = set(rp.OUTPUT_FILES) | {"data_h0.0002.csv", "data_h0.002.csv"}
+    assert names == want
+    for f in rp.FIGURES:
+        with open(out / f, "rb") as fh:
+            assert fh.read(8) == b"\x89PNG\r\n\x1a\n"
+    res = json.loads((out / "results.json").read_text())
+    assert res["config"]["seed"] == 2 and res["config"]["duration"] == 0.3
+    assert res["elapsed_s"] > 0
+    rows = res["rows"]
+    assert [(r["h"], r["method"]) for r in rows] == [
+        (h, m) for h in (2e-4, 2e-3) for m in ("butterworth", "sihd1", "sihd2")]
+    for r in rows:
+        assert ROW_KEYS <= set(r)
+        assert math.isfinite(r["sse"]) and r["sse"] > 0
+        if r["method"] == "butterworth":
+            assert r["normalized_sse"] == 1.0
+        else:
+            assert r["params"]["lambda1"] == 1e6 and r["params"]["lambda2"] == 1e6
+            assert {"alpha", "mu", "theta1"} <= set(r["params"]) and {"alpha", "mu"} <= set(r["robust_params"])
+            assert 0 <= r["params"]["theta1"] < 1 and 0.5 <= r["params"]["alpha"] < 1
+            bw = next(b for b in rows if b["h"] == r["h"] and b["method"] == "butterworth")
+            assert r["normalized_sse"] == pytest.approx(r["sse"] / bw["sse"], rel=1e-12)
+    table = (out / "table.md").read_text()
+    assert "2.31e+03" in table and "SIHD-2" in table and "held-out" in table
+    report = (out / "report.md").read_text()
+    for f in rp.FIGURES:
+        assert f"({f})" in report
+
+
+def test_data_files_rescore_to_the_reported_sse(tiny_run):
+    """Anyone can re-score the parameters from data_h<h>.csv and get results.json's SSE."""
+    _, out = tiny_run
+    res = json.loads((out / "results.json").read_text())
+    for r in res["rows"]:
+        d = read_table(out / f"data_h{r['h']:g}.csv")
+        if r["method"] == "butterworth":
+            from sihd.signals.filters import butterworth_derivative
+
+            est = butterworth_derivative(d["v_c"], r["h"], r["params"]["cutoff"])
+        else:
+            est = sihd.make(r["method"], r["h"], **r["params"]).process(d["v_c"]).x2
+        assert metrics.sse(est, d["reference"]) == pytest.approx(r["sse"], rel=1e-9)
+
+
+def test_same_config_same_numbers():
+    a = rp.reproduce(_tiny_config(seed=1), keep_series=False)
+    b = rp.reproduce(_tiny_config(seed=1), keep_series=False)
+    assert a["rows"] == b["rows"] and a["config"] == b["config"]
+    c = rp.reproduce(_tiny_config(seed=3), keep_series=False)
+    assert c["rows"][0]["sse"] != a["rows"][0]["sse"]
+
+
+def test_refuses_a_non_empty_directory_without_force(tiny_run, capsys):
+    _, out = tiny_run
+    before = {f: os.path.getmtime(out / f) for f in os.listdir(out)}
+    code = main(["reproduce", "--out", str(out), *TINY])
+    assert code == 2
+    assert "--force" in capsys.readouterr().err
+    assert {f: os.path.getmtime(out / f) for f in os.listdir(out)} == before
+
+
+def test_force_replaces_and_leaves_no_temporary(tmp_path):
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "stale.txt").write_text("old run")
+    assert main(["reproduce", "--out", str(out), "--force", "--h1", "1e-3", "--h2", "2.5e-3", *TINY]) == 0
+    assert "stale.txt" not in os.listdir(out) and "results.json" in os.listdir(out)
+    assert sorted(os.listdir(tmp_path)) == ["o"]
+    # an empty existing directory is accepted without --force
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    res = rp.reproduce(_tiny_config(h1=1e-3, h2=2.5e-3))
+    rp.write_outputs(res, str(empty))
+    assert "results.json" in os.listdir(empty)
+
+
+def _good_recording(n=1200, h=5e-4):
+    rec = rc_experiment(h, duration=n * h, seed=0)
+    return rec
+
+
+def _write(path, cols):
+    with open(path, "w") as fh:
+        fh.write("t,v_c,v_r\n")
+        for row in zip(*cols):
+            fh.write(",".join(repr(float(x)) for x in row) + "\n")
+
+
+def test_malformed_data_file_gives_documented_error_and_writes_nothing(tmp_path, capsys):
+    rec = _good_recording()
+    t = rec.t.copy()
+    t[700] = t[650]  # time goes backwards at data row 701
+    bad = tmp_path / "bad.csv"
+    _write(bad, (t, rec.v_c, rec.v_r))
+    out = tmp_path / "out"
+    code = main(["reproduce", "--data", str(bad), "--out", str(out), *TINY])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "row 701" in err and "'t'" in err and "increasing" in err
+    assert not out.exists()
+    assert sorted(os.listdir(tmp_path)) == ["bad.csv"]
+    # a non-numeric cell: the loader names line and column
+    lines = [f"{a!r},{b!r},{c!r}" for a, b, c in zip(rec.t.tolist(), rec.v_c.tolist(), rec.v_r.tolist())]
+    lines[5] = lines[5].split(",")[0] + ",oops," + lines[5].split(",")[2]
+    bad2 = tmp_path / "bad2.csv"
+    bad2.write_text("t,v_c,v_r\n" + "\n".join(lines) + "\n")
+    assert main(["reproduce", "--data", str(bad2), "--out", str(out), *TINY]) == 2
+    assert "line 7, column 2 ('v_c')" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_real_recording_end_to_end(tmp_path):
+    rec = _good_recording(n=4000, h=2e-4)
+    f = tmp_path / "rec.csv"
+    _write(f, (rec.t, rec.v_c, rec.v_r))
+    res = rp.reproduce(_tiny_config(data=str(f), decimate=5))
+    hs = sorted({r["h"] for r in res["rows"]})
+    assert hs == pytest.approx([2e-4, 1e-3])
+    out = tmp_path / "out"
+    rp.write_outputs(res, str(out))
+    assert "data_h0.0002.csv" in os.listdir(out) and "data_h0.001.csv" in os.listdir(out)
+    assert "recording" in (out / "report.md").read_text()
+
+
+def test_interrupted_write_leaves_nothing(tmp_path, monkeypatch):
+    res = rp.reproduce(_tiny_config(h1=1e-3, h2=2.5e-3))
+    from sihd.plots import reproduce as plots
+
+    def boom(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(plots, "draw_all", boom)
+    with pytest.raises(KeyboardInterrupt):
+        rp.write_outputs(res, str(tmp_path / "out"))
+    assert os.listdir(tmp_path) == []
+
+
+def test_bad_options_are_named():
+    with pytest.raises(ValueError, match="robust"):
+        rp.reproduce(_tiny_config(robust=0))
+    with pytest.raises(ValueError, match="reference"):
+        rp.reproduce(_tiny_config(reference="noisy"))
+    assert main(["reproduce", "--noise-std", "-1", "--out", "/nonexistent/x", "--quiet"]) == 2

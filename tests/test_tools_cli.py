@@ -1,0 +1,140 @@
+"""End to end: sihd differentiate / tune / export-c on tiny files."""
+
+import io
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import sihd
+from sihd.cli import main
+from sihd.io import read_table, write_table
+from sihd.params_io import load_params
+
+H = 1e-3
+
+
+@pytest.fixture()
+def signal_csv(tmp_path):
+    t = np.arange(600) * H
+    rng = np.random.default_rng(0)
+    cols = {"time": t, "a": np.sin(2 * np.pi * 2 * t) + 1e-3 * rng.standard_normal(t.size),
+            "b": t**2, "da": 4 * np.pi * np.cos(4 * np.pi * t)}
+    p = str(tmp_path / "in.csv")
+    write_table(p, cols)
+    return p, cols
+
+
+def test_differentiate_channels_match_api(tmp_path, signal_csv):
+    src, cols = signal_csv
+    before = open(src, "rb").read()
+    out = str(tmp_path / "out.csv")
+    rc = main(["differentiate", src, "--column", "a", "--column", "b", "--h", str(H), "--method", "sihd2",
+               "--param", "theta1=0.5", "--param", "theta2=0.25", "-o", out, "-q"])
+    assert rc == 0
+    assert open(src, "rb").read() == before
+    got = read_table(out)
+    assert list(got) == ["t", "a", "a_value", "a_derivative", "b", "b_value", "b_derivative"]
+    for c in ("a", "b"):
+        est = sihd.make("sihd2", H, theta1=0.5, theta2=0.25).process(cols[c])
+        np.testing.assert_array_equal(got[f"{c}_derivative"], est.x2)
+        np.testing.assert_array_equal(got[f"{c}_value"], est.x1)
+        np.testing.assert_array_equal(got[c], cols[c])
+    np.testing.assert_allclose(got["t"], np.arange(600) * H, rtol=0, atol=1e-15)
+    # existing output: exit 2 and untouched; --force replaces it
+    mtime = os.path.getmtime(out)
+    assert main(["differentiate", src, "-c", "a", "--h", str(H), "-o", out, "-q"]) == 2
+    assert os.path.getmtime(out) == mtime
+    assert main(["differentiate", src, "-c", "a", "--h", str(H), "-o", out, "-q", "--force"]) == 0
+    assert list(read_table(out)) == ["t", "a", "a_value", "a_derivative"]
+
+
+def test_differentiate_time_column_npz_and_stdio(tmp_path, signal_csv, monkeypatch, capsys):
+    src, cols = signal_csv
+    out = str(tmp_path / "o.npz")
+    assert main(["differentiate", src, "-c", "b", "--time-column", "time", "-o", out, "-q"]) == 0
+    z = np.load(out)
+    est = sihd.make("sihd2", H).process(cols["b"], cols["time"])
+    np.testing.assert_array_equal(z["b_derivative"], est.x2)
+    monkeypatch.setattr(sys, "stdin", io.StringIO(open(src).read()))
+    assert main(["differentiate", "-", "-c", "a", "--h", str(H), "-o", "-", "-q"]) == 0
+    text = capsys.readouterr().out
+    assert text.splitlines()[0] == "t,a,a_value,a_derivative" and len(text.splitlines()) == 601
+
+
+@pytest.mark.parametrize("args,msg", [
+    (["-c", "zz", "--h", "1e-3"], "no column named 'zz'"),
+    (["-c", "a"], "sampling period is unknown"),
+    (["-c", "a", "--h", "1e-3", "--param", "bogus=1"], "unknown parameter"),
+    (["-c", "a", "--h", "1e-3", "--param", "alpha=x"], "not a number"),
+    (["-c", "a", "--h", "1e-3", "--param", "alpha=3"], "alpha=3.0 is out of range"),
+    (["-c", "a", "--h", "-1"], "h=-1.0 is out of range"),
+    (["-c", "a", "--h", "1e-3", "--method", "nope"], "unknown"),
+])
+def test_differentiate_bad_arguments_exit_2(tmp_path, signal_csv, capsys, args, msg):
+    src, _ = signal_csv
+    out = str(tmp_path / "o.csv")
+    assert main(["differentiate", src, *args, "-o", out]) == 2
+    err = capsys.readouterr().err
+    assert msg in err and "Traceback" not in err
+    assert not os.path.exists(out)
+
+
+def test_malformed_file_exit_2_names_row_and_column(tmp_path, capsys):
+    p = tmp_path / "bad.csv"
+    p.write_text("t,y\n0,1\n1,oops\n")
+    assert main(["differentiate", str(p), "-c", "y", "--h", "1", "-o", str(tmp_path / "o.csv")]) == 2
+    assert "bad.csv, line 3, column 2 ('y'): not a number: 'oops'" in capsys.readouterr().err
+
+
+def test_tune_with_and_without_reference_then_reuse(tmp_path, signal_csv, capsys):
+    src, cols = signal_csv
+    p_ref = str(tmp_path / "ref.toml")
+    png = str(tmp_path / "fit.png")
+    assert main(["tune", src, "-c", "a", "--h", str(H), "--reference", "da", "-m", "sihd2", "-o", p_ref,
+                 "--maxiter", "4", "--popsize", "5", "--plot", png]) == 0
+    out = capsys.readouterr().out
+    assert "SSE vs reference" in out and "quality: RMS error" in out
+    method, params = load_params(p_ref)
+    assert method == "sihd2" and params["h"] == H and params["lambda1"] == 1e6
+    assert open(png, "rb").read(8) == b"\x89PNG\r\n\x1a\n"
+    # the written parameters reproduce the printed criterion
+    crit = float(out.split("SSE vs reference: ")[1].split()[0])
+    h = params.pop("h")
+    x2 = sihd.make(method, h, **params).process(cols["a"]).x2
+    assert np.mean((x2[300:] - cols["da"][300:]) ** 2) == pytest.approx(crit, rel=1e-5)
+    # reference-free
+    p_free = str(tmp_path / "free.toml")
+    assert main(["tune", src, "-c", "a", "--time-column", "time", "-o", p_free, "--maxiter", "3",
+                 "--popsize", "5", "-q", "--fix", "alpha=0.8"]) == 0
+    m2, pr2 = load_params(p_free)
+    assert pr2["alpha"] == 0.8 and pr2["h"] == H
+    # the file feeds differentiate and export-c
+    assert main(["differentiate", src, "-c", "a", "--params", p_free, "-o", str(tmp_path / "d.csv"), "-q"]) == 0
+    assert main(["export-c", "--params", p_free, "-o", str(tmp_path / "c"), "-q"]) == 0
+    assert sorted(os.listdir(tmp_path / "c")) == ["sihd_sihd2.c", "sihd_sihd2.h"]
+    assert main(["export-c", "--params", p_free, "-o", str(tmp_path / "c"), "-q"]) == 2
+    assert main(["export-c", "--params", p_free, "--method", "sihd1", "-o", str(tmp_path / "c2")]) == 2
+    assert main(["tune", src, "-c", "a", "--h", str(H), "-o", p_free, "-q", "--maxiter", "2"]) == 2
+
+
+def test_tune_bad_arguments(tmp_path, signal_csv, capsys):
+    src, _ = signal_csv
+    o = str(tmp_path / "p.toml")
+    assert main(["tune", src, "-c", "a", "-c", "b", "--h", "1e-3", "-r", "da", "-o", o]) == 2
+    assert "one --reference per --column" in capsys.readouterr().err
+    assert main(["tune", src, "-c", "a", "--h", "1e-3", "--fix", "nope=1", "-o", o]) == 2
+    assert not os.path.exists(o)
+
+
+def test_console_script_exit_codes(tmp_path, signal_csv):
+    src, _ = signal_csv
+    r = subprocess.run([sys.executable, "-m", "sihd.cli", "differentiate", src, "-c", "nope", "--h", "1e-3",
+                        "-o", "-"], capture_output=True, text=True)
+    assert r.returncode == 2 and "no column named 'nope'" in r.stderr and "Traceback" not in r.stderr
+    assert r.stdout == ""
+    r = subprocess.run([sys.executable, "-m", "sihd.cli", "differentiate", src, "-c", "a"],
+                       capture_output=True, text=True)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
