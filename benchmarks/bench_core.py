@@ -41,6 +41,15 @@ def noisy_rc(n, h, seed=0):
     return vc + 0.05 * np.random.default_rng(seed).standard_normal(n)
 
 
+def saturated_fraction(d, y):
+    """Share of samples where projector N2 saturates (SIHD schemes only)."""
+    if not isinstance(d, (sihd.SIHD1, sihd.SIHD2)):
+        return "-"
+    x1 = d.process(y).x1
+    e = np.abs(y[1:] - x1[:-1])
+    return f"{np.mean(e >= d.consts['thr2']) * 100:.0f}%"
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=10_000_000)
@@ -50,7 +59,8 @@ def main(argv=None):
     n = args.n
     h = 2e-4
     rng = np.random.default_rng(1)
-    smooth = np.cumsum(rng.standard_normal(n)) * 1e-3  # random walk: unsaturated regime
+    # a random walk small enough that SIHD-2 (theta = 0) stays in its linear regime
+    smooth = np.cumsum(rng.standard_normal(n)) * 1e-5
     noisy = noisy_rc(n, h)
     b, a = ss.butter(2, 0.1)
     t_lf = best_time(lambda: ss.lfilter(b, a, smooth), args.repeat)
@@ -71,7 +81,8 @@ def main(argv=None):
          dict(h=h, alpha=0.75, mu=1.0, lambda1=50.0, lambda2=2e4), noisy),
     ]
     print()
-    print(f"{'process()':44s} {'Msamples/s':>10s} {'x lfilter':>10s} {'step() us':>10s} {'8ch / 1ch':>10s}")
+    print(f"{'process()':44s} {'Msamples/s':>10s} {'x lfilter':>10s} {'step() us':>10s} {'8ch / 1ch':>10s}"
+          f" {'N2 sat.':>8s}")
     for name, cls, params, y in cases:
         t_p = best_time(lambda: cls(**params).process(y), args.repeat)
         d = cls(**params)
@@ -87,7 +98,8 @@ def main(argv=None):
         t_8 = best_time(lambda: cls(**params).process(y8), args.repeat)
         t_1 = best_time(lambda: cls(**params).process(y8[:, 0].copy()), args.repeat)
         ratio8 = (8 * m8 / t_8) / (m8 / t_1)
-        print(f"{name:44s} {n / t_p / 1e6:10.1f} {t_p / t_lf:10.2f} {t_s * 1e6:10.2f} {ratio8:10.2f}")
+        print(f"{name:44s} {n / t_p / 1e6:10.1f} {t_p / t_lf:10.2f} {t_s * 1e6:10.2f} {ratio8:10.2f}"
+              f" {saturated_fraction(cls(**params), y):8s}")
 
 
 if __name__ == "__main__":

@@ -200,3 +200,17 @@ def test_malformed_npz_nonfinite_and_missing_column(tmp_path):
     s.write_text("\n".join(lines) + "\n")
     with pytest.raises(InputError, match=r"line 11, column 2 \('v_c'\)"):
         load_rc_recording(s)
+
+
+def test_agrees_with_the_benchmark_baseline_on_the_scored_half():
+    """The benchmark's ButterworthHighpass (sihd.baselines) starts from steady state instead of
+    zero; past the transient both are the same filter, so the scored SSE is the same."""
+    import sihd
+
+    if "butterworth_highpass" not in sihd.methods._REGISTRY:
+        pytest.skip("sihd.baselines.ButterworthHighpass is not available")
+    rec = rc.rc_experiment(2e-4, seed=0)
+    mine = butterworth_derivative(rec.v_c, rec.h)
+    theirs = sihd.make("butterworth_highpass", rec.h).process(rec.v_c).x2
+    i0 = rec.t.size // 2
+    np.testing.assert_allclose(mine[i0:], theirs[i0:], rtol=0, atol=1e-9 * np.max(np.abs(mine)))

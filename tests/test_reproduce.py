@@ -178,3 +178,18 @@ def test_bad_options_are_named():
     with pytest.raises(ValueError, match="reference"):
         rp.reproduce(_tiny_config(reference="noisy"))
     assert main(["reproduce", "--noise-std", "-1", "--out", "/nonexistent/x", "--quiet"]) == 2
+
+
+@pytest.mark.parametrize("h1", [2e-3, pytest.param(2e-4, marks=pytest.mark.slow)])
+def test_default_protocol_meets_the_heldout_bar(h1):
+    """Issue 3's held-out bar with the default model and budget (seed 0): robust SIHD-2 scores at
+    most 0.13 of the Butterworth SSE at h1 = 2e-4 s and 0.21 at h2 = 2e-3 s on fresh noise.
+    The reduced variant runs both periods at 2e-3 s (its two rows use different held-out noise)."""
+    res = rp.reproduce(rp.ReproduceConfig(h1=h1), keep_series=False)
+    bar = {2e-4: 0.13, 2e-3: 0.21}
+    for r in res["rows"]:
+        if r["method"] == "sihd2":
+            limit = bar[min(bar, key=lambda k: abs(k - r["h"]))]
+            assert r["heldout_normalized_sse"] <= limit, r
+        if r["method"] != "butterworth":
+            assert r["normalized_sse"] < 1.0 and r["heldout_normalized_sse"] < 1.0

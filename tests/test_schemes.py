@@ -561,3 +561,22 @@ def test_parameter_types_and_names():
         d = SIHD2(h=1e-3)
         d.process(np.zeros((3, 2)))
         d.process(np.zeros((3, 3)))
+
+
+@pytest.mark.parametrize("cls,params", ALL[:3] + ALL[6:7], ids=IDS[:3] + IDS[6:7])
+def test_step_between_timestamped_blocks_advances_time(cls, params):
+    """A regular step() inside a timestamped stream counts one nominal period."""
+    h = 2.0**-10
+    params = dict(params, h=h)
+    rng = np.random.default_rng(11)
+    # dyadic times, so that t[k] - t[k-1] == h holds exactly from sample 20 on
+    t = np.cumsum(rng.integers(2, 7, 40) * 2.0**-12)
+    t[20:] = t[19] + h * np.arange(1, 21)
+    y = np.sin(t * 30.0)
+    whole = cls(**params).process(y, t=t)
+    d = cls(**params)
+    d.process(y[:20], t=t[:20])
+    x1, x2 = d.step(float(y[20]))
+    rest = d.process(y[21:], t=t[21:])
+    assert x2 == whole.x2[20]
+    np.testing.assert_array_equal(rest.x2, whole.x2[21:])

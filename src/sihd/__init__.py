@@ -29,8 +29,29 @@ __version__ = "0.1.0"
 #: names accepted by :func:`differentiate` and :func:`make`
 METHODS = tuple(_REGISTRY)
 
+#: attributes imported on first use, to keep ``import sihd`` light
+_LAZY = {
+    "tune": ("sihd.tuning", "tune"),
+    "load_params": ("sihd.params_io", "load_params"),
+    "theory": ("sihd.theory", None),
+    "metrics": ("sihd.metrics", None),
+}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+
+        modname, attr = _LAZY[name]
+        mod = importlib.import_module(modname)
+        value = mod if attr is None else getattr(mod, attr)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'sihd' has no attribute {name!r}")
+
+
 __all__ = [
     "Differentiator", "Estimate", "differentiate", "from_state", "get_method", "make", "register",
     "SIHD1", "SIHD2", "ExplicitHomogeneous", "ExplicitLevant", "HighGain", "ImplicitHomogeneous",
-    "ImplicitLevant", "METHODS", "__version__",
+    "ImplicitLevant", "METHODS", "tune", "load_params", "theory", "metrics", "__version__",
 ]

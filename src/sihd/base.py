@@ -214,8 +214,8 @@ class Differentiator:
         (x1, x2) : floats, or (m,) arrays for a multi-channel stream
             The same values, bit for bit, as :meth:`process` would give.
         """
-        if t is None and isinstance(y, float) and self._row is not None:
-            return self._step1(y)
+        if t is None and isinstance(y, float) and self._row is not None and self._t_last != self._t_last:
+            return self._step1(y)  # a regular one-channel stream (no timestamp to advance)
         if np.ndim(y) == 0:
             est = self.process(np.reshape(np.asarray(y), (1,)), None if t is None else [t])
             return float(est.x1[0]), float(est.x2[0])

@@ -51,8 +51,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    try:  # importing the sub-commands takes a while: an interrupt there is not a traceback
+        parser = build_parser()
+        args = parser.parse_args(argv)
+    except KeyboardInterrupt:
+        print("sihd: interrupted; no output was written", file=sys.stderr)
+        return 130
     if not getattr(args, "_run", None):
         parser.print_help(sys.stderr)
         return 2

@@ -54,6 +54,32 @@ class _KernelScheme(Differentiator):
         K.compute_consts(self._code, self._p, self.h, self._c)
         self._k = K.KERNELS[self._code]
         self._step_once = self._k.step_once
+        self._check_gains()
+
+    #: largest h*lambda1*mu the closed-form implicit Levant step evaluates without
+    #: overflow (it squares h*lambda1*mu: above ~1.3e154 the root rho would be 0)
+    _MAX_HG1_LEVANT = 1e150
+
+    def _check_gains(self) -> None:
+        # The explicit and implicit steps multiply by h*lambda1*mu, h*lambda2*mu**2 and
+        # h**2*lambda2*mu**2 on every sample: if one is not a finite double, even
+        # e1 = 0 would give 0*inf. (SIHD-1/2 need no check: their thresholds are
+        # computed in logs and a gain too large to represent means a threshold of
+        # +inf, the exact limit, so the overflowing product is never used.)
+        if self._code in (K.SIHD1, K.SIHD2):
+            return
+        names = {5: "h*lambda1*mu", 6: "h*lambda2*mu**2", 7: "h**2*lambda2*mu**2"}
+        for i, what in names.items():
+            if not np.isfinite(self._c[i]):
+                raise ValueError(
+                    f"{type(self).__name__}: the effective gain {what} overflows float64 with "
+                    f"{self._describe()}; reduce mu, lambda1, lambda2 or h"
+                )
+        if self._code == K.IMPLICIT_LEVANT and self._c[5] > self._MAX_HG1_LEVANT:
+            raise ValueError(
+                f"{type(self).__name__}: h*lambda1*mu={self._c[5]:g} is above {self._MAX_HG1_LEVANT:g} "
+                f"with {self._describe()}: the closed-form step would overflow; reduce mu, lambda1 or h"
+            )
 
     @property
     def consts(self) -> dict[str, float]:
@@ -103,7 +129,8 @@ class _KernelScheme(Differentiator):
                 self._p, self._c, y, t, t_prev, h_prev, self._st, predict, out1, out2, min(nthreads, m)
             )
         else:
-            s, k, j = self._k.run(self._p, self._c, y, t, t_prev, h_prev, self._st, predict, out1, out2, 0, m)
+            run = self._k.run_grouped if m >= 4 else self._k.run
+            s, k, j = run(self._p, self._c, y, t, t_prev, h_prev, self._st, predict, out1, out2, 0, m)
         if s != K.OK:
             if saved is not None:
                 self._st[:] = saved
@@ -119,7 +146,9 @@ class _KernelScheme(Differentiator):
     def step(self, y, t=None):
         # fast path of Differentiator.step: one float into a one-channel stream
         row = self._row
-        if row is not None and t is None and isinstance(y, float) and self._h_last == self.h:
+        # (t_last != t_last: no timestamp to advance; h_last == h: no horizon to move)
+        if row is not None and t is None and isinstance(y, float) and self._t_last != self._t_last \
+                and self._h_last == self.h:
             s, x1, x2 = self._step_once(self._c, row, y)
             if s == K.OK:
                 return x1, x2

@@ -43,7 +43,6 @@ import os
 import sys
 import time
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
@@ -733,8 +732,10 @@ def _sihd_verdict(res: dict) -> list[str]:
         sb = min(sihd, key=lambda r: r["rank"])
         if sb["rank"] == 1:
             nxt = sorted((r for r in rs.values() if r["method"] not in SIHD_METHODS), key=lambda r: r["rank"])
-            extra = f" (best other: `{nxt[0]['method']}`, RMSE {_g(nxt[0]['rmse'])})" if nxt else ""
-            out.append(f"- `{sname}`: **SIHD wins** (`{sb['method']}`, RMSE {_g(sb['rmse'])}){extra}.")
+            extra = f" (best other: `{nxt[0]['method']}`, RMSE {_g(nxt[0]['rmse'], 4)})" if nxt else ""
+            narrow = bool(nxt) and nxt[0]["rmse"] <= 1.01 * sb["rmse"]
+            word = "**SIHD wins, by less than 1 %**" if narrow else "**SIHD wins**"
+            out.append(f"- `{sname}`: {word} (`{sb['method']}`, RMSE {_g(sb['rmse'], 4)}){extra}.")
         else:
             ratio = sb["rmse"] / best["rmse"] if best["rmse"] > 0 else math.inf
             verdict = "**tie** (within 1 %)" if ratio <= 1.01 else "**SIHD loses**"
@@ -893,6 +894,20 @@ def docs_markdown(res: dict, figdir: str = ".") -> str:
             else:
                 cells.append(f"**{_g(r['rmse'])}**" if r["rank"] == 1 else _g(r["rmse"]))
         L.append(f"| `{m}` | " + " | ".join(cells) + " |")
+    if res.get("offline"):
+        L += ["", "## Offline reference (non-causal; not ranked)", "",
+              "PyNumDiff's `butterdiff` (forward-backward Butterworth) and `savgoldiff` see past and future "
+              "samples, so they are not online differentiators; tuned with the same tuner and budget, they show "
+              "what offline processing reaches on the same held-out records:", "",
+              "| signal | best causal (nRMSE) | best offline (nRMSE) |", "|---|---|---|"]
+        for sname in sigs:
+            off = [r for r in res["offline"] if r["signal"] == sname and math.isfinite(r.get("nrmse", math.nan))]
+            on = [r for r in res["rows"] if r["signal"] == sname]
+            if not off or not on:
+                continue
+            bo = min(off, key=lambda r: r["nrmse"])
+            bc = min(on, key=lambda r: r["rank"])
+            L.append(f"| `{sname}` | `{bc['method']}` ({_g(bc['nrmse'])}) | `{bo['method']}` ({_g(bo['nrmse'])}) |")
     L += ["", "## Figures", "", f"All drawn by `{cmd}` (from its results, by `sihd.plots.bench`).", ""]
     for name, cap in (("excerpts.png", "Estimate versus reference on an excerpt of the first held-out record "
                        "of each signal."),

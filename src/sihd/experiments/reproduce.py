@@ -93,7 +93,7 @@ class ReproduceConfig:
 
     seed: int = 0
     robust: int = 3
-    heldout: int = 8
+    heldout: int = 16
     data: str | None = None
     decimate: int = 10
     h1: float = 2e-4
@@ -451,7 +451,34 @@ def _row(res, h, m):
     return None
 
 
-def report_markdown(res: dict) -> str:
+def _theory_markdown(th: dict) -> list[str]:
+    """The theory section of ``report.md`` (figures of ``sihd theory --quick``)."""
+    f2 = th["fig2"]
+    L = ["", "## Theory (Section II, Theorems 1-2), checked", "",
+         "Drawn by the same code as `sihd theory --quick` into `theory/` (see docs/theory.md for the full "
+         "configuration).", "", "![fig1](theory/fig1.png) ![fig2](theory/fig2.png) ![fig3](theory/fig3.png)", ""]
+    L.append(
+        f"Figs. 1-3: the explicit Euler error map (4)-(5) with h*a = 1e-3, h*b = 1.7783. For alpha = 0.75 the "
+        f"iteration settles on a limit cycle of amplitude {f2['amplitude']:.4f}, against bound (9) "
+        f"{f2['bound9']:.4f} and the looser bound (10) {f2['bound10']:.3g}; for alpha = 2 it converges from "
+        "inside the diamonds of Fig. 3 and diverges from outside."
+    )
+    L += ["", "![theorem_vs_h](theory/theorem_vs_h.png)", ""]
+    parts = []
+    for name, r in th["theorem2"].items():
+        if r.get("slope_e1") is not None and r.get("slope_e2") is not None:
+            parts.append(f"{r.get('label', name)}: slopes {r['slope_e1']:.2f} (e1) and {r['slope_e2']:.2f} (e2)")
+    L.append(
+        "Steady-state errors on the double integrator (13) versus h, with the Theorem 1/2 bounds "
+        "(|e2| <= h p_M, |e1| <= h^2 p_M for SIHD-2): " + "; ".join(parts) + "."
+    )
+    L += ["", "![theorem_vs_theta](theory/theorem_vs_theta.png)", "",
+          "The same errors versus theta on a noisy input: a larger theta damps the noise and slows the "
+          "convergence (Section V)."]
+    return L
+
+
+def report_markdown(res: dict, theory: dict | None = None) -> str:
     """``report.md``: figures embedded, one paragraph per figure."""
     cfg = res["config"]
     hs = sorted({r["h"] for r in res["rows"]})
@@ -502,6 +529,8 @@ def report_markdown(res: dict) -> str:
         L.append("SSE divided by the Butterworth SSE on the same data (Butterworth = 1). " + "; ".join(bits) + ".")
     L += ["", "## How much survives on unseen noise", "", _survival_text(res), "", "## Table", "",
           table_markdown(res).split("\n", 2)[2]]
+    if theory is not None:
+        L += _theory_markdown(theory)
     return "\n".join(L) + "\n"
 
 
@@ -531,7 +560,7 @@ def summary_text(res: dict, out_dir: str | None = None) -> str:
         if r.get("on_bound"):
             L.append(f"{'':>21}warning: ended on a search bound: {', '.join(r['on_bound'])}")
     if out_dir:
-        L.append(f"outputs in {out_dir}: results.json table.md report.md fig4-8.png data_h*.csv")
+        L.append(f"outputs in {out_dir}: results.json table.md report.md fig4-8.png data_h*.csv theory/")
     return "\n".join(L)
 
 
@@ -552,8 +581,11 @@ def check_output_dir(out: str, force: bool) -> None:
         raise InputError(f"{out}: the parent directory {parent} does not exist")
 
 
-def write_outputs(res: dict, out: str, *, force: bool = False) -> list[str]:
+def write_outputs(res: dict, out: str, *, force: bool = False, theory: bool = True) -> list[str]:
     """Write every output of a run into directory ``out``, atomically.
+
+    With ``theory`` (default), the figures of ``sihd theory --quick`` are
+    added under ``theory/`` and in a section of ``report.md``.
 
     Everything is built in a temporary directory beside ``out`` and renamed
     to ``out`` at the end; an interruption leaves nothing under ``out``
@@ -583,14 +615,21 @@ def write_outputs(res: dict, out: str, *, force: bool = False) -> list[str]:
             name = f"data_h{_h_name(s['h'])}.csv"
             write_table(os.path.join(tmp, name), {"t": s["t"], "v_c": s["v_c"], "reference": s["reference"]})
             files.append(name)
-        for name, text in (("table.md", table_markdown(res)), ("report.md", report_markdown(res))):
+        th = None
+        if theory:
+            from .theory_report import theory_report
+
+            th = theory_report(os.path.join(tmp, "theory"), quick=True)
+            files += [f"theory/{name}" for name in th["files"]]
+        for name, text in (("table.md", table_markdown(res)), ("report.md", report_markdown(res, th))):
             with open(os.path.join(tmp, name), "w", encoding="utf-8") as fh:
                 fh.write(text)
             files.append(name)
         files += plots.draw_all(res, tmp)
-        for name in os.listdir(tmp):
-            with open(os.path.join(tmp, name), "rb") as fh:
-                os.fsync(fh.fileno())
+        for dirpath, _, names in os.walk(tmp):
+            for name in names:
+                with open(os.path.join(dirpath, name), "rb") as fh:
+                    os.fsync(fh.fileno())
         _install_dir(tmp, out_abs, force)
         done = True
         return files
@@ -646,7 +685,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robust", type=int, default=d.robust, metavar="K",
                         help="noise realizations robust_params are tuned on (default 3)")
     parser.add_argument("--heldout", type=int, default=d.heldout, metavar="M",
-                        help="fresh realizations robust_params are scored on (default 8)")
+                        help="fresh realizations robust_params are scored on (default 16)")
     parser.add_argument("--data", metavar="FILE", help="real recording (CSV or .npz with columns t, v_c, v_r)")
     parser.add_argument("--decimate", type=int, default=d.decimate, metavar="Q",
                         help="with --data: also run at Q times the file's period (default 10; 1 = off)")
@@ -673,6 +712,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help=f"optimizer population multiplier (default {d.popsize})")
     g.add_argument("--restarts", type=int, default=d.restarts,
                    help=f"independent optimizer runs, best kept (default {d.restarts})")
+    parser.add_argument("--no-theory", action="store_true",
+                        help="leave out the theory figures (sihd theory --quick) from the report")
 
 
 def config_from_args(args) -> ReproduceConfig:
@@ -686,7 +727,7 @@ def run(args) -> int:
     check_output_dir(args.out, args.force)  # fail before the work
     progress = False if args.quiet else None
     res = reproduce(cfg, progress=progress)
-    write_outputs(res, args.out, force=args.force)
+    write_outputs(res, args.out, force=args.force, theory=not args.no_theory)
     if not args.quiet:
         print(summary_text(res, args.out))
     return 0

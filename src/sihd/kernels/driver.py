@@ -61,80 +61,99 @@ def _sample(code, c, x1, x2, yk, nan_predict):
 
 
 @nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")
-def _run(code, prior, p, c0, y, t, t_prev, h_prev, state, nan_predict, out1, out2, j0, j1):
-    """The block loop (see :func:`make_kernels`); ``code`` is a compile-time constant."""
-    n = y.shape[0]
+def _run_one(code, prior, p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, out1, out2):
+    """Channel ``j`` of ``y`` from state row ``w[i]``; returns ``(status, k)``."""
     irregular = t.shape[0] > 0
+    c[:] = c0
+    hl = c0[0]
+    hp = h_prev
+    x1, x2 = w[i, 0], w[i, 1]
+    for k in range(y.shape[0]):
+        if irregular:
+            hk = _period(k, t, t_prev, c0[0])
+            if hk != hl:
+                S.compute_consts(code, p, hk, c)
+                hl = hk
+            if prior and hk != hp:
+                x1 += (hk - hp) * x2
+            hp = hk
+        s, x1, x2 = _sample(code, c, x1, x2, y[k, j], nan_predict)
+        if s:
+            return s, k
+        out1[k, j] = x1
+        out2[k, j] = x2
+    w[i, 0], w[i, 1] = x1, x2
+    return OK, -1
+
+
+@nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _run_four(code, prior, p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, out1, out2):
+    """Channels ``j..j+3`` interleaved, from state rows ``w[i..i+3]``;
+    returns ``(status, k, channel)``."""
+    irregular = t.shape[0] > 0
+    c[:] = c0
+    hl = c0[0]
+    hp = h_prev
+    a1, a2 = w[i, 0], w[i, 1]
+    b1, b2 = w[i + 1, 0], w[i + 1, 1]
+    d1, d2 = w[i + 2, 0], w[i + 2, 1]
+    e1, e2 = w[i + 3, 0], w[i + 3, 1]
+    for k in range(y.shape[0]):
+        if irregular:
+            hk = _period(k, t, t_prev, c0[0])
+            if hk != hl:
+                S.compute_consts(code, p, hk, c)
+                hl = hk
+            if prior and hk != hp:
+                a1 += (hk - hp) * a2
+                b1 += (hk - hp) * b2
+                d1 += (hk - hp) * d2
+                e1 += (hk - hp) * e2
+            hp = hk
+        sa, a1, a2 = _sample(code, c, a1, a2, y[k, j], nan_predict)
+        sb, b1, b2 = _sample(code, c, b1, b2, y[k, j + 1], nan_predict)
+        sd, d1, d2 = _sample(code, c, d1, d2, y[k, j + 2], nan_predict)
+        se, e1, e2 = _sample(code, c, e1, e2, y[k, j + 3], nan_predict)
+        if sa | sb | sd | se:
+            if sa:
+                return sa, k, j
+            if sb:
+                return sb, k, j + 1
+            if sd:
+                return sd, k, j + 2
+            return se, k, j + 3
+        out1[k, j] = a1
+        out2[k, j] = a2
+        out1[k, j + 1] = b1
+        out2[k, j + 1] = b2
+        out1[k, j + 2] = d1
+        out2[k, j + 2] = d2
+        out1[k, j + 3] = e1
+        out2[k, j + 3] = e2
+    w[i, 0], w[i, 1] = a1, a2
+    w[i + 1, 0], w[i + 1, 1] = b1, b2
+    w[i + 2, 0], w[i + 2, 1] = d1, d2
+    w[i + 3, 0], w[i + 3, 1] = e1, e2
+    return OK, -1, -1
+
+
+@nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _run_grouped(code, prior, p, c0, y, t, t_prev, h_prev, state, nan_predict, out1, out2, j0, j1):
+    """Channels ``j0:j1`` four at a time (the rest one by one); commits
+    ``state[j0:j1]`` only on success. Returns ``(status, k, channel)``."""
     c = c0.copy()
     w = state[j0:j1].copy()
     j = j0
     while j < j1:
         if j + 4 <= j1:
-            # four independent channels interleaved
-            c[:] = c0
-            hl = c0[0]
-            hp = h_prev
-            a1, a2 = w[j - j0, 0], w[j - j0, 1]
-            b1, b2 = w[j - j0 + 1, 0], w[j - j0 + 1, 1]
-            d1, d2 = w[j - j0 + 2, 0], w[j - j0 + 2, 1]
-            e1, e2 = w[j - j0 + 3, 0], w[j - j0 + 3, 1]
-            for k in range(n):
-                if irregular:
-                    hk = _period(k, t, t_prev, c0[0])
-                    if hk != hl:
-                        S.compute_consts(code, p, hk, c)
-                        hl = hk
-                    if prior and hk != hp:
-                        a1 += (hk - hp) * a2
-                        b1 += (hk - hp) * b2
-                        d1 += (hk - hp) * d2
-                        e1 += (hk - hp) * e2
-                    hp = hk
-                sa, a1, a2 = _sample(code, c, a1, a2, y[k, j], nan_predict)
-                sb, b1, b2 = _sample(code, c, b1, b2, y[k, j + 1], nan_predict)
-                sd, d1, d2 = _sample(code, c, d1, d2, y[k, j + 2], nan_predict)
-                se, e1, e2 = _sample(code, c, e1, e2, y[k, j + 3], nan_predict)
-                if sa | sb | sd | se:
-                    if sa:
-                        return sa, k, j
-                    if sb:
-                        return sb, k, j + 1
-                    if sd:
-                        return sd, k, j + 2
-                    return se, k, j + 3
-                out1[k, j] = a1
-                out2[k, j] = a2
-                out1[k, j + 1] = b1
-                out2[k, j + 1] = b2
-                out1[k, j + 2] = d1
-                out2[k, j + 2] = d2
-                out1[k, j + 3] = e1
-                out2[k, j + 3] = e2
-            w[j - j0, 0], w[j - j0, 1] = a1, a2
-            w[j - j0 + 1, 0], w[j - j0 + 1, 1] = b1, b2
-            w[j - j0 + 2, 0], w[j - j0 + 2, 1] = d1, d2
-            w[j - j0 + 3, 0], w[j - j0 + 3, 1] = e1, e2
+            s, k, jj = _run_four(code, prior, p, c0, c, y, t, t_prev, h_prev, w, j - j0, j, nan_predict, out1, out2)
+            if s:
+                return s, k, jj
             j += 4
         else:
-            c[:] = c0
-            hl = c0[0]
-            hp = h_prev
-            x1, x2 = w[j - j0, 0], w[j - j0, 1]
-            for k in range(n):
-                if irregular:
-                    hk = _period(k, t, t_prev, c0[0])
-                    if hk != hl:
-                        S.compute_consts(code, p, hk, c)
-                        hl = hk
-                    if prior and hk != hp:
-                        x1 += (hk - hp) * x2
-                    hp = hk
-                s, x1, x2 = _sample(code, c, x1, x2, y[k, j], nan_predict)
-                if s:
-                    return s, k, j
-                out1[k, j] = x1
-                out2[k, j] = x2
-            w[j - j0, 0], w[j - j0, 1] = x1, x2
+            s, k = _run_one(code, prior, p, c0, c, y, t, t_prev, h_prev, w, j - j0, j, nan_predict, out1, out2)
+            if s:
+                return s, k, j
             j += 1
     state[j0:j1] = w
     return OK, -1, -1
@@ -168,11 +187,14 @@ def make_kernels(code, prior):
         (``t[0] - t_prev`` for the first one, the nominal period when
         ``t_prev`` is NaN) and the constants are recomputed for it;
         ``h_prev`` is the period of the step before this block.
-        Channels are run four at a time so that their independent
-        recursions overlap in the processor. Returns ``(status, k, j)``.
+        Channels are run one after the other. Returns ``(status, k, j)``.
+    ``run_grouped(...)``
+        The same, with the channels four at a time, so that their independent
+        recursions overlap in the processor (bit for bit the result of
+        ``run``; a larger kernel, compiled only for multi-channel streams).
     ``run_parallel(..., nchunks)``
-        The same, channels split into ``nchunks`` groups run on threads
-        (bit for bit the result of ``run``).
+        The same, channels split into ``nchunks`` groups run on threads, four
+        at a time within a group (bit for bit the result of ``run``).
     ``step_once(c, state, y)``
         One sample of a single-channel stream, ``state`` = [x1, x2]; returns
         ``(status, x1, x2)``.
@@ -186,7 +208,18 @@ def make_kernels(code, prior):
 
     @nb.njit(cache=True, nogil=True, error_model="numpy")
     def run(p, c0, y, t, t_prev, h_prev, state, nan_predict, out1, out2, j0, j1):
-        return _run(code, prior, p, c0, y, t, t_prev, h_prev, state, nan_predict, out1, out2, j0, j1)
+        c = c0.copy()
+        w = state[j0:j1].copy()
+        for j in range(j0, j1):
+            s, k = _run_one(code, prior, p, c0, c, y, t, t_prev, h_prev, w, j - j0, j, nan_predict, out1, out2)
+            if s:
+                return s, k, j
+        state[j0:j1] = w
+        return OK, -1, -1
+
+    @nb.njit(cache=True, nogil=True, error_model="numpy")
+    def run_grouped(p, c0, y, t, t_prev, h_prev, state, nan_predict, out1, out2, j0, j1):
+        return _run_grouped(code, prior, p, c0, y, t, t_prev, h_prev, state, nan_predict, out1, out2, j0, j1)
 
     @nb.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
     def run_parallel(p, c0, y, t, t_prev, h_prev, state, nan_predict, out1, out2, nchunks):
@@ -196,7 +229,7 @@ def make_kernels(code, prior):
         for g in nb.prange(nchunks):
             j0 = (g * m) // nchunks
             j1 = ((g + 1) * m) // nchunks
-            s, k, jj = _run(code, prior, p, c0, y, t, t_prev, h_prev, work, nan_predict, out1, out2, j0, j1)
+            s, k, jj = _run_grouped(code, prior, p, c0, y, t, t_prev, h_prev, work, nan_predict, out1, out2, j0, j1)
             st[g, 0] = s
             st[g, 1] = k
             st[g, 2] = jj
@@ -243,7 +276,8 @@ def make_kernels(code, prior):
             out[i] = total / r if total <= _BIG else math.inf
 
     return SimpleNamespace(
-        code=code, prior=prior, run=run, run_parallel=run_parallel, step_once=step_once, sse_population=sse_population
+        code=code, prior=prior, run=run, run_grouped=run_grouped, run_parallel=run_parallel, step_once=step_once,
+        sse_population=sse_population,
     )
 
 

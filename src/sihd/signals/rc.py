@@ -84,7 +84,7 @@ def rc_response(t, R: float = R_DEFAULT, C: float = C_DEFAULT, omega: float = OM
     c = np.cos(omega * t)
     v_c = g * (s - wt * c + wt * np.exp(-t / tau))
     v_r = amplitude * s - v_c
-    # dv_c/dt computed from the closed form itself: g*(omega*c + wt*omega*s - omega*wt/tau*exp)
+    # (39): dv_c/dt = v_r/(RC); the tests check it against differences of the closed form
     return v_c, v_r, v_r / tau
 
 

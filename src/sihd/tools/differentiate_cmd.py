@@ -91,7 +91,11 @@ def load_signal(args, columns: list[str], extra: list[str] = ()) -> tuple[dict, 
     if args.time_column and args.time_column in names:
         raise InputError(f"--time-column {args.time_column!r} is also given as a data column")
     want = names + ([args.time_column] if args.time_column else [])
-    table = read_table(args.input, want)
+    # --nan-policy predict: NaN cells are missing samples (the differentiator
+    # predicts across them); infinite cells are still rejected by it, and a
+    # non-finite timestamp by the monotonicity check below
+    missing_ok = getattr(args, "nan_policy", "raise") == "predict"
+    table = read_table(args.input, want, allow_nonfinite=missing_ok)
     label = "<stdin>" if args.input == "-" else args.input
     n = None
     for k in want:

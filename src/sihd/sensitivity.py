@@ -1,0 +1,358 @@
+"""One-ulp sensitivity of a differentiator's output to a single input sample.
+
+Some admissible parameter sets make the recursions of the paper's schemes
+(e.g. SIHD-2 (35)-(37) with theta1 close to 1 and projector N2 saturating on
+noisy input) chaotic: every single step is computed to a few ulp, yet a change
+of one input sample by one unit in the last place (ulp) changes later outputs
+by an amount comparable to the output itself (NOTES.md, implementation
+notes). Individual output samples of such a parameter set are then not
+reproducible across machines, compilers or block sizes that round differently,
+although their statistics (the SSE of footnote 2) are.
+
+This module measures the effect directly: sample ``y[k]`` is replaced by
+``numpy.nextafter(y[k], +inf)`` (the next double up) and both streams are run
+from the same initial state; the score is the largest change of the later
+derivative estimates x2, absolute (unit of y per second) and relative to the
+RMS of x2 over the same samples.
+
+- :func:`ulp_sensitivity` measures one method + parameters on a signal (any
+  registered method, kernel schemes and baselines alike);
+- :func:`sensitivity_population` scores a whole population of parameter rows
+  ``[alpha, mu, lambda1, lambda2, theta1, theta2]`` of a kernel scheme in one
+  parallel numba call (no allocation per row), the layout of
+  :func:`sihd.kernels.sse_population`, so that a tuner can use it as a
+  tie-break between candidates of equal SSE.
+
+A linear, stable recursion maps a 1-ulp change ``u`` of one sample to a
+change of at most ``G*u/h`` of x2, with a gain G of order one (the backward
+difference has G = 1): relative changes of order 1e-16 .. 1e-12. A relative
+change above :data:`ROBUST_RTOL` (1e-6) means that the recursion amplifies
+rounding errors by more than ten orders of magnitude; a change of order one
+means that individual output samples are determined by rounding (chaos).
+
+Examples
+--------
+>>> import numpy as np
+>>> from sihd.sensitivity import ulp_sensitivity
+>>> h = 1e-3
+>>> y = np.sin(np.arange(4000) * h * 10.0)
+>>> r = ulp_sensitivity("sihd2", {"alpha": 0.75, "mu": 1.0}, y, h)
+>>> r.robust
+True
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numba as nb
+import numpy as np
+
+from . import kernels as K
+from .kernels import steps as S
+
+__all__ = ["ROBUST_RTOL", "Sensitivity", "ulp_sensitivity", "sensitivity_population", "KERNEL_METHODS"]
+
+#: relative change (max |dx2| / RMS(x2)) above which a parameter set is called sensitive
+ROBUST_RTOL = 1e-6
+
+#: kernel schemes scored by :func:`sensitivity_population`: method -> (kernel code, fixed parameters)
+KERNEL_METHODS: dict[str, tuple[int, dict[str, float]]] = {
+    "explicit_homogeneous": (K.EXPLICIT, {}),
+    "explicit_levant": (K.EXPLICIT, {"alpha": 0.5}),
+    "high_gain": (K.EXPLICIT, {"alpha": 1.0}),
+    "sihd1": (K.SIHD1, {}),
+    "sihd2": (K.SIHD2, {}),
+    "implicit_levant": (K.IMPLICIT_LEVANT, {"alpha": 0.5}),
+    "implicit_homogeneous": (K.IMPLICIT_HOMOGENEOUS, {}),
+}
+
+_BIG = 1.7976931348623157e308
+
+
+class Sensitivity(NamedTuple):
+    """Result of :func:`ulp_sensitivity`.
+
+    Attributes
+    ----------
+    k : int
+        Index of the perturbed sample (the largest change over all the
+        perturbed positions is reported; ``k`` is where it occurred).
+    abs_x1 : float
+        Largest |change| of the later x1 estimates (unit of y).
+    abs_x2 : float
+        Largest |change| of the later x2 estimates (unit of y per second).
+    rms_x2 : float
+        RMS of the unperturbed x2 over the samples compared.
+    rel_x2 : float
+        ``abs_x2 / rms_x2`` (inf if the RMS is 0 and the change is not).
+    robust : bool
+        ``rel_x2 <= ROBUST_RTOL``.
+    """
+
+    k: int
+    abs_x1: float
+    abs_x2: float
+    rms_x2: float
+    rel_x2: float
+    robust: bool
+
+
+def _rel(a: float, rms: float) -> float:
+    if a == 0.0:
+        return 0.0
+    return a / rms if rms > 0.0 else math.inf
+
+
+def ulp_sensitivity(method: str, params: dict, y, h: float, k=None, *, direction: float = math.inf) -> Sensitivity:
+    """Perturb one sample by one ulp and report the largest later output change.
+
+    Parameters
+    ----------
+    method : str
+        A name of :data:`sihd.METHODS`.
+    params : dict
+        The method's parameters (``h`` excluded; an ``h`` entry is ignored).
+    y : array_like, shape (n,)
+        The signal (finite), one channel.
+    h : float
+        Sampling period in seconds.
+    k : int or sequence of int, optional
+        Index (or indices, each tried separately) of the perturbed sample.
+        Default ``n // 4``: late enough that the state has settled, early
+        enough that the change has time to grow.
+    direction : float, default +inf
+        ``y[k]`` becomes ``numpy.nextafter(y[k], direction)``.
+
+    Returns
+    -------
+    Sensitivity
+        The largest changes over samples ``k..n-1`` (the perturbed one
+        included) and over all the positions tried.
+    """
+    from .methods import make
+
+    yy = np.array(y, dtype=np.float64)
+    if yy.ndim != 1 or yy.shape[0] < 2:
+        raise ValueError(f"y must be a 1-D signal of at least 2 samples, got shape {yy.shape}")
+    if not np.all(np.isfinite(yy)):
+        raise ValueError("y must be finite")
+    n = yy.shape[0]
+    ks = [n // 4] if k is None else list(np.atleast_1d(k))
+    for kk in ks:
+        if not (0 <= int(kk) < n) or int(kk) != kk:
+            raise ValueError(f"k={kk!r} is out of range: k must be an integer in [0, {n - 1}]")
+    prm = {key: v for key, v in params.items() if key != "h"}
+    base = make(method, h, **prm).process(yy)
+    best = None
+    for kk in (int(v) for v in ks):
+        yp = yy.copy()
+        yp[kk] = np.nextafter(yp[kk], direction)
+        pert = make(method, h, **prm).process(yp)
+        d1 = float(np.max(np.abs(pert.x1[kk:] - base.x1[kk:])))
+        d2 = float(np.max(np.abs(pert.x2[kk:] - base.x2[kk:])))
+        rms = float(np.sqrt(np.mean(base.x2[kk:] ** 2)))
+        rel = _rel(d2, rms)
+        if best is None or rel > best.rel_x2:
+            best = Sensitivity(kk, d1, d2, rms, rel, rel <= ROBUST_RTOL)
+    return best
+
+
+def _make_population_kernel(code):
+    @nb.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
+    def run(P, y, h, k, out):
+        npop = P.shape[0]
+        n = y.shape[0]
+        r = y.shape[1]
+        for i in nb.prange(npop):
+            c = np.empty(S.N_CONSTS)
+            S.compute_consts(code, P[i], h, c)
+            worst = 0.0
+            worst_abs = 0.0
+            for j in range(r):
+                x1 = y[0, j]
+                x2 = 0.0
+                bad = False
+                for q in range(k):
+                    x1, x2 = S.step_any(code, c, x1, x2, y[q, j])
+                # fork at sample k: a (unperturbed) and b (y[k] one ulp up)
+                a1, a2 = S.step_any(code, c, x1, x2, y[k, j])
+                b1, b2 = S.step_any(code, c, x1, x2, np.nextafter(y[k, j], np.inf))
+                dmax = abs(a2 - b2)
+                ss = a2 * a2
+                for q in range(k + 1, n):
+                    a1, a2 = S.step_any(code, c, a1, a2, y[q, j])
+                    b1, b2 = S.step_any(code, c, b1, b2, y[q, j])
+                    d = abs(a2 - b2)
+                    if d > dmax:
+                        dmax = d
+                    ss += a2 * a2
+                if not (abs(a1) <= _BIG and abs(a2) <= _BIG and abs(b1) <= _BIG and abs(b2) <= _BIG):
+                    bad = True
+                if bad or not (dmax <= _BIG and ss <= _BIG):
+                    worst = math.inf
+                    worst_abs = math.inf
+                    break
+                rms = math.sqrt(ss / (n - k))
+                if dmax == 0.0:
+                    rel = 0.0
+                elif rms > 0.0:
+                    rel = dmax / rms
+                else:
+                    rel = math.inf
+                if rel > worst:
+                    worst = rel
+                if dmax > worst_abs:
+                    worst_abs = dmax
+            out[i, 0] = worst
+            out[i, 1] = worst_abs
+
+    return run
+
+
+_POP_KERNELS: dict[int, object] = {}
+
+
+def sensitivity_population(method: str, P, y, h: float, k: int | None = None) -> np.ndarray:
+    """Score the 1-ulp sensitivity of many parameter rows at once (numba, parallel).
+
+    Parameters
+    ----------
+    method : str
+        A kernel scheme: a key of :data:`KERNEL_METHODS`.
+    P : array_like, shape (npop, 6)
+        Parameter rows ``[alpha, mu, lambda1, lambda2, theta1, theta2]``
+        (the layout of :func:`sihd.kernels.sse_population`); the entries a
+        class fixes (alpha of ``explicit_levant``...) are overwritten with the
+        fixed value, unused ones are ignored. Rows are not validated: pass
+        admissible values (see each class's ``param_ranges``).
+    y : array_like, shape (n,) or (n, r)
+        Signal(s), finite; with r records the worst record counts.
+    h : float
+        Sampling period in seconds.
+    k : int, optional
+        Perturbed sample, default ``n // 4``.
+
+    Returns
+    -------
+    ndarray, shape (npop, 2)
+        Column 0: relative change ``max |dx2| / RMS(x2)`` over samples
+        ``k..n-1``; column 1: the absolute change (unit of y per second).
+        ``inf`` for a row whose state overflows.
+
+    Notes
+    -----
+    Each row costs two runs of the recursion (from sample k on); the
+    unperturbed prefix is run once. For one record the absolute change
+    equals that of :func:`ulp_sensitivity` with the same ``k`` bit for bit;
+    the RMS is summed in another order (rounding-level differences).
+    """
+    if method not in KERNEL_METHODS:
+        raise ValueError(f"method={method!r} has no population kernel: choose one of {sorted(KERNEL_METHODS)}")
+    code, fixed = KERNEL_METHODS[method]
+    PP = np.array(P, dtype=np.float64, ndmin=2)
+    if PP.ndim != 2 or PP.shape[1] != K.N_PARAMS:
+        raise ValueError(f"P must have shape (npop, {K.N_PARAMS}), got {np.shape(P)}")
+    if "alpha" in fixed:
+        PP[:, 0] = fixed["alpha"]
+    yy = np.array(y, dtype=np.float64)
+    if yy.ndim == 1:
+        yy = yy[:, np.newaxis]
+    if yy.ndim != 2 or yy.shape[0] < 2:
+        raise ValueError(f"y must have shape (n,) or (n, r) with n >= 2, got {np.shape(y)}")
+    if not np.all(np.isfinite(yy)):
+        raise ValueError("y must be finite")
+    n = yy.shape[0]
+    kk = n // 4 if k is None else int(k)
+    if not 0 <= kk < n:
+        raise ValueError(f"k={k!r} is out of range: k must be in [0, {n - 1}]")
+    if not (isinstance(h, (int, float)) and math.isfinite(h) and h > 0):
+        raise ValueError(f"h={h!r} must be a positive finite number of seconds")
+    fn = _POP_KERNELS.get(code)
+    if fn is None:
+        fn = _POP_KERNELS[code] = _make_population_kernel(code)
+    out = np.empty((PP.shape[0], 2))
+    fn(np.ascontiguousarray(PP), np.ascontiguousarray(yy), float(h), kk, out)
+    return out
+
+
+#: the paper's tuned parameters (Section VI, lambda1 = lambda2 = 1e6)
+PAPER_PARAMETERS = (
+    ("sihd2", 2e-4, {"alpha": 0.76, "mu": 0.74, "theta1": 0.98, "theta2": 0.37}),
+    ("sihd1", 2e-4, {"alpha": 0.64, "mu": 400.0, "theta1": 0.95}),
+    ("sihd2", 2e-3, {"alpha": 0.65, "mu": 99.9, "theta1": 0.75, "theta2": 0.73}),
+    ("sihd1", 2e-3, {"alpha": 0.77, "mu": 400.0, "theta1": 0.71}),
+)
+
+
+def _paper_table(seeds: int, positions: int, params_file=None, noise_std=None, results=(), paper=True) -> list[dict]:
+    from .signals.rc import rc_experiment
+
+    cases = list(PAPER_PARAMETERS) if paper else []
+    for path in results:
+        # rows of the results.json written by `sihd reproduce` (method, h, params)
+        import json
+
+        with open(path) as fh:
+            doc = json.load(fh)
+        for row in doc.get("rows", []):
+            prm = row.get("params")
+            if row.get("method") in KERNEL_METHODS and isinstance(prm, dict) and "h" in row:
+                cases.append((row["method"], float(row["h"]), dict(prm)))
+    if params_file:
+        from .params_io import load_params
+
+        for path in params_file:
+            method, prm = load_params(path)
+            prm = dict(prm)
+            h = prm.pop("h")
+            cases.append((method, h, prm))
+    rows = []
+    for method, h, prm in cases:
+        worst = None
+        for s in range(seeds):
+            kw = {} if noise_std is None else {"noise_std": noise_std}
+            y = rc_experiment(h, seed=s, **kw).v_c
+            n = y.shape[0]
+            ks = [int(n * (i + 1) / (positions + 1)) for i in range(positions)]
+            r = ulp_sensitivity(method, prm, y, h, k=ks)
+            if worst is None or r.rel_x2 > worst[1].rel_x2:
+                worst = (s, r)
+        s, r = worst
+        rows.append(dict(method=method, h=h, params=prm, seed=s, k=r.k, abs_x1=r.abs_x1, abs_x2=r.abs_x2,
+                         rms_x2=r.rms_x2, rel_x2=r.rel_x2, robust=r.robust))
+    return rows
+
+
+def main(argv=None) -> int:
+    """``python -m sihd.sensitivity``: the 1-ulp sensitivity of the paper's parameters.
+
+    On the simulated RC record of Section VI (:func:`sihd.signals.rc.rc_experiment`,
+    1 s, default scope noise), for several noise seeds and perturbed positions,
+    prints the worst relative and absolute change of x2 for each parameter set
+    (and for the parameter files given with ``--params``).
+    """
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m sihd.sensitivity", description=main.__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=5, help="noise realizations (default 5)")
+    ap.add_argument("--positions", type=int, default=3, help="perturbed samples per record (default 3)")
+    ap.add_argument("--params", action="append", default=[], metavar="FILE.toml",
+                    help="also measure the parameters of this file (e.g. written by sihd tune/reproduce)")
+    ap.add_argument("--noise-std", type=float, default=None, help="scope noise on v_c, V (default: rc_experiment's)")
+    ap.add_argument("--results", action="append", default=[], metavar="results.json",
+                    help="also measure the tuned parameters in this `sihd reproduce` results file")
+    ap.add_argument("--no-paper", action="store_true", help="skip the paper's parameter sets")
+    args = ap.parse_args(argv)
+    print(f"{'method':8s} {'h':>7s}  {'parameters':48s} {'max|dx2| (V/s)':>15s} {'/RMS(x2)':>10s} "
+          f"{'max|dx1| (V)':>13s}  robust")
+    for r in _paper_table(args.seeds, args.positions, args.params, args.noise_std, args.results, not args.no_paper):
+        p = ", ".join(f"{k}={v:g}" for k, v in r["params"].items() if k not in ("lambda1", "lambda2"))
+        print(f"{r['method']:8s} {r['h']:7.0e}  {p:48s} {r['abs_x2']:15.3e} {r['rel_x2']:10.2e} "
+              f"{r['abs_x1']:13.3e}  {'yes' if r['robust'] else 'NO'}")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

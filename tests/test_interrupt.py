@@ -1,0 +1,126 @@
+"""Nothing lost: SIGINT during ``sihd differentiate`` (a subprocess) leaves no
+partial output under the final name, no temporary file, an existing output
+(``--force``) intact and the input byte-identical; the exit code is 130."""
+
+from __future__ import annotations
+
+import glob
+import hashlib
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+N = 1_500_000  # samples: writing the CSV takes a few seconds, the window for SIGINT
+
+
+def _digest(path):
+    with open(path, "rb") as fh:
+        return hashlib.sha256(fh.read()).hexdigest()
+
+
+@pytest.fixture(scope="module")
+def big_input(tmp_path_factory):
+    d = tmp_path_factory.mktemp("sigint")
+    p = str(d / "in.npz")
+    t = np.arange(N) * 1e-4
+    np.savez(p, y=np.sin(50 * t) + 1e-3 * np.random.default_rng(0).standard_normal(N))
+    return p
+
+
+def _start(argv, cwd):
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    # the child must not inherit an ignored SIGINT (as background jobs of a shell do)
+    return subprocess.Popen([sys.executable, "-m", "sihd.cli", *argv], cwd=cwd, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+
+
+def _wait_for(pred, proc, timeout=120.0):
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        if pred():
+            return True
+        if proc.poll() is not None:
+            return False
+        time.sleep(0.005)
+    return False
+
+
+def _interrupt(proc):
+    proc.send_signal(signal.SIGINT)
+    try:
+        _, err = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:  # pragma: no cover - a hang is a failure
+        proc.kill()
+        proc.communicate()
+        pytest.fail("the command did not stop within 60 s of SIGINT")
+    return proc.returncode, err
+
+
+def _temps(directory, name):
+    return glob.glob(os.path.join(directory, "." + name + ".*.tmp"))
+
+
+@pytest.mark.parametrize("existing", [False, True], ids=["new-output", "force-over-existing"])
+def test_sigint_while_writing(tmp_path, big_input, existing):
+    out = str(tmp_path / "out.csv")
+    old = None
+    argv = ["differentiate", big_input, "-c", "y", "--h", "1e-4", "-o", out, "-q"]
+    if existing:
+        with open(out, "w") as fh:
+            fh.write("t,y\n0,1\n")
+        old = _digest(out)
+        argv.append("--force")
+    before = _digest(big_input)
+    proc = _start(argv, str(tmp_path))
+    started = _wait_for(lambda: _temps(str(tmp_path), "out.csv") and os.path.getsize(_temps(str(tmp_path), "out.csv")[0]) > 0, proc)
+    if not started:
+        proc.kill()
+        pytest.fail(f"the command ended (rc={proc.returncode}) before writing began: {proc.communicate()[1]}")
+    time.sleep(0.2)  # well inside the write
+    rc, err = _interrupt(proc)
+    assert rc in (130, 1), err
+    assert rc == 130 and "interrupted" in err, err
+    assert "Traceback" not in err
+    assert _digest(big_input) == before
+    assert _temps(str(tmp_path), "out.csv") == []
+    if existing:
+        assert _digest(out) == old  # the previous output is intact
+    else:
+        assert not os.path.exists(out)
+    assert sorted(os.listdir(tmp_path)) == (["out.csv"] if existing else [])
+
+
+@pytest.mark.parametrize("delay", [0.3, 1.2, 2.5])
+def test_sigint_before_writing(tmp_path, big_input, delay):
+    """SIGINT while starting, loading or differentiating: nothing at all is written.
+
+    Before ``sihd.cli.main`` runs (interpreter start-up, importing numpy and
+    numba) Python itself handles the interrupt: exit code 1 or -SIGINT with its
+    own KeyboardInterrupt report; from ``main`` on, exit code 130 and one line.
+    """
+    out = str(tmp_path / "out.csv")
+    before = _digest(big_input)
+    proc = _start(["differentiate", big_input, "-c", "y", "--h", "1e-4", "-o", out, "-q"], str(tmp_path))
+    time.sleep(delay)
+    if proc.poll() is not None:
+        pytest.skip("the command ended before the interrupt")
+    rc, err = _interrupt(proc)
+    assert _digest(big_input) == before
+    if rc == 0:
+        # the interrupt was swallowed by a third-party import-time handler and the
+        # run went on: then the output must be complete
+        with open(out) as fh:
+            assert sum(1 for _ in fh) == N + 1, err
+        return
+    if rc == 130:
+        assert "interrupted" in err and "Traceback" not in err, err
+    else:
+        assert rc in (1, -signal.SIGINT), err
+        assert err.strip().endswith("KeyboardInterrupt"), err
+    assert os.listdir(tmp_path) == []

@@ -1,0 +1,320 @@
+"""Properties of every kernel scheme of :mod:`sihd.schemes`, by hypothesis.
+
+For random admissible parameters and finite bounded inputs:
+
+- outputs are finite, or the run stops with an OverflowError (never a silent
+  NaN/inf), and an error leaves the state untouched;
+- streaming (``step``) equals batch (``process``), bit for bit;
+- blocks equal the whole, and a state saved (JSON) in the middle and restored
+  gives the identical remainder;
+- float32 input gives the float64 result of the same values;
+- scale equivariance: scaling y by a > 0 and mu by a**(1-alpha) scales x1
+  and x2 by a (NOTES.md). The thresholds ``(l1*mu*h/(1-theta1))**(1/(1-alpha))``
+  and ``(l2*mu**2*h**2/(1-theta2))**(1/(2-2alpha))`` and every correction
+  term are homogeneous of degree one in (y, mu**(1/(1-alpha))), so the
+  identity is exact in real arithmetic. In floating point, with a a power of
+  two, it is exact bit for bit for the linear high-gain observer
+  (alpha = 1: mu unchanged), for the implicit Levant scheme with a = 4**k
+  (mu scaled by 2**k, every operation scales exactly) and for the linear
+  regime of SIHD-2; elsewhere each step agrees to a few ulp (mu*a**(1-alpha)
+  and the exp/log of the powers are rounded) and a trajectory agrees to
+  rounding only where the recursion is not chaotic (see docs/robustness.md).
+
+Profiles: CI runs a few hundred examples in all; the full run (the
+``@pytest.mark.slow`` twins, or every test with
+``SIHD_HYPOTHESIS_PROFILE=full``) several thousand.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+import sihd
+from sihd.schemes import SCHEMES
+
+FULL = os.environ.get("SIHD_HYPOTHESIS_PROFILE", "ci") == "full"
+_HC = [HealthCheck.too_slow, HealthCheck.filter_too_much, HealthCheck.data_too_large]
+
+
+def prop(n_ci: int, n_full: int, **strategies):
+    """Build a CI test and its ``slow`` full twin from one property function."""
+
+    def deco(fn):
+        ci = settings(max_examples=n_full if FULL else n_ci, deadline=None, suppress_health_check=_HC)(
+            given(**strategies)(fn))
+        full = pytest.mark.slow(settings(max_examples=n_full, deadline=None, suppress_health_check=_HC)(
+            given(**strategies)(fn)))
+        return ci, full
+
+    return deco
+
+
+# ------------------------------------------------------------ strategies
+def _log_uniform(lo_exp: float, hi_exp: float):
+    return st.floats(lo_exp, hi_exp).map(lambda x: 10.0**x)
+
+
+def _value(name: str, rng):
+    if name == "mu":
+        return _log_uniform(-3, 3)
+    if name.startswith("lambda"):
+        return _log_uniform(-2, 7)
+    lo, hi = rng.lo, rng.hi
+    return st.floats(lo, hi, exclude_min=not rng.lo_closed, exclude_max=not rng.hi_closed)
+
+
+@st.composite
+def scheme_and_params(draw, schemes=SCHEMES):
+    cls = draw(st.sampled_from(schemes))
+    params = {name: draw(_value(name, rng)) for name, rng in cls.param_ranges.items()}
+    h = draw(_log_uniform(-5, -1))
+    return cls, h, params
+
+
+def _clean(x: float) -> float:
+    # keep |y| in {0} U [1e-6, 1e6]: scaled values never reach the subnormals
+    return 0.0 if abs(x) < 1e-6 else x
+
+
+SAMPLE = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False, allow_subnormal=False).map(_clean)
+
+
+@st.composite
+def signals(draw, min_size=1, max_size=80):
+    """Rough (arbitrary samples) or smooth-plus-noise signals, float64 (n,)."""
+    kind = draw(st.sampled_from(["rough", "smooth", "quantised"]))
+    if kind == "rough":
+        return np.array(draw(st.lists(SAMPLE, min_size=min_size, max_size=max_size)), dtype=np.float64)
+    n = draw(st.integers(min_size, max_size))
+    amp = draw(_log_uniform(-3, 5))
+    freq = draw(st.floats(0.0, 0.5))
+    noise = draw(st.floats(0.0, 0.2))
+    seed = draw(st.integers(0, 2**32 - 1))
+    rng = np.random.default_rng(seed)
+    y = amp * (np.sin(2 * np.pi * freq * np.arange(n) + 1.0) + noise * rng.standard_normal(n))
+    if kind == "quantised":
+        q = amp / 64
+        y = np.round(y / q) * q
+    return y
+
+
+def _run(d, y):
+    """(x1, x2) or the OverflowError raised (with the state it left)."""
+    before = None if d._st is None else d._st.copy()
+    try:
+        est = d.process(y)
+    except OverflowError as exc:
+        return exc, before
+    return est, None
+
+
+# ------------------------------------------------------------ properties
+@prop(60, 1500, sp=scheme_and_params(), y=signals())
+def _finite_or_overflow_error(sp, y):
+    cls, h, params = sp
+    d = cls(h=h, **params)
+    d.process(y[:1])
+    st0 = d._st.copy()
+    res, _ = _run(d, y)
+    if isinstance(res, OverflowError):
+        assert "overflowed" in str(res) and "reduce the gains" in str(res)
+        # the failed block left the state exactly as it was
+        assert np.array_equal(d._st, st0)
+    else:
+        assert np.all(np.isfinite(res.x1)) and np.all(np.isfinite(res.x2))
+        assert res.x1.dtype == np.float64 and res.x1.shape == y.shape
+
+
+test_finite_or_overflow_error, test_finite_or_overflow_error_full = _finite_or_overflow_error
+
+
+@prop(50, 1000, sp=scheme_and_params(), y=signals(max_size=50))
+def _streaming_equals_batch(sp, y):
+    cls, h, params = sp
+    batch, _ = _run(cls(h=h, **params), y)
+    d = cls(h=h, **params)
+    x1 = np.empty_like(y)
+    x2 = np.empty_like(y)
+    for k, v in enumerate(y):
+        try:
+            x1[k], x2[k] = d.step(float(v))
+        except OverflowError:
+            # the batch run fails too, at the same sample
+            assert isinstance(batch, OverflowError)
+            assert f"at sample {k} (" in str(batch)
+            return
+    assert not isinstance(batch, OverflowError)
+    assert np.array_equal(x1, batch.x1) and np.array_equal(x2, batch.x2)
+
+
+test_streaming_equals_batch, test_streaming_equals_batch_full = _streaming_equals_batch
+
+
+@prop(50, 1000, sp=scheme_and_params(), y=signals(min_size=2),
+      cuts=st.lists(st.floats(0, 1), min_size=1, max_size=4))
+def _blocks_equal_whole_and_state_resumes(sp, y, cuts):
+    cls, h, params = sp
+    whole, _ = _run(cls(h=h, **params), y)
+    assume(not isinstance(whole, OverflowError))
+    n = y.shape[0]
+    idx = sorted({min(n - 1, max(1, int(c * n))) for c in cuts})
+    bounds = [0, *idx, n]
+    d = cls(h=h, **params)
+    parts1, parts2 = [], []
+    for i, (a, b) in enumerate(zip(bounds[:-1], bounds[1:])):
+        if b <= a:
+            continue
+        if i == 1:
+            # save the state mid-stream through JSON and continue from a new object
+            d = sihd.from_state(json.loads(json.dumps(d.state)))
+            assert type(d) is cls
+        est = d.process(y[a:b])
+        parts1.append(est.x1)
+        parts2.append(est.x2)
+    assert np.array_equal(np.concatenate(parts1), whole.x1)
+    assert np.array_equal(np.concatenate(parts2), whole.x2)
+
+
+test_blocks_equal_whole_and_state_resumes, test_blocks_equal_whole_and_state_resumes_full = \
+    _blocks_equal_whole_and_state_resumes
+
+
+@prop(40, 800, sp=scheme_and_params(), y=signals())
+def _float32_input_gives_float64_result(sp, y):
+    cls, h, params = sp
+    y32 = y.astype(np.float32)
+    r32, _ = _run(cls(h=h, **params), y32)
+    r64, _ = _run(cls(h=h, **params), y32.astype(np.float64))
+    if isinstance(r64, OverflowError):
+        assert isinstance(r32, OverflowError) and str(r32) == str(r64)
+        return
+    assert r32.x1.dtype == np.float64 and r32.x2.dtype == np.float64
+    assert np.array_equal(r32.x1, r64.x1) and np.array_equal(r32.x2, r64.x2)
+
+
+test_float32_input_gives_float64_result, test_float32_input_gives_float64_result_full = \
+    _float32_input_gives_float64_result
+
+
+def _alpha_of(cls, params):
+    return {"explicit_levant": 0.5, "implicit_levant": 0.5, "high_gain": 1.0}.get(cls.method, params.get("alpha"))
+
+
+def _one_step(d, x1, x2, y):
+    d.reset(x1=x1, x2=x2)
+    return d.step(float(y))
+
+
+@prop(80, 2000, sp=scheme_and_params(), x1=SAMPLE, x2=SAMPLE, y=SAMPLE, k=st.integers(-10, 10))
+def _scale_equivariance_one_step(sp, x1, x2, y, k):
+    """One step from the same (scaled) state: a*step(x, y; mu) == step(a*x, a*y; mu*a**(1-alpha))."""
+    cls, h, params = sp
+    alpha = _alpha_of(cls, params)
+    a = 2.0**k
+    d = cls(h=h, **params)
+    scaled = dict(params)
+    scaled["mu"] = params["mu"] * a ** (1.0 - alpha)
+    ds = cls(h=h, **scaled)
+    e = abs(y - x1)
+    for thr in (d.consts["thr1"], d.consts["thr2"]):
+        # a branch decision this close to a threshold may flip on the rounding of the threshold
+        assume(not (math.isfinite(thr) and abs(e - thr) <= 1e-9 * thr))
+    try:
+        n1, n2 = _one_step(d, x1, x2, y)
+        s1, s2 = _one_step(ds, a * x1, a * x2, a * y)
+    except OverflowError:
+        assume(False)
+    tol = 1e-9 if cls.method == "implicit_homogeneous" else 1e-12
+    m1 = abs(x1) + abs(y) + abs(n1) + h * (abs(x2) + abs(n2))
+    m2 = abs(x2) + abs(n2)
+    assert abs(s1 - a * n1) <= tol * a * m1
+    assert abs(s2 - a * n2) <= tol * a * m2
+
+
+test_scale_equivariance_one_step, test_scale_equivariance_one_step_full = _scale_equivariance_one_step
+
+
+EXACT_SCALING = [s for s in SCHEMES if s.method in ("high_gain", "implicit_levant")]
+
+
+@prop(40, 1000, sp=scheme_and_params(EXACT_SCALING), y=signals(), k=st.integers(-5, 5))
+def _scale_equivariance_exact_trajectories(sp, y, k):
+    """alpha = 1 with a = 2**k, implicit Levant with a = 4**k: the whole trajectory scales bit for bit."""
+    cls, h, params = sp
+    alpha = _alpha_of(cls, params)
+    a = 2.0**k if alpha == 1.0 else 4.0**k
+    scaled = dict(params)
+    scaled["mu"] = params["mu"] * a ** (1.0 - alpha)
+    r, _ = _run(cls(h=h, **params), y)
+    rs, _ = _run(cls(h=h, **scaled), a * y)
+    assume(not isinstance(r, OverflowError) and not isinstance(rs, OverflowError))
+    assert np.array_equal(rs.x1, a * r.x1) and np.array_equal(rs.x2, a * r.x2)
+
+
+test_scale_equivariance_exact_trajectories, test_scale_equivariance_exact_trajectories_full = \
+    _scale_equivariance_exact_trajectories
+
+
+@prop(40, 800, h=_log_uniform(-4, -2), alpha=st.floats(0.5, 1.0, exclude_max=True),
+      theta1=st.floats(0.0, 0.95), theta2=st.floats(0.0, 0.95), k=st.integers(-8, 8), y=signals(min_size=2))
+def _sihd2_linear_regime_scales_exactly(h, alpha, theta1, theta2, k, y):
+    """SIHD-2 with every |e1| inside both thresholds is the linear observer: exact scaling."""
+    a = 2.0**k
+    mu = 1e3 * (1.0 + np.max(np.abs(y)))  # thresholds far above any error of this run
+    d = sihd.SIHD2(h=h, alpha=alpha, mu=mu, theta1=theta1, theta2=theta2)
+    assume(min(d.consts["thr1"], d.consts["thr2"]) > 1e3 * (1.0 + 4 * np.max(np.abs(y))))
+    ds = sihd.SIHD2(h=h, alpha=alpha, mu=mu * a ** (1 - alpha), theta1=theta1, theta2=theta2)
+    r = d.process(y)
+    e = np.abs(y[1:] - r.x1[:-1])
+    assume(np.all(e < 1e-3 * min(d.consts["thr1"], d.consts["thr2"])))
+    rs = ds.process(a * y)
+    assert np.array_equal(rs.x1, a * r.x1) and np.array_equal(rs.x2, a * r.x2)
+
+
+test_sihd2_linear_regime_scales_exactly, test_sihd2_linear_regime_scales_exactly_full = \
+    _sihd2_linear_regime_scales_exactly
+
+
+# paper's tuned parameters (Section VI) whose recursions are not chaotic on the RC signal
+# (docs/robustness.md, 1-ulp sensitivity below 1e-12): trajectories scale to rounding
+PAPER_ROBUST = [
+    ("sihd1", 2e-4, dict(alpha=0.64, mu=400.0, theta1=0.95)),
+    ("sihd2", 2e-3, dict(alpha=0.65, mu=99.9, theta1=0.75, theta2=0.73)),
+    ("sihd1", 2e-3, dict(alpha=0.77, mu=400.0, theta1=0.71)),
+]
+
+
+def _rc_signal(h, n, seed=0, noise=2e-3):
+    t = np.arange(n) * h
+    w, tau = 64.71, 0.01
+    vc = (np.sin(w * t) - w * tau * np.cos(w * t)) / (1 + (w * tau) ** 2)
+    return vc + noise * np.random.default_rng(seed).standard_normal(n)
+
+
+@pytest.mark.parametrize("method,h,params", PAPER_ROBUST)
+@pytest.mark.parametrize("a", [1e-3, 3.7, 2.0**10])
+def test_scale_equivariance_trajectory_paper_parameters(method, h, params, a):
+    y = _rc_signal(h, 4000)
+    alpha = params["alpha"]
+    r = sihd.make(method, h, **params).process(y)
+    rs = sihd.make(method, h, **{**params, "mu": params["mu"] * a ** (1 - alpha)}).process(a * y)
+    rms = np.sqrt(np.mean(r.x2**2))
+    assert np.max(np.abs(rs.x2 / a - r.x2)) <= 1e-9 * rms
+    assert np.max(np.abs(rs.x1 / a - r.x1)) <= 1e-9 * np.max(np.abs(y))
+
+
+def test_scale_equivariance_fails_with_the_wrong_exponent():
+    """The exponent matters: scaling mu by a (not a**(1-alpha)) does not scale the estimates."""
+    h, params = 2e-3, dict(alpha=0.77, mu=400.0, theta1=0.71)
+    y = _rc_signal(h, 2000)
+    a = 10.0
+    r = sihd.SIHD1(h=h, **params).process(y)
+    rs = sihd.SIHD1(h=h, **{**params, "mu": params["mu"] * a}).process(a * y)
+    assert np.max(np.abs(rs.x2 / a - r.x2)) > 1e-3 * np.sqrt(np.mean(r.x2**2))
