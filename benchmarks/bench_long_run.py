@@ -24,6 +24,8 @@ timed separately.
 from __future__ import annotations
 
 import argparse
+import copy
+import hashlib
 import json
 import math
 import platform
@@ -66,6 +68,13 @@ class RCSource:
         return y, dy
 
 
+def _digest(est) -> bytes:
+    hsh = hashlib.sha256()
+    hsh.update(np.ascontiguousarray(est.x1).tobytes())
+    hsh.update(np.ascontiguousarray(est.x2).tobytes())
+    return hsh.digest()
+
+
 def summary(a):
     q = np.quantile(a, [0.05, 0.5, 0.95])
     return f"median {q[1]:.3g}, 5% {q[0]:.3g}, 95% {q[2]:.3g}, max {np.max(a):.3g}"
@@ -99,12 +108,15 @@ def main(argv=None) -> int:
     max_x2 = np.empty(nblocks)
     rms_err = np.empty(nblocks)
     mid = nblocks // 2
-    restored = None
-    restore_ok = True
-    t_restored = 0.0
+    digests = {}
     for b in range(nblocks):
         k0 = b * block
         m = min(block, n - k0)
+        if b == mid:
+            # save the differentiator's state (through JSON) and the source's position
+            saved = json.dumps(d.state)
+            saved_rng = copy.deepcopy(src.rng.bit_generator.state)
+            print(f"state saved before block {b} (sample {k0}): {len(saved)} bytes of JSON")
         t0 = time.perf_counter()
         y, dy = src.block(k0, m)
         t1 = time.perf_counter()
@@ -116,18 +128,24 @@ def main(argv=None) -> int:
         max_x1[b] = np.max(np.abs(est.x1))
         max_x2[b] = np.max(np.abs(est.x2))
         rms_err[b] = math.sqrt(float(np.mean((est.x2 - dy) ** 2)))
-        if b == mid - 1:
-            saved = json.dumps(d.state)
-            restored = sihd.from_state(json.loads(saved))
-            print(f"state saved after block {b} (sample {k0 + m}): {len(saved)} bytes of JSON")
-        elif restored is not None:
-            t3 = time.perf_counter()
-            est2 = restored.process(y)
-            t_restored += time.perf_counter() - t3
-            if not (np.array_equal(est.x1, est2.x1) and np.array_equal(est.x2, est2.x2)):
-                if restore_ok:
-                    print(f"RESTORED STREAM DIFFERS at block {b}")
-                restore_ok = False
+        if b >= mid:
+            digests[b] = _digest(est)
+    final = d.state["internal"]
+
+    # the remainder again, from the saved state in a new object (not timed above)
+    restored = sihd.from_state(json.loads(saved))
+    src2 = RCSource(args.h, block, args.noise, args.seed)
+    src2.rng.bit_generator.state = saved_rng
+    t3 = time.perf_counter()
+    mismatch = []
+    for b in range(mid, nblocks):
+        k0 = b * block
+        m = min(block, n - k0)
+        y, _ = src2.block(k0, m)
+        if _digest(restored.process(y)) != digests[b]:
+            mismatch.append(b)
+    t_restored = time.perf_counter() - t3
+    same = not mismatch and restored.state["internal"] == final
     tenth = max(1, nblocks // 10)
     first, last = slice(0, tenth), slice(nblocks - tenth, nblocks)
     print(f"\nprocess(): {total:.1f} s in all, {n / total / 1e6:.1f} Msample/s; signal generation {t_gen:.1f} s")
@@ -140,9 +158,9 @@ def main(argv=None) -> int:
     print(f"  RMS(x2 - dv/dt) (V/s): {np.mean(rms_err[first]):.4g} | {np.mean(rms_err[last]):.4g}"
           f"   (over all blocks: min {np.min(rms_err):.4g}, max {np.max(rms_err):.4g})")
     print(f"  every estimate finite: {bool(np.all(np.isfinite(max_x1)) and np.all(np.isfinite(max_x2)))}")
-    same = restore_ok and d.state["internal"] == restored.state["internal"]
-    print(f"state restored after block {mid - 1}: remainder ({nblocks - mid} blocks, "
-          f"{n - mid * block:.3g} samples) identical bit for bit: {same} ({t_restored:.1f} s)")
+    print(f"state restored into a new object: remainder ({nblocks - mid} blocks, {n - mid * block:.3g} samples) "
+          f"identical bit for bit (SHA-256 of x1, x2 per block, final state): {same}"
+          + (f"; first differing block {mismatch[0]}" if mismatch else "") + f" ({t_restored:.1f} s)")
     return 0 if same else 1
 
 

@@ -124,3 +124,66 @@ def test_sigint_before_writing(tmp_path, big_input, delay):
         assert rc in (1, -signal.SIGINT), err
         assert err.strip().endswith("KeyboardInterrupt"), err
     assert os.listdir(tmp_path) == []
+
+
+# ------------------------------------------------------------------ sihd reproduce
+REPRO = ["reproduce", "--maxiter", "2", "--popsize", "3", "--restarts", "1", "--robust", "1", "--heldout", "1",
+         "--duration", "0.2", "--quiet"]
+
+
+def _repro_available():
+    try:
+        import sihd.experiments.reproduce  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _tmpdirs(directory, name):
+    return glob.glob(os.path.join(directory, "." + name + ".*.tmp")) + \
+        glob.glob(os.path.join(directory, "." + name + ".*.old"))
+
+
+@pytest.mark.skipif(not _repro_available(), reason="sihd.experiments.reproduce is not there")
+@pytest.mark.parametrize("existing", [False, True], ids=["new-output", "force-over-existing"])
+def test_sigint_reproduce_while_writing(tmp_path, existing):
+    """SIGINT once ``sihd reproduce`` has started writing its output directory."""
+    out = tmp_path / "rep"
+    argv = REPRO + ["--out", str(out)]
+    if existing:
+        out.mkdir()
+        (out / "keep.txt").write_text("previous run\n")
+        argv.append("--force")
+    proc = _start(argv, str(tmp_path))
+    ok = _wait_for(lambda: any(os.listdir(p) for p in _tmpdirs(str(tmp_path), "rep")), proc, timeout=300)
+    if not ok:
+        proc.kill()
+        pytest.fail(f"reproduce ended (rc={proc.returncode}) before writing began: {proc.communicate()[1]}")
+    rc, err = _interrupt(proc)
+    assert rc == 130 and "interrupted" in err and "Traceback" not in err, err
+    assert _tmpdirs(str(tmp_path), "rep") == []
+    if existing:
+        assert sorted(os.listdir(out)) == ["keep.txt"] and (out / "keep.txt").read_text() == "previous run\n"
+    else:
+        assert not out.exists()
+    assert sorted(os.listdir(tmp_path)) == (["rep"] if existing else [])
+
+
+@pytest.mark.skipif(not _repro_available(), reason="sihd.experiments.reproduce is not there")
+def test_sigint_reproduce_while_computing(tmp_path):
+    """SIGINT while simulating/tuning (after start-up, before any output): nothing written."""
+    out = tmp_path / "rep"
+    proc = _start(REPRO[:1] + ["--maxiter", "40", "--popsize", "8"] + REPRO[5:] + ["--out", str(out)], str(tmp_path))
+    t0 = time.monotonic()
+    # start-up takes about 1.5 s; interrupt at 2.5 s unless writing has already begun
+    _wait_for(lambda: time.monotonic() - t0 > 2.5 or _tmpdirs(str(tmp_path), "rep"), proc)
+    if proc.poll() is not None:
+        pytest.skip("reproduce ended before the interrupt")
+    writing = bool(_tmpdirs(str(tmp_path), "rep"))
+    rc, err = _interrupt(proc)
+    if rc == 0:
+        pytest.skip("reproduce finished before the interrupt arrived")
+    assert rc in (130, -signal.SIGINT, 1), err
+    if rc == 130:
+        assert "interrupted" in err and "Traceback" not in err, err
+    assert os.listdir(tmp_path) == [], (writing, err)

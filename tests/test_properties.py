@@ -318,3 +318,63 @@ def test_scale_equivariance_fails_with_the_wrong_exponent():
     r = sihd.SIHD1(h=h, **params).process(y)
     rs = sihd.SIHD1(h=h, **{**params, "mu": params["mu"] * a}).process(a * y)
     assert np.max(np.abs(rs.x2 / a - r.x2)) > 1e-3 * np.sqrt(np.mean(r.x2**2))
+
+
+# ------------------------------------------------------------ 1-ulp sensitivity (sihd.sensitivity)
+from sihd.sensitivity import KERNEL_METHODS, sensitivity_population, ulp_sensitivity  # noqa: E402
+
+
+def test_sensitivity_linear_observer_oracle():
+    """SIHD-2, theta = 0, linear regime: x2 is the backward difference, so one ulp u of
+    y[k] moves x2[k] and x2[k+1] by about u/h and nothing after that."""
+    h = 1e-3
+    y = _rc_signal(h, 2000, noise=1e-3)
+    k = 700
+    r = ulp_sensitivity("sihd2", {"alpha": 0.75, "mu": 1e3}, y, h, k=k)
+    u = float(np.nextafter(y[k], np.inf) - y[k])
+    assert 0.25 * u / h <= r.abs_x2 <= 4 * u / h
+    assert r.robust and r.rel_x2 < 1e-12 and r.k == k
+
+
+def test_sensitivity_detects_chaos():
+    """The paper's SIHD-2 at h = 2e-4 on low noise (N2 switching on the noise, NOTES.md):
+    one ulp changes later x2 by a sizable fraction of its RMS; SIHD-1 stays robust."""
+    h = 2e-4
+    y = _rc_signal(h, 5000, noise=5e-4, seed=2) * 5.0
+    r2 = ulp_sensitivity("sihd2", dict(alpha=0.76, mu=0.74, theta1=0.98, theta2=0.37), y, h, k=[1000, 2500])
+    r1 = ulp_sensitivity("sihd1", dict(alpha=0.64, mu=400.0, theta1=0.95), y, h, k=[1000, 2500])
+    assert r2.rel_x2 > 1e-4 and not r2.robust
+    assert r1.rel_x2 < 1e-12 and r1.robust
+
+
+@prop(25, 400, sp=scheme_and_params(), y=signals(min_size=3, max_size=60), kf=st.floats(0, 1))
+def _population_equals_single(sp, y, kf):
+    """sensitivity_population scores a row exactly as ulp_sensitivity measures it."""
+    cls, h, params = sp
+    n = y.shape[0]
+    k = min(n - 1, int(kf * n))
+    code, fixed = KERNEL_METHODS[cls.method]
+    v = {**fixed, **params}
+    row = [v.get("alpha", 1.0), v["mu"], v["lambda1"], v["lambda2"], v.get("theta1", 0.0), v.get("theta2", 0.0)]
+    out = sensitivity_population(cls.method, np.array([row, row]), y, h, k=k)
+    try:
+        r = ulp_sensitivity(cls.method, params, y, h, k=k)
+    except OverflowError:
+        assert np.all(np.isinf(out))
+        return
+    assert out[0, 1] == r.abs_x2 and out[1, 1] == r.abs_x2
+    assert out[0, 0] == pytest.approx(r.rel_x2, rel=1e-9, abs=0.0) or (math.isinf(r.rel_x2) and math.isinf(out[0, 0]))
+
+
+test_sensitivity_population_equals_single, test_sensitivity_population_equals_single_full = _population_equals_single
+
+
+def test_sensitivity_population_bad_input():
+    with pytest.raises(ValueError, match="no population kernel"):
+        sensitivity_population("butterworth", np.zeros((1, 6)), np.zeros(10), 1e-3)
+    with pytest.raises(ValueError, match="shape"):
+        sensitivity_population("sihd2", np.zeros((1, 5)), np.zeros(10), 1e-3)
+    with pytest.raises(ValueError, match="finite"):
+        sensitivity_population("sihd2", np.ones((1, 6)) * 0.7, np.array([0.0, np.nan, 1.0]), 1e-3)
+    with pytest.raises(ValueError, match="k="):
+        ulp_sensitivity("sihd2", {}, np.zeros(10), 1e-3, k=10)

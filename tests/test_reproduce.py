@@ -35,11 +35,18 @@ def test_end_to_end_writes_every_file(tiny_run):
     code, out = tiny_run
     assert code == 0
     names = set(os.listdir(out))
-    want = set(rp.OUTPUT_FILES) | {"data_h0.0002.csv", "data_h0.002.csv"}
+    want = set(rp.OUTPUT_FILES) | {"data_h0.0002.csv", "data_h0.002.csv", "theory"}
     assert names == want
-    for f in rp.FIGURES:
+    from sihd.experiments import theory_report
+
+    assert set(os.listdir(out / "theory")) == set(theory_report.OUTPUT_FILES)
+    figures = list(rp.FIGURES) + [f"theory/{f}" for f in theory_report.FIGURES]
+    for f in figures:
         with open(out / f, "rb") as fh:
             assert fh.read(8) == b"\x89PNG\r\n\x1a\n"
+    report = (out / "report.md").read_text()
+    for f in figures:
+        assert f"]({f})" in report  # every figure is embedded in the report
     res = json.loads((out / "results.json").read_text())
     assert res["config"]["seed"] == 2 and res["config"]["duration"] == 0.3
     assert res["elapsed_s"] > 0

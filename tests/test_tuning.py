@@ -180,7 +180,8 @@ def test_reference_free_path_calls_criteria(monkeypatch, rc_small):
 
 def test_spaces_are_admissible_for_their_classes():
     rng = np.random.default_rng(0)
-    for method, sp in SPACES.items():
+    for method in SPACES:
+        sp = get_space(method, h=1e-3)  # a cutoff in Hz is bounded by the sampling rate
         cls = get_method(method)
         for name in sp.names:
             assert name in cls.param_ranges, (method, name)
@@ -219,3 +220,14 @@ def test_space_validation_and_registry():
         SPACES.pop("toy_reg", None) if old is None else register_space("toy_reg", old)
     with pytest.raises(ValueError, match="maxiter"):
         tune("custom", None, 1.0, objective=Quadratic(), maxiter=0)
+
+
+def test_integer_parameters_are_rounded_and_cutoff_kept_below_nyquist():
+    sp = get_space("butterworth_lowpass_difference", h=2e-3)
+    assert sp.params[sp.names.index("cutoff")].hi == pytest.approx(0.45 / 2e-3)
+    U = np.array([[1.49, 1.0], [7.6, 2.0]])
+    X = sp.to_natural(U)
+    assert X[:, 0].tolist() == [1.0, 8.0]
+    r = tune("butterworth_lowpass_difference", np.sin(np.arange(400) * 0.05), 2e-3,
+             reference=25 * np.cos(np.arange(400) * 0.05), maxiter=3, popsize=4, seed=1)
+    assert float(r.params["order"]).is_integer() and r.params["cutoff"] < 0.5 / 2e-3

@@ -293,7 +293,7 @@ class Differentiator:
             bad = np.flatnonzero(~np.isfinite(y0))
             if bad.size:
                 raise ValueError(
-                    f"the first sample y[0] (channel {bad[0]}) is {y0[bad[0]]!r}: the state starts "
+                    f"the first sample y[0] (channel {bad[0]}) is {float(y0[bad[0]])!r}: the state starts "
                     "from the first sample, so it must be finite (or call reset(x1=...) first)"
                 )
         self._set_state(np.ascontiguousarray(self._init_state(y0, x1, x2), dtype=np.float64))

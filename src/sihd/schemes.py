@@ -31,10 +31,25 @@ _GAINS = {"mu": POSITIVE, "lambda1": POSITIVE, "lambda2": POSITIVE}
 _GAIN_DEFAULTS = {"mu": 1.0, "lambda1": 1e6, "lambda2": 1e6}
 
 
+_POOL = None
+
+
+def _pool():
+    """The thread pool that runs channel groups (the kernels release the GIL)."""
+    global _POOL
+    if _POOL is None:
+        from concurrent.futures import ThreadPoolExecutor
+
+        _POOL = ThreadPoolExecutor(max_workers=_threads(), thread_name_prefix="sihd")
+    return _POOL
+
+
 def _threads() -> int:
+    import os
+
     import numba
 
-    return max(1, int(numba.get_num_threads()))
+    return max(1, min(int(numba.get_num_threads()), os.cpu_count() or 1))
 
 
 class _KernelScheme(Differentiator):
@@ -125,9 +140,7 @@ class _KernelScheme(Differentiator):
         predict = self.nan_policy == "predict"
         nthreads = _threads()
         if m >= _PARALLEL_MIN_CHANNELS and n * m >= _PARALLEL_MIN_WORK and nthreads > 1:
-            s, k, j = self._k.run_parallel(
-                self._p, self._c, y, t, t_prev, h_prev, self._st, predict, out1, out2, min(nthreads, m)
-            )
+            s, k, j = self._run_threads(y, t, t_prev, h_prev, predict, out1, out2, min(nthreads, m))
         else:
             run = self._k.run_grouped if m >= 4 else self._k.run
             s, k, j = run(self._p, self._c, y, t, t_prev, h_prev, self._st, predict, out1, out2, 0, m)
@@ -136,6 +149,23 @@ class _KernelScheme(Differentiator):
                 self._st[:] = saved
             self._raise(s, k, j, float(y[k, j]))
         return out1, out2
+
+    def _run_threads(self, y, t, t_prev, h_prev, predict, out1, out2, nchunks):
+        # channel groups on threads; the state is committed only if every group succeeded
+        m = y.shape[1]
+        work = self._st.copy()
+        bounds = [((g * m) // nchunks, ((g + 1) * m) // nchunks) for g in range(nchunks)]
+        futures = [
+            _pool().submit(self._k.run_grouped, self._p, self._c, y, t, t_prev, h_prev, work, predict, out1, out2,
+                           j0, j1)
+            for j0, j1 in bounds
+        ]
+        results = [f.result() for f in futures]
+        bad = [r for r in results if r[0] != K.OK]
+        if bad:
+            return min(bad, key=lambda r: (r[1], r[2]))
+        self._st[:] = work
+        return K.OK, -1, -1
 
     def _move_horizon(self, dh: float) -> None:
         # x1 of the SIHD and explicit schemes predicts the next sample over one

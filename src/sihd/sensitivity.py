@@ -105,6 +105,11 @@ def _rel(a: float, rms: float) -> float:
     return a / rms if rms > 0.0 else math.inf
 
 
+def _rms(a: np.ndarray) -> float:
+    m = float(np.max(np.abs(a)))
+    return m * math.sqrt(float(np.mean((a / m) ** 2))) if m > 0.0 else 0.0
+
+
 def ulp_sensitivity(method: str, params: dict, y, h: float, k=None, *, direction: float = math.inf) -> Sensitivity:
     """Perturb one sample by one ulp and report the largest later output change.
 
@@ -152,7 +157,7 @@ def ulp_sensitivity(method: str, params: dict, y, h: float, k=None, *, direction
         pert = make(method, h, **prm).process(yp)
         d1 = float(np.max(np.abs(pert.x1[kk:] - base.x1[kk:])))
         d2 = float(np.max(np.abs(pert.x2[kk:] - base.x2[kk:])))
-        rms = float(np.sqrt(np.mean(base.x2[kk:] ** 2)))
+        rms = _rms(base.x2[kk:])
         rel = _rel(d2, rms)
         if best is None or rel > best.rel_x2:
             best = Sensitivity(kk, d1, d2, rms, rel, rel <= ROBUST_RTOL)
@@ -176,25 +181,34 @@ def _make_population_kernel(code):
                 bad = False
                 for q in range(k):
                     x1, x2 = S.step_any(code, c, x1, x2, y[q, j])
-                # fork at sample k: a (unperturbed) and b (y[k] one ulp up)
+                # fork at sample k: a (unperturbed) and b (y[k] one ulp up); at k = 0
+                # the perturbed stream also starts from its own first sample
+                yp = np.nextafter(y[k, j], np.inf)
                 a1, a2 = S.step_any(code, c, x1, x2, y[k, j])
-                b1, b2 = S.step_any(code, c, x1, x2, np.nextafter(y[k, j], np.inf))
+                b1, b2 = S.step_any(code, c, yp if k == 0 else x1, x2, yp)
                 dmax = abs(a2 - b2)
-                ss = a2 * a2
+                # RMS of x2 by a scaled sum of squares (no overflow of the squares)
+                scale = abs(a2)
+                ssq = 1.0 if scale > 0.0 else 0.0
                 for q in range(k + 1, n):
                     a1, a2 = S.step_any(code, c, a1, a2, y[q, j])
                     b1, b2 = S.step_any(code, c, b1, b2, y[q, j])
                     d = abs(a2 - b2)
                     if d > dmax:
                         dmax = d
-                    ss += a2 * a2
+                    aa = abs(a2)
+                    if aa > scale:
+                        ssq = 1.0 + ssq * (scale / aa) * (scale / aa)
+                        scale = aa
+                    elif aa > 0.0:
+                        ssq += (aa / scale) * (aa / scale)
                 if not (abs(a1) <= _BIG and abs(a2) <= _BIG and abs(b1) <= _BIG and abs(b2) <= _BIG):
                     bad = True
-                if bad or not (dmax <= _BIG and ss <= _BIG):
+                if bad or not dmax <= _BIG:
                     worst = math.inf
                     worst_abs = math.inf
                     break
-                rms = math.sqrt(ss / (n - k))
+                rms = scale * math.sqrt(ssq / (n - k))
                 if dmax == 0.0:
                     rel = 0.0
                 elif rms > 0.0:
@@ -246,7 +260,7 @@ def sensitivity_population(method: str, P, y, h: float, k: int | None = None) ->
     Each row costs two runs of the recursion (from sample k on); the
     unperturbed prefix is run once. For one record the absolute change
     equals that of :func:`ulp_sensitivity` with the same ``k`` bit for bit;
-    the RMS is summed in another order (rounding-level differences).
+    the RMS is accumulated in another order (rounding-level differences).
     """
     if method not in KERNEL_METHODS:
         raise ValueError(f"method={method!r} has no population kernel: choose one of {sorted(KERNEL_METHODS)}")

@@ -86,12 +86,16 @@ class Param:
         Closed search bounds, ``lo < hi``; both > 0 when ``log``.
     log : bool
         Search ``log10(value)`` uniformly instead of ``value``.
+    integer : bool
+        The parameter takes whole values (a filter order, a window length):
+        candidates are rounded to the nearest integer.
     """
 
     name: str
     lo: float
     hi: float
     log: bool = False
+    integer: bool = False
 
     def __post_init__(self):
         if not (math.isfinite(self.lo) and math.isfinite(self.hi) and self.lo < self.hi):
@@ -161,6 +165,8 @@ class SearchSpace:
             if p.log:
                 X[..., j] = 10.0 ** X[..., j]
             X[..., j] = np.clip(X[..., j], p.lo, p.hi)  # 10**log10(hi) may round past hi
+            if p.integer:
+                X[..., j] = np.round(X[..., j])
         return X
 
     def to_internal(self, X: np.ndarray) -> np.ndarray:
@@ -219,7 +225,8 @@ class SearchSpace:
         if unknown:
             raise ValueError(f"{unknown} are not searched parameters of this space {sorted(names)}")
         params = tuple(
-            Param(p.name, float(bounds[p.name][0]), float(bounds[p.name][1]), p.log) if p.name in bounds else p
+            Param(p.name, float(bounds[p.name][0]), float(bounds[p.name][1]), p.log, p.integer)
+            if p.name in bounds else p
             for p in self.params
         )
         return SearchSpace(params, self.fixed)
@@ -251,10 +258,27 @@ register_space("explicit_levant", SearchSpace((_MU_EXPLICIT,), _LAMBDAS))
 register_space("high_gain", SearchSpace((_MU_EXPLICIT,), _LAMBDAS))
 register_space("implicit_levant", SearchSpace((Param("mu", 1e-4, 1e5, log=True),), _LAMBDAS))
 register_space("implicit_homogeneous", SearchSpace((_ALPHA, _MU), _LAMBDAS))
+# the baselines of sihd.baselines; a cutoff is clipped below Nyquist by get_space(h=...)
+_CUTOFF = Param("cutoff", 0.5, 5000.0, log=True)
+register_space("butterworth_highpass", SearchSpace((_CUTOFF,)))
+register_space("butterworth_lowpass_difference", SearchSpace((Param("order", 1, 8, integer=True), _CUTOFF)))
+register_space("savitzky_golay_causal", SearchSpace(
+    (Param("window", 3, 400, log=True, integer=True), Param("polyorder", 1, 4, integer=True))))
+register_space("kalman_ca", SearchSpace((Param("q", 1e-6, 1e18, log=True),), {"r": 1.0}))
+register_space("alpha_beta", SearchSpace(
+    (Param("alpha", 1e-4, 1.5, log=True), Param("beta", 1e-8, 1.0, log=True)), {"gamma": 0.0}))
+
+#: highest cutoff searched, as a fraction of the sampling rate (Nyquist is 0.5)
+CUTOFF_MAX = 0.45
 
 
-def get_space(method: str, space: SearchSpace | None = None, fixed: dict | None = None) -> SearchSpace:
-    """The search space to use: ``space`` or the registered one, with ``fixed`` applied."""
+def get_space(method: str, space: SearchSpace | None = None, fixed: dict | None = None,
+              h: float | None = None) -> SearchSpace:
+    """The search space to use: ``space`` or the registered one, with ``fixed`` applied.
+
+    With the sampling period ``h`` (s), a ``cutoff`` searched in Hz is kept
+    below ``CUTOFF_MAX/h`` (the Nyquist frequency is ``0.5/h``).
+    """
     if space is None:
         if method not in SPACES:
             raise ValueError(
@@ -264,6 +288,10 @@ def get_space(method: str, space: SearchSpace | None = None, fixed: dict | None 
         space = SPACES[method]
     if fixed:
         space = space.with_fixed(**fixed)
+    if h is not None and "cutoff" in space.names:
+        p = space.params[space.names.index("cutoff")]
+        hi = min(p.hi, CUTOFF_MAX / h)
+        space = space.with_bounds(cutoff=(min(p.lo, hi / 100.0), hi))
     return space
 
 
@@ -340,7 +368,7 @@ class SSEObjective:
         self.start = n // 2 if start is None else int(start)
         if not 0 <= self.start < n:
             raise ValueError(f"start={start!r} must be in [0, {n - 1}]")
-        self.space = get_space(method, space, fixed)
+        self.space = get_space(method, space, fixed, h=self.h)
         self.nfev = 0
         self._kernel = KERNEL_CODES.get(method) if method in KERNEL_CODES else None
         if self._kernel is not None:

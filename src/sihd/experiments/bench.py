@@ -60,39 +60,20 @@ METHODS = (
     "savitzky_golay_causal", "kalman_ca", "alpha_beta", "zero",
 )
 SIHD_METHODS = ("sihd1", "sihd2")
-#: parameters searched on integers (rounded before use)
-INTEGER_PARAMS = {"order", "window", "polyorder"}
 
 OUTPUT_FILES = ("leaderboard.csv", "leaderboard.md", "results.json", "excerpts.png", "rmse_vs_noise.png",
                 "accuracy_vs_delay.png", "throughput.png")
 
 
 # ------------------------------------------------------------ search spaces
-def _spaces():
-    from ..tuning import Param, SearchSpace
+def _baseline_spaces():
+    from ..tuning import SPACES
 
-    return {
-        "butterworth_highpass": SearchSpace((Param("cutoff", 0.5, 5000.0, log=True),)),
-        "butterworth_lowpass_difference": SearchSpace(
-            (Param("order", 0.5, 8.49), Param("cutoff", 0.5, 5000.0, log=True))),
-        "savitzky_golay_causal": SearchSpace((Param("window", 2.5, 400.49, log=True), Param("polyorder", 0.5, 4.49))),
-        "kalman_ca": SearchSpace((Param("q", 1e-6, 1e18, log=True),), {"r": 1.0}),
-        "alpha_beta": SearchSpace((Param("alpha", 1e-4, 1.5, log=True), Param("beta", 1e-8, 1.0, log=True)),
-                                  {"gamma": 0.0}),
-    }
+    return {m: SPACES[m] for m in METHODS if m in SPACES and m not in SIHD_METHODS}
 
 
-def _register_spaces():
-    from ..tuning import register_space
-
-    spaces = _spaces()
-    for m, s in spaces.items():
-        register_space(m, s)
-    return spaces
-
-
-#: default search spaces of the baselines (registered in :data:`sihd.tuning.SPACES`)
-BASELINE_SPACES = _register_spaces()
+#: search spaces of the baselines (registered in :data:`sihd.tuning.SPACES`)
+BASELINE_SPACES = _baseline_spaces()
 
 
 def _bench_spaces():
@@ -128,17 +109,11 @@ def _space_for(method: str, h: float):
     """The space searched for ``method`` at period ``h``.
 
     :data:`BENCH_SPACES` for the Levant-type and high-gain schemes, the
-    registered space otherwise, with any ``cutoff`` bound clipped below the
-    Nyquist frequency (``0.45/h``).
+    registered space otherwise (a ``cutoff`` kept below Nyquist).
     """
     from ..tuning import get_space
 
-    sp = BENCH_SPACES.get(method) or get_space(method)
-    if "cutoff" in sp.names:
-        hi = 0.45 / h
-        lo = min(0.5, hi / 100.0)
-        sp = sp.with_bounds(cutoff=(lo, hi))
-    return sp
+    return get_space(method, BENCH_SPACES.get(method), h=h)
 
 
 def max_lag_for(reference, h: float, cap: int) -> int:
@@ -356,12 +331,7 @@ def _accepts(fn, name):
 def _objective(method, y, h, ref, space):
     from ..tuning import SSEObjective
 
-    class _Rounded(SSEObjective):
-        def params_of(self, x):
-            d = super().params_of(x)
-            return {k: (int(round(v)) if k in INTEGER_PARAMS else v) for k, v in d.items()}
-
-    return _Rounded(method, y, h, ref, space=space)
+    return SSEObjective(method, y, h, ref, space=space)
 
 
 def tune_method(method: str, train, cfg: BenchConfig) -> tuple[dict, float, tuple]:

@@ -192,9 +192,8 @@ def make_kernels(code, prior):
         The same, with the channels four at a time, so that their independent
         recursions overlap in the processor (bit for bit the result of
         ``run``; a larger kernel, compiled only for multi-channel streams).
-    ``run_parallel(..., nchunks)``
-        The same, channels split into ``nchunks`` groups run on threads, four
-        at a time within a group (bit for bit the result of ``run``).
+        The loops release the GIL (``nogil``): :class:`sihd.schemes` runs
+        groups of channels on Python threads, one ``run_grouped`` call each.
     ``step_once(c, state, y)``
         One sample of a single-channel stream, ``state`` = [x1, x2]; returns
         ``(status, x1, x2)``.
@@ -220,27 +219,6 @@ def make_kernels(code, prior):
     @nb.njit(cache=True, nogil=True, error_model="numpy")
     def run_grouped(p, c0, y, t, t_prev, h_prev, state, nan_predict, out1, out2, j0, j1):
         return _run_grouped(code, prior, p, c0, y, t, t_prev, h_prev, state, nan_predict, out1, out2, j0, j1)
-
-    @nb.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
-    def run_parallel(p, c0, y, t, t_prev, h_prev, state, nan_predict, out1, out2, nchunks):
-        m = y.shape[1]
-        st = np.empty((nchunks, 3), dtype=np.int64)
-        work = state.copy()
-        for g in nb.prange(nchunks):
-            j0 = (g * m) // nchunks
-            j1 = ((g + 1) * m) // nchunks
-            s, k, jj = _run_grouped(code, prior, p, c0, y, t, t_prev, h_prev, work, nan_predict, out1, out2, j0, j1)
-            st[g, 0] = s
-            st[g, 1] = k
-            st[g, 2] = jj
-        best = -1
-        for g in range(nchunks):
-            if st[g, 0] != OK and (best < 0 or st[g, 1] < st[best, 1]):
-                best = g
-        if best >= 0:
-            return st[best, 0], st[best, 1], st[best, 2]
-        state[:, :] = work
-        return OK, -1, -1
 
     @nb.njit(cache=True, nogil=True, error_model="numpy")
     def step_once(c, state, y):
@@ -276,7 +254,7 @@ def make_kernels(code, prior):
             out[i] = total / r if total <= _BIG else math.inf
 
     return SimpleNamespace(
-        code=code, prior=prior, run=run, run_grouped=run_grouped, run_parallel=run_parallel, step_once=step_once,
+        code=code, prior=prior, run=run, run_grouped=run_grouped, step_once=step_once,
         sse_population=sse_population,
     )
 

@@ -116,7 +116,7 @@ def load_signal(args, columns: list[str], extra: list[str] = ()) -> tuple[dict, 
             if bad.size:
                 i = int(bad[0]) + 1
                 raise InputError(f"{label}: column {args.time_column!r} is not strictly increasing at row {i} "
-                                 f"(t[{i}]={t[i]!r} after t[{i - 1}]={t[i - 1]!r})")
+                                 f"(t[{i}]={float(t[i])!r} after t[{i - 1}]={float(t[i - 1])!r})")
             h = float(np.median(dt))
             short = float(f"{h:.12g}")  # timestamps k*h stored in decimal: recover h itself
             if abs(short - h) <= 1e-9 * h:
