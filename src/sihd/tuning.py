@@ -45,6 +45,7 @@ from typing import Any, Callable, Protocol, Sequence
 import numpy as np
 
 from . import kernels as K
+from .schemes import SCHEMES
 
 __all__ = [
     "Param", "SearchSpace", "SPACES", "register_space", "get_space", "Objective",
@@ -54,13 +55,7 @@ __all__ = [
 #: methods evaluated by :func:`sihd.kernels.sse_population`, with their kernel code
 #: and the parameters their class fixes (not exposed to the user)
 KERNEL_CODES: dict[str, tuple[int, dict[str, float]]] = {
-    "explicit_homogeneous": (K.EXPLICIT, {}),
-    "explicit_levant": (K.EXPLICIT, {"alpha": 0.5}),
-    "high_gain": (K.EXPLICIT, {"alpha": 1.0}),
-    "sihd1": (K.SIHD1, {}),
-    "sihd2": (K.SIHD2, {}),
-    "implicit_levant": (K.IMPLICIT_LEVANT, {"alpha": 0.5}),
-    "implicit_homogeneous": (K.IMPLICIT_HOMOGENEOUS, {}),
+    cls.method: (cls._code, dict(cls._fixed)) for cls in SCHEMES
 }
 
 #: order of the kernels' parameter vector (see :mod:`sihd.kernels.steps`)
