@@ -176,15 +176,16 @@ def test_sihd_tiny_gains_hold_the_state():
     assert np.all(np.abs(est.x1 - y[0]) <= 1e-200)
 
 
-def test_implicit_levant_large_gain_rejected_not_silently_wrong():
-    """h*lambda1*mu above 1e150 would square to inf inside the closed form: rejected at construction."""
-    with pytest.raises(ValueError, match="closed-form step would overflow"):
-        sihd.ImplicitLevant(h=1e-3, mu=1e155, lambda1=1e6, lambda2=1e-300)
-    d = sihd.ImplicitLevant(h=1e-3, mu=1e144, lambda1=1e6, lambda2=1e-300)  # h*l1*mu = 1e147: fine
+@pytest.mark.parametrize("mu", [1e144, 1e155, 1e200])
+def test_implicit_levant_huge_gain_is_exact_not_silently_wrong(mu):
+    """The closed form squared h*lambda1*mu (inf above ~1.3e154, the root then 0 and the step
+    silently wrong); it now uses hypot and stays exact for any finite gain."""
+    d = sihd.ImplicitLevant(h=1e-3, mu=mu, lambda1=1e6, lambda2=1e-300)
     d.reset(x1=0.0, x2=0.0)
-    x1, _ = d.step(1e10)
+    x1, x2 = d.step(1e10)
     # the exact step: y - x1_new = rho^2 with rho ~ (y - h*x2_new)/(h*l1*mu): x1_new ~ y
     assert x1 == pytest.approx(1e10, rel=1e-12)
+    assert np.isfinite(x2)
 
 
 # ------------------------------------------------------------------ quantised signals

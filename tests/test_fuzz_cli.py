@@ -77,9 +77,9 @@ def assert_clean_failure(code, err, directory, before):
     assert code == 2, err
     assert "Traceback" not in err
     assert "error" in err
-    lines = [ln for ln in err.strip().splitlines() if ln.strip()]
-    # one line of message (argparse adds one usage line before it)
-    assert 1 <= len(lines) <= 2 + sum(ln.startswith("usage") for ln in lines) * 20, err
+    # one line of message; argparse prints its usage (first line "usage:", the rest indented) before it
+    lines = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith(("usage:", " "))]
+    assert len(lines) == 1 and "error" in lines[0], err
     # nothing written: no output, no temporary file left behind
     assert listing(directory) == before
 
@@ -327,7 +327,8 @@ def test_cli_argument_fuzz(tmp_path_factory, command):
         if code == 0:
             return  # a valid command line: it wrote its outputs
         assert code == 2, (full, code, err)
-        assert "error" in err, err
+        msg = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith(("usage:", " "))]
+        assert len(msg) == 1 and "error" in msg[0], err
         new = set(listing(d)) - set(before)
         # no partial outputs (an export-c run may create its output directory, empty)
         for name in new:
@@ -357,3 +358,27 @@ def test_cli_subprocess_clear_errors(tmp_path):
     assert not (tmp_path / "o.csv").exists() and not (tmp_path / "c").exists()
     assert "line 4" in subprocess.run([sys.executable, "-m", "sihd.cli", *cases[0]], capture_output=True,
                                       text=True, timeout=120).stderr
+
+
+def test_mat_reader_crash_is_an_input_error(tmp_path):
+    """scipy 1.17's MAT v5 reader segfaults on this file (one byte changed in a variable's
+    header, found by test_corrupted_npz_and_mat); sihd reads .mat files in a child process,
+    so the command survives and reports exit code 2."""
+    import scipy.io
+
+    buf = io.BytesIO()
+    rng = np.random.default_rng(0)
+    scipy.io.savemat(buf, {"y": rng.standard_normal((20, 1)), "t": np.arange(20.0)[None, :] * 1e-3,
+                           "s": "text", "c": np.array([1 + 2j])}, format="5")
+    raw = bytearray(buf.getvalue())
+    raw[176] = 165
+    p = str(tmp_path / "crash.mat")
+    _write(p, bytes(raw))
+    try:
+        _check_table(read_table(p, ["y"]), True)  # a reader that does not crash may parse it
+    except InputError as exc:
+        assert str(exc).startswith(p)
+    before = listing(str(tmp_path))
+    code, err = run_cli(["differentiate", p, "-c", "y", "--h", "1e-3", "-o", str(tmp_path / "o.csv")])
+    if code != 0:
+        assert_clean_failure(code, err, str(tmp_path), before)

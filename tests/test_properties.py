@@ -378,3 +378,21 @@ def test_sensitivity_population_bad_input():
         sensitivity_population("sihd2", np.ones((1, 6)) * 0.7, np.array([0.0, np.nan, 1.0]), 1e-3)
     with pytest.raises(ValueError, match="k="):
         ulp_sensitivity("sihd2", {}, np.zeros(10), 1e-3, k=10)
+
+
+def test_prefer_insensitive_breaks_ties_only():
+    """Equal SSE: the insensitive row wins; a clearly better SSE wins whatever its sensitivity."""
+    from sihd.sensitivity import prefer_insensitive
+
+    h = 2e-4
+    y = _rc_signal(h, 5000, noise=5e-4, seed=2) * 5.0
+    chaotic = [0.76, 0.74, 1e6, 1e6, 0.98, 0.37]
+    calm = [0.64, 400.0, 1e6, 1e6, 0.95, 0.0]
+    P = np.array([chaotic, calm])
+    s = sensitivity_population("sihd2", P, y, h)[:, 0]
+    assert s[0] > 1e-4 > 1e-12 > s[1]
+    assert prefer_insensitive("sihd2", P, [1.0, 1.0], y, h) == 1
+    assert prefer_insensitive("sihd2", P, [1.0, 1.0 + 1e-9], y, h) == 1
+    assert prefer_insensitive("sihd2", P, [1.0, 1.01], y, h) == 0
+    assert prefer_insensitive("sihd2", P, [np.inf, np.inf], y, h) == 0
+    assert prefer_insensitive("sihd2", P[::-1], [1.0, 1.0], y, h) == 0

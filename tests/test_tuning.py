@@ -231,3 +231,29 @@ def test_integer_parameters_are_rounded_and_cutoff_kept_below_nyquist():
     r = tune("butterworth_lowpass_difference", np.sin(np.arange(400) * 0.05), 2e-3,
              reference=25 * np.cos(np.arange(400) * 0.05), maxiter=3, popsize=4, seed=1)
     assert float(r.params["order"]).is_integer() and r.params["cutoff"] < 0.5 / 2e-3
+
+
+def test_tuner_breaks_ties_by_sensitivity(monkeypatch):
+    """The tuner hands its final population and scores to
+    sihd.sensitivity.prefer_insensitive and returns the row it picks (the
+    choice itself is tested in test_properties.py)."""
+    import sihd.sensitivity as sens
+
+    rec = rc_experiment(2e-4, duration=0.2, seed=3)
+    seen = {}
+
+    def spy(method, P, scores, y, h, **kw):
+        seen.update(method=method, P=np.array(P), scores=np.array(scores), n=np.shape(y)[0], h=h)
+        tied = np.flatnonzero(scores <= scores.min() * (1 + 1e-6))
+        seen["pick"] = int(tied[-1])
+        return seen["pick"]
+
+    monkeypatch.setattr(sens, "prefer_insensitive", spy)
+    r = tune("sihd2", rec.v_c, 2e-4, reference=rec.reference, maxiter=3, popsize=5, seed=2)
+    assert seen["method"] == "sihd2" and seen["h"] == 2e-4 and seen["n"] == rec.v_c.shape[0]
+    row = seen["P"][seen["pick"]]  # [alpha, mu, lambda1, lambda2, theta1, theta2]
+    assert [r.params[k] for k in ("alpha", "mu", "lambda1", "lambda2", "theta1", "theta2")] == list(row)
+    assert r.score == seen["scores"][seen["pick"]]
+    off = tune("sihd2", rec.v_c, 2e-4, reference=rec.reference, maxiter=3, popsize=5, seed=2,
+               prefer_insensitive=False)
+    assert off.score <= r.score

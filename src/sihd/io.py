@@ -204,6 +204,59 @@ def _load_npz(path, label):
 
 
 def _load_mat(path, label):
+    """Read a .mat file; on POSIX in a forked child process.
+
+    scipy's MAT v5 reader (compiled code) can crash the whole process with a
+    segmentation fault on a corrupted file (scipy 1.17: a single byte changed
+    in a variable's header is enough). Reading in a child turns that crash
+    into an InputError instead of killing the command.
+    """
+    if not hasattr(os, "fork"):  # pragma: no cover - non-POSIX
+        return _load_mat_here(path, label)
+    import pickle
+    import signal
+
+    rfd, wfd = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # child: read, send the result (or the error message), leave at once
+        status = 0
+        try:
+            os.close(rfd)
+            try:
+                result = ("ok", _load_mat_here(path, label))
+            except InputError as exc:
+                result = ("error", str(exc))
+            data = pickle.dumps(result, protocol=pickle.HIGHEST_PROTOCOL)
+            with os.fdopen(wfd, "wb") as fh:
+                fh.write(data)
+        except BaseException:
+            status = 1
+        finally:
+            os._exit(status)
+    os.close(wfd)
+    done = False
+    try:
+        with os.fdopen(rfd, "rb") as fh:
+            data = fh.read()
+        _, status = os.waitpid(pid, 0)
+        done = True
+    finally:
+        if not done:  # interrupted: do not leave the child behind
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGKILL)
+                os.waitpid(pid, 0)
+    if os.WIFSIGNALED(status):
+        raise InputError(f"{label}: not a readable .mat file (the MAT reader crashed with signal "
+                         f"{os.WTERMSIG(status)}: the file is corrupted)")
+    if os.WEXITSTATUS(status) != 0 or not data:
+        raise InputError(f"{label}: not a readable .mat file (the MAT reader failed)")
+    kind, value = pickle.loads(data)  # from our own child process
+    if kind == "error":
+        raise InputError(value)
+    return value
+
+
+def _load_mat_here(path, label):
     try:
         import scipy.io
     except ImportError:  # pragma: no cover - scipy is a dependency

@@ -71,10 +71,6 @@ class _KernelScheme(Differentiator):
         self._step_once = self._k.step_once
         self._check_gains()
 
-    #: largest h*lambda1*mu the closed-form implicit Levant step evaluates without
-    #: overflow (it squares h*lambda1*mu: above ~1.3e154 the root rho would be 0)
-    _MAX_HG1_LEVANT = 1e150
-
     def _check_gains(self) -> None:
         # The explicit and implicit steps multiply by h*lambda1*mu, h*lambda2*mu**2 and
         # h**2*lambda2*mu**2 on every sample: if one is not a finite double, even
@@ -90,11 +86,6 @@ class _KernelScheme(Differentiator):
                     f"{type(self).__name__}: the effective gain {what} overflows float64 with "
                     f"{self._describe()}; reduce mu, lambda1, lambda2 or h"
                 )
-        if self._code == K.IMPLICIT_LEVANT and self._c[5] > self._MAX_HG1_LEVANT:
-            raise ValueError(
-                f"{type(self).__name__}: h*lambda1*mu={self._c[5]:g} is above {self._MAX_HG1_LEVANT:g} "
-                f"with {self._describe()}: the closed-form step would overflow; reduce mu, lambda1 or h"
-            )
 
     @property
     def consts(self) -> dict[str, float]:

@@ -51,22 +51,16 @@ import numpy as np
 
 from . import kernels as K
 from .kernels import steps as S
+from .tuning import KERNEL_CODES
 
-__all__ = ["ROBUST_RTOL", "Sensitivity", "ulp_sensitivity", "sensitivity_population", "KERNEL_METHODS"]
+__all__ = ["ROBUST_RTOL", "Sensitivity", "ulp_sensitivity", "sensitivity_population", "prefer_insensitive",
+           "KERNEL_METHODS"]
 
 #: relative change (max |dx2| / RMS(x2)) above which a parameter set is called sensitive
 ROBUST_RTOL = 1e-6
 
 #: kernel schemes scored by :func:`sensitivity_population`: method -> (kernel code, fixed parameters)
-KERNEL_METHODS: dict[str, tuple[int, dict[str, float]]] = {
-    "explicit_homogeneous": (K.EXPLICIT, {}),
-    "explicit_levant": (K.EXPLICIT, {"alpha": 0.5}),
-    "high_gain": (K.EXPLICIT, {"alpha": 1.0}),
-    "sihd1": (K.SIHD1, {}),
-    "sihd2": (K.SIHD2, {}),
-    "implicit_levant": (K.IMPLICIT_LEVANT, {"alpha": 0.5}),
-    "implicit_homogeneous": (K.IMPLICIT_HOMOGENEOUS, {}),
-}
+KERNEL_METHODS: dict[str, tuple[int, dict[str, float]]] = KERNEL_CODES
 
 _BIG = 1.7976931348623157e308
 
@@ -125,8 +119,9 @@ def ulp_sensitivity(method: str, params: dict, y, h: float, k=None, *, direction
         Sampling period in seconds.
     k : int or sequence of int, optional
         Index (or indices, each tried separately) of the perturbed sample.
-        Default ``n // 4``: late enough that the state has settled, early
-        enough that the change has time to grow.
+        Default ``n//4, n//2, 3n//4``: the state has settled, the change has
+        time to grow, and a chaotic set is not missed because one 1-ulp
+        change happened to be absorbed by the rounding of its own step.
     direction : float, default +inf
         ``y[k]`` becomes ``numpy.nextafter(y[k], direction)``.
 
@@ -144,10 +139,7 @@ def ulp_sensitivity(method: str, params: dict, y, h: float, k=None, *, direction
     if not np.all(np.isfinite(yy)):
         raise ValueError("y must be finite")
     n = yy.shape[0]
-    ks = [n // 4] if k is None else list(np.atleast_1d(k))
-    for kk in ks:
-        if not (0 <= int(kk) < n) or int(kk) != kk:
-            raise ValueError(f"k={kk!r} is out of range: k must be an integer in [0, {n - 1}]")
+    ks = _positions(k, n)
     prm = {key: v for key, v in params.items() if key != "h"}
     base = make(method, h, **prm).process(yy)
     best = None
@@ -166,7 +158,7 @@ def ulp_sensitivity(method: str, params: dict, y, h: float, k=None, *, direction
 
 def _make_population_kernel(code):
     @nb.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
-    def run(P, y, h, k, out):
+    def run(P, y, h, ks, out):
         npop = P.shape[0]
         n = y.shape[0]
         r = y.shape[1]
@@ -175,7 +167,9 @@ def _make_population_kernel(code):
             S.compute_consts(code, P[i], h, c)
             worst = 0.0
             worst_abs = 0.0
-            for j in range(r):
+            for jk in range(r * ks.shape[0]):
+                j = jk // ks.shape[0]
+                k = ks[jk % ks.shape[0]]
                 x1 = y[0, j]
                 x2 = 0.0
                 bad = False
@@ -228,7 +222,14 @@ def _make_population_kernel(code):
 _POP_KERNELS: dict[int, object] = {}
 
 
-def sensitivity_population(method: str, P, y, h: float, k: int | None = None) -> np.ndarray:
+def _positions(k, n: int) -> np.ndarray:
+    ks = np.array([n // 4, n // 2, (3 * n) // 4] if k is None else np.atleast_1d(k))
+    if ks.ndim != 1 or ks.size == 0 or not np.all(ks == np.floor(ks)) or not np.all((ks >= 0) & (ks < n)):
+        raise ValueError(f"k={k!r} is out of range: k must be integers in [0, {n - 1}]")
+    return np.ascontiguousarray(np.unique(ks.astype(np.int64)))
+
+
+def sensitivity_population(method: str, P, y, h: float, k=None) -> np.ndarray:
     """Score the 1-ulp sensitivity of many parameter rows at once (numba, parallel).
 
     Parameters
@@ -245,8 +246,11 @@ def sensitivity_population(method: str, P, y, h: float, k: int | None = None) ->
         Signal(s), finite; with r records the worst record counts.
     h : float
         Sampling period in seconds.
-    k : int, optional
-        Perturbed sample, default ``n // 4``.
+    k : int or sequence of int, optional
+        Perturbed sample(s), each tried separately, the worst counting.
+        Default ``n//4, n//2, 3n//4``: a single position can miss a
+        chaotic set, because a 1-ulp change is sometimes absorbed by the
+        rounding of the very step that receives it.
 
     Returns
     -------
@@ -257,10 +261,10 @@ def sensitivity_population(method: str, P, y, h: float, k: int | None = None) ->
 
     Notes
     -----
-    Each row costs two runs of the recursion (from sample k on); the
-    unperturbed prefix is run once. For one record the absolute change
-    equals that of :func:`ulp_sensitivity` with the same ``k`` bit for bit;
-    the RMS is accumulated in another order (rounding-level differences).
+    Each row and position costs ``2n - k`` steps of the recursion. For one
+    record and one ``k`` the absolute change equals that of
+    :func:`ulp_sensitivity` bit for bit; the RMS is accumulated in another
+    order (rounding-level differences).
     """
     if method not in KERNEL_METHODS:
         raise ValueError(f"method={method!r} has no population kernel: choose one of {sorted(KERNEL_METHODS)}")
@@ -277,18 +281,61 @@ def sensitivity_population(method: str, P, y, h: float, k: int | None = None) ->
         raise ValueError(f"y must have shape (n,) or (n, r) with n >= 2, got {np.shape(y)}")
     if not np.all(np.isfinite(yy)):
         raise ValueError("y must be finite")
-    n = yy.shape[0]
-    kk = n // 4 if k is None else int(k)
-    if not 0 <= kk < n:
-        raise ValueError(f"k={k!r} is out of range: k must be in [0, {n - 1}]")
+    ks = _positions(k, yy.shape[0])
     if not (isinstance(h, (int, float)) and math.isfinite(h) and h > 0):
         raise ValueError(f"h={h!r} must be a positive finite number of seconds")
     fn = _POP_KERNELS.get(code)
     if fn is None:
         fn = _POP_KERNELS[code] = _make_population_kernel(code)
     out = np.empty((PP.shape[0], 2))
-    fn(np.ascontiguousarray(PP), np.ascontiguousarray(yy), float(h), kk, out)
+    fn(np.ascontiguousarray(PP), np.ascontiguousarray(yy), float(h), ks, out)
     return out
+
+
+def prefer_insensitive(method: str, P, scores, y, h: float, *, rtol: float = 1e-6, k=None) -> int:
+    """Index of the row of ``P`` a tuner should return: the best score, ties broken by sensitivity.
+
+    Among the rows whose score is within ``rtol`` (relative) of the lowest
+    finite score, the one with the smallest 1-ulp sensitivity
+    (:func:`sensitivity_population`, column 0) wins; a further tie keeps the
+    lowest score, then the first row.
+
+    Parameters
+    ----------
+    method : str
+        A key of :data:`KERNEL_METHODS`.
+    P : array_like, shape (npop, 6)
+        Candidate rows ``[alpha, mu, lambda1, lambda2, theta1, theta2]``.
+    scores : array_like, shape (npop,)
+        Their scores (e.g. the SSE of footnote 2), lower is better.
+    y : array_like, shape (n,) or (n, r)
+        The tuning record(s).
+    h : float
+        Sampling period in seconds.
+    rtol : float, default 1e-6
+        Scores within ``best*(1 + rtol)`` count as equal.
+    k : int, optional
+        Perturbed sample(s) (default ``n//4, n//2, 3n//4``).
+
+    Returns
+    -------
+    int
+        The chosen row's index.
+    """
+    sc = np.asarray(scores, dtype=np.float64)
+    PP = np.array(P, dtype=np.float64, ndmin=2)
+    if sc.ndim != 1 or sc.shape[0] != PP.shape[0] or sc.shape[0] == 0:
+        raise ValueError(f"scores must have shape ({PP.shape[0]},), got {sc.shape}")
+    finite = np.isfinite(sc)
+    if not finite.any():
+        return 0
+    best = float(np.min(sc[finite]))
+    tied = np.flatnonzero(finite & (sc <= best + abs(best) * rtol))
+    if tied.size == 1:
+        return int(tied[0])
+    sens = sensitivity_population(method, PP[tied], y, h, k=k)[:, 0]
+    order = np.lexsort((np.arange(tied.size), sc[tied], sens))
+    return int(tied[order[0]])
 
 
 #: the paper's tuned parameters (Section VI, lambda1 = lambda2 = 1e6)

@@ -403,6 +403,15 @@ class SSEObjective:
         return v if math.isfinite(v) else math.inf
 
 
+def _kernel_row(method: str, params: dict) -> list[float]:
+    """The kernels' parameter row of a kernel scheme's keyword parameters."""
+    from .methods import get_method
+
+    cls = get_method(method)
+    full = {**cls.defaults, **KERNEL_CODES[method][1], **params}
+    return [float(full.get(k, 0.0)) for k in KERNEL_PARAMS]
+
+
 # ----------------------------------------------------------------------- tuner
 @dataclass
 class TuneResult:
@@ -465,7 +474,7 @@ def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None 
          start: int | None = None, progress: bool | None = False, objective: Objective | None = None,
          tol: float = 0.0, init: str | np.ndarray = "latinhypercube", mutation=(0.5, 1.0),
          recombination: float = 0.7, tie_break: Callable[[dict], float] | None = None,
-         tie_rtol: float = 1e-3, desc: str | None = None) -> TuneResult:
+         tie_rtol: float = 1e-3, prefer_insensitive: bool = True, desc: str | None = None) -> TuneResult:
     """Tune ``method``'s parameters on records ``y`` by differential evolution.
 
     Parameters
@@ -505,6 +514,13 @@ def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None 
         ``tie_break(params) -> float``: among final-population candidates whose
         score is within ``tie_rtol`` (relative) of the best, return the one
         with the smallest ``tie_break`` value (e.g. a sensitivity measure).
+    prefer_insensitive : bool
+        For the kernel schemes, when no ``tie_break`` is given: among the
+        final-population candidates whose score equals the best to 1e-6
+        (relative), return the one whose output is least changed by a 1-ulp
+        change of one input sample (:func:`sihd.sensitivity.prefer_insensitive`;
+        some admissible parameter sets make the recursion chaotic, see
+        docs/robustness.md).
     tie_rtol : float
         Relative score margin counted as a tie.
     desc : str, optional
@@ -581,6 +597,16 @@ def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None 
         keys = [tie_break(sp.as_dict(pop[i])) for i in ok]
         i = ok[int(np.argmin(keys))]
         x, score = pop[i], float(en[i])
+    elif prefer_insensitive and method in KERNEL_CODES and hasattr(objective, "params_of"):
+        from .sensitivity import prefer_insensitive as _prefer
+
+        pop = sp.to_natural(np.asarray(res.population))
+        en = np.asarray(res.population_energies, dtype=np.float64)
+        rows = np.array([_kernel_row(method, objective.params_of(p)) for p in pop])
+        records = getattr(objective, "y", None)
+        i = _prefer(method, rows, np.where(en < _HUGE, en, np.inf), y if records is None else records, h)
+        if en[i] <= score * (1.0 + 1e-6):
+            x, score = pop[i], float(en[i])
     if score >= _HUGE:
         score = math.inf
     params = sp.as_dict(x)
