@@ -70,6 +70,8 @@ def _body(scheme: str, c: dict, single: bool) -> tuple[str, str]:
     pw = "powf" if single else "pow"
     sq = "sqrtf" if single else "sqrt"
     hyp = "hypotf" if single else "hypot"
+    # below these the squares of the implicit Levant root cannot overflow (as in steps.py)
+    big1, big2 = ("1e150", "1e300") if not single else ("1e18f", "1e36f")
     cps = "copysignf" if single else "copysign"
     ex = "expf" if single else "exp"
     lg = "logf" if single else "log"
@@ -141,7 +143,9 @@ def _body(scheme: str, c: dict, single: bool) -> tuple[str, str]:
             f"    }} else {{\n"
             f"        {T} s = (b > 0) ? ({T})1 : ({T})-1;\n"
             f"        {T} cc = {fabs}(b) - {L(c['h2g2'])};\n"
-            f"        {T} rho = ({T})2 * cc / ({hl1} + {hyp}({hl1}, ({T})2 * {sq}(cc)));\n"
+            f"        {T} root = ({hl1} < {big1} && cc < {big2}) ? {sq}({hl1} * {hl1} + ({T})4 * cc)\n"
+            f"                                         : {hyp}({hl1}, ({T})2 * {sq}(cc));\n"
+            f"        {T} rho = ({T})2 * cc / ({hl1} + root);\n"
             f"        nx2 = x2 + {L(c['hg2'])} * s;\n"
             f"        nx1 = x1 + {h} * nx2 + {hl1} * s * rho;\n"
             f"    }}\n"

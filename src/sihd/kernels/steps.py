@@ -186,8 +186,11 @@ def step_implicit_levant(c, x1, x2, y):
     s = 1.0 if b > 0.0 else -1.0
     cc = abs(b) - c[7]
     hl1 = c[5]
-    # hypot(hl1, 2 sqrt(cc)) = sqrt(hl1^2 + 4 cc) without overflow for huge gains
-    rho = 2.0 * cc / (hl1 + math.hypot(hl1, 2.0 * math.sqrt(cc)))
+    if hl1 < 1e150 and cc < 1e300:
+        root = math.sqrt(hl1 * hl1 + 4.0 * cc)
+    else:  # the same without overflow (hypot is slower: only where the squares would overflow)
+        root = math.hypot(hl1, 2.0 * math.sqrt(cc))
+    rho = 2.0 * cc / (hl1 + root)
     nx2 = x2 + c[6] * s
     nx1 = x1 + h * nx2 + hl1 * s * rho
     return nx1, nx2
