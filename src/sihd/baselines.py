@@ -59,6 +59,7 @@ import numpy as np
 
 from ._validation import POSITIVE, Range
 from .base import Differentiator
+from .kernels.driver import _period
 
 __all__ = [
     "BackwardDifference", "ButterworthHighpass", "ButterworthLowpassDifference",
@@ -85,12 +86,7 @@ def _bd_kernel(y, t, t_prev, h, st, predict, out1, out2):
     irregular = t.shape[0] > 0
     w = st.copy()
     for k in range(n):
-        hk = h
-        if irregular:
-            if k > 0:
-                hk = t[k] - t[k - 1]
-            elif t_prev == t_prev:
-                hk = t[0] - t_prev
+        hk = _period(k, t, t_prev, h) if irregular else h
         for j in range(m):
             yk = y[k, j]
             if abs(yk) <= _BIG:
@@ -132,12 +128,7 @@ def _abg_kernel(y, t, t_prev, h, ga, gb, gg, st, predict, out1, out2):
     irregular = t.shape[0] > 0
     w = st.copy()
     for k in range(n):
-        hk = h
-        if irregular:
-            if k > 0:
-                hk = t[k] - t[k - 1]
-            elif t_prev == t_prev:
-                hk = t[0] - t_prev
+        hk = _period(k, t, t_prev, h) if irregular else h
         cb = gb / hk
         cg = 2.0 * gg / (hk * hk)
         for j in range(m):
