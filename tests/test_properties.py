@@ -341,8 +341,11 @@ def test_sensitivity_detects_chaos():
     one ulp changes later x2 by a sizable fraction of its RMS; SIHD-1 stays robust."""
     h = 2e-4
     y = _rc_signal(h, 5000, noise=5e-4, seed=2) * 5.0
-    r2 = ulp_sensitivity("sihd2", dict(alpha=0.76, mu=0.74, theta1=0.98, theta2=0.37), y, h, k=[1000, 2500])
-    r1 = ulp_sensitivity("sihd1", dict(alpha=0.64, mu=400.0, theta1=0.95), y, h, k=[1000, 2500])
+    # several perturbed positions: a single 1-ulp change can be absorbed by the rounding of
+    # its own step, whatever the dynamics (the measure keeps the largest over positions)
+    ks = [500, 1000, 1500, 2000, 2500, 3000]
+    r2 = ulp_sensitivity("sihd2", dict(alpha=0.76, mu=0.74, theta1=0.98, theta2=0.37), y, h, k=ks)
+    r1 = ulp_sensitivity("sihd1", dict(alpha=0.64, mu=400.0, theta1=0.95), y, h, k=ks)
     assert r2.rel_x2 > 1e-4 and not r2.robust
     assert r1.rel_x2 < 1e-12 and r1.robust
 

@@ -74,13 +74,14 @@ def _body(scheme: str, c: dict, single: bool) -> tuple[str, str]:
     big1, big2 = ("1e150", "1e300") if not single else ("1e18f", "1e36f")
     cps = "copysignf" if single else "copysign"
     ex = "expf" if single else "exp"
-    lg = "logf" if single else "log"
+    ex2 = "exp2f" if single else "exp2"
+    lg2 = "log2f" if single else "log2"
     spow = (
         f"static {T} spow_({T} e, {T} a)\n{{\n"
-        f"    /* [e]^a = |e|^a sign(e) as copysign(exp(a*log|e|), e); exactly 0 at e = 0 */\n"
+        f"    /* [e]^a = |e|^a sign(e) as copysign(exp2(a*log2|e|), e); exactly 0 at e = 0 */\n"
         f"    {T} ae = {fabs}(e);\n"
         f"    if (ae == 0) return 0;\n"
-        f"    return {cps}({ex}(a * {lg}(ae)), e);\n}}\n"
+        f"    return {cps}({ex2}(a * {lg2}(ae)), e);\n}}\n"
     )
     sign = f"static {T} sgn_({T} e)\n{{\n    return (e > 0) ? ({T})1 : ((e < 0) ? ({T})-1 : ({T})0);\n}}\n"
     h = L(c["h"])

@@ -31,6 +31,7 @@ Layout of the constants ``c`` (see :func:`compute_consts`)::
 import math
 
 import numba as nb
+import numpy as np
 
 EXPLICIT = 0
 SIHD1 = 1
@@ -48,15 +49,16 @@ _JIT = dict(cache=True, nogil=True, inline="always", error_model="numpy")
 def spow(e, a):
     """Signed power ``[e]^a = |e|^a * sign(e)``, ``a >= 0``; exactly 0 at ``e = 0``.
 
-    Computed as ``copysign(exp(a*log|e|), e)``: no branch on the sign of e
+    Computed as ``copysign(exp2(a*log2|e|), e)``: no branch on the sign of e
     (it is random on noisy input, and a mispredicted branch costs more than
-    the arithmetic), and exp/log are faster than pow. The relative error is a
+    the arithmetic), and exp2/log2 have a shorter latency than exp/log or pow
+    (this evaluation is on the recursion's critical path). The relative error is a
     few ulp. The test ``e == 0`` keeps ``0 * log(0)`` from ever being formed.
     """
     ae = abs(e)
     if ae == 0.0:
         return 0.0
-    return math.copysign(math.exp(a * math.log(ae)), e)
+    return math.copysign(np.exp2(a * np.log2(ae)), e)
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
