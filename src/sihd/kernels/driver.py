@@ -61,6 +61,16 @@ def _sample(code, c, x1, x2, yk, nan_predict):
 
 
 @nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")
+def _irregular_period(code, p, c0, c, k, t, t_prev, hl):
+    """Period of the step using sample ``k``; refreshes the constants ``c``
+    when it differs from ``hl``, the period they were computed for."""
+    hk = _period(k, t, t_prev, c0[0])
+    if hk != hl:
+        S.compute_consts(code, p, hk, c)
+    return hk
+
+
+@nb.njit(cache=True, nogil=True, inline="always", error_model="numpy")
 def _run_one(code, prior, p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, out1, out2):
     """Channel ``j`` of ``y`` from state row ``w[i]``; returns ``(status, k)``."""
     irregular = t.shape[0] > 0
@@ -70,10 +80,7 @@ def _run_one(code, prior, p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, 
     x1, x2 = w[i, 0], w[i, 1]
     for k in range(y.shape[0]):
         if irregular:
-            hk = _period(k, t, t_prev, c0[0])
-            if hk != hl:
-                S.compute_consts(code, p, hk, c)
-                hl = hk
+            hk = hl = _irregular_period(code, p, c0, c, k, t, t_prev, hl)
             if prior and hk != hp:
                 x1 += (hk - hp) * x2
             hp = hk
@@ -100,10 +107,7 @@ def _run_four(code, prior, p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict,
     e1, e2 = w[i + 3, 0], w[i + 3, 1]
     for k in range(y.shape[0]):
         if irregular:
-            hk = _period(k, t, t_prev, c0[0])
-            if hk != hl:
-                S.compute_consts(code, p, hk, c)
-                hl = hk
+            hk = hl = _irregular_period(code, p, c0, c, k, t, t_prev, hl)
             if prior and hk != hp:
                 a1 += (hk - hp) * a2
                 b1 += (hk - hp) * b2
