@@ -150,9 +150,10 @@ def test_sigint_reproduce_while_writing(tmp_path, existing):
     """SIGINT once ``sihd reproduce`` has started writing its output directory."""
     out = tmp_path / "rep"
     argv = REPRO + ["--out", str(out)]
-    if existing:
+    if existing:  # what an earlier run left (--force replaces nothing else)
         out.mkdir()
-        (out / "keep.txt").write_text("previous run\n")
+        (out / "results.json").write_text('{"program": "sihd reproduce (earlier run)"}\n')
+        (out / "table.md").write_text("previous run\n")
         argv.append("--force")
     proc = _start(argv, str(tmp_path))
     ok = _wait_for(lambda: any(os.listdir(p) for p in _tmpdirs(str(tmp_path), "rep")), proc, timeout=300)
@@ -163,7 +164,8 @@ def test_sigint_reproduce_while_writing(tmp_path, existing):
     assert rc == 130 and "interrupted" in err and "Traceback" not in err, err
     assert _tmpdirs(str(tmp_path), "rep") == []
     if existing:
-        assert sorted(os.listdir(out)) == ["keep.txt"] and (out / "keep.txt").read_text() == "previous run\n"
+        assert sorted(os.listdir(out)) == ["results.json", "table.md"]
+        assert (out / "table.md").read_text() == "previous run\n"
     else:
         assert not out.exists()
     assert sorted(os.listdir(tmp_path)) == (["rep"] if existing else [])

@@ -76,7 +76,7 @@ def test_missing_column_and_file(tmp_path):
         read_table(p, ["q"])
     with pytest.raises(InputError, match="no such file"):
         read_table(str(tmp_path / "none.csv"))
-    with pytest.raises(InputError, match="not a readable .npz"):
+    with pytest.raises(InputError, match="not a readable .npz.*no zip signature"):
         read_table(_write(tmp_path / "x.npz", "not a zip"))
 
 
@@ -136,3 +136,17 @@ def test_write_table_validation_and_stdout(tmp_path, capsys):
     write_table("-", {"a": [0.5]})
     assert capsys.readouterr().out == "a\n0.5\n"
     assert os.listdir(tmp_path) == []
+
+
+def test_csv_line_numbers_of_the_data_rows(tmp_path):
+    """read_table(lines=...) gives the file line of each data row, comments and blank lines counted,
+    so a later check (e.g. a time going backwards) names the line as the reader's own errors do."""
+    p = _write(tmp_path / "c.csv", "# made by hand\nt,y\n0,1\n\n1,2\n# note\n2,3\n")
+    lines = []
+    cols = read_table(p, lines=lines)
+    assert lines == [3, 5, 7] and list(cols["t"]) == [0.0, 1.0, 2.0]
+    npz = str(tmp_path / "c.npz")
+    np.savez(npz, t=np.arange(3.0), y=np.ones(3))
+    untouched = []
+    read_table(npz, lines=untouched)
+    assert untouched == []

@@ -167,8 +167,8 @@ def test_load_recording_csv_and_npz(tmp_path):
 @pytest.mark.parametrize(
     "mutate,pattern",
     [
-        (lambda t, c, r: (t.__setitem__(300, t[299]), (t, c, r))[1], r"row 301 \(sample 300\), column 't'.*increasing"),
-        (lambda t, c, r: (t.__setitem__(300, t[300] + 0.5 * (t[1] - t[0])), (t, c, r))[1], r"row 301.*column 't'.*irregular"),
+        (lambda t, c, r: (t.__setitem__(300, t[299]), (t, c, r))[1], r"line 302 \(sample 300\), column 't'.*increasing"),
+        (lambda t, c, r: (t.__setitem__(300, t[300] + 0.5 * (t[1] - t[0])), (t, c, r))[1], r"line 302 \(sample 300\), column 't'.*irregular"),
         (lambda t, c, r: (t[:100], c[:100], r[:100]), rf"100 rows, need at least {MIN_SAMPLES}"),
     ],
 )

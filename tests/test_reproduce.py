@@ -15,7 +15,12 @@ from sihd.signals.rc import rc_experiment
 
 TINY = ["--duration", "0.3", "--maxiter", "4", "--popsize", "4", "--restarts", "1", "--robust", "2",
         "--heldout", "2", "--quiet"]
+TINY_DATA = ["--maxiter", "4", "--popsize", "4", "--restarts", "1", "--quiet"]  # --data: no simulation options
 ROW_KEYS = {"h", "method", "sse", "normalized_sse", "params", "heldout_normalized_sse", "robust_params"}
+
+
+def _tiny_data_config(**kw):
+    return rp.ReproduceConfig(**{**dict(maxiter=4, popsize=4, restarts=1), **kw})
 
 
 def _tiny_config(**kw):
@@ -103,12 +108,14 @@ def test_refuses_a_non_empty_directory_without_force(tiny_run, capsys):
     assert {f: os.path.getmtime(out / f) for f in os.listdir(out)} == before
 
 
-def test_force_replaces_and_leaves_no_temporary(tmp_path):
+def test_force_replaces_an_earlier_run_and_leaves_no_temporary(tmp_path):
     out = tmp_path / "o"
-    out.mkdir()
-    (out / "stale.txt").write_text("old run")
-    assert main(["reproduce", "--out", str(out), "--force", "--h1", "1e-3", "--h2", "2.5e-3", *TINY]) == 0
-    assert "stale.txt" not in os.listdir(out) and "results.json" in os.listdir(out)
+    args = ["reproduce", "--out", str(out), "--h1", "1e-3", "--h2", "2.5e-3", "--no-theory", *TINY]
+    assert main(args) == 0
+    first = (out / "results.json").read_text()
+    assert main([*args, "--seed", "5", "--force"]) == 0
+    second = json.loads((out / "results.json").read_text())
+    assert second["config"]["seed"] == 5 and (out / "results.json").read_text() != first
     assert sorted(os.listdir(tmp_path)) == ["o"]
     # an empty existing directory is accepted without --force
     empty = tmp_path / "empty"
@@ -116,6 +123,29 @@ def test_force_replaces_and_leaves_no_temporary(tmp_path):
     res = rp.reproduce(_tiny_config(h1=1e-3, h2=2.5e-3))
     rp.write_outputs(res, str(empty))
     assert "results.json" in os.listdir(empty)
+
+
+@pytest.mark.parametrize("foreign", ["notes.txt", "results.json"])
+def test_force_never_deletes_a_directory_of_other_files(tmp_path, capsys, foreign):
+    """--force replaces an earlier run's output only: other files survive, exit 2, nothing written."""
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / foreign).write_text('{"program": "something else"}' if foreign.endswith(".json") else "precious")
+    before = sorted(os.listdir(tmp_path))
+    code = main(["reproduce", "--out", str(out), "--force", "--no-theory", *TINY])
+    assert code == 2
+    assert "not one" in capsys.readouterr().err
+    assert (out / foreign).exists() and os.listdir(out) == [foreign]
+    assert sorted(os.listdir(tmp_path)) == before
+
+
+def test_force_refuses_the_current_directory(tmp_path, capsys, monkeypatch):
+    out = tmp_path / "run"
+    assert main(["reproduce", "--out", str(out), "--no-theory", *TINY]) == 0
+    monkeypatch.chdir(out)
+    assert main(["reproduce", "--out", ".", "--force", "--no-theory", *TINY]) == 2
+    assert "current directory" in capsys.readouterr().err
+    assert "results.json" in os.listdir(out)
 
 
 def _good_recording(n=1200, h=5e-4):
@@ -137,10 +167,12 @@ def test_malformed_data_file_gives_documented_error_and_writes_nothing(tmp_path,
     bad = tmp_path / "bad.csv"
     _write(bad, (t, rec.v_c, rec.v_r))
     out = tmp_path / "out"
-    code = main(["reproduce", "--data", str(bad), "--out", str(out), *TINY])
+    code = main(["reproduce", "--data", str(bad), "--out", str(out), *TINY_DATA])
     assert code == 2
     err = capsys.readouterr().err
-    assert "row 701" in err and "'t'" in err and "increasing" in err
+    # data row 701 is line 702 of the file (line 1 is the header), as the CSV reader counts
+    assert "line 702 (sample 700)" in err and "'t'" in err and "increasing" in err
+    assert "np.float64" not in err
     assert not out.exists()
     assert sorted(os.listdir(tmp_path)) == ["bad.csv"]
     # a non-numeric cell: the loader names line and column
@@ -148,7 +180,7 @@ def test_malformed_data_file_gives_documented_error_and_writes_nothing(tmp_path,
     lines[5] = lines[5].split(",")[0] + ",oops," + lines[5].split(",")[2]
     bad2 = tmp_path / "bad2.csv"
     bad2.write_text("t,v_c,v_r\n" + "\n".join(lines) + "\n")
-    assert main(["reproduce", "--data", str(bad2), "--out", str(out), *TINY]) == 2
+    assert main(["reproduce", "--data", str(bad2), "--out", str(out), *TINY_DATA]) == 2
     assert "line 7, column 2 ('v_c')" in capsys.readouterr().err
     assert not out.exists()
 
@@ -157,13 +189,80 @@ def test_real_recording_end_to_end(tmp_path):
     rec = _good_recording(n=4000, h=2e-4)
     f = tmp_path / "rec.csv"
     _write(f, (rec.t, rec.v_c, rec.v_r))
-    res = rp.reproduce(_tiny_config(data=str(f), decimate=5))
+    res = rp.reproduce(_tiny_data_config(data=str(f), decimate=5))
     hs = sorted({r["h"] for r in res["rows"]})
     assert hs == pytest.approx([2e-4, 1e-3])
+    assert res["warnings"] == []
+    cfg = res["config"]
+    # the config records what determined the result: the file and its periods, not the simulation's fields
+    assert cfg["periods"] == pytest.approx([2e-4, 1e-3]) and len(cfg["data_sha256"]) == 64
+    assert not set(rp.SIMULATION_ONLY) & set(cfg)
+    for r in res["rows"]:
+        if r["method"] != "butterworth":  # tuned on the whole file: the held-out half is not held out
+            assert r["heldout_normalized_sse_of_params"] is None and math.isfinite(r["heldout_normalized_sse"])
     out = tmp_path / "out"
-    rp.write_outputs(res, str(out))
+    rp.write_outputs(res, str(out), theory=False)
     assert "data_h0.0002.csv" in os.listdir(out) and "data_h0.001.csv" in os.listdir(out)
-    assert "recording" in (out / "report.md").read_text()
+    report = (out / "report.md").read_text()
+    table = (out / "table.md").read_text()
+    assert "recording" in report and "from rest" not in report and "scope noise" not in report
+    assert "first half of the recording" in table and "other realizations" not in table
+    assert "--noise-std" not in rp.command_line(cfg) and "--decimate 5" in rp.command_line(cfg)
+
+
+def test_recording_too_short_to_decimate_warns_and_draws_one_period(tmp_path, capsys):
+    rec = _good_recording(n=1000, h=1e-3)
+    f = tmp_path / "short.csv"
+    _write(f, (rec.t, rec.v_c, rec.v_r))
+    out = tmp_path / "out"
+    assert main(["reproduce", "--data", str(f), "--out", str(out), "--no-theory", *TINY_DATA]) == 0
+    err = capsys.readouterr().err
+    assert "warning" in err and "one sampling period" in err
+    names = set(os.listdir(out))
+    assert {"fig4.png", "fig5.png", "fig7.png"} <= names and not {"fig6.png", "fig8.png"} & names
+    report = (out / "report.md").read_text()
+    assert "fig6" not in report and "fig8" not in report and "one sampling period" in report
+
+
+@pytest.mark.parametrize("opt", [["--noise-std", "0.3"], ["--h2", "5e-3"], ["--robust", "7"], ["--bits", "12",
+                                                                                              "--full-scale", "10"]])
+def test_simulation_options_with_data_are_refused(tmp_path, capsys, opt):
+    rec = _good_recording()
+    f = tmp_path / "rec.csv"
+    _write(f, (rec.t, rec.v_c, rec.v_r))
+    out = tmp_path / "out"
+    assert main(["reproduce", "--data", str(f), "--out", str(out), *opt, *TINY_DATA]) == 2
+    err = capsys.readouterr().err
+    assert opt[0] in err and "simulation only" in err
+    assert not out.exists()
+
+
+def test_option_errors_come_before_any_work(tmp_path, capsys):
+    out = tmp_path / "out"
+    for args, words in ((["--h1", "2e-4", "--h2", "2e-4"], "must differ"),
+                        (["--full-scale", "3"], "needs bits"),
+                        (["--decimate", "4"], "--data")):
+        assert main(["reproduce", "--out", str(out), *args, *TINY]) == 2
+        assert words in capsys.readouterr().err
+    assert os.listdir(tmp_path) == []
+
+
+def test_a_record_without_signal_or_noise_is_an_error_not_a_crash(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["reproduce", "--out", str(out), "--amplitude", "0", "--noise-std", "0", *TINY]) == 2
+    assert "nothing to normalize by" in capsys.readouterr().err
+    assert os.listdir(tmp_path) == []
+
+
+def test_report_words_follow_the_config():
+    res = rp.reproduce(_tiny_config(noise_std=0.02, noise_std_r=0.01), keep_series=False)
+    text = rp.report_markdown(res)
+    assert "0.02 V on v_c and 0.01 V on v_r" in text
+    # the survival paragraph compares with the paper's figures, in plain words
+    surv = rp._survival_text(res)
+    assert "the paper reports" in surv
+    assert "of the paper's reduction survives" in surv or "whole of the paper's reduction survives" in surv
+    assert "theory/" not in rp.summary_text(res, "x", theory=False) and "theory/" in rp.summary_text(res, "x")
 
 
 def test_interrupted_write_leaves_nothing(tmp_path, monkeypatch):
@@ -187,16 +286,16 @@ def test_bad_options_are_named():
     assert main(["reproduce", "--noise-std", "-1", "--out", "/nonexistent/x", "--quiet"]) == 2
 
 
-@pytest.mark.parametrize("h1", [2e-3, pytest.param(2e-4, marks=pytest.mark.slow)])
-def test_default_protocol_meets_the_heldout_bar(h1):
+@pytest.mark.parametrize("methods", [("sihd2",), pytest.param(("sihd1", "sihd2"), marks=pytest.mark.slow)])
+def test_default_protocol_meets_the_heldout_bar(methods):
     """Issue 3's held-out bar with the default model and budget (seed 0): robust SIHD-2 scores at
     most 0.13 of the Butterworth SSE at h1 = 2e-4 s and 0.21 at h2 = 2e-3 s on fresh noise.
-    The reduced variant runs both periods at 2e-3 s (its two rows use different held-out noise)."""
-    res = rp.reproduce(rp.ReproduceConfig(h1=h1), keep_series=False)
+    The reduced variant tunes SIHD-2 only."""
+    res = rp.reproduce(rp.ReproduceConfig(methods=methods), keep_series=False)
     bar = {2e-4: 0.13, 2e-3: 0.21}
+    assert sorted({r["h"] for r in res["rows"]}) == sorted(bar)
     for r in res["rows"]:
         if r["method"] == "sihd2":
-            limit = bar[min(bar, key=lambda k: abs(k - r["h"]))]
-            assert r["heldout_normalized_sse"] <= limit, r
+            assert r["heldout_normalized_sse"] <= bar[r["h"]], r
         if r["method"] != "butterworth":
             assert r["normalized_sse"] < 1.0 and r["heldout_normalized_sse"] < 1.0

@@ -68,7 +68,8 @@ def table_format(path) -> str:
 
 
 # --------------------------------------------------------------------- reading
-def read_table(path, columns: Iterable[str] | None = None, *, allow_nonfinite: bool = False) -> dict[str, np.ndarray]:
+def read_table(path, columns: Iterable[str] | None = None, *, allow_nonfinite: bool = False,
+               lines: list | None = None) -> dict[str, np.ndarray]:
     """Read named numeric columns from a CSV, ``.npz`` or ``.mat`` file.
 
     Parameters
@@ -80,6 +81,10 @@ def read_table(path, columns: Iterable[str] | None = None, *, allow_nonfinite: b
     allow_nonfinite : bool, default False
         Accept ``nan``/``inf`` cells in CSV (otherwise they are an error naming
         the line and column).
+    lines : list, optional
+        For CSV, extended with the file line number (1-based, header and
+        comment lines counted) of each data row, so that a caller's later
+        checks can name the line at fault; left alone for other formats.
 
     Returns
     -------
@@ -105,7 +110,7 @@ def read_table(path, columns: Iterable[str] | None = None, *, allow_nonfinite: b
             raise InputError(f"{label}: not a regular file")
         raise InputError(f"{label}: no such file")
     if fmt == "csv":
-        return _read_csv(path, label, wanted, allow_nonfinite)
+        return _read_csv(path, label, wanted, allow_nonfinite, lines)
     if fmt == "npz":
         arrays = _load_npz(path, label)
     else:
@@ -113,7 +118,7 @@ def read_table(path, columns: Iterable[str] | None = None, *, allow_nonfinite: b
     return _select(arrays, label, wanted)
 
 
-def _read_csv(path, label, wanted, allow_nonfinite):
+def _read_csv(path, label, wanted, allow_nonfinite, lines=None):
     try:
         if str(path) == _STDIO:
             text = sys.stdin.read()
@@ -190,10 +195,19 @@ def _read_csv(path, label, wanted, allow_nonfinite):
             if not allow_nonfinite and not math.isfinite(v):
                 raise InputError(f"{label}, line {lineno}, column {j + 1} ({header[j]!r}): non-finite value {cell!r}")
             out[i, k] = v
+    if lines is not None:
+        lines.extend(lineno for lineno, _ in rows)
     return {header[j]: np.ascontiguousarray(out[:, k]) for k, j in enumerate(sel)}
 
 
 def _load_npz(path, label):
+    try:
+        with open(path, "rb") as fh:
+            magic = fh.read(4)
+    except OSError as exc:
+        raise InputError(f"{label}: cannot read: {exc.strerror or exc}") from None
+    if magic not in (b"PK\x03\x04", b"PK\x05\x06"):
+        raise InputError(f"{label}: not a readable .npz archive (no zip signature at the start of the file)")
     try:
         with np.load(path, allow_pickle=False) as z:
             return {k: z[k] for k in z.files}

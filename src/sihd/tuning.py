@@ -501,8 +501,10 @@ def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None 
         Seed of the optimizer; same inputs and seed give the same result.
     start : int, optional
         First scored sample (default n // 2).
-    progress : bool or None
-        Show a tqdm bar (None: only when stderr is a terminal).
+    progress : bool, None or a progress bar
+        Show a tqdm bar (None: only when stderr is a terminal). An object
+        with an ``update(n)`` method (e.g. a tqdm bar shared by several
+        runs) is advanced by 1 per generation instead, and not closed.
     objective : Objective, optional
         Minimize this instead (its ``space`` is used).
     tol : float
@@ -559,7 +561,10 @@ def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None 
         return np.where(np.isfinite(f) & (f < _HUGE), f, _HUGE)
 
     bar = None
-    if _want_progress(progress):
+    shared = progress is not None and not isinstance(progress, bool) and callable(getattr(progress, "update", None))
+    if shared:
+        bar = progress
+    elif _want_progress(progress):
         try:
             from tqdm.auto import tqdm
         except ImportError:  # the bar is a convenience: run without it
@@ -586,7 +591,7 @@ def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None 
     try:
         res = differential_evolution(func, sp.internal_bounds(), **kw)
     finally:
-        if bar is not None:
+        if bar is not None and not shared:
             bar.close()
     x = sp.to_natural(np.asarray(res.x))
     score = float(res.fun)

@@ -63,6 +63,9 @@ PAPER = {
 }
 
 METHODS = ("butterworth", "sihd1", "sihd2")
+#: config fields that only describe the simulation (rejected with ``data``)
+SIMULATION_ONLY = ("h1", "h2", "omega", "amplitude", "duration", "noise_std", "noise_std_r", "bits", "full_scale",
+                   "hum_amplitude", "hum_frequency", "robust", "heldout")
 LABELS = {"butterworth": "Butterworth", "sihd1": "SIHD-1", "sihd2": "SIHD-2"}
 FIGURES = ("fig4.png", "fig5.png", "fig6.png", "fig7.png", "fig8.png")
 OUTPUT_FILES = ("results.json", "table.md", "report.md") + FIGURES  # plus data_h<h>.csv per period
@@ -136,10 +139,27 @@ class ReproduceConfig:
                 raise ValueError("bits needs full_scale (the ADC range half-width in V)")
         if self.full_scale is not None:
             self.full_scale = check_real("full_scale", self.full_scale, POSITIVE)
+            if self.bits is None:
+                raise ValueError(f"full_scale={self.full_scale:g} V needs bits (the ADC resolution); "
+                                 "without bits there is no quantization")
         check_choice("reference", self.reference, ("measured", "true"))
         if self.data is not None and self.reference == "true":
             raise ValueError("reference='true' needs the simulation: a real recording has no noiseless derivative")
+        defaults = ReproduceConfig()
+        if self.data is not None:
+            extra = [k for k in SIMULATION_ONLY if getattr(self, k) != getattr(defaults, k)]
+            if extra:
+                raise ValueError(
+                    ", ".join(f"{k} (--{_OPTIONS[k]})" for k in extra)
+                    + (" applies" if len(extra) == 1 else " apply")
+                    + " to the simulation only: a recording sets its own sampling period and noise, and is split "
+                    "into a training first half and a held-out second half")
+        elif self.decimate != defaults.decimate:
+            raise ValueError(f"decimate={self.decimate} (--decimate) applies with data (--data) only")
         if self.data is None:
+            if math.isclose(self.h1, self.h2, rel_tol=1e-9):
+                raise ValueError(f"h1={self.h1:g} s and h2={self.h2:g} s must differ: the experiment compares "
+                                 "two sampling periods")
             for name in ("h1", "h2"):
                 h = getattr(self, name)
                 if self.cutoff >= 0.5 / h:
@@ -231,8 +251,10 @@ def _tune_best(method, y, h, ref, cfg, progress, label):
     best = None
     total = 0
     for k in range(cfg.restarts):
+        if progress is not None:
+            progress.set_description(f"{label} ({k + 1}/{cfg.restarts})", refresh=False)
         r = tune(method, y, h, ref, maxiter=cfg.maxiter, popsize=cfg.popsize, seed=cfg.seed * 1000 + k,
-                 progress=progress, desc=f"{label} ({k + 1}/{cfg.restarts})")
+                 progress=False if progress is None else progress)
         total += r.nfev
         if best is None or r.score < best.score:
             best = r
@@ -267,78 +289,139 @@ def reproduce(config: ReproduceConfig | None = None, *, progress: bool | None = 
         issue 3) and extra fields (``paper_sse``, ``on_bound``,
         ``heldout_normalized_sse_of_params``, ``sse_true`` for a simulation).
     """
-    from ..methods import make
-    from ..tuning import SSEObjective
-
     t0 = time.perf_counter()
     cfg = dataclasses.replace(config or ReproduceConfig()).validate()
     rows = []
     series = []
-    for ds in _datasets(cfg):
-        h = ds["h"]
-        main = ds["main"]
-        bw = butterworth_derivative(main.v_c, h, cfg.cutoff)
-        sse_bw = _mean_sse(bw, ds["ref"])
-        bw_test = butterworth_derivative(ds["y_test"], h, cfg.cutoff)
-        sse_bw_test = _mean_sse(bw_test, ds["ref_test"])
-        paper = PAPER.get(_paper_key(h), {})
-        ser = {"h": h, "t": main.t, "v_c": main.v_c, "reference": ds["ref"], "estimates": {"butterworth": bw}}
-        if main.reference_true is not None:
-            ser["reference_true"] = main.reference_true
-        row_bw = {
-            "h": h, "method": "butterworth", "sse": sse_bw, "normalized_sse": 1.0,
-            "params": {"cutoff": cfg.cutoff}, "heldout_normalized_sse": 1.0, "robust_params": {"cutoff": cfg.cutoff},
-            "heldout_sse": sse_bw_test, "paper_sse": paper.get("butterworth", {}).get("sse"),
-            "paper_normalized_sse": 1.0 if paper else None,
-        }
-        if main.reference_true is not None:
-            row_bw["sse_true"] = _mean_sse(bw, main.reference_true)
-        rows.append(row_bw)
-        for m in cfg.methods:
-            lab = f"{LABELS[m]} h={h:g}"
-            r_in = _tune_best(m, ds["y"], h, ds["ref"], cfg, progress, f"{lab} paper protocol")
-            r_rb = _tune_best(m, ds["y_train"], h, ds["ref_train"], cfg, progress, f"{lab} robust")
-            dm = make(m, h, **r_in.params)
-            full = dm.process(main.v_c)
-            est = full.x2
-            sse_m = _mean_sse(est, ds["ref"])
-            test = SSEObjective(m, ds["y_test"], h, ds["ref_test"])
-            names = test.space.names
-            s_rb, s_in = test.score_population(np.array([[r_rb.params[k] for k in names],
-                                                         [r_in.params[k] for k in names]]))
-            ser["estimates"][m] = est
-            pr = paper.get(m, {})
-            row = {
-                "h": h, "method": m, "sse": sse_m, "normalized_sse": sse_m / sse_bw,
-                "params": _clean(r_in.params), "heldout_normalized_sse": float(s_rb) / sse_bw_test,
-                "robust_params": _clean(r_rb.params), "heldout_sse": float(s_rb),
-                "heldout_normalized_sse_of_params": float(s_in) / sse_bw_test,
-                "robust_train_normalized_sse": r_rb.score / _mean_sse(
-                    butterworth_derivative(ds["y_train"], h, cfg.cutoff), ds["ref_train"]),
-                "on_bound": sorted(set(r_in.on_bound) | set(r_rb.on_bound)),
-                "tuner": {"nfev": r_in.nfev + r_rb.nfev, "score": r_in.score},
-                "paper_sse": pr.get("sse"),
-                "paper_normalized_sse": (pr["sse"] / paper["butterworth"]["sse"]) if pr else None,
-                "paper_params": pr.get("params"),
-            }
-            row["regime"] = _regime(main.v_c, full.x1, dm.consts)
-            if m == "sihd1":  # one projector: N1 drives both rows of (17)
-                row["regime"].pop("n2_saturated")
-            if pr:  # the paper's printed parameters on this run's record
-                pp = {**r_in.params, **pr["params"]}
-                s_pp = SSEObjective(m, ds["y"], h, ds["ref"]).score_population([pp])[0]
-                row["paper_params_normalized_sse"] = float(s_pp) / sse_bw
-            if main.reference_true is not None:
-                row["sse_true"] = _mean_sse(est, main.reference_true)
-            rows.append(row)
-        ser["train_kind"] = ds["train_kind"]
-        ser["heldout_kind"] = ds["heldout_kind"]
-        series.append(ser)
-    res = {"rows": rows, "config": cfg.as_dict(), "elapsed_s": time.perf_counter() - t0,
-           "program": f"{_MARKER} (sihd {_version()})"}
+    datasets = _datasets(cfg)
+    warnings = []
+    if cfg.data is not None and cfg.decimate > 1 and len(datasets) == 1:
+        from ..signals.recording import MIN_SAMPLES
+
+        warnings.append(
+            f"{cfg.data}: {datasets[0]['main'].t.size} samples are too few to decimate by {cfg.decimate} "
+            f"(need {2 * MIN_SAMPLES * cfg.decimate}): one sampling period only, no Figs. 6 and 8")
+    bar = _progress_bar(progress, len(datasets) * len(cfg.methods) * 2 * cfg.restarts * cfg.maxiter)
+    try:
+        for ds in datasets:
+            _one_period(cfg, ds, bar, rows, series)
+    finally:
+        if bar is not None:
+            bar.close()
+    res = {"rows": rows, "config": _config_record(cfg, datasets), "elapsed_s": time.perf_counter() - t0,
+           "program": f"{_MARKER} (sihd {_version()})",
+           "protocol": {"train": datasets[0]["train_kind"], "heldout": datasets[0]["heldout_kind"]},
+           "warnings": list(warnings)}
     if keep_series:
         res["series"] = series
     return res
+
+
+def _progress_bar(progress, total: int):
+    """One tqdm bar for the whole run (a generation of one tuning = 1), or None."""
+    from ..tuning import _want_progress
+
+    if not _want_progress(progress):
+        return None
+    try:
+        from tqdm.auto import tqdm
+    except ImportError:  # the bar is a convenience
+        return None
+    return tqdm(total=total, desc="sihd reproduce", unit="gen", leave=False, file=sys.stderr)
+
+
+def _one_period(cfg: ReproduceConfig, ds: dict, bar, rows: list, series: list) -> None:
+    """Baseline, tunings and scores at one sampling period; appends to ``rows`` and ``series``."""
+    from ..methods import make
+    from ..tuning import SSEObjective
+
+    h = ds["h"]
+    main = ds["main"]
+    bw = butterworth_derivative(main.v_c, h, cfg.cutoff)
+    sse_bw = _mean_sse(bw, ds["ref"])
+    bw_test = butterworth_derivative(ds["y_test"], h, cfg.cutoff)
+    sse_bw_test = _mean_sse(bw_test, ds["ref_test"])
+    for what, v in (("", sse_bw), (" on the held-out data", sse_bw_test)):
+        if not (math.isfinite(v) and v > 0.0):
+            raise InputError(f"h={h:g} s: the Butterworth SSE{what} is {v:g}, nothing to normalize by "
+                             "(a record with neither signal nor noise?)")
+    paper = PAPER.get(_paper_key(h), {})
+    ser = {"h": h, "t": main.t, "v_c": main.v_c, "reference": ds["ref"], "estimates": {"butterworth": bw}}
+    if main.reference_true is not None:
+        ser["reference_true"] = main.reference_true
+    row_bw = {
+        "h": h, "method": "butterworth", "sse": sse_bw, "normalized_sse": 1.0,
+        "params": {"cutoff": cfg.cutoff}, "heldout_normalized_sse": 1.0, "robust_params": {"cutoff": cfg.cutoff},
+        "heldout_sse": sse_bw_test, "paper_sse": paper.get("butterworth", {}).get("sse"),
+        "paper_normalized_sse": 1.0 if paper else None,
+    }
+    if main.reference_true is not None:
+        row_bw["sse_true"] = _mean_sse(bw, main.reference_true)
+    rows.append(row_bw)
+    for m in cfg.methods:
+        lab = f"{LABELS[m]} h={h:g}"
+        r_in = _tune_best(m, ds["y"], h, ds["ref"], cfg, bar, f"{lab} paper protocol")
+        r_rb = _tune_best(m, ds["y_train"], h, ds["ref_train"], cfg, bar, f"{lab} robust")
+        dm = make(m, h, **r_in.params)
+        full = dm.process(main.v_c)
+        est = full.x2
+        sse_m = _mean_sse(est, ds["ref"])
+        test = SSEObjective(m, ds["y_test"], h, ds["ref_test"])
+        names = test.space.names
+        s_rb, s_in = test.score_population(np.array([[r_rb.params[k] for k in names],
+                                                     [r_in.params[k] for k in names]]))
+        if cfg.data is not None:
+            # the in-sample parameters were tuned on the whole recording, held-out half included
+            s_in = math.nan
+        ser["estimates"][m] = est
+        pr = paper.get(m, {})
+        row = {
+            "h": h, "method": m, "sse": sse_m, "normalized_sse": sse_m / sse_bw,
+            "params": _clean(r_in.params), "heldout_normalized_sse": float(s_rb) / sse_bw_test,
+            "robust_params": _clean(r_rb.params), "heldout_sse": float(s_rb),
+            "heldout_normalized_sse_of_params": None if math.isnan(s_in) else float(s_in) / sse_bw_test,
+            "robust_train_normalized_sse": r_rb.score / _mean_sse(
+                butterworth_derivative(ds["y_train"], h, cfg.cutoff), ds["ref_train"]),
+            "on_bound": sorted(r_in.on_bound),
+            "robust_on_bound": sorted(r_rb.on_bound),
+            "tuner": {"nfev": r_in.nfev + r_rb.nfev, "score": r_in.score},
+            "paper_sse": pr.get("sse"),
+            "paper_normalized_sse": (pr["sse"] / paper["butterworth"]["sse"]) if pr else None,
+            "paper_params": pr.get("params"),
+        }
+        row["regime"] = _regime(main.v_c, full.x1, dm.consts)
+        if m == "sihd1":  # one projector: N1 drives both rows of (17)
+            row["regime"].pop("n2_saturated")
+        if pr:  # the paper's printed parameters on this run's record
+            pp = {**r_in.params, **pr["params"]}
+            s_pp = SSEObjective(m, ds["y"], h, ds["ref"]).score_population([pp])[0]
+            row["paper_params_normalized_sse"] = float(s_pp) / sse_bw
+        if main.reference_true is not None:
+            row["sse_true"] = _mean_sse(est, main.reference_true)
+        rows.append(row)
+    ser["train_kind"] = ds["train_kind"]
+    ser["heldout_kind"] = ds["heldout_kind"]
+    series.append(ser)
+
+
+def _config_record(cfg: ReproduceConfig, datasets: list[dict]) -> dict[str, Any]:
+    """``config`` of ``results.json``: every input that determined the result.
+
+    For a recording, the simulation's fields are left out and the periods
+    actually used and the file's SHA-256 are recorded instead.
+    """
+    d = cfg.as_dict()
+    if cfg.data is None:
+        return d
+    import hashlib
+
+    for k in SIMULATION_ONLY:
+        d.pop(k)
+    d["periods"] = [float(ds["h"]) for ds in datasets]
+    if os.path.isfile(cfg.data):
+        with open(cfg.data, "rb") as fh:
+            d["data_sha256"] = hashlib.sha256(fh.read()).hexdigest()
+    return d
 
 
 def _regime(y: np.ndarray, x1: np.ndarray, consts: dict) -> dict[str, float]:
@@ -413,10 +496,12 @@ def table_markdown(res: dict) -> str:
         "",
         "## In-sample (the paper's protocol) and held-out, normalized SSE (Butterworth = 1)",
         "",
-        "In-sample: tuned and scored on the same record. Held-out: `robust_params`, tuned on "
-        f"{cfg['robust']} other realizations, scored on data the tuner never saw; the last column scores the "
-        "in-sample parameters on the same held-out data. \"Paper's parameters\" runs the paper's printed "
-        "theta, alpha, mu on this run's record.",
+        f"In-sample: tuned and scored on the same record. Held-out: `robust_params`, tuned on {_protocol(res)[0]}, "
+        f"scored on {_protocol(res)[1]}, which the tuner never saw; the next column scores the in-sample parameters "
+        "on the same held-out data"
+        + (" (not available for a recording: its in-sample parameters were tuned on the whole file, held-out half "
+           "included)" if cfg.get("data") else "")
+        + ". \"Paper's parameters\" runs the paper's printed theta, alpha, mu on this run's record.",
         "",
         "| h [s] | method | paper | in-sample | held-out (robust_params) | held-out (in-sample params) "
         "| paper's parameters on this record |",
@@ -430,8 +515,32 @@ def table_markdown(res: dict) -> str:
             f"| {_fmt(r['normalized_sse'])} | {_fmt(r['heldout_normalized_sse'])} "
             f"| {_fmt(r['heldout_normalized_sse_of_params'])} | {_fmt(r.get('paper_params_normalized_sse'))} |"
         )
+    bounds = _bounds_text(res)
+    if bounds:
+        lines += ["", bounds]
     lines += ["", f"Produced by `{command_line(cfg)}` in {res['elapsed_s']:.1f} s.", ""]
     return "\n".join(lines)
+
+
+def _protocol(res: dict) -> tuple[str, str]:
+    """What ``robust_params`` were tuned on and what scored them, in words."""
+    p = res.get("protocol") or {}
+    cfg = res["config"]
+    return (p.get("train", f"{cfg.get('robust')} other noise realizations"),
+            p.get("heldout", f"{cfg.get('heldout')} fresh noise realizations"))
+
+
+def _bounds_text(res: dict) -> str:
+    """A sentence naming the parameters that ended on a bound of the search space, or ''."""
+    parts = []
+    for r in res["rows"]:
+        for key, what in (("on_bound", "in-sample"), ("robust_on_bound", "robust")):
+            if r.get(key):
+                parts.append(f"{LABELS[r['method']]} at h = {_h_name(r['h'])} s ({what}): {', '.join(r[key])}")
+    if not parts:
+        return ""
+    return ("Ended on a bound of the search space (alpha -> 1 is the linear observer, theta -> 1 the slowest "
+            "correction): " + "; ".join(parts) + ".")
 
 
 def command_line(cfg: dict) -> str:
@@ -439,7 +548,7 @@ def command_line(cfg: dict) -> str:
     d = ReproduceConfig().as_dict()
     parts = ["sihd reproduce"]
     for k, opt in _OPTIONS.items():
-        if cfg.get(k) != d.get(k) and k != "methods":
+        if k in cfg and cfg[k] != d.get(k) and k != "methods":
             parts.append(f"--{opt} {cfg[k]}")
     return " ".join(parts)
 
@@ -478,41 +587,66 @@ def _theory_markdown(th: dict) -> list[str]:
     return L
 
 
+def _scope_words(cfg: dict) -> str:
+    s, sr = cfg["noise_std"], cfg.get("noise_std_r")
+    if sr is None or sr == s:
+        noise = f"white Gaussian noise of {s:g} V (standard deviation) on each channel"
+    else:
+        noise = f"white Gaussian noise of {s:g} V on v_c and {sr:g} V on v_r (standard deviations)"
+    q = f", {cfg['bits']}-bit quantization over +-{cfg['full_scale']:g} V" if cfg.get("bits") else ""
+    hm = f", {cfg['hum_amplitude']:g} V of {cfg['hum_frequency']:g} Hz hum" if cfg.get("hum_amplitude") else ""
+    return noise + q + hm
+
+
 def report_markdown(res: dict, theory: dict | None = None) -> str:
     """``report.md``: figures embedded, one paragraph per figure."""
     cfg = res["config"]
     hs = sorted({r["h"] for r in res["rows"]})
     sim = not cfg.get("data")
     L = ["# sihd reproduce: the paper's Section VI redone", ""]
-    L.append(
-        ("The signal is a simulated series RC circuit (R = {R:g} ohm, C = {C:g} F, sine of {A:g} V at "
-         "{w:g} rad/s from rest), measured by a scope model adding white Gaussian noise of {s:g} V to each "
-         "channel{q}{hm}; seed {seed}.").format(
-            R=cfg["R"], C=cfg["C"], A=cfg["amplitude"], w=cfg["omega"], s=cfg["noise_std"], seed=cfg["seed"],
-            q=f", {cfg['bits']}-bit quantization over +-{cfg['full_scale']:g} V" if cfg.get("bits") else "",
-            hm=f", {cfg['hum_amplitude']:g} V of {cfg['hum_frequency']:g} Hz hum" if cfg["hum_amplitude"] else "")
-        if sim else f"The signal is the recording `{cfg['data']}` (R = {cfg['R']:g} ohm, C = {cfg['C']:g} F)."
-    )
+    if sim:
+        L.append(f"The signal is a simulated series RC circuit (R = {cfg['R']:g} ohm, C = {cfg['C']:g} F, sine of "
+                 f"{cfg['amplitude']:g} V at {cfg['omega']:g} rad/s from rest), measured by a scope model adding "
+                 f"{_scope_words(cfg)}; seed {cfg['seed']}.")
+    else:
+        L.append(f"The signal is the recording `{cfg['data']}` (R = {cfg['R']:g} ohm, C = {cfg['C']:g} F; "
+                 f"sampling period{'s' if len(hs) > 1 else ''} "
+                 + " and ".join(f"{_h_name(h)} s" for h in hs)
+                 + (f", the second by keeping every {cfg['decimate']}-th sample" if len(hs) > 1 else "") + ").")
+    for w in res.get("warnings", []):
+        L += ["", f"Warning: {w}."]
     L += ["", f"Command: `{command_line(cfg)}` ({res['elapsed_s']:.1f} s).", "", "## Fig. 4: the measured signal", "",
           "![fig4](fig4.png)", ""]
-    L.append(
-        f"The capacitor voltage v_c sampled at h = {_h_name(hs[0])} s, the signal every differentiator receives. "
-        "It starts from rest, so the first periods carry the circuit's transient (time constant RC); the SSE is "
-        "taken over the second half, in steady state. The lower panel shows 10 ms of it: the scope noise."
-    )
+    if sim:
+        L.append(
+            f"The capacitor voltage v_c sampled at h = {_h_name(hs[0])} s, the signal every differentiator receives. "
+            "It starts from rest, so the first periods carry the circuit's transient (time constant RC); the SSE "
+            "is taken over the second half, in steady state. The lower panel shows 10 ms of it: the scope noise.")
+    else:
+        L.append(
+            f"The recorded capacitor voltage v_c at h = {_h_name(hs[0])} s, the signal every differentiator "
+            "receives; the SSE is taken over the second half of the record. The lower panel shows 10 ms of it, "
+            "where the measurement noise shows.")
     for i, h in enumerate(hs[:2]):
         fig = 5 + i
         bw, s1, s2 = (_row(res, h, m) for m in METHODS)
         L += ["", f"## Fig. {fig}: derivative estimates at h = {_h_name(h)} s", "", f"![fig{fig}](fig{fig}.png)", ""]
         txt = (f"The reference derivative v_r/(RC) and the three estimates at h = {_h_name(h)} s, over the whole "
-               "record and zoomed on a crest in the second half. The Butterworth estimate lags the reference and "
-               f"carries the noise high-passed at {cfg['cutoff']:g} Hz (SSE {_fmt(bw['sse'])} (V/s)^2)")
+               "record and zoomed on a crest in the second half. The Butterworth estimate passes the noise above "
+               f"{cfg['cutoff']:g} Hz almost unchanged (SSE {_fmt(bw['sse'])} (V/s)^2)")
         parts = []
         for r in (s1, s2):
             if r is not None:
-                parts.append(f"{LABELS[r['method']]} follows it with SSE {_fmt(r['sse'])} "
+                parts.append(f"{LABELS[r['method']]} has SSE {_fmt(r['sse'])} "
                              f"({_fmt(r['normalized_sse'])} of the Butterworth's)")
-        L.append(txt + ("; " + "; ".join(parts) if parts else "") + ".")
+        txt += ("; " + "; ".join(parts) if parts else "") + "."
+        if s1 is not None:
+            txt += (" The tuned differentiators smooth the noise at the price of some lag, visible in the zoom; "
+                    "the tuner sets that trade-off.")
+        if s1 is not None and s2 is not None and math.isclose(s1["sse"], s2["sse"], rel_tol=0.01):
+            txt += (" SIHD-1 and SIHD-2 reach the same SSE to 1 % here (the tuner made them the same observer), so "
+                    "one curve hides the other.")
+        L.append(txt)
     for i, h in enumerate(hs[:2]):
         fig = 7 + i
         L += ["", f"## Fig. {fig}: normalized SSE at h = {_h_name(h)} s", "", f"![fig{fig}](fig{fig}.png)", ""]
@@ -521,34 +655,47 @@ def report_markdown(res: dict, theory: dict | None = None) -> str:
             r = _row(res, h, m)
             if r is None:
                 continue
-            bits.append(
-                f"{LABELS[m]}: {_fmt(r['normalized_sse'])} in-sample (paper {_fmt(r.get('paper_normalized_sse'))}), "
-                f"{_fmt(r['heldout_normalized_sse'])} held-out with robust tuning, "
-                f"{_fmt(r['heldout_normalized_sse_of_params'])} when the in-sample parameters meet new noise"
-            )
+            t = (f"{LABELS[m]}: {_fmt(r['normalized_sse'])} in-sample (paper {_fmt(r.get('paper_normalized_sse'))}), "
+                 f"{_fmt(r['heldout_normalized_sse'])} held-out with robust tuning")
+            if r.get("heldout_normalized_sse_of_params") is not None:
+                t += f", {_fmt(r['heldout_normalized_sse_of_params'])} when the in-sample parameters meet new noise"
+            bits.append(t)
         L.append("SSE divided by the Butterworth SSE on the same data (Butterworth = 1). " + "; ".join(bits) + ".")
-    L += ["", "## How much survives on unseen noise", "", _survival_text(res), "", "## Table", "",
-          table_markdown(res).split("\n", 2)[2]]
+    L += ["", "## How much survives on unseen noise", "", _survival_text(res)]
+    bounds = _bounds_text(res)
+    if bounds:
+        L += ["", bounds]
+    L += ["", "## Table", "", table_markdown(res).split("\n", 2)[2]]
     if theory is not None:
         L += _theory_markdown(theory)
     return "\n".join(L) + "\n"
 
 
 def _survival_text(res: dict) -> str:
+    """Plain words: the paper's SSE reduction, this run's in-sample and held-out ones."""
+    unseen = "data the tuner never saw" if res["config"].get("data") else "noise the tuner never saw"
     out = []
     for r in res["rows"]:
         if r["method"] == "butterworth":
             continue
-        ins, ho, hop = r["normalized_sse"], r["heldout_normalized_sse"], r["heldout_normalized_sse_of_params"]
-        out.append(
-            f"{LABELS[r['method']]} at h = {_h_name(r['h'])} s keeps an SSE of {_fmt(ho)} of the Butterworth's "
-            f"on data the tuner never saw (in-sample {_fmt(ins)}; the in-sample parameters give {_fmt(hop)}), "
-            f"i.e. a {100 * (1 - ho):.0f}% reduction instead of {100 * (1 - ins):.0f}%."
-        )
+        ins, ho, hop = r["normalized_sse"], r["heldout_normalized_sse"], r.get("heldout_normalized_sse_of_params")
+        pap = r.get("paper_normalized_sse")
+        t = (f"{LABELS[r['method']]} at h = {_h_name(r['h'])} s: the paper reports an SSE of "
+             f"{_fmt(pap)} of the Butterworth's (a {100 * (1 - pap):.0f} % reduction); " if pap is not None else
+             f"{LABELS[r['method']]} at h = {_h_name(r['h'])} s: ")
+        t += (f"tuned and scored on this record it reaches {_fmt(ins)} ({100 * (1 - ins):.0f} %), and on {unseen} "
+              f"{_fmt(ho)} ({100 * (1 - ho):.0f} %)")
+        if hop is not None:
+            t += f"; the in-sample parameters on that same data give {_fmt(hop)}"
+        if pap is not None and pap < 1.0:
+            frac = (1.0 - ho) / (1.0 - pap)
+            t += (f". On unseen noise {100 * frac:.0f} % of the paper's reduction survives"
+                  if frac < 1.0 else ". On unseen noise the whole of the paper's reduction survives")
+        out.append(t + ".")
     return " ".join(out)
 
 
-def summary_text(res: dict, out_dir: str | None = None) -> str:
+def summary_text(res: dict, out_dir: str | None = None, theory: bool = True) -> str:
     """The one-screen summary printed at the end of a run."""
     L = [f"sihd reproduce: Section VI, seed {res['config']['seed']}, {res['elapsed_s']:.1f} s"]
     L.append(f"{'h [s]':>7} {'method':<12} {'SSE':>9} {'norm':>7} {'paper':>7} {'held-out':>9}  params")
@@ -558,9 +705,13 @@ def summary_text(res: dict, out_dir: str | None = None) -> str:
         L.append(f"{_h_name(r['h']):>7} {LABELS[r['method']]:<12} {r['sse']:>9.4g} {r['normalized_sse']:>7.4f} "
                  f"{_fmt(r.get('paper_normalized_sse')):>7} {r['heldout_normalized_sse']:>9.4f}  {p}")
         if r.get("on_bound"):
-            L.append(f"{'':>21}warning: ended on a search bound: {', '.join(r['on_bound'])}")
+            L.append(f"{'':>21}warning: in-sample tuning ended on a search bound: {', '.join(r['on_bound'])}")
+        if r.get("robust_on_bound"):
+            L.append(f"{'':>21}warning: robust tuning ended on a search bound: {', '.join(r['robust_on_bound'])}")
     if out_dir:
-        L.append(f"outputs in {out_dir}: results.json table.md report.md fig4-8.png data_h*.csv theory/")
+        figs = "fig4-8.png" if len({r["h"] for r in res["rows"]}) > 1 else "fig4,5,7.png"
+        L.append(f"outputs in {out_dir}: results.json table.md report.md {figs} data_h*.csv"
+                 + (" theory/" if theory else ""))
     return "\n".join(L)
 
 
@@ -570,12 +721,43 @@ def _json_default(o):
     raise TypeError(f"not JSON serializable: {type(o).__name__}")
 
 
+def _not_a_run(out: str) -> str:
+    """Why the non-empty directory ``out`` is not the output of an earlier run ('' if it is one)."""
+    names = os.listdir(out)
+    extra = [n for n in sorted(names)
+             if n not in OUTPUT_FILES and n != "theory" and not (n.startswith("data_h") and n.endswith(".csv"))]
+    if extra:
+        return f"it holds {extra[0]!r}, which no run writes"
+    try:
+        with open(os.path.join(out, "results.json"), encoding="utf-8") as fh:
+            program = json.load(fh).get("program", "")
+    except (OSError, ValueError, AttributeError):
+        return "it has no results.json written by sihd reproduce"
+    if not str(program).startswith(_MARKER):
+        return "its results.json was not written by sihd reproduce"
+    return ""
+
+
 def check_output_dir(out: str, force: bool) -> None:
-    """Refuse a non-empty ``out`` unless ``force`` (OutputExistsError)."""
+    """Refuse ``out`` unless it is absent, empty, or (with ``force``) an earlier run's output.
+
+    ``force`` replaces only a directory that holds nothing but what a run
+    writes, with a ``results.json`` of ``sihd reproduce``: a directory of
+    other files is never deleted. Raises OutputExistsError.
+    """
     if os.path.lexists(out) and not os.path.isdir(out):
         raise OutputExistsError(f"{out}: exists and is not a directory")
-    if os.path.isdir(out) and os.listdir(out) and not force:
-        raise OutputExistsError(f"{out}: is not empty (output of another run?); use --force to replace it")
+    if os.path.isdir(out) and os.listdir(out):
+        if not force:
+            raise OutputExistsError(f"{out}: is not empty (output of another run?); use --force to replace it")
+        cwd = os.path.realpath(os.getcwd())
+        real = os.path.realpath(out)
+        if cwd == real or cwd.startswith(real.rstrip(os.sep) + os.sep):
+            raise OutputExistsError(f"{out}: is the current directory or contains it; --force will not replace it")
+        why = _not_a_run(out)
+        if why:
+            raise OutputExistsError(f"{out}: --force replaces only the output of an earlier sihd reproduce run, and "
+                                    f"this directory is not one ({why}); choose another --out")
     parent = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(parent):
         raise InputError(f"{out}: the parent directory {parent} does not exist")
@@ -642,8 +824,10 @@ def _install_dir(tmp: str, out: str, force: bool) -> None:
     """Move the finished directory ``tmp`` to ``out``."""
     os.chmod(tmp, 0o777 & ~_umask())
     if os.path.isdir(out):
-        if os.listdir(out) and not force:
-            raise OutputExistsError(f"{out}: appeared during the run and is not empty; use --force to replace it")
+        if os.listdir(out):
+            if not force:
+                raise OutputExistsError(f"{out}: appeared during the run and is not empty; use --force to replace it")
+            check_output_dir(out, force)  # still only an earlier run's output
         old = tempfile.mkdtemp(prefix="." + os.path.basename(out) + ".", suffix=".old", dir=os.path.dirname(out))
         os.rmdir(old)
         os.rename(out, old)
@@ -679,7 +863,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     d = ReproduceConfig()
     parser.add_argument("--out", default="sihd-reproduce", metavar="DIR",
                         help="output directory (default ./sihd-reproduce/)")
-    parser.add_argument("--force", action="store_true", help="replace a non-empty output directory")
+    parser.add_argument("--force", action="store_true", help="replace the output directory of an earlier run (never a directory of other files)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
     parser.add_argument("--seed", type=int, default=d.seed, help="seed of the noise and of the optimizer (default 0)")
     parser.add_argument("--robust", type=int, default=d.robust, metavar="K",
@@ -689,9 +873,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--data", metavar="FILE", help="real recording (CSV or .npz with columns t, v_c, v_r)")
     parser.add_argument("--decimate", type=int, default=d.decimate, metavar="Q",
                         help="with --data: also run at Q times the file's period (default 10; 1 = off)")
-    g = parser.add_argument_group("circuit and scope (simulation)")
+    g = parser.add_argument_group("circuit (simulation and --data)")
     g.add_argument("--R", type=float, default=d.R, help="resistance, ohm (default 100)")
     g.add_argument("--C", type=float, default=d.C, help="capacitance, F (default 1e-4)")
+    g = parser.add_argument_group("source and scope (simulation only)")
     g.add_argument("--omega", type=float, default=d.omega, help="source frequency, rad/s (default 64.71)")
     g.add_argument("--amplitude", type=float, default=d.amplitude, help="source peak, V (default 5)")
     g.add_argument("--duration", type=float, default=d.duration, help="record length, s (default 1)")
@@ -716,6 +901,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="leave out the theory figures (sihd theory --quick) from the report")
 
 
+def _isatty(stream) -> bool:
+    try:
+        return stream.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
 def config_from_args(args) -> ReproduceConfig:
     kw = {k: getattr(args, opt.replace("-", "_")) for k, opt in _OPTIONS.items()}
     return ReproduceConfig(**kw).validate()
@@ -727,9 +919,13 @@ def run(args) -> int:
     check_output_dir(args.out, args.force)  # fail before the work
     progress = False if args.quiet else None
     res = reproduce(cfg, progress=progress)
+    for w in res["warnings"]:
+        print(f"sihd reproduce: warning: {w}", file=sys.stderr)
+    if not args.quiet and _isatty(sys.stderr):
+        print("sihd reproduce: drawing the figures and writing the report...", file=sys.stderr, flush=True)
     write_outputs(res, args.out, force=args.force, theory=not args.no_theory)
     if not args.quiet:
-        print(summary_text(res, args.out))
+        print(summary_text(res, args.out, theory=not args.no_theory))
     return 0
 
 

@@ -124,15 +124,19 @@ def draw_all(res: dict, out_dir: str) -> list[str]:
     """Draw fig4..fig8 into ``out_dir``; return the file names.
 
     Fig. 4 uses the first sampling period; Figs. 5/7 the first and 6/8 the
-    second (with a single period, Figs. 6 and 8 repeat it).
+    second. With a single period (a recording too short to decimate) Figs. 6
+    and 8 are not drawn.
     """
     series = res["series"]
     rows = res["rows"]
     s1 = series[0]
-    s2 = series[1] if len(series) > 1 else series[0]
     fig_signal(s1, os.path.join(out_dir, "fig4.png"))
     fig_estimates(s1, rows, os.path.join(out_dir, "fig5.png"), 5)
-    fig_estimates(s2, rows, os.path.join(out_dir, "fig6.png"), 6)
     fig_bars(rows, s1["h"], os.path.join(out_dir, "fig7.png"), 7)
-    fig_bars(rows, s2["h"], os.path.join(out_dir, "fig8.png"), 8)
-    return ["fig4.png", "fig5.png", "fig6.png", "fig7.png", "fig8.png"]
+    names = ["fig4.png", "fig5.png", "fig7.png"]
+    if len(series) > 1:
+        s2 = series[1]
+        fig_estimates(s2, rows, os.path.join(out_dir, "fig6.png"), 6)
+        fig_bars(rows, s2["h"], os.path.join(out_dir, "fig8.png"), 8)
+        names += ["fig6.png", "fig8.png"]
+    return sorted(names)

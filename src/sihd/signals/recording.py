@@ -7,7 +7,8 @@ equation (39), with R and C given by the caller (the paper's 100 ohm and
 100 uF by default).
 
 Checks, each failing with :class:`sihd.errors.InputError` naming the file, the
-row (sample index, 0-based, and the data row counted from 1) and the column:
+place (for CSV the file line, as the CSV reader's own messages; for ``.npz``
+the data row counted from 1; with the 0-based sample index) and the column:
 every value finite; ``t`` strictly increasing and regularly sampled (every
 step within 1 % of the median step: the tuner and the schemes' batch kernels
 assume a constant period); equal column lengths; at least
@@ -34,11 +35,13 @@ JITTER_TOL = 0.01
 COLUMNS = ("t", "v_c", "v_r")
 
 
-def _where(k: int) -> str:
+def _where(k: int, lines=None) -> str:
+    if lines is not None and k < len(lines):
+        return f"line {lines[k]} (sample {k})"
     return f"row {k + 1} (sample {k})"
 
 
-def check_rc_columns(label: str, cols: dict[str, np.ndarray], names=COLUMNS) -> float:
+def check_rc_columns(label: str, cols: dict[str, np.ndarray], names=COLUMNS, lines=None) -> float:
     """Check the columns of a recording; return the sampling period (s).
 
     Parameters
@@ -49,6 +52,16 @@ def check_rc_columns(label: str, cols: dict[str, np.ndarray], names=COLUMNS) -> 
         Column name -> array.
     names : tuple of str
         Names of the time, capacitor-voltage and resistor-voltage columns.
+    lines : sequence of int, optional
+        File line of each sample (CSV, from :func:`sihd.io.read_table`):
+        messages then name the line, as the CSV reader's own do; otherwise
+        they name the data row (1-based) of the array.
+
+    Returns
+    -------
+    float
+        The median time step (s), rounded to 12 significant digits (a file's
+        times carry rounding noise far above that).
 
     Raises
     ------
@@ -70,7 +83,7 @@ def check_rc_columns(label: str, cols: dict[str, np.ndarray], names=COLUMNS) -> 
         bad = np.flatnonzero(~np.isfinite(a))
         if bad.size:
             k = int(bad[0])
-            raise InputError(f"{label}, {_where(k)}, column {name!r}: non-finite value {a[k]!r}")
+            raise InputError(f"{label}, {_where(k, lines)}, column {name!r}: non-finite value {float(a[k])!r}")
     if n < MIN_SAMPLES:
         raise InputError(f"{label}: {n} rows, need at least {MIN_SAMPLES} samples (the SSE uses the second half)")
     t = np.asarray(cols[tn], dtype=np.float64)
@@ -79,8 +92,8 @@ def check_rc_columns(label: str, cols: dict[str, np.ndarray], names=COLUMNS) -> 
     if bad.size:
         k = int(bad[0]) + 1
         raise InputError(
-            f"{label}, {_where(k)}, column {tn!r}: time not strictly increasing "
-            f"({tn}={t[k]!r} after {t[k - 1]!r})"
+            f"{label}, {_where(k, lines)}, column {tn!r}: time not strictly increasing "
+            f"({tn}={float(t[k])!r} after {float(t[k - 1])!r})"
         )
     h = float(np.median(d))
     dev = np.abs(d - h) / h
@@ -88,10 +101,10 @@ def check_rc_columns(label: str, cols: dict[str, np.ndarray], names=COLUMNS) -> 
     if bad.size:
         k = int(bad[0]) + 1
         raise InputError(
-            f"{label}, {_where(k)}, column {tn!r}: irregular sampling, step {d[k - 1]!r} s "
-            f"differs from the median step {h!r} s by more than {JITTER_TOL:.0%}"
+            f"{label}, {_where(k, lines)}, column {tn!r}: irregular sampling, step {float(d[k - 1]):.6g} s "
+            f"differs from the median step {h:.6g} s by more than {JITTER_TOL:.0%}"
         )
-    return h
+    return float(f"{h:.12g}")
 
 
 def load_rc_recording(path, *, R: float = R_DEFAULT, C: float = C_DEFAULT, columns=COLUMNS) -> RCRecord:
@@ -126,9 +139,10 @@ def load_rc_recording(path, *, R: float = R_DEFAULT, C: float = C_DEFAULT, colum
     C = check_real("C", C, POSITIVE)
     if len(columns) != 3:
         raise ValueError(f"columns must name 3 columns (t, v_c, v_r), got {columns!r}")
-    cols = read_table(path, list(columns))
+    lines: list[int] = []
+    cols = read_table(path, list(columns), lines=lines)
     label = str(path)
-    h = check_rc_columns(label, cols, tuple(columns))
+    h = check_rc_columns(label, cols, tuple(columns), lines or None)
     t = np.asarray(cols[columns[0]], dtype=np.float64)
     t0 = float(t[0])
     v_c = np.ascontiguousarray(cols[columns[1]], dtype=np.float64)
