@@ -139,6 +139,36 @@ def test_force_never_deletes_a_directory_of_other_files(tmp_path, capsys, foreig
     assert sorted(os.listdir(tmp_path)) == before
 
 
+@pytest.mark.parametrize("where", ["theory/thesis.tex", "data_h_mybackup.csv"])
+def test_force_checks_every_file_of_an_earlier_run(tmp_path, capsys, where):
+    """A user's file hidden in an earlier run's theory/ or named like a data file keeps the directory."""
+    out = tmp_path / "run"
+    assert main(["reproduce", "--out", str(out), "--no-theory", *TINY]) == 0
+    (out / where).parent.mkdir(exist_ok=True)
+    (out / where).write_text("precious")
+    assert main(["reproduce", "--out", str(out), "--force", "--no-theory", *TINY]) == 2
+    assert "not one" in capsys.readouterr().err
+    assert (out / where).read_text() == "precious"
+
+
+def test_out_must_be_a_real_directory_path(tmp_path, capsys, monkeypatch):
+    target = tmp_path / "target"
+    target.mkdir()
+    link = tmp_path / "link"
+    link.symlink_to(target)
+    assert main(["reproduce", "--out", str(link), "--no-theory", *TINY]) == 2
+    assert "symbolic link" in capsys.readouterr().err
+    assert main(["reproduce", "--out", "", "--no-theory", *TINY]) == 2
+    assert "empty string" in capsys.readouterr().err
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    monkeypatch.chdir(empty)  # even empty, the current directory is not replaced
+    assert main(["reproduce", "--out", ".", "--no-theory", *TINY]) == 2
+    assert "current directory" in capsys.readouterr().err
+    assert os.path.isdir(empty) and os.listdir(empty) == [] and sorted(os.listdir(tmp_path)) == ["empty", "link",
+                                                                                                 "target"]
+
+
 def test_force_refuses_the_current_directory(tmp_path, capsys, monkeypatch):
     out = tmp_path / "run"
     assert main(["reproduce", "--out", str(out), "--no-theory", *TINY]) == 0
@@ -237,9 +267,49 @@ def test_simulation_options_with_data_are_refused(tmp_path, capsys, opt):
     assert not out.exists()
 
 
+def test_simulation_options_at_their_default_value_are_refused_with_data(tmp_path, capsys):
+    rec = _good_recording()
+    f = tmp_path / "rec.csv"
+    _write(f, (rec.t, rec.v_c, rec.v_r))
+    out = tmp_path / "out"
+    assert main(["reproduce", "--data", str(f), "--out", str(out), "--robust", "3", "--noise-std", "0.05",
+                 *TINY_DATA]) == 2
+    err = capsys.readouterr().err
+    assert "--noise-std, --robust apply to the simulation only" in err
+    assert main(["reproduce", "--out", str(out), "--decimate", "10", *TINY]) == 2
+    assert "--decimate applies with --data only" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_cutoff_above_the_decimated_nyquist_is_refused_before_tuning(tmp_path, capsys):
+    rec = _good_recording(n=4000, h=2e-3)
+    f = tmp_path / "slow.csv"
+    _write(f, (rec.t, rec.v_c, rec.v_r))
+    out = tmp_path / "out"
+    assert main(["reproduce", "--data", str(f), "--out", str(out), *TINY_DATA]) == 2
+    err = capsys.readouterr().err
+    assert str(f) in err and "--decimate 10" in err and "Nyquist" in err
+    assert not out.exists()
+
+
+def test_recording_from_standard_input_records_no_hash(tmp_path, monkeypatch):
+    import io as _io
+
+    rec = _good_recording(n=4000, h=2e-4)
+    f = tmp_path / "rec.csv"
+    _write(f, (rec.t, rec.v_c, rec.v_r))
+    (tmp_path / "-").write_text("a decoy file named '-'")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr("sys.stdin", _io.StringIO(f.read_text()))
+    res = rp.reproduce(_tiny_data_config(data="-", decimate=5), keep_series=False)
+    assert res["config"]["data_sha256"] is None
+    assert res["config"]["periods"] == [2e-4, 1e-3]  # no rounding noise: exactly the values printed
+
+
 def test_option_errors_come_before_any_work(tmp_path, capsys):
     out = tmp_path / "out"
     for args, words in ((["--h1", "2e-4", "--h2", "2e-4"], "must differ"),
+                        (["--h1", "1e-3", "--h2", "1.000001e-3"], "must differ"),
                         (["--full-scale", "3"], "needs bits"),
                         (["--decimate", "4"], "--data")):
         assert main(["reproduce", "--out", str(out), *args, *TINY]) == 2
@@ -263,6 +333,18 @@ def test_report_words_follow_the_config():
     assert "the paper reports" in surv
     assert "of the paper's reduction survives" in surv or "whole of the paper's reduction survives" in surv
     assert "theory/" not in rp.summary_text(res, "x", theory=False) and "theory/" in rp.summary_text(res, "x")
+    # a held-out figure above 1 is said in words, not as a negative percentage
+    row = {**next(r for r in res["rows"] if r["method"] == "sihd2"), "heldout_normalized_sse": 1.2}
+    words = rp._survival_text({**res, "rows": [row]})
+    assert "nothing of the paper's reduction survives" in words and "% of the paper's reduction" not in words
+    assert rp._a_reduction(0.147) == "an 85 % reduction" and rp._a_reduction(0.21) == "a 79 % reduction"
+    assert rp.table_markdown(res).count("2 other noise realizations") == 1
+
+
+def test_one_realization_is_singular():
+    res = rp.reproduce(_tiny_config(robust=1, heldout=1), keep_series=False)
+    text = rp.table_markdown(res)
+    assert "1 other noise realization," in text and "1 fresh noise realization," in text
 
 
 def test_interrupted_write_leaves_nothing(tmp_path, monkeypatch):

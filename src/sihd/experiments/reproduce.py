@@ -157,9 +157,9 @@ class ReproduceConfig:
         elif self.decimate != defaults.decimate:
             raise ValueError(f"decimate={self.decimate} (--decimate) applies with data (--data) only")
         if self.data is None:
-            if math.isclose(self.h1, self.h2, rel_tol=1e-9):
-                raise ValueError(f"h1={self.h1:g} s and h2={self.h2:g} s must differ: the experiment compares "
-                                 "two sampling periods")
+            if _h_name(self.h1) == _h_name(self.h2):
+                raise ValueError(f"h1={self.h1!r} s and h2={self.h2!r} s must differ (to 6 significant digits, "
+                                 f"which name the files data_h<h>.csv): the experiment compares two sampling periods")
             for name in ("h1", "h2"):
                 h = getattr(self, name)
                 if self.cutoff >= 0.5 / h:
@@ -207,21 +207,36 @@ def _datasets(cfg: ReproduceConfig) -> list[dict]:
                 ref_train=np.column_stack([_ref(r, cfg) for r in train]),
                 y_test=np.column_stack([r.v_c for r in test]),
                 ref_test=np.column_stack([_ref(r, cfg) for r in test]),
-                heldout_kind=f"{cfg.heldout} fresh noise realizations",
-                train_kind=f"{cfg.robust} other noise realizations",
+                heldout_kind=f"{cfg.heldout} fresh noise realization{'s' if cfg.heldout != 1 else ''}",
+                train_kind=f"{cfg.robust} other noise realization{'s' if cfg.robust != 1 else ''}",
             ))
         return out
     from ..signals.recording import MIN_SAMPLES, load_rc_recording
 
+    sha = None
+    if cfg.data != "-":  # a file (standard input cannot be read twice)
+        import hashlib
+
+        try:
+            with open(cfg.data, "rb") as fh:
+                sha = hashlib.sha256(fh.read()).hexdigest()
+        except OSError:
+            pass  # the loader names the problem
     rec = load_rc_recording(cfg.data, R=cfg.R, C=cfg.C)
     recs = [rec]
     if cfg.decimate > 1:
         q = cfg.decimate
         if rec.t.size // q >= 2 * MIN_SAMPLES:
-            recs.append(rcmod.RCRecord(t=rec.t[::q] - rec.t[0], h=rec.h * q, v_c=rec.v_c[::q], v_r=rec.v_r[::q],
+            hq = float(f"{rec.h * q:.12g}")  # as the file's own period: no rounding noise in names and JSON
+            recs.append(rcmod.RCRecord(t=rec.t[::q] - rec.t[0], h=hq, v_c=rec.v_c[::q], v_r=rec.v_r[::q],
                                        reference=rec.reference[::q], R=rec.R, C=rec.C,
-                                       config={**rec.config, "decimate": q, "h": rec.h * q}))
+                                       config={**rec.config, "decimate": q, "h": hq}))
     for r in recs:
+        if cfg.cutoff >= 0.5 / r.h:
+            raise InputError(
+                f"{cfg.data}: cutoff={cfg.cutoff:g} Hz (--cutoff) must be below the Nyquist frequency "
+                f"{0.5 / r.h:g} Hz of the period {r.h:g} s"
+                + (f" (the file's period times --decimate {cfg.decimate})" if r is not rec else ""))
         n = r.t.size
         half = n // 2
         if half < MIN_SAMPLES // 2:
@@ -230,7 +245,8 @@ def _datasets(cfg: ReproduceConfig) -> list[dict]:
             h=r.h, main=r, y=r.v_c, ref=r.reference,
             y_train=r.v_c[:half, None].copy(), ref_train=r.reference[:half, None].copy(),
             y_test=r.v_c[half:2 * half, None].copy(), ref_test=r.reference[half:2 * half, None].copy(),
-            heldout_kind="second half of the recording", train_kind="first half of the recording",
+            heldout_kind="the second half of the recording", train_kind="the first half of the recording",
+            sha256=sha,
         ))
     return out
 
@@ -413,14 +429,10 @@ def _config_record(cfg: ReproduceConfig, datasets: list[dict]) -> dict[str, Any]
     d = cfg.as_dict()
     if cfg.data is None:
         return d
-    import hashlib
-
     for k in SIMULATION_ONLY:
         d.pop(k)
     d["periods"] = [float(ds["h"]) for ds in datasets]
-    if os.path.isfile(cfg.data):
-        with open(cfg.data, "rb") as fh:
-            d["data_sha256"] = hashlib.sha256(fh.read()).hexdigest()
+    d["data_sha256"] = datasets[0].get("sha256")  # None for standard input
     return d
 
 
@@ -539,8 +551,8 @@ def _bounds_text(res: dict) -> str:
                 parts.append(f"{LABELS[r['method']]} at h = {_h_name(r['h'])} s ({what}): {', '.join(r[key])}")
     if not parts:
         return ""
-    return ("Ended on a bound of the search space (alpha -> 1 is the linear observer, theta -> 1 the slowest "
-            "correction): " + "; ".join(parts) + ".")
+    return ("Ended on a bound of the search space (alpha -> 1 is the linear observer, alpha -> 0.5 the "
+            "super-twisting limit, theta -> 1 the slowest correction): " + "; ".join(parts) + ".")
 
 
 def command_line(cfg: dict) -> str:
@@ -661,19 +673,23 @@ def report_markdown(res: dict, theory: dict | None = None) -> str:
                 t += f", {_fmt(r['heldout_normalized_sse_of_params'])} when the in-sample parameters meet new noise"
             bits.append(t)
         L.append("SSE divided by the Butterworth SSE on the same data (Butterworth = 1). " + "; ".join(bits) + ".")
-    L += ["", "## How much survives on unseen noise", "", _survival_text(res)]
-    bounds = _bounds_text(res)
-    if bounds:
-        L += ["", bounds]
+    L += ["", f"## How much survives on unseen {'noise' if sim else 'data'}", "", _survival_text(res)]
     L += ["", "## Table", "", table_markdown(res).split("\n", 2)[2]]
     if theory is not None:
         L += _theory_markdown(theory)
     return "\n".join(L) + "\n"
 
 
+def _a_reduction(normalized: float) -> str:
+    """``"a 79 % reduction"`` / ``"an 85 % reduction"`` of a normalized SSE."""
+    pct = f"{100 * (1 - normalized):.0f}"
+    return f"{'an' if pct.startswith('8') or pct in ('11', '18') else 'a'} {pct} % reduction"
+
+
 def _survival_text(res: dict) -> str:
     """Plain words: the paper's SSE reduction, this run's in-sample and held-out ones."""
-    unseen = "data the tuner never saw" if res["config"].get("data") else "noise the tuner never saw"
+    data = bool(res["config"].get("data"))
+    unseen = "data the tuner never saw" if data else "noise the tuner never saw"
     out = []
     for r in res["rows"]:
         if r["method"] == "butterworth":
@@ -681,7 +697,7 @@ def _survival_text(res: dict) -> str:
         ins, ho, hop = r["normalized_sse"], r["heldout_normalized_sse"], r.get("heldout_normalized_sse_of_params")
         pap = r.get("paper_normalized_sse")
         t = (f"{LABELS[r['method']]} at h = {_h_name(r['h'])} s: the paper reports an SSE of "
-             f"{_fmt(pap)} of the Butterworth's (a {100 * (1 - pap):.0f} % reduction); " if pap is not None else
+             f"{_fmt(pap)} of the Butterworth's ({_a_reduction(pap)}); " if pap is not None else
              f"{LABELS[r['method']]} at h = {_h_name(r['h'])} s: ")
         t += (f"tuned and scored on this record it reaches {_fmt(ins)} ({100 * (1 - ins):.0f} %), and on {unseen} "
               f"{_fmt(ho)} ({100 * (1 - ho):.0f} %)")
@@ -689,8 +705,14 @@ def _survival_text(res: dict) -> str:
             t += f"; the in-sample parameters on that same data give {_fmt(hop)}"
         if pap is not None and pap < 1.0:
             frac = (1.0 - ho) / (1.0 - pap)
-            t += (f". On unseen noise {100 * frac:.0f} % of the paper's reduction survives"
-                  if frac < 1.0 else ". On unseen noise the whole of the paper's reduction survives")
+            where = "On unseen data" if data else "On unseen noise"
+            if frac <= 0.0:
+                t += f". {where} nothing of the paper's reduction survives: it does no better than the Butterworth"
+            elif frac < 1.0:
+                t += f". {where} {100 * frac:.0f} % of the paper's reduction survives"
+            else:
+                t += (f". {where} the whole of the paper's reduction survives (it does at least as well as the "
+                      "paper's in-sample figure)")
         out.append(t + ".")
     return " ".join(out)
 
@@ -721,13 +743,28 @@ def _json_default(o):
     raise TypeError(f"not JSON serializable: {type(o).__name__}")
 
 
+def _data_file_name(n: str) -> bool:
+    """``data_h<h>.csv`` with ``<h>`` a number, as :func:`write_outputs` names them."""
+    if not (n.startswith("data_h") and n.endswith(".csv")):
+        return False
+    try:
+        return float(n[len("data_h"):-len(".csv")]) > 0.0
+    except ValueError:
+        return False
+
+
 def _not_a_run(out: str) -> str:
     """Why the non-empty directory ``out`` is not the output of an earlier run ('' if it is one)."""
-    names = os.listdir(out)
-    extra = [n for n in sorted(names)
-             if n not in OUTPUT_FILES and n != "theory" and not (n.startswith("data_h") and n.endswith(".csv"))]
-    if extra:
-        return f"it holds {extra[0]!r}, which no run writes"
+    from .theory_report import OUTPUT_FILES as THEORY_FILES
+
+    for n in sorted(os.listdir(out)):
+        p = os.path.join(out, n)
+        if n == "theory" and os.path.isdir(p) and not os.path.islink(p):
+            extra = [m for m in sorted(os.listdir(p)) if m not in THEORY_FILES or not os.path.isfile(os.path.join(p, m))]
+            if extra:
+                return f"it holds theory/{extra[0]}, which no run writes"
+        elif not ((n in OUTPUT_FILES or _data_file_name(n)) and os.path.isfile(p) and not os.path.islink(p)):
+            return f"it holds {n!r}, which no run writes"
     try:
         with open(os.path.join(out, "results.json"), encoding="utf-8") as fh:
             program = json.load(fh).get("program", "")
@@ -743,21 +780,29 @@ def check_output_dir(out: str, force: bool) -> None:
 
     ``force`` replaces only a directory that holds nothing but what a run
     writes, with a ``results.json`` of ``sihd reproduce``: a directory of
-    other files is never deleted. Raises OutputExistsError.
+    other files is never deleted. The current directory (or one that
+    contains it) and a symbolic link are refused even when empty: the
+    output directory is replaced by a rename. Raises OutputExistsError.
     """
+    if not str(out).strip():
+        raise InputError("--out: give the path of the output directory, not an empty string")
+    if os.path.islink(out):
+        raise OutputExistsError(f"{out}: is a symbolic link; give the directory it points to, or another --out")
     if os.path.lexists(out) and not os.path.isdir(out):
         raise OutputExistsError(f"{out}: exists and is not a directory")
-    if os.path.isdir(out) and os.listdir(out):
-        if not force:
-            raise OutputExistsError(f"{out}: is not empty (output of another run?); use --force to replace it")
+    if os.path.isdir(out):
         cwd = os.path.realpath(os.getcwd())
         real = os.path.realpath(out)
         if cwd == real or cwd.startswith(real.rstrip(os.sep) + os.sep):
-            raise OutputExistsError(f"{out}: is the current directory or contains it; --force will not replace it")
-        why = _not_a_run(out)
-        if why:
-            raise OutputExistsError(f"{out}: --force replaces only the output of an earlier sihd reproduce run, and "
-                                    f"this directory is not one ({why}); choose another --out")
+            raise OutputExistsError(f"{out}: is the current directory or contains it; the output directory is "
+                                    "replaced as a whole: choose another --out")
+        if os.listdir(out):
+            if not force:
+                raise OutputExistsError(f"{out}: is not empty (output of another run?); use --force to replace it")
+            why = _not_a_run(out)
+            if why:
+                raise OutputExistsError(f"{out}: --force replaces only the output of an earlier sihd reproduce run, "
+                                        f"and this directory is not one ({why}); choose another --out")
     parent = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(parent):
         raise InputError(f"{out}: the parent directory {parent} does not exist")
@@ -859,35 +904,42 @@ _OPTIONS = {
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``sihd reproduce``."""
+    """Options of ``sihd reproduce``.
+
+    The options of :data:`SIMULATION_ONLY` and ``--decimate`` have no
+    argparse default (``SUPPRESS``), so :func:`config_from_args` can refuse
+    them when they do not apply even when given at their default value.
+    """
     d = ReproduceConfig()
+    S = argparse.SUPPRESS
     parser.add_argument("--out", default="sihd-reproduce", metavar="DIR",
                         help="output directory (default ./sihd-reproduce/)")
-    parser.add_argument("--force", action="store_true", help="replace the output directory of an earlier run (never a directory of other files)")
+    parser.add_argument("--force", action="store_true",
+                        help="replace the output directory of an earlier run (never a directory of other files)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
     parser.add_argument("--seed", type=int, default=d.seed, help="seed of the noise and of the optimizer (default 0)")
-    parser.add_argument("--robust", type=int, default=d.robust, metavar="K",
-                        help="noise realizations robust_params are tuned on (default 3)")
-    parser.add_argument("--heldout", type=int, default=d.heldout, metavar="M",
-                        help="fresh realizations robust_params are scored on (default 16)")
+    parser.add_argument("--robust", type=int, default=S, metavar="K",
+                        help=f"noise realizations robust_params are tuned on (simulation only; default {d.robust})")
+    parser.add_argument("--heldout", type=int, default=S, metavar="M",
+                        help=f"fresh realizations robust_params are scored on (simulation only; default {d.heldout})")
     parser.add_argument("--data", metavar="FILE", help="real recording (CSV or .npz with columns t, v_c, v_r)")
-    parser.add_argument("--decimate", type=int, default=d.decimate, metavar="Q",
-                        help="with --data: also run at Q times the file's period (default 10; 1 = off)")
+    parser.add_argument("--decimate", type=int, default=S, metavar="Q",
+                        help=f"with --data: also run at Q times the file's period (default {d.decimate}; 1 = off)")
     g = parser.add_argument_group("circuit (simulation and --data)")
     g.add_argument("--R", type=float, default=d.R, help="resistance, ohm (default 100)")
     g.add_argument("--C", type=float, default=d.C, help="capacitance, F (default 1e-4)")
     g = parser.add_argument_group("source and scope (simulation only)")
-    g.add_argument("--omega", type=float, default=d.omega, help="source frequency, rad/s (default 64.71)")
-    g.add_argument("--amplitude", type=float, default=d.amplitude, help="source peak, V (default 5)")
-    g.add_argument("--duration", type=float, default=d.duration, help="record length, s (default 1)")
-    g.add_argument("--h1", type=float, default=d.h1, help="first sampling period, s (default 2e-4)")
-    g.add_argument("--h2", type=float, default=d.h2, help="second sampling period, s (default 2e-3)")
-    g.add_argument("--noise-std", type=float, default=d.noise_std, help="noise std on v_c, V (default 0.05)")
-    g.add_argument("--noise-std-r", type=float, default=None, help="noise std on v_r, V (default: as v_c)")
-    g.add_argument("--bits", type=int, default=None, help="ADC bits (default: no quantization)")
-    g.add_argument("--full-scale", type=float, default=None, help="ADC range half-width, V (with --bits)")
-    g.add_argument("--hum", type=float, default=0.0, help="mains hum amplitude, V (default 0)")
-    g.add_argument("--hum-frequency", type=float, default=50.0, help="mains frequency, Hz (default 50)")
+    g.add_argument("--omega", type=float, default=S, help=f"source frequency, rad/s (default {d.omega:g})")
+    g.add_argument("--amplitude", type=float, default=S, help=f"source peak, V (default {d.amplitude:g})")
+    g.add_argument("--duration", type=float, default=S, help=f"record length, s (default {d.duration:g})")
+    g.add_argument("--h1", type=float, default=S, help=f"first sampling period, s (default {d.h1:g})")
+    g.add_argument("--h2", type=float, default=S, help=f"second sampling period, s (default {d.h2:g})")
+    g.add_argument("--noise-std", type=float, default=S, help=f"noise std on v_c, V (default {d.noise_std:g})")
+    g.add_argument("--noise-std-r", type=float, default=S, help="noise std on v_r, V (default: as v_c)")
+    g.add_argument("--bits", type=int, default=S, help="ADC bits (default: no quantization)")
+    g.add_argument("--full-scale", type=float, default=S, help="ADC range half-width, V (with --bits)")
+    g.add_argument("--hum", type=float, default=S, help="mains hum amplitude, V (default 0)")
+    g.add_argument("--hum-frequency", type=float, default=S, help=f"mains frequency, Hz (default {d.hum_frequency:g})")
     g = parser.add_argument_group("protocol")
     g.add_argument("--cutoff", type=float, default=d.cutoff, help="Butterworth cutoff, Hz (default 100)")
     g.add_argument("--reference", choices=("measured", "true"), default=d.reference,
@@ -909,7 +961,26 @@ def _isatty(stream) -> bool:
 
 
 def config_from_args(args) -> ReproduceConfig:
-    kw = {k: getattr(args, opt.replace("-", "_")) for k, opt in _OPTIONS.items()}
+    """The config of parsed options; options that do not apply are refused even at their default value."""
+    d = ReproduceConfig()
+    kw = {}
+    given = []
+    for k, opt in _OPTIONS.items():
+        attr = opt.replace("-", "_")
+        if hasattr(args, attr):
+            kw[k] = getattr(args, attr)
+            given.append(k)
+        else:
+            kw[k] = getattr(d, k)
+    if args.data is not None:
+        extra = [k for k in SIMULATION_ONLY if k in given]
+        if extra:
+            raise ValueError(", ".join(f"--{_OPTIONS[k]}" for k in extra)
+                             + (" applies" if len(extra) == 1 else " apply")
+                             + " to the simulation only: a recording sets its own sampling period and noise, and is "
+                             "split into a training first half and a held-out second half")
+    elif "decimate" in given:
+        raise ValueError("--decimate applies with --data only")
     return ReproduceConfig(**kw).validate()
 
 
