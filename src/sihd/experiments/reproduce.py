@@ -149,11 +149,7 @@ class ReproduceConfig:
         if self.data is not None:
             extra = [k for k in SIMULATION_ONLY if getattr(self, k) != getattr(defaults, k)]
             if extra:
-                raise ValueError(
-                    ", ".join(f"{k} (--{_OPTIONS[k]})" for k in extra)
-                    + (" applies" if len(extra) == 1 else " apply")
-                    + " to the simulation only: a recording sets its own sampling period and noise, and is split "
-                    "into a training first half and a held-out second half")
+                raise _simulation_only_error([f"{k} (--{_OPTIONS[k]})" for k in extra])
         elif self.decimate != defaults.decimate:
             raise ValueError(f"decimate={self.decimate} (--decimate) applies with data (--data) only")
         if self.data is None:
@@ -179,6 +175,13 @@ class ReproduceConfig:
 
 
 # ------------------------------------------------------------------ the data
+def _simulation_only_error(names: list[str]) -> ValueError:
+    """The error for simulation options given with a recording (``names`` as the caller spells them)."""
+    return ValueError(", ".join(names) + (" applies" if len(names) == 1 else " apply")
+                      + " to the simulation only: a recording sets its own sampling period and noise, and is split "
+                      "into a training first half and a held-out second half")
+
+
 def _scope_kw(cfg: ReproduceConfig) -> dict:
     return dict(duration=cfg.duration, R=cfg.R, C=cfg.C, omega=cfg.omega, amplitude=cfg.amplitude,
                 noise_std=cfg.noise_std, noise_std_r=cfg.noise_std_r, bits=cfg.bits, full_scale=cfg.full_scale,
@@ -975,10 +978,7 @@ def config_from_args(args) -> ReproduceConfig:
     if args.data is not None:
         extra = [k for k in SIMULATION_ONLY if k in given]
         if extra:
-            raise ValueError(", ".join(f"--{_OPTIONS[k]}" for k in extra)
-                             + (" applies" if len(extra) == 1 else " apply")
-                             + " to the simulation only: a recording sets its own sampling period and noise, and is "
-                             "split into a training first half and a held-out second half")
+            raise _simulation_only_error([f"--{_OPTIONS[k]}" for k in extra])
     elif "decimate" in given:
         raise ValueError("--decimate applies with --data only")
     return ReproduceConfig(**kw).validate()
