@@ -150,3 +150,16 @@ def test_csv_line_numbers_of_the_data_rows(tmp_path):
     untouched = []
     read_table(npz, lines=untouched)
     assert untouched == []
+
+
+def test_check_vectors_names_file_and_column():
+    from sihd.io import check_vectors
+
+    cols = {"t": np.arange(4.0), "y": np.ones(4), "m": np.ones((2, 2)), "s": np.ones(3)}
+    assert check_vectors("f.csv", cols, ["t", "y"]) == 4
+    with pytest.raises(InputError, match=r"f\.csv: column 'm' must be 1-D, got shape \(2, 2\)"):
+        check_vectors("f.csv", cols, ["t", "m"])
+    with pytest.raises(InputError, match=r"f\.csv: column 's' has 3 rows, column 't' has 4"):
+        check_vectors("f.csv", cols, ["t", "y", "s"])
+    with pytest.raises(InputError, match=r"f\.csv: no column 'q'"):
+        check_vectors("f.csv", cols, ["t", "q"])

@@ -32,7 +32,7 @@ import math
 import os
 import sys
 import tempfile
-from typing import Iterable, Iterator, Mapping
+from typing import Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -40,6 +40,7 @@ from .errors import InputError, OutputExistsError
 
 __all__ = [
     "read_table",
+    "check_vectors",
     "write_table",
     "atomic_open",
     "atomic_write_bytes",
@@ -424,6 +425,26 @@ def atomic_write_text(path, text: str, *, force: bool = False, encoding: str = "
     """Write ``text`` to ``path`` atomically (see :func:`atomic_open`)."""
     with atomic_open(path, "w", force=force, encoding=encoding, newline="") as fh:
         fh.write(text)
+
+
+def check_vectors(label: str, cols: Mapping[str, np.ndarray], names: Sequence[str]) -> int:
+    """Check that columns ``names`` of a table read from ``label`` are 1-D and equally long.
+
+    Returns the common length; raises :class:`sihd.errors.InputError` naming
+    the file and the first column at fault (a missing column included).
+    """
+    n = None
+    for name in names:
+        if name not in cols:
+            raise InputError(f"{label}: no column {name!r}; found {sorted(cols)}")
+        shape = np.shape(cols[name])
+        if len(shape) != 1:
+            raise InputError(f"{label}: column {name!r} must be 1-D, got shape {shape}")
+        if n is None:
+            n = shape[0]
+        elif shape[0] != n:
+            raise InputError(f"{label}: column {name!r} has {shape[0]} rows, column {names[0]!r} has {n}")
+    return 0 if n is None else n
 
 
 def write_table(path, columns: Mapping[str, np.ndarray], *, force: bool = False) -> None:

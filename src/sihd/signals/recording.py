@@ -68,18 +68,12 @@ def check_rc_columns(label: str, cols: dict[str, np.ndarray], names=COLUMNS, lin
     sihd.errors.InputError
         On the first problem found, naming the row and the column.
     """
+    from ..io import check_vectors
+
     tn = names[0]
-    n = None
+    n = check_vectors(label, cols, names)
     for name in names:
-        if name not in cols:
-            raise InputError(f"{label}: no column {name!r}; found {sorted(cols)}")
         a = np.asarray(cols[name])
-        if a.ndim != 1:
-            raise InputError(f"{label}: column {name!r} must be 1-D, got shape {a.shape}")
-        if n is None:
-            n = a.shape[0]
-        elif a.shape[0] != n:
-            raise InputError(f"{label}: column {name!r} has {a.shape[0]} rows, column {tn!r} has {n}")
         bad = np.flatnonzero(~np.isfinite(a))
         if bad.size:
             k = int(bad[0])

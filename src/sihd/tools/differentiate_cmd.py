@@ -83,7 +83,7 @@ def resolve_method(args) -> tuple[str, dict]:
 
 def load_signal(args, columns: list[str], extra: list[str] = ()) -> tuple[dict, np.ndarray | None, float]:
     """Read the columns (plus ``extra`` ones and the time column); return (table, t, h)."""
-    from ..io import read_table
+    from ..io import check_vectors, read_table
 
     names = list(dict.fromkeys(list(columns) + list(extra)))
     if len(names) != len(columns) + len(extra):
@@ -97,15 +97,7 @@ def load_signal(args, columns: list[str], extra: list[str] = ()) -> tuple[dict, 
     missing_ok = getattr(args, "nan_policy", "raise") == "predict"
     table = read_table(args.input, want, allow_nonfinite=missing_ok)
     label = "<stdin>" if args.input == "-" else args.input
-    n = None
-    for k in want:
-        a = table[k]
-        if a.ndim != 1:
-            raise InputError(f"{label}: column {k!r} has shape {a.shape}; expected a vector")
-        if n is None:
-            n = a.shape[0]
-        elif a.shape[0] != n:
-            raise InputError(f"{label}: column {k!r} has {a.shape[0]} values, column {want[0]!r} has {n}")
+    check_vectors(label, table, want)
     t = None
     h = args.h
     if args.time_column:
