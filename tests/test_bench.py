@@ -136,6 +136,52 @@ def test_servo_absent_and_malformed(tmp_path):
         servo.load_servo(tmp_path)
 
 
+def _fake_servo_files(folder):
+    from scipy.io import savemat
+
+    folder.mkdir(parents=True, exist_ok=True)
+    savemat(folder / "identification_tacho.mat", {"enc": np.arange(100.0), "tach": np.ones(100)})
+    savemat(folder / "experiment3.mat", {"angle_real": np.arange(100.0), "tach_raw": np.ones(100)})
+
+
+def test_servo_folder_search(tmp_path, monkeypatch):
+    # a regular install run from a repository root finds ../shared/data/inteco_servo
+    monkeypatch.delenv("SIHD_SERVO_DIR", raising=False)
+    repo = tmp_path / "repo"
+    repo.mkdir()
+    monkeypatch.chdir(repo)
+    beside = (tmp_path / "shared" / "data" / "inteco_servo").resolve()
+    assert beside in servo.candidate_folders()
+    if not any(servo.servo_available(f) for f in servo.candidate_folders()):
+        assert servo.default_folder() == servo.candidate_folders()[0]
+    _fake_servo_files(beside)
+    found = servo.default_folder()
+    assert servo.servo_available(found)
+    if found != beside:  # only a source checkout's own data may come first
+        assert found == servo.candidate_folders()[0]
+    # the environment variable is the only place looked at when it is set
+    monkeypatch.setenv("SIHD_SERVO_DIR", str(tmp_path / "elsewhere"))
+    assert servo.candidate_folders() == [tmp_path / "elsewhere"]
+    assert servo.default_folder() == tmp_path / "elsewhere"
+    assert not servo.servo_available()
+
+
+def test_bench_servo_dir_option(tmp_path, capsys, monkeypatch):
+    code = cli.main(["bench", "--quick", "--quiet", "--out", str(tmp_path / "o"), "--servo-dir", str(tmp_path)])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "--servo-dir" in err and "identification_tacho.mat" in err
+    assert not (tmp_path / "o").exists()
+    # an explicit folder is what the run uses, and its absence is reported with the folder
+    monkeypatch.delenv("SIHD_SERVO_DIR", raising=False)
+    cfg = B.BenchConfig(signals=[B.SignalSpec("servo", {})], methods=("zero",), maxiter=1, popsize=2,
+                        heldout_seeds=(1,), throughput_samples=200, offline=False, servo_dir=str(tmp_path))
+    res = B.run_benchmark(cfg)
+    assert not res["signals"]
+    assert str(tmp_path) in res["skipped"][0]["reason"]
+    assert res["config"]["servo_dir"] == str(tmp_path)
+
+
 # ------------------------------------------------------------ the benchmark
 def _tiny():
     return B.BenchConfig(

@@ -4,6 +4,10 @@ The semi-implicit homogeneous Euler differentiators (SIHD-1, SIHD-2) of
 Michel, Ghanes, Plestan, Aoustin and Barbot (IEEE CDC 2021), their explicit
 and implicit relatives, and the baselines they are compared with.
 
+"NOTES.md" in the docstrings is the note on the paper that came with the
+project's seed (typos fixed, the reading implemented); docs/core.md restates
+that reading in full.
+
 >>> import numpy as np, sihd
 >>> d = sihd.SIHD2(h=1e-3, alpha=0.76, mu=0.74, theta1=0.98, theta2=0.37)
 >>> x1, x2 = d.step(0.0)

@@ -1,8 +1,9 @@
 """Real data: the Inteco DC servo recordings (encoder angle and tachogenerator).
 
 The files live outside the repository, in ``../shared/data/inteco_servo/``
-(or the folder named by the environment variable ``SIHD_SERVO_DIR``); see
-that folder's README for their origin and licence. Sampling period 0.01 s.
+(or the folder named by the environment variable ``SIHD_SERVO_DIR``; see
+:func:`candidate_folders` for the search order); see that folder's README
+for their origin and licence. Sampling period 0.01 s.
 
 - ``identification_tacho.mat``: ``enc`` shaft angle (rad), ``tach`` speed
   (rad/s), a staircase of steady speeds;
@@ -32,7 +33,7 @@ import numpy as np
 from ..errors import InputError
 from .testsignals import TestSignal
 
-__all__ = ["TS", "default_folder", "servo_available", "load_mat_columns", "fit_tach_alignment",
+__all__ = ["TS", "candidate_folders", "default_folder", "servo_available", "load_mat_columns", "fit_tach_alignment",
            "ServoData", "load_servo"]
 
 TS = 0.01  # s, sampling period of both recordings
@@ -41,12 +42,31 @@ EXPERIMENT = "experiment3.mat"
 MAX_LAG = 5
 
 
-def default_folder() -> Path:
-    """``$SIHD_SERVO_DIR`` or ``<repository>/../shared/data/inteco_servo``."""
+def candidate_folders() -> list[Path]:
+    """The folders searched for the recordings, in order.
+
+    1. ``$SIHD_SERVO_DIR`` when it is set (and then only it);
+    2. ``<repository>/../shared/data/inteco_servo`` when ``sihd`` runs from a
+       source checkout (``pip install -e .`` or ``PYTHONPATH=src``);
+    3. ``../shared/data/inteco_servo`` relative to the current directory, for
+       a regular ``pip install .`` run from the repository's root, as the
+       README's commands are.
+    """
     env = os.environ.get("SIHD_SERVO_DIR")
     if env:
-        return Path(env)
-    return Path(__file__).resolve().parents[3].parent / "shared" / "data" / "inteco_servo"
+        return [Path(env)]
+    rel = Path("shared") / "data" / "inteco_servo"
+    out = [Path(__file__).resolve().parents[3].parent / rel, Path.cwd().resolve().parent / rel]
+    return list(dict.fromkeys(out))
+
+
+def default_folder() -> Path:
+    """The first of :func:`candidate_folders` that holds both recordings, else the first one."""
+    cands = candidate_folders()
+    for f in cands:
+        if servo_available(f):
+            return f
+    return cands[0]
 
 
 def servo_available(folder=None) -> bool:
