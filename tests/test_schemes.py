@@ -390,6 +390,65 @@ def test_irregular_step_uses_its_own_period():
     np.testing.assert_allclose(est.x2[1:], np.diff(y) / np.diff(t), rtol=1e-9)
 
 
+def _jittered_ramp(h, n, jitter, seed, v=3.0):
+    rng = np.random.default_rng(seed)
+    hs = np.concatenate([[h], h * rng.uniform(1 - jitter, 1 + jitter, n - 1)])  # hs[k]: period of step k
+    t = np.cumsum(hs) - h
+    return t, v * t, hs
+
+
+@pytest.mark.parametrize("theta", [(0.5, 0.5), (0.98, 0.37), (0.2, 0.9)])
+def test_irregular_linear_regime_error_recursion(theta):
+    """SIHD-2's linear regime under jitter follows its exact error recursion.
+
+    On a ramp of slope v, with w = v - x2 and e(k) the innovation of step k
+    (period h_k): e(k+1) = theta1*e(k) + h_{k+1}*w(k), w(k+1) = w(k) -
+    (1-theta2)*e(k+1)/h_{k+1} (docs/core.md, irregular sampling). The
+    recursion is computed here independently and compared, step by step, with
+    the scheme started off the ramp.
+    """
+    th1, th2 = theta
+    h, v, n = 1e-3, 3.0, 80
+    t, y, hs = _jittered_ramp(h, n, 0.5, seed=1, v=v)
+    d = SIHD2(h=h, theta1=th1, theta2=th2)
+    d.reset(x1=0.0, x2=v + 0.5)
+    est = d.process(y, t=t)
+    w_obs = v - est.x2
+    # step 0: x1 = y(0), so e(0) = 0 and x2 is unchanged (w(0) = -0.5); then the recursion
+    e, w = 0.0, -0.5
+    e_model, w_model = [e], [w]
+    for k in range(1, n):
+        e = th1 * e + hs[k] * w
+        w = w - (1 - th2) * e / hs[k]
+        e_model.append(e)
+        w_model.append(w)
+    # the whole run stays in the linear regime: |e| below N2's threshold at the shortest period
+    thr2 = (1e6 * hs.min() ** 2 / (1 - th2)) ** (1 / (2 - 2 * 0.75))
+    assert np.max(np.abs(e_model)) < 0.1 * thr2
+    np.testing.assert_allclose(w_obs, w_model, rtol=0, atol=1e-9 * np.max(np.abs(w_model)))
+
+
+def test_irregular_ramp_jitter_stability():
+    """A ramp is a fixed point under any jitter; whether it is a stable one depends on theta.
+
+    theta = 0: x2 is the backward difference over the elapsed interval, exact
+    on a ramp. Moderate theta stays at rounding level under +-50 % jitter; the
+    paper's h1 projectors (theta1 = 0.98, theta2 = 0.37) do too under +-10 %,
+    but not under +-50 %, where the time-varying error recursion above grows
+    (the limitation docs/core.md states; benchmarks/bench_jitter_ramp.py).
+    """
+    def worst(theta, jitter, n=20000, h=2e-4):
+        t, y, _ = _jittered_ramp(h, n, jitter, seed=0)
+        d = SIHD2(h=h, theta1=theta[0], theta2=theta[1])
+        d.reset(x1=0.0, x2=3.0)
+        return np.max(np.abs(d.process(y, t=t).x2[n // 2:] - 3.0))
+
+    assert worst((0.0, 0.0), 0.5) < 1e-9
+    assert worst((0.5, 0.5), 0.5) < 1e-9
+    assert worst((0.98, 0.37), 0.1) < 1e-8
+    assert worst((0.98, 0.37), 0.5) > 1e-3
+
+
 @pytest.mark.parametrize("cls,params", ALL, ids=IDS)
 def test_state_resumes_exactly(cls, params):
     y = noisy(2000)

@@ -138,3 +138,18 @@ def test_console_script_exit_codes(tmp_path, signal_csv):
     r = subprocess.run([sys.executable, "-m", "sihd.cli", "differentiate", src, "-c", "a"],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "Traceback" not in r.stderr
+
+
+def test_closed_pipe_on_stdout_is_not_an_error(tmp_path):
+    # `sihd differentiate ... -o - | head`: the reader leaves early; sihd stops quietly
+    n = 200_000
+    path = tmp_path / "big.csv"
+    write_table(path, {"t": np.arange(n) * 1e-3, "y": np.sin(np.arange(n) * 1e-3)})
+    p = subprocess.Popen([sys.executable, "-m", "sihd.cli", "differentiate", str(path), "-c", "y", "--h", "1e-3",
+                          "-o", "-"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert p.stdout.readline().startswith(b"t,")
+    p.stdout.close()
+    err = p.stderr.read().decode()
+    p.wait(timeout=120)
+    assert p.returncode == 141, err
+    assert err == ""

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from .errors import InputError, OutputExistsError
@@ -68,6 +69,13 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print(f"sihd {args.command}: interrupted; no partial output was left", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader of standard output went away (e.g. `| head`): not an error
+        try:  # keep the interpreter's final flush of stdout from raising again
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        except (OSError, ValueError):
+            pass
+        return 141  # 128 + SIGPIPE, what a shell reports for a writer killed by the pipe
     except (ValueError, TypeError) as exc:
         print(f"sihd {args.command}: error: {exc}", file=sys.stderr)
         return 2

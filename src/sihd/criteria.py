@@ -35,11 +35,13 @@ Two simpler proxies fail in a way worth knowing. The one-sided difference
 ``(y[j+1+m] - y[j+1]) / (m h)`` is also independent of ``x2[j]``, but it
 estimates the derivative ``m/2 + 1`` samples *ahead*. A causal estimator
 cannot lead, so the tuner then trades accuracy for less lag: on the paper's RC
-benchmark at h = 2e-3 s this reached 2.2x the reference-tuned SSE. The degree-3
-extrapolation removes that lead. A short window (e.g. 3 samples at degree 2)
-has a large noise gain: its sampling fluctuations then dominate the
-differences between candidates, and the optimizer fits the noise (12x the
-reference-tuned SSE at h = 2e-4 s).
+benchmark at h = 2e-3 s (m = 9, the same ten samples) this gives 2.6-4.7x the
+reference-tuned SSE over noise seeds 0-9. The degree-3 extrapolation removes
+that lead. A short window (e.g. 3 samples at degree 2) has a large noise gain:
+its sampling fluctuations then dominate the differences between candidates,
+and the optimizer fits the noise (up to 15x the reference-tuned SSE at
+h = 2e-4 s, on 4 of the 10 seeds). Both figures:
+``python benchmarks/bench_criterion_variants.py``.
 
 :func:`estimated_sse` subtracts an estimate of the constant ``E[w**2]``
 (``sigma`` from the residuals of the same polynomial fits) to report an

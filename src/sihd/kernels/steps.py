@@ -52,8 +52,9 @@ def spow(e, a):
     Computed as ``copysign(exp2(a*log2|e|), e)``: no branch on the sign of e
     (it is random on noisy input, and a mispredicted branch costs more than
     the arithmetic), and exp2/log2 have a shorter latency than exp/log or pow
-    (this evaluation is on the recursion's critical path). The relative error is a
-    few ulp. The test ``e == 0`` keeps ``0 * log(0)`` from ever being formed.
+    (this evaluation is on the recursion's critical path). The relative error
+    grows with ``|a*log2|e||``: 4 ulp at most while it is below 4, 19 ulp over
+    ``|e|`` in [1e-6, 1e3] (benchmarks/bench_power_latency.py). The test ``e == 0`` keeps ``0 * log(0)`` from ever being formed.
     """
     ae = abs(e)
     if ae == 0.0:
