@@ -5,13 +5,14 @@ running a 2nd-order Butterworth filter on the same array as the yardstick.
 
 All figures are measured in the same run, on a float64 array of n samples:
 - samples per second of process() and its time as a ratio to lfilter's;
-- the cost of one step() call in microseconds;
+- the cost of one step() call in microseconds (best of --repeat passes over --steps samples);
 - the sample rate with 8 channels at once, as a ratio to one channel.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import platform
 import time
 
@@ -89,10 +90,12 @@ def main(argv=None):
         d.step(float(y[0]))
         d.step(float(y[1]))  # the first fast-path call loads the compiled kernel
         ys = [float(v) for v in y[: args.steps]]
-        t0 = time.perf_counter()
-        for v in ys:
-            d.step(v)
-        t_s = (time.perf_counter() - t0) / len(ys)
+        t_s = math.inf
+        for _ in range(args.repeat):  # best pass, like the other columns
+            t0 = time.perf_counter()
+            for v in ys:
+                d.step(v)
+            t_s = min(t_s, (time.perf_counter() - t0) / len(ys))
         m8 = n // 8
         y8 = np.ascontiguousarray(np.repeat(y[:m8, None], 8, axis=1) + 1e-3 * rng.standard_normal((m8, 8)))
         t_8 = best_time(lambda: cls(**params).process(y8), args.repeat)

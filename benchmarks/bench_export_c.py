@@ -6,13 +6,15 @@ For every exportable method, the generated double and float code is compiled
 with ``cc -O2`` together with a driver that runs the step function over the
 paper's RC record (h = 2e-4 s, simulated scope, repeated to N samples) and
 reports the best of R runs in nanoseconds per step (clock_gettime, monotonic
-clock). The Python ``step()`` and ``process()`` costs per sample are printed
-for comparison. Nothing is asserted: these are measurements.
+clock). The Python costs are printed for comparison: ``step()`` per call over
+20,000 samples (the record repeated; best of R passes), and ``process()`` per sample on the record
+repeated to 10^6 samples (best of R). Nothing is asserted: these are measurements.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import platform
 import shutil
@@ -115,19 +117,23 @@ def main(argv=None) -> int:
             d.reset()
             d.step(float(y[0]))  # first sample (block path), then the one-sample fast path, both compiled now
             d.step(float(y[1]))
-            m = 20000
-            yy = [float(v) for v in y[:m]]
-            t0 = time.perf_counter()
-            for v in yy:
-                d.step(v)
-            t_step = (time.perf_counter() - t0) / m * 1e6
+            yy = [float(v) for v in np.resize(y, 20000)]  # the record repeated to 20,000 samples
+            t_step = math.inf
+            for _ in range(a.repeat):
+                t0 = time.perf_counter()
+                for v in yy:
+                    d.step(v)
+                t_step = min(t_step, (time.perf_counter() - t0) / len(yy) * 1e6)
+            yb = np.resize(y, 1_000_000)  # long enough that the call's own overhead is negligible
             d.reset()
-            d.process(y)
-            t0 = time.perf_counter()
-            for _ in range(5):
+            d.process(yb[:100])
+            t_proc = math.inf
+            for _ in range(a.repeat):
                 d.reset()
-                d.process(y)
-            t_proc = (time.perf_counter() - t0) / (5 * y.size) * 1e9
+                t0 = time.perf_counter()
+                d.process(yb)
+                t_proc = min(t_proc, time.perf_counter() - t0)
+            t_proc = t_proc / yb.size * 1e9
             print(f"| {label} | {row[0]:.2f} | {row[1]:.2f} | {t_step:.2f} | {t_proc:.1f} |")
     return 0
 
