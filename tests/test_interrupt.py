@@ -102,7 +102,10 @@ def test_sigint_before_writing(tmp_path, big_input, delay):
 
     Before ``sihd.cli.main`` runs (interpreter start-up, importing numpy and
     numba) Python itself handles the interrupt: exit code 1 or -SIGINT with its
-    own KeyboardInterrupt report; from ``main`` on, exit code 130 and one line.
+    own KeyboardInterrupt report; before Python has installed its handler (a
+    loaded machine), -SIGINT and nothing printed; inside numpy's C-extension
+    import, exit code 1 and numpy's ImportError. From ``main`` on, exit code
+    130 and one line.
     """
     out = str(tmp_path / "out.csv")
     before = _digest(big_input)
@@ -122,7 +125,13 @@ def test_sigint_before_writing(tmp_path, big_input, delay):
         assert "interrupted" in err and "Traceback" not in err, err
     else:
         assert rc in (1, -signal.SIGINT), err
-        assert err.strip().endswith("KeyboardInterrupt"), err
+        if not err.strip():  # so early that Python had not installed its SIGINT handler: killed silently
+            assert rc == -signal.SIGINT, err
+        elif "numpy" in err and err.strip().splitlines()[-1].startswith("Original error was"):
+            # inside numpy's C-extension import the interrupt becomes numpy's ImportError
+            assert rc == 1 and "ImportError" in err, err
+        else:
+            assert err.strip().endswith("KeyboardInterrupt"), err
     assert os.listdir(tmp_path) == []
 
 

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import faulthandler
 import io
 import math
 import os
@@ -237,6 +238,7 @@ def _load_mat(path, label):
         status = 0
         try:
             os.close(rfd)
+            faulthandler.disable()  # a crash of the reader is reported by the parent, not dumped here
             try:
                 result = ("ok", _load_mat_here(path, label))
             except InputError as exc:
