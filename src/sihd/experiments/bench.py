@@ -851,8 +851,9 @@ def docs_markdown(res: dict, figdir: str = ".") -> str:
         L += ["", "### SIHD and the linear observers", "",
               "Inside its sliding domain SD (small errors, the usual regime on a smooth noisy signal) SIHD-2 is "
               "exactly the linear observer `x2 <- x2 + (1-theta2)*e1/h`, `x1 <- x1 + h*x2 + (1-theta1)*e1` "
-              "(see docs/core.md, the reading of the paper): a second-order linear filter with two gains, like the alpha-beta filter and the "
-              "high-gain observer. Once all three are tuned with the same budget their scores are close:", ""]
+              "(see docs/core.md, the reading of the paper): a second-order linear filter with two gains, "
+              "like the alpha-beta filter and the high-gain observer. Once all three are tuned with the same "
+              "budget their scores are close:", ""]
         L += twins
         L += ["", "So on these signals most of SIHD's advantage over the paper's Butterworth baseline is the "
               "advantage of a tuned second-order observer over a first-order filter; the homogeneous "
@@ -974,7 +975,8 @@ def run(args) -> int:
         from ..signals import servo
 
         if not servo.servo_available(args.servo_dir):
-            raise InputError(f"--servo-dir {args.servo_dir}: does not hold both {servo.IDENT} and {servo.EXPERIMENT}")
+            raise InputError(f"--servo-dir {args.servo_dir}: does not hold both {servo.IDENT} and "
+                             f"{servo.EXPERIMENT}")
         cfg.servo_dir = str(args.servo_dir)
     # fail before the run, not after it
     if not args.force:

@@ -54,7 +54,8 @@ def spow(e, a):
     the arithmetic), and exp2/log2 have a shorter latency than exp/log or pow
     (this evaluation is on the recursion's critical path). The relative error
     grows with ``|a*log2|e||``: 4 ulp at most while it is below 4, 19 ulp over
-    ``|e|`` in [1e-6, 1e3] (benchmarks/bench_power_latency.py). The test ``e == 0`` keeps ``0 * log(0)`` from ever being formed.
+    ``|e|`` in [1e-6, 1e3] (benchmarks/bench_power_latency.py). The test
+    ``e == 0`` keeps ``0 * log(0)`` from ever being formed.
     """
     ae = abs(e)
     if ae == 0.0:

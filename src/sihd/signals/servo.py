@@ -33,8 +33,8 @@ import numpy as np
 from ..errors import InputError
 from .testsignals import TestSignal
 
-__all__ = ["TS", "candidate_folders", "default_folder", "servo_available", "load_mat_columns", "fit_tach_alignment",
-           "ServoData", "load_servo"]
+__all__ = ["TS", "candidate_folders", "default_folder", "servo_available", "load_mat_columns",
+           "fit_tach_alignment", "ServoData", "load_servo"]
 
 TS = 0.01  # s, sampling period of both recordings
 IDENT = "identification_tacho.mat"
