@@ -24,36 +24,41 @@ import numpy as np
 from sihd.kernels.steps import spow
 
 
-@nb.njit(cache=True)
-def _pow(y, b):
-    x = 0.0
-    for v in y:
-        x = 0.5 * x + abs(v - x) ** b
-    return x
+@nb.njit(inline="always")
+def _p_pow(u, b):
+    return u ** b
 
 
-@nb.njit(cache=True)
-def _explog(y, b):
-    x = 0.0
-    for v in y:
-        x = 0.5 * x + math.exp(b * math.log(abs(v - x)))
-    return x
+@nb.njit(inline="always")
+def _p_explog(u, b):
+    return math.exp(b * math.log(u))
 
 
-@nb.njit(cache=True)
-def _exp2log2(y, b):
-    x = 0.0
-    for v in y:
-        x = 0.5 * x + np.exp2(b * np.log2(abs(v - x)))
-    return x
+@nb.njit(inline="always")
+def _p_exp2log2(u, b):
+    return np.exp2(b * np.log2(u))
 
 
-@nb.njit(cache=True)
-def _none(y, b):
-    x = 0.0
-    for v in y:
-        x = 0.5 * x + abs(v - x) * b
-    return x
+@nb.njit(inline="always")
+def _p_none(u, b):
+    return u * b
+
+
+def _chain(power):
+    """A dependent loop x <- x/2 + power(|v - x|, b): each input depends on the previous output."""
+
+    @nb.njit
+    def run(y, b):
+        x = 0.0
+        for v in y:
+            x = 0.5 * x + power(abs(v - x), b)
+        return x
+
+    return run
+
+
+CHAINS = (("pow", _chain(_p_pow)), ("exp(a*log)", _chain(_p_explog)),
+          ("exp2(a*log2)", _chain(_p_exp2log2)), ("no power", _chain(_p_none)))
 
 
 @nb.njit(cache=True)
@@ -81,7 +86,7 @@ def main(argv=None):
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args(argv)
     y = np.random.default_rng(0).random(args.n) + 2.0
-    for name, f in (("pow", _pow), ("exp(a*log)", _explog), ("exp2(a*log2)", _exp2log2), ("no power", _none)):
+    for name, f in CHAINS:
         f(y[:10], 0.52)
         best = math.inf
         for _ in range(args.repeat):
