@@ -135,6 +135,34 @@ def test_sigint_before_writing(tmp_path, big_input, delay):
     assert os.listdir(tmp_path) == []
 
 
+def test_interrupt_inside_generated_code_exits_130(tmp_path, big_input):
+    """An interrupt that goes through ``exec`` of a string still exits with 130.
+
+    CPython remembers a KeyboardInterrupt that left ``exec("...")`` (numba,
+    dataclasses and namedtuple generate code that way) and, under ``python -m``,
+    exits by SIGINT even after ``main`` caught it and returned 130: the CI run of
+    2026-12-13 got -2 after sihd's own "interrupted" line. Deterministic form: a
+    ``sitecustomize`` replaces the sub-command's ``run`` by one that raises the
+    interrupt inside ``exec``.
+    """
+    hook = tmp_path / "hook"
+    hook.mkdir()
+    (hook / "sitecustomize.py").write_text(
+        "import sihd.tools.differentiate_cmd as cmd\n"
+        "def run(args):\n"
+        "    exec('raise KeyboardInterrupt')\n"
+        "cmd.run = run\n")
+    work = tmp_path / "work"
+    work.mkdir()
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(hook), os.environ.get("PYTHONPATH")])))
+    r = subprocess.run([sys.executable, "-m", "sihd.cli", "differentiate", big_input, "-c", "y", "--h", "1e-4",
+                        "-o", str(work / "out.csv"), "-q"], cwd=str(work), env=env, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 130, (r.returncode, r.stderr)
+    assert r.stderr.strip() == "sihd differentiate: interrupted; no partial output was left", r.stderr
+    assert os.listdir(work) == []
+
+
 # ------------------------------------------------------------------ sihd reproduce
 REPRO = ["reproduce", "--maxiter", "2", "--popsize", "3", "--restarts", "1", "--robust", "1", "--heldout", "1",
          "--duration", "0.2", "--quiet"]
@@ -195,6 +223,8 @@ def test_sigint_reproduce_while_computing(tmp_path):
     if rc == 0:
         pytest.skip("reproduce finished before the interrupt arrived")
     assert rc in (130, -signal.SIGINT, 1), err
+    if "interrupted" in err:  # sihd's own handler ran: then its exit code, whatever CPython remembers
+        assert rc == 130, err
     if rc == 130:
         assert "interrupted" in err and "Traceback" not in err, err
     assert os.listdir(tmp_path) == [], (writing, err)

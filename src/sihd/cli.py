@@ -84,5 +84,25 @@ def main(argv=None) -> int:
         return 1
 
 
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+def _exit_from_module(code: int) -> None:
+    """Leave ``python -m sihd.cli`` with *code*, also after an interrupt.
+
+    CPython (3.8 to 3.13 at least) remembers a KeyboardInterrupt that propagated
+    out of ``exec`` of a string (numba, dataclasses and namedtuple generate code
+    that way) even when ``main`` then caught it, and under ``python -m`` it exits
+    by SIGINT (status -2) instead of the 130 that ``sys.exit`` asked for. After an
+    interrupt the streams are flushed and the process leaves at once with 130; the
+    ``sihd`` console script is not affected (``sys.exit`` from a file exits directly).
+    """
+    if code == 130:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(130)
+    sys.exit(code)
+
+
+if __name__ == "__main__":  # pragma: no cover - run as a subprocess by the tests
+    _exit_from_module(main())
