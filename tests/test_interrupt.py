@@ -228,3 +228,125 @@ def test_sigint_reproduce_while_computing(tmp_path):
     if rc == 130:
         assert "interrupted" in err and "Traceback" not in err, err
     assert os.listdir(tmp_path) == [], (writing, err)
+
+
+# ------------------------------------------------------- interrupt windows, in process
+# Python raises KeyboardInterrupt between any two bytecodes. These tests put the
+# interrupt exactly in the windows a timing test hits only now and then: right after a
+# temporary file or directory is created (before its name is bound), and between the two
+# renames that swap an old output for the new one. The CI run of 2026-12-13 (under load)
+# left a `.rep.XXXX.tmp` directory behind through the first window.
+
+def _interrupt_after(fn):
+    """Wrap ``fn``: call it, then deliver SIGINT to this process before returning."""
+    def wrapped(*args, **kwargs):
+        result = fn(*args, **kwargs)
+        os.kill(os.getpid(), signal.SIGINT)
+        for _ in range(1000):  # some bytecodes: the handler runs between two of them
+            pass
+        return result
+    return wrapped
+
+
+def test_interrupts_deferred_holds_then_delivers():
+    from sihd.io import interrupts_deferred
+
+    reached = []
+    with pytest.raises(KeyboardInterrupt):
+        with interrupts_deferred():
+            _interrupt_after(lambda: None)()
+            reached.append(1)
+    assert reached == [1]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:  # an ignored interrupt stays ignored
+        with interrupts_deferred():
+            _interrupt_after(lambda: None)()
+        assert signal.getsignal(signal.SIGINT) == signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def test_interrupts_deferred_outside_the_main_thread_runs_the_block():
+    import threading
+
+    from sihd.io import interrupts_deferred
+
+    seen = []
+
+    def body():
+        with interrupts_deferred():
+            seen.append(signal.getsignal(signal.SIGINT))
+
+    t = threading.Thread(target=body)
+    t.start()
+    t.join()
+    assert seen == [signal.default_int_handler]
+
+
+@pytest.mark.parametrize("force", [False, True])
+def test_atomic_open_interrupted_just_after_creating_its_temporary(tmp_path, monkeypatch, force):
+    import tempfile
+
+    from sihd.io import atomic_open
+
+    out = tmp_path / "o.csv"
+    if force:
+        out.write_text("old\n")
+    monkeypatch.setattr(tempfile, "mkstemp", _interrupt_after(tempfile.mkstemp))
+    with pytest.raises(KeyboardInterrupt):
+        with atomic_open(str(out), force=force) as fh:
+            fh.write("new\n")
+    assert sorted(os.listdir(tmp_path)) == (["o.csv"] if force else [])
+    if force:
+        assert out.read_text() == "old\n"
+
+
+@pytest.mark.parametrize("force", [False, True])
+def test_atomic_open_interrupted_at_the_rename(tmp_path, monkeypatch, force):
+    from sihd.io import atomic_open
+
+    out = tmp_path / "o.csv"
+    if force:
+        out.write_text("old\n")
+    monkeypatch.setattr(os, "replace" if force else "link", _interrupt_after(os.replace if force else os.link))
+    with pytest.raises(KeyboardInterrupt):
+        with atomic_open(str(out), force=force) as fh:
+            fh.write("new\n")
+    assert sorted(os.listdir(tmp_path)) == ["o.csv"]  # the rename happened: the new file, whole
+    assert out.read_text() == "new\n"
+
+
+@pytest.fixture(scope="module")
+def tiny_result():
+    if not _repro_available():
+        pytest.skip("sihd.experiments.reproduce is not there")
+    from sihd.experiments import reproduce as rp
+
+    return rp.reproduce(rp.ReproduceConfig(duration=0.2, maxiter=2, popsize=3, restarts=1, robust=1, heldout=1))
+
+
+def test_reproduce_outputs_interrupted_just_after_creating_the_directory(tmp_path, monkeypatch, tiny_result):
+    import tempfile
+
+    from sihd.experiments import reproduce as rp
+
+    monkeypatch.setattr(tempfile, "mkdtemp", _interrupt_after(tempfile.mkdtemp))
+    with pytest.raises(KeyboardInterrupt):
+        rp.write_outputs(tiny_result, str(tmp_path / "rep"), theory=False)
+    assert os.listdir(tmp_path) == []
+
+
+def test_reproduce_outputs_interrupted_between_the_renames(tmp_path, monkeypatch, tiny_result):
+    from sihd.experiments import reproduce as rp
+
+    out = tmp_path / "rep"
+    rp.write_outputs(tiny_result, str(out), theory=False)  # an earlier run's output, replaced with --force
+    (out / "table.md").write_text("previous run\n")
+    monkeypatch.setattr(os, "rename", _interrupt_after(os.rename))
+    with pytest.raises(KeyboardInterrupt):
+        rp.write_outputs(tiny_result, str(out), force=True, theory=False)
+    monkeypatch.undo()
+    assert os.listdir(tmp_path) == ["rep"]  # no `.rep.*.old` nor `.rep.*.tmp` left
+    assert (out / "table.md").read_text() != "previous run\n"  # the swap completed: the new run, whole
+    assert sorted(os.listdir(out)) == sorted(rp.write_outputs(tiny_result, str(tmp_path / "again"), theory=False))

@@ -87,7 +87,7 @@ def main(argv=None) -> int:
 def _exit_from_module(code: int) -> None:
     """Leave ``python -m sihd.cli`` with *code*, also after an interrupt.
 
-    CPython (3.8 to 3.13 at least) remembers a KeyboardInterrupt that propagated
+    CPython (seen with 3.11.7) remembers a KeyboardInterrupt that propagated
     out of ``exec`` of a string (numba, dataclasses and namedtuple generate code
     that way) even when ``main`` then caught it, and under ``python -m`` it exits
     by SIGINT (status -2) instead of the 130 that ``sys.exit`` asked for. After an

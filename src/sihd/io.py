@@ -31,8 +31,10 @@ import faulthandler
 import io
 import math
 import os
+import signal
 import sys
 import tempfile
+import threading
 from typing import Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
@@ -320,6 +322,36 @@ def _select(arrays: Mapping[str, np.ndarray], label, wanted):
 
 # --------------------------------------------------------------------- writing
 @contextlib.contextmanager
+def interrupts_deferred() -> Iterator[None]:
+    """Hold SIGINT back for the duration of the block, then deliver it.
+
+    Python raises ``KeyboardInterrupt`` between any two bytecodes, so a
+    resource can be created (a temporary file or directory) and the exception
+    arrive before the name is bound to a variable that a ``finally`` clause
+    cleans up, or a rename pair can be cut in the middle. Inside this block a
+    SIGINT is only recorded; the interrupt handler that was in force is called
+    when the block ends (``KeyboardInterrupt`` for Python's default handler).
+    Keep the block short: an interrupt waits for it. Outside the main thread
+    (where Python does not allow changing signal handlers), or when the handler
+    in force was not set from Python, the block runs as is.
+    """
+    if threading.current_thread() is not threading.main_thread() or signal.getsignal(signal.SIGINT) is None:
+        yield  # None: a handler set outside Python, which could not be put back
+        return
+    got = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: got.append(frame))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        if got:
+            if callable(previous):
+                previous(signal.SIGINT, got[0])
+            elif previous == signal.SIG_DFL:  # what the process would have done at once
+                os.kill(os.getpid(), signal.SIGINT)
+
+
+@contextlib.contextmanager
 def atomic_open(path, mode: str = "w", *, force: bool = False, encoding: str | None = "utf-8",
                 newline: str | None = None) -> Iterator:
     """Open ``path`` for writing through a temporary file renamed at the end.
@@ -361,9 +393,11 @@ def atomic_open(path, mode: str = "w", *, force: bool = False, encoding: str | N
     directory = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(directory):
         raise InputError(f"{path}: the directory {directory} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=directory)
+    tmp = None
     done = False
     try:
+        with interrupts_deferred():  # the temporary file exists only once ``tmp`` names it
+            fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=directory)
         if binary:
             fh = os.fdopen(fd, "wb")
         else:
@@ -378,14 +412,15 @@ def atomic_open(path, mode: str = "w", *, force: bool = False, encoding: str | N
             os.chmod(tmp, 0o666 & ~mask)
         except OSError:  # pragma: no cover - best effort
             pass
-        if force:
-            os.replace(tmp, path)
-        else:
-            _rename_no_clobber(tmp, path)
-        done = True
+        with interrupts_deferred():  # the output is in place exactly when ``done`` says so
+            if force:
+                os.replace(tmp, path)
+            else:
+                _rename_no_clobber(tmp, path)
+            done = True
         _fsync_dir(directory)
     finally:
-        if not done:
+        if not done and tmp is not None:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
 

@@ -826,15 +826,17 @@ def write_outputs(res: dict, out: str, *, force: bool = False, theory: bool = Tr
     list of str
         Names of the files written.
     """
-    from ..io import write_table
+    from ..io import interrupts_deferred, write_table
     from ..plots import reproduce as plots
 
     check_output_dir(out, force)
     out_abs = os.path.abspath(out)
     parent = os.path.dirname(out_abs)
-    tmp = tempfile.mkdtemp(prefix="." + os.path.basename(out_abs) + ".", suffix=".tmp", dir=parent)
+    tmp = None
     done = False
     try:
+        with interrupts_deferred():  # the directory exists only once ``tmp`` names it
+            tmp = tempfile.mkdtemp(prefix="." + os.path.basename(out_abs) + ".", suffix=".tmp", dir=parent)
         files = []
         js = {k: v for k, v in res.items() if k != "series"}
         with open(os.path.join(tmp, "results.json"), "w", encoding="utf-8") as fh:
@@ -860,11 +862,12 @@ def write_outputs(res: dict, out: str, *, force: bool = False, theory: bool = Tr
             for name in names:
                 with open(os.path.join(dirpath, name), "rb") as fh:
                     os.fsync(fh.fileno())
-        _install_dir(tmp, out_abs, force)
-        done = True
+        with interrupts_deferred():  # the swap of directories is not cut in the middle
+            _install_dir(tmp, out_abs, force)
+            done = True
         return files
     finally:
-        if not done:
+        if not done and tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
 
 
