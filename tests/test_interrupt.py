@@ -237,6 +237,15 @@ def test_sigint_reproduce_while_computing(tmp_path):
 # renames that swap an old output for the new one. The CI run of 2026-12-13 (under load)
 # left a `.rep.XXXX.tmp` directory behind through the first window.
 
+@pytest.fixture
+def python_sigint():
+    """Python's own SIGINT handler for the test: a background job of a shell (``cmd &``,
+    as a CI runner may start pytest) inherits SIGINT ignored."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
 def _interrupt_after(fn):
     """Wrap ``fn``: call it, then deliver SIGINT to this process before returning."""
     def wrapped(*args, **kwargs):
@@ -248,7 +257,7 @@ def _interrupt_after(fn):
     return wrapped
 
 
-def test_interrupts_deferred_holds_then_delivers():
+def test_interrupts_deferred_holds_then_delivers(python_sigint):
     from sihd.io import interrupts_deferred
 
     reached = []
@@ -267,7 +276,7 @@ def test_interrupts_deferred_holds_then_delivers():
         signal.signal(signal.SIGINT, previous)
 
 
-def test_interrupts_deferred_outside_the_main_thread_runs_the_block():
+def test_interrupts_deferred_outside_the_main_thread_runs_the_block(python_sigint):
     import threading
 
     from sihd.io import interrupts_deferred
@@ -285,7 +294,7 @@ def test_interrupts_deferred_outside_the_main_thread_runs_the_block():
 
 
 @pytest.mark.parametrize("force", [False, True])
-def test_atomic_open_interrupted_just_after_creating_its_temporary(tmp_path, monkeypatch, force):
+def test_atomic_open_interrupted_just_after_creating_its_temporary(tmp_path, monkeypatch, force, python_sigint):
     import tempfile
 
     from sihd.io import atomic_open
@@ -303,7 +312,7 @@ def test_atomic_open_interrupted_just_after_creating_its_temporary(tmp_path, mon
 
 
 @pytest.mark.parametrize("force", [False, True])
-def test_atomic_open_interrupted_at_the_rename(tmp_path, monkeypatch, force):
+def test_atomic_open_interrupted_at_the_rename(tmp_path, monkeypatch, force, python_sigint):
     from sihd.io import atomic_open
 
     out = tmp_path / "o.csv"
@@ -326,7 +335,8 @@ def tiny_result():
     return rp.reproduce(rp.ReproduceConfig(duration=0.2, maxiter=2, popsize=3, restarts=1, robust=1, heldout=1))
 
 
-def test_reproduce_outputs_interrupted_just_after_creating_the_directory(tmp_path, monkeypatch, tiny_result):
+def test_reproduce_outputs_interrupted_just_after_creating_the_directory(tmp_path, monkeypatch, tiny_result,
+                                                                          python_sigint):
     import tempfile
 
     from sihd.experiments import reproduce as rp
@@ -337,7 +347,7 @@ def test_reproduce_outputs_interrupted_just_after_creating_the_directory(tmp_pat
     assert os.listdir(tmp_path) == []
 
 
-def test_reproduce_outputs_interrupted_between_the_renames(tmp_path, monkeypatch, tiny_result):
+def test_reproduce_outputs_interrupted_between_the_renames(tmp_path, monkeypatch, tiny_result, python_sigint):
     from sihd.experiments import reproduce as rp
 
     out = tmp_path / "rep"
