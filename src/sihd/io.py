@@ -396,12 +396,9 @@ def atomic_open(path, mode: str = "w", *, force: bool = False, encoding: str | N
     tmp = None
     done = False
     try:
-        with interrupts_deferred():  # the temporary file exists only once ``tmp`` names it
+        with interrupts_deferred():  # the temporary file exists only once ``tmp`` and ``fh`` hold it
             fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp", dir=directory)
-        if binary:
-            fh = os.fdopen(fd, "wb")
-        else:
-            fh = os.fdopen(fd, "w", encoding=encoding, newline=newline)
+            fh = os.fdopen(fd, "wb") if binary else os.fdopen(fd, "w", encoding=encoding, newline=newline)
         with fh:
             yield fh
             fh.flush()
