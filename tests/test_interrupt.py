@@ -234,8 +234,9 @@ def test_sigint_reproduce_while_computing(tmp_path):
 # Python raises KeyboardInterrupt between any two bytecodes. These tests put the
 # interrupt exactly in the windows a timing test hits only now and then: right after a
 # temporary file or directory is created (before its name is bound), and between the two
-# renames that swap an old output for the new one. The CI run of 2026-12-13 (under load)
-# left a `.rep.XXXX.tmp` directory behind through the first window.
+# renames that swap an old output for the new one. A stress run of this file on
+# 2026-12-13 (two busy loops on the two cores) left a `.rep.XXXX.tmp` directory behind
+# through the first window, 1 run in 30.
 
 @pytest.fixture
 def python_sigint():
