@@ -5,11 +5,14 @@
     python benchmarks/bench_reproduce_seeds.py --seeds 0-3     # the four seeds of the note
     python benchmarks/bench_reproduce_seeds.py --noise 0.07    # another scope noise level
     python benchmarks/bench_reproduce_seeds.py --seeds 0-3 --random 200000   # + a blind search
+    python benchmarks/bench_reproduce_seeds.py --seeds 0-3 --random 200000 --refine 1000000  # + local search
 
 ``--random N`` checks that the tuner's in-sample optimum is global where an
 in-sample SIHD-2 bar is missed: it scores N candidates drawn uniformly in the
 tuner's own search space (log scale for mu) on that record and prints the
-best of them beside the tuner's result. ``--expected-only --monte-carlo K``
+best of them beside the tuner's result; ``--refine M`` follows it with a
+local search of M more candidates around the best blind ones, for a narrow
+minimum the uniform draws would miss. ``--expected-only --monte-carlo K``
 prints only the exact figure below and checks it on K simulated realizations.
 
 For every seed it runs :func:`sihd.experiments.reproduce.reproduce` on the
@@ -131,8 +134,16 @@ def alpha_beta_monte_carlo(h: float, noise: float, a: float, g: float, k: int) -
     return float(np.mean(s_ab)) / m_bw, float(np.std(s_ab, ddof=1)) / math.sqrt(k) / m_bw
 
 
-def blind_search(seed: int, h: float, n: int, noise: float) -> float:
-    """Best normalized in-sample SSE of SIHD-2 among ``n`` uniform random candidates."""
+def blind_search(seed: int, h: float, n: int, noise: float, refine: int = 0) -> tuple[float, float, dict]:
+    """Best normalized in-sample SSE of SIHD-2 among ``n`` uniform random candidates.
+
+    With ``refine > 0``, ``refine`` more candidates are then drawn around the
+    50 best found so far (Gaussian steps of 10 % of each internal range,
+    shrinking by about 3x over six rounds, the elite updated after every
+    batch): a local search for a narrow "lucky" minimum that uniform draws
+    would step over. Returns ``(blind best, refined best, refined parameters)``
+    (the refined best equals the blind one when ``refine == 0``).
+    """
     from sihd.signals.filters import butterworth_derivative
     from sihd.signals.rc import rc_experiment
     from sihd.tuning import SSEObjective
@@ -143,13 +154,34 @@ def blind_search(seed: int, h: float, n: int, noise: float) -> float:
     sse_bw = float(np.mean((bw[i0:] - rec.reference[i0:]) ** 2))
     obj = SSEObjective("sihd2", rec.v_c, h, rec.reference)
     bounds = np.array(obj.space.internal_bounds())
+    lo, width = bounds[:, 0], bounds[:, 1] - bounds[:, 0]
     rng = np.random.default_rng([seed, 7])
-    best = math.inf
-    for k in range(0, n, 20_000):
-        m = min(20_000, n - k)
-        u = bounds[:, 0] + (bounds[:, 1] - bounds[:, 0]) * rng.random((m, bounds.shape[0]))
-        best = min(best, float(np.min(obj.score_population(obj.space.to_natural(u)))))
-    return best / sse_bw
+    batch, n_elite = 20_000, 50
+    elite = np.empty((0, bounds.shape[0]))
+    elite_s = np.empty(0)
+
+    def keep(u, s):
+        nonlocal elite, elite_s
+        u, s = np.vstack([elite, u]), np.concatenate([elite_s, s])
+        order = np.argsort(s)[:n_elite]
+        elite, elite_s = u[order], s[order]
+
+    for k in range(0, n, batch):
+        m = min(batch, n - k)
+        u = lo + width * rng.random((m, bounds.shape[0]))
+        keep(u, obj.score_population(obj.space.to_natural(u)))
+    blind = float(elite_s[0]) / sse_bw
+    scales = (0.1, 0.03, 0.01, 0.003, 0.001, 0.0003)
+    for i, scale in enumerate(scales):
+        per_scale = max(refine, 0) // len(scales) + (i < max(refine, 0) % len(scales))
+        for k in range(0, per_scale, batch):
+            m = min(batch, per_scale - k)
+            base = elite[rng.integers(0, elite.shape[0], m)]
+            u = base + scale * width * rng.standard_normal(base.shape)
+            u = np.clip(u, bounds[:, 0], bounds[:, 1])
+            keep(u, obj.score_population(obj.space.to_natural(u)))
+    params = obj.params_of(obj.space.to_natural(elite[:1])[0])
+    return blind, float(elite_s[0]) / sse_bw, params
 
 
 def main(argv=None) -> int:
@@ -160,6 +192,9 @@ def main(argv=None) -> int:
     ap.add_argument("--noise", type=float, default=0.05, help="scope noise std on both channels, V (default 0.05)")
     ap.add_argument("--random", type=int, default=0, metavar="N",
                     help="blind search of N candidates on each record missing an in-sample SIHD-2 bar (default 0: off)")
+    ap.add_argument("--refine", type=int, default=0, metavar="N",
+                    help="after the blind search, N more candidates in a shrinking local search around its 50 best"
+                         " (default 0: off)")
     ap.add_argument("--monte-carlo", type=int, default=0, metavar="K",
                     help="check the expected alpha-beta figure on K simulated realizations (default 0: off)")
     ap.add_argument("--expected-only", action="store_true", help="print only the expected alpha-beta figures")
@@ -206,8 +241,12 @@ def main(argv=None) -> int:
         for h, lim in ((2e-4, 0.105), (2e-3, 0.21)):
             for s, v in zip(seeds, table[(h, "sihd2", "normalized_sse")]):
                 if v > lim:
-                    b = blind_search(s, h, args.random, args.noise)
-                    print(f"  seed {s}, h={h:g}: tuner {v:.4f}, best blind candidate {b:.4f} (bar {lim:g})", flush=True)
+                    b, r, prm = blind_search(s, h, args.random, args.noise, args.refine)
+                    line = f"  seed {s}, h={h:g}: tuner {v:.4f}, best blind candidate {b:.4f}"
+                    if args.refine > 0:
+                        shown = ", ".join(f"{k} {prm[k]:.4g}" for k in ("alpha", "mu", "theta1", "theta2"))
+                        line += f", after {args.refine} refining candidates {r:.4f} ({shown})"
+                    print(line + f" (bar {lim:g})", flush=True)
         print()
 
     return _expected(args)
