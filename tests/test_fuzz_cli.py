@@ -263,8 +263,9 @@ def test_missing_samples_follow_nan_policy(tmp_path_factory, y, policy):
     if nan.any() and (policy == "raise" or nan[0]):
         assert_clean_failure(code, err, d, before)
         k = int(np.flatnonzero(nan)[0])
-        # the loader names the line (raise), the differentiator the sample (first sample, predict)
-        assert (f"line {k + 2}," in err and "non-finite value 'nan'" in err) or (f"y[{k}]" in err and "nan" in err)
+        # the loader names the file, its line, the sample and the column (raise; first sample, predict)
+        assert f"in.csv, line {k + 2} (sample {k}), column 'y': non-finite value 'nan'" in err
+        assert ("--nan-policy predict" in err) == (policy == "raise")
         return
     assert code == 0, err
     got = read_table(out, allow_nonfinite=True)

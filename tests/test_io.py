@@ -70,6 +70,23 @@ def test_csv_errors_name_file_row_column(tmp_path, text, match):
     assert open(p, "rb").read() == before  # the input is never modified
 
 
+def test_npz_and_mat_nonfinite_name_file_row_column(tmp_path):
+    import scipy.io
+
+    p = str(tmp_path / "bad.npz")
+    np.savez(p, y=np.array([1.0, 2.0, np.inf, 4.0]), ok=np.arange(4.0))
+    before = open(p, "rb").read()
+    with pytest.raises(InputError, match=r"bad\.npz, row 3 \(sample 2\), column 'y': non-finite value 'inf'"):
+        read_table(p)
+    assert read_table(p, ["ok"])["ok"].tolist() == [0.0, 1.0, 2.0, 3.0]  # only requested columns are checked
+    assert np.isinf(read_table(p, allow_nonfinite=True)["y"][2])
+    m = str(tmp_path / "bad.mat")
+    scipy.io.savemat(m, {"v": np.array([[1.0, 2.0], [np.nan, 3.0]])})
+    with pytest.raises(InputError, match=r"bad\.mat, index \(1, 0\), column 'v': non-finite value 'nan'"):
+        read_table(m)
+    assert open(p, "rb").read() == before
+
+
 def test_missing_column_and_file(tmp_path):
     p = _write(tmp_path / "a.csv", "t,y\n1,2\n")
     with pytest.raises(InputError, match=r"no column named 'q'; the header has 't', 'y'"):

@@ -89,6 +89,36 @@ def test_malformed_file_exit_2_names_row_and_column(tmp_path, capsys):
     assert "bad.csv, line 3, column 2 ('y'): not a number: 'oops'" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("values,policy,msg", [
+    ([1.0, np.inf, 2.0], "raise", "row 2 (sample 1), column 'y': non-finite value 'inf'; infinite samples are always rejected"),
+    ([1.0, np.inf, 2.0], "predict", "row 2 (sample 1), column 'y': non-finite value 'inf'; infinite samples"),
+    ([1.0, np.nan, 2.0], "raise", "row 2 (sample 1), column 'y': non-finite value 'nan'; use --nan-policy predict"),
+    ([np.nan, 1.0, 2.0], "predict", "row 1 (sample 0), column 'y': non-finite value 'nan'; the first sample must be finite"),
+])
+def test_nonfinite_npz_names_file_row_column(tmp_path, capsys, values, policy, msg):
+    p = str(tmp_path / "bad.npz")
+    np.savez(p, y=np.array(values))
+    before = sorted(os.listdir(tmp_path))
+    out = str(tmp_path / "o.csv")
+    assert main(["differentiate", p, "-c", "y", "--h", "1e-3", "--nan-policy", policy, "-o", out]) == 2
+    err = capsys.readouterr().err
+    assert f"{p}, {msg}" in err and "Traceback" not in err and "np.float64" not in err
+    assert sorted(os.listdir(tmp_path)) == before
+
+
+def test_nonfinite_csv_cell_under_predict_and_in_tune(tmp_path, capsys):
+    p = tmp_path / "bad.csv"
+    p.write_text("# a comment line\ny\n1\n2\ninf\nnan\n")
+    out = str(tmp_path / "o")
+    assert main(["differentiate", str(p), "-c", "y", "--h", "1", "--nan-policy", "predict", "-o", out]) == 2
+    assert "bad.csv, line 5 (sample 2), column 'y': non-finite value 'inf'" in capsys.readouterr().err
+    p.write_text("y\n1\n2\nnan\n" + "3\n" * 20)
+    assert main(["tune", str(p), "-c", "y", "--h", "1", "-o", out]) == 2
+    err = capsys.readouterr().err
+    assert "bad.csv, line 4 (sample 2), column 'y': non-finite value 'nan'; NaN samples are rejected" in err
+    assert not os.path.exists(out)
+
+
 def test_tune_with_and_without_reference_then_reuse(tmp_path, signal_csv, capsys):
     src, cols = signal_csv
     p_ref = str(tmp_path / "ref.toml")

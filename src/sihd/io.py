@@ -83,8 +83,10 @@ def read_table(path, columns: Iterable[str] | None = None, *, allow_nonfinite: b
     columns : iterable of str, optional
         Names to return, in this order. Default: every numeric column.
     allow_nonfinite : bool, default False
-        Accept ``nan``/``inf`` cells in CSV (otherwise they are an error naming
-        the line and column).
+        Accept ``nan``/``inf`` values. Otherwise the first one is an error
+        naming the file, the column and, for CSV, the file line, for ``.npz``
+        and ``.mat`` the row (1-based) of a 1-D array or the index of an
+        N-D one.
     lines : list, optional
         For CSV, extended with the file line number (1-based, header and
         comment lines counted) of each data row, so that a caller's later
@@ -100,7 +102,8 @@ def read_table(path, columns: Iterable[str] | None = None, *, allow_nonfinite: b
     ------
     sihd.errors.InputError
         The file is missing, empty, unreadable, has a non-numeric cell, a
-        ragged row, or lacks a requested column. The message names the file,
+        ragged row, a non-finite value (unless ``allow_nonfinite``), or lacks
+        a requested column. The message names the file,
         and for CSV the line number (1 = header) and the column.
     """
     label = _label(path)
@@ -119,7 +122,7 @@ def read_table(path, columns: Iterable[str] | None = None, *, allow_nonfinite: b
         arrays = _load_npz(path, label)
     else:
         arrays = _load_mat(path, label)
-    return _select(arrays, label, wanted)
+    return _select(arrays, label, wanted, allow_nonfinite)
 
 
 def _read_csv(path, label, wanted, allow_nonfinite, lines=None):
@@ -289,7 +292,7 @@ def _load_mat_here(path, label):
     return {k: v for k, v in raw.items() if not k.startswith("__")}
 
 
-def _select(arrays: Mapping[str, np.ndarray], label, wanted):
+def _select(arrays: Mapping[str, np.ndarray], label, wanted, allow_nonfinite=True):
     def numeric(a):
         return isinstance(a, np.ndarray) and a.dtype.kind in "biuf" and a.size > 0
 
@@ -316,6 +319,14 @@ def _select(arrays: Mapping[str, np.ndarray], label, wanted):
         a = np.squeeze(a) if a.ndim > 1 else a
         if a.ndim == 0:
             a = a.reshape(1)
+        if not allow_nonfinite:
+            bad = np.flatnonzero(~np.isfinite(a))
+            if bad.size:
+                i = int(bad[0])
+                v = float(a.flat[i])
+                where = f"row {i + 1} (sample {i})" if a.ndim == 1 else \
+                    f"index {tuple(int(j) for j in np.unravel_index(i, a.shape))}"
+                raise InputError(f"{label}, {where}, column {k!r}: non-finite value {str(v)!r}")
         out[k] = np.array(a, dtype=np.float64, copy=True)
     return out
 

@@ -313,11 +313,17 @@ class SIHD2(_KernelScheme):
         x2 <- x2 + E*h*lambda2*mu^2*|e1|^(2*alpha-1)*N2
         x1 <- x1 + h*(x2_new + lambda1*mu*|e1|^alpha*N1)
 
-    with E = 1 iff N1 is unsaturated (19)-(20). Inside SD with N2
-    unsaturated the update reduces exactly to the linear observer
+    with E = 1 iff N1 is unsaturated (19)-(20). N1 is unsaturated while
+    ``|e1| < (lambda1*mu*h/(1-theta1))^(1/(1-alpha))`` (the set SD) and N2
+    while ``|e1| < (lambda2*mu^2*h^2/(1-theta2))^(1/(2-2*alpha))``, in the
+    unit of y: with the defaults at h = 2e-4 s, 1.6e9 and 1.6e-3 (the
+    object's ``consts["thr1"]`` and ``consts["thr2"]``). Below both
+    thresholds the update reduces exactly to the linear observer
     ``x2 <- x2 + (1-theta2)*e1/h``, ``x1 <- x1 + h*x2 + (1-theta1)*e1``
     (no power function is evaluated); with theta1 = theta2 = 0 the
-    derivative estimate is then the backward difference.
+    derivative estimate is then the backward difference ``(y[k]-y[k-1])/h``
+    (to rounding: x2 is computed as ``x2 + e1/h``, not as the difference
+    itself).
 
     Parameters
     ----------

@@ -91,13 +91,34 @@ def load_signal(args, columns: list[str], extra: list[str] = ()) -> tuple[dict, 
     if args.time_column and args.time_column in names:
         raise InputError(f"--time-column {args.time_column!r} is also given as a data column")
     want = names + ([args.time_column] if args.time_column else [])
-    # --nan-policy predict: NaN cells are missing samples (the differentiator
-    # predicts across them); infinite cells are still rejected by it, and a
-    # non-finite timestamp by the monotonicity check below
+    # every format is read with non-finite values allowed and checked here, so
+    # that the message names the file, its line (CSV) or row, and the column:
+    # NaN is an error unless --nan-policy predict (a missing sample, but not
+    # the first one: the state starts from it), inf always is, and a
+    # non-finite timestamp fails the monotonicity check below
     missing_ok = getattr(args, "nan_policy", "raise") == "predict"
-    table = read_table(args.input, want, allow_nonfinite=missing_ok)
+    lines: list[int] = []
+    table = read_table(args.input, want, allow_nonfinite=True, lines=lines)
     label = "<stdin>" if args.input == "-" else args.input
     check_vectors(label, table, want)
+    for name in names:
+        a = table[name]
+        bad = np.flatnonzero(np.isinf(a) if missing_ok else ~np.isfinite(a))
+        if missing_ok and a.size and np.isnan(a[0]) and (not bad.size or bad[0] > 0):
+            bad = np.array([0])
+        if bad.size:
+            i = int(bad[0])
+            where = f"line {lines[i]}" if i < len(lines) else f"row {i + 1}"
+            v = float(a[i])
+            if np.isinf(v):
+                why = "infinite samples are always rejected"
+            elif missing_ok:
+                why = "the first sample must be finite: the differentiator's state starts from it"
+            elif hasattr(args, "nan_policy"):
+                why = "use --nan-policy predict to treat NaN samples as missing"
+            else:
+                why = "NaN samples are rejected"
+            raise InputError(f"{label}, {where} (sample {i}), column {name!r}: non-finite value {str(v)!r}; {why}")
     t = None
     h = args.h
     if args.time_column:

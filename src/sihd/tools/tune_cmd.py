@@ -81,10 +81,6 @@ def run(args) -> int:
     n = y.shape[0]
     if n < 20:
         raise InputError(f"{label}: {n} samples are too few to tune (need at least 20)")
-    for j, c in enumerate(columns):
-        bad = np.flatnonzero(~np.isfinite(y[:, j]))
-        if bad.size:
-            raise InputError(f"{label}: column {c!r} has a non-finite value at data row {bad[0] + 1}")
     space = get_space(method)
     allowed = set(space.names) | set(space.fixed)
     unknown = sorted(set(fixed) - allowed)
