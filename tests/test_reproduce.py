@@ -4,6 +4,7 @@ import json
 import math
 import os
 
+import numpy as np
 import pytest
 
 import sihd
@@ -40,7 +41,8 @@ def test_end_to_end_writes_every_file(tiny_run):
     code, out = tiny_run
     assert code == 0
     names = set(os.listdir(out))
-    want = set(rp.OUTPUT_FILES) | {"data_h0.0002.csv", "data_h0.002.csv", "theory"}
+    want = set(rp.OUTPUT_FILES) | {"theory"} | {
+        f"{role}_h{h}.csv" for role in ("data", "train", "heldout") for h in ("0.0002", "0.002")}
     assert names == want
     from sihd.experiments import theory_report
 
@@ -91,6 +93,40 @@ def test_data_files_rescore_to_the_reported_sse(tiny_run):
         assert metrics.sse(est, d["reference"]) == pytest.approx(r["sse"], rel=1e-9)
 
 
+def test_train_and_heldout_files_rescore_the_robust_figures(tiny_run):
+    """train_h<h>.csv / heldout_h<h>.csv hold the records robust_params were tuned and scored on."""
+    from sihd.signals.filters import butterworth_derivative
+
+    _, out = tiny_run
+    res = json.loads((out / "results.json").read_text())
+    cfg = res["config"]
+    for r in res["rows"]:
+        h = r["h"]
+        scores = {}
+        for role, k in (("train", cfg["robust"]), ("heldout", cfg["heldout"])):
+            d = read_table(out / f"{role}_h{h:g}.csv")
+            assert set(d) == {"t"} | {f"{c}_{i}" for c in ("v_c", "reference") for i in range(k)}
+            sse, sse_bw = [], []
+            for i in range(k):
+                y, ref = d[f"v_c_{i}"], d[f"reference_{i}"]
+                bw_est = butterworth_derivative(y, h, cfg["cutoff"])
+                if r["method"] == "butterworth":
+                    est = bw_est
+                else:
+                    est = sihd.make(r["method"], h, **r["robust_params"]).process(y).x2
+                sse.append(metrics.sse(est, ref))
+                sse_bw.append(metrics.sse(bw_est, ref))
+            scores[role] = float(np.mean(sse)), float(np.mean(sse_bw))
+        bw = next(b for b in res["rows"] if b["h"] == h and b["method"] == "butterworth")
+        assert scores["heldout"][0] == pytest.approx(r["heldout_sse"], rel=1e-9)
+        assert scores["heldout"][1] == pytest.approx(bw["heldout_sse"], rel=1e-9)
+        assert scores["heldout"][0] / scores["heldout"][1] == pytest.approx(r["heldout_normalized_sse"], rel=1e-9)
+        if r["method"] != "butterworth":
+            # the tuner's own score of robust_params, on the training records
+            train, train_bw = scores["train"]
+            assert train / train_bw == pytest.approx(r["robust_train_normalized_sse"], rel=1e-9)
+
+
 def test_same_config_same_numbers():
     a = rp.reproduce(_tiny_config(seed=1), keep_series=False)
     b = rp.reproduce(_tiny_config(seed=1), keep_series=False)
@@ -139,7 +175,7 @@ def test_force_never_deletes_a_directory_of_other_files(tmp_path, capsys, foreig
     assert sorted(os.listdir(tmp_path)) == before
 
 
-@pytest.mark.parametrize("where", ["theory/thesis.tex", "data_h_mybackup.csv"])
+@pytest.mark.parametrize("where", ["theory/thesis.tex", "data_h_mybackup.csv", "heldout_h.csv", "train_hx.csv"])
 def test_force_checks_every_file_of_an_earlier_run(tmp_path, capsys, where):
     """A user's file hidden in an earlier run's theory/ or named like a data file keeps the directory."""
     out = tmp_path / "run"

@@ -68,7 +68,7 @@ SIMULATION_ONLY = ("h1", "h2", "omega", "amplitude", "duration", "noise_std", "n
                    "hum_amplitude", "hum_frequency", "robust", "heldout")
 LABELS = {"butterworth": "Butterworth", "sihd1": "SIHD-1", "sihd2": "SIHD-2"}
 FIGURES = ("fig4.png", "fig5.png", "fig6.png", "fig7.png", "fig8.png")
-OUTPUT_FILES = ("results.json", "table.md", "report.md") + FIGURES  # plus data_h<h>.csv per period
+OUTPUT_FILES = ("results.json", "table.md", "report.md") + FIGURES  # plus data_h, train_h, heldout_h<h>.csv per period
 _MARKER = "sihd reproduce"
 
 
@@ -205,7 +205,7 @@ def _datasets(cfg: ReproduceConfig) -> list[dict]:
                     for i in range(cfg.heldout)]
             out.append(dict(
                 h=h, main=main,
-                y=main.v_c, ref=_ref(main, cfg),
+                y=main.v_c, ref=_ref(main, cfg), t_train=main.t, t_test=main.t,
                 y_train=np.column_stack([r.v_c for r in train]),
                 ref_train=np.column_stack([_ref(r, cfg) for r in train]),
                 y_test=np.column_stack([r.v_c for r in test]),
@@ -245,7 +245,7 @@ def _datasets(cfg: ReproduceConfig) -> list[dict]:
         if half < MIN_SAMPLES // 2:
             raise InputError(f"{cfg.data}: {n} samples at h={r.h:g} s are too few to split into training and held-out halves")
         out.append(dict(
-            h=r.h, main=r, y=r.v_c, ref=r.reference,
+            h=r.h, main=r, y=r.v_c, ref=r.reference, t_train=r.t[:half], t_test=r.t[half:2 * half],
             y_train=r.v_c[:half, None].copy(), ref_train=r.reference[:half, None].copy(),
             y_test=r.v_c[half:2 * half, None].copy(), ref_test=r.reference[half:2 * half, None].copy(),
             heldout_kind="the second half of the recording", train_kind="the first half of the recording",
@@ -420,6 +420,9 @@ def _one_period(cfg: ReproduceConfig, ds: dict, bar, rows: list, series: list) -
         rows.append(row)
     ser["train_kind"] = ds["train_kind"]
     ser["heldout_kind"] = ds["heldout_kind"]
+    # the records robust_params were tuned on and scored on (train_h<h>.csv, heldout_h<h>.csv)
+    ser["train"] = (ds["t_train"], ds["y_train"], ds["ref_train"])
+    ser["heldout"] = (ds["t_test"], ds["y_test"], ds["ref_test"])
     series.append(ser)
 
 
@@ -735,9 +738,17 @@ def summary_text(res: dict, out_dir: str | None = None, theory: bool = True) -> 
             L.append(f"{'':>21}warning: robust tuning ended on a search bound: {', '.join(r['robust_on_bound'])}")
     if out_dir:
         figs = "fig4-8.png" if len({r["h"] for r in res["rows"]}) > 1 else "fig4,5,7.png"
-        L.append(f"outputs in {out_dir}: results.json table.md report.md {figs} data_h*.csv"
+        L.append(f"outputs in {out_dir}: results.json table.md report.md {figs} data_h*.csv train_h*.csv heldout_h*.csv"
                  + (" theory/" if theory else ""))
     return "\n".join(L)
+
+
+def _records_table(t: np.ndarray, y: np.ndarray, ref: np.ndarray) -> dict[str, np.ndarray]:
+    """Columns ``t, v_c_0..v_c_{K-1}, reference_0..reference_{K-1}`` of K records (n, K)."""
+    cols = {"t": t}
+    cols.update({f"v_c_{i}": y[:, i] for i in range(y.shape[1])})
+    cols.update({f"reference_{i}": ref[:, i] for i in range(ref.shape[1])})
+    return cols
 
 
 def _json_default(o):
@@ -746,14 +757,19 @@ def _json_default(o):
     raise TypeError(f"not JSON serializable: {type(o).__name__}")
 
 
+DATA_PREFIXES = ("data_h", "train_h", "heldout_h")  # <prefix><h>.csv, one of each per period
+
+
 def _data_file_name(n: str) -> bool:
-    """``data_h<h>.csv`` with ``<h>`` a number, as :func:`write_outputs` names them."""
-    if not (n.startswith("data_h") and n.endswith(".csv")):
-        return False
-    try:
-        return float(n[len("data_h"):-len(".csv")]) > 0.0
-    except ValueError:
-        return False
+    """``data_h<h>.csv``, ``train_h<h>.csv`` or ``heldout_h<h>.csv`` with ``<h>`` a
+    number, as :func:`write_outputs` names them."""
+    for prefix in DATA_PREFIXES:
+        if n.startswith(prefix) and n.endswith(".csv"):
+            try:
+                return float(n[len(prefix):-len(".csv")]) > 0.0
+            except ValueError:
+                return False
+    return False
 
 
 def _not_a_run(out: str) -> str:
@@ -847,6 +863,12 @@ def write_outputs(res: dict, out: str, *, force: bool = False, theory: bool = Tr
             name = f"data_h{_h_name(s['h'])}.csv"
             write_table(os.path.join(tmp, name), {"t": s["t"], "v_c": s["v_c"], "reference": s["reference"]})
             files.append(name)
+            for role in ("train", "heldout"):
+                if role not in s:
+                    continue
+                name = f"{role}_h{_h_name(s['h'])}.csv"
+                write_table(os.path.join(tmp, name), _records_table(*s[role]))
+                files.append(name)
         th = None
         if theory:
             from .theory_report import theory_report
