@@ -246,3 +246,75 @@ def test_infinite_and_nan_samples_are_errors_not_values():
         d.process(np.array([0.0, np.nan]))
     est = sihd.SIHD2(h=1e-3, nan_policy="predict").process(np.array([0.0, 1e-3, np.nan, 3e-3]))
     assert np.all(np.isfinite(est.x2))
+
+
+# ------------------------------------------------- inputs that must be refused
+
+
+def test_sihd_gains_of_a_reachable_branch_must_be_finite():
+    """A gain that overflows is refused at construction when its branch can be reached."""
+    with pytest.raises(ValueError, match=r"SIHD1: the effective gain \(lambda2/lambda1\)\*mu\*\(1-theta1\) overflows"):
+        sihd.SIHD1(h=1.0, mu=1e100, lambda2=1e300)
+    with pytest.raises(ValueError, match=r"SIHD2: the effective gain h\*lambda1\*mu overflows"):
+        sihd.SIHD2(h=1e-300, mu=1e10, lambda1=1e308, lambda2=1e308)
+    # the same huge x2 gain is harmless where N2 can never saturate: the linear observer
+    d = sihd.SIHD2(h=1.0, mu=1e100, lambda2=1e300)
+    assert d.consts["thr1"] == math.inf and d.consts["thr2"] == math.inf
+    np.testing.assert_array_equal(d.process(np.array([0.0, 1.0, 3.0])).x2, [0.0, 1.0, 2.0])
+
+
+@pytest.mark.parametrize("method", sorted(sihd.METHODS))
+def test_from_state_refuses_a_state_of_another_shape(method):
+    """The kernels index the state without checks: a state of the wrong shape is refused."""
+    d = sihd.make(method, 1e-3)
+    d.process(np.sin(np.arange(50) * 1e-2))
+    st = d.state
+    good = np.array(st["internal"])
+    for bad in (good[:, :1], np.zeros((1, good.shape[1] + 1)), good[0], np.zeros((1, 0))):
+        st2 = dict(st, internal=bad.tolist())
+        with pytest.raises(ValueError, match=r"state\['internal'\]"):
+            sihd.from_state(st2)
+    # the good one resumes exactly
+    y = np.cos(np.arange(20) * 1e-2)
+    np.testing.assert_array_equal(sihd.from_state(st).process(y).x2, d.process(y).x2)
+
+
+def test_from_state_refuses_a_non_finite_last_timestamp():
+    d = sihd.SIHD2(h=1e-3)
+    d.process([0.0, 1.0], t=[0.0, 1e-3])
+    for bad in (math.inf, math.nan, "0.1"):
+        with pytest.raises((ValueError, TypeError), match=r"state\['t_last'\]"):
+            sihd.from_state(dict(d.state, t_last=bad))
+
+
+@pytest.mark.parametrize("value,exc", [("5", TypeError), (True, TypeError), (1j, TypeError), ([[1.0]], ValueError),
+                                       (math.inf, ValueError), ("a", TypeError)])
+def test_reset_values_are_checked_like_samples(value, exc):
+    d = sihd.SIHD2(h=1e-3)
+    with pytest.raises(exc, match="x1"):
+        d.reset(x1=value)
+    d.reset(x1=np.float32(2.0), x2=3)
+    assert d.step(2.0) == (pytest.approx(2.0 + 1e-3 * 3.0), 3.0)
+
+
+@pytest.mark.parametrize("t", [np.array([0.0, 0.01, 0.02]) + 1j, [False, True, True], ["0", "1", "2"], "012"])
+def test_timestamps_must_be_real_numbers(t):
+    with pytest.raises(TypeError, match="t must"):
+        sihd.SIHD2(h=0.01).process([0.0, 1.0, 2.0], t=t)
+
+
+def test_masked_samples_are_not_silently_used():
+    y = np.ma.masked_array([0.0, 1.0, 5.0, 3.0], mask=[0, 0, 1, 0])
+    with pytest.raises(TypeError, match=r"masked.*filled\(np.nan\)"):
+        sihd.SIHD2(h=1.0).process(y)
+    # the advice given works, and an array without masked values is accepted as it is
+    est = sihd.SIHD2(h=1.0, nan_policy="predict").process(y.filled(np.nan))
+    assert np.all(np.isfinite(est.x2))
+    np.testing.assert_array_equal(sihd.SIHD2(h=1.0).process(np.ma.masked_array([0.0, 1.0])).x2, [0.0, 1.0])
+
+
+def test_huge_python_int_parameter_names_the_parameter():
+    with pytest.raises(ValueError, match=r"h=1000.* is out of range: h must be \(0, inf\)"):
+        sihd.SIHD2(h=10**400)
+    with pytest.raises(ValueError, match=r"mu=.* is out of range"):
+        sihd.SIHD2(h=1e-3, mu=10**400)

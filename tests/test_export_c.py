@@ -26,11 +26,13 @@ CASES = {
     "implicit_homogeneous": dict(alpha=0.75, mu=0.3),
     # theta1 near 1 at alpha near 1: threshold thr1 ~ 1e60, beyond float's range (HUGE_VALF in float)
     "sihd2_wide": dict(alpha=0.95, mu=0.36, theta1=0.986, theta2=0.3),
+    # alpha near 1/2: the implicit root underflows and x2's term comes from the equation
+    "implicit_homogeneous_tiny_root": dict(alpha=0.505, mu=0.3),
 }
 
 
 def _method(case):
-    return case.split("_wide")[0]
+    return case.split("_wide")[0].split("_tiny_root")[0]
 
 def _driver(prefixes):
     inc = "".join(f'#include "{p}.h"\n' for p in prefixes)

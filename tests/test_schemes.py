@@ -213,6 +213,37 @@ def test_implicit_levant_dead_zone_and_ramp():
     assert exact[first:].all() and 0 < first < 3000
 
 
+@pytest.mark.parametrize("h,alpha,tiny", [(1e-2, 0.505, True), (1e-3, 0.505, True), (1e-2, 0.5 + 1e-9, True),
+                                          (2e-4, 0.52, False)])
+def test_implicit_homogeneous_near_one_half_tracks_like_levant(h, alpha, tiny):
+    """alpha -> 1/2: the root of (15) underflows, yet x2 still gets its correction.
+
+    Below the normal doubles u^(2a-1) cannot be computed from u, so the kernel
+    takes h^2 l2 mu^2 u^(2a-1) from the equation itself; the scheme then tends
+    to the implicit Levant scheme (its alpha = 1/2 limit) instead of freezing x2.
+    """
+    from sihd.kernels.steps import _TINY, implicit_root
+
+    t = np.arange(3000) * h
+    y = np.sin(t)
+    d = ImplicitHomogeneous(h=h, alpha=alpha)
+    est = d.process(y)
+    lev = ImplicitLevant(h=h).process(y)
+    tail = slice(2000, None)
+    assert np.max(np.abs(est.x2[tail] - np.cos(t[tail]))) < 0.1
+    np.testing.assert_allclose(est.x2[tail], lev.x2[tail], rtol=0, atol=0.02)
+    # which branch the steps take: some root below the normal range, or none
+    c = d.consts
+    b = np.abs(y[1:] - est.x1[:-1] - h * est.x2[:-1])
+    roots = [implicit_root(v, c["hg1"], c["h2g2"], c["alpha"], c["alpha2m1"]) for v in b[:200]]
+    assert (min(roots) < _TINY) == tiny
+    # every step satisfies (15): b = r + h*L1*[r]^a + h*(x2_new - x2_old), r = y - x1_new
+    r = y[1:] - est.x1[1:]
+    resid = (y[1:] - est.x1[:-1] - h * est.x2[:-1]) - r - c["hg1"] * np.sign(r) * np.abs(r) ** alpha \
+        - h * np.diff(est.x2)
+    assert np.max(np.abs(resid)) <= 1e-12 * (np.max(np.abs(y)) + h * np.max(np.abs(est.x2)))
+
+
 def test_implicit_homogeneous_root_precision():
     from sihd.kernels.steps import implicit_root
 

@@ -62,7 +62,10 @@ def check_real(name: str, value, allowed: Range) -> float:
             value = value.item()
         else:
             raise TypeError(f"{name} must be a real number, got {value!r} ({type(value).__name__})")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:  # an int (or Fraction) beyond the doubles
+        raise ValueError(f"{name}={value!r} is out of range: {name} must be {allowed}") from None
     if not allowed.contains(v):
         raise ValueError(f"{name}={value!r} is out of range: {name} must be {allowed}")
     if allowed.integer:
@@ -79,6 +82,9 @@ def as_signal(y, name: str = "y") -> tuple[np.ndarray, bool]:
     """
     if isinstance(y, (str, bytes)):
         raise TypeError(f"{name} must be an array of real numbers, got {type(y).__name__}")
+    if isinstance(y, np.ma.MaskedArray) and np.ma.getmaskarray(y).any():
+        raise TypeError(f"{name} is a masked array with masked samples: pass {name}.filled(np.nan) "
+                        "with nan_policy='predict' to treat them as missing")
     try:
         a = np.asarray(y)
     except Exception as exc:  # ragged lists and the like
@@ -96,10 +102,17 @@ def as_signal(y, name: str = "y") -> tuple[np.ndarray, bool]:
 
 def as_times(t, n: int, name: str = "t") -> np.ndarray:
     """Return timestamps as a float64 (n,) array, finite and strictly increasing."""
+    if isinstance(t, (str, bytes)):
+        raise TypeError(f"{name} must be an array of real timestamps, got {type(t).__name__}")
+    if isinstance(t, np.ma.MaskedArray) and np.ma.getmaskarray(t).any():
+        raise TypeError(f"{name} is a masked array with masked timestamps: give every timestamp")
     try:
-        a = np.asarray(t, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+        raw = np.asarray(t)
+    except Exception as exc:  # ragged lists and the like
         raise TypeError(f"{name} must be an array of real timestamps: {exc}") from None
+    if raw.dtype.kind == "b" or raw.dtype.kind not in "fiu":
+        raise TypeError(f"{name} must hold real timestamps in seconds, got dtype {raw.dtype}")
+    a = raw.astype(np.float64)
     if a.ndim != 1 or a.shape[0] != n:
         raise ValueError(f"{name} must have shape ({n},) like the samples, got shape {a.shape}")
     bad = np.flatnonzero(~np.isfinite(a))
@@ -113,6 +126,30 @@ def as_times(t, n: int, name: str = "t") -> np.ndarray:
             f"{name} must be strictly increasing: {name}[{k}]={float(a[k])!r} <= {name}[{k - 1}]={float(a[k - 1])!r}"
         )
     return np.ascontiguousarray(a)
+
+
+def as_real_values(name: str, value) -> np.ndarray:
+    """``value`` (a real scalar or 1-D array-like) as a finite float64 array.
+
+    Raises TypeError for str, bool, complex or other non-real values and
+    ValueError for non-finite ones or more than one dimension; the message
+    names ``name`` and the value.
+    """
+    if isinstance(value, (str, bytes)):
+        raise TypeError(f"{name} must be a real number or a 1-D array of them, got {value!r} (str)")
+    try:
+        raw = np.asarray(value)
+    except Exception as exc:
+        raise TypeError(f"{name} must be a real number or a 1-D array of them: {exc}") from None
+    if raw.dtype.kind == "b" or raw.dtype.kind not in "fiu":
+        raise TypeError(f"{name} must be a real number or a 1-D array of them, got {value!r} (dtype {raw.dtype})")
+    try:
+        a = raw.astype(np.float64)
+    except OverflowError:
+        raise ValueError(f"{name}={value!r} is beyond the float64 range") from None
+    if a.ndim > 1 or not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be a finite scalar or a 1-D array, got {value!r}")
+    return a
 
 
 def check_choice(name: str, value, choices) -> str:

@@ -18,7 +18,7 @@ from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
-from ._validation import POSITIVE, Range, as_signal, as_times, check_choice, check_real
+from ._validation import POSITIVE, Range, as_real_values, as_signal, as_times, check_choice, check_real
 
 NAN_POLICIES = ("raise", "predict")
 
@@ -136,12 +136,10 @@ class Differentiator:
             Initial estimates of the signal and of its derivative. By default
             x1 is the first sample processed and x2 is 0.
         """
+        given = []
         for name, v in (("x1", x1), ("x2", x2)):
-            if v is not None:
-                a = np.asarray(v, dtype=np.float64)
-                if a.ndim > 1 or not np.all(np.isfinite(a)):
-                    raise ValueError(f"{name} must be a finite scalar or a 1-D array, got {v!r}")
-        self._pending = (x1, x2)
+            given.append(None if v is None else as_real_values(name, v))
+        self._pending = tuple(None if a is None else (float(a) if a.ndim == 0 else a) for a in given)
         self._set_state(None)
         self._t_last = math.nan  # timestamp of the last sample, if known
         self._h_last = self.h  # period of the last step
@@ -250,12 +248,21 @@ class Differentiator:
         pending = state.get("pending") or (None, None)
         obj.reset(*pending)
         if state.get("internal") is not None:
-            st = np.array(state["internal"], dtype=np.float64)
-            if st.ndim < 1 or st.shape[0] < 1 or not np.all(np.isfinite(st)):
-                raise ValueError("state['internal'] must be a non-empty finite array")
-            obj._set_state(st)
+            try:
+                st = np.array(state["internal"], dtype=np.float64)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"state['internal'] must be a finite (channels, width) array: {exc}") from None
+            if st.ndim != 2 or st.shape[0] < 1 or not np.all(np.isfinite(st)):
+                raise ValueError(f"state['internal'] must be a non-empty finite (channels, width) array, "
+                                 f"got shape {st.shape}")
+            # the width a stream of this object has: the kernels index it without checks
+            want = obj._init_state(np.zeros(st.shape[0]), None, None).shape
+            if st.shape != want:
+                raise ValueError(f"state['internal'] has shape {st.shape}; {cls.__name__} with these "
+                                 f"parameters keeps a state of shape {want} for {st.shape[0]} channel(s)")
+            obj._set_state(np.ascontiguousarray(st))
         if state.get("t_last") is not None:
-            obj._t_last = float(state["t_last"])
+            obj._t_last = check_real("state['t_last']", state["t_last"], Range())
         if state.get("h_last") is not None:
             obj._h_last = check_real("state['h_last']", state["h_last"], POSITIVE)
         return obj

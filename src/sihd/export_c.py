@@ -154,6 +154,7 @@ def _body(scheme: str, c: dict, single: bool) -> tuple[str, str]:
         return "", body
     if scheme == "implicit_homogeneous":
         eps = "2.3e-16" if not single else "1.2e-7f"
+        tiny = "2.2250738585072014e-308" if not single else "1.17549435e-38f"  # DBL_MIN, FLT_MIN
         narrow = "1e-12" if not single else "1e-5f"
         root = (
             f"static {T} root_({T} bb)\n{{\n"
@@ -202,8 +203,14 @@ def _body(scheme: str, c: dict, single: bool) -> tuple[str, str]:
             f"        nx2 = x2;\n"
             f"    }} else {{\n"
             f"        {T} s = (b > 0) ? ({T})1 : ({T})-1;\n"
-            f"        {T} u = root_({fabs}(b));\n"
-            f"        nx2 = x2 + {L(c['hg2'])} * s * {pw}(u, {L(c['alpha2m1'])});\n"
+            f"        {T} bb = {fabs}(b);\n"
+            f"        {T} u = root_(bb);\n"
+            f"        if (u >= {tiny}) {{\n"
+            f"            nx2 = x2 + {L(c['hg2'])} * s * {pw}(u, {L(c['alpha2m1'])});\n"
+            f"        }} else {{   /* u below the normal numbers: the x2 term from the equation */\n"
+            f"            {T} t2 = bb - u - {L(c['hg1'])} * {pw}(u, {L(c['alpha'])});\n"
+            f"            nx2 = x2 + s * ((t2 > 0) ? t2 : ({T})0) / {h};\n"
+            f"        }}\n"
             f"        nx1 = y - s * u;\n"
             f"    }}\n"
         )

@@ -74,14 +74,25 @@ class _KernelScheme(Differentiator):
     def _check_gains(self) -> None:
         # The explicit and implicit steps multiply by h*lambda1*mu, h*lambda2*mu**2 and
         # h**2*lambda2*mu**2 on every sample: if one is not a finite double, even
-        # e1 = 0 would give 0*inf. (SIHD-1/2 need no check: their thresholds are
-        # computed in logs and a gain too large to represent means a threshold of
-        # +inf, the exact limit, so the overflowing product is never used.)
+        # e1 = 0 would give 0*inf. SIHD-1/2 use a product only in the branch of its
+        # projector: a gain too large to represent whose branch is unreachable (the
+        # threshold computed in logs is +inf, the exact limit) is harmless, but the
+        # gains of the reachable branches must be finite.
+        c = self._c
         if self._code in (K.SIHD1, K.SIHD2):
-            return
-        names = {5: "h*lambda1*mu", 6: "h*lambda2*mu**2", 7: "h**2*lambda2*mu**2"}
+            names = {}
+            if c[1] < np.inf:  # N1 can saturate: x1 <- x1 + h*x2 + h*lambda1*mu*[e]^alpha
+                names[5] = "h*lambda1*mu"
+            if self._code == K.SIHD1:  # inside SD: x2 <- x2 + (lambda2/lambda1)*mu*(1-theta1)*[e]^alpha
+                names[4] = "(lambda2/lambda1)*mu*(1-theta1)"
+            else:
+                names[3] = "(1-theta2)/h"  # both unsaturated: x2 <- x2 + (1-theta2)*e/h
+                if c[2] < c[1]:  # N2 saturated inside SD: x2 <- x2 + h*lambda2*mu**2*[e]^(2alpha-1)
+                    names[6] = "h*lambda2*mu**2"
+        else:
+            names = {5: "h*lambda1*mu", 6: "h*lambda2*mu**2", 7: "h**2*lambda2*mu**2"}
         for i, what in names.items():
-            if not np.isfinite(self._c[i]):
+            if not np.isfinite(c[i]):
                 raise ValueError(
                     f"{type(self).__name__}: the effective gain {what} overflows float64 with "
                     f"{self._describe()}; reduce mu, lambda1, lambda2 or h"

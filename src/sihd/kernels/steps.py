@@ -200,6 +200,10 @@ def step_implicit_levant(c, x1, x2, y):
     return nx1, nx2
 
 
+#: the smallest normal double: below it a root of the implicit equation has lost digits
+_TINY = 2.2250738585072014e-308
+
+
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def implicit_root(bb, hl1, h2l2, a, a2):
     """Unique root ``u`` in ``[0, bb]`` of ``u + hl1*u^a + h2l2*u^a2 = bb``.
@@ -262,15 +266,26 @@ def step_implicit_homogeneous(c, x1, x2, y):
     With ``b = y - x1 - h*x2`` the new error ``r = y - x1_new`` solves
     ``r + h*lambda_1*[r]^a + h^2*lambda_2*[r]^(2a-1) = b`` (strictly monotone,
     one root, found by :func:`implicit_root`); then
-    ``x2 <- x2 + h*lambda_2*[r]^(2a-1)`` and ``x1 <- y - r``.
+    ``x2 <- x2 + h*lambda_2*[r]^(2a-1)`` and ``x1 <- y - r``. When |r| is
+    below the normal doubles (alpha close to 1/2), the x2 increment is taken
+    from the equation, ``(b - r - h*lambda_1*[r]^a)/h``, since ``[r]^(2a-1)``
+    cannot be computed from an underflowed r.
     """
     h = c[0]
     b = y - x1 - h * x2
     if b == 0.0:
         return y, x2
     s = 1.0 if b > 0.0 else -1.0
-    u = implicit_root(abs(b), c[5], c[7], c[8], c[9])
-    nx2 = x2 + c[6] * s * u ** c[9]
+    bb = abs(b)
+    u = implicit_root(bb, c[5], c[7], c[8], c[9])
+    if u >= _TINY:
+        nx2 = x2 + c[6] * s * u ** c[9]
+    else:
+        # the root is below the normal doubles (alpha near 1/2 makes it as small
+        # as 1e-600): u is 0 or has lost its digits, so u^(2a-1) is wrong, but the
+        # equation itself gives the term: h^2*l2*mu^2*u^(2a-1) = bb - u - h*l1*mu*u^a
+        t2 = bb - u - c[5] * u ** c[8]
+        nx2 = x2 + s * (t2 if t2 > 0.0 else 0.0) / h
     nx1 = y - s * u
     return nx1, nx2
 
