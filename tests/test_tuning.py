@@ -257,3 +257,224 @@ def test_tuner_breaks_ties_by_sensitivity(monkeypatch):
     off = tune("sihd2", rec.v_c, 2e-4, reference=rec.reference, maxiter=3, popsize=5, seed=2,
                prefer_insensitive=False)
     assert off.score <= r.score
+
+
+# ------------------------------------------------------------ argument validation
+@pytest.fixture(scope="module")
+def sine():
+    h = 1e-3
+    t = np.arange(200) * h
+    y = np.sin(2 * np.pi * 5 * t) + 1e-3 * np.random.default_rng(0).standard_normal(t.size)
+    return y, h, 2 * np.pi * 5 * np.cos(2 * np.pi * 5 * t)
+
+
+FAST = dict(maxiter=2, popsize=4)
+
+
+@pytest.mark.parametrize("method, fixed, exc, match", [
+    ("sihd2", {"alpha": float("nan")}, ValueError, r"alpha=nan is out of range: alpha must be \[0.5, 1\)"),
+    ("sihd2", {"lambda1": -1.0}, ValueError, r"lambda1=-1.0 is out of range: lambda1 must be \(0, inf\)"),
+    ("sihd2", {"theta1": 2.0}, ValueError, r"theta1=2.0 is out of range: theta1 must be \[0, 1\)"),
+    ("sihd2", {"lamda1": 5}, ValueError, r"unknown parameter\(s\) \['lamda1'\].*'lambda1'"),
+    ("sihd2", {"lambda1": "5"}, TypeError, r"lambda1 must be a real number, got '5'"),
+    ("sihd2", {"alpha": True}, TypeError, "alpha must be a real number"),
+    ("sihd2", [("alpha", 0.7)], TypeError, "fixed must be a dict"),
+    # alpha is not a parameter of explicit_levant (its class fixes it at 0.5): it would be scored, not returned
+    ("explicit_levant", {"alpha": 0.9}, ValueError, r"unknown parameter\(s\) \['alpha'\]"),
+    ("butterworth_lowpass_difference", {"cutoff": -1}, ValueError, r"cutoff=-1 is out of range"),
+    ("butterworth_lowpass_difference", {"cutoff": 600.0}, ValueError, r"cutoff=600.0 Hz is out of range for h=0.001"),
+    ("butterworth_lowpass_difference", {"order": 2.5}, ValueError, r"order=2.5 is out of range"),
+])
+@pytest.mark.parametrize("with_reference", [True, False])
+def test_fixed_values_are_checked_against_the_method(sine, method, fixed, exc, match, with_reference):
+    y, h, ref = sine
+    with pytest.raises(exc, match=match):
+        tune(method, y, h, reference=ref if with_reference else None, fixed=fixed, **FAST)
+    with pytest.raises(exc, match=match):  # before any tuning: building the objective already raises
+        SSEObjective(method, y, h, ref, fixed=fixed)
+
+
+def test_valid_fixed_values_are_kept_as_floats(sine):
+    y, h, ref = sine
+    r = tune("butterworth_lowpass_difference", y, h, reference=ref, fixed={"order": np.int64(2)}, **FAST)
+    assert r.params["order"] == 2.0 and type(r.params["order"]) is float and math.isfinite(r.score)
+
+
+def test_search_spaces_are_checked_against_the_method(sine):
+    y, h, ref = sine
+    with pytest.raises(ValueError, match=r"searched parameter\(s\) \['gain'\] are not parameters of method='sihd2'"):
+        SSEObjective("sihd2", y, h, ref, space=SearchSpace((Param("gain", 0.0, 2.0),)))
+    with pytest.raises(ValueError, match=r"fixed parameter\(s\) \['beta'\]"):
+        SSEObjective("sihd2", y, h, ref, space=SearchSpace((Param("mu", 1.0, 2.0),), {"beta": 1.0}))
+    with pytest.raises(ValueError, match=r"lambda2=-3.0 is out of range"):
+        SSEObjective("sihd2", y, h, ref, space=SearchSpace((Param("mu", 1.0, 2.0),), {"lambda2": -3.0}))
+    # the kernels do not check their parameters: a bound outside the range is refused up front
+    wide = SPACES["sihd2"].with_bounds(alpha=(0.3, 0.9))
+    with pytest.raises(ValueError, match=r"search bound lo of 'alpha' = 0.3 is out of range: alpha must be \[0.5, 1\)"):
+        SSEObjective("sihd2", y, h, ref, space=wide)
+    # and a candidate outside the range scores +inf on the kernel path too, as on the generic path
+    obj = SSEObjective("sihd2", y, h, ref)
+    s = obj.score_population([{"alpha": 0.3, "mu": 1.0, "theta1": 0.0, "theta2": 0.0},
+                              {"alpha": 0.7, "mu": 1.0, "theta1": 0.0, "theta2": 0.0}])
+    assert math.isinf(s[0]) and math.isfinite(s[1])
+    with pytest.raises(ValueError, match=r"candidate 0: mu=nan is not finite"):
+        obj.score_population(np.array([[0.7, np.nan, 0.0, 0.0]]))
+    with pytest.raises(TypeError, match="candidates must hold real numbers"):
+        obj.score_population(np.array([["0.7", "1", "0", "0"]]))
+    # a relation between parameters the constructor checks (polyorder < window) fails before tuning
+    sp = SearchSpace((Param("window", 3, 9, integer=True),), {"polyorder": 20.0})
+    with pytest.raises(ValueError, match=r"rejects the parameters of this search.*polyorder=20"):
+        SSEObjective("savitzky_golay_causal", y, h, ref, space=sp)
+    with pytest.raises(TypeError, match=r"y must hold real numbers"):
+        SSEObjective("sihd2", [str(v) for v in y], h, ref)
+
+
+def test_start_reaches_the_reference_free_criterion(sine, monkeypatch):
+    from sihd import criteria
+
+    y, h, _ = sine
+    with pytest.raises(ValueError, match=r"start=1000000000 is out of range: start must be an integer in \[0, 189\]"):
+        tune("sihd2", y, h, start=10**9, **FAST)
+    with pytest.raises(TypeError, match=r"start=2.5 \(float\) is not an integer"):
+        criteria.ReferenceFreeObjective("sihd2", y, h, start=2.5)
+    r = tune("sihd2", y, h, start=150, **FAST)
+    want = tune("sihd2", y, h, objective=criteria.reference_free_objective("sihd2", y, h, start=150), **FAST)
+    default = tune("sihd2", y, h, **FAST)
+    assert r.score == want.score and r.params == want.params and r.score != default.score
+    seen = {}
+
+    def spy(method, y, h, space=None, fixed=None, start=None):
+        seen["start"] = start
+        return Quadratic()
+
+    monkeypatch.setattr(criteria, "reference_free_objective", spy)
+    tune("sihd2", y, h, start=np.int32(7), **FAST)
+    assert seen["start"] == 7 and type(seen["start"]) is int
+
+
+@pytest.mark.parametrize("kw, exc, match", [
+    (dict(maxiter=float("nan")), TypeError, r"maxiter=nan \(float\) is not an integer"),
+    (dict(maxiter=float("inf")), TypeError, r"maxiter=inf \(float\) is not an integer"),
+    (dict(maxiter=2.9), TypeError, r"maxiter=2.9 \(float\) is not an integer: maxiter must be an integer in \[1, inf\)"),
+    (dict(maxiter=2.0), TypeError, r"maxiter=2.0"),
+    (dict(maxiter=True), TypeError, r"maxiter=True \(bool\)"),
+    (dict(maxiter=0), ValueError, r"maxiter=0 is out of range"),
+    (dict(popsize=4.0), TypeError, r"popsize=4.0"),
+    (dict(popsize=1), ValueError, r"popsize=1 is out of range: popsize must be an integer in \[2, inf\)"),
+    (dict(seed=None), TypeError, r"seed=None \(NoneType\) is not an integer"),
+    (dict(seed=-1), ValueError, r"seed=-1 is out of range: seed must be an integer in \[0, inf\)"),
+    (dict(seed=1.0), TypeError, r"seed=1.0"),
+    (dict(start=2.5), TypeError, r"start=2.5"),
+    (dict(start=-1), ValueError, r"start=-1 is out of range"),
+    (dict(start=200), ValueError, r"start=200 is out of range: start must be an integer in \[0, 199\]"),
+    (dict(tol=float("nan")), ValueError, r"tol=nan is out of range"),
+    (dict(recombination=2.0), ValueError, r"recombination=2.0 is out of range"),
+    (dict(tie_rtol=-1.0, tie_break=lambda p: 0.0), ValueError, r"tie_rtol=-1.0 is out of range"),
+    (dict(tie_break="mu"), TypeError, r"tie_break must be callable"),
+    (dict(tie_break=lambda p: float("nan")), ValueError, r"tie_break returned nan"),
+])
+def test_tune_arguments_are_checked(sine, kw, exc, match):
+    y, h, ref = sine
+    args = {**FAST, "h": h, **kw}
+    with pytest.raises(exc, match=match):
+        tune("sihd2", y, reference=ref, **args)
+
+
+def test_numpy_integers_are_integers(sine):
+    y, h, ref = sine
+    a = tune("sihd2", y, h, reference=ref, maxiter=np.int64(2), popsize=np.uint8(4), seed=np.int16(3))
+    b = tune("sihd2", y, h, reference=ref, maxiter=2, popsize=4, seed=3)
+    assert a.params == b.params and a.score == b.score and a.seed == 3 and type(a.seed) is int
+
+
+def test_objective_excludes_the_arguments_it_replaces(sine):
+    y, h, ref = sine
+    obj = SSEObjective("sihd2", y, h, ref)
+    for kw in (dict(fixed={"alpha": 0.7}), dict(start=10), dict(reference=ref), dict(space=SPACES["sihd2"])):
+        with pytest.raises(ValueError, match=f"{next(iter(kw))} cannot be given with objective="):
+            tune("sihd2", y, h, objective=obj, **kw, **FAST)
+    with pytest.raises(TypeError, match="objective must have a SearchSpace"):
+        tune("sihd2", y, h, objective=object(), **FAST)
+    with pytest.raises(ValueError, match=r"h=0.0 is out of range"):  # h is checked on this path too
+        tune("custom", None, 0.0, objective=Quadratic(), **FAST)
+
+
+@pytest.mark.parametrize("with_reference, what", [(True, "SSE vs reference"), (False, "reference-free criterion")])
+def test_no_finite_candidate_raises(sine, with_reference, what):
+    y, h, ref = sine
+    with pytest.raises(RuntimeError, match=f"no candidate of 'sihd2' gave a finite {what} on this signal"):
+        tune("sihd2", y * 1e300, h, reference=ref * 1e300 if with_reference else None, **FAST)
+
+
+def test_spaces_reject_non_real_or_non_finite_values():
+    sp = SPACES["sihd2"]
+    with pytest.raises(TypeError, match=r"alpha must be a real number, got '0.7'"):
+        sp.with_fixed(alpha="0.7")
+    with pytest.raises(ValueError, match=r"alpha=nan is out of range"):
+        sp.with_fixed(alpha=float("nan"))
+    with pytest.raises(TypeError, match=r"bounds of 'mu' must be a pair"):
+        sp.with_bounds(mu=(1.0,))
+    with pytest.raises(TypeError, match=r"search bound lo of 'mu' must be a real number, got '1'"):
+        sp.with_bounds(mu=("1", "10"))
+    with pytest.raises(ValueError, match=r"lo < hi"):
+        sp.with_bounds(mu=(1.0, float("nan")))
+    with pytest.raises(TypeError, match=r"search bound hi of 'a' must be a real number"):
+        Param("a", 0.0, None)
+    with pytest.raises(TypeError, match=r"log of 'a' must be True or False"):
+        Param("a", 1.0, 2.0, log="yes")
+    with pytest.raises(ValueError, match=r"no whole value"):
+        Param("k", 1.2, 1.7, integer=True)
+    with pytest.raises(TypeError, match=r"params must hold Param objects, got 'a'"):
+        SearchSpace(("a",))
+    with pytest.raises(ValueError, match=r"b=nan is out of range"):
+        SearchSpace((Param("a", 0.0, 1.0),), {"b": float("nan")})
+    with pytest.raises(TypeError, match=r"b must be a real number, got '1'"):
+        SearchSpace((Param("a", 0.0, 1.0),), {"b": "1"})
+    with pytest.raises(TypeError, match=r"fixed must be a dict"):
+        SearchSpace((Param("a", 0.0, 1.0),), [("b", 1.0)])
+    with pytest.raises(TypeError, match=r"candidate 0: a must be a real number"):
+        SearchSpace((Param("a", 0.0, 1.0),)).as_matrix([{"a": "0.5"}])
+    # an integer parameter with bounds that are not whole stays inside them after rounding
+    k = SearchSpace((Param("k", 0.4, 3.6, integer=True),))
+    assert k.to_natural(np.array([[0.4], [3.6]]))[:, 0].tolist() == [1.0, 3.0]
+    with pytest.raises(TypeError, match="method must be a non-empty string"):
+        register_space(None, sp)
+
+
+def test_get_space_checks_its_arguments():
+    with pytest.raises(ValueError, match=r"h=0 is out of range: h must be \(0, inf\)"):
+        get_space("butterworth_highpass", h=0)
+    with pytest.raises(ValueError, match=r"h=-1 is out of range"):
+        get_space("butterworth_highpass", h=-1)
+    with pytest.raises(TypeError, match=r"space must be a SearchSpace"):
+        get_space("sihd2", space={"alpha": (0.6, 0.9)})
+    with pytest.raises(ValueError, match=r"no search space"):
+        get_space(["sihd2"])
+    with pytest.raises(ValueError, match=r"theta2=1.0 is out of range"):
+        get_space("sihd2", fixed={"theta2": 1.0})
+    # a space of a method that is not registered: only its own names, finite values
+    sp = SearchSpace((Param("gain", 0.0, 2.0),), {"c": 1.0})
+    assert get_space("toy_unregistered", sp, fixed={"gain": 1.5}).fixed == {"c": 1.0, "gain": 1.5}
+    with pytest.raises(ValueError, match=r"unknown parameter\(s\) \['gian'\].*\['c', 'gain'\]"):
+        get_space("toy_unregistered", sp, fixed={"gian": 1.5})
+    with pytest.raises(ValueError, match=r"gain=inf is out of range"):
+        get_space("toy_unregistered", sp, fixed={"gain": math.inf})
+
+
+def test_criteria_reject_non_finite_inputs(sine):
+    from sihd import criteria
+
+    y, h, _ = sine
+    bad = y.copy()
+    bad[3] = np.nan
+    with pytest.raises(ValueError, match=r"y\[3\] = nan is not finite"):
+        criteria.noise_std(bad)
+    with pytest.raises(ValueError, match=r"y\[3\] = nan is not finite"):
+        criteria.future_derivative_proxy(bad, h)
+    with pytest.raises(TypeError, match=r"y must hold real numbers"):
+        criteria.future_derivative_proxy([str(v) for v in y], h)
+    obj = criteria.reference_free_objective("sihd2", y, h)
+    with pytest.raises(ValueError, match=r"score=nan is out of range"):
+        criteria.estimated_sse(obj, float("nan"))
+    with pytest.raises(TypeError, match=r"objective must be a ReferenceFreeObjective"):
+        criteria.estimated_sse(None, 1.0)

@@ -63,7 +63,7 @@ import math
 
 import numpy as np
 
-from ._validation import POSITIVE, Range, check_real
+from ._validation import POSITIVE, Range, as_signal, check_real
 
 __all__ = [
     "proxy_weights", "future_derivative_proxy", "noise_std", "ReferenceFreeObjective",
@@ -83,6 +83,17 @@ def _check_window(window, degree) -> tuple[int, int]:
         # a straight line cannot extrapolate back: its slope estimates the derivative window/2 samples ahead
         raise ValueError(f"degree={degree} is out of range: degree must be an integer in [2, 8]")
     return window, degree
+
+
+def _finite_signal(y, name: str = "y") -> np.ndarray:
+    """``y`` as a float64 array of its own shape, (n,) or (n, r): real dtype, every sample finite."""
+    a2, one = as_signal(y, name)  # no conversion from strings, bools or objects
+    a = a2[:, 0] if one else a2
+    if not np.all(np.isfinite(a)):
+        idx = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
+        where = ", ".join(str(i) for i in idx)
+        raise ValueError(f"{name}[{where}] = {float(a[idx])!r} is not finite: the criterion needs finite samples")
+    return a
 
 
 def proxy_weights(window: int = WINDOW_DEFAULT, degree: int = DEGREE_DEFAULT) -> np.ndarray:
@@ -133,9 +144,16 @@ def future_derivative_proxy(y, h: float, window: int = WINDOW_DEFAULT, degree: i
     -------
     ndarray, shape (n - window,) or (n - window, r)
         ``d[j]`` for ``j = 0 .. n - window - 1``, in unit of y per second.
+
+    Raises
+    ------
+    TypeError
+        If ``y`` does not hold real numbers.
+    ValueError
+        If a sample is not finite, or there are fewer than window + 2.
     """
     h = check_real("h", h, POSITIVE)
-    a = np.asarray(y, dtype=np.float64)
+    a = _finite_signal(y)
     one = a.ndim == 1
     a2 = a[:, None] if one else a
     n = a2.shape[0]
@@ -158,9 +176,10 @@ def noise_std(y, window: int = WINDOW_DEFAULT, degree: int = DEGREE_DEFAULT) -> 
     to consecutive non-overlapping blocks of ``window`` samples (their
     residual sum of squares has ``window - degree - 1`` degrees of freedom per
     block). Biased upward by the signal's own deviation from a polynomial.
+    ``y`` must hold real, finite samples (TypeError/ValueError otherwise).
     """
     window, degree = _check_window(window, degree)
-    a = np.asarray(y, dtype=np.float64)
+    a = _finite_signal(y)
     a2 = a[:, None] if a.ndim == 1 else a
     n = a2.shape[0]
     nb = n // window
@@ -197,9 +216,11 @@ class ReferenceFreeObjective:
     window, degree : int
         The proxy (defaults 10 and 3).
     start : int, optional
-        First scored sample; default ``n // 10``.
+        First scored sample, an integer in [0, n - window - 1] (a bool or a
+        float raises TypeError); default ``n // 10``.
     space, fixed
-        As :class:`sihd.tuning.SSEObjective`.
+        As :class:`sihd.tuning.SSEObjective` (``fixed`` is checked against
+        the method's parameters and ranges).
 
     Notes
     -----
@@ -212,23 +233,18 @@ class ReferenceFreeObjective:
 
     def __init__(self, method: str, y, h: float, *, window: int = WINDOW_DEFAULT, degree: int = DEGREE_DEFAULT,
                  start: int | None = None, space=None, fixed: dict | None = None):
-        from .tuning import SSEObjective
+        from .tuning import SSEObjective, _check_int
 
         self.h = check_real("h", h, POSITIVE)
         self.window, self.degree = _check_window(window, degree)
-        yy = np.asarray(y, dtype=np.float64)
-        if yy.ndim not in (1, 2) or yy.shape[0] < 1:
-            raise ValueError(f"y must have shape (n,) or (n, r), got shape {np.shape(y)}")
-        if not np.all(np.isfinite(yy)):
-            idx = np.argwhere(~np.isfinite(yy))[0]
-            raise ValueError(f"y{list(idx)} = {yy[tuple(idx)]!r} is not finite: the criterion needs finite samples")
+        if start is not None:
+            _check_int("start", start, 0)
+        yy = _finite_signal(y)
         n = yy.shape[0]
         d = future_derivative_proxy(yy, self.h, self.window, self.degree)
         m = d.shape[0]
         self.n = n
-        self.start = n // 10 if start is None else int(start)
-        if not 0 <= self.start < m:
-            raise ValueError(f"start={start!r} must be in [0, {m - 1}] (n - window - 1)")
+        self.start = n // 10 if start is None else _check_int("start", start, 0, m - 1, " (n - window - 1)")
         self.proxy = d
         self._inner = SSEObjective(method, yy[:m], self.h, d, self.start, space=space, fixed=fixed)
         self.method = method
@@ -281,6 +297,10 @@ def estimated_sse(objective: ReferenceFreeObjective, score: float) -> float:
     """Approximate SSE against the true derivative: ``score`` minus the proxy's noise variance.
 
     Clipped at 0. Only an estimate: it ignores the proxy's polynomial bias and
-    assumes white noise.
+    assumes white noise. ``score`` must be a finite real number >= 0 (a NaN
+    would otherwise come out as 0).
     """
-    return max(0.0, float(score) - objective.proxy_noise_variance())
+    if not callable(getattr(objective, "proxy_noise_variance", None)):
+        raise TypeError(f"objective must be a ReferenceFreeObjective, got {type(objective).__name__}")
+    score = check_real("score", score, Range(0.0, math.inf))
+    return max(0.0, score - objective.proxy_noise_variance())

@@ -107,8 +107,6 @@ def run(args) -> int:
         crit_name = "reference-free criterion"
         res = tune(method, y, h, objective=objective, maxiter=args.maxiter, popsize=args.popsize,
                    seed=args.seed, progress=progress, desc=f"tuning {method}")
-    if not math.isfinite(res.score):
-        raise RuntimeError(f"no candidate of {method!r} gave a finite {crit_name} on this signal")
     params = {"h": h, **res.params}
     d = make(method, h, **res.params)
     est = d.process(y)
