@@ -2,6 +2,7 @@
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -345,3 +346,225 @@ def test_linear_equivariance(scale, shift, name):
     e1 = sihd.make(name, H, **PARAMS[name]).process(y).x2
     e2 = sihd.make(name, H, **PARAMS[name]).process(scale * y + shift).x2
     np.testing.assert_allclose(e2, scale * e1, rtol=1e-7, atol=1e-10 * (abs(shift) + scale) / H)
+
+
+# ------------------------------------------------------------ numerical limits of the parameters
+def _legendre_window(w, p, h, seed):
+    """A polynomial of degree p over a window of w samples (a Legendre series in the scaled time),
+    with its exact value and derivative (unit/s) at the newest sample."""
+    rng = np.random.default_rng(seed)
+    c = rng.standard_normal(p + 1)
+    s = (2.0 * np.arange(w) - (w - 1)) / (w - 1)  # oldest at -1, newest at +1
+    k = np.arange(p + 1)
+    y = 3.0 + np.polynomial.legendre.legval(s, c)
+    # P_k(1) = 1 and P_k'(1) = k(k+1)/2; ds/dt = 2/((w-1)h)
+    return y, 3.0 + c.sum(), 2.0 / ((w - 1) * h) * np.sum(c * k * (k + 1) / 2.0)
+
+
+def _savgol_last(d, y):
+    """Estimates at the newest sample of y (len = window): the window's history is set through the state."""
+    d.process(y[:1])
+    state = d.state
+    state["internal"] = [[0.0, 0.0] + y[:-1].tolist()]
+    est = sihd.from_state(state).process(y[-1:])
+    return est.x1[0], est.x2[0]
+
+
+@pytest.mark.parametrize("window,polyorder", [
+    (2, 1), (5, 4), (20, 19), (30, 9), (30, 12), (30, 24), (101, 6), (101, 45), (201, 61), (1001, 121),
+    (2001, 160), (10001, 281),
+    pytest.param(100001, 303, marks=pytest.mark.slow),  # 12 s: the exhaustive run only
+])
+def test_savgol_reproduces_polynomials_up_to_polyorder(window, polyorder):
+    # the fit is done on abscissae scaled to [-1, 1] (Legendre basis, QR): polynomials of degree <= polyorder
+    # come out exact to rounding, value and slope, up to the largest accepted degree of big windows
+    h = 1e-2
+    for seed, degree in ((0, polyorder), (1, max(1, polyorder // 2))):
+        y, val, der = _legendre_window(window, degree, h, seed)
+        d = sihd.make("savitzky_golay_causal", h, window=window, polyorder=polyorder)
+        x1, x2 = _savgol_last(d, y)
+        assert x1 == pytest.approx(val, rel=1e-9, abs=1e-9 * np.max(np.abs(y)))
+        assert x2 == pytest.approx(der, rel=1e-9)
+    # a ramp (the probe's case: window=30, polyorder=12 gave -4e-8 instead of 1.99)
+    d = sihd.make("savitzky_golay_causal", h, window=window, polyorder=polyorder)
+    d.reset(x1=1.0, x2=2.5)
+    est = d.process(1.0 + 2.5 * np.arange(5) * h)
+    np.testing.assert_allclose(est.x1, 1.0 + 2.5 * np.arange(5) * h, rtol=1e-9)
+    np.testing.assert_allclose(est.x2, 2.5, rtol=1e-9)
+
+
+def test_savgol_probe_ramp():
+    est = sihd.make("savitzky_golay_causal", 1e-2, window=30, polyorder=12).process(1 + np.arange(100) * 1e-2)
+    assert est.x1[-1] == pytest.approx(1.99, rel=1e-12)
+    assert est.x2[-1] == pytest.approx(1.0, rel=1e-9)
+
+
+@pytest.mark.parametrize("window,polyorder,top", [(30, 25, 24), (200, 100, 61), (2000, 1500, 160), (21, 20, 19)])
+def test_savgol_rejects_degrees_float64_cannot_fit(window, polyorder, top):
+    with pytest.raises(ValueError) as e:
+        sihd.make("savitzky_golay_causal", 1e-2, window=window, polyorder=polyorder)
+    msg = str(e.value)
+    assert f"polyorder={polyorder}" in msg and f"window={window}" in msg
+    assert f"1 <= polyorder <= {top}" in msg
+
+
+def test_savgol_max_polyorder_matches_docstring_and_constructor():
+    S = B.SavitzkyGolayCausal
+    assert [S.max_polyorder(w) for w in range(2, 21)] == list(range(1, 20))
+    lines = [ln.split() for ln in S.__doc__.splitlines()]
+    windows = next(ln[1:] for ln in lines if ln[:1] == ["window"] and "".join(ln[1:]).isdigit())
+    tops = next(ln[1:] for ln in lines if ln[:1] == ["max"] and "".join(ln[1:]).isdigit())
+    assert len(windows) == len(tops) == 8
+    for w, top in zip(windows, tops):
+        assert S.max_polyorder(int(w)) == int(top)
+    for w in (21, 30, 64, 333):
+        top = S.max_polyorder(w)
+        sihd.make("savitzky_golay_causal", 1e-3, window=w, polyorder=top)
+        with pytest.raises(ValueError, match=f"polyorder={top + 1} is out of range for window={w}"):
+            sihd.make("savitzky_golay_causal", 1e-3, window=w, polyorder=top + 1)
+    with pytest.raises(ValueError, match="window=1 is out of range"):
+        S.max_polyorder(1)
+
+
+@pytest.mark.parametrize("h", [1e-200, 1e-160, 1e160, 1e200])
+@pytest.mark.parametrize("name", ["alpha_beta", "kalman_ca"])
+def test_trackers_reject_periods_float64_cannot_square(name, h):
+    # h**2 underflowed (ZeroDivisionError) or overflowed (NaN, then an OverflowError on a zero input)
+    pattern = re.escape(f"h={h!r} is out of range: ") + r".* needs h in \[1e-150, 1e\+150\] s"
+    with pytest.raises(ValueError, match=pattern):
+        sihd.make(name, h)
+
+
+@pytest.mark.parametrize("name,h,kw", [
+    ("alpha_beta", 1e-150, {}), ("alpha_beta", 1e150, {}),
+    ("kalman_ca", 1e100, {}),  # raised OverflowError (34, 'Numerical result out of range') from h**5
+    ("kalman_ca", 1e150, {}), ("kalman_ca", 1e-60, {"q": 1e300, "r": 1e-100}),
+])
+def test_trackers_at_extreme_periods_track_a_ramp(name, h, kw):
+    v = 3.0
+    y = v * h * np.arange(200)
+    d = sihd.make(name, h, **kw)
+    est = d.process(y)
+    assert np.all(np.isfinite(est.x2))
+    assert est.x2[-1] == pytest.approx(v, rel=1e-6)
+    d.reset(x1=0.0, x2=v)
+    np.testing.assert_allclose(d.process(y).x2, v, rtol=1e-9)
+
+
+def test_alpha_beta_rejects_irregular_steps_out_of_range():
+    d = sihd.make("alpha_beta", 1e-3)
+    with pytest.raises(ValueError, match=r"step t\[1\] - t\[0\] = 5e-324 - 0.0 = 5e-324 s is out of range: "
+                                         r"AlphaBeta needs every step in \[1e-150, 1e\+150\] s"):
+        d.process(np.zeros(3), t=[0.0, 5e-324, 1e-3])
+    d.process([0.0], t=[0.0])
+    before = d.state
+    with pytest.raises(ValueError, match=r"t\[0\] - \(the last timestamp already processed\) = 1e-200 - 0.0"):
+        d.process([0.0], t=[1e-200])
+    with pytest.raises(ValueError, match=r"t\[1\] - t\[0\] = 1e\+300 - 2.0 = 1e\+300 s is out of range"):
+        d.process([0.0, 0.0], t=[2.0, 1e300])
+    assert d.state == before  # an error leaves the state untouched
+
+
+@pytest.mark.filterwarnings("ignore:overflow encountered in subtract:RuntimeWarning")  # np.diff of the timestamps
+def test_backward_difference_rejects_infinite_steps():
+    d = sihd.make("backward_difference", 1.0)
+    with pytest.raises(ValueError, match=r"t\[1\] - t\[0\] = 1e\+308 - -1e\+308 = inf s is out of range"):
+        d.process([0.0, 1.0], t=[-1e308, 1e308])
+
+
+def test_kalman_rejects_ratio_too_small_for_float64():
+    # q*h**5/r = 1e-65: the gain K0 would be about 2e-11
+    with pytest.raises(ValueError, match=r"q\*h\*\*5/r = 1e-65 is out of range for h=0.001, q=1e-50, r=1.0: "
+                                         r".*must be >= 1e-60"):
+        sihd.make("kalman_ca", 1e-3, q=1e-50, r=1.0)
+    with pytest.raises(ValueError, match=r"q\*h\*\*5/r = 10\*\*-900.0 is out of range for h=1e-150, q=1.0"):
+        B.kalman_ca_gain(1e-150, 1.0, 1e150)
+    with pytest.raises(ValueError, match="q=-1.0 is out of range"):
+        B.kalman_ca_gain(1.0, -1.0, 1.0)
+
+
+@pytest.mark.parametrize("ratio", [1e-60, 1e-54, 1e-48])
+def test_kalman_gain_small_ratio_against_asymptotics(ratio):
+    # for q*h^5/r -> 0 the gains (K0, K1*h, K2*h^2) tend to (2 w, 2 w^2, w^3) with w = (q*h^5/r)^(1/6),
+    # with relative corrections of order w; scipy's Schur solver was off by 2e-3 at 1e-50 and failed below
+    h = 1e-2
+    K = B.kalman_ca_gain(h, ratio / h**5, 1.0)
+    w = ratio ** (1.0 / 6.0)
+    np.testing.assert_allclose(K * np.array([1.0, h, h * h]), [2 * w, 2 * w * w, w**3], rtol=1e-6)
+    d = sihd.make("kalman_ca", h, q=ratio / h**5, r=1.0)
+    d.reset(x1=1.0, x2=2.0)
+    np.testing.assert_allclose(d.process(1.0 + 2.0 * h * np.arange(50)).x2, 2.0, rtol=1e-9)
+
+
+@pytest.mark.parametrize("q", [1e25, 1e40, 1e100, 1e300])
+def test_kalman_gain_large_ratio_against_iterated_riccati(q):
+    # above q*h^5/r = 1e30 the gain is its r -> 0 limit (scipy's solver was off by a factor 400 at 1e40)
+    ref_q = 1e20  # there the gain equals the limit to rounding, and the plain recursion converges
+    F, H_, Q = B._ca_model(1.0, ref_q)
+    ref = _riccati_iterated(F, H_, Q, np.array([[1.0]]), n=200)
+    np.testing.assert_allclose(B.kalman_ca_gain(1.0, q, 1.0), ref, rtol=1e-9)
+    np.testing.assert_allclose(B.kalman_ca_gain(1e-3, q, 1e-15) * np.array([1.0, 1e-3, 1e-6]), ref, rtol=1e-9)
+
+
+@pytest.mark.parametrize("name,h,cutoff", [
+    ("butterworth_highpass", 1e-2, 1e-15),               # constructed, then LinAlgError: Singular matrix
+    ("butterworth_highpass", 1e-308, 100.0),
+    ("butterworth_highpass", 1e-2, 5e-324),              # scipy's message did not name cutoff
+    ("butterworth_highpass", 1e-2, 50.0 - 1e-9),         # within 1e-9/h of Nyquist
+    ("butterworth_lowpass_difference", 1e-2, 1e-15),
+    ("butterworth_lowpass_difference", 1e-2, 5e-4),      # cutoff*h = 5e-6 < 1e-5: a DC gain off by 1e-6
+    ("butterworth_lowpass_difference", 1e-3, 499.99999),  # order 2 within 1e-5/h of Nyquist: unstable poles
+])
+def test_butterworth_rejects_cutoffs_float64_cannot_realize(name, h, cutoff):
+    with pytest.raises(ValueError) as e:
+        sihd.make(name, h, cutoff=cutoff)
+    msg = str(e.value)
+    assert msg.startswith(f"cutoff={cutoff!r} Hz is out of range for h={h!r} s")
+    assert "cutoff*h" in msg and "Nyquist" in msg
+
+
+@pytest.mark.parametrize("order", [1, 2, 8])
+@pytest.mark.parametrize("where", ["low", "high"])
+def test_butterworth_at_the_margins_is_accurate(order, where):
+    h = 1e-3
+    margin = 1e-9 if order == 1 else 1e-5
+    x = margin if where == "low" else 0.5 - margin
+    c, v = 2.0, 3.0
+    lp = sihd.make("butterworth_lowpass_difference", h, order=order, cutoff=x / h)
+    est = lp.process(np.full(300, c))
+    np.testing.assert_allclose(est.x1, c, rtol=1e-7)
+    assert np.max(np.abs(est.x2)) * h <= 1e-9 * c
+    lp.reset(x1=c, x2=v)
+    np.testing.assert_allclose(lp.process(c + v * h * np.arange(300)).x2, v, rtol=1e-6)
+    if order == 1:
+        hp = sihd.make("butterworth_highpass", h, cutoff=x / h)
+        hp.reset(x1=c, x2=v)
+        g = math.pi * x / math.tan(math.pi * x)
+        np.testing.assert_allclose(hp.process(c + v * h * np.arange(300)).x2, v * g, rtol=1e-6, atol=1e-12 * v)
+
+
+def test_butterworth_lowpass_difference_keeps_tiny_signals():
+    # scipy's sections carry the whole gain (~(pi*cutoff*h)^8 = 1e-28) in the first one: a signal of 1e-290
+    # fell in the subnormal range there and its derivative came out wrong; sections now have unit DC gain
+    h, v = 1e-3, 2e-290
+    d = sihd.make("butterworth_lowpass_difference", h, order=8, cutoff=0.1)
+    d.reset(x1=1e-290, x2=v)
+    est = d.process(1e-290 + v * h * np.arange(400))
+    np.testing.assert_allclose(est.x2, v, rtol=1e-6)
+    bl = sps.butter(8, 2 * 0.1 * h, output="sos")
+    for sec in d._sos:
+        assert math.fsum(sec[:3]) / math.fsum(sec[3:]) == pytest.approx(1.0, rel=1e-14)
+    assert np.array_equal(d._sos[:, 3:], bl[:, 3:])
+
+
+@pytest.mark.parametrize("name", [n for n in NAMES if n != "zero"])
+def test_initial_ramp_overflow_is_an_overflow_error_not_a_warning(name):
+    import warnings
+
+    d = sihd.make(name, 1e10, **{k: v for k, v in PARAMS[name].items() if k != "cutoff"},
+                  **({"cutoff": 1e-12} if "cutoff" in PARAMS[name] else {}))
+    d.reset(x1=0.0, x2=1e300)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(OverflowError, match="overflowed at sample 0"):
+            d.process(np.zeros(4))
