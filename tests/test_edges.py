@@ -318,3 +318,20 @@ def test_huge_python_int_parameter_names_the_parameter():
         sihd.SIHD2(h=10**400)
     with pytest.raises(ValueError, match=r"mu=.* is out of range"):
         sihd.SIHD2(h=1e-3, mu=10**400)
+
+
+@pytest.mark.parametrize("method", sorted(m for m in sihd.METHODS if sihd.make(m, 1e-3).supports_irregular))
+def test_a_step_beyond_the_doubles_is_refused_without_a_warning(method):
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no numpy overflow warning on the way
+        with pytest.raises(ValueError, match=r"t\[1\] - t\[0\] = 1e\+308 - -1e\+308 overflows float64"):
+            sihd.make(method, 1e-3).process([0.0, 1.0, 2.0], t=[-1e308, 1e308, 1.5e308])
+        d = sihd.make(method, 1e-3)  # the same step across two blocks
+        d.process([0.0], t=[-1e308])
+        before = d.state
+        with pytest.raises(ValueError, match=r"t\[0\] - \(the last timestamp already processed\) = 1e\+308 - "
+                                             r"-1e\+308 overflows float64"):
+            d.process([1.0], t=[1e308])
+        assert d.state == before

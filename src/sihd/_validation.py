@@ -118,7 +118,13 @@ def as_times(t, n: int, name: str = "t") -> np.ndarray:
     bad = np.flatnonzero(~np.isfinite(a))
     if bad.size:
         raise ValueError(f"{name}[{bad[0]}]={float(a[bad[0]])!r} is not finite")
-    d = np.diff(a)
+    with np.errstate(over="ignore"):  # a step beyond the doubles is reported below, not warned about
+        d = np.diff(a)
+    bad = np.flatnonzero(np.isinf(d))
+    if bad.size:
+        k = bad[0] + 1
+        raise ValueError(f"{name}[{k}] - {name}[{k - 1}] = {float(a[k])!r} - {float(a[k - 1])!r} overflows "
+                         "float64: a sampling step must be a finite number of seconds")
     bad = np.flatnonzero(~(d > 0))
     if bad.size:
         k = bad[0] + 1

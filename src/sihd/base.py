@@ -175,10 +175,15 @@ class Differentiator:
             if not self.supports_irregular:
                 raise ValueError(f"{type(self).__name__} needs regular sampling: pass t=None")
             tt = as_times(t, y2.shape[0])
-            if not math.isnan(self._t_last) and not tt[0] > self._t_last:
-                raise ValueError(
-                    f"t[0]={tt[0]!r} must be after the last timestamp already processed ({self._t_last!r})"
-                )
+            if not math.isnan(self._t_last):
+                if not tt[0] > self._t_last:
+                    raise ValueError(
+                        f"t[0]={tt[0]!r} must be after the last timestamp already processed ({self._t_last!r})"
+                    )
+                if math.isinf(float(tt[0]) - self._t_last):
+                    raise ValueError(
+                        f"t[0] - (the last timestamp already processed) = {float(tt[0])!r} - {self._t_last!r} "
+                        "overflows float64: a sampling step must be a finite number of seconds")
         self._ensure_state(y2)
         x1, x2 = self._run(y2, tt, self._t_last)
         if t is not None:

@@ -85,8 +85,6 @@ _BIG = 1.7976931348623157e308
 #: periods a tracking filter can use: h**2 and 1/h**2 then stay far from the float64 limits
 _H_MIN, _H_MAX = 1e-150, 1e150
 _TRACKER_STEPS = Range(_H_MIN, _H_MAX)
-#: steps the backward difference can use (a difference of timestamps may overflow)
-_FINITE_STEPS = Range(0.0, _BIG, lo_closed=False)
 _NO_TIMES = np.empty(0, dtype=np.float64)
 
 
@@ -98,16 +96,15 @@ def _bd_kernel(y, t, t_prev, h, st, predict, out1, out2):
     ``x2(k) = (y(k) - x1(k-1)) / h_k`` and ``x1(k) = y(k)``; ``h_k`` is the
     nominal ``h`` or, when ``t`` is not empty, ``t[k] - t[k-1]``. A NaN with
     ``predict`` gives ``x1 <- x1 + h_k*x2``, x2 held. Returns
-    ``(status, k, j)`` (``_BAD_STEP`` with ``j = -1`` when a step overflowed
-    to infinity); ``st`` is updated only on success.
+    ``(status, k, j)``; ``st`` is updated only on success. (Every ``h_k`` is
+    finite: timestamps whose difference overflows are refused before, by
+    :func:`sihd._validation.as_times` and :meth:`Differentiator.process`.)
     """
     n, m = y.shape
     irregular = t.shape[0] > 0
     w = st.copy()
     for k in range(n):
         hk = _period(k, t, t_prev, h) if irregular else h
-        if not hk <= _BIG:
-            return _BAD_STEP, k, -1
         for j in range(m):
             yk = y[k, j]
             if abs(yk) <= _BIG:
@@ -768,8 +765,6 @@ class BackwardDifference(_Baseline):
         out1 = np.empty((n, m))
         out2 = np.empty((n, m))
         s, k, j = _bd_kernel(y, t, t_prev, self.h, self._st, self.nan_policy == "predict", out1, out2)
-        if s == _BAD_STEP:
-            self._raise_step(k, t, t_prev, _FINITE_STEPS)
         if s != _OK:
             self._raise(s, k, j, y)
         return out1, out2
