@@ -385,7 +385,7 @@ def test_savgol_reproduces_polynomials_up_to_polyorder(window, polyorder):
         x1, x2 = _savgol_last(d, y)
         assert x1 == pytest.approx(val, rel=1e-9, abs=1e-9 * np.max(np.abs(y)))
         assert x2 == pytest.approx(der, rel=1e-9)
-    # a ramp (the probe's case: window=30, polyorder=12 gave -4e-8 instead of 1.99)
+    # a ramp (the probe's case: window=30, polyorder=12 gave the value -4.2e-8 instead of 1.99, slope -2.6e-6)
     d = sihd.make("savitzky_golay_causal", h, window=window, polyorder=polyorder)
     d.reset(x1=1.0, x2=2.5)
     est = d.process(1.0 + 2.5 * np.arange(5) * h)

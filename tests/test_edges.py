@@ -253,10 +253,19 @@ def test_infinite_and_nan_samples_are_errors_not_values():
 
 def test_sihd_gains_of_a_reachable_branch_must_be_finite():
     """A gain that overflows is refused at construction when its branch can be reached."""
-    with pytest.raises(ValueError, match=r"SIHD1: the effective gain \(lambda2/lambda1\)\*mu\*\(1-theta1\) overflows"):
+    with pytest.raises(ValueError, match=r"SIHD1: the effective gain \(lambda2/lambda1\)\*mu\*\(1-theta1\) overflows"
+                                         r".*; reduce lambda2 or mu, or raise lambda1 or theta1"):
         sihd.SIHD1(h=1.0, mu=1e100, lambda2=1e300)
-    with pytest.raises(ValueError, match=r"SIHD2: the effective gain h\*lambda1\*mu overflows"):
-        sihd.SIHD2(h=1e-300, mu=1e10, lambda1=1e308, lambda2=1e308)
+    with pytest.raises(ValueError, match=r"SIHD2: the effective gain \(1-theta2\)/h overflows.*; raise h or theta2"):
+        sihd.SIHD2(h=1e-310, alpha=0.5, mu=1e10, lambda1=1e200, lambda2=1e300)
+    # a product whose factors overflow but which float64 holds is computed, not refused
+    d = sihd.SIHD2(h=1e-300, mu=1e10, lambda1=1e308, lambda2=1e308)
+    assert d.consts["hg1"] == pytest.approx(1e18, rel=1e-12) and d.consts["hg2"] == pytest.approx(1e28, rel=1e-12)
+    assert sihd.SIHD2(h=1e-100, mu=1e150, lambda2=1e10).consts["hg2"] == pytest.approx(1e210, rel=1e-12)
+    # a gain of a branch that cannot be reached is not checked: here SD is empty (thr1 = 0)
+    d = sihd.SIHD1(h=1e-3, alpha=0.5, lambda1=1e-300, lambda2=1e10)
+    assert d.consts["thr1"] == 0.0
+    np.testing.assert_array_equal(d.process(np.array([0.0, 1.0, 2.0])).x2, [0.0, 0.0, 0.0])
     # the same huge x2 gain is harmless where N2 can never saturate: the linear observer
     d = sihd.SIHD2(h=1.0, mu=1e100, lambda2=1e300)
     assert d.consts["thr1"] == math.inf and d.consts["thr2"] == math.inf
@@ -314,10 +323,13 @@ def test_masked_samples_are_not_silently_used():
 
 
 def test_huge_python_int_parameter_names_the_parameter():
-    with pytest.raises(ValueError, match=r"h=1000.* is out of range: h must be \(0, inf\)"):
+    with pytest.raises(ValueError, match=r"h=<an integer of about 401 digits> is out of range: h must be \(0, inf\)"):
         sihd.SIHD2(h=10**400)
-    with pytest.raises(ValueError, match=r"mu=.* is out of range"):
-        sihd.SIHD2(h=1e-3, mu=10**400)
+    with pytest.raises(ValueError, match=r"mu=<an integer of about 5001 digits> is out of range"):
+        sihd.SIHD2(h=1e-3, mu=10**5000)  # too long for Python to print
+    with pytest.raises(ValueError, match=r"x1=<an integer of about 603 digits> is beyond the float64 range"):
+        sihd.SIHD2(h=1e-3).reset(x1=2**2000)
+    assert sihd.SIHD2(h=10**3).h == 1000.0  # an int that fits is a float like any other
 
 
 @pytest.mark.parametrize("method", sorted(m for m in sihd.METHODS if sihd.make(m, 1e-3).supports_irregular))

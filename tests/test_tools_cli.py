@@ -119,6 +119,26 @@ def test_nonfinite_csv_cell_under_predict_and_in_tune(tmp_path, capsys):
     assert not os.path.exists(out)
 
 
+@pytest.mark.parametrize("times,msg", [
+    ("0\n1\n2\n3\ninf", "line 6 (sample 4), column 't': non-finite value 'inf'; every timestamp must be a finite"),
+    ("-inf\n1\n2\n3\n4", "line 2 (sample 0), column 't': non-finite value '-inf'"),
+    ("-1e308\n1e308\n1.5e308\n1.6e308\n1.7e308", "column 't', row 1: the step t[1] - t[0] = 1e+308 - -1e+308 overflows"),
+])
+@pytest.mark.parametrize("command", ["differentiate", "tune"])
+def test_bad_timestamps_name_the_file_and_place(tmp_path, capsys, times, msg, command):
+    import warnings
+
+    p = tmp_path / "t.csv"
+    p.write_text("t,y\n" + "".join(f"{t},{i}\n" for i, t in enumerate(times.split("\n"))))
+    out = str(tmp_path / "o")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no numpy overflow warning on the way
+        assert main([command, str(p), "-c", "y", "--time-column", "t", "-o", out]) == 2
+    err = capsys.readouterr().err
+    assert f"t.csv{':' if msg.startswith('column') else ','} {msg}" in err and "np.float64" not in err
+    assert not os.path.exists(out)
+
+
 def test_tune_with_and_without_reference_then_reuse(tmp_path, signal_csv, capsys):
     src, cols = signal_csv
     p_ref = str(tmp_path / "ref.toml")

@@ -46,6 +46,15 @@ POSITIVE = Range(0.0, math.inf, lo_closed=False)
 THETA = Range(0.0, 1.0, hi_closed=False)
 
 
+def _show(value) -> str:
+    """``repr(value)`` for a message, short for an integer too long to print."""
+    if isinstance(value, numbers.Integral) and not isinstance(value, bool):
+        bits = abs(int(value)).bit_length()
+        if bits > 1024:  # beyond any float64; Python refuses str() of the largest ones
+            return f"<an integer of about {int(bits * math.log10(2.0)) + 1} digits>"
+    return repr(value)
+
+
 def check_real(name: str, value, allowed: Range) -> float:
     """Return ``value`` as a float if it is a real number inside ``allowed``.
 
@@ -65,9 +74,9 @@ def check_real(name: str, value, allowed: Range) -> float:
     try:
         v = float(value)
     except OverflowError:  # an int (or Fraction) beyond the doubles
-        raise ValueError(f"{name}={value!r} is out of range: {name} must be {allowed}") from None
+        raise ValueError(f"{name}={_show(value)} is out of range: {name} must be {allowed}") from None
     if not allowed.contains(v):
-        raise ValueError(f"{name}={value!r} is out of range: {name} must be {allowed}")
+        raise ValueError(f"{name}={_show(value)} is out of range: {name} must be {allowed}")
     if allowed.integer:
         return int(v)
     return v
@@ -143,16 +152,18 @@ def as_real_values(name: str, value) -> np.ndarray:
     """
     if isinstance(value, (str, bytes)):
         raise TypeError(f"{name} must be a real number or a 1-D array of them, got {value!r} (str)")
+    if isinstance(value, numbers.Integral) and not isinstance(value, (bool, np.bool_)):
+        try:
+            value = float(value)
+        except OverflowError:
+            raise ValueError(f"{name}={_show(value)} is beyond the float64 range") from None
     try:
         raw = np.asarray(value)
     except Exception as exc:
         raise TypeError(f"{name} must be a real number or a 1-D array of them: {exc}") from None
     if raw.dtype.kind == "b" or raw.dtype.kind not in "fiu":
         raise TypeError(f"{name} must be a real number or a 1-D array of them, got {value!r} (dtype {raw.dtype})")
-    try:
-        a = raw.astype(np.float64)
-    except OverflowError:
-        raise ValueError(f"{name}={value!r} is beyond the float64 range") from None
+    a = raw.astype(np.float64)
     if a.ndim > 1 or not np.all(np.isfinite(a)):
         raise ValueError(f"{name} must be a finite scalar or a 1-D array, got {value!r}")
     return a

@@ -460,8 +460,7 @@ def kalman_ca_gain(h, q, r):
     ValueError
         If ``q*h**5/r < 1e-60`` (the gain K0, about
         ``2*(q*h**5/r)**(1/6)``, is then below 2e-10: too small for the
-        filter's corrections to survive float64 rounding) or ``K``
-        overflows (h below about 1e-154).
+        filter's corrections to survive float64 rounding).
         For ``q*h**5/r >= 1e30`` the gain is its limit for ``r -> 0``, which
         it equals there to float64 precision.
     """
@@ -469,11 +468,12 @@ def kalman_ca_gain(h, q, r):
 
 
 def _scale_gain(g, h):
-    """``(g0, g1/h, g2/h^2)``, the gain in physical units."""
-    K = np.array([g[0], g[1] / h, g[2] / h / h])
-    if not np.all(np.isfinite(K)):
-        raise ValueError(f"the Kalman gain K = (K0, K1/h, K2/h**2) overflows for h={h!r}: h must be >= 1e-150")
-    return K
+    """``(g0, g1/h, g2/h^2)``, the gain in physical units.
+
+    Always finite: ``q*h**5/r >= 1e-60`` with q/r a ratio of doubles forces
+    h >= about 1e-138, and g1, g2 <= 2.
+    """
+    return np.array([g[0], g[1] / h, g[2] / h / h])
 
 
 #: largest noise gain sum(|taps|) of the Savitzky-Golay derivative taps, in units of the half window
@@ -1150,7 +1150,8 @@ class KalmanCA(_Tracker):
     Model (see :func:`kalman_ca_gain`): state (x, v, a), jerk a white noise
     of spectral density ``q`` (unit^2/s^5), measurement noise variance ``r``
     (unit^2). The gain ``K`` is that of the stationary filter, from the
-    discrete algebraic Riccati equation (:func:`scipy.linalg.solve_discrete_are`);
+    discrete algebraic Riccati equation of the model rescaled to unit period,
+    solved by doubling (:func:`kalman_ca_gain`);
     the recursion is ``x_pred = F x``, ``x = x_pred + K (y(k) - x_pred[0])``.
     ``x1`` is the filtered position, ``x2`` the filtered velocity. Only the
     ratio q/r matters; in fact the filter depends on ``q*h**5/r`` alone. The

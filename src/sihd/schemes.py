@@ -79,23 +79,28 @@ class _KernelScheme(Differentiator):
         # threshold computed in logs is +inf, the exact limit) is harmless, but the
         # gains of the reachable branches must be finite.
         c = self._c
+        # the gain, and what makes it smaller
+        g1 = ("h*lambda1*mu", "reduce mu, lambda1 or h")
+        g2 = ("h*lambda2*mu**2", "reduce mu, lambda2 or h")
         if self._code in (K.SIHD1, K.SIHD2):
             names = {}
             if c[1] < np.inf:  # N1 can saturate: x1 <- x1 + h*x2 + h*lambda1*mu*[e]^alpha
-                names[5] = "h*lambda1*mu"
-            if self._code == K.SIHD1:  # inside SD: x2 <- x2 + (lambda2/lambda1)*mu*(1-theta1)*[e]^alpha
-                names[4] = "(lambda2/lambda1)*mu*(1-theta1)"
-            else:
-                names[3] = "(1-theta2)/h"  # both unsaturated: x2 <- x2 + (1-theta2)*e/h
-                if c[2] < c[1]:  # N2 saturated inside SD: x2 <- x2 + h*lambda2*mu**2*[e]^(2alpha-1)
-                    names[6] = "h*lambda2*mu**2"
+                names[5] = g1
+            if c[1] > 0.0:  # SD is not empty
+                if self._code == K.SIHD1:  # inside SD: x2 <- x2 + (lambda2/lambda1)*mu*(1-theta1)*[e]^alpha
+                    names[4] = ("(lambda2/lambda1)*mu*(1-theta1)", "reduce lambda2 or mu, or raise lambda1 or theta1")
+                else:
+                    if c[2] > 0.0:  # both unsaturated: x2 <- x2 + (1-theta2)*e/h
+                        names[3] = ("(1-theta2)/h", "raise h or theta2")
+                    if c[2] < c[1]:  # N2 saturated inside SD: x2 <- x2 + h*lambda2*mu**2*[e]^(2alpha-1)
+                        names[6] = g2
         else:
-            names = {5: "h*lambda1*mu", 6: "h*lambda2*mu**2", 7: "h**2*lambda2*mu**2"}
-        for i, what in names.items():
+            names = {5: g1, 6: g2, 7: ("h**2*lambda2*mu**2", "reduce mu, lambda2 or h")}
+        for i, (what, advice) in names.items():
             if not np.isfinite(c[i]):
                 raise ValueError(
                     f"{type(self).__name__}: the effective gain {what} overflows float64 with "
-                    f"{self._describe()}; reduce mu, lambda1, lambda2 or h"
+                    f"{self._describe()}; {advice}"
                 )
 
     @property

@@ -496,7 +496,7 @@ def _offline_block(signals, cfg, bar=None):  # pragma: no cover - optional depen
                     vals.append((M.rmse(dx, rec.reference), M.nrmse(dx, rec.reference)))
                 rows.append(dict(signal=name, method=m, rmse=float(np.mean([v[0] for v in vals])),
                                  nrmse=float(np.mean([v[1] for v in vals])),
-                                 train_rmse=math.sqrt(r.score) if math.isfinite(r.score) else math.inf,
+                                 train_rmse=math.sqrt(r.score),  # tune() raises when no score is finite
                                  params=dict(r.params)))
             except Exception as exc:
                 rows.append(dict(signal=name, method=m, rmse=math.nan, nrmse=math.nan, train_rmse=math.nan,

@@ -97,6 +97,16 @@ def compute_consts(code, p, h, c):
     c[5] = h * g1
     c[6] = h * g2
     c[7] = h * h * g2
+    # a partial product may overflow (or underflow) where the whole one would not:
+    # only then take the product from logs (elsewhere the bits stay those above)
+    if not (0.0 < c[4] < math.inf) and th1 < 1.0:
+        c[4] = math.exp(math.log(l2) - math.log(l1) + math.log(mu) + math.log1p(-th1))
+    if not (0.0 < c[5] < math.inf):
+        c[5] = math.exp(math.log(h) + math.log(l1) + math.log(mu))
+    if not (0.0 < c[6] < math.inf):
+        c[6] = math.exp(math.log(h) + math.log(l2) + 2.0 * math.log(mu))
+    if not (0.0 < c[7] < math.inf):
+        c[7] = math.exp(2.0 * math.log(h) + math.log(l2) + 2.0 * math.log(mu))
     c[8] = alpha
     c[9] = 2.0 * alpha - 1.0
     c[10] = th1

@@ -94,23 +94,26 @@ def load_signal(args, columns: list[str], extra: list[str] = ()) -> tuple[dict, 
     # every format is read with non-finite values allowed and checked here, so
     # that the message names the file, its line (CSV) or row, and the column:
     # NaN is an error unless --nan-policy predict (a missing sample, but not
-    # the first one: the state starts from it), inf always is, and a
-    # non-finite timestamp fails the monotonicity check below
+    # the first one: the state starts from it), inf always is, and so is a
+    # non-finite timestamp
     missing_ok = getattr(args, "nan_policy", "raise") == "predict"
     lines: list[int] = []
     table = read_table(args.input, want, allow_nonfinite=True, lines=lines)
     label = "<stdin>" if args.input == "-" else args.input
     check_vectors(label, table, want)
-    for name in names:
+    for name in want:
         a = table[name]
-        bad = np.flatnonzero(np.isinf(a) if missing_ok else ~np.isfinite(a))
-        if missing_ok and a.size and np.isnan(a[0]) and (not bad.size or bad[0] > 0):
+        is_time = name == args.time_column
+        bad = np.flatnonzero(np.isinf(a) if missing_ok and not is_time else ~np.isfinite(a))
+        if missing_ok and not is_time and a.size and np.isnan(a[0]) and (not bad.size or bad[0] > 0):
             bad = np.array([0])
         if bad.size:
             i = int(bad[0])
             where = f"line {lines[i]}" if i < len(lines) else f"row {i + 1}"
             v = float(a[i])
-            if np.isinf(v):
+            if is_time:
+                why = "every timestamp must be a finite number of seconds"
+            elif np.isinf(v):
                 why = "infinite samples are always rejected"
             elif missing_ok:
                 why = "the first sample must be finite: the differentiator's state starts from it"
@@ -124,7 +127,13 @@ def load_signal(args, columns: list[str], extra: list[str] = ()) -> tuple[dict, 
     if args.time_column:
         t = table.pop(args.time_column)
         if t.shape[0] >= 2:
-            dt = np.diff(t)
+            with np.errstate(over="ignore"):  # a step beyond the doubles is reported below
+                dt = np.diff(t)
+            big = np.flatnonzero(np.isinf(dt))
+            if big.size:
+                i = int(big[0]) + 1
+                raise InputError(f"{label}: column {args.time_column!r}, row {i}: the step t[{i}] - t[{i - 1}] = "
+                                 f"{float(t[i])!r} - {float(t[i - 1])!r} overflows float64")
             bad = np.flatnonzero(~(dt > 0))
             if bad.size:
                 i = int(bad[0]) + 1

@@ -48,7 +48,7 @@ def _tuning_h(t, h, label) -> float:
     if dt.size and np.max(np.abs(dt - h)) > 1e-6 * h:
         k = int(np.argmax(np.abs(dt - h))) + 1
         raise InputError(f"{label}: tuning needs regular sampling; the time column's step at row {k} is "
-                         f"{dt[k - 1]!r} s, the median step is {h!r} s")
+                         f"{float(dt[k - 1])!r} s, the median step is {float(h)!r} s")
     return h
 
 
