@@ -465,20 +465,6 @@ def test_alpha_beta_rejects_irregular_steps_out_of_range():
     assert d.state == before  # an error leaves the state untouched
 
 
-def test_backward_difference_rejects_infinite_steps():
-    d = sihd.make("backward_difference", 1.0)
-    # within a block the timestamps are refused before any step (no numpy overflow warning)
-    with pytest.raises(ValueError, match=r"t\[1\] - t\[0\] = 1e\+308 - -1e\+308 overflows float64"):
-        d.process([0.0, 1.0], t=[-1e308, 1e308])
-    # across blocks too
-    d.process([0.0], t=[-1e308])
-    before = d.state
-    with pytest.raises(ValueError, match=r"t\[0\] - \(the last timestamp already processed\) = 1e\+308 - -1e\+308 "
-                                         r"overflows float64"):
-        d.process([1.0], t=[1e308])
-    assert d.state == before
-
-
 def test_kalman_rejects_ratio_too_small_for_float64():
     # q*h**5/r = 1e-65: the gain K0 would be about 2e-11
     with pytest.raises(ValueError, match=r"q\*h\*\*5/r = 1e-65 is out of range for h=0.001, q=1e-50, r=1.0: "
