@@ -592,7 +592,14 @@ class SSEObjective:
         return np.where(np.isnan(out), math.inf, out)
 
     def _score_kernel(self, X: np.ndarray) -> np.ndarray:
-        ok = np.array([all(r.contains(float(v)) for r, v in zip(self._ranges, x)) for x in X], dtype=bool)
+        ok = np.ones(X.shape[0], dtype=bool)
+        for j, r in enumerate(self._ranges):  # Range.contains, one column at a time
+            v = X[:, j]
+            ok &= np.isfinite(v)
+            ok &= (v >= r.lo) if r.lo_closed else (v > r.lo)
+            ok &= (v <= r.hi) if r.hi_closed else (v < r.hi)
+            if r.integer:
+                ok &= v == np.trunc(v)
         out = np.full(X.shape[0], math.inf)
         if not ok.any():
             return out
