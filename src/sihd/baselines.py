@@ -72,6 +72,7 @@ import numpy as np
 
 from ._validation import POSITIVE, Range, check_real
 from .base import Differentiator
+from .kernels.cachekey import KEY
 from .kernels.driver import _period
 
 __all__ = [
@@ -89,97 +90,108 @@ _NO_TIMES = np.empty(0, dtype=np.float64)
 
 
 # ============================================================== numba kernels
-@nb.njit(cache=True, nogil=True)
-def _bd_kernel(y, t, t_prev, h, st, predict, out1, out2):
-    """Backward difference over a block; ``st`` (m, 2) = (last value, last slope).
+def _period_kernels(key):
+    """The kernels that inline :func:`sihd.kernels.driver._period`, made here
+    so that they close over ``key``, the cache key of :mod:`sihd.kernels.cachekey`."""
 
-    ``x2(k) = (y(k) - x1(k-1)) / h_k`` and ``x1(k) = y(k)``; ``h_k`` is the
-    nominal ``h`` or, when ``t`` is not empty, ``t[k] - t[k-1]``. A NaN with
-    ``predict`` gives ``x1 <- x1 + h_k*x2``, x2 held. Returns
-    ``(status, k, j)``; ``st`` is updated only on success. (Every ``h_k`` is
-    finite: timestamps whose difference overflows are refused before, by
-    :func:`sihd._validation.as_times` and :meth:`Differentiator.process`.)
-    """
-    n, m = y.shape
-    irregular = t.shape[0] > 0
-    w = st.copy()
-    for k in range(n):
-        hk = _period(k, t, t_prev, h) if irregular else h
-        for j in range(m):
-            yk = y[k, j]
-            if abs(yk) <= _BIG:
-                x2 = (yk - w[j, 0]) / hk
-                x1 = yk
-            elif yk != yk and predict:
-                x2 = w[j, 1]
-                x1 = w[j, 0] + hk * x2
-            elif yk != yk:
-                return _BAD_NAN, k, j
-            else:
-                return _BAD_INF, k, j
-            if not (abs(x1) <= _BIG and abs(x2) <= _BIG):
-                return _BAD_OVERFLOW, k, j
-            w[j, 0] = x1
-            w[j, 1] = x2
-            out1[k, j] = x1
-            out2[k, j] = x2
-    st[:, :] = w
-    return _OK, -1, -1
+    @nb.njit(cache=True, nogil=True)
+    def _bd_kernel(y, t, t_prev, h, st, predict, out1, out2):
+        """Backward difference over a block; ``st`` (m, 2) = (last value, last slope).
+
+        ``x2(k) = (y(k) - x1(k-1)) / h_k`` and ``x1(k) = y(k)``; ``h_k`` is the
+        nominal ``h`` or, when ``t`` is not empty, ``t[k] - t[k-1]``. A NaN with
+        ``predict`` gives ``x1 <- x1 + h_k*x2``, x2 held. Returns
+        ``(status, k, j)``; ``st`` is updated only on success. (Every ``h_k`` is
+        finite: timestamps whose difference overflows are refused before, by
+        :func:`sihd._validation.as_times` and :meth:`Differentiator.process`.)
+        """
+        key  # noqa: B018
+        n, m = y.shape
+        irregular = t.shape[0] > 0
+        w = st.copy()
+        for k in range(n):
+            hk = _period(k, t, t_prev, h) if irregular else h
+            for j in range(m):
+                yk = y[k, j]
+                if abs(yk) <= _BIG:
+                    x2 = (yk - w[j, 0]) / hk
+                    x1 = yk
+                elif yk != yk and predict:
+                    x2 = w[j, 1]
+                    x1 = w[j, 0] + hk * x2
+                elif yk != yk:
+                    return _BAD_NAN, k, j
+                else:
+                    return _BAD_INF, k, j
+                if not (abs(x1) <= _BIG and abs(x2) <= _BIG):
+                    return _BAD_OVERFLOW, k, j
+                w[j, 0] = x1
+                w[j, 1] = x2
+                out1[k, j] = x1
+                out2[k, j] = x2
+        st[:, :] = w
+        return _OK, -1, -1
 
 
-@nb.njit(cache=True, nogil=True)
-def _abg_kernel(y, t, t_prev, h, ga, gb, gg, st, predict, out1, out2):
-    """Alpha-beta-gamma filter over a block; ``st`` (m, 3) = (x, v, a) per channel.
+    @nb.njit(cache=True, nogil=True)
+    def _abg_kernel(y, t, t_prev, h, ga, gb, gg, st, predict, out1, out2):
+        """Alpha-beta-gamma filter over a block; ``st`` (m, 3) = (x, v, a) per channel.
 
-    Per sample, with period ``h_k`` (``h``, or ``t[k] - t[k-1]`` when ``t`` is
-    not empty)::
+        Per sample, with period ``h_k`` (``h``, or ``t[k] - t[k-1]`` when ``t`` is
+        not empty)::
 
-        prediction  xp = x + h_k*v + h_k^2/2*a,  vp = v + h_k*a,  ap = a
-        residual    r  = y(k) - xp
-        correction  x = xp + ga*r,  v = vp + gb*r/h_k,  a = ap + 2*gg*r/h_k^2
+            prediction  xp = x + h_k*v + h_k^2/2*a,  vp = v + h_k*a,  ap = a
+            residual    r  = y(k) - xp
+            correction  x = xp + ga*r,  v = vp + gb*r/h_k,  a = ap + 2*gg*r/h_k^2
 
-    A NaN with ``predict`` keeps the prediction. The steady-state Kalman
-    filter of a constant-acceleration model is this filter with
-    ``(ga, gb, gg) = (K0, K1*h, K2*h^2/2)``. A step ``h_k`` outside
-    [_H_MIN, _H_MAX] returns ``(_BAD_STEP, k, -1)``.
-    """
-    n, m = y.shape
-    irregular = t.shape[0] > 0
-    w = st.copy()
-    for k in range(n):
-        hk = _period(k, t, t_prev, h) if irregular else h
-        if not (_H_MIN <= hk <= _H_MAX):
-            return _BAD_STEP, k, -1
-        cb = gb / hk
-        cg = 2.0 * gg / (hk * hk)
-        for j in range(m):
-            yk = y[k, j]
-            x = w[j, 0]
-            v = w[j, 1]
-            a = w[j, 2]
-            xp = x + hk * v + 0.5 * hk * hk * a
-            vp = v + hk * a
-            if abs(yk) <= _BIG:
-                r = yk - xp
-                x = xp + ga * r
-                v = vp + cb * r
-                a = a + cg * r
-            elif yk != yk and predict:
-                x = xp
-                v = vp
-            elif yk != yk:
-                return _BAD_NAN, k, j
-            else:
-                return _BAD_INF, k, j
-            if not (abs(x) <= _BIG and abs(v) <= _BIG and abs(a) <= _BIG):
-                return _BAD_OVERFLOW, k, j
-            w[j, 0] = x
-            w[j, 1] = v
-            w[j, 2] = a
-            out1[k, j] = x
-            out2[k, j] = v
-    st[:, :] = w
-    return _OK, -1, -1
+        A NaN with ``predict`` keeps the prediction. The steady-state Kalman
+        filter of a constant-acceleration model is this filter with
+        ``(ga, gb, gg) = (K0, K1*h, K2*h^2/2)``. A step ``h_k`` outside
+        [_H_MIN, _H_MAX] returns ``(_BAD_STEP, k, -1)``.
+        """
+        key  # noqa: B018
+        n, m = y.shape
+        irregular = t.shape[0] > 0
+        w = st.copy()
+        for k in range(n):
+            hk = _period(k, t, t_prev, h) if irregular else h
+            if not (_H_MIN <= hk <= _H_MAX):
+                return _BAD_STEP, k, -1
+            cb = gb / hk
+            cg = 2.0 * gg / (hk * hk)
+            for j in range(m):
+                yk = y[k, j]
+                x = w[j, 0]
+                v = w[j, 1]
+                a = w[j, 2]
+                xp = x + hk * v + 0.5 * hk * hk * a
+                vp = v + hk * a
+                if abs(yk) <= _BIG:
+                    r = yk - xp
+                    x = xp + ga * r
+                    v = vp + cb * r
+                    a = a + cg * r
+                elif yk != yk and predict:
+                    x = xp
+                    v = vp
+                elif yk != yk:
+                    return _BAD_NAN, k, j
+                else:
+                    return _BAD_INF, k, j
+                if not (abs(x) <= _BIG and abs(v) <= _BIG and abs(a) <= _BIG):
+                    return _BAD_OVERFLOW, k, j
+                w[j, 0] = x
+                w[j, 1] = v
+                w[j, 2] = a
+                out1[k, j] = x
+                out2[k, j] = v
+        st[:, :] = w
+        return _OK, -1, -1
+
+    return _bd_kernel, _abg_kernel
+
+
+_bd_kernel, _abg_kernel = _period_kernels(KEY)
 
 
 @nb.njit(cache=True, nogil=True)

@@ -51,6 +51,7 @@ import numpy as np
 
 from . import kernels as K
 from .kernels import steps as S
+from .kernels.cachekey import KEY
 from .tuning import KERNEL_CODES
 
 __all__ = ["ROBUST_RTOL", "Sensitivity", "ulp_sensitivity", "sensitivity_population", "prefer_insensitive",
@@ -157,8 +158,11 @@ def ulp_sensitivity(method: str, params: dict, y, h: float, k=None, *, direction
 
 
 def _make_population_kernel(code):
+    key = KEY  # see sihd.kernels.cachekey
+
     @nb.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
     def run(P, y, h, ks, out):
+        key  # noqa: B018
         npop = P.shape[0]
         n = y.shape[0]
         r = y.shape[1]

@@ -1,0 +1,44 @@
+"""A key that ties numba's on-disk cache to the kernel sources.
+
+numba files the machine code of a ``cache=True`` function under the file that
+defines it, and reuses it while that file keeps its modification time and size
+and the function keeps its bytecode and the values of its closure variables.
+It does not look at the functions it calls from other files (numba's
+documentation lists this among the limits of caching). A loop of
+:mod:`sihd.kernels.driver` inlines the steps of :mod:`sihd.kernels.steps`: when
+only ``steps.py`` changed, numba went on running the old steps. This happened
+in CI, where a reinstall replaced the sources but kept the package's
+``__pycache__`` and the unchanged ``driver.py`` kept its stamp.
+
+So every cached numba function that calls into a file other than its own is
+made by a factory and closes over :data:`KEY`, a hash of the kernel sources.
+numba hashes closure variables into the cache index, so any change to those
+sources gives a new entry and a fresh compilation. ``tests/test_cachekey.py``
+checks that each such function carries the key and that editing ``steps.py``
+alone changes what a cached loop computes.
+"""
+
+import hashlib
+from pathlib import Path
+
+_HERE = Path(__file__).resolve().parent
+
+#: the files whose functions are inlined into cached functions of other files
+SOURCES = (_HERE / "steps.py", _HERE / "driver.py")
+
+
+def source_key(paths):
+    """A 56-bit integer hash of the bytes of ``paths`` (files that cannot be
+    read contribute their name: numba cannot cache without sources anyway)."""
+    h = hashlib.sha256()
+    for p in paths:
+        try:
+            h.update(Path(p).read_bytes())
+        except OSError:
+            h.update(str(p).encode("utf-8", "surrogateescape"))
+        h.update(b"\0")
+    return int.from_bytes(h.digest()[:7], "little")
+
+
+#: the key closed over by every cached numba function that inlines :data:`SOURCES`
+KEY = source_key(SOURCES)

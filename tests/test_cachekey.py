@@ -1,0 +1,179 @@
+"""numba's on-disk cache follows the kernel sources (sihd.kernels.cachekey).
+
+numba keys a cached function on its own file only; a loop that inlines a step
+from another file kept the old step after that file alone changed (seen in CI,
+where a reinstall kept the package's __pycache__). These tests check that each
+cached function that calls into another file closes over the source key, and,
+end to end, that editing steps.py alone changes what a cached loop computes.
+"""
+
+import importlib
+import inspect
+import os
+import pkgutil
+import shutil
+import subprocess
+import sys
+import types
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numba.core.registry import CPUDispatcher
+
+import sihd
+from sihd.kernels import cachekey
+
+
+def _sihd_file(obj):
+    try:
+        f = inspect.getsourcefile(obj)
+    except TypeError:
+        return None
+    if f is None:
+        return None
+    f = Path(f).resolve()
+    root = Path(sihd.__file__).resolve().parent
+    return f if root in f.parents else None
+
+
+def _cached_dispatchers():
+    """Every cache=True numba function of the package, closures included."""
+    from sihd import sensitivity
+    from sihd.kernels import steps
+
+    found = {}
+
+    def add(obj):
+        if isinstance(obj, CPUDispatcher) and _sihd_file(obj.py_func) is not None:
+            if type(obj._cache).__name__ != "NullCache":
+                found[id(obj)] = obj
+
+    for mod in pkgutil.walk_packages(sihd.__path__, "sihd."):
+        m = importlib.import_module(mod.name)
+        for v in vars(m).values():
+            add(v)
+            if isinstance(v, dict):
+                for w in v.values():
+                    add(w)
+                    if isinstance(w, types.SimpleNamespace):
+                        for u in vars(w).values():
+                            add(u)
+    add(sensitivity._make_population_kernel(steps.SIHD2))
+    return list(found.values())
+
+
+def _reachable_files(d):
+    """The sihd files of every numba function ``d`` calls, directly or not."""
+    seen, files, todo = set(), set(), [d.py_func]
+    while todo:
+        f = todo.pop()
+        if id(f) in seen:
+            continue
+        seen.add(id(f))
+        files.add(_sihd_file(f))
+        g = f.__globals__
+        cells = [c.cell_contents for c in (f.__closure__ or ())]
+        names = f.__code__.co_names
+        cand = [g[n] for n in names if n in g] + cells
+        for obj in list(cand):
+            if isinstance(obj, types.ModuleType):
+                cand += [getattr(obj, n) for n in names if hasattr(obj, n)]
+        for obj in cand:
+            if isinstance(obj, CPUDispatcher) and _sihd_file(obj.py_func) is not None:
+                todo.append(obj.py_func)
+    files.discard(None)
+    return files
+
+
+def test_the_survey_finds_the_cached_loops():
+    names = {d.py_func.__qualname__ for d in _cached_dispatchers()}
+    for expected in ("make_kernels.<locals>.run", "make_kernels.<locals>.sse_population",
+                     "_period_kernels.<locals>._bd_kernel", "_make_population_kernel.<locals>.run",
+                     "compute_consts", "_iterate_kernel"):
+        assert expected in names
+
+
+@pytest.mark.parametrize("d", _cached_dispatchers(), ids=lambda d: d.py_func.__qualname__)
+def test_cached_functions_that_call_other_files_close_over_the_key(d):
+    if d.targetoptions.get("inline") == "always":
+        # inlined as IR into each caller when the caller compiles, from the
+        # current source: only the callers' cache entries can go stale
+        return
+    own = _sihd_file(d.py_func)
+    others = _reachable_files(d) - {own}
+    if not others:
+        return
+    sources = {Path(p).resolve() for p in cachekey.SOURCES}
+    assert others <= sources, f"{d.py_func.__qualname__} inlines {sorted(map(str, others - sources))}, not in SOURCES"
+    cells = [c.cell_contents for c in (d.py_func.__closure__ or ())]
+    assert any(c is cachekey.KEY or (type(c) is int and c == cachekey.KEY) for c in cells), (
+        f"{d.py_func.__qualname__} calls into {sorted(p.name for p in others)} but does not close over KEY"
+    )
+
+
+def test_the_key_changes_with_every_source_byte(tmp_path):
+    a = tmp_path / "a.py"
+    b = tmp_path / "b.py"
+    a.write_bytes(b"x = 1\n")
+    b.write_bytes(b"y = 2\n")
+    k = cachekey.source_key([a, b])
+    assert k == cachekey.source_key([a, b])
+    assert 0 <= k < 2**56
+    a.write_bytes(b"x = 2\n")
+    assert cachekey.source_key([a, b]) != k
+    a.write_bytes(b"x = 1\n")
+    assert cachekey.source_key([b, a]) != k  # order and boundaries count
+    assert cachekey.source_key([tmp_path / "a.p", tmp_path / "yb.py"]) != k
+
+
+_PROBE = """
+import sys
+import numpy as np
+import sihd
+assert sihd.__file__.startswith(sys.argv[1]), sihd.__file__
+t = np.arange(400) * 0.01
+d = sihd.ExplicitHomogeneous(h=0.01, alpha=0.7, mu=2.0, lambda1=3.0, lambda2=1.5)
+np.save(sys.argv[2], d.process(np.sin(3 * t) + 0.01 * np.cos(40 * t)).x2)
+"""
+
+_OLD = "        nx1 = x1 + c[0] * x2 + c[5] * spow(e, a)\n        nx2 = x2 + c[6] * spow(e, c[9])\n"
+_NEW = "        nx1 = x1 + c[0] * x2 + c[5] * spow(e, a)\n        nx2 = x2 + 2.0 * c[6] * spow(e, c[9])\n"
+
+
+def test_editing_steps_alone_recompiles_the_cached_loops(tmp_path):
+    """Run a cached loop from a copy of the package, edit only steps.py (driver.py
+    keeps its stamp, as after a reinstall over a kept __pycache__), run again:
+    the loop must use the new step. Doubling the x2 correction of the explicit
+    step is, bit for bit, the scheme with lambda2 doubled."""
+    src = Path(sihd.__file__).resolve().parent
+    pkg = tmp_path / "pkg"
+    shutil.copytree(src, pkg / "sihd", ignore=shutil.ignore_patterns("__pycache__"))
+    steps = pkg / "sihd" / "kernels" / "steps.py"
+    text = steps.read_text()
+    assert text.count(_OLD) == 1, "the explicit step moved: update _OLD in this test"
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env["PYTHONPATH"] = str(pkg)
+    probe = tmp_path / "probe.py"
+    probe.write_text(_PROBE)
+
+    def run(name):
+        out = tmp_path / name
+        subprocess.run([sys.executable, str(probe), str(pkg), str(out)], env=env, check=True,
+                       cwd=tmp_path, timeout=300)
+        return np.load(out)
+
+    before = run("before.npy")
+    assert any((pkg / "sihd" / "kernels" / "__pycache__").glob("driver.*.nbc")), "nothing was cached"
+    driver = pkg / "sihd" / "kernels" / "driver.py"
+    stamp = driver.stat().st_mtime_ns
+    steps.write_text(text.replace(_OLD, _NEW))
+    after = run("after.npy")
+    assert driver.stat().st_mtime_ns == stamp
+
+    t = np.arange(400) * 0.01
+    y = np.sin(3 * t) + 0.01 * np.cos(40 * t)
+    mk = dict(h=0.01, alpha=0.7, mu=2.0)
+    np.testing.assert_array_equal(before, sihd.ExplicitHomogeneous(**mk, lambda1=3.0, lambda2=1.5).process(y).x2)
+    assert not np.array_equal(after, before), "the cached loop kept the old step"
+    np.testing.assert_array_equal(after, sihd.ExplicitHomogeneous(**mk, lambda1=3.0, lambda2=3.0).process(y).x2)
