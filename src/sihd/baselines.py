@@ -105,7 +105,7 @@ def _period_kernels(key):
         finite: timestamps whose difference overflows are refused before, by
         :func:`sihd._validation.as_times` and :meth:`Differentiator.process`.)
         """
-        key  # noqa: B018
+        key  # the source key, hashed into numba's cache index
         n, m = y.shape
         irregular = t.shape[0] > 0
         w = st.copy()
@@ -149,7 +149,7 @@ def _period_kernels(key):
         ``(ga, gb, gg) = (K0, K1*h, K2*h^2/2)``. A step ``h_k`` outside
         [_H_MIN, _H_MAX] returns ``(_BAD_STEP, k, -1)``.
         """
-        key  # noqa: B018
+        key  # the source key, hashed into numba's cache index
         n, m = y.shape
         irregular = t.shape[0] > 0
         w = st.copy()

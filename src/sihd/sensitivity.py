@@ -162,7 +162,7 @@ def _make_population_kernel(code):
 
     @nb.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
     def run(P, y, h, ks, out):
-        key  # noqa: B018
+        key  # the source key, hashed into numba's cache index
         npop = P.shape[0]
         n = y.shape[0]
         r = y.shape[1]

@@ -214,7 +214,7 @@ def make_kernels(code, prior):
 
     @nb.njit(cache=True, nogil=True, error_model="numpy")
     def run(p, c0, y, t, t_prev, h_prev, state, nan_predict, out1, out2, j0, j1):
-        key  # noqa: B018
+        key  # the source key, hashed into numba's cache index
         c = c0.copy()
         w = state[j0:j1].copy()
         for j in range(j0, j1):
@@ -226,12 +226,12 @@ def make_kernels(code, prior):
 
     @nb.njit(cache=True, nogil=True, error_model="numpy")
     def run_grouped(p, c0, y, t, t_prev, h_prev, state, nan_predict, out1, out2, j0, j1):
-        key  # noqa: B018
+        key  # the source key, hashed into numba's cache index
         return _run_grouped(code, prior, p, c0, y, t, t_prev, h_prev, state, nan_predict, out1, out2, j0, j1)
 
     @nb.njit(cache=True, nogil=True, error_model="numpy")
     def step_once(c, state, y):
-        key  # noqa: B018
+        key  # the source key, hashed into numba's cache index
         s, x1, x2 = _sample(code, c, state[0], state[1], y, False)
         if s == OK:
             state[0] = x1
@@ -241,7 +241,7 @@ def make_kernels(code, prior):
 
     @nb.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
     def sse_population(P, y, ref, h, i0, out):
-        key  # noqa: B018
+        key  # the source key, hashed into numba's cache index
         npop = P.shape[0]
         n = y.shape[0]
         r = y.shape[1]
