@@ -4,9 +4,8 @@ The semi-implicit homogeneous Euler differentiators (SIHD-1, SIHD-2) of
 Michel, Ghanes, Plestan, Aoustin and Barbot (IEEE CDC 2021), their explicit
 and implicit relatives, and the baselines they are compared with.
 
-"NOTES.md" in the docstrings is the note on the paper that came with the
-project's seed (typos fixed, the reading implemented); docs/core.md restates
-that reading in full.
+The reading of the paper that the code implements (its typos fixed) is in
+docs/core.md; the docstrings give the paper's equation numbers.
 
 >>> import numpy as np, sihd
 >>> d = sihd.SIHD2(h=1e-3, alpha=0.76, mu=0.74, theta1=0.98, theta2=0.37)
@@ -17,7 +16,7 @@ that reading in full.
 """
 
 from .base import Differentiator, Estimate
-from .methods import differentiate, from_state, get_method, make, register, _REGISTRY
+from .methods import REGISTRY, differentiate, from_state, get_method, make, register
 from .schemes import (
     SIHD1,
     SIHD2,
@@ -31,7 +30,7 @@ from .schemes import (
 __version__ = "0.1.0"
 
 #: names accepted by :func:`differentiate` and :func:`make`
-METHODS = tuple(_REGISTRY)
+METHODS = tuple(REGISTRY)
 
 #: attributes imported on first use, to keep ``import sihd`` light
 _LAZY = {

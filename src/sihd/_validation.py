@@ -58,10 +58,16 @@ def _show(value) -> str:
 def check_real(name: str, value, allowed: Range) -> float:
     """Return ``value`` as a float if it is a real number inside ``allowed``.
 
+    For an integer range (``allowed.integer``) the value must be an integer
+    (a Python or numpy integer): a float, even a whole one, is refused, so
+    that ``2.9`` is never truncated and ``2.0`` is written ``2``. It is then
+    returned as an int.
+
     Raises
     ------
     TypeError
-        If ``value`` is not a real number (bool included).
+        If ``value`` is not a real number (bool included), or not an integer
+        for an integer range.
     ValueError
         If it is not finite or lies outside ``allowed``; the message names the
         parameter, the value and the range.
@@ -71,15 +77,67 @@ def check_real(name: str, value, allowed: Range) -> float:
             value = value.item()
         else:
             raise TypeError(f"{name} must be a real number, got {value!r} ({type(value).__name__})")
+    if allowed.integer:
+        if not isinstance(value, numbers.Integral):
+            raise TypeError(f"{name}={_show(value)} ({type(value).__name__}) is not an integer: "
+                            f"{name} must be {allowed}")
+        v = int(value)
+        try:
+            inside = allowed.contains(float(v))
+        except OverflowError:  # beyond the doubles, so beyond any range
+            inside = False
+        if not inside:
+            raise ValueError(f"{name}={_show(value)} is out of range: {name} must be {allowed}")
+        return v
     try:
         v = float(value)
     except OverflowError:  # an int (or Fraction) beyond the doubles
         raise ValueError(f"{name}={_show(value)} is out of range: {name} must be {allowed}") from None
     if not allowed.contains(v):
         raise ValueError(f"{name}={_show(value)} is out of range: {name} must be {allowed}")
-    if allowed.integer:
-        return int(v)
     return v
+
+
+def check_int(name: str, value, lo: int, hi: float = math.inf, note: str = "") -> int:
+    """Return ``value`` as an int if it is an integer in ``[lo, hi]``.
+
+    Only a Python int or a numpy integer is an integer here: a bool, a float
+    (even a whole one) or a string raises TypeError, so that ``2.9`` is never
+    truncated to 2. The messages name the argument, its value and the range
+    (``note`` is appended to the range, e.g. to say where ``hi`` comes from).
+    """
+    allowed = f"an integer in [{lo}, {'inf)' if hi == math.inf else f'{hi}]'}{note}"
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name}={value!r} ({type(value).__name__}) is not an integer: {name} must be {allowed}")
+    v = int(value)
+    if not lo <= v <= hi:
+        raise ValueError(f"{name}={_show(value)} is out of range: {name} must be {allowed}")
+    return v
+
+
+def check_param(name: str, value, allowed):
+    """Check one parameter of a method against its declared range.
+
+    ``allowed`` is a :class:`Range` (a real or integer number, see
+    :func:`check_real`) or any object with a ``check(name, value)`` method
+    that returns the value to keep (e.g. :class:`Choice`).
+    """
+    if isinstance(allowed, Range):
+        return check_real(name, value, allowed)
+    return allowed.check(name, value)
+
+
+@dataclass(frozen=True)
+class Choice:
+    """A parameter that takes one of a few strings."""
+
+    choices: tuple
+
+    def __str__(self) -> str:
+        return "one of " + ", ".join(repr(c) for c in self.choices)
+
+    def check(self, name: str, value):
+        return check_choice(name, value, self.choices)
 
 
 def as_signal(y, name: str = "y") -> tuple[np.ndarray, bool]:

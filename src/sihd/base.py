@@ -6,38 +6,88 @@ block of samples (any number of independent channels) and continues from the
 current state; ``step`` runs one sample; ``reset`` and ``state`` manage the
 state so that a stream can be stopped and resumed exactly.
 
-Subclasses provide the arithmetic through four hooks (``_setup``,
-``_init_state``, ``_run`` and, optionally, ``_step1``); everything else
-(shapes, timestamps, NaN policy, serialisation) is handled here once.
+A method is one class. Besides the arithmetic (four hooks: ``_setup``,
+``_init_state``, ``_run`` and, for the kernel schemes, a plain-Python step),
+it declares everything the rest of the package needs to know about it, as
+public class attributes: its name and label, its parameters and their
+ranges, the kernel that runs it, its search spaces, whether it exports to C.
+The registry (:data:`sihd.METHODS`), the tuner, the benchmark, the C export
+and the contract test derive from these attributes.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any, ClassVar, NamedTuple
+from typing import Any, ClassVar
 
 import numpy as np
 
-from ._validation import POSITIVE, Range, as_real_values, as_signal, as_times, check_choice, check_real
+from ._validation import POSITIVE, Range, as_real_values, as_signal, as_times, check_choice, check_param, check_real
 
 NAN_POLICIES = ("raise", "predict")
 
+#: the largest double (``-BIG <= v <= BIG`` is False for NaN and both infinities)
+_BIG = 1.7976931348623157e308
 
-class Estimate(NamedTuple):
-    """Estimates after each sample.
+
+class Estimate:
+    """Estimates after each sample: the signal and its time derivatives.
+
+    ``x[..., 0]`` estimates the signal, ``x[..., q]`` its q-th derivative
+    (unit of the signal per second**q). An estimate unpacks into its
+    components, so ``x1, x2 = d.process(y)`` works for the two-state schemes
+    and ``x1, x2, x3 = ...`` for a three-state one.
+
+    Parameters
+    ----------
+    *components : ndarray
+        Either one array ``x`` of shape (n, K) or (n, m, K), or the K
+        component arrays (each of shape (n,) or (n, m)), K >= 2.
 
     Attributes
     ----------
-    x1 : ndarray
-        Estimate of the signal (the state x1 of the scheme), shaped like the
-        input, float64, in the signal's unit.
-    x2 : ndarray
-        Estimate of its time derivative (the state x2, z2 of (12)), shaped like
-        the input, float64, in the signal's unit per second.
+    x : ndarray, shape (n, K) or (n, m, K)
+        Every estimate, float64: sample, [channel,] component.
+    x1, x2, x3, ... : ndarray, shape (n,) or (n, m)
+        Views of ``x[..., 0]``, ``x[..., 1]``, ...: x1 is the estimate of the
+        signal (see each method for the time it refers to), x2 of its first
+        derivative (unit per second), x3 of the second (unit per s**2) and so
+        on, as far as the method estimates.
     """
 
-    x1: np.ndarray
-    x2: np.ndarray
+    __slots__ = ("x",)
+
+    def __init__(self, *components):
+        if len(components) == 1:
+            x = np.asarray(components[0])
+        elif len(components) >= 2:
+            x = np.stack([np.asarray(c) for c in components], axis=-1)
+        else:
+            raise TypeError("Estimate needs an array of estimates or at least two components")
+        if x.ndim not in (2, 3) or x.shape[-1] < 2:
+            raise ValueError(f"an Estimate holds shape (n, K) or (n, m, K) with K >= 2, got {x.shape}")
+        self.x = x
+
+    def __getattr__(self, name):
+        if name.startswith("x") and name[1:].isdigit():
+            q = int(name[1:])
+            if 1 <= q <= self.x.shape[-1]:
+                return self.x[..., q - 1]
+            raise AttributeError(f"this Estimate has {self.x.shape[-1]} components x1..x{self.x.shape[-1]}; "
+                                 f"{name} is not one of them")
+        raise AttributeError(f"'Estimate' object has no attribute {name!r}")
+
+    def __len__(self) -> int:
+        return self.x.shape[-1]
+
+    def __iter__(self):
+        return (self.x[..., q] for q in range(self.x.shape[-1]))
+
+    def __getitem__(self, q):
+        return tuple(self)[q]
+
+    def __repr__(self) -> str:
+        return f"Estimate(x with shape {self.x.shape})"
 
 
 class Differentiator:
@@ -50,21 +100,49 @@ class Differentiator:
     nan_policy : {"raise", "predict"}, optional
         What a NaN sample does: ``"raise"`` (default) raises ValueError;
         ``"predict"`` advances the estimate without correction for that
-        sample (x1 <- x1 + h*x2, x2 unchanged) and goes on. Infinite samples
+        sample (the method's own prediction) and goes on. Infinite samples
         always raise.
     **params
-        The scheme's parameters (see each class); unknown names raise
+        The method's parameters (see each class); unknown names raise
         TypeError, out-of-range values raise ValueError.
+
+    Attributes
+    ----------
+    h : float
+        The nominal sampling period (s).
+    nan_policy : str
+    params : dict
+        The parameters, ``h`` included.
+    state : dict
+        A JSON-serialisable snapshot (:meth:`from_state` resumes from it).
     """
 
     #: name of the method in :data:`sihd.METHODS`
     method: ClassVar[str] = ""
+    #: how reports and figures name the method
+    label: ClassVar[str] = ""
     #: allowed range of each parameter (``h`` excluded)
     param_ranges: ClassVar[dict[str, Range]] = {}
     #: default value of each parameter (a parameter without one is required)
-    defaults: ClassVar[dict[str, float]] = {}
+    defaults: ClassVar[dict[str, Any]] = {}
+    #: values of kernel parameters the class fixes and does not expose (e.g. alpha = 1/2)
+    fixed: ClassVar[dict[str, float]] = {}
     #: whether ``process(y, t)`` accepts irregular timestamps
     supports_irregular: ClassVar[bool] = True
+    #: the code of the numba kernel that runs the method (:mod:`sihd.kernels`), or None
+    kernel: ClassVar[int | None] = None
+    #: the default search space of the tuner (:class:`sihd.tuning.SearchSpace`), or None
+    search_space: ClassVar[Any] = None
+    #: the space the benchmark searches, when it differs from :attr:`search_space`
+    bench_space: ClassVar[Any] = None
+    #: ``(seeds, bounds)`` for PyNumDiff's optimizer (:mod:`sihd.compat.pynumdiff`), or None
+    pynumdiff_space: ClassVar[Any] = None
+    #: whether ``sihd export-c`` can write the method's step in C
+    c_export: ClassVar[bool] = False
+    #: whether the benchmark ranks the method
+    benchmarked: ClassVar[bool] = True
+    #: number of estimates per sample: the signal and its first ``n_estimates - 1`` derivatives
+    n_estimates: ClassVar[int] = 2
 
     def __init__(self, h: float, *, nan_policy: str = "raise", **params: Any) -> None:
         self.h = check_real("h", h, POSITIVE)
@@ -78,12 +156,15 @@ class Differentiator:
         values = {}
         for name, rng in self.param_ranges.items():
             if name in params:
-                values[name] = check_real(name, params[name], rng)
+                values[name] = check_param(name, params[name], rng)
             elif name in self.defaults:
                 values[name] = self.defaults[name]
             else:
                 raise TypeError(f"{type(self).__name__} requires parameter {name!r} ({name} in {rng})")
         self._params = values
+        self._fast = None  # the armed one-sample path of step(), see _arm
+        self._live = None  # its state getter while armed
+        self.__st = None
         self._setup()
         self.reset()
 
@@ -91,43 +172,69 @@ class Differentiator:
     def _setup(self) -> None:
         """Precompute constants from ``self.h`` and ``self._params``."""
 
-    def _init_state(self, y0: np.ndarray, x1, x2) -> np.ndarray:
+    def _init_state(self, y0: np.ndarray, values) -> np.ndarray:
         """Return the internal state (float64 array, first axis = channel).
 
-        ``y0`` is the first sample row (m,); ``x1``/``x2`` are the values
-        given to :meth:`reset` (None, a scalar or an (m,) array).
+        ``y0`` is the first sample row (m,); ``values`` holds, per estimate,
+        the value given to :meth:`reset` (None, a scalar or an (m,) array).
         """
         raise NotImplementedError
 
-    def _run(self, y: np.ndarray, t: np.ndarray, t_prev: float) -> tuple[np.ndarray, np.ndarray]:
+    def _run(self, y: np.ndarray, t: np.ndarray, t_prev: float) -> np.ndarray:
         """Run a (n, m) block from ``self._st``; update it only on success.
 
         ``t`` is an empty array for regular sampling, else the (n,)
         timestamps; ``t_prev`` is the timestamp of the previous sample or NaN.
+        Returns the estimates, shape (n, m, n_estimates).
         """
         raise NotImplementedError
 
-    def _step1(self, y: float) -> tuple[float, float]:
-        """One regular sample of a single-channel stream (fast path)."""
-        est = self._run(np.array([[y]]), _NO_TIMES, math.nan)
-        return float(est[0][0, 0]), float(est[1][0, 0])
+    def _estimates(self, st: np.ndarray) -> np.ndarray:
+        """The current estimates per channel, shape (m, n_estimates), read from the state."""
+        return st[:, : self.n_estimates].copy()
 
-    def _estimates(self, st: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The current (x1, x2) per channel, read from the internal state."""
-        return st[:, 0].copy(), st[:, 1].copy()
+    def _python_step(self):
+        """``(function, constants)`` of the one-sample path of :meth:`step`, or None.
+
+        ``function(constants, state, y)`` returns the new state (a tuple for
+        the two-state schemes); it must compute exactly what :meth:`_run`
+        computes for one regular, finite sample of a one-channel stream.
+        """
+        return None
+
+    # ---------------------------------------------------------- state access
+    @property
+    def _st(self):
+        # the state array; while step() runs its one-sample path the state lives in
+        # that path (Python floats), and reading it here first puts it back
+        if self._live is not None:
+            self._disarm()
+        return self.__st
+
+    def _set_state(self, st: np.ndarray | None) -> None:
+        self._disarm()
+        self.__st = st
+
+    def _disarm(self) -> None:
+        live = self._live
+        if live is not None:
+            self._live = None
+            self._fast = None
+            self.__st[0, : len(live())] = live()
 
     # ------------------------------------------------------------- interface
     @property
-    def params(self) -> dict[str, float]:
+    def params(self) -> dict[str, Any]:
         """The parameters, ``h`` included, as keyword arguments of the class."""
         return {"h": self.h, **self._params}
 
     @property
     def channels(self) -> int | None:
         """Number of channels of the stream, or None before the first sample."""
-        return None if self._st is None else self._st.shape[0]
+        st = self._st
+        return None if st is None else st.shape[0]
 
-    def reset(self, x1=None, x2=None) -> None:
+    def reset(self, x1=None, x2=None, **higher) -> None:
         """Restore the initial state.
 
         Parameters
@@ -135,11 +242,20 @@ class Differentiator:
         x1, x2 : float or array_like of shape (m,), optional
             Initial estimates of the signal and of its derivative. By default
             x1 is the first sample processed and x2 is 0.
+        **higher
+            ``x3=...``, ``x4=...``: initial higher derivatives, for the
+            methods that estimate them (default 0).
         """
+        names = [f"x{q}" for q in range(3, self.n_estimates + 1)]
+        unknown = sorted(set(higher) - set(names))
+        if unknown:
+            raise TypeError(f"reset() got unknown argument(s) {unknown}: {type(self).__name__} estimates "
+                            f"x1..x{self.n_estimates}")
         given = []
-        for name, v in (("x1", x1), ("x2", x2)):
-            given.append(None if v is None else as_real_values(name, v))
-        self._pending = tuple(None if a is None else (float(a) if a.ndim == 0 else a) for a in given)
+        for name, v in (("x1", x1), ("x2", x2), *((n, higher.get(n)) for n in names)):
+            a = None if v is None else as_real_values(name, v)
+            given.append(None if a is None else (float(a) if a.ndim == 0 else a))
+        self._pending = tuple(given)
         self._set_state(None)
         self._t_last = math.nan  # timestamp of the last sample, if known
         self._h_last = self.h  # period of the last step
@@ -159,9 +275,9 @@ class Differentiator:
         Returns
         -------
         Estimate
-            ``(x1, x2)`` float64 arrays shaped like ``y``: after sample
-            ``y[k]`` has been used, x1[k] estimates the signal and x2[k] its
-            derivative (unit of y per second).
+            ``x`` of shape (n, K) (or (n, m, K)), with ``x1``, ``x2``, ...
+            views: after sample ``y[k]`` has been used, x1[k] estimates the
+            signal and x2[k] its derivative (unit of y per second).
 
         Notes
         -----
@@ -185,7 +301,7 @@ class Differentiator:
                         f"t[0] - (the last timestamp already processed) = {float(tt[0])!r} - {self._t_last!r} "
                         "overflows float64: a sampling step must be a finite number of seconds")
         self._ensure_state(y2)
-        x1, x2 = self._run(y2, tt, self._t_last)
+        x = self._run(y2, tt, self._t_last)
         if t is not None:
             if tt.shape[0] > 1:
                 self._h_last = float(tt[-1] - tt[-2])
@@ -198,9 +314,7 @@ class Differentiator:
             self._h_last = self.h
             if not math.isnan(self._t_last):
                 self._t_last += y2.shape[0] * self.h
-        if one_d:
-            return Estimate(x1[:, 0], x2[:, 0])
-        return Estimate(x1, x2)
+        return Estimate(x[:, 0, :] if one_d else x)
 
     def step(self, y, t=None):
         """Differentiate one sample.
@@ -214,16 +328,53 @@ class Differentiator:
 
         Returns
         -------
-        (x1, x2) : floats, or (m,) arrays for a multi-channel stream
-            The same values, bit for bit, as :meth:`process` would give.
+        tuple of K floats, or of (m,) arrays for a multi-channel stream
+            ``(x1, x2, ...)``: the same values, bit for bit, as
+            :meth:`process` would give.
+
+        Notes
+        -----
+        For a one-channel stream without timestamps the kernel schemes run
+        their step's own source as plain Python (:mod:`sihd.kernels.python`),
+        which is faster than calling compiled code for one sample and gives
+        the same bits.
         """
-        if t is None and isinstance(y, float) and self._row is not None and self._t_last != self._t_last:
-            return self._step1(y)  # a regular one-channel stream (no timestamp to advance)
+        fast = self._fast
+        if fast is not None and t is None and type(y) is float:
+            return fast(y)
+        if t is None and type(y) is float and self._arm():
+            return self._fast(y)
         if np.ndim(y) == 0:
             est = self.process(np.reshape(np.asarray(y), (1,)), None if t is None else [t])
-            return float(est.x1[0]), float(est.x2[0])
+            return tuple(float(v) for v in est.x[0])
         est = self.process(np.asarray(y)[np.newaxis, :], None if t is None else [t])
-        return est.x1[0], est.x2[0]
+        return tuple(est.x[0, :, q] for q in range(est.x.shape[-1]))
+
+    def _arm(self) -> bool:
+        """Start the one-sample path of :meth:`step` if this stream allows it.
+
+        It needs a started one-channel stream without timestamps whose last
+        step had the nominal period, and a method with a plain-Python step.
+        Any other call reading the state (``process``, ``state``...) puts the
+        state back in the array and disarms it.
+        """
+        st = self.__st
+        if st is None or st.shape[0] != 1 or self._t_last == self._t_last or self._h_last != self.h:
+            return False
+        got = self._python_step()
+        if got is None:
+            return False
+        fn, consts, pair = got
+        self._fast, self._live = _one_sample_path(self, fn, consts, st[0], pair, self.n_estimates)
+        return True
+
+    def _step_fallback(self, y: float):
+        """The general path for one sample the one-sample path does not take
+        (NaN, infinity, overflow, or arithmetic Python refuses where the
+        kernel gives the IEEE result): through :meth:`process`."""
+        self._disarm()
+        est = self.process(np.array([y]))
+        return tuple(float(v) for v in est.x[0])
 
     @property
     def state(self) -> dict:
@@ -231,12 +382,13 @@ class Differentiator:
 
         Rebuild the object with :meth:`from_state` (or :func:`sihd.from_state`).
         """
+        st = self._st
         pending = [None if v is None else np.asarray(v, dtype=np.float64).tolist() for v in self._pending]
         return {
             "method": self.method,
-            "params": self.params,
+            "params": _jsonable(self.params),
             "nan_policy": self.nan_policy,
-            "internal": None if self._st is None else self._st.tolist(),
+            "internal": None if st is None else st.tolist(),
             "t_last": None if math.isnan(self._t_last) else self._t_last,
             "h_last": self._h_last,
             "pending": pending,
@@ -250,8 +402,9 @@ class Differentiator:
         if state.get("method", cls.method) != cls.method:
             raise ValueError(f"state is for method {state.get('method')!r}, not {cls.method!r}")
         obj = cls(nan_policy=state.get("nan_policy", "raise"), **state["params"])
-        pending = state.get("pending") or (None, None)
-        obj.reset(*pending)
+        pending = list(state.get("pending") or ())
+        names = ["x1", "x2"] + [f"x{q}" for q in range(3, obj.n_estimates + 1)]
+        obj.reset(**{n: v for n, v in zip(names, pending) if v is not None})
         if state.get("internal") is not None:
             try:
                 st = np.array(state["internal"], dtype=np.float64)
@@ -261,7 +414,7 @@ class Differentiator:
                 raise ValueError(f"state['internal'] must be a non-empty finite (channels, width) array, "
                                  f"got shape {st.shape}")
             # the width a stream of this object has: the kernels index it without checks
-            want = obj._init_state(np.zeros(st.shape[0]), None, None).shape
+            want = obj._init_state(np.zeros(st.shape[0]), (None,) * obj.n_estimates).shape
             if st.shape != want:
                 raise ValueError(f"state['internal'] has shape {st.shape}; {cls.__name__} with these "
                                  f"parameters keeps a state of shape {want} for {st.shape[0]} channel(s)")
@@ -274,13 +427,14 @@ class Differentiator:
 
     @property
     def estimate(self) -> tuple:
-        """The current (x1, x2): floats for one channel, (m,) arrays otherwise."""
-        if self._st is None:
+        """The current ``(x1, x2, ...)``: floats for one channel, (m,) arrays otherwise."""
+        st = self._st
+        if st is None:
             raise RuntimeError("no sample has been processed yet")
-        x1, x2 = self._estimates(self._st)
-        if x1.shape[0] == 1:
-            return float(x1[0]), float(x2[0])
-        return x1, x2
+        x = self._estimates(st)
+        if x.shape[0] == 1:
+            return tuple(float(v) for v in x[0])
+        return tuple(x[:, q] for q in range(x.shape[1]))
 
     def __repr__(self) -> str:
         args = ", ".join(f"{k}={v!r}" for k, v in self.params.items())
@@ -289,31 +443,77 @@ class Differentiator:
     # -------------------------------------------------------------- private
     def _ensure_state(self, y2: np.ndarray) -> None:
         m = y2.shape[1]
-        if self._st is not None:
-            if self._st.shape[0] != m:
+        st = self._st
+        if st is not None:
+            if st.shape[0] != m:
                 raise ValueError(
-                    f"y has {m} channel(s) but this stream has {self._st.shape[0]}; "
+                    f"y has {m} channel(s) but this stream has {st.shape[0]}; "
                     "call reset() to start a stream with another channel count"
                 )
             return
-        x1, x2 = self._pending
-        for name, v in (("x1", x1), ("x2", x2)):
+        for q, v in enumerate(self._pending):
             if v is not None and np.ndim(v) == 1 and np.shape(v)[0] != m:
-                raise ValueError(f"reset({name}=...) has {np.shape(v)[0]} values but y has {m} channel(s)")
+                raise ValueError(f"reset(x{q + 1}=...) has {np.shape(v)[0]} values but y has {m} channel(s)")
         y0 = y2[0]
-        if x1 is None:
+        if self._pending[0] is None:
             bad = np.flatnonzero(~np.isfinite(y0))
             if bad.size:
                 raise ValueError(
                     f"the first sample y[0] (channel {bad[0]}) is {float(y0[bad[0]])!r}: the state starts "
                     "from the first sample, so it must be finite (or call reset(x1=...) first)"
                 )
-        self._set_state(np.ascontiguousarray(self._init_state(y0, x1, x2), dtype=np.float64))
+        self._set_state(np.ascontiguousarray(self._init_state(y0, self._pending), dtype=np.float64))
 
-    def _set_state(self, st: np.ndarray | None) -> None:
-        # _row: the single channel's state row, a view used by fast step() paths
-        self._st = st
-        self._row = st[0] if st is not None and st.shape[0] == 1 else None
+
+def _one_sample_path(obj, fn, consts, row, pair, k):
+    """The armed path of :meth:`Differentiator.step`: ``(step(y), state getter)``.
+
+    ``fn(consts, s, y)`` is the method's step as plain Python; ``row`` the
+    state of the one channel. A sample, or a result, that is not finite goes
+    through :meth:`Differentiator._step_fallback`, which reports it as
+    :meth:`Differentiator.process` does; so does an exception of Python's
+    float arithmetic (``OverflowError`` where the kernel overflows to inf).
+    """
+    if pair:
+        s = (float(row[0]), float(row[1]))
+
+        def step(y):
+            nonlocal s
+            if -_BIG <= y <= _BIG:
+                try:
+                    r = fn(consts, s, y)
+                except (ArithmeticError, ValueError):
+                    return obj._step_fallback(y)
+                if -_BIG <= r[0] <= _BIG and -_BIG <= r[1] <= _BIG:
+                    s = r
+                    return r
+            return obj._step_fallback(y)
+
+        return step, lambda: s
+
+    z = row.tolist()
+
+    def step_vec(y):
+        nonlocal z
+        if -_BIG <= y <= _BIG:
+            w = list(z)
+            try:
+                fn(consts, w, y)
+            except (ArithmeticError, ValueError):
+                return obj._step_fallback(y)
+            for v in w:
+                if not -_BIG <= v <= _BIG:
+                    return obj._step_fallback(y)
+            z = w
+            return tuple(w[:k])
+        return obj._step_fallback(y)
+
+    return step_vec, lambda: z
+
+
+def _jsonable(params: dict) -> dict:
+    """Parameters as JSON values (tuples of numbers as lists)."""
+    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in params.items()}
 
 
 _NO_TIMES = np.empty(0, dtype=np.float64)

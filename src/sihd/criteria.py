@@ -63,7 +63,8 @@ import math
 
 import numpy as np
 
-from ._validation import POSITIVE, Range, as_signal, check_real
+from ._validation import POSITIVE, Range, as_signal, check_int, check_real
+from .tuning.objectives import SSEObjective
 
 __all__ = [
     "proxy_weights", "future_derivative_proxy", "noise_std", "ReferenceFreeObjective",
@@ -227,24 +228,22 @@ class ReferenceFreeObjective:
     The last ``window`` samples have no proxy: the candidate is run on
     ``y[:n - window]``, which changes nothing before them because every
     scheme is causal. Kernel schemes are scored by one parallel numba call per
-    population (:func:`sihd.kernels.sse_population`), other methods one
+    population (the population loop of :mod:`sihd.kernels.loops`), other methods one
     candidate at a time.
     """
 
     def __init__(self, method: str, y, h: float, *, window: int = WINDOW_DEFAULT, degree: int = DEGREE_DEFAULT,
                  start: int | None = None, space=None, fixed: dict | None = None):
-        from .tuning import SSEObjective, _check_int
-
         self.h = check_real("h", h, POSITIVE)
         self.window, self.degree = _check_window(window, degree)
         if start is not None:
-            _check_int("start", start, 0)
+            check_int("start", start, 0)
         yy = _finite_signal(y)
         n = yy.shape[0]
         d = future_derivative_proxy(yy, self.h, self.window, self.degree)
         m = d.shape[0]
         self.n = n
-        self.start = n // 10 if start is None else _check_int("start", start, 0, m - 1, " (n - window - 1)")
+        self.start = n // 10 if start is None else check_int("start", start, 0, m - 1, " (n - window - 1)")
         self.proxy = d
         self._inner = SSEObjective(method, yy[:m], self.h, d, self.start, space=space, fixed=fixed)
         self.method = method

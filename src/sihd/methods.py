@@ -1,35 +1,48 @@
-"""The registry of differentiators by name and the one-line entry point."""
+"""The registry of differentiators by name, and the one-line entry points.
+
+The registry is the one table of methods: it lists the classes, and
+everything the package knows about a method (its parameters, kernel, search
+spaces, C export, label) is read from its class. The tuner
+(:mod:`sihd.tuning`), the benchmark, the C export (:mod:`sihd.export_c`), the
+adapters (:mod:`sihd.compat`) and the contract test derive from it.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
 from .base import Differentiator
+from .baselines import BASELINES
 from .schemes import SCHEMES
 
-_REGISTRY: dict[str, type[Differentiator]] = {}
+#: method name -> class, in display order: the paper's schemes, then the baselines
+REGISTRY: dict[str, type[Differentiator]] = {}
 
 
 def register(cls: type[Differentiator]) -> type[Differentiator]:
-    """Add a differentiator class to :data:`METHODS` under ``cls.method``."""
-    _REGISTRY[cls.method] = cls
+    """Add a differentiator class to the registry under ``cls.method``.
+
+    The class must be a :class:`~sihd.base.Differentiator` with a non-empty
+    ``method`` name; it is then known to :func:`make`, :func:`from_state`,
+    the tuner and the benchmark. Returns ``cls`` (usable as a decorator).
+    """
+    if not (isinstance(cls, type) and issubclass(cls, Differentiator)):
+        raise TypeError(f"register() takes a Differentiator subclass, got {cls!r}")
+    if not isinstance(cls.method, str) or not cls.method:
+        raise ValueError(f"{cls.__name__}.method must be a non-empty name")
+    REGISTRY[cls.method] = cls
     return cls
 
 
-for _cls in SCHEMES:
+for _cls in (*SCHEMES, *BASELINES):
     register(_cls)
-
-try:  # the baselines register themselves when their module exists
-    from . import baselines as _baselines  # noqa: F401
-except ImportError:  # pragma: no cover - during development only
-    pass
 
 
 def get_method(method: str) -> type[Differentiator]:
     """Return the class registered under ``method`` (ValueError if unknown)."""
-    if not isinstance(method, str) or method not in _REGISTRY:
-        raise ValueError(f"method={method!r} is unknown: choose one of {sorted(_REGISTRY)}")
-    return _REGISTRY[method]
+    if not isinstance(method, str) or method not in REGISTRY:
+        raise ValueError(f"method={method!r} is unknown: choose one of {sorted(REGISTRY)}")
+    return REGISTRY[method]
 
 
 def make(method: str, h: float, **params) -> Differentiator:

@@ -20,32 +20,37 @@ def sse(estimate, reference, start: int | None = None) -> float:
 
     Footnote 2 of the paper: ``SSE = (1/n) * sum(err_l**2)`` over the samples
     ``l`` of the second half of the record (the steady state). The paper calls
-    this mean a "sum"; it is a mean square error, in (unit/s)^2.
+    this mean a "sum"; it is a mean square error, in (unit/s)^2. Every SSE of
+    sihd (the tuner's objective, ``sihd reproduce``, the benchmark) is this
+    function or, in the tuner's population loop, the same sum in numba.
 
     Parameters
     ----------
-    estimate, reference : array_like, shape (n,)
-        Derivative estimate and reference, same unit.
+    estimate, reference : array_like, shape (n,) or (n, r)
+        Derivative estimate and reference, same unit; r records of n samples.
     start : int, optional
         First sample scored; default ``n // 2``.
 
     Returns
     -------
     float
-        ``mean((estimate[start:] - reference[start:])**2)``.
+        ``mean((estimate[start:] - reference[start:])**2)``, averaged over
+        the records (columns) when there are several.
 
     Examples
     --------
     >>> sse([0.0, 0.0, 1.0, 3.0], [0.0, 0.0, 0.0, 0.0])
     5.0
     """
-    e, r = _pair(estimate, reference)
-    n = e.shape[0]
-    i0 = n // 2 if start is None else int(start)
-    if not 0 <= i0 < n:
-        raise ValueError(f"start={start!r} must be in [0, {n - 1}]")
+    e = np.asarray(estimate, dtype=np.float64)
+    r = np.asarray(reference, dtype=np.float64)
+    if e.shape != r.shape:
+        raise ValueError(f"estimate shape {e.shape} differs from reference shape {r.shape}")
+    if e.ndim not in (1, 2) or e.shape[0] < 2:
+        raise ValueError(f"estimate must have shape (n,) or (n, r) with n >= 2, got shape {e.shape}")
+    i0 = _start(e.shape[0], start)
     d = e[i0:] - r[i0:]
-    return float(np.mean(d * d))
+    return float(np.mean(np.mean(d * d, axis=0)))
 
 
 def _start(n: int, start) -> int:

@@ -4,8 +4,8 @@ Some admissible parameter sets make the recursions of the paper's schemes
 (e.g. SIHD-2 (35)-(37) with theta1 close to 1 and projector N2 saturating on
 noisy input) chaotic: every single step is computed to a few ulp, yet a change
 of one input sample by one unit in the last place (ulp) changes later outputs
-by an amount comparable to the output itself (NOTES.md, implementation
-notes). Individual output samples of such a parameter set are then not
+by an amount comparable to the output itself (docs/core.md, the reading of
+the paper). Individual output samples of such a parameter set are then not
 reproducible across machines, compilers or block sizes that round differently,
 although their statistics (the SSE of footnote 2) are.
 
@@ -46,13 +46,11 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-import numba as nb
 import numpy as np
 
 from . import kernels as K
-from .kernels import steps as S
-from .kernels.cachekey import KEY
-from .tuning import KERNEL_CODES
+from .methods import get_method, make
+from .tuning.registry import KERNEL_CODES
 
 __all__ = ["ROBUST_RTOL", "Sensitivity", "ulp_sensitivity", "sensitivity_population", "prefer_insensitive",
            "KERNEL_METHODS"]
@@ -60,10 +58,8 @@ __all__ = ["ROBUST_RTOL", "Sensitivity", "ulp_sensitivity", "sensitivity_populat
 #: relative change (max |dx2| / RMS(x2)) above which a parameter set is called sensitive
 ROBUST_RTOL = 1e-6
 
-#: kernel schemes scored by :func:`sensitivity_population`: method -> (kernel code, fixed parameters)
-KERNEL_METHODS: dict[str, tuple[int, dict[str, float]]] = KERNEL_CODES
-
-_BIG = 1.7976931348623157e308
+#: methods scored by :func:`sensitivity_population`: method -> (kernel code, fixed parameters)
+KERNEL_METHODS = KERNEL_CODES
 
 
 class Sensitivity(NamedTuple):
@@ -132,8 +128,6 @@ def ulp_sensitivity(method: str, params: dict, y, h: float, k=None, *, direction
         The largest changes over samples ``k..n-1`` (the perturbed one
         included) and over all the positions tried.
     """
-    from .methods import make
-
     yy = np.array(y, dtype=np.float64)
     if yy.ndim != 1 or yy.shape[0] < 2:
         raise ValueError(f"y must be a 1-D signal of at least 2 samples, got shape {yy.shape}")
@@ -157,75 +151,6 @@ def ulp_sensitivity(method: str, params: dict, y, h: float, k=None, *, direction
     return best
 
 
-def _make_population_kernel(code):
-    key = KEY  # see sihd.kernels.cachekey
-
-    @nb.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
-    def run(P, y, h, ks, out):
-        key  # the source key, hashed into numba's cache index
-        npop = P.shape[0]
-        n = y.shape[0]
-        r = y.shape[1]
-        for i in nb.prange(npop):
-            c = np.empty(S.N_CONSTS)
-            S.compute_consts(code, P[i], h, c)
-            worst = 0.0
-            worst_abs = 0.0
-            for jk in range(r * ks.shape[0]):
-                j = jk // ks.shape[0]
-                k = ks[jk % ks.shape[0]]
-                x1 = y[0, j]
-                x2 = 0.0
-                bad = False
-                for q in range(k):
-                    x1, x2 = S.step_any(code, c, x1, x2, y[q, j])
-                # fork at sample k: a (unperturbed) and b (y[k] one ulp up); at k = 0
-                # the perturbed stream also starts from its own first sample
-                yp = np.nextafter(y[k, j], np.inf)
-                a1, a2 = S.step_any(code, c, x1, x2, y[k, j])
-                b1, b2 = S.step_any(code, c, yp if k == 0 else x1, x2, yp)
-                dmax = abs(a2 - b2)
-                # RMS of x2 by a scaled sum of squares (no overflow of the squares)
-                scale = abs(a2)
-                ssq = 1.0 if scale > 0.0 else 0.0
-                for q in range(k + 1, n):
-                    a1, a2 = S.step_any(code, c, a1, a2, y[q, j])
-                    b1, b2 = S.step_any(code, c, b1, b2, y[q, j])
-                    d = abs(a2 - b2)
-                    if d > dmax:
-                        dmax = d
-                    aa = abs(a2)
-                    if aa > scale:
-                        ssq = 1.0 + ssq * (scale / aa) * (scale / aa)
-                        scale = aa
-                    elif aa > 0.0:
-                        ssq += (aa / scale) * (aa / scale)
-                if not (abs(a1) <= _BIG and abs(a2) <= _BIG and abs(b1) <= _BIG and abs(b2) <= _BIG):
-                    bad = True
-                if bad or not dmax <= _BIG:
-                    worst = math.inf
-                    worst_abs = math.inf
-                    break
-                rms = scale * math.sqrt(ssq / (n - k))
-                if dmax == 0.0:
-                    rel = 0.0
-                elif rms > 0.0:
-                    rel = dmax / rms
-                else:
-                    rel = math.inf
-                if rel > worst:
-                    worst = rel
-                if dmax > worst_abs:
-                    worst_abs = dmax
-            out[i, 0] = worst
-            out[i, 1] = worst_abs
-
-    return run
-
-
-_POP_KERNELS: dict[int, object] = {}
-
-
 def _positions(k, n: int) -> np.ndarray:
     ks = np.array([n // 4, n // 2, (3 * n) // 4] if k is None else np.atleast_1d(k))
     if ks.ndim != 1 or ks.size == 0 or not np.all(ks == np.floor(ks)) or not np.all((ks >= 0) & (ks < n)):
@@ -240,12 +165,13 @@ def sensitivity_population(method: str, P, y, h: float, k=None) -> np.ndarray:
     ----------
     method : str
         A kernel scheme: a key of :data:`KERNEL_METHODS`.
-    P : array_like, shape (npop, 6)
-        Parameter rows ``[alpha, mu, lambda1, lambda2, theta1, theta2]``
-        (the layout of :func:`sihd.kernels.sse_population`); the entries a
-        class fixes (alpha of ``explicit_levant``...) are overwritten with the
-        fixed value, unused ones are ignored. Rows are not validated: pass
-        admissible values (see each class's ``param_ranges``).
+    P : array_like, shape (npop, p)
+        Parameter rows in the layout of the method's kernel (its class's
+        ``kernel_params``; for the paper's schemes ``[alpha, mu, lambda1,
+        lambda2, theta1, theta2]``); the entries a class fixes (alpha of
+        ``explicit_levant``...) are overwritten with the fixed value, unused
+        ones are ignored. Rows are not validated: pass admissible values (see
+        each class's ``param_ranges``).
     y : array_like, shape (n,) or (n, r)
         Signal(s), finite; with r records the worst record counts.
     h : float
@@ -272,12 +198,13 @@ def sensitivity_population(method: str, P, y, h: float, k=None) -> np.ndarray:
     """
     if method not in KERNEL_METHODS:
         raise ValueError(f"method={method!r} has no population kernel: choose one of {sorted(KERNEL_METHODS)}")
-    code, fixed = KERNEL_METHODS[method]
+    cls = get_method(method)
     PP = np.array(P, dtype=np.float64, ndmin=2)
-    if PP.ndim != 2 or PP.shape[1] != K.N_PARAMS:
-        raise ValueError(f"P must have shape (npop, {K.N_PARAMS}), got {np.shape(P)}")
-    if "alpha" in fixed:
-        PP[:, 0] = fixed["alpha"]
+    width = len(cls.kernel_params)
+    if PP.ndim != 2 or PP.shape[1] != width:
+        raise ValueError(f"P must have shape (npop, {width}), got {np.shape(P)}")
+    for name, value in cls.fixed.items():  # what the class fixes overrides the rows
+        PP[:, cls.kernel_params.index(name)] = value
     yy = np.array(y, dtype=np.float64)
     if yy.ndim == 1:
         yy = yy[:, np.newaxis]
@@ -288,12 +215,9 @@ def sensitivity_population(method: str, P, y, h: float, k=None) -> np.ndarray:
     ks = _positions(k, yy.shape[0])
     if not (isinstance(h, (int, float)) and math.isfinite(h) and h > 0):
         raise ValueError(f"h={h!r} must be a positive finite number of seconds")
-    fn = _POP_KERNELS.get(code)
-    if fn is None:
-        fn = _POP_KERNELS[code] = _make_population_kernel(code)
-    out = np.empty((PP.shape[0], 2))
-    fn(np.ascontiguousarray(PP), np.ascontiguousarray(yy), float(h), ks, out)
-    return out
+    sizes = cls.kernel_sizes(dict(zip(cls.kernel_params, PP[0]))) if PP.shape[0] else (0, 0)
+    return K.sensitivity_population_scores(cls.kernel, np.ascontiguousarray(PP), sizes, np.ascontiguousarray(yy),
+                                           float(h), ks)
 
 
 def prefer_insensitive(method: str, P, scores, y, h: float, *, rtol: float = 1e-6, k=None) -> int:
@@ -308,8 +232,9 @@ def prefer_insensitive(method: str, P, scores, y, h: float, *, rtol: float = 1e-
     ----------
     method : str
         A key of :data:`KERNEL_METHODS`.
-    P : array_like, shape (npop, 6)
-        Candidate rows ``[alpha, mu, lambda1, lambda2, theta1, theta2]``.
+    P : array_like, shape (npop, p)
+        Candidate rows in the layout of the method's kernel (see
+        :func:`sensitivity_population`).
     scores : array_like, shape (npop,)
         Their scores (e.g. the SSE of footnote 2), lower is better.
     y : array_like, shape (n,) or (n, r)
@@ -340,84 +265,3 @@ def prefer_insensitive(method: str, P, scores, y, h: float, *, rtol: float = 1e-
     sens = sensitivity_population(method, PP[tied], y, h, k=k)[:, 0]
     order = np.lexsort((np.arange(tied.size), sc[tied], sens))
     return int(tied[order[0]])
-
-
-#: the paper's tuned parameters (Section VI, lambda1 = lambda2 = 1e6)
-PAPER_PARAMETERS = (
-    ("sihd2", 2e-4, {"alpha": 0.76, "mu": 0.74, "theta1": 0.98, "theta2": 0.37}),
-    ("sihd1", 2e-4, {"alpha": 0.64, "mu": 400.0, "theta1": 0.95}),
-    ("sihd2", 2e-3, {"alpha": 0.65, "mu": 99.9, "theta1": 0.75, "theta2": 0.73}),
-    ("sihd1", 2e-3, {"alpha": 0.77, "mu": 400.0, "theta1": 0.71}),
-)
-
-
-def _paper_table(seeds: int, positions: int, params_file=None, noise_std=None, results=(), paper=True) -> list[dict]:
-    from .signals.rc import rc_experiment
-
-    cases = list(PAPER_PARAMETERS) if paper else []
-    for path in results:
-        # rows of the results.json written by `sihd reproduce` (method, h, params)
-        import json
-
-        with open(path) as fh:
-            doc = json.load(fh)
-        for row in doc.get("rows", []):
-            prm = row.get("params")
-            if row.get("method") in KERNEL_METHODS and isinstance(prm, dict) and "h" in row:
-                cases.append((row["method"], float(row["h"]), dict(prm)))
-    if params_file:
-        from .params_io import load_params
-
-        for path in params_file:
-            method, prm = load_params(path)
-            prm = dict(prm)
-            h = prm.pop("h")
-            cases.append((method, h, prm))
-    rows = []
-    for method, h, prm in cases:
-        worst = None
-        for s in range(seeds):
-            kw = {} if noise_std is None else {"noise_std": noise_std}
-            y = rc_experiment(h, seed=s, **kw).v_c
-            n = y.shape[0]
-            ks = [int(n * (i + 1) / (positions + 1)) for i in range(positions)]
-            r = ulp_sensitivity(method, prm, y, h, k=ks)
-            if worst is None or r.rel_x2 > worst[1].rel_x2:
-                worst = (s, r)
-        s, r = worst
-        rows.append(dict(method=method, h=h, params=prm, seed=s, k=r.k, abs_x1=r.abs_x1, abs_x2=r.abs_x2,
-                         rms_x2=r.rms_x2, rel_x2=r.rel_x2, robust=r.robust))
-    return rows
-
-
-def main(argv=None) -> int:
-    """``python -m sihd.sensitivity``: the 1-ulp sensitivity of the paper's parameters.
-
-    On the simulated RC record of Section VI (:func:`sihd.signals.rc.rc_experiment`,
-    1 s, default scope noise), for several noise seeds and perturbed positions,
-    prints the worst relative and absolute change of x2 for each parameter set
-    (and for the parameter files given with ``--params``).
-    """
-    import argparse
-
-    ap = argparse.ArgumentParser(prog="python -m sihd.sensitivity", description=main.__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=5, help="noise realizations (default 5)")
-    ap.add_argument("--positions", type=int, default=3, help="perturbed samples per record (default 3)")
-    ap.add_argument("--params", action="append", default=[], metavar="FILE.toml",
-                    help="also measure the parameters of this file (e.g. written by sihd tune/reproduce)")
-    ap.add_argument("--noise-std", type=float, default=None, help="scope noise on v_c, V (default: rc_experiment's)")
-    ap.add_argument("--results", action="append", default=[], metavar="results.json",
-                    help="also measure the tuned parameters in this `sihd reproduce` results file")
-    ap.add_argument("--no-paper", action="store_true", help="skip the paper's parameter sets")
-    args = ap.parse_args(argv)
-    print(f"{'method':8s} {'h':>7s}  {'parameters':48s} {'max|dx2| (V/s)':>15s} {'/RMS(x2)':>10s} "
-          f"{'max|dx1| (V)':>13s}  robust")
-    for r in _paper_table(args.seeds, args.positions, args.params, args.noise_std, args.results, not args.no_paper):
-        p = ", ".join(f"{k}={v:g}" for k, v in r["params"].items() if k not in ("lambda1", "lambda2"))
-        print(f"{r['method']:8s} {r['h']:7.0e}  {p:48s} {r['abs_x2']:15.3e} {r['rel_x2']:10.2e} "
-              f"{r['abs_x1']:13.3e}  {'yes' if r['robust'] else 'NO'}")
-    return 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())

@@ -3,19 +3,18 @@
 numba files the machine code of a ``cache=True`` function under the file that
 defines it, and reuses it while that file keeps its modification time and size
 and the function keeps its bytecode and the values of its closure variables.
-It does not look at the functions it calls from other files (numba's
-documentation lists this among the limits of caching). A loop of
-:mod:`sihd.kernels.driver` inlines the steps of :mod:`sihd.kernels.steps`: when
-only ``steps.py`` changed, numba went on running the old steps. This happened
-in CI, where a reinstall replaced the sources but kept the package's
-``__pycache__`` and the unchanged ``driver.py`` kept its stamp.
+It does not look at the functions it inlines from other files (numba's
+documentation lists this among the limits of caching): a loop of
+:mod:`sihd.kernels.loops` inlines the steps of :mod:`sihd.kernels.paper`, and
+a reinstall that replaces ``paper.py`` but keeps the package's
+``__pycache__`` and an unchanged ``loops.py`` would run the old steps.
 
 So every cached numba function that calls into a file other than its own is
-made by a factory and closes over :data:`KEY`, a hash of the kernel sources.
-numba hashes closure variables into the cache index, so any change to those
-sources gives a new entry and a fresh compilation. ``tests/test_cachekey.py``
-checks that each such function carries the key and that editing ``steps.py``
-alone changes what a cached loop computes.
+made by a factory and closes over :data:`KEY`, a hash of every source file of
+this package. numba hashes closure variables into the cache index, so any
+change to those sources gives a new entry and a fresh compilation.
+``tests/kernels/test_cachekey.py`` checks that each such function carries the
+key and that editing a step alone changes what a cached loop computes.
 """
 
 import hashlib
@@ -23,8 +22,8 @@ from pathlib import Path
 
 _HERE = Path(__file__).resolve().parent
 
-#: the files whose functions are inlined into cached functions of other files
-SOURCES = (_HERE / "steps.py", _HERE / "driver.py")
+#: the files whose functions may be inlined into cached functions of other files
+SOURCES = tuple(sorted(p for p in _HERE.glob("*.py") if p.name != "cachekey.py"))
 
 
 def source_key(paths):

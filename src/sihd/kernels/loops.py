@@ -1,0 +1,431 @@
+"""The loops that run a scheme's step over blocks, channels and candidate populations.
+
+Plain floats and arrays in, arrays out; no validation, no allocation inside
+the sample loops. The Python objects of :mod:`sihd.schemes` validate and call
+these.
+
+The loops are written once, below, and compiled for one scheme at a time by
+:func:`make_kernels`: each is given the scheme's step, prediction, constants
+and state layout (its :class:`~sihd.kernels.steps.Kernel` record) as global
+names, so that it inlines the one step it runs. A loop that dispatched on the
+scheme at every sample would run three to four times slower, and a loop that
+inlined every scheme's step and kept one would take minutes to compile.
+numba caches each specialisation on disk.
+
+State layout: ``state`` is (m, W), one row per channel; the schemes of the
+paper have ``W = 2`` (x1, x2) and carry it in registers as a tuple, the
+n-state schemes update a row in place. Estimates go to ``out`` (n, m, K):
+``out[k, j, q]`` is the q-th estimate (the signal, its derivative, ...)
+after sample ``k`` of channel ``j``.
+
+Status codes (:mod:`sihd.kernels.sample`), returned with the index of the
+offending sample: ``OK``, ``BAD_NAN`` (a NaN with ``nan_predict`` false),
+``BAD_INF`` (an infinite sample), ``BAD_OVERFLOW`` (the state overflowed).
+On any status other than ``OK`` the state array is left untouched.
+"""
+
+import math
+import types
+from types import SimpleNamespace
+
+import numba as nb
+import numpy as np
+
+from .cachekey import KEY
+from .sample import BAD_OVERFLOW, BIG, FINITE, MISSING, OK, classify, finite
+from .steps import KERNELS
+
+_INLINE = dict(nogil=True, inline="always", error_model="numpy")
+
+
+@nb.njit(cache=True, **_INLINE)
+def period(k, t, t_prev, h0):
+    """Period (s) of the step that uses sample ``k`` of timestamps ``t``.
+
+    ``t[k] - t[k-1]``; for ``k = 0``, ``t[0] - t_prev`` (the last timestamp
+    of the previous block), or the nominal ``h0`` when ``t_prev`` is NaN.
+    """
+    if k > 0:
+        return t[k] - t[k - 1]
+    if t_prev == t_prev:
+        return t[0] - t_prev
+    return h0
+
+
+@nb.njit(cache=True, **_INLINE)
+def _copy_into(src, dst):
+    """``dst[:] = src`` for 1-D arrays, as a loop (numba compiles slice assignment slowly)."""
+    for q in range(src.shape[0]):
+        dst[q] = src[q]
+
+
+@nb.njit(cache=True, **_INLINE)
+def _rows(st, j0, j1):
+    """A copy of rows ``j0:j1`` of the state."""
+    w = np.empty((j1 - j0, st.shape[1]))
+    for i in range(j1 - j0):
+        for q in range(st.shape[1]):
+            w[i, q] = st[j0 + i, q]
+    return w
+
+
+@nb.njit(cache=True, **_INLINE)
+def _commit(st, j0, w):
+    """Rows ``j0:j0 + len(w)`` of the state from the working copy ``w``."""
+    for i in range(w.shape[0]):
+        for q in range(w.shape[1]):
+            st[j0 + i, q] = w[i, q]
+
+
+# ---------------------------------------------------------------------------
+# Templates: compiled per scheme by make_kernels, with the globals STEP,
+# PREDICT, CONSTS (the scheme's functions), CODE, PAIR and PRIOR.
+# ---------------------------------------------------------------------------
+def _load(w, i):
+    if PAIR:  # noqa: F821 - a global of the specialisation
+        return w[i, 0], w[i, 1]
+    return w[i]
+
+
+def _save(w, i, s):
+    if PAIR:  # noqa: F821
+        w[i, 0] = s[0]
+        w[i, 1] = s[1]
+
+
+def _emit(out, k, j, s):
+    if PAIR:  # noqa: F821
+        out[k, j, 0] = s[0]
+        out[k, j, 1] = s[1]
+    else:
+        for q in range(out.shape[2]):
+            out[k, j, q] = s[q]
+
+
+def _finite_state(s):
+    if PAIR:  # noqa: F821
+        return finite(s[0]) and finite(s[1])
+    for q in range(s.shape[0]):
+        if not finite(s[q]):
+            return False
+    return True
+
+
+def _start(y0, buf):
+    """The default initial state: the signal at the first sample, every derivative 0."""
+    if PAIR:  # noqa: F821
+        return y0, 0.0
+    buf[0] = y0
+    for q in range(1, buf.shape[0]):
+        buf[q] = 0.0
+    return buf
+
+
+def _copy(s, buf):
+    if PAIR:  # noqa: F821
+        return s
+    for q in range(s.shape[0]):
+        buf[q] = s[q]
+    return buf
+
+
+def _move(s, dh):
+    """Move a one-period-ahead prediction to a horizon longer by ``dh`` (s)."""
+    if PAIR:  # noqa: F821
+        return s[0] + dh * s[1], s[1]
+    return s
+
+
+def _sample(c, s, yk, nan_predict):
+    """One sample with the NaN/inf policy and the overflow check: ``(status, state)``."""
+    kind = classify(yk, nan_predict)
+    if kind == FINITE:
+        s = STEP(c, s, yk)  # noqa: F821
+    elif kind == MISSING:
+        s = PREDICT(c, s)  # noqa: F821
+    else:
+        return kind, s
+    if _finite_state(s):
+        return OK, s
+    return BAD_OVERFLOW, s
+
+
+def _irregular_period(p, c0, c, k, t, t_prev, hl):
+    """Period of the step using sample ``k``; refreshes the constants ``c``
+    when it differs from ``hl``, the period they were computed for."""
+    hk = period(k, t, t_prev, c0[0])
+    if hk != hl:
+        CONSTS(CODE, p, hk, c)  # noqa: F821
+    return hk
+
+
+def _run_one(p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, out):
+    """Channel ``j`` of ``y`` from state row ``w[i]``; returns ``(status, k)``."""
+    irregular = t.shape[0] > 0
+    _copy_into(c0, c)
+    hl = c0[0]
+    hp = h_prev
+    s = _load(w, i)
+    for k in range(y.shape[0]):
+        if irregular:
+            hk = hl = _irregular_period(p, c0, c, k, t, t_prev, hl)
+            if PRIOR and hk != hp:  # noqa: F821
+                s = _move(s, hk - hp)
+            hp = hk
+        st, s = _sample(c, s, y[k, j], nan_predict)
+        if st:
+            return st, k
+        _emit(out, k, j, s)
+    _save(w, i, s)
+    return OK, -1
+
+
+def _run_four(p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, out):
+    """Channels ``j..j+3`` interleaved, from state rows ``w[i..i+3]``;
+    returns ``(status, k, channel)``."""
+    irregular = t.shape[0] > 0
+    _copy_into(c0, c)
+    hl = c0[0]
+    hp = h_prev
+    sa = _load(w, i)
+    sb = _load(w, i + 1)
+    sd = _load(w, i + 2)
+    se = _load(w, i + 3)
+    for k in range(y.shape[0]):
+        if irregular:
+            hk = hl = _irregular_period(p, c0, c, k, t, t_prev, hl)
+            if PRIOR and hk != hp:  # noqa: F821
+                sa = _move(sa, hk - hp)
+                sb = _move(sb, hk - hp)
+                sd = _move(sd, hk - hp)
+                se = _move(se, hk - hp)
+            hp = hk
+        ra, sa = _sample(c, sa, y[k, j], nan_predict)
+        rb, sb = _sample(c, sb, y[k, j + 1], nan_predict)
+        rd, sd = _sample(c, sd, y[k, j + 2], nan_predict)
+        re, se = _sample(c, se, y[k, j + 3], nan_predict)
+        if ra | rb | rd | re:
+            if ra:
+                return ra, k, j
+            if rb:
+                return rb, k, j + 1
+            if rd:
+                return rd, k, j + 2
+            return re, k, j + 3
+        _emit(out, k, j, sa)
+        _emit(out, k, j + 1, sb)
+        _emit(out, k, j + 2, sd)
+        _emit(out, k, j + 3, se)
+    _save(w, i, sa)
+    _save(w, i + 1, sb)
+    _save(w, i + 2, sd)
+    _save(w, i + 3, se)
+    return OK, -1, -1
+
+
+def _score_sse(c, y, ref, wt, i0, col, buf, j):
+    """Mean of ``wt*(estimate - ref)**2`` over samples ``i0..`` of record ``j``
+    (``wt`` empty: unweighted, the SSE of footnote 2); +inf on overflow."""
+    n = y.shape[0]
+    weighted = wt.shape[0] > 0
+    s = _start(y[0, j], buf)
+    acc = 0.0
+    wsum = 0.0
+    for k in range(n):
+        s = STEP(c, s, y[k, j])  # noqa: F821
+        if k >= i0:
+            d = s[col] - ref[k, j]
+            if weighted:
+                acc += wt[k, j] * (d * d)
+                wsum += wt[k, j]
+            else:
+                acc += d * d
+    if not (_finite_state(s) and finite(acc)):
+        return math.inf
+    if weighted:
+        return acc / wsum if wsum > 0.0 else 0.0
+    return acc / (n - i0)
+
+
+def _score_sensitivity(c, y, k, col, bufa, bufb, j):
+    """Largest change of the later estimates when ``y[k, j]`` moves up one ulp:
+    ``(relative to their RMS, absolute)``; ``(inf, inf)`` on overflow."""
+    n = y.shape[0]
+    a = _start(y[0, j], bufa)
+    for q in range(k):
+        a = STEP(c, a, y[q, j])  # noqa: F821
+    # fork at sample k: a (unperturbed) and b (y[k] one ulp up); at k = 0
+    # the perturbed stream also starts from its own first sample
+    yp = np.nextafter(y[k, j], np.inf)
+    if k == 0:
+        b = _start(yp, bufb)
+    else:
+        b = _copy(a, bufb)
+    a = STEP(c, a, y[k, j])  # noqa: F821
+    b = STEP(c, b, yp)  # noqa: F821
+    da = a[col]
+    dmax = abs(da - b[col])
+    # RMS of the estimate by a scaled sum of squares (no overflow of the squares)
+    scale = abs(da)
+    ssq = 1.0 if scale > 0.0 else 0.0
+    for q in range(k + 1, n):
+        a = STEP(c, a, y[q, j])  # noqa: F821
+        b = STEP(c, b, y[q, j])  # noqa: F821
+        da = a[col]
+        d = abs(da - b[col])
+        if d > dmax:
+            dmax = d
+        aa = abs(da)
+        if aa > scale:
+            ssq = 1.0 + ssq * (scale / aa) * (scale / aa)
+            scale = aa
+        elif aa > 0.0:
+            ssq += (aa / scale) * (aa / scale)
+    if not (_finite_state(a) and _finite_state(b) and dmax <= BIG):
+        return math.inf, math.inf
+    rms = scale * math.sqrt(ssq / (n - k))
+    if dmax == 0.0:
+        return 0.0, dmax
+    if rms > 0.0:
+        return dmax / rms, dmax
+    return math.inf, dmax
+
+
+def run(p, c0, y, t, t_prev, h_prev, state, nan_predict, out, j0, j1):
+    c = np.empty(c0.shape[0])
+    w = _rows(state, j0, j1)
+    for j in range(j0, j1):
+        s, k = _run_one(p, c0, c, y, t, t_prev, h_prev, w, j - j0, j, nan_predict, out)
+        if s:
+            return s, k, j
+    _commit(state, j0, w)
+    return OK, -1, -1
+
+
+def run_grouped(p, c0, y, t, t_prev, h_prev, state, nan_predict, out, j0, j1):
+    c = np.empty(c0.shape[0])
+    w = _rows(state, j0, j1)
+    j = j0
+    while j < j1:
+        if j + 4 <= j1:
+            s, k, jj = _run_four(p, c0, c, y, t, t_prev, h_prev, w, j - j0, j, nan_predict, out)
+            if s:
+                return s, k, jj
+            j += 4
+        else:
+            s, k = _run_one(p, c0, c, y, t, t_prev, h_prev, w, j - j0, j, nan_predict, out)
+            if s:
+                return s, k, j
+            j += 1
+    _commit(state, j0, w)
+    return OK, -1, -1
+
+
+def population_sse(P, nconst, width, y, ref, wt, h, i0, col, out):
+    for i in nb.prange(P.shape[0]):
+        c = np.empty(nconst)
+        CONSTS(CODE, P[i], h, c)  # noqa: F821
+        buf = np.empty(width)
+        total = 0.0
+        for j in range(y.shape[1]):
+            v = _score_sse(c, y, ref, wt, i0, col, buf, j)
+            if not v <= BIG:
+                total = math.inf
+                break
+            total += v
+        out[i] = total / y.shape[1] if total <= BIG else math.inf
+
+
+def population_sensitivity(P, nconst, width, y, h, ks, col, out):
+    for i in nb.prange(P.shape[0]):
+        c = np.empty(nconst)
+        CONSTS(CODE, P[i], h, c)  # noqa: F821
+        bufa = np.empty(width)
+        bufb = np.empty(width)
+        worst = 0.0
+        worst_abs = 0.0
+        for jk in range(y.shape[1] * ks.shape[0]):
+            rel, dabs = _score_sensitivity(c, y, ks[jk % ks.shape[0]], col, bufa, bufb, jk // ks.shape[0])
+            if not dabs <= BIG:
+                worst = math.inf
+                worst_abs = math.inf
+                break
+            if rel > worst:
+                worst = rel
+            if dabs > worst_abs:
+                worst_abs = dabs
+        out[i, 0] = worst
+        out[i, 1] = worst_abs
+
+
+_HELPERS = (_load, _save, _emit, _finite_state, _start, _copy, _move, _sample, _irregular_period, _run_one,
+            _run_four, _score_sse, _score_sensitivity)
+_LOOPS = (run, run_grouped, population_sse, population_sensitivity)
+
+
+def make_kernels(code):
+    """Compile-ready loops of the scheme ``code`` (a key of :data:`sihd.kernels.steps.KERNELS`).
+
+    Each loop below is the template of this module given the scheme's
+    functions and flags as globals. Its name carries the code and
+    :data:`sihd.kernels.cachekey.KEY`: numba files the machine code of a
+    cached function under its name, so another scheme, or an edit of any
+    kernel source, gets its own entry. Nothing is compiled here: numba
+    compiles (or loads from its disk cache) a loop the first time it is
+    called with a given kind of arguments.
+
+    When the scheme's state after a step is a prediction of the next sample
+    over one period (``prior``: SIHD-1, SIHD-2 and the explicit scheme,
+    ``x1 <- ... + h*x2``), then with irregular sampling a step of period
+    ``h_k`` following one of period ``h_prev`` first moves that prediction to
+    the new horizon, ``x1 <- x1 + (h_k - h_prev)*x2``, so that each step
+    predicts across the interval that actually elapsed (a ramp is then
+    followed exactly whatever the jitter). The implicit schemes keep the
+    corrected x1 of the current sample and predict inside the step.
+
+    Returns a namespace with:
+
+    ``run(p, c0, y, t, t_prev, h_prev, state, nan_predict, out, j0, j1)``
+        Run channels ``j0:j1`` of ``y`` (n, m) from ``state`` (m, W), writing
+        the estimates after each sample to ``out`` (n, m, K) and the final
+        state back to ``state``. ``c0`` holds the constants at the nominal
+        period. ``t`` is empty for regular sampling; otherwise the step that
+        uses sample ``k`` has period ``t[k] - t[k-1]`` (``t[0] - t_prev`` for
+        the first one, the nominal period when ``t_prev`` is NaN) and the
+        constants are recomputed for it; ``h_prev`` is the period of the step
+        before this block. Channels run one after the other. Returns
+        ``(status, k, j)``.
+    ``run_grouped(...)``
+        The same, with the channels four at a time, so that their independent
+        recursions overlap in the processor (bit for bit the result of
+        ``run``; a larger kernel, compiled only for multi-channel streams).
+        The loops release the GIL (``nogil``): :mod:`sihd.schemes` runs
+        groups of channels on Python threads, one ``run_grouped`` call each.
+    ``population_sse(P, nconst, width, y, ref, wt, h, i0, col, out)``
+        Score the parameter rows ``P`` (npop, p) in parallel, each record
+        (column) of ``y`` (n, r) run from the default initial state (the
+        first sample, derivatives 0) with ``nconst`` constants and a state of
+        ``width`` values: ``out[i]`` is the mean over records of the mean of
+        ``(estimate - ref)**2`` over samples ``i0..n-1`` (the paper's SSE,
+        footnote 2; weighted by ``wt`` (n, r) when it is not empty), the
+        estimate being component ``col`` (1: the derivative); +inf when the
+        state overflows.
+    ``population_sensitivity(P, nconst, width, y, h, ks, col, out)``
+        For each row, record and perturbed sample ``k`` of ``ks``, ``y[k]`` is
+        moved up one ulp: ``out[i, 0]`` is the largest change of the later
+        estimates relative to their RMS and ``out[i, 1]`` the largest
+        absolute change.
+    """
+    spec = KERNELS[code]
+    g = dict(globals())
+    g.update(STEP=spec.step, PREDICT=spec.predict, CONSTS=spec.consts, CODE=code, PAIR=spec.pair,
+             PRIOR=spec.prior)
+    for f in _HELPERS:
+        g[f.__name__] = nb.njit(**_INLINE)(types.FunctionType(f.__code__, g, f.__name__))
+    loops = {}
+    for f in _LOOPS:
+        fn = types.FunctionType(f.__code__, g, f.__name__)
+        fn.__qualname__ = f"{f.__name__}_code{code}_{KEY:014x}"
+        parallel = f.__name__.startswith("population")
+        loops[f.__name__] = nb.njit(cache=True, nogil=True, parallel=parallel, error_model="numpy")(fn)
+    return SimpleNamespace(code=code, prior=spec.prior, **loops)

@@ -1,0 +1,163 @@
+"""The machinery shared by the schemes run by the numba loops of :mod:`sihd.kernels`."""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+
+import numba
+import numpy as np
+
+from .. import kernels as K
+from ..base import Differentiator
+
+#: channel count and sample count above which channels run on several threads
+_PARALLEL_MIN_CHANNELS = 2
+_PARALLEL_MIN_WORK = 200_000
+
+_MESSAGES = {
+    K.BAD_NAN: "is NaN; pass nan_policy='predict' to treat NaN samples as missing",
+    K.BAD_INF: "is infinite; infinite samples are always rejected",
+}
+
+_POOL = None
+
+
+def _pool():
+    """The thread pool that runs channel groups (the kernels release the GIL)."""
+    global _POOL
+    if _POOL is None:
+        _POOL = ThreadPoolExecutor(max_workers=_threads(), thread_name_prefix="sihd")
+    return _POOL
+
+
+def _threads() -> int:
+    return max(1, min(int(numba.get_num_threads()), os.cpu_count() or 1))
+
+
+class KernelScheme(Differentiator):
+    """A scheme run by the loops of :mod:`sihd.kernels.loops`.
+
+    A subclass declares, besides the attributes of
+    :class:`~sihd.base.Differentiator`:
+
+    - ``kernel``: its kernel code (:mod:`sihd.kernels.steps`);
+    - ``kernel_params``: the names of the kernel's parameter vector, in order
+      (a name the class neither has nor fixes is 0);
+    - ``const_names``: the names of the kernel's constants (:attr:`consts`).
+
+    Attributes
+    ----------
+    consts : dict
+        The constants of the nominal period, by name (thresholds, gains).
+    """
+
+    kernel_params: tuple = ()
+    const_names: tuple = ()
+
+    # ------------------------------------------------------------ the kernel
+    @classmethod
+    def kernel_rows(cls, params, npop: int) -> np.ndarray:
+        """The kernel's parameter vectors of ``npop`` candidates, shape (npop, len(kernel_params)).
+
+        ``params`` maps parameter names to scalars or (npop,) arrays; the
+        class's defaults and fixed values fill the rest.
+        """
+        full = {**cls.defaults, **cls.fixed, **params}
+        P = np.empty((npop, len(cls.kernel_params)))
+        for j, name in enumerate(cls.kernel_params):
+            P[:, j] = full.get(name, 0.0)
+        return P
+
+    @classmethod
+    def kernel_sizes(cls, params) -> tuple[int, int]:
+        """``(number of constants, state width)`` of the kernel for these parameters."""
+        return len(cls.const_names), 2
+
+    def _setup(self) -> None:
+        self._p = np.ascontiguousarray(self.kernel_rows(self._params, 1)[0])
+        self._c = np.empty(self.kernel_sizes(self._params)[0])
+        K.compute_consts(self.kernel, self._p, self.h, self._c)
+        self._k = K.kernels_for(self.kernel)
+        self._check_consts()
+
+    def _check_consts(self) -> None:
+        """Refuse parameters whose constants cannot be used (subclasses)."""
+
+    @property
+    def consts(self) -> dict[str, float]:
+        """The precomputed constants at the nominal period (for export and checks)."""
+        return dict(zip(self.const_names, (float(x) for x in self._c)))
+
+    def _python_step(self):
+        return K.python_version(K.KERNELS[self.kernel].step), tuple(self._c.tolist()), True
+
+    def _init_state(self, y0, values):
+        m = y0.shape[0]
+        st = np.empty((m, 2))
+        x1, x2 = values[0], values[1]
+        st[:, 0] = y0 if x1 is None else np.broadcast_to(np.asarray(x1, dtype=np.float64), (m,))
+        st[:, 1] = 0.0 if x2 is None else np.broadcast_to(np.asarray(x2, dtype=np.float64), (m,))
+        return st
+
+    # ------------------------------------------------------------ running
+    def _describe(self) -> str:
+        return ", ".join(f"{k}={v:g}" for k, v in self.params.items())
+
+    def _raise(self, status: int, k: int, j: int, value: float) -> None:
+        where = f"y[{k}]" if self._st.shape[0] == 1 else f"y[{k}, {j}]"
+        if status == K.BAD_OVERFLOW:
+            raise OverflowError(
+                f"the estimate overflowed to a non-finite value at sample {k} (channel {j}); "
+                f"{type(self).__name__}({self._describe()}) is unstable on this input: "
+                "reduce the gains (mu, lambda1, lambda2) or h"
+            )
+        raise ValueError(f"{where}={value!r} {_MESSAGES[status]}")
+
+    def _run(self, y, t, t_prev):
+        n, m = y.shape
+        h_prev = self._h_last
+        st = self._st
+        saved = None
+        if t.shape[0] == 0 and h_prev != self.h:
+            # a regular block after an irregular one: its first step has period h
+            saved = st.copy()
+            self._move_horizon(self.h - h_prev)
+            h_prev = self.h
+        out = np.empty((n, m, self.n_estimates))
+        predict = self.nan_policy == "predict"
+        nthreads = _threads()
+        if m >= _PARALLEL_MIN_CHANNELS and n * m >= _PARALLEL_MIN_WORK and nthreads > 1:
+            s, k, j = self._run_threads(y, t, t_prev, h_prev, predict, out, min(nthreads, m))
+        else:
+            run = self._k.run_grouped if m >= 4 else self._k.run
+            s, k, j = run(self._p, self._c, y, t, t_prev, h_prev, st, predict, out, 0, m)
+        if s != K.OK:
+            if saved is not None:
+                st[:] = saved
+            self._raise(s, k, j, float(y[k, j]))
+        return out
+
+    def _run_threads(self, y, t, t_prev, h_prev, predict, out, nchunks):
+        # channel groups on threads; the state is committed only if every group succeeded
+        m = y.shape[1]
+        st = self._st
+        work = st.copy()
+        bounds = [((g * m) // nchunks, ((g + 1) * m) // nchunks) for g in range(nchunks)]
+        futures = [
+            _pool().submit(self._k.run_grouped, self._p, self._c, y, t, t_prev, h_prev, work, predict, out, j0, j1)
+            for j0, j1 in bounds
+        ]
+        results = [f.result() for f in futures]
+        bad = [r for r in results if r[0] != K.OK]
+        if bad:
+            return min(bad, key=lambda r: (r[1], r[2]))
+        st[:] = work
+        return K.OK, -1, -1
+
+    def _move_horizon(self, dh: float) -> None:
+        # the state of the SIHD and explicit schemes predicts the next sample over one
+        # period: move that prediction when the period changes (see make_kernels)
+        if self._k.prior:
+            st = self._st
+            st[:, 0] += dh * st[:, 1]

@@ -1,0 +1,54 @@
+"""Tuning a differentiator's parameters: search spaces, objectives, optimizer.
+
+- :mod:`.spaces`: :class:`Param` and :class:`SearchSpace`, which parameters
+  are searched, over which bounds, on a linear or a log scale, and which are
+  held fixed;
+- :mod:`.registry`: the space of each method by name (:data:`SPACES`,
+  derived from the method classes; :func:`register_space`, :func:`get_space`);
+- :mod:`.objectives`: what is minimized, the paper's SSE against a reference
+  (:class:`SSEObjective`); without a reference, :mod:`sihd.criteria`;
+- :mod:`.optimizer`: :func:`tune`, seeded differential evolution, and its
+  :class:`TuneResult`.
+
+Only :mod:`.spaces` is imported with this package (the method classes build
+their spaces from it at import); the other names are loaded on first use.
+
+Examples
+--------
+>>> import numpy as np
+>>> from sihd.tuning import tune
+>>> h = 1e-3
+>>> t = np.arange(2000) * h
+>>> y = np.sin(2 * np.pi * 2 * t) + 1e-3 * np.random.default_rng(0).standard_normal(t.size)
+>>> r = tune("sihd2", y, h, reference=4 * np.pi * np.cos(4 * np.pi * t), maxiter=5, popsize=6)
+>>> sorted(r.params)
+['alpha', 'lambda1', 'lambda2', 'mu', 'theta1', 'theta2']
+>>> r.params["lambda1"]
+1000000.0
+"""
+
+import importlib
+
+from .spaces import CUTOFF_MAX, THETA_MAX, Param, SearchSpace
+
+#: public name -> submodule that defines it (imported on first use)
+_LAZY = {
+    "SPACES": "registry", "KERNEL_CODES": "registry", "register_space": "registry", "get_space": "registry",
+    "space_of": "registry", "Objective": "objectives", "SSEObjective": "objectives",
+    "TuneResult": "optimizer", "tune": "optimizer",
+}
+
+
+def __getattr__(name):
+    sub = _LAZY.get(name)
+    if sub is None:
+        raise AttributeError(f"module 'sihd.tuning' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{sub}"), name)
+    globals()[name] = value
+    return value
+
+
+__all__ = [
+    "Param", "SearchSpace", "THETA_MAX", "CUTOFF_MAX", "SPACES", "KERNEL_CODES", "register_space",
+    "get_space", "space_of", "Objective", "SSEObjective", "TuneResult", "tune",
+]

@@ -1,0 +1,307 @@
+"""The tuner: seeded differential evolution over a method's search space.
+
+The paper (Section VI) obtains theta1, theta2, alpha and mu "thanks to an
+optimization procedure" minimizing the SSE of footnote 2 against the measured
+reference, with lambda1 = lambda2 = 1e6 fixed. :func:`tune` is that
+procedure, written once for every method of :data:`sihd.METHODS`: scipy's
+differential evolution (seeded, vectorized, deferred updating) on an
+objective (:class:`~sihd.tuning.SSEObjective`, or without a reference the
+criterion of :mod:`sihd.criteria`), returning a :class:`TuneResult`.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+import numbers
+import sys
+import time
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+
+from .. import criteria
+from .. import sensitivity
+from .._validation import POSITIVE, Range, check_int, check_real
+from ..methods import get_method
+from .objectives import Objective, SSEObjective
+from .spaces import SearchSpace
+
+__all__ = ["TuneResult", "tune", "want_progress"]
+
+#: score given to the optimizer for an unusable candidate (squares stay finite)
+_HUGE = 1e150
+
+
+@dataclass
+class TuneResult:
+    """Outcome of :func:`tune`.
+
+    Attributes
+    ----------
+    method : str
+    params : dict
+        Keyword parameters for ``sihd.make(method, h, **params)`` (Python API
+        names, fixed values such as lambda1/lambda2 included; ``h`` excluded).
+    score : float
+        Objective at ``params`` (SSE in (unit/s)^2 for :class:`SSEObjective`).
+    on_bound : list of str
+        Searched parameters that ended on (within 1e-3 of the span of) a bound
+        of their search range: widen the range if one is listed.
+    nfev : int
+        Candidates evaluated.
+    nit : int
+        Generations run.
+    elapsed : float
+        Wall-clock seconds.
+    seed : int
+    space : SearchSpace
+    message : str
+        The optimizer's stopping message.
+    """
+
+    method: str
+    params: dict[str, float]
+    score: float
+    on_bound: list[str]
+    nfev: int
+    nit: int
+    elapsed: float
+    seed: int
+    space: SearchSpace
+    message: str = ""
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-friendly summary."""
+        return {
+            "method": self.method, "params": dict(self.params), "score": self.score,
+            "on_bound": list(self.on_bound), "nfev": self.nfev, "nit": self.nit,
+            "elapsed_s": self.elapsed, "seed": self.seed, "message": self.message,
+        }
+
+
+def want_progress(progress) -> bool:
+    """Whether to show a progress bar: ``progress``, or (None) whether stderr is a terminal."""
+    if progress is None:
+        try:
+            return sys.stderr.isatty()
+        except (AttributeError, ValueError):
+            return False
+    return bool(progress)
+
+
+def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None = None,
+         fixed: dict | None = None, maxiter: int = 60, popsize: int = 16, seed: int = 0,
+         start: int | None = None, progress: bool | None = False, objective: Objective | None = None,
+         tol: float = 0.0, init: str | np.ndarray = "latinhypercube", mutation=(0.5, 1.0),
+         recombination: float = 0.7, tie_break: Callable[[dict], float] | None = None,
+         tie_rtol: float = 1e-3, prefer_insensitive: bool = True, desc: str | None = None) -> TuneResult:
+    """Tune ``method``'s parameters on records ``y`` by differential evolution.
+
+    Parameters
+    ----------
+    method : str
+        A name of :data:`sihd.METHODS`.
+    y : array_like, shape (n,) or (n, r)
+        Signal, r records at period ``h``.
+    h : float
+        Sampling period in seconds.
+    reference : array_like like ``y``, optional
+        Reference derivative: minimize the SSE (:class:`SSEObjective`). When
+        None, the reference-free criterion of
+        ``sihd.criteria.reference_free_objective`` is minimized.
+    space : SearchSpace, optional
+        Default: ``SPACES[method]`` (lambda1 = lambda2 = 1e6 fixed as in the
+        paper, mu on a log scale, theta in [0, 1 - 1e-9], alpha in (0.5, 1)).
+    fixed : dict, optional
+        Parameters to hold fixed (removed from the search). Every key must be
+        a parameter of ``method`` and every value a real number inside its
+        range (the messages of the method's constructor); the resulting
+        parameter set must be accepted by the constructor
+        (see :func:`get_space` and :class:`SSEObjective`).
+    maxiter : int
+        Differential-evolution generations, an integer >= 1.
+    popsize : int
+        Population size multiplier, an integer >= 2 (the population holds
+        ``popsize * d`` candidates).
+    seed : int
+        Seed of the optimizer, an integer >= 0; same inputs and seed give the
+        same result. ``None`` (an unseeded run) is rejected with a TypeError:
+        a tuning run is always reproducible, pass another integer for
+        another run.
+    start : int, optional
+        First scored sample, an integer >= 0 and below the number of scored
+        samples: at most n - 1 with a reference (default n // 2); without
+        one it is passed to the reference-free criterion, at most
+        n - window - 1 (default n // 10).
+    progress : bool, None or a progress bar
+        Show a tqdm bar (None: only when stderr is a terminal). An object
+        with an ``update(n)`` method (e.g. a tqdm bar shared by several
+        runs) is advanced by 1 per generation instead, and not closed.
+    objective : Objective, optional
+        Minimize this instead (its ``space`` is used). It then holds the
+        data, the search space and the scored samples: giving ``reference``,
+        ``space``, ``fixed`` or ``start`` with it raises ValueError.
+    tol : float
+        Relative convergence tolerance of the population (scipy's ``tol``),
+        >= 0; 0 runs every generation.
+    init, mutation
+        Passed to :func:`scipy.optimize.differential_evolution`.
+    recombination : float
+        Crossover probability in [0, 1], passed to scipy.
+    tie_break : callable, optional
+        ``tie_break(params) -> float``: among final-population candidates whose
+        score is within ``tie_rtol`` (relative) of the best, return the one
+        with the smallest ``tie_break`` value (e.g. a sensitivity measure).
+    prefer_insensitive : bool
+        For the kernel schemes, when no ``tie_break`` is given: among the
+        final-population candidates whose score equals the best to 1e-6
+        (relative), return the one whose output is least changed by a 1-ulp
+        change of one input sample (:func:`sihd.sensitivity.prefer_insensitive`;
+        some admissible parameter sets make the recursion chaotic, see
+        docs/robustness.md).
+    tie_rtol : float
+        Relative score margin counted as a tie, >= 0.
+    desc : str, optional
+        Label of the progress bar.
+
+    Returns
+    -------
+    TuneResult
+        Its ``score`` is always finite.
+
+    Raises
+    ------
+    TypeError, ValueError
+        For a bad argument, with a message naming it, its value and the
+        allowed range (integer arguments must be a Python or numpy integer,
+        not a bool or a float).
+    RuntimeError
+        If no candidate gave a finite score below 1e150 (e.g. samples so
+        large that the squared error overflows).
+    """
+    from scipy.optimize import differential_evolution  # imported here: scipy.optimize is slow to import
+
+    t0 = time.perf_counter()
+    maxiter = check_int("maxiter", maxiter, 1)
+    popsize = check_int("popsize", popsize, 2)
+    seed = check_int("seed", seed, 0)
+    if start is not None:
+        start = check_int("start", start, 0)  # the objective checks the upper end (it knows n)
+    h = check_real("h", h, POSITIVE)
+    tol = check_real("tol", tol, Range(0.0, math.inf))
+    recombination = check_real("recombination", recombination, Range(0.0, 1.0))
+    tie_rtol = check_real("tie_rtol", tie_rtol, Range(0.0, math.inf))
+    if tie_break is not None and not callable(tie_break):
+        raise TypeError(f"tie_break must be callable or None, got {tie_break!r} ({type(tie_break).__name__})")
+    if desc is not None and not isinstance(desc, str):
+        raise TypeError(f"desc must be a string or None, got {desc!r} ({type(desc).__name__})")
+    if objective is None:
+        if reference is None:
+            kw = {} if start is None else {"start": start}
+            objective = criteria.reference_free_objective(method, y, h, space=space, fixed=fixed, **kw)
+        else:
+            objective = SSEObjective(method, y, h, reference, start, space=space, fixed=fixed)
+    else:
+        given = [k for k, v in (("reference", reference), ("space", space), ("fixed", fixed), ("start", start))
+                 if v is not None]
+        if given:
+            raise ValueError(f"{', '.join(given)} cannot be given with objective=: the objective holds its own "
+                             "data, search space and scored samples (build it with them instead)")
+        if not isinstance(getattr(objective, "space", None), SearchSpace) or not callable(
+                getattr(objective, "score_population", None)):
+            raise TypeError(f"objective must have a SearchSpace attribute space and a score_population(X) "
+                            f"method, got {type(objective).__name__}")
+    sp = objective.space
+    if sp.dim == 0:
+        raise ValueError(f"nothing to tune for {method!r}: every parameter is fixed")
+
+    count = [0]
+
+    def func(U):  # U: (d, S) in internal coordinates
+        count[0] += np.shape(U)[1] if np.ndim(U) == 2 else 1
+        X = sp.to_natural(np.asarray(U, dtype=np.float64).T)
+        f = np.asarray(objective.score_population(X), dtype=np.float64)
+        return np.where(np.isfinite(f) & (f < _HUGE), f, _HUGE)
+
+    bar = None
+    shared = progress is not None and not isinstance(progress, bool) and callable(getattr(progress, "update", None))
+    if shared:
+        bar = progress
+    elif want_progress(progress):
+        try:
+            from tqdm.auto import tqdm
+        except ImportError:  # the bar is a convenience: run without it
+            tqdm = None
+        if tqdm is not None:
+            bar = tqdm(total=maxiter, desc=desc or f"tuning {method}", leave=False, file=sys.stderr)
+
+    def callback(intermediate_result=None, *a):
+        if bar is not None:
+            bar.update(1)
+        return False
+
+    kw = dict(
+        strategy="best1bin", maxiter=maxiter, popsize=popsize, tol=tol, atol=0.0, mutation=mutation,
+        recombination=recombination, init=init, polish=False, updating="deferred", vectorized=True,
+        callback=callback,
+    )
+    if "rng" in inspect.signature(differential_evolution).parameters:
+        kw["rng"] = np.random.default_rng(seed)
+    else:  # pragma: no cover - older scipy
+        kw["seed"] = seed
+    try:
+        res = differential_evolution(func, sp.internal_bounds(), **kw)
+    finally:
+        if bar is not None and not shared:
+            bar.close()
+    x = sp.to_natural(np.asarray(res.x))
+    score = float(res.fun)
+    if not score < _HUGE:  # every candidate was mapped to _HUGE by func
+        what = {"SSEObjective": "SSE vs reference", "ReferenceFreeObjective": "reference-free criterion"}.get(
+            type(objective).__name__, "score")
+        raise RuntimeError(
+            f"no candidate of {method!r} gave a finite {what} on this signal ({count[0]} candidates, "
+            f"every score +inf, NaN or >= {_HUGE:g}): check the scale of the samples"
+            + ("" if reference is None else " and of the reference") + " and the search space"
+        )
+    if tie_break is not None:
+        pop = sp.to_natural(np.asarray(res.population))
+        en = np.asarray(res.population_energies, dtype=np.float64)
+        ok = np.flatnonzero(en <= score * (1.0 + tie_rtol) + 0.0)
+        keys = []
+        for i in ok:
+            cand = sp.as_dict(pop[i])
+            k = tie_break(cand)
+            if isinstance(k, (bool, np.bool_)) or not isinstance(k, numbers.Real) or not math.isfinite(k):
+                raise ValueError(f"tie_break returned {k!r} for {cand}: it must return a finite real number")
+            keys.append(float(k))
+        i = ok[int(np.argmin(keys))]
+        x, score = pop[i], float(en[i])
+    elif prefer_insensitive and _kernel_of(method) is not None and hasattr(objective, "params_of"):
+        cls = get_method(method)
+        pop = sp.to_natural(np.asarray(res.population))
+        en = np.asarray(res.population_energies, dtype=np.float64)
+        rows = np.vstack([cls.kernel_rows(objective.params_of(p), 1) for p in pop])
+        records = getattr(objective, "y", None)
+        i = sensitivity.prefer_insensitive(method, rows, np.where(en < _HUGE, en, np.inf),
+                                           y if records is None else records, h)
+        if en[i] <= score * (1.0 + 1e-6):
+            x, score = pop[i], float(en[i])
+    params = sp.as_dict(x)
+    if hasattr(objective, "params_of"):
+        params = objective.params_of(x)
+    return TuneResult(
+        method=method, params=params, score=score, on_bound=sp.on_bound(x), nfev=count[0],
+        nit=int(res.nit), elapsed=time.perf_counter() - t0, seed=seed, space=sp,
+        message=str(res.message),
+    )
+
+
+def _kernel_of(method):
+    """The kernel code of ``method``, or None (an unknown name or a method without kernel)."""
+    try:
+        return get_method(method).kernel
+    except ValueError:
+        return None
