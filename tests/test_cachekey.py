@@ -90,7 +90,7 @@ def test_the_survey_finds_the_cached_loops():
     names = {d.py_func.__qualname__ for d in _cached_dispatchers()}
     for expected in ("make_kernels.<locals>.run", "make_kernels.<locals>.sse_population",
                      "_period_kernels.<locals>._bd_kernel", "_make_population_kernel.<locals>.run",
-                     "compute_consts", "_iterate_kernel"):
+                     "compute_consts", "iterate_kernel"):
         assert expected in names
 
 

@@ -113,11 +113,22 @@ def test_condition27_is_the_sd_hypothesis_and_26_implies_it(h, alpha, e2M, lg):
 # ------------------------------------------------------------ simulations
 def test_double_integrator_closed_form():
     h, p, x10, x20 = 0.01, 3.0, 0.5, -2.0
-    x1, x2 = T.double_integrator(h, np.full(101, p), x10, x20)
+    x1, x2 = T.discrete_double_integrator(h, np.full(101, p), x10, x20)
     k = np.arange(101)
     np.testing.assert_allclose(x2, x20 + k * h * p, rtol=0, atol=1e-12)
     np.testing.assert_allclose(x1, x10 + k * h * x20 + h * h * p * k * (k + 1) / 2, rtol=0, atol=1e-12)
 
+
+
+def test_double_integrator_alias_warns_and_gives_the_same_result():
+    p = np.linspace(-1.0, 2.0, 37)
+    with pytest.warns(DeprecationWarning, match="discrete_double_integrator"):
+        old = T.double_integrator
+    with pytest.warns(DeprecationWarning, match="discrete_double_integrator"):
+        from sihd.theory import double_integrator  # noqa: F401
+    assert "double_integrator" not in T.__all__ and "discrete_double_integrator" in T.__all__
+    for a, b in zip(old(0.01, p, 0.5, -2.0), T.discrete_double_integrator(0.01, p, 0.5, -2.0)):
+        np.testing.assert_array_equal(a, b)
 
 def test_theorem2_is_attained_by_a_constant_perturbation():
     # dead-beat regime: e2 = h*p and e1 = h^2*p exactly, the bounds are tight
