@@ -466,7 +466,7 @@ def test_irregular_ramp_jitter_stability():
     on a ramp. Moderate theta stays at rounding level under +-50 % jitter; the
     paper's h1 projectors (theta1 = 0.98, theta2 = 0.37) do too under +-10 %,
     but not under +-50 %, where the time-varying error recursion above grows
-    (the limitation docs/core.md states; benchmarks/bench_jitter_ramp.py).
+    (the limitation docs/core.md states; benchmarks/studies/bench_jitter_ramp.py).
     """
     def worst(theta, jitter, n=20000, h=2e-4):
         t, y, _ = _jittered_ramp(h, n, jitter, seed=0)

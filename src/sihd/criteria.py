@@ -41,7 +41,7 @@ that lead. A short window (e.g. 3 samples at degree 2) has a large noise gain:
 its sampling fluctuations then dominate the differences between candidates,
 and the optimizer fits the noise (up to 15x the reference-tuned SSE at
 h = 2e-4 s, on 4 of the 10 seeds). Both figures:
-``python benchmarks/bench_criterion_variants.py``.
+``python benchmarks/studies/bench_criterion_variants.py``.
 
 :func:`estimated_sse` subtracts an estimate of the constant ``E[w**2]``
 (``sigma`` from the residuals of the same polynomial fits) to report an

@@ -1,8 +1,8 @@
 """Why the reference-free criterion uses a degree-3 fit to 10 future samples: two simpler proxies.
 
-    python benchmarks/bench_criterion_variants.py                      # sihd2, RC seeds 0-9, h = 2e-4 and 2e-3
-    python benchmarks/bench_criterion_variants.py --seeds 0            # one noise realization
-    python benchmarks/bench_criterion_variants.py --h 2e-3 --m 2       # a shorter future increment
+    python benchmarks/studies/bench_criterion_variants.py                      # sihd2, RC seeds 0-9, h = 2e-4 and 2e-3
+    python benchmarks/studies/bench_criterion_variants.py --seeds 0            # one noise realization
+    python benchmarks/studies/bench_criterion_variants.py --h 2e-3 --m 2       # a shorter future increment
 
 For each RC record (``sihd.signals.rc.rc_experiment(h, seed=s)``, the paper's
 circuit) the tuner (``sihd.tuning.tune``, differential evolution, 60

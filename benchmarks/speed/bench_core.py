@@ -1,7 +1,7 @@
 """Throughput of every scheme's process() and step(), with scipy.signal.lfilter
 running a 2nd-order Butterworth filter on the same array as the yardstick.
 
-    python benchmarks/bench_core.py [--n 10000000] [--repeat 3]
+    python benchmarks/speed/bench_core.py [--n 10000000] [--repeat 3]
 
 All figures are measured in the same run, on a float64 array of n samples:
 - samples per second of process() and its time as a ratio to lfilter's;

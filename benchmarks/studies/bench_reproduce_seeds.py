@@ -1,11 +1,11 @@
 """How the bar of the reproduce issue depends on the seed: ``sihd reproduce`` over many seeds.
 
-    python benchmarks/bench_reproduce_seeds.py                 # seeds 0-19, about 80 s
-    python benchmarks/bench_reproduce_seeds.py --seeds 0-39    # the 40 seeds of docs/reproduce.md
-    python benchmarks/bench_reproduce_seeds.py --seeds 0-3     # the four seeds of the note
-    python benchmarks/bench_reproduce_seeds.py --noise 0.07    # another scope noise level
-    python benchmarks/bench_reproduce_seeds.py --seeds 0-3 --random 200000   # + a blind search
-    python benchmarks/bench_reproduce_seeds.py --seeds 0-3 --random 200000 --refine 1000000  # + local search
+    python benchmarks/studies/bench_reproduce_seeds.py                 # seeds 0-19, about 80 s
+    python benchmarks/studies/bench_reproduce_seeds.py --seeds 0-39    # the 40 seeds of docs/reproduce.md
+    python benchmarks/studies/bench_reproduce_seeds.py --seeds 0-3     # the four seeds of the note
+    python benchmarks/studies/bench_reproduce_seeds.py --noise 0.07    # another scope noise level
+    python benchmarks/studies/bench_reproduce_seeds.py --seeds 0-3 --random 200000   # + a blind search
+    python benchmarks/studies/bench_reproduce_seeds.py --seeds 0-3 --random 200000 --refine 1000000  # + local search
 
 ``--random N`` checks that the tuner's in-sample optimum is global where an
 in-sample SIHD-2 bar is missed: it scores N candidates drawn uniformly in the

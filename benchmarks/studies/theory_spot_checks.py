@@ -1,6 +1,6 @@
 """The single-setting figures quoted in docs/theory.md, printed.
 
-    python benchmarks/theory_spot_checks.py
+    python benchmarks/studies/theory_spot_checks.py
 
 The figures and curves of docs/theory.md come from ``sihd theory``; three
 sentences there quote one simulation each instead, and this script runs them:

@@ -1,6 +1,6 @@
 """SIHD-2 on a ramp with jittered timestamps: when the exact fixed point is stable.
 
-    python benchmarks/bench_jitter_ramp.py [--n 20000] [--h 2e-4]
+    python benchmarks/studies/bench_jitter_ramp.py [--n 20000] [--h 2e-4]
 
 A ramp y = 3 t is an exact fixed point of SIHD-2 with timestamps, whatever
 the jitter (docs/core.md, irregular sampling): started on it (x1 = y(0),

@@ -1,6 +1,6 @@
 """Latency of the signed power on a dependent chain (the saturated projector's cost).
 
-    python benchmarks/bench_power_latency.py [--n 4000000]
+    python benchmarks/speed/bench_power_latency.py [--n 4000000]
 
 Each iteration's input depends on the previous output, as in the differentiator's
 recursion, so the figure is the latency of the power (not its throughput). Prints

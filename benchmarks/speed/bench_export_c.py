@@ -1,6 +1,6 @@
 """Time per step of the C code written by ``sihd export-c`` on this machine.
 
-    python benchmarks/bench_export_c.py [--n N] [--repeat R]
+    python benchmarks/speed/bench_export_c.py [--n N] [--repeat R]
 
 For every exportable method, the generated double and float code is compiled
 with ``cc -O2`` together with a driver that runs the step function over the

@@ -1,6 +1,6 @@
 """Run the interrupt tests many times on a loaded machine and count the failures.
 
-    python benchmarks/stress_interrupts.py [--runs 30] [--busy 2] [FILE ...]
+    python tests/stress/stress_interrupts.py [--runs 30] [--busy 2] [FILE ...]
 
 The SIGINT tests of tests/test_interrupt.py (default FILE) send the signal at
 times that depend on the machine's load; a rare window (an interrupt between
@@ -18,13 +18,18 @@ import collections
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 SPIN = "while True: pass"
+
+#: the interrupt tests, located from this file so that the script runs from any directory
+DEFAULT_FILE = str(Path(__file__).resolve().parent.parent / "test_interrupt.py")
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("files", nargs="*", default=["tests/test_interrupt.py"], help="test files (default: %(default)s)")
+    ap.add_argument("files", nargs="*", default=[DEFAULT_FILE],
+                    help="test files (default: tests/test_interrupt.py, found from this script's folder)")
     ap.add_argument("--runs", type=int, default=30, help="pytest runs (default: %(default)s)")
     ap.add_argument("--busy", type=int, default=2, help="CPU-spinning processes during the runs (default: %(default)s)")
     args = ap.parse_args(argv)

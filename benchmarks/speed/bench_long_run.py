@@ -2,8 +2,8 @@
 parameters (h = 2e-4: alpha 0.76, mu 0.74, theta1 0.98, theta2 0.37,
 lambda1 = lambda2 = 1e6) on a noisy RC-like signal generated block by block.
 
-    python benchmarks/bench_long_run.py                 # 10^9 samples, blocks of 10^6
-    python benchmarks/bench_long_run.py --n 2e7         # quick
+    python benchmarks/speed/bench_long_run.py                 # 10^9 samples, blocks of 10^6
+    python benchmarks/speed/bench_long_run.py --n 2e7         # quick
 
 Shows that
 

@@ -1,7 +1,7 @@
 """How common 1-ulp-sensitive parameter sets are, and what scoring them costs.
 
-    python benchmarks/bench_sensitivity_random.py               # 512 rows, the figures of docs/robustness.md
-    python benchmarks/bench_sensitivity_random.py --rows 2048   # more rows
+    python benchmarks/studies/bench_sensitivity_random.py               # 512 rows, the figures of docs/robustness.md
+    python benchmarks/studies/bench_sensitivity_random.py --rows 2048   # more rows
 
 Draws ``--rows`` random SIHD-2 parameter rows ``[alpha, mu, lambda1, lambda2,
 theta1, theta2]`` with one seeded generator (``numpy.random.default_rng(seed)``,
