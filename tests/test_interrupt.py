@@ -148,7 +148,7 @@ def test_interrupt_inside_generated_code_exits_130(tmp_path, big_input):
     hook = tmp_path / "hook"
     hook.mkdir()
     (hook / "sitecustomize.py").write_text(
-        "import sihd.tools.differentiate_cmd as cmd\n"
+        "import sihd.cli.differentiate as cmd\n"
         "def run(args):\n"
         "    exec('raise KeyboardInterrupt')\n"
         "cmd.run = run\n")

@@ -21,6 +21,13 @@ step. An existing file is never replaced unless ``force=True``
 (:class:`sihd.errors.OutputExistsError` otherwise). If anything fails,
 including ``KeyboardInterrupt``, the temporary file is removed and nothing
 appears under the final name.
+
+A command that writes a directory of outputs does so through
+:func:`output_directory`: the directory is built beside its final name and
+renamed in one step; a non-empty directory is refused unless ``force``, and
+``force`` replaces only the output of an earlier run of the same command.
+Every JSON file is written under one rule, :func:`json_ready` (strict JSON:
+non-finite numbers become ``null``).
 """
 
 from __future__ import annotations
@@ -29,13 +36,16 @@ import contextlib
 import csv
 import faulthandler
 import io
+import json
 import math
 import os
+import pickle
+import shutil
 import signal
 import sys
 import tempfile
 import threading
-from typing import Iterable, Iterator, Mapping, Sequence
+from typing import Callable, Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -49,6 +59,12 @@ __all__ = [
     "atomic_write_bytes",
     "atomic_write_text",
     "table_format",
+    "interrupts_deferred",
+    "json_ready",
+    "json_text",
+    "write_json",
+    "check_output_directory",
+    "output_directory",
 ]
 
 _STDIO = "-"
@@ -234,9 +250,6 @@ def _load_mat(path, label):
     """
     if not hasattr(os, "fork"):  # pragma: no cover - non-POSIX
         return _load_mat_here(path, label)
-    import pickle
-    import signal
-
     rfd, wfd = os.pipe()
     pid = os.fork()
     if pid == 0:  # child: read, send the result (or the error message), leave at once
@@ -279,7 +292,7 @@ def _load_mat(path, label):
 
 
 def _load_mat_here(path, label):
-    try:
+    try:  # scipy.io only when a .mat file is read: it is slow to import
         import scipy.io
     except ImportError:  # pragma: no cover - scipy is a dependency
         raise InputError(f"{label}: reading .mat files needs scipy") from None
@@ -470,6 +483,174 @@ def atomic_write_text(path, text: str, *, force: bool = False, encoding: str = "
     """Write ``text`` to ``path`` atomically (see :func:`atomic_open`)."""
     with atomic_open(path, "w", force=force, encoding=encoding, newline="") as fh:
         fh.write(text)
+
+
+# --------------------------------------------------------------------- JSON
+def json_ready(obj):
+    """A copy of ``obj`` that :mod:`json` writes as strict JSON.
+
+    The one rule for every JSON file sihd writes: a non-finite float (NaN,
+    +-inf) becomes ``null``; NumPy scalars become Python numbers (and
+    ``numpy.bool_`` a Python bool); NumPy arrays become ``null`` (results
+    keep their arrays for the figures, the JSON files do not); tuples become
+    lists. Mappings and sequences are copied recursively; anything else is
+    left for :func:`json.dumps` to accept or refuse.
+    """
+    if isinstance(obj, bool) or obj is None or isinstance(obj, str):
+        return obj
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    if isinstance(obj, (np.integer, int)):
+        return int(obj)
+    if isinstance(obj, (np.floating, float)):
+        v = float(obj)
+        return v if math.isfinite(v) else None
+    if isinstance(obj, np.ndarray):
+        return None
+    if isinstance(obj, Mapping):
+        return {k: json_ready(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [json_ready(v) for v in obj]
+    return obj
+
+
+def json_text(obj, *, indent: int | None = 1) -> str:
+    """``obj`` as strict JSON text (:func:`json_ready`, ``allow_nan=False``), newline-terminated."""
+    return json.dumps(json_ready(obj), indent=indent, allow_nan=False) + "\n"
+
+
+def write_json(path, obj, *, indent: int | None = 1, force: bool = False) -> None:
+    """Write ``obj`` to ``path`` as strict JSON (:func:`json_text`), atomically (:func:`atomic_open`)."""
+    atomic_write_text(path, json_text(obj, indent=indent), force=force)
+
+
+# ------------------------------------------------------- output directories
+def check_output_directory(out, force: bool = False, *, not_previous_run: Callable[[str], str], command: str,
+                           option: str = "--out") -> None:
+    """Refuse ``out`` unless it is absent, empty, or (with ``force``) an earlier run's output.
+
+    The policy of every command that writes a directory (see
+    :func:`output_directory`). ``force`` replaces only a directory that holds
+    nothing but what an earlier run of the same command wrote:
+    ``not_previous_run(out)`` says why a non-empty directory is not one
+    (``""`` when it is one), so a directory of other files is never deleted.
+    The current directory (or one that contains it) and a symbolic link are
+    refused even when empty: the output directory is replaced by a rename.
+
+    Parameters
+    ----------
+    out : str or os.PathLike
+        The output directory; its parent must exist.
+    force : bool
+        Replace an earlier run's output.
+    not_previous_run : callable
+        ``f(path) -> str``: why the non-empty directory ``path`` is not the
+        output of an earlier run of ``command``; ``""`` if it is.
+    command : str
+        The command named in the messages (e.g. ``"sihd reproduce"``).
+    option : str
+        The option named in the messages.
+
+    Raises
+    ------
+    sihd.errors.OutputExistsError
+        ``out`` may not be written or replaced.
+    sihd.errors.InputError
+        ``out`` is an empty string or its parent directory does not exist.
+    """
+    out = os.fspath(out)
+    if not str(out).strip():
+        raise InputError(f"{option}: give the path of the output directory, not an empty string")
+    if os.path.islink(out):
+        raise OutputExistsError(f"{out}: is a symbolic link; give the directory it points to, or another {option}")
+    if os.path.lexists(out) and not os.path.isdir(out):
+        raise OutputExistsError(f"{out}: exists and is not a directory")
+    if os.path.isdir(out):
+        cwd = os.path.realpath(os.getcwd())
+        real = os.path.realpath(out)
+        if cwd == real or cwd.startswith(real.rstrip(os.sep) + os.sep):
+            raise OutputExistsError(f"{out}: is the current directory or contains it; the output directory is "
+                                    f"replaced as a whole: choose another {option}")
+        if os.listdir(out):
+            if not force:
+                raise OutputExistsError(f"{out}: already exists and is not empty (the output of an earlier run?); "
+                                        "use --force to replace it")
+            why = not_previous_run(out)
+            if why:
+                raise OutputExistsError(f"{out}: --force replaces only the output of an earlier {command} run, "
+                                        f"and this directory is not one ({why}); choose another {option}")
+    parent = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(parent):
+        raise InputError(f"{out}: the parent directory {parent} does not exist")
+
+
+@contextlib.contextmanager
+def output_directory(out, force: bool = False, *, not_previous_run: Callable[[str], str], command: str,
+                     option: str = "--out") -> Iterator[str]:
+    """Build an output directory beside ``out`` and put it in place of ``out`` at the end.
+
+    ``out`` is checked first (:func:`check_output_directory`, same
+    arguments). The block receives the path of a new, empty temporary
+    directory in the parent of ``out`` and writes every output there. When
+    the block ends normally, the files are ``fsync``-ed and the directory is
+    renamed to ``out`` (an existing ``out``, empty or an earlier run's output
+    replaced with ``force``, is moved aside first and deleted after the
+    rename); when it ends by an exception (``KeyboardInterrupt`` included)
+    the temporary directory is deleted and ``out`` is untouched. An
+    interruption never leaves a temporary directory behind, nor half of the
+    swap (both are done with SIGINT deferred, :func:`interrupts_deferred`).
+
+    Yields
+    ------
+    str
+        The temporary directory to write into.
+    """
+    check_output_directory(out, force, not_previous_run=not_previous_run, command=command, option=option)
+    out_abs = os.path.abspath(os.fspath(out))
+    parent = os.path.dirname(out_abs)
+    tmp = None
+    done = False
+    try:
+        with interrupts_deferred():  # the directory exists only once ``tmp`` names it
+            tmp = tempfile.mkdtemp(prefix="." + os.path.basename(out_abs) + ".", suffix=".tmp", dir=parent)
+        yield tmp
+        for dirpath, _, names in os.walk(tmp):
+            for name in names:
+                with open(os.path.join(dirpath, name), "rb") as fh:
+                    os.fsync(fh.fileno())
+        with interrupts_deferred():  # the swap of directories is not cut in the middle
+            if os.path.lexists(out_abs):  # still what it was when checked (it may have appeared meanwhile)
+                check_output_directory(out_abs, force, not_previous_run=not_previous_run, command=command,
+                                       option=option)
+            _install_dir(tmp, out_abs)
+            done = True
+        _fsync_dir(parent)
+    finally:
+        if not done and tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _install_dir(tmp: str, out: str) -> None:
+    """Move the finished directory ``tmp`` to ``out`` (an existing ``out`` is moved aside, then deleted)."""
+    os.chmod(tmp, 0o777 & ~_umask())
+    if not os.path.isdir(out):
+        os.rename(tmp, out)
+        return
+    old = tempfile.mkdtemp(prefix="." + os.path.basename(out) + ".", suffix=".old", dir=os.path.dirname(out))
+    os.rmdir(old)
+    os.rename(out, old)
+    try:
+        os.rename(tmp, out)
+    except BaseException:
+        os.rename(old, out)
+        raise
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def _umask() -> int:
+    m = os.umask(0)
+    os.umask(m)
+    return m
 
 
 def check_vectors(label: str, cols: Mapping[str, np.ndarray], names: Sequence[str]) -> int:

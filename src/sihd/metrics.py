@@ -22,29 +22,43 @@ def sse(estimate, reference, start: int | None = None) -> float:
     ``l`` of the second half of the record (the steady state). The paper calls
     this mean a "sum"; it is a mean square error, in (unit/s)^2.
 
+    For ``r`` records of the same length given as the columns of (n, r)
+    arrays, the SSE of each column is taken over the same window and the
+    result is their mean: ``mean_j mean_l (estimate[l, j] - reference[l, j])**2``.
+
     Parameters
     ----------
-    estimate, reference : array_like, shape (n,)
-        Derivative estimate and reference, same unit.
+    estimate, reference : array_like, shape (n,) or (n, r)
+        Derivative estimate and reference, same unit and same shape, n >= 2.
     start : int, optional
         First sample scored; default ``n // 2``.
 
     Returns
     -------
     float
-        ``mean((estimate[start:] - reference[start:])**2)``.
+        ``mean((estimate[start:] - reference[start:])**2)``, for (n, r)
+        arrays the mean over the columns of that column-wise mean.
 
     Examples
     --------
     >>> sse([0.0, 0.0, 1.0, 3.0], [0.0, 0.0, 0.0, 0.0])
     5.0
+    >>> sse([[0.0, 0.0], [0.0, 0.0], [1.0, 2.0], [3.0, 0.0]], [[0.0, 0.0]] * 4)
+    3.5
     """
-    e, r = _pair(estimate, reference)
-    n = e.shape[0]
-    i0 = n // 2 if start is None else int(start)
-    if not 0 <= i0 < n:
-        raise ValueError(f"start={start!r} must be in [0, {n - 1}]")
+    e = np.asarray(estimate, dtype=np.float64)
+    r = np.asarray(reference, dtype=np.float64)
+    if e.ndim == 2 or r.ndim == 2:
+        if e.shape != r.shape:
+            raise ValueError(f"estimate shape {e.shape} differs from reference shape {r.shape}")
+        if e.shape[0] < 2 or e.shape[1] < 1:
+            raise ValueError(f"(n, r) records need n >= 2 samples and r >= 1 records, got shape {e.shape}")
+    else:
+        e, r = _pair(e, r)
+    i0 = _start(e.shape[0], start)
     d = e[i0:] - r[i0:]
+    if d.ndim == 2:
+        return float(np.mean(np.mean(d * d, axis=0)))
     return float(np.mean(d * d))
 
 

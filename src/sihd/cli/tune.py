@@ -15,12 +15,18 @@ TOML parameter file (``h`` included) that ``sihd differentiate --params`` and
 from __future__ import annotations
 
 import argparse
+import io
 import math
 
 import numpy as np
 
+from .. import criteria
 from ..errors import InputError
-from .differentiate_cmd import add_common, check_output, load_signal, parse_kv, resolve_method
+from ..io import atomic_write_bytes
+from ..methods import make
+from ..params_io import dump_params
+from ..tuning import get_space, tune
+from ._common import add_common, check_output, load_signal, parse_kv, resolve_method
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -53,11 +59,6 @@ def _tuning_h(t, h, label) -> float:
 
 
 def run(args) -> int:
-    from .. import criteria
-    from ..methods import make
-    from ..params_io import dump_params
-    from ..tuning import get_space, tune
-
     method, given = resolve_method(args)
     columns = list(args.column)
     refs = list(args.reference)
@@ -145,14 +146,10 @@ def run(args) -> int:
 
 
 def _plot(path, name, y, x1, x2, ref, t, method, force):
-    import io
-
-    import matplotlib
+    import matplotlib  # only for --plot: slow to import
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from ..io import atomic_write_bytes
 
     fig, (a1, a2) = plt.subplots(2, 1, sharex=True, figsize=(8, 5.5))
     a1.plot(t, y, lw=0.8, color="0.5", label=f"{name} (measured)")

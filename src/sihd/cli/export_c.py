@@ -14,6 +14,9 @@ import argparse
 import sys
 
 from ..errors import InputError
+from ..export_c import EXPORTABLE, write_c
+from ..methods import make
+from ._common import resolve_method
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -33,10 +36,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
-    from ..export_c import EXPORTABLE, write_c
-    from ..methods import make
-    from .differentiate_cmd import resolve_method
-
     if not args.params and not args.method:
         raise InputError("give --params FILE (and/or --method M)")
     method, params = resolve_method(args)

@@ -1,0 +1,130 @@
+"""The files of a benchmark run, written as one directory, and the docs page.
+
+:func:`write_outputs` writes the leaderboard, ``results.json`` and the
+figures through :func:`sihd.io.output_directory` (the directory is built
+beside ``out`` and renamed at the end; a non-empty ``out`` is refused unless
+``force``, and ``force`` replaces only an earlier run's output, see
+:func:`not_previous_run`); the docs page, a file outside that directory, is
+written atomically and never replaced without ``force``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+
+from ...errors import InputError, OutputExistsError
+from ...io import atomic_write_bytes, atomic_write_text, check_output_directory, json_text, output_directory
+from ...plots import bench as plots
+from .config import OUTPUT_FILES
+from .report import CSV_METRICS, docs_markdown, leaderboard_csv, leaderboard_markdown
+
+__all__ = ["write_outputs", "regenerate_docs", "check_out", "not_previous_run", "COMMAND"]
+
+COMMAND = "sihd bench"
+#: top-level keys of every results.json of a run
+_KEYS = ("rows", "signals", "config", "date", "version")
+
+
+def not_previous_run(path: str) -> str:
+    """Why the non-empty directory ``path`` is not the output of an earlier ``sihd bench`` run ('' if it is one).
+
+    An earlier run's directory holds only the files of :data:`OUTPUT_FILES`
+    (regular files), among them a ``results.json`` with a run's keys.
+    """
+    for name in sorted(os.listdir(path)):
+        p = os.path.join(path, name)
+        if name not in OUTPUT_FILES or os.path.islink(p) or not os.path.isfile(p):
+            return f"it holds {name!r}, which no run writes"
+    try:
+        with open(os.path.join(path, "results.json"), encoding="utf-8") as fh:
+            doc = json.load(fh)
+    except (OSError, ValueError):
+        return "it has no results.json written by sihd bench"
+    if not isinstance(doc, dict) or any(k not in doc for k in _KEYS):
+        return "its results.json was not written by sihd bench"
+    return ""
+
+
+def _check_docs(docs: str, out: str, force: bool) -> None:
+    """The docs page: a file outside ``out``, in an existing directory, not replaced without ``force``."""
+    real_out = os.path.realpath(out)
+    real_docs = os.path.realpath(docs)
+    if real_docs == real_out or real_docs.startswith(real_out.rstrip(os.sep) + os.sep):
+        raise InputError(f"--docs {docs}: the docs page must be outside the output directory {out} "
+                         "(the directory is replaced as a whole)")
+    if os.path.isdir(docs):
+        raise OutputExistsError(f"{docs}: is a directory")
+    if not force and os.path.lexists(docs):
+        raise OutputExistsError(f"{docs}: already exists (use --force to replace it)")
+    parent = os.path.dirname(os.path.abspath(docs))
+    if not os.path.isdir(parent):
+        raise InputError(f"{docs}: the directory {parent} does not exist")
+
+
+def check_out(out: str, force: bool = False, docs: str | None = None) -> None:
+    """Fail before any work if ``out`` (and ``docs``) may not receive a run's outputs."""
+    check_output_directory(out, force, not_previous_run=not_previous_run, command=COMMAND)
+    if docs:
+        _check_docs(docs, out, force)
+
+
+def write_outputs(res: dict, out: str, *, force: bool = False, docs: str | None = None) -> list[str]:
+    """Write the leaderboard, the results and the figures as the directory ``out``.
+
+    The directory is built beside ``out`` and renamed at the end
+    (:func:`sihd.io.output_directory`): ``out`` must be absent or empty, or,
+    with ``force``, hold an earlier ``sihd bench`` run's output only
+    (OutputExistsError otherwise, before anything is written). With
+    ``docs``, the docs page is written there too (a file outside ``out``,
+    atomically, replaced only with ``force``), its figure links relative to
+    it.
+
+    Returns
+    -------
+    list of str
+        Paths written.
+    """
+    check_out(out, force, docs)
+    written = []
+    with output_directory(out, force, not_previous_run=not_previous_run, command=COMMAND) as tmp:
+        atomic_write_text(os.path.join(tmp, "leaderboard.csv"), leaderboard_csv(res))
+        atomic_write_text(os.path.join(tmp, "leaderboard.md"), leaderboard_markdown(res))
+        js = {k: v for k, v in res.items() if k != "excerpts"}
+        atomic_write_text(os.path.join(tmp, "results.json"), json_text(js, indent=1))
+        written += [os.path.join(out, f) for f in ("leaderboard.csv", "leaderboard.md", "results.json")]
+        for name, png in plots.draw_all(res).items():
+            atomic_write_bytes(os.path.join(tmp, name), png)
+            written.append(os.path.join(out, name))
+    if docs:
+        rel = os.path.relpath(os.path.abspath(out), os.path.dirname(os.path.abspath(docs)))
+        atomic_write_text(docs, docs_markdown(res, rel), force=force)
+        written.append(docs)
+    return written
+
+
+def _metrics_from_json(rows: list) -> list:
+    """Rows read back from results.json: a metric written as null (not finite) is read as inf."""
+    return [{**r, **{k: math.inf for k in CSV_METRICS if k in r and r[k] is None}} for r in rows]
+
+
+def regenerate_docs(out: str, docs: str, *, force: bool = False, command: str | None = None) -> str:
+    """Rewrite the docs page from a finished run's ``results.json`` in ``out``.
+
+    Figures are not redrawn (they are linked from ``out``). A metric that is
+    not finite is ``null`` in results.json and is read back as inf (a method
+    whose estimate diverged). Returns ``docs``.
+    """
+    path = os.path.join(out, "results.json")
+    try:
+        with open(path, encoding="utf-8") as fh:
+            res = json.load(fh)
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{path}: cannot read the results of a run ({exc})") from None
+    res["rows"] = _metrics_from_json(res.get("rows", []))
+    if command:
+        res["command"] = command
+    rel = os.path.relpath(os.path.abspath(out), os.path.dirname(os.path.abspath(docs)))
+    atomic_write_text(docs, docs_markdown(res, rel), force=force)
+    return docs

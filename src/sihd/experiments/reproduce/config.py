@@ -1,0 +1,149 @@
+"""Configuration of the Section VI experiment: :class:`ReproduceConfig` and the names of its outputs."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from ..._validation import POSITIVE, Range, check_choice, check_real
+from ...paper import PAPER
+from ...signals import rc as rcmod
+from ...signals.filters import CUTOFF_DEFAULT
+
+__all__ = ["ReproduceConfig", "PAPER", "METHODS", "SIMULATION_ONLY", "LABELS", "FIGURES", "OUTPUT_FILES",
+           "DATA_PREFIXES", "MARKER", "OPTIONS", "h_name", "simulation_only_error"]
+
+METHODS = ("butterworth", "sihd1", "sihd2")
+#: config fields that only describe the simulation (rejected with ``data``)
+SIMULATION_ONLY = ("h1", "h2", "omega", "amplitude", "duration", "noise_std", "noise_std_r", "bits", "full_scale",
+                   "hum_amplitude", "hum_frequency", "robust", "heldout")
+LABELS = {"butterworth": "Butterworth", "sihd1": "SIHD-1", "sihd2": "SIHD-2"}
+FIGURES = ("fig4.png", "fig5.png", "fig6.png", "fig7.png", "fig8.png")
+OUTPUT_FILES = ("results.json", "table.md", "report.md") + FIGURES  # plus data_h, train_h, heldout_h<h>.csv per period
+DATA_PREFIXES = ("data_h", "train_h", "heldout_h")  # <prefix><h>.csv, one of each per period
+#: how every results.json of a run begins its ``program`` field
+MARKER = "sihd reproduce"
+
+#: config field -> command-line option
+OPTIONS = {
+    "seed": "seed", "robust": "robust", "heldout": "heldout", "data": "data", "decimate": "decimate",
+    "h1": "h1", "h2": "h2", "R": "R", "C": "C", "omega": "omega", "amplitude": "amplitude",
+    "duration": "duration", "noise_std": "noise-std", "noise_std_r": "noise-std-r", "bits": "bits",
+    "full_scale": "full-scale", "hum_amplitude": "hum", "hum_frequency": "hum-frequency", "cutoff": "cutoff",
+    "reference": "reference", "maxiter": "maxiter", "popsize": "popsize", "restarts": "restarts",
+}
+
+
+def h_name(h: float) -> str:
+    """The period as it appears in file names and reports (``data_h<h>.csv``)."""
+    return f"{h:g}"
+
+
+def simulation_only_error(names: list[str]) -> ValueError:
+    """The error for simulation options given with a recording (``names`` as the caller spells them)."""
+    return ValueError(", ".join(names) + (" applies" if len(names) == 1 else " apply")
+                      + " to the simulation only: a recording sets its own sampling period and noise, and is split "
+                      "into a training first half and a held-out second half")
+
+
+@dataclass
+class ReproduceConfig:
+    """Every input that determines a ``sihd reproduce`` run.
+
+    Circuit and scope (simulation): ``R`` (ohm), ``C`` (F), ``omega``
+    (rad/s), ``amplitude`` (V peak), ``duration`` (s), ``noise_std`` and
+    ``noise_std_r`` (V, on v_c and v_r; None = same as v_c), ``bits`` and
+    ``full_scale`` (ADC, V), ``hum_amplitude`` (V) and ``hum_frequency``
+    (Hz); ``h1``, ``h2`` the sampling periods (s).
+
+    Real data: ``data`` (path of a CSV/npz with t, v_c, v_r) and
+    ``decimate`` (the second period is the file's period times this, by
+    keeping every ``decimate``-th sample; 1 = one period only).
+
+    Protocol: ``seed`` (noise and optimizer), ``robust`` (K training
+    realizations for ``robust_params``), ``heldout`` (fresh realizations
+    scoring them), ``reference`` ("measured": v_r/(RC) as the paper;
+    "true": the noiseless derivative), ``cutoff`` (Butterworth, Hz),
+    ``maxiter``/``popsize``/``restarts`` (optimizer budget: generations,
+    population multiplier, independent differential-evolution runs).
+    """
+
+    seed: int = 0
+    robust: int = 3
+    heldout: int = 16
+    data: str | None = None
+    decimate: int = 10
+    h1: float = 2e-4
+    h2: float = 2e-3
+    R: float = rcmod.R_DEFAULT
+    C: float = rcmod.C_DEFAULT
+    omega: float = rcmod.OMEGA_DEFAULT
+    amplitude: float = rcmod.AMPLITUDE_DEFAULT
+    duration: float = rcmod.DURATION_DEFAULT
+    noise_std: float = rcmod.NOISE_DEFAULT
+    noise_std_r: float | None = None
+    bits: int | None = None
+    full_scale: float | None = None
+    hum_amplitude: float = 0.0
+    hum_frequency: float = 50.0
+    cutoff: float = CUTOFF_DEFAULT
+    reference: str = "measured"
+    maxiter: int = 60
+    popsize: int = 12
+    restarts: int = 2
+    methods: tuple = ("sihd1", "sihd2")
+
+    def validate(self) -> "ReproduceConfig":
+        nonneg = Range(0.0, math.inf)
+        for name in ("h1", "h2", "R", "C", "duration", "cutoff", "hum_frequency"):
+            setattr(self, name, check_real(name, getattr(self, name), POSITIVE))
+        for name in ("noise_std", "hum_amplitude", "omega"):
+            setattr(self, name, check_real(name, getattr(self, name), nonneg))
+        self.amplitude = check_real("amplitude", self.amplitude, Range())
+        if self.noise_std_r is not None:
+            self.noise_std_r = check_real("noise_std_r", self.noise_std_r, nonneg)
+        for name, lo in (("seed", 0), ("robust", 1), ("heldout", 1), ("decimate", 1), ("maxiter", 1),
+                         ("popsize", 2), ("restarts", 1)):
+            setattr(self, name, int(check_real(name, getattr(self, name), Range(lo, math.inf, integer=True))))
+        if self.bits is not None:
+            self.bits = int(check_real("bits", self.bits, Range(2, 32, integer=True)))
+            if self.full_scale is None:
+                raise ValueError("bits needs full_scale (the ADC range half-width in V)")
+        if self.full_scale is not None:
+            self.full_scale = check_real("full_scale", self.full_scale, POSITIVE)
+            if self.bits is None:
+                raise ValueError(f"full_scale={self.full_scale:g} V needs bits (the ADC resolution); "
+                                 "without bits there is no quantization")
+        check_choice("reference", self.reference, ("measured", "true"))
+        if self.data is not None and self.reference == "true":
+            raise ValueError("reference='true' needs the simulation: a real recording has no noiseless derivative")
+        defaults = ReproduceConfig()
+        if self.data is not None:
+            extra = [k for k in SIMULATION_ONLY if getattr(self, k) != getattr(defaults, k)]
+            if extra:
+                raise simulation_only_error([f"{k} (--{OPTIONS[k]})" for k in extra])
+        elif self.decimate != defaults.decimate:
+            raise ValueError(f"decimate={self.decimate} (--decimate) applies with data (--data) only")
+        if self.data is None:
+            if h_name(self.h1) == h_name(self.h2):
+                raise ValueError(f"h1={self.h1!r} s and h2={self.h2!r} s must differ (to 6 significant digits, "
+                                 f"which name the files data_h<h>.csv): the experiment compares two sampling periods")
+            for name in ("h1", "h2"):
+                h = getattr(self, name)
+                if self.cutoff >= 0.5 / h:
+                    raise ValueError(f"cutoff={self.cutoff:g} Hz must be below the Nyquist frequency of {name}={h:g} s, "
+                                     f"{0.5 / h:g} Hz")
+                if round(self.duration / h) < 8:
+                    raise ValueError(f"duration={self.duration:g} s gives fewer than 8 samples at {name}={h:g} s")
+        self.methods = tuple(self.methods)
+        for m in self.methods:
+            check_choice("method", m, ("sihd1", "sihd2"))
+        return self
+
+    def as_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["methods"] = list(self.methods)
+        return d
+

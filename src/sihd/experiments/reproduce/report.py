@@ -1,0 +1,285 @@
+"""Formatting of the Section VI results: ``table.md``, ``report.md`` and the printed summary.
+
+Every function here takes the results dict of :func:`~.experiment.run` (and,
+for the report, the theory results it may hold) and returns text; nothing is
+computed.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .config import LABELS, METHODS, OPTIONS, ReproduceConfig, h_name
+
+__all__ = ["table_markdown", "report_markdown", "summary_text", "command_line"]
+
+
+def _fmt(v, digits=3) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float) and not math.isfinite(v):
+        return str(v)
+    return f"{v:.{digits}g}"
+
+
+def table_markdown(res: dict) -> str:
+    """``table.md``: the paper's table beside this run's, then in-sample vs held-out."""
+    cfg = res["config"]
+    src = f"recording `{cfg['data']}`" if cfg.get("data") else "simulated RC circuit (`sihd.signals.rc`)"
+    lines = [
+        "# Section VI table: the paper's figures beside this run's",
+        "",
+        f"Data: {src}; seed {cfg['seed']}; SSE = mean square error over the second half (footnote 2), "
+        f"(V/s)^2, against the {'measured v_r/(RC) (39)' if cfg['reference'] == 'measured' else 'noiseless derivative'}; "
+        "lambda1 = lambda2 = 1e6.",
+        "",
+        "| h [s] | method | theta1 (paper / run) | theta2 (paper / run) | alpha (paper / run) | mu (paper / run) "
+        "| SSE paper | SSE run | normalized paper | normalized run |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in res["rows"]:
+        pp = r.get("paper_params") or {}
+        p = r["params"] if r["method"] != "butterworth" else {}
+
+        def pair(k):
+            a, b = pp.get(k), p.get(k)
+            if a is None and b is None:
+                return "-"
+            return f"{_fmt(a)} / {_fmt(b)}"
+
+        lines.append(
+            f"| {h_name(r['h'])} | {LABELS[r['method']]} | {pair('theta1')} | {pair('theta2')} | {pair('alpha')} "
+            f"| {pair('mu')} | {_fmt(r.get('paper_sse'))} | {_fmt(r['sse'])} | {_fmt(r.get('paper_normalized_sse'))} "
+            f"| {_fmt(r['normalized_sse'])} |"
+        )
+    lines += [
+        "",
+        "## In-sample (the paper's protocol) and held-out, normalized SSE (Butterworth = 1)",
+        "",
+        f"In-sample: tuned and scored on the same record. Held-out: `robust_params`, tuned on {_protocol(res)[0]}, "
+        f"scored on {_protocol(res)[1]}, which the tuner never saw; the next column scores the in-sample parameters "
+        "on the same held-out data"
+        + (" (not available for a recording: its in-sample parameters were tuned on the whole file, held-out half "
+           "included)" if cfg.get("data") else "")
+        + ". \"Paper's parameters\" runs the paper's printed theta, alpha, mu on this run's record.",
+        "",
+        "| h [s] | method | paper | in-sample | held-out (robust_params) | held-out (in-sample params) "
+        "| paper's parameters on this record |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in res["rows"]:
+        if r["method"] == "butterworth":
+            continue
+        lines.append(
+            f"| {h_name(r['h'])} | {LABELS[r['method']]} | {_fmt(r.get('paper_normalized_sse'))} "
+            f"| {_fmt(r['normalized_sse'])} | {_fmt(r['heldout_normalized_sse'])} "
+            f"| {_fmt(r['heldout_normalized_sse_of_params'])} | {_fmt(r.get('paper_params_normalized_sse'))} |"
+        )
+    bounds = _bounds_text(res)
+    if bounds:
+        lines += ["", bounds]
+    lines += ["", f"Produced by `{command_line(cfg)}` in {res['elapsed_s']:.1f} s.", ""]
+    return "\n".join(lines)
+
+
+def _protocol(res: dict) -> tuple[str, str]:
+    """What ``robust_params`` were tuned on and what scored them, in words."""
+    p = res.get("protocol") or {}
+    cfg = res["config"]
+    return (p.get("train", f"{cfg.get('robust')} other noise realizations"),
+            p.get("heldout", f"{cfg.get('heldout')} fresh noise realizations"))
+
+
+def _bounds_text(res: dict) -> str:
+    """A sentence naming the parameters that ended on a bound of the search space, or ''."""
+    parts = []
+    for r in res["rows"]:
+        for key, what in (("on_bound", "in-sample"), ("robust_on_bound", "robust")):
+            if r.get(key):
+                parts.append(f"{LABELS[r['method']]} at h = {h_name(r['h'])} s ({what}): {', '.join(r[key])}")
+    if not parts:
+        return ""
+    return ("Ended on a bound of the search space (alpha -> 1 is the linear observer, alpha -> 0.5 the "
+            "super-twisting limit, theta -> 1 the slowest correction): " + "; ".join(parts) + ".")
+
+
+def command_line(cfg: dict) -> str:
+    """The ``sihd reproduce`` command that gives ``cfg`` (options that differ from the defaults)."""
+    d = ReproduceConfig().as_dict()
+    parts = ["sihd reproduce"]
+    for k, opt in OPTIONS.items():
+        if k in cfg and cfg[k] != d.get(k) and k != "methods":
+            parts.append(f"--{opt} {cfg[k]}")
+    return " ".join(parts)
+
+
+def _row(res, h, m):
+    for r in res["rows"]:
+        if math.isclose(r["h"], h, rel_tol=1e-12) and r["method"] == m:
+            return r
+    return None
+
+
+def _theory_markdown(th: dict) -> list[str]:
+    """The theory section of ``report.md`` (figures of ``sihd theory --quick``)."""
+    f2 = th["fig2"]
+    L = ["", "## Theory (Section II, Theorems 1-2), checked", "",
+         "Drawn by the same code as `sihd theory --quick` into `theory/` (see docs/theory.md for the full "
+         "configuration).", "", "![fig1](theory/fig1.png) ![fig2](theory/fig2.png) ![fig3](theory/fig3.png)", ""]
+    L.append(
+        f"Figs. 1-3: the explicit Euler error map (4)-(5) with h*a = 1e-3, h*b = 1.7783. For alpha = 0.75 the "
+        f"iteration settles on a limit cycle of amplitude {f2['amplitude']:.4f}, against bound (9) "
+        f"{f2['bound9']:.4f} and the looser bound (10) {f2['bound10']:.3g}; for alpha = 2 it converges from "
+        "inside the diamonds of Fig. 3 and diverges from outside."
+    )
+    L += ["", "![theorem_vs_h](theory/theorem_vs_h.png)", ""]
+    parts = []
+    for name, r in th["theorem2"].items():
+        if r.get("slope_e1") is not None and r.get("slope_e2") is not None:
+            parts.append(f"{r.get('label', name)}: slopes {r['slope_e1']:.2f} (e1) and {r['slope_e2']:.2f} (e2)")
+    L.append(
+        "Steady-state errors on the double integrator (13) versus h, with the Theorem 1/2 bounds "
+        "(|e2| <= h p_M, |e1| <= h^2 p_M for SIHD-2): " + "; ".join(parts) + "."
+    )
+    L += ["", "![theorem_vs_theta](theory/theorem_vs_theta.png)", "",
+          "The same errors versus theta on a noisy input: a larger theta damps the noise and slows the "
+          "convergence (Section V)."]
+    return L
+
+
+def _scope_words(cfg: dict) -> str:
+    s, sr = cfg["noise_std"], cfg.get("noise_std_r")
+    if sr is None or sr == s:
+        noise = f"white Gaussian noise of {s:g} V (standard deviation) on each channel"
+    else:
+        noise = f"white Gaussian noise of {s:g} V on v_c and {sr:g} V on v_r (standard deviations)"
+    q = f", {cfg['bits']}-bit quantization over +-{cfg['full_scale']:g} V" if cfg.get("bits") else ""
+    hm = f", {cfg['hum_amplitude']:g} V of {cfg['hum_frequency']:g} Hz hum" if cfg.get("hum_amplitude") else ""
+    return noise + q + hm
+
+
+def report_markdown(res: dict, theory: dict | None = None) -> str:
+    """``report.md``: figures embedded, one paragraph per figure."""
+    cfg = res["config"]
+    hs = sorted({r["h"] for r in res["rows"]})
+    sim = not cfg.get("data")
+    L = ["# sihd reproduce: the paper's Section VI redone", ""]
+    if sim:
+        L.append(f"The signal is a simulated series RC circuit (R = {cfg['R']:g} ohm, C = {cfg['C']:g} F, sine of "
+                 f"{cfg['amplitude']:g} V at {cfg['omega']:g} rad/s from rest), measured by a scope model adding "
+                 f"{_scope_words(cfg)}; seed {cfg['seed']}.")
+    else:
+        L.append(f"The signal is the recording `{cfg['data']}` (R = {cfg['R']:g} ohm, C = {cfg['C']:g} F; "
+                 f"sampling period{'s' if len(hs) > 1 else ''} "
+                 + " and ".join(f"{h_name(h)} s" for h in hs)
+                 + (f", the second by keeping every {cfg['decimate']}-th sample" if len(hs) > 1 else "") + ").")
+    for w in res.get("warnings", []):
+        L += ["", f"Warning: {w}."]
+    L += ["", f"Command: `{command_line(cfg)}` ({res['elapsed_s']:.1f} s).", "", "## Fig. 4: the measured signal", "",
+          "![fig4](fig4.png)", ""]
+    if sim:
+        L.append(
+            f"The capacitor voltage v_c sampled at h = {h_name(hs[0])} s, the signal every differentiator receives. "
+            "It starts from rest, so the first periods carry the circuit's transient (time constant RC); the SSE "
+            "is taken over the second half, in steady state. The lower panel shows 10 ms of it: the scope noise.")
+    else:
+        L.append(
+            f"The recorded capacitor voltage v_c at h = {h_name(hs[0])} s, the signal every differentiator "
+            "receives; the SSE is taken over the second half of the record. The lower panel shows 10 ms of it, "
+            "where the measurement noise shows.")
+    for i, h in enumerate(hs[:2]):
+        fig = 5 + i
+        bw, s1, s2 = (_row(res, h, m) for m in METHODS)
+        L += ["", f"## Fig. {fig}: derivative estimates at h = {h_name(h)} s", "", f"![fig{fig}](fig{fig}.png)", ""]
+        txt = (f"The reference derivative v_r/(RC) and the three estimates at h = {h_name(h)} s, over the whole "
+               "record and zoomed on a crest in the second half. The Butterworth estimate passes the noise above "
+               f"{cfg['cutoff']:g} Hz almost unchanged (SSE {_fmt(bw['sse'])} (V/s)^2)")
+        parts = []
+        for r in (s1, s2):
+            if r is not None:
+                parts.append(f"{LABELS[r['method']]} has SSE {_fmt(r['sse'])} "
+                             f"({_fmt(r['normalized_sse'])} of the Butterworth's)")
+        txt += ("; " + "; ".join(parts) if parts else "") + "."
+        if s1 is not None:
+            txt += (" The tuned differentiators smooth the noise at the price of some lag, visible in the zoom; "
+                    "the tuner sets that trade-off.")
+        if s1 is not None and s2 is not None and math.isclose(s1["sse"], s2["sse"], rel_tol=0.01):
+            txt += (" SIHD-1 and SIHD-2 reach the same SSE to 1 % here (the tuner made them the same observer), so "
+                    "one curve hides the other.")
+        L.append(txt)
+    for i, h in enumerate(hs[:2]):
+        fig = 7 + i
+        L += ["", f"## Fig. {fig}: normalized SSE at h = {h_name(h)} s", "", f"![fig{fig}](fig{fig}.png)", ""]
+        bits = []
+        for m in ("sihd1", "sihd2"):
+            r = _row(res, h, m)
+            if r is None:
+                continue
+            t = (f"{LABELS[m]}: {_fmt(r['normalized_sse'])} in-sample (paper {_fmt(r.get('paper_normalized_sse'))}), "
+                 f"{_fmt(r['heldout_normalized_sse'])} held-out with robust tuning")
+            if r.get("heldout_normalized_sse_of_params") is not None:
+                t += f", {_fmt(r['heldout_normalized_sse_of_params'])} when the in-sample parameters meet new noise"
+            bits.append(t)
+        L.append("SSE divided by the Butterworth SSE on the same data (Butterworth = 1). " + "; ".join(bits) + ".")
+    L += ["", f"## How much survives on unseen {'noise' if sim else 'data'}", "", _survival_text(res)]
+    L += ["", "## Table", "", table_markdown(res).split("\n", 2)[2]]
+    if theory is not None:
+        L += _theory_markdown(theory)
+    return "\n".join(L) + "\n"
+
+
+def _a_reduction(normalized: float) -> str:
+    """``"a 79 % reduction"`` / ``"an 85 % reduction"`` of a normalized SSE."""
+    pct = f"{100 * (1 - normalized):.0f}"
+    return f"{'an' if pct.startswith('8') or pct in ('11', '18') else 'a'} {pct} % reduction"
+
+
+def _survival_text(res: dict) -> str:
+    """Plain words: the paper's SSE reduction, this run's in-sample and held-out ones."""
+    data = bool(res["config"].get("data"))
+    unseen = "data the tuner never saw" if data else "noise the tuner never saw"
+    out = []
+    for r in res["rows"]:
+        if r["method"] == "butterworth":
+            continue
+        ins, ho, hop = r["normalized_sse"], r["heldout_normalized_sse"], r.get("heldout_normalized_sse_of_params")
+        pap = r.get("paper_normalized_sse")
+        t = (f"{LABELS[r['method']]} at h = {h_name(r['h'])} s: the paper reports an SSE of "
+             f"{_fmt(pap)} of the Butterworth's ({_a_reduction(pap)}); " if pap is not None else
+             f"{LABELS[r['method']]} at h = {h_name(r['h'])} s: ")
+        t += (f"tuned and scored on this record it reaches {_fmt(ins)} ({100 * (1 - ins):.0f} %), and on {unseen} "
+              f"{_fmt(ho)} ({100 * (1 - ho):.0f} %)")
+        if hop is not None:
+            t += f"; the in-sample parameters on that same data give {_fmt(hop)}"
+        if pap is not None and pap < 1.0:
+            frac = (1.0 - ho) / (1.0 - pap)
+            where = "On unseen data" if data else "On unseen noise"
+            if frac <= 0.0:
+                t += f". {where} nothing of the paper's reduction survives: it does no better than the Butterworth"
+            elif frac < 1.0:
+                t += f". {where} {100 * frac:.0f} % of the paper's reduction survives"
+            else:
+                t += (f". {where} the whole of the paper's reduction survives (it does at least as well as the "
+                      "paper's in-sample figure)")
+        out.append(t + ".")
+    return " ".join(out)
+
+
+def summary_text(res: dict, out_dir: str | None = None, theory: bool = True) -> str:
+    """The one-screen summary printed at the end of a run."""
+    L = [f"sihd reproduce: Section VI, seed {res['config']['seed']}, {res['elapsed_s']:.1f} s"]
+    L.append(f"{'h [s]':>7} {'method':<12} {'SSE':>9} {'norm':>7} {'paper':>7} {'held-out':>9}  params")
+    for r in res["rows"]:
+        p = "" if r["method"] == "butterworth" else " ".join(
+            f"{k}={v:.4g}" for k, v in r["params"].items() if not k.startswith("lambda"))
+        L.append(f"{h_name(r['h']):>7} {LABELS[r['method']]:<12} {r['sse']:>9.4g} {r['normalized_sse']:>7.4f} "
+                 f"{_fmt(r.get('paper_normalized_sse')):>7} {r['heldout_normalized_sse']:>9.4f}  {p}")
+        if r.get("on_bound"):
+            L.append(f"{'':>21}warning: in-sample tuning ended on a search bound: {', '.join(r['on_bound'])}")
+        if r.get("robust_on_bound"):
+            L.append(f"{'':>21}warning: robust tuning ended on a search bound: {', '.join(r['robust_on_bound'])}")
+    if out_dir:
+        figs = "fig4-8.png" if len({r["h"] for r in res["rows"]}) > 1 else "fig4,5,7.png"
+        L.append(f"outputs in {out_dir}: results.json table.md report.md {figs} data_h*.csv train_h*.csv heldout_h*.csv"
+                 + (" theory/" if theory else ""))
+    return "\n".join(L)

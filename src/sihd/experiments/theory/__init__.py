@@ -1,0 +1,32 @@
+"""Draw and check Section II and Theorems 1-2: Figs. 1-3 and the error bounds versus h and theta.
+
+A run (``sihd theory [--out DIR] [--force] [--quick]``) writes to DIR:
+
+- ``fig1.png``: z+ versus z of (5) for h*a = 1e-3, h*b = 1.7783,
+  alpha = 0.75, with the quarters, the limit cycle (diamonds) and the orbit
+  from z0 = 0.2 (the paper's Fig. 1);
+- ``fig2.png``: z versus t from z(0) = 1 with bound (9) and the measured
+  amplitude (Fig. 2);
+- ``fig3.png``: the same curve for alpha = 2 with the diamonds bounding the
+  attraction domain, one orbit from inside and one from outside (Fig. 3);
+- ``theorem_vs_h.png``: steady-state max|e1| and max|e2| of SIHD-2, SIHD-1,
+  the explicit scheme (14) and ImplicitLevant on the double integrator (13)
+  versus h, with the bounds of Theorems 1 and 2;
+- ``theorem_vs_theta.png``: the same errors versus theta on a noisy input,
+  and the settling time on a clean one (the trade-off of Section V);
+- ``theory.json``: every number behind the figures.
+
+Modules: :mod:`.config` (:class:`TheoryConfig`), :mod:`.experiment`
+(:func:`run`, also named :func:`compute`: the results, no files),
+:mod:`.report` (the printed summary) and :mod:`.outputs`
+(:func:`write_outputs`, and :func:`theory_report`, which runs then writes;
+``sihd reproduce`` adds the quick report to its own).
+"""
+
+from .config import FIGURES, OUTPUT_FILES, TheoryConfig
+from .experiment import compute, run
+from .outputs import check_out, not_previous_run, theory_report, write_files, write_outputs
+from .report import summary_lines
+
+__all__ = ["TheoryConfig", "run", "compute", "theory_report", "write_outputs", "write_files", "check_out",
+           "not_previous_run", "summary_lines", "FIGURES", "OUTPUT_FILES"]

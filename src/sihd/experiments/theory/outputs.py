@@ -1,0 +1,124 @@
+"""The files of the theory report: five figures and ``theory.json``.
+
+:func:`write_files` draws and writes them into a directory being built;
+:func:`write_outputs` does so through :func:`sihd.io.output_directory` (the
+output-directory policy of every command); :func:`theory_report` runs the
+computation, then writes.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+
+from ...io import atomic_write_bytes, atomic_write_text, check_output_directory, json_text, output_directory
+from ...plots import theory as P
+from .config import FIGURES, OUTPUT_FILES, TheoryConfig
+from .experiment import run
+
+__all__ = ["write_files", "write_outputs", "theory_report", "check_out", "not_previous_run", "COMMAND"]
+
+COMMAND = "sihd theory"
+#: top-level keys of every theory.json
+_KEYS = ("fig1", "fig2", "fig3", "theorem2", "theta", "config")
+
+
+def not_previous_run(path: str) -> str:
+    """Why the non-empty directory ``path`` is not the output of an earlier ``sihd theory`` run ('' if it is one).
+
+    An earlier run's directory holds only the files of :data:`OUTPUT_FILES`
+    (regular files), among them a ``theory.json`` with the results' keys.
+    """
+    for name in sorted(os.listdir(path)):
+        p = os.path.join(path, name)
+        if name not in OUTPUT_FILES or os.path.islink(p) or not os.path.isfile(p):
+            return f"it holds {name!r}, which no run writes"
+    try:
+        with open(os.path.join(path, "theory.json"), encoding="utf-8") as fh:
+            doc = json.load(fh)
+    except (OSError, ValueError):
+        return "it has no theory.json written by sihd theory"
+    if not isinstance(doc, dict) or any(k not in doc for k in _KEYS):
+        return "its theory.json was not written by sihd theory"
+    return ""
+
+
+def write_files(results: dict, directory) -> dict:
+    """Draw the figures and write ``theory.json`` into the existing ``directory``.
+
+    ``directory`` is one being built (a new, empty directory): the files are
+    written without the checks of the output-directory policy.
+
+    Returns
+    -------
+    dict
+        Output name -> path written.
+    """
+    directory = os.fspath(directory)
+    paths = {name: os.path.join(directory, name) for name in OUTPUT_FILES}
+    drawers = {"fig1.png": P.fig1, "fig2.png": P.fig2, "fig3.png": P.fig3,
+               "theorem_vs_h.png": P.fig_theorem_vs_h, "theorem_vs_theta.png": P.fig_theorem_vs_theta}
+    dpi = 80 if results.get("config", {}).get("quick") else 110
+    for name, draw in drawers.items():
+        buf = io.BytesIO()
+        draw(results, buf, dpi=dpi)
+        atomic_write_bytes(paths[name], buf.getvalue())
+    body = {k: v for k, v in results.items() if k != "series"}
+    body["figures"] = {name: name for name in FIGURES}
+    atomic_write_text(paths["theory.json"], json_text(body, indent=1))
+    return paths
+
+
+def check_out(out_dir, force: bool = False) -> None:
+    """Fail before any work if ``out_dir`` may not receive a run's outputs (:func:`sihd.io.check_output_directory`)."""
+    check_output_directory(out_dir, force, not_previous_run=not_previous_run, command=COMMAND)
+
+
+def write_outputs(results: dict, out_dir, *, force: bool = False) -> dict:
+    """Write the figures and theory.json as the directory ``out_dir``, atomically.
+
+    The directory is built beside ``out_dir`` and renamed at the end
+    (:func:`sihd.io.output_directory`): ``out_dir`` must be absent or empty,
+    or, with ``force``, hold an earlier ``sihd theory`` run's output only.
+
+    Returns
+    -------
+    dict
+        Output name -> final path.
+    """
+    out_dir = os.fspath(out_dir)
+    with output_directory(out_dir, force, not_previous_run=not_previous_run, command=COMMAND) as tmp:
+        names = list(write_files(results, tmp))
+    return {name: os.path.join(out_dir, name) for name in names}
+
+
+def theory_report(out_dir, quick: bool = False, *, force: bool = False, config: TheoryConfig | None = None) -> dict:
+    """Compute (:func:`~.experiment.run`), then write the theory figures and theory.json (``sihd theory``).
+
+    Parameters
+    ----------
+    out_dir : str or os.PathLike
+        Output directory (see :func:`write_outputs`); checked before any
+        computation.
+    quick : bool
+        The small configuration (:meth:`TheoryConfig.quick_config`): a few seconds
+        once the kernels are compiled.
+    force : bool
+        Replace the output of an earlier run (otherwise OutputExistsError for
+        a non-empty directory, raised before any computation).
+    config : TheoryConfig, optional
+        Overrides ``quick``.
+
+    Returns
+    -------
+    dict
+        The results (as in theory.json) with ``"files"``: output name -> path.
+    """
+    cfg = config if config is not None else (TheoryConfig.quick_config() if quick else TheoryConfig())
+    check_out(out_dir, force)
+    results = run(cfg)
+    files = write_outputs(results, out_dir, force=force)
+    body = {k: v for k, v in results.items() if k != "series"}
+    body["files"] = files
+    return body
