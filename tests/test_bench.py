@@ -1,7 +1,9 @@
 """The benchmark: test signals, the servo loader, the run end to end."""
 
 import csv
+import json
 import math
+import os
 
 import numpy as np
 import pytest
@@ -292,6 +294,61 @@ def test_cli_refuses_existing_output(tmp_path, capsys):
     assert code == 2
     assert "--force" in capsys.readouterr().err
     assert (out / "leaderboard.csv").read_text() == "x"
+    # --force replaces only an earlier sihd bench run's directory: a lone leaderboard.csv is not one
+    code = cli.main(["bench", "--quick", "--quiet", "--force", "--out", str(out)])
+    assert code == 2
+    assert "not one" in capsys.readouterr().err
+    assert (out / "leaderboard.csv").read_text() == "x" and os.listdir(tmp_path) == ["o"]
+
+
+def test_bench_output_directory_policy(tiny_result, tmp_path, monkeypatch):
+    """The directory is replaced as a whole, only when it holds an earlier run's output; the docs page is a
+    file outside it, checked before anything is written."""
+    res = tiny_result
+    out = tmp_path / "out"
+    with pytest.raises(InputError, match="outside the output directory"):
+        B.write_outputs(res, str(out), docs=str(out / "page.md"))
+    (tmp_path / "page.md").write_text("mine")
+    with pytest.raises(OutputExistsError, match="already exists"):
+        B.write_outputs(res, str(out), docs=str(tmp_path / "page.md"))
+    assert not out.exists() and (tmp_path / "page.md").read_text() == "mine"
+    written = B.write_outputs(res, str(out))
+    assert sorted(os.listdir(out)) == sorted(B.OUTPUT_FILES) == sorted(os.path.basename(p) for p in written)
+    (out / "notes.txt").write_text("precious")
+    with pytest.raises(OutputExistsError, match="not one"):
+        B.write_outputs(res, str(out), force=True)
+    assert (out / "notes.txt").read_text() == "precious"
+    assert sorted(os.listdir(tmp_path)) == ["out", "page.md"]  # no temporary directory left
+    (out / "notes.txt").unlink()
+    monkeypatch.chdir(out)  # an earlier run's output, but the current directory: never replaced
+    with pytest.raises(OutputExistsError, match="current directory"):
+        B.write_outputs(res, ".", force=True)
+    assert sorted(os.listdir(out)) == sorted(B.OUTPUT_FILES)
+
+
+def test_bench_results_json_is_strict(tiny_result, tmp_path):
+    """Non-finite metrics are null in results.json (strict JSON) and inf in leaderboard.csv; the docs page
+    regenerated from the file reads them back as inf."""
+    res = dict(tiny_result)
+    res["rows"] = [dict(r) for r in tiny_result["rows"]]
+    bad = res["rows"][0]
+    bad.update(rmse=math.inf, nrmse=math.inf, sse=math.inf, throughput=math.nan, rank=len(res["rows"]))
+    out = tmp_path / "out"
+    B.write_outputs(res, str(out))
+
+    def refuse(token):
+        raise AssertionError(f"{token} in results.json")
+
+    doc = json.loads((out / "results.json").read_text(), parse_constant=refuse)
+    row = doc["rows"][0]
+    assert row["rmse"] is None and row["throughput"] is None and row["signal"] == bad["signal"]
+    assert "excerpts" not in doc
+    with open(out / "leaderboard.csv", newline="") as fh:
+        first = next(csv.DictReader(fh))
+    assert first["rmse"] == "inf" and first["throughput"] == "nan"
+    page = tmp_path / "page.md"
+    B.regenerate_docs(str(out), str(page))
+    assert "Protocol" in page.read_text() and "inf" in page.read_text()
 
 
 def test_baseline_spaces_registered():

@@ -180,3 +180,129 @@ def test_check_vectors_names_file_and_column():
         check_vectors("f.csv", cols, ["t", "y", "s"])
     with pytest.raises(InputError, match=r"f\.csv: no column 'q'"):
         check_vectors("f.csv", cols, ["t", "q"])
+
+
+# ------------------------------------------------------------------ JSON and output directories
+def test_json_is_strict_with_one_rule():
+    """Non-finite -> null, NumPy scalars -> Python numbers, arrays -> null, no NaN/Infinity tokens."""
+    import json
+
+    from sihd.io import json_ready, json_text
+
+    obj = {"nan": float("nan"), "inf": np.float64("inf"), "f": np.float64(0.1), "i": np.int64(3),
+           "b": np.bool_(True), "arr": np.arange(3.0), "t": (1.5, float("-inf")), "s": "x", "n": None,
+           "nested": [{"x": np.float32(0.5)}], "ok": True}
+    text = json_text(obj)
+    assert "NaN" not in text and "Infinity" not in text and text.endswith("\n")
+    back = json.loads(text)
+    assert back == {"nan": None, "inf": None, "f": 0.1, "i": 3, "b": True, "arr": None, "t": [1.5, None],
+                    "s": "x", "n": None, "nested": [{"x": 0.5}], "ok": True}
+    assert type(json_ready(np.int64(3))) is int and type(json_ready(np.float64(2.0))) is float
+    assert json_text({"a": 1.0}, indent=2) == '{\n  "a": 1.0\n}\n'
+    with pytest.raises(TypeError):
+        json_text({"x": object()})
+
+
+def _never_ours(path):
+    return "it is not ours"
+
+
+def _ours(path):
+    return "" if sorted(os.listdir(path)) == ["a.txt"] else "it holds other files"
+
+
+def _write_run(out, text="new", force=False, check=_ours):
+    from sihd.io import output_directory
+
+    with output_directory(str(out), force, not_previous_run=check, command="sihd x") as tmp:
+        assert os.path.isdir(tmp) and os.listdir(tmp) == [] and os.path.dirname(tmp) == os.path.dirname(str(out))
+        with open(os.path.join(tmp, "a.txt"), "w") as fh:
+            fh.write(text)
+
+
+def test_output_directory_is_built_beside_and_renamed(tmp_path):
+    out = tmp_path / "out"
+    _write_run(out, "one")
+    assert (out / "a.txt").read_text() == "one" and os.listdir(tmp_path) == ["out"]
+    # an empty existing directory is accepted without force
+    (tmp_path / "empty").mkdir()
+    _write_run(tmp_path / "empty", "two")
+    assert (tmp_path / "empty" / "a.txt").read_text() == "two"
+    assert sorted(os.listdir(tmp_path)) == ["empty", "out"]
+
+
+def test_output_directory_force_replaces_only_an_earlier_run(tmp_path):
+    out = tmp_path / "out"
+    _write_run(out, "one")
+    with pytest.raises(OutputExistsError, match="already exists and is not empty.*--force"):
+        _write_run(out, "two")
+    assert (out / "a.txt").read_text() == "one"
+    _write_run(out, "two", force=True)  # an earlier run's output: replaced
+    assert (out / "a.txt").read_text() == "two" and os.listdir(tmp_path) == ["out"]
+    (out / "notes.txt").write_text("precious")  # now a directory of other files too
+    with pytest.raises(OutputExistsError, match=r"--force replaces only the output of an earlier sihd x run.*"
+                                                r"not one \(it holds other files\)"):
+        _write_run(out, "three", force=True)
+    assert (out / "notes.txt").read_text() == "precious" and (out / "a.txt").read_text() == "two"
+    assert os.listdir(tmp_path) == ["out"]
+
+
+def test_output_directory_refuses_links_files_the_current_directory_and_missing_parents(tmp_path, monkeypatch):
+    from sihd.io import check_output_directory
+
+    def check(out, force=True):
+        check_output_directory(str(out), force, not_previous_run=_ours, command="sihd x")
+
+    target = tmp_path / "target"
+    target.mkdir()
+    (tmp_path / "link").symlink_to(target)
+    with pytest.raises(OutputExistsError, match="symbolic link"):
+        check(tmp_path / "link")
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(OutputExistsError, match="not a directory"):
+        check(tmp_path / "file")
+    with pytest.raises(InputError, match="empty string"):
+        check("")
+    with pytest.raises(InputError, match="parent directory"):
+        check(tmp_path / "missing" / "out")
+    monkeypatch.chdir(target)
+    with pytest.raises(OutputExistsError, match="current directory"):
+        check(".")
+    with pytest.raises(OutputExistsError, match="current directory"):
+        check(tmp_path)  # it contains the current directory
+    assert sorted(os.listdir(tmp_path)) == ["file", "link", "target"] and os.listdir(target) == []
+
+
+@pytest.mark.parametrize("exc", [RuntimeError, KeyboardInterrupt])
+def test_output_directory_interrupted_leaves_the_old_one(tmp_path, exc):
+    from sihd.io import output_directory
+
+    out = tmp_path / "out"
+    with pytest.raises(exc):
+        with output_directory(str(out), not_previous_run=_ours, command="sihd x") as tmp:
+            with open(os.path.join(tmp, "a.txt"), "w") as fh:
+                fh.write("partial")
+            raise exc()
+    assert os.listdir(tmp_path) == []
+    _write_run(out, "kept")
+    with pytest.raises(exc):
+        with output_directory(str(out), True, not_previous_run=_ours, command="sihd x") as tmp:
+            raise exc()
+    assert (out / "a.txt").read_text() == "kept" and os.listdir(tmp_path) == ["out"]
+
+
+def test_output_directory_appearing_during_the_run_is_checked_again(tmp_path):
+    from sihd.io import output_directory
+
+    out = tmp_path / "out"
+    with pytest.raises(OutputExistsError, match="not empty"):
+        with output_directory(str(out), not_previous_run=_ours, command="sihd x") as tmp:
+            out.mkdir()
+            (out / "theirs.txt").write_text("theirs")
+            (open(os.path.join(tmp, "a.txt"), "w")).close()
+    assert os.listdir(out) == ["theirs.txt"] and os.listdir(tmp_path) == ["out"]
+    with pytest.raises(OutputExistsError, match="not one"):
+        with output_directory(str(tmp_path / "o2"), True, not_previous_run=_never_ours, command="sihd x"):
+            (tmp_path / "o2").mkdir()
+            (tmp_path / "o2" / "a.txt").write_text("theirs")
+    assert (tmp_path / "o2" / "a.txt").read_text() == "theirs" and sorted(os.listdir(tmp_path)) == ["o2", "out"]

@@ -90,3 +90,17 @@ def test_noise_gain_backward_difference():
     assert M.noise_gain(sihd.make("zero", h).process(y).x2, s) == 0.0
     with pytest.raises(ValueError, match="noise_rms"):
         M.noise_gain(x2, 0.0)
+
+
+def test_sse_of_records_is_the_mean_of_the_columns_sse():
+    """(n, r) arrays: the footnote-2 SSE of each record (column), then their mean."""
+    rng = np.random.default_rng(5)
+    est, ref = rng.standard_normal((41, 3)), rng.standard_normal((41, 3))
+    per = [M.sse(est[:, j], ref[:, j]) for j in range(3)]
+    assert M.sse(est, ref) == pytest.approx(np.mean(per), rel=1e-15)
+    assert M.sse(est[:, :1], ref[:, :1]) == M.sse(est[:, 0], ref[:, 0])
+    assert M.sse(est, ref, start=0) == pytest.approx(np.mean((est - ref) ** 2), rel=1e-15)
+    with pytest.raises(ValueError, match="shape"):
+        M.sse(est, ref[:, 0])
+    with pytest.raises(ValueError, match="shape"):
+        M.sse(est[:, :2], ref)

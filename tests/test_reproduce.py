@@ -396,6 +396,31 @@ def test_interrupted_write_leaves_nothing(tmp_path, monkeypatch):
     assert os.listdir(tmp_path) == []
 
 
+def test_the_writer_writes_the_theory_the_run_computed(tmp_path, monkeypatch):
+    """The theory report is computed by the run (theory=True), never by write_outputs."""
+    import sihd.theory
+
+    cfg = _tiny_config(h1=1e-3, h2=2.5e-3)
+    with_theory = rp.reproduce(cfg, theory=True)
+    without = rp.reproduce(cfg)
+    assert "theory" in with_theory and "theory" not in without
+
+    def boom(*a, **k):
+        raise AssertionError("the writer ran the theory's numerics")
+
+    monkeypatch.setattr(sihd.theory, "simulate_error_dynamics", boom)
+    rp.write_outputs(with_theory, str(tmp_path / "a"))
+    from sihd.experiments import theory_report
+
+    assert set(os.listdir(tmp_path / "a" / "theory")) == set(theory_report.OUTPUT_FILES)
+    assert "## Theory" in (tmp_path / "a" / "report.md").read_text()
+    assert "theory" not in json.loads((tmp_path / "a" / "results.json").read_text())
+    rp.write_outputs(without, str(tmp_path / "b"))  # theory=True by default: there is nothing to write
+    assert "theory" not in os.listdir(tmp_path / "b") and "## Theory" not in (tmp_path / "b" / "report.md").read_text()
+    rp.write_outputs(with_theory, str(tmp_path / "c"), theory=False)
+    assert "theory" not in os.listdir(tmp_path / "c")
+
+
 def test_bad_options_are_named():
     with pytest.raises(ValueError, match="robust"):
         rp.reproduce(_tiny_config(robust=0))
@@ -406,7 +431,7 @@ def test_bad_options_are_named():
 
 @pytest.mark.parametrize("methods", [("sihd2",), pytest.param(("sihd1", "sihd2"), marks=pytest.mark.slow)])
 def test_default_protocol_meets_the_heldout_bar(methods):
-    """Issue 3's held-out bar with the default model and budget (seed 0): robust SIHD-2 scores at
+    """The held-out bar with the default model and budget (seed 0): robust SIHD-2 scores at
     most 0.13 of the Butterworth SSE at h1 = 2e-4 s and 0.21 at h2 = 2e-3 s on fresh noise.
     The reduced variant tunes SIHD-2 only."""
     res = rp.reproduce(rp.ReproduceConfig(methods=methods), keep_series=False)

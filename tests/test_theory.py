@@ -314,3 +314,22 @@ def test_sihd_theory_quick_writes_every_figure(tmp_path, capsys):
     assert "already exists" in capsys.readouterr().err
     assert (out / "theory.json").read_bytes() == before
     assert sorted(os.listdir(out)) == sorted(R.OUTPUT_FILES)  # no temporary file left
+
+
+def test_sihd_theory_output_directory_policy(tmp_path, capsys):
+    """The output directory is built beside and renamed; --force replaces an earlier run's output only."""
+    from sihd.cli import main
+    from sihd.experiments import theory_report as R
+
+    out = tmp_path / "th"
+    assert main(["theory", "--out", str(out), "--quick"]) == 0
+    assert main(["theory", "--out", str(out), "--quick", "--force"]) == 0  # an earlier sihd theory run
+    assert sorted(os.listdir(out)) == sorted(R.OUTPUT_FILES) and os.listdir(tmp_path) == ["th"]
+    (out / "notes.txt").write_text("precious")
+    capsys.readouterr()
+    assert main(["theory", "--out", str(out), "--quick", "--force"]) == 2
+    assert "not one" in capsys.readouterr().err
+    assert (out / "notes.txt").read_text() == "precious" and os.listdir(tmp_path) == ["th"]
+    # nothing is created above the output directory
+    assert main(["theory", "--out", str(tmp_path / "a" / "b"), "--quick"]) == 2
+    assert "parent directory" in capsys.readouterr().err and os.listdir(tmp_path) == ["th"]

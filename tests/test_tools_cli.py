@@ -203,3 +203,59 @@ def test_closed_pipe_on_stdout_is_not_an_error(tmp_path):
     p.wait(timeout=120)
     assert p.returncode == 141, err
     assert err == ""
+
+
+# ------------------------------------------------------------------ the CLI package
+_PROBE = """
+import json, sys
+from sihd.cli import main
+try:
+    code = main(sys.argv[1:])
+except SystemExit as exc:
+    code = exc.code
+print(json.dumps({"code": code, "modules": sorted(sys.modules)}), file=sys.stderr)
+"""
+
+#: modules no help text needs: the experiments, the tuner, the theory, the figures
+_HEAVY = ("sihd.experiments", "sihd.plots", "sihd.tuning", "sihd.theory", "sihd.sensitivity", "sihd.criteria",
+          "sihd.export_c", "scipy.optimize", "matplotlib")
+
+
+def _imported_by(*argv):
+    import json
+
+    r = subprocess.run([sys.executable, "-c", _PROBE, *argv], capture_output=True, text=True, timeout=120)
+    got = json.loads(r.stderr.strip().splitlines()[-1])
+    return got["code"], r.stdout, set(got["modules"])
+
+
+@pytest.mark.parametrize("argv, own", [(("--help",), None), (("differentiate", "--help"), "sihd.cli.differentiate")])
+def test_help_imports_only_the_command_asked_for(argv, own):
+    """``sihd --help`` imports no sub-command module, ``sihd differentiate --help`` only its own and the
+    shared helpers: neither imports the experiments, the tuner, scipy.optimize or matplotlib."""
+    from sihd.cli import COMMANDS
+
+    code, out, modules = _imported_by(*argv)
+    assert code == 0 and out.startswith("usage: sihd")
+    heavy = sorted(m for m in modules if m.startswith(_HEAVY))
+    assert heavy == [], heavy
+    commands = {mod for mod, _ in COMMANDS.values()}
+    assert {m for m in modules if m in commands} == ({own} if own else set())
+    if own is None:
+        assert not any(m.startswith("sihd.cli.") for m in modules)
+        for name, (_, helptext) in COMMANDS.items():  # every command is listed with its one-line help
+            assert name in out and helptext.split()[0] in out
+
+
+def test_every_command_parses_and_the_full_parser_builds():
+    """The parser of one command (what ``main`` builds) and the parser of all agree on each command."""
+    from sihd.cli import COMMANDS, build_parser
+
+    parser = build_parser()
+    for name in COMMANDS:
+        one = build_parser([name]).parse_args([name] + _MINIMAL[name])
+        assert one.command == name and vars(one) == vars(parser.parse_args([name] + _MINIMAL[name]))
+
+
+_MINIMAL = {"reproduce": [], "theory": [], "bench": [], "differentiate": ["x.csv", "-c", "y", "-o", "o.csv"],
+            "tune": ["x.csv", "-c", "y", "-o", "p.toml"], "export-c": ["-o", "d"]}

@@ -14,7 +14,7 @@ __all__ = ["draw_all", "excerpts", "rmse_vs_noise", "accuracy_vs_delay", "throug
 
 
 def _plt():
-    import matplotlib
+    import matplotlib  # only when a figure is drawn: slow to import, and the backend is set first
 
     matplotlib.use("Agg", force=True)
     import matplotlib.pyplot as plt

@@ -1,7 +1,7 @@
 """Figures 4-8 of the paper, redrawn from the results of ``sihd reproduce``.
 
 Every function takes the results dict of
-:func:`sihd.experiments.reproduce.reproduce` (with its ``"series"``) and
+:func:`sihd.experiments.reproduce.run` (with its ``"series"``) and
 draws; nothing is recomputed here. Matplotlib runs on the Agg backend.
 """
 
@@ -19,7 +19,7 @@ _COLORS = {"butterworth": "tab:orange", "sihd1": "tab:green", "sihd2": "tab:blue
 
 
 def _plt():
-    import matplotlib
+    import matplotlib  # only when a figure is drawn: slow to import, and the backend is set first
 
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt

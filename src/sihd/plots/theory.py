@@ -1,7 +1,7 @@
 """Figures of ``sihd theory``: Figs. 1-3 of the paper and the theorem checks.
 
 Every function takes the results dict of
-:func:`sihd.experiments.theory_report.compute` (with its ``"series"``) and a
+:func:`sihd.experiments.theory.run` (with its ``"series"``) and a
 path or binary file, and draws; nothing is recomputed here. Matplotlib runs
 on the Agg backend.
 """
@@ -19,7 +19,7 @@ _FLOOR = 1e-16
 
 
 def _plt():
-    import matplotlib
+    import matplotlib  # only when a figure is drawn: slow to import, and the backend is set first
 
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt

@@ -4,7 +4,8 @@ Section VI compares SIHD-1/2 with "a discrete first order high pass
 filtering" designed by Matlab's ``butter`` at a cutoff of 100 Hz. A
 first-order high-pass ``H(s) = s / (s + wc)`` times ``wc = 2 pi fc`` is
 ``s wc / (s + wc)``: a derivative followed by a first-order low-pass at fc,
-so its output times ``2 pi fc`` estimates the derivative (NOTES.md).
+so its output times ``2 pi fc`` estimates the derivative (docs/core.md, the
+reading of the paper).
 ``scipy.signal.butter`` uses the same bilinear design as Matlab's.
 """
 
@@ -36,7 +37,7 @@ def butterworth_coefficients(h: float, cutoff: float = CUTOFF_DEFAULT) -> tuple[
     b, a : ndarray, shape (2,)
         ``scipy.signal.butter(1, cutoff, "high", fs=1/h)``.
     """
-    from scipy.signal import butter
+    from scipy.signal import butter  # scipy.signal only when a filter is designed: slow to import
 
     h = check_real("h", h, POSITIVE)
     cutoff = check_real("cutoff", cutoff, POSITIVE)
@@ -75,7 +76,7 @@ def butterworth_derivative(y, h: float, cutoff: float = CUTOFF_DEFAULT) -> np.nd
     >>> bool(np.isclose(d[-1], 2.0 * x / np.tan(x)))
     True
     """
-    from scipy.signal import lfilter
+    from scipy.signal import lfilter  # scipy.signal only when a filter runs: slow to import
 
     b, a = butterworth_coefficients(h, cutoff)
     y = np.asarray(y, dtype=np.float64)

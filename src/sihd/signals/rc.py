@@ -110,7 +110,7 @@ def rc_response_discrete(n: int, h: float, R: float = R_DEFAULT, C: float = C_DE
     ndarray, shape (n,)
         v_c at the sample times (V).
     """
-    from scipy.linalg import expm
+    from scipy.linalg import expm  # scipy.linalg only when a circuit is simulated
 
     h = check_real("h", h, POSITIVE)
     tau = R * C

@@ -23,6 +23,7 @@ import numpy as np
 
 from .._validation import POSITIVE, check_real
 from ..errors import InputError
+from ..io import check_vectors, read_table
 from .rc import C_DEFAULT, R_DEFAULT, RCRecord
 
 __all__ = ["load_rc_recording", "check_rc_columns", "MIN_SAMPLES", "JITTER_TOL"]
@@ -68,8 +69,6 @@ def check_rc_columns(label: str, cols: dict[str, np.ndarray], names=COLUMNS, lin
     sihd.errors.InputError
         On the first problem found, naming the row and the column.
     """
-    from ..io import check_vectors
-
     tn = names[0]
     n = check_vectors(label, cols, names)
     for name in names:
@@ -127,8 +126,6 @@ def load_rc_recording(path, *, R: float = R_DEFAULT, C: float = C_DEFAULT, colum
         non-finite value, non-increasing or irregular times, or too few rows;
         the message names the file, the row and the column.
     """
-    from ..io import read_table
-
     R = check_real("R", R, POSITIVE)
     C = check_real("C", C, POSITIVE)
     if len(columns) != 3:

@@ -85,7 +85,7 @@ def load_mat_columns(path, names) -> dict[str, np.ndarray]:
         in length, or a value is not finite; the message names the file,
         the column and the sample.
     """
-    from scipy.io import loadmat
+    from scipy.io import loadmat  # scipy.io only when the recordings are read
 
     path = Path(path)
     try:

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .._validation import POSITIVE, Range, check_real
+from .rc import rc_experiment
 
 __all__ = ["TestSignal", "chirp", "double_integrator", "rc_square", "rc_sine", "noise_only"]
 
@@ -242,8 +243,6 @@ def rc_sine(h: float, *, duration: float = 1.0, noise_std: float = 0.05, seed: i
     the reference is the noiseless derivative ``reference_true`` (39), so the
     score measures the differentiator, not the reference's own noise.
     """
-    from .rc import rc_experiment
-
     rec = rc_experiment(h, duration=duration, noise_std=noise_std, seed=int(seed))
     s = float(noise_std)
     return TestSignal(f"rc_h{_fmt(h)}_noise{_fmt(s)}", float(h), rec.v_c, rec.reference_true, rec.v_c_true, s,
