@@ -143,12 +143,7 @@ def check_output(path, force: bool) -> None:
 
 def want_bar(args, work: int) -> bool:
     """Whether to show a progress bar: not ``--quiet``, enough work, and standard error on a terminal."""
-    if args.quiet or work < _BAR_MIN_WORK:
-        return False
-    try:
-        return sys.stderr.isatty()
-    except (AttributeError, ValueError):
-        return False
+    return not args.quiet and work >= _BAR_MIN_WORK and isatty(sys.stderr)
 
 
 def isatty(stream) -> bool:

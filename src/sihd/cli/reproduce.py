@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+# at module level: this module is imported only for `sihd reproduce`, whose --help shows the config's defaults
 from ..experiments.reproduce import (SIMULATION_ONLY, ReproduceConfig, check_output_dir, reproduce, summary_text,
                                      write_outputs)
 from ..experiments.reproduce.config import OPTIONS, simulation_only_error

@@ -35,11 +35,11 @@ the leaderboard and the docs page) and :mod:`.outputs` (the files).
 """
 
 from .config import METHODS, OUTPUT_FILES, SIHD_METHODS, BenchConfig, SignalSpec
-from .experiment import (_pynumdiff_available, max_lag_for, overall_ranking, run, run_benchmark, score_method,
-                         tune_method)
+from .experiment import _pynumdiff_available  # noqa: F401  (a private helper the tests reach here)
+from .experiment import max_lag_for, overall_ranking, run, run_benchmark, score_method, tune_method
 from .outputs import check_out, not_previous_run, regenerate_docs, write_outputs
 from .report import command_line, docs_markdown, leaderboard_csv, leaderboard_markdown, summary_lines
-from .spaces import BASELINE_SPACES, BENCH_SPACES, _space_for
+from .spaces import BASELINE_SPACES, BENCH_SPACES, _space_for  # noqa: F401  (_space_for: as before, at the package)
 
 __all__ = ["METHODS", "BASELINE_SPACES", "BENCH_SPACES", "BenchConfig", "SignalSpec", "run_benchmark", "run",
            "write_outputs", "regenerate_docs", "max_lag_for", "overall_ranking", "tune_method", "score_method",

@@ -21,7 +21,6 @@ OUTPUT_FILES = ("leaderboard.csv", "leaderboard.md", "results.json", "excerpts.p
                 "accuracy_vs_delay.png", "throughput.png")
 
 
-
 @dataclass(frozen=True)
 class SignalSpec:
     """One benchmark signal: a generator of :mod:`sihd.signals.testsignals`.

@@ -33,7 +33,8 @@ from .config import (DATA_PREFIXES, FIGURES, LABELS, METHODS, OUTPUT_FILES, PAPE
                      ReproduceConfig)
 from .experiment import reproduce, run
 from .outputs import check_output_dir, not_previous_run, write_outputs
-from .report import _a_reduction, _survival_text, command_line, report_markdown, summary_text, table_markdown
+from .report import _a_reduction, _survival_text  # noqa: F401  (private helpers the tests reach here)
+from .report import command_line, report_markdown, summary_text, table_markdown
 
 __all__ = ["ReproduceConfig", "reproduce", "run", "write_outputs", "check_output_dir", "not_previous_run",
            "table_markdown", "report_markdown", "summary_text", "command_line", "PAPER", "OUTPUT_FILES", "FIGURES",

@@ -26,7 +26,7 @@ from ...signals.recording import MIN_SAMPLES, load_rc_recording
 from ...tuning import SSEObjective, _want_progress, tune
 from ..theory import TheoryConfig
 from ..theory import run as run_theory
-from .config import LABELS, MARKER, PAPER, SIMULATION_ONLY, ReproduceConfig, simulation_only_error
+from .config import LABELS, MARKER, PAPER, SIMULATION_ONLY, ReproduceConfig
 
 __all__ = ["run", "reproduce"]
 
