@@ -24,6 +24,10 @@ def sse(estimate, reference, start: int | None = None) -> float:
     sihd (the tuner's objective, ``sihd reproduce``, the benchmark) is this
     function or, in the tuner's population loop, the same sum in numba.
 
+    For ``r`` records of the same length given as the columns of (n, r)
+    arrays, the SSE of each column is taken over the same window and the
+    result is their mean: ``mean_j mean_l (estimate[l, j] - reference[l, j])**2``.
+
     Parameters
     ----------
     estimate, reference : array_like, shape (n,) or (n, r)
@@ -41,6 +45,8 @@ def sse(estimate, reference, start: int | None = None) -> float:
     --------
     >>> sse([0.0, 0.0, 1.0, 3.0], [0.0, 0.0, 0.0, 0.0])
     5.0
+    >>> sse([[0.0, 0.0], [0.0, 0.0], [1.0, 2.0], [3.0, 0.0]], [[0.0, 0.0]] * 4)
+    3.5
     """
     e = np.asarray(estimate, dtype=np.float64)
     r = np.asarray(reference, dtype=np.float64)
