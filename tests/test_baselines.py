@@ -139,7 +139,7 @@ def _riccati_iterated(F, H_, Q, R, n=20000):
 def test_kalman_gain_against_iterated_riccati():
     h, q, r = 1e-2, 50.0, 0.01
     K = B.kalman_ca_gain(h, q, r)
-    F, H_, Q = B._ca_model(h, q)
+    F, H_, Q = B.design.ca_model(h, q)
     np.testing.assert_allclose(K, _riccati_iterated(F, H_, Q, np.array([[r]])), rtol=1e-7)
 
 
@@ -164,7 +164,7 @@ def test_kalman_process_matches_matrix_filter():
     h, q, r = H, 1e6, 0.01
     y = _sig(500)
     K = B.kalman_ca_gain(h, q, r)
-    F, _, _ = B._ca_model(h, q)
+    F, _, _ = B.design.ca_model(h, q)
     x = np.array([y[0], 0.0, 0.0])
     x = np.linalg.solve(F, x)  # so that the first prediction lands on (y0, 0, 0)
     ref = []
@@ -223,7 +223,8 @@ def test_zero():
     ("butterworth_highpass", {"cutoff": 600.0}, ValueError),      # above Nyquist (500 Hz)
     ("butterworth_highpass", {"cutoff": -1.0}, ValueError),
     ("butterworth_lowpass_difference", {"order": 0}, ValueError),
-    ("butterworth_lowpass_difference", {"order": 2.5}, ValueError),
+    ("butterworth_lowpass_difference", {"order": 2.5}, TypeError),   # an integer parameter takes integers only
+    ("butterworth_lowpass_difference", {"order": 2.0}, TypeError),
     ("savitzky_golay_causal", {"window": 5, "polyorder": 5}, ValueError),
     ("savitzky_golay_causal", {"window": 1}, ValueError),
     ("alpha_beta", {"alpha": 1.5, "beta": 1.5}, ValueError),      # 2 alpha + beta > 4: unstable
@@ -493,7 +494,7 @@ def test_kalman_gain_small_ratio_against_asymptotics(ratio):
 def test_kalman_gain_large_ratio_against_iterated_riccati(q):
     # above q*h^5/r = 1e30 the gain is its r -> 0 limit (scipy's solver was off by a factor 400 at 1e40)
     ref_q = 1e20  # there the gain equals the limit to rounding, and the plain recursion converges
-    F, H_, Q = B._ca_model(1.0, ref_q)
+    F, H_, Q = B.design.ca_model(1.0, ref_q)
     ref = _riccati_iterated(F, H_, Q, np.array([[1.0]]), n=200)
     np.testing.assert_allclose(B.kalman_ca_gain(1.0, q, 1.0), ref, rtol=1e-9)
     np.testing.assert_allclose(B.kalman_ca_gain(1e-3, q, 1e-15) * np.array([1.0, 1e-3, 1e-6]), ref, rtol=1e-9)

@@ -1,10 +1,11 @@
 """numba's on-disk cache follows the kernel sources (sihd.kernels.cachekey).
 
-numba keys a cached function on its own file only; a loop that inlines a step
-from another file kept the old step after that file alone changed (seen in CI,
-where a reinstall kept the package's __pycache__). These tests check that each
-cached function that calls into another file closes over the source key, and,
-end to end, that editing steps.py alone changes what a cached loop computes.
+numba keys a cached function on its own file only: a loop that inlines a step
+from another file would keep the old step after that file alone changed (a
+reinstall that keeps the package's __pycache__). These tests check that each
+cached function that calls into another file carries the source key (a closure
+value, or its name for the loops compiled per scheme), and, end to end, that
+editing the file of the steps alone changes what a cached loop computes.
 """
 
 import importlib
@@ -39,8 +40,7 @@ def _sihd_file(obj):
 
 def _cached_dispatchers():
     """Every cache=True numba function of the package, closures included."""
-    from sihd import sensitivity
-    from sihd.kernels import steps
+    from sihd import kernels
 
     found = {}
 
@@ -59,7 +59,9 @@ def _cached_dispatchers():
                     if isinstance(w, types.SimpleNamespace):
                         for u in vars(w).values():
                             add(u)
-    add(sensitivity._make_population_kernel(steps.SIHD2))
+    for code in kernels.KERNELS:
+        for u in vars(kernels.kernels_for(code)).values():
+            add(u)
     return list(found.values())
 
 
@@ -88,9 +90,10 @@ def _reachable_files(d):
 
 def test_the_survey_finds_the_cached_loops():
     names = {d.py_func.__qualname__ for d in _cached_dispatchers()}
-    for expected in ("make_kernels.<locals>.run", "make_kernels.<locals>.sse_population",
-                     "_period_kernels.<locals>._bd_kernel", "_make_population_kernel.<locals>.run",
-                     "compute_consts", "iterate_kernel"):
+    key = f"{cachekey.KEY:014x}"
+    for expected in (f"run_code2_{key}", f"run_grouped_code2_{key}", f"population_sse_code2_{key}",
+                     f"population_sensitivity_code2_{key}", "_make.<locals>.backward_difference",
+                     "_make.<locals>.alpha_beta_gamma", "paper_consts", "iterate_kernel"):
         assert expected in names
 
 
@@ -107,8 +110,9 @@ def test_cached_functions_that_call_other_files_close_over_the_key(d):
     sources = {Path(p).resolve() for p in cachekey.SOURCES}
     assert others <= sources, f"{d.py_func.__qualname__} inlines {sorted(map(str, others - sources))}, not in SOURCES"
     cells = [c.cell_contents for c in (d.py_func.__closure__ or ())]
-    assert any(c is cachekey.KEY or (type(c) is int and c == cachekey.KEY) for c in cells), (
-        f"{d.py_func.__qualname__} calls into {sorted(p.name for p in others)} but does not close over KEY"
+    named = f"_{cachekey.KEY:014x}" in d.py_func.__qualname__  # numba names its cache files after it
+    assert named or any(c is cachekey.KEY or (type(c) is int and c == cachekey.KEY) for c in cells), (
+        f"{d.py_func.__qualname__} calls into {sorted(p.name for p in others)} but does not carry KEY"
     )
 
 
@@ -142,14 +146,14 @@ _NEW = "        nx1 = x1 + c[0] * x2 + c[5] * spow(e, a)\n        nx2 = x2 + 2.0
 
 
 def test_editing_steps_alone_recompiles_the_cached_loops(tmp_path):
-    """Run a cached loop from a copy of the package, edit only steps.py (driver.py
-    keeps its stamp, as after a reinstall over a kept __pycache__), run again:
-    the loop must use the new step. Doubling the x2 correction of the explicit
-    step is, bit for bit, the scheme with lambda2 doubled."""
+    """Run a cached loop from a copy of the package, edit only paper.py, the file of
+    the steps (loops.py keeps its stamp, as after a reinstall over a kept
+    __pycache__), run again: the loop must use the new step. Doubling the x2
+    correction of the explicit step is, bit for bit, the scheme with lambda2 doubled."""
     src = Path(sihd.__file__).resolve().parent
     pkg = tmp_path / "pkg"
     shutil.copytree(src, pkg / "sihd", ignore=shutil.ignore_patterns("__pycache__"))
-    steps = pkg / "sihd" / "kernels" / "steps.py"
+    steps = pkg / "sihd" / "kernels" / "paper.py"
     text = steps.read_text()
     assert text.count(_OLD) == 1, "the explicit step moved: update _OLD in this test"
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
@@ -164,8 +168,8 @@ def test_editing_steps_alone_recompiles_the_cached_loops(tmp_path):
         return np.load(out)
 
     before = run("before.npy")
-    assert any((pkg / "sihd" / "kernels" / "__pycache__").glob("driver.*.nbc")), "nothing was cached"
-    driver = pkg / "sihd" / "kernels" / "driver.py"
+    assert any((pkg / "sihd" / "kernels" / "__pycache__").glob("loops.*.nbc")), "nothing was cached"
+    driver = pkg / "sihd" / "kernels" / "loops.py"
     stamp = driver.stat().st_mtime_ns
     steps.write_text(text.replace(_OLD, _NEW))
     after = run("after.npy")

@@ -1,7 +1,7 @@
 """Numerical edges of every kernel scheme: e1 exactly 0, alpha at 1/2 and
 next to 1, huge and tiny gains lambda*mu*h, constant and quantised signals,
 a sample of 1e300. Never a NaN, never an infinity without a clear error,
-never 0*inf (NOTES.md, implementation notes)."""
+never 0*inf (docs/core.md, the reading of the paper)."""
 
 from __future__ import annotations
 

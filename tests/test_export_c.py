@@ -15,7 +15,7 @@ from sihd.errors import OutputExistsError
 CC = shutil.which("cc")
 needs_cc = pytest.mark.skipif(CC is None, reason="no C compiler 'cc'")
 
-# non-chaotic parameters that track the RC signal at h = 2e-3 (see NOTES.md, implementation notes)
+# non-chaotic parameters that track the RC signal at h = 2e-3 (docs/core.md, the reading of the paper)
 CASES = {
     "sihd2": dict(alpha=0.7313687916835097, mu=0.194039864653789, theta1=0.8058775968877021, theta2=0.712094784692223),
     "sihd1": dict(alpha=0.8, mu=0.3, theta1=0.8),

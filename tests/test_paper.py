@@ -31,7 +31,8 @@ def test_reproduce_uses_the_table():
     assert rp.PAPER is P.PAPER
 
 
-def test_sensitivity_has_the_same_parameters():
-    import sihd.sensitivity
+def test_the_sensitivity_study_reads_the_one_table():
+    import pathlib
 
-    assert sihd.sensitivity.PAPER_PARAMETERS == P.PAPER_PARAMETERS
+    study = pathlib.Path(__file__).resolve().parents[1] / "benchmarks" / "studies" / "sensitivity_paper.py"
+    assert "from sihd.paper import PAPER_PARAMETERS" in study.read_text()

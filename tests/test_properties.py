@@ -9,7 +9,7 @@ For random admissible parameters and finite bounded inputs:
   gives the identical remainder;
 - float32 input gives the float64 result of the same values;
 - scale equivariance: scaling y by a > 0 and mu by a**(1-alpha) scales x1
-  and x2 by a (NOTES.md). The thresholds ``(l1*mu*h/(1-theta1))**(1/(1-alpha))``
+  and x2 by a (docs/core.md). The thresholds ``(l1*mu*h/(1-theta1))**(1/(1-alpha))``
   and ``(l2*mu**2*h**2/(1-theta2))**(1/(2-2alpha))`` and every correction
   term are homogeneous of degree one in (y, mu**(1/(1-alpha))), so the
   identity is exact in real arithmetic. In floating point, with a a power of
@@ -337,7 +337,7 @@ def test_sensitivity_linear_observer_oracle():
 
 
 def test_sensitivity_detects_chaos():
-    """The paper's SIHD-2 at h = 2e-4 on low noise (N2 switching on the noise, NOTES.md):
+    """The paper's SIHD-2 at h = 2e-4 on low noise (N2 switching on the noise, docs/core.md):
     one ulp changes later x2 by a sizable fraction of its RMS; SIHD-1 stays robust."""
     h = 2e-4
     y = _rc_signal(h, 5000, noise=5e-4, seed=2) * 5.0

@@ -23,7 +23,7 @@ def sat(u):
 
 def ref_sihd(x1, x2, y, h, alpha, mu, lambda1, lambda2, theta1=0.0, theta2=None):
     """Literal transcription of (17)-(18) (theta2 None) or (35)-(37), with the
-    Section V projectors read as in NOTES.md."""
+    Section V projectors read as in docs/core.md."""
     a = alpha
     e = y - x1
     u1 = (1 - theta1) * spow(e, 1 - a) / (lambda1 * mu * h)
@@ -39,7 +39,7 @@ def ref_sihd(x1, x2, y, h, alpha, mu, lambda1, lambda2, theta1=0.0, theta2=None)
 
 
 def ref_explicit(x1, x2, y, h, alpha, mu, lambda1, lambda2):
-    """Literal transcription of (14) with e1 the current error (NOTES.md)."""
+    """Literal transcription of (14) with e1 the current error (docs/core.md)."""
     e = y - x1
     return x1 + h * (x2 + lambda1 * mu * spow(e, alpha)), x2 + h * lambda2 * mu**2 * spow(e, 2 * alpha - 1)
 
@@ -59,7 +59,7 @@ def one_step(d, x1, x2, y):
 
 
 def test_backward_difference_oracle():
-    """SIHD-2, theta = 0, lambda = 1e6: x2 is the backward difference (y[k] - y[k-1])/h (NOTES.md)."""
+    """SIHD-2, theta = 0, lambda = 1e6: x2 is the backward difference (y[k] - y[k-1])/h (docs/core.md)."""
     rng = np.random.default_rng(0)
     h = 1e-3
     y = np.cumsum(rng.normal(size=20000)) * 1e-2  # every |e1| < 1 = thr2: linear regime
@@ -222,7 +222,7 @@ def test_implicit_homogeneous_near_one_half_tracks_like_levant(h, alpha, tiny):
     takes h^2 l2 mu^2 u^(2a-1) from the equation itself; the scheme then tends
     to the implicit Levant scheme (its alpha = 1/2 limit) instead of freezing x2.
     """
-    from sihd.kernels.steps import _TINY, implicit_root
+    from sihd.kernels.paper import TINY as _TINY, implicit_root
 
     t = np.arange(3000) * h
     y = np.sin(t)
@@ -245,7 +245,7 @@ def test_implicit_homogeneous_near_one_half_tracks_like_levant(h, alpha, tiny):
 
 
 def test_implicit_homogeneous_root_precision():
-    from sihd.kernels.steps import implicit_root
+    from sihd.kernels.paper import implicit_root
 
     rng = np.random.default_rng(6)
     for _ in range(2000):

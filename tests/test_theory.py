@@ -27,7 +27,7 @@ def test_fig1_limit_cycle_amplitude_equals_bound9_and_is_below_bound10():
         b9, b10 = T.bound9(1.0, HA, HB, 0.75), T.bound10(1.0, HA, HB, 0.75)
         assert c.found and c.period == 2
         assert abs(c.amplitude - b9) <= 0.01 * b9
-        assert abs(c.amplitude - 0.625) < 0.001  # the paper's "about 0.6" / NOTES' 0.625
+        assert abs(c.amplitude - 0.625) < 0.001  # the paper's "about 0.6" / the reading's 0.625
         assert c.max_abs < b10 and c.z_os2 < b10 and -c.z_os1 < b10
     # independent oracle: the 2-cycle solves z2 = f(z1), z1 = f(z2)
     f = lambda z: T.shifted_map(z, 1.0, HA, HB, 0.75)  # noqa: E731

@@ -217,8 +217,10 @@ print(json.dumps({"code": code, "modules": sorted(sys.modules)}), file=sys.stder
 """
 
 #: modules no help text needs: the experiments, the tuner, the theory, the figures
-_HEAVY = ("sihd.experiments", "sihd.plots", "sihd.tuning", "sihd.theory", "sihd.sensitivity", "sihd.criteria",
-          "sihd.export_c", "scipy.optimize", "matplotlib")
+# the tuner (its search spaces, sihd.tuning.spaces, are a leaf the method classes build theirs from)
+_HEAVY = ("sihd.experiments", "sihd.plots", "sihd.tuning.registry", "sihd.tuning.objectives",
+          "sihd.tuning.optimizer", "sihd.theory", "sihd.sensitivity", "sihd.criteria", "sihd.export_c",
+          "scipy.optimize", "matplotlib")
 
 
 def _imported_by(*argv):

@@ -9,7 +9,7 @@ import pytest
 
 import sihd
 from sihd import metrics
-from sihd.methods import _REGISTRY, get_method
+from sihd.methods import REGISTRY, get_method
 from sihd.signals.rc import rc_experiment
 from sihd.tuning import SPACES, Param, SearchSpace, SSEObjective, get_space, register_space, tune
 
@@ -66,7 +66,7 @@ def rc_small():
 
 
 def test_sse_on_a_hand_computed_example():
-    # SIHD-2 with theta = 0 in its linear regime is the backward difference (NOTES.md)
+    # SIHD-2 with theta = 0 in its linear regime is the backward difference (docs/core.md)
     y = np.array([0.0, 1.0, 4.0, 9.0, 16.0, 25.0])
     ref = np.zeros(6)
     obj = SSEObjective("sihd2", y, 1.0, ref)
@@ -120,7 +120,7 @@ def test_generic_path_for_a_non_kernel_differentiator(monkeypatch, rc_small):
             self._st = np.column_stack([y[-1], d[-1]])
             return y.copy(), d
 
-    monkeypatch.setitem(_REGISTRY, "toy_backward", Backward)
+    monkeypatch.setitem(REGISTRY, "toy_backward", Backward)
     space = SearchSpace((Param("gain", 0.0, 2.0),))
     rec = rc_small
     obj = SSEObjective("toy_backward", rec.v_c, rec.h, rec.reference, space=space)
@@ -171,8 +171,7 @@ def test_reference_free_path_calls_criteria(monkeypatch, rc_small):
 
     fake = types.ModuleType("sihd.criteria")
     fake.reference_free_objective = reference_free_objective
-    monkeypatch.setitem(sys.modules, "sihd.criteria", fake)
-    monkeypatch.setattr(sihd, "criteria", fake, raising=False)
+    monkeypatch.setattr(sihd.tuning.optimizer, "criteria", fake)
     r = tune("sihd2", rc_small.v_c, rc_small.h, None, fixed={"alpha": 0.8}, maxiter=5, popsize=5)
     assert seen == {"method": "sihd2", "h": rc_small.h, "fixed": {"alpha": 0.8}}
     assert set(r.params) >= {"x", "y"}
@@ -186,8 +185,8 @@ def test_spaces_are_admissible_for_their_classes():
         for name in sp.names:
             assert name in cls.param_ranges, (method, name)
         for p in sp.params:  # both bounds are admissible values of the class
-            for v in (p.lo, p.hi):
-                cls(h=1e-3, **{**sp.fixed, p.name: v})
+            for v in p.natural_bounds:
+                cls(h=1e-3, **{**sp.fixed, p.name: int(v) if p.integer else v})
         if "mu" in sp.names:
             p = sp.params[sp.names.index("mu")]
             assert p.log and p.lo <= 1e-3 and p.hi >= 1e4
@@ -283,7 +282,8 @@ FAST = dict(maxiter=2, popsize=4)
     ("explicit_levant", {"alpha": 0.9}, ValueError, r"unknown parameter\(s\) \['alpha'\]"),
     ("butterworth_lowpass_difference", {"cutoff": -1}, ValueError, r"cutoff=-1 is out of range"),
     ("butterworth_lowpass_difference", {"cutoff": 600.0}, ValueError, r"cutoff=600.0 Hz is out of range for h=0.001"),
-    ("butterworth_lowpass_difference", {"order": 2.5}, ValueError, r"order=2.5 is out of range"),
+    ("butterworth_lowpass_difference", {"order": 2.5}, TypeError, r"order=2.5 \(float\) is not an integer: order must be an integer in \[1, 8\]"),
+    ("butterworth_lowpass_difference", {"order": 9}, ValueError, r"order=9 is out of range"),
 ])
 @pytest.mark.parametrize("with_reference", [True, False])
 def test_fixed_values_are_checked_against_the_method(sine, method, fixed, exc, match, with_reference):
@@ -294,10 +294,14 @@ def test_fixed_values_are_checked_against_the_method(sine, method, fixed, exc, m
         SSEObjective(method, y, h, ref, fixed=fixed)
 
 
-def test_valid_fixed_values_are_kept_as_floats(sine):
+def test_valid_fixed_values_keep_their_kind(sine):
+    """An integer parameter stays an int (a numpy integer becomes one), a real one a float."""
     y, h, ref = sine
     r = tune("butterworth_lowpass_difference", y, h, reference=ref, fixed={"order": np.int64(2)}, **FAST)
-    assert r.params["order"] == 2.0 and type(r.params["order"]) is float and math.isfinite(r.score)
+    assert r.params["order"] == 2 and type(r.params["order"]) is int and math.isfinite(r.score)
+    assert type(r.params["cutoff"]) is float
+    r = tune("savitzky_golay_causal", y, h, reference=ref, fixed={"polyorder": 2}, **FAST)
+    assert type(r.params["window"]) is int and type(r.params["polyorder"]) is int
 
 
 def test_search_spaces_are_checked_against_the_method(sine):
@@ -322,8 +326,12 @@ def test_search_spaces_are_checked_against_the_method(sine):
     with pytest.raises(TypeError, match="candidates must hold real numbers"):
         obj.score_population(np.array([["0.7", "1", "0", "0"]]))
     # a relation between parameters the constructor checks (polyorder < window) fails before tuning
-    sp = SearchSpace((Param("window", 3, 9, integer=True),), {"polyorder": 20.0})
+    sp = SearchSpace((Param("window", 3, 9, integer=True),), {"polyorder": 20})
     with pytest.raises(ValueError, match=r"rejects the parameters of this search.*polyorder=20"):
+        SSEObjective("savitzky_golay_causal", y, h, ref, space=sp)
+    # an integer parameter fixed to a float is refused by name
+    sp = SearchSpace((Param("window", 3, 9, integer=True),), {"polyorder": 2.0})
+    with pytest.raises(TypeError, match=r"polyorder=2.0 \(float\) is not an integer"):
         SSEObjective("savitzky_golay_causal", y, h, ref, space=sp)
     with pytest.raises(TypeError, match=r"y must hold real numbers"):
         SSEObjective("sihd2", [str(v) for v in y], h, ref)

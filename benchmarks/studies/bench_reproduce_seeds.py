@@ -25,7 +25,7 @@ distribution of the figure (mean, standard deviation, range).
 It also prints a figure that needs no optimizer and no random draw: the
 *expected* normalized SSE of the best linear second-order observer. With
 alpha -> 1 and both projectors unsaturated, SIHD-1 and SIHD-2 are the
-alpha-beta tracker (NOTES.md, "Unsaturated, the products simplify exactly")
+alpha-beta tracker (docs/core.md: unsaturated, the products simplify exactly)
 
     e = y(k) - x1 ;  x2 <- x2 + (g/h) e ;  x1 <- x1 + h x2 + a e
 

@@ -172,25 +172,27 @@ class Differentiator:
     def _setup(self) -> None:
         """Precompute constants from ``self.h`` and ``self._params``."""
 
-    def _init_state(self, y0: np.ndarray, values) -> np.ndarray:
+    def _init_state(self, y0: np.ndarray, x1, x2, *higher) -> np.ndarray:
         """Return the internal state (float64 array, first axis = channel).
 
-        ``y0`` is the first sample row (m,); ``values`` holds, per estimate,
-        the value given to :meth:`reset` (None, a scalar or an (m,) array).
+        ``y0`` is the first sample row (m,); ``x1``, ``x2`` (and ``higher``,
+        x3... for the methods that estimate more) are the values given to
+        :meth:`reset` (None, a scalar or an (m,) array).
         """
         raise NotImplementedError
 
-    def _run(self, y: np.ndarray, t: np.ndarray, t_prev: float) -> np.ndarray:
+    def _run(self, y: np.ndarray, t: np.ndarray, t_prev: float):
         """Run a (n, m) block from ``self._st``; update it only on success.
 
         ``t`` is an empty array for regular sampling, else the (n,)
         timestamps; ``t_prev`` is the timestamp of the previous sample or NaN.
-        Returns the estimates, shape (n, m, n_estimates).
+        Returns the estimates, shape (n, m, n_estimates), or the tuple of
+        the n_estimates (n, m) arrays.
         """
         raise NotImplementedError
 
     def _estimates(self, st: np.ndarray) -> np.ndarray:
-        """The current estimates per channel, shape (m, n_estimates), read from the state."""
+        """The current estimates per channel, shape (m, n_estimates) (or a tuple of (m,) arrays)."""
         return st[:, : self.n_estimates].copy()
 
     def _python_step(self):
@@ -210,6 +212,10 @@ class Differentiator:
         if self._live is not None:
             self._disarm()
         return self.__st
+
+    @_st.setter
+    def _st(self, st):
+        self._set_state(st)
 
     def _set_state(self, st: np.ndarray | None) -> None:
         self._disarm()
@@ -302,6 +308,8 @@ class Differentiator:
                         "overflows float64: a sampling step must be a finite number of seconds")
         self._ensure_state(y2)
         x = self._run(y2, tt, self._t_last)
+        if isinstance(x, tuple):
+            x = np.stack(x, axis=-1)
         if t is not None:
             if tt.shape[0] > 1:
                 self._h_last = float(tt[-1] - tt[-2])
@@ -414,7 +422,7 @@ class Differentiator:
                 raise ValueError(f"state['internal'] must be a non-empty finite (channels, width) array, "
                                  f"got shape {st.shape}")
             # the width a stream of this object has: the kernels index it without checks
-            want = obj._init_state(np.zeros(st.shape[0]), (None,) * obj.n_estimates).shape
+            want = obj._init_state(np.zeros(st.shape[0]), *((None,) * obj.n_estimates)).shape
             if st.shape != want:
                 raise ValueError(f"state['internal'] has shape {st.shape}; {cls.__name__} with these "
                                  f"parameters keeps a state of shape {want} for {st.shape[0]} channel(s)")
@@ -432,6 +440,8 @@ class Differentiator:
         if st is None:
             raise RuntimeError("no sample has been processed yet")
         x = self._estimates(st)
+        if isinstance(x, tuple):
+            x = np.stack(x, axis=-1)
         if x.shape[0] == 1:
             return tuple(float(v) for v in x[0])
         return tuple(x[:, q] for q in range(x.shape[1]))
@@ -462,7 +472,7 @@ class Differentiator:
                     f"the first sample y[0] (channel {bad[0]}) is {float(y0[bad[0]])!r}: the state starts "
                     "from the first sample, so it must be finite (or call reset(x1=...) first)"
                 )
-        self._set_state(np.ascontiguousarray(self._init_state(y0, self._pending), dtype=np.float64))
+        self._set_state(np.ascontiguousarray(self._init_state(y0, *self._pending), dtype=np.float64))
 
 
 def _one_sample_path(obj, fn, consts, row, pair, k):

@@ -143,14 +143,6 @@ class _Baseline(Differentiator):
         with np.errstate(over="ignore", invalid="ignore"):
             super()._ensure_state(y2)
 
-    def _run(self, y, t, t_prev):
-        x1, x2 = self._run2(y, t, t_prev)
-        return np.stack([x1, x2], axis=-1)
-
-    def _run2(self, y, t, t_prev):
-        """Run a (n, m) block: ``(x1, x2)``, each (n, m) (see :meth:`Differentiator._run`)."""
-        raise NotImplementedError
-
     def _ramp(self, y0, x1, x2):
         m = y0.shape[0]
         c = y0.copy() if x1 is None else np.broadcast_to(np.asarray(x1, dtype=np.float64), (m,)).copy()
@@ -168,7 +160,7 @@ class _LinearFilter(_Baseline):
 
     supports_irregular = False
 
-    def _run2(self, y, t, t_prev):
+    def _run(self, y, t, t_prev):
         self._check_state()
         finite = np.isfinite(y)
         if not finite.all():
@@ -219,7 +211,7 @@ class BackwardDifference(_Baseline):
     ``x2`` of :meth:`reset` (default: the first sample and 0, so
     ``x2(0) = 0``). It is also the
     derivative estimate of SIHD-2 with theta1 = theta2 = 0 inside SD
-    (NOTES.md). Irregular timestamps use ``t(k) - t(k-1)``; a step that
+    (docs/core.md). Irregular timestamps use ``t(k) - t(k-1)``; a step that
     overflows to infinity (timestamps of opposite signs near the float64
     limit) raises ValueError.
 
@@ -240,12 +232,12 @@ class BackwardDifference(_Baseline):
     method = "backward_difference"
     label = "backward difference"
 
-    def _init_state(self, y0, values):
-        c, v = self._ramp(y0, values[0], values[1])
+    def _init_state(self, y0, x1, x2):
+        c, v = self._ramp(y0, x1, x2)
         # the sample before the first one, on the ramp through x1 with slope x2
         return np.stack([c - v * self.h, v], axis=1)
 
-    def _run2(self, y, t, t_prev):
+    def _run(self, y, t, t_prev):
         self._check_state()
         n, m = y.shape
         out1 = np.empty((n, m))
@@ -267,11 +259,11 @@ class Zero(_Baseline):
     method = "zero"
     label = "zero"
 
-    def _init_state(self, y0, values):
-        c, _ = self._ramp(y0, values[0], None)
+    def _init_state(self, y0, x1, x2):
+        c, _ = self._ramp(y0, x1, None)
         return np.stack([c, np.zeros_like(c)], axis=1)
 
-    def _run2(self, y, t, t_prev):
+    def _run(self, y, t, t_prev):
         self._check_state()
         n, m = y.shape
         out1 = np.empty((n, m))
@@ -317,6 +309,11 @@ class ButterworthHighpass(_LinearFilter):
     param_ranges = {"cutoff": POSITIVE}
     defaults = {"cutoff": 100.0}
 
+    @property
+    def coefficients(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(b, a)`` of the digital high-pass (:func:`scipy.signal.butter`, ``output="ba"``)."""
+        return self._b.copy(), self._a.copy()
+
     def _setup(self):
         fc = self._params["cutoff"]
         self._b, self._a = butterworth_design(type(self).__name__, self.h, fc, 1, "high", "ba")
@@ -329,8 +326,8 @@ class ButterworthHighpass(_LinearFilter):
     def _width(self):
         return 3
 
-    def _init_state(self, y0, values):
-        c, v = self._ramp(y0, values[0], values[1])
+    def _init_state(self, y0, x1, x2):
+        c, v = self._ramp(y0, x1, x2)
         zi, C, V = ramp_steady_state(self._b, self._a, c, v * self.h)
         # x1, x2 as they would be at the sample before the first one (n = -1)
         hp = C - V
@@ -393,8 +390,8 @@ class ButterworthLowpassDifference(_LinearFilter):
     def _width(self):
         return 2 + 2 * self._nsec
 
-    def _init_state(self, y0, values):
-        c, v = self._ramp(y0, values[0], values[1])
+    def _init_state(self, y0, x1, x2):
+        c, v = self._ramp(y0, x1, x2)
         zi, C, V = sos_ramp_state(self._sos, c, v * self.h)
         m = y0.shape[0]
         prev = C - V  # LP output at n = -1
@@ -519,8 +516,8 @@ class SavitzkyGolayCausal(_LinearFilter):
     def _width(self):
         return 2 + self._w - 1
 
-    def _init_state(self, y0, values):
-        c, v = self._ramp(y0, values[0], values[1])
+    def _init_state(self, y0, x1, x2):
+        c, v = self._ramp(y0, x1, x2)
         lags = np.arange(-(self._w - 1), 0, dtype=np.float64)  # the w-1 past samples, oldest first
         hist = c[:, None] + (v * self.h)[:, None] * lags[None, :]
         # polynomials of degree >= 1 are reproduced exactly: at n = -1 the estimates are the ramp's
@@ -551,12 +548,12 @@ class _Tracker(_Baseline):
     def _gains(self) -> tuple[float, float, float]:
         raise NotImplementedError
 
-    def _init_state(self, y0, values):
-        c, v = self._ramp(y0, values[0], values[1])
+    def _init_state(self, y0, x1, x2):
+        c, v = self._ramp(y0, x1, x2)
         # state before the first sample, so that the prediction lands on x1
         return np.stack([c - v * self.h, v, np.zeros_like(c)], axis=1)
 
-    def _run2(self, y, t, t_prev):
+    def _run(self, y, t, t_prev):
         self._check_state()
         n, m = y.shape
         out1 = np.empty((n, m))

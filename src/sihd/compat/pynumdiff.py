@@ -38,30 +38,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..methods import make
+from ..methods import REGISTRY, make
 
-__all__ = ["sihd2", "sihd1", "explicit_homogeneous", "explicit_levant", "high_gain", "implicit_levant",
-           "implicit_homogeneous", "SEARCH_SPACES", "register", "METHODS"]
+#: method name -> (seed search space, bounds) in PyNumDiff's format, as each class declares it
+SEARCH_SPACES = {m: cls.pynumdiff_space for m, cls in REGISTRY.items() if cls.pynumdiff_space is not None}
 
-_TH = (0.0, 0.999999)
-_MU = (1e-4, 1e5)
-_MU_EXPLICIT = (1e-7, 1e4)
-
-#: method name -> (seed search space, bounds) in PyNumDiff's format
-SEARCH_SPACES = {
-    "sihd2": ({"alpha": [0.6, 0.75, 0.9], "mu": [0.1, 1.0, 10.0], "theta1": [0.5, 0.9], "theta2": [0.5, 0.9]},
-              {"alpha": (0.5, 0.999), "mu": _MU, "theta1": _TH, "theta2": _TH}),
-    "sihd1": ({"alpha": [0.6, 0.75, 0.9], "mu": [0.1, 1.0, 10.0], "theta1": [0.5, 0.9]},
-              {"alpha": (0.5, 0.999), "mu": _MU, "theta1": _TH}),
-    "implicit_homogeneous": ({"alpha": [0.6, 0.75, 0.9], "mu": [0.01, 0.1, 1.0]},
-                             {"alpha": (0.501, 0.999), "mu": _MU}),
-    "implicit_levant": ({"mu": [0.01, 0.1, 1.0, 10.0]}, {"mu": _MU}),
-    "explicit_homogeneous": ({"alpha": [0.6, 0.8, 1.0], "mu": [1e-6, 1e-5, 1e-4, 1e-3]},
-                             {"alpha": (0.5, 1.0), "mu": _MU_EXPLICIT}),
-    "explicit_levant": ({"mu": [1e-6, 1e-5, 1e-4, 1e-3]}, {"mu": _MU_EXPLICIT}),
-    "high_gain": ({"mu": [1e-6, 1e-5, 1e-4, 1e-3]}, {"mu": _MU_EXPLICIT}),
-}
-
+#: the methods offered in PyNumDiff's calling convention
 METHODS = tuple(SEARCH_SPACES)
 
 
@@ -90,13 +72,10 @@ def _make(method: str):
     return fn
 
 
-sihd2 = _make("sihd2")
-sihd1 = _make("sihd1")
-explicit_homogeneous = _make("explicit_homogeneous")
-explicit_levant = _make("explicit_levant")
-high_gain = _make("high_gain")
-implicit_levant = _make("implicit_levant")
-implicit_homogeneous = _make("implicit_homogeneous")
+for _m in METHODS:
+    globals()[_m] = _make(_m)
+
+__all__ = [*METHODS, "SEARCH_SPACES", "register", "METHODS"]
 
 
 def register(methods=None) -> None:

@@ -92,10 +92,9 @@ class KernelScheme(Differentiator):
     def _python_step(self):
         return K.python_version(K.KERNELS[self.kernel].step), tuple(self._c.tolist()), True
 
-    def _init_state(self, y0, values):
+    def _init_state(self, y0, x1, x2):
         m = y0.shape[0]
         st = np.empty((m, 2))
-        x1, x2 = values[0], values[1]
         st[:, 0] = y0 if x1 is None else np.broadcast_to(np.asarray(x1, dtype=np.float64), (m,))
         st[:, 1] = 0.0 if x2 is None else np.broadcast_to(np.asarray(x2, dtype=np.float64), (m,))
         return st

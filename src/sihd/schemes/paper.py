@@ -525,4 +525,5 @@ class ImplicitHomogeneous(_PaperScheme):
         return root, body
 
 
-SCHEMES = (ExplicitHomogeneous, ExplicitLevant, HighGain, SIHD1, SIHD2, ImplicitLevant, ImplicitHomogeneous)
+#: in display order (the registry's, the benchmark's)
+SCHEMES = (SIHD2, SIHD1, ImplicitLevant, ImplicitHomogeneous, ExplicitLevant, HighGain, ExplicitHomogeneous)

@@ -11,11 +11,9 @@ reading of the paper).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from .._validation import POSITIVE, check_real
+from ..baselines import ButterworthHighpass
 
 __all__ = ["butterworth_coefficients", "butterworth_derivative", "CUTOFF_DEFAULT"]
 
@@ -30,28 +28,24 @@ def butterworth_coefficients(h: float, cutoff: float = CUTOFF_DEFAULT) -> tuple[
     h : float
         Sampling period in seconds, > 0.
     cutoff : float
-        Cutoff frequency in Hz, in (0, 1/(2h)).
+        Cutoff frequency in Hz, below the Nyquist frequency 1/(2h).
 
     Returns
     -------
     b, a : ndarray, shape (2,)
-        ``scipy.signal.butter(1, cutoff, "high", fs=1/h)``.
+        The filter of :class:`sihd.baselines.ButterworthHighpass`, the design
+        of :func:`scipy.signal.butter` at the normalized cutoff ``2*cutoff*h``.
     """
-    from scipy.signal import butter  # scipy.signal only when a filter is designed: slow to import
-
-    h = check_real("h", h, POSITIVE)
-    cutoff = check_real("cutoff", cutoff, POSITIVE)
-    if cutoff >= 0.5 / h:
-        raise ValueError(f"cutoff={cutoff} Hz must be below the Nyquist frequency 1/(2h) = {0.5 / h:g} Hz")
-    b, a = butter(1, cutoff, "high", fs=1.0 / h)
-    return np.asarray(b, dtype=np.float64), np.asarray(a, dtype=np.float64)
+    d = ButterworthHighpass(h=h, cutoff=cutoff)
+    return d.coefficients
 
 
 def butterworth_derivative(y, h: float, cutoff: float = CUTOFF_DEFAULT) -> np.ndarray:
     """Derivative estimate of the paper's baseline: high-pass output times ``2 pi cutoff``.
 
-    Applied causally (``scipy.signal.lfilter``, zero initial state, as
-    Matlab's ``filter``) along the first axis.
+    Applied causally from a zero initial state, as Matlab's ``filter``: this is
+    :class:`sihd.baselines.ButterworthHighpass` started at rest
+    (``reset(x1=0, x2=0)``), along the first axis.
 
     Parameters
     ----------
@@ -76,8 +70,6 @@ def butterworth_derivative(y, h: float, cutoff: float = CUTOFF_DEFAULT) -> np.nd
     >>> bool(np.isclose(d[-1], 2.0 * x / np.tan(x)))
     True
     """
-    from scipy.signal import lfilter  # scipy.signal only when a filter runs: slow to import
-
-    b, a = butterworth_coefficients(h, cutoff)
-    y = np.asarray(y, dtype=np.float64)
-    return lfilter(b, a, y, axis=0) * (2.0 * math.pi * cutoff)
+    d = ButterworthHighpass(h=h, cutoff=cutoff)
+    d.reset(x1=0.0, x2=0.0)
+    return d.process(y).x2.copy()

@@ -39,7 +39,7 @@ from .experiment import _pynumdiff_available  # noqa: F401  (a private helper th
 from .experiment import max_lag_for, overall_ranking, run, run_benchmark, score_method, tune_method
 from .outputs import check_out, not_previous_run, regenerate_docs, write_outputs
 from .report import command_line, docs_markdown, leaderboard_csv, leaderboard_markdown, summary_lines
-from .spaces import BASELINE_SPACES, BENCH_SPACES, _space_for  # noqa: F401  (_space_for: as before, at the package)
+from .spaces import BASELINE_SPACES, BENCH_SPACES, _space_for, space_for  # noqa: F401  (_space_for: as before)
 
 __all__ = ["METHODS", "BASELINE_SPACES", "BENCH_SPACES", "BenchConfig", "SignalSpec", "run_benchmark", "run",
            "write_outputs", "regenerate_docs", "max_lag_for", "overall_ranking", "tune_method", "score_method",

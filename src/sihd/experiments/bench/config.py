@@ -5,16 +5,14 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
-from ... import METHODS as REGISTERED_METHODS
+from ...methods import REGISTRY
+
+REGISTERED_METHODS = tuple(REGISTRY)
 
 __all__ = ["METHODS", "SIHD_METHODS", "OUTPUT_FILES", "SignalSpec", "BenchConfig"]
 
-#: every causal method benchmarked, in display order
-METHODS = (
-    "sihd2", "sihd1", "implicit_levant", "implicit_homogeneous", "explicit_levant", "high_gain",
-    "explicit_homogeneous", "backward_difference", "butterworth_highpass", "butterworth_lowpass_difference",
-    "savitzky_golay_causal", "kalman_ca", "alpha_beta", "zero",
-)
+#: every causal method benchmarked, in display order: the classes that say so (``benchmarked``)
+METHODS = tuple(m for m, cls in REGISTRY.items() if cls.benchmarked)
 SIHD_METHODS = ("sihd1", "sihd2")
 
 OUTPUT_FILES = ("leaderboard.csv", "leaderboard.md", "results.json", "excerpts.png", "rmse_vs_noise.png",

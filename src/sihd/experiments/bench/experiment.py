@@ -22,7 +22,7 @@ from ...signals import servo, testsignals
 from ...signals.testsignals import TestSignal, noise_only
 from ...tuning import Param, SearchSpace, SSEObjective, tune
 from .config import BenchConfig, SignalSpec
-from .spaces import _space_for
+from .spaces import space_for
 
 __all__ = ["run", "run_benchmark", "max_lag_for", "tune_method", "score_method", "overall_ranking"]
 
@@ -138,7 +138,7 @@ def tune_method(method: str, train, cfg: BenchConfig) -> tuple[dict, float, tupl
         d = cls(h=train.h)
         est = d.process(train.y).x2
         return {}, M.sse(est, train.reference), ()
-    sp = _space_for(method, train.h)
+    sp = space_for(method, train.h)
     obj = _objective(method, train.y, train.h, train.reference, sp)
     r = tune(method, train.y, train.h, objective=obj, maxiter=cfg.maxiter, popsize=cfg.popsize,
              seed=cfg.tune_seed, progress=False)

@@ -23,7 +23,8 @@ from ...metrics import sse
 from ...signals import rc as rcmod
 from ...signals.filters import butterworth_derivative
 from ...signals.recording import MIN_SAMPLES, load_rc_recording
-from ...tuning import SSEObjective, _want_progress, tune
+from ...tuning import SSEObjective, tune
+from ...tuning.optimizer import want_progress
 from ..theory import TheoryConfig
 from ..theory import run as run_theory
 from .config import LABELS, MARKER, PAPER, SIMULATION_ONLY, ReproduceConfig
@@ -182,7 +183,7 @@ reproduce = run
 
 def _progress_bar(progress, total: int):
     """One tqdm bar for the whole run (a generation of one tuning = 1), or None."""
-    if not _want_progress(progress):
+    if not want_progress(progress):
         return None
     try:  # only when a bar is shown; and the bar is a convenience
         from tqdm.auto import tqdm
