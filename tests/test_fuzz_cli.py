@@ -22,7 +22,8 @@ import zipfile
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from conftest import FULL
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import sihd
@@ -30,13 +31,8 @@ from sihd.cli import main
 from sihd.errors import InputError
 from sihd.io import read_table, write_table
 
-FULL = os.environ.get("SIHD_HYPOTHESIS_PROFILE", "ci") == "full"
-_HC = [HealthCheck.too_slow, HealthCheck.function_scoped_fixture, HealthCheck.data_too_large,
-       HealthCheck.filter_too_much]
-
-
 def fuzz(n_ci: int, n_full: int):
-    return settings(max_examples=n_full if FULL else n_ci, deadline=None, suppress_health_check=_HC)
+    return settings(max_examples=n_full if FULL else n_ci)
 
 
 class Hang(BaseException):  # not caught by the CLI's handlers

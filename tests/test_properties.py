@@ -29,28 +29,23 @@ from __future__ import annotations
 
 import json
 import math
-import os
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from conftest import FULL
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import sihd
 from sihd.schemes import SCHEMES
-
-FULL = os.environ.get("SIHD_HYPOTHESIS_PROFILE", "ci") == "full"
-_HC = [HealthCheck.too_slow, HealthCheck.filter_too_much, HealthCheck.data_too_large]
 
 
 def prop(n_ci: int, n_full: int, **strategies):
     """Build a CI test and its ``slow`` full twin from one property function."""
 
     def deco(fn):
-        ci = settings(max_examples=n_full if FULL else n_ci, deadline=None, suppress_health_check=_HC)(
-            given(**strategies)(fn))
-        full = pytest.mark.slow(settings(max_examples=n_full, deadline=None, suppress_health_check=_HC)(
-            given(**strategies)(fn)))
+        ci = settings(max_examples=n_full if FULL else n_ci)(given(**strategies)(fn))
+        full = pytest.mark.slow(settings(max_examples=n_full)(given(**strategies)(fn)))
         return ci, full
 
     return deco

@@ -8,7 +8,7 @@ import os
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, event, given, settings
+from hypothesis import assume, event, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import fsolve
 
@@ -17,7 +17,6 @@ from sihd import theory as T
 
 # Fig. 1 of the paper: h*a = 1e-3, h*b = 1.7783 (h = 1 s here: only the products matter)
 HA, HB = 1e-3, 1.7783
-SETTINGS = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 
 
 # ---------------------------------------------------------------- Section II
@@ -35,7 +34,7 @@ def test_fig1_limit_cycle_amplitude_equals_bound9_and_is_below_bound10():
     assert c.z_os1 == pytest.approx(z1, abs=1e-9) and c.z_os2 == pytest.approx(z2, abs=1e-9)
 
 
-@settings(max_examples=40, **SETTINGS)
+@settings(max_examples=40)
 @given(alpha=st.floats(0.3, 0.9), hb=st.floats(0.05, 3.0))
 def test_bound9_is_the_exact_2cycle_amplitude_without_perturbation(alpha, hb):
     # a = 0: the symmetric 2-cycle -z = z - hb*z^alpha has z = (hb/2)^(1/(1-alpha)) exactly,
@@ -47,7 +46,7 @@ def test_bound9_is_the_exact_2cycle_amplitude_without_perturbation(alpha, hb):
     assert c.amplitude < T.bound10(1.0, 0.0, hb, alpha)
 
 
-@settings(max_examples=60, **SETTINGS)
+@settings(max_examples=60)
 @given(z=st.floats(-5, 5), zp=st.floats(-5, 5))
 def test_quarters_stable_iff_contracting(z, zp):
     q = int(T.quarter(z, zp))
@@ -77,7 +76,7 @@ def test_alpha2_diamonds_are_on_the_anti_diagonal():
     assert d.z_minus == pytest.approx(-vm - eeq, rel=1e-12)
 
 
-@settings(max_examples=40, **SETTINGS)
+@settings(max_examples=40)
 @given(u=st.floats(-0.999, 0.999), v=st.floats(1.001, 3.0), sign=st.sampled_from([-1.0, 1.0]))
 def test_alpha2_converges_inside_diamonds_and_diverges_outside(u, v, sign):
     d = T.attraction_domain(1.0, HA, HB, 2.0)
@@ -88,7 +87,7 @@ def test_alpha2_converges_inside_diamonds_and_diverges_outside(u, v, sign):
 
 
 # ------------------------------------------------------------ conditions
-@settings(max_examples=60, **SETTINGS)
+@settings(max_examples=60)
 @given(h=st.floats(1e-5, 1e-1), alpha=st.floats(0.5, 0.97), e2M=st.floats(1e-3, 1e4),
        cond=st.sampled_from(["(26)", "(27)"]))
 def test_proposed_gain_is_the_exact_threshold(h, alpha, e2M, cond):
@@ -99,7 +98,7 @@ def test_proposed_gain_is_the_exact_threshold(h, alpha, e2M, cond):
     assert T.check_conditions(h, g / 7.0, 7.0, alpha, e2M)[cond].holds
 
 
-@settings(max_examples=60, **SETTINGS)
+@settings(max_examples=60)
 @given(h=st.floats(1e-5, 1e-1), alpha=st.floats(0.5, 0.97), e2M=st.floats(1e-3, 1e4), lg=st.floats(-3, 3))
 def test_condition27_is_the_sd_hypothesis_and_26_implies_it(h, alpha, e2M, lg):
     g = T.propose_lambda1_mu(h, alpha, e2M, margin=1.0 + 1e-12, condition="(27)") * 10.0**lg
@@ -179,9 +178,9 @@ def _check_theorem2(h, alpha, mu, p_M, kind, w, margin, n2, x20):
     assert r.max_e1 <= h * h * p_M + r.tol_e1
 
 
-test_sihd2_steady_state_satisfies_theorem2_when_conditions_hold = settings(max_examples=30, **SETTINGS)(
+test_sihd2_steady_state_satisfies_theorem2_when_conditions_hold = settings(max_examples=30)(
     _T2_GIVEN(_check_theorem2))
-test_sihd2_theorem2_exhaustive = pytest.mark.slow(settings(max_examples=500, **SETTINGS)(_T2_GIVEN(_check_theorem2)))
+test_sihd2_theorem2_exhaustive = pytest.mark.slow(settings(max_examples=500)(_T2_GIVEN(_check_theorem2)))
 
 _T1_GIVEN = given(h=st.floats(1e-4, 5e-2), alpha=st.floats(0.5, 0.95), mu=st.floats(0.1, 100.0),
                   p_M=st.floats(0.1, 100.0), hb=st.floats(1e-2, 3.0),
@@ -221,9 +220,9 @@ def _check_theorem1(h, alpha, mu, p_M, hb, kind, w, margin, k0):
                                atol=r.tol_e1 + h * r.tol_e2)
 
 
-test_sihd1_steady_state_satisfies_theorem1_when_conditions_hold = settings(max_examples=30, **SETTINGS)(
+test_sihd1_steady_state_satisfies_theorem1_when_conditions_hold = settings(max_examples=30)(
     _T1_GIVEN(_check_theorem1))
-test_sihd1_theorem1_exhaustive = pytest.mark.slow(settings(max_examples=500, **SETTINGS)(_T1_GIVEN(_check_theorem1)))
+test_sihd1_theorem1_exhaustive = pytest.mark.slow(settings(max_examples=500)(_T1_GIVEN(_check_theorem1)))
 
 
 def test_condition26_failing_is_reported_not_claimed():
@@ -239,7 +238,7 @@ def test_condition26_failing_is_reported_not_claimed():
         assert r.summary()["failed_conditions"] == r.conditions.failed
 
 
-@settings(max_examples=20, **SETTINGS)
+@settings(max_examples=20)
 @given(frac=st.floats(0.05, 0.999), alpha=st.floats(0.5, 0.95), h=st.floats(1e-4, 1e-2))
 def test_condition26_failing_is_never_reported_as_convergence(frac, alpha, h):
     e2M = 5.0

@@ -1,7 +1,6 @@
 """The generic tuner: search spaces, the SSE objective (kernel and generic paths), tune()."""
 
 import math
-import sys
 import types
 
 import numpy as np

@@ -25,6 +25,7 @@ from .schemes import (
     HighGain,
     ImplicitHomogeneous,
     ImplicitLevant,
+    LinearObserver,
 )
 
 __version__ = "0.1.0"
@@ -56,5 +57,5 @@ def __getattr__(name):
 __all__ = [
     "Differentiator", "Estimate", "differentiate", "from_state", "get_method", "make", "register",
     "SIHD1", "SIHD2", "ExplicitHomogeneous", "ExplicitLevant", "HighGain", "ImplicitHomogeneous",
-    "ImplicitLevant", "METHODS", "tune", "load_params", "theory", "metrics", "__version__",
+    "ImplicitLevant", "LinearObserver", "METHODS", "tune", "load_params", "theory", "metrics", "__version__",
 ]

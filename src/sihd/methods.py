@@ -13,7 +13,7 @@ import numpy as np
 
 from .base import Differentiator
 from .baselines import BASELINES
-from .schemes import SCHEMES
+from .schemes import SCHEMES, LinearObserver
 
 #: method name -> class, in display order: the paper's schemes, then the baselines
 REGISTRY: dict[str, type[Differentiator]] = {}
@@ -34,7 +34,10 @@ def register(cls: type[Differentiator]) -> type[Differentiator]:
     return cls
 
 
-for _cls in (*SCHEMES, *BASELINES):
+#: every method of the package, in display order: a new method is one more entry
+CLASSES = (*SCHEMES, LinearObserver, *BASELINES)
+
+for _cls in CLASSES:
     register(_cls)
 
 

@@ -121,7 +121,7 @@ class _Baseline(Differentiator):
             raise OverflowError(
                 f"the estimate of {type(self).__name__} overflowed at sample {k} (channel {j})"
             )
-        value = y[k, j]
+        value = float(y[k, j])
         if status == BAD_NAN:
             raise ValueError(f"{where}={value!r} is NaN; pass nan_policy='predict' to treat NaN samples as missing")
         raise ValueError(f"{where}={value!r} is infinite; infinite samples are always rejected")

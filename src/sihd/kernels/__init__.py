@@ -11,6 +11,7 @@ module                 holds
 :mod:`.sample`         the per-sample classifier (NaN, infinity) and status codes
 :mod:`.power`          the signed power ``[e]^a``
 :mod:`.paper`          the steps of the paper's schemes (14), (15), (17)-(20), (35)-(37)
+:mod:`.linear`         the linear observer SIHD-2 reduces to inside SD
 :mod:`.steps`          the table of kernels: each code's step, prediction, constants
 :mod:`.loops`          blocks, interleaved channels, candidate populations
 :mod:`.baselines`      backward difference, alpha-beta-gamma, FIR pair, zero
@@ -22,6 +23,7 @@ module                 holds
 
 import numpy as np
 
+from .linear import LINEAR_OBSERVER
 from .loops import make_kernels
 from .paper import EXPLICIT, IMPLICIT_HOMOGENEOUS, IMPLICIT_LEVANT, N_CONSTS, N_PARAMS, SIHD1, SIHD2
 from .python import python_version
@@ -29,7 +31,7 @@ from .sample import BAD_INF, BAD_NAN, BAD_OVERFLOW, BAD_STEP, OK
 from .steps import KERNELS, Kernel
 
 __all__ = [
-    "EXPLICIT", "SIHD1", "SIHD2", "IMPLICIT_LEVANT", "IMPLICIT_HOMOGENEOUS", "N_CONSTS", "N_PARAMS",
+    "EXPLICIT", "SIHD1", "SIHD2", "IMPLICIT_LEVANT", "IMPLICIT_HOMOGENEOUS", "LINEAR_OBSERVER", "N_CONSTS", "N_PARAMS",
     "OK", "BAD_NAN", "BAD_INF", "BAD_OVERFLOW", "BAD_STEP", "KERNELS", "Kernel", "compute_consts",
     "make_kernels", "kernels_for", "python_version", "sse_population", "sensitivity_population_scores",
 ]

@@ -25,6 +25,7 @@ package and give it a code and a record in :data:`KERNELS`.
 
 from typing import Callable, NamedTuple
 
+from .linear import LINEAR_OBSERVER, linear_consts, linear_predict, step_linear_observer
 from .paper import (
     EXPLICIT,
     IMPLICIT_HOMOGENEOUS,
@@ -58,4 +59,5 @@ KERNELS = {
     SIHD2: Kernel(step_sihd2, paper_predict, paper_consts, pair=True, prior=True),
     IMPLICIT_LEVANT: Kernel(step_implicit_levant, paper_predict, paper_consts, pair=True, prior=False),
     IMPLICIT_HOMOGENEOUS: Kernel(step_implicit_homogeneous, paper_predict, paper_consts, pair=True, prior=False),
+    LINEAR_OBSERVER: Kernel(step_linear_observer, linear_predict, linear_consts, pair=True, prior=True),
 }

@@ -10,10 +10,12 @@ class (``method``)         what it is
 ``HighGain``               (14) with alpha = 1, a linear high-gain observer
 ``ImplicitLevant``         implicit Euler super-twisting differentiator (reference [8])
 ``ImplicitHomogeneous``    fully implicit Euler scheme (15) at a general alpha
+``LinearObserver``         the linear observer SIHD-2 is inside its sliding domain
 =========================  ==============================================================
 """
 
 from ._kernel import KernelScheme
+from .linear import LinearObserver
 from .paper import (
     SCHEMES,
     SIHD1,
@@ -26,4 +28,4 @@ from .paper import (
 )
 
 __all__ = ["KernelScheme", "SIHD1", "SIHD2", "ExplicitHomogeneous", "ExplicitLevant", "HighGain",
-           "ImplicitHomogeneous", "ImplicitLevant", "SCHEMES"]
+           "ImplicitHomogeneous", "ImplicitLevant", "LinearObserver", "SCHEMES"]

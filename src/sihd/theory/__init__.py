@@ -39,7 +39,7 @@ the paper as a whole is in docs/core.md.
 import warnings
 
 from .scalar_map import (
-    DIVERGED,
+    DIVERGED,  # noqa: F401 - importable as before, not in __all__
     QUARTER_STABLE,
     AttractionDomain,
     LimitCycle,

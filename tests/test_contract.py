@@ -1,0 +1,183 @@
+"""One contract over every method of sihd.METHODS: a method is checked by being registered.
+
+For each class of the registry: streaming equals batch equals blocks, bit for
+bit; channels equal separate runs; the state survives a JSON round trip and
+the stream resumes exactly; NaN samples follow ``nan_policy``; bad parameters
+and bad samples raise errors that name them; what the class declares (label,
+search space, C export, PyNumDiff bounds) is usable.
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import sihd
+from sihd.methods import REGISTRY
+
+H = 1e-3
+CLASSES = list(REGISTRY.values())
+
+
+def _signal(n=400, seed=0, m=None):
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) * H
+    y = np.sin(2 * np.pi * 3.0 * t) + 0.01 * rng.standard_normal(n)
+    if m is None:
+        return y
+    return np.column_stack([y * (1 + j) + 0.001 * j for j in range(m)])
+
+
+def _typical(cls):
+    """A parameter set of the class at period H: the middle of its search space (log-mid for log scales)."""
+    sp = cls.search_space
+    if sp is None:
+        return {}
+    from sihd.tuning import get_space
+
+    sp = get_space(cls.method, h=H)
+    lo = np.array([b[0] for b in sp.internal_bounds()])
+    hi = np.array([b[1] for b in sp.internal_bounds()])
+    for frac in (0.5, 0.3, 0.7):
+        prm = sp.as_dict(sp.to_natural(lo + frac * (hi - lo)))
+        try:
+            cls(h=H, **prm).process(_signal())
+            return {k: v for k, v in prm.items() if k in cls.param_ranges}
+        except (OverflowError, ValueError):
+            continue
+    raise AssertionError(f"{cls.method}: no usable point in the middle of its search space")
+
+
+@pytest.fixture(params=CLASSES, ids=lambda c: c.method, scope="module")
+def made(request):
+    cls = request.param
+    return cls, _typical(cls)
+
+
+def test_declares_itself(made):
+    cls, prm = made
+    assert REGISTRY[cls.method] is cls and isinstance(cls.label, str) and cls.label
+    assert cls.n_estimates >= 2
+    for name in cls.defaults:
+        assert name in cls.param_ranges
+    d = cls(h=H, **prm)
+    assert d.params == {"h": H, **{**cls.defaults, **prm}}
+    if cls.kernel is not None:
+        assert cls.kernel in sihd.kernels.KERNELS
+    if cls.pynumdiff_space is not None:
+        seeds, bounds = cls.pynumdiff_space
+        assert set(seeds) == set(bounds) and set(seeds) <= set(cls.param_ranges)
+
+
+def test_streaming_equals_batch_equals_blocks(made):
+    cls, prm = made
+    y = _signal()
+    whole = cls(h=H, **prm).process(y)
+    d = cls(h=H, **prm)
+    parts = [d.process(y[a:b]) for a, b in ((0, 1), (1, 150), (150, 151), (151, 400))]
+    np.testing.assert_array_equal(np.concatenate([p.x for p in parts]), whole.x)
+    d = cls(h=H, **prm)
+    steps = np.array([d.step(float(v)) for v in y])
+    np.testing.assert_array_equal(steps, whole.x)
+    assert whole.x.shape == (400, cls.n_estimates) and whole.x.dtype == np.float64
+    x1, x2, *rest = whole  # an estimate unpacks into its components
+    np.testing.assert_array_equal(x2, whole.x2)
+    assert len(rest) == cls.n_estimates - 2
+
+
+def test_steps_mixed_with_blocks(made):
+    cls, prm = made
+    y = _signal()
+    whole = cls(h=H, **prm).process(y)
+    d = cls(h=H, **prm)
+    got = [d.process(y[:10]).x]
+    got += [np.array([d.step(float(v)) for v in y[10:20]])]
+    st = json.loads(json.dumps(d.state))
+    got += [d.process(y[20:30]).x]
+    got += [np.array([d.step(float(v)) for v in y[30:40]])]
+    np.testing.assert_array_equal(np.concatenate(got), whole.x[:40])
+    resumed = sihd.from_state(st)
+    np.testing.assert_array_equal(resumed.process(y[20:]).x, whole.x[20:])
+
+
+def test_channels_equal_separate_runs(made):
+    cls, prm = made
+    Y = _signal(m=5)
+    multi = cls(h=H, **prm).process(Y)
+    assert multi.x.shape == (400, 5, cls.n_estimates)
+    for j in range(5):
+        np.testing.assert_array_equal(multi.x[:, j], cls(h=H, **prm).process(Y[:, j]).x)
+    d = cls(h=H, **prm)
+    d.process(Y[:7])
+    steps = [d.step(Y[k]) for k in range(7, 12)]
+    np.testing.assert_array_equal(np.array(steps[-1]).T, multi.x[11])
+
+
+def test_nan_policy(made):
+    cls, prm = made
+    y = _signal()
+    y[100] = np.nan
+    with pytest.raises(ValueError, match=r"y\[100\]=nan is NaN"):
+        cls(h=H, **prm).process(y)
+    est = cls(h=H, nan_policy="predict", **prm).process(y)
+    assert np.all(np.isfinite(est.x))
+    clean = cls(h=H, **prm).process(y[:100])
+    np.testing.assert_array_equal(est.x[:100], clean.x)
+    y[100] = np.inf
+    with pytest.raises(ValueError, match=r"y\[100\]=inf is infinite"):
+        cls(h=H, nan_policy="predict", **prm).process(y)
+    with pytest.raises(ValueError, match="the first sample"):
+        cls(h=H, nan_policy="predict", **prm).process(np.array([np.nan, 1.0]))
+    d = cls(h=H, **prm)
+    d.step(0.5)
+    with pytest.raises(ValueError, match="is NaN"):
+        d.step(math.nan)
+    d.step(0.6)  # the stream goes on after a refused sample
+
+
+def test_bad_parameters_are_named(made):
+    cls, prm = made
+    with pytest.raises(TypeError, match=r"unknown parameter\(s\) \['no_such_parameter'\]"):
+        cls(h=H, no_such_parameter=1.0, **prm)
+    with pytest.raises(ValueError, match=r"h=-1.0 is out of range"):
+        cls(h=-1.0, **prm)
+    for name, rng in cls.param_ranges.items():
+        bad = rng.hi + 1.0 if math.isfinite(rng.hi) else (rng.lo - 1.0 if math.isfinite(rng.lo) else None)
+        if bad is None:
+            continue
+        if rng.integer:
+            bad = int(bad)
+        with pytest.raises(ValueError, match=rf"{name}={bad!r} is out of range"):
+            cls(h=H, **{**prm, name: bad})
+
+
+def test_regular_timestamps_equal_no_timestamps(made):
+    cls, prm = made
+    y = _signal()
+    if not cls.supports_irregular:
+        with pytest.raises(ValueError, match="needs regular sampling"):
+            cls(h=H, **prm).process(y, np.arange(y.size) * H)
+        return
+    t = np.arange(y.size) * 2.0**-10  # exact multiples: every step is exactly h
+    h = 2.0**-10
+    np.testing.assert_array_equal(cls(h=h, **prm).process(y, t).x, cls(h=h, **prm).process(y).x)
+
+
+def test_declared_spaces_and_exports_work(made):
+    cls, prm = made
+    if cls.search_space is not None:
+        r = sihd.tune(cls.method, _signal(600), H, reference=2 * np.pi * 3.0 * np.cos(2 * np.pi * 3.0 * np.arange(600) * H),
+                      maxiter=2, popsize=3)
+        assert math.isfinite(r.score) and set(r.params) <= set(cls.param_ranges)
+        cls(h=H, **r.params)
+    from sihd.export_c import EXPORTABLE, generate_c
+
+    if cls.c_export:
+        assert cls.method in EXPORTABLE
+        header, source = generate_c(cls(h=H, **prm))
+        assert f"sihd_{cls.method}_step" in header and "nx2" in source
+    else:
+        assert cls.method not in EXPORTABLE
+        with pytest.raises(ValueError, match="cannot be exported"):
+            generate_c(cls(h=H, **prm))
