@@ -24,6 +24,7 @@ CASES = {
     "high_gain": dict(mu=1.0, lambda1=200.0, lambda2=1e4),
     "implicit_levant": dict(mu=0.3),
     "implicit_homogeneous": dict(alpha=0.75, mu=0.3),
+    "linear_observer": dict(theta1=0.8, theta2=0.6),
     # theta1 near 1 at alpha near 1: threshold thr1 ~ 1e60, beyond float's range (HUGE_VALF in float)
     "sihd2_wide": dict(alpha=0.95, mu=0.36, theta1=0.986, theta2=0.3),
     # alpha near 1/2: the implicit root underflows and x2's term comes from the equation
@@ -137,7 +138,8 @@ def test_constants_17_digits_and_no_pow_when_unsaturated():
 
 
 def test_every_kernel_scheme_is_exportable_and_others_refused():
-    assert set(EXPORTABLE) == {c.method for c in sihd.schemes.SCHEMES}
+    assert set(EXPORTABLE) == {c.method for c in sihd.methods.REGISTRY.values() if c.kernel is not None}
+    assert set(EXPORTABLE) <= {_method(c) for c in CASES}  # every exported method is compiled and compared below
 
     class Fake:
         method = "butterworth"

@@ -670,3 +670,18 @@ def test_step_between_timestamped_blocks_advances_time(cls, params):
     rest = d.process(y[21:], t=t[21:])
     assert x2 == whole.x2[20]
     np.testing.assert_array_equal(rest.x2, whole.x2[21:])
+
+
+@pytest.mark.parametrize("theta1,theta2", [(0.0, 0.0), (0.9, 0.4), (0.98, 0.37)])
+def test_linear_observer_is_sihd2_inside_its_domain(theta1, theta2):
+    """With thresholds beyond any error (alpha < 1, gains 1e300) SIHD-2 never leaves SD:
+    it is then the linear observer, bit for bit, and at theta = 0 the backward difference."""
+    h = 1e-3
+    y = np.cumsum(np.random.default_rng(3).standard_normal(3000)) * 1e-3
+    lin = sihd.LinearObserver(h=h, theta1=theta1, theta2=theta2).process(y)
+    s2 = sihd.SIHD2(h=h, alpha=0.99, lambda1=1e300, lambda2=1e300, theta1=theta1, theta2=theta2)
+    assert s2.consts["thr1"] == np.inf and s2.consts["thr2"] == np.inf
+    full = s2.process(y)
+    np.testing.assert_array_equal(lin.x, full.x)
+    if theta1 == theta2 == 0.0:
+        np.testing.assert_allclose(lin.x2[1:], np.diff(y) / h, rtol=1e-9, atol=1e-12)

@@ -30,6 +30,8 @@ import tomllib
 from typing import Mapping
 
 from .errors import InputError
+from .io import atomic_write_text
+from .methods import get_method
 
 __all__ = ["load_params", "loads_params", "dump_params", "dumps_params", "validate_params"]
 
@@ -113,8 +115,6 @@ def validate_params(method: str, params: Mapping, *, source: str = "parameters")
     Raises :class:`~sihd.errors.InputError` naming the unknown keys and the
     allowed ones, or the unknown method.
     """
-    from .methods import get_method
-
     try:
         cls = get_method(method)
     except ValueError as exc:
@@ -163,8 +163,6 @@ def dumps_params(method: str | None, params: Mapping, *, comment: str | None = N
 def dump_params(path, method: str | None, params: Mapping, *, force: bool = False,
                 comment: str | None = None) -> None:
     """Write a parameter file atomically (never clobbering without ``force``)."""
-    from .io import atomic_write_text
-
     if method is not None:
         validate_params(method, params, source=os.fspath(path))
     atomic_write_text(path, dumps_params(method, params, comment=comment), force=force)
