@@ -31,33 +31,15 @@ from __future__ import annotations
 import math
 import os
 import re
-from collections.abc import Mapping
-
 from .errors import OutputExistsError
 from .io import atomic_write_text
-from .methods import REGISTRY
+from .methods import RegistryView
 
 __all__ = ["generate_c", "EXPORTABLE", "exportable", "write_c", "CTarget"]
 
 
-class _Exportable(Mapping):
-    """method name -> class, for the registered methods whose class exports to C."""
-
-    def _all(self):
-        return {m: cls for m, cls in REGISTRY.items() if cls.c_export}
-
-    def __getitem__(self, method):
-        return self._all()[method]
-
-    def __iter__(self):
-        return iter(self._all())
-
-    def __len__(self):
-        return len(self._all())
-
-
 #: the methods whose step can be exported (derived from the classes' ``c_export``)
-EXPORTABLE = _Exportable()
+EXPORTABLE = RegistryView(lambda cls: cls, keep=lambda cls: cls.c_export)
 
 
 def exportable() -> list[str]:

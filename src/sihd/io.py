@@ -55,6 +55,8 @@ __all__ = [
     "read_table",
     "check_vectors",
     "write_table",
+    "files_of_a_run",
+    "check_new_file",
     "atomic_open",
     "atomic_write_bytes",
     "atomic_write_text",
@@ -410,13 +412,8 @@ def atomic_open(path, mode: str = "w", *, force: bool = False, encoding: str | N
         stream.flush()
         return
     path = os.fspath(path)
-    if os.path.isdir(path):
-        raise OutputExistsError(f"{path}: is a directory")
-    if not force and os.path.lexists(path):
-        raise OutputExistsError(f"{path}: already exists (use --force to replace it)")
+    check_new_file(path, force)
     directory = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(directory):
-        raise InputError(f"{path}: the directory {directory} does not exist")
     tmp = None
     done = False
     try:
@@ -582,6 +579,42 @@ def check_output_directory(out, force: bool = False, *, not_previous_run: Callab
     parent = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(parent):
         raise InputError(f"{out}: the parent directory {parent} does not exist")
+
+
+def files_of_a_run(path: str, names, results: str, keys, command: str) -> str:
+    """Why directory ``path`` is not the output of an earlier run of ``command`` ('' if it is one).
+
+    An earlier run's directory holds only regular files named in ``names``,
+    among them ``results`` (a JSON object with every key of ``keys``).
+    Commands whose runs write more (subdirectories, files named by a
+    pattern) check those themselves.
+    """
+    for name in sorted(os.listdir(path)):
+        p = os.path.join(path, name)
+        if name not in names or os.path.islink(p) or not os.path.isfile(p):
+            return f"it holds {name!r}, which no run writes"
+    try:
+        with open(os.path.join(path, results), encoding="utf-8") as fh:
+            doc = json.load(fh)
+    except (OSError, ValueError):
+        return f"it has no {results} written by {command}"
+    if not isinstance(doc, dict) or any(k not in doc for k in keys):
+        return f"its {results} was not written by {command}"
+    return ""
+
+
+def check_new_file(path, force: bool = False) -> None:
+    """Refuse to write ``path`` where :func:`atomic_open` would: a directory, an
+    existing file without ``force`` (:class:`~sihd.errors.OutputExistsError`), a
+    missing parent directory (:class:`~sihd.errors.InputError`)."""
+    path = os.fspath(path)
+    if os.path.isdir(path):
+        raise OutputExistsError(f"{path}: is a directory")
+    if not force and os.path.lexists(path):
+        raise OutputExistsError(f"{path}: already exists (use --force to replace it)")
+    directory = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(directory):
+        raise InputError(f"{path}: the directory {directory} does not exist")
 
 
 @contextlib.contextmanager

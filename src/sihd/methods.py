@@ -9,6 +9,8 @@ adapters (:mod:`sihd.compat`) and the contract test derive from it.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 
 from .base import Differentiator
@@ -39,6 +41,32 @@ CLASSES = (*SCHEMES, LinearObserver, *BASELINES)
 
 for _cls in CLASSES:
     register(_cls)
+
+
+class RegistryView(Mapping):
+    """A read-only table derived from the registry: ``name -> value(cls)`` for the classes ``keep(cls)`` accepts.
+
+    It is computed on each access, so that a class registered later is in it.
+    """
+
+    def __init__(self, value, keep=lambda cls: True):
+        self._value = value
+        self._keep = keep
+
+    def _all(self) -> dict:
+        return {m: self._value(cls) for m, cls in REGISTRY.items() if self._keep(cls)}
+
+    def __getitem__(self, method):
+        return self._all()[method]
+
+    def __iter__(self):
+        return iter(self._all())
+
+    def __len__(self):
+        return len(self._all())
+
+    def __repr__(self):
+        return f"{type(self).__name__}({sorted(self._all())})"
 
 
 def get_method(method: str) -> type[Differentiator]:

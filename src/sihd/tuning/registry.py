@@ -16,7 +16,7 @@ from collections.abc import Mapping, MutableMapping
 import numpy as np
 
 from .._validation import POSITIVE, Range, check_param, check_real
-from ..methods import REGISTRY
+from ..methods import REGISTRY, RegistryView
 from .spaces import CUTOFF_MAX, SearchSpace
 
 __all__ = ["SPACES", "KERNEL_CODES", "register_space", "get_space", "space_of", "check_fixed", "check_admissible"]
@@ -52,26 +52,10 @@ class _Spaces(MutableMapping):
         return f"SPACES({sorted(self._all())})"
 
 
-class _KernelCodes(Mapping):
-    """method name -> (kernel code, fixed parameters) of the methods run by the numba loops."""
-
-    def _all(self):
-        return {m: (cls.kernel, dict(cls.fixed)) for m, cls in REGISTRY.items() if cls.kernel is not None}
-
-    def __getitem__(self, method):
-        return self._all()[method]
-
-    def __iter__(self):
-        return iter(self._all())
-
-    def __len__(self):
-        return len(self._all())
-
-
 #: method name -> default search space (see :func:`register_space`)
 SPACES = _Spaces()
 #: method name -> (kernel code, fixed parameters) for the methods scored by the population kernel
-KERNEL_CODES = _KernelCodes()
+KERNEL_CODES = RegistryView(lambda cls: (cls.kernel, dict(cls.fixed)), keep=lambda cls: cls.kernel is not None)
 
 
 def register_space(method: str, space: SearchSpace) -> SearchSpace:

@@ -14,8 +14,9 @@ import json
 import math
 import os
 
-from ...errors import InputError, OutputExistsError
-from ...io import atomic_write_bytes, atomic_write_text, check_output_directory, json_text, output_directory
+from ...errors import InputError
+from ...io import (atomic_write_bytes, atomic_write_text, check_new_file, check_output_directory, files_of_a_run,
+                  json_text, output_directory)
 from ...plots import bench as plots
 from .config import OUTPUT_FILES
 from .report import CSV_METRICS, docs_markdown, leaderboard_csv, leaderboard_markdown
@@ -33,18 +34,7 @@ def not_previous_run(path: str) -> str:
     An earlier run's directory holds only the files of :data:`OUTPUT_FILES`
     (regular files), among them a ``results.json`` with a run's keys.
     """
-    for name in sorted(os.listdir(path)):
-        p = os.path.join(path, name)
-        if name not in OUTPUT_FILES or os.path.islink(p) or not os.path.isfile(p):
-            return f"it holds {name!r}, which no run writes"
-    try:
-        with open(os.path.join(path, "results.json"), encoding="utf-8") as fh:
-            doc = json.load(fh)
-    except (OSError, ValueError):
-        return "it has no results.json written by sihd bench"
-    if not isinstance(doc, dict) or any(k not in doc for k in _KEYS):
-        return "its results.json was not written by sihd bench"
-    return ""
+    return files_of_a_run(path, OUTPUT_FILES, "results.json", _KEYS, "sihd bench")
 
 
 def _check_docs(docs: str, out: str, force: bool) -> None:
@@ -54,13 +44,7 @@ def _check_docs(docs: str, out: str, force: bool) -> None:
     if real_docs == real_out or real_docs.startswith(real_out.rstrip(os.sep) + os.sep):
         raise InputError(f"--docs {docs}: the docs page must be outside the output directory {out} "
                          "(the directory is replaced as a whole)")
-    if os.path.isdir(docs):
-        raise OutputExistsError(f"{docs}: is a directory")
-    if not force and os.path.lexists(docs):
-        raise OutputExistsError(f"{docs}: already exists (use --force to replace it)")
-    parent = os.path.dirname(os.path.abspath(docs))
-    if not os.path.isdir(parent):
-        raise InputError(f"{docs}: the directory {parent} does not exist")
+    check_new_file(docs, force)
 
 
 def check_out(out: str, force: bool = False, docs: str | None = None) -> None:

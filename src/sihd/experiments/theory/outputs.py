@@ -9,10 +9,9 @@ computation, then writes.
 from __future__ import annotations
 
 import io
-import json
 import os
 
-from ...io import atomic_write_bytes, atomic_write_text, check_output_directory, json_text, output_directory
+from ...io import atomic_write_bytes, atomic_write_text, check_output_directory, files_of_a_run, json_text, output_directory
 from ...plots import theory as P
 from .config import FIGURES, OUTPUT_FILES, TheoryConfig
 from .experiment import run
@@ -30,18 +29,7 @@ def not_previous_run(path: str) -> str:
     An earlier run's directory holds only the files of :data:`OUTPUT_FILES`
     (regular files), among them a ``theory.json`` with the results' keys.
     """
-    for name in sorted(os.listdir(path)):
-        p = os.path.join(path, name)
-        if name not in OUTPUT_FILES or os.path.islink(p) or not os.path.isfile(p):
-            return f"it holds {name!r}, which no run writes"
-    try:
-        with open(os.path.join(path, "theory.json"), encoding="utf-8") as fh:
-            doc = json.load(fh)
-    except (OSError, ValueError):
-        return "it has no theory.json written by sihd theory"
-    if not isinstance(doc, dict) or any(k not in doc for k in _KEYS):
-        return "its theory.json was not written by sihd theory"
-    return ""
+    return files_of_a_run(path, OUTPUT_FILES, "theory.json", _KEYS, "sihd theory")
 
 
 def write_files(results: dict, directory) -> dict:
