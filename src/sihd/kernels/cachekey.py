@@ -13,7 +13,7 @@ So every cached numba function that calls into a file other than its own is
 made by a factory and closes over :data:`KEY`, a hash of every source file of
 this package. numba hashes closure variables into the cache index, so any
 change to those sources gives a new entry and a fresh compilation.
-``tests/kernels/test_cachekey.py`` checks that each such function carries the
+``tests/test_cachekey.py`` checks that each such function carries the
 key and that editing a step alone changes what a cached loop computes.
 """
 

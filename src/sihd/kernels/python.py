@@ -11,8 +11,8 @@ The results are the same bits as the compiled loops: both evaluate the same
 IEEE-754 operations in the same order (numba compiles without fast-math, so
 nothing is reassociated or fused), and the only library calls (``exp2``,
 ``log2``, ``exp``, ``log``, ``sqrt``, ``hypot``, ``pow`` of :mod:`math`)
-are the C library's in both. ``tests/kernels/test_python.py`` checks it on
-every scheme and branch.
+are the C library's in both. ``tests/test_kernels.py`` checks it on every
+scheme and branch, from random states.
 """
 
 import types
