@@ -40,7 +40,7 @@ def _typical(cls):
     lo = np.array([b[0] for b in sp.internal_bounds()])
     hi = np.array([b[1] for b in sp.internal_bounds()])
     for frac in (0.5, 0.3, 0.7):
-        prm = sp.as_dict(sp.to_natural(lo + frac * (hi - lo)))
+        prm = cls.from_search(sp.as_dict(sp.to_natural(lo + frac * (hi - lo))))
         try:
             cls(h=H, **prm).process(_signal())
             return {k: v for k, v in prm.items() if k in cls.param_ranges}
@@ -62,7 +62,10 @@ def test_declares_itself(made):
     for name in cls.defaults:
         assert name in cls.param_ranges
     d = cls(h=H, **prm)
-    assert d.params == {"h": H, **{**cls.defaults, **prm}}
+    for k, v in prm.items():  # what was given is kept (a scalar gain given for every row stands for all)
+        got = d.params[k]
+        assert got == v or (isinstance(got, tuple) and np.size(v) == 1 and set(got) == {float(np.ravel(v)[0])})
+    assert cls(**d.params).params == d.params  # the parameters rebuild the same object
     if cls.kernel is not None:
         assert cls.kernel in sihd.kernels.KERNELS
     if cls.pynumdiff_space is not None:
@@ -143,6 +146,17 @@ def test_bad_parameters_are_named(made):
     with pytest.raises(ValueError, match=r"h=-1.0 is out of range"):
         cls(h=-1.0, **prm)
     for name, rng in cls.param_ranges.items():
+        if isinstance(rng, sihd._validation.Choice):
+            with pytest.raises(ValueError, match=rf"{name}='no such choice' is not allowed"):
+                cls(h=H, **{**prm, name: "no such choice"})
+            continue
+        if isinstance(rng, sihd._validation.Vector):
+            rng = rng.elem
+            if not math.isfinite(rng.lo):
+                continue
+            with pytest.raises(ValueError, match=rf"{name}\[0\]={rng.lo - 1.0!r} is out of range"):
+                cls(h=H, **{**prm, name: [rng.lo - 1.0]})
+            continue
         bad = rng.hi + 1.0 if math.isfinite(rng.hi) else (rng.lo - 1.0 if math.isfinite(rng.lo) else None)
         if bad is None:
             continue

@@ -26,6 +26,7 @@ from .schemes import (
     ImplicitHomogeneous,
     ImplicitLevant,
     LinearObserver,
+    SIHDN,
 )
 
 __version__ = "0.1.0"
@@ -57,5 +58,5 @@ def __getattr__(name):
 __all__ = [
     "Differentiator", "Estimate", "differentiate", "from_state", "get_method", "make", "register",
     "SIHD1", "SIHD2", "ExplicitHomogeneous", "ExplicitLevant", "HighGain", "ImplicitHomogeneous",
-    "ImplicitLevant", "LinearObserver", "METHODS", "tune", "load_params", "theory", "metrics", "__version__",
+    "ImplicitLevant", "LinearObserver", "SIHDN", "METHODS", "tune", "load_params", "theory", "metrics", "__version__",
 ]

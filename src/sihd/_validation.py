@@ -128,6 +128,32 @@ def check_param(name: str, value, allowed):
 
 
 @dataclass(frozen=True)
+class Vector:
+    """A parameter that takes a few real numbers, each inside ``elem`` (a scalar may stand for all)."""
+
+    elem: Range = Range()
+
+    def __str__(self) -> str:
+        return f"a list of numbers in {self.elem}"
+
+    def check(self, name: str, value):
+        """``value`` as a tuple of floats (a scalar as a 1-tuple); the messages name the entry at fault."""
+        if isinstance(value, (str, bytes)):
+            raise TypeError(f"{name} must be a number or a list of numbers, got {value!r}")
+        if isinstance(value, np.ndarray):
+            value = value.tolist()
+        if isinstance(value, (bool, np.bool_)) or isinstance(value, numbers.Real):
+            return (check_real(name, value, self.elem),)
+        try:
+            items = list(value)
+        except TypeError:
+            raise TypeError(f"{name} must be a number or a list of numbers, got {value!r}") from None
+        if not items:
+            raise ValueError(f"{name} is empty: give at least one number")
+        return tuple(check_real(f"{name}[{i}]", v, self.elem) for i, v in enumerate(items))
+
+
+@dataclass(frozen=True)
 class Choice:
     """A parameter that takes one of a few strings."""
 

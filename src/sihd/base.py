@@ -135,6 +135,8 @@ class Differentiator:
     search_space: ClassVar[Any] = None
     #: the space the benchmark searches, when it differs from :attr:`search_space`
     bench_space: ClassVar[Any] = None
+    #: ranges of the names a search space may hold besides the parameters (e.g. poles), see :meth:`from_search`
+    search_ranges: ClassVar[dict] = {}
     #: ``(seeds, bounds)`` for PyNumDiff's optimizer (:mod:`sihd.compat.pynumdiff`), or None
     pynumdiff_space: ClassVar[Any] = None
     #: whether ``sihd export-c`` can write the method's step in C
@@ -194,6 +196,20 @@ class Differentiator:
     def _estimates(self, st: np.ndarray) -> np.ndarray:
         """The current estimates per channel, shape (m, n_estimates) (or a tuple of (m,) arrays)."""
         return st[:, : self.n_estimates].copy()
+
+    @classmethod
+    def kernel_code(cls, params) -> int | None:
+        """The kernel that runs the method with these parameters (:attr:`kernel` unless it depends on them)."""
+        return cls.kernel
+
+    @classmethod
+    def from_search(cls, params: dict) -> dict:
+        """The constructor's parameters of a tuner's candidate (its search coordinates, fixed values included).
+
+        The identity for most methods; a method whose search space holds other
+        coordinates than its parameters (:attr:`search_ranges`) maps them here.
+        """
+        return dict(params)
 
     def _python_step(self):
         """``(function, constants)`` of the one-sample path of :meth:`step`, or None.

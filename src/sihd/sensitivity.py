@@ -215,9 +215,9 @@ def sensitivity_population(method: str, P, y, h: float, k=None) -> np.ndarray:
     ks = _positions(k, yy.shape[0])
     if not (isinstance(h, (int, float)) and math.isfinite(h) and h > 0):
         raise ValueError(f"h={h!r} must be a positive finite number of seconds")
-    sizes = cls.kernel_sizes(dict(zip(cls.kernel_params, PP[0]))) if PP.shape[0] else (0, 0)
-    return K.sensitivity_population_scores(cls.kernel, np.ascontiguousarray(PP), sizes, np.ascontiguousarray(yy),
-                                           float(h), ks)
+    row = dict(zip(cls.kernel_params, PP[0])) if PP.shape[0] else {}
+    return K.sensitivity_population_scores(cls.kernel_code(row), np.ascontiguousarray(PP), cls.kernel_sizes(row),
+                                           np.ascontiguousarray(yy), float(h), ks)
 
 
 def prefer_insensitive(method: str, P, scores, y, h: float, *, rtol: float = 1e-6, k=None) -> int:

@@ -129,11 +129,9 @@ def _copy(s, buf):
     return buf
 
 
-def _move(s, dh):
+def _move(c, s, dh):
     """Move a one-period-ahead prediction to a horizon longer by ``dh`` (s)."""
-    if PAIR:  # noqa: F821
-        return s[0] + dh * s[1], s[1]
-    return s
+    return MOVE(c, s, dh)  # noqa: F821
 
 
 def _sample(c, s, yk, nan_predict):
@@ -170,7 +168,7 @@ def _run_one(p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, out):
         if irregular:
             hk = hl = _irregular_period(p, c0, c, k, t, t_prev, hl)
             if PRIOR and hk != hp:  # noqa: F821
-                s = _move(s, hk - hp)
+                s = _move(c, s, hk - hp)
             hp = hk
         st, s = _sample(c, s, y[k, j], nan_predict)
         if st:
@@ -195,10 +193,10 @@ def _run_four(p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, out):
         if irregular:
             hk = hl = _irregular_period(p, c0, c, k, t, t_prev, hl)
             if PRIOR and hk != hp:  # noqa: F821
-                sa = _move(sa, hk - hp)
-                sb = _move(sb, hk - hp)
-                sd = _move(sd, hk - hp)
-                se = _move(se, hk - hp)
+                sa = _move(c, sa, hk - hp)
+                sb = _move(c, sb, hk - hp)
+                sd = _move(c, sd, hk - hp)
+                se = _move(c, se, hk - hp)
             hp = hk
         ra, sa = _sample(c, sa, y[k, j], nan_predict)
         rb, sb = _sample(c, sb, y[k, j + 1], nan_predict)
@@ -358,6 +356,11 @@ def population_sensitivity(P, nconst, width, y, h, ks, col, out):
         out[i, 1] = worst_abs
 
 
+@nb.njit(cache=True, **_INLINE)
+def _no_move(c, s, dh):
+    return s
+
+
 _HELPERS = (_load, _save, _emit, _finite_state, _start, _copy, _move, _sample, _irregular_period, _run_one,
             _run_four, _score_sse, _score_sensitivity)
 _LOOPS = (run, run_grouped, population_sse, population_sensitivity)
@@ -419,7 +422,7 @@ def make_kernels(code):
     spec = KERNELS[code]
     g = dict(globals())
     g.update(STEP=spec.step, PREDICT=spec.predict, CONSTS=spec.consts, CODE=code, PAIR=spec.pair,
-             PRIOR=spec.prior)
+             PRIOR=spec.prior, MOVE=spec.move if spec.move is not None else _no_move)
     for f in _HELPERS:
         g[f.__name__] = nb.njit(**_INLINE)(types.FunctionType(f.__code__, g, f.__name__))
     loops = {}

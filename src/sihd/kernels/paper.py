@@ -202,6 +202,12 @@ def step_implicit_levant(c, s, y):
 
 
 @nb.njit(**_JIT)
+def paper_move(c, s, dh):
+    """A one-period-ahead prediction moved to a horizon longer by ``dh`` (s): ``x1 <- x1 + dh*x2``."""
+    return s[0] + dh * s[1], s[1]
+
+
+@nb.njit(**_JIT)
 def paper_predict(c, s):
     """The state after a missing sample: ``x1 <- x1 + h*x2``, x2 held."""
     x1, x2 = s

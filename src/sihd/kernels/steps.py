@@ -12,7 +12,9 @@ integer code. Its :class:`Kernel` record says:
   as a tuple, or a row of a state array updated in place (the n-state
   schemes);
 - ``prior``: whether the state after a step predicts the next sample over one
-  period (see :func:`sihd.kernels.loops.make_kernels`).
+  period (see :func:`sihd.kernels.loops.make_kernels`), and then ``move(c, s, dh)``:
+  that prediction moved to the horizon of a period longer by ``dh`` (s), with
+  ``c`` the constants of the new period.
 
 The loops are compiled for one code at a time, with these functions as their
 globals, so that each inlines the one step it runs
@@ -26,6 +28,7 @@ package and give it a code and a record in :data:`KERNELS`.
 from typing import Callable, NamedTuple
 
 from .linear import LINEAR_OBSERVER, linear_consts, linear_predict, step_linear_observer
+from .sihdn import STEPS as SIHDN_STEPS, code_of as sihdn_code, sihdn_consts
 from .paper import (
     EXPLICIT,
     IMPLICIT_HOMOGENEOUS,
@@ -33,6 +36,7 @@ from .paper import (
     SIHD1,
     SIHD2,
     paper_consts,
+    paper_move,
     paper_predict,
     step_explicit,
     step_implicit_homogeneous,
@@ -50,14 +54,18 @@ class Kernel(NamedTuple):
     consts: Callable
     pair: bool
     prior: bool
+    move: Callable | None = None
 
 
 #: kernel code -> its record
 KERNELS = {
-    EXPLICIT: Kernel(step_explicit, paper_predict, paper_consts, pair=True, prior=True),
-    SIHD1: Kernel(step_sihd1, paper_predict, paper_consts, pair=True, prior=True),
-    SIHD2: Kernel(step_sihd2, paper_predict, paper_consts, pair=True, prior=True),
+    EXPLICIT: Kernel(step_explicit, paper_predict, paper_consts, pair=True, prior=True, move=paper_move),
+    SIHD1: Kernel(step_sihd1, paper_predict, paper_consts, pair=True, prior=True, move=paper_move),
+    SIHD2: Kernel(step_sihd2, paper_predict, paper_consts, pair=True, prior=True, move=paper_move),
     IMPLICIT_LEVANT: Kernel(step_implicit_levant, paper_predict, paper_consts, pair=True, prior=False),
     IMPLICIT_HOMOGENEOUS: Kernel(step_implicit_homogeneous, paper_predict, paper_consts, pair=True, prior=False),
-    LINEAR_OBSERVER: Kernel(step_linear_observer, linear_predict, linear_consts, pair=True, prior=True),
+    LINEAR_OBSERVER: Kernel(step_linear_observer, linear_predict, linear_consts, pair=True, prior=True,
+                            move=paper_move),
 }
+for _n, (_step, _predict) in SIHDN_STEPS.items():  # SIHD-n, one kernel per order
+    KERNELS[sihdn_code(_n)] = Kernel(_step, _predict, sihdn_consts, pair=False, prior=False)

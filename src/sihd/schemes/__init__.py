@@ -11,11 +11,13 @@ class (``method``)         what it is
 ``ImplicitLevant``         implicit Euler super-twisting differentiator (reference [8])
 ``ImplicitHomogeneous``    fully implicit Euler scheme (15) at a general alpha
 ``LinearObserver``         the linear observer SIHD-2 is inside its sliding domain
+``SIHDN`` (sihdn, sihd3..)  SIHD-n, order 2 to 8, every derivative out
 =========================  ==============================================================
 """
 
 from ._kernel import KernelScheme
 from .linear import LinearObserver
+from .sihdn import SIHD_N_CLASSES, SIHDN
 from .paper import (
     SCHEMES,
     SIHD1,
@@ -28,4 +30,4 @@ from .paper import (
 )
 
 __all__ = ["KernelScheme", "SIHD1", "SIHD2", "ExplicitHomogeneous", "ExplicitLevant", "HighGain",
-           "ImplicitHomogeneous", "ImplicitLevant", "LinearObserver", "SCHEMES"]
+           "ImplicitHomogeneous", "ImplicitLevant", "LinearObserver", "SIHDN", "SIHD_N_CLASSES", "SCHEMES"]

@@ -106,12 +106,13 @@ class SSEObjective:
         self.start = n // 2 if start is None else check_int("start", start, 0, n - 1)
         self.space = get_space(method, space, fixed, h=self.h)
         check_admissible(self.cls, method, self.h, self.space)
-        self._ranges = [self.cls.param_ranges[nm] for nm in self.space.names]
+        ranges = {**self.cls.param_ranges, **self.cls.search_ranges}
+        self._ranges = [ranges[nm] for nm in self.space.names]
         self.nfev = 0
 
     def params_of(self, x: Sequence[float]) -> dict:
         """Full keyword parameters of one candidate, in the Python API's names."""
-        d = self.space.as_dict(x)
+        d = self.cls.from_search(self.space.as_dict(x))
         return {k: v for k, v in d.items() if k in self.cls.param_ranges}
 
     def score_population(self, X) -> np.ndarray:
@@ -143,8 +144,8 @@ class SSEObjective:
         cols = dict(self.space.fixed)
         cols.update({nm: X[ok, j] for j, nm in enumerate(self.space.names)})
         P = self.cls.kernel_rows(cols, int(ok.sum()))
-        out[ok] = K.sse_population(self.cls.kernel, P, self.cls.kernel_sizes(cols), self.y, self.reference,
-                                   self.h, self.start)
+        out[ok] = K.sse_population(self.cls.kernel_code(cols), P, self.cls.kernel_sizes(cols), self.y,
+                                   self.reference, self.h, self.start)
         return out
 
     def _score_one(self, x) -> float:

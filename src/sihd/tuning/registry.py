@@ -165,7 +165,7 @@ def check_admissible(cls, method: str, h: float, space: SearchSpace) -> None:
     its two extreme corners (it also checks relations between parameters,
     e.g. a cutoff below the Nyquist frequency or polyorder < window).
     """
-    ranges = cls.param_ranges
+    ranges = {**cls.param_ranges, **cls.search_ranges}
     allowed = sorted(ranges)
     bad = [n for n in space.names if n not in ranges]
     if bad:
@@ -187,7 +187,7 @@ def check_admissible(cls, method: str, h: float, space: SearchSpace) -> None:
     first = None
     for u in ((lo + hi) / 2.0, lo, hi):
         try:
-            cls(h=h, **space.as_dict(space.to_natural(u)))
+            cls(h=h, **cls.from_search(space.as_dict(space.to_natural(u))))
             return
         except (ValueError, TypeError, OverflowError, ZeroDivisionError, FloatingPointError) as exc:
             first = first or exc

@@ -1,0 +1,149 @@
+"""One step of SIHD-n, the semi-implicit homogeneous differentiator of order n.
+
+The state ``s`` (n values, updated in place) is the estimate xhat at the last
+sample of ``(y, y', ..., y^(n-1))``. With the new sample ``y`` taken ``h``
+seconds later:
+
+1. prediction ``z = Phi(h) xhat``, the exact chain of integrators,
+   ``Phi_ij = h^(j-i)/(j-i)!`` for ``j >= i``;
+2. error ``e = y - z_1``;
+3. row q (1-based) of the projector: inside its domain iff
+   ``|e| < thr_q = (l_q (mu h)^q / |c_q|)^(1/(q(1-alpha)))``; the correction
+   is ``g_q = c_q e / h^(q-1)`` inside (no power, no 0*inf) and
+   ``g_q = sign(c_q) h l_q mu^q [e]^(1 - q(1-alpha))`` outside (continuous
+   at the threshold); with the E1 gate, ``g_q = 0`` for ``q >= 2`` unless row 1 is
+   inside (the paper's E of SIHD-2);
+4. estimate ``xhat = z + g``.
+
+Parameter vector ``p`` (length :data:`N_PARAMS`)::
+
+    p[0] n       model order, 2..8
+    p[1] gate    1 for the E1 gate, 0 for none
+    p[2] alpha
+    p[3] mu
+    p[4 + q]     l_{q+1}, q = 0..7 (unused beyond n)
+    p[12 + q]    c_{q+1}, the in-domain coefficients
+
+Constants ``c`` (filled by :func:`sihdn_consts`)::
+
+    c[0] h, c[1] n, c[2] gate
+    c[THR + q]   thr_{q+1}
+    c[CIN + q]   c_{q+1} / h^q          (inside gain)
+    c[COUT + q]  h l_{q+1} mu^(q+1)     (outside gain)
+    c[EXP + q]   1 - (q+1)(1-alpha)     (outside exponent)
+    c[TAY + j]   h^j / j!, j = 0..7     (the prediction)
+"""
+
+import math
+import types
+
+import numba as nb
+
+#: kernel code of order 2 (see :mod:`sihd.kernels.steps`); order n has code ``SIHDN + n - 2``
+SIHDN = 6
+
+#: largest model order
+N_MAX = 8
+N_PARAMS = 4 + 2 * N_MAX
+THR = 3
+CIN = THR + N_MAX
+COUT = CIN + N_MAX
+EXP = COUT + N_MAX
+TAY = EXP + N_MAX
+N_CONSTS = TAY + N_MAX
+
+_JIT = dict(cache=True, nogil=True, inline="always", error_model="numpy")
+
+
+@nb.njit(cache=True, nogil=True, error_model="numpy")
+def sihdn_consts(code, p, h, c):
+    """Fill ``c`` with the constants of SIHD-n at period ``h`` (s) from ``p`` (see the module notes).
+
+    The thresholds and the outside gains are computed from logarithms, so that
+    a partial product does not overflow where the whole one would not; a
+    threshold that overflows is +inf (the row never saturates), one that
+    underflows 0. The Taylor terms and the inside gains are products (the
+    class refuses a period for which they are not finite).
+    """
+    n = int(p[0])
+    alpha = p[2]
+    mu = p[3]
+    c[0] = h
+    c[1] = p[0]
+    c[2] = p[1]
+    t = 1.0
+    hq = 1.0  # h**q
+    for j in range(N_MAX):
+        if j > 0:
+            t = t * h / j
+        c[TAY + j] = t
+    for q in range(N_MAX):
+        if q >= n:
+            c[THR + q] = 0.0
+            c[CIN + q] = 0.0
+            c[COUT + q] = 0.0
+            c[EXP + q] = 0.0
+            continue
+        if q > 0:
+            hq = hq * h
+        lq = p[4 + q]
+        cq = p[12 + q]
+        k = q + 1
+        c[CIN + q] = cq / hq
+        # the outside correction has the sign of c_q: continuous at the threshold
+        c[COUT + q] = math.copysign(math.exp(math.log(h) + math.log(lq) + k * math.log(mu)), cq)
+        c[EXP + q] = 1.0 - k * (1.0 - alpha)
+        if cq == 0.0:
+            c[THR + q] = math.inf  # no correction of this row in its domain, and the domain is everything
+        else:
+            c[THR + q] = math.exp((math.log(lq) + k * (math.log(mu) + math.log(h)) - math.log(abs(cq)))
+                                  / (k * (1.0 - alpha)))
+
+
+def _predict(c, s):
+    """``s <- Phi(h) s`` in place: the chain-of-integrators prediction (a missing sample)."""
+    for i in range(N):  # noqa: F821 - the order, a global of each specialisation
+        acc = s[i]
+        for j in range(i + 1, N):  # noqa: F821
+            acc += c[TAY + j - i] * s[j]
+        s[i] = acc
+    return s
+
+
+def _step(c, s, y):
+    """One step of SIHD-n: predict, then correct each row (see the module notes)."""
+    for i in range(N):  # noqa: F821
+        acc = s[i]
+        for j in range(i + 1, N):  # noqa: F821
+            acc += c[TAY + j - i] * s[j]
+        s[i] = acc
+    e = y - s[0]
+    ae = abs(e)
+    gated = c[2] != 0.0 and not ae < c[THR]
+    lg = math.nan  # log2|e|, computed once, at the first saturated row
+    for q in range(N):  # noqa: F821
+        if q > 0 and gated:
+            break
+        if ae < c[THR + q]:
+            s[q] += c[CIN + q] * e
+        elif ae > 0.0:  # at e = 0 (a threshold of 0) the correction [0]^a is 0
+            if lg != lg:
+                lg = math.log2(ae)
+            s[q] += c[COUT + q] * math.copysign(math.exp2(c[EXP + q] * lg), e)
+    return s
+
+
+def _specialise(fn, n):
+    g = dict(globals())
+    g["N"] = n
+    f = types.FunctionType(fn.__code__, g, f"{fn.__name__.lstrip('_')}_n{n}")
+    return nb.njit(**_JIT)(f)
+
+
+#: order -> (step, prediction) with the order a compile-time constant (the loops over rows unrolled)
+STEPS = {n: (_specialise(_step, n), _specialise(_predict, n)) for n in range(2, N_MAX + 1)}
+
+
+def code_of(n: int) -> int:
+    """The kernel code of SIHD-n of order ``n``."""
+    return SIHDN + n - 2
