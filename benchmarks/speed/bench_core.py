@@ -1,11 +1,14 @@
-"""Throughput of every scheme's process() and step(), with scipy.signal.lfilter
+"""Throughput of the kernel schemes' process() and step(), with scipy.signal.lfilter
 running a 2nd-order Butterworth filter on the same array as the yardstick.
 
     python benchmarks/speed/bench_core.py [--n 10000000] [--repeat 3]
 
+The schemes timed are SIHD-2 (unsaturated, and with the paper's h1 tuning),
+SIHD-1, ExplicitHomogeneous, HighGain, ImplicitLevant and ImplicitHomogeneous.
 All figures are measured in the same run, on a float64 array of n samples:
 - samples per second of process() and its time as a ratio to lfilter's;
-- the cost of one step() call in microseconds (best of --repeat passes over --steps samples);
+- the cost of one step() call in microseconds (best of --repeat passes over --steps
+  samples; on one channel step() runs the kernel's step function as plain Python);
 - the sample rate with 8 channels at once, as a ratio to one channel.
 """
 
@@ -88,7 +91,7 @@ def main(argv=None):
         t_p = best_time(lambda: cls(**params).process(y), args.repeat)
         d = cls(**params)
         d.step(float(y[0]))
-        d.step(float(y[1]))  # the first fast-path call loads the compiled kernel
+        d.step(float(y[1]))  # the second call starts the one-sample path (the step as Python)
         ys = [float(v) for v in y[: args.steps]]
         t_s = math.inf
         for _ in range(args.repeat):  # best pass, like the other columns

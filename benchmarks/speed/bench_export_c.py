@@ -7,8 +7,10 @@ with ``cc -O2`` together with a driver that runs the step function over the
 paper's RC record (h = 2e-4 s, simulated scope, repeated to N samples) and
 reports the best of R runs in nanoseconds per step (clock_gettime, monotonic
 clock). The Python costs are printed for comparison: ``step()`` per call over
-20,000 samples (the record repeated; best of R passes), and ``process()`` per sample on the record
-repeated to 10^6 samples (best of R). Nothing is asserted: these are measurements.
+20,000 samples (the record repeated; best of R passes; on one channel ``step()``
+runs the kernel's step function as plain Python), and ``process()`` per sample on
+the record repeated to 10^6 samples (best of R). Nothing is asserted: these are
+measurements; docs/tools.md quotes them.
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ CASES = {
     "high_gain": dict(mu=1.0, lambda1=200.0, lambda2=1e4),
     "implicit_levant": dict(mu=0.3),
     "implicit_homogeneous": dict(alpha=0.75, mu=0.3),
+    "linear_observer": dict(theta1=0.9, theta2=0.9),  # sihd2/linear's thetas: the same estimates
 }
 
 DRIVER = r"""
@@ -115,7 +118,7 @@ def main(argv=None) -> int:
                                      check=True).stdout.split()
                 row.append(float(out[0]))
             d.reset()
-            d.step(float(y[0]))  # first sample (block path), then the one-sample fast path, both compiled now
+            d.step(float(y[0]))  # the first sample (block path), then the start of the one-sample path
             d.step(float(y[1]))
             yy = [float(v) for v in np.resize(y, 20000)]  # the record repeated to 20,000 samples
             t_step = math.inf

@@ -6,7 +6,7 @@ Each iteration's input depends on the previous output, as in the differentiator'
 recursion, so the figure is the latency of the power (not its throughput). Prints
 ns/iteration for pow, exp(a*log), exp2(a*log2) and for the chain with no power.
 
-It also prints the accuracy of the kernels' signed power ``sihd.kernels.steps.spow``
+It also prints the accuracy of the kernels' signed power ``sihd.kernels.power.spow``
 against numpy's ``|e|**a`` on 10^5 random points (seed 0, |e| log-uniform in
 [1e-6, 1e3], a uniform in [0, 1]): the largest and the mean difference in ulp of
 the reference, and the largest over the points where |a*log2|e|| < 4. The
@@ -21,7 +21,7 @@ import time
 import numba as nb
 import numpy as np
 
-from sihd.kernels.steps import spow
+from sihd.kernels.power import spow
 
 
 @nb.njit(inline="always")

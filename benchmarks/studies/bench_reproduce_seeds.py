@@ -1,8 +1,8 @@
-"""How the bar of the reproduce issue depends on the seed: ``sihd reproduce`` over many seeds.
+"""How often ``sihd reproduce`` meets the bars of docs/reproduce.md: the same run over many seeds.
 
     python benchmarks/studies/bench_reproduce_seeds.py                 # seeds 0-19, about 80 s
     python benchmarks/studies/bench_reproduce_seeds.py --seeds 0-39    # the 40 seeds of docs/reproduce.md
-    python benchmarks/studies/bench_reproduce_seeds.py --seeds 0-3     # the four seeds of the note
+    python benchmarks/studies/bench_reproduce_seeds.py --seeds 0-3     # the four seeds of docs/reproduce.md's tables
     python benchmarks/studies/bench_reproduce_seeds.py --noise 0.07    # another scope noise level
     python benchmarks/studies/bench_reproduce_seeds.py --seeds 0-3 --random 200000   # + a blind search
     python benchmarks/studies/bench_reproduce_seeds.py --seeds 0-3 --random 200000 --refine 1000000  # + local search
@@ -19,8 +19,10 @@ For every seed it runs :func:`sihd.experiments.reproduce.reproduce` on the
 defaults (the same computation as ``sihd reproduce --seed N``) and prints the
 normalized SSE of SIHD-1 and SIHD-2, in-sample (the paper's protocol: tuned
 and scored on the record) and held-out (tuned on 3 other realizations, scored
-on 16 fresh ones). Then, per bar of the issue, how many seeds meet it and the
-distribution of the figure (mean, standard deviation, range).
+on 16 fresh ones). Then, per bar (:data:`BARS`: the paper's normalized SSE
+with a small margin, and two held-out bars; docs/reproduce.md, "The bars"), how
+many seeds meet it and the distribution of the figure (mean, standard
+deviation, range).
 
 It also prints a figure that needs no optimizer and no random draw: the
 *expected* normalized SSE of the best linear second-order observer. With
@@ -106,7 +108,7 @@ def alpha_beta_expected(h: float, noise: float) -> tuple[float, float, float, fl
     return float(res.fun), float(a), float(g), e_bw
 
 
-BARS = (  # (h, method, which, limit): the reproduce issue's bar
+BARS = (  # (h, method, which, limit): the bars of docs/reproduce.md, near the paper's figures
     (2e-4, "sihd2", "normalized_sse", 0.105),
     (2e-3, "sihd2", "normalized_sse", 0.21),
     (2e-4, "sihd1", "normalized_sse", 0.15),
