@@ -25,6 +25,13 @@ CASES = {
     "implicit_levant": dict(mu=0.3),
     "implicit_homogeneous": dict(alpha=0.75, mu=0.3),
     "linear_observer": dict(theta1=0.8, theta2=0.6),
+    "sihdn": dict(n=5, alpha=0.9, mu=3.0, poles=0.6),
+    "sihd3": dict(alpha=0.85, mu=1.0, poles=0.5),
+    "sihd4": dict(alpha=0.9, mu=1.0, lambdas=1e2, poles=[0.5, 0.4, 0.3, 0.2]),
+    "sihd5": dict(mu=2.0, poles=0.3),
+    "sihd6": dict(mu=2.0, poles=0.3),
+    "sihd7": dict(mu=2.0, poles=0.3),
+    "sihd8": dict(mu=2.0, poles=0.3),
     # theta1 near 1 at alpha near 1: threshold thr1 ~ 1e60, beyond float's range (HUGE_VALF in float)
     "sihd2_wide": dict(alpha=0.95, mu=0.36, theta1=0.986, theta2=0.3),
     # alpha near 1/2: the implicit root underflows and x2's term comes from the equation
@@ -93,7 +100,7 @@ def _python(method, h, params, y):
     x1 = np.empty_like(y)
     x2 = np.empty_like(y)
     for k, v in enumerate(y):  # step() one sample at a time, as the C code is called
-        x1[k], x2[k] = d.step(float(v))
+        x1[k], x2[k], *_ = d.step(float(v))
     return d, x1, x2
 
 

@@ -212,11 +212,11 @@ class Differentiator:
         return dict(params)
 
     def _python_step(self):
-        """``(function, constants)`` of the one-sample path of :meth:`step`, or None.
+        """``(function, constants, width)`` of the one-sample path of :meth:`step`, or None.
 
-        ``function(constants, state, y)`` returns the new state (a tuple for
-        the two-state schemes); it must compute exactly what :meth:`_run`
-        computes for one regular, finite sample of a one-channel stream.
+        ``function(constants, state, y)`` returns the new state, a tuple of
+        ``width`` floats; it must compute exactly what :meth:`_run` computes
+        for one regular, finite sample of a one-channel stream.
         """
         return None
 
@@ -388,8 +388,8 @@ class Differentiator:
         got = self._python_step()
         if got is None:
             return False
-        fn, consts, pair = got
-        self._fast, self._live = _one_sample_path(self, fn, consts, st[0], pair, self.n_estimates)
+        fn, consts, width = got
+        self._fast, self._live = _one_sample_path(self, fn, consts, st[0], width, self.n_estimates)
         return True
 
     def _step_fallback(self, y: float):
@@ -491,17 +491,18 @@ class Differentiator:
         self._set_state(np.ascontiguousarray(self._init_state(y0, *self._pending), dtype=np.float64))
 
 
-def _one_sample_path(obj, fn, consts, row, pair, k):
+def _one_sample_path(obj, fn, consts, row, width, k):
     """The armed path of :meth:`Differentiator.step`: ``(step(y), state getter)``.
 
-    ``fn(consts, s, y)`` is the method's step as plain Python; ``row`` the
-    state of the one channel. A sample, or a result, that is not finite goes
-    through :meth:`Differentiator._step_fallback`, which reports it as
+    ``fn(consts, s, y)`` is the method's step as plain Python, on the state
+    ``s``, a tuple of ``width`` floats (``row`` holds it); the first ``k``
+    are the estimates. A sample, or a result, that is not finite goes through
+    :meth:`Differentiator._step_fallback`, which reports it as
     :meth:`Differentiator.process` does; so does an exception of Python's
     float arithmetic (``OverflowError`` where the kernel overflows to inf).
     """
-    if pair:
-        s = (float(row[0]), float(row[1]))
+    s = tuple(float(v) for v in row[:width])
+    if width == 2 and k == 2:
 
         def step(y):
             nonlocal s
@@ -517,24 +518,21 @@ def _one_sample_path(obj, fn, consts, row, pair, k):
 
         return step, lambda: s
 
-    z = row.tolist()
-
-    def step_vec(y):
-        nonlocal z
+    def step_wide(y):
+        nonlocal s
         if -_BIG <= y <= _BIG:
-            w = list(z)
             try:
-                fn(consts, w, y)
+                r = fn(consts, s, y)
             except (ArithmeticError, ValueError):
                 return obj._step_fallback(y)
-            for v in w:
+            for v in r:
                 if not -_BIG <= v <= _BIG:
                     return obj._step_fallback(y)
-            z = w
-            return tuple(w[:k])
+            s = r
+            return r[:k] if len(r) != k else r
         return obj._step_fallback(y)
 
-    return step_vec, lambda: z
+    return step_wide, lambda: s
 
 
 def _jsonable(params: dict) -> dict:

@@ -65,14 +65,25 @@ def _lit(v: float, single: bool) -> str:
     return "(" + s + ")" if s.startswith("-") else s
 
 
+def _what(q: int) -> str:
+    if q == 0:
+        return "the signal"
+    if q == 1:
+        return "its derivative (unit of y per second)"
+    return f"its derivative of order {q}"
+
+
 class CTarget:
     """What a method's C step is written with: the arithmetic type and its functions.
 
     A method class that exports to C (``c_export = True``) implements
     ``c_step(self, c)`` and returns ``(helpers, body)``: C text of helper
-    functions (or ``""``) and the body of the step, which reads ``y``, ``x1``,
-    ``x2`` and sets ``nx1``, ``nx2``, with its constants written by
-    :meth:`lit`.
+    functions (or ``""``) and the body of the step, which reads ``y`` and the
+    estimates ``x1``, ``x2``, ... (``n_estimates`` of them) and declares and
+    sets ``nx1``, ``nx2``, ..., with its constants written by :meth:`lit`.
+    It may also give ``c_predict(self, c)`` (the body of a missing sample,
+    without ``y``; default ``x1 + h*x2``) and ``c_init_at(self, c)`` (the
+    state from the arguments of ``init_at``; default: as given).
 
     Attributes
     ----------
@@ -157,42 +168,55 @@ def generate_c(diff, *, prefix: str | None = None, single: bool = False,
         + "".join(f" * {ln}\n" for ln in comment.splitlines() if ln)
         + " */\n"
     )
+    K = diff.n_estimates
+    xs = [f"x{q}" for q in range(1, K + 1)]
+    fields = "".join(
+        f"    {T} {x};{' ' * max(1, 6 - len(x))}/* estimate of {_what(q)} */\n" for q, x in enumerate(xs))
+    args = ", ".join(f"{T} {x}" for x in xs)
+    predict = diff.c_predict(CTarget(single)) if hasattr(diff, "c_predict") else (
+        f"    {T} nx1 = x1 + {_lit(float(c['h']), single)} * x2;\n    {T} nx2 = x2;\n")
+    init_at = diff.c_init_at(CTarget(single)) if hasattr(diff, "c_init_at") else \
+        "".join(f"    s->{x} = {x};\n" for x in xs)
+    load = "".join(f"    {x} = s->{x};\n" for x in xs)
+    store = "".join(f"        s->{x} = n{x};\n" for x in xs)
     header = (
         lead
         + f"#ifndef {guard}\n#define {guard}\n\n"
         + "#ifdef __cplusplus\nextern \"C\" {\n#endif\n\n"
         + "/* sampling period the constants were computed for, in seconds */\n"
         + f"#define {prefix.upper()}_PERIOD {_lit(float(c['h']), single)}\n\n"
-        + f"typedef struct {{\n    {T} x1;      /* estimate of the signal */\n"
-        + f"    {T} x2;      /* estimate of its derivative (unit of y per second) */\n"
+        + "typedef struct {\n" + fields
         + f"    int started; /* 0 until the first sample */\n}} {prefix}_state;\n\n"
-        + "/* Start a new stream: the next sample sets x1 = y, x2 = 0 (like reset()). */\n"
+        + "/* Start a new stream: the next sample sets x1 = y, the derivatives 0 (like reset()). */\n"
         + f"void {prefix}_init({prefix}_state *s);\n\n"
-        + "/* Start a new stream from the given estimates (like reset(x1=, x2=)). */\n"
-        + f"void {prefix}_init_at({prefix}_state *s, {T} x1, {T} x2);\n\n"
+        + f"/* Start a new stream from the given estimates (like reset({', '.join(x + '=' for x in xs)})). */\n"
+        + f"void {prefix}_init_at({prefix}_state *s, {args});\n\n"
         + f"/* Use one sample y taken {_lit(float(c['h']), False)} s after the previous one;\n"
         + " * returns the new derivative estimate x2 (s->x1 holds the signal estimate).\n"
-        + " * A NaN or infinite y is treated as missing: x1 += h*x2. */\n"
+        + " * A NaN or infinite y is treated as missing: the estimate is advanced by the model. */\n"
         + f"{T} {prefix}_step({prefix}_state *s, {T} y);\n\n"
         + "#ifdef __cplusplus\n}\n#endif\n\n"
         + f"#endif /* {guard} */\n"
     )
+    indent = lambda text: "".join("    " + ln + "\n" for ln in text.rstrip("\n").split("\n"))  # noqa: E731
     source = (
         lead
         + f"#include <math.h>\n#include \"{header_name}\"\n\n"
         + (helpers + "\n" if helpers else "")
-        + f"void {prefix}_init({prefix}_state *s)\n{{\n    s->x1 = 0;\n    s->x2 = 0;\n    s->started = 0;\n}}\n\n"
-        + f"void {prefix}_init_at({prefix}_state *s, {T} x1, {T} x2)\n{{\n"
-        + "    s->x1 = x1;\n    s->x2 = x2;\n    s->started = 1;\n}\n\n"
+        + f"void {prefix}_init({prefix}_state *s)\n{{\n" + "".join(f"    s->{x} = 0;\n" for x in xs)
+        + "    s->started = 0;\n}\n\n"
+        + f"void {prefix}_init_at({prefix}_state *s, {args})\n{{\n" + init_at + "    s->started = 1;\n}\n\n"
         + f"{T} {prefix}_step({prefix}_state *s, {T} y)\n{{\n"
-        + f"    {T} x1, x2;\n"
+        + f"    {T} {', '.join(xs)};\n"
         + "    if (!isfinite(y)) {          /* missing sample: predict */\n"
-        + f"        if (s->started) s->x1 = s->x1 + {_lit(float(c['h']), single)} * s->x2;\n"
-        + "        return s->x2;\n    }\n"
-        + "    if (!s->started) {\n        s->x1 = y;\n        s->x2 = 0;\n        s->started = 1;\n    }\n"
-        + "    x1 = s->x1;\n    x2 = s->x2;\n"
-        + "    {\n" + "".join("    " + ln + "\n" for ln in body.rstrip("\n").split("\n"))
-        + "        s->x1 = nx1;\n        s->x2 = nx2;\n    }\n"
+        + "        if (s->started) {\n"
+        + indent(load) + "            {\n" + indent(indent(indent(predict)))
+        + indent(store) + "            }\n"
+        + "        }\n        return s->x2;\n    }\n"
+        + "    if (!s->started) {\n        s->x1 = y;\n" + "".join(f"        s->{x} = 0;\n" for x in xs[1:])
+        + "        s->started = 1;\n    }\n"
+        + load
+        + "    {\n" + indent(body) + store + "    }\n"
         + "    return s->x2;\n}\n"
     )
     return header, source

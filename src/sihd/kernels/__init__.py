@@ -68,7 +68,7 @@ def sse_population(code: int, P, sizes, y, ref, h: float, i0: int, *, weights=No
     """
     out = np.empty(P.shape[0])
     wt = _NO_WEIGHTS if weights is None else weights
-    kernels_for(code).population_sse(P, sizes[0], sizes[1], y, ref, wt, float(h), int(i0), int(col), out)
+    kernels_for(code).population_sse(P, sizes[0], y, ref, wt, float(h), int(i0), int(col), out)
     return out
 
 
@@ -81,5 +81,5 @@ def sensitivity_population_scores(code: int, P, sizes, y, h: float, ks, *, col: 
     change; inf where the state overflows (:func:`make_kernels`).
     """
     out = np.empty((P.shape[0], 2))
-    kernels_for(code).population_sensitivity(P, sizes[0], sizes[1], y, float(h), ks, int(col), out)
+    kernels_for(code).population_sensitivity(P, sizes[0], y, float(h), ks, int(col), out)
     return out

@@ -12,9 +12,9 @@ scheme at every sample would run three to four times slower, and a loop that
 inlined every scheme's step and kept one would take minutes to compile.
 numba caches each specialisation on disk.
 
-State layout: ``state`` is (m, W), one row per channel; the schemes of the
-paper have ``W = 2`` (x1, x2) and carry it in registers as a tuple, the
-n-state schemes update a row in place. Estimates go to ``out`` (n, m, K):
+State layout: ``state`` is (m, W), one row per channel; a loop carries it in
+registers as a tuple of W floats (the schemes of the paper: (x1, x2)).
+Estimates go to ``out`` (n, m, K):
 ``out[k, j, q]`` is the q-th estimate (the signal, its derivative, ...)
 after sample ``k`` of channel ``j``.
 
@@ -79,54 +79,29 @@ def _commit(st, j0, w):
 
 # ---------------------------------------------------------------------------
 # Templates: compiled per scheme by make_kernels, with the globals STEP,
-# PREDICT, CONSTS (the scheme's functions), CODE, PAIR and PRIOR.
+# PREDICT, CONSTS, MOVE (the scheme's functions), CODE and PRIOR, and the
+# state helpers of its width (_state_source).
 # ---------------------------------------------------------------------------
-def _load(w, i):
-    if PAIR:  # noqa: F821 - a global of the specialisation
-        return w[i, 0], w[i, 1]
-    return w[i]
+def _state_source(width: int, nout: int, nconst: int) -> str:
+    """The helpers that move a state of ``width`` values (a tuple, in registers) in and out of arrays.
 
-
-def _save(w, i, s):
-    if PAIR:  # noqa: F821
-        w[i, 0] = s[0]
-        w[i, 1] = s[1]
-
-
-def _emit(out, k, j, s):
-    if PAIR:  # noqa: F821
-        out[k, j, 0] = s[0]
-        out[k, j, 1] = s[1]
-    else:
-        for q in range(out.shape[2]):
-            out[k, j, q] = s[q]
-
-
-def _finite_state(s):
-    if PAIR:  # noqa: F821
-        return finite(s[0]) and finite(s[1])
-    for q in range(s.shape[0]):
-        if not finite(s[q]):
-            return False
-    return True
-
-
-def _start(y0, buf):
-    """The default initial state: the signal at the first sample, every derivative 0."""
-    if PAIR:  # noqa: F821
-        return y0, 0.0
-    buf[0] = y0
-    for q in range(1, buf.shape[0]):
-        buf[q] = 0.0
-    return buf
-
-
-def _copy(s, buf):
-    if PAIR:  # noqa: F821
-        return s
-    for q in range(s.shape[0]):
-        buf[q] = s[q]
-    return buf
+    ``nout`` of them are the estimates written to ``out``; ``_as_tuple`` gives
+    the ``nconst`` constants as a tuple, which the steps read: passing the
+    array itself into the inlined steps leaves a reference count inside the
+    sample loop, which costs more than a step. Written out per width so that
+    numba keeps every value in a register.
+    """
+    idx = range(width)
+    tup = ", ".join(f"w[i, {q}]" for q in idx)
+    return (
+        f"def _as_tuple(c):\n    return ({', '.join(f'c[{q}]' for q in range(nconst))},)\n\n"
+        f"def _load(w, i):\n    return ({tup},)\n\n"
+        f"def _save(w, i, s):\n" + "".join(f"    w[i, {q}] = s[{q}]\n" for q in idx) + "\n"
+        f"def _emit(out, k, j, s):\n" + "".join(f"    out[k, j, {q}] = s[{q}]\n" for q in range(nout)) + "\n"
+        f"def _finite_state(s):\n    return " + " and ".join(f"finite(s[{q}])" for q in idx) + "\n\n"
+        f"def _start(y0):\n    \"\"\"The default initial state: the signal, every derivative 0.\"\"\"\n"
+        f"    return (y0, {', '.join(['0.0'] * (width - 1))},)\n"
+    )
 
 
 def _move(c, s, dh):
@@ -136,41 +111,41 @@ def _move(c, s, dh):
 
 def _sample(c, s, yk, nan_predict):
     """One sample with the NaN/inf policy and the overflow check: ``(status, state)``."""
+    # each branch returns on its own: merging them first leaves a reference count of ``c``
+    # inside the sample loop, which costs more than a short step
     kind = classify(yk, nan_predict)
     if kind == FINITE:
-        s = STEP(c, s, yk)  # noqa: F821
-    elif kind == MISSING:
-        s = PREDICT(c, s)  # noqa: F821
-    else:
-        return kind, s
-    if _finite_state(s):
-        return OK, s
-    return BAD_OVERFLOW, s
-
-
-def _irregular_period(p, c0, c, k, t, t_prev, hl):
-    """Period of the step using sample ``k``; refreshes the constants ``c``
-    when it differs from ``hl``, the period they were computed for."""
-    hk = period(k, t, t_prev, c0[0])
-    if hk != hl:
-        CONSTS(CODE, p, hk, c)  # noqa: F821
-    return hk
+        r = STEP(c, s, yk)  # noqa: F821
+        if _finite_state(r):
+            return OK, r
+        return BAD_OVERFLOW, r
+    if kind == MISSING:
+        r = PREDICT(c, s)  # noqa: F821
+        if _finite_state(r):
+            return OK, r
+        return BAD_OVERFLOW, r
+    return kind, s
 
 
 def _run_one(p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, out):
     """Channel ``j`` of ``y`` from state row ``w[i]``; returns ``(status, k)``."""
     irregular = t.shape[0] > 0
     _copy_into(c0, c)
+    ct = _as_tuple(c)  # noqa: F821 - a state helper of the specialisation
     hl = c0[0]
     hp = h_prev
-    s = _load(w, i)
+    s = _load(w, i)  # noqa: F821
     for k in range(y.shape[0]):
         if irregular:
-            hk = hl = _irregular_period(p, c0, c, k, t, t_prev, hl)
+            hk = period(k, t, t_prev, c0[0])
+            if hk != hl:  # the constants of this step's own period
+                CONSTS(CODE, p, hk, c)  # noqa: F821
+                ct = _as_tuple(c)  # noqa: F821
+                hl = hk
             if PRIOR and hk != hp:  # noqa: F821
-                s = _move(c, s, hk - hp)
+                s = _move(ct, s, hk - hp)
             hp = hk
-        st, s = _sample(c, s, y[k, j], nan_predict)
+        st, s = _sample(ct, s, y[k, j], nan_predict)
         if st:
             return st, k
         _emit(out, k, j, s)
@@ -183,6 +158,7 @@ def _run_four(p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, out):
     returns ``(status, k, channel)``."""
     irregular = t.shape[0] > 0
     _copy_into(c0, c)
+    ct = _as_tuple(c)  # noqa: F821
     hl = c0[0]
     hp = h_prev
     sa = _load(w, i)
@@ -191,17 +167,21 @@ def _run_four(p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, out):
     se = _load(w, i + 3)
     for k in range(y.shape[0]):
         if irregular:
-            hk = hl = _irregular_period(p, c0, c, k, t, t_prev, hl)
+            hk = period(k, t, t_prev, c0[0])
+            if hk != hl:
+                CONSTS(CODE, p, hk, c)  # noqa: F821
+                ct = _as_tuple(c)  # noqa: F821
+                hl = hk
             if PRIOR and hk != hp:  # noqa: F821
-                sa = _move(c, sa, hk - hp)
-                sb = _move(c, sb, hk - hp)
-                sd = _move(c, sd, hk - hp)
-                se = _move(c, se, hk - hp)
+                sa = _move(ct, sa, hk - hp)
+                sb = _move(ct, sb, hk - hp)
+                sd = _move(ct, sd, hk - hp)
+                se = _move(ct, se, hk - hp)
             hp = hk
-        ra, sa = _sample(c, sa, y[k, j], nan_predict)
-        rb, sb = _sample(c, sb, y[k, j + 1], nan_predict)
-        rd, sd = _sample(c, sd, y[k, j + 2], nan_predict)
-        re, se = _sample(c, se, y[k, j + 3], nan_predict)
+        ra, sa = _sample(ct, sa, y[k, j], nan_predict)
+        rb, sb = _sample(ct, sb, y[k, j + 1], nan_predict)
+        rd, sd = _sample(ct, sd, y[k, j + 2], nan_predict)
+        re, se = _sample(ct, se, y[k, j + 3], nan_predict)
         if ra | rb | rd | re:
             if ra:
                 return ra, k, j
@@ -221,12 +201,12 @@ def _run_four(p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, out):
     return OK, -1, -1
 
 
-def _score_sse(c, y, ref, wt, i0, col, buf, j):
+def _score_sse(c, y, ref, wt, i0, col, j):
     """Mean of ``wt*(estimate - ref)**2`` over samples ``i0..`` of record ``j``
     (``wt`` empty: unweighted, the SSE of footnote 2); +inf on overflow."""
     n = y.shape[0]
     weighted = wt.shape[0] > 0
-    s = _start(y[0, j], buf)
+    s = _start(y[0, j])
     acc = 0.0
     wsum = 0.0
     for k in range(n):
@@ -245,20 +225,17 @@ def _score_sse(c, y, ref, wt, i0, col, buf, j):
     return acc / (n - i0)
 
 
-def _score_sensitivity(c, y, k, col, bufa, bufb, j):
+def _score_sensitivity(c, y, k, col, j):
     """Largest change of the later estimates when ``y[k, j]`` moves up one ulp:
     ``(relative to their RMS, absolute)``; ``(inf, inf)`` on overflow."""
     n = y.shape[0]
-    a = _start(y[0, j], bufa)
+    a = _start(y[0, j])
     for q in range(k):
         a = STEP(c, a, y[q, j])  # noqa: F821
     # fork at sample k: a (unperturbed) and b (y[k] one ulp up); at k = 0
     # the perturbed stream also starts from its own first sample
     yp = np.nextafter(y[k, j], np.inf)
-    if k == 0:
-        b = _start(yp, bufb)
-    else:
-        b = _copy(a, bufb)
+    b = _start(yp) if k == 0 else a
     a = STEP(c, a, y[k, j])  # noqa: F821
     b = STEP(c, b, yp)  # noqa: F821
     da = a[col]
@@ -319,14 +296,14 @@ def run_grouped(p, c0, y, t, t_prev, h_prev, state, nan_predict, out, j0, j1):
     return OK, -1, -1
 
 
-def population_sse(P, nconst, width, y, ref, wt, h, i0, col, out):
+def population_sse(P, nconst, y, ref, wt, h, i0, col, out):
     for i in nb.prange(P.shape[0]):
         c = np.empty(nconst)
         CONSTS(CODE, P[i], h, c)  # noqa: F821
-        buf = np.empty(width)
+        ct = _as_tuple(c)  # noqa: F821
         total = 0.0
         for j in range(y.shape[1]):
-            v = _score_sse(c, y, ref, wt, i0, col, buf, j)
+            v = _score_sse(ct, y, ref, wt, i0, col, j)
             if not v <= BIG:
                 total = math.inf
                 break
@@ -334,16 +311,15 @@ def population_sse(P, nconst, width, y, ref, wt, h, i0, col, out):
         out[i] = total / y.shape[1] if total <= BIG else math.inf
 
 
-def population_sensitivity(P, nconst, width, y, h, ks, col, out):
+def population_sensitivity(P, nconst, y, h, ks, col, out):
     for i in nb.prange(P.shape[0]):
         c = np.empty(nconst)
         CONSTS(CODE, P[i], h, c)  # noqa: F821
-        bufa = np.empty(width)
-        bufb = np.empty(width)
+        ct = _as_tuple(c)  # noqa: F821
         worst = 0.0
         worst_abs = 0.0
         for jk in range(y.shape[1] * ks.shape[0]):
-            rel, dabs = _score_sensitivity(c, y, ks[jk % ks.shape[0]], col, bufa, bufb, jk // ks.shape[0])
+            rel, dabs = _score_sensitivity(ct, y, ks[jk % ks.shape[0]], col, jk // ks.shape[0])
             if not dabs <= BIG:
                 worst = math.inf
                 worst_abs = math.inf
@@ -361,8 +337,7 @@ def _no_move(c, s, dh):
     return s
 
 
-_HELPERS = (_load, _save, _emit, _finite_state, _start, _copy, _move, _sample, _irregular_period, _run_one,
-            _run_four, _score_sse, _score_sensitivity)
+_HELPERS = (_move, _sample, _run_one, _run_four, _score_sse, _score_sensitivity)
 _LOOPS = (run, run_grouped, population_sse, population_sensitivity)
 
 
@@ -404,16 +379,15 @@ def make_kernels(code):
         ``run``; a larger kernel, compiled only for multi-channel streams).
         The loops release the GIL (``nogil``): :mod:`sihd.schemes` runs
         groups of channels on Python threads, one ``run_grouped`` call each.
-    ``population_sse(P, nconst, width, y, ref, wt, h, i0, col, out)``
+    ``population_sse(P, nconst, y, ref, wt, h, i0, col, out)``
         Score the parameter rows ``P`` (npop, p) in parallel, each record
         (column) of ``y`` (n, r) run from the default initial state (the
-        first sample, derivatives 0) with ``nconst`` constants and a state of
-        ``width`` values: ``out[i]`` is the mean over records of the mean of
+        first sample, derivatives 0) with ``nconst`` constants: ``out[i]`` is the mean over records of the mean of
         ``(estimate - ref)**2`` over samples ``i0..n-1`` (the paper's SSE,
         footnote 2; weighted by ``wt`` (n, r) when it is not empty), the
         estimate being component ``col`` (1: the derivative); +inf when the
         state overflows.
-    ``population_sensitivity(P, nconst, width, y, h, ks, col, out)``
+    ``population_sensitivity(P, nconst, y, h, ks, col, out)``
         For each row, record and perturbed sample ``k`` of ``ks``, ``y[k]`` is
         moved up one ulp: ``out[i, 0]`` is the largest change of the later
         estimates relative to their RMS and ``out[i, 1]`` the largest
@@ -421,8 +395,12 @@ def make_kernels(code):
     """
     spec = KERNELS[code]
     g = dict(globals())
-    g.update(STEP=spec.step, PREDICT=spec.predict, CONSTS=spec.consts, CODE=code, PAIR=spec.pair,
-             PRIOR=spec.prior, MOVE=spec.move if spec.move is not None else _no_move)
+    g.update(STEP=spec.step, PREDICT=spec.predict, CONSTS=spec.consts, CODE=code, PRIOR=spec.prior,
+             MOVE=spec.move if spec.move is not None else _no_move)
+    exec(compile(_state_source(spec.width, spec.nout, spec.nconst), f"<sihd.kernels.loops state of {spec.width}>",
+                 "exec"), g)
+    for name in ("_as_tuple", "_load", "_save", "_emit", "_finite_state", "_start"):
+        g[name] = nb.njit(**_INLINE)(g[name])
     for f in _HELPERS:
         g[f.__name__] = nb.njit(**_INLINE)(types.FunctionType(f.__code__, g, f.__name__))
     loops = {}

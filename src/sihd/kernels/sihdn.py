@@ -1,7 +1,7 @@
 """One step of SIHD-n, the semi-implicit homogeneous differentiator of order n.
 
-The state ``s`` (n values, updated in place) is the estimate xhat at the last
-sample of ``(y, y', ..., y^(n-1))``. With the new sample ``y`` taken ``h``
+The state ``s`` (a tuple of n floats) is the estimate xhat at the last sample
+of ``(y, y', ..., y^(n-1))``. With the new sample ``y`` taken ``h``
 seconds later:
 
 1. prediction ``z = Phi(h) xhat``, the exact chain of integrators,
@@ -35,7 +35,6 @@ Constants ``c`` (filled by :func:`sihdn_consts`)::
 """
 
 import math
-import types
 
 import numba as nb
 
@@ -100,48 +99,56 @@ def sihdn_consts(code, p, h, c):
                                   / (k * (1.0 - alpha)))
 
 
-def _predict(c, s):
-    """``s <- Phi(h) s`` in place: the chain-of-integrators prediction (a missing sample)."""
-    for i in range(N):  # noqa: F821 - the order, a global of each specialisation
-        acc = s[i]
-        for j in range(i + 1, N):  # noqa: F821
-            acc += c[TAY + j - i] * s[j]
-        s[i] = acc
-    return s
+def _source(n: int) -> str:
+    """The source of the step and the prediction of order ``n``, the state a tuple of n floats.
+
+    Written out per order so that the state stays in registers (a tuple) and
+    every loop over the rows is unrolled; the sums are formed left to right.
+    """
+    z = [f"s{i}" for i in range(n)]
+    unpack = f"    {', '.join(z)}, = s\n"
+    pred = ""
+    for i in range(n):
+        terms = [f"s{i}"] + [f"c[{TAY + j - i}] * s{j}" for j in range(i + 1, n)]
+        pred += f"    z{i} = " + " + ".join(terms) + "\n"
+    out = f"    return ({', '.join(f'z{i}' for i in range(n))},)\n"
+    predict = f"def predict_n{n}(c, s):\n" + unpack + pred + out
+    rows = ""
+    for q in range(n):
+        ind = "    "
+        if q == 1:
+            rows += "    if not gated:\n"
+        if q >= 1:
+            ind = "        "
+        rows += (f"{ind}if ae < c[{THR + q}]:\n"
+                 f"{ind}    z{q} += c[{CIN + q}] * e\n"
+                 f"{ind}elif ae > 0.0:\n"
+                 f"{ind}    if lg != lg:\n"
+                 f"{ind}        lg = math.log2(ae)\n"
+                 f"{ind}    z{q} += c[{COUT + q}] * math.copysign(math.exp2(c[{EXP + q}] * lg), e)\n")
+    step = (f"def step_n{n}(c, s, y):\n" + unpack + pred
+            + "    e = y - z0\n    ae = abs(e)\n"
+            + f"    gated = c[2] != 0.0 and not ae < c[{THR}]\n"
+            + "    lg = math.nan  # log2|e|, computed once, at the first saturated row\n"
+            + rows + out)
+    return predict + "\n" + step
 
 
-def _step(c, s, y):
-    """One step of SIHD-n: predict, then correct each row (see the module notes)."""
-    for i in range(N):  # noqa: F821
-        acc = s[i]
-        for j in range(i + 1, N):  # noqa: F821
-            acc += c[TAY + j - i] * s[j]
-        s[i] = acc
-    e = y - s[0]
-    ae = abs(e)
-    gated = c[2] != 0.0 and not ae < c[THR]
-    lg = math.nan  # log2|e|, computed once, at the first saturated row
-    for q in range(N):  # noqa: F821
-        if q > 0 and gated:
-            break
-        if ae < c[THR + q]:
-            s[q] += c[CIN + q] * e
-        elif ae > 0.0:  # at e = 0 (a threshold of 0) the correction [0]^a is 0
-            if lg != lg:
-                lg = math.log2(ae)
-            s[q] += c[COUT + q] * math.copysign(math.exp2(c[EXP + q] * lg), e)
-    return s
+def _compile(n: int):
+    namespace = {"math": math}
+    exec(compile(_source(n), f"<sihd.kernels.sihdn order {n}>", "exec"), namespace)
+    # inlined into the loops, which numba caches under names that carry the source key
+    jit = dict(nogil=True, inline="always", error_model="numpy")
+    step = nb.njit(**jit)(namespace[f"step_n{n}"])
+    predict = nb.njit(**jit)(namespace[f"predict_n{n}"])
+    return step, predict
 
 
-def _specialise(fn, n):
-    g = dict(globals())
-    g["N"] = n
-    f = types.FunctionType(fn.__code__, g, f"{fn.__name__.lstrip('_')}_n{n}")
-    return nb.njit(**_JIT)(f)
-
-
-#: order -> (step, prediction) with the order a compile-time constant (the loops over rows unrolled)
-STEPS = {n: (_specialise(_step, n), _specialise(_predict, n)) for n in range(2, N_MAX + 1)}
+#: order -> (step, prediction): ``(c, s, y) -> s`` and ``(c, s) -> s``, the state a tuple of n floats.
+#: Each is the sequence of (4) below, at every row: the prediction, the error, the corrections
+#: (inside: ``c_q e / h^(q-1)``; outside: ``sign(c_q) h l_q mu^q [e]^(1-q(1-alpha))``, at e = 0
+#: nothing; with the E1 gate, rows >= 2 only while row 1 is inside).
+STEPS = {n: _compile(n) for n in range(2, N_MAX + 1)}
 
 
 def code_of(n: int) -> int:

@@ -8,9 +8,9 @@ integer code. Its :class:`Kernel` record says:
   (``nan_policy="predict"``);
 - ``consts(code, p, h, c)``: fill the constants ``c`` of the sampling period
   ``h`` from the parameter vector ``p``;
-- ``pair``: whether the state is the pair ``(x1, x2)``, carried in registers
-  as a tuple, or a row of a state array updated in place (the n-state
-  schemes);
+- ``width``: the number of values of the state, a tuple carried in registers,
+  ``nout`` the number of estimates (the first ``nout`` values), and ``nconst``
+  the number of constants (the steps read them as a tuple);
 - ``prior``: whether the state after a step predicts the next sample over one
   period (see :func:`sihd.kernels.loops.make_kernels`), and then ``move(c, s, dh)``:
   that prediction moved to the horizon of a period longer by ``dh`` (s), with
@@ -28,9 +28,10 @@ package and give it a code and a record in :data:`KERNELS`.
 from typing import Callable, NamedTuple
 
 from .linear import LINEAR_OBSERVER, linear_consts, linear_predict, step_linear_observer
-from .sihdn import STEPS as SIHDN_STEPS, code_of as sihdn_code, sihdn_consts
+from .sihdn import N_CONSTS as SIHDN_CONSTS, STEPS as SIHDN_STEPS, code_of as sihdn_code, sihdn_consts
 from .paper import (
     EXPLICIT,
+    N_CONSTS,
     IMPLICIT_HOMOGENEOUS,
     IMPLICIT_LEVANT,
     SIHD1,
@@ -52,20 +53,22 @@ class Kernel(NamedTuple):
     step: Callable
     predict: Callable
     consts: Callable
-    pair: bool
+    width: int
+    nout: int
+    nconst: int
     prior: bool
     move: Callable | None = None
 
 
 #: kernel code -> its record
 KERNELS = {
-    EXPLICIT: Kernel(step_explicit, paper_predict, paper_consts, pair=True, prior=True, move=paper_move),
-    SIHD1: Kernel(step_sihd1, paper_predict, paper_consts, pair=True, prior=True, move=paper_move),
-    SIHD2: Kernel(step_sihd2, paper_predict, paper_consts, pair=True, prior=True, move=paper_move),
-    IMPLICIT_LEVANT: Kernel(step_implicit_levant, paper_predict, paper_consts, pair=True, prior=False),
-    IMPLICIT_HOMOGENEOUS: Kernel(step_implicit_homogeneous, paper_predict, paper_consts, pair=True, prior=False),
-    LINEAR_OBSERVER: Kernel(step_linear_observer, linear_predict, linear_consts, pair=True, prior=True,
+    EXPLICIT: Kernel(step_explicit, paper_predict, paper_consts, width=2, nout=2, nconst=N_CONSTS, prior=True, move=paper_move),
+    SIHD1: Kernel(step_sihd1, paper_predict, paper_consts, width=2, nout=2, nconst=N_CONSTS, prior=True, move=paper_move),
+    SIHD2: Kernel(step_sihd2, paper_predict, paper_consts, width=2, nout=2, nconst=N_CONSTS, prior=True, move=paper_move),
+    IMPLICIT_LEVANT: Kernel(step_implicit_levant, paper_predict, paper_consts, width=2, nout=2, nconst=N_CONSTS, prior=False),
+    IMPLICIT_HOMOGENEOUS: Kernel(step_implicit_homogeneous, paper_predict, paper_consts, width=2, nout=2, nconst=N_CONSTS, prior=False),
+    LINEAR_OBSERVER: Kernel(step_linear_observer, linear_predict, linear_consts, width=2, nout=2, nconst=3, prior=True,
                             move=paper_move),
 }
 for _n, (_step, _predict) in SIHDN_STEPS.items():  # SIHD-n, one kernel per order
-    KERNELS[sihdn_code(_n)] = Kernel(_step, _predict, sihdn_consts, pair=False, prior=False)
+    KERNELS[sihdn_code(_n)] = Kernel(_step, _predict, sihdn_consts, width=_n, nout=_n, nconst=SIHDN_CONSTS, prior=False)

@@ -90,7 +90,7 @@ class KernelScheme(Differentiator):
         return dict(zip(self.const_names, (float(x) for x in self._c)))
 
     def _python_step(self):
-        return K.python_version(K.KERNELS[self.kernel].step), tuple(self._c.tolist()), True
+        return K.python_version(K.KERNELS[self.kernel].step), tuple(self._c.tolist()), K.KERNELS[self.kernel].width
 
     def _init_state(self, y0, x1, x2):
         m = y0.shape[0]

@@ -149,7 +149,7 @@ class SIHDN(KernelScheme):
     defaults = {"mu": 1.0, "lambdas": (1e6,)}
     search_space = _order_space(3)
     search_ranges = _search_ranges(3)
-    c_export = False
+    c_export = True
 
     def __init__(self, h: float, *, nan_policy: str = "raise", poles=None, theta=None, **params):
         n = check_param("n", params.get("n", self.n_fixed or self.n_default), self.param_ranges["n"])
@@ -285,9 +285,6 @@ class SIHDN(KernelScheme):
                 "outside": [float(c[COUT + q]) for q in range(n)], "exponent": [float(c[EXP + q]) for q in range(n)],
                 "taylor": [float(c[TAY + j]) for j in range(n)]}
 
-    def _python_step(self):
-        return K.python_version(K.KERNELS[self.kernel].step), tuple(self._c.tolist()), False
-
     def _init_state(self, y0, x1=None, x2=None, *higher):
         # the given estimates are the prediction at the first sample: the state is the
         # estimate one period before, Phi(-h) times them
@@ -302,6 +299,52 @@ class SIHDN(KernelScheme):
                 z[:, q] = np.broadcast_to(np.asarray(v, dtype=np.float64), (m,))
         back = design.taylor_matrix(n, -self.h)
         return z @ back.T if np.any(z[:, 1:]) else z
+
+    # ------------------------------------------------------------ C export
+    def _c_prediction(self, c) -> str:
+        """C text of ``z_i = sum_j h^(j-i)/(j-i)! x_(j+1)``, the sums left to right as in the kernel."""
+        n = self._params["n"]
+        k = self._c
+        out = ""
+        for i in range(n):
+            terms = [f"x{i + 1}"] + [f"{c.lit(k[TAY + j - i])} * x{j + 1}" for j in range(i + 1, n)]
+            out += f"    {c.T} z{i} = " + " + ".join(terms) + ";\n"
+        return out
+
+    def c_step(self, c):
+        """The step in C (:mod:`sihd.export_c`): the operations of :mod:`sihd.kernels.sihdn`, in order."""
+        n = self._params["n"]
+        k = self._c
+        body = self._c_prediction(c) + (
+            f"    {c.T} e = y - z0;\n    {c.T} ae = {c.fabs}(e);\n    {c.T} lg = 0;\n    int have_lg = 0;\n"
+            f"    int gated = {1 if self._params['gate'] == 'E1' else 0} && !(ae < {c.lit(k[THR])});\n")
+        for q in range(n):
+            row = (f"if (ae < {c.lit(k[THR + q])}) {{\n"
+                   f"    z{q} += {c.lit(k[CIN + q])} * e;\n"
+                   f"}} else if (ae > 0) {{\n"
+                   f"    if (!have_lg) {{ lg = {c.log2}(ae); have_lg = 1; }}\n"
+                   f"    z{q} += {c.lit(k[COUT + q])} * {c.copysign}({c.exp2}({c.lit(k[EXP + q])} * lg), e);\n"
+                   f"}}\n")
+            if q >= 1:
+                row = "if (!gated) {\n" + "".join("    " + ln + "\n" for ln in row.rstrip("\n").split("\n")) + "}\n"
+            body += "".join("    " + ln + "\n" for ln in row.rstrip("\n").split("\n"))
+        body += "".join(f"    {c.T} nx{q + 1} = z{q};\n" for q in range(n))
+        return "", body
+
+    def c_predict(self, c):
+        """A missing sample in C: the prediction ``Phi(h) x``, no correction."""
+        n = self._params["n"]
+        return self._c_prediction(c) + "".join(f"    {c.T} nx{q + 1} = z{q};\n" for q in range(n))
+
+    def c_init_at(self, c):
+        """``init_at``: the given estimates are the prediction at the first sample, as ``reset()``."""
+        n = self._params["n"]
+        back = design.taylor_matrix(n, -self.h)
+        out = ""
+        for i in range(n):
+            terms = [f"x{i + 1}"] + [f"{c.lit(back[i, j])} * x{j + 1}" for j in range(i + 1, n)]
+            out += f"    s->x{i + 1} = " + " + ".join(terms) + ";\n"
+        return out
 
     def _describe(self) -> str:
         return ", ".join(f"{k}={v}" if isinstance(v, str) else
