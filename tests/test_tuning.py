@@ -181,11 +181,14 @@ def test_spaces_are_admissible_for_their_classes():
     for method in SPACES:
         sp = get_space(method, h=1e-3)  # a cutoff in Hz is bounded by the sampling rate
         cls = get_method(method)
+        ranges = {**cls.param_ranges, **cls.search_ranges}  # parameters, or coordinates the class maps to them
         for name in sp.names:
-            assert name in cls.param_ranges, (method, name)
+            assert name in ranges, (method, name)
+        mid = sp.as_dict(sp.to_natural(np.array([np.mean(b) for b in sp.internal_bounds()])))
         for p in sp.params:  # both bounds are admissible values of the class
             for v in p.natural_bounds:
-                cls(h=1e-3, **{**sp.fixed, p.name: int(v) if p.integer else v})
+                assert ranges[p.name].contains(v), (method, p.name, v)
+                cls(h=1e-3, **cls.from_search({**mid, p.name: int(v) if p.integer else v}))
         if "mu" in sp.names:
             p = sp.params[sp.names.index("mu")]
             assert p.log and p.lo <= 1e-3 and p.hi >= 1e4

@@ -25,6 +25,8 @@ from .schemes import (
     HighGain,
     ImplicitHomogeneous,
     ImplicitLevant,
+    Levant,
+    LevantFiltering,
     LinearObserver,
     SIHDN,
 )
@@ -58,5 +60,5 @@ def __getattr__(name):
 __all__ = [
     "Differentiator", "Estimate", "differentiate", "from_state", "get_method", "make", "register",
     "SIHD1", "SIHD2", "ExplicitHomogeneous", "ExplicitLevant", "HighGain", "ImplicitHomogeneous",
-    "ImplicitLevant", "LinearObserver", "SIHDN", "METHODS", "tune", "load_params", "theory", "metrics", "__version__",
+    "ImplicitLevant", "Levant", "LevantFiltering", "LinearObserver", "SIHDN", "METHODS", "tune", "load_params", "theory", "metrics", "__version__",
 ]

@@ -15,7 +15,7 @@ import numpy as np
 
 from .base import Differentiator
 from .baselines import BASELINES
-from .schemes import SCHEMES, SIHD_N_CLASSES, SIHDN, LinearObserver
+from .schemes import SCHEMES, SIHD_N_CLASSES, SIHDN, Levant, LevantFiltering, LinearObserver
 
 #: method name -> class, in display order: the paper's schemes, then the baselines
 REGISTRY: dict[str, type[Differentiator]] = {}
@@ -37,7 +37,7 @@ def register(cls: type[Differentiator]) -> type[Differentiator]:
 
 
 #: every method of the package, in display order: a new method is one more entry
-CLASSES = (*SCHEMES, *SIHD_N_CLASSES, SIHDN, LinearObserver, *BASELINES)
+CLASSES = (*SCHEMES, *SIHD_N_CLASSES, SIHDN, Levant, LevantFiltering, LinearObserver, *BASELINES)
 
 for _cls in CLASSES:
     register(_cls)

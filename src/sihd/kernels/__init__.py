@@ -13,6 +13,7 @@ module                 holds
 :mod:`.paper`          the steps of the paper's schemes (14), (15), (17)-(20), (35)-(37)
 :mod:`.linear`         the linear observer SIHD-2 reduces to inside SD
 :mod:`.sihdn`          SIHD-n, the semi-implicit homogeneous differentiator of order n
+:mod:`.levant`         Levant's arbitrary-order differentiator and its filtering version
 :mod:`.steps`          the table of kernels: each code's step, prediction, constants
 :mod:`.loops`          blocks, interleaved channels, candidate populations
 :mod:`.baselines`      backward difference, alpha-beta-gamma, FIR pair, zero
@@ -24,6 +25,7 @@ module                 holds
 
 import numpy as np
 
+from .levant import code_of as levant_code
 from .linear import LINEAR_OBSERVER
 from .sihdn import SIHDN
 from .sihdn import code_of as sihdn_code
@@ -34,7 +36,7 @@ from .sample import BAD_INF, BAD_NAN, BAD_OVERFLOW, BAD_STEP, OK
 from .steps import KERNELS, Kernel
 
 __all__ = [
-    "EXPLICIT", "SIHD1", "SIHD2", "IMPLICIT_LEVANT", "IMPLICIT_HOMOGENEOUS", "LINEAR_OBSERVER", "SIHDN", "sihdn_code", "N_CONSTS", "N_PARAMS",
+    "EXPLICIT", "SIHD1", "SIHD2", "IMPLICIT_LEVANT", "IMPLICIT_HOMOGENEOUS", "LINEAR_OBSERVER", "SIHDN", "sihdn_code", "levant_code", "N_CONSTS", "N_PARAMS",
     "OK", "BAD_NAN", "BAD_INF", "BAD_OVERFLOW", "BAD_STEP", "KERNELS", "Kernel", "compute_consts",
     "make_kernels", "kernels_for", "python_version", "sse_population", "sensitivity_population_scores",
 ]

@@ -27,6 +27,7 @@ package and give it a code and a record in :data:`KERNELS`.
 
 from typing import Callable, NamedTuple
 
+from .levant import N_CONSTS as LEVANT_CONSTS, STEPS as LEVANT_STEPS, code_of as levant_code, levant_consts
 from .linear import LINEAR_OBSERVER, linear_consts, linear_predict, step_linear_observer
 from .sihdn import N_CONSTS as SIHDN_CONSTS, STEPS as SIHDN_STEPS, code_of as sihdn_code, sihdn_consts
 from .paper import (
@@ -72,3 +73,6 @@ KERNELS = {
 }
 for _n, (_step, _predict) in SIHDN_STEPS.items():  # SIHD-n, one kernel per order
     KERNELS[sihdn_code(_n)] = Kernel(_step, _predict, sihdn_consts, width=_n, nout=_n, nconst=SIHDN_CONSTS, prior=False)
+for (_nd, _nf), (_step, _predict, _move) in LEVANT_STEPS.items():  # Levant's, one kernel per order
+    KERNELS[levant_code(_nd, _nf)] = Kernel(_step, _predict, levant_consts, width=3 * (_nd + 1 + _nf), nout=_nd + 1,
+                                           nconst=LEVANT_CONSTS, prior=True, move=_move)

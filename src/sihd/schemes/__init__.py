@@ -12,10 +12,13 @@ class (``method``)         what it is
 ``ImplicitHomogeneous``    fully implicit Euler scheme (15) at a general alpha
 ``LinearObserver``         the linear observer SIHD-2 is inside its sliding domain
 ``SIHDN`` (sihdn, sihd3..)  SIHD-n, order 2 to 8, every derivative out
+``Levant`` (levant)        Levant's arbitrary-order differentiator (explicit Euler, Taylor terms)
+``LevantFiltering``        Levant and Livne's filtering differentiator
 =========================  ==============================================================
 """
 
 from ._kernel import KernelScheme
+from .levant import Levant, LevantFiltering
 from .linear import LinearObserver
 from .sihdn import SIHD_N_CLASSES, SIHDN
 from .paper import (
@@ -30,4 +33,4 @@ from .paper import (
 )
 
 __all__ = ["KernelScheme", "SIHD1", "SIHD2", "ExplicitHomogeneous", "ExplicitLevant", "HighGain",
-           "ImplicitHomogeneous", "ImplicitLevant", "LinearObserver", "SIHDN", "SIHD_N_CLASSES", "SCHEMES"]
+           "ImplicitHomogeneous", "ImplicitLevant", "LinearObserver", "Levant", "LevantFiltering", "SIHDN", "SIHD_N_CLASSES", "SCHEMES"]

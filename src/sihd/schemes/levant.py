@@ -1,0 +1,184 @@
+"""Levant's arbitrary-order differentiator and its filtering version (explicit Euler, Taylor terms)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import kernels as K
+from .._validation import POSITIVE, Range
+from ..kernels.levant import GW, GZ, N_CONSTS, N_MAX, N_PARAMS, TAY, code_of
+from ..tuning.spaces import Param, SearchSpace
+from . import design
+from ._kernel import KernelScheme
+
+__all__ = ["Levant", "LevantFiltering"]
+
+
+class Levant(KernelScheme):
+    """Levant's arbitrary-order homogeneous differentiator, discretized by explicit Euler with Taylor terms.
+
+    The discrete differentiator of Livne and Levant (2014) with
+    ``n = n_d + 1`` states ``z_0..z_nd`` (``n = 2`` is the super-twisting
+    differentiator)::
+
+        z_i+  = z_i - h lambda_(nd-i) L^((i+1)/(nd+1)) [z_0 - y_k]^((nd-i)/(nd+1))
+                    + sum_(j=1..nd-i) h^j/j! z_(i+j)
+        z_nd+ = z_nd - h lambda_0 L sign(z_0 - y_k)
+
+    with the gains of :func:`sihd.schemes.design.levant_gains` (n_d = 2:
+    1.1, 2.12, 2). L bounds ``|y^(n_d+1)|`` (the Lipschitz constant of the
+    n_d-th derivative). After sample k the estimates ``x1..xn`` are ``z+``,
+    the prediction at the next sample, as for the explicit scheme (14). With
+    timestamps each prediction is made over the period that actually
+    elapsed (the state keeps what it was made from).
+
+    Parameters
+    ----------
+    h : float
+        Sampling period in seconds, > 0.
+    n : int
+        Number of states, 2 to 8: n - 1 derivatives are estimated. Default 3.
+    L : float
+        Lipschitz constant of the (n-1)-th derivative, > 0. Default 1.
+    nan_policy : {"raise", "predict"}
+        See :class:`sihd.base.Differentiator`; a missing sample advances the
+        estimates by the Taylor terms alone.
+
+    Notes
+    -----
+    Noise-free, the error of the i-th derivative is of order ``h^(n_d+1-i)``;
+    with noise of amplitude eps, of order ``eps^((n_d+1-i)/(n_d+1))``
+    (``tests/test_levant.py`` checks both slopes by simulation).
+
+    See Also
+    --------
+    LevantFiltering : the same with filter states, for large noise.
+    SIHDN : the semi-implicit scheme of arbitrary order.
+    """
+
+    method = "levant"
+    label = "Levant"
+    kernel = code_of(2, 0)
+    n_default = 3
+    n_estimates = 3
+    nf_default = 0
+    kernel_params = ("nd", "nf", "L", *(f"lambda_{i}" for i in range(N_MAX + 1)))
+    param_ranges = {"n": Range(2, N_MAX + 1, integer=True), "L": POSITIVE}
+    defaults = {"n": 3, "L": 1.0}
+    search_space = SearchSpace((Param("L", 1e-3, 1e14, log=True),), {"n": 3})
+    c_export = False
+
+    @classmethod
+    def _orders(cls, params) -> tuple[int, int]:
+        n = int(np.asarray(params.get("n", cls.n_default)).ravel()[0])
+        nf = int(np.asarray(params.get("nf", cls.nf_default)).ravel()[0])
+        return n - 1, nf
+
+    @classmethod
+    def kernel_code(cls, params) -> int:
+        return code_of(*cls._orders(params))
+
+    @classmethod
+    def kernel_rows(cls, params, npop: int) -> np.ndarray:
+        full = {**cls.defaults, **params}
+        nd, nf = cls._orders(full)
+        P = np.zeros((npop, N_PARAMS))
+        P[:, 0] = nd
+        P[:, 1] = nf
+        P[:, 2] = full["L"]
+        P[:, 3:3 + nd + nf + 1] = design.levant_gains(nd + nf)
+        return P
+
+    @classmethod
+    def kernel_sizes(cls, params) -> tuple[int, int]:
+        nd, nf = cls._orders({**cls.defaults, **params})
+        return N_CONSTS, 3 * (nd + 1 + nf)
+
+    def _setup(self) -> None:
+        nd, nf = self._orders(self._params)
+        if nd + nf > N_MAX:
+            raise ValueError(f"n={self._params['n']} and nf={nf} are out of range: n - 1 + nf must be at most "
+                             f"{N_MAX} (Levant's gains are tabled up to that order)")
+        self.n_estimates = nd + 1
+        self.kernel = code_of(nd, nf)
+        super()._setup()
+        c = self._c
+        bad = [f"h**{j}/{j}!" for j in range(1, nd + 1) if not np.isfinite(c[TAY + j]) or c[TAY + j] == 0.0]
+        bad += [f"the gain of row {i}" for i in range(nd + 1) if not np.isfinite(c[GZ + i])]
+        bad += [f"the gain of filter state {j}" for j in range(1, nf + 1) if not np.isfinite(c[GW + j])]
+        if bad:
+            raise ValueError(f"h={self.h!r} and L={self._params['L']!r} are out of range for {type(self).__name__}: "
+                             f"{', '.join(bad)} is not a finite, non-zero double")
+
+    @property
+    def gains(self) -> tuple[float, ...]:
+        """Levant's gains ``(lambda_0, ..., lambda_N)`` in use."""
+        nd, nf = self._orders(self._params)
+        return design.levant_gains(nd + nf)
+
+    def _init_state(self, y0, x1=None, x2=None, *higher):
+        # the prediction at the first sample is what reset() gives (the signal, derivatives 0
+        # unless given); it was made, with no correction, from the state one period before
+        m = y0.shape[0]
+        nd, nf = self._orders(self._params)
+        width = nd + 1 + nf
+        vals = (x1, x2, *higher)
+        p = np.zeros((m, width))
+        p[:, 0] = y0 if x1 is None else np.broadcast_to(np.asarray(x1, dtype=np.float64), (m,))
+        for q in range(1, nd + 1):
+            v = vals[q] if q < len(vals) else None
+            if v is not None:
+                p[:, q] = np.broadcast_to(np.asarray(v, dtype=np.float64), (m,))
+        b = p.copy()
+        b[:, : nd + 1] = p[:, : nd + 1] @ design.taylor_matrix(nd + 1, -self.h).T
+        return np.concatenate([p, b, np.zeros((m, width))], axis=1)
+
+    def _move_horizon(self, dh: float) -> None:
+        # a regular block after an irregular one: redo each prediction over the nominal period
+        st = self._st
+        move = K.python_version(K.KERNELS[self.kernel].move)
+        c = tuple(self._c.tolist())
+        for i in range(st.shape[0]):
+            st[i] = move(c, tuple(st[i].tolist()), dh)
+
+
+class LevantFiltering(Levant):
+    """Levant and Livne's filtering differentiator: Levant's with ``nf`` filter states.
+
+    ``N = n_d + nf``, the gains of the table for N; filter states
+    ``w_1..w_nf``::
+
+        w_j+  = w_j + h(-lambda_(N+1-j) L^(j/(N+1)) [w_1]^((N+1-j)/(N+1)) + w_(j+1))     j < nf
+        w_nf+ = w_nf + h(-lambda_(nd+1) L^(nf/(N+1)) [w_1]^((nd+1)/(N+1)) + z_0 - y_k)
+        z_i+  = z_i - h lambda_(nd-i) L^((nf+i+1)/(N+1)) [w_1]^((nd-i)/(N+1))
+                    + sum_(j=1..nd-i) h^j/j! z_(i+j)
+        z_nd+ = z_nd - h lambda_0 L sign(w_1)
+
+    The filter states integrate the error before it drives the
+    differentiator, which attenuates large zero-mean high-frequency noise.
+
+    Parameters
+    ----------
+    h : float
+        Sampling period in seconds, > 0.
+    n : int
+        Number of differentiator states (n_d + 1), 2 to 8. Default 3.
+    nf : int
+        Filtering order, >= 1, with ``n - 1 + nf <= 7``. Default 1.
+    L : float
+        Lipschitz constant of the (n-1)-th derivative, > 0. Default 1.
+    nan_policy : {"raise", "predict"}
+        See :class:`sihd.base.Differentiator`.
+
+    See Also
+    --------
+    Levant : nf = 0.
+    """
+
+    method = "levant_filtering"
+    label = "Levant filtering"
+    kernel = code_of(2, 1)
+    nf_default = 1
+    param_ranges = {"n": Range(2, N_MAX + 1, integer=True), "nf": Range(1, N_MAX - 1, integer=True), "L": POSITIVE}
+    defaults = {"n": 3, "nf": 1, "L": 1.0}
+    search_space = SearchSpace((Param("L", 1e-3, 1e14, log=True),), {"n": 3, "nf": 1})
