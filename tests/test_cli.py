@@ -69,7 +69,10 @@ def test_differentiate_time_column_npz_and_stdio(tmp_path, signal_csv, monkeypat
     (["-c", "a"], "sampling period is unknown"),
     (["-c", "a", "--h", "1e-3", "--param", "bogus=1"], "unknown parameter"),
     (["-c", "a", "--h", "1e-3", "--param", "alpha=x"], "not a number"),
-    (["-c", "a", "--h", "1e-3", "--param", "alpha=3"], "alpha=3.0 is out of range"),
+    (["-c", "a", "--h", "1e-3", "--param", "alpha=3"], "alpha=3 is out of range"),
+    (["-c", "a", "--h", "1e-3", "--param", "alpha=3.0"], "alpha=3.0 is out of range"),
+    (["-c", "a", "--h", "1e-3", "--method", "butterworth_lowpass_difference", "--param", "order=2.0"],
+     "order=2.0 (float) is not an integer"),
     (["-c", "a", "--h", "-1"], "h=-1.0 is out of range"),
     (["-c", "a", "--h", "1e-3", "--method", "nope"], "unknown"),
 ])

@@ -32,6 +32,8 @@ CASES = {
     "sihd6": dict(mu=2.0, poles=0.3),
     "sihd7": dict(mu=2.0, poles=0.3),
     "sihd8": dict(mu=2.0, poles=0.3),
+    "levant": dict(n=3, L=2e4),
+    "levant_filtering": dict(n=3, nf=2, L=2e4),
     # theta1 near 1 at alpha near 1: threshold thr1 ~ 1e60, beyond float's range (HUGE_VALF in float)
     "sihd2_wide": dict(alpha=0.95, mu=0.36, theta1=0.986, theta2=0.3),
     # alpha near 1/2: the implicit root underflows and x2's term comes from the equation

@@ -255,6 +255,11 @@ class ReferenceFreeObjective:
     def nfev(self) -> int:
         return self._inner.nfev
 
+    def with_space(self, space) -> "ReferenceFreeObjective":
+        """The same criterion (signal, proxy, scored samples) over another search space."""
+        return ReferenceFreeObjective(self.method, self.y, self.h, window=self.window, degree=self.degree,
+                                      start=self.start, space=space)
+
     def params_of(self, x):
         """Full keyword parameters of one candidate (Python API names)."""
         return self._inner.params_of(x)

@@ -169,14 +169,17 @@ def generate_c(diff, *, prefix: str | None = None, single: bool = False,
         + " */\n"
     )
     K = diff.n_estimates
-    xs = [f"x{q}" for q in range(1, K + 1)]
+    est = [f"x{q}" for q in range(1, K + 1)]
+    extra = list(diff.c_extra_state()) if hasattr(diff, "c_extra_state") else []  # internal states beyond them
+    xs = est + extra
     fields = "".join(
-        f"    {T} {x};{' ' * max(1, 6 - len(x))}/* estimate of {_what(q)} */\n" for q, x in enumerate(xs))
-    args = ", ".join(f"{T} {x}" for x in xs)
+        f"    {T} {x};{' ' * max(1, 6 - len(x))}/* estimate of {_what(q)} */\n" for q, x in enumerate(est))
+    fields += "".join(f"    {T} {x};{' ' * max(1, 6 - len(x))}/* internal state */\n" for x in extra)
+    args = ", ".join(f"{T} {x}" for x in est)
     predict = diff.c_predict(CTarget(single)) if hasattr(diff, "c_predict") else (
         f"    {T} nx1 = x1 + {_lit(float(c['h']), single)} * x2;\n    {T} nx2 = x2;\n")
     init_at = diff.c_init_at(CTarget(single)) if hasattr(diff, "c_init_at") else \
-        "".join(f"    s->{x} = {x};\n" for x in xs)
+        "".join(f"    s->{x} = {x};\n" for x in est) + "".join(f"    s->{x} = 0;\n" for x in extra)
     load = "".join(f"    {x} = s->{x};\n" for x in xs)
     store = "".join(f"        s->{x} = n{x};\n" for x in xs)
     header = (
@@ -189,7 +192,7 @@ def generate_c(diff, *, prefix: str | None = None, single: bool = False,
         + f"    int started; /* 0 until the first sample */\n}} {prefix}_state;\n\n"
         + "/* Start a new stream: the next sample sets x1 = y, the derivatives 0 (like reset()). */\n"
         + f"void {prefix}_init({prefix}_state *s);\n\n"
-        + f"/* Start a new stream from the given estimates (like reset({', '.join(x + '=' for x in xs)})). */\n"
+        + f"/* Start a new stream from the given estimates (like reset({', '.join(x + '=' for x in est)})). */\n"
         + f"void {prefix}_init_at({prefix}_state *s, {args});\n\n"
         + f"/* Use one sample y taken {_lit(float(c['h']), False)} s after the previous one;\n"
         + " * returns the new derivative estimate x2 (s->x1 holds the signal estimate).\n"

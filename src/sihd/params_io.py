@@ -29,9 +29,10 @@ import re
 import tomllib
 from typing import Mapping
 
+from ._validation import Choice, Range, Vector
 from .errors import InputError
 from .io import atomic_write_text
-from .methods import get_method
+from .methods import REGISTRY, get_method
 
 __all__ = ["load_params", "loads_params", "dump_params", "dumps_params", "validate_params"]
 
@@ -55,14 +56,36 @@ def loads_params(text: str, *, source: str = "<string>") -> tuple[str | None, di
         raise InputError(f"{source}: params must be a table ([params]), got {type(params).__name__}")
     out = {}
     for k, v in params.items():
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise InputError(f"{source}: [params] {k} = {v!r} is not a number")
-        if not math.isfinite(v):
-            raise InputError(f"{source}: [params] {k} = {v!r} is not finite")
-        out[k] = float(v) if isinstance(v, float) else int(v)
+        out[k] = _value(f"{source}: [params] {k} = {v!r}", v, k)
     if method is not None:
         validate_params(method, out, source=source)
     return method, out
+
+
+def _number(where: str, v):
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise InputError(f"{where} is not a number")
+    if not math.isfinite(v):
+        raise InputError(f"{where} is not finite")
+    return float(v) if isinstance(v, float) else int(v)
+
+
+def _kinds(name: str) -> set:
+    """The kinds of value a parameter of this name takes in some method: Range, Choice, Vector."""
+    return {type(cls.param_ranges[name]) for cls in REGISTRY.values() if name in cls.param_ranges}
+
+
+def _value(where: str, v, name: str):
+    """A parameter value of a file: a number, a list of numbers, or a word (e.g. ``gate = "E1"``),
+    each only for a parameter that takes it in some method."""
+    kinds = _kinds(name)
+    if isinstance(v, str) and Choice in kinds:
+        return v
+    if isinstance(v, list) and Vector in kinds:
+        if not v:
+            raise InputError(f"{where} is an empty list")
+        return [_number(where, u) for u in v]
+    return _number(where, v)
 
 
 def load_params(path) -> tuple[str | None, dict]:
@@ -125,11 +148,27 @@ def validate_params(method: str, params: Mapping, *, source: str = "parameters")
         raise InputError(
             f"{source}: unknown parameter(s) {unknown} for method {method!r}; its parameters are {sorted(allowed)}"
         )
+    for k, v in params.items():  # the kind of each value (its range is checked when the method is built)
+        rng = Range() if k == "h" else cls.param_ranges[k]
+        if isinstance(rng, Choice):
+            if not isinstance(v, str):
+                raise InputError(f"{source}: {k} = {v!r} must be {rng}")
+        elif isinstance(rng, Vector):
+            if isinstance(v, str) or isinstance(v, bool):
+                raise InputError(f"{source}: {k} = {v!r} is not a number or a list of numbers")
+        elif isinstance(v, (str, list)) or isinstance(v, bool):
+            raise InputError(f"{source}: {k} = {v!r} is not a number")
 
 
 def _fmt_value(v) -> str:
+    if isinstance(v, str):
+        if not _BARE_KEY.match(v):
+            raise ValueError(f"parameter value {v!r} is not a plain word")
+        return f'"{v}"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_fmt_value(u) for u in v) + "]"
     if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise TypeError(f"parameter values must be numbers, got {v!r}")
+        raise TypeError(f"parameter values must be numbers, words or lists of numbers, got {v!r}")
     if isinstance(v, int):
         return str(v)
     v = float(v)

@@ -35,8 +35,22 @@ def add_common(parser: argparse.ArgumentParser, *, multi_column: bool = True) ->
     parser.add_argument("--quiet", "-q", action="store_true", help="print nothing but errors")
 
 
+def _number(text: str):
+    """``text`` as an int when it is an integer literal (``2``), else a float (``2.0``, ``1e-3``)."""
+    t = text.strip()
+    try:
+        return int(t)
+    except ValueError:
+        return float(t)
+
+
 def parse_kv(items, what: str = "--param") -> dict:
-    """Parse ``["k=v", ...]`` into ``{k: float(v)}`` (InputError on a malformed item)."""
+    """Parse ``["k=v", ...]`` into ``{k: value}`` (InputError on a malformed item).
+
+    A value is an integer (``order=2``), a float (``alpha=0.8``, ``2.0``), a
+    comma-separated list of numbers (``coefficients=1,1.5,1``) or a word
+    (``gate=E1``); whether it suits the parameter is checked with the method.
+    """
     out = {}
     for item in items:
         if "=" not in item:
@@ -44,13 +58,28 @@ def parse_kv(items, what: str = "--param") -> dict:
         k, v = item.split("=", 1)
         k = k.strip()
         try:
-            val = float(v)
+            val = [_number(u) for u in v.split(",")] if "," in v else _number(v)
         except ValueError:
-            raise InputError(f"{what} {item!r}: {v!r} is not a number") from None
-        if not math.isfinite(val):
-            raise InputError(f"{what} {item!r}: the value must be finite")
+            if "," in v or not v.strip().isidentifier():
+                raise InputError(f"{what} {item!r}: {v!r} is not a number") from None
+            val = v.strip()
+        for u in (val if isinstance(val, list) else [val]):
+            if isinstance(u, float) and not math.isfinite(u):
+                raise InputError(f"{what} {item!r}: the value must be finite")
         out[k] = val
     return out
+
+
+def format_params(params: dict) -> str:
+    """``k=v, ...`` for a message: numbers with 6 significant digits, lists in brackets."""
+    def one(v):
+        if isinstance(v, str):
+            return v
+        if isinstance(v, (list, tuple)):
+            return "[" + ", ".join(one(u) for u in v) + "]"
+        return f"{v:g}"
+
+    return ", ".join(f"{k}={one(v)}" for k, v in params.items())
 
 
 def resolve_method(args) -> tuple[str, dict]:

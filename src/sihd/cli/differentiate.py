@@ -5,7 +5,8 @@
 
 Writes CSV (or ``.npz`` when OUT ends so) with the columns ``t`` and, for each
 input column NAME, ``NAME`` (the input), ``NAME_value`` (the estimate x1 of
-the signal) and ``NAME_derivative`` (x2, unit of NAME per second). ``-`` reads
+the signal) and ``NAME_derivative`` (x2, unit of NAME per second); with ``--derivatives K``
+also ``NAME_derivative2`` ... ``NAME_derivativeK`` (unit of NAME per s**q). ``-`` reads
 CSV from standard input or writes it to standard output. Several columns are
 differentiated as independent channels of one differentiator.
 """
@@ -20,7 +21,7 @@ import numpy as np
 from ..errors import InputError
 from ..io import write_table
 from ..methods import make
-from ._common import add_common, check_output, load_signal, resolve_method, want_bar
+from ._common import add_common, check_output, format_params, load_signal, resolve_method, want_bar
 
 #: samples per block given to the differentiator (the progress bar moves once per block)
 _BLOCK = 500_000
@@ -32,12 +33,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="output CSV or .npz ('-' = CSV on stdout)")
     parser.add_argument("--nan-policy", choices=("raise", "predict"), default="raise",
                         help="NaN samples: error (default) or treated as missing")
+    parser.add_argument("--derivatives", type=int, default=1, metavar="K",
+                        help="write the derivatives of orders 1..K (NAME_derivative, NAME_derivative2, ...; "
+                             "default 1); the method must estimate them (e.g. sihd4 for K <= 3)")
+
+
+def _names(column: str, k: int) -> list[str]:
+    """Output columns of one input column: the input, the estimate of the signal, derivatives 1..k."""
+    return [column, f"{column}_value"] + [f"{column}_derivative" + (str(q) if q > 1 else "") for q in range(1, k + 1)]
 
 
 def run(args) -> int:
     method, params = resolve_method(args)
     columns = list(args.column)
-    outnames = ["t"] + [f"{c}{s}" for c in columns for s in ("", "_value", "_derivative")]
+    K = args.derivatives
+    if isinstance(K, bool) or K < 1:
+        raise InputError(f"--derivatives {K}: give an integer >= 1")
+    outnames = ["t"] + [x for c in columns for x in _names(c, K)]
     clash = sorted({x for x in outnames if outnames.count(x) > 1})
     if clash:
         raise InputError(f"output column name(s) {clash} would appear twice; rename the input column(s)")
@@ -51,11 +63,13 @@ def run(args) -> int:
     if table[columns[0]].shape[0] < 1:
         raise InputError("the input has no samples")
     d = make(method, h, nan_policy=args.nan_policy, **params)
+    if d.n_estimates <= K:
+        raise InputError(f"--derivatives {K}: {method} estimates the derivatives up to order {d.n_estimates - 1}; "
+                         f"use a method of order n > {K} (e.g. --method sihd{max(3, K + 1)})")
     y = np.column_stack([table[c] for c in columns])
     n = y.shape[0]
     tt = t if t is not None else np.arange(n) * d.h
-    x1 = np.empty_like(y)
-    x2 = np.empty_like(y)
+    x = np.empty((n, y.shape[1], K + 1))
     bar = None
     if want_bar(args, y.size):
         from tqdm.auto import tqdm  # only when a bar is shown
@@ -65,8 +79,7 @@ def run(args) -> int:
         for k0 in range(0, n, _BLOCK):
             k1 = min(n, k0 + _BLOCK)
             est = d.process(y[k0:k1], None if t is None else t[k0:k1])
-            x1[k0:k1] = est.x1
-            x2[k0:k1] = est.x2
+            x[k0:k1] = est.x[..., : K + 1]
             if bar is not None:
                 bar.update(k1 - k0)
     finally:
@@ -74,12 +87,13 @@ def run(args) -> int:
             bar.close()
     out = {"t": tt}
     for j, c in enumerate(columns):
-        out[c] = y[:, j]
-        out[f"{c}_value"] = x1[:, j]
-        out[f"{c}_derivative"] = x2[:, j]
+        names = _names(c, K)
+        out[names[0]] = y[:, j]
+        for q, name in enumerate(names[1:]):
+            out[name] = x[:, j, q]
     write_table(args.output, out, force=args.force)
     if not args.quiet:
         where = "stdout" if args.output == "-" else args.output
-        print(f"sihd differentiate: {method} ({', '.join(f'{k}={v:g}' for k, v in d.params.items())}); "
+        print(f"sihd differentiate: {method} ({format_params(d.params)}); "
               f"{n} samples x {len(columns)} column(s) -> {where}", file=sys.stderr)
     return 0

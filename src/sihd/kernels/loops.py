@@ -24,6 +24,7 @@ offending sample: ``OK``, ``BAD_NAN`` (a NaN with ``nan_predict`` false),
 On any status other than ``OK`` the state array is left untouched.
 """
 
+# ruff: noqa: F821 - the templates below use the globals each specialisation is given (make_kernels)
 import math
 import types
 from types import SimpleNamespace
@@ -97,8 +98,8 @@ def _state_source(width: int, nout: int, nconst: int) -> str:
         f"def _as_tuple(c):\n    return ({', '.join(f'c[{q}]' for q in range(nconst))},)\n\n"
         f"def _load(w, i):\n    return ({tup},)\n\n"
         f"def _save(w, i, s):\n" + "".join(f"    w[i, {q}] = s[{q}]\n" for q in idx) + "\n"
-        f"def _emit(out, k, j, s):\n" + "".join(f"    out[k, j, {q}] = s[{q}]\n" for q in range(nout)) + "\n"
-        f"def _finite_state(s):\n    return " + " and ".join(f"finite(s[{q}])" for q in idx) + "\n\n"
+        "def _emit(out, k, j, s):\n" + "".join(f"    out[k, j, {q}] = s[{q}]\n" for q in range(nout)) + "\n"
+        "def _finite_state(s):\n    return " + " and ".join(f"finite(s[{q}])" for q in idx) + "\n\n"
         f"def _start(y0):\n    \"\"\"The default initial state: the signal, every derivative 0.\"\"\"\n"
         f"    return (y0, {', '.join(['0.0'] * (width - 1))},)\n"
     )
@@ -106,7 +107,7 @@ def _state_source(width: int, nout: int, nconst: int) -> str:
 
 def _move(c, s, dh):
     """Move a one-period-ahead prediction to a horizon longer by ``dh`` (s)."""
-    return MOVE(c, s, dh)  # noqa: F821
+    return MOVE(c, s, dh)
 
 
 def _sample(c, s, yk, nan_predict):
@@ -115,12 +116,12 @@ def _sample(c, s, yk, nan_predict):
     # inside the sample loop, which costs more than a short step
     kind = classify(yk, nan_predict)
     if kind == FINITE:
-        r = STEP(c, s, yk)  # noqa: F821
+        r = STEP(c, s, yk)
         if _finite_state(r):
             return OK, r
         return BAD_OVERFLOW, r
     if kind == MISSING:
-        r = PREDICT(c, s)  # noqa: F821
+        r = PREDICT(c, s)
         if _finite_state(r):
             return OK, r
         return BAD_OVERFLOW, r
@@ -131,18 +132,18 @@ def _run_one(p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, out):
     """Channel ``j`` of ``y`` from state row ``w[i]``; returns ``(status, k)``."""
     irregular = t.shape[0] > 0
     _copy_into(c0, c)
-    ct = _as_tuple(c)  # noqa: F821 - a state helper of the specialisation
+    ct = _as_tuple(c)
     hl = c0[0]
     hp = h_prev
-    s = _load(w, i)  # noqa: F821
+    s = _load(w, i)
     for k in range(y.shape[0]):
         if irregular:
             hk = period(k, t, t_prev, c0[0])
             if hk != hl:  # the constants of this step's own period
-                CONSTS(CODE, p, hk, c)  # noqa: F821
-                ct = _as_tuple(c)  # noqa: F821
+                CONSTS(CODE, p, hk, c)
+                ct = _as_tuple(c)
                 hl = hk
-            if PRIOR and hk != hp:  # noqa: F821
+            if PRIOR and hk != hp:
                 s = _move(ct, s, hk - hp)
             hp = hk
         st, s = _sample(ct, s, y[k, j], nan_predict)
@@ -158,7 +159,7 @@ def _run_four(p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, out):
     returns ``(status, k, channel)``."""
     irregular = t.shape[0] > 0
     _copy_into(c0, c)
-    ct = _as_tuple(c)  # noqa: F821
+    ct = _as_tuple(c)
     hl = c0[0]
     hp = h_prev
     sa = _load(w, i)
@@ -169,10 +170,10 @@ def _run_four(p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, out):
         if irregular:
             hk = period(k, t, t_prev, c0[0])
             if hk != hl:
-                CONSTS(CODE, p, hk, c)  # noqa: F821
-                ct = _as_tuple(c)  # noqa: F821
+                CONSTS(CODE, p, hk, c)
+                ct = _as_tuple(c)
                 hl = hk
-            if PRIOR and hk != hp:  # noqa: F821
+            if PRIOR and hk != hp:
                 sa = _move(ct, sa, hk - hp)
                 sb = _move(ct, sb, hk - hp)
                 sd = _move(ct, sd, hk - hp)
@@ -210,7 +211,7 @@ def _score_sse(c, y, ref, wt, i0, col, j):
     acc = 0.0
     wsum = 0.0
     for k in range(n):
-        s = STEP(c, s, y[k, j])  # noqa: F821
+        s = STEP(c, s, y[k, j])
         if k >= i0:
             d = s[col] - ref[k, j]
             if weighted:
@@ -231,21 +232,21 @@ def _score_sensitivity(c, y, k, col, j):
     n = y.shape[0]
     a = _start(y[0, j])
     for q in range(k):
-        a = STEP(c, a, y[q, j])  # noqa: F821
+        a = STEP(c, a, y[q, j])
     # fork at sample k: a (unperturbed) and b (y[k] one ulp up); at k = 0
     # the perturbed stream also starts from its own first sample
     yp = np.nextafter(y[k, j], np.inf)
     b = _start(yp) if k == 0 else a
-    a = STEP(c, a, y[k, j])  # noqa: F821
-    b = STEP(c, b, yp)  # noqa: F821
+    a = STEP(c, a, y[k, j])
+    b = STEP(c, b, yp)
     da = a[col]
     dmax = abs(da - b[col])
     # RMS of the estimate by a scaled sum of squares (no overflow of the squares)
     scale = abs(da)
     ssq = 1.0 if scale > 0.0 else 0.0
     for q in range(k + 1, n):
-        a = STEP(c, a, y[q, j])  # noqa: F821
-        b = STEP(c, b, y[q, j])  # noqa: F821
+        a = STEP(c, a, y[q, j])
+        b = STEP(c, b, y[q, j])
         da = a[col]
         d = abs(da - b[col])
         if d > dmax:
@@ -299,8 +300,8 @@ def run_grouped(p, c0, y, t, t_prev, h_prev, state, nan_predict, out, j0, j1):
 def population_sse(P, nconst, y, ref, wt, h, i0, col, out):
     for i in nb.prange(P.shape[0]):
         c = np.empty(nconst)
-        CONSTS(CODE, P[i], h, c)  # noqa: F821
-        ct = _as_tuple(c)  # noqa: F821
+        CONSTS(CODE, P[i], h, c)
+        ct = _as_tuple(c)
         total = 0.0
         for j in range(y.shape[1]):
             v = _score_sse(ct, y, ref, wt, i0, col, j)
@@ -314,8 +315,8 @@ def population_sse(P, nconst, y, ref, wt, h, i0, col, out):
 def population_sensitivity(P, nconst, y, h, ks, col, out):
     for i in nb.prange(P.shape[0]):
         c = np.empty(nconst)
-        CONSTS(CODE, P[i], h, c)  # noqa: F821
-        ct = _as_tuple(c)  # noqa: F821
+        CONSTS(CODE, P[i], h, c)
+        ct = _as_tuple(c)
         worst = 0.0
         worst_abs = 0.0
         for jk in range(y.shape[1] * ks.shape[0]):

@@ -16,7 +16,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numpy.polynomial import polynomial as npoly
 
 __all__ = ["taylor_matrix", "in_domain_map", "spectral_radius", "coefficients_for_poles", "deadbeat_coefficients",
            "poles_of", "pole_layout", "poles_from_layout", "LEVANT_SEQUENCE", "levant_gains"]

@@ -13,7 +13,6 @@ import math
 
 import numpy as np
 
-from .. import kernels as K
 from .._validation import POSITIVE, Choice, Range, Vector, check_param, check_real
 from ..kernels.sihdn import CIN, COUT, EXP, N_CONSTS, N_MAX, N_PARAMS, THR, TAY, code_of
 from ..tuning.spaces import Param, SearchSpace
@@ -23,17 +22,26 @@ from ._kernel import KernelScheme
 __all__ = ["SIHDN", "SIHD_N_CLASSES"]
 
 _GATES = ("E1", "none")
-_MAX_RADIUS = 0.999
+#: the smallest distance of a searched pole to the unit circle
+_MIN_GAP = 1e-5
 
 
 def _order_space(n: int) -> SearchSpace:
-    """The tuner's space of SIHD-n: alpha, mu and the poles (stable by construction)."""
+    """The tuner's space of SIHD-n: alpha, mu and the poles of the in-domain map, stable by construction.
+
+    ``n // 2`` complex pairs ``r e^(+-i phi)`` and, for odd n, one real pole p.
+    The radii are searched as their distance to the unit circle ``1 - r`` on a
+    log scale (the poles that smooth well lie within 1e-3 of it), the angles
+    in [0, pi/2] (a pole of negative real part makes the error oscillate from
+    sample to sample), the real pole as ``1 - p`` on a log scale, p in [-0.5, 1).
+    """
     pairs, real = design.pole_layout(n)
     params = [Param("alpha", 1.0 - 1.0 / n + 1e-9, 1.0 - 1e-9), Param("mu", 1e-4, 1e5, log=True)]
     for i in range(pairs):
-        params += [Param(f"pole_radius{i + 1}", 0.0, _MAX_RADIUS), Param(f"pole_angle{i + 1}", 0.0, math.pi)]
+        params += [Param(f"pole_gap{i + 1}", _MIN_GAP, 1.0, log=True),
+                   Param(f"pole_angle{i + 1}", 0.0, math.pi / 2)]
     if real:
-        params.append(Param("pole_real", -0.5, _MAX_RADIUS))
+        params.append(Param("pole_real_gap", _MIN_GAP, 1.5, log=True))
     return SearchSpace(tuple(params), {"lambdas": 1e6})
 
 
@@ -41,10 +49,10 @@ def _search_ranges(n: int) -> dict:
     pairs, real = design.pole_layout(n)
     out = {}
     for i in range(pairs):
-        out[f"pole_radius{i + 1}"] = Range(0.0, 1.0, hi_closed=False)
+        out[f"pole_gap{i + 1}"] = Range(0.0, 1.0, lo_closed=False)
         out[f"pole_angle{i + 1}"] = Range(0.0, math.pi)
     if real:
-        out["pole_real"] = Range(-1.0, 1.0, lo_closed=False, hi_closed=False)
+        out["pole_real_gap"] = Range(0.0, 2.0, lo_closed=False, hi_closed=False)
     return out
 
 
@@ -149,6 +157,8 @@ class SIHDN(KernelScheme):
     defaults = {"mu": 1.0, "lambdas": (1e6,)}
     search_space = _order_space(3)
     search_ranges = _search_ranges(3)
+    #: the tuner's first stage: mu at its upper bound, every row inside its domain, the poles placed
+    tune_first = {"mu": "upper"}
     c_export = True
 
     def __init__(self, h: float, *, nan_policy: str = "raise", poles=None, theta=None, **params):
@@ -177,15 +187,16 @@ class SIHDN(KernelScheme):
     # ------------------------------------------------------------ the kernel
     @classmethod
     def from_search(cls, params: dict) -> dict:
-        """Constructor parameters of a tuner's candidate: its poles (radius, angle, real) as coefficients."""
+        """Constructor parameters of a tuner's candidate: its poles (gaps to the unit circle, angles) as coefficients."""
         p = dict(params)
         n = int(p.get("n", cls.n_fixed or cls.n_default))
         pairs, real = design.pole_layout(n)
-        if f"pole_radius{1}" in p or "pole_real" in p:
-            radii = [p.pop(f"pole_radius{i + 1}") for i in range(pairs)]
+        if "pole_gap1" in p or "pole_real_gap" in p:
+            radii = [1.0 - p.pop(f"pole_gap{i + 1}") for i in range(pairs)]
             angles = [p.pop(f"pole_angle{i + 1}") for i in range(pairs)]
-            reals = [p.pop("pole_real")] if real else []
-            p["coefficients"] = tuple(design.coefficients_for_poles(design.poles_from_layout(radii, angles, reals)))
+            reals = [1.0 - p.pop("pole_real_gap")] if real else []
+            p["coefficients"] = tuple(float(v) for v in design.coefficients_for_poles(
+                design.poles_from_layout(radii, angles, reals)))
         return p
 
     @classmethod
@@ -193,7 +204,7 @@ class SIHDN(KernelScheme):
         """The kernel's parameter vectors (npop, N_PARAMS) of candidates given by columns or scalars.
 
         ``params`` may hold the poles in the tuner's layout (columns
-        ``pole_radius1``...), solved into coefficients row by row.
+        ``pole_gap1``, ``pole_angle1``...), solved into coefficients row by row.
         """
         full = {**cls.defaults, **params}
         n = int(np.asarray(full.get("n", cls.n_fixed or cls.n_default)).ravel()[0])
@@ -208,13 +219,13 @@ class SIHDN(KernelScheme):
             raise ValueError(f"lambdas must hold 1 or n = {n} values")
         P[:, 4:4 + n] = lam
         pairs, real = design.pole_layout(n)
-        if "pole_radius1" in full or "pole_real" in full:
-            cols = [np.broadcast_to(np.asarray(full[f"pole_radius{i + 1}"], float), (npop,)) for i in range(pairs)]
+        if "pole_gap1" in full or "pole_real_gap" in full:
+            gaps = [np.broadcast_to(np.asarray(full[f"pole_gap{i + 1}"], float), (npop,)) for i in range(pairs)]
             angs = [np.broadcast_to(np.asarray(full[f"pole_angle{i + 1}"], float), (npop,)) for i in range(pairs)]
-            reals = np.broadcast_to(np.asarray(full["pole_real"], float), (npop,)) if real else None
+            rgap = np.broadcast_to(np.asarray(full["pole_real_gap"], float), (npop,)) if real else None
             for r in range(npop):
-                poles = design.poles_from_layout([c[r] for c in cols], [a[r] for a in angs],
-                                                 [reals[r]] if real else [])
+                poles = design.poles_from_layout([1.0 - g[r] for g in gaps], [a[r] for a in angs],
+                                                 [1.0 - rgap[r]] if real else [])
                 P[r, 12:12 + n] = design.coefficients_for_poles(poles)
         else:
             P[:, 12:12 + n] = np.asarray(full["coefficients"], dtype=np.float64)

@@ -110,6 +110,10 @@ class SSEObjective:
         self._ranges = [ranges[nm] for nm in self.space.names]
         self.nfev = 0
 
+    def with_space(self, space: SearchSpace) -> "SSEObjective":
+        """The same objective (data, reference, scored samples) over another search space."""
+        return SSEObjective(self.method, self.y, self.h, self.reference, self.start, space=space)
+
     def params_of(self, x: Sequence[float]) -> dict:
         """Full keyword parameters of one candidate, in the Python API's names."""
         d = self.cls.from_search(self.space.as_dict(x))
@@ -127,6 +131,28 @@ class SSEObjective:
             out = self._score_kernel(X)
         else:
             out = np.array([self._score_one(x) for x in X], dtype=np.float64)
+        return np.where(np.isnan(out), math.inf, out)
+
+    def score_params(self, candidates) -> np.ndarray:
+        """SSE of each candidate given by its constructor parameters (a list of dicts, e.g. tuned ones).
+
+        The search space is not involved: a candidate may hold parameters the
+        space derives (the coefficients of SIHD-n from its poles). +inf if unusable.
+        """
+        out = np.empty(len(candidates))
+        for i, prm in enumerate(candidates):
+            prm = {k: v for k, v in prm.items() if k != "h"}
+            if self.cls.kernel is not None:
+                try:
+                    self.cls(h=self.h, **prm)  # validates what the kernel does not check
+                except (ValueError, TypeError, OverflowError):
+                    out[i] = math.inf
+                    continue
+                P = self.cls.kernel_rows(prm, 1)
+                out[i] = K.sse_population(self.cls.kernel_code(prm), P, self.cls.kernel_sizes(prm), self.y,
+                                          self.reference, self.h, self.start)[0]
+            else:
+                out[i] = self._score_params_one(prm)
         return np.where(np.isnan(out), math.inf, out)
 
     def _score_kernel(self, X: np.ndarray) -> np.ndarray:
@@ -149,8 +175,11 @@ class SSEObjective:
         return out
 
     def _score_one(self, x) -> float:
+        return self._score_params_one(self.params_of(x))
+
+    def _score_params_one(self, prm) -> float:
         try:
-            d = self.cls(h=self.h, **self.params_of(x))
+            d = self.cls(h=self.h, **prm)
             est = d.process(self.y).x2
         except (ValueError, OverflowError, FloatingPointError, ZeroDivisionError):
             return math.inf

@@ -16,7 +16,7 @@ import math
 import numbers
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
@@ -59,6 +59,8 @@ class TuneResult:
     space : SearchSpace
     message : str
         The optimizer's stopping message.
+    point : dict
+        The result in the search space's coordinates (the searched names).
     """
 
     method: str
@@ -71,6 +73,7 @@ class TuneResult:
     seed: int
     space: SearchSpace
     message: str = ""
+    point: dict = field(default_factory=dict)
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-friendly summary."""
@@ -218,6 +221,9 @@ def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None 
         raise ValueError(f"nothing to tune for {method!r}: every parameter is fixed")
 
     count = [0]
+    seeds = _first_stage(method, objective, maxiter, popsize, seed, tol, mutation, recombination, count)
+    if seeds:
+        init = _seeded_init(sp, popsize, seed, seeds)
 
     def func(U):  # U: (d, S) in internal coordinates
         count[0] += np.shape(U)[1] if np.ndim(U) == 2 else 1
@@ -291,12 +297,65 @@ def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None 
             x, score = pop[i], float(en[i])
     params = sp.as_dict(x)
     if hasattr(objective, "params_of"):
-        params = objective.params_of(x)
+        params = _complete(method, h, objective.params_of(x))
     return TuneResult(
         method=method, params=params, score=score, on_bound=sp.on_bound(x), nfev=count[0],
         nit=int(res.nit), elapsed=time.perf_counter() - t0, seed=seed, space=sp,
-        message=str(res.message),
+        message=str(res.message), point={n: float(v) for n, v in zip(sp.names, x)},
     )
+
+
+def _first_stage(method, objective, maxiter, popsize, seed, tol, mutation, recombination, count) -> list:
+    """The best point of the method's first stage (``tune_first``), to seed the full search; or [].
+
+    A class declares ``tune_first``, values to hold while a first, smaller
+    search finds the rest (SIHD-n: mu at its upper bound, so that every row
+    stays inside its domain and the first stage places the poles of the
+    linear in-domain map). The full search then starts from a population
+    that holds that point, so its result is at least as good.
+    """
+    try:
+        cls = get_method(method)
+    except ValueError:
+        return []
+    first = getattr(cls, "tune_first", None)
+    sp = objective.space
+    with_space = getattr(objective, "with_space", None)
+    if not first or with_space is None or not set(first) <= set(sp.names):
+        return []
+    values = {}
+    for name, v in first.items():
+        p = sp.params[sp.names.index(name)]
+        values[name] = p.natural_bounds[1] if v == "upper" else p.natural_bounds[0] if v == "lower" else v
+    inner = with_space(sp.with_fixed(**values))
+    r = tune(method, None, objective.h, objective=inner, maxiter=maxiter, popsize=popsize, seed=seed, tol=tol,
+             mutation=mutation, recombination=recombination, progress=False, prefer_insensitive=False)
+    count[0] += r.nfev
+    return [{**r.point, **values}]
+
+
+def _seeded_init(sp, popsize: int, seed: int, seeds: list) -> np.ndarray:
+    """A Latin-hypercube population (popsize * d rows, optimizer coordinates) whose first rows are ``seeds``."""
+    from scipy.stats import qmc  # imported here, as scipy.optimize
+
+    d = sp.dim
+    lo = np.array([b[0] for b in sp.internal_bounds()])
+    hi = np.array([b[1] for b in sp.internal_bounds()])
+    pop = lo + qmc.LatinHypercube(d=d, seed=np.random.default_rng([seed, 1])).random(max(5, popsize * d)) * (hi - lo)
+    for i, s in enumerate(seeds[: pop.shape[0]]):
+        pop[i] = np.clip(sp.to_internal(np.array([s[n] for n in sp.names], dtype=np.float64)), lo, hi)
+    return pop
+
+
+def _complete(method, h, params: dict) -> dict:
+    """``params`` as the method's object holds them (its defaults and the parameters it derives
+    included, e.g. the order of SIHD-n), in their order first: what rebuilds the tuned object."""
+    try:
+        full = get_method(method)(h=h, **params).params
+    except (ValueError, TypeError, OverflowError):
+        return params
+    full.pop("h", None)
+    return {**{k: full.get(k, v) for k, v in params.items()}, **{k: v for k, v in full.items() if k not in params}}
 
 
 def _kernel_of(method):
