@@ -143,6 +143,10 @@ class Differentiator:
     c_export: ClassVar[bool] = False
     #: whether the benchmark ranks the method
     benchmarked: ClassVar[bool] = True
+    #: the family reports group the method in: ``"sihd"`` (the semi-implicit homogeneous
+    #: differentiators), ``"paper"`` (the paper's other schemes), ``"sliding-mode"``,
+    #: ``"linear-observer"`` or ``"baseline"``
+    family: ClassVar[str] = "baseline"
     #: number of estimates per sample: the signal and its first ``n_estimates - 1`` derivatives
     n_estimates: ClassVar[int] = 2
 

@@ -143,6 +143,7 @@ class ExplicitHomogeneous(_PaperScheme):
     """
 
     method = "explicit_homogeneous"
+    family = "paper"
     label = "explicit homogeneous"
     kernel = K.EXPLICIT
     param_ranges = {"alpha": Range(0.5, 1.0), **_GAINS}
@@ -229,6 +230,7 @@ class SIHD1(_PaperScheme):
     """
 
     method = "sihd1"
+    family = "sihd"
     label = "SIHD-1"
     kernel = K.SIHD1
     param_ranges = {"alpha": Range(0.5, 1.0, hi_closed=False), **_GAINS, "theta1": THETA}
@@ -323,6 +325,7 @@ class SIHD2(_PaperScheme):
     """
 
     method = "sihd2"
+    family = "sihd"
     label = "SIHD-2"
     kernel = K.SIHD2
     param_ranges = {"alpha": Range(0.5, 1.0, hi_closed=False), **_GAINS, "theta1": THETA, "theta2": THETA}
@@ -389,6 +392,7 @@ class ImplicitLevant(_PaperScheme):
     """
 
     method = "implicit_levant"
+    family = "paper"
     label = "implicit Levant"
     kernel = K.IMPLICIT_LEVANT
     param_ranges = dict(_GAINS)
@@ -447,6 +451,7 @@ class ImplicitHomogeneous(_PaperScheme):
     """
 
     method = "implicit_homogeneous"
+    family = "paper"
     label = "implicit homogeneous"
     kernel = K.IMPLICIT_HOMOGENEOUS
     param_ranges = {"alpha": Range(0.5, 1.0, lo_closed=False, hi_closed=False), **_GAINS}

@@ -141,7 +141,10 @@ class SIHDN(KernelScheme):
     """
 
     method = "sihdn"
+    family = "sihd"
     label = "SIHD-n"
+    # the benchmark ranks each order as its own method (sihd3 ... sihd8), each with the same budget
+    benchmarked = False
     kernel = code_of(3)
     #: the order a subclass fixes (``sihd3``...), or None
     n_fixed: int | None = None
@@ -391,7 +394,7 @@ def _fixed_order(n: int):
                    f"See :class:`SIHDN`.",
         "__module__": __name__,
         "method": f"sihd{n}", "label": f"SIHD-{n}", "n_fixed": n, "n_default": n, "n_estimates": n,
-        "kernel": code_of(n),
+        "kernel": code_of(n), "benchmarked": True,
         "param_ranges": {**SIHDN.param_ranges, "n": Range(n, n, integer=True)},
         "search_space": _order_space(n), "search_ranges": _search_ranges(n),
     })

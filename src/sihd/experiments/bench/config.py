@@ -13,7 +13,8 @@ __all__ = ["METHODS", "SIHD_METHODS", "OUTPUT_FILES", "SignalSpec", "BenchConfig
 
 #: every causal method benchmarked, in display order: the classes that say so (``benchmarked``)
 METHODS = tuple(m for m, cls in REGISTRY.items() if cls.benchmarked)
-SIHD_METHODS = ("sihd1", "sihd2")
+#: the semi-implicit homogeneous differentiators among them (the classes of the ``"sihd"`` family)
+SIHD_METHODS = tuple(m for m in METHODS if REGISTRY[m].family == "sihd")
 
 OUTPUT_FILES = ("leaderboard.csv", "leaderboard.md", "results.json", "excerpts.png", "rmse_vs_noise.png",
                 "accuracy_vs_delay.png", "throughput.png")
