@@ -12,6 +12,14 @@ scheme at every sample would run three to four times slower, and a loop that
 inlined every scheme's step and kept one would take minutes to compile.
 numba caches each specialisation on disk.
 
+Compilation time is what the structure below is for: the step is inlined
+(numba IR) into the function that handles one sample, ``_sample``, and that
+into the per-channel loop; the loops over channels and records call those
+compiled helpers instead of inlining them again, since each inlined copy of
+an eight-state step costs seconds to compile. The four-channel interleaved
+loop is made only for the two-state schemes, whose recursions are latency
+bound; an n-state step has independent arithmetic of its own to overlap.
+
 State layout: ``state`` is (m, W), one row per channel; a loop carries it in
 registers as a tuple of W floats (the schemes of the paper: (x1, x2)).
 Estimates go to ``out`` (n, m, K):
@@ -37,6 +45,7 @@ from .sample import BAD_OVERFLOW, BIG, FINITE, MISSING, OK, classify, finite
 from .steps import KERNELS
 
 _INLINE = dict(nogil=True, inline="always", error_model="numpy")
+_CALLED = dict(nogil=True, error_model="numpy")
 
 
 @nb.njit(cache=True, **_INLINE)
@@ -81,7 +90,9 @@ def _commit(st, j0, w):
 # ---------------------------------------------------------------------------
 # Templates: compiled per scheme by make_kernels, with the globals STEP,
 # PREDICT, CONSTS, MOVE (the scheme's functions), CODE and PRIOR, and the
-# state helpers of its width (_state_source).
+# state helpers of its width (_state_source). They pass CONSTS the code as
+# ``CODE + 0``, an int64 like the code given from Python: the global itself
+# is typed as a literal and would compile CONSTS a second time.
 # ---------------------------------------------------------------------------
 def _state_source(width: int, nout: int, nconst: int) -> str:
     """The helpers that move a state of ``width`` values (a tuple, in registers) in and out of arrays.
@@ -140,7 +151,7 @@ def _run_one(p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, out):
         if irregular:
             hk = period(k, t, t_prev, c0[0])
             if hk != hl:  # the constants of this step's own period
-                CONSTS(CODE, p, hk, c)
+                CONSTS(CODE + 0, p, hk, c)
                 ct = _as_tuple(c)
                 hl = hk
             if PRIOR and hk != hp:
@@ -170,7 +181,7 @@ def _run_four(p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, out):
         if irregular:
             hk = period(k, t, t_prev, c0[0])
             if hk != hl:
-                CONSTS(CODE, p, hk, c)
+                CONSTS(CODE + 0, p, hk, c)
                 ct = _as_tuple(c)
                 hl = hk
             if PRIOR and hk != hp:
@@ -300,7 +311,7 @@ def run_grouped(p, c0, y, t, t_prev, h_prev, state, nan_predict, out, j0, j1):
 def population_sse(P, nconst, y, ref, wt, h, i0, col, out):
     for i in nb.prange(P.shape[0]):
         c = np.empty(nconst)
-        CONSTS(CODE, P[i], h, c)
+        CONSTS(CODE + 0, P[i], h, c)
         ct = _as_tuple(c)
         total = 0.0
         for j in range(y.shape[1]):
@@ -315,7 +326,7 @@ def population_sse(P, nconst, y, ref, wt, h, i0, col, out):
 def population_sensitivity(P, nconst, y, h, ks, col, out):
     for i in nb.prange(P.shape[0]):
         c = np.empty(nconst)
-        CONSTS(CODE, P[i], h, c)
+        CONSTS(CODE + 0, P[i], h, c)
         ct = _as_tuple(c)
         worst = 0.0
         worst_abs = 0.0
@@ -338,7 +349,11 @@ def _no_move(c, s, dh):
     return s
 
 
-_HELPERS = (_move, _sample, _run_one, _run_four, _score_sse, _score_sensitivity)
+#: inlined into their callers (numba IR): the step, once per call site
+_INLINED = (_move, _sample)
+#: compiled once each and called: inlining them too would copy every step they hold
+#: into every caller, and compilation time grows faster than the code
+_CALLED_HELPERS = (_run_one, _run_four, _score_sse, _score_sensitivity)
 _LOOPS = (run, run_grouped, population_sse, population_sensitivity)
 
 
@@ -378,6 +393,7 @@ def make_kernels(code):
         The same, with the channels four at a time, so that their independent
         recursions overlap in the processor (bit for bit the result of
         ``run``; a larger kernel, compiled only for multi-channel streams).
+        For a scheme whose state has more than two values it is ``run``.
         The loops release the GIL (``nogil``): :mod:`sihd.schemes` runs
         groups of channels on Python threads, one ``run_grouped`` call each.
     ``population_sse(P, nconst, y, ref, wt, h, i0, col, out)``
@@ -402,10 +418,17 @@ def make_kernels(code):
                  "exec"), g)
     for name in ("_as_tuple", "_load", "_save", "_emit", "_finite_state", "_start"):
         g[name] = nb.njit(**_INLINE)(g[name])
-    for f in _HELPERS:
+    for f in _INLINED:
         g[f.__name__] = nb.njit(**_INLINE)(types.FunctionType(f.__code__, g, f.__name__))
+    for f in _CALLED_HELPERS:
+        g[f.__name__] = nb.njit(**_CALLED)(types.FunctionType(f.__code__, g, f.__name__))
     loops = {}
     for f in _LOOPS:
+        if f is run_grouped and spec.width > 2:
+            # a step of more than two values has independent arithmetic of its own to overlap,
+            # and four copies of it cost more to compile than interleaving gains
+            loops["run_grouped"] = loops["run"]
+            continue
         fn = types.FunctionType(f.__code__, g, f.__name__)
         fn.__qualname__ = f"{f.__name__}_code{code}_{KEY:014x}"
         parallel = f.__name__.startswith("population")
