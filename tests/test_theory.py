@@ -343,3 +343,155 @@ def test_sihd_theory_output_directory_policy(tmp_path, capsys):
     # nothing is created above the output directory
     assert main(["theory", "--out", str(tmp_path / "a" / "b"), "--quick"]) == 2
     assert "parent directory" in capsys.readouterr().err and os.listdir(tmp_path) == ["th"]
+
+
+# ------------------------------------------------------------ arbitrary order (sihd theory's added parts)
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    """One quick ``sihd theory`` computation, with the theory.json it writes."""
+    from sihd.experiments import theory as X
+
+    res = X.run(X.TheoryConfig.quick_config())
+    out = tmp_path_factory.mktemp("theory") / "th"
+    files = X.write_outputs(res, out)
+    with open(files["theory.json"], encoding="utf-8") as fh:
+        doc = json.load(fh)
+    return res, doc
+
+
+def test_spectral_radii_is_the_batched_spectral_radius():
+    from sihd.schemes import design
+
+    rng = np.random.default_rng(3)
+    for n in (2, 3, 5, 8):
+        C = rng.uniform(-0.5, 3.0, (20, n))
+        np.testing.assert_allclose(T.spectral_radii(C), [design.spectral_radius(c) for c in C], rtol=1e-12)
+    with pytest.raises(ValueError, match="shape"):
+        T.spectral_radii(np.zeros((2, 2, 2)))
+
+
+def test_in_domain_deadbeat_coefficients_and_radii(quick_run):
+    _, doc = quick_run
+    orders = {o["n"]: o for o in doc["in_domain"]["orders"]}
+    assert sorted(orders) == list(range(2, 9))
+    np.testing.assert_allclose(orders[2]["deadbeat"], [1.0, 1.0], atol=1e-12)
+    np.testing.assert_allclose(orders[3]["deadbeat"], [1.0, 1.5, 1.0], atol=1e-12)
+    np.testing.assert_allclose(orders[4]["deadbeat"], [1.0, 11 / 6, 2.0, 1.0], atol=1e-12)
+    for n, o in orders.items():
+        assert o["deadbeat"][0] == pytest.approx(1.0, abs=1e-12) and o["deadbeat"][-1] == pytest.approx(1.0)
+        # c_2 is the backward-difference weight of y_k in y': the harmonic number H_(n-1)
+        assert o["deadbeat"][1] == pytest.approx(sum(1.0 / j for j in range(1, n)), rel=1e-12)
+        assert o["nilpotency"] < 1e-10  # M(c_deadbeat)^n = 0: every pole at 0
+        if n <= 4:
+            assert o["radius_deadbeat"] < 1e-3
+        assert abs(o["radius_default"] - 0.5) < 0.02  # poles=0.5 (n-fold: rounding ~ eps^(1/n))
+        assert o["spectrum_h_deviation"] < 1e-9  # the spectrum does not depend on h
+    assert doc["in_domain"]["hs"] == [1e-4, 1e-3, 1e-2, 1e-1, 1.0]
+
+
+def test_in_domain_stable_set_n2_is_the_jury_triangle(quick_run):
+    res, doc = quick_run
+    sl = doc["in_domain"]["slices"]["2"]
+    s = res["series"]["in_domain"]["2"]
+    A, B = np.meshgrid(s["a"], s["b"])
+    R = s["radius"]
+    # signed distance-like margin to the triangle 0 < c1 < 2, c2 > 0, 2 c1 + c2 < 4
+    margin = np.minimum.reduce([A, 2.0 - A, B, (4.0 - 2.0 * A - B) / math.sqrt(5.0)])
+    assert np.all(R[margin > 0.02] < 1.0)
+    assert np.all(R[margin < -0.02] > 1.0)
+    assert sl["stable_fraction"] == pytest.approx(sl["exact_fraction"], abs=0.02)
+    assert sl["exact_fraction"] == pytest.approx(4.0 / 15.0)
+    # n = 3 at c1 = 1 (one pole at 0): the triangle c3 > 0, c2 < 2, c3 < 2 c2
+    s3, sl3 = res["series"]["in_domain"]["3"], doc["in_domain"]["slices"]["3"]
+    A, B = np.meshgrid(s3["a"], s3["b"])
+    margin = np.minimum.reduce([B, 2.0 - A, (2.0 * A - B) / math.sqrt(5.0)])
+    assert np.all(s3["radius"][margin > 0.02] < 1.0) and np.all(s3["radius"][margin < -0.02] > 1.0)
+    assert sl3["fixed"] == {"c1": 1.0} and sl3["stable_fraction"] == pytest.approx(sl3["exact_fraction"], abs=0.02)
+    orders = {o["n"]: o for o in doc["in_domain"]["orders"]}
+    N = doc["in_domain"]["box_samples"]
+    # box [0, 2]^2: the triangle cuts off the corner 2 c1 + c2 >= 4, a quarter of the box
+    assert orders[2]["box_fraction"] == pytest.approx(0.75, abs=4.0 * math.sqrt(0.75 * 0.25 / N))
+    assert orders[2]["theta_cube_fraction"] == 1.0 and orders[2]["theta_limit"] == 1.0
+    fr = [orders[n]["box_fraction"] for n in range(2, 9)]
+    assert all(a >= b for a, b in zip(fr, fr[1:])) and fr[0] > 0.5 and fr[-1] < 0.01
+
+
+def test_theta_limit_is_where_the_common_relaxation_becomes_unstable(quick_run):
+    from sihd.schemes import design
+
+    _, doc = quick_run
+    for o in doc["in_domain"]["orders"]:
+        n, lim = o["n"], o["theta_limit"]
+        if n == 2:
+            continue
+        dead = design.deadbeat_coefficients(n)
+        assert 0.0 < lim < 1.0
+        assert design.spectral_radius((1.0 - (lim - 1e-6)) * dead) < 1.0
+        assert design.spectral_radius((1.0 - (lim + 1e-6)) * dead) >= 1.0
+        for th in np.linspace(0.0, lim - 1e-6, 25):
+            assert design.spectral_radius((1.0 - th) * dead) < 1.0
+    assert {o["n"]: o["theta_limit"] for o in doc["in_domain"]["orders"]}[3] == pytest.approx(0.5, abs=1e-9)
+
+
+def test_measured_accuracy_slopes(quick_run):
+    _, doc = quick_run
+    acc = doc["accuracy"]
+    assert acc["n"] == 3 and acc["L"] == 1.0 and acc["h_noise"] == 1e-4
+    lev = acc["rows"]["Levant"]
+    assert lev["h"] == [1e-2, 3e-3, 1e-3] and min(lev["eps"]) == 1e-6 and max(lev["eps"]) == 1e-2
+    assert abs(lev["slope_d1_h"] - 2.0) <= 0.2 and abs(lev["slope_d2_h"] - 1.0) <= 0.2
+    assert abs(lev["slope_d1_eps"] - 2 / 3) <= 0.1 and abs(lev["slope_d2_eps"] - 1 / 3) <= 0.1
+    db = acc["rows"]["SIHDN_deadbeat"]
+    # deadbeat on its linear regime: the backward differences, errors h^2/3 max|y'''| and h max|y'''|
+    np.testing.assert_allclose(db["err_d1_h"], np.array(db["h"]) ** 2 / 3.0, rtol=0.01)
+    np.testing.assert_allclose(db["err_d2_h"], db["h"], rtol=0.01)
+    for key in ("SIHDN_deadbeat", "SIHDN_poles05"):
+        row = acc["rows"][key]
+        assert abs(row["slope_d1_h"] - 2.0) <= 0.05 and abs(row["slope_d2_h"] - 1.0) <= 0.05
+        # a linear filter: the noise error is proportional to eps
+        assert abs(row["slope_d1_eps"] - 1.0) <= 0.02 and abs(row["slope_d2_eps"] - 1.0) <= 0.02
+    tuned = acc["rows"]["SIHDN_tuned"]
+    assert 1.0 in tuned["gaps"]  # gap 1: every pole at 0, the deadbeat coefficients
+    for k in ("d1", "d2"):
+        assert all(t <= d * (1 + 1e-12) for t, d in zip(tuned[f"err_{k}_eps"], db[f"err_{k}_eps"]))
+        assert tuned[f"err_{k}_eps"][-1] < lev[f"err_{k}_eps"][-1]
+
+
+def test_filtering_orders_against_the_noise_amplitude(quick_run):
+    _, doc = quick_run
+    fl = doc["filtering"]
+    assert sorted(fl["rows"]) == ["0", "1", "2"] and fl["n"] == 3
+    assert fl["rows"]["0"]["err_d1"] == doc["accuracy"]["rows"]["Levant"]["err_d1_eps"]
+    i = int(np.argmax(fl["eps"]))
+    for nf in ("1", "2"):
+        assert fl["rows"][nf]["err_d1"][i] < 0.5 * fl["rows"]["0"]["err_d1"][i]
+        assert fl["rows"][nf]["err_d2"][i] < fl["rows"]["0"]["err_d2"][i]
+        assert fl["better_at_largest"][nf] is True
+    assert len(fl["rows"]["2"]["gains"]) == 5  # the gains of the table for N = n_d + nf = 4
+
+
+def test_printed_theorem1_fails_at_the_papers_periods_with_the_rc_circuits_p_M(quick_run):
+    from sihd.paper import PAPER
+    from sihd.signals import rc
+
+    _, doc = quick_run
+    t1 = doc["theorem1_paper"]
+    c = t1["circuit"]
+    tau = rc.R_DEFAULT * rc.C_DEFAULT
+    A, w = rc.AMPLITUDE_DEFAULT, rc.OMEGA_DEFAULT
+    assert (rc.R_DEFAULT, rc.C_DEFAULT, A, w) == (100.0, 100e-6, 5.0, 64.71)
+    assert c["p_M"] == pytest.approx(A * w / tau, rel=1e-12) and c["t_of_p_M"] == 0.0
+    # independent check: differences of the closed-form dv_c/dt
+    t = np.linspace(0.0, 0.05, 50001)
+    _, _, dv = rc.rc_response(t)
+    assert np.max(np.abs(np.gradient(dv, t))) == pytest.approx(c["p_M"], rel=1e-3)
+    assert c["steady_amplitude"] == pytest.approx(A * w * w / math.sqrt(1 + (w * tau) ** 2), rel=1e-12)
+    rows = {(r["h"], r["perturbation"]): r for r in t1["rows"]}
+    assert sorted({h for h, _ in rows}) == [2e-4, 2e-3]
+    for h in (2e-4, 2e-3):
+        r = rows[h, "constant"]
+        assert r["alpha"] == PAPER[h]["sihd1"]["params"]["alpha"] and r["mu"] == 400.0 and r["theta1"] == 0.0
+        assert r["conditions_hold"] and r["conditions"]["(26)"] and r["conditions"]["(27)"]
+        assert r["exceeds_printed"] and r["ratio_e2_printed"] > 1.5
+        assert r["status_eq10"] == "confirmed" and r["ratio_e2_eq10"] < 1.0
+        assert rows[h, "circuit"]["conditions_hold"] and rows[h, "circuit"]["status_eq10"] == "confirmed"

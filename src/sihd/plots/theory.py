@@ -1,4 +1,4 @@
-"""Figures of ``sihd theory``: Figs. 1-3 of the paper and the theorem checks.
+"""Figures of ``sihd theory``: Figs. 1-3 of the paper, the theorem checks and the arbitrary-order analysis.
 
 Every function takes the results dict of
 :func:`sihd.experiments.theory.run` (with its ``"series"``) and a
@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["fig1", "fig2", "fig3", "fig_theorem_vs_h", "fig_theorem_vs_theta"]
+__all__ = ["fig1", "fig2", "fig3", "fig_theorem_vs_h", "fig_theorem_vs_theta", "fig_in_domain_map", "fig_accuracy",
+           "fig_filtering"]
 
 _COLORS = {"SIHD2": "tab:blue", "SIHD1": "tab:green", "Explicit": "tab:red", "ImplicitLevant": "tab:purple"}
 _MARKERS = {"SIHD2": "o", "SIHD1": "s", "Explicit": "^", "ImplicitLevant": "v"}
@@ -193,4 +194,119 @@ def fig_theorem_vs_theta(res: dict, target, dpi: int = 110) -> None:
         ax.legend(fontsize=6.5)
     axes[2].set_title("missing point: not settled within the run", fontsize=7)
     fig.suptitle(f"Section V trade-off at h = {th['h']:g} s, noise std {th['noise_std']:g}", fontsize=9)
+    _save(fig, target, dpi)
+
+
+def _plain_log_axes(ax):
+    """Major grid only and no minor ticks on log axes: the minor tick locators of log axes cost more than the
+    rest of these figures together."""
+    ax.minorticks_off()
+    ax.grid(alpha=0.3, which="major")
+
+
+def _radius_panel(ax, sl, s):
+    """The spectral radius over a coefficient plane, its unit level (the stable set's edge) and the deadbeat point."""
+    a, b, R = s["a"], s["b"], s["radius"]
+    img = ax.imshow(np.minimum(R, 2.0), origin="lower", extent=(a[0], a[-1], b[0], b[-1]), aspect="auto",
+                    cmap="viridis", vmin=0.0, vmax=2.0, interpolation="nearest")
+    ax.contour(a, b, R, levels=[1.0], colors="white", linewidths=1.5)
+    na, nb = sl["axes"]
+    idx = {f"c{q + 1}": q for q in range(sl["n"])}
+    dead = sl["deadbeat"]
+    ax.plot([dead[idx[na]]], [dead[idx[nb]]], "*", color="red", ms=11, label="deadbeat")
+    ax.set_xlabel(na)
+    ax.set_ylabel(nb)
+    fixed = ", ".join(f"{k} = {v:g}" for k, v in sl["fixed"].items())
+    ax.set_title(f"n = {sl['n']}{': ' + fixed if fixed else ''}; white line: radius 1, stable inside "
+                 f"({100 * sl['stable_fraction']:.1f} % of the plane)", fontsize=8)
+    return img
+
+
+def fig_in_domain_map(res: dict, target, dpi: int = 110) -> None:
+    """SIHD-n's in-domain map: its spectral radius over the n = 2 plane and an n = 3 slice; stable fractions vs n."""
+    plt = _plt()
+    r, s = res["in_domain"], res["series"]["in_domain"]
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.8), gridspec_kw={"width_ratios": [1, 1, 1.1]})
+    fig.subplots_adjust(left=0.05, right=0.98, bottom=0.12, top=0.86, wspace=0.3)
+    for ax, key in zip(axes[:2], ("2", "3")):
+        sl = r["slices"][key]
+        img = _radius_panel(ax, sl, s[key])
+        tri = np.array(sl["stable_triangle"] + sl["stable_triangle"][:1])
+        ax.plot(tri[:, 0], tri[:, 1], "k--", lw=1, label=f"Jury: {sl['stable_set']}")
+        ax.legend(fontsize=7, loc="upper right")
+    fig.colorbar(img, ax=axes[:2], label="spectral radius of M(c) (clipped at 2)", shrink=0.9, pad=0.02)
+    ax = axes[2]
+    n = np.array([o["n"] for o in r["orders"]])
+    floor = 0.5 / r["box_samples"]
+    for key, lab, m in (("box_fraction", f"box 0 <= c <= {r['box_scale']:g} c_deadbeat", "o"),
+                        ("theta_cube_fraction", "theta cube, c = (1 - theta) c_deadbeat", "s")):
+        v = np.array([o[key] for o in r["orders"]], dtype=np.float64)
+        line, = ax.semilogy(n, np.where(v > 0, v, np.nan), marker=m, lw=1, label=f"stable fraction of the {lab}")
+        if np.any(v == 0):
+            ax.semilogy(n[v == 0], np.full(int(np.sum(v == 0)), floor), marker=m, lw=0, mfc="none",
+                        color=line.get_color(), label=f"none of {r['box_samples']} samples stable (drawn at "
+                                                      f"{floor:.1g})")
+    ax.semilogy(n, [o["theta_limit"] for o in r["orders"]], "k^-", lw=1,
+                label="theta limit: a common theta below it is stable")
+    ax.set_xlabel("model order n")
+    ax.set_ylabel("fraction / theta")
+    _plain_log_axes(ax)
+    ax.legend(fontsize=6.5, loc="lower left")
+    ax.set_title("the stable set shrinks with n", fontsize=8)
+    fig.suptitle("In-domain error map of SIHD-n, M(c) = P (I - c e_1^T): its spectrum does not depend on h "
+                 f"(largest deviation over h in [{min(r['hs']):g}, {max(r['hs']):g}] s: "
+                 f"{max(o['spectrum_h_deviation'] for o in r['orders']):.1e})", fontsize=9)
+    _save(fig, target, dpi)
+
+
+_ACC_STYLE = {"Levant": ("tab:red", "o"), "SIHDN_deadbeat": ("tab:blue", "s"), "SIHDN_poles05": ("tab:cyan", "D"),
+              "SIHDN_default": ("tab:green", "^"), "SIHDN_tuned": ("tab:purple", "v")}
+
+
+def _slope_text(v):
+    return "n/a" if v is None else f"{v:.2f}"
+
+
+def fig_accuracy(res: dict, target, dpi: int = 110) -> None:
+    """Errors of y' and y'' on sin t versus h (noise-free) and versus the noise amplitude, Levant and SIHD-n."""
+    plt = _plt()
+    acc = res["accuracy"]
+    fig, axes = plt.subplots(2, 2, figsize=(11.5, 8.4))
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.07, top=0.93, wspace=0.22, hspace=0.28)
+    for i, (k, name) in enumerate((("d1", "y'"), ("d2", "y''"))):
+        for key, row in acc["rows"].items():
+            color, m = _ACC_STYLE.get(key, ("0.3", "x"))
+            if f"err_{k}_h" in row:
+                axes[i, 0].loglog(row["h"], _floor(row[f"err_{k}_h"]), marker=m, color=color, lw=1,
+                                  label=f"{row['label']}: slope {_slope_text(row[f'slope_{k}_h'])}")
+            axes[i, 1].loglog(row["eps"], _floor(row[f"err_{k}_eps"]), marker=m, color=color, lw=1,
+                              label=f"{row['label']}: slope {_slope_text(row[f'slope_{k}_eps'])}")
+        axes[i, 0].set_xlabel("h (s), noise-free")
+        axes[i, 1].set_xlabel(f"noise amplitude eps (uniform), h = {acc['h_noise']:g} s")
+        for ax in axes[i]:
+            ax.set_ylabel(f"steady-state max error of {name}")
+            _plain_log_axes(ax)
+            ax.legend(fontsize=6.5)
+    fig.suptitle(f"Accuracy on y = {acc['signal']}, n = {acc['n']} states, started on the true state; Levant's "
+                 f"estimates compared at t_(k+1), SIHD-n's at t_k", fontsize=9)
+    _save(fig, target, dpi)
+
+
+def fig_filtering(res: dict, target, dpi: int = 110) -> None:
+    """Levant's filtering differentiator: y' and y'' errors versus the noise amplitude for each filtering order."""
+    plt = _plt()
+    fl = res["filtering"]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.3))
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.13, top=0.9, wspace=0.22)
+    for (k, name), ax in zip((("d1", "y'"), ("d2", "y''")), axes):
+        for row in fl["rows"].values():
+            lab = "Levant's differentiator (nf = 0)" if row["nf"] == 0 else f"filtering, nf = {row['nf']}"
+            ax.loglog(fl["eps"], _floor(row[f"err_{k}"]), marker="o^sv"[row["nf"] % 4], lw=1,
+                      label=f"{lab}: slope {_slope_text(row[f'slope_{k}'])}")
+        ax.set_xlabel("noise amplitude eps (uniform)")
+        ax.set_ylabel(f"steady-state max error of {name}")
+        _plain_log_axes(ax)
+        ax.legend(fontsize=7)
+    fig.suptitle(f"Filtering differentiator, n = {fl['n']}, L = {fl['L']:g}, h = {fl['h']:g} s, y = sin t + noise",
+                 fontsize=9)
     _save(fig, target, dpi)

@@ -1,8 +1,8 @@
-"""Section II and Theorems 1-2 of the paper, as functions and simulators.
+"""Section II and Theorems 1-2 of the paper, as functions and simulators, and the arbitrary-order analysis.
 
 Nothing here plots (figures live in :mod:`sihd.plots.theory`). The package
-has four parts, in the order of the paper; every name is importable from
-``sihd.theory``:
+has four parts in the order of the paper, and a fifth beyond it; every name
+is importable from ``sihd.theory``:
 
 1. :mod:`.scalar_map`: the scalar explicit-Euler error map (4)-(5) of
    Section II-A: iterate it (:func:`iterate_map`), its equilibrium e_eq
@@ -21,6 +21,11 @@ has four parts, in the order of the paper; every name is importable from
 4. :mod:`.simulate`: a simulator of the error dynamics of any scheme of
    :mod:`sihd.schemes` on the double integrator (13)
    (:func:`discrete_double_integrator`, :func:`simulate_error_dynamics`).
+5. :mod:`.arbitrary_order`: SIHD-n's in-domain map over its coefficient
+   space (:func:`spectral_radii`, :func:`stable_fraction`,
+   :func:`theta_limit`, :func:`spectrum_deviation_over_h`; the map itself is
+   in :mod:`sihd.schemes.design`) and the accuracy of arbitrary-order
+   schemes on a sine (:func:`sine_errors`).
 
 Notation: ``[x]^a = |x|^a sign(x)``; ``h`` is the sampling period in seconds.
 In the map (4) only the products ``h*a`` and ``h*b`` matter; the functions
@@ -67,6 +72,7 @@ from .theorem1 import (
 )
 from .theorem2 import theorem2_bounds
 from .simulate import ErrorSimulation, alignment_of, discrete_double_integrator, simulate_error_dynamics
+from .arbitrary_order import sine_errors, spectral_radii, spectrum_deviation_over_h, stable_fraction, theta_limit
 
 __all__ = [
     "signed_power", "equilibrium", "error_map", "shifted_map", "iterate_map", "LimitCycle",
@@ -74,7 +80,8 @@ __all__ = [
     "attraction_domain", "sd_radius", "theorem1_e2O", "Bounds", "theorem1_bounds",
     "theorem2_bounds", "Condition", "ConditionReport", "check_conditions", "propose_lambda1_mu",
     "discrete_double_integrator", "ErrorSimulation", "simulate_error_dynamics", "alignment_of",
-    "THEOREM1_READINGS",
+    "THEOREM1_READINGS", "spectral_radii", "stable_fraction", "theta_limit", "spectrum_deviation_over_h",
+    "sine_errors",
 ]
 
 #: old names still importable, each with the name that replaces it

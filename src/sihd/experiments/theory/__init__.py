@@ -1,4 +1,4 @@
-"""Draw and check Section II and Theorems 1-2: Figs. 1-3 and the error bounds versus h and theta.
+"""Draw and check Section II and Theorems 1-2 (Figs. 1-3, the error bounds versus h and theta) and the arbitrary-order schemes.
 
 A run (``sihd theory [--out DIR] [--force] [--quick]``) writes to DIR:
 
@@ -14,7 +14,17 @@ A run (``sihd theory [--out DIR] [--force] [--quick]``) writes to DIR:
   versus h, with the bounds of Theorems 1 and 2;
 - ``theorem_vs_theta.png``: the same errors versus theta on a noisy input,
   and the settling time on a clean one (the trade-off of Section V);
-- ``theory.json``: every number behind the figures.
+- ``in_domain_map.png``: the spectral radius of SIHD-n's in-domain map
+  ``M(c) = P (I - c e_1^T)`` over the n = 2 coefficient plane and an n = 3
+  slice, and the stable fraction of boxes of coefficients versus n;
+- ``accuracy.png``: the errors of y' and y'' on sin t of Levant's
+  differentiator and of SIHD-3 versus h (noise-free) and versus the noise
+  amplitude;
+- ``filtering.png``: the same noisy errors of Levant's filtering
+  differentiator for the filtering orders 0, 1, 2;
+- ``theory.json``: every number behind the figures, and Theorem 1 as
+  printed against SIHD-1 at the paper's periods with the RC circuit's p_M
+  (key ``theorem1_paper``).
 
 Modules: :mod:`.config` (:class:`TheoryConfig`), :mod:`.experiment`
 (:func:`run`, also named :func:`compute`: the results, no files),

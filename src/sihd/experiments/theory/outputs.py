@@ -1,4 +1,4 @@
-"""The files of the theory report: five figures and ``theory.json``.
+"""The files of the theory report: eight figures and ``theory.json``.
 
 :func:`write_files` draws and writes them into a directory being built;
 :func:`write_outputs` does so through :func:`sihd.io.output_directory` (the
@@ -46,7 +46,9 @@ def write_files(results: dict, directory) -> dict:
     directory = os.fspath(directory)
     paths = {name: os.path.join(directory, name) for name in OUTPUT_FILES}
     drawers = {"fig1.png": P.fig1, "fig2.png": P.fig2, "fig3.png": P.fig3,
-               "theorem_vs_h.png": P.fig_theorem_vs_h, "theorem_vs_theta.png": P.fig_theorem_vs_theta}
+               "theorem_vs_h.png": P.fig_theorem_vs_h, "theorem_vs_theta.png": P.fig_theorem_vs_theta,
+               "in_domain_map.png": P.fig_in_domain_map, "accuracy.png": P.fig_accuracy,
+               "filtering.png": P.fig_filtering}
     dpi = 80 if results.get("config", {}).get("quick") else 110
     for name, draw in drawers.items():
         buf = io.BytesIO()
