@@ -214,11 +214,13 @@ def theorem1_bounds(h, lambda1, lambda2, mu, alpha, p_M, reading="eq10"):
 
     Examples
     --------
-    The paper's SIHD-1 gains at h = 2e-4 s, p_M = 4200 V/s^2 (the RC test):
+    The paper's SIHD-1 gains at h = 2e-4 s with the RC circuit's
+    ``p_M = max|d^2 v_c/dt^2| = A omega / RC = 32355 V/s^2`` (reached at t = 0;
+    see docs/theory.md):
 
-    >>> b = theorem1_bounds(2e-4, 1e6, 1e6, 400.0, 0.64, 4200.0)
-    >>> round(b.e2, 3), round(theorem1_bounds(2e-4, 1e6, 1e6, 400.0, 0.64, 4200.0, "eq9").e2, 3)
-    (4.815, 0.982)
+    >>> b = theorem1_bounds(2e-4, 1e6, 1e6, 400.0, 0.64, 32355.0)
+    >>> round(b.e2, 3), round(theorem1_bounds(2e-4, 1e6, 1e6, 400.0, 0.64, 32355.0, "eq9").e2, 3)
+    (12.438, 11.186)
     """
     if reading not in THEOREM1_READINGS:
         raise ValueError(f"reading={reading!r} is not allowed: reading must be one of {list(THEOREM1_READINGS)}")
