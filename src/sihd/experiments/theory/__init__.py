@@ -1,4 +1,4 @@
-"""Draw and check Section II and Theorems 1-2 (Figs. 1-3, the error bounds versus h and theta) and the arbitrary-order schemes.
+"""Draw and check Section II and Theorems 1-2 (Figs. 1-3, bounds versus h and theta) and the arbitrary-order schemes.
 
 A run (``sihd theory [--out DIR] [--force] [--quick]``) writes to DIR:
 
@@ -33,10 +33,10 @@ Modules: :mod:`.config` (:class:`TheoryConfig`), :mod:`.experiment`
 ``sihd reproduce`` adds the quick report to its own).
 """
 
-from .config import FIGURES, OUTPUT_FILES, TheoryConfig
+from .config import FIGURES, ORDER_FIGURES, OUTPUT_FILES, TheoryConfig
 from .experiment import compute, run
 from .outputs import check_out, not_previous_run, theory_report, write_files, write_outputs
 from .report import summary_lines
 
 __all__ = ["TheoryConfig", "run", "compute", "theory_report", "write_outputs", "write_files", "check_out",
-           "not_previous_run", "summary_lines", "FIGURES", "OUTPUT_FILES"]
+           "not_previous_run", "summary_lines", "FIGURES", "ORDER_FIGURES", "OUTPUT_FILES"]

@@ -1,6 +1,8 @@
 """Configuration of the theory report: Section II (Figs. 1-3), Theorems 1-2 and the arbitrary-order analysis.
 
-:class:`TheoryConfig` holds every input of a run; :data:`FIGURES` and
+:class:`TheoryConfig` holds every input of a run; :data:`FIGURES` (the
+figures of Section II and the theorems, which ``sihd reproduce`` embeds in its
+report), :data:`ORDER_FIGURES` (the arbitrary-order figures) and
 :data:`OUTPUT_FILES` name the files a run writes.
 """
 
@@ -13,11 +15,13 @@ import numpy as np
 
 from ...paper import PAPER
 
-__all__ = ["TheoryConfig", "FIGURES", "OUTPUT_FILES"]
+__all__ = ["TheoryConfig", "FIGURES", "ORDER_FIGURES", "OUTPUT_FILES"]
 
-FIGURES = ("fig1.png", "fig2.png", "fig3.png", "theorem_vs_h.png", "theorem_vs_theta.png", "in_domain_map.png",
-           "accuracy.png", "filtering.png")
-OUTPUT_FILES = FIGURES + ("theory.json",)
+#: the figures of Section II and Theorems 1-2
+FIGURES = ("fig1.png", "fig2.png", "fig3.png", "theorem_vs_h.png", "theorem_vs_theta.png")
+#: the figures of the arbitrary-order schemes: SIHD-n's in-domain map, accuracy slopes, filtering orders
+ORDER_FIGURES = ("in_domain_map.png", "accuracy.png", "filtering.png")
+OUTPUT_FILES = FIGURES + ORDER_FIGURES + ("theory.json",)
 
 
 @dataclass

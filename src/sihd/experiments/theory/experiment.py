@@ -1,4 +1,4 @@
-"""The computations of the theory report: every number behind Figs. 1-3, the theorem figures and the arbitrary-order figures.
+"""The computations of the theory report: every number behind Figs. 1-3, the theorem and the arbitrary-order figures.
 
 :func:`run` takes a :class:`~.config.TheoryConfig` and returns the results
 (the content of ``theory.json`` plus the arrays the figures draw); it writes

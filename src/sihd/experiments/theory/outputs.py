@@ -13,7 +13,7 @@ import os
 
 from ...io import atomic_write_bytes, atomic_write_text, check_output_directory, files_of_a_run, json_text, output_directory
 from ...plots import theory as P
-from .config import FIGURES, OUTPUT_FILES, TheoryConfig
+from .config import FIGURES, ORDER_FIGURES, OUTPUT_FILES, TheoryConfig
 from .experiment import run
 
 __all__ = ["write_files", "write_outputs", "theory_report", "check_out", "not_previous_run", "COMMAND"]
@@ -55,7 +55,7 @@ def write_files(results: dict, directory) -> dict:
         draw(results, buf, dpi=dpi)
         atomic_write_bytes(paths[name], buf.getvalue())
     body = {k: v for k, v in results.items() if k != "series"}
-    body["figures"] = {name: name for name in FIGURES}
+    body["figures"] = {name: name for name in FIGURES + ORDER_FIGURES}
     atomic_write_text(paths["theory.json"], json_text(body, indent=1))
     return paths
 
