@@ -271,22 +271,28 @@ def fig_accuracy(res: dict, target, dpi: int = 110) -> None:
     """Errors of y' and y'' on sin t versus h (noise-free) and versus the noise amplitude, Levant and SIHD-n."""
     plt = _plt()
     acc = res["accuracy"]
-    fig, axes = plt.subplots(2, 2, figsize=(11.5, 8.4))
-    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.07, top=0.93, wspace=0.22, hspace=0.28)
-    for i, (k, name) in enumerate((("d1", "y'"), ("d2", "y''"))):
-        for key, row in acc["rows"].items():
-            color, m = _ACC_STYLE.get(key, ("0.3", "x"))
+    fig, axes = plt.subplots(2, 2, figsize=(11.5, 9.0))
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.17, top=0.94, wspace=0.22, hspace=0.28)
+    handles = []
+    for key, row in acc["rows"].items():
+        color, m = _ACC_STYLE.get(key, ("0.3", "x"))
+        vs_h, vs_eps = [], []
+        for i, (k, name) in enumerate((("d1", "y'"), ("d2", "y''"))):
             if f"err_{k}_h" in row:
-                axes[i, 0].loglog(row["h"], _floor(row[f"err_{k}_h"]), marker=m, color=color, lw=1,
-                                  label=f"{row['label']}: slope {_slope_text(row[f'slope_{k}_h'])}")
-            axes[i, 1].loglog(row["eps"], _floor(row[f"err_{k}_eps"]), marker=m, color=color, lw=1,
-                              label=f"{row['label']}: slope {_slope_text(row[f'slope_{k}_eps'])}")
+                axes[i, 0].loglog(row["h"], _floor(row[f"err_{k}_h"]), marker=m, color=color, lw=1)
+                vs_h.append(f"{name} {_slope_text(row[f'slope_{k}_h'])}")
+            line, = axes[i, 1].loglog(row["eps"], _floor(row[f"err_{k}_eps"]), marker=m, color=color, lw=1)
+            vs_eps.append(f"{name} {_slope_text(row[f'slope_{k}_eps'])}")
+        slopes = (f"vs h {', '.join(vs_h)}; " if vs_h else "") + f"vs eps {', '.join(vs_eps)}"
+        line.set_label(f"{row['label']}; slopes {slopes}")
+        handles.append(line)
+    for i, name in enumerate(("y'", "y''")):
         axes[i, 0].set_xlabel("h (s), noise-free")
         axes[i, 1].set_xlabel(f"noise amplitude eps (uniform), h = {acc['h_noise']:g} s")
         for ax in axes[i]:
             ax.set_ylabel(f"steady-state max error of {name}")
             _plain_log_axes(ax)
-            ax.legend(fontsize=6.5)
+    fig.legend(handles=handles, loc="lower center", ncol=1, fontsize=7.5, frameon=False)
     fig.suptitle(f"Accuracy on y = {acc['signal']}, n = {acc['n']} states, started on the true state; Levant's "
                  f"estimates compared at t_(k+1), SIHD-n's at t_k", fontsize=9)
     _save(fig, target, dpi)
@@ -296,17 +302,21 @@ def fig_filtering(res: dict, target, dpi: int = 110) -> None:
     """Levant's filtering differentiator: y' and y'' errors versus the noise amplitude for each filtering order."""
     plt = _plt()
     fl = res["filtering"]
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.3))
-    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.13, top=0.9, wspace=0.22)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6))
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.24, top=0.91, wspace=0.22)
+    handles = []
+    for row in fl["rows"].values():
+        lab = "Levant's differentiator (nf = 0)" if row["nf"] == 0 else f"filtering, nf = {row['nf']}"
+        for (k, name), ax in zip((("d1", "y'"), ("d2", "y''")), axes):
+            line, = ax.loglog(fl["eps"], _floor(row[f"err_{k}"]), marker="o^sv"[row["nf"] % 4], lw=1,
+                              color=f"C{row['nf']}")
+        line.set_label(f"{lab}; slopes: y' {_slope_text(row['slope_d1'])}, y'' {_slope_text(row['slope_d2'])}")
+        handles.append(line)
     for (k, name), ax in zip((("d1", "y'"), ("d2", "y''")), axes):
-        for row in fl["rows"].values():
-            lab = "Levant's differentiator (nf = 0)" if row["nf"] == 0 else f"filtering, nf = {row['nf']}"
-            ax.loglog(fl["eps"], _floor(row[f"err_{k}"]), marker="o^sv"[row["nf"] % 4], lw=1,
-                      label=f"{lab}: slope {_slope_text(row[f'slope_{k}'])}")
         ax.set_xlabel("noise amplitude eps (uniform)")
         ax.set_ylabel(f"steady-state max error of {name}")
         _plain_log_axes(ax)
-        ax.legend(fontsize=7)
+    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=7.5, frameon=False)
     fig.suptitle(f"Filtering differentiator, n = {fl['n']}, L = {fl['L']:g}, h = {fl['h']:g} s, y = sin t + noise",
                  fontsize=9)
     _save(fig, target, dpi)

@@ -83,7 +83,7 @@ class TheoryConfig:
     and period (the slopes are the same) and reduces the h sweep of the
     theorems to 3 periods, theta to 3 values, the theorem runs to 1 s, the
     noise amplitudes to 5, the pole gaps to 9, the coefficient grids to 81
-    points per axis and the box samples to 2000.
+    points per axis and the box samples to 1000.
     """
 
     map_h: float = 1e-3
@@ -138,7 +138,7 @@ class TheoryConfig:
         """A small configuration that runs in a few seconds (see the class docstring for what it reduces)."""
         return cls(hs=(1e-3, 3e-3, 1e-2), thetas=(0.0, 0.5, 0.9), duration=1.0,
                    acc_eps=tuple(float(v) for v in np.logspace(-6, -2, 5)),
-                   acc_pole_gaps=tuple(float(v) for v in np.logspace(-4, 0, 9)), map_grid=81, map_box_samples=2000,
+                   acc_pole_gaps=tuple(float(v) for v in np.logspace(-4, 0, 9)), map_grid=81, map_box_samples=1000,
                    quick=True)
 
     def p(self, t):
