@@ -1,4 +1,4 @@
-"""The files of the theory report: five figures and ``theory.json``.
+"""The files of the theory report: eight figures and ``theory.json``.
 
 :func:`write_files` draws and writes them into a directory being built;
 :func:`write_outputs` does so through :func:`sihd.io.output_directory` (the
@@ -13,7 +13,7 @@ import os
 
 from ...io import atomic_write_bytes, atomic_write_text, check_output_directory, files_of_a_run, json_text, output_directory
 from ...plots import theory as P
-from .config import FIGURES, OUTPUT_FILES, TheoryConfig
+from .config import FIGURES, ORDER_FIGURES, OUTPUT_FILES, TheoryConfig
 from .experiment import run
 
 __all__ = ["write_files", "write_outputs", "theory_report", "check_out", "not_previous_run", "COMMAND"]
@@ -46,14 +46,16 @@ def write_files(results: dict, directory) -> dict:
     directory = os.fspath(directory)
     paths = {name: os.path.join(directory, name) for name in OUTPUT_FILES}
     drawers = {"fig1.png": P.fig1, "fig2.png": P.fig2, "fig3.png": P.fig3,
-               "theorem_vs_h.png": P.fig_theorem_vs_h, "theorem_vs_theta.png": P.fig_theorem_vs_theta}
+               "theorem_vs_h.png": P.fig_theorem_vs_h, "theorem_vs_theta.png": P.fig_theorem_vs_theta,
+               "in_domain_map.png": P.fig_in_domain_map, "accuracy.png": P.fig_accuracy,
+               "filtering.png": P.fig_filtering}
     dpi = 80 if results.get("config", {}).get("quick") else 110
     for name, draw in drawers.items():
         buf = io.BytesIO()
         draw(results, buf, dpi=dpi)
         atomic_write_bytes(paths[name], buf.getvalue())
     body = {k: v for k, v in results.items() if k != "series"}
-    body["figures"] = {name: name for name in FIGURES}
+    body["figures"] = {name: name for name in FIGURES + ORDER_FIGURES}
     atomic_write_text(paths["theory.json"], json_text(body, indent=1))
     return paths
 
