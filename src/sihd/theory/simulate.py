@@ -21,7 +21,9 @@ import numpy as np
 
 from .._validation import POSITIVE, Range, check_real
 from ..base import Differentiator
+from ..kernels.steps import KERNELS
 from ..kernels.theory import double_integrator_kernel
+from ..methods import REGISTRY
 from ._common import _COUNT, _EPS, _REAL
 from .theorem1 import (
     THEOREM1_READINGS,
@@ -71,10 +73,6 @@ def discrete_double_integrator(h, p, x1_0=0.0, x2_0=0.0):
     return x1, x2
 
 
-#: schemes whose state after y(k) estimates x(k) (implicit Euler); others estimate x(k+1)
-_SAME_SAMPLE = ("implicit_levant", "implicit_homogeneous")
-
-
 def alignment_of(scheme) -> int:
     """Which true sample the state after y(k) estimates: 1 for x(k+1), 0 for x(k).
 
@@ -83,7 +81,10 @@ def alignment_of(scheme) -> int:
     y(k) is the estimate of x(k+1) and the next innovation y(k+1) - x1 is
     e1 of the paper's error dynamics (14), (21), (38). The implicit schemes
     (ImplicitLevant, ImplicitHomogeneous) solve for the state at the time of
-    the sample they used: 0.
+    the sample they used: 0; so do SIHD-n (its output is the corrected
+    estimate at t_k) and the baselines. Levant's differentiators, explicit
+    Euler, give 1. It is the kernel's ``prior`` flag
+    (:data:`sihd.kernels.steps.KERNELS`).
 
     Parameters
     ----------
@@ -98,7 +99,10 @@ def alignment_of(scheme) -> int:
     method = scheme if isinstance(scheme, str) else getattr(scheme, "method", None)
     if not isinstance(method, str):
         raise TypeError(f"scheme must be a sihd differentiator or a method name, got {type(scheme).__name__}")
-    return 0 if method in _SAME_SAMPLE else 1
+    if method not in REGISTRY:
+        raise ValueError(f"scheme {method!r} is unknown: choose from {sorted(REGISTRY)}")
+    code = REGISTRY[method].kernel
+    return 1 if code is not None and KERNELS[code].prior else 0
 
 
 @dataclass
