@@ -25,26 +25,16 @@ from __future__ import annotations
 import argparse
 import json
 import platform
-import time
 
 import numpy as np
 import scipy
 import scipy.signal as ss
 
 import sihd
+from bench_core import best_time  # the script's own folder is on sys.path
 from sihd.signals.rc import rc_experiment
 
 H = 2e-4
-
-
-def best_time(fn, repeat):
-    fn()  # warm-up: compilation, caches
-    best = np.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def inside_share(d, y):
