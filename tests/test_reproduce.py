@@ -18,6 +18,21 @@ TINY = ["--duration", "0.3", "--maxiter", "4", "--popsize", "4", "--restarts", "
         "--heldout", "2", "--quiet"]
 TINY_DATA = ["--maxiter", "4", "--popsize", "4", "--restarts", "1", "--quiet"]  # --data: no simulation options
 ROW_KEYS = {"h", "method", "sse", "normalized_sse", "params", "heldout_normalized_sse", "robust_params"}
+#: the keys of the paper's rows of a simulation at the paper's periods, in order (no "beyond_paper")
+PAPER_ROW_KEYS = {
+    "butterworth": ["h", "method", "sse", "normalized_sse", "params", "heldout_normalized_sse", "robust_params",
+                    "heldout_sse", "paper_sse", "paper_normalized_sse", "sse_true"],
+    "sihd": ["h", "method", "sse", "normalized_sse", "params", "heldout_normalized_sse", "robust_params",
+             "heldout_sse", "heldout_normalized_sse_of_params", "robust_train_normalized_sse", "on_bound",
+             "robust_on_bound", "tuner", "paper_sse", "paper_normalized_sse", "paper_params", "regime",
+             "paper_params_normalized_sse", "sse_true"],
+}
+#: the keys of a row beyond the paper (a simulation); SIHD-n rows add "regime"
+BEYOND_ROW_KEYS = {"h", "method", "beyond_paper", "sse", "normalized_sse", "params", "heldout_normalized_sse",
+                   "robust_params", "heldout_sse", "heldout_normalized_sse_of_params", "robust_train_normalized_sse",
+                   "on_bound", "robust_on_bound", "tuner", "paper_sse", "paper_normalized_sse", "paper_params",
+                   "paper_params_normalized_sse", "sse_true"}
+SIHDN_PARAMS = {"n", "gate", "alpha", "mu", "lambdas", "coefficients"}
 
 
 def _tiny_data_config(**kw):
@@ -58,8 +73,13 @@ def test_end_to_end_writes_every_file(tiny_run):
     assert res["config"]["seed"] == 2 and res["config"]["duration"] == 0.3
     assert res["elapsed_s"] > 0
     rows = res["rows"]
+    # the paper's rows first, as they always were, then the rows beyond the paper
     assert [(r["h"], r["method"]) for r in rows] == [
-        (h, m) for h in (2e-4, 2e-3) for m in ("butterworth", "sihd1", "sihd2")]
+        (h, m) for h in (2e-4, 2e-3) for m in ("butterworth", "sihd1", "sihd2")] + [
+        (h, m) for h in (2e-4, 2e-3) for m in ("sihd3", "sihd4", "alpha_beta")]
+    assert [r.get("beyond_paper") for r in rows] == [None] * 6 + [True] * 6
+    beyond = rows[6:]
+    rows = rows[:6]
     for r in rows:
         assert ROW_KEYS <= set(r)
         assert math.isfinite(r["sse"]) and r["sse"] > 0
@@ -76,6 +96,77 @@ def test_end_to_end_writes_every_file(tiny_run):
     report = (out / "report.md").read_text()
     for f in rp.FIGURES:
         assert f"({f})" in report
+    for r in rows:  # the paper's rows keep their form: same keys in the same order, no beyond_paper flag
+        assert list(r) == PAPER_ROW_KEYS["butterworth" if r["method"] == "butterworth" else "sihd"], r["method"]
+    for r in beyond:
+        want = BEYOND_ROW_KEYS | ({"regime"} if r["method"] != "alpha_beta" else set())
+        assert set(r) == want, (r["method"], set(r) ^ want)
+        assert r["beyond_paper"] is True
+        assert all(r[k] is None for k in ("paper_sse", "paper_normalized_sse", "paper_params",
+                                          "paper_params_normalized_sse"))
+        assert math.isfinite(r["sse"]) and r["sse"] > 0 and math.isfinite(r["heldout_normalized_sse"])
+        bw = next(b for b in rows if b["h"] == r["h"] and b["method"] == "butterworth")
+        assert r["normalized_sse"] == pytest.approx(r["sse"] / bw["sse"], rel=1e-12)
+        assert r["heldout_normalized_sse"] == pytest.approx(r["heldout_sse"] / bw["heldout_sse"], rel=1e-12)
+        assert isinstance(r["on_bound"], list) and isinstance(r["robust_on_bound"], list)
+        if r["method"] == "alpha_beta":  # the three-gain tracker: gamma searched, not fixed at 0
+            assert set(r["params"]) == set(r["robust_params"]) == {"alpha", "beta", "gamma"}
+            assert r["params"]["gamma"] > 0 and r["robust_params"]["gamma"] > 0
+        else:
+            n = int(r["method"][-1])
+            for key in ("params", "robust_params"):
+                p = r[key]
+                assert set(p) == SIHDN_PARAMS and p["n"] == n and p["gate"] == "none"
+                assert isinstance(p["coefficients"], list) and len(p["coefficients"]) == n
+                assert isinstance(p["lambdas"], list) and p["lambdas"] == [1e6] * n
+            sat = r["regime"]["rows_saturated"]
+            assert len(sat) == n and all(0.0 <= v <= 1.0 for v in sat)
+    # the rows beyond the paper are labelled as such in the table, the report and the summary
+    assert "## Beyond the paper" in table and "alpha-beta-gamma" in table and "SIHD-4" in table
+    assert "beyond the paper" in report.lower() and "SIHD-3" in report
+    assert "beyond the paper" in rp.summary_text(res)
+    paper_table = table.split("## Beyond the paper")[0]
+    assert "SIHD-3" not in paper_table and "alpha-beta-gamma" not in paper_table
+
+
+def test_sihdn_rows_rebuild_the_object_and_rescore(tiny_run):
+    """The SIHD-3 and SIHD-4 rows: sihd.SIHDN(h=h, **params) rebuilds the tuned object, whose estimates on
+    data_h<h>.csv give the row's SSE, and robust_params on heldout_h<h>.csv and train_h<h>.csv its held-out
+    and training figures; the saturated fractions follow from those estimates and the object's thresholds."""
+    from sihd.signals.filters import butterworth_derivative
+
+    _, out = tiny_run
+    res = json.loads((out / "results.json").read_text())
+    cfg = res["config"]
+    rows = [r for r in res["rows"] if r["method"] in ("sihd3", "sihd4")]
+    assert len(rows) == 4
+    for r in rows:
+        h = r["h"]
+        d = sihd.SIHDN(h=h, **r["params"])
+        assert d.n == r["params"]["n"] and d.coefficients.tolist() == r["params"]["coefficients"]
+        assert d.params["alpha"] == r["params"]["alpha"] and d.params["mu"] == r["params"]["mu"]
+        rec = read_table(out / f"data_h{h:g}.csv")
+        est = d.process(rec["v_c"])
+        assert est.x.shape == (rec["v_c"].size, d.n)
+        assert metrics.sse(est.x2, rec["reference"]) == pytest.approx(r["sse"], rel=1e-9)
+        # rows_saturated: |e| >= thr_q with e = y[k] minus the first row of Phi(h) xhat_{k-1}
+        y = rec["v_c"]
+        z1 = np.array([sum(h ** j / math.factorial(j) * est.x[k - 1, j] for j in range(d.n)) for k in range(1, y.size)])
+        e = np.abs(y[1:] - z1)[y.size // 2 - 1:]
+        want = [float(np.mean(e >= t)) for t in d.consts["thr"]]
+        assert r["regime"]["rows_saturated"] == pytest.approx(want, abs=2.0 / e.size)
+        for role, k, key in (("heldout", cfg["heldout"], "heldout_sse"), ("train", cfg["robust"], None)):
+            data = read_table(out / f"{role}_h{h:g}.csv")
+            s, s_bw = [], []
+            for i in range(k):
+                yi, ref = data[f"v_c_{i}"], data[f"reference_{i}"]
+                s.append(metrics.sse(sihd.SIHDN(h=h, **r["robust_params"]).process(yi).x2, ref))
+                s_bw.append(metrics.sse(butterworth_derivative(yi, h, cfg["cutoff"]), ref))
+            if key:
+                assert float(np.mean(s)) == pytest.approx(r[key], rel=1e-9)
+            else:
+                assert float(np.mean(s)) / float(np.mean(s_bw)) == pytest.approx(r["robust_train_normalized_sse"],
+                                                                                 rel=1e-9)
 
 
 def test_data_files_rescore_to_the_reported_sse(tiny_run):
@@ -434,7 +525,7 @@ def test_default_protocol_meets_the_heldout_bar(methods):
     """The held-out bar with the default model and budget (seed 0): robust SIHD-2 scores at
     most 0.13 of the Butterworth SSE at h1 = 2e-4 s and 0.21 at h2 = 2e-3 s on fresh noise.
     The reduced variant tunes SIHD-2 only."""
-    res = rp.reproduce(rp.ReproduceConfig(methods=methods), keep_series=False)
+    res = rp.reproduce(rp.ReproduceConfig(methods=methods, beyond=()), keep_series=False)
     bar = {2e-4: 0.13, 2e-3: 0.21}
     assert sorted({r["h"] for r in res["rows"]}) == sorted(bar)
     for r in res["rows"]:
@@ -442,3 +533,67 @@ def test_default_protocol_meets_the_heldout_bar(methods):
             assert r["heldout_normalized_sse"] <= bar[r["h"]], r
         if r["method"] != "butterworth":
             assert r["normalized_sse"] < 1.0 and r["heldout_normalized_sse"] < 1.0
+
+
+#: held-out bars of the rows beyond the paper: the best of SIHD-3/SIHD-4, robust_params on 16 fresh realizations
+BEYOND_BAR = {2e-4: 0.08, 2e-3: 0.17}
+
+
+def _best_beyond_heldout(res, methods):
+    out = {}
+    for h in BEYOND_BAR:
+        rs = [r for r in res["rows"] if r.get("beyond_paper") and r["method"] in methods and r["h"] == h]
+        assert len(rs) == len(methods)
+        out[h] = min(r["heldout_normalized_sse"] for r in rs)
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_higher_orders_meet_the_heldout_bar_on_four_seeds(seed):
+    """The default protocol and budget (one optimizer run for SIHD-n), seeds 0-3: the best of SIHD-3 and
+    SIHD-4 held out scores at most 0.08 of the Butterworth SSE at h1 = 2e-4 s and 0.17 at h2 = 2e-3 s."""
+    res = rp.reproduce(rp.ReproduceConfig(seed=seed, methods=(), beyond=("sihd3", "sihd4")), keep_series=False)
+    best = _best_beyond_heldout(res, ("sihd3", "sihd4"))
+    for h, v in best.items():
+        assert v <= BEYOND_BAR[h], (seed, h, v)
+
+
+def test_sihd4_meets_the_heldout_bar_on_a_small_budget():
+    """The reduced variant: seed 0, SIHD-4 alone, 20 generations of a population of 6 per searched parameter
+    (0.062 at h1 and 0.142 at h2 when measured), against the same bars."""
+    res = rp.reproduce(rp.ReproduceConfig(seed=0, methods=(), beyond=("sihd4",), maxiter=20, popsize=6),
+                       keep_series=False)
+    best = _best_beyond_heldout(res, ("sihd4",))
+    for h, v in best.items():
+        assert v <= BEYOND_BAR[h], (h, v)
+    for r in res["rows"]:
+        if r.get("beyond_paper"):
+            assert r["normalized_sse"] < 1.0 and r["heldout_normalized_sse"] < 1.0
+
+
+def test_three_gain_tracker_beats_the_two_gain_optimum_at_h1():
+    """With gamma searched, the alpha-beta-gamma row held out at h1 (seed 0, default budget) is below the
+    expected optimum of the two-gain tracker, 0.118 (docs/reproduce.md), and at h2 no worse than 0.21."""
+    res = rp.reproduce(rp.ReproduceConfig(seed=0, methods=(), beyond=("alpha_beta",)), keep_series=False)
+    rows = {r["h"]: r for r in res["rows"] if r.get("beyond_paper")}
+    assert rows[2e-4]["heldout_normalized_sse"] < 0.118 and rows[2e-4]["robust_params"]["gamma"] > 1e-6
+    assert rows[2e-3]["heldout_normalized_sse"] <= 0.21
+
+
+def test_rows_beyond_the_paper_are_configurable_and_checked(capsys):
+    none = rp.reproduce(_tiny_config(beyond=()), keep_series=False)
+    assert [r["method"] for r in none["rows"]] == ["butterworth", "sihd1", "sihd2"] * 2
+    assert "Beyond the paper" not in rp.table_markdown(none) and "beyond" not in rp.summary_text(none)
+    with pytest.raises(ValueError, match="beyond"):
+        rp.ReproduceConfig(beyond=("sihd5",)).validate()
+    with pytest.raises(ValueError, match="twice"):
+        rp.ReproduceConfig(beyond=("sihd3", "sihd3")).validate()
+    with pytest.raises(ValueError, match="restarts_beyond"):
+        rp.ReproduceConfig(restarts_beyond=0).validate()
+    assert main(["reproduce", "--restarts-beyond", "0", "--out", "/nonexistent/x", "--quiet"]) == 2
+    assert "restarts_beyond" in capsys.readouterr().err
+    cfg = rp.ReproduceConfig(restarts_beyond=2).validate().as_dict()
+    assert rp.command_line(cfg) == "sihd reproduce --restarts-beyond 2"
+    assert rp.restarts_of(cfg, "sihd3") == 2 and rp.restarts_of(cfg, "alpha_beta") == cfg["restarts"]
+    assert rp.restarts_of(cfg, "sihd2") == cfg["restarts"]

@@ -16,7 +16,8 @@ minimum the uniform draws would miss. ``--expected-only --monte-carlo K``
 prints only the exact figure below and checks it on K simulated realizations.
 
 For every seed it runs :func:`sihd.experiments.reproduce.reproduce` on the
-defaults (the same computation as ``sihd reproduce --seed N``) and prints the
+defaults (the paper's rows of ``sihd reproduce --seed N``, the same numbers; the
+rows beyond the paper are in ``bench_reproduce_beyond.py``) and prints the
 normalized SSE of SIHD-1 and SIHD-2, in-sample (the paper's protocol: tuned
 and scored on the record) and held-out (tuned on 3 other realizations, scored
 on 16 fresh ones). Then, per bar (:data:`BARS`: the paper's normalized SSE
@@ -212,7 +213,8 @@ def main(argv=None) -> int:
     table: dict[tuple, list[float]] = {}
     t_all = time.perf_counter()
     for s in seeds:
-        res = reproduce(ReproduceConfig(seed=s, noise_std=args.noise), keep_series=False)
+        # the paper's rows only (their numbers do not depend on the others): bench_reproduce_beyond.py has the rest
+        res = reproduce(ReproduceConfig(seed=s, noise_std=args.noise, beyond=()), keep_series=False)
         cells = []
         for h, m in ((2e-4, "sihd1"), (2e-4, "sihd2"), (2e-3, "sihd1"), (2e-3, "sihd2")):
             row = next(r for r in res["rows"] if r["method"] == m and abs(r["h"] - h) < 1e-12)

@@ -1,4 +1,5 @@
-"""Redo the paper's Section VI experiment: RC data, Butterworth, tuned SIHD-1/2, Figs. 4-8.
+"""Redo the paper's Section VI experiment: RC data, Butterworth, tuned SIHD-1/2, Figs. 4-8 (and, beyond the
+paper, tuned SIHD-3, SIHD-4 and the alpha-beta-gamma tracker).
 
     sihd reproduce [--out DIR] [--seed N] [--robust K] [--data FILE] [--quiet] [--force] [--no-theory] ...
 
@@ -66,6 +67,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help=f"optimizer population multiplier (default {d.popsize})")
     g.add_argument("--restarts", type=int, default=d.restarts,
                    help=f"independent optimizer runs, best kept (default {d.restarts})")
+    g.add_argument("--restarts-beyond", type=int, default=d.restarts_beyond, metavar="K",
+                   help="independent optimizer runs of the SIHD-3 and SIHD-4 rows, beyond the paper "
+                        f"(default {d.restarts_beyond}; the alpha-beta-gamma row takes --restarts)")
     parser.add_argument("--no-theory", action="store_true",
                         help="leave out the theory figures (sihd theory --quick) from the report")
 

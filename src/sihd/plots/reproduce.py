@@ -14,8 +14,18 @@ import numpy as np
 
 __all__ = ["draw_all", "fig_signal", "fig_estimates", "fig_bars"]
 
-_LABELS = {"butterworth": "Butterworth", "sihd1": "SIHD-1", "sihd2": "SIHD-2"}
-_COLORS = {"butterworth": "tab:orange", "sihd1": "tab:green", "sihd2": "tab:blue"}
+_LABELS = {"butterworth": "Butterworth", "sihd1": "SIHD-1", "sihd2": "SIHD-2", "sihd3": "SIHD-3", "sihd4": "SIHD-4",
+           "alpha_beta": "alpha-beta-gamma"}
+_COLORS = {"butterworth": "tab:orange", "sihd1": "tab:green", "sihd2": "tab:blue", "sihd3": "tab:purple",
+           "sihd4": "tab:red", "alpha_beta": "tab:brown"}
+#: the paper's curves first, then those beyond the paper (dashed, and in a grey band of the bar charts)
+_ORDER = ("butterworth", "sihd1", "sihd2", "sihd3", "sihd4", "alpha_beta")
+_BEYOND_NOTE = " (beyond the paper)"
+
+
+def _beyond(rows: list, h: float) -> set:
+    """Methods whose row at ``h`` is marked ``beyond_paper``."""
+    return {r["method"] for r in rows if r.get("beyond_paper") and math.isclose(r["h"], h, rel_tol=1e-12)}
 
 
 def _plt():
@@ -67,14 +77,16 @@ def fig_estimates(series: dict, rows: list, path: str, number: int) -> None:
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.5, 6.5), layout="constrained")
     a1.plot(t, ref, color="k", lw=0.8, label="reference v_r/(RC)")
     sse = {r["method"]: r["normalized_sse"] for r in rows if math.isclose(r["h"], h, rel_tol=1e-12)}
-    for m in ("butterworth", "sihd1", "sihd2"):
-        if m in series["estimates"]:
-            a1.plot(t, series["estimates"][m], lw=0.7, color=_COLORS[m], alpha=0.85,
-                    label=f"{_LABELS[m]} (normalized SSE {sse.get(m, float('nan')):.3g})")
+    beyond = _beyond(rows, h)
+    methods = [m for m in _ORDER if m in series["estimates"]]
+    for m in methods:
+        a1.plot(t, series["estimates"][m], lw=0.7, color=_COLORS[m], alpha=0.85, ls="--" if m in beyond else "-",
+                label=f"{_LABELS[m]} (normalized SSE {sse.get(m, float('nan')):.3g})"
+                + (_BEYOND_NOTE if m in beyond else ""))
     a1.set_xlabel("time (s)")
     a1.set_ylabel("dv_c/dt (V/s)")
     a1.set_title(f"Fig. {number}: differentiated signals, h = {h:g} s")
-    a1.legend(fontsize=7, loc="upper right")
+    a1.legend(fontsize=7 if not beyond else 6, loc="upper right", ncol=1 if not beyond else 2)
     a1.grid(alpha=0.3)
     k = _crest(ref)
     w = max(10, int(round(0.02 / h)))
@@ -82,9 +94,9 @@ def fig_estimates(series: dict, rows: list, path: str, number: int) -> None:
     a2.plot(t[sl], ref[sl], ".-", color="k", lw=0.8, ms=2, label="reference")
     if "reference_true" in series:
         a2.plot(t[sl], series["reference_true"][sl], "--", color="0.5", lw=0.8, label="noiseless dv_c/dt")
-    for m in ("butterworth", "sihd1", "sihd2"):
-        if m in series["estimates"]:
-            a2.plot(t[sl], series["estimates"][m][sl], lw=1.0, color=_COLORS[m], label=_LABELS[m])
+    for m in methods:
+        a2.plot(t[sl], series["estimates"][m][sl], lw=1.0, color=_COLORS[m], ls="--" if m in beyond else "-",
+                label=_LABELS[m] + (_BEYOND_NOTE if m in beyond else ""))
     a2.set_xlabel("time (s)")
     a2.set_ylabel("dv_c/dt (V/s)")
     a2.set_title("zoom on a crest in the second half (the scored part)")
@@ -94,16 +106,31 @@ def fig_estimates(series: dict, rows: list, path: str, number: int) -> None:
 
 
 def fig_bars(rows: list, h: float, path: str, number: int) -> None:
-    """Figs. 7-8: normalized SSE bars, in-sample and held-out, with the paper's values."""
+    """Figs. 7-8: normalized SSE bars, in-sample and held-out, with the paper's values.
+
+    The rows beyond the paper come last, in a grey band labelled "beyond the
+    paper", their bars edged in black and cross-hatched.
+    """
     plt = _plt()
     rs = [r for r in rows if math.isclose(r["h"], h, rel_tol=1e-12)]
-    fig, ax = plt.subplots(figsize=(6, 3.8), layout="constrained")
+    rs = [r for r in rs if not r.get("beyond_paper")] + [r for r in rs if r.get("beyond_paper")]
+    nb = sum(1 for r in rs if r.get("beyond_paper"))
+    fig, ax = plt.subplots(figsize=(6 + 0.9 * nb, 3.8), layout="constrained")
     x = np.arange(len(rs))
     ins = [r["normalized_sse"] for r in rs]
     ho = [r["heldout_normalized_sse"] for r in rs]
     b1 = ax.bar(x - 0.2, ins, 0.38, color=[_COLORS[r["method"]] for r in rs], label="in-sample (paper protocol)")
     b2 = ax.bar(x + 0.2, ho, 0.38, color=[_COLORS[r["method"]] for r in rs], alpha=0.45, hatch="//",
                 label="held-out (robust tuning)")
+    for bars in (b1, b2):
+        for b, r in zip(bars, rs):
+            if r.get("beyond_paper"):
+                b.set_hatch(b.get_hatch() + "xx" if b.get_hatch() else "xx")
+                b.set_edgecolor("k")
+    if nb:
+        ax.axvspan(len(rs) - nb - 0.5, len(rs) - 0.5, color="0.9", zorder=0)
+        ax.text(len(rs) - nb / 2 - 0.5, 1.0, "beyond the paper", transform=ax.get_xaxis_transform(), ha="center",
+                va="top", fontsize=8, style="italic")
     for bars, vals in ((b1, ins), (b2, ho)):
         for b, v in zip(bars, vals):
             ax.text(b.get_x() + b.get_width() / 2, v, f"{v:.3g}", ha="center", va="bottom", fontsize=7)

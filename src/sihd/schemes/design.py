@@ -13,6 +13,7 @@ differentiator.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -77,15 +78,27 @@ def coefficients_for_poles(poles) -> np.ndarray:
     """
     p = np.asarray(poles, dtype=np.complex128).ravel()
     n = p.size
+    rows, unit, binomials = _order_parts(n)
     target = np.real_if_close(np.poly(p), tol=1e6).real  # highest power first
-    q = target - np.poly(np.ones(n))  # minus (l-1)^n
+    q = target - unit  # minus (l-1)^n
     # Q(l) in powers of m = l - 1: Q(m + 1)
     coef_low = q[::-1]  # lowest power first
     shifted = np.zeros(n + 1)
     for k, a in enumerate(coef_low):  # a * (m + 1)^k
-        shifted[: k + 1] += a * np.array([math.comb(k, i) for i in range(k + 1)])
+        shifted[: k + 1] += a * binomials[k]
     beta = np.array([shifted[n - 1 - k] for k in range(n)])
-    return np.linalg.solve(_rows(n), beta)
+    return np.linalg.solve(rows, beta)
+
+
+@functools.cache
+def _order_parts(n: int) -> tuple:
+    """What :func:`coefficients_for_poles` needs of the order n alone, computed once per n (the tuner
+    solves one candidate's poles at a time): ``_rows(n)``, the coefficients of ``(l-1)^n`` and the
+    binomial rows ``comb(k, 0..k)``, k = 0..n, as read-only arrays."""
+    parts = (_rows(n), np.poly(np.ones(n)), *[np.array([math.comb(k, i) for i in range(k + 1)]) for k in range(n + 1)])
+    for a in parts:
+        a.setflags(write=False)
+    return parts[0], parts[1], parts[2:]
 
 
 def deadbeat_coefficients(n: int) -> np.ndarray:

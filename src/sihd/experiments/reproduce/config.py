@@ -11,15 +11,33 @@ from ..._validation import POSITIVE, Range, check_choice, check_real
 from ...paper import PAPER
 from ...signals import rc as rcmod
 from ...signals.filters import CUTOFF_DEFAULT
+from ...tuning.spaces import Param, SearchSpace
 
-__all__ = ["ReproduceConfig", "PAPER", "METHODS", "SIMULATION_ONLY", "LABELS", "FIGURES", "OUTPUT_FILES",
-           "DATA_PREFIXES", "MARKER", "OPTIONS", "h_name", "simulation_only_error"]
+__all__ = ["ReproduceConfig", "PAPER", "METHODS", "BEYOND", "BEYOND_SPACES", "PAPER_RESTARTS", "restarts_of",
+           "SIMULATION_ONLY", "LABELS", "FIGURES", "OUTPUT_FILES", "DATA_PREFIXES", "MARKER", "OPTIONS", "h_name",
+           "simulation_only_error"]
 
+#: the rows of the paper's Section VI
 METHODS = ("butterworth", "sihd1", "sihd2")
+#: the rows beyond the paper (``"beyond_paper": true``): SIHD-n of orders 3 and 4, the three-gain tracker
+BEYOND = ("sihd3", "sihd4", "alpha_beta")
+#: search spaces of the rows beyond the paper that differ from their class's own. The alpha-beta class
+#: fixes gamma = 0; here the acceleration gain is searched too, on a log scale (unstable gain triples are
+#: refused by the class and score +inf). Its lower bound 1e-7: below it the acceleration correction does
+#: not change the SSE of a 1 s record to 4 digits (the two-gain tracker), and a wider log range gives that
+#: flat region most of the population: at h1 = 2e-4 s the search then often ends there, gamma on its bound.
+BEYOND_SPACES = {
+    "alpha_beta": SearchSpace((Param("alpha", 1e-4, 1.5, log=True), Param("beta", 1e-8, 1.0, log=True),
+                               Param("gamma", 1e-7, 1.0, log=True))),
+}
+#: rows beyond the paper tuned with ``restarts`` (as the paper's rows) rather than ``restarts_beyond``: the
+#: three-gain tracker is cheap to score, and its SSE has two basins (gamma -> 0 and gamma near 1e-3 at h1)
+PAPER_RESTARTS = ("alpha_beta",)
 #: config fields that only describe the simulation (rejected with ``data``)
 SIMULATION_ONLY = ("h1", "h2", "omega", "amplitude", "duration", "noise_std", "noise_std_r", "bits", "full_scale",
                    "hum_amplitude", "hum_frequency", "robust", "heldout")
-LABELS = {"butterworth": "Butterworth", "sihd1": "SIHD-1", "sihd2": "SIHD-2"}
+LABELS = {"butterworth": "Butterworth", "sihd1": "SIHD-1", "sihd2": "SIHD-2", "sihd3": "SIHD-3", "sihd4": "SIHD-4",
+          "alpha_beta": "alpha-beta-gamma"}
 FIGURES = ("fig4.png", "fig5.png", "fig6.png", "fig7.png", "fig8.png")
 OUTPUT_FILES = ("results.json", "table.md", "report.md") + FIGURES  # plus data_h, train_h, heldout_h<h>.csv per period
 DATA_PREFIXES = ("data_h", "train_h", "heldout_h")  # <prefix><h>.csv, one of each per period
@@ -33,7 +51,17 @@ OPTIONS = {
     "duration": "duration", "noise_std": "noise-std", "noise_std_r": "noise-std-r", "bits": "bits",
     "full_scale": "full-scale", "hum_amplitude": "hum", "hum_frequency": "hum-frequency", "cutoff": "cutoff",
     "reference": "reference", "maxiter": "maxiter", "popsize": "popsize", "restarts": "restarts",
+    "restarts_beyond": "restarts-beyond",
 }
+
+
+def restarts_of(cfg, method: str) -> int:
+    """Independent optimizer runs of ``method``'s tunings under config ``cfg`` (a :class:`ReproduceConfig`
+    or its dict): ``restarts`` for the paper's rows and :data:`PAPER_RESTARTS`, else ``restarts_beyond``."""
+    get = cfg.get if isinstance(cfg, dict) else lambda k, d=None: getattr(cfg, k, d)
+    if method in BEYOND and method not in PAPER_RESTARTS:
+        return int(get("restarts_beyond", 1))
+    return int(get("restarts", 1))
 
 
 def h_name(h: float) -> str:
@@ -68,6 +96,12 @@ class ReproduceConfig:
     "true": the noiseless derivative), ``cutoff`` (Butterworth, Hz),
     ``maxiter``/``popsize``/``restarts`` (optimizer budget: generations,
     population multiplier, independent differential-evolution runs).
+
+    Rows: ``methods`` (the paper's tuned schemes, a subset of
+    ``("sihd1", "sihd2")``), ``beyond`` (the rows beyond the paper, a subset
+    of :data:`BEYOND`; tuned with the same generations and population;
+    SIHD-3 and SIHD-4 with ``restarts_beyond`` independent runs, default 1,
+    the alpha-beta-gamma tracker with ``restarts``: :func:`restarts_of`).
     """
 
     seed: int = 0
@@ -94,6 +128,8 @@ class ReproduceConfig:
     popsize: int = 12
     restarts: int = 2
     methods: tuple = ("sihd1", "sihd2")
+    beyond: tuple = BEYOND
+    restarts_beyond: int = 1
 
     def validate(self) -> "ReproduceConfig":
         nonneg = Range(0.0, math.inf)
@@ -105,7 +141,7 @@ class ReproduceConfig:
         if self.noise_std_r is not None:
             self.noise_std_r = check_real("noise_std_r", self.noise_std_r, nonneg)
         for name, lo in (("seed", 0), ("robust", 1), ("heldout", 1), ("decimate", 1), ("maxiter", 1),
-                         ("popsize", 2), ("restarts", 1)):
+                         ("popsize", 2), ("restarts", 1), ("restarts_beyond", 1)):
             setattr(self, name, int(check_real(name, getattr(self, name), Range(lo, math.inf, integer=True))))
         if self.bits is not None:
             self.bits = int(check_real("bits", self.bits, Range(2, 32, integer=True)))
@@ -140,10 +176,16 @@ class ReproduceConfig:
         self.methods = tuple(self.methods)
         for m in self.methods:
             check_choice("method", m, ("sihd1", "sihd2"))
+        self.beyond = tuple(self.beyond)
+        for m in self.beyond:
+            check_choice("beyond", m, BEYOND)
+        if len(set(self.beyond)) != len(self.beyond):
+            raise ValueError(f"beyond={list(self.beyond)} names a method twice")
         return self
 
     def as_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
         d["methods"] = list(self.methods)
+        d["beyond"] = list(self.beyond)
         return d
 

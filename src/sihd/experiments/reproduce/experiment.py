@@ -27,7 +27,7 @@ from ...tuning import SSEObjective, tune
 from ...tuning.optimizer import want_progress
 from ..theory import TheoryConfig
 from ..theory import run as run_theory
-from .config import LABELS, MARKER, PAPER, SIMULATION_ONLY, ReproduceConfig
+from .config import BEYOND_SPACES, LABELS, MARKER, PAPER, SIMULATION_ONLY, ReproduceConfig, restarts_of
 
 __all__ = ["run", "reproduce"]
 
@@ -101,14 +101,16 @@ def _datasets(cfg: ReproduceConfig) -> list[dict]:
 
 
 # ----------------------------------------------------------------- the work
-def _tune_best(method, y, h, ref, cfg, progress, label):
-    """Best of ``cfg.restarts`` seeded differential-evolution runs."""
+def _tune_best(method, y, h, ref, cfg, progress, label, restarts=None, space=None):
+    """Best of ``restarts`` (default ``cfg.restarts``) seeded differential-evolution runs over ``space``
+    (default the method's own)."""
+    restarts = cfg.restarts if restarts is None else restarts
     best = None
     total = 0
-    for k in range(cfg.restarts):
+    for k in range(restarts):
         if progress is not None:
-            progress.set_description(f"{label} ({k + 1}/{cfg.restarts})", refresh=False)
-        r = tune(method, y, h, ref, maxiter=cfg.maxiter, popsize=cfg.popsize, seed=cfg.seed * 1000 + k,
+            progress.set_description(f"{label} ({k + 1}/{restarts})", refresh=False)
+        r = tune(method, y, h, ref, space=space, maxiter=cfg.maxiter, popsize=cfg.popsize, seed=cfg.seed * 1000 + k,
                  progress=False if progress is None else progress)
         total += r.nfev
         if best is None or r.score < best.score:
@@ -119,6 +121,22 @@ def _tune_best(method, y, h, ref, cfg, progress, label):
 
 def _clean(p: dict) -> dict:
     return {k: float(v) for k, v in p.items()}
+
+
+def _clean_any(p: dict) -> dict:
+    """Parameters as JSON holds them: an integer stays an integer (the order n), a word a word (the
+    gate), a sequence becomes a list of floats (lambdas, coefficients), anything else a float."""
+    out = {}
+    for k, v in p.items():
+        if isinstance(v, str):
+            out[k] = v
+        elif isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)):
+            out[k] = int(v)
+        elif np.ndim(v) == 1:
+            out[k] = [float(x) for x in v]
+        else:
+            out[k] = float(v)
+    return out
 
 
 def run(config: ReproduceConfig | None = None, *, progress: bool | None = False,
@@ -147,7 +165,10 @@ def run(config: ReproduceConfig | None = None, *, progress: bool | None = False,
         each row has ``h``, ``method``, ``sse``, ``normalized_sse``,
         ``params``, ``heldout_normalized_sse``, ``robust_params`` and further
         fields (``paper_sse``, ``on_bound``, ``heldout_normalized_sse_of_params``,
-        ``sse_true`` for a simulation); with ``theory``, ``"theory"``.
+        ``sse_true`` for a simulation); with ``theory``, ``"theory"``. The
+        paper's rows (Butterworth and ``cfg.methods``, per period) come
+        first, then the rows of ``cfg.beyond`` per period, which carry
+        ``"beyond_paper": True`` and null paper fields.
     """
     t0 = time.perf_counter()
     cfg = dataclasses.replace(config or ReproduceConfig()).validate()
@@ -159,14 +180,16 @@ def run(config: ReproduceConfig | None = None, *, progress: bool | None = False,
         warnings.append(
             f"{cfg.data}: {datasets[0]['main'].t.size} samples are too few to decimate by {cfg.decimate} "
             f"(need {2 * MIN_SAMPLES * cfg.decimate}): one sampling period only, no Figs. 6 and 8")
-    bar = _progress_bar(progress, len(datasets) * len(cfg.methods) * 2 * cfg.restarts * cfg.maxiter)
+    bar = _progress_bar(progress, len(datasets) * 2 * cfg.maxiter * (
+        len(cfg.methods) * cfg.restarts + sum(restarts_of(cfg, m) for m in cfg.beyond)))
+    beyond = []
     try:
         for ds in datasets:
-            _one_period(cfg, ds, bar, rows, series)
+            _one_period(cfg, ds, bar, rows, series, beyond)
     finally:
         if bar is not None:
             bar.close()
-    res = {"rows": rows, "config": _config_record(cfg, datasets), "elapsed_s": time.perf_counter() - t0,
+    res = {"rows": rows + beyond, "config": _config_record(cfg, datasets), "elapsed_s": time.perf_counter() - t0,
            "program": f"{MARKER} (sihd {__version__})",
            "protocol": {"train": datasets[0]["train_kind"], "heldout": datasets[0]["heldout_kind"]},
            "warnings": list(warnings)}
@@ -192,8 +215,9 @@ def _progress_bar(progress, total: int):
     return tqdm(total=total, desc="sihd reproduce", unit="gen", leave=False, file=sys.stderr)
 
 
-def _one_period(cfg: ReproduceConfig, ds: dict, bar, rows: list, series: list) -> None:
-    """Baseline, tunings and scores at one sampling period; appends to ``rows`` and ``series``."""
+def _one_period(cfg: ReproduceConfig, ds: dict, bar, rows: list, series: list, beyond: list) -> None:
+    """Baseline, tunings and scores at one sampling period; appends the paper's rows to ``rows``,
+    those beyond the paper to ``beyond``, and the signals and estimates to ``series``."""
     h = ds["h"]
     main = ds["main"]
     bw = butterworth_derivative(main.v_c, h, cfg.cutoff)
@@ -258,12 +282,54 @@ def _one_period(cfg: ReproduceConfig, ds: dict, bar, rows: list, series: list) -
         if main.reference_true is not None:
             row["sse_true"] = sse(est, main.reference_true)
         rows.append(row)
+    for m in cfg.beyond:
+        beyond.append(_beyond_row(cfg, ds, m, bar, sse_bw, sse_bw_test, ser))
     ser["train_kind"] = ds["train_kind"]
     ser["heldout_kind"] = ds["heldout_kind"]
     # the records robust_params were tuned on and scored on (train_h<h>.csv, heldout_h<h>.csv)
     ser["train"] = (ds["t_train"], ds["y_train"], ds["ref_train"])
     ser["heldout"] = (ds["t_test"], ds["y_test"], ds["ref_test"])
     series.append(ser)
+
+
+def _beyond_row(cfg: ReproduceConfig, ds: dict, m: str, bar, sse_bw: float, sse_bw_test: float, ser: dict) -> dict:
+    """The row of method ``m`` beyond the paper at one period: the paper's two protocols, ``restarts_of(cfg, m)``
+    optimizer runs each, scored from the parameters the object is built with (:meth:`SSEObjective.score_params`:
+    for SIHD-n the search coordinates are poles, the parameters coefficients)."""
+    h = ds["h"]
+    main = ds["main"]
+    space = BEYOND_SPACES.get(m)
+    lab = f"{LABELS[m]} h={h:g}"
+    k = restarts_of(cfg, m)
+    r_in = _tune_best(m, ds["y"], h, ds["ref"], cfg, bar, f"{lab} paper protocol", k, space)
+    r_rb = _tune_best(m, ds["y_train"], h, ds["ref_train"], cfg, bar, f"{lab} robust", k, space)
+    dm = make(m, h, **r_in.params)
+    full = dm.process(main.v_c)
+    est = full.x2
+    sse_m = sse(est, ds["ref"])
+    test = SSEObjective(m, ds["y_test"], h, ds["ref_test"], space=space)
+    s_rb, s_in = test.score_params([r_rb.params, r_in.params])
+    if cfg.data is not None:
+        s_in = math.nan  # tuned on the whole recording, held-out half included
+    ser["estimates"][m] = est
+    row = {
+        "h": h, "method": m, "beyond_paper": True, "sse": sse_m, "normalized_sse": sse_m / sse_bw,
+        "params": _clean_any(r_in.params), "heldout_normalized_sse": float(s_rb) / sse_bw_test,
+        "robust_params": _clean_any(r_rb.params), "heldout_sse": float(s_rb),
+        "heldout_normalized_sse_of_params": None if math.isnan(s_in) else float(s_in) / sse_bw_test,
+        "robust_train_normalized_sse": r_rb.score / sse(
+            butterworth_derivative(ds["y_train"], h, cfg.cutoff), ds["ref_train"]),
+        "on_bound": sorted(r_in.on_bound),
+        "robust_on_bound": sorted(r_rb.on_bound),
+        "tuner": {"nfev": r_in.nfev + r_rb.nfev, "score": r_in.score},
+        "paper_sse": None, "paper_normalized_sse": None, "paper_params": None, "paper_params_normalized_sse": None,
+    }
+    consts = getattr(dm, "consts", None)
+    if consts is not None and "thr" in consts:  # SIHD-n: one projector per row (the tracker is linear: no regime)
+        row["regime"] = {"rows_saturated": _rows_saturated(main.v_c, full.x, consts)}
+    if main.reference_true is not None:
+        row["sse_true"] = sse(est, main.reference_true)
+    return row
 
 
 def _config_record(cfg: ReproduceConfig, datasets: list[dict]) -> dict[str, Any]:
@@ -293,6 +359,22 @@ def _regime(y: np.ndarray, x1: np.ndarray, consts: dict) -> dict[str, float]:
     prev = np.concatenate(([y[0]], x1[:-1]))
     e = np.abs(y - prev)[y.size // 2:]
     return {"n1_saturated": float(np.mean(e >= consts["thr1"])), "n2_saturated": float(np.mean(e >= consts["thr2"]))}
+
+
+def _rows_saturated(y: np.ndarray, x: np.ndarray, consts: dict) -> list[float]:
+    """SIHD-n: fraction of the scored samples (second half) where each row's projector saturates.
+
+    ``x`` holds the estimates (samples, n), ``xhat_k`` = (y, y', ...) at t_k.
+    The error of the step at sample k is ``e = y[k] - z_1`` with the
+    prediction ``z_1 = sum_j h^j/j! xhat_{k-1, j+1}`` (the first row of
+    ``Phi(h) xhat_{k-1}``; at k = 0 the prediction is y[0]); row q saturates
+    when ``|e| >= thr_q`` (``consts["thr"]``, docs/core.md). Every entry 0:
+    the scheme ran as its linear in-domain map.
+    """
+    z1 = x[:-1] @ np.asarray(consts["taylor"], dtype=np.float64)
+    prev = np.concatenate(([y[0]], z1))
+    e = np.abs(y - prev)[y.size // 2:]
+    return [float(np.mean(e >= t)) for t in consts["thr"]]
 
 
 def _paper_key(h: float):
