@@ -13,8 +13,8 @@ tuned on 3 other realizations, scored on 16 fresh ones), then per period the
 best held-out figure of SIHD-3/SIHD-4 against the bars 0.08 (h1) and 0.17
 (h2), with the number of seeds meeting them.
 
-``--shifted`` re-scores, on each seed, the tuned SIHD-2 parameters at h2
-with the reference one sample later: the SSE of ``sihd reproduce`` pairs the
+``--shifted`` re-scores, on each seed and period, the tuned SIHD-2
+parameters with the reference one sample later: the SSE of ``sihd reproduce`` pairs the
 estimate x2[k] with the reference at k; the theory pages compare the state
 after y(k) with the derivative at k+1 (docs/theory.md). The figure is the
 mean of ``(x2[k] - ref[k+1])^2`` over the second half (k up to n-2), divided
@@ -202,7 +202,7 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", default="0-3", help="seeds, e.g. 0-3 or 0,2,5 (default 0-3)")
     ap.add_argument("--noise", type=float, default=0.05, help="scope noise std on both channels, V (default 0.05)")
     ap.add_argument("--shifted", action="store_true",
-                    help="also re-score SIHD-2's tuned parameters at h2 with the reference at k+1")
+                    help="also re-score SIHD-2's tuned parameters with the reference at k+1")
     ap.add_argument("--expected", action="store_true", help="also print the exact expected optima of linear trackers")
     ap.add_argument("--expected-only", action="store_true", help="print only the exact expected optima")
     args = ap.parse_args(argv)
@@ -236,7 +236,7 @@ def main(argv=None) -> int:
                              + ("-" if sat is None else ", ".join(f"{100 * v:.0f}" for v in sat) + " %")
                              + f"; on a bound: in-sample {r['on_bound'] or '-'}, robust {r['robust_on_bound'] or '-'}")
         if args.shifted:
-            shifted.append((s, shifted_sihd2(s, res)))
+            shifted += [(s, h, shifted_sihd2(s, res, h)) for h in BARS]
     print(f"\ntotal {time.perf_counter() - t_all:.0f} s\n")
     print("| bar | seeds meeting it | mean | min | max |")
     print("|---|---|---|---|---|")
@@ -248,10 +248,9 @@ def main(argv=None) -> int:
           "searched parameters that ended on a bound:")
     print("\n".join(notes))
     if shifted:
-        print("\nSIHD-2 at h2 = 0.002 s, its tuned parameters re-scored with the reference at k (as sihd reproduce) "
-              "and at k+1:")
-        for s, d in shifted:
-            print(f"  seed {s}: in-sample {d['in_k']:.4f} (k) -> {d['in_k1']:.4f} (k+1); "
+        print("\nSIHD-2, its tuned parameters re-scored with the reference at k (as sihd reproduce) and at k+1:")
+        for s, h, d in shifted:
+            print(f"  seed {s}, h={h:g}: in-sample {d['in_k']:.4f} (k) -> {d['in_k1']:.4f} (k+1); "
                   f"held-out {d['ho_k']:.4f} (k) -> {d['ho_k1']:.4f} (k+1); the noiseless derivative against "
                   f"itself at k+1: {d['shift_sse']:.1f} (V/s)^2, {d['shift']:.4f} of the Butterworth SSE")
     if args.expected:

@@ -1,10 +1,10 @@
-"""Redo the paper's Section VI experiment: RC data, Butterworth, tuned SIHD-1/2, Figs. 4-8 (and, beyond the
-paper, tuned SIHD-3, SIHD-4 and the alpha-beta-gamma tracker).
+"""Redo the paper's Section VI experiment: RC data, Butterworth, tuned SIHD-1/2, Figs. 4-8; and beyond it.
 
     sihd reproduce [--out DIR] [--seed N] [--robust K] [--data FILE] [--quiet] [--force] [--no-theory] ...
 
-Runs :mod:`sihd.experiments.reproduce` (and, unless ``--no-theory``, the
-quick theory report) and writes its results, data files, table, report and
+Runs :mod:`sihd.experiments.reproduce` (the paper's rows, then SIHD-3, SIHD-4
+and the alpha-beta-gamma tracker beyond the paper; and, unless ``--no-theory``,
+the quick theory report) and writes its results, data files, table, report and
 figures as the directory DIR, built beside it and renamed at the end;
 ``--force`` replaces the output of an earlier ``sihd reproduce`` run only.
 """
