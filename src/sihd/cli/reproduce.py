@@ -1,9 +1,10 @@
-"""Redo the paper's Section VI experiment: RC data, Butterworth, tuned SIHD-1/2, Figs. 4-8.
+"""Redo the paper's Section VI experiment: RC data, Butterworth, tuned SIHD-1/2, Figs. 4-8; and beyond it.
 
     sihd reproduce [--out DIR] [--seed N] [--robust K] [--data FILE] [--quiet] [--force] [--no-theory] ...
 
-Runs :mod:`sihd.experiments.reproduce` (and, unless ``--no-theory``, the
-quick theory report) and writes its results, data files, table, report and
+Runs :mod:`sihd.experiments.reproduce` (the paper's rows, then SIHD-3, SIHD-4
+and the alpha-beta-gamma tracker beyond the paper; and, unless ``--no-theory``,
+the quick theory report) and writes its results, data files, table, report and
 figures as the directory DIR, built beside it and renamed at the end;
 ``--force`` replaces the output of an earlier ``sihd reproduce`` run only.
 """
@@ -66,6 +67,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help=f"optimizer population multiplier (default {d.popsize})")
     g.add_argument("--restarts", type=int, default=d.restarts,
                    help=f"independent optimizer runs, best kept (default {d.restarts})")
+    g.add_argument("--restarts-beyond", type=int, default=d.restarts_beyond, metavar="K",
+                   help="independent optimizer runs of the SIHD-3 and SIHD-4 rows, beyond the paper "
+                        f"(default {d.restarts_beyond}; the alpha-beta-gamma row takes --restarts)")
     parser.add_argument("--no-theory", action="store_true",
                         help="leave out the theory figures (sihd theory --quick) from the report")
 
