@@ -47,25 +47,11 @@ import math
 import time
 
 import numpy as np
+from bench_reproduce_seeds import expected_sse_setup, parse_seeds  # the script's own folder is on sys.path
 
 BARS = {2e-4: 0.08, 2e-3: 0.17}
 BEYOND = ("sihd3", "sihd4", "alpha_beta")
 LABELS = {"sihd2": "SIHD-2", "sihd3": "SIHD-3", "sihd4": "SIHD-4", "alpha_beta": "alpha-beta-gamma"}
-
-
-def parse_seeds(text: str) -> list[int]:
-    """``"0-3"`` or ``"0,2,5"`` (or a mix) to a list of seeds."""
-    out: list[int] = []
-    for part in text.split(","):
-        part = part.strip()
-        if "-" in part:
-            lo, hi = part.split("-")
-            out.extend(range(int(lo), int(hi) + 1))
-        elif part:
-            out.append(int(part))
-    if not out or min(out) < 0:
-        raise SystemExit(f"--seeds {text!r}: give non-negative seeds such as 0-3 or 0,2,5")
-    return out
 
 
 def _row(res, h, m):
@@ -131,20 +117,8 @@ def expected_optimum(n: int, h: float, noise: float, grid: int = 7) -> tuple[flo
     from scipy.signal import lfilter
 
     from sihd.schemes import design
-    from sihd.signals.filters import butterworth_derivative
-    from sihd.signals.rc import rc_experiment
 
-    rec = rc_experiment(h, noise_std=0.0)
-    i0 = rec.t.size // 2
-    ref = rec.reference_true
-    tau = rec.R * rec.C
-    imp = np.zeros(200_000)
-    imp[0] = 1.0
-
-    def expected(est, response):
-        return float(np.mean((est[i0:] - ref[i0:]) ** 2) + noise**2 * np.sum(response**2) + (noise / tau) ** 2)
-
-    e_bw = expected(butterworth_derivative(rec.v_c_true, h), butterworth_derivative(imp, h))
+    rec, imp, expected, e_bw = expected_sse_setup(h, noise)
     pairs, real = design.pole_layout(n)
 
     def coefficients(u):

@@ -71,14 +71,13 @@ def parse_seeds(text: str) -> list[int]:
     return out
 
 
-def alpha_beta_expected(h: float, noise: float) -> tuple[float, float, float, float]:
-    """Best expected normalized SSE of the alpha-beta tracker at period ``h``.
+def expected_sse_setup(h: float, noise: float):
+    """What the exact expected SSE of a linear filter on the RC record at period ``h`` needs.
 
-    Returns ``(ratio, a, g, expected_butterworth_sse)``.
+    Returns ``(rec, imp, expected, e_bw)``: the noise-free record, a unit impulse,
+    ``expected(estimate, impulse_response)`` (the expected SSE over the second half under
+    white noise of std ``noise`` on v_c and on v_r) and the Butterworth baseline's value.
     """
-    from scipy.optimize import minimize
-    from scipy.signal import lfilter
-
     from sihd.signals.filters import butterworth_derivative
     from sihd.signals.rc import rc_experiment
 
@@ -93,6 +92,18 @@ def alpha_beta_expected(h: float, noise: float) -> tuple[float, float, float, fl
         return float(np.mean((est[i0:] - ref[i0:]) ** 2) + noise**2 * np.sum(response**2) + (noise / tau) ** 2)
 
     e_bw = expected(butterworth_derivative(rec.v_c_true, h), butterworth_derivative(imp, h))
+    return rec, imp, expected, e_bw
+
+
+def alpha_beta_expected(h: float, noise: float) -> tuple[float, float, float, float]:
+    """Best expected normalized SSE of the alpha-beta tracker at period ``h``.
+
+    Returns ``(ratio, a, g, expected_butterworth_sse)``.
+    """
+    from scipy.optimize import minimize
+    from scipy.signal import lfilter
+
+    rec, imp, expected, e_bw = expected_sse_setup(h, noise)
 
     def ratio(p):
         a, g = np.exp(p)
