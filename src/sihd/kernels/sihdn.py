@@ -11,7 +11,10 @@ seconds later:
    ``|e| < thr_q = (l_q (mu h)^q / |c_q|)^(1/(q(1-alpha)))``; the correction
    is ``g_q = c_q e / h^(q-1)`` inside (no power, no 0*inf) and
    ``g_q = sign(c_q) h l_q mu^q [e]^(1 - q(1-alpha))`` outside (continuous
-   at the threshold); with the E1 gate, ``g_q = 0`` for ``q >= 2`` unless row 1 is
+   at the threshold); the powers of a step share one ``exp2`` and one ``log2``:
+   ``[e]^(1 - q(1-alpha)) = sign(e) |e| t^q`` with ``t = |e|^-(1-alpha)``, the
+   product formed left to right (its error is within about 2x that of one
+   ``exp2`` per row, both bounded by the condition of the power itself); with the E1 gate, ``g_q = 0`` for ``q >= 2`` unless row 1 is
    inside (the paper's E of SIHD-2);
 4. estimate ``xhat = z + g``.
 
@@ -113,6 +116,11 @@ def _source(n: int) -> str:
         pred += f"    z{i} = " + " + ".join(terms) + "\n"
     out = f"    return ({', '.join(f'z{i}' for i in range(n))},)\n"
     predict = f"def predict_n{n}(c, s):\n" + unpack + pred + out
+    # t = |e|^-(1-alpha) (c[EXP] - 1 is -(1-alpha) exactly) and a_k = a_{k-1} t from a_0 = |e|:
+    # one exp2 and one log2 for all the rows; every partial product lies between |e| and
+    # a_n, so none overflows or underflows where the powers themselves do not
+    chain = "; ".join(f"a{k} = a{k - 1} * t" if k > 1 else "a1 = ae * t" for k in range(1, n + 1))
+    powers = f"t = math.exp2((c[{EXP}] - 1.0) * math.log2(ae)); {chain}"
     rows = ""
     for q in range(n):
         ind = "    "
@@ -123,13 +131,15 @@ def _source(n: int) -> str:
         rows += (f"{ind}if ae < c[{THR + q}]:\n"
                  f"{ind}    z{q} += c[{CIN + q}] * e\n"
                  f"{ind}elif ae > 0.0:\n"
-                 f"{ind}    if lg != lg:\n"
-                 f"{ind}        lg = math.log2(ae)\n"
-                 f"{ind}    z{q} += c[{COUT + q}] * math.copysign(math.exp2(c[{EXP + q}] * lg), e)\n")
+                 f"{ind}    if not powers:\n"
+                 f"{ind}        {powers}\n"
+                 f"{ind}        powers = True\n"
+                 f"{ind}    z{q} += c[{COUT + q}] * math.copysign(a{q + 1}, e)\n")
     step = (f"def step_n{n}(c, s, y):\n" + unpack + pred
             + "    e = y - z0\n    ae = abs(e)\n"
             + f"    gated = c[2] != 0.0 and not ae < c[{THR}]\n"
-            + "    lg = math.nan  # log2|e|, computed once, at the first saturated row\n"
+            + "    powers = False  # |e|^(1 - k(1-alpha)), k = 1..n: computed once, at the first saturated row\n"
+            + f"    {' = '.join(f'a{k}' for k in range(1, n + 1))} = 0.0\n"
             + rows + out)
     return predict + "\n" + step
 

@@ -330,14 +330,19 @@ class SIHDN(KernelScheme):
         n = self._params["n"]
         k = self._c
         body = self._c_prediction(c) + (
-            f"    {c.T} e = y - z0;\n    {c.T} ae = {c.fabs}(e);\n    {c.T} lg = 0;\n    int have_lg = 0;\n"
+            f"    {c.T} e = y - z0;\n    {c.T} ae = {c.fabs}(e);\n"
+            f"    {c.T} " + ", ".join(f"a{j} = 0" for j in range(1, n + 1)) + ";\n    int have_powers = 0;\n"
             f"    int gated = {1 if self._params['gate'] == 'E1' else 0} && !(ae < {c.lit(k[THR])});\n")
+        # |e|^(1 - j(1-alpha)) = |e| t^j with t = |e|^-(1-alpha), once per step, as the kernel
+        chain = " ".join(f"a{j} = {'ae' if j == 1 else f'a{j - 1}'} * t;" for j in range(1, n + 1))
         for q in range(n):
             row = (f"if (ae < {c.lit(k[THR + q])}) {{\n"
                    f"    z{q} += {c.lit(k[CIN + q])} * e;\n"
                    f"}} else if (ae > 0) {{\n"
-                   f"    if (!have_lg) {{ lg = {c.log2}(ae); have_lg = 1; }}\n"
-                   f"    z{q} += {c.lit(k[COUT + q])} * {c.copysign}({c.exp2}({c.lit(k[EXP + q])} * lg), e);\n"
+                   f"    if (!have_powers) {{\n"
+                   f"        {c.T} t = {c.exp2}({c.lit(k[EXP] - 1.0)} * {c.log2}(ae));\n"
+                   f"        {chain}\n        have_powers = 1;\n    }}\n"
+                   f"    z{q} += {c.lit(k[COUT + q])} * {c.copysign}(a{q + 1}, e);\n"
                    f"}}\n")
             if q >= 1:
                 row = "if (!gated) {\n" + "".join("    " + ln + "\n" for ln in row.rstrip("\n").split("\n")) + "}\n"
