@@ -181,3 +181,29 @@ def test_editing_steps_alone_recompiles_the_cached_loops(tmp_path):
     np.testing.assert_array_equal(before, sihd.ExplicitHomogeneous(**mk, lambda1=3.0, lambda2=1.5).process(y).x2)
     assert not np.array_equal(after, before), "the cached loop kept the old step"
     np.testing.assert_array_equal(after, sihd.ExplicitHomogeneous(**mk, lambda1=3.0, lambda2=3.0).process(y).x2)
+
+
+
+def test_every_compiled_function_of_the_loops_has_a_name_of_its_own_scheme():
+    """numba names a compiled function's symbol after its qualified name and a per-process counter,
+    and a loop loaded from the disk cache carries the symbols of the process that compiled it.
+    Two schemes' helpers of the same name could then share a symbol when their loops, compiled in
+    different processes, are loaded into one (a loop of SIHD-1 calling SIHD-2's helper). So every
+    function the loops call (not inline) carries the kernel code and the source key in its name."""
+    from numba.core.registry import CPUDispatcher
+
+    from sihd.kernels import loops
+    from sihd.kernels.cachekey import KEY
+
+    seen = {}
+    for code in (0, 1, 2, 5):
+        ns = loops.make_kernels(code)
+        g = ns.run.py_func.__globals__
+        called = [v for v in g.values() if isinstance(v, CPUDispatcher) and not v.targetoptions.get("inline")
+                  and v.py_func.__globals__ is g]
+        assert {d.py_func.__name__ for d in called} >= {"_run_one", "_run_four", "_score_sse"}
+        for d in called + [ns.run, ns.population_sse]:
+            name = d.py_func.__qualname__
+            assert name.endswith(f"_code{code}_{KEY:014x}"), name
+            assert name not in seen, (name, seen.get(name))
+            seen[name] = code

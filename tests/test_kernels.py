@@ -77,8 +77,26 @@ def test_python_step_is_the_compiled_step(cls):
         except (ArithmeticError, ValueError):
             return  # Python refuses an overflow the kernel turns into inf: step() goes through process
         assert got == want or all(math.isnan(a) and math.isnan(b) for a, b in zip(got, want))
+        # the one-sample path step() takes: the same source with the constants bound
+        fin = all(math.isfinite(v) for v in want)
+        fallback = lambda y: "fallback"  # noqa: E731
+        step, state = K.one_sample_step(K.KERNELS[d.kernel].step, d._c, (x1, x2), 2, fallback, None)
+        assert step(y) == (want if fin else "fallback")
+        assert state() == (want if fin else (x1, x2))
 
     check()
+
+
+@pytest.mark.parametrize("cls", KERNEL_CLASSES, ids=lambda c: c.method)
+def test_every_kernel_step_is_specialized(cls):
+    """The one-sample path of every kernel scheme is the rewritten source (one Python call), not the
+    general closure, and step() is then an attribute of the instance until another call disarms it."""
+    d = cls(h=1e-3)
+    for y in (0.0, 0.1, 0.3):
+        d.step(y)
+    assert "step" in vars(d)
+    d.process(np.array([0.4]))
+    assert "step" not in vars(d)
 
 
 def test_every_branch_is_reached_and_compared():

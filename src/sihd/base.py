@@ -246,6 +246,7 @@ class Differentiator:
         if live is not None:
             self._live = None
             self._fast = None
+            self.__dict__.pop("step", None)
             self.__st[0, : len(live())] = live()
 
     # ------------------------------------------------------------- interface
@@ -370,8 +371,13 @@ class Differentiator:
         fast = self._fast
         if fast is not None and t is None and type(y) is float:
             return fast(y)
-        if t is None and type(y) is float and self._arm():
-            return self._fast(y)
+        if t is None and type(y) is float:
+            if self.__st is None and y - y == 0.0 and self._python_step() is not None:
+                # the stream's first sample: its state is made here, as process() makes it, so that
+                # the one-sample path runs the first step too (nothing compiled for a stream of step())
+                self._ensure_state(np.array([[y]]))
+            if self._arm():
+                return self._fast(y)
         if np.ndim(y) == 0:
             est = self.process(np.reshape(np.asarray(y), (1,)), None if t is None else [t])
             return tuple(float(v) for v in est.x[0])
@@ -393,8 +399,38 @@ class Differentiator:
         if got is None:
             return False
         fn, consts, width = got
-        self._fast, self._live = _one_sample_path(self, fn, consts, st[0], width, self.n_estimates)
+        state = tuple(float(v) for v in st[0, :width])
+        path = self._specialized_step(state, self._step_fallback, self._step_general)
+        if path is None:
+            self._fast, self._live = _one_sample_path(self, fn, consts, st[0], width, self.n_estimates)
+            return True
+        self._fast, self._live = path
+        # an attribute of the instance: ``d.step(y)`` is then one Python call
+        self.__dict__["step"] = self._fast
         return True
+
+    def _specialized_step(self, state: tuple, fallback, general):
+        """``(step, state getter)``: the one-sample path as one function, or None.
+
+        ``step(y, t=None)`` must compute exactly what :meth:`_python_step`'s
+        function does, send a non-finite sample or result (or an arithmetic
+        exception) to ``fallback(y)`` and any other call to ``general(y, t)``.
+        """
+        return None
+
+    def _step_general(self, y, t):
+        """A call the one-sample path does not take (timestamps, arrays, numpy scalars)."""
+        self._disarm()
+        return type(self).step(self, y, t)
+
+    def __getstate__(self):
+        # the one-sample path is a closure over this object: a copy (copy, pickle)
+        # takes the state out of it and arms its own path on its first step()
+        self._disarm()
+        st = dict(self.__dict__)
+        st["_fast"] = st["_live"] = None
+        st.pop("step", None)
+        return st
 
     def _step_fallback(self, y: float):
         """The general path for one sample the one-sample path does not take

@@ -86,6 +86,8 @@ def main(argv=None) -> int:
     if not getattr(args, "command", None):
         parser.print_help(sys.stderr)
         return 2
+    if not getattr(args, "quiet", False):
+        _show_compile_notices()
     try:
         return int(_module(args.command).run(args) or 0)
     except (InputError, OutputExistsError) as exc:
@@ -107,3 +109,15 @@ def main(argv=None) -> int:
     except Exception as exc:  # runtime failure: one line, no traceback
         print(f"sihd {args.command}: failed: {type(exc).__name__}: {exc}", file=sys.stderr)
         return 1
+
+
+def _show_compile_notices() -> None:
+    """Print the kernels' compile notices (INFO records of ``sihd.kernels``) on stderr."""
+    import logging
+
+    log = logging.getLogger("sihd.kernels")
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("sihd: %(message)s"))
+    log.addHandler(handler)
+    log.setLevel(logging.INFO)
+    log.propagate = False

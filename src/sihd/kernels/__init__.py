@@ -31,14 +31,15 @@ from .sihdn import SIHDN
 from .sihdn import code_of as sihdn_code
 from .loops import make_kernels
 from .paper import EXPLICIT, IMPLICIT_HOMOGENEOUS, IMPLICIT_LEVANT, N_CONSTS, N_PARAMS, SIHD1, SIHD2
-from .python import python_version
+from . import notice  # noqa: F401  (the compile notice: registered on import)
+from .python import Unsupported, one_sample_step, python_version
 from .sample import BAD_INF, BAD_NAN, BAD_OVERFLOW, BAD_STEP, OK
 from .steps import KERNELS, Kernel
 
 __all__ = [
     "EXPLICIT", "SIHD1", "SIHD2", "IMPLICIT_LEVANT", "IMPLICIT_HOMOGENEOUS", "LINEAR_OBSERVER", "SIHDN", "sihdn_code", "levant_code", "N_CONSTS", "N_PARAMS",
     "OK", "BAD_NAN", "BAD_INF", "BAD_OVERFLOW", "BAD_STEP", "KERNELS", "Kernel", "compute_consts",
-    "make_kernels", "kernels_for", "python_version", "sse_population", "sensitivity_population_scores",
+    "make_kernels", "kernels_for", "python_version", "one_sample_step", "Unsupported", "sse_population", "sensitivity_population_scores",
 ]
 
 _LOOPS: dict = {}

@@ -33,6 +33,8 @@ import math
 
 import numba as nb
 
+from .python import remember_source
+
 #: the first kernel code of the family; ``code_of(nd, nf)`` gives the others
 LEVANT = 20
 #: largest N = nd + nf (the gains are tabled up to 7)
@@ -129,7 +131,8 @@ def _source(nd: int, nf: int) -> str:
 
 def _compile(nd: int, nf: int):
     namespace = {"math": math}
-    exec(compile(_source(nd, nf), f"<sihd.kernels.levant {nd} {nf}>", "exec"), namespace)
+    name = f"<sihd.kernels.levant {nd} {nf}>"
+    exec(compile(remember_source(name, _source(nd, nf)), name, "exec"), namespace)
     # inlined into the loops, which numba caches under names that carry the source key
     jit = dict(nogil=True, inline="always", error_model="numpy")
     return tuple(nb.njit(**jit)(namespace[f"{k}_l{nd}_{nf}"]) for k in ("step", "predict", "move"))

@@ -421,7 +421,13 @@ def make_kernels(code):
     for f in _INLINED:
         g[f.__name__] = nb.njit(**_INLINE)(types.FunctionType(f.__code__, g, f.__name__))
     for f in _CALLED_HELPERS:
-        g[f.__name__] = nb.njit(**_CALLED)(types.FunctionType(f.__code__, g, f.__name__))
+        fn = types.FunctionType(f.__code__, g, f.__name__)
+        # numba names a compiled function's symbol after its qualified name and a per-process
+        # counter; a loop loaded from the disk cache carries the symbols of the process that
+        # compiled it, so without the code and key in the name a helper of another scheme
+        # compiled here could get the same symbol and be the one a cached loop calls
+        fn.__qualname__ = f"{f.__name__}_code{code}_{KEY:014x}"
+        g[f.__name__] = nb.njit(**_CALLED)(fn)
     loops = {}
     for f in _LOOPS:
         if f is run_grouped and spec.width > 2:

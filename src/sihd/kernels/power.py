@@ -20,9 +20,8 @@ def spow(e, a):
     (this evaluation is on the recursion's critical path). The relative error
     grows with ``|a*log2|e||``: 4 ulp at most while it is below 4, 19 ulp over
     ``|e|`` in [1e-6, 1e3] (``python benchmarks/speed/bench_power_latency.py``).
-    The test ``e == 0`` keeps ``0 * log(0)`` from ever being formed.
+    The test ``e != 0`` keeps ``0 * log(0)`` from ever being formed (for
+    ``e = -0.0`` too). One expression, so that :mod:`sihd.kernels.python`
+    can inline it into the plain-Python steps.
     """
-    ae = abs(e)
-    if ae == 0.0:
-        return 0.0
-    return math.copysign(math.exp2(a * math.log2(ae)), e)
+    return math.copysign(math.exp2(a * math.log2(abs(e))), e) if e != 0.0 else 0.0

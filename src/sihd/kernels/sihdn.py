@@ -41,6 +41,8 @@ import math
 
 import numba as nb
 
+from .python import remember_source
+
 #: kernel code of order 2 (see :mod:`sihd.kernels.steps`); order n has code ``SIHDN + n - 2``
 SIHDN = 6
 
@@ -146,7 +148,8 @@ def _source(n: int) -> str:
 
 def _compile(n: int):
     namespace = {"math": math}
-    exec(compile(_source(n), f"<sihd.kernels.sihdn order {n}>", "exec"), namespace)
+    name = f"<sihd.kernels.sihdn order {n}>"
+    exec(compile(remember_source(name, _source(n)), name, "exec"), namespace)
     # inlined into the loops, which numba caches under names that carry the source key
     jit = dict(nogil=True, inline="always", error_model="numpy")
     step = nb.njit(**jit)(namespace[f"step_n{n}"])

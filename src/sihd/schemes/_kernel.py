@@ -92,6 +92,14 @@ class KernelScheme(Differentiator):
     def _python_step(self):
         return K.python_version(K.KERNELS[self.kernel].step), tuple(self._c.tolist()), K.KERNELS[self.kernel].width
 
+    def _specialized_step(self, state, fallback, general):
+        # the kernel's step source with this object's constants bound (sihd.kernels.python)
+        try:
+            return K.one_sample_step(K.KERNELS[self.kernel].step, self._c, state, self.n_estimates,
+                                     fallback, general)
+        except K.Unsupported:
+            return None
+
     def _init_state(self, y0, x1, x2):
         m = y0.shape[0]
         st = np.empty((m, 2))

@@ -224,6 +224,8 @@ def _one_period(cfg: ReproduceConfig, ds: dict, bar, rows: list, series: list, b
     sse_bw = sse(bw, ds["ref"])
     bw_test = butterworth_derivative(ds["y_test"], h, cfg.cutoff)
     sse_bw_test = sse(bw_test, ds["ref_test"])
+    # the normalizer of the robust protocol's training score, the same for every method
+    sse_bw_train = sse(butterworth_derivative(ds["y_train"], h, cfg.cutoff), ds["ref_train"])
     for what, v in (("", sse_bw), (" on the held-out data", sse_bw_test)):
         if not (math.isfinite(v) and v > 0.0):
             raise InputError(f"h={h:g} s: the Butterworth SSE{what} is {v:g}, nothing to normalize by "
@@ -258,20 +260,12 @@ def _one_period(cfg: ReproduceConfig, ds: dict, bar, rows: list, series: list, b
             s_in = math.nan
         ser["estimates"][m] = est
         pr = paper.get(m, {})
-        row = {
-            "h": h, "method": m, "sse": sse_m, "normalized_sse": sse_m / sse_bw,
-            "params": _clean(r_in.params), "heldout_normalized_sse": float(s_rb) / sse_bw_test,
-            "robust_params": _clean(r_rb.params), "heldout_sse": float(s_rb),
-            "heldout_normalized_sse_of_params": None if math.isnan(s_in) else float(s_in) / sse_bw_test,
-            "robust_train_normalized_sse": r_rb.score / sse(
-                butterworth_derivative(ds["y_train"], h, cfg.cutoff), ds["ref_train"]),
-            "on_bound": sorted(r_in.on_bound),
-            "robust_on_bound": sorted(r_rb.on_bound),
-            "tuner": {"nfev": r_in.nfev + r_rb.nfev, "score": r_in.score},
+        row = _scores(h, m, {}, _clean, r_in, r_rb, sse_m, s_rb, s_in, (sse_bw, sse_bw_test, sse_bw_train))
+        row.update({
             "paper_sse": pr.get("sse"),
             "paper_normalized_sse": (pr["sse"] / paper["butterworth"]["sse"]) if pr else None,
             "paper_params": pr.get("params"),
-        }
+        })
         row["regime"] = _regime(main.v_c, full.x1, dm.consts)
         if m == "sihd1":  # one projector: N1 drives both rows of (17)
             row["regime"].pop("n2_saturated")
@@ -283,7 +277,7 @@ def _one_period(cfg: ReproduceConfig, ds: dict, bar, rows: list, series: list, b
             row["sse_true"] = sse(est, main.reference_true)
         rows.append(row)
     for m in cfg.beyond:
-        beyond.append(_beyond_row(cfg, ds, m, bar, sse_bw, sse_bw_test, ser))
+        beyond.append(_beyond_row(cfg, ds, m, bar, (sse_bw, sse_bw_test, sse_bw_train), ser))
     ser["train_kind"] = ds["train_kind"]
     ser["heldout_kind"] = ds["heldout_kind"]
     # the records robust_params were tuned on and scored on (train_h<h>.csv, heldout_h<h>.csv)
@@ -292,7 +286,24 @@ def _one_period(cfg: ReproduceConfig, ds: dict, bar, rows: list, series: list, b
     series.append(ser)
 
 
-def _beyond_row(cfg: ReproduceConfig, ds: dict, m: str, bar, sse_bw: float, sse_bw_test: float, ser: dict) -> dict:
+def _scores(h: float, m: str, head: dict, clean, r_in, r_rb, sse_m: float, s_rb, s_in, norms: tuple) -> dict:
+    """The fields every tuned row has, in the order results.json keeps: the in-sample
+    protocol's SSE and parameters, the robust protocol's held-out score, the tuner's record.
+    ``norms`` are the Butterworth SSEs of the record, the held-out half and the training half."""
+    sse_bw, sse_bw_test, sse_bw_train = norms
+    return {
+        "h": h, "method": m, **head, "sse": sse_m, "normalized_sse": sse_m / sse_bw,
+        "params": clean(r_in.params), "heldout_normalized_sse": float(s_rb) / sse_bw_test,
+        "robust_params": clean(r_rb.params), "heldout_sse": float(s_rb),
+        "heldout_normalized_sse_of_params": None if math.isnan(s_in) else float(s_in) / sse_bw_test,
+        "robust_train_normalized_sse": r_rb.score / sse_bw_train,
+        "on_bound": sorted(r_in.on_bound),
+        "robust_on_bound": sorted(r_rb.on_bound),
+        "tuner": {"nfev": r_in.nfev + r_rb.nfev, "score": r_in.score},
+    }
+
+
+def _beyond_row(cfg: ReproduceConfig, ds: dict, m: str, bar, norms: tuple, ser: dict) -> dict:
     """The row of method ``m`` beyond the paper at one period: the paper's two protocols, ``restarts_of(cfg, m)``
     optimizer runs each, scored from the parameters the object is built with (:meth:`SSEObjective.score_params`:
     for SIHD-n the search coordinates are poles, the parameters coefficients)."""
@@ -312,18 +323,9 @@ def _beyond_row(cfg: ReproduceConfig, ds: dict, m: str, bar, sse_bw: float, sse_
     if cfg.data is not None:
         s_in = math.nan  # tuned on the whole recording, held-out half included
     ser["estimates"][m] = est
-    row = {
-        "h": h, "method": m, "beyond_paper": True, "sse": sse_m, "normalized_sse": sse_m / sse_bw,
-        "params": _clean_any(r_in.params), "heldout_normalized_sse": float(s_rb) / sse_bw_test,
-        "robust_params": _clean_any(r_rb.params), "heldout_sse": float(s_rb),
-        "heldout_normalized_sse_of_params": None if math.isnan(s_in) else float(s_in) / sse_bw_test,
-        "robust_train_normalized_sse": r_rb.score / sse(
-            butterworth_derivative(ds["y_train"], h, cfg.cutoff), ds["ref_train"]),
-        "on_bound": sorted(r_in.on_bound),
-        "robust_on_bound": sorted(r_rb.on_bound),
-        "tuner": {"nfev": r_in.nfev + r_rb.nfev, "score": r_in.score},
-        "paper_sse": None, "paper_normalized_sse": None, "paper_params": None, "paper_params_normalized_sse": None,
-    }
+    row = _scores(h, m, {"beyond_paper": True}, _clean_any, r_in, r_rb, sse_m, s_rb, s_in, norms)
+    row.update({"paper_sse": None, "paper_normalized_sse": None, "paper_params": None,
+                "paper_params_normalized_sse": None})
     consts = getattr(dm, "consts", None)
     if consts is not None and "thr" in consts:  # SIHD-n: one projector per row (the tracker is linear: no regime)
         row["regime"] = {"rows_saturated": _rows_saturated(main.v_c, full.x, consts)}
