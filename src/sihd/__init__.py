@@ -39,6 +39,7 @@ METHODS = tuple(REGISTRY)
 #: attributes imported on first use, to keep ``import sihd`` light
 _LAZY = {
     "tune": ("sihd.tuning", "tune"),
+    "differentiate_many": ("sihd.batch", "differentiate_many"),
     "load_params": ("sihd.params_io", "load_params"),
     "theory": ("sihd.theory", None),
     "metrics": ("sihd.metrics", None),
@@ -60,5 +61,5 @@ def __getattr__(name):
 __all__ = [
     "Differentiator", "Estimate", "differentiate", "from_state", "get_method", "make", "register",
     "SIHD1", "SIHD2", "ExplicitHomogeneous", "ExplicitLevant", "HighGain", "ImplicitHomogeneous",
-    "ImplicitLevant", "Levant", "LevantFiltering", "LinearObserver", "SIHDN", "METHODS", "tune", "load_params", "theory", "metrics", "__version__",
+    "ImplicitLevant", "Levant", "LevantFiltering", "LinearObserver", "SIHDN", "METHODS", "tune", "differentiate_many", "load_params", "theory", "metrics", "__version__",
 ]

@@ -1,7 +1,8 @@
-"""Differentiate columns of a CSV, .npz or .mat file.
+"""Differentiate columns of CSV, .npz or .mat files (one file, several, a directory or a glob).
 
-    sihd differentiate IN --column NAME [--column NAME2 ...] (--h H | --time-column T)
-        --method M [--param k=v ...] [--params FILE] -o OUT [--force] [--quiet]
+    sihd differentiate IN [IN ...] --column NAME [--column NAME2 ...] (--h H | --time-column T)
+        [--method M] [--param k=v ...] [--params FILE] [--raw] -o OUT [--jobs N]
+        [--reference COLUMN] [--plot FILE.png] [--force] [--quiet]
 
 Writes CSV (or ``.npz`` when OUT ends so) with the columns ``t`` and, for each
 input column NAME, ``NAME`` (the input), ``NAME_value`` (the estimate x1 of
@@ -9,33 +10,92 @@ the signal) and ``NAME_derivative`` (x2, unit of NAME per second); with ``--deri
 also ``NAME_derivative2`` ... ``NAME_derivativeK`` (unit of NAME per s**q). ``-`` reads
 CSV from standard input or writes it to standard output. Several columns are
 differentiated as independent channels of one differentiator.
+
+Parameters: ``--params FILE`` and ``--param K=V`` give them. Without either,
+the method (sihd2 unless ``--method``) is tuned on the file itself with the
+reference-free criterion of :mod:`sihd.criteria`; the command says which
+parameters it chose and writes them beside the output as
+``<output stem>.params.toml`` (the format ``sihd tune`` writes), so that the
+run can be repeated with ``--params``. ``--raw`` skips the tuning and uses
+the method's defaults (for sihd2, theta1 = theta2 = 0: the backward
+difference in its linear regime).
+
+Several inputs (file names, a directory, or a quoted glob pattern) are
+differentiated one by one, each tuned on its own unless parameters are
+given, on ``--jobs N`` processes; ``-o`` is then a directory that receives
+``<input stem>_derivative.<ext>`` per input (``.npz`` and Parquet inputs keep
+their format, others are written as CSV). A file that fails is reported on
+standard error with the reason and the others go on; the exit code is then 2.
 """
 
 from __future__ import annotations
 
 import argparse
+import glob
+import io
+import math
+import os
 import sys
+import time
 
 import numpy as np
 
-from ..errors import InputError
-from ..io import write_table
+from ..errors import InputError, OutputExistsError
+from ..io import atomic_write_bytes, check_new_file, table_format, write_table
 from ..methods import make
-from ._common import add_common, check_output, format_params, load_signal, resolve_method, want_bar
+from ._common import add_common, format_params, load_signal, resolve_method, want_bar
 
 #: samples per block given to the differentiator (the progress bar moves once per block)
 _BLOCK = 500_000
 
+#: at most this many samples (the first ones) are used by the default tuning
+_TUNE_MAX_SAMPLES = 100_000
+
+#: fewest samples the default tuning accepts
+_TUNE_MIN_SAMPLES = 20
+
+#: points per curve drawn by --plot at most (longer records are drawn with a stride)
+_PLOT_MAX_POINTS = 50_000
+
+#: file name endings taken from a directory given as input
+_INPUT_SUFFIXES = (".csv", ".npz", ".mat", ".parquet")
+
+#: stem ending of the files this command writes (skipped when a directory or glob is expanded)
+_OUT_TAG = "_derivative"
+
+_EPILOG = ("exit status: 0 when every output was written; 2 for a bad argument or input, and with "
+           "several inputs when any of them failed (each failure is reported on standard error "
+           "with its reason; the other files are still written); 1 for another failure of a single input.")
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_common(parser)
+    for action in parser._actions:  # the shared IN positional, here taking one or more inputs
+        if action.dest == "input":
+            action.nargs = "+"
+            action.help = ("CSV (header row), .npz or .mat file; several files, a directory or a quoted glob "
+                           "pattern; '-' = CSV on stdin")
     parser.add_argument("--output", "-o", required=True, metavar="OUT",
-                        help="output CSV or .npz ('-' = CSV on stdout)")
+                        help="output CSV or .npz ('-' = CSV on stdout; an existing directory receives "
+                             "<stem>_derivative.<ext>); with several inputs, a directory (created if its "
+                             "parent exists)")
     parser.add_argument("--nan-policy", choices=("raise", "predict"), default="raise",
                         help="NaN samples: error (default) or treated as missing")
     parser.add_argument("--derivatives", type=int, default=1, metavar="K",
                         help="write the derivatives of orders 1..K (NAME_derivative, NAME_derivative2, ...; "
                              "default 1); the method must estimate them (e.g. sihd4 for K <= 3)")
+    parser.add_argument("--raw", action="store_true",
+                        help="no tuning: the method's default parameters (for sihd2 theta1 = theta2 = 0, "
+                             "the backward difference); without --raw, --param or --params the method is "
+                             "tuned on each file")
+    parser.add_argument("--jobs", "-j", type=int, default=1, metavar="N",
+                        help="processes for several inputs (default 1), each with one numba thread")
+    parser.add_argument("--reference", "-r", action="append", default=[], metavar="COLUMN",
+                        help="column holding a reference derivative (one per --column): its RMS error is "
+                             "printed and --plot draws it")
+    parser.add_argument("--plot", metavar="FILE.png",
+                        help="draw the signal, its estimate and the derivative estimate (one input only)")
+    parser.epilog = _EPILOG
 
 
 def _names(column: str, k: int) -> list[str]:
@@ -43,7 +103,138 @@ def _names(column: str, k: int) -> list[str]:
     return [column, f"{column}_value"] + [f"{column}_derivative" + (str(q) if q > 1 else "") for q in range(1, k + 1)]
 
 
-def run(args) -> int:
+def _label(path: str) -> str:
+    return "<stdin>" if path == "-" else path
+
+
+# ------------------------------------------------------------------- inputs and outputs
+def _expand_inputs(items: list[str]) -> tuple[list[str], bool]:
+    """The input files named by ``items`` (files, directories, glob patterns) and whether they are "many".
+
+    A directory gives its files ending in ``.csv``, ``.npz``, ``.mat`` or
+    ``.parquet`` (sorted, hidden ones and this command's own outputs
+    ``*_derivative.*`` left out); a name that is not an existing path but
+    holds ``*``, ``?`` or ``[`` is a glob pattern (the same outputs left
+    out). More than one item, a directory or a pattern is "many": the output
+    is then a directory.
+    """
+    files: list[str] = []
+    many = len(items) > 1
+    for item in items:
+        if item != "-" and os.path.isdir(item):
+            many = True
+            found = sorted(os.path.join(item, f) for f in os.listdir(item)
+                           if not f.startswith(".") and f.lower().endswith(_INPUT_SUFFIXES)
+                           and not _is_output_name(f) and os.path.isfile(os.path.join(item, f)))
+            if not found:
+                raise InputError(f"{item}: the directory holds no input file (names ending in "
+                                 f"{', '.join(_INPUT_SUFFIXES)})")
+            files.extend(found)
+        elif item != "-" and not os.path.lexists(item) and glob.has_magic(item):
+            many = True
+            found = sorted(p for p in glob.glob(item) if os.path.isfile(p) and not _is_output_name(os.path.basename(p)))
+            if not found:
+                raise InputError(f"{item}: the pattern matches no input file")
+            files.extend(found)
+        else:
+            files.append(item)
+    return list(dict.fromkeys(files)), many
+
+
+def _is_output_name(name: str) -> bool:
+    stem = os.path.splitext(name)[0]
+    return stem.endswith(_OUT_TAG) or name.endswith(".params.toml")
+
+
+def _output_extension(path: str) -> str:
+    """Extension of the output written for input ``path``: .npz and Parquet kept, CSV otherwise."""
+    low = path.lower()
+    if low.endswith(".npz"):
+        return ".npz"
+    if low.endswith((".parquet", ".pq")) and table_format("x.parquet") == "parquet":
+        return ".parquet"
+    return ".csv"
+
+
+def _output_in(directory: str, path: str) -> str:
+    stem = os.path.splitext(os.path.basename(path))[0]
+    return os.path.join(directory, stem + _OUT_TAG + _output_extension(path))
+
+
+def params_path(output: str) -> str:
+    """Where the parameters chosen by the default tuning are written: ``<output stem>.params.toml``."""
+    root, ext = os.path.splitext(output)
+    return (root if ext else output) + ".params.toml"
+
+
+# ------------------------------------------------------------------- the default tuning
+def default_tuning(method: str, y: np.ndarray, h: float, *, progress=False) -> tuple[str, dict, dict]:
+    """Choose the parameters for a file given without any: reference-free tuning.
+
+    Parameters
+    ----------
+    method : str
+        The method asked for (``--method``, default sihd2).
+    y : ndarray, shape (n, m)
+        The file's columns (channels, tuned together as records of one signal).
+    h : float
+        Sampling period in seconds.
+    progress : bool or None
+        Progress bar of the tuner (None: on a terminal).
+
+    Returns
+    -------
+    method : str
+        The method to run.
+    params : dict
+        Its parameters (``h`` excluded).
+    info : dict
+        ``criterion`` (text), ``first``/``last`` (the samples tuned on),
+        ``elapsed`` (seconds), ``score``; ``note`` when nothing was tuned.
+
+    The samples used are the longest stretch of rows without a missing
+    sample, at most the first ``_TUNE_MAX_SAMPLES`` of it; the criterion is
+    :func:`sihd.tune` without a reference (:mod:`sihd.criteria`).
+    """
+    from ..tuning import get_space, tune  # only when tuning: scipy.optimize is slow to import
+
+    t0 = time.perf_counter()
+    try:
+        get_space(method)
+    except (KeyError, ValueError):
+        return method, {}, {"note": f"{method} has no parameters to tune: its defaults are used",
+                            "elapsed": time.perf_counter() - t0}
+    ok = np.all(np.isfinite(y), axis=1)
+    first, last = _longest_run(ok)
+    last = min(last, first + _TUNE_MAX_SAMPLES - 1)
+    n = last - first + 1 if ok.any() else 0
+    if n < _TUNE_MIN_SAMPLES:
+        raise InputError(f"{n} samples without a missing value are too few to tune on (need at least "
+                         f"{_TUNE_MIN_SAMPLES}): give --param/--params, or --raw for the untuned method")
+    res = tune(method, y[first:last + 1], h, progress=progress, desc=f"tuning {method}")
+    return method, dict(res.params), {
+        "criterion": "reference-free criterion", "first": first, "last": last,
+        "elapsed": time.perf_counter() - t0, "score": res.score,
+    }
+
+
+def _longest_run(ok: np.ndarray) -> tuple[int, int]:
+    """First and last index of the longest run of True in ``ok`` (0, -1 when none)."""
+    if not ok.any():
+        return 0, -1
+    edges = np.diff(np.concatenate(([0], ok.astype(np.int8), [0])))
+    starts = np.flatnonzero(edges == 1)
+    ends = np.flatnonzero(edges == -1)
+    k = int(np.argmax(ends - starts))
+    return int(starts[k]), int(ends[k]) - 1
+
+
+# ------------------------------------------------------------------- one file
+def _check_args(args) -> tuple[str, dict, bool]:
+    """Checks that do not need the data: (method, params, tuned?)."""
+    given = bool(args.params) or bool(args.param)
+    if args.raw and given:
+        raise InputError("--raw runs the method untuned; it cannot be combined with --param/--params")
     method, params = resolve_method(args)
     columns = list(args.column)
     K = args.derivatives
@@ -53,25 +244,48 @@ def run(args) -> int:
     clash = sorted({x for x in outnames if outnames.count(x) > 1})
     if clash:
         raise InputError(f"output column name(s) {clash} would appear twice; rename the input column(s)")
-    check_output(args.output, args.force)
-    table, t, h = load_signal(args, columns)
+    if args.reference and len(args.reference) != len(columns):
+        raise InputError(f"give one --reference per --column: {len(columns)} column(s), "
+                         f"{len(args.reference)} reference(s)")
+    if args.jobs < 1:
+        raise InputError(f"--jobs {args.jobs}: give an integer >= 1")
+    return method, params, not (given or args.raw)
+
+
+def _differentiate_file(args, path: str, output: str, say, *, progress=None) -> None:
+    """Differentiate one input into ``output``; messages go to ``say(text)``."""
+    method, params, tuned = _check_args(args)
+    columns = list(args.column)
+    K = args.derivatives
+    label = _label(path)
+    pfile = params_path(output) if tuned and output != "-" else None
+    for p in (output, pfile, args.plot):
+        if p is not None and p != "-":
+            check_new_file(p, args.force)
+    args = argparse.Namespace(**{**vars(args), "input": path})
+    table, t, h = load_signal(args, columns, list(args.reference))
     if h is None:
         h = params.get("h")
     if h is None:
         raise InputError("the sampling period is unknown: give --h, --time-column, or h in the --params file")
     params.pop("h", None)
     if table[columns[0]].shape[0] < 1:
-        raise InputError("the input has no samples")
-    d = make(method, h, nan_policy=args.nan_policy, **params)
-    if d.n_estimates <= K:
-        raise InputError(f"--derivatives {K}: {method} estimates the derivatives up to order {d.n_estimates - 1}; "
-                         f"use a method of order n > {K} (e.g. --method sihd{max(3, K + 1)})")
+        raise InputError(f"{label}: the input has no samples")
     y = np.column_stack([table[c] for c in columns])
     n = y.shape[0]
+    d = make(method, h, nan_policy=args.nan_policy, **params)
+    _check_order(d, method, K)
+    if tuned:
+        try:
+            method, params, info = default_tuning(method, y, float(h), progress=False if args.quiet else progress)
+        except InputError as exc:
+            raise InputError(f"{label}: {exc}") from None
+        d = make(method, h, nan_policy=args.nan_policy, **params)
+        _check_order(d, method, K)
     tt = t if t is not None else np.arange(n) * d.h
     x = np.empty((n, y.shape[1], K + 1))
     bar = None
-    if want_bar(args, y.size):
+    if progress is not False and want_bar(args, y.size):
         from tqdm.auto import tqdm  # only when a bar is shown
 
         bar = tqdm(total=n, desc=f"{method}", unit="sample", file=sys.stderr, leave=False)
@@ -91,9 +305,183 @@ def run(args) -> int:
         out[names[0]] = y[:, j]
         for q, name in enumerate(names[1:]):
             out[name] = x[:, j, q]
-    write_table(args.output, out, force=args.force)
+    write_table(output, out, force=args.force)
+    if tuned:
+        _say_tuned(say, label, method, d, info, pfile, h, t, args)
+    where = "stdout" if output == "-" else output
     if not args.quiet:
-        where = "stdout" if args.output == "-" else args.output
-        print(f"sihd differentiate: {method} ({format_params(d.params)}); "
-              f"{n} samples x {len(columns)} column(s) -> {where}", file=sys.stderr)
+        say(f"sihd differentiate: {method} ({format_params(d.params)}); "
+            f"{n} samples x {len(columns)} column(s) -> {where}")
+    if args.reference:
+        ref = np.column_stack([table[r] for r in args.reference])
+        if not args.quiet:
+            i0 = n // 2
+            for j, (c, r) in enumerate(zip(columns, args.reference)):
+                e = x[i0:, j, 1] - ref[i0:, j]
+                e = e[np.isfinite(e)]
+                rmse = float(np.sqrt(np.mean(e ** 2))) if e.size else math.nan
+                say(f"sihd differentiate: {c}_derivative against {r}: RMS error {rmse:.4g} "
+                    f"over samples {i0}..{n - 1}")
+    else:
+        ref = None
+    if args.plot:
+        _plot(args.plot, columns, y, x, ref, tt, method, args.force)
+        if not args.quiet:
+            say(f"sihd differentiate: wrote {args.plot}")
+
+
+def _check_order(d, method: str, K: int) -> None:
+    if d.n_estimates <= K:
+        raise InputError(f"--derivatives {K}: {method} estimates the derivatives up to order {d.n_estimates - 1}; "
+                         f"use a method of order n > {K} (e.g. --method sihd{max(3, K + 1)})")
+
+
+def _say_tuned(say, label, method, d, info, pfile, h, t, args) -> None:
+    """Write the parameter file of the default tuning and say what was chosen."""
+    from ..params_io import dump_params  # only when a file is written
+
+    if "note" in info:
+        if not args.quiet:
+            say(f"sihd differentiate: {label}: no parameters given; {info['note']}")
+        return
+    chosen = {k: v for k, v in d.params.items() if k != "h"}
+    irregular = t is not None and t.shape[0] > 2 and float(np.max(np.abs(np.diff(t) - h))) > 1e-6 * h
+    if pfile is not None:
+        comment = (f"written by sihd differentiate: {method} tuned on {label} column(s) {', '.join(args.column)}, "
+                   f"samples {info['first']}..{info['last']}\n"
+                   f"{info['criterion']} = {info['score']!r}")
+        dump_params(pfile, method, {"h": float(h), **chosen}, force=args.force, comment=comment)
+    if args.quiet:
+        return
+    where = (f"parameters written to {pfile} (repeat the run with --params {pfile})" if pfile is not None
+             else "parameters not saved (the output is standard output): repeat them with --param")
+    say(f"sihd differentiate: {label}: no parameters given, so {method} was tuned on this file without a "
+        f"reference ({info['criterion']}, samples {info['first']}..{info['last']}"
+        + (", at the median sampling period" if irregular else "")
+        + f", {info['elapsed']:.2f} s): {format_params(chosen)}; {where}; --raw skips the tuning")
+
+
+def _plot(path, columns, y, x, ref, t, method, force) -> None:
+    """Signal and x1 above, x2 (and the reference) below; PNG (or .pdf/.svg) written atomically."""
+    import matplotlib  # only for --plot: slow to import
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = y.shape[0]
+    s = max(1, -(-n // _PLOT_MAX_POINTS))
+    fig, (a1, a2) = plt.subplots(2, 1, sharex=True, figsize=(8, 5.5))
+    for j, c in enumerate(columns):
+        a1.plot(t[::s], y[::s, j], lw=0.8, color="0.55", label=f"{c} (measured)" if j == 0 else None)
+        a1.plot(t[::s], x[::s, j, 0], lw=0.9, color=f"C{2 * j % 10}", label=f"{c}_value (x1)")
+        if ref is not None:
+            a2.plot(t[::s], ref[::s, j], lw=0.8, color="0.55", label="reference" if j == 0 else None)
+        a2.plot(t[::s], x[::s, j, 1], lw=0.9, color=f"C{(2 * j + 1) % 10}", label=f"{c}_derivative ({method})")
+    a1.set_ylabel(", ".join(columns))
+    a1.legend(loc="upper right", fontsize=8)
+    a2.set_ylabel("derivative (per s)")
+    a2.set_xlabel("t (s)" + (f", every {s}th sample drawn" if s > 1 else ""))
+    a2.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    low = str(path).lower()
+    fmt = low.rsplit(".", 1)[1] if low.endswith((".pdf", ".svg")) else "png"
+    fig.savefig(buf, format=fmt, dpi=110)
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue(), force=force)
+
+
+# ------------------------------------------------------------------- several files
+def _file_task(args, path: str, output: str) -> tuple[bool, list[str]]:
+    """Worker task for one of several inputs: (ok, messages); the error is the last message."""
+    lines: list[str] = []
+    try:
+        _differentiate_file(args, path, output, lines.append, progress=False)
+        return True, lines
+    except (InputError, OutputExistsError, ValueError, TypeError) as exc:
+        return False, lines + [_failure(path, str(exc))]
+    except Exception as exc:  # a runtime failure of this file: the others go on
+        return False, lines + [_failure(path, f"failed: {type(exc).__name__}: {exc}")]
+
+
+def _failure(path: str, why: str) -> str:
+    return f"sihd differentiate: {why}" if why.startswith(path) else f"sihd differentiate: {path}: {why}"
+
+
+def _output_directory(out: str) -> str:
+    """``-o`` for several inputs: an existing directory, or a new one whose parent exists."""
+    if out == "-" or not out.strip():
+        raise InputError("several inputs are written into a directory: give -o DIR")
+    if os.path.isdir(out):
+        return out
+    if os.path.lexists(out):
+        raise InputError(f"-o {out}: several inputs are written into a directory, and {out} is not one")
+    if out.lower().endswith(_INPUT_SUFFIXES):
+        raise InputError(f"-o {out}: several inputs are written into a directory; {out} names a file")
+    parent = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(parent):
+        raise InputError(f"{out}: the parent directory {parent} does not exist")
+    os.mkdir(out)
+    return out
+
+
+def _run_many(args, inputs: list[str]) -> int:
+    if "-" in inputs:
+        raise InputError("'-' (standard input) cannot be one of several inputs")
+    if args.plot:
+        raise InputError("--plot draws one input; give a single IN")
+    _check_args(args)  # the same for every file: fail once, before any work
+    outputs = {}
+    for p in inputs:
+        o = _output_in(args.output, p)
+        if o in outputs:
+            raise InputError(f"{outputs[o]} and {p} would both be written to {o}; rename one of them")
+        outputs[o] = p
+    directory = _output_directory(args.output)
+    pairs = [(p, _output_in(directory, p)) for p in inputs]
+    failed: list[str] = []
+
+    def report(path, ok, lines):
+        for ln in lines[:-1] if not ok else lines:
+            print(ln, file=sys.stderr)
+        if not ok:
+            print(lines[-1], file=sys.stderr)
+            failed.append(path)
+
+    jobs = min(args.jobs, len(pairs))
+    if jobs == 1:
+        for p, o in pairs:
+            report(p, *_file_task(args, p, o))
+    else:
+        from concurrent.futures import as_completed
+        from concurrent.futures.process import BrokenProcessPool
+
+        from ..batch import process_pool
+
+        with process_pool(jobs) as pool:
+            futures = {pool.submit(_file_task, args, p, o): p for p, o in pairs}
+            for fut in as_completed(futures):
+                p = futures[fut]
+                try:
+                    ok, lines = fut.result()
+                except BrokenProcessPool as exc:
+                    ok, lines = False, [_failure(p, f"failed: the worker process ended abruptly ({exc})")]
+                report(p, ok, lines)
+    if not args.quiet:
+        print(f"sihd differentiate: {len(pairs) - len(failed)} of {len(pairs)} input(s) written to {directory}"
+              + (f"; {len(failed)} failed" if failed else ""), file=sys.stderr)
+    return 2 if failed else 0
+
+
+# ------------------------------------------------------------------- entry point
+def run(args) -> int:
+    inputs, many = _expand_inputs(list(args.input))
+    if many:
+        return _run_many(args, inputs)
+    path = inputs[0]
+    _check_args(args)
+    output = args.output
+    if output != "-" and os.path.isdir(output):
+        output = _output_in(output, path if path != "-" else "stdin.csv")
+    _differentiate_file(args, path, output, lambda text: print(text, file=sys.stderr), progress=None)
     return 0
