@@ -47,14 +47,14 @@ def test_differentiate_channels_match_api(tmp_path, signal_csv):
     mtime = os.path.getmtime(out)
     assert main(["differentiate", src, "-c", "a", "--h", str(H), "-o", out, "-q"]) == 2
     assert os.path.getmtime(out) == mtime
-    assert main(["differentiate", src, "-c", "a", "--h", str(H), "-o", out, "-q", "--force"]) == 0
+    assert main(["differentiate", src, "-c", "a", "--h", str(H), "--raw", "-o", out, "-q", "--force"]) == 0
     assert list(read_table(out)) == ["t", "a", "a_value", "a_derivative"]
 
 
 def test_differentiate_time_column_npz_and_stdio(tmp_path, signal_csv, monkeypatch, capsys):
     src, cols = signal_csv
     out = str(tmp_path / "o.npz")
-    assert main(["differentiate", src, "-c", "b", "--time-column", "time", "-o", out, "-q"]) == 0
+    assert main(["differentiate", src, "-c", "b", "--time-column", "time", "--raw", "-o", out, "-q"]) == 0
     z = np.load(out)
     est = sihd.make("sihd2", H).process(cols["b"], cols["time"])
     np.testing.assert_array_equal(z["b_derivative"], est.x2)
@@ -199,7 +199,7 @@ def test_closed_pipe_on_stdout_is_not_an_error(tmp_path):
     path = tmp_path / "big.csv"
     write_table(path, {"t": np.arange(n) * 1e-3, "y": np.sin(np.arange(n) * 1e-3)})
     p = subprocess.Popen([sys.executable, "-m", "sihd.cli", "differentiate", str(path), "-c", "y", "--h", "1e-3",
-                          "-o", "-"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                          "--raw", "-o", "-"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     assert p.stdout.readline().startswith(b"t,")
     p.stdout.close()
     err = p.stderr.read().decode()

@@ -230,7 +230,8 @@ def test_differentiate_on_fuzzed_csv(tmp_path_factory, text, policy, fmt):
     before_bytes = open(src, "rb").read()
     before = listing(d)
     out = os.path.join(d, "out." + fmt)
-    code, err = run_cli(["differentiate", src, "-c", "y", "--h", "1e-3", "--nan-policy", policy, "-o", out, "-q"])
+    code, err = run_cli(["differentiate", src, "-c", "y", "--h", "1e-3", "--nan-policy", policy, "--raw", "-o", out,
+                         "-q"])
     assert open(src, "rb").read() == before_bytes  # input untouched
     if code == 0:
         got = read_table(out)
@@ -253,7 +254,8 @@ def test_missing_samples_follow_nan_policy(tmp_path_factory, y, policy):
     write_table(src, {"y": np.array(y)})
     out = os.path.join(d, "out.csv")
     before = listing(d)
-    code, err = run_cli(["differentiate", src, "-c", "y", "--h", "0.01", "--nan-policy", policy, "-o", out, "-q"])
+    code, err = run_cli(["differentiate", src, "-c", "y", "--h", "0.01", "--nan-policy", policy, "--raw", "-o", out,
+                         "-q"])
     ya = np.array(y)
     nan = np.isnan(ya)
     if nan.any() and (policy == "raise" or nan[0]):

@@ -70,7 +70,7 @@ def _temps(directory, name):
 def test_sigint_while_writing(tmp_path, big_input, existing):
     out = str(tmp_path / "out.csv")
     old = None
-    argv = ["differentiate", big_input, "-c", "y", "--h", "1e-4", "-o", out, "-q"]
+    argv = ["differentiate", big_input, "-c", "y", "--h", "1e-4", "--raw", "-o", out, "-q"]
     if existing:
         with open(out, "w") as fh:
             fh.write("t,y\n0,1\n")
@@ -109,7 +109,7 @@ def test_sigint_before_writing(tmp_path, big_input, delay):
     """
     out = str(tmp_path / "out.csv")
     before = _digest(big_input)
-    proc = _start(["differentiate", big_input, "-c", "y", "--h", "1e-4", "-o", out, "-q"], str(tmp_path))
+    proc = _start(["differentiate", big_input, "-c", "y", "--h", "1e-4", "--raw", "-o", out, "-q"], str(tmp_path))
     time.sleep(delay)
     if proc.poll() is not None:
         pytest.skip("the command ended before the interrupt")
@@ -156,7 +156,7 @@ def test_interrupt_inside_generated_code_exits_130(tmp_path, big_input):
     work.mkdir()
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(hook), os.environ.get("PYTHONPATH")])))
     r = subprocess.run([sys.executable, "-m", "sihd.cli", "differentiate", big_input, "-c", "y", "--h", "1e-4",
-                        "-o", str(work / "out.csv"), "-q"], cwd=str(work), env=env, capture_output=True, text=True,
+                        "--raw", "-o", str(work / "out.csv"), "-q"], cwd=str(work), env=env, capture_output=True, text=True,
                        timeout=120)
     assert r.returncode == 130, (r.returncode, r.stderr)
     assert r.stderr.strip() == "sihd differentiate: interrupted; no partial output was left", r.stderr

@@ -431,6 +431,9 @@ def _run_many(args, inputs: list[str]) -> int:
     if args.plot:
         raise InputError("--plot draws one input; give a single IN")
     _check_args(args)  # the same for every file: fail once, before any work
+    for p in inputs:  # a name mistyped on the command line is an argument error, not a failed file
+        if not os.path.isfile(p):
+            raise InputError(f"{p}: {'not a regular file' if os.path.exists(p) else 'no such file'}")
     outputs = {}
     for p in inputs:
         o = _output_in(args.output, p)

@@ -5,15 +5,19 @@
 Writes ``DIR/PREFIX.h`` and ``DIR/PREFIX.c`` (PREFIX defaults to
 ``sihd_<method>``): a state struct, ``PREFIX_init``, ``PREFIX_init_at`` and
 ``PREFIX_step``, with the semantics of ``step()`` (see :mod:`sihd.export_c`).
-The parameter file must give ``h`` (or pass ``--h``).
+The parameter file must give ``h`` (or pass ``--h``). DIR is created when
+it is missing and its parent directory exists (a missing parent is an error,
+as for the other commands' outputs); files already in DIR are replaced only
+with ``--force``.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
-from ..errors import InputError
+from ..errors import InputError, OutputExistsError
 from ..export_c import EXPORTABLE, write_c
 from ..methods import make
 from ._common import resolve_method
@@ -45,9 +49,21 @@ def run(args) -> int:
     if h is None:
         raise InputError("the sampling period is unknown: put h in the --params file or pass --h")
     params.pop("h", None)
+    _check_directory(args.output)
     d = make(method, h, **params)
     hpath, cpath = write_c(d, args.output, prefix=args.name, single=args.single, force=args.force,
                            comment=f"parameters from {args.params}" if args.params else "")
     if not args.quiet:
         print(f"sihd export-c: {d!r} ({'float' if args.single else 'double'}) -> {hpath}, {cpath}", file=sys.stderr)
     return 0
+
+
+def _check_directory(out) -> None:
+    """The policy of every output of the command line: an existing directory, or a new one whose parent exists."""
+    if not str(out).strip():
+        raise InputError("-o: give the path of the output directory, not an empty string")
+    if os.path.lexists(out) and not os.path.isdir(out):
+        raise OutputExistsError(f"{out}: exists and is not a directory")
+    parent = os.path.dirname(os.path.abspath(out))
+    if not os.path.isdir(out) and not os.path.isdir(parent):
+        raise InputError(f"{out}: the parent directory {parent} does not exist")

@@ -1,0 +1,329 @@
+"""sihd differentiate: several inputs, --jobs, the default tuning, --raw, --reference, --plot; export-c's -o."""
+
+import os
+
+import numpy as np
+import pytest
+
+import sihd
+from sihd.cli import main
+from sihd.cli.differentiate import default_tuning
+from sihd.io import read_table, write_table
+from sihd.params_io import load_params
+
+H = 2e-4
+
+
+def _signal(n, seed):
+    t = np.arange(n) * H
+    y = np.sin(2 * np.pi * 10.3 * t) + 0.01 * np.random.default_rng(seed).standard_normal(n)
+    return {"t": t, "y": y, "dy": 2 * np.pi * 10.3 * np.cos(2 * np.pi * 10.3 * t)}
+
+
+@pytest.fixture()
+def files(tmp_path):
+    """Three short records of different lengths in tmp_path/in (CSV, CSV, npz)."""
+    d = tmp_path / "in"
+    d.mkdir()
+    paths = []
+    for i, (n, ext) in enumerate([(700, "csv"), (900, "csv"), (800, "npz")]):
+        p = str(d / f"r{i}.{ext}")
+        write_table(p, _signal(n, i))
+        paths.append(p)
+    return paths
+
+
+def _bytes(path):
+    with open(path, "rb") as fh:
+        return fh.read()
+
+
+def _out(directory, src):
+    stem, ext = os.path.splitext(os.path.basename(src))
+    return os.path.join(directory, f"{stem}_derivative{'.npz' if ext == '.npz' else '.csv'}")
+
+
+def _same_table(a, b):
+    ta, tb = read_table(a), read_table(b)
+    assert list(ta) == list(tb)
+    for k in ta:
+        np.testing.assert_array_equal(ta[k], tb[k])
+
+
+# ------------------------------------------------------------------ the default: tuned on the file
+def test_default_tunes_reference_free_and_says_so(tmp_path, files, capsys):
+    src = files[0]
+    out = str(tmp_path / "o.csv")
+    assert main(["differentiate", src, "-c", "y", "--h", str(H), "-o", out]) == 0
+    err = capsys.readouterr().err
+    pfile = str(tmp_path / "o.params.toml")
+    assert os.path.isfile(pfile)
+    method, params = load_params(pfile)
+    assert method == "sihd2" and params.pop("h") == H
+    # the message names the method, the chosen parameters, the time taken and the parameter file
+    line = next(ln for ln in err.splitlines() if "no parameters given" in ln)
+    assert "sihd2 was tuned on this file without a reference" in line
+    assert f"alpha={params['alpha']:g}" in line and f"theta2={params['theta2']:g}" in line
+    assert " s)" in line and pfile in line and "--raw" in line
+    # the parameters are those of sihd.tune without a reference, and the output is theirs
+    y = read_table(src)["y"]
+    res = sihd.tune("sihd2", y[:, None], H)
+    assert res.params == params
+    got = read_table(out)
+    est = sihd.make("sihd2", H, **params).process(y)
+    np.testing.assert_array_equal(got["y_derivative"], est.x2)
+    np.testing.assert_array_equal(got["y_value"], est.x1)
+    # tuned beats the untuned default on this signal
+    dy = read_table(src)["dy"]
+    raw = sihd.make("sihd2", H).process(y).x2
+    assert np.sqrt(np.mean((est.x2[350:] - dy[350:]) ** 2)) < 0.5 * np.sqrt(np.mean((raw[350:] - dy[350:]) ** 2))
+    # the same run with the written file gives the same output, bit for bit
+    out2 = str(tmp_path / "o2.csv")
+    assert main(["differentiate", src, "-c", "y", "--params", pfile, "-o", out2, "-q"]) == 0
+    _same_table(out, out2)
+    assert not os.path.exists(str(tmp_path / "o2.params.toml"))
+
+
+def test_default_tuning_never_clobbers_the_parameter_file(tmp_path, files, capsys):
+    src = files[0]
+    out = str(tmp_path / "o.csv")
+    pfile = str(tmp_path / "o.params.toml")
+    with open(pfile, "w") as fh:
+        fh.write("# mine\n")
+    assert main(["differentiate", src, "-c", "y", "--h", str(H), "-o", out, "-q"]) == 2
+    assert "o.params.toml: already exists (use --force" in capsys.readouterr().err
+    assert not os.path.exists(out) and _bytes(pfile) == b"# mine\n"
+    assert main(["differentiate", src, "-c", "y", "--h", str(H), "-o", out, "-q", "--force"]) == 0
+    assert load_params(pfile)[0] == "sihd2"
+
+
+def test_raw_is_untuned_sihd2_and_excludes_parameters(tmp_path, files, capsys):
+    src = files[1]
+    out = str(tmp_path / "raw.csv")
+    assert main(["differentiate", src, "-c", "y", "--h", str(H), "--raw", "-o", out]) == 0
+    assert "no parameters given" not in capsys.readouterr().err
+    assert sorted(os.listdir(tmp_path)) == ["in", "raw.csv"]
+    y = read_table(src)["y"]
+    got = read_table(out)["y_derivative"]
+    np.testing.assert_array_equal(got, sihd.make("sihd2", H, theta1=0.0, theta2=0.0).process(y).x2)
+    np.testing.assert_array_equal(got, sihd.SIHD2(h=H).process(y).x2)
+    assert main(["differentiate", src, "-c", "y", "--h", str(H), "--raw", "--param", "alpha=0.8",
+                 "-o", str(tmp_path / "x.csv")]) == 2
+    assert "--raw" in capsys.readouterr().err and not os.path.exists(str(tmp_path / "x.csv"))
+
+
+def test_given_parameters_are_not_tuned(tmp_path, files, capsys):
+    out = str(tmp_path / "p.csv")
+    assert main(["differentiate", files[0], "-c", "y", "--h", str(H), "--param", "theta1=0.9", "-o", out]) == 0
+    assert "no parameters given" not in capsys.readouterr().err
+    assert not os.path.exists(str(tmp_path / "p.params.toml"))
+    y = read_table(files[0])["y"]
+    np.testing.assert_array_equal(read_table(out)["y_derivative"], sihd.make("sihd2", H, theta1=0.9).process(y).x2)
+
+
+def test_default_tuning_on_too_short_a_record_exit_2(tmp_path, capsys):
+    p = str(tmp_path / "short.csv")
+    write_table(p, {"y": np.arange(10.0)})
+    assert main(["differentiate", p, "-c", "y", "--h", "1", "-o", str(tmp_path / "o.csv")]) == 2
+    err = capsys.readouterr().err
+    assert "too few to tune" in err and "--raw" in err and "Traceback" not in err
+    assert sorted(os.listdir(tmp_path)) == ["short.csv"]
+    assert main(["differentiate", p, "-c", "y", "--h", "1", "--raw", "-o", str(tmp_path / "o.csv"), "-q"]) == 0
+
+
+def test_default_tuning_skips_missing_samples():
+    y = _signal(900, 3)["y"]
+    y[500] = np.nan
+    method, params, info = default_tuning("sihd2", y[:, None], H)
+    assert (info["first"], info["last"]) == (0, 499)
+    assert params == sihd.tune("sihd2", y[:500, None], H).params
+
+
+# ------------------------------------------------------------------ several inputs
+def test_many_inputs_equal_single_runs_bit_for_bit(tmp_path, files, capsys):
+    d = str(tmp_path / "many")
+    assert main(["differentiate", *files, "-c", "y", "--h", str(H), "-o", d, "-q"]) == 0
+    names = sorted(os.listdir(d))
+    assert names == ["r0_derivative.csv", "r0_derivative.params.toml", "r1_derivative.csv",
+                     "r1_derivative.params.toml", "r2_derivative.npz", "r2_derivative.params.toml"]
+    for i, src in enumerate(files):
+        one = str(tmp_path / f"one{i}{os.path.splitext(src)[1]}")
+        assert main(["differentiate", src, "-c", "y", "--h", str(H), "-o", one, "-q"]) == 0
+        _same_table(_out(d, src), one)  # tuned on its own file: the same parameters, the same output
+        assert load_params(os.path.join(d, f"r{i}_derivative.params.toml")) == load_params(
+            str(tmp_path / f"one{i}.params.toml"))
+    # each file is tuned on its own: the parameters differ between the records
+    p = [load_params(os.path.join(d, f"r{i}_derivative.params.toml"))[1] for i in range(3)]
+    assert p[0] != p[1] and p[1] != p[2]
+
+
+def test_jobs_2_equals_jobs_1_and_given_parameters_apply_to_all(tmp_path, files):
+    d1, d2 = str(tmp_path / "j1"), str(tmp_path / "j2")
+    argv = ["-c", "y", "--h", str(H), "--param", "theta1=0.9", "--param", "theta2=0.4", "-q"]
+    assert main(["differentiate", *files, *argv, "-o", d1, "--jobs", "1"]) == 0
+    assert main(["differentiate", *files, *argv, "-o", d2, "--jobs", "2"]) == 0
+    assert sorted(os.listdir(d1)) == sorted(os.listdir(d2)) == ["r0_derivative.csv", "r1_derivative.csv",
+                                                                 "r2_derivative.npz"]
+    for src in files:
+        if src.endswith(".csv"):
+            assert _bytes(_out(d1, src)) == _bytes(_out(d2, src))
+        else:
+            _same_table(_out(d1, src), _out(d2, src))
+        y = read_table(src)["y"]
+        np.testing.assert_array_equal(read_table(_out(d2, src))["y_derivative"],
+                                      sihd.make("sihd2", H, theta1=0.9, theta2=0.4).process(y).x2)
+
+
+def test_jobs_2_with_default_tuning_equals_jobs_1(tmp_path, files):
+    d1, d2 = str(tmp_path / "j1"), str(tmp_path / "j2")
+    assert main(["differentiate", *files[:2], "-c", "y", "--h", str(H), "-o", d1, "-q"]) == 0
+    assert main(["differentiate", *files[:2], "-c", "y", "--h", str(H), "-o", d2, "-q", "-j", "2"]) == 0
+    for name in os.listdir(d1):
+        assert _bytes(os.path.join(d1, name)) == _bytes(os.path.join(d2, name)), name
+
+
+def test_one_failed_file_is_reported_and_the_others_are_written(tmp_path, files, capsys):
+    bad = str(tmp_path / "in" / "bad.csv")
+    with open(bad, "w") as fh:
+        fh.write("t,y\n0,1\n1,oops\n")
+    for jobs in ("1", "2"):
+        d = str(tmp_path / f"out{jobs}")
+        rc = main(["differentiate", files[0], bad, files[1], "-c", "y", "--h", str(H), "--raw", "-o", d, "-j", jobs])
+        assert rc == 2
+        err = capsys.readouterr().err
+        assert "bad.csv, line 3, column 2 ('y'): not a number: 'oops'" in err and "Traceback" not in err
+        assert "2 of 3 input(s) written" in err and "1 failed" in err
+        assert sorted(os.listdir(d)) == ["r0_derivative.csv", "r1_derivative.csv"]
+        y = read_table(files[1])["y"]
+        np.testing.assert_array_equal(read_table(os.path.join(d, "r1_derivative.csv"))["y_derivative"],
+                                      sihd.SIHD2(h=H).process(y).x2)
+
+
+def test_many_no_clobber_without_force(tmp_path, files, capsys):
+    d = str(tmp_path / "o")
+    assert main(["differentiate", *files, "-c", "y", "--h", str(H), "--raw", "-o", d, "-q"]) == 0
+    target = _out(d, files[1])
+    with open(target, "w") as fh:
+        fh.write("t,y\n0,1\n")
+    before = {n: _bytes(os.path.join(d, n)) for n in os.listdir(d)}
+    os.remove(_out(d, files[0]))
+    assert main(["differentiate", *files, "-c", "y", "--h", str(H), "--raw", "-o", d, "-q"]) == 2
+    err = capsys.readouterr().err
+    assert f"{target}: already exists (use --force to replace it)" in err
+    assert len([ln for ln in err.splitlines() if "already exists" in ln]) == 2
+    assert _bytes(target) == before[os.path.basename(target)]   # untouched
+    assert os.path.isfile(_out(d, files[0]))                     # the missing one was written
+    assert main(["differentiate", *files, "-c", "y", "--h", str(H), "--raw", "-o", d, "-q", "--force"]) == 0
+    assert list(read_table(target)) == ["t", "y", "y_value", "y_derivative"]
+
+
+def test_directory_and_glob_inputs(tmp_path, files, capsys):
+    src_dir = os.path.dirname(files[0])
+    d1 = str(tmp_path / "from_dir")
+    assert main(["differentiate", src_dir, "-c", "y", "--h", str(H), "--raw", "-o", d1, "-q"]) == 0
+    assert sorted(os.listdir(d1)) == ["r0_derivative.csv", "r1_derivative.csv", "r2_derivative.npz"]
+    d2 = str(tmp_path / "from_glob")
+    assert main(["differentiate", os.path.join(src_dir, "*.csv"), "-c", "y", "--h", str(H), "--raw",
+                 "-o", d2, "-q"]) == 0
+    assert sorted(os.listdir(d2)) == ["r0_derivative.csv", "r1_derivative.csv"]
+    for name in os.listdir(d2):
+        assert _bytes(os.path.join(d1, name)) == _bytes(os.path.join(d2, name))
+    # outputs written beside the inputs are not taken as inputs by a later run
+    assert main(["differentiate", src_dir, "-c", "y", "--h", str(H), "--raw", "-o", src_dir, "-q"]) == 0
+    assert main(["differentiate", src_dir, "-c", "y", "--h", str(H), "--raw", "-o", src_dir, "-q", "--force"]) == 0
+    assert not any("_derivative_derivative" in n for n in os.listdir(src_dir))
+    assert main(["differentiate", os.path.join(src_dir, "*.nothing"), "-c", "y", "--h", "1", "-o", d2]) == 2
+    assert "matches no input file" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("case, msg", [
+    ("file", "is not one"),
+    ("nested", "does not exist"),
+    ("stdout", "give -o DIR"),
+    ("missing-input", "no such file"),
+    ("plot", "--plot draws one input"),
+    ("stdin", "standard input"),
+])
+def test_many_inputs_argument_errors_exit_2_before_any_work(tmp_path, files, capsys, case, msg):
+    outs = {"file": str(tmp_path / "in" / "r0.csv"), "nested": str(tmp_path / "a" / "b"), "stdout": "-"}
+    inputs = list(files)
+    extra = []
+    if case == "missing-input":
+        inputs.append(str(tmp_path / "typo.csv"))
+    if case == "plot":
+        extra = ["--plot", str(tmp_path / "p.png")]
+    if case == "stdin":
+        inputs.append("-")
+    out = outs.get(case, str(tmp_path / "o"))
+    before = sorted(os.listdir(tmp_path))
+    assert main(["differentiate", *inputs, "-c", "y", "--h", str(H), "--raw", "-o", out, *extra]) == 2
+    err = capsys.readouterr().err
+    assert msg in err and "Traceback" not in err
+    assert len([ln for ln in err.splitlines() if ln.strip()]) == 1
+    assert sorted(os.listdir(tmp_path)) == before
+
+
+def test_same_stem_twice_is_refused(tmp_path, files, capsys):
+    other = tmp_path / "other"
+    other.mkdir()
+    twin = str(other / "r0.csv")
+    write_table(twin, _signal(300, 9))
+    assert main(["differentiate", files[0], twin, "-c", "y", "--h", str(H), "--raw", "-o", str(tmp_path / "o")]) == 2
+    assert "would both be written to" in capsys.readouterr().err
+    assert not os.path.exists(str(tmp_path / "o"))
+
+
+def test_one_input_into_an_existing_directory(tmp_path, files):
+    d = tmp_path / "dest"
+    d.mkdir()
+    assert main(["differentiate", files[2], "-c", "y", "--h", str(H), "--raw", "-o", str(d), "-q"]) == 0
+    assert os.listdir(d) == ["r2_derivative.npz"]
+
+
+def test_help_states_the_exit_codes(capsys):
+    with pytest.raises(SystemExit):
+        main(["differentiate", "--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    assert "2 for a bad argument or input, and with several inputs when any of them failed" in out
+    assert "--jobs" in out and "--raw" in out
+
+
+# ------------------------------------------------------------------ --reference and --plot
+def test_plot_and_reference(tmp_path, files, capsys):
+    src = files[0]
+    png = str(tmp_path / "fig.png")
+    out = str(tmp_path / "o.csv")
+    argv = ["differentiate", src, "-c", "y", "--h", str(H), "--param", "theta1=0.9", "--reference", "dy",
+            "--plot", png, "-o", out]
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert _bytes(png)[:8] == b"\x89PNG\r\n\x1a\n"
+    tab = read_table(src)
+    x2 = sihd.make("sihd2", H, theta1=0.9).process(tab["y"]).x2
+    rmse = np.sqrt(np.mean((x2[350:] - tab["dy"][350:]) ** 2))
+    assert f"y_derivative against dy: RMS error {rmse:.4g} over samples 350..699" in err
+    assert list(read_table(out)) == ["t", "y", "y_value", "y_derivative"]  # the reference is not an output
+    # no clobber of the figure: nothing is written
+    os.remove(out)
+    before = _bytes(png)
+    assert main(argv + ["-q"]) == 2
+    assert "fig.png: already exists" in capsys.readouterr().err
+    assert _bytes(png) == before and not os.path.exists(out)
+    assert main(argv + ["-q", "--force"]) == 0
+    assert not [n for n in os.listdir(tmp_path) if n.endswith(".tmp")]
+
+
+# ------------------------------------------------------------------ export-c: the same -o policy
+def test_export_c_output_directory_policy(tmp_path, capsys):
+    argv = ["export-c", "--method", "sihd2", "--h", "1e-3", "-q"]
+    nested = tmp_path / "a" / "b"
+    assert main(argv + ["-o", str(nested)]) == 2
+    err = capsys.readouterr().err
+    assert f"the parent directory {tmp_path / 'a'} does not exist" in err
+    assert not (tmp_path / "a").exists()
+    assert main(argv + ["-o", str(tmp_path / "a")]) == 0        # a missing directory whose parent exists
+    assert sorted(os.listdir(tmp_path / "a")) == ["sihd_sihd2.c", "sihd_sihd2.h"]
+    f = tmp_path / "file"
+    f.write_text("x")
+    assert main(argv + ["-o", str(f)]) == 2
+    assert "exists and is not a directory" in capsys.readouterr().err
