@@ -189,7 +189,8 @@ def default_tuning(method: str, y: np.ndarray, h: float, *, progress=False) -> t
     params : dict
         Its parameters (``h`` excluded).
     info : dict
-        ``criterion`` (text), ``first``/``last`` (the samples tuned on),
+        ``criterion`` (text), ``first``/``last`` (the samples tuned on), ``of``
+        (the samples of the record),
         ``elapsed`` (seconds), ``score``; ``note`` when nothing was tuned.
 
     The samples used are the longest stretch of rows without a missing
@@ -213,7 +214,7 @@ def default_tuning(method: str, y: np.ndarray, h: float, *, progress=False) -> t
                          f"{_TUNE_MIN_SAMPLES}): give --param/--params, or --raw for the untuned method")
     res = tune(method, y[first:last + 1], h, progress=progress, desc=f"tuning {method}")
     return method, dict(res.params), {
-        "criterion": "reference-free criterion", "first": first, "last": last,
+        "criterion": "reference-free criterion", "first": first, "last": last, "of": int(y.shape[0]),
         "elapsed": time.perf_counter() - t0, "score": res.score,
     }
 
@@ -356,7 +357,7 @@ def _say_tuned(say, label, method, d, info, pfile, h, t, args) -> None:
     where = (f"parameters written to {pfile} (repeat the run with --params {pfile})" if pfile is not None
              else "parameters not saved (the output is standard output): repeat them with --param")
     say(f"sihd differentiate: {label}: no parameters given, so {method} was tuned on this file without a "
-        f"reference ({info['criterion']}, samples {info['first']}..{info['last']}"
+        f"reference ({info['criterion']}, samples {info['first']}..{info['last']} of {info['of']}"
         + (", at the median sampling period" if irregular else "")
         + f", {info['elapsed']:.2f} s): {format_params(chosen)}; {where}; --raw skips the tuning")
 
