@@ -327,3 +327,18 @@ def test_export_c_output_directory_policy(tmp_path, capsys):
     f.write_text("x")
     assert main(argv + ["-o", str(f)]) == 2
     assert "exists and is not a directory" in capsys.readouterr().err
+
+
+def test_default_tuning_to_stdout_saves_no_file(tmp_path, files, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["differentiate", files[0], "-c", "y", "--h", str(H), "-o", "-"]) == 0
+    cap = capsys.readouterr()
+    assert cap.out.splitlines()[0] == "t,y,y_value,y_derivative" and len(cap.out.splitlines()) == 701
+    assert "parameters not saved (the output is standard output)" in cap.err
+    assert sorted(os.listdir(tmp_path)) == ["in"]
+
+
+def test_jobs_must_be_positive(tmp_path, files, capsys):
+    assert main(["differentiate", *files, "-c", "y", "--h", str(H), "--raw", "-o", str(tmp_path / "o"), "-j", "0"]) == 2
+    assert "--jobs 0: give an integer >= 1" in capsys.readouterr().err
+    assert not os.path.exists(str(tmp_path / "o"))

@@ -400,13 +400,14 @@ def _file_task(args, path: str, output: str) -> tuple[bool, list[str]]:
         _differentiate_file(args, path, output, lines.append, progress=False)
         return True, lines
     except (InputError, OutputExistsError, ValueError, TypeError) as exc:
-        return False, lines + [_failure(path, str(exc))]
+        return False, lines + [_failure(path, "error", str(exc))]
     except Exception as exc:  # a runtime failure of this file: the others go on
-        return False, lines + [_failure(path, f"failed: {type(exc).__name__}: {exc}")]
+        return False, lines + [_failure(path, "failed", f"{type(exc).__name__}: {exc}")]
 
 
-def _failure(path: str, why: str) -> str:
-    return f"sihd differentiate: {why}" if why.startswith(path) else f"sihd differentiate: {path}: {why}"
+def _failure(path: str, kind: str, why: str) -> str:
+    """The line reporting a failed input: the file's name (once) and the reason."""
+    return f"sihd differentiate: {kind}: {why if why.startswith(path) else f'{path}: {why}'}"
 
 
 def _output_directory(out: str) -> str:
@@ -469,7 +470,7 @@ def _run_many(args, inputs: list[str]) -> int:
                 try:
                     ok, lines = fut.result()
                 except BrokenProcessPool as exc:
-                    ok, lines = False, [_failure(p, f"failed: the worker process ended abruptly ({exc})")]
+                    ok, lines = False, [_failure(p, "failed", f"the worker process ended abruptly ({exc})")]
                 report(p, ok, lines)
     if not args.quiet:
         print(f"sihd differentiate: {len(pairs) - len(failed)} of {len(pairs)} input(s) written to {directory}"
