@@ -100,7 +100,8 @@ def _differentiate_one(i, y, h, t, method, params):
     try:
         return make(method, h, **params).process(y, t).x2
     except (ValueError, TypeError) as exc:  # say which record
-        raise type(exc)(f"record {i}: {exc}") from None
+        kind = TypeError if isinstance(exc, TypeError) else ValueError
+        raise kind(f"record {i}: {exc}") from None
 
 
 def differentiate_many(records: Sequence, h, method: str = "sihd2", *, t: Sequence | None = None, jobs: int = 1,
@@ -159,7 +160,7 @@ def differentiate_many(records: Sequence, h, method: str = "sihd2", *, t: Sequen
     --------
     >>> import numpy as np, sihd
     >>> out = sihd.differentiate_many([np.array([0.0, 0.1, 0.4]), np.array([1.0, 1.5])], h=0.1)
-    >>> [list(np.round(x, 6)) for x in out]
+    >>> [np.round(x, 6).tolist() for x in out]
     [[0.0, 1.0, 3.0], [0.0, 5.0]]
     """
     if isinstance(records, np.ndarray) or not isinstance(records, (list, tuple)):
