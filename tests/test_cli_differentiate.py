@@ -342,3 +342,19 @@ def test_jobs_must_be_positive(tmp_path, files, capsys):
     assert main(["differentiate", *files, "-c", "y", "--h", str(H), "--raw", "-o", str(tmp_path / "o"), "-j", "0"]) == 2
     assert "--jobs 0: give an integer >= 1" in capsys.readouterr().err
     assert not os.path.exists(str(tmp_path / "o"))
+
+
+def test_default_tuning_of_an_irregular_record_says_which_period(tmp_path, capsys):
+    rng = np.random.default_rng(5)
+    t = np.cumsum(H * (1 + 0.2 * rng.uniform(-1, 1, 800)))
+    p = str(tmp_path / "irr.csv")
+    write_table(p, {"t": t, "y": np.sin(2 * np.pi * 10.3 * t)})
+    out = str(tmp_path / "o.csv")
+    assert main(["differentiate", p, "-c", "y", "--time-column", "t", "-o", out]) == 0
+    assert "at the median sampling period" in capsys.readouterr().err
+    method, params = load_params(str(tmp_path / "o.params.toml"))
+    h = params.pop("h")
+    tab = read_table(p)
+    assert h == pytest.approx(float(np.median(np.diff(tab["t"]))), rel=1e-9)  # the median step, as the input gives it
+    np.testing.assert_array_equal(read_table(out)["y_derivative"],
+                                  sihd.make(method, h, **params).process(tab["y"], tab["t"]).x2)
