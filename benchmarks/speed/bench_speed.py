@@ -14,7 +14,9 @@ Three parts:
    compute the same estimates.
 2. ``process()`` of the same schemes on --n samples (one channel) against
    ``scipy.signal.lfilter`` running a 2nd-order Butterworth filter on the same
-   array (median of --passes).
+   array (median of --passes), and the floor of SIHD-2's recursion: a loop of
+   only its critical path (the error, log2, exp2, the two updates) with the
+   same operations, as a ratio to the same lfilter.
 3. The first call in a new process with an empty numba cache (a subprocess
    each, wall time of the whole process, imports included): the first
    ``SIHD2(...).step()``, the first ``process()`` of 1e4 samples, and a first
@@ -39,6 +41,7 @@ import sys
 import tempfile
 import time
 
+import numba as nb
 import numpy as np
 import scipy
 import scipy.signal as ss
@@ -56,6 +59,22 @@ def noisy_rc(n: int, h: float = H, seed: int = 0) -> np.ndarray:
     rc, w = 0.01, 64.71
     vc = 5.0 / np.hypot(1.0, w * rc) * np.sin(w * t - np.arctan(w * rc))
     return vc + 0.05 * np.random.default_rng(seed).standard_normal(n)
+
+
+# ---------------------------------------------------------------- the floor of SIHD-2's recursion
+@nb.njit(error_model="numpy")
+def _critical_path(y, h, th1, g2, a2, out):
+    """Only the dependent chain of SIHD-2's N2-saturated branch (99 % of the samples at h1):
+    no branch, no check, no store per sample. No implementation that computes these values
+    in this order, with the C library's exp2 and log2, can run faster than this loop."""
+    x1 = y[0]
+    x2 = 0.0
+    for k in range(y.shape[0]):
+        e = y[k] - x1
+        x2 = x2 + g2 * math.copysign(math.exp2(a2 * math.log2(abs(e))), e)
+        x1 = (y[k] - th1 * e) + h * x2
+    out[0] = x1
+    out[1] = x2
 
 
 # ---------------------------------------------------------------- transcriptions
@@ -356,10 +375,27 @@ def part_process(args):
         r = statistics.median(ts) / statistics.median(tl)
         lf.extend(tl)
         out.append((label, statistics.median(ts) / args.n * 1e9, r, is_paper))
+    # the floor: SIHD-2's critical path alone, at the paper's h1 parameters
+    c = sihd.SIHD2(h=H, alpha=0.76, mu=0.74, theta1=0.98, theta2=0.37).consts
+    res = np.empty(2)
+    chain = (c["h"], c["theta1"], c["hg2"], c["alpha2m1"], res)
+    _critical_path(y[:10], *chain)
+    tf, tl = [], []
+    for _ in range(args.passes):
+        t0 = time.perf_counter()
+        ss.lfilter(b, a, y)
+        tl.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        _critical_path(y, *chain)
+        tf.append(time.perf_counter() - t0)
+    lf.extend(tl)
     print(f"{'lfilter, 2nd-order Butterworth':36s} {statistics.median(lf) / args.n * 1e9:10.2f} {1.0:10.2f}")
     for label, ns, r, is_paper in out:
         mark = f"  (target 4: {'met' if r <= 4 else 'NOT met'})" if is_paper else ""
         print(f"{label:36s} {ns:10.2f} {r:10.2f}{mark}")
+    rf = statistics.median(tf) / statistics.median(tl)
+    print(f"{'floor: SIHD2 h1 critical path only':36s} {statistics.median(tf) / args.n * 1e9:10.2f} {rf:10.2f}"
+          "  (e, log2, exp2, two multiply-adds per sample)")
 
 
 _COLD = {
