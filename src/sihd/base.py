@@ -22,9 +22,12 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ._validation import POSITIVE, Range, as_real_values, as_signal, as_times, check_choice, check_param, check_real
+from ._validation import (POSITIVE, Range, as_real_values, as_signal, as_times, check_choice, check_int, check_param,
+                          check_real)
 
 NAN_POLICIES = ("raise", "predict")
+#: how a stream starts: from its first sample, or from a least-squares fit of its first samples
+INITS = ("first", "fit")
 
 #: the largest double (``-BIG <= v <= BIG`` is False for NaN and both infinities)
 _BIG = 1.7976931348623157e308
@@ -111,6 +114,9 @@ class Differentiator:
     h : float
         The nominal sampling period (s).
     nan_policy : str
+    init : str
+    init_samples : int or None
+        The start-up fit's length (None with ``init="first"``).
     params : dict
         The parameters, ``h`` included.
     state : dict
@@ -149,10 +155,20 @@ class Differentiator:
     family: ClassVar[str] = "baseline"
     #: number of estimates per sample: the signal and its first ``n_estimates - 1`` derivatives
     n_estimates: ClassVar[int] = 2
+    #: the time the values given to :meth:`reset` refer to, in periods from the first sample
+    #: processed: 0 (they estimate that sample) or -1 (the state one period before it)
+    reset_at: ClassVar[int] = 0
 
-    def __init__(self, h: float, *, nan_policy: str = "raise", **params: Any) -> None:
+    def __init__(self, h: float, *, nan_policy: str = "raise", init: str = "first", init_samples: int | None = None,
+                 **params: Any) -> None:
         self.h = check_real("h", h, POSITIVE)
         self.nan_policy = check_choice("nan_policy", nan_policy, NAN_POLICIES)
+        self.init = check_choice("init", init, INITS)
+        if init_samples is not None:
+            if self.init != "fit":
+                raise ValueError(f"init_samples={init_samples!r} is not allowed with init={self.init!r}: "
+                                 "init_samples is the length of the start-up fit of init='fit'")
+            init_samples = check_int("init_samples", init_samples, 1)
         unknown = sorted(set(params) - set(self.param_ranges))
         if unknown:
             raise TypeError(
@@ -172,6 +188,9 @@ class Differentiator:
         self._live = None  # its state getter while armed
         self.__st = None
         self._setup()
+        if self.init == "fit" and init_samples is None:
+            init_samples = 10 * self.n_estimates
+        self.init_samples = init_samples
         self.reset()
 
     # ------------------------------------------------------------------ hooks
@@ -267,7 +286,8 @@ class Differentiator:
         ----------
         x1, x2 : float or array_like of shape (m,), optional
             Initial estimates of the signal and of its derivative. By default
-            x1 is the first sample processed and x2 is 0.
+            x1 is the first sample processed and x2 is 0 (with ``init="fit"``:
+            the start-up fit, which values given here replace).
         **higher
             ``x3=...``, ``x4=...``: initial higher derivatives, for the
             methods that estimate them (default 0).
@@ -282,6 +302,8 @@ class Differentiator:
             a = None if v is None else as_real_values(name, v)
             given.append(None if a is None else (float(a) if a.ndim == 0 else a))
         self._pending = tuple(given)
+        # the start-up fit's samples so far: (row, time or None) pairs, None once it is over
+        self._fit_buf = [] if self.init == "fit" and all(v is None for v in given) else None
         self._set_state(None)
         self._t_last = math.nan  # timestamp of the last sample, if known
         self._h_last = self.h  # period of the last step
@@ -326,11 +348,24 @@ class Differentiator:
                     raise ValueError(
                         f"t[0] - (the last timestamp already processed) = {float(tt[0])!r} - {self._t_last!r} "
                         "overflows float64: a sampling step must be a finite number of seconds")
-        self._ensure_state(y2)
+        if self._fit_buf is not None:
+            x = self._start_up(y2, tt)
+        else:
+            self._ensure_state(y2)
+            x = self._block(y2, tt)
+        return Estimate(x[:, 0, :] if one_d else x)
+
+    def _block(self, y2: np.ndarray, tt: np.ndarray) -> np.ndarray:
+        """Run a checked (n, m) block from the current state and advance the clock; (n, m, K) estimates."""
         x = self._run(y2, tt, self._t_last)
         if isinstance(x, tuple):
             x = np.stack(x, axis=-1)
-        if t is not None:
+        self._advance(tt, y2.shape[0])
+        return x
+
+    def _advance(self, tt: np.ndarray, n: int) -> None:
+        """The clock after ``n`` samples with timestamps ``tt`` (empty: regular sampling)."""
+        if tt.shape[0]:
             if tt.shape[0] > 1:
                 self._h_last = float(tt[-1] - tt[-2])
             elif not math.isnan(self._t_last):
@@ -341,8 +376,57 @@ class Differentiator:
         else:
             self._h_last = self.h
             if not math.isnan(self._t_last):
-                self._t_last += y2.shape[0] * self.h
-        return Estimate(x[:, 0, :] if one_d else x)
+                self._t_last += n * self.h
+
+    def _start_up(self, y2: np.ndarray, tt: np.ndarray) -> np.ndarray:
+        """The samples of the start-up fit of ``init="fit"``, then the rest of the block as usual.
+
+        On an exception the stream is left as it was before the call.
+        """
+        buf = self._fit_buf
+        st = self._st
+        saved = (len(buf), None if st is None else st.copy(), self._t_last, self._h_last)
+        try:
+            return self._start_up_block(y2, tt)
+        except BaseException:
+            n_buf, st, self._t_last, self._h_last = saved
+            self._fit_buf = buf[:n_buf]
+            self._set_state(st)
+            raise
+
+    def _start_up_block(self, y2: np.ndarray, tt: np.ndarray) -> np.ndarray:
+        self._ensure_state(y2)
+        n, m = y2.shape
+        buf = self._fit_buf
+        n0 = min(n, self.init_samples - len(buf))
+        out = np.empty((n, m, self.n_estimates))
+        for i in range(n0):
+            row = y2[i]
+            bad = np.flatnonzero(np.isinf(row) | (np.isnan(row) & (self.nan_policy == "raise")))
+            if bad.size:
+                j = bad[0]
+                where = f"y[{i}]" if m == 1 else f"y[{i}, {j}]"
+                raise ValueError(f"{where}={float(row[j])!r} is "
+                                 + ("infinite; infinite samples are always rejected" if np.isinf(row[j]) else
+                                    "NaN; pass nan_policy='predict' to treat NaN samples as missing"))
+            buf.append((row.copy(), float(tt[i]) if tt.shape[0] else None))
+            self._set_state(np.ascontiguousarray(self._init_state(row, *_start_fit(buf, self.h, self.n_estimates,
+                                                                                    self.reset_at)),
+                                                 dtype=np.float64))
+            # the sample is run as the first one of a stream (nominal period), from the fit
+            self._h_last = self.h
+            x = self._run(row[np.newaxis, :], _NO_TIMES, math.nan)
+            out[i] = np.stack(x, axis=-1)[0] if isinstance(x, tuple) else x[0]
+            if tt.shape[0]:
+                self._t_last = float(tt[i])
+            elif not math.isnan(self._t_last):
+                self._t_last += self.h
+        self._h_last = self.h
+        if len(buf) == self.init_samples:
+            self._fit_buf = None
+        if n0 < n:
+            out[n0:] = self._block(y2[n0:], tt[n0:] if tt.shape[0] else tt)
+        return out
 
     def step(self, y, t=None):
         """Differentiate one sample.
@@ -387,7 +471,8 @@ class Differentiator:
         state back in the array and disarms it.
         """
         st = self.__st
-        if st is None or st.shape[0] != 1 or self._t_last == self._t_last or self._h_last != self.h:
+        if (st is None or st.shape[0] != 1 or self._t_last == self._t_last or self._h_last != self.h
+                or self._fit_buf is not None):
             return False
         got = self._python_step()
         if got is None:
@@ -412,6 +497,11 @@ class Differentiator:
         """
         st = self._st
         pending = [None if v is None else np.asarray(v, dtype=np.float64).tolist() for v in self._pending]
+        start = {}
+        if self.init != "first":  # the keys of the default start are left out: its state is unchanged
+            start = {"init": self.init, "init_samples": self.init_samples,
+                     "start_up": None if self._fit_buf is None else
+                     [[np.asarray(r).tolist(), t] for r, t in self._fit_buf]}
         return {
             "method": self.method,
             "params": _jsonable(self.params),
@@ -420,6 +510,7 @@ class Differentiator:
             "t_last": None if math.isnan(self._t_last) else self._t_last,
             "h_last": self._h_last,
             "pending": pending,
+            **start,
         }
 
     @classmethod
@@ -429,10 +520,19 @@ class Differentiator:
             raise TypeError("state must be a dict as returned by the .state property")
         if state.get("method", cls.method) != cls.method:
             raise ValueError(f"state is for method {state.get('method')!r}, not {cls.method!r}")
-        obj = cls(nan_policy=state.get("nan_policy", "raise"), **state["params"])
+        start = {"init": state["init"], "init_samples": state.get("init_samples")} if "init" in state else {}
+        obj = cls(nan_policy=state.get("nan_policy", "raise"), **start, **state["params"])
         pending = list(state.get("pending") or ())
         names = ["x1", "x2"] + [f"x{q}" for q in range(3, obj.n_estimates + 1)]
         obj.reset(**{n: v for n, v in zip(names, pending) if v is not None})
+        if obj._fit_buf is not None and state.get("start_up", []) is None:
+            obj._fit_buf = None  # the start-up fit was over
+        elif obj._fit_buf is not None:
+            try:
+                obj._fit_buf = [(np.array(r, dtype=np.float64), None if t is None else float(t))
+                                for r, t in state["start_up"]]
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"state['start_up'] must be a list of [samples, time or None] pairs: {exc}") from None
         if state.get("internal") is not None:
             try:
                 st = np.array(state["internal"], dtype=np.float64)
@@ -468,6 +568,8 @@ class Differentiator:
 
     def __repr__(self) -> str:
         args = ", ".join(f"{k}={v!r}" for k, v in self.params.items())
+        if self.init != "first":
+            args += f", init={self.init!r}, init_samples={self.init_samples!r}"
         return f"{type(self).__name__}({args})"
 
     # -------------------------------------------------------------- private
@@ -493,6 +595,59 @@ class Differentiator:
                     "from the first sample, so it must be finite (or call reset(x1=...) first)"
                 )
         self._set_state(np.ascontiguousarray(self._init_state(y0, *self._pending), dtype=np.float64))
+
+
+def _start_fit(buf, h: float, k: int, at: int, first: bool = False) -> tuple:
+    """The values of the start-up fit: ``k`` (m,) arrays, the fit and its derivatives 1..k-1.
+
+    ``buf`` holds the samples so far as ``(row, time or None)`` pairs (a
+    missing time is one period ``h`` from its neighbour). For each channel,
+    the least-squares polynomial of degree ``min(k - 1, j)`` through its
+    ``j + 1`` finite samples (in the variable ``s = (t - t_last)/(h*span)``,
+    span the length of the window in periods, for conditioning) is evaluated
+    with its derivatives at ``t_last + at*h`` (``first``: at
+    ``t_first + at*h``); derivatives above the degree are 0.
+    The sums run in sample order whatever the channel count, so a channel's
+    values do not depend on the others.
+    """
+    import math as _m
+
+    times = [t for _, t in buf]
+    known = [i for i, t in enumerate(times) if t is not None]
+    if known:
+        for i in range(len(times)):
+            if times[i] is None:
+                near = min(known, key=lambda q: abs(q - i))
+                times[i] = times[near] + (i - near) * h
+    else:
+        times = [i * h for i in range(len(times))]
+    tau = (np.array(times) - times[-1]) / h
+    span = max(1.0, -float(tau[0]))
+    s = tau / span
+    Y = np.array([r for r, _ in buf])
+    finite = np.isfinite(Y)
+    m = Y.shape[1]
+    out = np.zeros((k, m))
+    s_at = (at + (float(tau[0]) if first else 0.0)) / span
+    groups = {}
+    for j in range(m):
+        groups.setdefault(finite[:, j].tobytes(), []).append(j)
+    for key, cols in groups.items():
+        rows = np.flatnonzero(finite[:, cols[0]])
+        deg = min(k - 1, rows.size - 1)
+        V = np.vander(s[rows], deg + 1, increasing=True)
+        W = np.linalg.pinv(V)  # (deg+1, npts): coefficients = W @ y
+        # row q of E: the q-th derivative in t of sum_p c_p s^p at s_at
+        E = np.zeros((k, deg + 1))
+        for q in range(min(k, deg + 1)):
+            for pw in range(q, deg + 1):
+                E[q, pw] = _m.perm(pw, q) * s_at ** (pw - q) / (span * h) ** q
+        G = E @ W
+        acc = np.zeros((k, len(cols)))
+        for i, r in enumerate(rows):
+            acc += G[:, i:i + 1] * Y[r, cols][np.newaxis, :]
+        out[:, cols] = acc
+    return tuple(out[q] for q in range(k))
 
 
 def _one_sample_path(obj, fn, consts, row, width, k):

@@ -3,8 +3,22 @@
 One function per kernel scheme of :mod:`sihd.schemes` (``sihd2``,
 ``sihd1``, ``explicit_homogeneous``, ``explicit_levant``, ``high_gain``,
 ``implicit_levant``, ``implicit_homogeneous``), taking the Python API's
-parameters as keywords. ``x_hat`` is the estimate x1 and ``dxdt_hat`` the
-causal derivative estimate x2 (unit of x per second), both of shape (n,).
+parameters as keywords, in PyNumDiff 0.3's calling convention::
+
+    x_hat, dxdt_hat = sihd2(x, dt, axis=0, causal=False, init="fit", **params)
+
+- ``x``: samples, any number of dimensions, time along ``axis``;
+- ``dt``: the sampling period (s, a scalar) or the sample times (s, an
+  array as long as ``x`` along ``axis``, strictly increasing);
+- ``x_hat``: the estimate of x at each sample time, ``dxdt_hat`` of dx/dt
+  (unit of x per second), both shaped like ``x``;
+- without parameters the method is tuned on ``x`` by the reference-free
+  criterion (:func:`sihd.tune`); given parameters are used as they are;
+- ``causal=False`` (default): the zero-phase forward-backward estimate of
+  :func:`sihd.offline.estimate`, for offline use only; ``causal=True``: the
+  online estimate, each at its own sample;
+- ``init="fit"`` (default): each pass starts from a least-squares fit of its
+  first ``init_samples`` samples; ``"first"``: from the first sample.
 
 With PyNumDiff 0.3 installed, :func:`register` adds the search spaces of
 :data:`SEARCH_SPACES` to ``pynumdiff.optimize.method_params_and_bounds`` so that::
@@ -38,7 +52,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..methods import REGISTRY, make
+from ..methods import REGISTRY
+from .derivative import _period, run
 
 #: method name -> (seed search space, bounds) in PyNumDiff's format, as each class declares it
 SEARCH_SPACES = {m: cls.pynumdiff_space for m, cls in REGISTRY.items() if cls.pynumdiff_space is not None}
@@ -47,27 +62,43 @@ SEARCH_SPACES = {m: cls.pynumdiff_space for m, cls in REGISTRY.items() if cls.py
 METHODS = tuple(SEARCH_SPACES)
 
 
-def _run(method: str, x, dt, params: dict):
+def _run(method: str, x, dt, axis, causal, init, init_samples, params: dict):
     a = np.asarray(x, dtype=np.float64)
-    if a.ndim != 1:
-        raise ValueError(f"x must be 1-D (PyNumDiff convention), got shape {a.shape}")
-    est = make(method, dt, **params).process(a)
-    return est.x1, est.x2
+    if a.ndim < 1:
+        raise ValueError(f"x must have at least one dimension (time along axis), got shape {a.shape}")
+    try:
+        moved = np.moveaxis(a, axis, 0)
+    except (np.exceptions.AxisError, TypeError) as exc:
+        raise ValueError(f"axis={axis!r} is not an axis of x with shape {a.shape}: {exc}") from None
+    n = moved.shape[0]
+    h, times = _period(dt, n, "dt")
+    flat = moved.reshape(n, -1)
+    x_hat, dxdt_hat, _ = run(method, flat if a.ndim > 1 else flat[:, 0], h, times, params, causal, init,
+                             init_samples)
+    back = lambda v: np.moveaxis(np.reshape(v, moved.shape), 0, axis)  # noqa: E731
+    return back(x_hat), back(dxdt_hat)
 
 
 def _make(method: str):
-    def fn(x, dt, **params):
-        return _run(method, x, dt, params)
+    def fn(x, dt, axis=0, causal=False, init="fit", init_samples=None, **params):
+        return _run(method, x, dt, axis, causal, init, init_samples, params)
 
     fn.__name__ = method
     fn.__qualname__ = method
     fn.__module__ = __name__
     fn.__doc__ = (
         f"{method} in PyNumDiff's calling convention.\n\n"
-        f"Parameters\n----------\nx : array_like, shape (n,)\n    Samples at period ``dt``.\n"
-        f"dt : float\n    Sampling period in seconds, > 0.\n**params\n    Parameters of "
-        f"``sihd.make({method!r}, ...)`` (e.g. alpha, mu, theta1).\n\n"
-        f"Returns\n-------\nx_hat, dxdt_hat : ndarray, shape (n,)\n    Causal estimates of x and dx/dt (x per second).\n"
+        f"Parameters\n----------\nx : array_like\n    Samples, time along ``axis``.\n"
+        f"dt : float or array_like\n    Sampling period in seconds (> 0), or the sample times (s, strictly "
+        f"increasing, as long as x along axis).\naxis : int\n    The time axis of x (default 0).\n"
+        f"causal : bool\n    False (default): zero-phase forward-backward estimate (offline only, "
+        f":func:`sihd.offline.estimate`); True: the online estimate at each sample.\n"
+        f"init : {{'fit', 'first'}}\n    Start of each pass (default a least-squares fit of its first samples).\n"
+        f"init_samples : int, optional\n    Length of that fit.\n"
+        f"**params\n    Parameters of ``sihd.make({method!r}, ...)`` (e.g. alpha, mu, theta1); none: tuned on x "
+        f"by the reference-free criterion.\n\n"
+        f"Returns\n-------\nx_hat, dxdt_hat : ndarray, shaped like x\n    Estimates of x and dx/dt (x per second) "
+        f"at the sample times.\n"
     )
     return fn
 

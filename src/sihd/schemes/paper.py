@@ -394,6 +394,7 @@ class ImplicitLevant(_PaperScheme):
     method = "implicit_levant"
     family = "paper"
     label = "implicit Levant"
+    reset_at = -1  # the state before a sample is the estimate one period before it
     kernel = K.IMPLICIT_LEVANT
     param_ranges = dict(_GAINS)
     defaults = dict(_GAIN_DEFAULTS)
@@ -453,6 +454,7 @@ class ImplicitHomogeneous(_PaperScheme):
     method = "implicit_homogeneous"
     family = "paper"
     label = "implicit homogeneous"
+    reset_at = -1  # the state before a sample is the estimate one period before it
     kernel = K.IMPLICIT_HOMOGENEOUS
     param_ranges = {"alpha": Range(0.5, 1.0, lo_closed=False, hi_closed=False), **_GAINS}
     defaults = {"alpha": 0.75, **_GAIN_DEFAULTS}

@@ -1,0 +1,118 @@
+"""PySINDy on the Lorenz system: sihd's differentiation object at its defaults against PySINDy's own.
+
+    python benchmarks/studies/pysindy_lorenz.py                     # 1 % and 5 % noise, seeds 0-4, thresholds 0.1, 0.5
+    python benchmarks/studies/pysindy_lorenz.py --seeds 0 --noise 0.01 --thresholds 0.1
+
+The Lorenz system (sigma = 10, rho = 28, beta = 8/3, x(0) = (-8, 8, 27)) is
+integrated by scipy's ``solve_ivp`` (DOP853, rtol 1e-12, atol 1e-12) and
+sampled at dt = 0.002 s over t in [0, 10] (5001 samples). Each state gets
+white Gaussian noise of standard deviation ``noise`` times that state's
+standard deviation over the record (seeded by ``seed``). PySINDy
+(``SINDy`` with a degree-2 ``PolynomialLibrary`` and ``STLSQ(threshold)``)
+is fitted with three differentiation methods:
+
+- ``sihd``: ``sihd.compat.derivative.SIHDDifferentiation()`` at its defaults
+  (SIHD-2 tuned reference-free on the record, zero-phase, start-up fit);
+- ``FD``: PySINDy's ``FiniteDifference()``;
+- ``SFD``: PySINDy's ``SmoothedFiniteDifference()`` (Savitzky-Golay smoothing).
+
+Printed per noise level, threshold and method: the relative coefficient error
+``||Xi - Xi_true||_F / ||Xi_true||_F`` (mean and max over the seeds), the
+number of wrong terms (a coefficient non-zero where the true one is zero, or
+zero where it is not), summed over the seeds, and the ratio of sihd's mean
+error to SFD's. The acceptance: ratio <= 1 and no wrong terms where SFD has
+none.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import warnings
+
+import numpy as np
+
+
+def lorenz(dt=0.002, t_end=10.0):
+    """The noise-free Lorenz trajectory, (n, 3), and its times (s)."""
+    from scipy.integrate import solve_ivp
+
+    t = np.arange(0.0, t_end + dt / 2, dt)
+
+    def f(_, s):
+        x, y, z = s
+        return [10.0 * (y - x), x * (28.0 - z) - y, x * y - 8.0 / 3.0 * z]
+
+    sol = solve_ivp(f, (0.0, t[-1]), [-8.0, 8.0, 27.0], t_eval=t, method="DOP853", rtol=1e-12, atol=1e-12)
+    return t, sol.y.T
+
+
+def true_coefficients(names):
+    """Xi of the Lorenz system for PySINDy's feature names (rows x0', x1', x2')."""
+    want = [{"x0": -10.0, "x1": 10.0}, {"x0": 28.0, "x1": -1.0, "x0 x2": -1.0}, {"x0 x1": 1.0, "x2": -8.0 / 3.0}]
+    return np.array([[row.get(n, 0.0) for n in names] for row in want])
+
+
+def fit(x, t, threshold, diff):
+    import pysindy as ps
+
+    model = ps.SINDy(optimizer=ps.STLSQ(threshold=threshold), feature_library=ps.PolynomialLibrary(degree=2),
+                     differentiation_method=diff)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model.fit(x, t=t)
+    return model.coefficients(), model.get_feature_names()
+
+
+def methods():
+    import pysindy as ps
+
+    from sihd.compat.derivative import SIHDDifferentiation
+
+    return {"sihd": SIHDDifferentiation, "FD": ps.FiniteDifference, "SFD": ps.SmoothedFiniteDifference}
+
+
+def run(noises, seeds, thresholds, out=print):
+    """``{(noise, threshold, method): [(error, wrong terms, seconds), ...]}`` over the seeds; prints the table."""
+    t, x = lorenz()
+    results = {}
+    for noise in noises:
+        for seed in seeds:
+            rng = np.random.default_rng(seed)
+            xn = x + noise * x.std(axis=0) * rng.standard_normal(x.shape)
+            for thr in thresholds:
+                for name, make in methods().items():
+                    t0 = time.perf_counter()
+                    xi, names = fit(xn, t, thr, make())
+                    el = time.perf_counter() - t0
+                    true = true_coefficients(names)
+                    err = float(np.linalg.norm(xi - true) / np.linalg.norm(true))
+                    wrong = int(np.sum((xi != 0) != (true != 0)))
+                    results.setdefault((noise, thr, name), []).append((err, wrong, el))
+    out(f"{'noise':>6} {'thr':>5} {'method':>6} {'mean err':>10} {'max err':>10} {'wrong':>6} {'s/fit':>6}")
+    for (noise, thr, name), rows in results.items():
+        e = np.array([r[0] for r in rows])
+        out(f"{noise:6.2%} {thr:5.2f} {name:>6} {e.mean():10.5f} {e.max():10.5f} {sum(r[1] for r in rows):6d} "
+            f"{np.mean([r[2] for r in rows]):6.2f}")
+    out("")
+    out(f"{'noise':>6} {'thr':>5} {'sihd/SFD':>9} {'sihd/FD':>8} {'wrong sihd':>10} {'wrong SFD':>9}")
+    for noise in noises:
+        for thr in thresholds:
+            m = {k: np.mean([r[0] for r in results[(noise, thr, k)]]) for k in ("sihd", "FD", "SFD")}
+            w = {k: sum(r[1] for r in results[(noise, thr, k)]) for k in ("sihd", "SFD")}
+            out(f"{noise:6.2%} {thr:5.2f} {m['sihd'] / m['SFD']:9.3f} {m['sihd'] / m['FD']:8.3f} {w['sihd']:10d} "
+                f"{w['SFD']:9d}")
+    return results
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--noise", type=float, nargs="+", default=[0.01, 0.05], help="noise levels (fraction of each state's std)")
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
+    p.add_argument("--thresholds", type=float, nargs="+", default=[0.1, 0.5])
+    a = p.parse_args(argv)
+    run(a.noise, a.seeds, a.thresholds)
+
+
+if __name__ == "__main__":
+    main()
