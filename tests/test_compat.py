@@ -8,6 +8,7 @@ import pytest
 import sihd
 from sihd.compat import derivative as sdv
 from sihd.compat import pynumdiff as spd
+from sihd import offline as so
 
 H = 1e-3
 T = np.arange(1500) * H
@@ -20,16 +21,24 @@ def test_pynumdiff_style_functions_equal_api(name):
     fn = getattr(spd, name)
     seeds, bounds = spd.SEARCH_SPACES[name]
     params = {k: v[len(v) // 2] for k, v in seeds.items()}
-    x_hat, dxdt_hat = fn(X, H, **params)
-    est = sihd.make(name, H, **params).process(X)
-    np.testing.assert_array_equal(x_hat, est.x1)
+    # the causal pass from the first sample: the API's estimates, x moved to its own sample
+    x_hat, dxdt_hat = fn(X, H, causal=True, init="first", **params)
+    d = sihd.make(name, H, **params)
+    est = d.process(X)
+    np.testing.assert_array_equal(x_hat, so.at_samples(d, est.x)[:, 0])
     np.testing.assert_array_equal(dxdt_hat, est.x2)
     assert fn.__name__ == name
     assert set(seeds) == set(bounds) and set(seeds) <= set(sihd.get_method(name).param_ranges)
     for k, (lo, hi) in bounds.items():
         assert sihd.get_method(name).param_ranges[k].contains(lo) and sihd.get_method(name).param_ranges[k].contains(hi)
-    with pytest.raises(ValueError, match="1-D"):
-        fn(np.c_[X, X], H, **params)
+    # 2-D x with axis=, as PyNumDiff's own methods: each column on its own
+    x2d, dx2d = fn(np.c_[X, 2 * X], H, causal=True, init="first", **params)
+    np.testing.assert_array_equal(dx2d[:, 0], dxdt_hat)
+    x2t, dx2t = fn(np.c_[X, 2 * X].T, H, axis=1, causal=True, init="first", **params)
+    np.testing.assert_array_equal(dx2t, dx2d.T)
+    np.testing.assert_array_equal(x2t, x2d.T)
+    with pytest.raises(ValueError, match="dt"):
+        fn(X, T[:-1], **params)
 
 
 def test_with_real_pynumdiff_optimize():
@@ -39,25 +48,29 @@ def test_with_real_pynumdiff_optimize():
         import pynumdiff.optimize as po
     spd.register(["sihd2"])
     params, value = po.optimize(spd.sihd2, X, H, dxdt_truth=DX, parallel=False, maxiter=3)
-    _, dxdt = spd.sihd2(X, H, **params)
+    _, dxdt = spd.sihd2(X, H, **params)  # PyNumDiff calls the function with the parameters alone
     rmse = float(np.sqrt(np.mean((dxdt - DX) ** 2)))
     assert value == pytest.approx(rmse, rel=1e-6)  # pynumdiff's rmse, padding 0
     assert rmse < 0.1 * np.sqrt(np.mean(DX**2))
 
 
 def test_differentiation_object_pysindy_protocol():
-    d = sdv.SIHDDifferentiation("sihd2", alpha=0.8, theta1=0.9, theta2=0.9)
+    # the causal pass from the first sample: the API's estimates, x at its own sample (x1 - h*x2)
+    d = sdv.SIHDDifferentiation("sihd2", causal=True, init="first", alpha=0.8, theta1=0.9, theta2=0.9)
     Xm = np.c_[X, 3 * X]
     dx = d(Xm, T)
     ref = sihd.make("sihd2", H, alpha=0.8, theta1=0.9, theta2=0.9).process(Xm)
     np.testing.assert_array_equal(dx, ref.x2)  # regular times: nominal period exactly
-    np.testing.assert_array_equal(d.smoothed_x_, ref.x1)
+    np.testing.assert_array_equal(d.smoothed_x_, ref.x1 - H * ref.x2)
     np.testing.assert_array_equal(d(X, H), ref.x2[:, 0])  # scalar period
     # irregular times use each step's own period
     ti = np.cumsum(np.r_[0.0, np.random.default_rng(1).uniform(0.5e-3, 1.5e-3, T.size - 1)])
     xi = np.sin(2 * np.pi * 2 * ti)
-    exp = sihd.make("sihd2", float(np.median(np.diff(ti))), alpha=0.8, theta1=0.9, theta2=0.9).process(xi, ti).x2
-    np.testing.assert_array_equal(d(xi, ti), exp)
+    di = sihd.make("sihd2", float(np.median(np.diff(ti))), alpha=0.8, theta1=0.9, theta2=0.9)
+    ei = di.process(xi, ti)
+    np.testing.assert_array_equal(d(xi, ti), ei.x2)
+    # each x moved back over the period of its own step (the first: the nominal period)
+    np.testing.assert_array_equal(d.smoothed_x_, ei.x1 - np.r_[di.h, np.diff(ti)] * ei.x2)
     with pytest.raises(ValueError, match="strictly increasing"):
         d(X, T[::-1])
     with pytest.raises(TypeError, match="do not pass h"):
@@ -69,10 +82,160 @@ def test_differentiation_object_pysindy_protocol():
 def test_with_real_derivative_package():
     derivative = pytest.importorskip("derivative")
     sdv.register()
-    kw = dict(method="sihd2", alpha=0.8, theta1=0.9, theta2=0.9)
+    kw = dict(method="sihd2", causal=True, init="first", alpha=0.8, theta1=0.9, theta2=0.9)
     Xm = np.vstack([X, 2 * X])  # derivative's convention: time along axis 1
     got = derivative.dxdt(Xm, T, kind="sihd", **kw)
     ref = sihd.make("sihd2", H, alpha=0.8, theta1=0.9, theta2=0.9).process(Xm.T)
     np.testing.assert_array_equal(got, ref.x2.T)
     sm = derivative.smooth_x(X, T, kind="sihd", **kw)
-    np.testing.assert_array_equal(sm, ref.x1[:, 0])
+    np.testing.assert_array_equal(sm, ref.x1[:, 0] - H * ref.x2[:, 0])
+
+
+# ------------------------------------------------------------ the estimate at t_k
+@pytest.mark.parametrize("name", ["sihd2", "sihd1", "explicit_homogeneous", "implicit_levant", "sihd3", "levant",
+                                  "kalman_ca"])
+def test_smoothed_x_is_the_estimate_at_the_sample_on_clean_data(name):
+    # a clean slow ramp-plus-sine: x at sample k, not at k+1 (which is off by h*x' = 1e-2 here)
+    t = np.arange(3000) * H
+    x = 10.0 * t + 0.05 * np.sin(2 * np.pi * t)
+    params = {"sihd2": dict(theta1=0.5, theta2=0.5), "sihd1": dict(theta1=0.5), "implicit_levant": dict(mu=30.0),
+              "explicit_homogeneous": dict(alpha=1.0, lambda1=200.0, lambda2=1e4), "levant": dict(L=50.0),
+              "kalman_ca": dict(q=1e8)}.get(name, {})
+    d = sdv.SIHDDifferentiation(name, causal=True, **params)
+    dx = d(x, T[:1].item() + t)
+    tail = slice(2000, None)
+    err_x = np.max(np.abs(d.smoothed_x_[tail] - x[tail]))
+    assert err_x < 2e-3, err_x  # well below one period's increment h*x' = 1e-2
+    assert np.max(np.abs(dx[tail] - 10.0)) < 0.5
+
+
+def test_sihd2_at_sample_is_the_corrected_sample():
+    # inside SD: x(t_k) = x1 - h*x2 = y - theta1*e1 exactly as the kernel forms it, to rounding
+    y = X
+    d = sihd.make("sihd2", H, theta1=0.3, theta2=0.6)
+    est = d.process(y)
+    at = so.at_samples(d, est.x)[:, 0]
+    prior = np.r_[y[0], est.x1[:-1]]
+    np.testing.assert_allclose(at, y - 0.3 * (y - prior), rtol=0, atol=1e-12)
+
+
+def test_zero_phase_mode_cancels_the_lag():
+    rng = np.random.default_rng(3)
+    t = np.arange(4000) * H
+    x = np.sin(2 * np.pi * 3 * t)
+    dx = 6 * np.pi * np.cos(2 * np.pi * 3 * t)
+    y = x + 1e-3 * rng.standard_normal(t.size)
+    p = dict(theta1=0.9, theta2=0.95)
+    causal = so.estimate(y, H, causal=True, **p)
+    zero = so.estimate(y, H, **p)
+    mid = slice(500, -500)
+
+    def lag(v):  # samples of delay that best align v with the true derivative
+        c = [np.dot(v[mid], np.roll(dx, s)[mid]) for s in range(-20, 21)]
+        return int(np.argmax(c)) - 20
+
+    assert lag(causal.x2) >= 2
+    assert lag(zero.x2) == 0
+    rms = lambda v: float(np.sqrt(np.mean((v[mid] - dx[mid]) ** 2)))  # noqa: E731
+    assert rms(zero.x2) < 0.3 * rms(causal.x2)
+    # linear in-domain scheme: theta = 0 zero-phase is the central difference, exactly up to rounding
+    z0 = so.estimate(y, H, init="first", theta1=0.0, theta2=0.0).x2
+    np.testing.assert_allclose(z0[1:-1], (y[2:] - y[:-2]) / (2 * H), rtol=1e-9, atol=1e-6)
+    # time-reversal symmetry: the reversed record gives minus the reversed derivative
+    zr = so.estimate(y[::-1], H, **p).x2
+    np.testing.assert_allclose(zr[::-1], -zero.x2, rtol=1e-9, atol=1e-9)
+
+
+def test_offline_arguments_are_checked():
+    with pytest.raises(TypeError, match="causal"):
+        so.estimate(X, H, causal="no")
+    with pytest.raises(ValueError, match="init"):
+        so.estimate(X, H, init="zero")
+    with pytest.raises(ValueError, match="init_samples"):
+        so.estimate(X, H, init="first", init_samples=5)
+
+
+# ------------------------------------------------------------ scikit-learn conventions
+def test_get_set_params_and_clone():
+    d = sdv.SIHDDifferentiation("sihd2", theta1=0.5, theta2=0.7)
+    p = d.get_params()
+    assert p == {"method": "sihd2", "causal": False, "init": "fit", "init_samples": None, "tune_seed": 0,
+                 "theta1": 0.5, "theta2": 0.7}
+    assert d.set_params(theta2=0.8, causal=True) is d
+    assert d.params == {"theta1": 0.5, "theta2": 0.8} and d.causal is True
+    with pytest.raises(TypeError, match="no parameter"):
+        d.set_params(nope=1.0)
+    assert d.get_params()["theta2"] == 0.8  # a refused change leaves the object as it was
+    with pytest.raises(ValueError, match="init"):
+        sdv.SIHDDifferentiation(init="zero")
+    sk = pytest.importorskip("sklearn.base")
+    c = sk.clone(d)
+    assert c is not d and c.get_params() == d.get_params()
+
+
+def test_pysindy_exposes_the_parameters():
+    ps = pytest.importorskip("pysindy")
+    model = ps.SINDy(differentiation_method=sdv.SIHDDifferentiation(theta1=0.5))
+    p = model.get_params()
+    assert p["differentiation_method__theta1"] == 0.5
+    assert p["differentiation_method__method"] == "sihd2"
+    model.set_params(differentiation_method__theta1=0.6)
+    assert model.differentiation_method.params["theta1"] == 0.6
+
+
+def test_defaults_tune_reference_free():
+    rng = np.random.default_rng(0)
+    t = np.arange(3000) * H
+    y = np.sin(2 * np.pi * 2 * t) + 1e-2 * rng.standard_normal(t.size)
+    dx = 4 * np.pi * np.cos(4 * np.pi * t)
+    d = sdv.SIHDDifferentiation()
+    got = d(y, H)
+    assert d.tuned_params_ is not None and set(d.tuned_params_) >= {"theta1", "theta2", "alpha", "mu"}
+    rms = lambda v: float(np.sqrt(np.mean((v[100:-100] - dx[100:-100]) ** 2)))  # noqa: E731
+    backward = np.r_[0.0, np.diff(y) / H]
+    assert rms(got) < 0.1 * rms(backward)
+    # explicit parameters win: no tuning
+    d2 = sdv.SIHDDifferentiation(theta1=0.0, theta2=0.0, causal=True, init="first")
+    np.testing.assert_allclose(d2(y, H)[1:], np.diff(y) / H, rtol=1e-9, atol=1e-6)
+    assert d2.tuned_params_ is None
+    # the PyNumDiff functions tune too when given no parameter
+    _, dxp = spd.sihd2(y, H)
+    assert rms(dxp) < 0.1 * rms(backward)
+
+
+def test_unregistered_kind_message():
+    derivative = pytest.importorskip("derivative")
+    import importlib
+    import sys
+
+    from derivative.differentiation import methods
+
+    saved = methods.pop("sihd", None)
+    try:
+        sys.modules.pop("sihd.compat.derivative", None)
+        importlib.import_module("sihd.compat.derivative")
+        with pytest.raises(RuntimeError, match=r"register\(\)"):
+            derivative.dxdt(X, T, kind="sihd", theta1=0.5)
+    finally:
+        sys.modules["sihd.compat.derivative"] = sdv
+        if saved is not None:
+            methods["sihd"] = saved
+        else:
+            methods.pop("sihd", None)
+
+
+def test_pysindy_lorenz_reduced():
+    pytest.importorskip("pysindy")
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "studies" / "pysindy_lorenz.py"
+    spec = importlib.util.spec_from_file_location("pysindy_lorenz", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    res = mod.run([0.01], [0], [0.1], out=lambda *_: None)
+    err = {k[2]: v[0][0] for k, v in res.items()}
+    wrong = {k[2]: v[0][1] for k, v in res.items()}
+    # the measured figures of docs/tools.md: sihd well below the old causal adapter's 0.072
+    assert err["sihd"] < 0.03, err
+    assert wrong["sihd"] <= 1

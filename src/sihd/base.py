@@ -410,9 +410,10 @@ class Differentiator:
                                  + ("infinite; infinite samples are always rejected" if np.isinf(row[j]) else
                                     "NaN; pass nan_policy='predict' to treat NaN samples as missing"))
             buf.append((row.copy(), float(tt[i]) if tt.shape[0] else None))
-            self._set_state(np.ascontiguousarray(self._init_state(row, *_start_fit(buf, self.h, self.n_estimates,
-                                                                                    self.reset_at)),
-                                                 dtype=np.float64))
+            vals = _start_fit(buf, self.h, self.n_estimates, self.reset_at)
+            # channel by channel: a channel's state is then the one it has in a stream of its own
+            st = np.concatenate([self._init_state(row[j:j + 1], *(v[j:j + 1] for v in vals)) for j in range(m)])
+            self._set_state(np.ascontiguousarray(st, dtype=np.float64))
             # the sample is run as the first one of a stream (nominal period), from the fit
             self._h_last = self.h
             x = self._run(row[np.newaxis, :], _NO_TIMES, math.nan)

@@ -1,0 +1,128 @@
+"""The start-up fit (``init="fit"``) over every method: causal, streaming equals batch, state round trip."""
+
+import json
+
+import numpy as np
+import pytest
+
+import sihd
+from sihd.methods import REGISTRY
+
+from test_contract import CLASSES, H, _signal, _typical
+
+
+@pytest.fixture(params=CLASSES, ids=lambda c: c.method, scope="module")
+def made(request):
+    cls = request.param
+    return cls, _typical(cls)
+
+
+def test_streaming_equals_batch_equals_blocks(made):
+    cls, prm = made
+    y = _signal(120)
+    k = 9
+    whole = cls(h=H, init="fit", init_samples=k, **prm).process(y).x
+    d = cls(h=H, init="fit", init_samples=k, **prm)
+    steps = np.array([d.step(float(v)) for v in y])
+    np.testing.assert_array_equal(steps, whole)
+    d = cls(h=H, init="fit", init_samples=k, **prm)
+    parts = [d.process(y[:4]).x, d.process(y[4:5]).x]
+    d = sihd.from_state(json.loads(json.dumps(d.state)))  # resumed within the start-up
+    parts += [d.process(y[5:30]).x, d.process(y[30:]).x]
+    np.testing.assert_array_equal(np.concatenate(parts), whole)
+    # causal: the first j samples' estimates do not depend on the later ones
+    y2 = y.copy()
+    y2[k // 2:] += 1.0
+    early = cls(h=H, init="fit", init_samples=k, **prm).process(y2).x
+    np.testing.assert_array_equal(early[: k // 2], whole[: k // 2])
+
+
+def test_channels_equal_separate_runs(made):
+    cls, prm = made
+    Y = _signal(80, m=3)
+    both = cls(h=H, init="fit", **prm).process(Y).x
+    for j in range(3):
+        one = cls(h=H, init="fit", **prm).process(Y[:, j]).x
+        np.testing.assert_array_equal(both[:, j], one)
+
+
+def test_the_first_sample_is_the_default_start(made):
+    # one sample fits a constant: the same state as init="first"
+    cls, prm = made
+    y = _signal(50)
+    a = cls(h=H, init="fit", **prm).process(y[:1]).x
+    b = cls(h=H, **prm).process(y[:1]).x
+    np.testing.assert_array_equal(a, b)
+
+
+def test_reset_values_replace_the_fit():
+    y = _signal(200)
+    d = sihd.SIHD2(h=H, init="fit", theta1=0.5, theta2=0.5)
+    d.reset(x1=y[0], x2=0.0)
+    np.testing.assert_array_equal(d.process(y).x, sihd.SIHD2(h=H, theta1=0.5, theta2=0.5).process(y).x)
+
+
+def test_options_are_validated():
+    with pytest.raises(ValueError, match=r"init='zero' is not allowed: init must be one of \['first', 'fit'\]"):
+        sihd.SIHD2(h=H, init="zero")
+    with pytest.raises(ValueError, match="init_samples=5 is not allowed with init='first'"):
+        sihd.SIHD2(h=H, init_samples=5)
+    with pytest.raises(ValueError, match=r"init_samples=0 is out of range: init_samples must be an integer in \[1"):
+        sihd.SIHD2(h=H, init="fit", init_samples=0)
+    with pytest.raises(TypeError, match="init_samples=2.0"):
+        sihd.SIHD2(h=H, init="fit", init_samples=2.0)
+    assert sihd.SIHD2(h=H, init="fit").init_samples == 20
+    assert sihd.make("sihd3", H, init="fit").init_samples == 30
+    assert sihd.SIHD2(h=H).init == "first" and sihd.SIHD2(h=H).init_samples is None
+    # the default start keeps its state unchanged
+    assert "init" not in sihd.SIHD2(h=H).state
+
+
+def test_bad_samples_in_the_start_up_leave_the_stream_as_it_was():
+    y = _signal(30)
+    d = sihd.SIHD2(h=H, init="fit", init_samples=10, theta1=0.5, theta2=0.5)
+    d.process(y[:3])
+    before = d.state
+    bad = y[3:8].copy()
+    bad[2] = np.inf
+    with pytest.raises(ValueError, match=r"y\[2\]=inf is infinite"):
+        d.process(bad)
+    assert d.state == before
+    bad[2] = np.nan
+    with pytest.raises(ValueError, match=r"y\[2\]=nan is NaN; pass nan_policy='predict'"):
+        d.process(bad)
+    assert d.state == before
+    p = sihd.SIHD2(h=H, init="fit", init_samples=10, nan_policy="predict", theta1=0.5, theta2=0.5)
+    p.process(y[:3])
+    out = p.process(bad).x
+    assert np.all(np.isfinite(out))
+
+
+def test_irregular_times_in_the_start_up():
+    rng = np.random.default_rng(2)
+    t = np.cumsum(np.r_[0.0, rng.uniform(0.5, 1.5, 199)]) * H
+    y = 3.0 * t
+    d = sihd.SIHD2(h=H, init="fit", init_samples=10, theta1=0.9, theta2=0.9)
+    est = d.process(y, t)
+    # a ramp: the fit gives its slope from the second sample on, and the scheme keeps it
+    np.testing.assert_allclose(est.x2[1:], 3.0, rtol=1e-6)
+    d2 = sihd.SIHD2(h=H, init="fit", init_samples=10, theta1=0.9, theta2=0.9)
+    steps = np.array([d2.step(float(v), float(s)) for v, s in zip(y, t)])
+    np.testing.assert_array_equal(steps, est.x)
+
+
+def test_the_start_up_transient_is_smaller():
+    # SIHD-2 with a long memory: from x2 = 0 the first 100 samples are far off; from the fit they are not
+    rng = np.random.default_rng(0)
+    h = 2e-3
+    t = np.arange(3000) * h
+    x = 5.0 * np.sin(3.0 * t) + t
+    dx = 15.0 * np.cos(3.0 * t) + 1.0
+    y = x + 0.05 * np.std(x) * rng.standard_normal(t.size)
+    p = dict(alpha=0.507, mu=0.0105, theta1=0.989, theta2=0.496)
+    rms = lambda v, s: float(np.sqrt(np.mean((v[s] - dx[s]) ** 2)))  # noqa: E731
+    first = sihd.SIHD2(h=h, **p).process(y).x2
+    fit = sihd.SIHD2(h=h, init="fit", **p).process(y).x2
+    assert rms(fit, slice(0, 100)) < 0.75 * rms(first, slice(0, 100))
+    assert rms(fit, slice(100, 200)) < 0.3 * rms(first, slice(100, 200))
+    assert rms(fit, slice(1000, None)) == pytest.approx(rms(first, slice(1000, None)), rel=0.05)
