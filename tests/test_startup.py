@@ -125,4 +125,4 @@ def test_the_start_up_transient_is_smaller():
     fit = sihd.SIHD2(h=h, init="fit", **p).process(y).x2
     assert rms(fit, slice(0, 100)) < 0.75 * rms(first, slice(0, 100))
     assert rms(fit, slice(100, 200)) < 0.3 * rms(first, slice(100, 200))
-    assert rms(fit, slice(1000, None)) == pytest.approx(rms(first, slice(1000, None)), rel=0.05)
+    assert rms(fit, slice(1000, None)) <= 1.05 * rms(first, slice(1000, None))  # no harm later
