@@ -2,6 +2,7 @@
 
     python benchmarks/studies/pysindy_lorenz.py                     # 1 % and 5 % noise, seeds 0-4, thresholds 0.1, 0.5
     python benchmarks/studies/pysindy_lorenz.py --seeds 0 --noise 0.01 --thresholds 0.1
+    python benchmarks/studies/pysindy_lorenz.py --grid --seeds 0        # fixed light smoothing, and why
 
 The Lorenz system (sigma = 10, rho = 28, beta = 8/3, x(0) = (-8, 8, 27)) is
 integrated by scipy's ``solve_ivp`` (DOP853, rtol 1e-12, atol 1e-12) and
@@ -22,6 +23,14 @@ number of wrong terms (a coefficient non-zero where the true one is zero, or
 zero where it is not), summed over the seeds, and the ratio of sihd's mean
 error to SFD's. The acceptance: ratio <= 1 and no wrong terms where SFD has
 none.
+
+``--grid`` prints, per noise level and seed, the same error for the zero-phase
+linear observer (SIHD-2 inside its sliding domain) over a grid of theta1,
+theta2 given explicitly, the derivative RMSE against the true derivative
+and the derivative's gain (least-squares slope of the estimate on the true
+derivative) of the tuned default and of SFD: the tuned default is the most
+accurate pointwise but its gain is off by 1-3 %, which the coefficients
+inherit; lighter smoothing, with a gain closer to 1, gives SFD's error.
 """
 
 from __future__ import annotations
@@ -105,13 +114,60 @@ def run(noises, seeds, thresholds, out=print):
     return results
 
 
+def grid(noises, seeds, thresholds, out=print):
+    """The explicit-theta grid and the gains of ``--grid`` (see the module notes)."""
+    import pysindy as ps
+
+    import sihd.offline as so
+    from sihd.compat.derivative import run as sihd_run
+
+    class Given(ps.differentiation.BaseDifferentiation):
+        def __init__(self, xs=None, dx=None):
+            self.xs, self.dx = xs, dx
+
+        def _differentiate(self, x, t):
+            self.smoothed_x_ = self.xs
+            return self.dx
+
+    t, x = lorenz()
+    h = float(t[1] - t[0])
+    s = x
+    true_dx = np.c_[10.0 * (s[:, 1] - s[:, 0]), s[:, 0] * (28.0 - s[:, 2]) - s[:, 1], s[:, 0] * s[:, 1] - 8.0 / 3.0 * s[:, 2]]
+
+    def score(xn, xs, dx, thr):
+        xi, names = fit(xn, t, thr, Given(xs, dx))
+        true = true_coefficients(names)
+        return float(np.linalg.norm(xi - true) / np.linalg.norm(true)), int(np.sum((xi != 0) != (true != 0)))
+
+    thetas = (0.5, 0.7, 0.8, 0.9, 0.95)
+    for noise in noises:
+        for seed in seeds:
+            rng = np.random.default_rng(seed)
+            xn = x + noise * x.std(axis=0) * rng.standard_normal(x.shape)
+            xs, dx, tuned = sihd_run("sihd2", xn, h, None, {}, False, "fit", None)
+            sfd = ps.SmoothedFiniteDifference()
+            dsfd = sfd(xn, t)
+            for name, d in (("sihd default", dx), ("SFD", dsfd)):
+                rmse = np.sqrt(np.mean((d - true_dx) ** 2, axis=0))
+                gain = [float(d[:, i] @ true_dx[:, i] / (true_dx[:, i] @ true_dx[:, i])) for i in range(3)]
+                out(f"noise {noise:.2%} seed {seed} {name:>12}: dx RMSE {np.round(rmse, 2)}, gain {np.round(gain, 4)}")
+            out(f"  tuned: {({k: round(v, 4) for k, v in tuned.items()})}")
+            out(f"  {'theta1':>6} {'theta2':>6} " + " ".join(f"{'err thr ' + str(th):>13} {'wrong':>5}" for th in thresholds))
+            for th1 in thetas:
+                for th2 in thetas:
+                    e = so.estimate(xn, h, "linear_observer", theta1=th1, theta2=th2)
+                    cells = [score(xn, e.x1, e.x2, th) for th in thresholds]
+                    out(f"  {th1:6.2f} {th2:6.2f} " + " ".join(f"{c[0]:13.5f} {c[1]:5d}" for c in cells))
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--noise", type=float, nargs="+", default=[0.01, 0.05], help="noise levels (fraction of each state's std)")
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     p.add_argument("--thresholds", type=float, nargs="+", default=[0.1, 0.5])
+    p.add_argument("--grid", action="store_true", help="the explicit-theta grid and the derivative gains")
     a = p.parse_args(argv)
-    run(a.noise, a.seeds, a.thresholds)
+    (grid if a.grid else run)(a.noise, a.seeds, a.thresholds)
 
 
 if __name__ == "__main__":
