@@ -3,6 +3,7 @@
     python benchmarks/studies/pysindy_lorenz.py                     # 1 % and 5 % noise, seeds 0-4, thresholds 0.1, 0.5
     python benchmarks/studies/pysindy_lorenz.py --seeds 0 --noise 0.01 --thresholds 0.1
     python benchmarks/studies/pysindy_lorenz.py --grid --seeds 0        # fixed light smoothing, and why
+    python benchmarks/studies/pysindy_lorenz.py --widen 2 3 4           # the tuned bandwidth widened
 
 The Lorenz system (sigma = 10, rho = 28, beta = 8/3, x(0) = (-8, 8, 27)) is
 integrated by scipy's ``solve_ivp`` (DOP853, rtol 1e-12, atol 1e-12) and
@@ -31,6 +32,13 @@ and the derivative's gain (least-squares slope of the estimate on the true
 derivative) of the tuned default and of SFD: the tuned default is the most
 accurate pointwise but its gain is off by 1-3 %, which the coefficients
 inherit; lighter smoothing, with a gain closer to 1, gives SFD's error.
+
+``--widen r ...`` prints the table's error for the zero-phase linear observer
+whose poles are the tuned SIHD-2's in-domain poles raised to the power r
+(the same damping, r times the bandwidth: with ``z**2 - (theta1 + theta2) z
++ theta1`` the characteristic polynomial of the in-domain map, poles
+``p -> p**r`` give ``theta1 = q1 q2``, ``theta2 = q1 + q2 - q1 q2``), on the
+same records as the table (SFD's rows repeated for comparison).
 """
 
 from __future__ import annotations
@@ -160,14 +168,63 @@ def grid(noises, seeds, thresholds, out=print):
                     out(f"  {th1:6.2f} {th2:6.2f} " + " ".join(f"{c[0]:13.5f} {c[1]:5d}" for c in cells))
 
 
+def widen(noises, seeds, thresholds, factors, out=print):
+    """The errors of ``--widen`` (see the module notes)."""
+    import pysindy as ps
+
+    import sihd.offline as so
+    from sihd.compat.derivative import run as sihd_run
+
+    class Given(ps.differentiation.BaseDifferentiation):
+        def __init__(self, xs=None, dx=None):
+            self.xs, self.dx = xs, dx
+
+        def _differentiate(self, x, t):
+            self.smoothed_x_ = self.xs
+            return self.dx
+
+    t, x = lorenz()
+    h = float(t[1] - t[0])
+    res = {}
+    for noise in noises:
+        for seed in seeds:
+            rng = np.random.default_rng(seed)
+            xn = x + noise * x.std(axis=0) * rng.standard_normal(x.shape)
+            _, _, tuned = sihd_run("sihd2", xn, h, None, {}, False, "fit", None)
+            p = np.roots([1.0, -(tuned["theta1"] + tuned["theta2"]), tuned["theta1"]]).astype(complex)
+            mean, dev = xn.mean(axis=0), xn.std(axis=0)
+            for r in factors:
+                q = p ** r
+                th1, th2 = float(np.real(q[0] * q[1])), float(np.real(q[0] + q[1] - q[0] * q[1]))
+                e = so.estimate((xn - mean) / dev, h, "linear_observer", theta1=th1, theta2=th2)
+                for thr in thresholds:
+                    xi, names = fit(xn, t, thr, Given(e.x1 * dev + mean, e.x2 * dev))
+                    true = true_coefficients(names)
+                    res.setdefault((noise, thr, f"r={r:g}"), []).append(
+                        (float(np.linalg.norm(xi - true) / np.linalg.norm(true)), int(np.sum((xi != 0) != (true != 0)))))
+            for thr in thresholds:
+                xi, names = fit(xn, t, thr, ps.SmoothedFiniteDifference())
+                true = true_coefficients(names)
+                res.setdefault((noise, thr, "SFD"), []).append(
+                    (float(np.linalg.norm(xi - true) / np.linalg.norm(true)), int(np.sum((xi != 0) != (true != 0)))))
+    out(f"{'noise':>6} {'thr':>5} {'method':>6} {'mean err':>10} {'wrong':>6}")
+    for (noise, thr, name), rows in sorted(res.items()):
+        out(f"{noise:6.2%} {thr:5.2f} {name:>6} {np.mean([r[0] for r in rows]):10.5f} {sum(r[1] for r in rows):6d}")
+    return res
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--noise", type=float, nargs="+", default=[0.01, 0.05], help="noise levels (fraction of each state's std)")
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     p.add_argument("--thresholds", type=float, nargs="+", default=[0.1, 0.5])
     p.add_argument("--grid", action="store_true", help="the explicit-theta grid and the derivative gains")
+    p.add_argument("--widen", type=float, nargs="+", help="bandwidth factors r of the widened tuned poles")
     a = p.parse_args(argv)
-    (grid if a.grid else run)(a.noise, a.seeds, a.thresholds)
+    if a.widen:
+        widen(a.noise, a.seeds, a.thresholds, a.widen)
+    else:
+        (grid if a.grid else run)(a.noise, a.seeds, a.thresholds)
 
 
 if __name__ == "__main__":
