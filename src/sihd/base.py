@@ -457,7 +457,7 @@ class Differentiator:
         if fast is not None and t is None and type(y) is float:
             return fast(y)
         if t is None and type(y) is float:
-            if self.__st is None and y - y == 0.0 and self._python_step() is not None:
+            if self.__st is None and self._fit_buf is None and y - y == 0.0 and self._python_step() is not None:
                 # the stream's first sample: its state is made here, as process() makes it, so that
                 # the one-sample path runs the first step too (nothing compiled for a stream of step())
                 self._ensure_state(np.array([[y]]))
