@@ -32,6 +32,15 @@ that belong to each sample are wanted instead. :func:`estimate` gives them:
 
 :func:`differentiate` returns the derivative alone, as
 :func:`sihd.differentiate` does for the causal pass.
+
+:func:`regression_estimate` is the zero-phase estimate meant for a
+regression of the derivative on the signal (PySINDy's fits, the adapters'
+defaults): the linear in-domain map of SIHD-2 on the curve of
+:func:`flat_family` (a zero-phase derivative gain flat to fourth order),
+its bandwidth chosen on the record by generalized cross-validation, the
+record extended at both ends by point reflection, and the signal estimate
+the antiderivative of the derivative estimate (docs/core.md, "Offline
+estimates for a regression").
 """
 
 from __future__ import annotations
@@ -45,7 +54,8 @@ from .base import Differentiator, Estimate, _start_fit
 from .kernels.steps import KERNELS
 from .methods import make
 
-__all__ = ["estimate", "differentiate", "at_samples", "predicts_next_sample"]
+__all__ = ["estimate", "differentiate", "at_samples", "predicts_next_sample", "zero_phase_gain", "flat_family",
+           "regression_estimate", "REGRESSION_METHODS"]
 
 
 def predicts_next_sample(d: Differentiator) -> bool:
@@ -182,3 +192,182 @@ def differentiate(y, h: float, method: str = "sihd2", *, t=None, causal: bool = 
     Zero-phase by default (``causal=False``, offline only); see :func:`estimate`.
     """
     return estimate(y, h, method, t=t, causal=causal, **kw).x2
+
+
+# ------------------------------------------------------------ estimates for a regression
+#: the methods :func:`regression_estimate` runs (their in-domain map is the linear observer's)
+REGRESSION_METHODS = ("sihd2", "linear_observer")
+
+#: mu of SIHD-2 in :func:`regression_estimate`: its upper search bound, with which every sample of a
+#: record scaled to unit RMS deviation stays inside the sliding domain (SIHD-2 is then the linear observer)
+_MU_INSIDE = 1e5
+
+
+def zero_phase_gain(theta1: float, theta2, w):
+    """The zero-phase derivative gain ``G(w)`` of the linear observer (SIHD-2 inside its sliding domain).
+
+    With ``a = 1 - theta2`` and ``u = 1 - z**-1``, the forward derivative
+    estimate (after sample k, per unit of ``1/h``) has the transfer
+    function ``D(z) = a*u / (u*(1 - theta1*z**-1) + a*z**-1)``; the
+    zero-phase average of :func:`estimate` keeps ``i*Im D(e^(iw))``, so
+    its gain relative to the exact derivative ``i*w/h`` is
+
+        G(w) = Im D(e^(iw)) / w,
+
+    ``w`` in radians per sample (0 < w <= pi). Vectorized over ``theta2``
+    and ``w``; dimensionless.
+    """
+    w = np.asarray(w, dtype=np.float64)
+    zi = np.exp(-1j * w)
+    u = 1.0 - zi
+    a = 1.0 - np.asarray(theta2, dtype=np.float64)
+    return np.imag(a * u / (u * (1.0 - theta1 * zi) + a * zi)) / w
+
+
+def _curvature(theta1: float, theta2, w: float = 1e-3):
+    """``c2`` of ``G(w) = 1 + c2*w**2 + O(w**4)`` (samples squared), by the gain at a small ``w``."""
+    return (zero_phase_gain(theta1, theta2, w) - 1.0) / w ** 2
+
+
+def flat_family(count: int = 60) -> np.ndarray:
+    """The (theta1, theta2) pairs whose zero-phase derivative gain is flat to fourth order, shape (k, 2).
+
+    For each theta1 of ``count`` values evenly spaced in [0.2, 0.97],
+    theta2 solves ``c2(theta1, theta2) = 0`` (:func:`zero_phase_gain`,
+    ``G(w) = 1 + c2*w**2 + O(w**4)``) on the branch above the maximum of
+    c2 over theta2 (the branch from light to heavy smoothing); pairs
+    without a root are left out. On this curve the zero-phase derivative of
+    a cubic is exact, as for a Savitzky-Golay filter of degree 3, and the
+    gain error over the signal's band is of order ``w**4``; theta1 alone
+    sets the bandwidth (larger: narrower). Rows sorted by theta1.
+    """
+    from scipy.optimize import brentq  # imported here: only this rule needs scipy.optimize
+
+    count = check_int("count", count, 2)
+    grid = np.linspace(0.0, 1.0 - 1e-4, 400)
+    rows = []
+    for th1 in np.linspace(0.2, 0.97, count):
+        v = _curvature(th1, grid)
+        top = int(np.argmax(v))
+        if v[top] <= 0.0 or v[-1] >= 0.0:
+            continue
+        j = top + int(np.argmax(v[top:] < 0.0))
+        rows.append((th1, brentq(lambda b: float(_curvature(th1, b)), grid[j - 1], grid[j], xtol=1e-13)))
+    return np.array(rows, dtype=np.float64).reshape(-1, 2)
+
+
+def _spectral_radius(theta1: float, theta2: float) -> float:
+    """Largest pole modulus of the in-domain map, roots of ``z**2 - (theta1 + theta2) z + theta1``."""
+    return float(np.max(np.abs(np.roots([1.0, -(theta1 + theta2), theta1]))))
+
+
+def _reflect(y2: np.ndarray, tt, pad: int, k: int):
+    """``y2`` (n, m) with ``pad`` samples of point reflection added at each end, and its times (or None).
+
+    The reflection centre at each end is the value at the end sample of the
+    least-squares line through its ``k`` nearest samples (the start-up fit
+    of ``init="fit"``): ``y(t_0 - s) = 2*c_0 - y(t_0 + s)``, which continues
+    the record with its own slope and noise level and no jump.
+    """
+    n = y2.shape[0]
+
+    def centre(seg, ts):
+        s = np.arange(seg.shape[0], dtype=np.float64) if ts is None else ts - ts[0]
+        if seg.shape[0] < 2:
+            return seg[0]
+        V = np.c_[np.ones_like(s), s]
+        return np.linalg.lstsq(V, seg, rcond=None)[0][0]
+
+    c0 = centre(y2[:k], None if tt is None else tt[:k])
+    c1 = centre(y2[::-1][:k], None if tt is None else tt[::-1][:k])
+    ext = np.concatenate([2.0 * c0 - y2[pad:0:-1], y2, 2.0 * c1 - y2[-2:-pad - 2:-1]])
+    if tt is None:
+        return ext, None
+    te = np.concatenate([2.0 * tt[0] - tt[pad:0:-1], tt, 2.0 * tt[-1] - tt[-2:-pad - 2:-1]])
+    return ext, te
+
+
+def regression_estimate(y, h: float, method: str = "sihd2", *, t=None, init_samples: int | None = None,
+                        count: int = 60):
+    """The zero-phase estimates of a record for a regression of dx/dt on x: ``(x, dx/dt, parameters)``.
+
+    Parameters
+    ----------
+    y : array_like, shape (n,) or (n, m)
+        Samples, m channels in any unit; n >= 3.
+    h : float
+        Nominal sampling period in seconds, > 0.
+    method : {"sihd2", "linear_observer"}
+        SIHD-2 runs with ``mu = 1e5`` (every sample of the scaled record
+        inside its sliding domain, where it is the linear observer).
+    t : array_like, shape (n,), optional
+        Timestamps in seconds, strictly increasing.
+    init_samples : int, optional
+        Length of the start-up fit and of the line giving each reflection
+        centre (default 20).
+    count : int
+        Number of candidate bandwidths on :func:`flat_family`.
+
+    Returns
+    -------
+    x : ndarray, like y
+        The antiderivative of ``dx`` plus the constant that fits ``y`` best
+        (trapezoid rule over the sample times): x and dx/dt are the same
+        filter of the data.
+    dx : ndarray, like y
+        The zero-phase derivative estimate (unit of y per second).
+    params : dict
+        The parameters used (theta1, theta2, and for SIHD-2 alpha, mu).
+
+    Notes
+    -----
+    Each channel is scaled to zero mean and unit RMS deviation; one
+    parameter set serves all channels. Along :func:`flat_family`, theta1
+    is chosen by generalized cross-validation of the corrected sample
+    ``x1(t_k) = y(k) - theta1*e1`` of the zero-phase pass, a linear
+    smoother whose diagonal is ``1 - theta1`` (forward and backward alike)::
+
+        GCV(theta1) = mean((y - x1)**2) / theta1**2
+
+    (its minimum estimates the minimum of the mean squared error of x1;
+    the derivative filter of the same map is narrower, docs/core.md). The
+    chosen pass then runs on the record extended at both ends by point
+    reflection (:func:`_reflect`) over ``pad`` samples, the decay of the
+    map's transient to 1e-6 (``rho**pad <= 1e-6``, rho its spectral
+    radius, at most n - 1), and is cut back to the record.
+    """
+    method = check_choice("method", method, REGRESSION_METHODS)
+    y2, one_d = as_signal(y)
+    n = y2.shape[0]
+    if n < 3:
+        raise ValueError(f"y has {n} samples; a regression estimate needs at least 3")
+    tt = None if t is None else as_times(t, n)
+    k = 20 if init_samples is None else check_int("init_samples", init_samples, 2)
+    k = min(k, n)
+    mean = y2.mean(axis=0)
+    dev = np.sqrt(np.mean((y2 - mean) ** 2, axis=0))
+    dev = np.where(dev > 0, dev, 1.0)
+    ys = (y2 - mean) / dev
+    extra = {"alpha": 0.75, "mu": _MU_INSIDE} if method == "sihd2" else {}
+    best = None
+    for th1, th2 in flat_family(count):
+        e = estimate(ys, h, method, t=tt, init_samples=k, theta1=th1, theta2=th2, **extra)
+        score = float(np.mean((ys - e.x1.reshape(ys.shape)) ** 2)) / th1 ** 2
+        if np.isfinite(score) and (best is None or score < best[0]):
+            best = (score, float(th1), float(th2))
+    if best is None:
+        raise ValueError("no candidate bandwidth gives a finite estimate of this record")
+    _, th1, th2 = best
+    params = {**extra, "theta1": th1, "theta2": th2}
+    rho = _spectral_radius(th1, th2)
+    pad = n - 1 if rho >= 1.0 else min(n - 1, max(1, int(math.ceil(math.log(1e-6) / math.log(max(rho, 1e-300))))))
+    ye, te = _reflect(ys, tt, pad, k)
+    dx = estimate(ye, h, method, t=te, init_samples=k, **params).x2.reshape(ye.shape)[pad:pad + n]
+    times = np.arange(n) * h if tt is None else tt
+    steps = np.diff(times)[:, None] * 0.5 * (dx[1:] + dx[:-1])
+    integral = np.concatenate([np.zeros((1, dx.shape[1])), np.cumsum(steps, axis=0)])
+    x = integral + np.mean(ys - integral, axis=0)
+    x, dx = x * dev + mean, dx * dev
+    if one_d:
+        x, dx = x[:, 0], dx[:, 0]
+    return x, dx, params

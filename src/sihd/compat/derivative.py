@@ -220,6 +220,9 @@ def run(method: str, a: np.ndarray, h: float, times, params: dict, causal: bool,
     tuned = None
     scale = None
     y = a
+    if not params and not causal and init == "fit" and method in offline.REGRESSION_METHODS:
+        x, dx, tuned = offline.regression_estimate(a, h, method, t=times, init_samples=init_samples)
+        return x.reshape(a.shape), dx.reshape(a.shape), tuned
     if not params:
         from ..tuning import tune  # imported here: the tuner imports scipy.optimize
 
