@@ -38,7 +38,7 @@ regression of the derivative on the signal (PySINDy's fits, the adapters'
 defaults): the linear in-domain map of SIHD-2 on the curve of
 :func:`flat_family` (a zero-phase derivative gain flat to fourth order),
 its bandwidth chosen on the record by generalized cross-validation, the
-record extended at both ends by point reflection, and the signal estimate
+record continued at both ends by reflection about a fitted parabola, and the signal estimate
 the antiderivative of the derivative estimate (docs/core.md, "Offline
 estimates for a regression").
 """
@@ -261,26 +261,37 @@ def _spectral_radius(theta1: float, theta2: float) -> float:
     return float(np.max(np.abs(np.roots([1.0, -(theta1 + theta2), theta1]))))
 
 
-def _reflect(y2: np.ndarray, tt, pad: int, k: int):
-    """``y2`` (n, m) with ``pad`` samples of point reflection added at each end, and its times (or None).
+def _reflect(y2: np.ndarray, tt, pad: int, m: int):
+    """``y2`` (n, m) with ``pad`` samples of reflection added at each end, and its times (or None).
 
-    The reflection centre at each end is the value at the end sample of the
-    least-squares line through its ``k`` nearest samples (the start-up fit
-    of ``init="fit"``): ``y(t_0 - s) = 2*c_0 - y(t_0 + s)``, which continues
-    the record with its own slope and noise level and no jump.
+    At each end t_0, ``P`` is the least-squares parabola (in the time offset
+    from t_0) through the ``m`` samples nearest t_0, and the record is
+    continued by reflecting its residual through the end point::
+
+        y(t_0 - s) = P(-s) - (y(t_0 + s) - P(s))
+
+    The continuation has the record's value, slope and curvature at t_0 and
+    its noise level; for a cubic record (and an exact fit) it is the cubic
+    itself, since the residual left by the even part of P is odd in s. The
+    reflected times are ``2*t_0 - t``.
     """
     n = y2.shape[0]
+    times = np.arange(n, dtype=np.float64) if tt is None else tt
+    m = min(m, n)
+    deg = min(2, m - 1)
 
-    def centre(seg, ts):
-        s = np.arange(seg.shape[0], dtype=np.float64) if ts is None else ts - ts[0]
-        if seg.shape[0] < 2:
-            return seg[0]
-        V = np.c_[np.ones_like(s), s]
-        return np.linalg.lstsq(V, seg, rcond=None)[0][0]
+    def continuation(seg, ts):  # seg, ts ordered from the end sample inward
+        s = np.abs(ts - ts[0])
+        scale = max(float(s[m - 1]), 1e-300)
+        coef = np.linalg.lstsq(np.vander(s[:m] / scale, deg + 1, increasing=True), seg[:m], rcond=None)[0]
+        out = s[1:pad + 1] / scale
+        inside = np.vander(out, deg + 1, increasing=True) @ coef
+        outside = np.vander(-out, deg + 1, increasing=True) @ coef
+        return outside - (seg[1:pad + 1] - inside)
 
-    c0 = centre(y2[:k], None if tt is None else tt[:k])
-    c1 = centre(y2[::-1][:k], None if tt is None else tt[::-1][:k])
-    ext = np.concatenate([2.0 * c0 - y2[pad:0:-1], y2, 2.0 * c1 - y2[-2:-pad - 2:-1]])
+    left = continuation(y2, times)[::-1]
+    right = continuation(y2[::-1], times[::-1])
+    ext = np.concatenate([left, y2, right])
     if tt is None:
         return ext, None
     te = np.concatenate([2.0 * tt[0] - tt[pad:0:-1], tt, 2.0 * tt[-1] - tt[-2:-pad - 2:-1]])
@@ -303,8 +314,8 @@ def regression_estimate(y, h: float, method: str = "sihd2", *, t=None, init_samp
     t : array_like, shape (n,), optional
         Timestamps in seconds, strictly increasing.
     init_samples : int, optional
-        Length of the start-up fit and of the line giving each reflection
-        centre (default 20).
+        Length of the start-up fit of each pass and the least length of the
+        fits of the reflections, an integer >= 2 (default 20).
     count : int
         Number of candidate bandwidths on :func:`flat_family`.
 
@@ -331,10 +342,13 @@ def regression_estimate(y, h: float, method: str = "sihd2", *, t=None, init_samp
 
     (its minimum estimates the minimum of the mean squared error of x1;
     the derivative filter of the same map is narrower, docs/core.md). The
-    chosen pass then runs on the record extended at both ends by point
-    reflection (:func:`_reflect`) over ``pad`` samples, the decay of the
-    map's transient to 1e-6 (``rho**pad <= 1e-6``, rho its spectral
-    radius, at most n - 1), and is cut back to the record.
+    chosen pass then runs on the record extended at both ends over ``pad``
+    samples, the decay of the map's transient to 1e-6 (``rho**pad <=
+    1e-6``, rho its spectral radius; at most n - 1), by reflection about
+    the least-squares parabola through the samples over which the transient
+    decays to 1e-2 (at least ``init_samples``; :func:`_reflect`), and is
+    cut back to the record: the zero-phase filter is exact for cubics, and
+    so is that continuation, so the ends carry no start-up transient.
     """
     method = check_choice("method", method, REGRESSION_METHODS)
     y2, one_d = as_signal(y)
@@ -359,9 +373,14 @@ def regression_estimate(y, h: float, method: str = "sihd2", *, t=None, init_samp
         raise ValueError("no candidate bandwidth gives a finite estimate of this record")
     _, th1, th2 = best
     params = {**extra, "theta1": th1, "theta2": th2}
+    # the map's memory: its transient decays as rho**k (rho its spectral radius)
     rho = _spectral_radius(th1, th2)
-    pad = n - 1 if rho >= 1.0 else min(n - 1, max(1, int(math.ceil(math.log(1e-6) / math.log(max(rho, 1e-300))))))
-    ye, te = _reflect(ys, tt, pad, k)
+
+    def memory(tol):
+        return n - 1 if rho >= 1.0 else min(n - 1, max(1, math.ceil(math.log(tol) / math.log(max(rho, 1e-300)))))
+
+    pad = memory(1e-6)
+    ye, te = _reflect(ys, tt, pad, max(k, memory(1e-2) + 1))
     dx = estimate(ye, h, method, t=te, init_samples=k, **params).x2.reshape(ye.shape)[pad:pad + n]
     times = np.arange(n) * h if tt is None else tt
     steps = np.diff(times)[:, None] * 0.5 * (dx[1:] + dx[:-1])
