@@ -239,3 +239,76 @@ def test_pysindy_lorenz_reduced():
     # the measured figures of docs/tools.md: sihd well below the old causal adapter's 0.072
     assert err["sihd"] < 0.03, err
     assert wrong["sihd"] <= 1
+    # the default estimate for a regression: no worse than PySINDy's smoothed finite difference, no wrong term
+    assert err["sihd"] <= err["SFD"], err
+    assert wrong["sihd"] == 0, wrong
+
+
+# ------------------------------------------------------------ the estimate for a regression
+def test_flat_family_is_exact_for_cubics_zero_phase():
+    fam = so.flat_family()
+    assert fam.shape[1] == 2 and fam.shape[0] >= 30
+    assert np.all(np.diff(fam[:, 0]) > 0) and np.all(np.diff(fam[:, 1]) > 0)  # one bandwidth parameter
+    t = np.arange(3000) * H
+    for th1, th2 in fam[::10]:
+        # flat to fourth order: G(w) - 1 scales as w**4 (16 times larger at twice the frequency)
+        g1, g2 = so.zero_phase_gain(th1, th2, np.array([1e-2, 2e-2])) - 1.0
+        assert 14.0 < g2 / g1 < 18.0, (th1, th2, g1, g2)
+        # the transfer function of zero_phase_gain is the kernel's: the zero-phase derivative of a cubic is exact
+        e = so.estimate(t ** 3, H, "linear_observer", theta1=th1, theta2=th2)
+        np.testing.assert_allclose(e.x2[500:-500], 3 * t[500:-500] ** 2, rtol=0, atol=1e-7)
+        # SIHD-2 with mu = 1e5 stays inside its sliding domain: the linear observer's estimates, bit for bit
+        e2 = so.estimate(t ** 3, H, "sihd2", theta1=th1, theta2=th2, mu=1e5, alpha=0.75)
+        np.testing.assert_array_equal(e2.x2, e.x2)
+
+
+def test_regression_estimate_properties():
+    t = np.arange(3000) * H
+    # a quadratic is continued exactly at both ends: exact derivative and signal at every sample
+    y = 1.0 + 2.0 * t + 3.0 * t ** 2
+    x, dx, p = so.regression_estimate(y, H)
+    np.testing.assert_allclose(dx, 2.0 + 6.0 * t, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(x, y, rtol=0, atol=1e-9)
+    assert set(p) == {"alpha", "mu", "theta1", "theta2"}
+    # the signal is the antiderivative of the derivative (trapezoid rule): one filter for both
+    rng = np.random.default_rng(4)
+    yn = np.sin(2 * np.pi * 2 * t) + 1e-2 * rng.standard_normal(t.size)
+    x, dx, p = so.regression_estimate(yn, H)
+    np.testing.assert_allclose(np.diff(x) / H, 0.5 * (dx[1:] + dx[:-1]), rtol=0, atol=1e-8)
+    assert abs(np.mean(yn - x)) < 1e-12  # the constant fits y best
+    # more noise, narrower bandwidth (larger theta1)
+    th = [so.regression_estimate(np.sin(2 * np.pi * 2 * t) + s * rng.standard_normal(t.size), H)[2]["theta1"]
+          for s in (1e-3, 1e-2, 1e-1)]
+    assert th[0] < th[1] < th[2], th
+    # accurate at the ends as in the middle
+    err = np.abs(dx - DX[: t.size] if t.size <= DX.size else dx - 4 * np.pi * np.cos(4 * np.pi * t))
+    assert err[:50].max() < 3 * err[500:-500].max() + 1e-9
+    # the columns: one parameter set, each column its own units
+    x2, dx2, p2 = so.regression_estimate(np.c_[yn, 100.0 * yn], H)
+    np.testing.assert_allclose(dx2[:, 1], 100.0 * dx2[:, 0], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(dx2[:, 0], dx, rtol=1e-9, atol=1e-9)
+    # irregular times
+    ti = np.cumsum(np.r_[0.0, rng.uniform(0.5e-3, 1.5e-3, 2999)])
+    xi, dxi, _ = so.regression_estimate(np.sin(2 * np.pi * 2 * ti), float(np.median(np.diff(ti))), t=ti)
+    assert np.max(np.abs(dxi - 4 * np.pi * np.cos(2 * np.pi * 2 * ti))[100:-100]) < 0.05 * 4 * np.pi
+    with pytest.raises(ValueError, match="method"):
+        so.regression_estimate(yn, H, "sihd3")
+    with pytest.raises(ValueError, match="at least 3"):
+        so.regression_estimate(yn[:2], H)
+
+
+def test_adapter_default_is_the_regression_estimate():
+    rng = np.random.default_rng(5)
+    t = np.arange(3000) * H
+    y = np.c_[np.sin(2 * np.pi * 2 * t), np.cos(2 * np.pi * 3 * t)] + 1e-2 * rng.standard_normal((t.size, 2))
+    d = sdv.SIHDDifferentiation()
+    dx = d(y, t)
+    x, ref, p = so.regression_estimate(y, H)
+    np.testing.assert_array_equal(dx, ref)
+    np.testing.assert_array_equal(d.smoothed_x_, x)
+    assert d.tuned_params_ == p
+    xp, dxp = spd.sihd2(y, H)
+    np.testing.assert_array_equal(dxp, ref)
+    # the causal estimate and explicit parameters are the plain estimates
+    dc = sdv.SIHDDifferentiation(theta1=p["theta1"], theta2=p["theta2"], mu=1e5)
+    np.testing.assert_array_equal(dc(y, t), so.estimate(y, H, theta1=p["theta1"], theta2=p["theta2"], mu=1e5).x2)

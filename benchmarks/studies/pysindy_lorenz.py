@@ -2,8 +2,9 @@
 
     python benchmarks/studies/pysindy_lorenz.py                     # 1 % and 5 % noise, seeds 0-4, thresholds 0.1, 0.5
     python benchmarks/studies/pysindy_lorenz.py --seeds 0 --noise 0.01 --thresholds 0.1
-    python benchmarks/studies/pysindy_lorenz.py --grid --seeds 0        # fixed light smoothing, and why
-    python benchmarks/studies/pysindy_lorenz.py --widen 2 3 4           # the tuned bandwidth widened
+    python benchmarks/studies/pysindy_lorenz.py --method sihd3      # another method at the object's defaults
+    python benchmarks/studies/pysindy_lorenz.py --grid --seeds 0        # fixed theta pairs, and the gains
+    python benchmarks/studies/pysindy_lorenz.py --widen 2 3 4           # the default's bandwidth widened
 
 The Lorenz system (sigma = 10, rho = 28, beta = 8/3, x(0) = (-8, 8, 27)) is
 integrated by scipy's ``solve_ivp`` (DOP853, rtol 1e-12, atol 1e-12) and
@@ -13,8 +14,10 @@ standard deviation over the record (seeded by ``seed``). PySINDy
 (``SINDy`` with a degree-2 ``PolynomialLibrary`` and ``STLSQ(threshold)``)
 is fitted with three differentiation methods:
 
-- ``sihd``: ``sihd.compat.derivative.SIHDDifferentiation()`` at its defaults
-  (SIHD-2 tuned reference-free on the record, zero-phase, start-up fit);
+- ``sihd``: ``sihd.compat.derivative.SIHDDifferentiation(method)`` at its
+  defaults (for SIHD-2, the default method: the zero-phase estimate for a
+  regression of :func:`sihd.offline.regression_estimate`; for the other
+  methods, tuned reference-free on the record, zero-phase, start-up fit);
 - ``FD``: PySINDy's ``FiniteDifference()``;
 - ``SFD``: PySINDy's ``SmoothedFiniteDifference()`` (Savitzky-Golay smoothing).
 
@@ -25,20 +28,21 @@ zero where it is not), summed over the seeds, and the ratio of sihd's mean
 error to SFD's. The acceptance: ratio <= 1 and no wrong terms where SFD has
 none.
 
-``--grid`` prints, per noise level and seed, the same error for the zero-phase
-linear observer (SIHD-2 inside its sliding domain) over a grid of theta1,
-theta2 given explicitly, the derivative RMSE against the true derivative
-and the derivative's gain (least-squares slope of the estimate on the true
-derivative) of the tuned default and of SFD: the tuned default is the most
-accurate pointwise but its gain is off by 1-3 %, which the coefficients
-inherit; lighter smoothing, with a gain closer to 1, gives SFD's error.
+``--grid`` prints, per noise level and seed, the derivative RMSE against the
+true derivative and the derivative's gain (least-squares slope of the
+estimate on the true derivative) of SIHD-2 at the object's defaults and of
+SFD, the parameters chosen, and the same error for the zero-phase linear
+observer over a grid of theta1, theta2 given explicitly (the plain
+estimates of :func:`sihd.offline.estimate`: smoothed signal the corrected
+sample, ends from the start-up fit).
 
 ``--widen r ...`` prints the table's error for the zero-phase linear observer
-whose poles are the tuned SIHD-2's in-domain poles raised to the power r
+whose poles are the default SIHD-2's in-domain poles raised to the power r
 (the same damping, r times the bandwidth: with ``z**2 - (theta1 + theta2) z
 + theta1`` the characteristic polynomial of the in-domain map, poles
-``p -> p**r`` give ``theta1 = q1 q2``, ``theta2 = q1 + q2 - q1 q2``), on the
-same records as the table (SFD's rows repeated for comparison).
+``p -> p**r`` give ``theta1 = q1 q2``, ``theta2 = q1 + q2 - q1 q2``), run by
+:func:`sihd.offline.estimate` on the same records as the table (SFD's rows
+repeated for comparison).
 """
 
 from __future__ import annotations
@@ -81,16 +85,20 @@ def fit(x, t, threshold, diff):
     return model.coefficients(), model.get_feature_names()
 
 
-def methods():
+def methods(method="sihd2"):
     import pysindy as ps
 
     from sihd.compat.derivative import SIHDDifferentiation
 
-    return {"sihd": SIHDDifferentiation, "FD": ps.FiniteDifference, "SFD": ps.SmoothedFiniteDifference}
+    return {"sihd": lambda: SIHDDifferentiation(method), "FD": ps.FiniteDifference,
+            "SFD": ps.SmoothedFiniteDifference}
 
 
-def run(noises, seeds, thresholds, out=print):
-    """``{(noise, threshold, method): [(error, wrong terms, seconds), ...]}`` over the seeds; prints the table."""
+def run(noises, seeds, thresholds, out=print, method="sihd2"):
+    """``{(noise, threshold, method): [(error, wrong terms, seconds), ...]}`` over the seeds; prints the table.
+
+    ``method`` is the method of sihd's object (its other options at their defaults).
+    """
     t, x = lorenz()
     results = {}
     for noise in noises:
@@ -98,7 +106,7 @@ def run(noises, seeds, thresholds, out=print):
             rng = np.random.default_rng(seed)
             xn = x + noise * x.std(axis=0) * rng.standard_normal(x.shape)
             for thr in thresholds:
-                for name, make in methods().items():
+                for name, make in methods(method).items():
                     t0 = time.perf_counter()
                     xi, names = fit(xn, t, thr, make())
                     el = time.perf_counter() - t0
@@ -159,7 +167,7 @@ def grid(noises, seeds, thresholds, out=print):
                 rmse = np.sqrt(np.mean((d - true_dx) ** 2, axis=0))
                 gain = [float(d[:, i] @ true_dx[:, i] / (true_dx[:, i] @ true_dx[:, i])) for i in range(3)]
                 out(f"noise {noise:.2%} seed {seed} {name:>12}: dx RMSE {np.round(rmse, 2)}, gain {np.round(gain, 4)}")
-            out(f"  tuned: {({k: round(v, 4) for k, v in tuned.items()})}")
+            out(f"  chosen: {({k: round(v, 4) for k, v in tuned.items()})}")
             out(f"  {'theta1':>6} {'theta2':>6} " + " ".join(f"{'err thr ' + str(th):>13} {'wrong':>5}" for th in thresholds))
             for th1 in thetas:
                 for th2 in thetas:
@@ -219,12 +227,15 @@ def main(argv=None):
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3, 4])
     p.add_argument("--thresholds", type=float, nargs="+", default=[0.1, 0.5])
     p.add_argument("--grid", action="store_true", help="the explicit-theta grid and the derivative gains")
-    p.add_argument("--widen", type=float, nargs="+", help="bandwidth factors r of the widened tuned poles")
+    p.add_argument("--widen", type=float, nargs="+", help="bandwidth factors r of the widened default poles")
+    p.add_argument("--method", default="sihd2", help="the method of sihd's object (default sihd2)")
     a = p.parse_args(argv)
     if a.widen:
         widen(a.noise, a.seeds, a.thresholds, a.widen)
+    elif a.grid:
+        grid(a.noise, a.seeds, a.thresholds)
     else:
-        (grid if a.grid else run)(a.noise, a.seeds, a.thresholds)
+        run(a.noise, a.seeds, a.thresholds, method=a.method)
 
 
 if __name__ == "__main__":

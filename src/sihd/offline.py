@@ -270,10 +270,12 @@ def _reflect(y2: np.ndarray, tt, pad: int, m: int):
 
         y(t_0 - s) = P(-s) - (y(t_0 + s) - P(s))
 
-    The continuation has the record's value, slope and curvature at t_0 and
-    its noise level; for a cubic record (and an exact fit) it is the cubic
-    itself, since the residual left by the even part of P is odd in s. The
-    reflected times are ``2*t_0 - t``.
+    The continuation has the record's noise level and its value, slope and
+    curvature at t_0 (to the accuracy of the fit): a quadratic record is
+    continued exactly, and a smooth one with a jump in the third derivative
+    only. A reflection about a line (the odd padding of scipy's
+    ``filtfilt``) flips the curvature at t_0 and leaves a transient there.
+    The reflected times are ``2*t_0 - t``.
     """
     n = y2.shape[0]
     times = np.arange(n, dtype=np.float64) if tt is None else tt
@@ -347,8 +349,8 @@ def regression_estimate(y, h: float, method: str = "sihd2", *, t=None, init_samp
     1e-6``, rho its spectral radius; at most n - 1), by reflection about
     the least-squares parabola through the samples over which the transient
     decays to 1e-2 (at least ``init_samples``; :func:`_reflect`), and is
-    cut back to the record: the zero-phase filter is exact for cubics, and
-    so is that continuation, so the ends carry no start-up transient.
+    cut back to the record: the ends carry no start-up transient, and a
+    quadratic record is differentiated exactly at every sample.
     """
     method = check_choice("method", method, REGRESSION_METHODS)
     y2, one_d = as_signal(y)

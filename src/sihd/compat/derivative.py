@@ -16,14 +16,22 @@ axis of ``x``:
   grid searches and ``SINDy(...).get_params()`` (keys
   ``differentiation_method__alpha``...) work.
 
-Defaults, for offline fits: without parameters the method is tuned on the
-data of each call by the reference-free criterion (:func:`sihd.tune` without
-a reference; each column scaled to unit RMS deviation, one parameter set for
-all columns); each pass starts from a least-squares fit of its first
-samples; and the estimate is zero-phase (``causal=False``, a forward and a
-time-reversed pass averaged, :mod:`sihd.offline`), so that the regression
-of dx/dt on x sees no lag. ``causal=True`` gives the online estimates, each
-at its own sample. Given parameters are used as they are.
+Defaults, for offline fits: the estimate is zero-phase (``causal=False``, a
+forward and a time-reversed pass averaged, :mod:`sihd.offline`), so that the
+regression of dx/dt on x sees no lag, and each pass starts from a
+least-squares fit of its first samples. Without parameters, SIHD-2 (the
+default method) and the linear observer run the estimate meant for a
+regression, :func:`sihd.offline.regression_estimate`: the in-domain linear
+map with a zero-phase derivative gain flat to fourth order, its bandwidth
+chosen on the data by generalized cross-validation, the record continued at
+both ends by reflection, and ``smoothed_x_`` the antiderivative of the
+derivative estimate (x and dx/dt the same filter of the data, docs/core.md).
+Other methods, and every method with ``causal=True`` or ``init="first"``,
+are tuned on the data of each call by the reference-free criterion
+(:func:`sihd.tune` without a reference; each column scaled to unit RMS
+deviation, one parameter set for all columns). ``causal=True`` gives the
+online estimates, each at its own sample. Given parameters are used as they
+are.
 """
 
 from __future__ import annotations
@@ -61,19 +69,25 @@ class SIHDDifferentiation:
     init_samples : int, optional
         Length of that fit (default ``10 * n_estimates``).
     tune_seed : int
-        Seed of the tuner when no parameter is given (default 0).
+        Seed of the tuner when no parameter is given and the tuner runs
+        (default 0).
     **params
         The method's parameters (``alpha``, ``mu``, ``theta1``...), without
-        ``h``. None given: tuned on the data of each call.
+        ``h``. None given: chosen on the data of each call (the module
+        notes: :func:`sihd.offline.regression_estimate` for SIHD-2 and the
+        linear observer zero-phase with ``init="fit"``, else the
+        reference-free tuner).
 
     Attributes
     ----------
     smoothed_x_ : ndarray
         The estimate of x at each sample time, from the last call, shaped
-        like its ``x`` (for SIHD-1/2, ``x1 - h*x2``: their x1 predicts the
-        next sample, docs/core.md).
+        like its ``x``: with parameters given, the method's own (for
+        SIHD-1/2, ``x1 - h*x2``: their x1 predicts the next sample,
+        docs/core.md); by :func:`sihd.offline.regression_estimate`, the
+        antiderivative of the derivative estimate fitted to ``x``.
     tuned_params_ : dict or None
-        The parameters tuned at the last call (None when given).
+        The parameters chosen at the last call (None when given).
     """
 
     def __init__(self, method: str = "sihd2", causal: bool = False, init: str = "fit", init_samples=None,
@@ -209,9 +223,12 @@ def _period(t, n: int, name: str):
 
 def run(method: str, a: np.ndarray, h: float, times, params: dict, causal: bool, init: str, init_samples,
         seed: int = 0):
-    """``(x at the samples, dx/dt, tuned parameters or None)`` of ``a`` (n,) or (n, m) along axis 0.
+    """``(x at the samples, dx/dt, chosen parameters or None)`` of ``a`` (n,) or (n, m) along axis 0.
 
-    With ``params`` empty, ``method`` is tuned reference-free
+    With ``params`` empty, zero-phase (``causal`` False), ``init="fit"`` and
+    ``method`` in :data:`sihd.offline.REGRESSION_METHODS`, the estimate is
+    :func:`sihd.offline.regression_estimate`'s. Otherwise, with ``params``
+    empty, ``method`` is tuned reference-free
     (:func:`sihd.tune` without a reference, optimizer seed ``seed``) on the
     columns of ``a``, each scaled to zero mean and unit RMS deviation, and
     runs on those scaled columns (the estimates are scaled back): one

@@ -12,8 +12,11 @@ parameters as keywords, in PyNumDiff 0.3's calling convention::
   array as long as ``x`` along ``axis``, strictly increasing);
 - ``x_hat``: the estimate of x at each sample time, ``dxdt_hat`` of dx/dt
   (unit of x per second), both shaped like ``x``;
-- without parameters the method is tuned on ``x`` by the reference-free
-  criterion (:func:`sihd.tune`); given parameters are used as they are;
+- without parameters, ``sihd2`` and ``linear_observer`` zero-phase with ``init="fit"`` give
+  :func:`sihd.offline.regression_estimate`'s estimate (bandwidth chosen on
+  ``x``; ``x_hat`` the antiderivative of ``dxdt_hat``), and the other
+  cases are tuned on ``x`` by the reference-free criterion
+  (:func:`sihd.tune`); given parameters are used as they are;
 - ``causal=False`` (default): the zero-phase forward-backward estimate of
   :func:`sihd.offline.estimate`, for offline use only; ``causal=True``: the
   online estimate, each at its own sample;
@@ -95,8 +98,8 @@ def _make(method: str):
         f":func:`sihd.offline.estimate`); True: the online estimate at each sample.\n"
         f"init : {{'fit', 'first'}}\n    Start of each pass (default a least-squares fit of its first samples).\n"
         f"init_samples : int, optional\n    Length of that fit.\n"
-        f"**params\n    Parameters of ``sihd.make({method!r}, ...)`` (e.g. alpha, mu, theta1); none: tuned on x "
-        f"by the reference-free criterion.\n\n"
+        f"**params\n    Parameters of ``sihd.make({method!r}, ...)`` (e.g. alpha, mu, theta1); none: chosen on x "
+        f"(the module notes).\n\n"
         f"Returns\n-------\nx_hat, dxdt_hat : ndarray, shaped like x\n    Estimates of x and dx/dt (x per second) "
         f"at the sample times.\n"
     )
