@@ -295,6 +295,10 @@ def test_regression_estimate_properties():
         so.regression_estimate(yn, H, "sihd3")
     with pytest.raises(ValueError, match="at least 3"):
         so.regression_estimate(yn[:2], H)
+    bad = yn.copy()
+    bad[50] = np.nan
+    with pytest.raises(ValueError, match="non-finite value.*sample 50"):
+        so.regression_estimate(bad, H)
 
 
 def test_adapter_default_is_the_regression_estimate():

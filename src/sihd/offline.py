@@ -357,6 +357,11 @@ def regression_estimate(y, h: float, method: str = "sihd2", *, t=None, init_samp
     n = y2.shape[0]
     if n < 3:
         raise ValueError(f"y has {n} samples; a regression estimate needs at least 3")
+    bad = ~np.isfinite(y2)
+    if bad.any():
+        first = int(np.argmax(bad.any(axis=1)))
+        raise ValueError(f"y has {int(bad.sum())} non-finite value(s), the first at sample {first}: a regression "
+                         "estimate needs finite samples (remove or fill them first)")
     tt = None if t is None else as_times(t, n)
     k = 20 if init_samples is None else check_int("init_samples", init_samples, 2)
     k = min(k, n)
