@@ -261,11 +261,11 @@ def _spectral_radius(theta1: float, theta2: float) -> float:
     return float(np.max(np.abs(np.roots([1.0, -(theta1 + theta2), theta1]))))
 
 
-def _reflect(y2: np.ndarray, tt, pad: int, m: int):
-    """``y2`` (n, m) with ``pad`` samples of reflection added at each end, and its times (or None).
+def _reflect(y2: np.ndarray, tt, pad: int, fit_len: int):
+    """``y2`` (n, channels) with ``pad`` samples of reflection added at each end, and its times (or None).
 
     At each end t_0, ``P`` is the least-squares parabola (in the time offset
-    from t_0) through the ``m`` samples nearest t_0, and the record is
+    from t_0) through the ``fit_len`` samples nearest t_0, and the record is
     continued by reflecting its residual through the end point::
 
         y(t_0 - s) = P(-s) - (y(t_0 + s) - P(s))
@@ -279,7 +279,7 @@ def _reflect(y2: np.ndarray, tt, pad: int, m: int):
     """
     n = y2.shape[0]
     times = np.arange(n, dtype=np.float64) if tt is None else tt
-    m = min(m, n)
+    m = min(fit_len, n)
     deg = min(2, m - 1)
 
     def continuation(seg, ts):  # seg, ts ordered from the end sample inward
