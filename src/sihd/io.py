@@ -40,6 +40,7 @@ import json
 import math
 import os
 import pickle
+import re
 import shutil
 import signal
 import sys
@@ -54,6 +55,8 @@ from .errors import InputError, OutputExistsError
 __all__ = [
     "read_table",
     "check_vectors",
+    "check_writable_format",
+    "MISSING",
     "write_table",
     "files_of_a_run",
     "check_new_file",
@@ -77,22 +80,67 @@ def _label(path) -> str:
 
 
 def table_format(path) -> str:
-    """Return ``"npz"``, ``"mat"`` or ``"csv"`` from the name ``path``.
+    """Return ``"npz"``, ``"mat"``, ``"parquet"`` or ``"csv"`` from the name ``path``.
 
-    Anything that is not ``.npz`` or ``.mat`` (``"-"`` included) is CSV.
+    Anything that is not ``.npz``, ``.mat`` or ``.parquet`` (``"-"`` included) is CSV.
     """
     p = str(path).lower()
     if p.endswith(".npz"):
         return "npz"
     if p.endswith(".mat"):
         return "mat"
+    if p.endswith(".parquet"):
+        return "parquet"
     return "csv"
+
+
+#: the cell texts a CSV reader takes for a missing value (NaN), besides those ``float`` reads as NaN
+MISSING = ("", "NA", "N/A", "n/a", "NaN", "nan", "-nan", "-NaN", "NULL", "null", "#N/A")
+
+#: rows above which a read or write shows its progress (when asked to)
+_BAR_MIN_ROWS = 1_000_000
+
+#: rows per block when a CSV is written (and a progress bar moves)
+_WRITE_BLOCK = 262_144
+
+
+def _pyarrow():
+    """``(pyarrow, pyarrow.csv)``, or None when pyarrow is not installed (imported on first use)."""
+    try:
+        import pyarrow
+        import pyarrow.csv
+    except ImportError:
+        return None
+    return pyarrow, pyarrow.csv
+
+
+def _need_pyarrow(label, what: str):
+    got = _pyarrow()
+    if got is None:
+        raise InputError(f"{label}: {what} .parquet files needs the package pyarrow, which is not installed "
+                         "(pip install pyarrow, or pip install 'sihd[io]')")
+    return got[0]
+
+
+def check_writable_format(path) -> None:
+    """Raise :class:`~sihd.errors.InputError` if the format of ``path`` needs a package that is missing."""
+    if table_format(path) == "parquet":
+        _need_pyarrow(_label(path), "writing")
+
+
+def _bar(progress, total, desc):
+    """A tqdm bar on standard error when ``progress`` and ``total`` rows is large, else None."""
+    if not progress or total < _BAR_MIN_ROWS:
+        return None
+    from tqdm.auto import tqdm  # only when a bar is shown
+
+    return tqdm(total=total, desc=desc, unit="row", unit_scale=True, file=sys.stderr, leave=False)
 
 
 # --------------------------------------------------------------------- reading
 def read_table(path, columns: Iterable[str] | None = None, *, allow_nonfinite: bool = False,
-               lines: list | None = None) -> dict[str, np.ndarray]:
-    """Read named numeric columns from a CSV, ``.npz`` or ``.mat`` file.
+               lines: list | None = None, progress: bool = False) -> dict[str, np.ndarray]:
+    """Read named numeric columns from a CSV, ``.npz``, ``.mat`` or ``.parquet`` file.
 
     Parameters
     ----------
@@ -101,28 +149,44 @@ def read_table(path, columns: Iterable[str] | None = None, *, allow_nonfinite: b
     columns : iterable of str, optional
         Names to return, in this order. Default: every numeric column.
     allow_nonfinite : bool, default False
-        Accept ``nan``/``inf`` values. Otherwise the first one is an error
-        naming the file, the column and, for CSV, the file line, for ``.npz``
-        and ``.mat`` the row (1-based) of a 1-D array or the index of an
-        N-D one.
+        Accept ``nan``/``inf`` values and missing cells (read as NaN).
+        Otherwise the first one is an error naming the file, the column and,
+        for CSV, the file line, for ``.npz``, ``.mat`` and ``.parquet`` the
+        row (1-based) of a 1-D array or the index of an N-D one.
     lines : list, optional
         For CSV, extended with the file line number (1-based, header and
         comment lines counted) of each data row, so that a caller's later
         checks can name the line at fault; left alone for other formats.
+    progress : bool, default False
+        Show a progress bar on standard error while a large file (more than
+        a million rows) is read.
 
     Returns
     -------
     dict of str to numpy.ndarray
-        One float64 array per column; CSV columns have shape (n,), ``.npz``
-        and ``.mat`` arrays keep their shape after squeezing singleton axes.
+        One float64 array per column; CSV and Parquet columns have shape
+        (n,), ``.npz`` and ``.mat`` arrays keep their shape after squeezing
+        singleton axes. A missing CSV cell (empty, or one of :data:`MISSING`)
+        and a Parquet null are NaN; a Parquet timestamp column is in seconds
+        after its first value.
 
     Raises
     ------
     sihd.errors.InputError
         The file is missing, empty, unreadable, has a non-numeric cell, a
         ragged row, a non-finite value (unless ``allow_nonfinite``), or lacks
-        a requested column. The message names the file,
-        and for CSV the line number (1 = header) and the column.
+        a requested column; a ``.parquet`` file without pyarrow installed.
+        The message names the file, and for CSV the line number (1 = header)
+        and the column.
+
+    Notes
+    -----
+    CSV is parsed by pyarrow (:mod:`pyarrow.csv`) when it is installed and
+    the file has no comment line, blank line or quoted cell; otherwise, and
+    whenever pyarrow refuses the file, by a reader in pure Python, which
+    gives the located error messages. Both read every number to the nearest
+    double. A header whose first cell is empty (the unnamed index column
+    pandas writes with ``DataFrame.to_csv``) has that column ignored.
     """
     label = _label(path)
     wanted = None if columns is None else [str(c) for c in columns]
@@ -135,28 +199,132 @@ def read_table(path, columns: Iterable[str] | None = None, *, allow_nonfinite: b
             raise InputError(f"{label}: not a regular file")
         raise InputError(f"{label}: no such file")
     if fmt == "csv":
-        return _read_csv(path, label, wanted, allow_nonfinite, lines)
+        return _read_csv(path, label, wanted, allow_nonfinite, lines, progress)
     if fmt == "npz":
         arrays = _load_npz(path, label)
+    elif fmt == "parquet":
+        arrays = _load_parquet(path, label, wanted)
     else:
         arrays = _load_mat(path, label)
     return _select(arrays, label, wanted, allow_nonfinite)
 
 
-def _read_csv(path, label, wanted, allow_nonfinite, lines=None):
+def _read_bytes(path, label) -> bytes:
     try:
         if str(path) == _STDIO:
-            text = sys.stdin.read()
-        else:
-            with open(path, "r", encoding="utf-8-sig", newline="") as fh:
-                text = fh.read()
-    except UnicodeDecodeError as exc:
-        raise InputError(f"{label}: not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
+            buf = getattr(sys.stdin, "buffer", None)
+            return buf.read() if buf is not None else sys.stdin.read().encode("utf-8", "surrogateescape")
+        with open(path, "rb") as fh:
+            return fh.read()
     except OSError as exc:
         raise InputError(f"{label}: cannot read: {exc.strerror or exc}") from None
-    if text.startswith("\ufeff"):
-        text = text[1:]
 
+
+def _read_csv(path, label, wanted, allow_nonfinite, lines=None, progress=False):
+    data = _read_bytes(path, label)
+    if data.startswith(b"\xef\xbb\xbf"):
+        data = data[3:]
+    got = _read_csv_arrow(data, label, wanted, allow_nonfinite, lines, progress)
+    if got is not None:
+        return got
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{label}: not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
+    return _read_csv_text(text, label, wanted, allow_nonfinite, lines)
+
+
+def _check_header(header, label, header_line) -> list[int]:
+    """Check the header row; return the indices of its data columns (pandas' unnamed index column left out)."""
+    cols = list(range(len(header)))
+    if len(header) > 1 and not header[0] and all(header[1:]):
+        cols = cols[1:]  # DataFrame.to_csv's unnamed index column
+    for j in cols:
+        if not header[j]:
+            raise InputError(f"{label}, line {header_line}: header cell {j + 1} is empty")
+    seen = set()
+    for j in cols:
+        name = header[j]
+        if name in seen:
+            raise InputError(f"{label}, line {header_line}: column {name!r} appears twice in the header")
+        seen.add(name)
+    return cols
+
+
+def _selected(header, cols, label, wanted) -> list[int]:
+    if wanted is None:
+        return cols
+    names = [header[j] for j in cols]
+    missing = [c for c in wanted if c not in names]
+    if missing:
+        raise InputError(
+            f"{label}: no column named {', '.join(repr(m) for m in missing)}; "
+            f"the header has {', '.join(repr(h) for h in names)}"
+        )
+    return [cols[names.index(c)] for c in wanted]
+
+
+#: a comment line, a blank line or a quote after the header: the cases left to the reader in Python
+_IRREGULAR = re.compile(rb'\n[ \t\r]*(?:#|\n)|"')
+
+
+def _read_csv_arrow(data: bytes, label, wanted, allow_nonfinite, lines, progress):
+    """The columns read by pyarrow, or None to leave the file to the reader in Python."""
+    got = _pyarrow()
+    if got is None:
+        return None
+    pa, pcsv = got
+    end = data.find(b"\n")
+    first = data if end < 0 else data[:end]
+    try:
+        head = first.decode("utf-8")
+    except UnicodeDecodeError:
+        return None
+    if not head.strip() or head.lstrip().startswith("#") or end < 0:
+        return None
+    body = data[end + 1:].rstrip()
+    if not body or body.lstrip(b" \t\r")[:1] in (b"#", b"\n") or _IRREGULAR.search(body):
+        return None
+    header = [f.strip() for f in next(csv.reader([head.rstrip("\r")]))]
+    cols = _check_header(header, label, 1)
+    sel = _selected(header, cols, label, wanted)
+    names = [f"c{j}" for j in range(len(header))]
+    read_opts = pcsv.ReadOptions(column_names=names, skip_rows=1)
+    conv = pcsv.ConvertOptions(include_columns=[names[j] for j in sel],
+                               column_types={names[j]: pa.float64() for j in sel},
+                               null_values=list(MISSING), strings_can_be_null=True,
+                               quoted_strings_can_be_null=True)
+    n_est = body.count(b"\n") + 1
+    bar = _bar(progress, n_est, f"reading {os.path.basename(label)}")
+    try:
+        if bar is None:
+            table = pcsv.read_csv(pa.BufferReader(data), read_options=read_opts, convert_options=conv)
+        else:
+            read_opts.block_size = 1 << 22
+            batches = []
+            with pcsv.open_csv(pa.BufferReader(data), read_options=read_opts, convert_options=conv) as reader:
+                for batch in reader:
+                    batches.append(batch)
+                    bar.update(batch.num_rows)
+            table = pa.Table.from_batches(batches, schema=reader.schema)
+    except (pa.ArrowException, ValueError):
+        return None  # the reader in Python finds the cell at fault and says where
+    finally:
+        if bar is not None:
+            bar.close()
+    out = {}
+    for j in sel:
+        a = table.column(names[j]).to_numpy()
+        a = np.ascontiguousarray(a, dtype=np.float64)
+        if not allow_nonfinite and not np.isfinite(a).all():
+            return None  # located by the reader in Python
+        out[header[j]] = a
+    if lines is not None:
+        lines.extend(range(2, table.num_rows + 2))
+    return out
+
+
+def _read_csv_text(text, label, wanted, allow_nonfinite, lines=None):
     reader = csv.reader(io.StringIO(text, newline=""))
     header = None
     header_line = 0
@@ -178,29 +346,13 @@ def _read_csv(path, label, wanted, allow_nonfinite, lines=None):
 
     if header is None:
         raise InputError(f"{label}: empty file (no header row)")
-    for j, name in enumerate(header):
-        if not name:
-            raise InputError(f"{label}, line {header_line}: header cell {j + 1} is empty")
-    seen = set()
-    for name in header:
-        if name in seen:
-            raise InputError(f"{label}, line {header_line}: column {name!r} appears twice in the header")
-        seen.add(name)
+    cols = _check_header(header, label, header_line)
     if not rows:
         raise InputError(f"{label}: no data rows after the header")
 
     ncol = len(header)
-    if wanted is None:
-        sel = list(range(ncol))
-    else:
-        missing = [c for c in wanted if c not in header]
-        if missing:
-            raise InputError(
-                f"{label}: no column named {', '.join(repr(m) for m in missing)}; "
-                f"the header has {', '.join(repr(h) for h in header)}"
-            )
-        sel = [header.index(c) for c in wanted]
-
+    sel = _selected(header, cols, label, wanted)
+    missing = set(MISSING)
     out = np.empty((len(rows), len(sel)), dtype=np.float64)
     for i, (lineno, fields) in enumerate(rows):
         if len(fields) != ncol:
@@ -212,17 +364,54 @@ def _read_csv(path, label, wanted, allow_nonfinite, lines=None):
             try:
                 v = float(cell)
             except ValueError:
-                shown = cell if len(cell) <= 40 else cell[:37] + "..."
-                raise InputError(
-                    f"{label}, line {lineno}, column {j + 1} ({header[j]!r}): "
-                    f"{'empty cell' if not cell else 'not a number: ' + repr(shown)}"
-                ) from None
+                if cell in missing and allow_nonfinite:
+                    v = math.nan
+                else:
+                    shown = cell if len(cell) <= 40 else cell[:37] + "..."
+                    what = ("empty cell" if not cell else f"missing value {shown!r}" if cell in missing
+                            else "not a number: " + repr(shown))
+                    raise InputError(f"{label}, line {lineno}, column {j + 1} ({header[j]!r}): {what}") from None
             if not allow_nonfinite and not math.isfinite(v):
                 raise InputError(f"{label}, line {lineno}, column {j + 1} ({header[j]!r}): non-finite value {cell!r}")
             out[i, k] = v
     if lines is not None:
         lines.extend(lineno for lineno, _ in rows)
     return {header[j]: np.ascontiguousarray(out[:, k]) for k, j in enumerate(sel)}
+
+
+def _load_parquet(path, label, wanted):
+    pa = _need_pyarrow(label, "reading")
+    import pyarrow.parquet as pq
+
+    try:
+        schema = pq.read_schema(path)
+    except (pa.ArrowException, OSError, ValueError) as exc:
+        raise InputError(f"{label}: not a readable .parquet file ({exc})") from None
+    names = list(schema.names)
+    if wanted is not None:
+        missing = [c for c in wanted if c not in names]
+        if missing:
+            raise InputError(f"{label}: no column named {', '.join(repr(m) for m in missing)}; "
+                             f"it has {', '.join(repr(k) for k in names) or 'none'}")
+    try:
+        table = pq.read_table(path, columns=wanted)
+    except (pa.ArrowException, OSError, ValueError) as exc:
+        raise InputError(f"{label}: not a readable .parquet file ({exc})") from None
+    out = {}
+    for name in table.column_names:
+        col = table.column(name)
+        typ = col.type
+        if pa.types.is_timestamp(typ) or pa.types.is_duration(typ):
+            ns = col.cast(pa.int64()).to_numpy(zero_copy_only=False) if col.null_count == 0 else None
+            if ns is None:
+                raise InputError(f"{label}: time column {name!r} has {col.null_count} missing value(s)")
+            per_second = {"s": 1.0, "ms": 1e3, "us": 1e6, "ns": 1e9}[typ.unit]
+            out[name] = (ns - ns[0]).astype(np.float64) / per_second if ns.size else ns.astype(np.float64)
+        elif pa.types.is_integer(typ) or pa.types.is_floating(typ) or pa.types.is_decimal(typ):
+            out[name] = np.asarray(col.cast(pa.float64()).to_numpy(zero_copy_only=False), dtype=np.float64)
+        elif wanted is not None:
+            out[name] = np.array([], dtype=object)  # refused by _select with its message
+    return out
 
 
 def _load_npz(path, label):
@@ -706,19 +895,24 @@ def check_vectors(label: str, cols: Mapping[str, np.ndarray], names: Sequence[st
     return 0 if n is None else n
 
 
-def write_table(path, columns: Mapping[str, np.ndarray], *, force: bool = False) -> None:
-    """Write equal-length 1-D columns to CSV or ``.npz``, atomically.
+def write_table(path, columns: Mapping[str, np.ndarray], *, force: bool = False, progress: bool = False) -> None:
+    """Write equal-length 1-D columns to CSV, ``.npz`` or ``.parquet``, atomically.
 
     Parameters
     ----------
     path : str or os.PathLike
-        ``.npz`` writes a NumPy archive; anything else (``"-"`` = standard
-        output included) writes CSV with a header row, numbers printed with 17
-        significant digits so they read back exactly.
+        ``.npz`` writes a NumPy archive, ``.parquet`` a Parquet file (needs
+        pyarrow); anything else (``"-"`` = standard output included) writes
+        CSV with a header row, each number in the shortest form that reads
+        back to the same double (``repr``), so a written table reads back bit
+        for bit; NaN is written ``nan``.
     columns : mapping of str to array_like
         Column name -> values of shape (n,); all the same n.
     force : bool, default False
         Replace an existing file.
+    progress : bool, default False
+        Show a progress bar on standard error while a large table (more than
+        a million rows) is written.
 
     Raises
     ------
@@ -727,6 +921,15 @@ def write_table(path, columns: Mapping[str, np.ndarray], *, force: bool = False)
         unusable as a CSV header cell.
     sihd.errors.OutputExistsError
         ``path`` exists and ``force`` is False.
+    sihd.errors.InputError
+        ``.parquet`` without pyarrow installed.
+
+    Notes
+    -----
+    CSV is written by pyarrow (:mod:`pyarrow.csv`) when it is installed,
+    otherwise by Python's own shortest round-trip formatting; the two
+    differ only in spelling (``1e-05`` or ``0.00001``, ``-0.0`` or ``-0``),
+    never in the value read back.
     """
     if not columns:
         raise ValueError("write_table needs at least one column")
@@ -742,14 +945,60 @@ def write_table(path, columns: Mapping[str, np.ndarray], *, force: bool = False)
         elif a.shape[0] != n:
             raise ValueError(f"column {name!r} has {a.shape[0]} values, the first column has {n}")
         arrays.append(a)
-    if table_format(path) == "npz":
+    fmt = table_format(path)
+    if fmt == "npz":
         with atomic_open(path, "wb", force=force) as fh:
             np.savez(fh, **dict(zip(names, arrays)))
+        return
+    if fmt == "parquet":
+        pa = _need_pyarrow(_label(path), "writing")
+        import pyarrow.parquet as pq
+
+        table = pa.table(dict(zip(names, arrays)))
+        with atomic_open(path, "wb", force=force) as fh:
+            pq.write_table(table, fh)
         return
     for name in names:
         if not name or any(ch in name for ch in ',"\n\r') or name.lstrip().startswith("#"):
             raise ValueError(f"column name {name!r} cannot be a CSV header cell")
+    header = (",".join(names) + "\n").encode("utf-8")
+    bar = _bar(progress, n, f"writing {os.path.basename(_label(path))}")
+    try:
+        if str(path) == _STDIO and getattr(sys.stdout, "buffer", None) is None:
+            for chunk in _csv_chunks(header, names, arrays, n, bar):
+                sys.stdout.write(chunk.decode("utf-8"))
+            sys.stdout.flush()
+            return
+        with atomic_open(path, "wb", force=force) as fh:
+            if str(path) == _STDIO:
+                sys.stdout.flush()  # text already written comes first
+            for chunk in _csv_chunks(header, names, arrays, n, bar):
+                fh.write(chunk)
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _csv_chunks(header: bytes, names, arrays, n: int, bar):
+    """The CSV text (bytes): the header, then blocks of rows, each number in its shortest round-trip form."""
+    yield header
+    got = _pyarrow()
+    if got is not None:
+        pa, pcsv = got
+        opts = pcsv.WriteOptions(include_header=False, quoting_style="none")
+        for k0 in range(0, n, _WRITE_BLOCK):
+            k1 = min(n, k0 + _WRITE_BLOCK)
+            table = pa.table({f"c{j}": a[k0:k1] for j, a in enumerate(arrays)})
+            sink = pa.BufferOutputStream()
+            pcsv.write_csv(table, sink, write_options=opts)
+            yield sink.getvalue().to_pybytes()
+            if bar is not None:
+                bar.update(k1 - k0)
+        return
     data = np.column_stack(arrays)
-    with atomic_open(path, "w", force=force, newline="") as fh:
-        fh.write(",".join(names) + "\n")
-        np.savetxt(fh, data, fmt="%.17g", delimiter=",", newline="\n")
+    for k0 in range(0, n, _WRITE_BLOCK):
+        k1 = min(n, k0 + _WRITE_BLOCK)
+        rows = data[k0:k1].tolist()  # Python floats: repr is the shortest form that reads back exactly
+        yield ("".join(",".join(map(repr, r)) + "\n" for r in rows)).encode("ascii")
+        if bar is not None:
+            bar.update(k1 - k0)
