@@ -96,7 +96,7 @@ def test_malformed_file_exit_2_names_row_and_column(tmp_path, capsys):
     ([1.0, np.inf, 2.0], "raise", "row 2 (sample 1), column 'y': non-finite value 'inf'; infinite samples are always rejected"),
     ([1.0, np.inf, 2.0], "predict", "row 2 (sample 1), column 'y': non-finite value 'inf'; infinite samples"),
     ([1.0, np.nan, 2.0], "raise", "row 2 (sample 1), column 'y': non-finite value 'nan'; use --nan-policy predict"),
-    ([np.nan, 1.0, 2.0], "predict", "row 1 (sample 0), column 'y': non-finite value 'nan'; the first sample must be finite"),
+    ([np.nan, np.nan, np.nan], "predict", "rows 1-3, column 'y': every value is missing (NaN): the column has no sample"),
 ])
 def test_nonfinite_npz_names_file_row_column(tmp_path, capsys, values, policy, msg):
     p = str(tmp_path / "bad.npz")

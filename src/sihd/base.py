@@ -101,7 +101,9 @@ class Differentiator:
         What a NaN sample does: ``"raise"`` (default) raises ValueError;
         ``"predict"`` advances the estimate without correction for that
         sample (the method's own prediction) and goes on. Infinite samples
-        always raise.
+        always raise. With ``"predict"`` a stream may also begin with NaN
+        samples: each channel's state starts from its first non-NaN sample
+        and its estimates before that sample are NaN.
     **params
         The method's parameters (see each class); unknown names raise
         TypeError, out-of-range values raise ValueError.
@@ -326,10 +328,30 @@ class Differentiator:
                     raise ValueError(
                         f"t[0] - (the last timestamp already processed) = {float(tt[0])!r} - {self._t_last!r} "
                         "overflows float64: a sampling step must be a finite number of seconds")
-        self._ensure_state(y2)
+        k0, late = 0, ()
+        if self._st is None and self.nan_policy == "predict" and self._pending[0] is None \
+                and np.isnan(y2[0]).any():
+            started = self._start_at_first_sample(y2)
+            if started is None:  # no sample yet: no state, no estimate
+                x = np.full((y2.shape[0], y2.shape[1], self.n_estimates), np.nan)
+                return Estimate(x[:, 0, :] if one_d else x)
+            k0, late = started
+        else:
+            self._ensure_state(y2)
+        n = y2.shape[0]
+        if k0:
+            y2 = y2[k0:]
+            if t is not None:
+                tt = tt[k0:]
         x = self._run(y2, tt, self._t_last)
         if isinstance(x, tuple):
             x = np.stack(x, axis=-1)
+        if k0 or late:
+            full = np.full((n, x.shape[1], x.shape[2]), np.nan)
+            full[k0:] = x
+            for j, kj in late:
+                full[:kj, j, :] = np.nan
+            x = full
         if t is not None:
             if tt.shape[0] > 1:
                 self._h_last = float(tt[-1] - tt[-2])
@@ -471,6 +493,32 @@ class Differentiator:
         return f"{type(self).__name__}({args})"
 
     # -------------------------------------------------------------- private
+    def _start_at_first_sample(self, y2: np.ndarray):
+        """Start a stream whose first rows hold NaN (``nan_policy="predict"``).
+
+        The rule: each channel's state starts from its first non-NaN sample,
+        and its estimates before that sample are NaN. Rows in which every
+        channel is NaN are skipped (the stream starts at the first row with a
+        sample); a channel that starts later is held at its first sample (x1
+        = that sample, the derivatives 0) until it arrives. Returns None when
+        the block holds no sample at all (the stream is not started), else
+        ``(k0, late)``: the first row with a sample and the ``(channel, row)``
+        pairs of the channels that start after it.
+        """
+        has = ~np.isnan(y2)
+        if not has.any():
+            return None
+        first = np.argmax(has, axis=0)
+        empty = np.flatnonzero(~has.any(axis=0))
+        if empty.size:
+            raise ValueError(f"channel {int(empty[0])} of y has no sample (all NaN) in the first block while other "
+                             "channels have: each channel's state starts from its first sample")
+        k0 = int(first.min())
+        y0 = y2[first, np.arange(y2.shape[1])]
+        self._ensure_state(y0[np.newaxis, :])
+        late = tuple((j, int(k)) for j, k in enumerate(first) if k > k0)
+        return k0, late
+
     def _ensure_state(self, y2: np.ndarray) -> None:
         m = y2.shape[1]
         st = self._st

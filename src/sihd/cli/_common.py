@@ -10,10 +10,12 @@ import sys
 import numpy as np
 
 from ..errors import InputError, OutputExistsError
-from ..io import check_vectors, read_table
+from ..io import REGULAR_RTOL, check_vectors, check_writable_format, read_table, sampling_steps
+from ..methods import get_method
 from ..params_io import load_params, validate_params
 
-__all__ = ["add_common", "parse_kv", "resolve_method", "load_signal", "check_output", "want_bar", "isatty"]
+__all__ = ["add_common", "parse_kv", "resolve_method", "load_signal", "sampling_for", "check_output", "want_bar",
+           "isatty"]
 
 #: samples x channels above which a progress bar is shown (on a terminal)
 _BAR_MIN_WORK = 2_000_000
@@ -21,7 +23,8 @@ _BAR_MIN_WORK = 2_000_000
 
 def add_common(parser: argparse.ArgumentParser, *, multi_column: bool = True) -> None:
     """Input, column, sampling and method options shared by differentiate and tune."""
-    parser.add_argument("input", metavar="IN", help="CSV (header row), .npz or .mat file; '-' = CSV on stdin")
+    parser.add_argument("input", metavar="IN",
+                        help="CSV (header row), .npz, .mat or .parquet file; '-' = CSV on stdin")
     parser.add_argument("--column", "-c", action="append", required=True, metavar="NAME",
                         help="column to differentiate" + (" (repeat for several channels)" if multi_column else ""))
     g = parser.add_mutually_exclusive_group()
@@ -31,6 +34,9 @@ def add_common(parser: argparse.ArgumentParser, *, multi_column: bool = True) ->
     parser.add_argument("--param", "-p", action="append", default=[], metavar="K=V",
                         help="a parameter of the method, e.g. --param alpha=0.8 (repeatable)")
     parser.add_argument("--params", metavar="FILE", help="TOML parameter file written by 'sihd tune'")
+    parser.add_argument("--use-params-h", action="store_true",
+                        help="run at the h of --params/--param h=... even where it disagrees with --h or the "
+                             "time column (refused otherwise)")
     parser.add_argument("--force", "-f", action="store_true", help="replace existing output files")
     parser.add_argument("--quiet", "-q", action="store_true", help="print nothing but errors")
 
@@ -101,8 +107,65 @@ def resolve_method(args) -> tuple[str, dict]:
     return method, params
 
 
+def _given_h(args):
+    """``(h, where)`` from ``--param h=...`` (first) or the ``--params`` file, or ``(None, None)``."""
+    kv = parse_kv(getattr(args, "param", None) or [])
+    if "h" in kv:
+        return kv["h"], f"--param h={kv['h']!r}"
+    if getattr(args, "params", None):
+        _, params = load_params(args.params)
+        if "h" in params:
+            return params["h"], f"the parameter file {args.params} (h = {params['h']!r} s)"
+    return None, None
+
+
+def _agree(a: float, b: float, rtol: float) -> bool:
+    return abs(a - b) <= rtol * max(abs(a), abs(b))
+
+
+def _check_h(args, h, t_col):
+    """The period to run at: the input's ``h``, checked against the parameters' ``h``.
+
+    A parameters' ``h`` that disagrees with ``--h`` (beyond 1e-6 relative)
+    or with the time column's median step (beyond :data:`sihd.io.REGULAR_RTOL`)
+    is refused, since every derivative would be off by their ratio, unless
+    ``--use-params-h`` asks for the parameters' ``h``.
+    """
+    given, where = _given_h(args)
+    use = getattr(args, "use_params_h", False)
+    if given is None:
+        if use:
+            raise InputError("--use-params-h: no h to use: neither --param h=... nor the --params file gives one")
+        return h
+    if isinstance(given, (list, str)) or not given > 0:
+        raise InputError(f"{where}: h must be a positive number of seconds")
+    given = float(given)
+    if h is None or use:
+        return given
+    if t_col is not None:
+        ok = _agree(h, given, REGULAR_RTOL)
+        input_h = f"the time column {t_col!r} has a median step of {h!r} s"
+    else:
+        ok = _agree(h, given, 1e-6)
+        input_h = f"--h is {h!r} s"
+    if not ok:
+        raise InputError(f"the sampling period disagrees: {where} has h = {given!r} s but {input_h}; every derivative "
+                         f"would be off by their ratio ({given / h:.6g}). Give parameters for this period, or "
+                         "--use-params-h to run at the parameters' h")
+    return h
+
+
 def load_signal(args, columns: list[str], extra: list[str] = ()) -> tuple[dict, np.ndarray | None, float]:
-    """Read the columns (plus ``extra`` ones and the time column); return (table, t, h)."""
+    """Read the columns (plus ``extra`` ones and the time column); return (table, t, h).
+
+    NaN samples (empty cells, ``NA``, ``NaN``... in CSV, see
+    :data:`sihd.io.MISSING`) are an error naming the file, line and column
+    unless ``--nan-policy predict``, where they are missing samples (a
+    column must still hold one sample). ``h`` is ``--h``, else the time
+    column's median step, else the parameters' ``h`` (None when there is
+    none); a parameters' ``h`` that disagrees with ``--h`` or the time
+    column is refused unless ``--use-params-h``.
+    """
     names = list(dict.fromkeys(list(columns) + list(extra)))
     if len(names) != len(columns) + len(extra):
         raise InputError("a column is named twice among --column/--reference")
@@ -111,20 +174,18 @@ def load_signal(args, columns: list[str], extra: list[str] = ()) -> tuple[dict, 
     want = names + ([args.time_column] if args.time_column else [])
     # every format is read with non-finite values allowed and checked here, so
     # that the message names the file, its line (CSV) or row, and the column:
-    # NaN is an error unless --nan-policy predict (a missing sample, but not
-    # the first one: the state starts from it), inf always is, and so is a
-    # non-finite timestamp
+    # NaN is an error unless --nan-policy predict (a missing sample), inf
+    # always is, and so is a non-finite timestamp
     missing_ok = getattr(args, "nan_policy", "raise") == "predict"
     lines: list[int] = []
-    table = read_table(args.input, want, allow_nonfinite=True, lines=lines)
+    progress = not getattr(args, "quiet", False) and isatty(sys.stderr)
+    table = read_table(args.input, want, allow_nonfinite=True, lines=lines, progress=progress)
     label = "<stdin>" if args.input == "-" else args.input
     check_vectors(label, table, want)
     for name in want:
         a = table[name]
         is_time = name == args.time_column
         bad = np.flatnonzero(np.isinf(a) if missing_ok and not is_time else ~np.isfinite(a))
-        if missing_ok and not is_time and a.size and np.isnan(a[0]) and (not bad.size or bad[0] > 0):
-            bad = np.array([0])
         if bad.size:
             i = int(bad[0])
             where = f"line {lines[i]}" if i < len(lines) else f"row {i + 1}"
@@ -133,13 +194,14 @@ def load_signal(args, columns: list[str], extra: list[str] = ()) -> tuple[dict, 
                 why = "every timestamp must be a finite number of seconds"
             elif np.isinf(v):
                 why = "infinite samples are always rejected"
-            elif missing_ok:
-                why = "the first sample must be finite: the differentiator's state starts from it"
             elif hasattr(args, "nan_policy"):
                 why = "use --nan-policy predict to treat NaN samples as missing"
             else:
                 why = "NaN samples are rejected"
             raise InputError(f"{label}, {where} (sample {i}), column {name!r}: non-finite value {str(v)!r}; {why}")
+        if missing_ok and not is_time and a.size and np.isnan(a).all():
+            raise InputError(f"{label}, rows 1-{a.size}, column {name!r}: every value is missing (NaN): "
+                             "the column has no sample")
     t = None
     h = args.h
     if args.time_column:
@@ -161,11 +223,37 @@ def load_signal(args, columns: list[str], extra: list[str] = ()) -> tuple[dict, 
             short = float(f"{h:.12g}")  # timestamps k*h stored in decimal: recover h itself
             if abs(short - h) <= 1e-9 * h:
                 h = short
+    h = _check_h(args, h, args.time_column if t is not None and t.shape[0] >= 2 else None)
     return table, t, h
+
+
+def sampling_for(method: str, t, h: float, label: str, *, quiet: bool = False, tuning: bool = False):
+    """The timestamps to run ``method`` with: ``t``, or None to run at the period ``h``.
+
+    A time column whose steps are all within :data:`sihd.io.REGULAR_RTOL`
+    (relative) of their median ``h`` is regular. A method that takes
+    timestamps (``supports_irregular``) gets them, regular or not; one that
+    does not runs at ``h``: silently when the column is regular, with a note
+    on standard error otherwise. Tuning (``tuning=True``) always runs at
+    ``h``, with the same note for an irregular column.
+    """
+    if t is None or np.shape(t)[0] < 2:
+        return None if tuning or t is None else t
+    irregular_ok = get_method(method).supports_irregular and not tuning
+    if irregular_ok:
+        return t
+    _, regular, k = sampling_steps(t)
+    if not regular and not quiet:
+        step = float(t[k] - t[k - 1])
+        what = "tuning runs" if tuning else f"{method} needs regular sampling and runs"
+        print(f"note: {label}: the time column's steps are not within {REGULAR_RTOL:g} (relative) of their median "
+              f"(row {k}: {step!r} s against {h!r} s); {what} at the median period h = {h!r} s", file=sys.stderr)
+    return None
 
 
 def check_output(path, force: bool) -> None:
     """Fail early (OutputExistsError) if ``path`` exists and ``force`` is False."""
+    check_writable_format(path)
     if path != "-" and not force and os.path.lexists(path):
         raise OutputExistsError(f"{path}: already exists (use --force to replace it)")
 

@@ -21,7 +21,7 @@ import numpy as np
 from ..errors import InputError
 from ..io import write_table
 from ..methods import make
-from ._common import add_common, check_output, format_params, load_signal, resolve_method, want_bar
+from ._common import add_common, check_output, format_params, load_signal, resolve_method, sampling_for, want_bar
 
 #: samples per block given to the differentiator (the progress bar moves once per block)
 _BLOCK = 500_000
@@ -69,6 +69,7 @@ def run(args) -> int:
     y = np.column_stack([table[c] for c in columns])
     n = y.shape[0]
     tt = t if t is not None else np.arange(n) * d.h
+    t = sampling_for(method, t, d.h, "<stdin>" if args.input == "-" else args.input, quiet=args.quiet)
     x = np.empty((n, y.shape[1], K + 1))
     bar = None
     if want_bar(args, y.size):
@@ -91,7 +92,7 @@ def run(args) -> int:
         out[names[0]] = y[:, j]
         for q, name in enumerate(names[1:]):
             out[name] = x[:, j, q]
-    write_table(args.output, out, force=args.force)
+    write_table(args.output, out, force=args.force, progress=want_bar(args, n * len(out)))
     if not args.quiet:
         where = "stdout" if args.output == "-" else args.output
         print(f"sihd differentiate: {method} ({format_params(d.params)}); "

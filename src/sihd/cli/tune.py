@@ -26,7 +26,7 @@ from ..io import atomic_write_bytes
 from ..methods import make
 from ..params_io import dump_params
 from ..tuning import get_space, tune
-from ._common import add_common, check_output, load_signal, parse_kv, resolve_method
+from ._common import add_common, check_output, load_signal, parse_kv, resolve_method, sampling_for
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -47,14 +47,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="reference-free criterion: polynomial degree (3)")
 
 
-def _tuning_h(t, h, label) -> float:
-    if t is None:
-        return h
-    dt = np.diff(t)
-    if dt.size and np.max(np.abs(dt - h)) > 1e-6 * h:
-        k = int(np.argmax(np.abs(dt - h))) + 1
-        raise InputError(f"{label}: tuning needs regular sampling; the time column's step at row {k} is "
-                         f"{float(dt[k - 1])!r} s, the median step is {float(h)!r} s")
+def _tuning_h(t, h, label, quiet=False) -> float:
+    """The period tuning runs at: ``h``, with a note when the time column is not regular (:func:`sampling_for`)."""
+    if t is not None:
+        sampling_for("sihd2", t, h, label, quiet=quiet, tuning=True)
     return h
 
 
@@ -75,7 +71,7 @@ def run(args) -> int:
         h = given.get("h")
     if h is None:
         raise InputError("the sampling period is unknown: give --h, --time-column, or h in the --params file")
-    h = _tuning_h(t, float(h), label)
+    h = _tuning_h(t, float(h), label, quiet=args.quiet)
     given.pop("h", None)
     fixed = {**given, **parse_kv(args.fix, "--fix")}
     y = np.column_stack([table[c] for c in columns])
