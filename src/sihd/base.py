@@ -22,6 +22,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from . import _frames
 from ._validation import POSITIVE, Range, as_real_values, as_signal, as_times, check_choice, check_param, check_real
 
 NAN_POLICIES = ("raise", "predict")
@@ -300,6 +301,14 @@ class Differentiator:
             its own period ``t[k] - t[k-1]``; the first step of the stream
             uses the nominal ``h``. Without ``t`` every step uses ``h``.
 
+        A ``pandas.Series`` (one channel) or ``DataFrame`` (one channel per
+        column) is accepted too; its ``DatetimeIndex`` (or its one datetime
+        column, or a ``t`` of datetimes) gives the timestamps, in seconds
+        after the first one the stream received. Timestamps whose steps are
+        within 1e-3 (relative) of their median are regular sampling: the
+        median step must then agree with ``h`` within that tolerance
+        (ValueError otherwise) and every step uses ``h``.
+
         Returns
         -------
         Estimate
@@ -312,6 +321,8 @@ class Differentiator:
         Processing consecutive blocks gives the same result, bit for bit, as
         processing their concatenation.
         """
+        if _frames.is_pandas(y) or _frames.is_datetime(t):
+            y, t = self._plain_input(y, t)
         y2, one_d = as_signal(y)
         if t is None:
             tt = _NO_TIMES
@@ -365,6 +376,15 @@ class Differentiator:
             if not math.isnan(self._t_last):
                 self._t_last += y2.shape[0] * self.h
         return Estimate(x[:, 0, :] if one_d else x)
+
+    def _plain_input(self, y, t):
+        """pandas input and datetimes as arrays of samples and of seconds (:mod:`sihd._frames`)."""
+        if _frames.is_pandas(y):
+            y, t, _ = _frames.split(y, t)
+        if _frames.is_datetime(t):
+            sec, self._t_origin = _frames.seconds_since(t, getattr(self, "_t_origin", None))
+            _, t, _ = _frames.time_plan(sec, self.h, self.supports_irregular, strict=True)
+        return y, t
 
     def step(self, y, t=None):
         """Differentiate one sample.

@@ -81,27 +81,41 @@ def make(method: str, h: float, **params) -> Differentiator:
     return get_method(method)(h=h, **params)
 
 
-def differentiate(y, h: float, method: str = "sihd2", t=None, **params) -> np.ndarray:
+def differentiate(y, h: float | None = None, method: str = "sihd2", t=None, **params):
     """Differentiate samples in one call.
 
     Parameters
     ----------
-    y : array_like, shape (n,) or (n, m)
-        Samples, m independent channels.
-    h : float
-        Sampling period in seconds, > 0.
+    y : array_like, shape (n,) or (n, m), or pandas.Series / pandas.DataFrame
+        Samples, m independent channels (a DataFrame: one per column).
+    h : float, optional
+        Sampling period in seconds, > 0. Required unless the timestamps
+        give it (``t`` of datetimes, or a pandas input's ``DatetimeIndex``
+        or datetime column): then it defaults to their median step and,
+        when given, must agree with it within 1e-3 (relative).
     method : str
         One of :data:`sihd.METHODS` (default ``"sihd2"``).
     t : array_like, shape (n,), optional
-        Timestamps in seconds for irregular sampling.
+        Timestamps in seconds for irregular sampling, or datetimes
+        (``datetime64``, a ``DatetimeIndex``), read as seconds after the
+        first one.
     **params
         The method's parameters (e.g. ``alpha``, ``mu``, ``theta1``...).
 
     Returns
     -------
-    ndarray
+    ndarray, pandas.Series or pandas.DataFrame
         The derivative estimate (x2), float64, shaped like ``y``, in the unit
-        of y per second.
+        of y per second; for pandas input the same kind of object with the
+        same index and column names (a DataFrame's datetime column is kept
+        as it is).
+
+    Notes
+    -----
+    Datetimes whose steps are within 1e-3 (relative) of their median are
+    regular sampling at ``h``. Irregular ones go to the method as
+    timestamps when it takes them; a method that needs regular sampling
+    runs at the median step, with a :class:`UserWarning`.
 
     Examples
     --------
@@ -109,7 +123,22 @@ def differentiate(y, h: float, method: str = "sihd2", t=None, **params) -> np.nd
     >>> sihd.differentiate(np.array([0.0, 0.1, 0.4]), h=0.1)
     array([0., 1., 3.])
     """
-    return make(method, h, **params).process(y, t).x2
+    from . import _frames  # light: pandas is never imported here
+
+    kind = None
+    if _frames.is_pandas(y):
+        y, t, kind = _frames.split(y, t)
+    if _frames.is_datetime(t):
+        sec, _ = _frames.seconds_since(t)
+        h, t, note = _frames.time_plan(sec, h, get_method(method).supports_irregular, strict=False)
+        if note:
+            import warnings
+
+            warnings.warn(note, UserWarning, stacklevel=2)
+    if h is None:
+        raise TypeError("differentiate() needs h, the sampling period in seconds (or datetimes that give it)")
+    x2 = make(method, h, **params).process(y, t).x2
+    return x2 if kind is None else _frames.wrap_like(kind, x2)
 
 
 def from_state(state: dict) -> Differentiator:
