@@ -40,7 +40,6 @@ import json
 import math
 import os
 import pickle
-import re
 import shutil
 import signal
 import sys
@@ -266,8 +265,20 @@ def _selected(header, cols, label, wanted) -> list[int]:
     return [cols[names.index(c)] for c in wanted]
 
 
-#: a comment line, a blank line or a quote after the header: the cases left to the reader in Python
-_IRREGULAR = re.compile(rb'\n[ \t\r]*(?:#|\n)|"')
+def _plain_body(data: bytes, start: int, stop: int, ncol: int) -> bool:
+    """Whether ``data[start:stop]`` has rows only: no comment, blank line or quote (left to the reader in Python).
+
+    pyarrow is told to keep blank lines: with two columns or more, it then
+    refuses a blank line as a short row, which also sends the file to the
+    reader in Python; a one-column file is searched for them here.
+    """
+    if stop <= start or data[start:start + 1] in (b"\n", b"\r"):
+        return False
+    marks = (b'"', b"#") + ((b"\n\n", b"\n\r\n", b"\n \n", b"\n\t\n") if ncol < 2 else ())
+    for mark in marks:
+        if data.find(mark, start, stop) >= 0:
+            return False
+    return True
 
 
 def _read_csv_arrow(data: bytes, label, wanted, allow_nonfinite, lines, progress):
@@ -284,27 +295,31 @@ def _read_csv_arrow(data: bytes, label, wanted, allow_nonfinite, lines, progress
         return None
     if not head.strip() or head.lstrip().startswith("#") or end < 0:
         return None
-    body = data[end + 1:].rstrip()
-    if not body or body.lstrip(b" \t\r")[:1] in (b"#", b"\n") or _IRREGULAR.search(body):
-        return None
+    tail = data[-4096:]
+    stop = len(data) - (len(tail) - len(tail.rstrip()))  # trailing blank lines are no rows
     header = [f.strip() for f in next(csv.reader([head.rstrip("\r")]))]
+    if not _plain_body(data, end + 1, stop, len(header)):
+        return None
     cols = _check_header(header, label, 1)
     sel = _selected(header, cols, label, wanted)
     names = [f"c{j}" for j in range(len(header))]
+    parse = pcsv.ParseOptions(ignore_empty_lines=False)
     read_opts = pcsv.ReadOptions(column_names=names, skip_rows=1)
     conv = pcsv.ConvertOptions(include_columns=[names[j] for j in sel],
                                column_types={names[j]: pa.float64() for j in sel},
                                null_values=list(MISSING), strings_can_be_null=True,
                                quoted_strings_can_be_null=True)
-    n_est = body.count(b"\n") + 1
+    n_est = data.count(b"\n", end + 1) + 1
     bar = _bar(progress, n_est, f"reading {os.path.basename(label)}")
     try:
         if bar is None:
-            table = pcsv.read_csv(pa.BufferReader(data), read_options=read_opts, convert_options=conv)
+            table = pcsv.read_csv(pa.BufferReader(pa.py_buffer(data).slice(0, stop)), read_options=read_opts, parse_options=parse,
+                                   convert_options=conv)
         else:
             read_opts.block_size = 1 << 22
             batches = []
-            with pcsv.open_csv(pa.BufferReader(data), read_options=read_opts, convert_options=conv) as reader:
+            with pcsv.open_csv(pa.BufferReader(pa.py_buffer(data).slice(0, stop)), read_options=read_opts, parse_options=parse,
+                                convert_options=conv) as reader:
                 for batch in reader:
                     batches.append(batch)
                     bar.update(batch.num_rows)
@@ -1002,7 +1017,7 @@ def write_table(path, columns: Mapping[str, np.ndarray], *, force: bool = False,
     try:
         if str(path) == _STDIO and getattr(sys.stdout, "buffer", None) is None:
             for chunk in _csv_chunks(header, names, arrays, n, bar):
-                sys.stdout.write(chunk.decode("utf-8"))
+                sys.stdout.write(bytes(chunk).decode("utf-8"))
             sys.stdout.flush()
             return
         with atomic_open(path, "wb", force=force) as fh:
@@ -1022,12 +1037,13 @@ def _csv_chunks(header: bytes, names, arrays, n: int, bar):
     if got is not None:
         pa, pcsv = got
         opts = pcsv.WriteOptions(include_header=False, quoting_style="none")
+
         for k0 in range(0, n, _WRITE_BLOCK):
             k1 = min(n, k0 + _WRITE_BLOCK)
             table = pa.table({f"c{j}": a[k0:k1] for j, a in enumerate(arrays)})
             sink = pa.BufferOutputStream()
             pcsv.write_csv(table, sink, write_options=opts)
-            yield sink.getvalue().to_pybytes()
+            yield sink.getvalue()
             if bar is not None:
                 bar.update(k1 - k0)
         return

@@ -177,8 +177,9 @@ def load_signal(args, columns: list[str], extra: list[str] = ()) -> tuple[dict, 
     # NaN is an error unless --nan-policy predict (a missing sample), inf
     # always is, and so is a non-finite timestamp
     missing_ok = getattr(args, "nan_policy", "raise") == "predict"
-    lines: list[int] = []
     progress = not getattr(args, "quiet", False) and isatty(sys.stderr)
+    # the file line of each row is only needed for a message: a file read again then (not standard input)
+    lines: list[int] | None = [] if args.input == "-" else None
     table = read_table(args.input, want, allow_nonfinite=True, lines=lines, progress=progress)
     label = "<stdin>" if args.input == "-" else args.input
     check_vectors(label, table, want)
@@ -188,6 +189,9 @@ def load_signal(args, columns: list[str], extra: list[str] = ()) -> tuple[dict, 
         bad = np.flatnonzero(np.isinf(a) if missing_ok and not is_time else ~np.isfinite(a))
         if bad.size:
             i = int(bad[0])
+            if lines is None:
+                lines = []
+                read_table(args.input, want, allow_nonfinite=True, lines=lines)
             where = f"line {lines[i]}" if i < len(lines) else f"row {i + 1}"
             v = float(a[i])
             if is_time:
