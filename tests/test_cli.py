@@ -118,7 +118,7 @@ def test_nonfinite_csv_cell_under_predict_and_in_tune(tmp_path, capsys):
     p.write_text("y\n1\n2\nnan\n" + "3\n" * 20)
     assert main(["tune", str(p), "-c", "y", "--h", "1", "-o", out]) == 2
     err = capsys.readouterr().err
-    assert "bad.csv, line 4 (sample 2), column 'y': non-finite value 'nan'; NaN samples are rejected" in err
+    assert "bad.csv, line 4 (sample 2), column 'y': non-finite value 'nan'; use --nan-policy predict" in err
     assert not os.path.exists(out)
 
 

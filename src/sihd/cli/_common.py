@@ -14,8 +14,8 @@ from ..io import REGULAR_RTOL, check_vectors, check_writable_format, read_table,
 from ..methods import get_method
 from ..params_io import load_params, validate_params
 
-__all__ = ["add_common", "parse_kv", "resolve_method", "load_signal", "sampling_for", "check_output", "want_bar",
-           "isatty"]
+__all__ = ["add_common", "parse_kv", "resolve_method", "load_signal", "sampling_for", "complete_records",
+           "check_output", "want_bar", "isatty"]
 
 #: samples x channels above which a progress bar is shown (on a terminal)
 _BAR_MIN_WORK = 2_000_000
@@ -229,6 +229,44 @@ def load_signal(args, columns: list[str], extra: list[str] = ()) -> tuple[dict, 
                 h = short
     h = _check_h(args, h, args.time_column if t is not None and t.shape[0] >= 2 else None)
     return table, t, h
+
+
+def complete_records(table: dict, t, names, label: str, *, quiet: bool = False):
+    """Records without missing samples, for tuning under ``--nan-policy predict``: ``(table, t)``.
+
+    The tuner scores complete records, so missing (NaN) samples are
+    removed: the rows before the first one and after the last one in which
+    every column of ``names`` has a sample are dropped, and a missing
+    sample in between is filled by linear interpolation between its
+    neighbours (in sample index). A note on standard error says how many
+    rows were dropped and samples filled. The differentiator itself treats
+    missing samples as missing (its prediction), as ``sihd differentiate``
+    does.
+    """
+    have = np.ones(np.shape(table[names[0]])[0], dtype=bool)
+    for name in names:
+        have &= ~np.isnan(table[name])
+    if have.all():
+        return table, t
+    rows = np.flatnonzero(have)
+    if rows.size < 2:
+        raise InputError(f"{label}: fewer than two rows have a sample in every column {', '.join(names)}")
+    k0, k1 = int(rows[0]), int(rows[-1]) + 1
+    out = dict(table)
+    filled = 0
+    for name in names:
+        a = np.array(table[name][k0:k1], dtype=np.float64)
+        gap = np.isnan(a)
+        if gap.any():
+            idx = np.arange(a.size)
+            a[gap] = np.interp(idx[gap], idx[~gap], a[~gap])
+            filled += int(gap.sum())
+        out[name] = a
+    if not quiet:
+        print(f"note: {label}: tuning on rows {k0 + 1}..{k1} (dropped {k0} leading and {have.size - k1} trailing "
+              f"row(s) with missing samples); {filled} missing sample(s) inside filled by linear interpolation",
+              file=sys.stderr)
+    return out, (None if t is None else t[k0:k1])
 
 
 def sampling_for(method: str, t, h: float, label: str, *, quiet: bool = False, tuning: bool = False):

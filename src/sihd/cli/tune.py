@@ -26,7 +26,7 @@ from ..io import atomic_write_bytes
 from ..methods import make
 from ..params_io import dump_params
 from ..tuning import get_space, tune
-from ._common import add_common, check_output, load_signal, parse_kv, resolve_method, sampling_for
+from ._common import add_common, check_output, complete_records, load_signal, parse_kv, resolve_method, sampling_for
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -35,6 +35,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="column holding the reference derivative (one per --column)")
     parser.add_argument("--output", "-o", required=True, metavar="FILE.toml", help="parameter file to write")
     parser.add_argument("--plot", metavar="FILE.png", help="draw the signal, the estimate and the reference")
+    parser.add_argument("--nan-policy", choices=("raise", "predict"), default="raise",
+                        help="NaN samples: error (default), or missing: tuning then uses the rows with every "
+                             "column present, gaps filled by interpolation")
     parser.add_argument("--fix", action="append", default=[], metavar="K=V",
                         help="hold a searched parameter fixed, e.g. --fix alpha=0.75 (repeatable)")
     parser.add_argument("--maxiter", type=int, default=60, help="generations of differential evolution (60)")
@@ -67,6 +70,7 @@ def run(args) -> int:
         raise InputError("--window/--degree set the reference-free criterion; they do not apply with --reference")
     table, t, h = load_signal(args, columns, refs)
     label = "<stdin>" if args.input == "-" else args.input
+    table, t = complete_records(table, t, columns + refs, label, quiet=args.quiet)
     if h is None:
         h = given.get("h")
     if h is None:
