@@ -143,15 +143,16 @@ def time_plan(t_sec: np.ndarray, h, supports_irregular: bool, *, strict: bool, w
     Steps within :data:`sihd.io.REGULAR_RTOL` of their median are regular
     sampling: ``t`` is None and the method runs at ``h`` (the median step
     when ``h`` is None, else ``h`` checked against it). Otherwise a method
-    that takes timestamps gets them; one that does not raises ValueError
-    when ``strict``, else runs at the median step (or ``h``) and ``note``
-    says so.
+    that takes timestamps gets them (``h``, default the median step, is then
+    only the period of the stream's first step); one that does not raises
+    ValueError when ``strict``, else runs at ``h`` (default the median step)
+    and ``note`` says so.
 
     Raises
     ------
     ValueError
-        ``h`` disagrees with the median step beyond the tolerance (every
-        derivative would be off by their ratio); irregular timestamps for a
+        ``h`` disagrees with the median step of regular timestamps beyond
+        the tolerance (every derivative would be off by their ratio); irregular timestamps for a
         method that needs regular sampling, with ``strict``.
     """
     from .io import REGULAR_RTOL, sampling_steps
@@ -164,7 +165,7 @@ def time_plan(t_sec: np.ndarray, h, supports_irregular: bool, *, strict: bool, w
     short = float(f"{med:.12g}")  # timestamps k*h in decimal or whole nanoseconds: recover h itself
     if abs(short - med) <= 1e-9 * med:
         med = short
-    if h is not None and abs(float(h) - med) > REGULAR_RTOL * max(float(h), med):
+    if regular and h is not None and abs(float(h) - med) > REGULAR_RTOL * max(float(h), med):
         raise ValueError(f"h={float(h)!r} s disagrees with the median step of {what}, {med!r} s: every derivative "
                          "would be off by their ratio; give h of the data (or omit it)")
     h = med if h is None else float(h)
