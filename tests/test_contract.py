@@ -132,7 +132,19 @@ def test_nan_policy(made):
     with pytest.raises(ValueError, match=r"y\[100\]=inf is infinite"):
         cls(h=H, nan_policy="predict", **prm).process(y)
     with pytest.raises(ValueError, match="the first sample"):
-        cls(h=H, nan_policy="predict", **prm).process(np.array([np.nan, 1.0]))
+        cls(h=H, **prm).process(np.array([np.nan, 1.0]))
+    with pytest.raises(ValueError, match="the first sample"):
+        cls(h=H, nan_policy="predict", **prm).process(np.array([np.inf, 1.0]))
+    # with "predict" a stream may begin with NaN: it starts at its first sample, bit for bit
+    z = _signal()
+    z[:3] = np.nan
+    late = cls(h=H, nan_policy="predict", **prm).process(z)
+    assert np.isnan(late.x[:3]).all()
+    np.testing.assert_array_equal(late.x[3:], cls(h=H, nan_policy="predict", **prm).process(z[3:]).x)
+    Z = np.column_stack([z, _signal()])  # a channel that starts later than another
+    both = cls(h=H, nan_policy="predict", **prm).process(Z)
+    np.testing.assert_array_equal(both.x[:, 0], late.x)
+    np.testing.assert_array_equal(both.x[:, 1], cls(h=H, nan_policy="predict", **prm).process(_signal()).x)
     d = cls(h=H, **prm)
     d.step(0.5)
     with pytest.raises(ValueError, match="is NaN"):

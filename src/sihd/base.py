@@ -103,8 +103,9 @@ class Differentiator:
         ``"predict"`` advances the estimate without correction for that
         sample (the method's own prediction) and goes on. Infinite samples
         always raise. With ``"predict"`` a stream may also begin with NaN
-        samples: each channel's state starts from its first non-NaN sample
-        and its estimates before that sample are NaN.
+        samples: each channel's state starts from its first non-NaN sample,
+        its estimates before that sample are NaN, and from that sample on
+        they are those of a stream started there, bit for bit.
     **params
         The method's parameters (see each class); unknown names raise
         TypeError, out-of-range values raise ValueError.
@@ -350,6 +351,7 @@ class Differentiator:
         else:
             self._ensure_state(y2)
         n = y2.shape[0]
+        y_all, t_all = y2, tt
         if k0:
             y2 = y2[k0:]
             if t is not None:
@@ -360,8 +362,9 @@ class Differentiator:
         if k0 or late:
             full = np.full((n, x.shape[1], x.shape[2]), np.nan)
             full[k0:] = x
-            for j, kj in late:
+            for j, kj in late:  # a channel that starts later: its own stream from its first sample
                 full[:kj, j, :] = np.nan
+                full[kj:, j, :], self._st[j] = self._channel_from(j, y_all[kj:, j], None if t is None else t_all[kj:])
             x = full
         if t is not None:
             if tt.shape[0] > 1:
@@ -517,10 +520,11 @@ class Differentiator:
         """Start a stream whose first rows hold NaN (``nan_policy="predict"``).
 
         The rule: each channel's state starts from its first non-NaN sample,
-        and its estimates before that sample are NaN. Rows in which every
-        channel is NaN are skipped (the stream starts at the first row with a
-        sample); a channel that starts later is held at its first sample (x1
-        = that sample, the derivatives 0) until it arrives. Returns None when
+        and its estimates before that sample are NaN; from that sample on
+        they are, bit for bit, those of a stream started there. Rows in which
+        every channel is NaN are skipped (the stream starts at the first row
+        with a sample); a channel that starts later is run as a stream of its
+        own from its first sample, and its state row taken from it. Returns None when
         the block holds no sample at all (the stream is not started), else
         ``(k0, late)``: the first row with a sample and the ``(channel, row)``
         pairs of the channels that start after it.
@@ -538,6 +542,15 @@ class Differentiator:
         self._ensure_state(y0[np.newaxis, :])
         late = tuple((j, int(k)) for j, k in enumerate(first) if k > k0)
         return k0, late
+
+    def _channel_from(self, j: int, y: np.ndarray, t):
+        """Estimates and final state row of channel ``j`` run as a stream of its own on ``y`` (and ``t``)."""
+        sub = type(self)(h=self.h, nan_policy=self.nan_policy, **self._params)
+        names = ["x1", "x2"] + [f"x{q}" for q in range(3, self.n_estimates + 1)]
+        given = {name: (v[j] if np.ndim(v) == 1 else v) for name, v in zip(names, self._pending) if v is not None}
+        sub.reset(**given)
+        est = sub.process(y, t)
+        return est.x, sub._st[0]
 
     def _ensure_state(self, y2: np.ndarray) -> None:
         m = y2.shape[1]
