@@ -256,18 +256,24 @@ def test_missing_samples_follow_nan_policy(tmp_path_factory, y, policy):
     code, err = run_cli(["differentiate", src, "-c", "y", "--h", "0.01", "--nan-policy", policy, "-o", out, "-q"])
     ya = np.array(y)
     nan = np.isnan(ya)
-    if nan.any() and (policy == "raise" or nan[0]):
+    if nan.any() and policy == "raise":
         assert_clean_failure(code, err, d, before)
         k = int(np.flatnonzero(nan)[0])
-        # the loader names the file, its line, the sample and the column (raise; first sample, predict)
+        # the loader names the file, its line, the sample and the column
         assert f"in.csv, line {k + 2} (sample {k}), column 'y': non-finite value 'nan'" in err
         assert ("--nan-policy predict" in err) == (policy == "raise")
+        return
+    if nan.all():  # predict, and not one sample to start from
+        assert_clean_failure(code, err, d, before)
+        assert f"in.csv, rows 1-{ya.size}, column 'y': every value is missing (NaN)" in err
         return
     assert code == 0, err
     got = read_table(out, allow_nonfinite=True)
     x1, x2 = got["y_value"], got["y_derivative"]
-    assert np.all(np.isfinite(x1)) and np.all(np.isfinite(x2))
-    for k in np.flatnonzero(nan):
+    k0 = int(np.flatnonzero(~nan)[0])  # the stream starts at the first sample; no estimate before it
+    assert np.all(np.isnan(x1[:k0])) and np.all(np.isnan(x2[:k0]))
+    assert np.all(np.isfinite(x1[k0:])) and np.all(np.isfinite(x2[k0:]))
+    for k in np.flatnonzero(nan[k0:]) + k0:
         # a missing sample: prediction without correction
         assert x2[k] == x2[k - 1] and x1[k] == x1[k - 1] + 0.01 * x2[k - 1]
 

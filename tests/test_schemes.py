@@ -560,7 +560,14 @@ def test_nan_policy():
         d2.step(1.0)
         d2.step(float("nan"))
     with pytest.raises(ValueError, match="first sample"):
-        SIHD2(nan_policy="predict", **p).process(np.array([np.nan, 1.0]))
+        SIHD2(**p).process(np.array([np.nan, 1.0]))
+    # predict: a leading NaN has no estimate, and the stream starts at the first sample
+    late = SIHD2(nan_policy="predict", **p).process(np.array([np.nan, 1.0, 1.5]))
+    assert np.isnan(late.x[0]).all()
+    np.testing.assert_array_equal(late.x[1:], SIHD2(nan_policy="predict", **p).process(np.array([1.0, 1.5])).x)
+    d3 = SIHD2(nan_policy="predict", **p)
+    assert all(math.isnan(v) for v in d3.step(float("nan")))
+    assert d3.step(1.0) == SIHD2(nan_policy="predict", **p).step(1.0)
 
 
 def test_errors_leave_the_state_untouched():
