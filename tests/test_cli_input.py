@@ -158,7 +158,7 @@ def test_params_h_against_h_is_refused_unless_asked(tmp_path, capsys, params_2ms
     out = str(tmp_path / "o.csv")
     assert main(["differentiate", src, "-c", "y", "--h", "1e-3", "--params", params_2ms, "-o", out]) == 2
     err = capsys.readouterr().err
-    assert f"the parameter file {params_2ms} (h = 0.002 s) has h = 0.002 s but --h is 0.001 s" in err
+    assert f"the sampling period disagrees: the parameter file {params_2ms} gives h = 0.002 s but --h is 0.001 s" in err
     assert "--use-params-h" in err and not os.path.exists(out)
     assert main(["differentiate", src, "-c", "y", "--h", "1e-3", "--params", params_2ms, "--use-params-h",
                  "-o", out, "-q"]) == 0
@@ -166,7 +166,7 @@ def test_params_h_against_h_is_refused_unless_asked(tmp_path, capsys, params_2ms
     np.testing.assert_array_equal(read_table(out)["y_derivative"], want)
     # --param h=... beside --h
     assert main(["differentiate", src, "-c", "y", "--h", "1e-3", "--param", "h=0.0005", "-o", out, "--force"]) == 2
-    assert "--param h=0.0005 has h = 0.0005 s but --h is 0.001 s" in capsys.readouterr().err
+    assert "--param gives h = 0.0005 s but --h is 0.001 s" in capsys.readouterr().err
     # agreeing values are fine
     assert main(["differentiate", src, "-c", "y", "--h", "0.002", "--params", params_2ms, "-o", out, "--force",
                  "-q"]) == 0
@@ -179,7 +179,7 @@ def test_params_h_against_time_column(tmp_path, capsys, params_2ms):
     out = str(tmp_path / "o.csv")
     assert main(["differentiate", src, "-c", "y", "--time-column", "t", "--params", params_2ms, "-o", out]) == 2
     err = capsys.readouterr().err
-    assert "has h = 0.002 s but the time column 't' has a median step of 0.001 s" in err
+    assert f"{params_2ms} gives h = 0.002 s but the time column 't' has a median step of 0.001 s" in err
     assert "off by their ratio (2)" in err
     assert main(["tune", src, "-c", "y", "--time-column", "t", "--params", params_2ms, "-o",
                  str(tmp_path / "t.toml")]) == 2

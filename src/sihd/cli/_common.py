@@ -111,11 +111,11 @@ def _given_h(args):
     """``(h, where)`` from ``--param h=...`` (first) or the ``--params`` file, or ``(None, None)``."""
     kv = parse_kv(getattr(args, "param", None) or [])
     if "h" in kv:
-        return kv["h"], f"--param h={kv['h']!r}"
+        return kv["h"], "--param"
     if getattr(args, "params", None):
         _, params = load_params(args.params)
         if "h" in params:
-            return params["h"], f"the parameter file {args.params} (h = {params['h']!r} s)"
+            return params["h"], f"the parameter file {args.params}"
     return None, None
 
 
@@ -138,7 +138,7 @@ def _check_h(args, h, t_col):
             raise InputError("--use-params-h: no h to use: neither --param h=... nor the --params file gives one")
         return h
     if isinstance(given, (list, str)) or not given > 0:
-        raise InputError(f"{where}: h must be a positive number of seconds")
+        raise InputError(f"{where}: h={given!r}: h must be a positive number of seconds")
     given = float(given)
     if h is None or use:
         return given
@@ -149,7 +149,7 @@ def _check_h(args, h, t_col):
         ok = _agree(h, given, 1e-6)
         input_h = f"--h is {h!r} s"
     if not ok:
-        raise InputError(f"the sampling period disagrees: {where} has h = {given!r} s but {input_h}; every derivative "
+        raise InputError(f"the sampling period disagrees: {where} gives h = {given!r} s but {input_h}; every derivative "
                          f"would be off by their ratio ({given / h:.6g}). Give parameters for this period, or "
                          "--use-params-h to run at the parameters' h")
     return h
