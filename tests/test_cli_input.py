@@ -224,3 +224,22 @@ def test_parquet_without_pyarrow_exit_2_before_any_work(tmp_path, capsys, monkey
     pq.write_bytes(b"PAR1")
     assert main(["differentiate", str(pq), "-c", "y", "--h", "1e-3", "-o", str(tmp_path / "o.csv")]) == 2
     assert "reading .parquet files needs the package pyarrow" in capsys.readouterr().err
+
+
+def test_compiled_code_loaded_while_a_large_file_is_read_changes_nothing(tmp_path, monkeypatch):
+    import sihd.cli._common as common
+
+    t, y = _signal()
+    src = str(tmp_path / "in.csv")
+    write_table(src, {"t": t, "y": y})
+    outs = []
+    for limit in (1 << 40, 0):  # never, always
+        monkeypatch.setattr(common, "_WARM_MIN_BYTES", limit)
+        out = str(tmp_path / f"o{limit}.csv")
+        assert main(["differentiate", src, "-c", "y", "--time-column", "t", "--param", "theta1=0.5", "-o", out,
+                     "-q"]) == 0
+        outs.append(open(out, "rb").read())
+    assert outs[0] == outs[1]
+    # parameters the method refuses: the warm-up stays silent, the command reports them once
+    assert main(["differentiate", src, "-c", "y", "--h", "1e-3", "--param", "alpha=7", "-o",
+                 str(tmp_path / "bad.csv")]) == 2

@@ -1036,7 +1036,7 @@ def _csv_chunks(header: bytes, names, arrays, n: int, bar):
     got = _pyarrow()
     if got is not None:
         pa, pcsv = got
-        opts = pcsv.WriteOptions(include_header=False, quoting_style="none")
+        opts = pcsv.WriteOptions(include_header=False, quoting_style="none", batch_size=65536)
 
         for k0 in range(0, n, _WRITE_BLOCK):
             k1 = min(n, k0 + _WRITE_BLOCK)

@@ -155,6 +155,39 @@ def _check_h(args, h, t_col):
     return h
 
 
+#: input files above this size (bytes) have the method's compiled code loaded while they are read
+_WARM_MIN_BYTES = 8 << 20
+
+
+def _warm_up(args):
+    """For a large input file, load the method's compiled code (numba's cache) in a thread; or None.
+
+    pyarrow parses a CSV without holding the GIL, so loading the kernels
+    meanwhile takes no time of its own. The thread only builds the method
+    and runs it on two zero samples; whatever goes wrong there is left for
+    the real call to report. The caller joins it once the file is read.
+    """
+    try:
+        if args.input == "-" or os.path.getsize(args.input) < _WARM_MIN_BYTES:
+            return None
+        method, params = resolve_method(args)
+    except (OSError, InputError, ValueError, TypeError):
+        return None
+    import threading
+
+    def run():
+        try:
+            h = params.get("h", 1.0)
+            d = get_method(method)(h=h, **{k: v for k, v in params.items() if k != "h"})
+            d.process(np.zeros(2))
+        except Exception:  # noqa: BLE001 - reported by the real call, if it fails there too
+            pass
+
+    thread = threading.Thread(target=run, name="sihd-warm-up", daemon=True)
+    thread.start()
+    return thread
+
+
 def load_signal(args, columns: list[str], extra: list[str] = ()) -> tuple[dict, np.ndarray | None, float]:
     """Read the columns (plus ``extra`` ones and the time column); return (table, t, h).
 
@@ -180,7 +213,12 @@ def load_signal(args, columns: list[str], extra: list[str] = ()) -> tuple[dict, 
     progress = not getattr(args, "quiet", False) and isatty(sys.stderr)
     # the file line of each row is only needed for a message: a file read again then (not standard input)
     lines: list[int] | None = [] if args.input == "-" else None
-    table = read_table(args.input, want, allow_nonfinite=True, lines=lines, progress=progress)
+    warm = _warm_up(args)
+    try:
+        table = read_table(args.input, want, allow_nonfinite=True, lines=lines, progress=progress)
+    finally:
+        if warm is not None:
+            warm.join()
     label = "<stdin>" if args.input == "-" else args.input
     check_vectors(label, table, want)
     for name in want:
