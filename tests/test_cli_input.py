@@ -243,3 +243,15 @@ def test_compiled_code_loaded_while_a_large_file_is_read_changes_nothing(tmp_pat
     # parameters the method refuses: the warm-up stays silent, the command reports them once
     assert main(["differentiate", src, "-c", "y", "--h", "1e-3", "--param", "alpha=7", "-o",
                  str(tmp_path / "bad.csv")]) == 2
+
+
+def test_time_column_of_dates_and_times(tmp_path):
+    t, y = _signal(300)
+    stamps = np.datetime64("2024-05-01T08:00:00", "ns") + (np.arange(t.size) * 1_000_000).astype("timedelta64[ns]")
+    p = _csv(tmp_path / "dt.csv", "when,y\n" + "".join(f"{s},{float(v)!r}\n" for s, v in zip(stamps.astype(str), y)))
+    out = str(tmp_path / "o.csv")
+    assert main(["differentiate", p, "-c", "y", "--time-column", "when", "-o", out, "-q"]) == 0
+    got = read_table(out)
+    secs = np.arange(t.size) * 1_000_000 / 1e9
+    np.testing.assert_array_equal(got["t"], secs)  # seconds after the first timestamp
+    np.testing.assert_array_equal(got["y_derivative"], sihd.make("sihd2", H).process(y, secs).x2)

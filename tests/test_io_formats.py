@@ -250,3 +250,24 @@ def test_plain_files_are_parsed_by_pyarrow(tmp_path, monkeypatch):
         fh.write("# a comment\n")
     with pytest.raises(AssertionError, match="reader in Python"):
         read_table(p, allow_nonfinite=True)
+
+
+def test_time_columns_of_dates_and_times(tmp_path, engine):
+    p = str(tmp_path / "dt.csv")
+    with open(p, "w") as fh:
+        fh.write("when,y\n2024-05-01 08:00:00,1\n2024-05-01 08:00:00.001,2\n2024-05-01T08:00:00.002500001,4\n")
+    got = read_table(p, times=["when"])
+    assert got["when"].tolist() == [0.0, 0.001, 0.002500001] and got["y"].tolist() == [1.0, 2.0, 4.0]
+    with pytest.raises(InputError, match=r"line 2, column 1 \('when'\): not a number: '2024-05-01 08:00:00'"):
+        read_table(p)  # dates only where asked for
+    with open(p, "w") as fh:  # offsets: the same instant in two spellings is one step of 0.001 s
+        fh.write("when,y\n2024-05-01T08:00:00Z,1\n2024-05-01T10:00:00.001+02:00,2\n")
+    assert read_table(p, times=["when"])["when"].tolist() == [0.0, 0.001]
+    with open(p, "w") as fh:
+        fh.write("when,y\n2024-05-01 08:00:00,1\nlater,2\n")
+    with pytest.raises(InputError, match=r"line 3, column 1 \('when'\): not a date and time like the first row's: "
+                                         r"'later'"):
+        read_table(p, times=["when"])
+    with open(p, "w") as fh:  # numbers in a time column stay numbers
+        fh.write("when,y\n10.5,1\n11.5,2\n")
+    assert read_table(p, times=["when"])["when"].tolist() == [10.5, 11.5]

@@ -140,7 +140,7 @@ def _bar(progress, total, desc):
 
 # --------------------------------------------------------------------- reading
 def read_table(path, columns: Iterable[str] | None = None, *, allow_nonfinite: bool = False,
-               lines: list | None = None, progress: bool = False) -> dict[str, np.ndarray]:
+               lines: list | None = None, progress: bool = False, times: Iterable[str] = ()) -> dict[str, np.ndarray]:
     """Read named numeric columns from a CSV, ``.npz``, ``.mat`` or ``.parquet`` file.
 
     Parameters
@@ -161,6 +161,11 @@ def read_table(path, columns: Iterable[str] | None = None, *, allow_nonfinite: b
     progress : bool, default False
         Show a progress bar on standard error while a large file (more than
         a million rows) is read.
+    times : iterable of str, optional
+        CSV columns that may hold dates and times (ISO 8601, such as
+        ``2024-05-01T08:00:00.001`` or ``2024-05-01 08:00:00.001``, an
+        offset or ``Z`` allowed): such a column is returned in seconds after
+        its first value. A column of numbers is returned as it is.
 
     Returns
     -------
@@ -200,7 +205,7 @@ def read_table(path, columns: Iterable[str] | None = None, *, allow_nonfinite: b
             raise InputError(f"{label}: not a regular file")
         raise InputError(f"{label}: no such file")
     if fmt == "csv":
-        return _read_csv(path, label, wanted, allow_nonfinite, lines, progress)
+        return _read_csv(path, label, wanted, allow_nonfinite, lines, progress, frozenset(times))
     if fmt == "npz":
         arrays = _load_npz(path, label)
     elif fmt == "parquet":
@@ -221,18 +226,23 @@ def _read_bytes(path, label) -> bytes:
         raise InputError(f"{label}: cannot read: {exc.strerror or exc}") from None
 
 
-def _read_csv(path, label, wanted, allow_nonfinite, lines=None, progress=False):
+def _read_csv(path, label, wanted, allow_nonfinite, lines=None, progress=False, times=frozenset()):
     data = _read_bytes(path, label)
     if data.startswith(b"\xef\xbb\xbf"):
         data = data[3:]
-    got = _read_csv_arrow(data, label, wanted, allow_nonfinite, lines, progress)
+    got = _read_csv_arrow(data, label, wanted, allow_nonfinite, lines, progress, times)
     if got is not None:
         return got
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise InputError(f"{label}: not a UTF-8 text file ({exc.reason} at byte {exc.start})") from None
-    return _read_csv_text(text, label, wanted, allow_nonfinite, lines)
+    return _read_csv_text(text, label, wanted, allow_nonfinite, lines, times)
+
+
+def _seconds_after_first(ns: np.ndarray) -> np.ndarray:
+    """Integer nanoseconds as float64 seconds after the first (exact differences, then one rounding)."""
+    return (ns - ns[0]).astype(np.float64) / 1e9 if ns.size else ns.astype(np.float64)
 
 
 def _check_header(header, label, header_line) -> list[int]:
@@ -281,7 +291,7 @@ def _plain_body(data: bytes, start: int, stop: int, ncol: int) -> bool:
     return True
 
 
-def _read_csv_arrow(data: bytes, label, wanted, allow_nonfinite, lines, progress):
+def _read_csv_arrow(data: bytes, label, wanted, allow_nonfinite, lines, progress, times=frozenset()):
     """The columns read by pyarrow, or None to leave the file to the reader in Python."""
     got = _pyarrow()
     if got is None:
@@ -306,7 +316,7 @@ def _read_csv_arrow(data: bytes, label, wanted, allow_nonfinite, lines, progress
     parse = pcsv.ParseOptions(ignore_empty_lines=False)
     read_opts = pcsv.ReadOptions(column_names=names, skip_rows=1)
     conv = pcsv.ConvertOptions(include_columns=[names[j] for j in sel],
-                               column_types={names[j]: pa.float64() for j in sel},
+                               column_types={names[j]: pa.float64() for j in sel if header[j] not in times},
                                null_values=list(MISSING), strings_can_be_null=True,
                                quoted_strings_can_be_null=True)
     n_est = data.count(b"\n", end + 1) + 1
@@ -331,7 +341,16 @@ def _read_csv_arrow(data: bytes, label, wanted, allow_nonfinite, lines, progress
             bar.close()
     out = {}
     for j in sel:
-        a = table.column(names[j]).to_numpy()
+        col = table.column(names[j])
+        if header[j] in times:  # numbers, or dates and times: anything else is located by the reader in Python
+            if pa.types.is_timestamp(col.type) and col.null_count == 0:
+                ns = col.cast(pa.timestamp("ns", tz=col.type.tz)).cast(pa.int64()).to_numpy()
+                out[header[j]] = _seconds_after_first(np.asarray(ns, dtype=np.int64))
+                continue
+            if not (pa.types.is_integer(col.type) or pa.types.is_floating(col.type)):
+                return None
+            col = col.cast(pa.float64())
+        a = col.to_numpy()
         a = np.ascontiguousarray(a, dtype=np.float64)
         if not allow_nonfinite and not np.isfinite(a).all():
             return None  # located by the reader in Python
@@ -341,7 +360,7 @@ def _read_csv_arrow(data: bytes, label, wanted, allow_nonfinite, lines, progress
     return out
 
 
-def _read_csv_text(text, label, wanted, allow_nonfinite, lines=None):
+def _read_csv_text(text, label, wanted, allow_nonfinite, lines=None, times=frozenset()):
     reader = csv.reader(io.StringIO(text, newline=""))
     header = None
     header_line = 0
@@ -371,12 +390,26 @@ def _read_csv_text(text, label, wanted, allow_nonfinite, lines=None):
     sel = _selected(header, cols, label, wanted)
     missing = set(MISSING)
     out = np.empty((len(rows), len(sel)), dtype=np.float64)
+    dated = {}  # column index -> nanoseconds of a column of dates and times
+    for j in sel:
+        if header[j] in times and len(rows[0][1]) == ncol and _is_datetime(rows[0][1][j].strip()):
+            dated[j] = np.empty(len(rows), dtype=np.int64)
     for i, (lineno, fields) in enumerate(rows):
         if len(fields) != ncol:
             raise InputError(
                 f"{label}, line {lineno}: ragged row with {len(fields)} cell(s), the header has {ncol}"
             )
+        for j, ns in dated.items():
+            cell = fields[j].strip()
+            v = _datetime_ns(cell)
+            if v is None:
+                shown = cell if len(cell) <= 40 else cell[:37] + "..."
+                raise InputError(f"{label}, line {lineno}, column {j + 1} ({header[j]!r}): "
+                                 f"not a date and time like the first row's: {shown!r}")
+            ns[i] = v
         for k, j in enumerate(sel):
+            if j in dated:
+                continue
             cell = fields[j].strip()
             try:
                 v = float(cell)
@@ -393,7 +426,41 @@ def _read_csv_text(text, label, wanted, allow_nonfinite, lines=None):
             out[i, k] = v
     if lines is not None:
         lines.extend(lineno for lineno, _ in rows)
-    return {header[j]: np.ascontiguousarray(out[:, k]) for k, j in enumerate(sel)}
+    return {header[j]: _seconds_after_first(dated[j]) if j in dated else np.ascontiguousarray(out[:, k])
+            for k, j in enumerate(sel)}
+
+
+def _datetime_ns(cell: str):
+    """Nanoseconds since 1970 (UTC) of an ISO 8601 date and time, or None when ``cell`` is not one."""
+    import datetime
+
+    if not cell or not cell[:1].isdigit() or "-" not in cell[1:]:
+        return None
+    text = cell[:-1] + "+00:00" if cell.endswith(("Z", "z")) else cell
+    frac = 0
+    try:  # whole seconds by datetime, the fraction (up to nanoseconds) by hand
+        head, dot, rest = text.partition(".")
+        if dot:
+            digits = len(rest) - len(rest.lstrip("0123456789"))
+            if not 1 <= digits <= 9:
+                return None
+            frac = int(rest[:digits].ljust(9, "0"))
+            text = head + rest[digits:]
+        stamp = datetime.datetime.fromisoformat(text)
+    except ValueError:
+        return None
+    if stamp.tzinfo is None:
+        stamp = stamp.replace(tzinfo=datetime.timezone.utc)
+    whole = stamp - datetime.datetime(1970, 1, 1, tzinfo=datetime.timezone.utc)
+    return (whole.days * 86400 + whole.seconds) * 1_000_000_000 + frac
+
+
+def _is_datetime(cell: str) -> bool:
+    try:
+        float(cell)
+        return False
+    except ValueError:
+        return _datetime_ns(cell) is not None
 
 
 def _load_parquet(path, label, wanted):

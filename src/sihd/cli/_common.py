@@ -215,7 +215,8 @@ def load_signal(args, columns: list[str], extra: list[str] = ()) -> tuple[dict, 
     lines: list[int] | None = [] if args.input == "-" else None
     warm = _warm_up(args)
     try:
-        table = read_table(args.input, want, allow_nonfinite=True, lines=lines, progress=progress)
+        table = read_table(args.input, want, allow_nonfinite=True, lines=lines, progress=progress,
+                           times=[args.time_column] if args.time_column else ())
     finally:
         if warm is not None:
             warm.join()
@@ -229,7 +230,8 @@ def load_signal(args, columns: list[str], extra: list[str] = ()) -> tuple[dict, 
             i = int(bad[0])
             if lines is None:
                 lines = []
-                read_table(args.input, want, allow_nonfinite=True, lines=lines)
+                read_table(args.input, want, allow_nonfinite=True, lines=lines,
+                           times=[args.time_column] if args.time_column else ())
             where = f"line {lines[i]}" if i < len(lines) else f"row {i + 1}"
             v = float(a[i])
             if is_time:
