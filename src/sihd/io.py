@@ -4,9 +4,19 @@ Input formats
 -------------
 - CSV with one header row (comma separated, ``#`` comment lines and blank
   lines ignored, optional UTF-8 byte-order mark); ``"-"`` reads standard input.
+  Empty cells and the texts of :data:`MISSING` (``NA``, ``NaN``...) are
+  missing values (NaN); pandas' unnamed index column (an empty first header
+  cell) is left out. Parsed by pyarrow when it is installed, else (and for
+  the files pyarrow leaves, see :func:`read_table`) by a reader in Python
+  with the same results and messages.
 - NumPy ``.npz`` archives (one array per column).
 - MATLAB ``.mat`` files read with :func:`scipy.io.loadmat`; vectors stored as
   (n, 1) or (1, n) matrices are squeezed to shape (n,).
+- Parquet (``.parquet``), with pyarrow; nulls are NaN, timestamps seconds
+  after the first one.
+
+:func:`sampling_steps` says whether timestamps are regular sampling: every
+step within :data:`REGULAR_RTOL` (1e-3, relative) of the median step.
 
 Every problem in an input file raises :class:`sihd.errors.InputError` whose
 message names the file and, for CSV, the line and column at fault. Inputs are
@@ -14,6 +24,8 @@ only ever opened for reading.
 
 Outputs
 -------
+CSV numbers are written in the shortest form that reads back to the same
+double, so a table read back is bit for bit the one written.
 :func:`atomic_open`, :func:`atomic_write_bytes`, :func:`atomic_write_text`
 and :func:`write_table` write into a temporary file in the destination
 directory, flush and ``fsync`` it, then move it under the final name in one

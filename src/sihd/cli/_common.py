@@ -29,7 +29,9 @@ def add_common(parser: argparse.ArgumentParser, *, multi_column: bool = True) ->
                         help="column to differentiate" + (" (repeat for several channels)" if multi_column else ""))
     g = parser.add_mutually_exclusive_group()
     g.add_argument("--h", type=float, metavar="H", help="sampling period in seconds")
-    g.add_argument("--time-column", metavar="T", help="column of timestamps in seconds")
+    g.add_argument("--time-column", metavar="T",
+                   help="column of timestamps in seconds, or of ISO 8601 dates and times (read as seconds after "
+                        "the first); steps within 1e-3 of their median are regular sampling")
     parser.add_argument("--method", "-m", metavar="M", help="method name (default: the params file's, else sihd2)")
     parser.add_argument("--param", "-p", action="append", default=[], metavar="K=V",
                         help="a parameter of the method, e.g. --param alpha=0.8 (repeatable)")

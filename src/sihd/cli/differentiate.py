@@ -3,7 +3,7 @@
     sihd differentiate IN --column NAME [--column NAME2 ...] (--h H | --time-column T)
         --method M [--param k=v ...] [--params FILE] -o OUT [--force] [--quiet]
 
-Writes CSV (or ``.npz`` when OUT ends so) with the columns ``t`` and, for each
+Writes CSV (or ``.npz`` / ``.parquet`` when OUT ends so) with the columns ``t`` and, for each
 input column NAME, ``NAME`` (the input), ``NAME_value`` (the estimate x1 of
 the signal) and ``NAME_derivative`` (x2, unit of NAME per second); with ``--derivatives K``
 also ``NAME_derivative2`` ... ``NAME_derivativeK`` (unit of NAME per s**q). ``-`` reads
@@ -30,9 +30,9 @@ _BLOCK = 500_000
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_common(parser)
     parser.add_argument("--output", "-o", required=True, metavar="OUT",
-                        help="output CSV or .npz ('-' = CSV on stdout)")
+                        help="output CSV, .npz or .parquet ('-' = CSV on stdout)")
     parser.add_argument("--nan-policy", choices=("raise", "predict"), default="raise",
-                        help="NaN samples: error (default) or treated as missing")
+                        help="NaN samples (empty cells, NA, NaN...): error (default) or treated as missing")
     parser.add_argument("--derivatives", type=int, default=1, metavar="K",
                         help="write the derivatives of orders 1..K (NAME_derivative, NAME_derivative2, ...; "
                              "default 1); the method must estimate them (e.g. sihd4 for K <= 3)")
