@@ -311,7 +311,7 @@ def complete_records(table: dict, t, names, label: str, *, quiet: bool = False):
     return out, (None if t is None else t[k0:k1])
 
 
-def sampling_for(method: str, t, h: float, label: str, *, quiet: bool = False, tuning: bool = False):
+def sampling_for(method: str | None, t, h: float, label: str, *, quiet: bool = False, tuning: bool = False):
     """The timestamps to run ``method`` with: ``t``, or None to run at the period ``h``.
 
     A time column whose steps are all within :data:`sihd.io.REGULAR_RTOL`
@@ -323,15 +323,16 @@ def sampling_for(method: str, t, h: float, label: str, *, quiet: bool = False, t
     """
     if t is None or np.shape(t)[0] < 2:
         return None if tuning or t is None else t
-    irregular_ok = get_method(method).supports_irregular and not tuning
+    irregular_ok = not tuning and get_method(method).supports_irregular
     if irregular_ok:
         return t
-    _, regular, k = sampling_steps(t)
+    med, regular, k = sampling_steps(t)
     if not regular and not quiet:
         step = float(t[k] - t[k - 1])
         what = "tuning runs" if tuning else f"{method} needs regular sampling and runs"
+        at = f"the median period h = {h!r} s" if _agree(h, med, REGULAR_RTOL) else f"h = {h!r} s"
         print(f"note: {label}: the time column's steps are not within {REGULAR_RTOL:g} (relative) of their median "
-              f"(row {k}: {step!r} s against {h!r} s); {what} at the median period h = {h!r} s", file=sys.stderr)
+              f"(row {k}: {step!r} s against {med!r} s); {what} at {at}", file=sys.stderr)
     return None
 
 

@@ -53,7 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _tuning_h(t, h, label, quiet=False) -> float:
     """The period tuning runs at: ``h``, with a note when the time column is not regular (:func:`sampling_for`)."""
     if t is not None:
-        sampling_for("sihd2", t, h, label, quiet=quiet, tuning=True)
+        sampling_for(None, t, h, label, quiet=quiet, tuning=True)
     return h
 
 
