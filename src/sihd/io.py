@@ -331,8 +331,9 @@ def _read_csv_arrow(data: bytes, label, wanted, allow_nonfinite, lines, progress
                                column_types={names[j]: pa.float64() for j in sel if header[j] not in times},
                                null_values=list(MISSING), strings_can_be_null=True,
                                quoted_strings_can_be_null=True)
-    n_est = data.count(b"\n", end + 1) + 1
-    bar = _bar(progress, n_est, f"reading {os.path.basename(label)}")
+    bar = None
+    if progress and stop - end > 2 * _BAR_MIN_ROWS:  # a row takes two bytes at least: fewer rows, no bar
+        bar = _bar(progress, data.count(b"\n", end + 1, stop) + 1, f"reading {os.path.basename(label)}")
     try:
         if bar is None:
             table = pcsv.read_csv(pa.BufferReader(pa.py_buffer(data).slice(0, stop)), read_options=read_opts, parse_options=parse,
