@@ -271,3 +271,20 @@ def test_time_columns_of_dates_and_times(tmp_path, engine):
     with open(p, "w") as fh:  # numbers in a time column stay numbers
         fh.write("when,y\n10.5,1\n11.5,2\n")
     assert read_table(p, times=["when"])["when"].tolist() == [10.5, 11.5]
+
+
+def test_reading_and_writing_do_not_import_pandas(tmp_path):
+    """pyarrow's own conversions to NumPy import pandas (slower than reading a large file): none is used."""
+    pytest.importorskip("pyarrow")
+    import subprocess
+    import sys
+
+    code = ("import sys, numpy as np, sihd.io as io\n"
+            f"d = {str(tmp_path)!r}\n"
+            "io.write_table(d + '/a.csv', {'t': np.arange(5.0), 'y': np.ones(5)})\n"
+            "io.write_table(d + '/a.parquet', {'t': np.arange(5.0), 'y': np.ones(5)})\n"
+            "open(d + '/b.csv', 'w').write('t,y\\n2024-01-01 00:00:00,NA\\n2024-01-01 00:00:01,2\\n')\n"
+            "io.read_table(d + '/a.csv'); io.read_table(d + '/a.parquet')\n"
+            "print(io.read_table(d + '/b.csv', times=['t'], allow_nonfinite=True)['t'].tolist(), 'pandas' in sys.modules)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.split() == ["[0.0,", "1.0]", "False"]

@@ -21,7 +21,9 @@ temporary directory, then times, in the same run and on the same file:
   cache.
 
 Prints both times and their ratio, from the medians of the repeats and from
-their minima (the least disturbed runs on a shared machine).
+their minima (the least disturbed runs on a shared machine), and the size of
+the command's output against the same table written with 17 significant
+digits.
 """
 
 from __future__ import annotations
@@ -86,8 +88,16 @@ def main(argv=None) -> int:
             floors.append(_floor(src, os.path.join(tmp, "floor.csv")))
             runs.append(_command(src, os.path.join(tmp, "out.csv")))
         out_size = os.path.getsize(os.path.join(tmp, "out.csv"))
+        from sihd.io import read_table
+
+        got = read_table(os.path.join(tmp, "out.csv"))
+        with open(os.path.join(tmp, "g17.csv"), "w") as fh:  # the same table with 17 significant digits
+            fh.write(",".join(got) + "\n")
+            np.savetxt(fh, np.column_stack(list(got.values())), fmt="%.17g", delimiter=",")
+        g17_size = os.path.getsize(os.path.join(tmp, "g17.csv"))
     f, c = statistics.median(floors), statistics.median(runs)
-    print(f"{n} rows, input {size / 1e6:.1f} MB, output of the command {out_size / 1e6:.1f} MB")
+    print(f"{n} rows, input {size / 1e6:.1f} MB, output of the command {out_size / 1e6:.1f} MB "
+          f"({g17_size / 1e6:.1f} MB with 17 significant digits)")
     print(f"pyarrow read + write of t, y, y_derivative: {f:.3f} s (runs: {', '.join(f'{v:.3f}' for v in floors)})")
     print(f"sihd differentiate end to end:              {c:.3f} s (runs: {', '.join(f'{v:.3f}' for v in runs)})")
     print(f"ratio: {c / f:.2f} (medians), {min(runs) / min(floors):.2f} (minima)")

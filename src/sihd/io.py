@@ -357,20 +357,46 @@ def _read_csv_arrow(data: bytes, label, wanted, allow_nonfinite, lines, progress
         col = table.column(names[j])
         if header[j] in times:  # numbers, or dates and times: anything else is located by the reader in Python
             if pa.types.is_timestamp(col.type) and col.null_count == 0:
-                ns = col.cast(pa.timestamp("ns", tz=col.type.tz)).cast(pa.int64()).to_numpy()
-                out[header[j]] = _seconds_after_first(np.asarray(ns, dtype=np.int64))
+                out[header[j]] = _seconds_after_first(_int64_of(pa, col.cast(pa.timestamp("ns", tz=col.type.tz))))
                 continue
             if not (pa.types.is_integer(col.type) or pa.types.is_floating(col.type)):
                 return None
-            col = col.cast(pa.float64())
-        a = col.to_numpy()
-        a = np.ascontiguousarray(a, dtype=np.float64)
+        a = _float64_of(pa, col)
         if not allow_nonfinite and not np.isfinite(a).all():
             return None  # located by the reader in Python
         out[header[j]] = a
     if lines is not None:
         lines.extend(range(2, table.num_rows + 2))
     return out
+
+
+def _float64_of(pa, col) -> np.ndarray:
+    """A pyarrow column as a new float64 array, nulls as NaN.
+
+    Read from the column's buffers: pyarrow's own ``to_numpy`` imports
+    pandas, which takes longer than reading a large file.
+    """
+    arr = col.combine_chunks() if isinstance(col, pa.ChunkedArray) else col
+    if arr.type != pa.float64():
+        arr = arr.cast(pa.float64())
+    n = len(arr)
+    validity, data = arr.buffers()[:2]
+    if n == 0:
+        return np.empty(0, dtype=np.float64)
+    out = np.frombuffer(data, dtype=np.float64, count=n, offset=arr.offset * 8).copy()
+    if arr.null_count:
+        bits = np.unpackbits(np.frombuffer(validity, dtype=np.uint8), bitorder="little")
+        out[~bits[arr.offset: arr.offset + n].astype(bool)] = np.nan
+    return out
+
+
+def _int64_of(pa, col) -> np.ndarray:
+    """A pyarrow column without nulls as a new int64 array (see :func:`_float64_of`)."""
+    arr = col.combine_chunks() if isinstance(col, pa.ChunkedArray) else col
+    arr = arr.cast(pa.int64())
+    if len(arr) == 0:
+        return np.empty(0, dtype=np.int64)
+    return np.frombuffer(arr.buffers()[1], dtype=np.int64, count=len(arr), offset=arr.offset * 8).copy()
 
 
 def _read_csv_text(text, label, wanted, allow_nonfinite, lines=None, times=frozenset()):
@@ -499,13 +525,13 @@ def _load_parquet(path, label, wanted):
         col = table.column(name)
         typ = col.type
         if pa.types.is_timestamp(typ) or pa.types.is_duration(typ):
-            ns = col.cast(pa.int64()).to_numpy(zero_copy_only=False) if col.null_count == 0 else None
-            if ns is None:
+            if col.null_count:
                 raise InputError(f"{label}: time column {name!r} has {col.null_count} missing value(s)")
+            ns = _int64_of(pa, col)
             per_second = {"s": 1.0, "ms": 1e3, "us": 1e6, "ns": 1e9}[typ.unit]
             out[name] = (ns - ns[0]).astype(np.float64) / per_second if ns.size else ns.astype(np.float64)
         elif pa.types.is_integer(typ) or pa.types.is_floating(typ) or pa.types.is_decimal(typ):
-            out[name] = np.asarray(col.cast(pa.float64()).to_numpy(zero_copy_only=False), dtype=np.float64)
+            out[name] = _float64_of(pa, col)
         elif wanted is not None:
             out[name] = np.array([], dtype=object)  # refused by _select with its message
     return out
