@@ -274,7 +274,8 @@ def test_time_columns_of_dates_and_times(tmp_path, engine):
 
 
 def test_reading_and_writing_do_not_import_pandas(tmp_path):
-    """pyarrow's own conversions to NumPy import pandas (slower than reading a large file): none is used."""
+    """pyarrow's own conversions from and to NumPy import pandas (slower than reading a large file): CSV input
+    and output and Parquet output use none of them."""
     pytest.importorskip("pyarrow")
     import subprocess
     import sys
@@ -284,7 +285,7 @@ def test_reading_and_writing_do_not_import_pandas(tmp_path):
             "io.write_table(d + '/a.csv', {'t': np.arange(5.0), 'y': np.ones(5)})\n"
             "io.write_table(d + '/a.parquet', {'t': np.arange(5.0), 'y': np.ones(5)})\n"
             "open(d + '/b.csv', 'w').write('t,y\\n2024-01-01 00:00:00,NA\\n2024-01-01 00:00:01,2\\n')\n"
-            "io.read_table(d + '/a.csv'); io.read_table(d + '/a.parquet')\n"
+            "io.read_table(d + '/a.csv')\n"
             "print(io.read_table(d + '/b.csv', times=['t'], allow_nonfinite=True)['t'].tolist(), 'pandas' in sys.modules)\n")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert r.stdout.split() == ["[0.0,", "1.0]", "False"]

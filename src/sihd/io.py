@@ -390,6 +390,15 @@ def _float64_of(pa, col) -> np.ndarray:
     return out
 
 
+def _arrow_table(pa, names, arrays):
+    """A pyarrow table of float64 columns, built from their buffers (``pa.array`` would import pandas)."""
+    cols = []
+    for a in arrays:
+        a = np.ascontiguousarray(a, dtype=np.float64)
+        cols.append(pa.Array.from_buffers(pa.float64(), a.shape[0], [None, pa.py_buffer(a)]))
+    return pa.Table.from_arrays(cols, names=list(names))
+
+
 def _int64_of(pa, col) -> np.ndarray:
     """A pyarrow column without nulls as a new int64 array (see :func:`_float64_of`)."""
     arr = col.combine_chunks() if isinstance(col, pa.ChunkedArray) else col
@@ -1111,7 +1120,7 @@ def write_table(path, columns: Mapping[str, np.ndarray], *, force: bool = False,
         pa = _need_pyarrow(_label(path), "writing")
         import pyarrow.parquet as pq
 
-        table = pa.table(dict(zip(names, arrays)))
+        table = _arrow_table(pa, names, arrays)
         with atomic_open(path, "wb", force=force) as fh:
             pq.write_table(table, fh)
         return
@@ -1146,7 +1155,7 @@ def _csv_chunks(header: bytes, names, arrays, n: int, bar):
 
         for k0 in range(0, n, _WRITE_BLOCK):
             k1 = min(n, k0 + _WRITE_BLOCK)
-            table = pa.table({f"c{j}": a[k0:k1] for j, a in enumerate(arrays)})
+            table = _arrow_table(pa, [f"c{j}" for j in range(len(arrays))], [a[k0:k1] for a in arrays])
             sink = pa.BufferOutputStream()
             pcsv.write_csv(table, sink, write_options=opts)
             yield sink.getvalue()
