@@ -22,6 +22,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from . import _frames
 from ._validation import (POSITIVE, Range, as_real_values, as_signal, as_times, check_choice, check_int, check_param,
                           check_real)
 
@@ -104,7 +105,10 @@ class Differentiator:
         What a NaN sample does: ``"raise"`` (default) raises ValueError;
         ``"predict"`` advances the estimate without correction for that
         sample (the method's own prediction) and goes on. Infinite samples
-        always raise.
+        always raise. With ``"predict"`` a stream may also begin with NaN
+        samples: each channel's state starts from its first non-NaN sample,
+        its estimates before that sample are NaN, and from that sample on
+        they are those of a stream started there, bit for bit.
     **params
         The method's parameters (see each class); unknown names raise
         TypeError, out-of-range values raise ValueError.
@@ -321,6 +325,14 @@ class Differentiator:
             its own period ``t[k] - t[k-1]``; the first step of the stream
             uses the nominal ``h``. Without ``t`` every step uses ``h``.
 
+        A ``pandas.Series`` (one channel) or ``DataFrame`` (one channel per
+        column) is accepted too; its ``DatetimeIndex`` (or its one datetime
+        column, or a ``t`` of datetimes) gives the timestamps, in seconds
+        after the first one the stream received. Timestamps whose steps are
+        within 1e-3 (relative) of their median are regular sampling: the
+        median step must then agree with ``h`` within that tolerance
+        (ValueError otherwise) and every step uses ``h``.
+
         Returns
         -------
         Estimate
@@ -333,6 +345,8 @@ class Differentiator:
         Processing consecutive blocks gives the same result, bit for bit, as
         processing their concatenation.
         """
+        if _frames.is_pandas(y) or _frames.is_datetime(t):
+            y, t = self._plain_input(y, t)
         y2, one_d = as_signal(y)
         if t is None:
             tt = _NO_TIMES
@@ -351,10 +365,28 @@ class Differentiator:
                         "overflows float64: a sampling step must be a finite number of seconds")
         if self._fit_buf is not None:
             x = self._start_up(y2, tt)
+            return Estimate(x[:, 0, :] if one_d else x)
+        k0, late = 0, ()
+        if self._st is None and self.nan_policy == "predict" and self._pending[0] is None \
+                and np.isnan(y2[0]).any():
+            started = self._start_at_first_sample(y2)
+            if started is None:  # no sample yet: no state, no estimate
+                x = np.full((y2.shape[0], y2.shape[1], self.n_estimates), np.nan)
+                return Estimate(x[:, 0, :] if one_d else x)
+            k0, late = started
         else:
             self._ensure_state(y2)
+        if not (k0 or late):
             x = self._block(y2, tt)
-        return Estimate(x[:, 0, :] if one_d else x)
+            return Estimate(x[:, 0, :] if one_d else x)
+        n = y2.shape[0]
+        x = self._block(y2[k0:], tt[k0:] if tt.shape[0] else tt)
+        full = np.full((n, x.shape[1], x.shape[2]), np.nan)
+        full[k0:] = x
+        for j, kj in late:  # a channel that starts later: its own stream from its first sample
+            full[:kj, j, :] = np.nan
+            full[kj:, j, :], self._st[j] = self._channel_from(j, y2[kj:, j], tt[kj:] if tt.shape[0] else None)
+        return Estimate(full[:, 0, :] if one_d else full)
 
     def _block(self, y2: np.ndarray, tt: np.ndarray) -> np.ndarray:
         """Run a checked (n, m) block from the current state and advance the clock; (n, m, K) estimates."""
@@ -429,6 +461,15 @@ class Differentiator:
         if n0 < n:
             out[n0:] = self._block(y2[n0:], tt[n0:] if tt.shape[0] else tt)
         return out
+
+    def _plain_input(self, y, t):
+        """pandas input and datetimes as arrays of samples and of seconds (:mod:`sihd._frames`)."""
+        if _frames.is_pandas(y):
+            y, t, _ = _frames.split(y, t)
+        if _frames.is_datetime(t):
+            sec, self._t_origin = _frames.seconds_since(t, getattr(self, "_t_origin", None))
+            _, t, _ = _frames.time_plan(sec, self.h, self.supports_irregular, strict=True)
+        return y, t
 
     def step(self, y, t=None):
         """Differentiate one sample.
@@ -610,6 +651,42 @@ class Differentiator:
         return f"{type(self).__name__}({args})"
 
     # -------------------------------------------------------------- private
+    def _start_at_first_sample(self, y2: np.ndarray):
+        """Start a stream whose first rows hold NaN (``nan_policy="predict"``).
+
+        The rule: each channel's state starts from its first non-NaN sample,
+        and its estimates before that sample are NaN; from that sample on
+        they are, bit for bit, those of a stream started there. Rows in which
+        every channel is NaN are skipped (the stream starts at the first row
+        with a sample); a channel that starts later is run as a stream of its
+        own from its first sample, and its state row taken from it. Returns None when
+        the block holds no sample at all (the stream is not started), else
+        ``(k0, late)``: the first row with a sample and the ``(channel, row)``
+        pairs of the channels that start after it.
+        """
+        has = ~np.isnan(y2)
+        if not has.any():
+            return None
+        first = np.argmax(has, axis=0)
+        empty = np.flatnonzero(~has.any(axis=0))
+        if empty.size:
+            raise ValueError(f"channel {int(empty[0])} of y has no sample (all NaN) in the first block while other "
+                             "channels have: each channel's state starts from its first sample")
+        k0 = int(first.min())
+        y0 = y2[first, np.arange(y2.shape[1])]
+        self._ensure_state(y0[np.newaxis, :])
+        late = tuple((j, int(k)) for j, k in enumerate(first) if k > k0)
+        return k0, late
+
+    def _channel_from(self, j: int, y: np.ndarray, t):
+        """Estimates and final state row of channel ``j`` run as a stream of its own on ``y`` (and ``t``)."""
+        sub = type(self)(h=self.h, nan_policy=self.nan_policy, **self._params)
+        names = ["x1", "x2"] + [f"x{q}" for q in range(3, self.n_estimates + 1)]
+        given = {name: (v[j] if np.ndim(v) == 1 else v) for name, v in zip(names, self._pending) if v is not None}
+        sub.reset(**given)
+        est = sub.process(y, t)
+        return est.x, sub._st[0]
+
     def _ensure_state(self, y2: np.ndarray) -> None:
         m = y2.shape[1]
         st = self._st

@@ -4,7 +4,7 @@
         [--method M] [--param k=v ...] [--params FILE] [--raw] -o OUT [--jobs N]
         [--reference COLUMN] [--plot FILE.png] [--force] [--quiet]
 
-Writes CSV (or ``.npz`` when OUT ends so) with the columns ``t`` and, for each
+Writes CSV (or ``.npz`` / ``.parquet`` when OUT ends so) with the columns ``t`` and, for each
 input column NAME, ``NAME`` (the input), ``NAME_value`` (the estimate x1 of
 the signal) and ``NAME_derivative`` (x2, unit of NAME per second); with ``--derivatives K``
 also ``NAME_derivative2`` ... ``NAME_derivativeK`` (unit of NAME per s**q). ``-`` reads
@@ -43,7 +43,7 @@ import numpy as np
 from ..errors import InputError, OutputExistsError
 from ..io import atomic_write_bytes, check_new_file, table_format, write_table
 from ..methods import make
-from ._common import add_common, format_params, load_signal, resolve_method, want_bar
+from ._common import add_common, format_params, load_signal, resolve_method, sampling_for, want_bar
 
 #: samples per block given to the differentiator (the progress bar moves once per block)
 _BLOCK = 500_000
@@ -76,11 +76,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
             action.help = ("CSV (header row), .npz or .mat file; several files, a directory or a quoted glob "
                            "pattern; '-' = CSV on stdin")
     parser.add_argument("--output", "-o", required=True, metavar="OUT",
-                        help="output CSV or .npz ('-' = CSV on stdout; an existing directory receives "
+                        help="output CSV, .npz or .parquet ('-' = CSV on stdout; an existing directory receives "
                              "<stem>_derivative.<ext>); with several inputs, a directory (created if its "
                              "parent exists)")
     parser.add_argument("--nan-policy", choices=("raise", "predict"), default="raise",
-                        help="NaN samples: error (default) or treated as missing")
+                        help="NaN samples (empty cells, NA, NaN...): error (default) or treated as missing")
     parser.add_argument("--derivatives", type=int, default=1, metavar="K",
                         help="write the derivatives of orders 1..K (NAME_derivative, NAME_derivative2, ...; "
                              "default 1); the method must estimate them (e.g. sihd4 for K <= 3)")
@@ -284,6 +284,7 @@ def _differentiate_file(args, path: str, output: str, say, *, progress=None) -> 
         d = make(method, h, nan_policy=args.nan_policy, **params)
         _check_order(d, method, K)
     tt = t if t is not None else np.arange(n) * d.h
+    t = sampling_for(method, t, d.h, "<stdin>" if args.input == "-" else args.input, quiet=args.quiet)
     x = np.empty((n, y.shape[1], K + 1))
     bar = None
     if progress is not False and want_bar(args, y.size):
@@ -306,7 +307,7 @@ def _differentiate_file(args, path: str, output: str, say, *, progress=None) -> 
         out[names[0]] = y[:, j]
         for q, name in enumerate(names[1:]):
             out[name] = x[:, j, q]
-    write_table(output, out, force=args.force)
+    write_table(output, out, force=args.force, progress=progress is not False and want_bar(args, n * len(out)))
     if tuned:
         _say_tuned(say, label, method, d, info, pfile, h, t, args)
     where = "stdout" if output == "-" else output
