@@ -29,7 +29,7 @@ def _signal(n=400):
 def test_missing_cells_raise_names_column_and_line(tmp_path, capsys):
     p = _csv(tmp_path / "m.csv", "t,y\n0,1\n0.001,\n0.002,3\n")
     out = str(tmp_path / "o.csv")
-    assert main(["differentiate", p, "-c", "y", "--h", "1e-3", "-o", out]) == 2
+    assert main(["differentiate", "--raw", p, "-c", "y", "--h", "1e-3", "-o", out]) == 2
     err = capsys.readouterr().err
     assert "m.csv, line 3 (sample 1), column 'y': non-finite value 'nan'; use --nan-policy predict" in err
     assert not os.path.exists(out)
@@ -64,7 +64,7 @@ def test_pandas_csv_with_index_column_and_na(tmp_path):
     p = str(tmp_path / "pd.csv")
     df.to_csv(p, na_rep="NA")
     out = str(tmp_path / "o.csv")
-    assert main(["differentiate", p, "-c", "y", "--time-column", "t", "--nan-policy", "predict", "-o", out, "-q"]) == 0
+    assert main(["differentiate", "--raw", p, "-c", "y", "--time-column", "t", "--nan-policy", "predict", "-o", out, "-q"]) == 0
     got = read_table(out, allow_nonfinite=True)
     assert np.isnan(got["y_derivative"][0]) and np.isfinite(got["y_derivative"][1:]).all()
     np.testing.assert_array_equal(got["t"], t)
@@ -72,7 +72,7 @@ def test_pandas_csv_with_index_column_and_na(tmp_path):
 
 def test_all_missing_column_is_refused(tmp_path, capsys):
     p = _csv(tmp_path / "m.csv", "y\nNA\n\nNaN\n")
-    assert main(["differentiate", p, "-c", "y", "--h", "1", "--nan-policy", "predict", "-o",
+    assert main(["differentiate", "--raw", p, "-c", "y", "--h", "1", "--nan-policy", "predict", "-o",
                  str(tmp_path / "o.csv")]) == 2
     assert "column 'y': every value is missing (NaN)" in capsys.readouterr().err
 
@@ -108,7 +108,7 @@ def test_time_column_regular_within_tolerance_for_linear_baselines(tmp_path, cap
     write_table(p, {"t": t, "y": y})
     out = str(tmp_path / "o.csv")
     method = "butterworth_lowpass_difference"
-    assert main(["differentiate", p, "-c", "y", "--time-column", "t", "-m", method, "-o", out]) == 0
+    assert main(["differentiate", "--raw", p, "-c", "y", "--time-column", "t", "-m", method, "-o", out]) == 0
     err = capsys.readouterr().err
     assert ("note:" in err) is (not regular)
     if not regular:
@@ -126,7 +126,7 @@ def test_time_column_irregular_methods_get_the_timestamps(tmp_path):
     p = str(tmp_path / "j.csv")
     write_table(p, {"t": t, "y": y})
     out = str(tmp_path / "o.csv")
-    assert main(["differentiate", p, "-c", "y", "--time-column", "t", "-o", out, "-q"]) == 0
+    assert main(["differentiate", "--raw", p, "-c", "y", "--time-column", "t", "-o", out, "-q"]) == 0
     h = float(f"{float(np.median(np.diff(t))):.12g}")
     np.testing.assert_array_equal(read_table(out)["y_derivative"], sihd.make("sihd2", h).process(y, t).x2)
 
@@ -204,7 +204,7 @@ def test_parquet_in_and_out(tmp_path):
     src = str(tmp_path / "in.parquet")
     write_table(src, {"t": t, "y": y})
     out = str(tmp_path / "o.parquet")
-    assert main(["differentiate", src, "-c", "y", "--time-column", "t", "-o", out, "-q"]) == 0
+    assert main(["differentiate", "--raw", src, "-c", "y", "--time-column", "t", "-o", out, "-q"]) == 0
     got = read_table(out)
     assert list(got) == ["t", "y", "y_value", "y_derivative"]
     np.testing.assert_array_equal(got["y_derivative"], sihd.make("sihd2", H).process(y, t).x2)
@@ -216,13 +216,13 @@ def test_parquet_without_pyarrow_exit_2_before_any_work(tmp_path, capsys, monkey
     write_table(src, {"t": t, "y": y})
     monkeypatch.setattr(sio, "_pyarrow", lambda: None)
     out = str(tmp_path / "o.parquet")
-    assert main(["differentiate", src, "-c", "y", "--h", "1e-3", "-o", out]) == 2
+    assert main(["differentiate", "--raw", src, "-c", "y", "--h", "1e-3", "-o", out]) == 2
     err = capsys.readouterr().err
     assert "o.parquet: writing .parquet files needs the package pyarrow, which is not installed" in err
     assert "Traceback" not in err and not os.path.exists(out)
     pq = tmp_path / "in.parquet"
     pq.write_bytes(b"PAR1")
-    assert main(["differentiate", str(pq), "-c", "y", "--h", "1e-3", "-o", str(tmp_path / "o.csv")]) == 2
+    assert main(["differentiate", "--raw", str(pq), "-c", "y", "--h", "1e-3", "-o", str(tmp_path / "o.csv")]) == 2
     assert "reading .parquet files needs the package pyarrow" in capsys.readouterr().err
 
 
@@ -250,7 +250,7 @@ def test_time_column_of_dates_and_times(tmp_path):
     stamps = np.datetime64("2024-05-01T08:00:00", "ns") + (np.arange(t.size) * 1_000_000).astype("timedelta64[ns]")
     p = _csv(tmp_path / "dt.csv", "when,y\n" + "".join(f"{s},{float(v)!r}\n" for s, v in zip(stamps.astype(str), y)))
     out = str(tmp_path / "o.csv")
-    assert main(["differentiate", p, "-c", "y", "--time-column", "when", "-o", out, "-q"]) == 0
+    assert main(["differentiate", "--raw", p, "-c", "y", "--time-column", "when", "-o", out, "-q"]) == 0
     got = read_table(out)
     secs = np.arange(t.size) * 1_000_000 / 1e9
     np.testing.assert_array_equal(got["t"], secs)  # seconds after the first timestamp
