@@ -198,8 +198,27 @@ def one_sample_step(fn, consts, state, k: int, fallback, general):
     call to ``general(y, t)``. ``state_getter()`` is the current state, a tuple of
     ``len(state)`` floats. Raises :class:`Unsupported` for a source it does not rewrite.
     """
-    py = fn.py_func
     width = len(state)
+    key = (fn, width, k)
+    if key not in _MADE:
+        try:
+            _MADE[key] = _factory(fn, width, k)
+        except Unsupported as exc:
+            _MADE[key] = exc
+    made = _MADE[key]
+    if isinstance(made, Unsupported):
+        raise made
+    make, const_index, bound = made
+    return make(fallback, general, *(float(v) for v in state), *(float(consts[i]) for i in const_index), *bound)
+
+
+#: (kernel step, state width, estimates) -> (factory, indices of the constants it takes, bound values):
+#: the source is rewritten and compiled once per kernel, the constants and state bound per object
+_MADE: dict = {}
+
+
+def _factory(fn, width: int, k: int):
+    py = fn.py_func
     spec = _Specialize(py.__globals__, width, k)
     fdef = _function_def(py)
     if [a.arg for a in fdef.args.args] != ["c", "s", "y"]:
@@ -242,6 +261,4 @@ def one_sample_step(fn, consts, state, k: int, fallback, general):
     filename = f"<sihd one-sample step {py.__name__}>"
     namespace: dict = {}
     exec(compile(remember_source(filename, source), filename, "exec"), namespace)
-    values = [fallback, general, *(float(v) for v in state),
-              *(float(consts[i]) for i in sorted(spec.consts)), *bound.values()]
-    return namespace["make"](*values)
+    return namespace["make"], sorted(spec.consts), tuple(bound.values())
