@@ -15,7 +15,7 @@ def _pair(estimate, reference):
     return e, r
 
 
-def sse(estimate, reference, start: int | None = None) -> float:
+def sse(estimate, reference, start: int | None = None, weights=None) -> float:
     """The paper's SSE: mean of squared errors over the second half.
 
     Footnote 2 of the paper: ``SSE = (1/n) * sum(err_l**2)`` over the samples
@@ -34,6 +34,12 @@ def sse(estimate, reference, start: int | None = None) -> float:
         Derivative estimate and reference, same unit; r records of n samples.
     start : int, optional
         First sample scored; default ``n // 2``.
+    weights : array_like, shape like ``estimate``, optional
+        Non-negative finite weight of each sample (0 leaves a sample out).
+        Each record's SSE is then the weighted mean
+        ``sum_l w_l * err_l**2 / sum_l w_l`` over the scored samples (0 for a
+        record whose scored weights are all 0); without weights it is the
+        plain mean above.
 
     Returns
     -------
@@ -56,7 +62,18 @@ def sse(estimate, reference, start: int | None = None) -> float:
         raise ValueError(f"estimate must have shape (n,) or (n, r) with n >= 2, got shape {e.shape}")
     i0 = _start(e.shape[0], start)
     d = e[i0:] - r[i0:]
-    return float(np.mean(np.mean(d * d, axis=0)))
+    if weights is None:
+        return float(np.mean(np.mean(d * d, axis=0)))
+    w = np.asarray(weights, dtype=np.float64)
+    if w.shape != e.shape:
+        raise ValueError(f"weights shape {w.shape} differs from estimate shape {e.shape}")
+    if not (np.all(np.isfinite(w)) and np.all(w >= 0.0)):
+        raise ValueError("weights must be finite and >= 0")
+    w = w[i0:]
+    num = np.sum(w * (d * d), axis=0)
+    den = np.sum(w, axis=0)
+    per = np.divide(num, den, out=np.zeros_like(num, dtype=np.float64), where=den > 0.0)
+    return float(np.mean(per))
 
 
 def _start(n: int, start) -> int:

@@ -12,6 +12,8 @@ continuous-time differentiator (12) are ``lambda1*mu`` and ``lambda2*mu**2``.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .. import kernels as K
@@ -331,9 +333,29 @@ class SIHD2(_PaperScheme):
     param_ranges = {"alpha": Range(0.5, 1.0, hi_closed=False), **_GAINS, "theta1": THETA, "theta2": THETA}
     defaults = {"alpha": 0.75, **_GAIN_DEFAULTS, "theta1": 0.0, "theta2": 0.0}
     search_space = SearchSpace((_ALPHA, _MU, _THETA1, _THETA2), _LAMBDAS)
+    #: the tuner also tunes SIHD-1 and, when it scores lower, searches again from its optimum (:meth:`from_nested`)
+    tune_nested = "sihd1"
     pynumdiff_space = ({"alpha": [0.6, 0.75, 0.9], "mu": [0.1, 1.0, 10.0], "theta1": [0.5, 0.9],
                         "theta2": [0.5, 0.9]},
                        {"alpha": (0.5, 0.999), "mu": _MU_B, "theta1": _TH, "theta2": _TH})
+
+    @classmethod
+    def from_nested(cls, params: dict, h: float) -> dict:
+        """SIHD-1 parameters mapped to the SIHD-2 point of the same x2 correction where N2 saturates.
+
+        SIHD-1 corrects ``x2 += (lambda2/lambda1)*mu1*(1-theta1)*[e1]^alpha1``
+        inside SD; SIHD-2 with N2 saturated ``x2 += h*lambda2*mu2^2*[e1]^(2*alpha2-1)``.
+        They agree for ``alpha2 = (1 + alpha1)/2`` and
+        ``mu2 = sqrt(mu1*(1-theta1)/(lambda1*h))``; theta1 is kept and
+        theta2 = 0 (the x1 updates are the same). Below N2's threshold
+        SIHD-2 is linear with gain ``(1-theta2)/h``, never above the backward
+        difference's, so the two coincide only where SIHD-1's correction is
+        below ``|e1|/h``: the point seeds the search, it is not a solution.
+        """
+        a1, mu1, th1 = float(params["alpha"]), float(params["mu"]), float(params.get("theta1", 0.0))
+        l1 = float(params.get("lambda1", cls.defaults["lambda1"]))
+        return {"alpha": (1.0 + a1) / 2.0, "mu": math.sqrt(mu1 * (1.0 - th1) / (l1 * h)), "theta1": th1,
+                "theta2": 0.0, "lambda1": l1, "lambda2": float(params.get("lambda2", cls.defaults["lambda2"]))}
 
     def _reachable_gains(self, c):
         names = {}

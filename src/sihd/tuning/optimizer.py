@@ -25,7 +25,7 @@ from .. import criteria
 from .. import sensitivity
 from .._validation import POSITIVE, Range, check_int, check_real
 from ..methods import get_method
-from .objectives import Objective, SSEObjective
+from .objectives import AmplitudeObjective, Objective, SSEObjective, edge_weights
 from .spaces import SearchSpace
 
 __all__ = ["TuneResult", "tune", "want_progress"]
@@ -61,6 +61,21 @@ class TuneResult:
         The optimizer's stopping message.
     point : dict
         The result in the search space's coordinates (the searched names).
+    excluded : int
+        Scored samples (over all records) of weight 0: left out by
+        ``weights`` or ``exclude_edges``.
+    excluded_fraction : float
+        ``excluded`` over the number of scored samples, in [0, 1].
+    loss : {"sse", "huber"}
+        The loss tuned.
+    huber_delta : float or None
+        The Huber threshold used (unit of the reference), with ``loss="huber"``.
+    amplitudes : tuple of float
+        Factors the record was scaled by in the objective ((1.0,): the record only).
+    window : int or None
+        Reference-free tuning: the criterion's window in samples.
+    notes : list of str
+        What the tuner did beyond one search (a nested method's optimum tried, ...).
     """
 
     method: str
@@ -74,6 +89,13 @@ class TuneResult:
     space: SearchSpace
     message: str = ""
     point: dict = field(default_factory=dict)
+    excluded: int = 0
+    excluded_fraction: float = 0.0
+    loss: str = "sse"
+    huber_delta: float | None = None
+    amplitudes: tuple = (1.0,)
+    window: int | None = None
+    notes: list = field(default_factory=list)
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-friendly summary."""
@@ -81,6 +103,9 @@ class TuneResult:
             "method": self.method, "params": dict(self.params), "score": self.score,
             "on_bound": list(self.on_bound), "nfev": self.nfev, "nit": self.nit,
             "elapsed_s": self.elapsed, "seed": self.seed, "message": self.message,
+            "excluded": self.excluded, "excluded_fraction": self.excluded_fraction, "loss": self.loss,
+            "huber_delta": self.huber_delta, "amplitudes": list(self.amplitudes), "window": self.window,
+            "notes": list(self.notes),
         }
 
 
@@ -99,7 +124,9 @@ def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None 
          start: int | None = None, progress: bool | None = False, objective: Objective | None = None,
          tol: float = 0.0, init: str | np.ndarray = "latinhypercube", mutation=(0.5, 1.0),
          recombination: float = 0.7, tie_break: Callable[[dict], float] | None = None,
-         tie_rtol: float = 1e-3, prefer_insensitive: bool = True, desc: str | None = None) -> TuneResult:
+         tie_rtol: float = 1e-3, prefer_insensitive: bool = True, desc: str | None = None,
+         weights=None, exclude_edges: int | None = None, loss: str = "sse", huber_delta: float | None = None,
+         amplitudes=None, nested: bool = True) -> TuneResult:
     """Tune ``method``'s parameters on records ``y`` by differential evolution.
 
     Parameters
@@ -168,6 +195,38 @@ def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None 
         Relative score margin counted as a tie, >= 0.
     desc : str, optional
         Label of the progress bar.
+    weights : array_like like ``y``, optional
+        With a reference: the weight of each sample's squared error, finite
+        and >= 0; 0 leaves a sample out (each record's score is the weighted
+        mean, :func:`sihd.metrics.sse`).
+    exclude_edges : int, optional
+        With a reference: leave out this many samples on each side of every
+        discontinuity of the reference (a step beyond 8 robust standard
+        deviations of its steps, :func:`sihd.tuning.objectives.edge_weights`),
+        so that a few samples at the edges of a square wave do not decide the
+        parameters. Combined with ``weights`` by product.
+    loss : {"sse", "huber"}
+        With a reference: "sse" (the paper's SSE) or "huber", the mean Huber
+        loss ``e**2`` for ``|e| <= delta``, ``2*delta*|e| - delta**2`` beyond,
+        minimized by iteratively reweighted SSE (two reweighting rounds of
+        weights ``min(1, delta/|e|)``, each search started from the last
+        optimum). The reported ``score`` is then that loss.
+    huber_delta : float, optional
+        The Huber threshold ``delta`` (unit of the reference), > 0; default
+        1.345 robust standard deviations (1.4826 * MAD) of the errors of the
+        SSE optimum.
+    amplitudes : sequence of float, optional
+        With a reference: minimize ``mean_a SSE(a*y, a*reference)/a**2`` over
+        these factors (> 0), e.g. ``(0.5, 1, 2)``, for parameters that stay
+        good when the signal's amplitude changes between tuning and use
+        (:class:`~sihd.tuning.objectives.AmplitudeObjective`). The reported
+        ``score`` is that mean.
+    nested : bool
+        For a method whose class names a simpler method it nearly contains
+        (``tune_nested``: SIHD-2 contains SIHD-1's behaviour), with the
+        default space: also tune the simpler method, and when its score is
+        below this method's, search again from its optimum mapped into this
+        method's space (``from_nested``), returning the better result.
 
     Returns
     -------
@@ -184,6 +243,121 @@ def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None 
         If no candidate gave a finite score below 1e150 (e.g. samples so
         large that the squared error overflows).
     """
+    t0 = time.perf_counter()
+    check_int("maxiter", maxiter, 1)
+    check_int("popsize", popsize, 2)
+    check_int("seed", seed, 0)
+    if start is not None:
+        check_int("start", start, 0)
+    if not isinstance(nested, (bool, np.bool_)):
+        raise TypeError(f"nested must be True or False, got {nested!r} ({type(nested).__name__})")
+    if loss not in ("sse", "huber"):
+        raise ValueError(f"loss={loss!r} is not allowed: loss must be 'sse' or 'huber'")
+    if huber_delta is not None:
+        huber_delta = check_real("huber_delta", huber_delta, POSITIVE)
+    robust = weights is not None or exclude_edges is not None or loss != "sse" or amplitudes is not None
+    common = dict(maxiter=maxiter, popsize=popsize, seed=seed, progress=progress, tol=tol, init=init,
+                  mutation=mutation, recombination=recombination, tie_break=tie_break, tie_rtol=tie_rtol,
+                  prefer_insensitive=prefer_insensitive, desc=desc)
+    if objective is not None or reference is None:
+        if robust:
+            raise ValueError("weights, exclude_edges, loss='huber' and amplitudes need reference= (and no "
+                             "objective=): they change the SSE against the reference")
+        res = _tune_one(method, y, h, reference, space=space, fixed=fixed, start=start, objective=objective,
+                        **common)
+        return res
+    h = check_real("h", h, POSITIVE)
+    base = SSEObjective(method, y, h, reference, start, space=space, fixed=fixed)
+    w = base.weights
+    if exclude_edges is not None:
+        w = edge_weights(base.reference, exclude_edges)
+    if weights is not None:
+        wu = SSEObjective(method, base.y, h, base.reference, base.start, space=base.space, weights=weights).weights
+        w = wu if w is None else w * wu
+    if w is not None:
+        base = SSEObjective(method, base.y, h, base.reference, base.start, space=base.space, weights=w)
+    amps = (1.0,) if amplitudes is None else tuple(amplitudes)
+    obj = base if amplitudes is None else AmplitudeObjective(base, amps)
+    res = _tune_one(method, None, h, objective=obj, **common)
+    notes = []
+    if nested and space is None and fixed is None:
+        res = _nested_search(method, obj, res, common, notes)
+    delta = None
+    if loss == "huber":
+        delta = huber_delta
+        for _ in range(2):
+            err = _errors(method, h, res.params, base.y, base.reference)
+            if delta is None:
+                e = err[base.start:][base.weights[base.start:] > 0] if base.weights is not None else err[base.start:]
+                med = float(np.median(e))
+                delta = 1.345 * 1.4826 * float(np.median(np.abs(e - med)))
+                if not delta > 0.0:
+                    delta = float(np.sqrt(np.mean(e * e))) or 1.0
+            wh = np.minimum(1.0, delta / np.maximum(np.abs(err), 1e-300))
+            wt = wh if base.weights is None else wh * base.weights
+            inner = SSEObjective(method, base.y, h, base.reference, base.start, space=base.space, weights=wt)
+            inner = inner if amplitudes is None else AmplitudeObjective(inner, amps)
+            start_pop = _seeded_init(inner.space, popsize, seed, [res.point])
+            res = _tune_one(method, None, h, objective=inner, **{**common, "init": start_pop})
+        err = _errors(method, h, res.params, base.y, base.reference)[base.start:]
+        a = np.abs(err)
+        rho = np.where(a <= delta, err * err, 2.0 * delta * a - delta * delta)
+        ws = np.ones_like(rho) if base.weights is None else base.weights[base.start:]
+        den = ws.sum(axis=0)
+        res.score = float(np.mean(np.divide((ws * rho).sum(axis=0), den, out=np.zeros_like(den), where=den > 0)))
+        notes.append(f"Huber loss with delta = {delta:.6g}")
+    res.excluded = base.excluded
+    res.excluded_fraction = base.excluded / base.scored
+    res.loss, res.huber_delta, res.amplitudes, res.notes = loss, delta, amps, notes
+    res.elapsed = time.perf_counter() - t0
+    return res
+
+
+def _errors(method, h, params, y, reference) -> np.ndarray:
+    """Derivative estimate minus reference of ``method`` with ``params`` on records ``y`` (n, r)."""
+    with np.errstate(all="ignore"):
+        est = np.asarray(get_method(method)(h=h, **params).process(y).x2, dtype=np.float64).reshape(y.shape)
+    err = est - reference
+    return np.where(np.isfinite(err), err, 0.0)
+
+
+def _nested_search(method, obj, res, common, notes):
+    """SIHD-2 after SIHD-1: when the simpler method (``tune_nested``) scores lower, search again from its
+    optimum mapped into this method's space (``from_nested``) and keep the better result."""
+    cls = get_method(method)
+    simpler = getattr(cls, "tune_nested", None)
+    with_method = getattr(obj, "with_method", None)
+    if simpler is None or with_method is None:
+        return res
+    sub = with_method(simpler)
+    rs = _tune_one(simpler, None, obj.h, objective=sub, **{**common, "desc": f"tuning {simpler}"})
+    if not res.score > rs.score:
+        notes.append(f"{simpler} tuned too: score {rs.score:.6g}, not below {method}'s")
+        return res
+    sp = obj.space
+    mapped = cls.from_nested(rs.params, obj.h)
+    x = np.array([mapped.get(nm, (p.natural_bounds[0] + p.natural_bounds[1]) / 2) for nm, p in
+                  zip(sp.names, sp.params)], dtype=np.float64)
+    for j, p in enumerate(sp.params):
+        x[j] = min(max(x[j], p.natural_bounds[0]), p.natural_bounds[1])
+    seeds = [{n: float(v) for n, v in zip(sp.names, x)}, res.point]
+    pop = _seeded_init(sp, common["popsize"], common["seed"], seeds)
+    r2 = _tune_one(method, None, obj.h, objective=obj, **{**common, "init": pop})
+    notes.append(f"{simpler} scored {rs.score:.6g} below {method}'s {res.score:.6g}: searched again from "
+                 f"{simpler}'s optimum mapped into {method}'s space, score {min(r2.score, res.score):.6g}")
+    best = r2 if r2.score < res.score else res
+    best.nfev = res.nfev + rs.nfev + r2.nfev
+    best.nit = res.nit + rs.nit + r2.nit
+    return best
+
+
+def _tune_one(method: str, y, h: float, reference=None, *, space: SearchSpace | None = None,
+              fixed: dict | None = None, maxiter: int = 60, popsize: int = 16, seed: int = 0,
+              start: int | None = None, progress: bool | None = False, objective: Objective | None = None,
+              tol: float = 0.0, init: str | np.ndarray = "latinhypercube", mutation=(0.5, 1.0),
+              recombination: float = 0.7, tie_break: Callable[[dict], float] | None = None,
+              tie_rtol: float = 1e-3, prefer_insensitive: bool = True, desc: str | None = None) -> TuneResult:
+    """One differential-evolution search (see :func:`tune`, which adds weights, losses and amplitudes)."""
     from scipy.optimize import differential_evolution  # imported here: scipy.optimize is slow to import
 
     t0 = time.perf_counter()
@@ -270,7 +444,8 @@ def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None 
         raise RuntimeError(
             f"no candidate of {method!r} gave a finite {what} on this signal ({count[0]} candidates, "
             f"every score +inf, NaN or >= {_HUGE:g}): check the scale of the samples"
-            + ("" if reference is None else " and of the reference") + " and the search space"
+            + ("" if not isinstance(objective, (SSEObjective, AmplitudeObjective)) else " and of the reference")
+            + " and the search space"
         )
     if tie_break is not None:
         pop = sp.to_natural(np.asarray(res.population))
@@ -328,7 +503,7 @@ def _first_stage(method, objective, maxiter, popsize, seed, tol, mutation, recom
         p = sp.params[sp.names.index(name)]
         values[name] = p.natural_bounds[1] if v == "upper" else p.natural_bounds[0] if v == "lower" else v
     inner = with_space(sp.with_fixed(**values))
-    r = tune(method, None, objective.h, objective=inner, maxiter=maxiter, popsize=popsize, seed=seed, tol=tol,
+    r = _tune_one(method, None, objective.h, objective=inner, maxiter=maxiter, popsize=popsize, seed=seed, tol=tol,
              mutation=mutation, recombination=recombination, progress=False, prefer_insensitive=False)
     count[0] += r.nfev
     return [{**r.point, **values}]
