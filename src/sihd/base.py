@@ -137,6 +137,10 @@ class Differentiator:
     bench_space: ClassVar[Any] = None
     #: ranges of the names a search space may hold besides the parameters (e.g. poles), see :meth:`from_search`
     search_ranges: ClassVar[dict] = {}
+    #: searched name -> exponent k: the bounds of :attr:`search_space` and :attr:`bench_space` are declared
+    #: for a period of 1 s and searched times ``h**k`` at period h (a cutoff in Hz: k = -1), so that the
+    #: space covers the same filters in units of the sampling period at every h
+    search_period_exponents: ClassVar[dict] = {}
     #: ``(seeds, bounds)`` for PyNumDiff's optimizer (:mod:`sihd.compat.pynumdiff`), or None
     pynumdiff_space: ClassVar[Any] = None
     #: whether ``sihd export-c`` can write the method's step in C

@@ -96,8 +96,10 @@ __all__ = [
 _BIG = 1.7976931348623157e308
 #: periods a tracking filter can use: h**2 and 1/h**2 then stay far from the float64 limits
 _TRACKER_STEPS = Range(KB.H_MIN, KB.H_MAX)
-#: a cutoff searched in Hz (kept below the Nyquist frequency by sihd.tuning.get_space)
-_CUTOFF = Param("cutoff", 0.5, 5000.0, log=True)
+#: a cutoff searched in cycles per sample, i.e. in Hz at h = 1 s (search_period_exponents scales it by 1/h; 0.45 is
+#: 0.9 times the Nyquist frequency, and sihd.tuning.get_space keeps it below CUTOFF_MAX/h)
+_CUTOFF = Param("cutoff", 1e-4, 0.45, log=True)
+_PER_PERIOD = {"cutoff": -1}
 
 
 # ============================================================ base classes
@@ -306,6 +308,7 @@ class ButterworthHighpass(_LinearFilter):
     method = "butterworth_highpass"
     label = "Butterworth"
     search_space = SearchSpace((_CUTOFF,))
+    search_period_exponents = _PER_PERIOD
     param_ranges = {"cutoff": POSITIVE}
     defaults = {"cutoff": 100.0}
 
@@ -372,6 +375,7 @@ class ButterworthLowpassDifference(_LinearFilter):
     method = "butterworth_lowpass_difference"
     label = "Butterworth low-pass + difference"
     search_space = SearchSpace((Param("order", 1, 8, integer=True), _CUTOFF))
+    search_period_exponents = _PER_PERIOD
     param_ranges = {"order": Range(1, 8, integer=True), "cutoff": POSITIVE}
     defaults = {"order": 2, "cutoff": 100.0}
 
@@ -667,7 +671,10 @@ class KalmanCA(_Tracker):
 
     method = "kalman_ca"
     label = "Kalman (constant acceleration)"
-    search_space = SearchSpace((Param("q", 1e-6, 1e18, log=True),), {"r": 1.0})
+    #: q*h**5/r is what the filter depends on: searched over [1e-24, 1e6] (gain K0 from about 2e-4, a time
+    #: constant of 5e3 samples, to the r -> 0 limit), in the unit of the signal squared via r = 1
+    search_space = SearchSpace((Param("q", 1e-24, 1e6, log=True),), {"r": 1.0})
+    search_period_exponents = {"q": -5}
     supports_irregular = False
     param_ranges = {"q": POSITIVE, "r": POSITIVE}
     defaults = {"q": 1.0, "r": 1.0}

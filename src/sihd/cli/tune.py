@@ -45,6 +45,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="reference-free criterion: future samples per polynomial fit (10)")
     parser.add_argument("--degree", type=int, default=None,
                         help="reference-free criterion: polynomial degree (3)")
+    parser.add_argument("--exclude-edges", type=int, default=None, metavar="W",
+                        help="with --reference: leave out W samples on each side of every discontinuity of the "
+                             "reference (a step beyond 8 robust standard deviations of its steps)")
+    parser.add_argument("--weight-column", default=None, metavar="NAME",
+                        help="with --reference: column of per-sample weights >= 0 of the squared error "
+                             "(0 leaves a sample out)")
+    parser.add_argument("--loss", choices=("sse", "huber"), default="sse",
+                        help="with --reference: the SSE (default) or the Huber loss, robust to outliers")
+    parser.add_argument("--huber-delta", type=float, default=None, metavar="D",
+                        help="Huber threshold in the unit of the reference (default 1.345 robust standard "
+                             "deviations of the errors of the SSE optimum)")
+    parser.add_argument("--amplitude-robust", action="store_true",
+                        help="with --reference: tune on the record scaled by 0.5, 1 and 2 (each error "
+                             "normalized), for parameters that hold when the amplitude changes")
 
 
 def _tuning_h(t, h, label) -> float:
@@ -69,7 +83,20 @@ def run(args) -> int:
         check_output(args.plot, args.force)
     if refs and (args.window is not None or args.degree is not None):
         raise InputError("--window/--degree set the reference-free criterion; they do not apply with --reference")
-    table, t, h = load_signal(args, columns, refs)
+    robust_flags = [f for f, v in (("--exclude-edges", args.exclude_edges is not None),
+                                   ("--weight-column", args.weight_column is not None),
+                                   ("--loss huber", args.loss != "sse"), ("--huber-delta", args.huber_delta is not None),
+                                   ("--amplitude-robust", args.amplitude_robust)) if v]
+    if robust_flags and not refs:
+        raise InputError(f"{', '.join(robust_flags)}: these options change the error against the reference and need --reference")
+    if args.exclude_edges is not None and args.exclude_edges < 0:
+        raise InputError(f"--exclude-edges {args.exclude_edges} is out of range: the window must be >= 0 samples")
+    if args.huber_delta is not None and not (math.isfinite(args.huber_delta) and args.huber_delta > 0):
+        raise InputError(f"--huber-delta {args.huber_delta!r} is out of range: it must be finite and > 0")
+    if args.huber_delta is not None and args.loss != "huber":
+        raise InputError("--huber-delta sets the Huber loss: give --loss huber with it")
+    wcol = [args.weight_column] if args.weight_column is not None else []
+    table, t, h = load_signal(args, columns, refs + wcol)
     label = "<stdin>" if args.input == "-" else args.input
     if h is None:
         h = given.get("h")
@@ -94,9 +121,27 @@ def run(args) -> int:
         ref = np.column_stack([table[r] for r in refs])
         objective = None
         crit_name = "SSE vs reference"
-        res = tune(method, y, h, reference=ref, fixed=fixed_space or None, maxiter=args.maxiter,
-                   popsize=args.popsize, seed=args.seed, start=args.start, progress=progress,
-                   desc=f"tuning {method}")
+        weights = None
+        if wcol:
+            wv = table[args.weight_column]
+            bad = np.flatnonzero(~(np.isfinite(wv) & (wv >= 0)))
+            if bad.size:
+                raise InputError(f"{label}: column {args.weight_column!r}, row {int(bad[0]) + 1}: weight "
+                                 f"{float(wv[bad[0]])!r} is out of range: weights must be finite and >= 0")
+            weights = np.repeat(wv[:, None], len(columns), axis=1)
+        try:
+            res = tune(method, y, h, reference=ref, fixed=fixed_space or None, maxiter=args.maxiter,
+                       popsize=args.popsize, seed=args.seed, start=args.start, progress=progress,
+                       desc=f"tuning {method}", weights=weights, exclude_edges=args.exclude_edges, loss=args.loss,
+                       huber_delta=args.huber_delta, amplitudes=(0.5, 1.0, 2.0) if args.amplitude_robust else None)
+        except ValueError as exc:
+            if "weights" in str(exc):
+                raise InputError(f"{label}: {exc}") from None
+            raise
+        if res.loss == "huber":
+            crit_name = "Huber loss vs reference"
+        if args.amplitude_robust:
+            crit_name += " (mean over the record scaled by 0.5, 1, 2)"
     else:
         ref = None
         kw = {}
@@ -112,7 +157,8 @@ def run(args) -> int:
     d = make(method, h, **res.params)
     est = d.process(y)
     comment = (f"written by sihd tune: {method} on {label} column(s) {', '.join(columns)}\n"
-               f"{crit_name} = {res.score!r}; seed {res.seed}, {res.nit} generations, {res.nfev} candidates")
+               f"{crit_name} = {res.score!r}; seed {res.seed}, {res.nit} generations, {res.nfev} candidates"
+               + (f"\nexcluded {res.excluded} scored samples ({100 * res.excluded_fraction:.3g}%)" if res.excluded else ""))
     dump_params(args.output, method, params, force=args.force, comment=comment)
 
     if refs:
@@ -135,6 +181,16 @@ def run(args) -> int:
         for k, v in res.params.items():
             print(f"  {k} = {v!r}")
         print(f"{crit_name}: {res.score:.6g}" + (f"  (on a search bound: {', '.join(res.on_bound)})" if res.on_bound else ""))
+        if refs and (args.exclude_edges is not None or wcol):
+            what = " and ".join(x for x in (f"{args.exclude_edges} samples around each edge of the reference"
+                                            if args.exclude_edges is not None else "",
+                                            f"weight 0 in column {args.weight_column!r}" if wcol else "") if x)
+            print(f"excluded: {res.excluded} of the scored samples ({100 * res.excluded_fraction:.3g}%): {what}")
+        if res.loss == "huber":
+            print(f"Huber threshold delta = {res.huber_delta:.6g}")
+        for note in res.notes:
+            if not note.startswith("Huber"):
+                print(f"note: {note}")
         print(f"quality: {quality}")
         print(f"wrote {args.output}")
     if args.plot:

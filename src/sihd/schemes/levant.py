@@ -66,7 +66,9 @@ class Levant(KernelScheme):
     kernel_params = ("nd", "nf", "L", *(f"lambda_{i}" for i in range(N_MAX + 1)))
     param_ranges = {"n": Range(2, N_MAX + 1, integer=True), "L": POSITIVE}
     defaults = {"n": 3, "L": 1.0}
-    search_space = SearchSpace((Param("L", 1e-3, 1e14, log=True),), {"n": 3})
+    #: L*h**3 (L bounds the third derivative at n = 3), declared for h = 1 s: [1e-12, 1e5] is 1e-3..1e14 at h = 1 ms
+    search_space = SearchSpace((Param("L", 1e-12, 1e5, log=True),), {"n": 3})
+    search_period_exponents = {"L": -3}
     c_export = True
 
     @classmethod
@@ -239,4 +241,5 @@ class LevantFiltering(Levant):
     nf_default = 1
     param_ranges = {"n": Range(2, N_MAX + 1, integer=True), "nf": Range(1, N_MAX - 1, integer=True), "L": POSITIVE}
     defaults = {"n": 3, "nf": 1, "L": 1.0}
-    search_space = SearchSpace((Param("L", 1e-3, 1e14, log=True),), {"n": 3, "nf": 1})
+    search_space = SearchSpace((Param("L", 1e-12, 1e5, log=True),), {"n": 3, "nf": 1})
+    search_period_exponents = {"L": -3}

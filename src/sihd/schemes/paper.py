@@ -30,7 +30,6 @@ _GAIN_DEFAULTS = {"mu": 1.0, "lambda1": 1e6, "lambda2": 1e6}
 # the paper's search (Section VI): lambda1 = lambda2 = 1e6 fixed, theta, alpha, mu searched
 _LAMBDAS = {"lambda1": 1e6, "lambda2": 1e6}
 _MU = Param("mu", 1e-4, 1e5, log=True)
-_MU_EXPLICIT = Param("mu", 1e-7, 1e4, log=True)  # explicit schemes need h*lambda1*mu < 2
 _ALPHA = Param("alpha", 0.5 + 1e-9, 1.0 - 1e-9)
 _THETA1 = Param("theta1", 0.0, THETA_MAX)
 _THETA2 = Param("theta2", 0.0, THETA_MAX)
@@ -39,8 +38,16 @@ _THETA2 = Param("theta2", 0.0, THETA_MAX)
 # mu (linear case: s^2 + 1e6*mu*s + 1e6*mu^2, damping ratio 500; Levant's usual tuning has
 # a ratio of about 1.4): hopelessly overdamped. So mu = 1 and both effective gains are
 # searched on log scales (SIHD keeps the paper's space, its projectors absorb the gains).
-_L1 = Param("lambda1", 1e-1, 1e6, log=True)
-_L2 = Param("lambda2", 1e-1, 1e12, log=True)
+# Both are in units of the sampling period (declared for h = 1 s, scaled by search_period_exponents):
+# lambda1*h in [1e-5, 1e3] and lambda2*h**2 in [1e-9, 1e6], as 0.1..1e6 and 0.1..1e12 are at h ~ 1e-4 s.
+_L1 = Param("lambda1", 1e-5, 1e3, log=True)
+_L2 = Param("lambda2", 1e-9, 1e6, log=True)
+# The default spaces of the Levant-type and high-gain schemes, in units of the sampling period too:
+# mu*h, so that lambda1*mu*h (the correction per sample) is the same at every period: the bounds are
+# those of 1e-4..1e5 (1e-7..1e4 for the explicit schemes, which need h*lambda1*mu < 2) at h = 1 ms.
+_MU_PERIOD = Param("mu", 1e-7, 1e2, log=True)
+_MU_EXPLICIT_PERIOD = Param("mu", 1e-10, 10.0, log=True)
+_PER_PERIOD = {"mu": -1, "lambda1": -1, "lambda2": -2}
 
 # PyNumDiff's optimizer (Nelder-Mead from every seed combination): seeds and bounds
 _TH = (0.0, 0.999999)
@@ -150,8 +157,9 @@ class ExplicitHomogeneous(_PaperScheme):
     kernel = K.EXPLICIT
     param_ranges = {"alpha": Range(0.5, 1.0), **_GAINS}
     defaults = {"alpha": 0.5, **_GAIN_DEFAULTS}
-    search_space = SearchSpace((Param("alpha", 0.5, 1.0), _MU_EXPLICIT), _LAMBDAS)
+    search_space = SearchSpace((Param("alpha", 0.5, 1.0), _MU_EXPLICIT_PERIOD), _LAMBDAS)
     bench_space = SearchSpace((Param("alpha", 0.5, 1.0), _L1, _L2), {"mu": 1.0})
+    search_period_exponents = _PER_PERIOD
     pynumdiff_space = ({"alpha": [0.6, 0.8, 1.0], "mu": _PND_EXPLICIT_MU},
                        {"alpha": (0.5, 1.0), "mu": _MU_EXPLICIT_B})
     c_step = _explicit_c
@@ -170,8 +178,9 @@ class ExplicitLevant(ExplicitHomogeneous):
     param_ranges = dict(_GAINS)
     defaults = dict(_GAIN_DEFAULTS)
     fixed = {"alpha": 0.5}
-    search_space = SearchSpace((_MU_EXPLICIT,), _LAMBDAS)
+    search_space = SearchSpace((_MU_EXPLICIT_PERIOD,), _LAMBDAS)
     bench_space = SearchSpace((_L1, _L2), {"mu": 1.0})
+    search_period_exponents = _PER_PERIOD
     pynumdiff_space = ({"mu": _PND_EXPLICIT_MU}, {"mu": _MU_EXPLICIT_B})
 
 
@@ -188,8 +197,9 @@ class HighGain(ExplicitHomogeneous):
     param_ranges = dict(_GAINS)
     defaults = dict(_GAIN_DEFAULTS)
     fixed = {"alpha": 1.0}
-    search_space = SearchSpace((_MU_EXPLICIT,), _LAMBDAS)
+    search_space = SearchSpace((_MU_EXPLICIT_PERIOD,), _LAMBDAS)
     bench_space = SearchSpace((_L1, _L2), {"mu": 1.0})
+    search_period_exponents = _PER_PERIOD
     pynumdiff_space = ({"mu": _PND_EXPLICIT_MU}, {"mu": _MU_EXPLICIT_B})
 
 
@@ -420,8 +430,9 @@ class ImplicitLevant(_PaperScheme):
     param_ranges = dict(_GAINS)
     defaults = dict(_GAIN_DEFAULTS)
     fixed = {"alpha": 0.5}
-    search_space = SearchSpace((Param("mu", 1e-4, 1e5, log=True),), _LAMBDAS)
+    search_space = SearchSpace((_MU_PERIOD,), _LAMBDAS)
     bench_space = SearchSpace((_L1, _L2), {"mu": 1.0})
+    search_period_exponents = _PER_PERIOD
     pynumdiff_space = ({"mu": [0.01, 0.1, 1.0, 10.0]}, {"mu": _MU_B})
 
     def c_step(self, c):
@@ -478,8 +489,9 @@ class ImplicitHomogeneous(_PaperScheme):
     kernel = K.IMPLICIT_HOMOGENEOUS
     param_ranges = {"alpha": Range(0.5, 1.0, lo_closed=False, hi_closed=False), **_GAINS}
     defaults = {"alpha": 0.75, **_GAIN_DEFAULTS}
-    search_space = SearchSpace((_ALPHA, _MU), _LAMBDAS)
+    search_space = SearchSpace((_ALPHA, _MU_PERIOD), _LAMBDAS)
     bench_space = SearchSpace((Param("alpha", 0.5 + 1e-9, 1.0 - 1e-9), _L1, _L2), {"mu": 1.0})
+    search_period_exponents = _PER_PERIOD
     pynumdiff_space = ({"alpha": [0.6, 0.75, 0.9], "mu": [0.01, 0.1, 1.0]},
                        {"alpha": (0.501, 0.999), "mu": _MU_B})
 

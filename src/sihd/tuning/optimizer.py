@@ -332,7 +332,6 @@ def _nested_search(method, obj, res, common, notes):
     sub = with_method(simpler)
     rs = _tune_one(simpler, None, obj.h, objective=sub, **{**common, "desc": f"tuning {simpler}"})
     if not res.score > rs.score:
-        notes.append(f"{simpler} tuned too: score {rs.score:.6g}, not below {method}'s")
         return res
     sp = obj.space
     mapped = cls.from_nested(rs.params, obj.h)

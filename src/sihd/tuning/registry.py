@@ -105,8 +105,13 @@ def get_space(method: str, space: SearchSpace | None = None, fixed: dict | None 
         value finite. A string, a bool or any other non-real value raises
         TypeError.
     h : float, optional
-        Sampling period (s), > 0. A ``cutoff`` searched in Hz is then kept
-        below ``CUTOFF_MAX/h`` (the Nyquist frequency is ``0.5/h``).
+        Sampling period (s), > 0. The bounds of the class's own space are
+        then scaled to it: a parameter of ``search_period_exponents`` (k) is
+        searched over its declared bounds times ``h**k`` (the declared
+        bounds hold at h = 1 s: a cutoff in cycles per sample, a Kalman jerk
+        density q with ``q*h**5``, a gain in units of 1/h). A ``cutoff``
+        searched in Hz is also kept below ``CUTOFF_MAX/h`` (the Nyquist
+        frequency is ``0.5/h``). Without ``h`` the declared bounds are returned.
     purpose : {"tune", "bench"}
         Which of the method's spaces is the default.
 
@@ -120,6 +125,7 @@ def get_space(method: str, space: SearchSpace | None = None, fixed: dict | None 
         As described above; the message names the argument, its value and
         what is allowed.
     """
+    own = space is None and isinstance(method, str) and method not in _OVERRIDES
     if space is None:
         space = space_of(method, purpose)
     elif not isinstance(space, SearchSpace):
@@ -130,6 +136,13 @@ def get_space(method: str, space: SearchSpace | None = None, fixed: dict | None 
         fixed = check_fixed(method, fixed, space)
     if fixed:
         space = space.with_fixed(**fixed)
+    cls = REGISTRY.get(method) if isinstance(method, str) else None
+    exps = getattr(cls, "search_period_exponents", {}) if own and cls is not None else {}
+    if h is not None and exps:
+        scaled = {p.name: (p.lo * h ** exps[p.name], p.hi * h ** exps[p.name])
+                  for p in space.params if p.name in exps and not p.integer}
+        if scaled:
+            space = space.with_bounds(**scaled)
     if h is not None and "cutoff" in space.names:
         p = space.params[space.names.index("cutoff")]
         hi = min(p.hi, CUTOFF_MAX / h)
