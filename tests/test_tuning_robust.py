@@ -1,0 +1,155 @@
+"""Tuning on real records: sample weights, edge exclusion, the Huber loss, amplitude-robust
+objectives, and SIHD-2's search next to SIHD-1's optimum."""
+
+import numpy as np
+import pytest
+
+import sihd
+from sihd import metrics
+from sihd.cli import main
+from sihd.io import write_table
+from sihd.tuning import SSEObjective, tune
+from sihd.tuning.objectives import AmplitudeObjective, edge_weights
+
+
+def rc_square(tau_samples=5.0, noise=1e-3, seed=1, half_period=100, n=4000, h=1e-5):
+    """An RC low-pass (time constant tau_samples*h) driven by a +-1 square wave: (y, h, dy/dt)."""
+    rng = np.random.default_rng(seed)
+    k = np.arange(n)
+    u = np.where((k // half_period) % 2 == 0, 1.0, -1.0)
+    a = np.exp(-1.0 / tau_samples)
+    v = np.zeros(n)
+    for i in range(1, n):
+        v[i] = a * v[i - 1] + (1 - a) * u[i - 1]
+    dv = (u - v) / (tau_samples * h)
+    return v + noise * rng.standard_normal(n), h, dv
+
+
+def test_weighted_sse_is_the_mean_over_the_samples_kept():
+    e = np.array([0.0, 0.0, 1.0, 3.0, 2.0, 5.0])
+    r = np.zeros(6)
+    w = np.array([1.0, 1.0, 1.0, 0.0, 1.0, 0.0])
+    assert metrics.sse(e, r, 2, weights=w) == pytest.approx((1.0 + 4.0) / 2)
+    assert metrics.sse(e, r, 2, weights=np.ones(6)) == metrics.sse(e, r, 2)
+    with pytest.raises(ValueError, match="weights"):
+        metrics.sse(e, r, 2, weights=-w)
+
+
+@pytest.mark.parametrize("method", ["sihd2", "butterworth_highpass"])
+def test_weighted_objective_equals_weighted_sse_of_the_estimate(method):
+    y, h, dv = rc_square()
+    w = edge_weights(dv, 3)
+    prm = {"sihd2": dict(alpha=0.8, mu=50.0, theta1=0.2, theta2=0.3), "butterworth_highpass": dict(cutoff=5e3)}[method]
+    obj = SSEObjective(method, y, h, dv, weights=w[:, 0])
+    est = sihd.make(method, h, **prm).process(y).x2
+    assert obj.score_params([prm])[0] == pytest.approx(metrics.sse(est, dv, weights=w[:, 0]), rel=1e-9)
+    assert obj.excluded == int(np.sum(w[y.size // 2:] == 0))
+
+
+def test_edges_of_a_square_wave_are_found_and_a_smooth_reference_has_none():
+    y, h, dv = rc_square(half_period=100, n=4000)
+    w = edge_weights(dv, 3)
+    # 39 edges (every 100 samples after the first), 7 samples each, and the record's first step (the
+    # largest of the decay the record starts in, with no earlier step): samples 0..4
+    assert int(np.sum(w == 0)) == 39 * 7 + 5
+    assert np.all(w[97:104] == 0) and w[96, 0] == 1 and w[104, 0] == 1
+    t = np.arange(5000) * 1e-3
+    noisy_cos = np.cos(7 * t) + 1e-3 * np.random.default_rng(0).standard_normal(t.size)
+    assert np.all(edge_weights(noisy_cos, 3) == 1)
+
+
+def test_tune_reports_what_was_excluded():
+    y, h, dv = rc_square()
+    r = tune("sihd1", y, h, reference=dv, exclude_edges=3, maxiter=10, popsize=6)
+    # the second half's edges (2100..3900, 7 samples each) and the 4 scored samples of the one at 2000
+    assert r.excluded == 19 * 7 + 4
+    assert r.excluded_fraction == pytest.approx(r.excluded / 2000)
+    w = np.ones_like(y)
+    w[3000:3100] = 0.0
+    r2 = tune("sihd1", y, h, reference=dv, weights=w, maxiter=10, popsize=6)
+    assert r2.excluded == 100
+
+
+def test_excluding_edges_tunes_for_accuracy_between_them():
+    y, h, dv = rc_square(tau_samples=20.0, noise=5e-3, half_period=400, n=8000)
+    keep = edge_weights(dv, 10)
+    plain = tune("sihd2", y, h, reference=dv, maxiter=30)
+    masked = tune("sihd2", y, h, reference=dv, exclude_edges=10, maxiter=30)
+    err = {}
+    for name, r in (("plain", plain), ("masked", masked)):
+        est = sihd.make("sihd2", h, **r.params).process(y).x2
+        err[name] = metrics.sse(est, dv, weights=keep[:, 0])
+    assert err["masked"] < err["plain"]
+
+
+def test_huber_loss_resists_outliers_of_the_reference():
+    h = 1e-3
+    t = np.arange(6000) * h
+    y = np.sin(2 * np.pi * 3 * t) + 2e-3 * np.random.default_rng(3).standard_normal(t.size)
+    ref = 2 * np.pi * 3 * np.cos(2 * np.pi * 3 * t)
+    bad = ref.copy()
+    rng = np.random.default_rng(4)
+    bad[rng.choice(t.size, 60, replace=False)] += rng.choice([-1, 1], 60) * 2000.0  # spikes of the reference
+    r_sse = tune("sihd2", y, h, reference=bad, maxiter=30)
+    r_hub = tune("sihd2", y, h, reference=bad, loss="huber", maxiter=30)
+    assert r_hub.loss == "huber" and r_hub.huber_delta > 0
+    true_err = {k: metrics.sse(sihd.make("sihd2", h, **r.params).process(y).x2, ref)
+                for k, r in (("sse", r_sse), ("huber", r_hub))}
+    assert true_err["huber"] <= true_err["sse"]
+    with pytest.raises(ValueError, match="loss"):
+        tune("sihd2", y, h, reference=ref, loss="l1")
+    with pytest.raises(ValueError, match="need reference"):
+        tune("sihd2", y, h, loss="huber")
+
+
+def test_amplitude_objective_is_the_mean_of_the_normalized_scaled_sse():
+    y, h, dv = rc_square(noise=1e-2)
+    base = SSEObjective("sihd2", y, h, dv)
+    obj = AmplitudeObjective(base, (0.5, 1.0, 2.0))
+    prm = dict(alpha=0.7, mu=30.0, theta1=0.1, theta2=0.2)
+    d = sihd.make("sihd2", h, **prm)
+    want = np.mean([metrics.sse(d.process(a * y).x2, a * dv) / a**2 for a in (0.5, 1.0, 2.0)])
+    assert obj.score_params([prm])[0] == pytest.approx(want, rel=1e-9)
+    X = np.array([[0.7, 30.0, 0.1, 0.2]])
+    assert obj.score_population(X)[0] == pytest.approx(want, rel=1e-9)
+    r = tune("sihd2", y, h, reference=dv, amplitudes=(0.5, 1, 2), maxiter=10, popsize=6)
+    assert r.amplitudes == (0.5, 1.0, 2.0)
+
+
+@pytest.mark.parametrize("noise", [1e-3, 1e-2])
+def test_sihd2_is_not_worse_than_sihd1_at_five_samples_per_time_constant(noise):
+    """SIHD-2 nearly contains SIHD-1: tuned on the same record its SSE is at most 1.01 times SIHD-1's."""
+    y, h, dv = rc_square(tau_samples=5.0, noise=noise)
+    s1 = tune("sihd1", y, h, reference=dv).score
+    s2 = tune("sihd2", y, h, reference=dv).score
+    assert s2 <= 1.01 * s1
+
+
+def test_sihd1_to_sihd2_mapping_gives_the_same_x2_correction_where_n2_saturates():
+    h = 1e-4
+    p1 = dict(alpha=0.8, mu=200.0, theta1=0.3, lambda1=1e6, lambda2=1e6)
+    p2 = sihd.SIHD2.from_nested(p1, h)
+    assert p2["alpha"] == pytest.approx(0.9)
+    # (lambda2/lambda1)*mu1*(1-theta1) == h*lambda2*mu2**2
+    assert p1["mu"] * (1 - p1["theta1"]) == pytest.approx(h * 1e6 * p2["mu"] ** 2)
+    assert p2["theta1"] == p1["theta1"] and p2["theta2"] == 0.0
+
+
+def test_cli_tune_exclude_edges_weight_column_and_huber(tmp_path, capsys):
+    y, h, dv = rc_square()
+    w = np.ones_like(y)
+    w[3000:3050] = 0.0
+    src = str(tmp_path / "rc.csv")
+    write_table(src, {"y": y, "dy": dv, "w": w})
+    out = str(tmp_path / "p.toml")
+    rc = main(["tune", src, "--column", "y", "--reference", "dy", "--h", str(h), "--method", "sihd1", "-o", out,
+               "--exclude-edges", "3", "--weight-column", "w", "--loss", "huber", "--maxiter", "8", "--popsize", "5"])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "excluded: " in text and "Huber threshold delta" in text
+    assert "3 samples around each edge" in text and "'w'" in text
+    assert main(["tune", src, "--column", "y", "--h", str(h), "--method", "sihd1", "-o", str(tmp_path / "q.toml"),
+                 "--exclude-edges", "3"]) == 2
+    assert "need --reference" in capsys.readouterr().err
+    assert main(["tune", src, "--column", "y", "--reference", "dy", "--h", str(h), "--method", "sihd1",
+                 "-o", str(tmp_path / "q.toml"), "--exclude-edges", "-1"]) == 2
