@@ -26,6 +26,7 @@ from ..io import atomic_write_bytes
 from ..methods import make
 from ..params_io import dump_params
 from ..tuning import get_space, tune
+from ..tuning.reference_free import choose_window
 from ._common import add_common, check_output, load_signal, parse_kv, resolve_method
 
 
@@ -42,7 +43,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the optimizer (0)")
     parser.add_argument("--start", type=int, help="first scored sample (default n//2 with a reference, n//10 without)")
     parser.add_argument("--window", type=int, default=None,
-                        help="reference-free criterion: future samples per polynomial fit (10)")
+                        help="reference-free criterion: future samples per polynomial fit (default: chosen from "
+                             "the signal, the window of least estimated proxy noise plus bias, 10 or more)")
     parser.add_argument("--degree", type=int, default=None,
                         help="reference-free criterion: polynomial degree (3)")
     parser.add_argument("--exclude-edges", type=int, default=None, metavar="W",
@@ -145,10 +147,10 @@ def run(args) -> int:
     else:
         ref = None
         kw = {}
-        if args.window is not None:
-            kw["window"] = args.window
         if args.degree is not None:
             kw["degree"] = args.degree
+        # the window of least estimated proxy error (noise and polynomial bias) unless given
+        kw["window"] = args.window if args.window is not None else choose_window(y, h, **kw)
         objective = criteria.reference_free_objective(method, y, h, fixed=fixed_space or None, start=args.start, **kw)
         crit_name = "reference-free criterion"
         res = tune(method, y, h, objective=objective, maxiter=args.maxiter, popsize=args.popsize,
@@ -175,7 +177,8 @@ def run(args) -> int:
             err_txt = f"estimated RMS derivative error ~ {math.sqrt(est_sse):.3g} (rough: criterion minus the proxy's own noise)"
         else:
             err_txt = "RMS derivative error not resolvable (the criterion is within the proxy's own noise)"
-        quality = f"signal noise std ~ {sig:.3g}; {err_txt}"
+        quality = (f"signal noise std ~ {sig:.3g}; {err_txt}; criterion window {objective.window} samples"
+                   + ("" if args.window is not None else " (chosen from the signal)"))
     if not args.quiet:
         print(f"method {method}, h = {h!r} s")
         for k, v in res.params.items():

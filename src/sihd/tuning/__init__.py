@@ -8,7 +8,10 @@
 - :mod:`.objectives`: what is minimized, the paper's SSE against a reference
   (:class:`SSEObjective`); without a reference, :mod:`sihd.criteria`;
 - :mod:`.optimizer`: :func:`tune`, seeded differential evolution, and its
-  :class:`TuneResult`.
+  :class:`TuneResult`;
+- :mod:`.reference_free`: :func:`tune_reference_free`, tuning without a
+  reference with the criterion's window (:func:`choose_window`) and the
+  method chosen from the data.
 
 Only :mod:`.spaces` is imported with this package (the method classes build
 their spaces from it at import); the other names are loaded on first use.
@@ -35,7 +38,8 @@ from .spaces import CUTOFF_MAX, THETA_MAX, Param, SearchSpace
 _LAZY = {
     "SPACES": "registry", "KERNEL_CODES": "registry", "register_space": "registry", "get_space": "registry",
     "space_of": "registry", "Objective": "objectives", "SSEObjective": "objectives",
-    "TuneResult": "optimizer", "tune": "optimizer",
+    "TuneResult": "optimizer", "tune": "optimizer", "AmplitudeObjective": "objectives",
+    "edge_weights": "objectives", "tune_reference_free": "reference_free", "choose_window": "reference_free",
 }
 
 
@@ -50,5 +54,6 @@ def __getattr__(name):
 
 __all__ = [
     "Param", "SearchSpace", "THETA_MAX", "CUTOFF_MAX", "SPACES", "KERNEL_CODES", "register_space",
-    "get_space", "space_of", "Objective", "SSEObjective", "TuneResult", "tune",
+    "get_space", "space_of", "Objective", "SSEObjective", "AmplitudeObjective", "edge_weights", "TuneResult", "tune",
+    "tune_reference_free", "choose_window",
 ]

@@ -1,0 +1,195 @@
+"""Tuning without a reference, with the criterion's window and the method chosen from the data.
+
+The reference-free criterion of :mod:`sihd.criteria` compares a candidate's
+causal estimate with a future-only proxy: the derivative of the degree-3
+least-squares polynomial through the next ``window`` samples. Its error
+against the true derivative has two parts: the proxy's noise, of variance
+``sigma**2 * ||w_W||**2 / h**2`` (``w_W`` the proxy's weights,
+:func:`sihd.criteria.proxy_weights`), which falls as ``W**-3``; and its
+polynomial bias, which grows as ``W**3`` for a smooth signal. A window of 10
+samples suits a signal that changes over tens of samples; on an oversampled
+one (thousands of samples per period) its noise swamps the differences
+between candidates and the tuner fits the noise.
+
+:func:`choose_window` estimates both parts from the signal and returns the
+window of least proxy error. :func:`tune_reference_free` tunes each method of
+a short list with that window and returns the best by the criterion (the
+criterion is the same function of the same proxy for every method, so the
+scores compare).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from .. import criteria
+from .._validation import POSITIVE, as_signal, check_int, check_real
+
+__all__ = ["choose_window", "tune_reference_free", "REFERENCE_FREE_METHODS", "WINDOW_MAX"]
+
+#: the methods :func:`tune_reference_free` tries when ``method`` is None, in this order
+REFERENCE_FREE_METHODS = ("sihd2", "sihd1", "sihd3")
+#: largest window :func:`choose_window` returns, in samples
+WINDOW_MAX = 4096
+
+
+def _proxy_noise_gain(window: int, degree: int) -> np.ndarray:
+    return criteria.proxy_weights(window, degree)
+
+
+def choose_window(y, h: float, degree: int = criteria.DEGREE_DEFAULT, *, max_window: int | None = None) -> int:
+    """The window (samples) of least estimated proxy error for the reference-free criterion.
+
+    For windows ``W`` on a doubling grid from 10 up to ``min(WINDOW_MAX, n // 20)``
+    the proxy's mean square error is estimated as
+
+        MSE(W) = sigma**2 * ||w_W||**2 / h**2 + bias(W)**2,
+        bias(W)**2 ~ (8/7)**2 * max(0, mean((d_W - d_{W/2})**2) - sigma**2 * ||w_W - w_{W/2}||**2 / h**2)
+
+    where ``d_W`` is the proxy of window W (:func:`sihd.criteria.future_derivative_proxy`),
+    ``sigma`` the noise standard deviation (:func:`sihd.criteria.noise_std`),
+    and the weights of the two windows are aligned on the same future samples.
+    The bias of a degree-3 extrapolation grows as ``W**3``, so ``d_{W/2}``'s is
+    1/8 of ``d_W``'s, whence the factor (8/7)**2; the subtracted term is the
+    exact variance of the noise in ``d_W - d_{W/2}``. The grid stops at the
+    first window whose estimate rises above twice the best.
+
+    Parameters
+    ----------
+    y : array_like, shape (n,) or (n, r)
+        Signal, finite.
+    h : float
+        Sampling period in seconds, > 0.
+    degree : int
+        Degree of the proxy's polynomial (the criterion's), 1 to 5.
+    max_window : int, optional
+        Upper limit of the grid, an integer >= 10 (default
+        ``min(WINDOW_MAX, n // 20)``).
+
+    Returns
+    -------
+    int
+        A window in samples, >= 10 (the criterion's default when the signal
+        is too short for a longer one).
+    """
+    from scipy.signal import fftconvolve
+
+    arr, _ = as_signal(y, "y")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError("y must be finite to choose the window of the reference-free criterion")
+    h = check_real("h", h, POSITIVE)
+    degree = check_int("degree", degree, 1, 5)
+    Y = arr.reshape(arr.shape[0], -1)
+    n = Y.shape[0]
+    top = min(WINDOW_MAX, n // 20)
+    if max_window is not None:
+        top = min(top, check_int("max_window", max_window, criteria.WINDOW_DEFAULT))
+    base = criteria.WINDOW_DEFAULT
+    if top < 2 * base:
+        return base
+    sigma = criteria.noise_std(Y, base, degree)
+    grid = [base]
+    while grid[-1] * 2 <= top:
+        grid.append(grid[-1] * 2)
+
+    def proxy(W):
+        w = _proxy_noise_gain(W, degree)
+        m = n - W
+        # d[j] = sum_i w[i] * y[j + 1 + i] / h, j = 0 .. n - W - 1
+        out = np.stack([fftconvolve(Y[1:, c], w[::-1], mode="valid")[:m] for c in range(Y.shape[1])], axis=1)
+        return out / h, w
+
+    prev_d, prev_w = proxy(grid[0])
+    best_w, best = grid[0], sigma * sigma * float(np.dot(prev_w, prev_w)) / (h * h)
+    for W in grid[1:]:
+        d, w = proxy(W)
+        m = d.shape[0]
+        diff = d - prev_d[:m]
+        wp = np.zeros(W)
+        wp[: prev_w.size] = prev_w
+        noise_diff = sigma * sigma * float(np.dot(w - wp, w - wp)) / (h * h)
+        bias2 = (8.0 / 7.0) ** 2 * max(0.0, float(np.mean(diff * diff)) - noise_diff)
+        mse = sigma * sigma * float(np.dot(w, w)) / (h * h) + bias2
+        if mse < best:
+            best_w, best = W, mse
+        elif mse > 2.0 * best:
+            break
+        prev_d, prev_w = d, w
+    return int(best_w)
+
+
+def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFERENCE_FREE_METHODS,
+                        window: int | None = None, degree: int = criteria.DEGREE_DEFAULT, maxiter: int = 40,
+                        popsize: int = 12, seed: int = 0, start: int | None = None, progress=False,
+                        fixed: dict | None = None):
+    """Tune without a reference: the criterion's window chosen from the data, the method too.
+
+    Parameters
+    ----------
+    y : array_like, shape (n,) or (n, r)
+        Signal, r records at period ``h``, finite.
+    h : float
+        Sampling period in seconds, > 0.
+    method : str, optional
+        The method to tune; default None: each of ``methods``, returning the
+        one of least criterion.
+    methods : sequence of str
+        Methods tried when ``method`` is None (default ``("sihd2", "sihd1", "sihd3")``).
+    window : int, optional
+        The criterion's window in samples; default :func:`choose_window`.
+    degree : int
+        The proxy's polynomial degree (3).
+    maxiter, popsize, seed, start, progress
+        As :func:`sihd.tuning.tune` (fewer generations by default: 40 of
+        12 candidates per parameter).
+    fixed : dict, optional
+        Parameters held fixed, as :func:`sihd.tuning.tune`; only with one
+        ``method``.
+
+    Returns
+    -------
+    TuneResult
+        ``method`` the chosen method, ``params`` its parameters,
+        ``window`` the criterion's window used, ``elapsed`` the seconds
+        taken in all (window choice and every method tried), ``notes`` the
+        score of each method tried.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sihd.tuning import tune_reference_free
+    >>> h = 1e-3
+    >>> t = np.arange(4000) * h
+    >>> y = np.sin(2 * np.pi * 2 * t) + 1e-3 * np.random.default_rng(0).standard_normal(t.size)
+    >>> r = tune_reference_free(y, h, "sihd2", maxiter=5, popsize=5)
+    >>> r.method, r.window >= 10
+    ('sihd2', True)
+    """
+    from .optimizer import tune
+
+    t0 = time.perf_counter()
+    h = check_real("h", h, POSITIVE)
+    if window is None:
+        window = choose_window(y, h, degree)
+    names = (method,) if method is not None else tuple(methods)
+    if not names:
+        raise ValueError("methods must name at least one method")
+    if fixed and len(names) > 1:
+        raise ValueError("fixed= holds one method's parameters: give method= with it")
+    results = []
+    for m in names:
+        obj = criteria.reference_free_objective(m, y, h, window=window, degree=degree, start=start, fixed=fixed)
+        results.append(tune(m, None, h, objective=obj, maxiter=maxiter, popsize=popsize, seed=seed,
+                            progress=progress, desc=f"tuning {m}"))
+    best = min(results, key=lambda r: r.score)
+    best.window = int(window)
+    best.notes = [f"criterion window {window} samples"] + [
+        f"{r.method}: criterion {r.score:.6g}" for r in results] if len(results) > 1 else [
+        f"criterion window {window} samples"]
+    best.elapsed = time.perf_counter() - t0
+    if not math.isfinite(best.score):  # pragma: no cover - tune raises first
+        raise RuntimeError("no method gave a finite criterion")
+    return best
