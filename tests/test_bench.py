@@ -365,3 +365,51 @@ def test_cli_quick(tmp_path):
     assert cli.main(["bench", "--quick", "--quiet", "--out", str(out)]) == 0
     for f in B.OUTPUT_FILES:
         assert (out / f).is_file()
+
+
+# ------------------------------------------------------------ servo, leave-one-out over the position runs
+needs_runs = pytest.mark.skipif(
+    not all((servo.default_folder() / f).is_file() for f in servo.EXPERIMENTS + (servo.IDENT,)),
+    reason="servo position runs absent")
+
+
+@needs_runs
+def test_servo_experiments_loader_aligns_every_run_like_experiment3():
+    runs = servo.load_servo_experiments()
+    assert sorted(runs) == [f"servo_experiment{k}" for k in (1, 2, 3, 4)]
+    d = servo.load_servo()
+    np.testing.assert_array_equal(runs["servo_experiment3"].y, d.experiment.y)
+    np.testing.assert_array_equal(runs["servo_experiment3"].reference, d.experiment.reference)
+    for name, r in runs.items():
+        raw = servo.load_mat_columns(servo.default_folder() / f"{name[len('servo_'):]}.mat", ("angle_real", "tach_raw"))
+        assert r.h == 0.01 and r.y.size == raw["angle_real"].size - 1 - d.lag
+        np.testing.assert_array_equal(r.y, raw["angle_real"][1 + d.lag:])
+        # the encoder's slope follows the aligned tach (an RMS residual far below the speeds reached)
+        bd = sihd.make("backward_difference", 0.01).process(r.y).x2
+        assert np.sqrt(np.mean((bd[10:] - r.reference[10:]) ** 2)) < 0.2 * np.max(np.abs(r.reference))
+
+
+@needs_runs
+def test_bench_servo_leave_one_out_tunes_on_one_run_and_scores_on_the_others():
+    cfg = B.BenchConfig(signals=[B.SignalSpec("servo_loo", dict(train=f"experiment{k}")) for k in (1, 4)],
+                        methods=("sihd2", "butterworth_highpass"), maxiter=2, popsize=3, heldout_seeds=(1,),
+                        throughput_samples=200, offline=False)
+    res = B.run_benchmark(cfg)
+    assert set(res["signals"]) == {"servo_loo_experiment1", "servo_loo_experiment4"}
+    info = res["signals"]["servo_loo_experiment1"]
+    assert info["train"] == "servo_experiment1"
+    assert sorted(info["heldout"]) == ["servo_experiment2", "servo_experiment3", "servo_experiment4"]
+    assert {r["signal"] for r in res["rows"]} == set(res["signals"])
+    assert all(math.isfinite(r["rmse"]) for r in res["rows"])
+    # next to the identification -> experiment3 transfer in the full grid
+    full = [s for s in B.BenchConfig.full().signals if s.kind.startswith("servo")]
+    assert [s.kind for s in full] == ["servo"] + ["servo_loo"] * 4
+
+
+def test_bench_servo_leave_one_out_skips_cleanly_without_the_runs(tmp_path):
+    cfg = B.BenchConfig(signals=[B.SignalSpec("servo_loo", dict(train="experiment1"))], methods=("zero",),
+                        maxiter=1, popsize=2, heldout_seeds=(1,), throughput_samples=200, offline=False,
+                        servo_dir=str(tmp_path))
+    res = B.run_benchmark(cfg)
+    assert not res["signals"] and res["skipped"][0]["kind"] == "servo_loo"
+    assert str(tmp_path) in res["skipped"][0]["reason"]

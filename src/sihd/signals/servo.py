@@ -8,7 +8,9 @@ for their origin and licence. Sampling period 0.01 s.
 - ``identification_tacho.mat``: ``enc`` shaft angle (rad), ``tach`` speed
   (rad/s), a staircase of steady speeds;
 - ``experiment3.mat``: ``angle_real`` (rad) and ``tach_raw`` (rad/s) of a
-  position-servo run.
+  position-servo run; ``experiment1.mat``, ``experiment2.mat`` and
+  ``experiment4.mat`` are three more runs with the same variables
+  (:func:`load_servo_experiments`).
 
 The signal to differentiate is the encoder angle, the reference is the
 tachogenerator. The tach has its own gain and a small lag relative to the
@@ -19,7 +21,8 @@ to the encoder's central difference ``(enc[k+1] - enc[k-1]) / (2 Ts)``, a
 non-causal but unbiased slope at sample k. The aligned reference
 ``g*tach[k - L]`` is then used for both files. The first sample of
 ``experiment3``'s ``angle_real`` is a logging artefact (0.2746 rad followed
-by zeros) and is dropped.
+by zeros) and is dropped; the other experiments start with the same artefact,
+dropped the same way.
 """
 
 from __future__ import annotations
@@ -34,11 +37,13 @@ from ..errors import InputError
 from .testsignals import TestSignal
 
 __all__ = ["TS", "candidate_folders", "default_folder", "servo_available", "load_mat_columns",
-           "fit_tach_alignment", "ServoData", "load_servo"]
+           "fit_tach_alignment", "ServoData", "load_servo", "EXPERIMENTS", "load_servo_experiments"]
 
 TS = 0.01  # s, sampling period of both recordings
 IDENT = "identification_tacho.mat"
 EXPERIMENT = "experiment3.mat"
+#: the position-servo runs, each a leave-one-out record of the benchmark
+EXPERIMENTS = ("experiment1.mat", "experiment2.mat", "experiment3.mat", "experiment4.mat")
 MAX_LAG = 5
 
 
@@ -203,3 +208,37 @@ def load_servo(folder=None) -> ServoData:
     e = _aligned("servo_experiment3", exp["angle_real"][1:], exp["tach_raw"][1:], gain, lag,
                  {**cfg, "file": EXPERIMENT, "dropped_first_sample": True})
     return ServoData(a, e, gain, lag, rms)
+
+
+def load_servo_experiments(folder=None) -> dict:
+    """The position-servo runs of ``folder`` that exist, aligned as :func:`load_servo` aligns experiment3.
+
+    Returns
+    -------
+    dict
+        ``"servo_experiment<k>"`` -> :class:`~sihd.signals.testsignals.TestSignal`
+        for each of :data:`EXPERIMENTS` present (the encoder angle ``y`` in
+        rad, the aligned tach ``reference`` in rad/s, the first sample
+        dropped), with the gain and lag fitted on the identification file;
+        empty when the identification file is absent.
+
+    Raises
+    ------
+    InputError
+        If a file is malformed.
+    """
+    f = Path(folder) if folder is not None else default_folder()
+    if not (f / IDENT).is_file():
+        return {}
+    ident = load_mat_columns(f / IDENT, ("enc", "tach"))
+    gain, lag, rms = fit_tach_alignment(ident["enc"], ident["tach"])
+    cfg = dict(kind="servo", folder=str(f), gain=gain, lag=lag, fit_rms=rms, h=TS)
+    out = {}
+    for nm in EXPERIMENTS:
+        if not (f / nm).is_file():
+            continue
+        d = load_mat_columns(f / nm, ("angle_real", "tach_raw"))
+        name = "servo_" + nm[: -len(".mat")]
+        out[name] = _aligned(name, d["angle_real"][1:], d["tach_raw"][1:], gain, lag,
+                             {**cfg, "file": nm, "dropped_first_sample": True})
+    return out

@@ -25,8 +25,11 @@ class SignalSpec:
     """One benchmark signal: a generator of :mod:`sihd.signals.testsignals`.
 
     ``kind`` is ``"rc"``, ``"chirp"``, ``"double_integrator"``, ``"rc_square"``,
-    ``"servo"`` or ``"pynumdiff"``; ``kwargs`` go to the generator (``h``
-    included); records differ only by their noise seed.
+    ``"servo"``, ``"servo_loo"`` or ``"pynumdiff"``; ``kwargs`` go to the generator (``h``
+    included); records differ only by their noise seed. ``"servo"`` tunes on the
+    identification file and scores on experiment3; ``"servo_loo"`` tunes on the
+    position run ``kwargs["train"]`` (``"experiment1"`` to ``"experiment4"``) and
+    scores on the other runs.
     """
 
     kind: str
@@ -89,6 +92,8 @@ class BenchConfig:
             SignalSpec("rc_square", dict(h=2e-4, duration=0.5, noise_std=0.05)),
             SignalSpec("servo", {}),
         ]
+        # leave-one-out over the servo's four position runs: tuned on one, scored on the three others
+        sig += [SignalSpec("servo_loo", dict(train=f"experiment{k}")) for k in (1, 2, 3, 4)]
         sig += [SignalSpec("pynumdiff", dict(problem=p, dt=0.01, noise_std=s))
                 for p in ("sine", "triangle", "pop_dyn", "linear_autonomous", "pi_cruise_control", "lorenz_x")
                 for s in (0.01, 0.1)]

@@ -67,6 +67,8 @@ def _records(spec: SignalSpec, cfg: BenchConfig):
         d = servo.load_servo(folder)
         # noise on the angle: the encoder quantization step (rad) / sqrt(12)
         return d.identification, [d.experiment], 1.534e-3 / math.sqrt(12.0)
+    if kind == "servo_loo":
+        return _servo_loo_records(spec, cfg)
     if kind == "pynumdiff":
         if not _pynumdiff_available():
             return None
@@ -80,6 +82,18 @@ def _records(spec: SignalSpec, cfg: BenchConfig):
     train = gen(h, seed=cfg.train_seed, **kw)
     held = [gen(h, seed=s, **kw) for s in cfg.heldout_seeds]
     return train, held, train.noise_std
+
+
+def _servo_loo_records(spec, cfg):
+    """Leave-one-out over the servo's position runs: (the run named by ``spec.kwargs["train"]``, [the other
+    runs], noise_std), or None when that run or every other one is absent."""
+    folder = cfg.servo_dir if cfg.servo_dir is not None else servo.default_folder()
+    runs = servo.load_servo_experiments(folder)
+    train = runs.get(f"servo_{spec.kwargs.get('train', 'experiment1')}")
+    held = [r for n, r in runs.items() if train is not None and r.name != train.name]
+    if train is None or not held:
+        return None
+    return train, held, 1.534e-3 / math.sqrt(12.0)
 
 
 def _servo_absent_reason(cfg) -> str:
@@ -303,7 +317,8 @@ def run(config: BenchConfig | None = None, *, progress: bool | None = False) -> 
                             "reason": "pynumdiff is not installed" if spec.kind == "pynumdiff"
                             else _servo_absent_reason(cfg)})
             continue
-        signals[got[0].name if spec.kind != "servo" else "servo_experiment3"] = got
+        name = {"servo": "servo_experiment3", "servo_loo": f"servo_loo_{spec.kwargs.get('train', 'experiment1')}"}
+        signals[name.get(spec.kind, got[0].name)] = got
     tasks = [(s, m) for s in signals for m in cfg.methods]
     do_offline = cfg.offline and _pynumdiff_available()
     n_off = len(signals) * 2 if do_offline else 0

@@ -130,6 +130,18 @@ def _sihd_verdict(res: dict) -> list[str]:
                    f"the best, `{best['method']}`, has a delay of {best['delay']} samples. A method tuned on "
                    "one recording does not transfer to a recording with other dynamics; this is what the "
                    "held-out protocol is there to show.")
+    loo = {n: rs for n, rs in by.items() if n.startswith("servo_loo_")}
+    if loo:
+        parts = []
+        for sname, rs in sorted(loo.items()):
+            best = min(rs.values(), key=lambda r: r["rank"])
+            sb = min((r for m, r in rs.items() if m in SIHD_METHODS), key=lambda r: r["rank"], default=None)
+            if sb is not None:
+                parts.append(f"`{sname[len('servo_loo_'):]}`: best `{best['method']}` RMSE {_g(best['rmse'], 4)}, "
+                             f"best SIHD `{sb['method']}` {_g(sb['rmse'], 4)}")
+        if parts:
+            out.append("- Servo leave-one-out (tuned on one position run, scored on the three others): "
+                       + "; ".join(parts) + ".")
     return out
 
 
@@ -205,7 +217,8 @@ def docs_markdown(res: dict, figdir: str = ".") -> str:
          f"- **Held-out scores.** The tuned parameters are scored on records the tuner never saw: other noise "
          f"seeds ({', '.join(str(s) for s in cfg['heldout_seeds'])}; training seed {cfg['train_seed']}) of "
          "each simulated signal; for the servo, tuned on `identification_tacho.mat` and scored on "
-         "`experiment3.mat`. Both the training RMSE and the held-out RMSE are reported: a method that only "
+         "`experiment3.mat`, and, leave-one-out over the four position runs `experiment1.mat` to "
+         "`experiment4.mat` (`servo_loo_<run>`), tuned on one run and scored on the three others. Both the training RMSE and the held-out RMSE are reported: a method that only "
          "shines on its training record shows a large gap.",
          "- **Metrics** (second half of each held-out record, averaged over records): RMSE and SSE of the "
          "derivative; nRMSE = RMSE / RMS of the reference (the `zero` estimator scores 1); peak error; the "
