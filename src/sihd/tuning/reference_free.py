@@ -31,7 +31,7 @@ from .._validation import POSITIVE, as_signal, check_int, check_real
 __all__ = ["choose_window", "tune_reference_free", "REFERENCE_FREE_METHODS", "WINDOW_MAX"]
 
 #: the methods :func:`tune_reference_free` tries when ``method`` is None, in this order
-REFERENCE_FREE_METHODS = ("sihd2", "sihd1", "sihd3")
+REFERENCE_FREE_METHODS = ("sihd2", "sihd3", "sihd4")
 #: largest window :func:`choose_window` returns, in samples
 WINDOW_MAX = 4096
 
@@ -43,19 +43,25 @@ def _proxy_noise_gain(window: int, degree: int) -> np.ndarray:
 def choose_window(y, h: float, degree: int = criteria.DEGREE_DEFAULT, *, max_window: int | None = None) -> int:
     """The window (samples) of least estimated proxy error for the reference-free criterion.
 
-    For windows ``W`` on a doubling grid from 10 up to ``min(WINDOW_MAX, n // 20)``
-    the proxy's mean square error is estimated as
+    The criterion's error has two parts that depend on the window W. The
+    proxy's noise adds a constant to every candidate's score; what it changes
+    between candidates is its sampling fluctuation, of order
+    ``F(W) = sigma**2 * ||w_W||**2 / h**2 * W / m`` (m scored samples,
+    correlated over W). The proxy's polynomial bias ``b(W)`` is correlated
+    with a candidate's lag, and shifts the optimum. The window returned
+    minimizes ``F(W) + b(W)**2`` over a doubling grid from 10 up to
+    ``min(WINDOW_MAX, n // 20)``, where
 
-        MSE(W) = sigma**2 * ||w_W||**2 / h**2 + bias(W)**2,
-        bias(W)**2 ~ (8/7)**2 * max(0, mean((d_W - d_{W/2})**2) - sigma**2 * ||w_W - w_{W/2}||**2 / h**2)
+        b(W)**2 ~ (8/7)**2 * (mean((d_W - d_{W/2})**2) - sigma**2 * ||w_W - w_{W/2}||**2 / h**2)
 
-    where ``d_W`` is the proxy of window W (:func:`sihd.criteria.future_derivative_proxy`),
-    ``sigma`` the noise standard deviation (:func:`sihd.criteria.noise_std`),
-    and the weights of the two windows are aligned on the same future samples.
-    The bias of a degree-3 extrapolation grows as ``W**3``, so ``d_{W/2}``'s is
-    1/8 of ``d_W``'s, whence the factor (8/7)**2; the subtracted term is the
-    exact variance of the noise in ``d_W - d_{W/2}``. The grid stops at the
-    first window whose estimate rises above twice the best.
+    (``d_W`` the proxy of window W, :func:`sihd.criteria.future_derivative_proxy`;
+    ``sigma`` the noise standard deviation, :func:`sihd.criteria.noise_std`;
+    the subtracted term is the exact noise variance of the difference; the
+    bias of a degree-3 extrapolation grows as ``W**3``, so ``d_{W/2}``'s is
+    1/8 of ``d_W``'s). The bias is resolved at the first window where that
+    excess stands out of twice its sampling fluctuation; below it, it is
+    extrapolated as ``W**6``. When no bias is resolved, the largest window
+    of the grid is returned.
 
     Parameters
     ----------
@@ -103,7 +109,8 @@ def choose_window(y, h: float, degree: int = criteria.DEGREE_DEFAULT, *, max_win
         return out / h, w
 
     prev_d, prev_w = proxy(grid[0])
-    best_w, best = grid[0], sigma * sigma * float(np.dot(prev_w, prev_w)) / (h * h)
+    fluct = {grid[0]: sigma * sigma * float(np.dot(prev_w, prev_w)) / (h * h) * grid[0] / prev_d.shape[0]}
+    first_sig = None  # (W, bias**2) of the smallest window whose bias stands out of its noise
     for W in grid[1:]:
         d, w = proxy(W)
         m = d.shape[0]
@@ -111,14 +118,21 @@ def choose_window(y, h: float, degree: int = criteria.DEGREE_DEFAULT, *, max_win
         wp = np.zeros(W)
         wp[: prev_w.size] = prev_w
         noise_diff = sigma * sigma * float(np.dot(w - wp, w - wp)) / (h * h)
-        bias2 = (8.0 / 7.0) ** 2 * max(0.0, float(np.mean(diff * diff)) - noise_diff)
-        mse = sigma * sigma * float(np.dot(w, w)) / (h * h) + bias2
-        if mse < best:
-            best_w, best = W, mse
-        elif mse > 2.0 * best:
+        fluct[W] = sigma * sigma * float(np.dot(w, w)) / (h * h) * W / m
+        excess = float(np.mean(diff * diff)) - noise_diff
+        # the mean of diff**2 fluctuates by about noise_diff*sqrt(2*W/m) (m samples, correlated over W)
+        if excess > 2.0 * noise_diff * math.sqrt(2.0 * W / m):
+            first_sig = (W, (8.0 / 7.0) ** 2 * excess)
             break
         prev_d, prev_w = d, w
-    return int(best_w)
+    if first_sig is None:  # no bias resolved up to the largest window: the least noisy
+        return int(max(fluct))
+    W1, b1 = first_sig
+
+    def cost(W):  # the criterion's sampling fluctuation plus the squared bias, extrapolated as W**6
+        return fluct[W] + b1 * (W / W1) ** 6
+
+    return int(min((W for W in fluct if W < W1), key=cost, default=grid[0]))
 
 
 def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFERENCE_FREE_METHODS,
@@ -137,7 +151,7 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
         The method to tune; default None: each of ``methods``, returning the
         one of least criterion.
     methods : sequence of str
-        Methods tried when ``method`` is None (default ``("sihd2", "sihd1", "sihd3")``).
+        Methods tried when ``method`` is None (default ``("sihd2", "sihd3", "sihd4")``).
     window : int, optional
         The criterion's window in samples; default :func:`choose_window`.
     degree : int
