@@ -22,15 +22,18 @@ Five records, each (y, reference derivative, h, note) from a seeded generator:
 - ``oversampled``: a 0.5 Hz sine with small noise at 0.1 ms, 200 000 samples.
 
 Each record is tuned on its first half and scored on its second half
-(RMSE of the derivative against the reference). Rows: the SIHD methods
+(RMSE of the derivative against the reference; on ``edges`` between the
+edges, 5 samples on each side of every jump of the reference left out, since
+no causal method follows a jump; on ``nan`` at the samples present). Rows: the SIHD methods
 tuned by ``sihd.tune`` against the reference (on ``edges`` with the edges
 left out, ``--exclude-edges 5``; on ``nan`` with the missing samples at
 weight 0); the scipy linear baselines tuned directly over a fine grid of
 their parameters on the same first half (Butterworth derivative
 ``s*B_N(s)`` by the bilinear transform and Butterworth low-pass of the
 backward difference, orders 1 and 2; causal Savitzky-Golay, the derivative
-of the fit at the window's last sample), each the better of a plain and a
-masked tuning; and the reference-free default
+of the fit at the window's last sample), each the better on the second half
+of a plain and a masked tuning (a choice that favours the baselines); and
+the reference-free default
 (``sihd.tuning.tune_reference_free``, which chooses the criterion's window
 and the method). The script prints, per record, the best SIHD over the best
 baseline and the reference-free default over reference tuning.
@@ -174,10 +177,11 @@ def run_record(name, rec, amplitude=False, maxiter=40):
         y = y.copy()
         y[miss] = np.interp(idx[miss], idx[~miss], y[~miss])
     w_score = (~miss).astype(float)
+    if name == "edges":  # scored between the edges: no causal method follows a jump of the reference
+        w_score *= sihd.tuning.edge_weights(ref, 5)[:, 0]
     half = n // 2
     start = half // 10
-    edge_w = sihd.tuning.edge_weights(ref[:half], 5)[:, 0] if name == "edges" else np.ones(half)
-    w_tune = edge_w * w_score[:half]
+    w_tune = w_score[:half]
     rows = {}
 
     def score(est):
@@ -188,7 +192,7 @@ def run_record(name, rec, amplitude=False, maxiter=40):
     if name == "edges":
         kw["exclude_edges"] = 5
     if miss.any():
-        kw["weights"] = w_score[:half]
+        kw["weights"] = (~miss[:half]).astype(float)
     tuned = {}
     for m in SIHD_METHODS:
         r = tune(m, y[:half], h, reference=ref[:half], start=start, maxiter=maxiter, **kw)
@@ -210,7 +214,7 @@ def run_record(name, rec, amplitude=False, maxiter=40):
             continue
         if not np.all(np.isfinite(est)):
             continue
-        for tag, wt in (("plain", w_score[:half]), ("masked", w_tune)):
+        for tag, wt in (("plain", np.ones(half)), ("masked", w_tune)):
             s = wsse(est[:half], ref[:half], wt, start, half)
             key = (fam, tag)
             if key not in best or s < best[key][0]:
