@@ -22,6 +22,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .. import criteria
+from .. import metrics
 from .. import sensitivity
 from .._validation import POSITIVE, Range, check_int, check_real
 from ..methods import get_method
@@ -292,7 +293,8 @@ def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None 
                 med = float(np.median(e))
                 delta = 1.345 * 1.4826 * float(np.median(np.abs(e - med)))
                 if not delta > 0.0:
-                    delta = float(np.sqrt(np.mean(e * e))) or 1.0
+                    delta = metrics.rms(e, 0) if e.size > 1 else 1.0
+                    delta = delta if delta > 0.0 else 1.0
             wh = np.minimum(1.0, delta / np.maximum(np.abs(err), 1e-300))
             wt = wh if base.weights is None else wh * base.weights
             inner = SSEObjective(method, base.y, h, base.reference, base.start, space=base.space, weights=wt)

@@ -25,7 +25,7 @@ import time
 
 import numpy as np
 
-from .. import criteria
+from .. import criteria, metrics
 from .._validation import POSITIVE, as_signal, check_int, check_real
 
 __all__ = ["choose_window", "tune_reference_free", "REFERENCE_FREE_METHODS", "WINDOW_MAX"]
@@ -114,12 +114,11 @@ def choose_window(y, h: float, degree: int = criteria.DEGREE_DEFAULT, *, max_win
     for W in grid[1:]:
         d, w = proxy(W)
         m = d.shape[0]
-        diff = d - prev_d[:m]
         wp = np.zeros(W)
         wp[: prev_w.size] = prev_w
         noise_diff = sigma * sigma * float(np.dot(w - wp, w - wp)) / (h * h)
         fluct[W] = sigma * sigma * float(np.dot(w, w)) / (h * h) * W / m
-        excess = float(np.mean(diff * diff)) - noise_diff
+        excess = metrics.sse(d, prev_d[:m], start=0) - noise_diff  # mean square difference of the proxies
         # the mean of diff**2 fluctuates by about noise_diff*sqrt(2*W/m) (m samples, correlated over W)
         if excess > 2.0 * noise_diff * math.sqrt(2.0 * W / m):
             first_sig = (W, (8.0 / 7.0) ** 2 * excess)
