@@ -33,6 +33,8 @@ __all__ = ["TuneResult", "tune", "want_progress"]
 
 #: score given to the optimizer for an unusable candidate (squares stay finite)
 _HUGE = 1e150
+#: a method scoring more than this (relative) above the simpler method it contains is searched again
+_NESTED_RTOL = 1e-3
 
 
 @dataclass
@@ -225,9 +227,10 @@ def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None 
     nested : bool
         For a method whose class names a simpler method it nearly contains
         (``tune_nested``: SIHD-2 contains SIHD-1's behaviour), with the
-        default space: also tune the simpler method, and when its score is
-        below this method's, search again from its optimum mapped into this
-        method's space (``from_nested``), returning the better result.
+        default space: also tune the simpler method, and when this method's
+        score exceeds it by more than 0.1 %, search again from its optimum
+        mapped into this method's space (``from_nested``), returning the
+        better result.
 
     Returns
     -------
@@ -333,7 +336,9 @@ def _nested_search(method, obj, res, common, notes):
         return res
     sub = with_method(simpler)
     rs = _tune_one(simpler, None, obj.h, objective=sub, **{**common, "desc": f"tuning {simpler}"})
-    if not res.score > rs.score:
+    # a search that ends within 0.1 % of the simpler method's score has found its basin: searching again
+    # would only move the parameters along a flat valley
+    if not res.score > rs.score * (1.0 + _NESTED_RTOL):
         return res
     sp = obj.space
     mapped = cls.from_nested(rs.params, obj.h)
