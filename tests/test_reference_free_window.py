@@ -63,3 +63,24 @@ def test_cli_tune_without_reference_says_which_window(tmp_path, capsys):
                  "--maxiter", "4", "--popsize", "4", "--window", "12"]) == 0
     out = capsys.readouterr().out
     assert "criterion window 12 samples" in out and "chosen" not in out
+
+
+def test_reference_free_leaves_out_the_kinks_of_a_square_wave_response():
+    from test_tuning_robust import rc_square
+
+    y, h, dv = rc_square(tau_samples=20.0, noise=2e-3, half_period=400, n=8000)
+    r = tune_reference_free(y, h, "sihd2", window=10, maxiter=15, popsize=6)
+    # 19 kinks in the scored samples (from n // 10), 10 + 5 before and 5 after each: 21 samples
+    assert r.excluded == 18 * 21 and r.excluded_fraction == pytest.approx(r.excluded / (8000 - 10 - 799))
+    r0 = tune_reference_free(y, h, "sihd2", window=10, maxiter=15, popsize=6, exclude_edges=None)
+    assert r0.excluded == 0
+    # scored between the edges, the estimate tuned without them is the better one there
+    from sihd.tuning.objectives import edge_weights
+
+    keep = edge_weights(dv, 5)[:, 0]
+    err = {k: metrics.sse(sihd.make("sihd2", h, **x.params).process(y).x2, dv, weights=keep) for k, x in
+           (("masked", r), ("plain", r0))}
+    assert err["masked"] < err["plain"]
+    # a smooth signal has no kink
+    ys, hs, _ = oversampled(n=20_000)
+    assert tune_reference_free(ys, hs, "sihd1", window=10, maxiter=3, popsize=4).excluded == 0

@@ -19,7 +19,7 @@ Five records, each (y, reference derivative, h, note) from a seeded generator:
   bursts). Every method sees the same record with the missing samples
   linearly interpolated, and they are left out of tuning and scoring
   (weight 0).
-- ``oversampled``: a 0.5 Hz sine with small noise at 0.1 ms, 200 000 samples.
+- ``oversampled``: a 0.5 Hz sine with small noise at 0.1 ms, 100 000 samples.
 
 Each record is tuned on its first half and scored on its second half
 (RMSE of the derivative against the reference; on ``edges`` between the
@@ -119,11 +119,11 @@ def nan(seed=SEED):
 
 def oversampled(seed=SEED):
     rng = np.random.default_rng(seed + 4)
-    h, n = 1e-4, 200_000
+    h, n = 1e-4, 100_000
     t = np.arange(n) * h
     y = np.sin(2 * np.pi * 0.5 * t) + 1e-3 * rng.standard_normal(n)
     ref = np.pi * np.cos(2 * np.pi * 0.5 * t)
-    return dict(y=y, ref=ref, h=h, note="0.5 Hz sine at 0.1 ms, 200k samples")
+    return dict(y=y, ref=ref, h=h, note="0.5 Hz sine at 0.1 ms, 100k samples")
 
 
 RECORDS = {"edges": edges, "growing": growing, "jitter": jitter, "nan": nan, "oversampled": oversampled}

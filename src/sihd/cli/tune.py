@@ -26,7 +26,7 @@ from ..io import atomic_write_bytes
 from ..methods import make
 from ..params_io import dump_params
 from ..tuning import get_space, tune
-from ..tuning.reference_free import choose_window
+from ..tuning.reference_free import choose_window, tune_reference_free
 from ._common import add_common, check_output, load_signal, parse_kv, resolve_method
 
 
@@ -153,8 +153,9 @@ def run(args) -> int:
         kw["window"] = args.window if args.window is not None else choose_window(y, h, **kw)
         objective = criteria.reference_free_objective(method, y, h, fixed=fixed_space or None, start=args.start, **kw)
         crit_name = "reference-free criterion"
-        res = tune(method, y, h, objective=objective, maxiter=args.maxiter, popsize=args.popsize,
-                   seed=args.seed, progress=progress, desc=f"tuning {method}")
+        # the same criterion with the samples around kinks of the signal (square-wave edges) left out
+        res = tune_reference_free(y, h, method, fixed=fixed_space or None, start=args.start, maxiter=args.maxiter,
+                                  popsize=args.popsize, seed=args.seed, progress=progress, **kw)
     params = {"h": h, **res.params}
     d = make(method, h, **res.params)
     est = d.process(y)
@@ -189,10 +190,13 @@ def run(args) -> int:
                                             if args.exclude_edges is not None else "",
                                             f"weight 0 in column {args.weight_column!r}" if wcol else "") if x)
             print(f"excluded: {res.excluded} of the scored samples ({100 * res.excluded_fraction:.3g}%): {what}")
+        elif not refs and res.excluded:
+            print(f"excluded: {res.excluded} of the scored samples ({100 * res.excluded_fraction:.3g}%) around "
+                  "kinks of the signal (jumps of its slope)")
         if res.loss == "huber":
             print(f"Huber threshold delta = {res.huber_delta:.6g}")
         for note in res.notes:
-            if not note.startswith("Huber"):
+            if not note.startswith(("Huber", "criterion window")):
                 print(f"note: {note}")
         print(f"quality: {quality}")
         print(f"wrote {args.output}")

@@ -27,6 +27,7 @@ import numpy as np
 
 from .. import criteria, metrics
 from .._validation import POSITIVE, as_signal, check_int, check_real
+from .objectives import SSEObjective, edge_weights, records
 
 __all__ = ["choose_window", "tune_reference_free", "REFERENCE_FREE_METHODS", "WINDOW_MAX"]
 
@@ -137,7 +138,7 @@ def choose_window(y, h: float, degree: int = criteria.DEGREE_DEFAULT, *, max_win
 def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFERENCE_FREE_METHODS,
                         window: int | None = None, degree: int = criteria.DEGREE_DEFAULT, maxiter: int = 40,
                         popsize: int = 12, seed: int = 0, start: int | None = None, progress=False,
-                        fixed: dict | None = None):
+                        fixed: dict | None = None, exclude_edges: int | None = 5):
     """Tune without a reference: the criterion's window chosen from the data, the method too.
 
     Parameters
@@ -161,6 +162,15 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
     fixed : dict, optional
         Parameters held fixed, as :func:`sihd.tuning.tune`; only with one
         ``method``.
+    exclude_edges : int or None
+        Leave out of the criterion the samples around each kink of the
+        signal (a jump of its slope, e.g. a square wave's edge seen through
+        an RC circuit): ``exclude_edges`` samples after it and the
+        ``window + exclude_edges`` before it (whose proxy fits reach across
+        it). A kink is a step of the first difference of ``y`` found as by
+        :func:`sihd.tuning.objectives.edge_weights` (beyond 8 robust standard
+        deviations, the largest of its neighbours): noise alone almost never
+        gives one. None leaves nothing out. Default 5.
 
     Returns
     -------
@@ -168,7 +178,8 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
         ``method`` the chosen method, ``params`` its parameters,
         ``window`` the criterion's window used, ``elapsed`` the seconds
         taken in all (window choice and every method tried), ``notes`` the
-        score of each method tried.
+        score of each method tried, ``excluded`` / ``excluded_fraction`` the
+        scored samples left out around kinks.
 
     Examples
     --------
@@ -193,12 +204,25 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
     if fixed and len(names) > 1:
         raise ValueError("fixed= holds one method's parameters: give method= with it")
     results = []
+    weights = None
+    if exclude_edges is not None:
+        exclude_edges = check_int("exclude_edges", exclude_edges, 0)
+        weights = _kink_weights(y, int(window), exclude_edges)
     for m in names:
         obj = criteria.reference_free_objective(m, y, h, window=window, degree=degree, start=start, fixed=fixed)
+        if weights is not None:
+            # the same criterion (the SSE against the proxy), with the samples around kinks left out
+            inner = SSEObjective(m, obj.y[: obj.proxy.shape[0]], h, obj.proxy, obj.start, fixed=fixed,
+                                 weights=weights[: obj.proxy.shape[0]])
+            excluded, scored = inner.excluded, inner.scored
+            obj = inner
+        else:
+            excluded, scored = 0, 1
         results.append(tune(m, None, h, objective=obj, maxiter=maxiter, popsize=popsize, seed=seed,
                             progress=progress, desc=f"tuning {m}"))
     best = min(results, key=lambda r: r.score)
     best.window = int(window)
+    best.excluded, best.excluded_fraction = excluded, excluded / scored
     best.notes = [f"criterion window {window} samples"] + [
         f"{r.method}: criterion {r.score:.6g}" for r in results] if len(results) > 1 else [
         f"criterion window {window} samples"]
@@ -206,3 +230,22 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
     if not math.isfinite(best.score):  # pragma: no cover - tune raises first
         raise RuntimeError("no method gave a finite criterion")
     return best
+
+
+def _kink_weights(y, window: int, after: int):
+    """0/1 weights (n, r): 0 from ``window + after`` samples before each kink of ``y`` to ``after`` after it,
+    or None when ``y`` has no kink."""
+    Y = records(y, "y")
+    d = np.diff(Y, axis=0)
+    if d.shape[0] < 3:
+        return None
+    # a kink of y is a discontinuity of its first difference (edge_weights with no window marks the jumps)
+    jumps = edge_weights(d, 0) == 0.0
+    if not jumps.any():
+        return None
+    n = Y.shape[0]
+    w = np.ones_like(Y)
+    for i, j in np.argwhere(jumps):
+        k = int(i) + 1  # the difference d[i] ends at sample i + 1
+        w[max(0, k - window - after): min(n, k + after + 1), j] = 0.0
+    return w
