@@ -70,8 +70,14 @@ def test_reference_free_leaves_out_the_kinks_of_a_square_wave_response():
 
     y, h, dv = rc_square(tau_samples=20.0, noise=2e-3, half_period=400, n=8000)
     r = tune_reference_free(y, h, "sihd2", window=10, maxiter=15, popsize=6)
-    # 19 kinks in the scored samples (from n // 10), 10 + 5 before and 5 after each: 21 samples
-    assert r.excluded == 18 * 21 and r.excluded_fraction == pytest.approx(r.excluded / (8000 - 10 - 799))
+    # the slope of the RC voltage jumps at samples 401, 801, ... (the input switches at 400, 800, ...): 10 + 5
+    # samples before and 5 after each are left out, counted over the scored samples n // 10 .. n - window - 1
+    n, m = 8000, 8000 - 10
+    out = np.zeros(n, dtype=bool)
+    for k in range(401, n, 400):
+        out[k - 15: k + 6] = True
+    assert r.excluded == int(out[n // 10: m].sum())
+    assert r.excluded_fraction == pytest.approx(r.excluded / (m - n // 10))
     r0 = tune_reference_free(y, h, "sihd2", window=10, maxiter=15, popsize=6, exclude_edges=None)
     assert r0.excluded == 0
     # scored between the edges, the estimate tuned without them is the better one there
