@@ -138,7 +138,7 @@ def choose_window(y, h: float, degree: int = criteria.DEGREE_DEFAULT, *, max_win
 def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFERENCE_FREE_METHODS,
                         window: int | None = None, degree: int = criteria.DEGREE_DEFAULT, maxiter: int = 40,
                         popsize: int = 12, seed: int = 0, start: int | None = None, progress=False,
-                        fixed: dict | None = None, exclude_edges: int | None = 5):
+                        fixed: dict | None = None, exclude_edges: int | None = 5, max_samples: int | None = None):
     """Tune without a reference: the criterion's window chosen from the data, the method too.
 
     Parameters
@@ -171,6 +171,9 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
         :func:`sihd.tuning.objectives.edge_weights` (beyond 8 robust standard
         deviations, the largest of its neighbours): noise alone almost never
         gives one. None leaves nothing out. Default 5.
+    max_samples : int, optional
+        Tune on the first ``max_samples`` samples only (an integer >= 100),
+        to bound the time on a long record; default: every sample.
 
     Returns
     -------
@@ -196,6 +199,9 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
 
     t0 = time.perf_counter()
     h = check_real("h", h, POSITIVE)
+    if max_samples is not None:
+        max_samples = check_int("max_samples", max_samples, 100)
+        y = np.asarray(y)[:max_samples]
     if window is None:
         window = choose_window(y, h, degree)
     names = (method,) if method is not None else tuple(methods)
