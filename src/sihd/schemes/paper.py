@@ -46,6 +46,10 @@ _L2 = Param("lambda2", 1e-9, 1e6, log=True)
 # mu*h, so that lambda1*mu*h (the correction per sample) is the same at every period: the bounds are
 # those of 1e-4..1e5 (1e-7..1e4 for the explicit schemes, which need h*lambda1*mu < 2) at h = 1 ms.
 _MU_PERIOD = Param("mu", 1e-7, 1e2, log=True)
+# The explicit schemes' linear part is stable for h*lambda1 < 2 and h**2*lambda2 below about 4 (mu = 1): their
+# benchmark search stays there, so that the population is not mostly unstable candidates.
+_L1_EXPLICIT = Param("lambda1", 1e-4, 2.0, log=True)
+_L2_EXPLICIT = Param("lambda2", 1e-8, 4.0, log=True)
 _MU_EXPLICIT_PERIOD = Param("mu", 1e-10, 10.0, log=True)
 _PER_PERIOD = {"mu": -1, "lambda1": -1, "lambda2": -2}
 
@@ -158,7 +162,7 @@ class ExplicitHomogeneous(_PaperScheme):
     param_ranges = {"alpha": Range(0.5, 1.0), **_GAINS}
     defaults = {"alpha": 0.5, **_GAIN_DEFAULTS}
     search_space = SearchSpace((Param("alpha", 0.5, 1.0), _MU_EXPLICIT_PERIOD), _LAMBDAS)
-    bench_space = SearchSpace((Param("alpha", 0.5, 1.0), _L1, _L2), {"mu": 1.0})
+    bench_space = SearchSpace((Param("alpha", 0.5, 1.0), _L1_EXPLICIT, _L2_EXPLICIT), {"mu": 1.0})
     search_period_exponents = _PER_PERIOD
     pynumdiff_space = ({"alpha": [0.6, 0.8, 1.0], "mu": _PND_EXPLICIT_MU},
                        {"alpha": (0.5, 1.0), "mu": _MU_EXPLICIT_B})
@@ -179,7 +183,7 @@ class ExplicitLevant(ExplicitHomogeneous):
     defaults = dict(_GAIN_DEFAULTS)
     fixed = {"alpha": 0.5}
     search_space = SearchSpace((_MU_EXPLICIT_PERIOD,), _LAMBDAS)
-    bench_space = SearchSpace((_L1, _L2), {"mu": 1.0})
+    bench_space = SearchSpace((_L1_EXPLICIT, _L2_EXPLICIT), {"mu": 1.0})
     search_period_exponents = _PER_PERIOD
     pynumdiff_space = ({"mu": _PND_EXPLICIT_MU}, {"mu": _MU_EXPLICIT_B})
 
@@ -198,7 +202,7 @@ class HighGain(ExplicitHomogeneous):
     defaults = dict(_GAIN_DEFAULTS)
     fixed = {"alpha": 1.0}
     search_space = SearchSpace((_MU_EXPLICIT_PERIOD,), _LAMBDAS)
-    bench_space = SearchSpace((_L1, _L2), {"mu": 1.0})
+    bench_space = SearchSpace((_L1_EXPLICIT, _L2_EXPLICIT), {"mu": 1.0})
     search_period_exponents = _PER_PERIOD
     pynumdiff_space = ({"mu": _PND_EXPLICIT_MU}, {"mu": _MU_EXPLICIT_B})
 
