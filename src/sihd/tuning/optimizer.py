@@ -229,8 +229,8 @@ def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None 
         (``tune_nested``: SIHD-2 contains SIHD-1's behaviour), with the
         default space: also tune the simpler method, and when this method's
         score exceeds it by more than 0.1 %, search again from its optimum
-        mapped into this method's space (``from_nested``), returning the
-        better result.
+        mapped into this method's space (``from_nested``), keeping the new
+        result if it is more than 0.1 % better.
 
     Returns
     -------
@@ -350,8 +350,10 @@ def _nested_search(method, obj, res, common, notes):
     pop = _seeded_init(sp, common["popsize"], common["seed"], seeds)
     r2 = _tune_one(method, None, obj.h, objective=obj, **{**common, "init": pop})
     notes.append(f"{simpler} scored {rs.score:.6g} below {method}'s {res.score:.6g}: searched again from "
-                 f"{simpler}'s optimum mapped into {method}'s space, score {min(r2.score, res.score):.6g}")
-    best = r2 if r2.score < res.score else res
+                 f"{simpler}'s optimum mapped into {method}'s space, score {r2.score:.6g}")
+    # the second search replaces the first only if it gains more than 0.1 % (the same margin): a smaller gain is
+    # a move along a flat valley, not a better basin
+    best = r2 if r2.score < res.score * (1.0 - _NESTED_RTOL) else res
     best.nfev = res.nfev + rs.nfev + r2.nfev
     best.nit = res.nit + rs.nit + r2.nit
     return best
