@@ -34,6 +34,8 @@ __all__ = ["TuneResult", "tune", "want_progress"]
 #: score given to the optimizer for an unusable candidate (squares stay finite)
 _HUGE = 1e150
 #: a method scoring more than this (relative) above the simpler method it contains is searched again
+_NESTED_TRIGGER = 1e-2
+#: and the second search replaces the first when it is better by more than this (relative)
 _NESTED_RTOL = 1e-3
 
 
@@ -228,7 +230,7 @@ def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None 
         For a method whose class names a simpler method it nearly contains
         (``tune_nested``: SIHD-2 contains SIHD-1's behaviour), with the
         default space: also tune the simpler method, and when this method's
-        score exceeds it by more than 0.1 %, search again from its optimum
+        score exceeds it by more than 1 %, search again from its optimum
         mapped into this method's space (``from_nested``), keeping the new
         result if it is more than 0.1 % better.
 
@@ -336,9 +338,9 @@ def _nested_search(method, obj, res, common, notes):
         return res
     sub = with_method(simpler)
     rs = _tune_one(simpler, None, obj.h, objective=sub, **{**common, "desc": f"tuning {simpler}"})
-    # a search that ends within 0.1 % of the simpler method's score has found its basin: searching again
-    # would only move the parameters along a flat valley
-    if not res.score > rs.score * (1.0 + _NESTED_RTOL):
+    # a search that ends within 1 % of the simpler method's score has found its basin (the two schemes differ,
+    # SIHD-2 cannot reach every SIHD-1 estimate): searching again would only move along a flat valley
+    if not res.score > rs.score * (1.0 + _NESTED_TRIGGER):
         return res
     sp = obj.space
     mapped = cls.from_nested(rs.params, obj.h)
