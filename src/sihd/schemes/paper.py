@@ -347,7 +347,8 @@ class SIHD2(_PaperScheme):
     param_ranges = {"alpha": Range(0.5, 1.0, hi_closed=False), **_GAINS, "theta1": THETA, "theta2": THETA}
     defaults = {"alpha": 0.75, **_GAIN_DEFAULTS, "theta1": 0.0, "theta2": 0.0}
     search_space = SearchSpace((_ALPHA, _MU, _THETA1, _THETA2), _LAMBDAS)
-    #: the tuner also tunes SIHD-1 and, when it scores lower, searches again from its optimum (:meth:`from_nested`)
+    #: the tuner also tunes SIHD-1 and, when SIHD-2 scores more than 1 % above it, searches again from its
+    #: optimum (:meth:`from_nested`)
     tune_nested = "sihd1"
     pynumdiff_space = ({"alpha": [0.6, 0.75, 0.9], "mu": [0.1, 1.0, 10.0], "theta1": [0.5, 0.9],
                         "theta2": [0.5, 0.9]},

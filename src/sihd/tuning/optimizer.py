@@ -329,7 +329,7 @@ def _errors(method, h, params, y, reference) -> np.ndarray:
 
 
 def _nested_search(method, obj, res, common, notes):
-    """SIHD-2 after SIHD-1: when the simpler method (``tune_nested``) scores lower, search again from its
+    """SIHD-2 after SIHD-1: when this method scores more than 1 % above the simpler one (``tune_nested``), search again from its
     optimum mapped into this method's space (``from_nested``) and keep the better result."""
     cls = get_method(method)
     simpler = getattr(cls, "tune_nested", None)
