@@ -329,8 +329,9 @@ def _errors(method, h, params, y, reference) -> np.ndarray:
 
 
 def _nested_search(method, obj, res, common, notes):
-    """SIHD-2 after SIHD-1: when this method scores more than 1 % above the simpler one (``tune_nested``), search again from its
-    optimum mapped into this method's space (``from_nested``) and keep the better result."""
+    """SIHD-2 after SIHD-1: when this method scores more than 1 % above the simpler one (``tune_nested``),
+    search again from the simpler one's optimum mapped into this method's space (``from_nested``), and keep
+    the new result if it is more than 0.1 % better."""
     cls = get_method(method)
     simpler = getattr(cls, "tune_nested", None)
     with_method = getattr(obj, "with_method", None)
