@@ -12,6 +12,8 @@ continuous-time differentiator (12) are ``lambda1*mu`` and ``lambda2*mu**2``.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .. import kernels as K
@@ -28,7 +30,6 @@ _GAIN_DEFAULTS = {"mu": 1.0, "lambda1": 1e6, "lambda2": 1e6}
 # the paper's search (Section VI): lambda1 = lambda2 = 1e6 fixed, theta, alpha, mu searched
 _LAMBDAS = {"lambda1": 1e6, "lambda2": 1e6}
 _MU = Param("mu", 1e-4, 1e5, log=True)
-_MU_EXPLICIT = Param("mu", 1e-7, 1e4, log=True)  # explicit schemes need h*lambda1*mu < 2
 _ALPHA = Param("alpha", 0.5 + 1e-9, 1.0 - 1e-9)
 _THETA1 = Param("theta1", 0.0, THETA_MAX)
 _THETA2 = Param("theta2", 0.0, THETA_MAX)
@@ -37,8 +38,20 @@ _THETA2 = Param("theta2", 0.0, THETA_MAX)
 # mu (linear case: s^2 + 1e6*mu*s + 1e6*mu^2, damping ratio 500; Levant's usual tuning has
 # a ratio of about 1.4): hopelessly overdamped. So mu = 1 and both effective gains are
 # searched on log scales (SIHD keeps the paper's space, its projectors absorb the gains).
-_L1 = Param("lambda1", 1e-1, 1e6, log=True)
-_L2 = Param("lambda2", 1e-1, 1e12, log=True)
+# Both are in units of the sampling period (declared for h = 1 s, scaled by search_period_exponents):
+# lambda1*h in [1e-5, 1e3] and lambda2*h**2 in [1e-9, 1e6], as 0.1..1e6 and 0.1..1e12 are at h ~ 1e-4 s.
+_L1 = Param("lambda1", 1e-5, 1e3, log=True)
+_L2 = Param("lambda2", 1e-9, 1e6, log=True)
+# The default spaces of the Levant-type and high-gain schemes, in units of the sampling period too:
+# mu*h, so that lambda1*mu*h (the correction per sample) is the same at every period: the bounds are
+# those of 1e-4..1e5 (1e-7..1e4 for the explicit schemes, which need h*lambda1*mu < 2) at h = 1 ms.
+_MU_PERIOD = Param("mu", 1e-7, 1e2, log=True)
+# The explicit schemes' linear part is stable for h*lambda1 < 2 and h**2*lambda2 below about 4 (mu = 1): their
+# benchmark search stays there, so that the population is not mostly unstable candidates.
+_L1_EXPLICIT = Param("lambda1", 1e-4, 2.0, log=True)
+_L2_EXPLICIT = Param("lambda2", 1e-8, 4.0, log=True)
+_MU_EXPLICIT_PERIOD = Param("mu", 1e-10, 10.0, log=True)
+_PER_PERIOD = {"mu": -1, "lambda1": -1, "lambda2": -2}
 
 # PyNumDiff's optimizer (Nelder-Mead from every seed combination): seeds and bounds
 _TH = (0.0, 0.999999)
@@ -148,8 +161,9 @@ class ExplicitHomogeneous(_PaperScheme):
     kernel = K.EXPLICIT
     param_ranges = {"alpha": Range(0.5, 1.0), **_GAINS}
     defaults = {"alpha": 0.5, **_GAIN_DEFAULTS}
-    search_space = SearchSpace((Param("alpha", 0.5, 1.0), _MU_EXPLICIT), _LAMBDAS)
-    bench_space = SearchSpace((Param("alpha", 0.5, 1.0), _L1, _L2), {"mu": 1.0})
+    search_space = SearchSpace((Param("alpha", 0.5, 1.0), _MU_EXPLICIT_PERIOD), _LAMBDAS)
+    bench_space = SearchSpace((Param("alpha", 0.5, 1.0), _L1_EXPLICIT, _L2_EXPLICIT), {"mu": 1.0})
+    search_period_exponents = _PER_PERIOD
     pynumdiff_space = ({"alpha": [0.6, 0.8, 1.0], "mu": _PND_EXPLICIT_MU},
                        {"alpha": (0.5, 1.0), "mu": _MU_EXPLICIT_B})
     c_step = _explicit_c
@@ -168,8 +182,9 @@ class ExplicitLevant(ExplicitHomogeneous):
     param_ranges = dict(_GAINS)
     defaults = dict(_GAIN_DEFAULTS)
     fixed = {"alpha": 0.5}
-    search_space = SearchSpace((_MU_EXPLICIT,), _LAMBDAS)
-    bench_space = SearchSpace((_L1, _L2), {"mu": 1.0})
+    search_space = SearchSpace((_MU_EXPLICIT_PERIOD,), _LAMBDAS)
+    bench_space = SearchSpace((_L1_EXPLICIT, _L2_EXPLICIT), {"mu": 1.0})
+    search_period_exponents = _PER_PERIOD
     pynumdiff_space = ({"mu": _PND_EXPLICIT_MU}, {"mu": _MU_EXPLICIT_B})
 
 
@@ -186,8 +201,9 @@ class HighGain(ExplicitHomogeneous):
     param_ranges = dict(_GAINS)
     defaults = dict(_GAIN_DEFAULTS)
     fixed = {"alpha": 1.0}
-    search_space = SearchSpace((_MU_EXPLICIT,), _LAMBDAS)
-    bench_space = SearchSpace((_L1, _L2), {"mu": 1.0})
+    search_space = SearchSpace((_MU_EXPLICIT_PERIOD,), _LAMBDAS)
+    bench_space = SearchSpace((_L1_EXPLICIT, _L2_EXPLICIT), {"mu": 1.0})
+    search_period_exponents = _PER_PERIOD
     pynumdiff_space = ({"mu": _PND_EXPLICIT_MU}, {"mu": _MU_EXPLICIT_B})
 
 
@@ -331,9 +347,30 @@ class SIHD2(_PaperScheme):
     param_ranges = {"alpha": Range(0.5, 1.0, hi_closed=False), **_GAINS, "theta1": THETA, "theta2": THETA}
     defaults = {"alpha": 0.75, **_GAIN_DEFAULTS, "theta1": 0.0, "theta2": 0.0}
     search_space = SearchSpace((_ALPHA, _MU, _THETA1, _THETA2), _LAMBDAS)
+    #: the tuner also tunes SIHD-1 and, when SIHD-2 scores more than 1 % above it, searches again from its
+    #: optimum (:meth:`from_nested`)
+    tune_nested = "sihd1"
     pynumdiff_space = ({"alpha": [0.6, 0.75, 0.9], "mu": [0.1, 1.0, 10.0], "theta1": [0.5, 0.9],
                         "theta2": [0.5, 0.9]},
                        {"alpha": (0.5, 0.999), "mu": _MU_B, "theta1": _TH, "theta2": _TH})
+
+    @classmethod
+    def from_nested(cls, params: dict, h: float) -> dict:
+        """SIHD-1 parameters mapped to the SIHD-2 point of the same x2 correction where N2 saturates.
+
+        SIHD-1 corrects ``x2 += (lambda2/lambda1)*mu1*(1-theta1)*[e1]^alpha1``
+        inside SD; SIHD-2 with N2 saturated ``x2 += h*lambda2*mu2^2*[e1]^(2*alpha2-1)``.
+        They agree for ``alpha2 = (1 + alpha1)/2`` and
+        ``mu2 = sqrt(mu1*(1-theta1)/(lambda1*h))``; theta1 is kept and
+        theta2 = 0 (the x1 updates are the same). Below N2's threshold
+        SIHD-2 is linear with gain ``(1-theta2)/h``, never above the backward
+        difference's, so the two coincide only where SIHD-1's correction is
+        below ``|e1|/h``: the point seeds the search, it is not a solution.
+        """
+        a1, mu1, th1 = float(params["alpha"]), float(params["mu"]), float(params.get("theta1", 0.0))
+        l1 = float(params.get("lambda1", cls.defaults["lambda1"]))
+        return {"alpha": (1.0 + a1) / 2.0, "mu": math.sqrt(mu1 * (1.0 - th1) / (l1 * h)), "theta1": th1,
+                "theta2": 0.0, "lambda1": l1, "lambda2": float(params.get("lambda2", cls.defaults["lambda2"]))}
 
     def _reachable_gains(self, c):
         names = {}
@@ -399,8 +436,9 @@ class ImplicitLevant(_PaperScheme):
     param_ranges = dict(_GAINS)
     defaults = dict(_GAIN_DEFAULTS)
     fixed = {"alpha": 0.5}
-    search_space = SearchSpace((Param("mu", 1e-4, 1e5, log=True),), _LAMBDAS)
+    search_space = SearchSpace((_MU_PERIOD,), _LAMBDAS)
     bench_space = SearchSpace((_L1, _L2), {"mu": 1.0})
+    search_period_exponents = _PER_PERIOD
     pynumdiff_space = ({"mu": [0.01, 0.1, 1.0, 10.0]}, {"mu": _MU_B})
 
     def c_step(self, c):
@@ -458,8 +496,9 @@ class ImplicitHomogeneous(_PaperScheme):
     kernel = K.IMPLICIT_HOMOGENEOUS
     param_ranges = {"alpha": Range(0.5, 1.0, lo_closed=False, hi_closed=False), **_GAINS}
     defaults = {"alpha": 0.75, **_GAIN_DEFAULTS}
-    search_space = SearchSpace((_ALPHA, _MU), _LAMBDAS)
+    search_space = SearchSpace((_ALPHA, _MU_PERIOD), _LAMBDAS)
     bench_space = SearchSpace((Param("alpha", 0.5 + 1e-9, 1.0 - 1e-9), _L1, _L2), {"mu": 1.0})
+    search_period_exponents = _PER_PERIOD
     pynumdiff_space = ({"alpha": [0.6, 0.75, 0.9], "mu": [0.01, 0.1, 1.0]},
                        {"alpha": (0.501, 0.999), "mu": _MU_B})
 

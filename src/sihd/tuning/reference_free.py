@@ -1,0 +1,257 @@
+"""Tuning without a reference, with the criterion's window and the method chosen from the data.
+
+The reference-free criterion of :mod:`sihd.criteria` compares a candidate's
+causal estimate with a future-only proxy: the derivative of the degree-3
+least-squares polynomial through the next ``window`` samples. Its error
+against the true derivative has two parts: the proxy's noise, of variance
+``sigma**2 * ||w_W||**2 / h**2`` (``w_W`` the proxy's weights,
+:func:`sihd.criteria.proxy_weights`), which falls as ``W**-3``; and its
+polynomial bias, which grows as ``W**3`` for a smooth signal. A window of 10
+samples suits a signal that changes over tens of samples; on an oversampled
+one (thousands of samples per period) its noise swamps the differences
+between candidates and the tuner fits the noise.
+
+:func:`choose_window` estimates both parts from the signal and returns the
+window of least proxy error. :func:`tune_reference_free` tunes each method of
+a short list with that window and returns the best by the criterion (the
+criterion is the same function of the same proxy for every method, so the
+scores compare).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from .. import criteria, metrics
+from .._validation import POSITIVE, as_signal, check_int, check_real
+from .objectives import SSEObjective, edge_weights, records
+
+__all__ = ["choose_window", "tune_reference_free", "REFERENCE_FREE_METHODS", "WINDOW_MAX"]
+
+#: the methods :func:`tune_reference_free` tries when ``method`` is None, in this order
+REFERENCE_FREE_METHODS = ("sihd2", "sihd3", "sihd4")
+#: largest window :func:`choose_window` returns, in samples
+WINDOW_MAX = 4096
+
+
+def _proxy_noise_gain(window: int, degree: int) -> np.ndarray:
+    return criteria.proxy_weights(window, degree)
+
+
+def choose_window(y, h: float, degree: int = criteria.DEGREE_DEFAULT, *, max_window: int | None = None) -> int:
+    """The window (samples) of least estimated proxy error for the reference-free criterion.
+
+    The criterion's error has two parts that depend on the window W. The
+    proxy's noise adds a constant to every candidate's score; what it changes
+    between candidates is its sampling fluctuation, of order
+    ``F(W) = sigma**2 * ||w_W||**2 / h**2 * W / m`` (m scored samples,
+    correlated over W). The proxy's polynomial bias ``b(W)`` is correlated
+    with a candidate's lag, and shifts the optimum. The window returned
+    minimizes ``F(W) + b(W)**2`` over a doubling grid from 10 up to
+    ``min(WINDOW_MAX, n // 20)``, where
+
+        b(W)**2 ~ (8/7)**2 * (mean((d_W - d_{W/2})**2) - sigma**2 * ||w_W - w_{W/2}||**2 / h**2)
+
+    (``d_W`` the proxy of window W, :func:`sihd.criteria.future_derivative_proxy`;
+    ``sigma`` the noise standard deviation, :func:`sihd.criteria.noise_std`;
+    the subtracted term is the exact noise variance of the difference; the
+    bias of a degree-3 extrapolation grows as ``W**3``, so ``d_{W/2}``'s is
+    1/8 of ``d_W``'s). The bias is resolved at the first window where that
+    excess stands out of twice its sampling fluctuation; below it, it is
+    extrapolated as ``W**6``. When no bias is resolved, the largest window
+    of the grid is returned.
+
+    Parameters
+    ----------
+    y : array_like, shape (n,) or (n, r)
+        Signal, finite.
+    h : float
+        Sampling period in seconds, > 0.
+    degree : int
+        Degree of the proxy's polynomial (the criterion's), 1 to 5.
+    max_window : int, optional
+        Upper limit of the grid, an integer >= 10 (default
+        ``min(WINDOW_MAX, n // 20)``).
+
+    Returns
+    -------
+    int
+        A window in samples, >= 10 (the criterion's default when the signal
+        is too short for a longer one).
+    """
+    from scipy.signal import fftconvolve
+
+    arr, _ = as_signal(y, "y")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError("y must be finite to choose the window of the reference-free criterion")
+    h = check_real("h", h, POSITIVE)
+    degree = check_int("degree", degree, 1, 5)
+    Y = arr.reshape(arr.shape[0], -1)
+    n = Y.shape[0]
+    top = min(WINDOW_MAX, n // 20)
+    if max_window is not None:
+        top = min(top, check_int("max_window", max_window, criteria.WINDOW_DEFAULT))
+    base = criteria.WINDOW_DEFAULT
+    if top < 2 * base:
+        return base
+    sigma = criteria.noise_std(Y, base, degree)
+    grid = [base]
+    while grid[-1] * 2 <= top:
+        grid.append(grid[-1] * 2)
+
+    def proxy(W):
+        w = _proxy_noise_gain(W, degree)
+        m = n - W
+        # d[j] = sum_i w[i] * y[j + 1 + i] / h, j = 0 .. n - W - 1
+        out = np.stack([fftconvolve(Y[1:, c], w[::-1], mode="valid")[:m] for c in range(Y.shape[1])], axis=1)
+        return out / h, w
+
+    prev_d, prev_w = proxy(grid[0])
+    fluct = {grid[0]: sigma * sigma * float(np.dot(prev_w, prev_w)) / (h * h) * grid[0] / prev_d.shape[0]}
+    first_sig = None  # (W, bias**2) of the smallest window whose bias stands out of its noise
+    for W in grid[1:]:
+        d, w = proxy(W)
+        m = d.shape[0]
+        wp = np.zeros(W)
+        wp[: prev_w.size] = prev_w
+        noise_diff = sigma * sigma * float(np.dot(w - wp, w - wp)) / (h * h)
+        fluct[W] = sigma * sigma * float(np.dot(w, w)) / (h * h) * W / m
+        excess = metrics.sse(d, prev_d[:m], start=0) - noise_diff  # mean square difference of the proxies
+        # the mean of diff**2 fluctuates by about noise_diff*sqrt(2*W/m) (m samples, correlated over W)
+        if excess > 2.0 * noise_diff * math.sqrt(2.0 * W / m):
+            first_sig = (W, (8.0 / 7.0) ** 2 * excess)
+            break
+        prev_d, prev_w = d, w
+    if first_sig is None:  # no bias resolved up to the largest window: the least noisy
+        return int(max(fluct))
+    W1, b1 = first_sig
+
+    def cost(W):  # the criterion's sampling fluctuation plus the squared bias, extrapolated as W**6
+        return fluct[W] + b1 * (W / W1) ** 6
+
+    return int(min((W for W in fluct if W < W1), key=cost, default=grid[0]))
+
+
+def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFERENCE_FREE_METHODS,
+                        window: int | None = None, degree: int = criteria.DEGREE_DEFAULT, maxiter: int = 40,
+                        popsize: int = 12, seed: int = 0, start: int | None = None, progress=False,
+                        fixed: dict | None = None, exclude_edges: int | None = 5, max_samples: int | None = None):
+    """Tune without a reference: the criterion's window chosen from the data, the method too.
+
+    Parameters
+    ----------
+    y : array_like, shape (n,) or (n, r)
+        Signal, r records at period ``h``, finite.
+    h : float
+        Sampling period in seconds, > 0.
+    method : str, optional
+        The method to tune; default None: each of ``methods``, returning the
+        one of least criterion.
+    methods : sequence of str
+        Methods tried when ``method`` is None (default ``("sihd2", "sihd3", "sihd4")``).
+    window : int, optional
+        The criterion's window in samples; default :func:`choose_window`.
+    degree : int
+        The proxy's polynomial degree (3).
+    maxiter, popsize, seed, start, progress
+        As :func:`sihd.tuning.tune` (fewer generations by default: 40 of
+        12 candidates per parameter).
+    fixed : dict, optional
+        Parameters held fixed, as :func:`sihd.tuning.tune`; only with one
+        ``method``.
+    exclude_edges : int or None
+        Leave out of the criterion the samples around each kink of the
+        signal (a jump of its slope, e.g. a square wave's edge seen through
+        an RC circuit): ``exclude_edges`` samples after it and the
+        ``window + exclude_edges`` before it (whose proxy fits reach across
+        it). A kink is a step of the first difference of ``y`` found as by
+        :func:`sihd.tuning.objectives.edge_weights` (beyond 8 robust standard
+        deviations, the largest of its neighbours): noise alone almost never
+        gives one. None leaves nothing out. Default 5.
+    max_samples : int, optional
+        Tune on the first ``max_samples`` samples only (an integer >= 100),
+        to bound the time on a long record; default: every sample.
+
+    Returns
+    -------
+    TuneResult
+        ``method`` the chosen method, ``params`` its parameters,
+        ``window`` the criterion's window used, ``elapsed`` the seconds
+        taken in all (window choice and every method tried), ``notes`` the
+        score of each method tried, ``excluded`` / ``excluded_fraction`` the
+        scored samples left out around kinks.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sihd.tuning import tune_reference_free
+    >>> h = 1e-3
+    >>> t = np.arange(4000) * h
+    >>> y = np.sin(2 * np.pi * 2 * t) + 1e-3 * np.random.default_rng(0).standard_normal(t.size)
+    >>> r = tune_reference_free(y, h, "sihd2", maxiter=5, popsize=5)
+    >>> r.method, r.window >= 10
+    ('sihd2', True)
+    """
+    from .optimizer import tune
+
+    t0 = time.perf_counter()
+    h = check_real("h", h, POSITIVE)
+    if max_samples is not None:
+        max_samples = check_int("max_samples", max_samples, 100)
+        y = np.asarray(y)[:max_samples]
+    if window is None:
+        window = choose_window(y, h, degree)
+    names = (method,) if method is not None else tuple(methods)
+    if not names:
+        raise ValueError("methods must name at least one method")
+    if fixed and len(names) > 1:
+        raise ValueError("fixed= holds one method's parameters: give method= with it")
+    results = []
+    weights = None
+    if exclude_edges is not None:
+        exclude_edges = check_int("exclude_edges", exclude_edges, 0)
+        weights = _kink_weights(y, int(window), exclude_edges)
+    for m in names:
+        obj = criteria.reference_free_objective(m, y, h, window=window, degree=degree, start=start, fixed=fixed)
+        if weights is not None:
+            # the same criterion (the SSE against the proxy), with the samples around kinks left out
+            inner = SSEObjective(m, obj.y[: obj.proxy.shape[0]], h, obj.proxy, obj.start, fixed=fixed,
+                                 weights=weights[: obj.proxy.shape[0]])
+            excluded, scored = inner.excluded, inner.scored
+            obj = inner
+        else:
+            excluded, scored = 0, 1
+        results.append(tune(m, None, h, objective=obj, maxiter=maxiter, popsize=popsize, seed=seed,
+                            progress=progress, desc=f"tuning {m}"))
+    best = min(results, key=lambda r: r.score)
+    best.window = int(window)
+    best.excluded, best.excluded_fraction = excluded, excluded / scored
+    best.notes = [f"criterion window {window} samples"] + [
+        f"{r.method}: criterion {r.score:.6g}" for r in results] if len(results) > 1 else [
+        f"criterion window {window} samples"]
+    best.elapsed = time.perf_counter() - t0
+    if not math.isfinite(best.score):  # pragma: no cover - tune raises first
+        raise RuntimeError("no method gave a finite criterion")
+    return best
+
+
+def _kink_weights(y, window: int, after: int):
+    """0/1 weights (n, r): 0 from ``window + after`` samples before each kink of ``y`` to ``after`` after it,
+    or None when ``y`` has no kink."""
+    Y = records(y, "y")
+    d = np.diff(Y, axis=0)
+    if d.shape[0] < 3:
+        return None
+    # a kink of y is a discontinuity of its first difference (edge_weights with no window marks the jumps)
+    jumps = edge_weights(d, 0) == 0.0
+    if not jumps.any():
+        return None
+    n = Y.shape[0]
+    w = np.ones_like(Y)
+    for i, j in np.argwhere(jumps):
+        k = int(i) + 1  # the difference d[i] ends at sample i + 1
+        w[max(0, k - window - after): min(n, k + after + 1), j] = 0.0
+    return w
