@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import sihd
+from sihd.tuning.reference_free import tune_reference_free
 from sihd.cli import main
 from sihd.cli.differentiate import default_tuning
 from sihd.io import read_table, write_table
@@ -59,18 +60,19 @@ def test_default_tunes_reference_free_and_says_so(tmp_path, files, capsys):
     pfile = str(tmp_path / "o.params.toml")
     assert os.path.isfile(pfile)
     method, params = load_params(pfile)
-    assert method == "sihd2" and params.pop("h") == H
-    # the message names the method, the chosen parameters, the time taken and the parameter file
-    line = next(ln for ln in err.splitlines() if "no parameters given" in ln)
-    assert "sihd2 was tuned on this file without a reference" in line
-    assert f"alpha={params['alpha']:g}" in line and f"theta2={params['theta2']:g}" in line
-    assert " s)" in line and pfile in line and "--raw" in line
-    # the parameters are those of sihd.tune without a reference, and the output is theirs
     y = read_table(src)["y"]
-    res = sihd.tune("sihd2", y[:, None], H)
-    assert res.params == params
+    # the method and parameters are those of the reference-free tuner (the best of SIHD-2/3/4)
+    res = tune_reference_free(y[:, None], H)
+    assert method == res.method and params.pop("h") == H
+    assert {k: (tuple(v) if isinstance(v, list) else v) for k, v in params.items()} == dict(res.params)
+    # the message names the method, the chosen parameters, the window, the time taken and the parameter file
+    line = next(ln for ln in err.splitlines() if "no parameters given" in ln)
+    assert f"{method} was tuned on this file without a reference" in line
+    assert f"alpha={params['alpha']:g}" in line and f"window {res.window} samples" in line
+    assert " s)" in line and pfile in line and "--raw" in line
+    # the output is that of the tuned method
     got = read_table(out)
-    est = sihd.make("sihd2", H, **params).process(y)
+    est = sihd.make(method, H, **params).process(y)
     np.testing.assert_array_equal(got["y_derivative"], est.x2)
     np.testing.assert_array_equal(got["y_value"], est.x1)
     # tuned beats the untuned default on this signal
@@ -94,7 +96,7 @@ def test_default_tuning_never_clobbers_the_parameter_file(tmp_path, files, capsy
     assert "o.params.toml: already exists (use --force" in capsys.readouterr().err
     assert not os.path.exists(out) and _bytes(pfile) == b"# mine\n"
     assert main(["differentiate", src, "-c", "y", "--h", str(H), "-o", out, "-q", "--force"]) == 0
-    assert load_params(pfile)[0] == "sihd2"
+    assert load_params(pfile)[0] == tune_reference_free(read_table(src)["y"][:, None], H).method
 
 
 def test_raw_is_untuned_sihd2_and_excludes_parameters(tmp_path, files, capsys):
@@ -136,7 +138,19 @@ def test_default_tuning_skips_missing_samples():
     y[500] = np.nan
     method, params, info = default_tuning("sihd2", y[:, None], H)
     assert (info["first"], info["last"]) == (0, 499)
-    assert params == sihd.tune("sihd2", y[:500, None], H).params
+    assert params == tune_reference_free(y[:500, None], H, "sihd2").params
+
+
+def test_default_tuning_chooses_the_method_when_none_is_given():
+    """Without --method: the best of SIHD-2/3/4 by the criterion; with --derivatives 2 one of SIHD-3/4."""
+    y = _signal(900, 3)["y"][:, None]
+    method, params, info = default_tuning(None, y, H)
+    want = tune_reference_free(y, H)
+    assert (method, params) == (want.method, dict(want.params))
+    assert "the best of sihd2, sihd3, sihd4" in info["criterion"]
+    method2, _, info2 = default_tuning(None, y, H, derivatives=2)
+    assert method2 == tune_reference_free(y, H, methods=("sihd3", "sihd4")).method
+    assert "the best of sihd3, sihd4" in info2["criterion"]
 
 
 # ------------------------------------------------------------------ several inputs

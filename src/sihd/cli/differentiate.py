@@ -49,7 +49,7 @@ from ._common import add_common, format_params, load_signal, resolve_method, sam
 _BLOCK = 500_000
 
 #: at most this many samples (the first ones) are used by the default tuning
-_TUNE_MAX_SAMPLES = 100_000
+_TUNE_MAX_SAMPLES = 50_000
 
 #: fewest samples the default tuning accepts
 _TUNE_MIN_SAMPLES = 20
@@ -168,19 +168,24 @@ def params_path(output: str) -> str:
 
 
 # ------------------------------------------------------------------- the default tuning
-def default_tuning(method: str, y: np.ndarray, h: float, *, progress=False) -> tuple[str, dict, dict]:
+def default_tuning(method: str | None, y: np.ndarray, h: float, *, progress=False,
+                   derivatives: int = 1) -> tuple[str, dict, dict]:
     """Choose the parameters for a file given without any: reference-free tuning.
 
     Parameters
     ----------
-    method : str
-        The method asked for (``--method``, default sihd2).
+    method : str or None
+        The method asked for (``--method``); None: the one of SIHD-2, SIHD-3
+        and SIHD-4 (those estimating ``derivatives`` derivatives) of least
+        reference-free criterion.
     y : ndarray, shape (n, m)
         The file's columns (channels, tuned together as records of one signal).
     h : float
         Sampling period in seconds.
     progress : bool or None
         Progress bar of the tuner (None: on a terminal).
+    derivatives : int
+        The derivatives the output needs (``--derivatives``).
 
     Returns
     -------
@@ -190,21 +195,27 @@ def default_tuning(method: str, y: np.ndarray, h: float, *, progress=False) -> t
         Its parameters (``h`` excluded).
     info : dict
         ``criterion`` (text), ``first``/``last`` (the samples tuned on), ``of``
-        (the samples of the record),
-        ``elapsed`` (seconds), ``score``; ``note`` when nothing was tuned.
+        (the samples of the record), ``elapsed`` (seconds), ``score``;
+        ``note`` when nothing was tuned.
 
     The samples used are the longest stretch of rows without a missing
     sample, at most the first ``_TUNE_MAX_SAMPLES`` of it; the criterion is
-    :func:`sihd.tune` without a reference (:mod:`sihd.criteria`).
+    :func:`sihd.tuning.tune_reference_free` (:mod:`sihd.criteria`, its window
+    chosen from the signal, samples around kinks of the signal left out).
     """
-    from ..tuning import get_space, tune  # only when tuning: scipy.optimize is slow to import
+    from ..tuning import get_space  # only when tuning: scipy.optimize is slow to import
+    from ..tuning.reference_free import REFERENCE_FREE_METHODS, tune_reference_free
 
     t0 = time.perf_counter()
-    try:
-        get_space(method)
-    except (KeyError, ValueError):
-        return method, {}, {"note": f"{method} has no parameters to tune: its defaults are used",
-                            "elapsed": time.perf_counter() - t0}
+    if method is not None:
+        try:
+            get_space(method)
+        except (KeyError, ValueError):
+            return method, {}, {"note": f"{method} has no parameters to tune: its defaults are used",
+                                "elapsed": time.perf_counter() - t0}
+        methods = (method,)
+    else:
+        methods = tuple(m for m in REFERENCE_FREE_METHODS if make(m, h).n_estimates > derivatives)
     ok = np.all(np.isfinite(y), axis=1)
     first, last = _longest_run(ok)
     last = min(last, first + _TUNE_MAX_SAMPLES - 1)
@@ -212,10 +223,12 @@ def default_tuning(method: str, y: np.ndarray, h: float, *, progress=False) -> t
     if n < _TUNE_MIN_SAMPLES:
         raise InputError(f"{n} samples without a missing value are too few to tune on (need at least "
                          f"{_TUNE_MIN_SAMPLES}): give --param/--params, or --raw for the untuned method")
-    res = tune(method, y[first:last + 1], h, progress=progress, desc=f"tuning {method}")
-    return method, dict(res.params), {
-        "criterion": "reference-free criterion", "first": first, "last": last, "of": int(y.shape[0]),
-        "elapsed": time.perf_counter() - t0, "score": res.score,
+    res = tune_reference_free(y[first:last + 1], h, method, methods=methods, progress=progress)
+    tried = "" if len(methods) == 1 else f", the best of {', '.join(methods)}"
+    return res.method, dict(res.params), {
+        "criterion": f"reference-free criterion, window {res.window} samples chosen from the signal{tried}",
+        "first": first, "last": last, "of": int(y.shape[0]), "elapsed": time.perf_counter() - t0,
+        "score": res.score,
     }
 
 
@@ -278,7 +291,8 @@ def _differentiate_file(args, path: str, output: str, say, *, progress=None) -> 
     _check_order(d, method, K)
     if tuned:
         try:
-            method, params, info = default_tuning(method, y, float(h), progress=False if args.quiet else progress)
+            method, params, info = default_tuning(args.method, y, float(h), derivatives=K,
+                                                  progress=False if args.quiet else progress)
         except InputError as exc:
             raise InputError(f"{label}: {exc}") from None
         d = make(method, h, nan_policy=args.nan_policy, **params)
