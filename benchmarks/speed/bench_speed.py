@@ -302,7 +302,7 @@ def cases():
     paper = dict(alpha=0.76, mu=0.74, theta1=0.98, theta2=0.37)
     return [
         ("SIHD2, paper h1", sihd.SIHD2(h=H, **paper), PySIHD2, True),
-        ("SIHD2, linear (theta = 0.5)", sihd.SIHD2(h=H, theta1=0.5, theta2=0.5), PySIHD2, False),
+        ("SIHD2, theta = 0.5", sihd.SIHD2(h=H, theta1=0.5, theta2=0.5), PySIHD2, False),
         ("SIHD1, paper h1", sihd.SIHD1(h=H, alpha=0.64, mu=400.0, theta1=0.95), PySIHD1, False),
         ("ExplicitHomogeneous a=0.75", sihd.ExplicitHomogeneous(h=H, alpha=0.75, mu=2.0, lambda1=30.0,
                                                                  lambda2=300.0), PyExplicit, False),

@@ -63,7 +63,8 @@ def sse(estimate, reference, start: int | None = None, weights=None) -> float:
     i0 = _start(e.shape[0], start)
     d = e[i0:] - r[i0:]
     if weights is None:
-        return float(np.mean(np.mean(d * d, axis=0)))
+        with np.errstate(over="ignore"):  # an error beyond 1e154 squares to inf: the SSE is inf, as it should be
+            return float(np.mean(np.mean(d * d, axis=0)))
     w = np.asarray(weights, dtype=np.float64)
     if w.shape != e.shape:
         raise ValueError(f"weights shape {w.shape} differs from estimate shape {e.shape}")

@@ -159,13 +159,17 @@ class _Specialize(ast.NodeTransformer):
             raise Unsupported("a return that is not a tuple of the state's width")
         w, k = self.width, self.k
         elts = [self.visit(e) for e in v.elts]
-        out = [ast.Assign([ast.Name(f"_r{j}", ast.Store())], e) for j, e in enumerate(elts)]
+        # a returned local is used as it is; any other expression is evaluated once, in order
+        names = [e.id if isinstance(e, ast.Name) and not e.id.startswith("_") else f"_r{j}" for j, e in enumerate(elts)]
+        if len(set(names)) < w:
+            names = [f"_r{j}" for j in range(w)]
+        out = [ast.Assign([ast.Name(n, ast.Store())], e) for n, e in zip(names, elts) if n.startswith("_r")]
         # finite results become the state; otherwise the general path reports the sample
         # (x - x is 0 for a finite x, NaN for inf and NaN: one operation per value, cheaper in
         # Python than a chained comparison)
-        test = " + ".join(f"(_r{j} - _r{j})" for j in range(w)) + " == 0.0"
-        keep = "; ".join(f"_s{j} = _r{j}" for j in range(w))
-        ret = "(" + ", ".join(f"_r{j}" for j in range(k)) + ",)"
+        test = " + ".join(f"({n} - {n})" for n in names) + " == 0.0"
+        keep = "; ".join(f"_s{j} = {n}" for j, n in enumerate(names))
+        ret = "(" + ", ".join(names[:k]) + ",)"
         out += ast.parse(f"if {test}:\n    {keep}\n    return {ret}\nreturn _fallback(y)").body
         return [ast.copy_location(s, node) for s in out]
 
