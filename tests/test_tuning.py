@@ -488,3 +488,19 @@ def test_criteria_reject_non_finite_inputs(sine):
         criteria.estimated_sse(obj, float("nan"))
     with pytest.raises(TypeError, match=r"objective must be a ReferenceFreeObjective"):
         criteria.estimated_sse(None, 1.0)
+
+
+@pytest.mark.parametrize("method", ["high_gain", "explicit_levant", "explicit_homogeneous"])
+def test_explicit_schemes_tuned_by_default_are_not_the_zero_estimator(method):
+    """The default space of the explicit schemes searches both gains in units of the period: tuned on a
+    sine at 1e-5 and 1e-1 s (400 samples per period), the derivative error is a few per cent of the
+    derivative's RMS, where the zero estimator scores 1, with the reference and without."""
+    for h in (1e-5, 1e-1):
+        n = 2000
+        t = np.arange(n) * h
+        w = 2 * np.pi / (400 * h)
+        y = np.sin(w * t) + 1e-3 * np.random.default_rng(0).standard_normal(n)
+        ref = w * np.cos(w * t)
+        for r in (tune(method, y, h, ref, maxiter=10, popsize=6), tune(method, y, h, maxiter=10, popsize=6)):
+            e = sihd.make(method, h, **r.params).process(y).x2[n // 2:] - ref[n // 2:]
+            assert np.sqrt(np.mean(e**2)) < 0.1 * np.sqrt(np.mean(ref[n // 2:] ** 2)), (h, r.params)

@@ -50,7 +50,6 @@ _MU_PERIOD = Param("mu", 1e-7, 1e2, log=True)
 # benchmark search stays there, so that the population is not mostly unstable candidates.
 _L1_EXPLICIT = Param("lambda1", 1e-4, 2.0, log=True)
 _L2_EXPLICIT = Param("lambda2", 1e-8, 4.0, log=True)
-_MU_EXPLICIT_PERIOD = Param("mu", 1e-10, 10.0, log=True)
 _PER_PERIOD = {"mu": -1, "lambda1": -1, "lambda2": -2}
 
 # PyNumDiff's optimizer (Nelder-Mead from every seed combination): seeds and bounds
@@ -161,8 +160,11 @@ class ExplicitHomogeneous(_PaperScheme):
     kernel = K.EXPLICIT
     param_ranges = {"alpha": Range(0.5, 1.0), **_GAINS}
     defaults = {"alpha": 0.5, **_GAIN_DEFAULTS}
-    search_space = SearchSpace((Param("alpha", 0.5, 1.0), _MU_EXPLICIT_PERIOD), _LAMBDAS)
-    bench_space = SearchSpace((Param("alpha", 0.5, 1.0), _L1_EXPLICIT, _L2_EXPLICIT), {"mu": 1.0})
+    # both gains searched (mu = 1), in units of the period: with lambda1 = lambda2 = 1e6 fixed the
+    # gain ratio lambda1*mu / sqrt(lambda2*mu^2) is 1000 whatever mu (a damping ratio of 500), and
+    # the search over mu alone ends at the zero estimator on every record
+    search_space = SearchSpace((Param("alpha", 0.5, 1.0), _L1_EXPLICIT, _L2_EXPLICIT), {"mu": 1.0})
+    bench_space = search_space
     search_period_exponents = _PER_PERIOD
     pynumdiff_space = ({"alpha": [0.6, 0.8, 1.0], "mu": _PND_EXPLICIT_MU},
                        {"alpha": (0.5, 1.0), "mu": _MU_EXPLICIT_B})
@@ -182,8 +184,8 @@ class ExplicitLevant(ExplicitHomogeneous):
     param_ranges = dict(_GAINS)
     defaults = dict(_GAIN_DEFAULTS)
     fixed = {"alpha": 0.5}
-    search_space = SearchSpace((_MU_EXPLICIT_PERIOD,), _LAMBDAS)
-    bench_space = SearchSpace((_L1_EXPLICIT, _L2_EXPLICIT), {"mu": 1.0})
+    search_space = SearchSpace((_L1_EXPLICIT, _L2_EXPLICIT), {"mu": 1.0})  # as ExplicitHomogeneous
+    bench_space = search_space
     search_period_exponents = _PER_PERIOD
     pynumdiff_space = ({"mu": _PND_EXPLICIT_MU}, {"mu": _MU_EXPLICIT_B})
 
@@ -201,8 +203,8 @@ class HighGain(ExplicitHomogeneous):
     param_ranges = dict(_GAINS)
     defaults = dict(_GAIN_DEFAULTS)
     fixed = {"alpha": 1.0}
-    search_space = SearchSpace((_MU_EXPLICIT_PERIOD,), _LAMBDAS)
-    bench_space = SearchSpace((_L1_EXPLICIT, _L2_EXPLICIT), {"mu": 1.0})
+    search_space = SearchSpace((_L1_EXPLICIT, _L2_EXPLICIT), {"mu": 1.0})  # as ExplicitHomogeneous
+    bench_space = search_space
     search_period_exponents = _PER_PERIOD
     pynumdiff_space = ({"mu": _PND_EXPLICIT_MU}, {"mu": _MU_EXPLICIT_B})
 
