@@ -200,7 +200,9 @@ def score_method(method, params, records, h, noise_std, cfg) -> tuple[dict, np.n
                          nrmse=M.nrmse(est, rec.reference), peak_error=M.peak_error(est, rec.reference),
                          delay=lag, rmse_delay_compensated=rc))
     out = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
-    out["rmse_sd"] = float(np.std([r["rmse"] for r in rows])) if len(rows) > 1 else 0.0
+    rmses = [r["rmse"] for r in rows]
+    # an infinite RMSE (the method diverged on a record) makes the spread unbounded, not NaN
+    out["rmse_sd"] = (0.0 if len(rows) < 2 else float(np.std(rmses)) if np.all(np.isfinite(rmses)) else math.inf)
     out["delay"] = int(np.median([r["delay"] for r in rows]))
     out["delay_s"] = out["delay"] * h
     nz = noise_only(h, n=min(20000, max(2000, records[0].y.shape[0])), noise_std=noise_std, seed=12345)
