@@ -130,12 +130,9 @@ def run(noises, seeds, thresholds, out=print, method="sihd2"):
     return results
 
 
-def grid(noises, seeds, thresholds, out=print):
-    """The explicit-theta grid and the gains of ``--grid`` (see the module notes)."""
+def _given_class():
+    """A PySINDy differentiation object returning a given (x, dx/dt): to fit precomputed estimates."""
     import pysindy as ps
-
-    import sihd.offline as so
-    from sihd.compat.derivative import run as sihd_run
 
     class Given(ps.differentiation.BaseDifferentiation):
         def __init__(self, xs=None, dx=None):
@@ -144,6 +141,18 @@ def grid(noises, seeds, thresholds, out=print):
         def _differentiate(self, x, t):
             self.smoothed_x_ = self.xs
             return self.dx
+
+    return Given
+
+
+def grid(noises, seeds, thresholds, out=print):
+    """The explicit-theta grid and the gains of ``--grid`` (see the module notes)."""
+    import pysindy as ps
+
+    import sihd.offline as so
+    from sihd.compat.derivative import run as sihd_run
+
+    Given = _given_class()
 
     t, x = lorenz()
     h = float(t[1] - t[0])
@@ -183,13 +192,7 @@ def widen(noises, seeds, thresholds, factors, out=print):
     import sihd.offline as so
     from sihd.compat.derivative import run as sihd_run
 
-    class Given(ps.differentiation.BaseDifferentiation):
-        def __init__(self, xs=None, dx=None):
-            self.xs, self.dx = xs, dx
-
-        def _differentiate(self, x, t):
-            self.smoothed_x_ = self.xs
-            return self.dx
+    Given = _given_class()
 
     t, x = lorenz()
     h = float(t[1] - t[0])
