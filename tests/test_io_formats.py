@@ -42,6 +42,24 @@ def test_round_trip_is_bitwise(tmp_path, engine):
         np.testing.assert_array_equal(_bits(back[k]), _bits(cols[k]))  # -0.0 and subnormals included
 
 
+def test_blocks_written_in_parallel_keep_their_order(tmp_path, engine, monkeypatch):
+    """Blocks of rows are formatted on several threads, written in order: the file is the same bytes
+    as one block would give, and reads back bit for bit."""
+    rng = np.random.default_rng(4)
+    n = 2500
+    cols = {"k": np.arange(n, dtype=np.float64), "y": rng.standard_normal(n) * 10.0 ** rng.integers(-30, 30, n)}
+    whole = str(tmp_path / "whole.csv")
+    write_table(whole, cols)
+    monkeypatch.setattr(sio, "_WRITE_BLOCK", 97)  # 26 blocks, more than the threads formatting them
+    blocks = str(tmp_path / "blocks.csv")
+    write_table(blocks, cols)
+    with open(whole, "rb") as a, open(blocks, "rb") as b:
+        assert a.read() == b.read()
+    back = read_table(blocks)
+    for k in cols:
+        np.testing.assert_array_equal(_bits(back[k]), _bits(cols[k]))
+
+
 def test_round_trip_non_finite(tmp_path, engine):
     v = np.array([1.0, np.nan, np.inf, -np.inf, -0.0])
     p = str(tmp_path / "nf.csv")

@@ -44,10 +44,12 @@ non-finite numbers become ``null``).
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import csv
 import faulthandler
 import io
+import itertools
 import json
 import math
 import os
@@ -57,6 +59,7 @@ import signal
 import sys
 import tempfile
 import threading
+from concurrent.futures import ThreadPoolExecutor
 from typing import Callable, Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
@@ -1152,15 +1155,28 @@ def _csv_chunks(header: bytes, names, arrays, n: int, bar):
     if got is not None:
         pa, pcsv = got
         opts = pcsv.WriteOptions(include_header=False, quoting_style="none", batch_size=65536)
+        cols = [f"c{j}" for j in range(len(arrays))]
 
-        for k0 in range(0, n, _WRITE_BLOCK):
+        def block(k0):
             k1 = min(n, k0 + _WRITE_BLOCK)
-            table = _arrow_table(pa, [f"c{j}" for j in range(len(arrays))], [a[k0:k1] for a in arrays])
             sink = pa.BufferOutputStream()
-            pcsv.write_csv(table, sink, write_options=opts)
-            yield sink.getvalue()
-            if bar is not None:
-                bar.update(k1 - k0)
+            pcsv.write_csv(_arrow_table(pa, cols, [a[k0:k1] for a in arrays]), sink, write_options=opts)
+            return sink.getvalue(), k1 - k0
+
+        # pyarrow formats a block without the GIL: blocks are formatted on every core, a few
+        # ahead of the one being written (the memory held stays a few blocks, whatever n)
+        workers = max(1, min(4, os.cpu_count() or 1))
+        starts = iter(range(0, n, _WRITE_BLOCK))
+        with ThreadPoolExecutor(max_workers=workers) as ex:
+            ahead = collections.deque(ex.submit(block, k0) for k0 in itertools.islice(starts, workers + 1))
+            while ahead:
+                buf, rows = ahead.popleft().result()
+                nxt = next(starts, None)
+                if nxt is not None:
+                    ahead.append(ex.submit(block, nxt))
+                yield buf
+                if bar is not None:
+                    bar.update(rows)
         return
     data = np.column_stack(arrays)
     for k0 in range(0, n, _WRITE_BLOCK):
