@@ -8,13 +8,7 @@ import pytest
 import sihd
 from sihd.methods import REGISTRY
 
-from test_contract import CLASSES, H, _signal, _typical
-
-
-@pytest.fixture(params=CLASSES, ids=lambda c: c.method, scope="module")
-def made(request):
-    cls = request.param
-    return cls, _typical(cls)
+from test_contract import H, _signal, made  # noqa: F401  (made: the contract test's fixture, every method)
 
 
 def test_streaming_equals_batch_equals_blocks(made):

@@ -30,9 +30,6 @@ NAN_POLICIES = ("raise", "predict")
 #: how a stream starts: from its first sample, or from a least-squares fit of its first samples
 INITS = ("first", "fit")
 
-#: the largest double (``-BIG <= v <= BIG`` is False for NaN and both infinities)
-_BIG = 1.7976931348623157e308
-
 
 class Estimate:
     """Estimates after each sample: the signal and its time derivatives.
@@ -243,11 +240,13 @@ class Differentiator:
         return dict(params)
 
     def _python_step(self):
-        """``(function, constants, width)`` of the one-sample path of :meth:`step`, or None.
+        """``(function, constants, width)``: the step as plain Python, or None (no one-sample path).
 
         ``function(constants, state, y)`` returns the new state, a tuple of
         ``width`` floats; it must compute exactly what :meth:`_run` computes
-        for one regular, finite sample of a one-channel stream.
+        for one regular, finite sample of a one-channel stream. The path
+        :meth:`step` takes is :meth:`_specialized_step`, the same source
+        specialized to the object.
         """
         return None
 
@@ -529,12 +528,11 @@ class Differentiator:
         got = self._python_step()
         if got is None:
             return False
-        fn, consts, width = got
+        width = got[2]
         state = tuple(float(v) for v in st[0, :width])
         path = self._specialized_step(state, self._step_fallback, self._step_general)
         if path is None:
-            self._fast, self._live = _one_sample_path(self, fn, consts, st[0], width, self.n_estimates)
-            return True
+            return False
         self._fast, self._live = path
         # an attribute of the instance: ``d.step(y)`` is then one Python call
         self.__dict__["step"] = self._fast
@@ -766,50 +764,6 @@ def _start_fit(buf, h: float, k: int, at: int, first: bool = False) -> tuple:
             acc += G[:, i:i + 1] * Y[r, cols][np.newaxis, :]
         out[:, cols] = acc
     return tuple(out[q] for q in range(k))
-
-
-def _one_sample_path(obj, fn, consts, row, width, k):
-    """The armed path of :meth:`Differentiator.step`: ``(step(y), state getter)``.
-
-    ``fn(consts, s, y)`` is the method's step as plain Python, on the state
-    ``s``, a tuple of ``width`` floats (``row`` holds it); the first ``k``
-    are the estimates. A sample, or a result, that is not finite goes through
-    :meth:`Differentiator._step_fallback`, which reports it as
-    :meth:`Differentiator.process` does; so does an exception of Python's
-    float arithmetic (``OverflowError`` where the kernel overflows to inf).
-    """
-    s = tuple(float(v) for v in row[:width])
-    if width == 2 and k == 2:
-
-        def step(y):
-            nonlocal s
-            if -_BIG <= y <= _BIG:
-                try:
-                    r = fn(consts, s, y)
-                except (ArithmeticError, ValueError):
-                    return obj._step_fallback(y)
-                if -_BIG <= r[0] <= _BIG and -_BIG <= r[1] <= _BIG:
-                    s = r
-                    return r
-            return obj._step_fallback(y)
-
-        return step, lambda: s
-
-    def step_wide(y):
-        nonlocal s
-        if -_BIG <= y <= _BIG:
-            try:
-                r = fn(consts, s, y)
-            except (ArithmeticError, ValueError):
-                return obj._step_fallback(y)
-            for v in r:
-                if not -_BIG <= v <= _BIG:
-                    return obj._step_fallback(y)
-            s = r
-            return r[:k] if len(r) != k else r
-        return obj._step_fallback(y)
-
-    return step_wide, lambda: s
 
 
 def _jsonable(params: dict) -> dict:
