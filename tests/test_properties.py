@@ -316,7 +316,8 @@ def test_scale_equivariance_fails_with_the_wrong_exponent():
 
 
 # ------------------------------------------------------------ 1-ulp sensitivity (sihd.sensitivity)
-from sihd.sensitivity import KERNEL_METHODS, sensitivity_population, ulp_sensitivity  # noqa: E402
+from sihd.sensitivity import sensitivity_population, ulp_sensitivity  # noqa: E402
+from sihd.tuning import KERNEL_CODES  # noqa: E402
 
 
 def test_sensitivity_linear_observer_oracle():
@@ -351,7 +352,7 @@ def _population_equals_single(sp, y, kf):
     cls, h, params = sp
     n = y.shape[0]
     k = min(n - 1, int(kf * n))
-    code, fixed = KERNEL_METHODS[cls.method]
+    code, fixed = KERNEL_CODES[cls.method]
     v = {**fixed, **params}
     row = [v.get("alpha", 1.0), v["mu"], v["lambda1"], v["lambda2"], v.get("theta1", 0.0), v.get("theta2", 0.0)]
     out = sensitivity_population(cls.method, np.array([row, row]), y, h, k=k)

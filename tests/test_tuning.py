@@ -10,7 +10,7 @@ import sihd
 from sihd import metrics
 from sihd.methods import REGISTRY, get_method
 from sihd.signals.rc import rc_experiment
-from sihd.tuning import SPACES, Param, SearchSpace, SSEObjective, get_space, register_space, tune
+from sihd.tuning import SPACES, Param, SearchSpace, SSEObjective, get_space, tune
 
 
 class Quadratic:
@@ -215,10 +215,13 @@ def test_space_validation_and_registry():
     sp = SearchSpace((Param("gain", 0.0, 2.0),))
     old = SPACES.get("toy_reg")
     try:
-        register_space("toy_reg", sp)
+        SPACES["toy_reg"] = sp
         assert get_space("toy_reg") is sp
     finally:
-        SPACES.pop("toy_reg", None) if old is None else register_space("toy_reg", old)
+        if old is None:
+            SPACES.pop("toy_reg", None)
+        else:
+            SPACES["toy_reg"] = old
     with pytest.raises(ValueError, match="maxiter"):
         tune("custom", None, 1.0, objective=Quadratic(), maxiter=0)
 
@@ -448,7 +451,7 @@ def test_spaces_reject_non_real_or_non_finite_values():
     k = SearchSpace((Param("k", 0.4, 3.6, integer=True),))
     assert k.to_natural(np.array([[0.4], [3.6]]))[:, 0].tolist() == [1.0, 3.0]
     with pytest.raises(TypeError, match="method must be a non-empty string"):
-        register_space(None, sp)
+        SPACES[None] = sp
 
 
 def test_get_space_checks_its_arguments():

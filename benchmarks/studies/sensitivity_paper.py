@@ -16,7 +16,8 @@ import json
 
 from sihd.paper import PAPER_PARAMETERS
 from sihd.params_io import load_params
-from sihd.sensitivity import KERNEL_METHODS, ulp_sensitivity
+from sihd.sensitivity import ulp_sensitivity
+from sihd.tuning import KERNEL_CODES
 from sihd.signals.rc import rc_experiment
 
 
@@ -28,7 +29,7 @@ def _paper_table(seeds: int, positions: int, params_file=None, noise_std=None, r
             doc = json.load(fh)
         for row in doc.get("rows", []):
             prm = row.get("params")
-            if row.get("method") in KERNEL_METHODS and isinstance(prm, dict) and "h" in row:
+            if row.get("method") in KERNEL_CODES and isinstance(prm, dict) and "h" in row:
                 cases.append((row["method"], float(row["h"]), dict(prm)))
     if params_file:
         for path in params_file:

@@ -52,14 +52,10 @@ from . import kernels as K
 from .methods import get_method, make
 from .tuning.registry import KERNEL_CODES
 
-__all__ = ["ROBUST_RTOL", "Sensitivity", "ulp_sensitivity", "sensitivity_population", "prefer_insensitive",
-           "KERNEL_METHODS"]
+__all__ = ["ROBUST_RTOL", "Sensitivity", "ulp_sensitivity", "sensitivity_population", "prefer_insensitive"]
 
 #: relative change (max |dx2| / RMS(x2)) above which a parameter set is called sensitive
 ROBUST_RTOL = 1e-6
-
-#: methods scored by :func:`sensitivity_population`: method -> (kernel code, fixed parameters)
-KERNEL_METHODS = KERNEL_CODES
 
 
 class Sensitivity(NamedTuple):
@@ -164,7 +160,7 @@ def sensitivity_population(method: str, P, y, h: float, k=None) -> np.ndarray:
     Parameters
     ----------
     method : str
-        A kernel scheme: a key of :data:`KERNEL_METHODS`.
+        A kernel scheme: a key of :data:`sihd.tuning.KERNEL_CODES`.
     P : array_like, shape (npop, p)
         Parameter rows in the layout of the method's kernel (its class's
         ``kernel_params``; for the paper's schemes ``[alpha, mu, lambda1,
@@ -196,8 +192,8 @@ def sensitivity_population(method: str, P, y, h: float, k=None) -> np.ndarray:
     :func:`ulp_sensitivity` bit for bit; the RMS is accumulated in another
     order (rounding-level differences).
     """
-    if method not in KERNEL_METHODS:
-        raise ValueError(f"method={method!r} has no population kernel: choose one of {sorted(KERNEL_METHODS)}")
+    if method not in KERNEL_CODES:
+        raise ValueError(f"method={method!r} has no population kernel: choose one of {sorted(KERNEL_CODES)}")
     cls = get_method(method)
     PP = np.array(P, dtype=np.float64, ndmin=2)
     width = len(cls.kernel_params)
@@ -231,7 +227,7 @@ def prefer_insensitive(method: str, P, scores, y, h: float, *, rtol: float = 1e-
     Parameters
     ----------
     method : str
-        A key of :data:`KERNEL_METHODS`.
+        A key of :data:`sihd.tuning.KERNEL_CODES`.
     P : array_like, shape (npop, p)
         Candidate rows in the layout of the method's kernel (see
         :func:`sensitivity_population`).

@@ -36,15 +36,11 @@ the exponents of (22)-(23) and the reading of (27) in :mod:`.theorem1`, which
 true sample an estimate is compared with in :mod:`.simulate`. The reading of
 the paper as a whole is in docs/core.md.
 
-``double_integrator`` is a deprecated alias of
-:func:`discrete_double_integrator` (not to be confused with the test signal
-:func:`sihd.signals.testsignals.double_integrator`).
+:func:`discrete_double_integrator` is the plant (13) of Theorem 2; the test
+signal of the same plant is :func:`sihd.signals.testsignals.double_integrator`.
 """
 
-import warnings
-
 from .scalar_map import (
-    DIVERGED,  # noqa: F401 - importable as before, not in __all__
     QUARTER_STABLE,
     AttractionDomain,
     LimitCycle,
@@ -84,15 +80,3 @@ __all__ = [
     "sine_errors",
 ]
 
-#: old names still importable, each with the name that replaces it
-_DEPRECATED = {"double_integrator": "discrete_double_integrator"}
-
-
-def __getattr__(name):
-    if name in _DEPRECATED:
-        new = _DEPRECATED[name]
-        warnings.warn(f"sihd.theory.{name} is deprecated; use sihd.theory.{new} (the implicit Euler "
-                      f"discretization (13)), a different thing from sihd.signals.testsignals.{name}",
-                      DeprecationWarning, stacklevel=2)
-        return globals()[new]
-    raise AttributeError(f"module 'sihd.theory' has no attribute {name!r}")

@@ -4,7 +4,8 @@
   are searched, over which bounds, on a linear or a log scale, and which are
   held fixed;
 - :mod:`.registry`: the space of each method by name (:data:`SPACES`,
-  derived from the method classes; :func:`register_space`, :func:`get_space`);
+  derived from the method classes; ``SPACES[method] = space`` registers one;
+  :func:`get_space`);
 - :mod:`.objectives`: what is minimized, the paper's SSE against a reference
   (:class:`SSEObjective`); without a reference, :mod:`sihd.criteria`;
 - :mod:`.optimizer`: :func:`tune`, seeded differential evolution, and its
@@ -36,7 +37,7 @@ from .spaces import CUTOFF_MAX, THETA_MAX, Param, SearchSpace
 
 #: public name -> submodule that defines it (imported on first use)
 _LAZY = {
-    "SPACES": "registry", "KERNEL_CODES": "registry", "register_space": "registry", "get_space": "registry",
+    "SPACES": "registry", "KERNEL_CODES": "registry", "get_space": "registry",
     "space_of": "registry", "Objective": "objectives", "SSEObjective": "objectives",
     "TuneResult": "optimizer", "tune": "optimizer", "AmplitudeObjective": "objectives",
     "edge_weights": "objectives", "tune_reference_free": "reference_free", "choose_window": "reference_free",
@@ -53,7 +54,7 @@ def __getattr__(name):
 
 
 __all__ = [
-    "Param", "SearchSpace", "THETA_MAX", "CUTOFF_MAX", "SPACES", "KERNEL_CODES", "register_space",
+    "Param", "SearchSpace", "THETA_MAX", "CUTOFF_MAX", "SPACES", "KERNEL_CODES",
     "get_space", "space_of", "Objective", "SSEObjective", "AmplitudeObjective", "edge_weights", "TuneResult", "tune",
     "tune_reference_free", "choose_window",
 ]

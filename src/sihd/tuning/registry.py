@@ -4,7 +4,7 @@ Every class of :data:`sihd.METHODS` declares its default search space
 (``search_space``; the paper's space for the SIHD schemes) and, where the
 benchmark searches differently, ``bench_space``. This module looks them up by
 method name (:data:`SPACES`, :func:`space_of`), holds the spaces a user
-registers in their place (:func:`register_space`), and applies what a run
+registers in their place (``SPACES[method] = space``), and applies what a run
 adds: fixed values and bounds that depend on the sampling period
 (:func:`get_space`).
 """
@@ -19,9 +19,9 @@ from .._validation import POSITIVE, Range, check_param, check_real
 from ..methods import REGISTRY, RegistryView
 from .spaces import CUTOFF_MAX, SearchSpace
 
-__all__ = ["SPACES", "KERNEL_CODES", "register_space", "get_space", "space_of", "check_fixed", "check_admissible"]
+__all__ = ["SPACES", "KERNEL_CODES", "get_space", "space_of", "check_fixed", "check_admissible"]
 
-#: spaces registered with :func:`register_space`, in place of the class's
+#: spaces registered with ``SPACES[method] = space``, in place of the class's
 _OVERRIDES: dict[str, SearchSpace] = {}
 
 
@@ -37,7 +37,12 @@ class _Spaces(MutableMapping):
         return self._all()[method]
 
     def __setitem__(self, method, space):
-        register_space(method, space)
+        """Register (or replace) the default search space of ``method``."""
+        if not isinstance(method, str) or not method:
+            raise TypeError(f"method must be a non-empty string, got {method!r} ({type(method).__name__})")
+        if not isinstance(space, SearchSpace):
+            raise TypeError(f"space must be a SearchSpace, got {type(space).__name__}")
+        _OVERRIDES[method] = space
 
     def __delitem__(self, method):
         del _OVERRIDES[method]
@@ -52,20 +57,10 @@ class _Spaces(MutableMapping):
         return f"SPACES({sorted(self._all())})"
 
 
-#: method name -> default search space (see :func:`register_space`)
+#: method name -> default search space; ``SPACES[method] = space`` registers one in place of the class's
 SPACES = _Spaces()
 #: method name -> (kernel code, fixed parameters) for the methods scored by the population kernel
 KERNEL_CODES = RegistryView(lambda cls: (cls.kernel, dict(cls.fixed)), keep=lambda cls: cls.kernel is not None)
-
-
-def register_space(method: str, space: SearchSpace) -> SearchSpace:
-    """Register (or replace) the default search space of ``method``."""
-    if not isinstance(method, str) or not method:
-        raise TypeError(f"method must be a non-empty string, got {method!r} ({type(method).__name__})")
-    if not isinstance(space, SearchSpace):
-        raise TypeError(f"space must be a SearchSpace, got {type(space).__name__}")
-    _OVERRIDES[method] = space
-    return space
 
 
 def space_of(method: str, purpose: str = "tune") -> SearchSpace:
@@ -80,8 +75,8 @@ def space_of(method: str, purpose: str = "tune") -> SearchSpace:
             return cls.bench_space
     if not isinstance(method, str) or method not in SPACES:
         raise ValueError(
-            f"no search space registered for method={method!r}; pass space= or call "
-            f"sihd.tuning.register_space (registered: {sorted(SPACES)})"
+            f"no search space registered for method={method!r}; pass space= or register one with "
+            f"sihd.tuning.SPACES[name] = space (registered: {sorted(SPACES)})"
         )
     return SPACES[method]
 
