@@ -146,26 +146,27 @@ def _fake_servo_files(folder):
     savemat(folder / "experiment3.mat", {"angle_real": np.arange(100.0), "tach_raw": np.ones(100)})
 
 
-def test_servo_folder_search(tmp_path, monkeypatch):
-    # a regular install run from a repository root finds ../shared/data/inteco_servo
+def test_servo_folder_is_named_by_the_environment_only(tmp_path, monkeypatch):
+    # without SIHD_SERVO_DIR nothing is searched, and the loader says how to name the folder
     monkeypatch.delenv("SIHD_SERVO_DIR", raising=False)
-    repo = tmp_path / "repo"
-    repo.mkdir()
-    monkeypatch.chdir(repo)
-    beside = (tmp_path / "shared" / "data" / "inteco_servo").resolve()
-    assert beside in servo.candidate_folders()
-    if not any(servo.servo_available(f) for f in servo.candidate_folders()):
-        assert servo.default_folder() == servo.candidate_folders()[0]
-    _fake_servo_files(beside)
-    found = servo.default_folder()
-    assert servo.servo_available(found)
-    if found != beside:  # only a source checkout's own data may come first
-        assert found == servo.candidate_folders()[0]
-    # the environment variable is the only place looked at when it is set
+    monkeypatch.chdir(tmp_path)
+    _fake_servo_files(tmp_path / "shared" / "data" / "inteco_servo")  # a folder a search might have found
+    assert servo.default_folder() is None
+    assert not servo.servo_available()
+    assert servo.load_servo_experiments() == {}
+    with pytest.raises(FileNotFoundError, match="SIHD_SERVO_DIR") as err:
+        servo.load_servo()
+    assert "--servo-dir" in str(err.value) and "identification_tacho.mat" in str(err.value)
+    # a folder without the files: the message names the folder, the missing file and the variable
     monkeypatch.setenv("SIHD_SERVO_DIR", str(tmp_path / "elsewhere"))
-    assert servo.candidate_folders() == [tmp_path / "elsewhere"]
     assert servo.default_folder() == tmp_path / "elsewhere"
     assert not servo.servo_available()
+    with pytest.raises(FileNotFoundError, match="elsewhere.*identification_tacho.mat.*SIHD_SERVO_DIR"):
+        servo.load_servo()
+    # the folder it names is the one read
+    _fake_servo_files(tmp_path / "elsewhere")
+    assert servo.servo_available()
+    assert servo.load_servo().identification.config["folder"] == str(tmp_path / "elsewhere")
 
 
 def test_bench_servo_dir_option(tmp_path, capsys, monkeypatch):
@@ -205,7 +206,7 @@ def test_bench_end_to_end(tiny_result, tmp_path):
     res = tiny_result
     cfg = _tiny()
     n_sig = len(res["signals"])
-    assert n_sig == (3 if B._pynumdiff_available() else 2)
+    assert n_sig == 3  # the rc, double-integrator and PyNumDiff signals (pynumdiff is a test dependency)
     assert len(res["rows"]) == n_sig * len(cfg.methods)
     out = tmp_path / "out"
     docs = tmp_path / "benchmarks.md"
@@ -369,7 +370,8 @@ def test_cli_quick(tmp_path):
 
 # ------------------------------------------------------------ servo, leave-one-out over the position runs
 needs_runs = pytest.mark.skipif(
-    not all((servo.default_folder() / f).is_file() for f in servo.EXPERIMENTS + (servo.IDENT,)),
+    not servo.servo_available()
+    or not all((servo.default_folder() / f).is_file() for f in servo.EXPERIMENTS + (servo.IDENT,)),
     reason="servo position runs absent")
 
 

@@ -31,7 +31,7 @@ from .schemes import (
     SIHDN,
 )
 
-__version__ = "0.1.0"
+__version__ = "0.9.0"
 
 #: names accepted by :func:`differentiate` and :func:`make`
 METHODS = tuple(REGISTRY)
