@@ -11,9 +11,11 @@ import pytest
 
 import sihd
 from sihd import criteria as C
+from sihd.signals import servo
 from sihd.tuning import SSEObjective, tune
 
-SERVO = "/work/shared/data/inteco_servo"
+#: the folder of the servo recordings, as $SIHD_SERVO_DIR names it (None when unset; the servo test then skips)
+SERVO = servo.default_folder()
 
 
 @pytest.mark.parametrize("window,degree", [(3, 2), (4, 2), (10, 3), (12, 4)])
@@ -163,7 +165,7 @@ def servo_cases():
                       ("servo experiment3 angle_real", b["angle_real"], 0.01, g * _shift(b["tach"], lag))]
 
 
-@pytest.mark.skipif(not os.path.isdir(SERVO), reason="servo recordings absent")
+@pytest.mark.skipif(not servo.servo_available(), reason=servo.absent_reason())
 def test_servo_ratio_reduced():
     (_, g), cases = servo_cases()
     assert 0.98 < g < 1.01  # the README's encoder/tach slope
@@ -189,7 +191,7 @@ def main():  # pragma: no cover - prints the table of docs/tools.md
             for seed in (0, 1, 2):
                 rec = rc_experiment(h, seed=seed)
                 rows.append((method, f"RC h={h:g} seed {seed}", *_ratio(method, rec.v_c, h, rec.reference, detail=True)))
-        if os.path.isdir(SERVO):
+        if servo.servo_available():
             (lag, g), cases = servo_cases()
             for name, y, h, ref in cases:
                 rows.append((method, f"{name} (tach x{g:.4f}, lag {lag})", *_ratio(method, y, h, ref, detail=True)))

@@ -25,9 +25,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--force", action="store_true", help="replace existing outputs")
     parser.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
     parser.add_argument("--servo-dir", default=None, metavar="DIR",
-                        help="folder of the servo recordings (default: $SIHD_SERVO_DIR, else "
-                             "../shared/data/inteco_servo beside the source checkout or the current directory); "
-                             "the servo signal is skipped when they are absent")
+                        help="folder of the servo recordings (default: $SIHD_SERVO_DIR); "
+                             "the servo signals are skipped when neither names a folder holding them")
 
 
 def _command(args) -> str:

@@ -1,9 +1,11 @@
 """Real data: the Inteco DC servo recordings (encoder angle and tachogenerator).
 
-The files live outside the repository, in ``../shared/data/inteco_servo/``
-(or the folder named by the environment variable ``SIHD_SERVO_DIR``; see
-:func:`candidate_folders` for the search order); see that folder's README
-for their origin and licence. Sampling period 0.01 s.
+The recordings are not part of the package. Their folder is named by the
+environment variable ``SIHD_SERVO_DIR`` (or passed as ``folder``, or to
+``sihd bench --servo-dir DIR``); see that folder's README for their origin and
+licence. Nothing else is searched: without either, :func:`servo_available`
+is False and the loaders raise an error saying how to name the folder.
+Sampling period 0.01 s.
 
 - ``identification_tacho.mat``: ``enc`` shaft angle (rad), ``tach`` speed
   (rad/s), a staircase of steady speeds;
@@ -36,7 +38,7 @@ import numpy as np
 from ..errors import InputError
 from .testsignals import TestSignal
 
-__all__ = ["TS", "candidate_folders", "default_folder", "servo_available", "load_mat_columns",
+__all__ = ["TS", "ENV_VAR", "default_folder", "absent_reason", "servo_available", "load_mat_columns",
            "fit_tach_alignment", "ServoData", "load_servo", "EXPERIMENTS", "load_servo_experiments"]
 
 TS = 0.01  # s, sampling period of both recordings
@@ -47,37 +49,45 @@ EXPERIMENTS = ("experiment1.mat", "experiment2.mat", "experiment3.mat", "experim
 MAX_LAG = 5
 
 
-def candidate_folders() -> list[Path]:
-    """The folders searched for the recordings, in order.
+#: the environment variable naming the folder of the recordings
+ENV_VAR = "SIHD_SERVO_DIR"
+_HOW = (f"set the environment variable {ENV_VAR} to the folder holding {IDENT} and {EXPERIMENT}, "
+        "or pass that folder as folder=... or to sihd bench --servo-dir DIR")
 
-    1. ``$SIHD_SERVO_DIR`` when it is set (and then only it);
-    2. ``<repository>/../shared/data/inteco_servo`` when ``sihd`` runs from a
-       source checkout (``pip install -e .`` or ``PYTHONPATH=src``);
-    3. ``../shared/data/inteco_servo`` relative to the current directory, for
-       a regular ``pip install .`` run from the repository's root, as the
-       README's commands are.
+
+def default_folder() -> Path | None:
+    """The folder named by ``$SIHD_SERVO_DIR``, or None when the variable is unset or empty."""
+    env = os.environ.get(ENV_VAR)
+    return Path(env) if env else None
+
+
+def absent_reason(folder=None) -> str:
+    """Why the recordings cannot be read from ``folder`` (default :func:`default_folder`), and how to fix it.
+
+    Returns a sentence naming the folder looked in (or saying none was named)
+    and the way to name one; meant for a skip reason or an error message.
     """
-    env = os.environ.get("SIHD_SERVO_DIR")
-    if env:
-        return [Path(env)]
-    rel = Path("shared") / "data" / "inteco_servo"
-    out = [Path(__file__).resolve().parents[3].parent / rel, Path.cwd().resolve().parent / rel]
-    return list(dict.fromkeys(out))
-
-
-def default_folder() -> Path:
-    """The first of :func:`candidate_folders` that holds both recordings, else the first one."""
-    cands = candidate_folders()
-    for f in cands:
-        if servo_available(f):
-            return f
-    return cands[0]
+    f = Path(folder) if folder is not None else default_folder()
+    if f is None:
+        return f"servo recordings absent: no folder is named; {_HOW}"
+    missing = [nm for nm in (IDENT, EXPERIMENT) if not (f / nm).is_file()]
+    if not missing:
+        return f"servo recordings present in {f}"
+    return f"servo recordings absent from {f} (no {' or '.join(missing)}; {_HOW})"
 
 
 def servo_available(folder=None) -> bool:
-    """Whether both recordings exist in ``folder`` (default :func:`default_folder`)."""
+    """Whether both recordings exist in ``folder`` (default :func:`default_folder`; False when none is named)."""
     f = Path(folder) if folder is not None else default_folder()
-    return (f / IDENT).is_file() and (f / EXPERIMENT).is_file()
+    return f is not None and (f / IDENT).is_file() and (f / EXPERIMENT).is_file()
+
+
+def _folder(folder) -> Path:
+    """``folder`` as a Path, else :func:`default_folder`; FileNotFoundError saying how to name one when neither."""
+    f = Path(folder) if folder is not None else default_folder()
+    if f is None:
+        raise FileNotFoundError(absent_reason(None))
+    return f
 
 
 def load_mat_columns(path, names) -> dict[str, np.ndarray]:
@@ -187,19 +197,19 @@ def load_servo(folder=None) -> ServoData:
     Parameters
     ----------
     folder : path-like, optional
-        Folder holding the two ``.mat`` files (default :func:`default_folder`).
+        Folder holding the two ``.mat`` files (default: ``$SIHD_SERVO_DIR``).
 
     Raises
     ------
     FileNotFoundError
-        If the folder or a file is absent (check :func:`servo_available`).
+        If no folder is named, or the folder or a file is absent (check
+        :func:`servo_available`); the message says how to name the folder.
     InputError
         If a file is malformed.
     """
-    f = Path(folder) if folder is not None else default_folder()
-    for nm in (IDENT, EXPERIMENT):
-        if not (f / nm).is_file():
-            raise FileNotFoundError(f"servo recording {f / nm} not found")
+    f = _folder(folder)
+    if not servo_available(f):
+        raise FileNotFoundError(absent_reason(f))
     ident = load_mat_columns(f / IDENT, ("enc", "tach"))
     exp = load_mat_columns(f / EXPERIMENT, ("angle_real", "tach_raw"))
     gain, lag, rms = fit_tach_alignment(ident["enc"], ident["tach"])
@@ -220,7 +230,8 @@ def load_servo_experiments(folder=None) -> dict:
         for each of :data:`EXPERIMENTS` present (the encoder angle ``y`` in
         rad, the aligned tach ``reference`` in rad/s, the first sample
         dropped), with the gain and lag fitted on the identification file;
-        empty when the identification file is absent.
+        empty when no folder is named (``folder`` None and ``$SIHD_SERVO_DIR``
+        unset) or when the identification file is absent from it.
 
     Raises
     ------
@@ -228,7 +239,7 @@ def load_servo_experiments(folder=None) -> dict:
         If a file is malformed.
     """
     f = Path(folder) if folder is not None else default_folder()
-    if not (f / IDENT).is_file():
+    if f is None or not (f / IDENT).is_file():
         return {}
     ident = load_mat_columns(f / IDENT, ("enc", "tach"))
     gain, lag, rms = fit_tach_alignment(ident["enc"], ident["tach"])
