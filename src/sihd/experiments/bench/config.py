@@ -64,8 +64,8 @@ class BenchConfig:
     label : str
         ``"quick"``, ``"full"`` or ``"custom"`` (recorded in the outputs).
     servo_dir : str, optional
-        Folder of the servo recordings (default: searched as
-        :func:`sihd.signals.servo.candidate_folders` says).
+        Folder of the servo recordings (default: ``$SIHD_SERVO_DIR``; the
+        servo signals are skipped when neither names a folder holding them).
     """
 
     signals: list = field(default_factory=list)

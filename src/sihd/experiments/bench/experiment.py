@@ -97,9 +97,7 @@ def _servo_loo_records(spec, cfg):
 
 
 def _servo_absent_reason(cfg) -> str:
-    where = [cfg.servo_dir] if cfg.servo_dir is not None else [str(f) for f in servo.candidate_folders()]
-    return ("the servo recordings are absent (looked in " + ", ".join(where)
-            + "; name their folder with --servo-dir or $SIHD_SERVO_DIR)")
+    return servo.absent_reason(cfg.servo_dir)
 
 
 def _pynumdiff_records(spec, cfg):  # pragma: no cover - optional dependency
