@@ -132,7 +132,16 @@ def test_sigint_before_writing(tmp_path, big_input, delay):
             assert rc == 1 and "ImportError" in err, err
         else:
             assert err.strip().endswith("KeyboardInterrupt"), err
-    assert os.listdir(tmp_path) == []
+    # On a loaded machine the run can reach the write before the signal arrives; the
+    # interrupt is then deferred past the atomic rename, and the output, if it exists,
+    # must be complete. A partial output or a temporary file left behind is a failure.
+    left = os.listdir(tmp_path)
+    if left == ["out.csv"]:
+        assert rc == 130, err
+        with open(out) as fh:
+            assert sum(1 for _ in fh) == N + 1, err
+    else:
+        assert left == [], err
 
 
 def test_interrupt_inside_generated_code_exits_130(tmp_path, big_input):
