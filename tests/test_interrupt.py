@@ -98,7 +98,8 @@ def test_sigint_while_writing(tmp_path, big_input, existing):
 
 @pytest.mark.parametrize("delay", [0.3, 1.2, 2.5])
 def test_sigint_before_writing(tmp_path, big_input, delay):
-    """SIGINT while starting, loading or differentiating: nothing at all is written.
+    """SIGINT while starting, loading or differentiating: nothing at all is written (or,
+    where the signal arrives only once the write has begun, the complete output).
 
     Before ``sihd.cli.main`` runs (interpreter start-up, importing numpy and
     numba) Python itself handles the interrupt: exit code 1 or -SIGINT with its
