@@ -1,29 +1,40 @@
 """Dependency-free C99 code for one differentiator with its parameters baked in.
 
-:func:`generate_c` turns a kernel scheme of :mod:`sihd.schemes` (sihd1,
-sihd2, explicit_homogeneous, explicit_levant, high_gain, implicit_levant,
-implicit_homogeneous) into a header/source pair::
+:func:`generate_c` turns a differentiator into a header/source pair. It covers
+every method whose class declares C support (``c_export = True`` with a
+``c_step``): the kernel schemes of :mod:`sihd.schemes`, the paper's, SIHD-n
+of every order and Levant's among them. :data:`EXPORTABLE` is derived from
+the classes, and :func:`exportable` lists its names::
 
-    typedef struct { double x1, x2; int started; } PREFIX_state;
-    void   PREFIX_init(PREFIX_state *s);                      /* like reset()          */
-    void   PREFIX_init_at(PREFIX_state *s, double x1, double x2); /* reset(x1=, x2=)  */
-    double PREFIX_step(PREFIX_state *s, double y);            /* like step(): returns x2 */
+    python -c "import sihd.export_c as e; print(e.exportable())"
+
+For a method with K estimates (K = 2 for the paper's schemes, n for SIHD-n
+and Levant's) the pair declares::
+
+    typedef struct { double x1, ..., xK; /* internal states */ int started; } PREFIX_state;
+    void   PREFIX_init(PREFIX_state *s);                           /* like reset()            */
+    void   PREFIX_init_at(PREFIX_state *s, double x1, ..., double xK); /* reset(x1, ..., xK) */
+    double PREFIX_step(PREFIX_state *s, double y);                 /* like step(): returns x2  */
 
 ``PREFIX_step`` has the semantics of :meth:`sihd.base.Differentiator.step`:
-the first sample after ``init`` starts the state at ``x1 = y, x2 = 0`` and is
-then processed; afterwards the state holds ``x1`` (estimate of y) and ``x2``
-(estimate of dy/dt, unit of y per second). The step's body comes from the
-method's class (``c_step``, written with a :class:`CTarget`) and mirrors its
-numba step function of :mod:`sihd.kernels` operation by operation. The
-constants (thresholds of the projectors (36)-(37), gains) are the object's
-``consts`` printed with 17 significant digits, so in double precision the C
-code reproduces Python to rounding. The unsaturated branches of SIHD-1/SIHD-2
-use no power function (the exact simplifications of docs/core.md).
+the first sample after ``init`` starts the state at ``x1 = y``, the
+derivatives 0, and is then processed; afterwards the state holds ``x1``
+(estimate of y), ``x2`` (estimate of dy/dt, unit of y per second) and, for
+K > 2, the higher derivatives ``x3 .. xK`` (unit of y per s^(q-1)); the
+filter states of Levant's filtering differentiator follow as internal
+states. The step's body comes from the method's class (``c_step``, written
+with a :class:`CTarget`) and mirrors its numba step function of
+:mod:`sihd.kernels` operation by operation. The constants (thresholds of the
+projectors, gains) are the object's ``consts`` printed with 17 significant
+digits, so in double precision the C code reproduces Python to rounding. The
+unsaturated branches of SIHD-1/SIHD-2 use no power function (the exact
+simplifications of docs/core.md).
 
 Differences from Python, by design for embedded use: a non-finite sample
 (NaN or infinity) is treated as missing, as with ``nan_policy="predict"``
-(``x1 += h*x2``), instead of raising; overflow of the state is not checked.
-Only regular sampling at the baked-in period ``h``.
+(the state advanced by the method's model, ``x1 += h*x2`` for two
+estimates), instead of raising; overflow of the state is not checked. Only
+regular sampling at the baked-in period ``h``.
 """
 
 from __future__ import annotations
