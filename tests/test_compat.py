@@ -262,52 +262,52 @@ def test_flat_family_is_exact_for_cubics_zero_phase():
         np.testing.assert_array_equal(e2.x2, e.x2)
 
 
-def test_regression_estimate_properties():
+def test_zero_phase_alpha_beta_properties():
     t = np.arange(3000) * H
     # a quadratic is continued exactly at both ends: exact derivative and signal at every sample
     y = 1.0 + 2.0 * t + 3.0 * t ** 2
-    x, dx, p = so.regression_estimate(y, H)
+    x, dx, p = so.zero_phase_alpha_beta(y, H)
     np.testing.assert_allclose(dx, 2.0 + 6.0 * t, rtol=0, atol=1e-6)
     np.testing.assert_allclose(x, y, rtol=0, atol=1e-9)
     assert set(p) == {"alpha", "mu", "theta1", "theta2"}
     # the signal is the antiderivative of the derivative (trapezoid rule): one filter for both
     rng = np.random.default_rng(4)
     yn = np.sin(2 * np.pi * 2 * t) + 1e-2 * rng.standard_normal(t.size)
-    x, dx, p = so.regression_estimate(yn, H)
+    x, dx, p = so.zero_phase_alpha_beta(yn, H)
     np.testing.assert_allclose(np.diff(x) / H, 0.5 * (dx[1:] + dx[:-1]), rtol=0, atol=1e-8)
     assert abs(np.mean(yn - x)) < 1e-12  # the constant fits y best
     # more noise, narrower bandwidth (larger theta1)
-    th = [so.regression_estimate(np.sin(2 * np.pi * 2 * t) + s * rng.standard_normal(t.size), H)[2]["theta1"]
+    th = [so.zero_phase_alpha_beta(np.sin(2 * np.pi * 2 * t) + s * rng.standard_normal(t.size), H)[2]["theta1"]
           for s in (1e-3, 1e-2, 1e-1)]
     assert th[0] < th[1] < th[2], th
     # accurate at the ends as in the middle
     err = np.abs(dx - DX[: t.size] if t.size <= DX.size else dx - 4 * np.pi * np.cos(4 * np.pi * t))
     assert err[:50].max() < 3 * err[500:-500].max() + 1e-9
     # the columns: one parameter set, each column its own units
-    x2, dx2, p2 = so.regression_estimate(np.c_[yn, 100.0 * yn], H)
+    x2, dx2, p2 = so.zero_phase_alpha_beta(np.c_[yn, 100.0 * yn], H)
     np.testing.assert_allclose(dx2[:, 1], 100.0 * dx2[:, 0], rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(dx2[:, 0], dx, rtol=1e-9, atol=1e-9)
     # irregular times
     ti = np.cumsum(np.r_[0.0, rng.uniform(0.5e-3, 1.5e-3, 2999)])
-    xi, dxi, _ = so.regression_estimate(np.sin(2 * np.pi * 2 * ti), float(np.median(np.diff(ti))), t=ti)
+    xi, dxi, _ = so.zero_phase_alpha_beta(np.sin(2 * np.pi * 2 * ti), float(np.median(np.diff(ti))), t=ti)
     assert np.max(np.abs(dxi - 4 * np.pi * np.cos(2 * np.pi * 2 * ti))[100:-100]) < 0.05 * 4 * np.pi
     with pytest.raises(ValueError, match="method"):
-        so.regression_estimate(yn, H, "sihd3")
+        so.zero_phase_alpha_beta(yn, H, "sihd3")
     with pytest.raises(ValueError, match="at least 3"):
-        so.regression_estimate(yn[:2], H)
+        so.zero_phase_alpha_beta(yn[:2], H)
     bad = yn.copy()
     bad[50] = np.nan
     with pytest.raises(ValueError, match="non-finite value.*sample 50"):
-        so.regression_estimate(bad, H)
+        so.zero_phase_alpha_beta(bad, H)
 
 
-def test_adapter_default_is_the_regression_estimate():
+def test_adapter_default_is_the_zero_phase_alpha_beta():
     rng = np.random.default_rng(5)
     t = np.arange(3000) * H
     y = np.c_[np.sin(2 * np.pi * 2 * t), np.cos(2 * np.pi * 3 * t)] + 1e-2 * rng.standard_normal((t.size, 2))
     d = sdv.SIHDDifferentiation()
     dx = d(y, t)
-    x, ref, p = so.regression_estimate(y, H)
+    x, ref, p = so.zero_phase_alpha_beta(y, H)
     np.testing.assert_array_equal(dx, ref)
     np.testing.assert_array_equal(d.smoothed_x_, x)
     assert d.tuned_params_ == p
@@ -316,3 +316,24 @@ def test_adapter_default_is_the_regression_estimate():
     # the causal estimate and explicit parameters are the plain estimates
     dc = sdv.SIHDDifferentiation(theta1=p["theta1"], theta2=p["theta2"], mu=1e5)
     np.testing.assert_array_equal(dc(y, t), so.estimate(y, H, theta1=p["theta1"], theta2=p["theta2"], mu=1e5).x2)
+
+
+def test_zero_phase_alpha_beta_sihd2_is_the_linear_observer_at_every_period():
+    # mu grows as 1/h below h = 1e-3 s: SIHD-2's thresholds depend on mu*h only, so no projector saturates
+    # at any period, and the two methods run the same operations (the same bits, the same chosen thetas)
+    rng = np.random.default_rng(6)
+    k = np.arange(1500)
+    y = np.sin(2 * np.pi * 2 * k / k.size) + 1e-2 * rng.standard_normal(k.size)
+    periods = (1e-12, 1e-9, 1e-6, 1e-3, 1.0)
+    compared = 0
+    for h in periods:
+        x2, dx2, p2 = so.zero_phase_alpha_beta(y, h, "sihd2")
+        xl, dxl, pl = so.zero_phase_alpha_beta(y, h, "linear_observer")
+        np.testing.assert_array_equal(dx2, dxl)
+        np.testing.assert_array_equal(x2, xl)
+        assert (p2["theta1"], p2["theta2"]) == (pl["theta1"], pl["theta2"]) and p2["mu"] * h >= 100.0
+        compared += 1
+    assert compared == len(periods)
+    for bad in (0.0, -1e-3, np.nan):
+        with pytest.raises(ValueError, match=r"h=.*out of range"):
+            so.zero_phase_alpha_beta(y, bad)

@@ -15,8 +15,8 @@ standard deviation over the record (seeded by ``seed``). PySINDy
 is fitted with three differentiation methods:
 
 - ``sihd``: ``sihd.compat.derivative.SIHDDifferentiation(method)`` at its
-  defaults (for SIHD-2, the default method: the zero-phase estimate for a
-  regression of :func:`sihd.offline.regression_estimate`; for the other
+  defaults (for SIHD-2, the default method: the zero-phase alpha-beta
+  smoother of :func:`sihd.offline.zero_phase_alpha_beta`; for the other
   methods, tuned reference-free on the record, zero-phase, start-up fit);
 - ``FD``: PySINDy's ``FiniteDifference()``;
 - ``SFD``: PySINDy's ``SmoothedFiniteDifference()`` (Savitzky-Golay smoothing).

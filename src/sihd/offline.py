@@ -33,13 +33,14 @@ that belong to each sample are wanted instead. :func:`estimate` gives them:
 :func:`differentiate` returns the derivative alone, as
 :func:`sihd.differentiate` does for the causal pass.
 
-:func:`regression_estimate` is the zero-phase estimate meant for a
-regression of the derivative on the signal (PySINDy's fits, the adapters'
-defaults): the linear in-domain map of SIHD-2 on the curve of
-:func:`flat_family` (a zero-phase derivative gain flat to fourth order),
-its bandwidth chosen on the record by generalized cross-validation, the
-record continued at both ends by reflection about a fitted parabola, and the signal estimate
-the antiderivative of the derivative estimate (docs/core.md, "Offline
+:func:`zero_phase_alpha_beta` is the adapters' default (PySINDy's fits, the
+PyNumDiff-style functions without parameters): the linear observer, an
+alpha-beta filter (SIHD-2 inside its sliding domain), run zero-phase with
+its gains on the curve of :func:`flat_family` (a derivative gain flat to
+fourth order: exact for cubics) and its bandwidth chosen on the record by
+generalized cross-validation, the record continued at both ends by
+reflection about a fitted parabola, and the signal estimate the
+antiderivative of the derivative estimate (docs/core.md, "Offline
 estimates for a regression").
 """
 
@@ -49,13 +50,13 @@ import math
 
 import numpy as np
 
-from ._validation import as_signal, as_times, check_choice, check_int
+from ._validation import POSITIVE, as_signal, as_times, check_choice, check_int, check_real
 from .base import Differentiator, Estimate, _start_fit
 from .kernels.steps import KERNELS
 from .methods import make
 
 __all__ = ["estimate", "differentiate", "at_samples", "predicts_next_sample", "zero_phase_gain", "flat_family",
-           "regression_estimate", "REGRESSION_METHODS"]
+           "zero_phase_alpha_beta", "ALPHA_BETA_METHODS"]
 
 
 def predicts_next_sample(d: Differentiator) -> bool:
@@ -195,12 +196,14 @@ def differentiate(y, h: float, method: str = "sihd2", *, t=None, causal: bool = 
 
 
 # ------------------------------------------------------------ estimates for a regression
-#: the methods :func:`regression_estimate` runs (their in-domain map is the linear observer's)
-REGRESSION_METHODS = ("sihd2", "linear_observer")
+#: the methods :func:`zero_phase_alpha_beta` runs (their in-domain map is the linear observer's)
+ALPHA_BETA_METHODS = ("sihd2", "linear_observer")
 
-#: mu of SIHD-2 in :func:`regression_estimate`: its upper search bound, with which every sample of a
-#: record scaled to unit RMS deviation stays inside the sliding domain (SIHD-2 is then the linear observer)
+#: least mu of SIHD-2 in :func:`zero_phase_alpha_beta` (its upper search bound), raised to
+#: ``_MU_H_INSIDE / h`` at short periods: with mu*h >= 100 (h in seconds) every error of a record scaled to
+#: unit RMS deviation stays inside the sliding domain and below N2's threshold (SIHD-2 is the linear observer)
 _MU_INSIDE = 1e5
+_MU_H_INSIDE = 100.0
 
 
 def zero_phase_gain(theta1: float, theta2, w):
@@ -300,59 +303,136 @@ def _reflect(y2: np.ndarray, tt, pad: int, fit_len: int):
     return ext, te
 
 
-def regression_estimate(y, h: float, method: str = "sihd2", *, t=None, init_samples: int | None = None,
-                        count: int = 60):
-    """The zero-phase estimates of a record for a regression of dx/dt on x: ``(x, dx/dt, parameters)``.
+def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_samples: int | None = None,
+                          count: int = 60):
+    r"""A zero-phase alpha-beta smoother of a whole record, bandwidth chosen on the data: ``(x, dx/dt, parameters)``.
+
+    The default estimate of the adapters (:mod:`sihd.compat`) when no
+    parameter is given: what a regression of dx/dt on x needs from a
+    recorded signal (PySINDy's fits), with nothing to tune.
 
     Parameters
     ----------
     y : array_like, shape (n,) or (n, m)
-        Samples, m channels in any unit; n >= 3.
+        Samples, m channels in any unit; n >= 3, all finite.
     h : float
         Nominal sampling period in seconds, > 0.
     method : {"sihd2", "linear_observer"}
-        SIHD-2 runs with ``mu = 1e5`` (every sample of the scaled record
-        inside its sliding domain, where it is the linear observer).
+        The scheme that runs the map. Both give the same estimates, bit for
+        bit: SIHD-2 runs with ``alpha = 0.75`` and ``mu = max(1e5, 100/h)``
+        (h in seconds), so that its thresholds (36)-(37) lie far beyond any
+        error of the scaled record and no projector saturates: it is then
+        the linear observer (:class:`sihd.LinearObserver`). The method
+        decides only which parameters are returned.
     t : array_like, shape (n,), optional
         Timestamps in seconds, strictly increasing.
     init_samples : int, optional
         Length of the start-up fit of each pass and the least length of the
         fits of the reflections, an integer >= 2 (default 20).
     count : int
-        Number of candidate bandwidths on :func:`flat_family`.
+        Number of candidate bandwidths on :func:`flat_family`, >= 2.
 
     Returns
     -------
     x : ndarray, like y
-        The antiderivative of ``dx`` plus the constant that fits ``y`` best
-        (trapezoid rule over the sample times): x and dx/dt are the same
-        filter of the data.
+        The smoothed signal: the antiderivative of ``dx`` (trapezoid rule over
+        the sample times) plus the constant that fits ``y`` best, so that x
+        and dx/dt are the same filter of the data.
     dx : ndarray, like y
-        The zero-phase derivative estimate (unit of y per second).
+        The zero-phase derivative estimate at the sample times (unit of y
+        per second).
     params : dict
-        The parameters used (theta1, theta2, and for SIHD-2 alpha, mu).
+        The parameters used: theta1, theta2, and for SIHD-2 alpha and mu.
+
+    See Also
+    --------
+    estimate : the zero-phase pass this function runs.
+    flat_family : the candidate (theta1, theta2) pairs.
 
     Notes
     -----
-    Each channel is scaled to zero mean and unit RMS deviation; one
-    parameter set serves all channels. Along :func:`flat_family`, theta1
-    is chosen by generalized cross-validation of the corrected sample
-    ``x1(t_k) = y(k) - theta1*e1`` of the zero-phase pass, a linear
-    smoother whose diagonal is ``1 - theta1`` (forward and backward alike)::
+    **What it computes.** The linear observer is the alpha-beta filter with
+    ``alpha = 1 - theta1`` and ``beta = 1 - theta2``: with the prediction
+    :math:`\hat y_k` of sample k,
 
-        GCV(theta1) = mean((y - x1)**2) / theta1**2
+    .. math::
 
-    (its minimum estimates the minimum of the mean squared error of x1;
-    the derivative filter of the same map is narrower, docs/core.md). The
-    chosen pass then runs on the record extended at both ends over ``pad``
-    samples, the decay of the map's transient to 1e-6 (``rho**pad <=
-    1e-6``, rho its spectral radius; at most n - 1), by reflection about
-    the least-squares parabola through the samples over which the transient
-    decays to 1e-2 (at least ``init_samples``; :func:`_reflect`), and is
-    cut back to the record: the ends carry no start-up transient, and a
-    quadratic record is differentiated exactly at every sample.
+        e_k = y_k - \hat y_k, \qquad
+        v_k = v_{k-1} + \frac{1 - \theta_2}{h} e_k, \qquad
+        \hat y_{k+1} = y_k - \theta_1 e_k + h v_k .
+
+    It runs forward on the record and forward on the time-reversed record
+    (:func:`estimate` with ``causal=False``), and the two derivative
+    estimates at each sample are averaged,
+    :math:`\dot x_k = (f_k - b_{n-1-k}) / 2`: the lag cancels. Relative to the
+    exact derivative, the average has the real gain
+    :math:`G(\omega) = \operatorname{Im} D(e^{i\omega}) / \omega`
+    (:func:`zero_phase_gain`, :math:`\omega` in radians per sample), with
+    :math:`G(\omega) = 1 + c_2 \omega^2 + O(\omega^4)`. The candidates
+    (:func:`flat_family`) are the pairs with :math:`c_2 = 0`: the
+    derivative of a cubic is exact, and the gain error over the signal's
+    band is of order :math:`\omega^4`; theta1 alone sets the bandwidth.
+
+    **The bandwidth.** Each channel is scaled to zero mean and unit RMS
+    deviation, and one parameter set serves all channels. Along the family,
+    theta1 minimizes the generalized cross-validation score of the corrected
+    sample :math:`x_{1,k} = y_k - \theta_1 e_k` of the zero-phase pass, a
+    linear smoother whose diagonal is :math:`1 - \theta_1`:
+
+    .. math::
+
+        \mathrm{GCV}(\theta_1) = \frac{\operatorname{mean}((y - x_1)^2)}{\theta_1^2},
+
+    whose minimum estimates the minimum of the mean squared error of
+    :math:`x_1` from the data alone (docs/core.md, "Offline estimates for a
+    regression").
+
+    **The ends.** The chosen pass runs on the record extended at both ends
+    over ``pad`` samples, the decay of the map's transient to 1e-6
+    (:math:`\rho^{pad} \le 10^{-6}`, :math:`\rho` the spectral radius of
+    :math:`z^2 - (\theta_1 + \theta_2) z + \theta_1`; at most n - 1), by
+    reflecting the residual about the least-squares parabola through the
+    samples over which the transient decays to 1e-2 (at least
+    ``init_samples``; :func:`_reflect`), and is cut back to the record: the
+    ends carry no start-up transient, and a quadratic record is
+    differentiated exactly at every sample.
+
+    **Why it is the default.** A regression sees the whole record and
+    averages the noise of the derivative over thousands of samples; what it
+    cannot average out is systematic: a lag (none here: zero-phase), a gain
+    error over the signal's band (of order :math:`\omega^4`: exact for
+    cubics), an inconsistency between the smoothed signal and its derivative
+    (none: one filter for both), transients at the ends (removed by the
+    reflection), and a bandwidth tuned for the pointwise error, which
+    over-smooths (here chosen from the data by GCV, no reference needed).
+    Each estimate uses samples on both sides of t_k: for offline use only.
+
+    **Measured accuracy.** PySINDy on the Lorenz system (dt = 0.002 s, 5001
+    samples, noise 1 % and 5 % of each state's standard deviation, seeds
+    0-4, degree-2 library, STLSQ), ``python
+    benchmarks/studies/pysindy_lorenz.py``: relative coefficient error
+    0.00097 at 1 % noise and 0.0034-0.0112 at 5 % (thresholds 0.5 and 0.1),
+    0.36-0.75 times that of PySINDy's ``SmoothedFiniteDifference``, with
+    fewer wrong terms (5 against 9 over the seeds at 5 % noise and threshold
+    0.1, none for either elsewhere). Its derivative's RMSE against the true
+    derivative is 0.43-0.46 times SmoothedFiniteDifference's at 1 % noise
+    and 0.20-0.22 times at 5 % (per state and seed), with a gain within
+    0.31 % of 1 (``--grid --seeds 0 1 2 3 4 --thresholds 0.1``;
+    docs/tools.md, "Adapters").
+
+    Examples
+    --------
+    >>> import numpy as np, sihd.offline as so
+    >>> t = np.arange(500) * 0.01
+    >>> x, dx, p = so.zero_phase_alpha_beta(1.0 + 2.0 * t + 3.0 * t**2, 0.01)
+    >>> bool(np.allclose(dx, 2.0 + 6.0 * t, atol=1e-6))
+    True
+    >>> sorted(p)
+    ['alpha', 'mu', 'theta1', 'theta2']
     """
-    method = check_choice("method", method, REGRESSION_METHODS)
+    method = check_choice("method", method, ALPHA_BETA_METHODS)
+    h = check_real("h", h, POSITIVE)
+    count = check_int("count", count, 2)
     y2, one_d = as_signal(y)
     n = y2.shape[0]
     if n < 3:
@@ -369,7 +449,8 @@ def regression_estimate(y, h: float, method: str = "sihd2", *, t=None, init_samp
     dev = np.sqrt(np.mean((y2 - mean) ** 2, axis=0))
     dev = np.where(dev > 0, dev, 1.0)
     ys = (y2 - mean) / dev
-    extra = {"alpha": 0.75, "mu": _MU_INSIDE} if method == "sihd2" else {}
+    # the thresholds (36)-(37) depend on mu*h alone: mu*h >= 100 keeps both beyond 1e20 for every theta
+    extra = {"alpha": 0.75, "mu": max(_MU_INSIDE, _MU_H_INSIDE / h)} if method == "sihd2" else {}
     best = None
     for th1, th2 in flat_family(count):
         e = estimate(ys, h, method, t=tt, init_samples=k, theta1=th1, theta2=th2, **extra)

@@ -20,12 +20,20 @@ Defaults, for offline fits: the estimate is zero-phase (``causal=False``, a
 forward and a time-reversed pass averaged, :mod:`sihd.offline`), so that the
 regression of dx/dt on x sees no lag, and each pass starts from a
 least-squares fit of its first samples. Without parameters, SIHD-2 (the
-default method) and the linear observer run the estimate meant for a
-regression, :func:`sihd.offline.regression_estimate`: the in-domain linear
-map with a zero-phase derivative gain flat to fourth order, its bandwidth
-chosen on the data by generalized cross-validation, the record continued at
-both ends by reflection, and ``smoothed_x_`` the antiderivative of the
-derivative estimate (x and dx/dt the same filter of the data, docs/core.md).
+default method) and the linear observer run
+:func:`sihd.offline.zero_phase_alpha_beta`, a zero-phase alpha-beta smoother
+of the whole record: SIHD-2's linear map inside its sliding domain (mu large
+enough that no projector saturates), run forward and backward, its gains on
+the curve where the derivative's gain is flat to fourth order (the
+derivative of a cubic is exact), its bandwidth chosen on the data by
+generalized cross-validation, the record continued at both ends by
+reflection, and ``smoothed_x_`` the antiderivative of the derivative
+estimate (x and dx/dt the same filter of the data, docs/core.md). It is the
+default because a regression of dx/dt on x averages out the noise but not a
+lag, a gain error, an end transient or an over-smoothed bandwidth, and this
+estimate has none of them and nothing to tune. On PySINDy's Lorenz fits its
+coefficient error is 0.36-0.75 times that of PySINDy's
+``SmoothedFiniteDifference`` (docs/tools.md, "Adapters").
 Other methods, and every method with ``causal=True`` or ``init="first"``,
 are tuned on the data of each call by the reference-free criterion
 (:func:`sihd.tune` without a reference; each column scaled to unit RMS
@@ -74,7 +82,7 @@ class SIHDDifferentiation:
     **params
         The method's parameters (``alpha``, ``mu``, ``theta1``...), without
         ``h``. None given: chosen on the data of each call (the module
-        notes: :func:`sihd.offline.regression_estimate` for SIHD-2 and the
+        notes: :func:`sihd.offline.zero_phase_alpha_beta` for SIHD-2 and the
         linear observer zero-phase with ``init="fit"``, else the
         reference-free tuner).
 
@@ -84,7 +92,7 @@ class SIHDDifferentiation:
         The estimate of x at each sample time, from the last call, shaped
         like its ``x``: with parameters given, the method's own (for
         SIHD-1/2, ``x1 - h*x2``: their x1 predicts the next sample,
-        docs/core.md); by :func:`sihd.offline.regression_estimate`, the
+        docs/core.md); by :func:`sihd.offline.zero_phase_alpha_beta`, the
         antiderivative of the derivative estimate fitted to ``x``.
     tuned_params_ : dict or None
         The parameters chosen at the last call (None when given).
@@ -226,8 +234,8 @@ def run(method: str, a: np.ndarray, h: float, times, params: dict, causal: bool,
     """``(x at the samples, dx/dt, chosen parameters or None)`` of ``a`` (n,) or (n, m) along axis 0.
 
     With ``params`` empty, zero-phase (``causal`` False), ``init="fit"`` and
-    ``method`` in :data:`sihd.offline.REGRESSION_METHODS`, the estimate is
-    :func:`sihd.offline.regression_estimate`'s. Otherwise, with ``params``
+    ``method`` in :data:`sihd.offline.ALPHA_BETA_METHODS`, the estimate is
+    :func:`sihd.offline.zero_phase_alpha_beta`'s. Otherwise, with ``params``
     empty, ``method`` is tuned reference-free
     (:func:`sihd.tune` without a reference, optimizer seed ``seed``) on the
     columns of ``a``, each scaled to zero mean and unit RMS deviation, and
@@ -237,8 +245,8 @@ def run(method: str, a: np.ndarray, h: float, times, params: dict, causal: bool,
     tuned = None
     scale = None
     y = a
-    if not params and not causal and init == "fit" and method in offline.REGRESSION_METHODS:
-        x, dx, tuned = offline.regression_estimate(a, h, method, t=times, init_samples=init_samples)
+    if not params and not causal and init == "fit" and method in offline.ALPHA_BETA_METHODS:
+        x, dx, tuned = offline.zero_phase_alpha_beta(a, h, method, t=times, init_samples=init_samples)
         return x.reshape(a.shape), dx.reshape(a.shape), tuned
     if not params:
         from ..tuning import tune  # imported here: the tuner imports scipy.optimize

@@ -13,8 +13,10 @@ parameters as keywords, in PyNumDiff 0.3's calling convention::
 - ``x_hat``: the estimate of x at each sample time, ``dxdt_hat`` of dx/dt
   (unit of x per second), both shaped like ``x``;
 - without parameters, ``sihd2`` and ``linear_observer`` zero-phase with ``init="fit"`` give
-  :func:`sihd.offline.regression_estimate`'s estimate (bandwidth chosen on
-  ``x``; ``x_hat`` the antiderivative of ``dxdt_hat``), and the other
+  :func:`sihd.offline.zero_phase_alpha_beta`'s estimate (a zero-phase
+  alpha-beta smoother, exact for cubics, bandwidth chosen on ``x`` by
+  generalized cross-validation; ``x_hat`` the antiderivative of
+  ``dxdt_hat``), and the other
   cases are tuned on ``x`` by the reference-free criterion
   (:func:`sihd.tune`); given parameters are used as they are;
 - ``causal=False`` (default): the zero-phase forward-backward estimate of
@@ -34,17 +36,17 @@ With PyNumDiff 0.3 installed, :func:`register` adds the search spaces of
 Search space (seed values as lists, bounds as (lo, hi); lambda1 = lambda2 =
 1e6 held fixed as in the paper):
 
-=====================  =================================  =========================
-method                 seeds                              bounds
-=====================  =================================  =========================
-sihd2                  alpha [0.6, 0.75, 0.9],            alpha (0.5, 0.999),
-                       mu [0.1, 1, 10],                   mu (1e-4, 1e5),
-                       theta1, theta2 [0.5, 0.9]          theta (0, 0.999999)
-sihd1                  alpha, mu as sihd2; theta1 [0.5, 0.9]  as sihd2
-implicit_homogeneous   alpha [0.6, 0.75, 0.9], mu [0.01, 0.1, 1]  alpha (0.501, 0.999), mu (1e-4, 1e5)
-implicit_levant        mu [0.01, 0.1, 1, 10]              mu (1e-4, 1e5)
-explicit_* / high_gain mu [1e-6, 1e-5, 1e-4, 1e-3]        mu (1e-7, 1e4)
-=====================  =================================  =========================
+======================  =========================================  ====================================
+method                  seeds                                      bounds
+======================  =========================================  ====================================
+sihd2                   alpha [0.6, 0.75, 0.9],                    alpha (0.5, 0.999),
+                        mu [0.1, 1, 10],                           mu (1e-4, 1e5),
+                        theta1, theta2 [0.5, 0.9]                  theta (0, 0.999999)
+sihd1                   alpha, mu as sihd2; theta1 [0.5, 0.9]      as sihd2
+implicit_homogeneous    alpha [0.6, 0.75, 0.9], mu [0.01, 0.1, 1]  alpha (0.501, 0.999), mu (1e-4, 1e5)
+implicit_levant         mu [0.01, 0.1, 1, 10]                      mu (1e-4, 1e5)
+explicit_* / high_gain  mu [1e-6, 1e-5, 1e-4, 1e-3]                mu (1e-7, 1e4)
+======================  =========================================  ====================================
 
 PyNumDiff's optimizer (Nelder-Mead from every seed combination) works on the
 raw value of ``mu``; the log-scaled differential evolution of
