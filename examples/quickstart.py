@@ -2,27 +2,30 @@
 
     python examples/quickstart.py
 
-The README's example. No reference derivative is needed to tune: ``sihd.tune``
-without one minimizes the reference-free criterion of ``sihd.criteria``. The
-true derivative is known here only to print the error.
+The README's quickstart is the code between the two ``README`` marker lines
+below, byte for byte (``tests/test_examples.py`` compares them). No reference
+derivative is needed to tune: ``sihd.tune`` without one minimizes the
+reference-free criterion of ``sihd.criteria``. The true derivative is known
+here only to print the error.
 """
+# README quickstart begins
 import numpy as np
-
 import sihd
 
-h = 2e-4                                               # sampling period, s
+h = 2e-4                                             # sampling period, s
 t = np.arange(5000) * h
 y = np.sin(2 * np.pi * 10.3 * t) + 0.01 * np.random.default_rng(0).standard_normal(t.size)
-dy = 2 * np.pi * 10.3 * np.cos(2 * np.pi * 10.3 * t)   # true derivative, unit/s (to score only)
 
-res = sihd.tune("sihd2", y[:2500], h)                  # tuned on the first half, without a reference
+res = sihd.tune("sihd2", y[:2500], h)                # tuned on the first half, no reference needed
 d = sihd.SIHD2(h=h, **res.params)
-for yk in y[:2500]:                                    # in a control loop: one sample at a time
-    x1, x2 = d.step(float(yk))                         # x2: the derivative estimate, unit/s
-rest = d.process(y[2500:])                             # a logged block continues the same stream
-batch = sihd.differentiate(y, h, "sihd2", **res.params)
-assert np.array_equal(rest.x2, batch[2500:])          # streaming == batch, bit for bit
+for yk in y[:2500]:                                  # in a control loop: one sample at a time
+    x1, x2 = d.step(float(yk))                       # x2: the derivative estimate, unit/s
+rest = d.process(y[2500:])                           # a logged block continues the same stream
+whole = sihd.differentiate(y, h, "sihd2", **res.params)
+assert np.array_equal(rest.x2, whole[2500:])        # streaming == batch, bit for bit
+# README quickstart ends
 
+dy = 2 * np.pi * 10.3 * np.cos(2 * np.pi * 10.3 * t)  # true derivative, unit/s (to score only)
 rms = lambda e: float(np.sqrt(np.mean(e ** 2)))       # noqa: E731
 print("tuned:", ", ".join(f"{k}={v:.4g}" for k, v in res.params.items()))
 print(f"RMS error of dy/dt on the second half: {rms(rest.x2 - dy[2500:]):.2f} unit/s "

@@ -1,37 +1,40 @@
 """Speed as a user meets it, each figure a ratio to a yardstick measured in the same run.
 
     python benchmarks/speed/bench_speed.py [--steps 200000] [--n 4000000] [--passes 5] [--no-cold]
+    python benchmarks/speed/bench_speed.py --markdown docs/performance.md      # writes the docs' page too
 
 Three parts:
 
 1. ``step()`` of every kernel scheme against its plain-Python transcription:
    one method of a class whose constants are float attributes, the same
-   branches as the kernel, ``math.copysign(abs(e) ** a, e)`` for the signed
-   power, no numpy, one channel, a float in and a tuple out. Each is timed
-   over the same --steps samples of the noisy RC voltage (h = 2e-4 s), the
-   median of --passes passes; the ratio is step() / transcription. The
-   transcriptions are checked against step() on the first samples, so they
-   compute the same estimates.
+   branches as the kernel written out row by row (no loop, no list, for the
+   3- and 4-state schemes too, as the kernel's step is), ``math.copysign(abs(e)
+   ** a, e)`` for the signed power, no numpy, one channel, a float in and a
+   tuple out. Each is timed over the same --steps samples of the noisy RC
+   voltage (h = 2e-4 s), the median of --passes passes; the ratio is step() /
+   transcription. The transcriptions are checked against step() on the first
+   samples, so they compute the same estimates.
 2. ``process()`` of the same schemes on --n samples (one channel) against
    ``scipy.signal.lfilter`` running a 2nd-order Butterworth filter on the same
    array (median of --passes), and the floor of SIHD-2's recursion: a loop of
    only its critical path (the error, log2, exp2, the two updates) with the
    same operations, as a ratio to the same lfilter.
-3. The first call in a new process with an empty numba cache (a subprocess
-   each, wall time of the whole process, imports included): the first
-   ``SIHD2(...).step()``, the first ``process()`` of 1e4 samples, and a first
-   ``sihd differentiate`` of a 1e4-row CSV with given parameters; beside
-   them, as the yardstick, the same process doing ``import numpy, scipy.signal``
-   and one lfilter call.
+3. The first call in a new process with an empty numba cache, then with the
+   cache filled (a subprocess each, wall time of the whole process, imports
+   included): the first ``SIHD2(...).step()``, the first ``process()`` of 1e4
+   samples, and a first ``sihd differentiate`` of a 1e4-row CSV with given
+   parameters; as the yardstick, the same process doing
+   ``import numpy, scipy.signal`` and one lfilter call.
 
-Targets (printed with each figure): step() within 1.5x of its
-transcription; SIHD-2 with the paper's h1 parameters within 4x of lfilter;
-each first call under 3 s.
+The first line printed (and of the Markdown page) names the machine (cores,
+CPU model, architecture), the versions of Python, numpy, scipy, numba and
+sihd, and the date.
 """
 
 from __future__ import annotations
 
 import argparse
+import datetime
 import math
 import os
 import platform
@@ -221,101 +224,174 @@ class PyImplicitHomogeneous:
         return (x1, x2)
 
 
-class PySIHDN:
-    """SIHD-n with lists: the Taylor prediction, then the rows' corrections."""
+class PySIHD3:
+    """SIHD-3 written out: the Taylor prediction, then each row's correction (the kernel's order of rows)."""
 
     def __init__(self, d):
         c = d.consts
-        self.n = c["n"]
+        _, self.t1, self.t2 = map(float, c["taylor"])
+        self.th0, self.th1, self.th2 = map(float, c["thr"])
+        self.ci0, self.ci1, self.ci2 = map(float, c["inside"])
+        self.co0, self.co1, self.co2 = map(float, c["outside"])
+        self.ex0, self.ex1, self.ex2 = map(float, c["exponent"])
         self.gate = c["gate"] == "E1"
-        self.thr, self.cin, self.cout, self.ex, self.tay = (list(map(float, c[k])) for k in
-                                                            ("thr", "inside", "outside", "exponent", "taylor"))
-        self.x = None
+        self.s0 = None
 
     def step(self, y):
-        n, tay = self.n, self.tay
-        if self.x is None:
-            self.x = [y] + [0.0] * (n - 1)
-            return tuple(self.x)
-        x = self.x
-        z = []
-        for i in range(n):
-            v = x[i]
-            for j in range(i + 1, n):
-                v += tay[j - i] * x[j]
-            z.append(v)
-        e = y - z[0]
+        if self.s0 is None:
+            self.s0, self.s1, self.s2 = y, 0.0, 0.0
+            return (y, 0.0, 0.0)
+        s0, s1, s2 = self.s0, self.s1, self.s2
+        z0 = s0 + self.t1 * s1 + self.t2 * s2
+        z1 = s1 + self.t1 * s2
+        z2 = s2
+        e = y - z0
         ae = abs(e)
-        gated = self.gate and not ae < self.thr[0]
-        for q in range(n):
-            if q >= 1 and gated:
-                break
-            if ae < self.thr[q]:
-                z[q] += self.cin[q] * e
+        gated = self.gate and not ae < self.th0
+        if ae < self.th0:
+            z0 += self.ci0 * e
+        elif ae > 0.0:
+            z0 += self.co0 * math.copysign(ae ** self.ex0, e)
+        if not gated:
+            if ae < self.th1:
+                z1 += self.ci1 * e
             elif ae > 0.0:
-                z[q] += self.cout[q] * math.copysign(ae ** self.ex[q], e)
-        self.x = z
-        return tuple(z)
+                z1 += self.co1 * math.copysign(ae ** self.ex1, e)
+            if ae < self.th2:
+                z2 += self.ci2 * e
+            elif ae > 0.0:
+                z2 += self.co2 * math.copysign(ae ** self.ex2, e)
+        self.s0, self.s1, self.s2 = z0, z1, z2
+        return (z0, z1, z2)
 
 
-class PyLevant:
-    """Levant's differentiator (and its filtering form): the corrections, then the Taylor shift."""
+class PySIHD4:
+    """SIHD-4 written out, as :class:`PySIHD3` with one more row."""
+
+    def __init__(self, d):
+        c = d.consts
+        _, self.t1, self.t2, self.t3 = map(float, c["taylor"])
+        self.th0, self.th1, self.th2, self.th3 = map(float, c["thr"])
+        self.ci0, self.ci1, self.ci2, self.ci3 = map(float, c["inside"])
+        self.co0, self.co1, self.co2, self.co3 = map(float, c["outside"])
+        self.ex0, self.ex1, self.ex2, self.ex3 = map(float, c["exponent"])
+        self.gate = c["gate"] == "E1"
+        self.s0 = None
+
+    def step(self, y):
+        if self.s0 is None:
+            self.s0, self.s1, self.s2, self.s3 = y, 0.0, 0.0, 0.0
+            return (y, 0.0, 0.0, 0.0)
+        s0, s1, s2, s3 = self.s0, self.s1, self.s2, self.s3
+        t1, t2 = self.t1, self.t2
+        z0 = s0 + t1 * s1 + t2 * s2 + self.t3 * s3
+        z1 = s1 + t1 * s2 + t2 * s3
+        z2 = s2 + t1 * s3
+        z3 = s3
+        e = y - z0
+        ae = abs(e)
+        gated = self.gate and not ae < self.th0
+        if ae < self.th0:
+            z0 += self.ci0 * e
+        elif ae > 0.0:
+            z0 += self.co0 * math.copysign(ae ** self.ex0, e)
+        if not gated:
+            if ae < self.th1:
+                z1 += self.ci1 * e
+            elif ae > 0.0:
+                z1 += self.co1 * math.copysign(ae ** self.ex1, e)
+            if ae < self.th2:
+                z2 += self.ci2 * e
+            elif ae > 0.0:
+                z2 += self.co2 * math.copysign(ae ** self.ex2, e)
+            if ae < self.th3:
+                z3 += self.ci3 * e
+            elif ae > 0.0:
+                z3 += self.co3 * math.copysign(ae ** self.ex3, e)
+        self.s0, self.s1, self.s2, self.s3 = z0, z1, z2, z3
+        return (z0, z1, z2, z3)
+
+
+def _sign(v):
+    return math.copysign(1.0, v) if v != 0.0 else 0.0
+
+
+class PyLevant3:
+    """Levant's differentiator with 3 estimates (z0, z1, z2) written out: the corrections, then the Taylor shift."""
 
     def __init__(self, d):
         c = d.consts
         self.h = c["h"]
-        self.tay = list(map(float, c["taylor"]))
-        self.g, self.ex = list(map(float, c["gains"])), list(map(float, c["exponents"]))
-        self.gw, self.ew = list(map(float, c["filter_gains"])), list(map(float, c["filter_exponents"]))
-        self.nd = len(self.g) - 1
-        self.nf = len(self.gw)
-        self.k = d.n_estimates
-        self.z = None
+        _, self.t1, self.t2 = map(float, c["taylor"])
+        self.g0, self.g1, self.g2 = map(float, c["gains"])
+        self.e0, self.e1 = map(float, c["exponents"])
+        self.z0 = None
 
     def step(self, y):
-        nd, nf, h = self.nd, self.nf, self.h
-        if self.z is None:
-            self.z = [y] + [0.0] * nd
-            self.w = [0.0] * nf
-            return tuple(self.z)
-        z, w = self.z, self.w
-        sg = z[0] - y if nf == 0 else w[0]
-        d = [-self.g[i] * math.copysign(abs(sg) ** self.ex[i], sg) for i in range(nd)]
-        d.append(-self.g[nd] * (math.copysign(1.0, sg) if sg != 0.0 else 0.0))
-        dw = []
-        for j in range(nf):
-            nxt = w[j + 1] if j + 1 < nf else z[0] - y
-            dw.append(-self.gw[j] * math.copysign(abs(sg) ** self.ew[j], sg) + nxt)
-        nz = []
-        for i in range(nd + 1):
-            v = z[i]
-            for j in range(1, nd - i + 1):
-                v += self.tay[j] * z[i + j]
-            nz.append(v + h * d[i])
-        self.z = nz
-        self.w = [w[j] + h * dw[j] for j in range(nf)]
-        return tuple(nz[: self.k])
+        if self.z0 is None:
+            self.z0, self.z1, self.z2 = y, 0.0, 0.0
+            return (y, 0.0, 0.0)
+        z0, z1, z2, h = self.z0, self.z1, self.z2, self.h
+        sg = z0 - y
+        asg = abs(sg)
+        d0 = -self.g0 * math.copysign(asg ** self.e0, sg)
+        d1 = -self.g1 * math.copysign(asg ** self.e1, sg)
+        d2 = -self.g2 * _sign(sg)
+        n0 = z0 + self.t1 * z1 + self.t2 * z2 + h * d0
+        n1 = z1 + self.t1 * z2 + h * d1
+        n2 = z2 + h * d2
+        self.z0, self.z1, self.z2 = n0, n1, n2
+        return (n0, n1, n2)
+
+
+class PyLevantFiltering2:
+    """Levant's filtering differentiator with 2 estimates (z0, z1) and one filter state w1, written out."""
+
+    def __init__(self, d):
+        c = d.consts
+        self.h = c["h"]
+        _, self.t1 = map(float, c["taylor"])
+        self.g0, self.g1 = map(float, c["gains"])
+        (self.e0,) = map(float, c["exponents"])
+        (self.gw,) = map(float, c["filter_gains"])
+        (self.ew,) = map(float, c["filter_exponents"])
+        self.z0 = None
+
+    def step(self, y):
+        if self.z0 is None:
+            self.z0, self.z1, self.w1 = y, 0.0, 0.0
+            return (y, 0.0)
+        z0, z1, w1, h = self.z0, self.z1, self.w1, self.h
+        sg = w1
+        asg = abs(sg)
+        d0 = -self.g0 * math.copysign(asg ** self.e0, sg)
+        d1 = -self.g1 * _sign(sg)
+        dw = -self.gw * math.copysign(asg ** self.ew, sg) + (z0 - y)
+        n0 = z0 + self.t1 * z1 + h * d0
+        n1 = z1 + h * d1
+        self.z0, self.z1, self.w1 = n0, n1, w1 + h * dw
+        return (n0, n1)
 
 
 def cases():
-    """(label, differentiator, transcription class, is the paper's SIHD-2 at h1)."""
+    """(label, differentiator, transcription class) of every scheme timed."""
     paper = dict(alpha=0.76, mu=0.74, theta1=0.98, theta2=0.37)
+    gains = dict(mu=2.0, lambda1=30.0, lambda2=300.0)
     return [
-        ("SIHD2, paper h1", sihd.SIHD2(h=H, **paper), PySIHD2, True),
-        ("SIHD2, theta = 0.5", sihd.SIHD2(h=H, theta1=0.5, theta2=0.5), PySIHD2, False),
-        ("SIHD1, paper h1", sihd.SIHD1(h=H, alpha=0.64, mu=400.0, theta1=0.95), PySIHD1, False),
-        ("ExplicitHomogeneous a=0.75", sihd.ExplicitHomogeneous(h=H, alpha=0.75, mu=2.0, lambda1=30.0,
-                                                                 lambda2=300.0), PyExplicit, False),
-        ("ExplicitLevant", sihd.ExplicitLevant(h=H, mu=2.0, lambda1=30.0, lambda2=300.0), PyExplicit, False),
-        ("HighGain", sihd.HighGain(h=H, mu=2.0, lambda1=30.0, lambda2=300.0), PyExplicit, False),
-        ("LinearObserver", sihd.LinearObserver(h=H, theta1=0.5, theta2=0.5), PyLinear, False),
-        ("ImplicitLevant", sihd.ImplicitLevant(h=H, mu=2.0, lambda1=30.0, lambda2=300.0), PyImplicitLevant, False),
-        ("ImplicitHomogeneous a=0.75", sihd.ImplicitHomogeneous(h=H, alpha=0.75, mu=2.0, lambda1=30.0,
-                                                                 lambda2=300.0), PyImplicitHomogeneous, False),
-        ("SIHD-3, lambdas=1e2 (saturating)", sihd.SIHDN(h=H, n=3, lambdas=1e2), PySIHDN, False),
-        ("SIHD-4 (defaults)", sihd.SIHDN(h=H, n=4), PySIHDN, False),
-        ("Levant n=3", sihd.Levant(h=H, n=3, L=50.0), PyLevant, False),
-        ("LevantFiltering n=2, nf=1", sihd.LevantFiltering(h=H, n=2, nf=1, L=50.0), PyLevant, False),
+        ("SIHD-2, the paper's h1 parameters", sihd.SIHD2(h=H, **paper), PySIHD2),
+        ("SIHD-2, theta1 = theta2 = 0.5", sihd.SIHD2(h=H, theta1=0.5, theta2=0.5), PySIHD2),
+        ("SIHD-1, the paper's h1 parameters", sihd.SIHD1(h=H, alpha=0.64, mu=400.0, theta1=0.95), PySIHD1),
+        ("ExplicitHomogeneous, alpha = 0.75", sihd.ExplicitHomogeneous(h=H, alpha=0.75, **gains), PyExplicit),
+        ("ExplicitLevant", sihd.ExplicitLevant(h=H, **gains), PyExplicit),
+        ("HighGain", sihd.HighGain(h=H, **gains), PyExplicit),
+        ("LinearObserver", sihd.LinearObserver(h=H, theta1=0.5, theta2=0.5), PyLinear),
+        ("ImplicitLevant", sihd.ImplicitLevant(h=H, **gains), PyImplicitLevant),
+        ("ImplicitHomogeneous, alpha = 0.75", sihd.ImplicitHomogeneous(h=H, alpha=0.75, **gains),
+         PyImplicitHomogeneous),
+        ("SIHD-3, lambdas = 1e2 (every row saturating)", sihd.SIHDN(h=H, n=3, lambdas=1e2), PySIHD3),
+        ("SIHD-4, default parameters", sihd.SIHDN(h=H, n=4), PySIHD4),
+        ("Levant, n = 3", sihd.Levant(h=H, n=3, L=50.0), PyLevant3),
+        ("LevantFiltering, n = 2, nf = 1", sihd.LevantFiltering(h=H, n=2, nf=1, L=50.0), PyLevantFiltering2),
     ]
 
 
@@ -330,37 +406,31 @@ def _per_call(step, ys, passes):
 
 
 def part_step(args, ys):
-    print(f"\n1. step(): median of {args.passes} passes over {len(ys)} samples, one call per sample "
-          "(target: within 1.5x of the plain-Python transcription)")
-    print(f"{'scheme':36s} {'step() us':>10s} {'Python us':>10s} {'ratio':>7s}")
-    worst = 0.0
-    for label, d, py_cls, _ in cases():
+    """Rows (label, step() s per call, transcription s per call, ratio)."""
+    rows = []
+    for label, d, py_cls in cases():
         check, ref = type(d)(**d.params), py_cls(d)
-        for v in ys[:50]:  # the transcription computes what step() computes
+        for v in ys[:50]:  # the transcription computes what step() computes (to rounding: its powers are **)
             a, b = check.step(v), ref.step(v)
-            for p, q in zip(a, b):
-                if not math.isclose(p, q, rel_tol=1e-9, abs_tol=1e-9 * (1.0 + abs(q))):
-                    raise SystemExit(f"{label}: the transcription gives {b}, step() {a}")
+            if len(a) != len(b) or not all(math.isclose(p, q, rel_tol=1e-9, abs_tol=1e-9 * (1.0 + abs(q)))
+                                            for p, q in zip(a, b)):
+                raise SystemExit(f"{label}: the transcription gives {b}, step() {a}")
         fresh = [type(d)(**d.params), py_cls(d)]
         fresh[0].step(ys[0])
         fresh[1].step(ys[0])
         t_sihd = _per_call(fresh[0].step, ys, args.passes)
         t_py = _per_call(fresh[1].step, ys, args.passes)
-        r = t_sihd / t_py
-        worst = max(worst, r)
-        print(f"{label:36s} {t_sihd * 1e6:10.3f} {t_py * 1e6:10.3f} {r:7.2f}")
-    print(f"largest ratio {worst:.2f} (target 1.5: {'met' if worst <= 1.5 else 'NOT met'})")
+        rows.append((label, t_sihd, t_py, t_sihd / t_py))
+    return rows
 
 
 def part_process(args):
+    """Rows (label, s per sample, ratio to lfilter), the yardstick's s per sample, and the floor's row."""
     y = noisy_rc(args.n)
     b, a = ss.butter(2, 0.1)
     lf = []
-    print(f"\n2. process() on {args.n} samples, one channel, median of {args.passes} passes "
-          "(target: SIHD-2 with the paper's h1 parameters within 4x of lfilter)")
-    print(f"{'scheme':36s} {'ns/sample':>10s} {'x lfilter':>10s}")
-    out = []
-    for label, d, _, is_paper in cases():
+    rows = []
+    for label, d, _ in cases():
         d.process(y[:1000])  # compile or load from the cache
         ts, tl = [], []
         for _ in range(args.passes):
@@ -372,9 +442,8 @@ def part_process(args):
             t0 = time.perf_counter()
             d.process(y)
             ts.append(time.perf_counter() - t0)
-        r = statistics.median(ts) / statistics.median(tl)
         lf.extend(tl)
-        out.append((label, statistics.median(ts) / args.n * 1e9, r, is_paper))
+        rows.append((label, statistics.median(ts) / args.n, statistics.median(ts) / statistics.median(tl)))
     # the floor: SIHD-2's critical path alone, at the paper's h1 parameters
     c = sihd.SIHD2(h=H, alpha=0.76, mu=0.74, theta1=0.98, theta2=0.37).consts
     res = np.empty(2)
@@ -389,22 +458,20 @@ def part_process(args):
         _critical_path(y, *chain)
         tf.append(time.perf_counter() - t0)
     lf.extend(tl)
-    print(f"{'lfilter, 2nd-order Butterworth':36s} {statistics.median(lf) / args.n * 1e9:10.2f} {1.0:10.2f}")
-    for label, ns, r, is_paper in out:
-        mark = f"  (target 4: {'met' if r <= 4 else 'NOT met'})" if is_paper else ""
-        print(f"{label:36s} {ns:10.2f} {r:10.2f}{mark}")
-    rf = statistics.median(tf) / statistics.median(tl)
-    print(f"{'floor: SIHD2 h1 critical path only':36s} {statistics.median(tf) / args.n * 1e9:10.2f} {rf:10.2f}"
-          "  (e, log2, exp2, two multiply-adds per sample)")
+    floor = (FLOOR_LABEL, statistics.median(tf) / args.n, statistics.median(tf) / statistics.median(tl))
+    return rows, statistics.median(lf) / args.n, floor
 
+
+FLOOR_LABEL = "floor: SIHD-2's saturated recursion alone (h1)"
+YARDSTICK_COLD = "import numpy, scipy.signal; one lfilter call"
 
 _COLD = {
-    "import numpy, scipy.signal; one lfilter (yardstick)":
+    YARDSTICK_COLD:
         "import numpy as np, scipy.signal as ss\nss.lfilter([1.0], [1.0, -0.5], np.ones(10))\n",
     "first SIHD2(...).step()":
         "import sihd\nd = sihd.SIHD2(h=2e-4, alpha=0.76, mu=0.74, theta1=0.98, theta2=0.37)\n"
         "d.step(0.1)\nd.step(0.2)\n",
-    "first process() of 1e4 samples":
+    "first process() of 10^4 samples":
         "import numpy as np, sihd\nd = sihd.SIHD2(h=2e-4, alpha=0.76, mu=0.74, theta1=0.98, theta2=0.37)\n"
         "d.process(np.sin(np.arange(10000) * 2e-4))\n",
 }
@@ -420,45 +487,175 @@ def _timed(cmd, env):
 
 
 def part_cold(args):
-    print("\n3. first use in a new process with an empty numba cache, wall time of the process "
-          "(target: each under 3 s)")
+    """Rows (label, s with an empty numba cache, s with the cache filled); the yardstick's row first."""
+    rows = []
     with tempfile.TemporaryDirectory() as tmp:
         y = noisy_rc(10_000)
         csv = os.path.join(tmp, "small.csv")
+        out = os.path.join(tmp, "out.csv")
         np.savetxt(csv, np.column_stack([np.arange(y.size) * H, y]), delimiter=",", header="t,y", comments="")
         runs = [(label, [sys.executable, "-c", code]) for label, code in _COLD.items()]
-        runs.append(("first sihd differentiate of a 1e4-row CSV",
+        runs.append(("first `sihd differentiate` of a 10^4-row CSV",
                      [sys.executable, "-m", "sihd.cli", "differentiate", csv, "--column", "y", "--time-column", "t",
                       "--method", "sihd2", "--param", "alpha=0.76", "--param", "mu=0.74", "--param", "theta1=0.98",
-                      "--param", "theta2=0.37", "-o", os.path.join(tmp, "out.csv"), "--quiet"]))
+                      "--param", "theta2=0.37", "-o", out, "--quiet"]))
         for label, cmd in runs:
-            cache = tempfile.mkdtemp(dir=tmp)
-            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-            if os.path.exists(os.path.join(tmp, "out.csv")):
-                os.remove(os.path.join(tmp, "out.csv"))
-            cold = _timed(cmd, env)
-            if os.path.exists(os.path.join(tmp, "out.csv")):
-                os.remove(os.path.join(tmp, "out.csv"))
-            warm = _timed(cmd, env)
-            target = "" if "yardstick" in label else f"  (target 3 s: {'met' if cold < 3.0 else 'NOT met'})"
-            print(f"{label:52s} cold {cold:6.2f} s, warm {warm:6.2f} s{target}")
+            env = dict(os.environ, NUMBA_CACHE_DIR=tempfile.mkdtemp(dir=tmp))
+            times = []
+            for _ in range(2):  # empty cache, then the cache the first run filled
+                if os.path.exists(out):
+                    os.remove(out)
+                times.append(_timed(cmd, env))
+            rows.append((label, *times))
+    return rows
+
+
+# ---------------------------------------------------------------- reports
+def machine_line():
+    """One line: the machine (cores, CPU model, architecture), the versions, the date (UTC)."""
+    model = platform.processor() or "unknown CPU"
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:
+            for line in fh:
+                if line.lower().startswith("model name"):
+                    model = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    date = datetime.datetime.now(datetime.timezone.utc).date().isoformat()
+    return (f"{os.cpu_count()} cores, {model}, {platform.machine()}; Python {platform.python_version()}, "
+            f"numpy {np.__version__}, scipy {scipy.__version__}, numba {nb.__version__}, sihd {sihd.__version__}; "
+            f"{date}")
+
+
+def print_report(args, step_rows, process, cold_rows):
+    print(machine_line())
+    if step_rows is not None:
+        print(f"\n1. step(): median of {args.passes} passes over {args.steps} samples, one call per sample")
+        print(f"{'scheme':48s} {'step() us':>10s} {'Python us':>10s} {'ratio':>7s}")
+        for label, t_sihd, t_py, r in step_rows:
+            print(f"{label:48s} {t_sihd * 1e6:10.3f} {t_py * 1e6:10.3f} {r:7.2f}")
+    if process is not None:
+        rows, lf, floor = process
+        print(f"\n2. process() on {args.n} samples, one channel, median of {args.passes} passes")
+        print(f"{'scheme':48s} {'ns/sample':>10s} {'x lfilter':>10s}")
+        print(f"{'lfilter, 2nd-order Butterworth (yardstick)':48s} {lf * 1e9:10.2f} {1.0:10.2f}")
+        for label, s, r in rows + [floor]:
+            print(f"{label:48s} {s * 1e9:10.2f} {r:10.2f}")
+    if cold_rows is not None:
+        print("\n3. first use in a new process, wall time of the whole process")
+        base = cold_rows[0]
+        for label, cold, warm in cold_rows:
+            print(f"{label:48s} empty cache {cold:6.2f} s ({cold / base[1]:4.2f}x), "
+                  f"filled {warm:6.2f} s ({warm / base[2]:4.2f}x)")
+
+
+def markdown(args, step_rows, process, cold_rows) -> str:
+    """The page docs/performance.md: the machine line, then one table per part, each yardstick described."""
+    cmd = "python benchmarks/speed/bench_speed.py --markdown docs/performance.md"
+    defaults = dict(steps=200_000, n=4_000_000, passes=5)
+    extra = [f"--{k} {getattr(args, k)}" for k, v in defaults.items() if getattr(args, k) != v]
+    cmd = " ".join([cmd, *extra])
+    out = ["# Performance", "",
+           f"Measured on {machine_line()}.", "",
+           "Absolute times move by a factor of 1.5 or more between machines and between runs on a shared one, "
+           "so every figure below is also given as a ratio to a yardstick timed in the same run, on the same "
+           "machine, beside the figure it divides. This page is written by", "",
+           "```sh", cmd, "```", "",
+           "which prints the same tables; a ratio measured on your machine is the one to trust for it.", ""]
+    if step_rows is not None:
+        ratios = [r for *_, r in step_rows]
+        out += ["## `step()`: one sample per call", "",
+                f"The median over {args.passes} passes of {args.steps} calls, one sample per call, a float in "
+                "and a tuple out, on the same samples of a noisy RC voltage (h = 2e-4 s, the paper's "
+                "Section VI signal). The yardstick of each row is a plain-Python transcription of the same "
+                "step: a class whose constants are float attributes, with the kernel's branches written out "
+                "row by row (no loop and no list, for the wide-state schemes too) and the signed power "
+                "`math.copysign(abs(e) ** a, e)`; the script checks on the first samples that it computes "
+                "the same estimates. `step()` runs the kernel's own step source, specialized to the object "
+                "(constants and state bound, the signed power inlined), as one Python call: bit for bit "
+                "what `process()` computes.", "",
+                "| scheme | `step()` µs | transcription µs | ratio |", "|---|---:|---:|---:|"]
+        out += [f"| {label} | {t_sihd * 1e6:.2f} | {t_py * 1e6:.2f} | {r:.2f} |" for label, t_sihd, t_py, r in step_rows]
+        out += ["", f"`step()` takes {min(ratios):.2f} to {max(ratios):.2f} times as long as the "
+                "transcription. Beyond the transcription's arithmetic it checks that the sample and the results "
+                "are finite (a non-finite one goes to the general path, which applies the object's `nan_policy`) "
+                "and keeps the state where `state`, `reset()` and `process()` find it. Where one sample per "
+                "Python call is too slow, `process()` takes blocks, and `sihd export-c` writes the step in C99 "
+                "([tools.md](tools.md)).", ""]
+    if process is not None:
+        rows, lf, floor = process
+        out += ["## `process()`: a block of samples", "",
+                f"{args.n} samples of the same signal, one channel, median of {args.passes} passes. The "
+                "yardstick is `scipy.signal.lfilter` running a 2nd-order Butterworth low-pass "
+                "(`scipy.signal.butter(2, 0.1)`) over the same array, timed beside each pass: a compiled "
+                "linear recursion of about the same length, the cheapest causal filter there is in the "
+                "scientific Python stack.", "",
+                "| scheme | ns per sample | ratio to `lfilter` |", "|---|---:|---:|",
+                f"| `lfilter`, 2nd-order Butterworth (yardstick) | {lf * 1e9:.1f} | 1 |"]
+        out += [f"| {label} | {s * 1e9:.1f} | {r:.2f} |" for label, s, r in rows]
+        out += [f"| {floor[0]} | {floor[1] * 1e9:.1f} | {floor[2]:.2f} |", "",
+                "The last row is a loop of only the dependent chain of SIHD-2's saturated branch (the error, a "
+                "`log2`, an `exp2`, two multiply-adds; no branch, no check, no store per sample): a scheme "
+                "whose projector saturates evaluates `|e|^a` on the recursion's critical path, and no "
+                "implementation computing it with the C library's `exp2` and `log2` runs faster than this "
+                "loop. In the linear regime (no projector saturated, e.g. `LinearObserver`) no power is "
+                "evaluated.", ""]
+    if cold_rows is not None:
+        base = cold_rows[0]
+        out += ["## First use", "",
+                "Each call in a new Python process with an empty numba cache, then again with the cache that "
+                "run filled; the wall time of the whole process, imports included. The yardstick (first row) is "
+                "the same process importing numpy and scipy.signal and making one `lfilter` call.", "",
+                "| first call | empty cache, s | ratio | cache filled, s | ratio |", "|---|---:|---:|---:|---:|"]
+        out += [f"| {label} | {cold:.2f} | {cold / base[1]:.2f} | {warm:.2f} | {warm / base[2]:.2f} |"
+                for label, cold, warm in cold_rows]
+        out += ["", "A stream of `step()` calls compiles no loop. The first `process()` of a scheme compiles "
+                "its loop once per machine (kept in numba's cache); while it compiles, the command line prints "
+                "one line on stderr and the library logs it at INFO level (logger `sihd.kernels`).", ""]
+    out += ["## Other speed measurements", "",
+            "Each of these scripts prints its own figures, as ratios to a yardstick of the same run "
+            "where there is one (every script takes `--help`):", "",
+            "- `python benchmarks/speed/bench_core.py`: `process()` of the kernel schemes over 10^7 samples, "
+            "and 8 channels against one;",
+            "- `python benchmarks/speed/bench_orders.py`: SIHD-3 and SIHD-4 against `lfilter` of an IIR filter "
+            "of the same order;",
+            "- `python benchmarks/speed/bench_power_latency.py`: the latency and accuracy of the signed power;",
+            "- `python benchmarks/speed/bench_csv_io.py`: `sihd differentiate` of a large CSV against pyarrow "
+            "reading and writing it;",
+            "- `python benchmarks/speed/bench_one_core.py`: samples per second of one core "
+            "([dask.md](dask.md));",
+            "- `python benchmarks/speed/bench_long_run.py`: 10^9 samples streamed in blocks "
+            "([robustness.md](robustness.md));",
+            "- `python benchmarks/speed/bench_export_c.py`: the C99 export's time per step "
+            "([tools.md](tools.md)).", ""]
+    return "\n".join(out)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--steps", type=int, default=200_000)
-    ap.add_argument("--n", type=int, default=4_000_000)
-    ap.add_argument("--passes", type=int, default=5)
-    ap.add_argument("--no-cold", action="store_true", help="skip the first-call part")
+    ap.add_argument("--steps", type=int, default=200_000, help="samples of the step() part (default 200000)")
+    ap.add_argument("--n", type=int, default=4_000_000, help="samples of the process() part (default 4000000)")
+    ap.add_argument("--passes", type=int, default=5, help="passes of each timing, the median reported (default 5)")
+    ap.add_argument("--no-cold", action="store_true", help="skip the first-use part")
+    ap.add_argument("--markdown", metavar="FILE", help="also write the tables as a Markdown page to FILE "
+                    "(docs/performance.md is written this way)")
     args = ap.parse_args(argv)
-    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, load average "
-          f"{os.getloadavg()[0]:.2f}; Python {platform.python_version()}, numpy {np.__version__}, "
-          f"scipy {scipy.__version__}, sihd {sihd.__version__}")
+    for name in ("steps", "n", "passes"):
+        if getattr(args, name) < 1:
+            ap.error(f"--{name} must be an integer >= 1, got {getattr(args, name)}")
     ys = [float(v) for v in noisy_rc(args.steps)]
-    part_step(args, ys)
-    part_process(args)
-    if not args.no_cold:
-        part_cold(args)
+    step_rows = part_step(args, ys)
+    process = part_process(args)
+    cold_rows = None if args.no_cold else part_cold(args)
+    print_report(args, step_rows, process, cold_rows)
+    if args.markdown:
+        text = markdown(args, step_rows, process, cold_rows)
+        tmp = args.markdown + ".tmp"
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, args.markdown)
+        print(f"\nwrote {args.markdown}")
 
 
 if __name__ == "__main__":
