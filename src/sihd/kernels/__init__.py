@@ -8,18 +8,18 @@ these.
 =====================  =====================================================
 module                 holds
 =====================  =====================================================
-:mod:`.sample`         the per-sample classifier (NaN, infinity) and status codes
-:mod:`.power`          the signed power ``[e]^a``
-:mod:`.paper`          the steps of the paper's schemes (14), (15), (17)-(20), (35)-(37)
-:mod:`.linear`         the linear observer SIHD-2 reduces to inside SD
-:mod:`.sihdn`          SIHD-n, the semi-implicit homogeneous differentiator of order n
-:mod:`.levant`         Levant's arbitrary-order differentiator and its filtering version
-:mod:`.steps`          the table of kernels: each code's step, prediction, constants
-:mod:`.loops`          blocks, interleaved channels, candidate populations
-:mod:`.baselines`      backward difference, alpha-beta-gamma, FIR pair, zero
-:mod:`.theory`         the scalar map (4)-(5) and the double integrator (13)
-:mod:`.python`         the steps as plain Python, for one sample at a time
-:mod:`.cachekey`       the key that ties numba's disk cache to these sources
+``sample``             the per-sample classifier (NaN, infinity) and status codes
+``power``              the signed power ``[e]^a``
+``paper``              the steps of the paper's schemes (14), (15), (17)-(20), (35)-(37)
+``linear``             the linear observer SIHD-2 reduces to inside SD
+``sihdn``              SIHD-n, the semi-implicit homogeneous differentiator of order n
+``levant``             Levant's arbitrary-order differentiator and its filtering version
+``steps``              the table of kernels: each code's step, prediction, constants
+``loops``              blocks, interleaved channels, candidate populations
+``baselines``          backward difference, alpha-beta-gamma, FIR pair, zero
+``theory``             the scalar map (4)-(5) and the double integrator (13)
+``python``             the steps as plain Python, for one sample at a time
+``cachekey``           the key that ties numba's disk cache to these sources
 =====================  =====================================================
 """
 
