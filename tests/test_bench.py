@@ -12,6 +12,9 @@ import sihd
 from sihd import cli
 from sihd.errors import InputError, OutputExistsError
 from sihd.experiments import bench as B
+from sihd.experiments.bench.config import SignalSpec
+from sihd.experiments.bench.experiment import max_lag_for
+from sihd.experiments.bench.outputs import regenerate_docs
 from sihd.signals import servo
 from sihd.signals import testsignals as T
 
@@ -177,9 +180,9 @@ def test_bench_servo_dir_option(tmp_path, capsys, monkeypatch):
     assert not (tmp_path / "o").exists()
     # an explicit folder is what the run uses, and its absence is reported with the folder
     monkeypatch.delenv("SIHD_SERVO_DIR", raising=False)
-    cfg = B.BenchConfig(signals=[B.SignalSpec("servo", {})], methods=("zero",), maxiter=1, popsize=2,
+    cfg = B.Config(signals=[SignalSpec("servo", {})], methods=("zero",), maxiter=1, popsize=2,
                         heldout_seeds=(1,), throughput_samples=200, offline=False, servo_dir=str(tmp_path))
-    res = B.run_benchmark(cfg)
+    res = B.run(cfg)
     assert not res["signals"]
     assert str(tmp_path) in res["skipped"][0]["reason"]
     assert res["config"]["servo_dir"] == str(tmp_path)
@@ -187,11 +190,11 @@ def test_bench_servo_dir_option(tmp_path, capsys, monkeypatch):
 
 # ------------------------------------------------------------ the benchmark
 def _tiny():
-    return B.BenchConfig(
-        signals=[B.SignalSpec("rc", dict(h=2e-3, noise_std=0.05, duration=0.4)),
-                 B.SignalSpec("double_integrator", dict(h=2e-3, duration=0.4, p_max=10.0, period=0.1,
+    return B.Config(
+        signals=[SignalSpec("rc", dict(h=2e-3, noise_std=0.05, duration=0.4)),
+                 SignalSpec("double_integrator", dict(h=2e-3, duration=0.4, p_max=10.0, period=0.1,
                                                         noise_std=1e-3)),
-                 B.SignalSpec("pynumdiff", dict(problem="sine", dt=0.01, noise_std=0.1))],
+                 SignalSpec("pynumdiff", dict(problem="sine", dt=0.01, noise_std=0.1))],
         methods=("sihd2", "butterworth_highpass", "savitzky_golay_causal", "kalman_ca", "alpha_beta",
                  "backward_difference", "zero"),
         maxiter=2, popsize=3, heldout_seeds=(1, 2), throughput_samples=500, offline=False, label="custom")
@@ -199,7 +202,7 @@ def _tiny():
 
 @pytest.fixture(scope="module")
 def tiny_result():
-    return B.run_benchmark(_tiny())
+    return B.run(_tiny())
 
 
 def test_bench_end_to_end(tiny_result, tmp_path):
@@ -272,19 +275,19 @@ def test_max_lag_for_periodic_signal():
     h = 1e-3
     t = np.arange(4000) * h
     ref = np.cos(2 * np.pi * 10 * t)  # period 100 samples
-    lag = B.max_lag_for(ref, h, cap=1000)
+    lag = max_lag_for(ref, h, cap=1000)
     assert 1 <= lag <= 25
 
 
 def test_config_validation():
     with pytest.raises(ValueError, match="unknown"):
-        B.BenchConfig(signals=_tiny().signals, methods=("nope",)).validate()
+        B.Config(signals=_tiny().signals, methods=("nope",)).validate()
     with pytest.raises(ValueError, match="train_seed"):
-        B.BenchConfig(signals=_tiny().signals, heldout_seeds=(0,)).validate()
+        B.Config(signals=_tiny().signals, heldout_seeds=(0,)).validate()
     with pytest.raises(ValueError, match="signal"):
-        B.BenchConfig(signals=[]).validate()
-    assert B.BenchConfig.quick().validate().label == "quick"
-    assert len(B.BenchConfig.full().signals) >= 10
+        B.Config(signals=[]).validate()
+    assert B.Config.quick().validate().label == "quick"
+    assert len(B.Config.full().signals) >= 10
 
 
 def test_cli_refuses_existing_output(tmp_path, capsys):
@@ -348,7 +351,7 @@ def test_bench_results_json_is_strict(tiny_result, tmp_path):
         first = next(csv.DictReader(fh))
     assert first["rmse"] == "inf" and first["throughput"] == "nan"
     page = tmp_path / "page.md"
-    B.regenerate_docs(str(out), str(page))
+    regenerate_docs(str(out), str(page))
     assert "Protocol" in page.read_text() and "inf" in page.read_text()
 
 
@@ -393,10 +396,10 @@ def test_servo_experiments_loader_aligns_every_run_like_experiment3():
 
 @needs_runs
 def test_bench_servo_leave_one_out_tunes_on_one_run_and_scores_on_the_others():
-    cfg = B.BenchConfig(signals=[B.SignalSpec("servo_loo", dict(train=f"experiment{k}")) for k in (1, 4)],
+    cfg = B.Config(signals=[SignalSpec("servo_loo", dict(train=f"experiment{k}")) for k in (1, 4)],
                         methods=("sihd2", "butterworth_highpass"), maxiter=2, popsize=3, heldout_seeds=(1,),
                         throughput_samples=200, offline=False)
-    res = B.run_benchmark(cfg)
+    res = B.run(cfg)
     assert set(res["signals"]) == {"servo_loo_experiment1", "servo_loo_experiment4"}
     info = res["signals"]["servo_loo_experiment1"]
     assert info["train"] == "servo_experiment1"
@@ -404,14 +407,14 @@ def test_bench_servo_leave_one_out_tunes_on_one_run_and_scores_on_the_others():
     assert {r["signal"] for r in res["rows"]} == set(res["signals"])
     assert all(math.isfinite(r["rmse"]) for r in res["rows"])
     # next to the identification -> experiment3 transfer in the full grid
-    full = [s for s in B.BenchConfig.full().signals if s.kind.startswith("servo")]
+    full = [s for s in B.Config.full().signals if s.kind.startswith("servo")]
     assert [s.kind for s in full] == ["servo"] + ["servo_loo"] * 4
 
 
 def test_bench_servo_leave_one_out_skips_cleanly_without_the_runs(tmp_path):
-    cfg = B.BenchConfig(signals=[B.SignalSpec("servo_loo", dict(train="experiment1"))], methods=("zero",),
+    cfg = B.Config(signals=[SignalSpec("servo_loo", dict(train="experiment1"))], methods=("zero",),
                         maxiter=1, popsize=2, heldout_seeds=(1,), throughput_samples=200, offline=False,
                         servo_dir=str(tmp_path))
-    res = B.run_benchmark(cfg)
+    res = B.run(cfg)
     assert not res["signals"] and res["skipped"][0]["kind"] == "servo_loo"
     assert str(tmp_path) in res["skipped"][0]["reason"]

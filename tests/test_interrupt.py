@@ -343,7 +343,7 @@ def tiny_result():
         pytest.skip("sihd.experiments.reproduce is not there")
     from sihd.experiments import reproduce as rp
 
-    return rp.reproduce(rp.ReproduceConfig(duration=0.2, maxiter=2, popsize=3, restarts=1, robust=1, heldout=1))
+    return rp.run(rp.Config(duration=0.2, maxiter=2, popsize=3, restarts=1, robust=1, heldout=1))
 
 
 def test_reproduce_outputs_interrupted_just_after_creating_the_directory(tmp_path, monkeypatch, tiny_result,
@@ -354,7 +354,7 @@ def test_reproduce_outputs_interrupted_just_after_creating_the_directory(tmp_pat
 
     monkeypatch.setattr(tempfile, "mkdtemp", _interrupt_after(tempfile.mkdtemp))
     with pytest.raises(KeyboardInterrupt):
-        rp.write_outputs(tiny_result, str(tmp_path / "rep"), theory=False)
+        rp.write_outputs(tiny_result, str(tmp_path / "rep"))
     assert os.listdir(tmp_path) == []
 
 
@@ -362,12 +362,13 @@ def test_reproduce_outputs_interrupted_between_the_renames(tmp_path, monkeypatch
     from sihd.experiments import reproduce as rp
 
     out = tmp_path / "rep"
-    rp.write_outputs(tiny_result, str(out), theory=False)  # an earlier run's output, replaced with --force
+    rp.write_outputs(tiny_result, str(out))  # an earlier run's output, replaced with --force
     (out / "table.md").write_text("previous run\n")
     monkeypatch.setattr(os, "rename", _interrupt_after(os.rename))
     with pytest.raises(KeyboardInterrupt):
-        rp.write_outputs(tiny_result, str(out), force=True, theory=False)
+        rp.write_outputs(tiny_result, str(out), force=True)
     monkeypatch.undo()
     assert os.listdir(tmp_path) == ["rep"]  # no `.rep.*.old` nor `.rep.*.tmp` left
     assert (out / "table.md").read_text() != "previous run\n"  # the swap completed: the new run, whole
-    assert sorted(os.listdir(out)) == sorted(rp.write_outputs(tiny_result, str(tmp_path / "again"), theory=False))
+    again = tmp_path / "again"
+    assert sorted(os.listdir(out)) == sorted(os.path.relpath(p, again) for p in rp.write_outputs(tiny_result, again))

@@ -26,9 +26,9 @@ def test_the_papers_figures():
 
 
 def test_reproduce_uses_the_table():
-    from sihd.experiments import reproduce as rp
+    from sihd.experiments.reproduce import config
 
-    assert rp.PAPER is P.PAPER
+    assert config.PAPER is P.PAPER
 
 
 def test_the_sensitivity_study_reads_the_one_table():

@@ -1,5 +1,6 @@
 """`sihd reproduce` end to end on tiny configurations, and its failure modes."""
 
+import dataclasses
 import json
 import math
 import os
@@ -11,6 +12,10 @@ import sihd
 from sihd import metrics
 from sihd.cli import main
 from sihd.experiments import reproduce as rp
+from sihd.experiments import theory as th
+from sihd.experiments.reproduce.config import FIGURES, SIMULATION_ONLY, restarts_of
+from sihd.experiments.reproduce.report import _a_reduction, _survival_text, command_line, report_markdown, table_markdown
+from sihd.experiments.theory.config import FIGURES as THEORY_FIGURES
 from sihd.io import read_table
 from sihd.signals.rc import rc_experiment
 
@@ -36,13 +41,11 @@ SIHDN_PARAMS = {"n", "gate", "alpha", "mu", "lambdas", "coefficients"}
 
 
 def _tiny_data_config(**kw):
-    return rp.ReproduceConfig(**{**dict(maxiter=4, popsize=4, restarts=1), **kw})
+    return rp.Config(**{**dict(maxiter=4, popsize=4, restarts=1), **kw})
 
 
 def _tiny_config(**kw):
-    base = dict(duration=0.3, maxiter=4, popsize=4, restarts=1, robust=2, heldout=2)
-    base.update(kw)
-    return rp.ReproduceConfig(**base)
+    return dataclasses.replace(rp.Config.quick(), **kw)
 
 
 @pytest.fixture(scope="module")
@@ -59,10 +62,8 @@ def test_end_to_end_writes_every_file(tiny_run):
     want = set(rp.OUTPUT_FILES) | {"theory"} | {
         f"{role}_h{h}.csv" for role in ("data", "train", "heldout") for h in ("0.0002", "0.002")}
     assert names == want
-    from sihd.experiments import theory_report
-
-    assert set(os.listdir(out / "theory")) == set(theory_report.OUTPUT_FILES)
-    figures = list(rp.FIGURES) + [f"theory/{f}" for f in theory_report.FIGURES]
+    assert set(os.listdir(out / "theory")) == set(th.OUTPUT_FILES)
+    figures = list(FIGURES) + [f"theory/{f}" for f in THEORY_FIGURES]
     for f in figures:
         with open(out / f, "rb") as fh:
             assert fh.read(8) == b"\x89PNG\r\n\x1a\n"
@@ -94,7 +95,7 @@ def test_end_to_end_writes_every_file(tiny_run):
     table = (out / "table.md").read_text()
     assert "2.31e+03" in table and "SIHD-2" in table and "held-out" in table
     report = (out / "report.md").read_text()
-    for f in rp.FIGURES:
+    for f in FIGURES:
         assert f"({f})" in report
     for r in rows:  # the paper's rows keep their form: same keys in the same order, no beyond_paper flag
         assert list(r) == PAPER_ROW_KEYS["butterworth" if r["method"] == "butterworth" else "sihd"], r["method"]
@@ -124,7 +125,7 @@ def test_end_to_end_writes_every_file(tiny_run):
     # the rows beyond the paper are labelled as such in the table, the report and the summary
     assert "## Beyond the paper" in table and "alpha-beta-gamma" in table and "SIHD-4" in table
     assert "beyond the paper" in report.lower() and "SIHD-3" in report
-    assert "beyond the paper" in rp.summary_text(res)
+    assert "beyond the paper" in rp.report(res)
     paper_table = table.split("## Beyond the paper")[0]
     assert "SIHD-3" not in paper_table and "alpha-beta-gamma" not in paper_table
 
@@ -219,10 +220,10 @@ def test_train_and_heldout_files_rescore_the_robust_figures(tiny_run):
 
 
 def test_same_config_same_numbers():
-    a = rp.reproduce(_tiny_config(seed=1), keep_series=False)
-    b = rp.reproduce(_tiny_config(seed=1), keep_series=False)
+    a = rp.run(_tiny_config(seed=1), keep_series=False)
+    b = rp.run(_tiny_config(seed=1), keep_series=False)
     assert a["rows"] == b["rows"] and a["config"] == b["config"]
-    c = rp.reproduce(_tiny_config(seed=3), keep_series=False)
+    c = rp.run(_tiny_config(seed=3), keep_series=False)
     assert c["rows"][0]["sse"] != a["rows"][0]["sse"]
 
 
@@ -247,7 +248,7 @@ def test_force_replaces_an_earlier_run_and_leaves_no_temporary(tmp_path):
     # an empty existing directory is accepted without --force
     empty = tmp_path / "empty"
     empty.mkdir()
-    res = rp.reproduce(_tiny_config(h1=1e-3, h2=2.5e-3))
+    res = rp.run(_tiny_config(h1=1e-3, h2=2.5e-3))
     rp.write_outputs(res, str(empty))
     assert "results.json" in os.listdir(empty)
 
@@ -346,25 +347,25 @@ def test_real_recording_end_to_end(tmp_path):
     rec = _good_recording(n=4000, h=2e-4)
     f = tmp_path / "rec.csv"
     _write(f, (rec.t, rec.v_c, rec.v_r))
-    res = rp.reproduce(_tiny_data_config(data=str(f), decimate=5))
+    res = rp.run(_tiny_data_config(data=str(f), decimate=5))
     hs = sorted({r["h"] for r in res["rows"]})
     assert hs == pytest.approx([2e-4, 1e-3])
     assert res["warnings"] == []
     cfg = res["config"]
     # the config records what determined the result: the file and its periods, not the simulation's fields
     assert cfg["periods"] == pytest.approx([2e-4, 1e-3]) and len(cfg["data_sha256"]) == 64
-    assert not set(rp.SIMULATION_ONLY) & set(cfg)
+    assert not set(SIMULATION_ONLY) & set(cfg)
     for r in res["rows"]:
         if r["method"] != "butterworth":  # tuned on the whole file: the held-out half is not held out
             assert r["heldout_normalized_sse_of_params"] is None and math.isfinite(r["heldout_normalized_sse"])
     out = tmp_path / "out"
-    rp.write_outputs(res, str(out), theory=False)
+    rp.write_outputs(res, str(out))
     assert "data_h0.0002.csv" in os.listdir(out) and "data_h0.001.csv" in os.listdir(out)
     report = (out / "report.md").read_text()
     table = (out / "table.md").read_text()
     assert "recording" in report and "from rest" not in report and "scope noise" not in report
     assert "first half of the recording" in table and "other realizations" not in table
-    assert "--noise-std" not in rp.command_line(cfg) and "--decimate 5" in rp.command_line(cfg)
+    assert "--noise-std" not in command_line(cfg) and "--decimate 5" in command_line(cfg)
 
 
 def test_recording_too_short_to_decimate_warns_and_draws_one_period(tmp_path, capsys):
@@ -428,7 +429,7 @@ def test_recording_from_standard_input_records_no_hash(tmp_path, monkeypatch):
     (tmp_path / "-").write_text("a decoy file named '-'")
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr("sys.stdin", _io.StringIO(f.read_text()))
-    res = rp.reproduce(_tiny_data_config(data="-", decimate=5), keep_series=False)
+    res = rp.run(_tiny_data_config(data="-", decimate=5), keep_series=False)
     assert res["config"]["data_sha256"] is None
     assert res["config"]["periods"] == [2e-4, 1e-3]  # no rounding noise: exactly the values printed
 
@@ -452,30 +453,30 @@ def test_a_record_without_signal_or_noise_is_an_error_not_a_crash(tmp_path, caps
 
 
 def test_report_words_follow_the_config():
-    res = rp.reproduce(_tiny_config(noise_std=0.02, noise_std_r=0.01), keep_series=False)
-    text = rp.report_markdown(res)
+    res = rp.run(_tiny_config(noise_std=0.02, noise_std_r=0.01), keep_series=False)
+    text = report_markdown(res)
     assert "0.02 V on v_c and 0.01 V on v_r" in text
     # the survival paragraph compares with the paper's figures, in plain words
-    surv = rp._survival_text(res)
+    surv = _survival_text(res)
     assert "the paper reports" in surv
     assert "of the paper's reduction survives" in surv or "whole of the paper's reduction survives" in surv
-    assert "theory/" not in rp.summary_text(res, "x", theory=False) and "theory/" in rp.summary_text(res, "x")
+    assert "theory/" not in rp.report(res, out="x") and "theory/" in rp.report({**res, "theory": {}}, out="x")
     # a held-out figure above 1 is said in words, not as a negative percentage
     row = {**next(r for r in res["rows"] if r["method"] == "sihd2"), "heldout_normalized_sse": 1.2}
-    words = rp._survival_text({**res, "rows": [row]})
+    words = _survival_text({**res, "rows": [row]})
     assert "nothing of the paper's reduction survives" in words and "% of the paper's reduction" not in words
-    assert rp._a_reduction(0.147) == "an 85 % reduction" and rp._a_reduction(0.21) == "a 79 % reduction"
-    assert rp.table_markdown(res).count("2 other noise realizations") == 1
+    assert _a_reduction(0.147) == "an 85 % reduction" and _a_reduction(0.21) == "a 79 % reduction"
+    assert table_markdown(res).count("2 other noise realizations") == 1
 
 
 def test_one_realization_is_singular():
-    res = rp.reproduce(_tiny_config(robust=1, heldout=1), keep_series=False)
-    text = rp.table_markdown(res)
+    res = rp.run(_tiny_config(robust=1, heldout=1), keep_series=False)
+    text = table_markdown(res)
     assert "1 other noise realization," in text and "1 fresh noise realization," in text
 
 
 def test_interrupted_write_leaves_nothing(tmp_path, monkeypatch):
-    res = rp.reproduce(_tiny_config(h1=1e-3, h2=2.5e-3))
+    res = rp.run(_tiny_config(h1=1e-3, h2=2.5e-3))
     from sihd.plots import reproduce as plots
 
     def boom(*a, **k):
@@ -492,8 +493,8 @@ def test_the_writer_writes_the_theory_the_run_computed(tmp_path, monkeypatch):
     import sihd.theory
 
     cfg = _tiny_config(h1=1e-3, h2=2.5e-3)
-    with_theory = rp.reproduce(cfg, theory=True)
-    without = rp.reproduce(cfg)
+    with_theory = rp.run(cfg, theory=True)
+    without = rp.run(cfg)
     assert "theory" in with_theory and "theory" not in without
 
     def boom(*a, **k):
@@ -501,22 +502,18 @@ def test_the_writer_writes_the_theory_the_run_computed(tmp_path, monkeypatch):
 
     monkeypatch.setattr(sihd.theory, "simulate_error_dynamics", boom)
     rp.write_outputs(with_theory, str(tmp_path / "a"))
-    from sihd.experiments import theory_report
-
-    assert set(os.listdir(tmp_path / "a" / "theory")) == set(theory_report.OUTPUT_FILES)
+    assert set(os.listdir(tmp_path / "a" / "theory")) == set(th.OUTPUT_FILES)
     assert "## Theory" in (tmp_path / "a" / "report.md").read_text()
     assert "theory" not in json.loads((tmp_path / "a" / "results.json").read_text())
-    rp.write_outputs(without, str(tmp_path / "b"))  # theory=True by default: there is nothing to write
+    rp.write_outputs(without, str(tmp_path / "b"))  # the run computed no theory: there is nothing to write
     assert "theory" not in os.listdir(tmp_path / "b") and "## Theory" not in (tmp_path / "b" / "report.md").read_text()
-    rp.write_outputs(with_theory, str(tmp_path / "c"), theory=False)
-    assert "theory" not in os.listdir(tmp_path / "c")
 
 
 def test_bad_options_are_named():
     with pytest.raises(ValueError, match="robust"):
-        rp.reproduce(_tiny_config(robust=0))
+        rp.run(_tiny_config(robust=0))
     with pytest.raises(ValueError, match="reference"):
-        rp.reproduce(_tiny_config(reference="noisy"))
+        rp.run(_tiny_config(reference="noisy"))
     assert main(["reproduce", "--noise-std", "-1", "--out", "/nonexistent/x", "--quiet"]) == 2
 
 
@@ -525,7 +522,7 @@ def test_default_protocol_meets_the_heldout_bar(methods):
     """The held-out bar with the default model and budget (seed 0): robust SIHD-2 scores at
     most 0.13 of the Butterworth SSE at h1 = 2e-4 s and 0.21 at h2 = 2e-3 s on fresh noise.
     The reduced variant tunes SIHD-2 only."""
-    res = rp.reproduce(rp.ReproduceConfig(methods=methods, beyond=()), keep_series=False)
+    res = rp.run(rp.Config(methods=methods, beyond=()), keep_series=False)
     bar = {2e-4: 0.13, 2e-3: 0.21}
     assert sorted({r["h"] for r in res["rows"]}) == sorted(bar)
     for r in res["rows"]:
@@ -553,7 +550,7 @@ def _best_beyond_heldout(res, methods):
 def test_higher_orders_meet_the_heldout_bar_on_four_seeds(seed):
     """The default protocol and budget (one optimizer run for SIHD-n), seeds 0-3: the best of SIHD-3 and
     SIHD-4 held out scores at most 0.08 of the Butterworth SSE at h1 = 2e-4 s and 0.17 at h2 = 2e-3 s."""
-    res = rp.reproduce(rp.ReproduceConfig(seed=seed, methods=(), beyond=("sihd3", "sihd4")), keep_series=False)
+    res = rp.run(rp.Config(seed=seed, methods=(), beyond=("sihd3", "sihd4")), keep_series=False)
     best = _best_beyond_heldout(res, ("sihd3", "sihd4"))
     for h, v in best.items():
         assert v <= BEYOND_BAR[h], (seed, h, v)
@@ -562,7 +559,7 @@ def test_higher_orders_meet_the_heldout_bar_on_four_seeds(seed):
 def test_sihd4_meets_the_heldout_bar_on_a_small_budget():
     """The reduced variant: seed 0, SIHD-4 alone, 20 generations of a population of 6 per searched parameter
     (0.062 at h1 and 0.142 at h2 when measured), against the same bars."""
-    res = rp.reproduce(rp.ReproduceConfig(seed=0, methods=(), beyond=("sihd4",), maxiter=20, popsize=6),
+    res = rp.run(rp.Config(seed=0, methods=(), beyond=("sihd4",), maxiter=20, popsize=6),
                        keep_series=False)
     best = _best_beyond_heldout(res, ("sihd4",))
     for h, v in best.items():
@@ -575,25 +572,25 @@ def test_sihd4_meets_the_heldout_bar_on_a_small_budget():
 def test_three_gain_tracker_beats_the_two_gain_optimum_at_h1():
     """With gamma searched, the alpha-beta-gamma row held out at h1 (seed 0, default budget) is below the
     expected optimum of the two-gain tracker, 0.118 (docs/reproduce.md), and at h2 no worse than 0.21."""
-    res = rp.reproduce(rp.ReproduceConfig(seed=0, methods=(), beyond=("alpha_beta",)), keep_series=False)
+    res = rp.run(rp.Config(seed=0, methods=(), beyond=("alpha_beta",)), keep_series=False)
     rows = {r["h"]: r for r in res["rows"] if r.get("beyond_paper")}
     assert rows[2e-4]["heldout_normalized_sse"] < 0.118 and rows[2e-4]["robust_params"]["gamma"] > 1e-6
     assert rows[2e-3]["heldout_normalized_sse"] <= 0.21
 
 
 def test_rows_beyond_the_paper_are_configurable_and_checked(capsys):
-    none = rp.reproduce(_tiny_config(beyond=()), keep_series=False)
+    none = rp.run(_tiny_config(beyond=()), keep_series=False)
     assert [r["method"] for r in none["rows"]] == ["butterworth", "sihd1", "sihd2"] * 2
-    assert "Beyond the paper" not in rp.table_markdown(none) and "beyond" not in rp.summary_text(none)
+    assert "Beyond the paper" not in table_markdown(none) and "beyond" not in rp.report(none)
     with pytest.raises(ValueError, match="beyond"):
-        rp.ReproduceConfig(beyond=("sihd5",)).validate()
+        rp.Config(beyond=("sihd5",)).validate()
     with pytest.raises(ValueError, match="twice"):
-        rp.ReproduceConfig(beyond=("sihd3", "sihd3")).validate()
+        rp.Config(beyond=("sihd3", "sihd3")).validate()
     with pytest.raises(ValueError, match="restarts_beyond"):
-        rp.ReproduceConfig(restarts_beyond=0).validate()
+        rp.Config(restarts_beyond=0).validate()
     assert main(["reproduce", "--restarts-beyond", "0", "--out", "/nonexistent/x", "--quiet"]) == 2
     assert "restarts_beyond" in capsys.readouterr().err
-    cfg = rp.ReproduceConfig(restarts_beyond=2).validate().as_dict()
-    assert rp.command_line(cfg) == "sihd reproduce --restarts-beyond 2"
-    assert rp.restarts_of(cfg, "sihd3") == 2 and rp.restarts_of(cfg, "alpha_beta") == cfg["restarts"]
-    assert rp.restarts_of(cfg, "sihd2") == cfg["restarts"]
+    cfg = rp.Config(restarts_beyond=2).validate().as_dict()
+    assert command_line(cfg) == "sihd reproduce --restarts-beyond 2"
+    assert restarts_of(cfg, "sihd3") == 2 and restarts_of(cfg, "alpha_beta") == cfg["restarts"]
+    assert restarts_of(cfg, "sihd2") == cfg["restarts"]

@@ -118,17 +118,6 @@ def test_double_integrator_closed_form():
     np.testing.assert_allclose(x1, x10 + k * h * x20 + h * h * p * k * (k + 1) / 2, rtol=0, atol=1e-12)
 
 
-
-def test_double_integrator_alias_warns_and_gives_the_same_result():
-    p = np.linspace(-1.0, 2.0, 37)
-    with pytest.warns(DeprecationWarning, match="discrete_double_integrator"):
-        old = T.double_integrator
-    with pytest.warns(DeprecationWarning, match="discrete_double_integrator"):
-        from sihd.theory import double_integrator  # noqa: F401
-    assert "double_integrator" not in T.__all__ and "discrete_double_integrator" in T.__all__
-    for a, b in zip(old(0.01, p, 0.5, -2.0), T.discrete_double_integrator(0.01, p, 0.5, -2.0)):
-        np.testing.assert_array_equal(a, b)
-
 def test_theorem2_is_attained_by_a_constant_perturbation():
     # dead-beat regime: e2 = h*p and e1 = h^2*p exactly, the bounds are tight
     h, p = 2e-3, 1.7
@@ -298,7 +287,7 @@ def test_bad_inputs_name_the_parameter():
 # ------------------------------------------------------------ command
 def test_sihd_theory_quick_writes_every_figure(tmp_path, capsys):
     from sihd.cli import main
-    from sihd.experiments import theory_report as R
+    from sihd.experiments import theory as R
 
     out = tmp_path / "th"
     assert main(["theory", "--out", str(out), "--quick"]) == 0
@@ -329,7 +318,7 @@ def test_sihd_theory_quick_writes_every_figure(tmp_path, capsys):
 def test_sihd_theory_output_directory_policy(tmp_path, capsys):
     """The output directory is built beside and renamed; --force replaces an earlier run's output only."""
     from sihd.cli import main
-    from sihd.experiments import theory_report as R
+    from sihd.experiments import theory as R
 
     out = tmp_path / "th"
     assert main(["theory", "--out", str(out), "--quick"]) == 0
@@ -351,10 +340,10 @@ def quick_run(tmp_path_factory):
     """One quick ``sihd theory`` computation, with the theory.json it writes."""
     from sihd.experiments import theory as X
 
-    res = X.run(X.TheoryConfig.quick_config())
+    res = X.run(X.Config.quick())
     out = tmp_path_factory.mktemp("theory") / "th"
-    files = X.write_outputs(res, out)
-    with open(files["theory.json"], encoding="utf-8") as fh:
+    assert X.write_outputs(res, out) == [str(out / name) for name in X.OUTPUT_FILES]
+    with open(out / "theory.json", encoding="utf-8") as fh:
         doc = json.load(fh)
     return res, doc
 

@@ -15,8 +15,8 @@ from __future__ import annotations
 import argparse
 import time
 
-from sihd.experiments.bench import BenchConfig, SignalSpec
-from sihd.experiments.bench.experiment import run
+from sihd.experiments.bench import Config, run
+from sihd.experiments.bench.config import SignalSpec
 
 DEFAULT = ("savitzky_golay_causal,sihd2,sihd3,sihd4,sihd5,sihd6,sihd7,sihd8,levant,levant_filtering,"
            "linear_observer")
@@ -26,7 +26,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--methods", default=DEFAULT, help="comma-separated method names")
     args = ap.parse_args(argv)
-    cfg = BenchConfig.full()
+    cfg = Config.full()
     cfg.signals = [SignalSpec("rc", dict(h=2e-4, noise_std=s, duration=1.0)) for s in (0.005, 0.05, 0.2)]
     cfg.methods = tuple(args.methods.split(","))
     cfg.offline = False

@@ -61,10 +61,10 @@ def _row(res, h, m):
 def shifted_sihd2(seed: int, res: dict, h: float = 2e-3) -> dict:
     """SIHD-2's tuned parameters of run ``res`` re-scored at ``h`` with the reference at k+1 (see the module notes)."""
     import sihd
-    from sihd.experiments.reproduce import ReproduceConfig
+    from sihd.experiments.reproduce import Config
     from sihd.experiments.reproduce.experiment import _datasets
 
-    cfg = ReproduceConfig(seed=seed).validate()
+    cfg = Config(seed=seed).validate()
     ds = next(d for d in _datasets(cfg) if math.isclose(d["h"], h, rel_tol=1e-12))
     row, bw = _row(res, h, "sihd2"), _row(res, h, "butterworth")
 
@@ -170,7 +170,7 @@ def _expected(noise: float) -> None:
 
 
 def main(argv=None) -> int:
-    from sihd.experiments.reproduce import ReproduceConfig, reproduce
+    from sihd.experiments.reproduce import Config, run
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="0-3", help="seeds, e.g. 0-3 or 0,2,5 (default 0-3)")
@@ -194,7 +194,7 @@ def main(argv=None) -> int:
     notes = []
     t_all = time.perf_counter()
     for s in seeds:
-        res = reproduce(ReproduceConfig(seed=s, noise_std=args.noise), keep_series=False)
+        res = run(Config(seed=s, noise_std=args.noise), keep_series=False)
         for h in BARS:
             cells = []
             for m in cols:

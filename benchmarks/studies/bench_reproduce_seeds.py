@@ -199,7 +199,7 @@ def blind_search(seed: int, h: float, n: int, noise: float, refine: int = 0) -> 
 
 
 def main(argv=None) -> int:
-    from sihd.experiments.reproduce import ReproduceConfig, reproduce
+    from sihd.experiments.reproduce import Config, run
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="0-19", help="seeds, e.g. 0-19 or 0,2,5 (default 0-19)")
@@ -225,7 +225,7 @@ def main(argv=None) -> int:
     t_all = time.perf_counter()
     for s in seeds:
         # the paper's rows only (their numbers do not depend on the others): bench_reproduce_beyond.py has the rest
-        res = reproduce(ReproduceConfig(seed=s, noise_std=args.noise, beyond=()), keep_series=False)
+        res = run(Config(seed=s, noise_std=args.noise, beyond=()), keep_series=False)
         cells = []
         for h, m in ((2e-4, "sihd1"), (2e-4, "sihd2"), (2e-3, "sihd1"), (2e-3, "sihd2")):
             row = next(r for r in res["rows"] if r["method"] == m and abs(r["h"] - h) < 1e-12)

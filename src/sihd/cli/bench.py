@@ -38,19 +38,19 @@ def _command(args) -> str:
 
 def run(args) -> int:
     # the benchmark (its search spaces, the tuner) is imported only when the command runs
-    from ..experiments.bench import BenchConfig, check_out, run_benchmark, summary_lines, write_outputs
+    from ..experiments.bench import Config, check_out, report, write_outputs
+    from ..experiments.bench import run as run_experiment
 
-    cfg = BenchConfig.quick() if args.quick else BenchConfig.full()
+    cfg = Config.quick() if args.quick else Config.full()
     if args.servo_dir is not None:
         if not servo.servo_available(args.servo_dir):
             raise InputError(f"--servo-dir {args.servo_dir}: does not hold both {servo.IDENT} and "
                              f"{servo.EXPERIMENT}")
         cfg.servo_dir = str(args.servo_dir)
-    check_out(args.out, args.force, args.docs)  # fail before the run, not after it
-    res = run_benchmark(cfg, progress=None if not args.quiet else False)
+    check_out(args.out, args.force, docs=args.docs)  # fail before the run, not after it
+    res = run_experiment(cfg, progress=None if not args.quiet else False)
     res["command"] = _command(args)
     write_outputs(res, args.out, force=args.force, docs=args.docs)
     if not args.quiet:
-        for ln in summary_lines(res, args.out):
-            print(ln)
+        print(report(res, out=args.out))
     return 0

@@ -15,9 +15,9 @@ import argparse
 import sys
 
 # at module level: this module is imported only for `sihd reproduce`, whose --help shows the config's defaults
-from ..experiments.reproduce import (SIMULATION_ONLY, ReproduceConfig, check_output_dir, reproduce, summary_text,
-                                     write_outputs)
-from ..experiments.reproduce.config import OPTIONS, simulation_only_error
+from ..experiments.reproduce import Config, check_out, report, write_outputs
+from ..experiments.reproduce import run as run_experiment
+from ..experiments.reproduce.config import OPTIONS, SIMULATION_ONLY, simulation_only_error
 from ._common import isatty
 
 
@@ -28,7 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     argparse default (``SUPPRESS``), so :func:`config_from_args` can refuse
     them when they do not apply even when given at their default value.
     """
-    d = ReproduceConfig()
+    d = Config()
     S = argparse.SUPPRESS
     parser.add_argument("--out", default="sihd-reproduce", metavar="DIR",
                         help="output directory (default ./sihd-reproduce/)")
@@ -74,9 +74,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="leave out the theory figures (sihd theory --quick) from the report")
 
 
-def config_from_args(args) -> ReproduceConfig:
+def config_from_args(args) -> Config:
     """The config of parsed options; options that do not apply are refused even at their default value."""
-    d = ReproduceConfig()
+    d = Config()
     kw = {}
     given = []
     for k, opt in OPTIONS.items():
@@ -92,20 +92,20 @@ def config_from_args(args) -> ReproduceConfig:
             raise simulation_only_error([f"--{OPTIONS[k]}" for k in extra])
     elif "decimate" in given:
         raise ValueError("--decimate applies with --data only")
-    return ReproduceConfig(**kw).validate()
+    return Config(**kw).validate()
 
 
 def run(args) -> int:
     """Entry point of ``sihd reproduce``."""
     cfg = config_from_args(args)
-    check_output_dir(args.out, args.force)  # fail before the work
+    check_out(args.out, args.force)  # fail before the work
     progress = False if args.quiet else None
-    res = reproduce(cfg, progress=progress, theory=not args.no_theory)
+    res = run_experiment(cfg, progress=progress, theory=not args.no_theory)
     for w in res["warnings"]:
         print(f"sihd reproduce: warning: {w}", file=sys.stderr)
     if not args.quiet and isatty(sys.stderr):
         print("sihd reproduce: drawing the figures and writing the report...", file=sys.stderr, flush=True)
-    write_outputs(res, args.out, force=args.force, theory=not args.no_theory)
+    write_outputs(res, args.out, force=args.force)
     if not args.quiet:
-        print(summary_text(res, args.out, theory=not args.no_theory))
+        print(report(res, out=args.out))
     return 0

@@ -27,16 +27,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args) -> int:
     """Run ``sihd theory``; print where the files are and the key numbers."""
     # the experiment (and the numerics it runs) is imported only when the command runs
-    from ..experiments.theory import TheoryConfig, check_out, summary_lines, write_outputs
-    from ..experiments.theory import run as compute
+    from ..experiments.theory import Config, check_out, report, write_outputs
+    from ..experiments.theory import run as run_experiment
 
     check_out(args.out, args.force)  # fail before the work
-    res = compute(TheoryConfig.quick_config() if args.quick else TheoryConfig())
-    files = write_outputs(res, args.out, force=args.force)
+    res = run_experiment(Config.quick() if args.quick else Config())
+    write_outputs(res, args.out, force=args.force)
     violated = [k for k, row in res["theorem2"].items() if "violated" in row["status"]]
-    for ln in summary_lines(res):
-        print(ln)
-    print(f"wrote {len(files)} files to {args.out}")
+    print(report(res, out=args.out))
     if violated:
         print(f"warning: simulation outside the theorem's sets for {violated}", file=sys.stderr)
     return 0

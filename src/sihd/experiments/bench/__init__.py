@@ -27,21 +27,23 @@ Protocol (also written in ``docs/benchmarks.md``):
    appear in a separate "offline reference" block when ``pynumdiff`` is
    importable.
 
-Python API: :class:`BenchConfig` (``.quick()``, ``.full()``), :func:`run`,
-also named :func:`run_benchmark` (the results, nothing written), and
-:func:`write_outputs`. Modules: :mod:`.config`, :mod:`.spaces` (the search
-spaces), :mod:`.experiment` (the computation), :mod:`.report` (the text of
-the leaderboard and the docs page) and :mod:`.outputs` (the files).
+Python API, the same for every experiment: :class:`Config` (every input of
+a run; :meth:`Config.quick` the reduced grid of ``--quick``,
+:meth:`Config.full` the full one), :func:`run` (a config in, the results dict
+out, nothing written), :func:`report` (the summary printed at the end of a
+run), :func:`check_out` (refuses an output directory before any work),
+:func:`write_outputs` (the results in, the output directory and optionally
+the docs page written) and :data:`OUTPUT_FILES` (the names of the files a
+run writes). Modules: :mod:`.config` (also :data:`~.config.METHODS` and
+:class:`~.config.SignalSpec`), :mod:`.spaces` (the search spaces),
+:mod:`.experiment` (the computation), :mod:`.report` (the text of the
+leaderboard and the docs page) and :mod:`.outputs` (the files, and
+:func:`~.outputs.regenerate_docs`).
 """
 
-from .config import METHODS, OUTPUT_FILES, SIHD_METHODS, BenchConfig, SignalSpec
-from .experiment import _pynumdiff_available  # noqa: F401  (a private helper the tests reach here)
-from .experiment import max_lag_for, overall_ranking, run, run_benchmark, score_method, tune_method
-from .outputs import check_out, not_previous_run, regenerate_docs, write_outputs
-from .report import command_line, docs_markdown, leaderboard_csv, leaderboard_markdown, summary_lines
-from .spaces import BASELINE_SPACES, BENCH_SPACES, _space_for, space_for  # noqa: F401  (_space_for: as before)
+from .config import OUTPUT_FILES, Config
+from .experiment import run
+from .outputs import check_out, write_outputs
+from .report import report
 
-__all__ = ["METHODS", "BASELINE_SPACES", "BENCH_SPACES", "BenchConfig", "SignalSpec", "run_benchmark", "run",
-           "write_outputs", "regenerate_docs", "max_lag_for", "overall_ranking", "tune_method", "score_method",
-           "leaderboard_markdown", "leaderboard_csv", "docs_markdown", "command_line", "summary_lines", "check_out",
-           "not_previous_run", "OUTPUT_FILES", "SIHD_METHODS"]
+__all__ = ["Config", "run", "report", "check_out", "write_outputs", "OUTPUT_FILES"]

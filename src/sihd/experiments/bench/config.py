@@ -9,7 +9,7 @@ from ...methods import REGISTRY
 
 REGISTERED_METHODS = tuple(REGISTRY)
 
-__all__ = ["METHODS", "SIHD_METHODS", "OUTPUT_FILES", "SignalSpec", "BenchConfig"]
+__all__ = ["METHODS", "SIHD_METHODS", "OUTPUT_FILES", "SignalSpec", "Config"]
 
 #: every causal method benchmarked, in display order: the classes that say so (``benchmarked``)
 METHODS = tuple(m for m, cls in REGISTRY.items() if cls.benchmarked)
@@ -37,7 +37,7 @@ class SignalSpec:
 
 
 @dataclass
-class BenchConfig:
+class Config:
     """What a benchmark run does.
 
     Attributes
@@ -83,7 +83,7 @@ class BenchConfig:
     servo_dir: str | None = None
 
     @classmethod
-    def full(cls) -> "BenchConfig":
+    def full(cls) -> "Config":
         """The full grid (about 10 to 20 minutes on 2 cores)."""
         sig = [SignalSpec("rc", dict(h=h, noise_std=s, duration=1.0)) for h in (2e-4, 2e-3) for s in (0.005, 0.05, 0.2)]
         sig += [
@@ -100,7 +100,7 @@ class BenchConfig:
         return cls(signals=sig, maxiter=30, popsize=8, label="full")
 
     @classmethod
-    def quick(cls) -> "BenchConfig":
+    def quick(cls) -> "Config":
         """A reduced grid (well under 2 minutes)."""
         sig = [
             SignalSpec("rc", dict(h=2e-3, noise_std=0.05, duration=1.0)),
@@ -113,7 +113,7 @@ class BenchConfig:
         return cls(signals=sig, maxiter=6, popsize=4, heldout_seeds=(1,), throughput_samples=5000,
                    offline=False, label="quick")
 
-    def validate(self) -> "BenchConfig":
+    def validate(self) -> "Config":
         for m in self.methods:
             if m not in REGISTERED_METHODS:
                 raise ValueError(f"method {m!r} is unknown: choose from {sorted(REGISTERED_METHODS)}")

@@ -1,6 +1,6 @@
 """The computation of the benchmark: records, tuning, held-out scores and ranks.
 
-:func:`run` (also named :func:`run_benchmark`) takes a :class:`~.config.BenchConfig`
+:func:`run` takes a :class:`~.config.Config`
 and returns the results dict; it writes and formats nothing.
 """
 
@@ -21,10 +21,10 @@ from ...methods import get_method, make
 from ...signals import servo, testsignals
 from ...signals.testsignals import TestSignal, noise_only
 from ...tuning import Param, SearchSpace, SSEObjective, tune
-from .config import BenchConfig, SignalSpec
+from .config import Config, SignalSpec
 from .spaces import space_for
 
-__all__ = ["run", "run_benchmark", "max_lag_for", "tune_method", "score_method", "overall_ranking"]
+__all__ = ["run", "max_lag_for", "tune_method", "score_method", "overall_ranking"]
 
 
 def max_lag_for(reference, h: float, cap: int) -> int:
@@ -57,7 +57,7 @@ def _pynumdiff_available() -> bool:
     return True
 
 
-def _records(spec: SignalSpec, cfg: BenchConfig):
+def _records(spec: SignalSpec, cfg: Config):
     """(training record, [held-out records], noise_std) for a spec, or None if unavailable."""
     kind = spec.kind
     if kind == "servo":
@@ -136,7 +136,7 @@ def _objective(method, y, h, ref, space):
     return SSEObjective(method, y, h, ref, space=space)
 
 
-def tune_method(method: str, train, cfg: BenchConfig) -> tuple[dict, float, tuple]:
+def tune_method(method: str, train, cfg: Config) -> tuple[dict, float, tuple]:
     """Tune ``method`` on the training record.
 
     Returns
@@ -287,13 +287,13 @@ def _offline_block(signals, cfg, bar=None):  # pragma: no cover - optional depen
     return rows
 
 
-def run(config: BenchConfig | None = None, *, progress: bool | None = False) -> dict:
+def run(config: Config | None = None, *, progress: bool | None = False) -> dict:
     """Run the benchmark; return its results (nothing is written).
 
     Parameters
     ----------
-    config : BenchConfig, optional
-        Default :meth:`BenchConfig.quick`.
+    config : Config, optional
+        Default :meth:`Config.quick`.
     progress : bool or None
         Show a tqdm progress bar over (signal, method) pairs (None: when
         stderr is a terminal).
@@ -306,7 +306,7 @@ def run(config: BenchConfig | None = None, *, progress: bool | None = False) -> 
         h, noise, n), ``skipped`` (signal kinds not available and why),
         ``excerpts``, ``offline``, ``config``, ``date``, ``elapsed_s``.
     """
-    cfg = (config or BenchConfig.quick()).validate()
+    cfg = (config or Config.quick()).validate()
     t0 = time.perf_counter()
     signals = {}
     skipped = []
@@ -389,7 +389,3 @@ def overall_ranking(rows) -> list[tuple[str, float, float, int]]:
         v = np.array([r["nrmse"] for r in rs], dtype=float)
         out.append((m, float(np.median(v)), float(np.max(v)), sum(1 for r in rs if r["rank"] == 1)))
     return sorted(out, key=lambda x: (x[1], x[0]))
-
-
-#: the name :func:`run` has in the public API
-run_benchmark = run

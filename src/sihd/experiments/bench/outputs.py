@@ -47,14 +47,21 @@ def _check_docs(docs: str, out: str, force: bool) -> None:
     check_new_file(docs, force)
 
 
-def check_out(out: str, force: bool = False, docs: str | None = None) -> None:
-    """Fail before any work if ``out`` (and ``docs``) may not receive a run's outputs."""
+def check_out(out, force: bool = False, *, docs=None) -> None:
+    """Fail before any work if ``out`` (and ``docs``) may not receive a run's outputs.
+
+    ``out`` must be absent or empty, or, with ``force``, hold an earlier
+    ``sihd bench`` run's output only (:func:`not_previous_run`); ``docs``, a
+    file outside ``out`` in an existing directory, is not replaced without
+    ``force``. Raises OutputExistsError or InputError.
+    """
+    out = os.fspath(out)
     check_output_directory(out, force, not_previous_run=not_previous_run, command=COMMAND)
     if docs:
         _check_docs(docs, out, force)
 
 
-def write_outputs(res: dict, out: str, *, force: bool = False, docs: str | None = None) -> list[str]:
+def write_outputs(results: dict, out, *, force: bool = False, docs=None) -> list[str]:
     """Write the leaderboard, the results and the figures as the directory ``out``.
 
     The directory is built beside ``out`` and renamed at the end
@@ -65,12 +72,28 @@ def write_outputs(res: dict, out: str, *, force: bool = False, docs: str | None 
     atomically, replaced only with ``force``), its figure links relative to
     it.
 
+    Parameters
+    ----------
+    results : dict
+        What :func:`~.experiment.run` returned (with its ``"excerpts"``,
+        which the figures draw).
+    out : str or os.PathLike
+        The output directory.
+    force : bool
+        Replace the output of an earlier run (and the docs page).
+    docs : str or os.PathLike, optional
+        Also write the docs page (:func:`~.report.docs_markdown`) there.
+
     Returns
     -------
     list of str
-        Paths written.
+        Paths written: ``out`` joined with each name of :data:`OUTPUT_FILES`,
+        then ``docs``.
     """
-    check_out(out, force, docs)
+    res = results
+    out = os.fspath(out)
+    docs = None if docs is None else os.fspath(docs)
+    check_out(out, force, docs=docs)
     written = []
     with output_directory(out, force, not_previous_run=not_previous_run, command=COMMAND) as tmp:
         atomic_write_text(os.path.join(tmp, "leaderboard.csv"), leaderboard_csv(res))

@@ -17,7 +17,7 @@ import numpy as np
 from .config import SIHD_METHODS
 from .experiment import overall_ranking
 
-__all__ = ["leaderboard_csv", "leaderboard_markdown", "docs_markdown", "command_line", "summary_lines",
+__all__ = ["leaderboard_csv", "leaderboard_markdown", "docs_markdown", "command_line", "report",
            "CSV_METRICS"]
 
 
@@ -298,10 +298,19 @@ def docs_markdown(res: dict, figdir: str = ".") -> str:
     return "\n".join(L) + "\n"
 
 
-def summary_lines(res: dict, out: str) -> list[str]:
-    """What ``sihd bench`` prints at the end of a run: the size of the run and the five best methods."""
-    lines = [f"sihd bench: {len(res['rows'])} rows, {len(res['signals'])} signals in {res['elapsed_s']:.0f} s "
-             f"-> {out}"]
-    for m, med, _w, wins in overall_ranking(res["rows"])[:5]:
+def report(results: dict, *, out=None) -> str:
+    """What ``sihd bench`` prints at the end of a run: the size of the run and the five best methods.
+
+    Parameters
+    ----------
+    results : dict
+        What :func:`~.experiment.run` returned.
+    out : str or os.PathLike, optional
+        The output directory, named on the first line.
+    """
+    head = (f"sihd bench: {len(results['rows'])} rows, {len(results['signals'])} signals in "
+            f"{results['elapsed_s']:.0f} s")
+    lines = [head if out is None else f"{head} -> {os.fspath(out)}"]
+    for m, med, _w, wins in overall_ranking(results["rows"])[:5]:
         lines.append(f"  {m:32s} median nRMSE {med:.3g}  wins {wins}")
-    return lines
+    return "\n".join(lines)

@@ -21,8 +21,6 @@ def space_for(method: str, h: float):
     return get_space(method, h=h, purpose="bench")
 
 
-_space_for = space_for
-
 #: the benchmark's own spaces, for the methods whose class declares one (``bench_space``)
 BENCH_SPACES = {m: REGISTRY[m].bench_space for m in METHODS if REGISTRY[m].bench_space is not None}
 #: the default spaces of every benchmarked method but SIHD's

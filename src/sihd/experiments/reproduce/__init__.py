@@ -19,28 +19,29 @@ at the paper's two sampling periods; with ``--data FILE`` a real recording
 4. beyond the paper, the same two protocols for SIHD-3, SIHD-4
    (:class:`sihd.SIHDN`) and the alpha-beta-gamma tracker (``alpha_beta``
    with gamma searched): rows marked ``"beyond_paper": True``, after the
-   paper's rows (``ReproduceConfig.beyond``, ``restarts_beyond``).
+   paper's rows (``Config.beyond``, ``restarts_beyond``).
 
 The SSE is the paper's footnote 2 (mean square error over the second half)
 against the measured reference ``v_r/(RC)`` (39), as the paper does; with
 ``--reference true`` the noiseless derivative is used instead (simulation
 only).
 
-Python API: :func:`run`, also named :func:`reproduce` (a :class:`ReproduceConfig`
-in, the results dict out, nothing written), and :func:`write_outputs` (the
-results in, the output directory written). Modules: :mod:`.config`,
-:mod:`.experiment` (the computation), :mod:`.report` (the text of
-``table.md``, ``report.md`` and the summary) and :mod:`.outputs` (the files).
+Python API, the same for every experiment: :class:`Config` (every input of
+a run; :meth:`Config.quick` a small one), :func:`run` (a config in, the
+results dict out, nothing written), :func:`report` (the summary printed at
+the end of a run), :func:`check_out` (refuses an output directory before any
+work), :func:`write_outputs` (the results in, the output directory written)
+and :data:`OUTPUT_FILES` (the names of the files every run writes; the data
+files ``data_h<h>.csv``, ``train_h<h>.csv`` and ``heldout_h<h>.csv`` of
+each period and the ``theory/`` directory come beside them). Modules:
+:mod:`.config`, :mod:`.experiment` (the computation), :mod:`.report` (the
+text of ``table.md``, ``report.md`` and the summary) and :mod:`.outputs`
+(the files).
 """
 
-from .config import (BEYOND, BEYOND_SPACES, DATA_PREFIXES, FIGURES, LABELS, METHODS, OUTPUT_FILES, PAPER,
-                     PAPER_RESTARTS, SIMULATION_ONLY, ReproduceConfig, restarts_of)
-from .experiment import reproduce, run
-from .outputs import check_output_dir, not_previous_run, write_outputs
-from .report import _a_reduction, _survival_text  # noqa: F401  (private helpers the tests reach here)
-from .report import command_line, report_markdown, summary_text, table_markdown
+from .config import OUTPUT_FILES, Config
+from .experiment import run
+from .outputs import check_out, write_outputs
+from .report import report
 
-__all__ = ["ReproduceConfig", "reproduce", "run", "write_outputs", "check_output_dir", "not_previous_run",
-           "table_markdown", "report_markdown", "summary_text", "command_line", "PAPER", "OUTPUT_FILES", "FIGURES",
-           "METHODS", "LABELS", "SIMULATION_ONLY", "DATA_PREFIXES", "BEYOND", "BEYOND_SPACES", "PAPER_RESTARTS",
-           "restarts_of"]
+__all__ = ["Config", "run", "report", "check_out", "write_outputs", "OUTPUT_FILES"]

@@ -1,4 +1,4 @@
-"""Configuration of the Section VI experiment: :class:`ReproduceConfig` and the names of its outputs."""
+"""Configuration of the Section VI experiment: :class:`Config` and the names of its outputs."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from ...signals import rc as rcmod
 from ...signals.filters import CUTOFF_DEFAULT
 from ...tuning.spaces import Param, SearchSpace
 
-__all__ = ["ReproduceConfig", "PAPER", "METHODS", "BEYOND", "BEYOND_SPACES", "PAPER_RESTARTS", "restarts_of",
+__all__ = ["Config", "PAPER", "METHODS", "BEYOND", "BEYOND_SPACES", "PAPER_RESTARTS", "restarts_of",
            "SIMULATION_ONLY", "LABELS", "FIGURES", "OUTPUT_FILES", "DATA_PREFIXES", "MARKER", "OPTIONS", "h_name",
            "simulation_only_error"]
 
@@ -56,7 +56,7 @@ OPTIONS = {
 
 
 def restarts_of(cfg, method: str) -> int:
-    """Independent optimizer runs of ``method``'s tunings under config ``cfg`` (a :class:`ReproduceConfig`
+    """Independent optimizer runs of ``method``'s tunings under config ``cfg`` (a :class:`Config`
     or its dict): ``restarts`` for the paper's rows and :data:`PAPER_RESTARTS`, else ``restarts_beyond``."""
     get = cfg.get if isinstance(cfg, dict) else lambda k, d=None: getattr(cfg, k, d)
     if method in BEYOND and method not in PAPER_RESTARTS:
@@ -77,7 +77,7 @@ def simulation_only_error(names: list[str]) -> ValueError:
 
 
 @dataclass
-class ReproduceConfig:
+class Config:
     """Every input that determines a ``sihd reproduce`` run.
 
     Circuit and scope (simulation): ``R`` (ohm), ``C`` (F), ``omega``
@@ -131,7 +131,19 @@ class ReproduceConfig:
     beyond: tuple = BEYOND
     restarts_beyond: int = 1
 
-    def validate(self) -> "ReproduceConfig":
+    @classmethod
+    def quick(cls) -> "Config":
+        """A small run of every row and every output, in seconds once the kernels are compiled.
+
+        The paper's circuit and periods, on 0.3 s records (1500 and 150
+        samples) with a budget of 4 generations of 4 candidates per searched
+        parameter, one optimizer run per tuning, 2 training and 2 held-out
+        realizations. It checks an installation and shows what a run writes;
+        its numbers are far from converged and are not the paper's.
+        """
+        return cls(duration=0.3, maxiter=4, popsize=4, restarts=1, robust=2, heldout=2)
+
+    def validate(self) -> "Config":
         nonneg = Range(0.0, math.inf)
         for name in ("h1", "h2", "R", "C", "duration", "cutoff", "hum_frequency"):
             setattr(self, name, check_real(name, getattr(self, name), POSITIVE))
@@ -155,7 +167,7 @@ class ReproduceConfig:
         check_choice("reference", self.reference, ("measured", "true"))
         if self.data is not None and self.reference == "true":
             raise ValueError("reference='true' needs the simulation: a real recording has no noiseless derivative")
-        defaults = ReproduceConfig()
+        defaults = Config()
         if self.data is not None:
             extra = [k for k in SIMULATION_ONLY if getattr(self, k) != getattr(defaults, k)]
             if extra:

@@ -1,6 +1,6 @@
 """The computation of the Section VI experiment: data, Butterworth baseline, tuning, scores.
 
-:func:`run` (also named :func:`reproduce`) takes a :class:`~.config.ReproduceConfig`
+:func:`run` takes a :class:`~.config.Config`
 and returns the results dict that ``results.json`` holds (plus the series
 the figures draw); it writes and formats nothing.
 """
@@ -25,14 +25,14 @@ from ...signals.filters import butterworth_derivative
 from ...signals.recording import MIN_SAMPLES, load_rc_recording
 from ...tuning import SSEObjective, tune
 from ...tuning.optimizer import want_progress
-from ..theory import TheoryConfig
+from ..theory import Config as TheoryConfig
 from ..theory import run as run_theory
-from .config import BEYOND_SPACES, LABELS, MARKER, PAPER, SIMULATION_ONLY, ReproduceConfig, restarts_of
+from .config import BEYOND_SPACES, LABELS, MARKER, PAPER, SIMULATION_ONLY, Config, restarts_of
 
-__all__ = ["run", "reproduce"]
+__all__ = ["run"]
 
 
-def _scope_kw(cfg: ReproduceConfig) -> dict:
+def _scope_kw(cfg: Config) -> dict:
     return dict(duration=cfg.duration, R=cfg.R, C=cfg.C, omega=cfg.omega, amplitude=cfg.amplitude,
                 noise_std=cfg.noise_std, noise_std_r=cfg.noise_std_r, bits=cfg.bits, full_scale=cfg.full_scale,
                 hum_amplitude=cfg.hum_amplitude, hum_frequency=cfg.hum_frequency)
@@ -42,7 +42,7 @@ def _ref(rec, cfg) -> np.ndarray:
     return rec.reference_true if cfg.reference == "true" else rec.reference
 
 
-def _datasets(cfg: ReproduceConfig) -> list[dict]:
+def _datasets(cfg: Config) -> list[dict]:
     """Per sampling period: the main record and the training/held-out matrices."""
     out = []
     if cfg.data is None:
@@ -139,14 +139,14 @@ def _clean_any(p: dict) -> dict:
     return out
 
 
-def run(config: ReproduceConfig | None = None, *, progress: bool | None = False,
+def run(config: Config | None = None, *, progress: bool | None = False,
         keep_series: bool = True, theory: bool = False) -> dict[str, Any]:
     """Run the Section VI experiment; return its results (nothing is written).
 
     Parameters
     ----------
-    config : ReproduceConfig, optional
-        Default: the paper's set-up (see :class:`ReproduceConfig`).
+    config : Config, optional
+        Default: the paper's set-up (see :class:`Config`).
     progress : bool or None
         Progress bars of the tuner (None: on a terminal).
     keep_series : bool
@@ -154,7 +154,7 @@ def run(config: ReproduceConfig | None = None, *, progress: bool | None = False,
         (needed by the figures; left out of ``results.json``).
     theory : bool
         Also compute the quick theory report (:func:`sihd.experiments.theory.run`
-        on :meth:`~sihd.experiments.theory.TheoryConfig.quick_config`) under
+        on :meth:`sihd.experiments.theory.Config.quick`) under
         ``"theory"``, which :func:`~.outputs.write_outputs` adds to the outputs
         (left out of ``results.json``; not counted in ``elapsed_s``).
 
@@ -171,7 +171,7 @@ def run(config: ReproduceConfig | None = None, *, progress: bool | None = False,
         ``"beyond_paper": True`` and null paper fields.
     """
     t0 = time.perf_counter()
-    cfg = dataclasses.replace(config or ReproduceConfig()).validate()
+    cfg = dataclasses.replace(config or Config()).validate()
     rows = []
     series = []
     datasets = _datasets(cfg)
@@ -196,12 +196,8 @@ def run(config: ReproduceConfig | None = None, *, progress: bool | None = False,
     if keep_series:
         res["series"] = series
     if theory:
-        res["theory"] = run_theory(TheoryConfig.quick_config())
+        res["theory"] = run_theory(TheoryConfig.quick())
     return res
-
-
-#: the name :func:`run` has in the public API
-reproduce = run
 
 
 def _progress_bar(progress, total: int):
@@ -215,7 +211,7 @@ def _progress_bar(progress, total: int):
     return tqdm(total=total, desc="sihd reproduce", unit="gen", leave=False, file=sys.stderr)
 
 
-def _one_period(cfg: ReproduceConfig, ds: dict, bar, rows: list, series: list, beyond: list) -> None:
+def _one_period(cfg: Config, ds: dict, bar, rows: list, series: list, beyond: list) -> None:
     """Baseline, tunings and scores at one sampling period; appends the paper's rows to ``rows``,
     those beyond the paper to ``beyond``, and the signals and estimates to ``series``."""
     h = ds["h"]
@@ -303,7 +299,7 @@ def _scores(h: float, m: str, head: dict, clean, r_in, r_rb, sse_m: float, s_rb,
     }
 
 
-def _beyond_row(cfg: ReproduceConfig, ds: dict, m: str, bar, norms: tuple, ser: dict) -> dict:
+def _beyond_row(cfg: Config, ds: dict, m: str, bar, norms: tuple, ser: dict) -> dict:
     """The row of method ``m`` beyond the paper at one period: the paper's two protocols, ``restarts_of(cfg, m)``
     optimizer runs each, scored from the parameters the object is built with (:meth:`SSEObjective.score_params`:
     for SIHD-n the search coordinates are poles, the parameters coefficients)."""
@@ -334,7 +330,7 @@ def _beyond_row(cfg: ReproduceConfig, ds: dict, m: str, bar, norms: tuple, ser: 
     return row
 
 
-def _config_record(cfg: ReproduceConfig, datasets: list[dict]) -> dict[str, Any]:
+def _config_record(cfg: Config, datasets: list[dict]) -> dict[str, Any]:
     """``config`` of ``results.json``: every input that determined the result.
 
     For a recording, the simulation's fields are left out and the periods

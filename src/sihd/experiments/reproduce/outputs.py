@@ -5,7 +5,8 @@
 figures under ``theory/``, through :func:`sihd.io.output_directory`: the
 directory is built beside ``out`` and renamed at the end, a non-empty ``out``
 is refused unless ``force``, and ``force`` replaces only an earlier run's
-output (:func:`not_previous_run`).
+output (:func:`not_previous_run`). :func:`check_out` applies the same policy
+before a run, so that a refused directory costs no computation.
 """
 
 from __future__ import annotations
@@ -17,12 +18,12 @@ import numpy as np
 
 from ...io import atomic_write_text, check_output_directory, json_text, output_directory, write_table
 from ...plots import reproduce as plots
-from ..theory import OUTPUT_FILES as THEORY_FILES
-from ..theory import write_files as write_theory_files
+from ..theory.config import OUTPUT_FILES as THEORY_FILES
+from ..theory.outputs import write_files as write_theory_files
 from .config import DATA_PREFIXES, MARKER, OUTPUT_FILES, h_name
 from .report import report_markdown, table_markdown
 
-__all__ = ["write_outputs", "check_output_dir", "not_previous_run", "COMMAND"]
+__all__ = ["write_outputs", "check_out", "not_previous_run", "COMMAND"]
 
 COMMAND = "sihd reproduce"
 #: keys of the results that results.json leaves out (arrays for the figures, the theory report's own results)
@@ -74,7 +75,7 @@ def not_previous_run(out: str) -> str:
     return ""
 
 
-def check_output_dir(out: str, force: bool) -> None:
+def check_out(out, force: bool = False) -> None:
     """Refuse ``out`` unless it is absent, empty, or (with ``force``) an earlier run's output.
 
     :func:`sihd.io.check_output_directory` with :func:`not_previous_run`:
@@ -84,34 +85,47 @@ def check_output_dir(out: str, force: bool) -> None:
     contains it) and a symbolic link are refused even when empty: the
     output directory is replaced by a rename. Raises OutputExistsError.
     """
-    check_output_directory(out, force, not_previous_run=not_previous_run, command=COMMAND)
+    check_output_directory(os.fspath(out), force, not_previous_run=not_previous_run, command=COMMAND)
 
 
-def write_outputs(res: dict, out: str, *, force: bool = False, theory: bool = True) -> list[str]:
+def write_outputs(results: dict, out, *, force: bool = False) -> list[str]:
     """Write every output of a run into directory ``out``, atomically.
 
-    With ``theory`` (default) and theory results in ``res`` (a run with
-    ``theory=True``, as ``sihd reproduce`` does unless ``--no-theory``), the
-    figures of ``sihd theory --quick`` are added under ``theory/`` and in a
-    section of ``report.md``; nothing is computed here.
+    When ``results`` holds the theory results (a run with ``theory=True``,
+    as ``sihd reproduce`` does unless ``--no-theory``), the figures of
+    ``sihd theory --quick`` are added under ``theory/`` and in a section of
+    ``report.md``; nothing is computed here.
 
     Everything is built in a temporary directory beside ``out`` and renamed
     to ``out`` at the end (:func:`sihd.io.output_directory`); an interruption
     leaves nothing under ``out`` (an existing ``out`` replaced with ``force``
     is kept until the rename).
 
+    Parameters
+    ----------
+    results : dict
+        What :func:`~.experiment.run` returned (with its ``"series"``: the
+        figures and data files are drawn from them).
+    out : str or os.PathLike
+        The output directory: absent or empty, or with ``force`` an earlier
+        run's output (:func:`check_out`).
+    force : bool
+        Replace the output of an earlier run.
+
     Returns
     -------
     list of str
-        Names of the files written.
+        Paths of the files written (``out`` joined with :data:`OUTPUT_FILES`,
+        the data files of each period and the theory files).
     """
-    th = res.get("theory") if theory else None
+    out = os.fspath(out)
+    th = results.get("theory")
     with output_directory(out, force, not_previous_run=not_previous_run, command=COMMAND) as tmp:
         files = []
-        js = {k: v for k, v in res.items() if k not in _NOT_IN_JSON}
+        js = {k: v for k, v in results.items() if k not in _NOT_IN_JSON}
         atomic_write_text(os.path.join(tmp, "results.json"), json_text(js, indent=2))
         files.append("results.json")
-        for s in res.get("series", []):
+        for s in results.get("series", []):
             name = f"data_h{h_name(s['h'])}.csv"
             write_table(os.path.join(tmp, name), {"t": s["t"], "v_c": s["v_c"], "reference": s["reference"]})
             files.append(name)
@@ -124,8 +138,8 @@ def write_outputs(res: dict, out: str, *, force: bool = False, theory: bool = Tr
         if th is not None:
             os.mkdir(os.path.join(tmp, "theory"))
             files += [f"theory/{name}" for name in write_theory_files(th, os.path.join(tmp, "theory"))]
-        for name, text in (("table.md", table_markdown(res)), ("report.md", report_markdown(res, th))):
+        for name, text in (("table.md", table_markdown(results)), ("report.md", report_markdown(results, th))):
             atomic_write_text(os.path.join(tmp, name), text)
             files.append(name)
-        files += plots.draw_all(res, tmp)
-    return files
+        files += plots.draw_all(results, tmp)
+    return [os.path.join(out, *name.split("/")) for name in files]

@@ -8,10 +8,11 @@ computed.
 from __future__ import annotations
 
 import math
+import os
 
-from .config import LABELS, METHODS, OPTIONS, ReproduceConfig, h_name, restarts_of
+from .config import LABELS, METHODS, OPTIONS, Config, h_name, restarts_of
 
-__all__ = ["table_markdown", "report_markdown", "summary_text", "command_line"]
+__all__ = ["table_markdown", "report_markdown", "report", "command_line"]
 
 
 def _fmt(v, digits=3) -> str:
@@ -201,7 +202,7 @@ def _bounds_text(rows: list, beyond: bool = False) -> str:
 
 def command_line(cfg: dict) -> str:
     """The ``sihd reproduce`` command that gives ``cfg`` (options that differ from the defaults)."""
-    d = ReproduceConfig().as_dict()
+    d = Config().as_dict()
     parts = ["sihd reproduce"]
     for k, opt in OPTIONS.items():
         if k in cfg and cfg[k] != d.get(k) and k != "methods":
@@ -412,8 +413,18 @@ def _survival_text(res: dict) -> str:
     return " ".join(out)
 
 
-def summary_text(res: dict, out_dir: str | None = None, theory: bool = True) -> str:
-    """The one-screen summary printed at the end of a run."""
+def report(results: dict, *, out=None) -> str:
+    """The one-screen summary ``sihd reproduce`` prints at the end of a run.
+
+    Parameters
+    ----------
+    results : dict
+        What :func:`~.experiment.run` returned.
+    out : str or os.PathLike, optional
+        The output directory: a last line names it and the files written
+        there (``theory/`` when ``results`` holds the theory results).
+    """
+    res = results
     L = [f"sihd reproduce: Section VI, seed {res['config']['seed']}, {res['elapsed_s']:.1f} s"]
     L.append(f"{'h [s]':>7} {'method':<12} {'SSE':>9} {'norm':>7} {'paper':>7} {'held-out':>9}  params")
     for r in _paper_rows(res):
@@ -435,8 +446,8 @@ def summary_text(res: dict, out_dir: str | None = None, theory: bool = True) -> 
             for key, what in (("on_bound", "in-sample"), ("robust_on_bound", "robust")):
                 if r.get(key):
                     L.append(f"{'':>25}{what} tuning ended on a search bound: {', '.join(r[key])}")
-    if out_dir:
+    if out:
         figs = "fig4-8.png" if len({r["h"] for r in res["rows"]}) > 1 else "fig4,5,7.png"
-        L.append(f"outputs in {out_dir}: results.json table.md report.md {figs} data_h*.csv train_h*.csv heldout_h*.csv"
-                 + (" theory/" if theory else ""))
+        L.append(f"outputs in {os.fspath(out)}: results.json table.md report.md {figs} data_h*.csv train_h*.csv "
+                 "heldout_h*.csv" + (" theory/" if "theory" in res else ""))
     return "\n".join(L)

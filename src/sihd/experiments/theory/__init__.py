@@ -26,17 +26,20 @@ A run (``sihd theory [--out DIR] [--force] [--quick]``) writes to DIR:
   printed against SIHD-1 at the paper's periods with the RC circuit's p_M
   (key ``theorem1_paper``).
 
-Modules: :mod:`.config` (:class:`TheoryConfig`), :mod:`.experiment`
-(:func:`run`, also named :func:`compute`: the results, no files),
-:mod:`.report` (the printed summary) and :mod:`.outputs`
-(:func:`write_outputs`, and :func:`theory_report`, which runs then writes;
-``sihd reproduce`` adds the quick report to its own).
+Python API, the same for every experiment: :class:`Config` (every input of
+a run; :meth:`Config.quick` the small one of ``--quick``), :func:`run` (a
+config in, the results dict out, nothing written), :func:`report` (the
+summary printed at the end of a run), :func:`check_out` (refuses an output
+directory before any work), :func:`write_outputs` (the results in, the
+output directory written) and :data:`OUTPUT_FILES` (the names of the files a
+run writes). Modules: :mod:`.config`, :mod:`.experiment` (the computation),
+:mod:`.report` (the printed summary) and :mod:`.outputs` (the files;
+``sihd reproduce`` adds the quick report's to its own).
 """
 
-from .config import FIGURES, ORDER_FIGURES, OUTPUT_FILES, TheoryConfig
-from .experiment import compute, run
-from .outputs import check_out, not_previous_run, theory_report, write_files, write_outputs
-from .report import summary_lines
+from .config import OUTPUT_FILES, Config
+from .experiment import run
+from .outputs import check_out, write_outputs
+from .report import report
 
-__all__ = ["TheoryConfig", "run", "compute", "theory_report", "write_outputs", "write_files", "check_out",
-           "not_previous_run", "summary_lines", "FIGURES", "ORDER_FIGURES", "OUTPUT_FILES"]
+__all__ = ["Config", "run", "report", "check_out", "write_outputs", "OUTPUT_FILES"]

@@ -1,6 +1,6 @@
 """Configuration of the theory report: Section II (Figs. 1-3), Theorems 1-2 and the arbitrary-order analysis.
 
-:class:`TheoryConfig` holds every input of a run; :data:`FIGURES` (the
+:class:`Config` holds every input of a run; :data:`FIGURES` (the
 figures of Section II and the theorems, which ``sihd reproduce`` embeds in its
 report), :data:`ORDER_FIGURES` (the arbitrary-order figures) and
 :data:`OUTPUT_FILES` name the files a run writes.
@@ -15,7 +15,7 @@ import numpy as np
 
 from ...paper import PAPER
 
-__all__ = ["TheoryConfig", "FIGURES", "ORDER_FIGURES", "OUTPUT_FILES"]
+__all__ = ["Config", "FIGURES", "ORDER_FIGURES", "OUTPUT_FILES"]
 
 #: the figures of Section II and Theorems 1-2
 FIGURES = ("fig1.png", "fig2.png", "fig3.png", "theorem_vs_h.png", "theorem_vs_theta.png")
@@ -25,7 +25,7 @@ OUTPUT_FILES = FIGURES + ORDER_FIGURES + ("theory.json",)
 
 
 @dataclass
-class TheoryConfig:
+class Config:
     """Everything that determines a ``sihd theory`` run.
 
     Section II-A (Figs. 1-3): the map (5) with period ``map_h`` (s) and
@@ -79,11 +79,13 @@ class TheoryConfig:
     differentiator runs with the filtering orders ``filter_nf`` (0: Levant's
     differentiator itself) on the same noisy records.
 
-    The quick configuration (:meth:`quick_config`) keeps every record length
+    Figures: drawn at ``dpi`` dots per inch.
+
+    The quick configuration (:meth:`quick`) keeps every record length
     and period (the slopes are the same) and reduces the h sweep of the
     theorems to 3 periods, theta to 3 values, the theorem runs to 1 s, the
     noise amplitudes to 5, the pole gaps to 9, the coefficient grids to 81
-    points per axis and the box samples to 1000.
+    points per axis, the box samples to 1000 and the figures to 80 dpi.
     """
 
     map_h: float = 1e-3
@@ -131,15 +133,15 @@ class TheoryConfig:
     acc_lambdas_linear: float = 1e12
     acc_pole_gaps: tuple = tuple(float(v) for v in np.logspace(-4, 0, 17))
     filter_nf: tuple = (0, 1, 2)
-    quick: bool = False
+    dpi: int = 110
 
     @classmethod
-    def quick_config(cls) -> "TheoryConfig":
+    def quick(cls) -> "Config":
         """A small configuration that runs in a few seconds (see the class docstring for what it reduces)."""
         return cls(hs=(1e-3, 3e-3, 1e-2), thetas=(0.0, 0.5, 0.9), duration=1.0,
                    acc_eps=tuple(float(v) for v in np.logspace(-6, -2, 5)),
                    acc_pole_gaps=tuple(float(v) for v in np.logspace(-4, 0, 9)), map_grid=81, map_box_samples=1000,
-                   quick=True)
+                   dpi=80)
 
     def p(self, t):
         """The perturbation p(t) (unit/s^2) at times ``t`` (s)."""
@@ -190,4 +192,6 @@ class TheoryConfig:
             raise ValueError(f"map_grid={self.map_grid!r} must be an integer >= 3")
         if not (isinstance(self.map_box_samples, int) and self.map_box_samples >= 1):
             raise ValueError(f"map_box_samples={self.map_box_samples!r} must be an integer >= 1")
+        if not (isinstance(self.dpi, int) and 10 <= self.dpi <= 1200):
+            raise ValueError(f"dpi={self.dpi!r} must be an integer in [10, 1200] (dots per inch of the figures)")
 

@@ -1,6 +1,6 @@
 """The computations of the theory report: every number behind Figs. 1-3, the theorem and the arbitrary-order figures.
 
-:func:`run` takes a :class:`~.config.TheoryConfig` and returns the results
+:func:`run` takes a :class:`~.config.Config` and returns the results
 (the content of ``theory.json`` plus the arrays the figures draw); it writes
 nothing and formats nothing.
 """
@@ -16,9 +16,9 @@ from ... import theory as T
 from ...paper import PAPER
 from ...schemes import SIHD1, SIHD2, SIHDN, ExplicitHomogeneous, ImplicitLevant, Levant, LevantFiltering, design
 from ...signals import rc
-from .config import TheoryConfig
+from .config import Config
 
-__all__ = ["run", "compute"]
+__all__ = ["run"]
 
 
 def _levant_gains(cfg):
@@ -369,13 +369,13 @@ def _filtering(cfg, acc):
             "better_at_largest": {k: bool(v < 1.0) for k, v in ratio.items() if k != "0"}}
 
 
-def run(cfg: TheoryConfig | None = None) -> dict:
-    """Run every computation of ``sihd theory`` and return the results.
+def run(config: Config | None = None) -> dict:
+    """Run every computation of ``sihd theory`` and return the results (nothing is written).
 
     Parameters
     ----------
-    cfg : TheoryConfig, optional
-        Default: the full configuration.
+    config : Config, optional
+        Default: the full configuration (:meth:`Config.quick` is the small one).
 
     Returns
     -------
@@ -383,7 +383,7 @@ def run(cfg: TheoryConfig | None = None) -> dict:
         JSON-serialisable results (the content of theory.json) plus the key
         ``"series"`` with the arrays the figures draw (not serialised).
     """
-    cfg = TheoryConfig() if cfg is None else cfg
+    cfg = Config() if config is None else config
     cfg.validate()
     res, series = _section2(cfg)
     res["theorem2"] = _h_sweep(cfg)
@@ -397,7 +397,3 @@ def run(cfg: TheoryConfig | None = None) -> dict:
     res["config"]["levant_gains"] = _levant_gains(cfg)
     res["series"] = series
     return res
-
-
-#: the name :func:`run` has in the public API of :mod:`sihd.experiments.theory_report`
-compute = run

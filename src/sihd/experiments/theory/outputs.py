@@ -1,9 +1,9 @@
 """The files of the theory report: eight figures and ``theory.json``.
 
-:func:`write_files` draws and writes them into a directory being built;
-:func:`write_outputs` does so through :func:`sihd.io.output_directory` (the
-output-directory policy of every command); :func:`theory_report` runs the
-computation, then writes.
+:func:`write_files` draws and writes them into a directory being built (the
+``theory/`` directory of ``sihd reproduce``, too); :func:`write_outputs` does
+so through :func:`sihd.io.output_directory` (the output-directory policy of
+every command), which :func:`check_out` applies before a run.
 """
 
 from __future__ import annotations
@@ -13,10 +13,9 @@ import os
 
 from ...io import atomic_write_bytes, atomic_write_text, check_output_directory, files_of_a_run, json_text, output_directory
 from ...plots import theory as P
-from .config import FIGURES, ORDER_FIGURES, OUTPUT_FILES, TheoryConfig
-from .experiment import run
+from .config import FIGURES, ORDER_FIGURES, OUTPUT_FILES
 
-__all__ = ["write_files", "write_outputs", "theory_report", "check_out", "not_previous_run", "COMMAND"]
+__all__ = ["write_files", "write_outputs", "check_out", "not_previous_run", "COMMAND"]
 
 COMMAND = "sihd theory"
 #: top-level keys of every theory.json
@@ -49,7 +48,7 @@ def write_files(results: dict, directory) -> dict:
                "theorem_vs_h.png": P.fig_theorem_vs_h, "theorem_vs_theta.png": P.fig_theorem_vs_theta,
                "in_domain_map.png": P.fig_in_domain_map, "accuracy.png": P.fig_accuracy,
                "filtering.png": P.fig_filtering}
-    dpi = 80 if results.get("config", {}).get("quick") else 110
+    dpi = results["config"]["dpi"]
     for name, draw in drawers.items():
         buf = io.BytesIO()
         draw(results, buf, dpi=dpi)
@@ -60,55 +59,40 @@ def write_files(results: dict, directory) -> dict:
     return paths
 
 
-def check_out(out_dir, force: bool = False) -> None:
-    """Fail before any work if ``out_dir`` may not receive a run's outputs (:func:`sihd.io.check_output_directory`)."""
-    check_output_directory(out_dir, force, not_previous_run=not_previous_run, command=COMMAND)
+def check_out(out, force: bool = False) -> None:
+    """Fail before any work if ``out`` may not receive a run's outputs (:func:`sihd.io.check_output_directory`).
 
-
-def write_outputs(results: dict, out_dir, *, force: bool = False) -> dict:
-    """Write the figures and theory.json as the directory ``out_dir``, atomically.
-
-    The directory is built beside ``out_dir`` and renamed at the end
-    (:func:`sihd.io.output_directory`): ``out_dir`` must be absent or empty,
-    or, with ``force``, hold an earlier ``sihd theory`` run's output only.
-
-    Returns
-    -------
-    dict
-        Output name -> final path.
+    ``out`` must be absent or empty, or, with ``force``, hold an earlier
+    ``sihd theory`` run's output only (:func:`not_previous_run`); raises
+    OutputExistsError otherwise.
     """
-    out_dir = os.fspath(out_dir)
-    with output_directory(out_dir, force, not_previous_run=not_previous_run, command=COMMAND) as tmp:
-        names = list(write_files(results, tmp))
-    return {name: os.path.join(out_dir, name) for name in names}
+    check_output_directory(os.fspath(out), force, not_previous_run=not_previous_run, command=COMMAND)
 
 
-def theory_report(out_dir, quick: bool = False, *, force: bool = False, config: TheoryConfig | None = None) -> dict:
-    """Compute (:func:`~.experiment.run`), then write the theory figures and theory.json (``sihd theory``).
+def write_outputs(results: dict, out, *, force: bool = False) -> list[str]:
+    """Write the figures and theory.json as the directory ``out``, atomically.
+
+    The directory is built beside ``out`` and renamed at the end
+    (:func:`sihd.io.output_directory`): ``out`` must be absent or empty,
+    or, with ``force``, hold an earlier ``sihd theory`` run's output only.
 
     Parameters
     ----------
-    out_dir : str or os.PathLike
-        Output directory (see :func:`write_outputs`); checked before any
-        computation.
-    quick : bool
-        The small configuration (:meth:`TheoryConfig.quick_config`): a few seconds
-        once the kernels are compiled.
+    results : dict
+        What :func:`~.experiment.run` returned (with its ``"series"``).
+    out : str or os.PathLike
+        The output directory.
     force : bool
-        Replace the output of an earlier run (otherwise OutputExistsError for
-        a non-empty directory, raised before any computation).
-    config : TheoryConfig, optional
-        Overrides ``quick``.
+        Replace the output of an earlier run.
 
     Returns
     -------
-    dict
-        The results (as in theory.json) with ``"files"``: output name -> path.
+    list of str
+        Paths of the files written: ``out`` joined with each name of
+        :data:`OUTPUT_FILES`.
     """
-    cfg = config if config is not None else (TheoryConfig.quick_config() if quick else TheoryConfig())
-    check_out(out_dir, force)
-    results = run(cfg)
-    files = write_outputs(results, out_dir, force=force)
-    body = {k: v for k, v in results.items() if k != "series"}
-    body["files"] = files
-    return body
+    out = os.fspath(out)
+    with output_directory(out, force, not_previous_run=not_previous_run, command=COMMAND) as tmp:
+        names = list(write_files(results, tmp))
+    return [os.path.join(out, name) for name in names]
+

@@ -6,11 +6,31 @@ returns text; nothing is computed.
 
 from __future__ import annotations
 
-__all__ = ["summary_lines", "in_domain_lines", "accuracy_lines", "filtering_lines", "theorem1_paper_lines"]
+import os
+
+from .config import OUTPUT_FILES
+
+__all__ = ["report", "summary_lines", "in_domain_lines", "accuracy_lines", "filtering_lines", "theorem1_paper_lines"]
 
 
 def _s(v, fmt=".2f"):
     return "n/a" if v is None else format(v, fmt)
+
+
+def report(results: dict, *, out=None) -> str:
+    """The summary ``sihd theory`` prints at the end of a run: :func:`summary_lines`, one per line.
+
+    Parameters
+    ----------
+    results : dict
+        What :func:`~.experiment.run` returned.
+    out : str or os.PathLike, optional
+        The output directory: a last line says how many files were written there.
+    """
+    lines = summary_lines(results)
+    if out is not None:
+        lines.append(f"wrote {len(OUTPUT_FILES)} files to {os.fspath(out)}")
+    return "\n".join(lines)
 
 
 def summary_lines(res: dict) -> list[str]:
