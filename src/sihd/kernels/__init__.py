@@ -18,7 +18,7 @@ module                 holds
 ``loops``              blocks, interleaved channels, candidate populations
 ``baselines``          backward difference, alpha-beta-gamma, FIR pair, zero
 ``theory``             the scalar map (4)-(5) and the double integrator (13)
-``python``             the steps as plain Python, for one sample at a time
+``python``             the steps as plain Python, for one sample at a time, from checked sources
 ``cachekey``           the key that ties numba's disk cache to these sources
 =====================  =====================================================
 """
@@ -32,14 +32,15 @@ from .sihdn import code_of as sihdn_code
 from .loops import make_kernels
 from .paper import EXPLICIT, IMPLICIT_HOMOGENEOUS, IMPLICIT_LEVANT, N_CONSTS, N_PARAMS, SIHD1, SIHD2
 from . import notice  # noqa: F401  (the compile notice: registered on import)
-from .python import Unsupported, one_sample_step, python_version
+from .python import KernelSource, SourceProblem, Unsupported, capture_source, one_sample_step, python_version
 from .sample import BAD_INF, BAD_NAN, BAD_OVERFLOW, BAD_STEP, OK
 from .steps import KERNELS, Kernel
 
 __all__ = [
     "EXPLICIT", "SIHD1", "SIHD2", "IMPLICIT_LEVANT", "IMPLICIT_HOMOGENEOUS", "LINEAR_OBSERVER", "SIHDN", "sihdn_code", "levant_code", "N_CONSTS", "N_PARAMS",
     "OK", "BAD_NAN", "BAD_INF", "BAD_OVERFLOW", "BAD_STEP", "KERNELS", "Kernel", "compute_consts",
-    "make_kernels", "kernels_for", "python_version", "one_sample_step", "Unsupported", "sse_population", "sensitivity_population_scores",
+    "make_kernels", "kernels_for", "python_version", "one_sample_step", "Unsupported",
+    "SourceProblem", "KernelSource", "capture_source", "sse_population", "sensitivity_population_scores",
 ]
 
 _LOOPS: dict = {}

@@ -33,7 +33,7 @@ import math
 
 import numba as nb
 
-from .python import remember_source
+from .python import capture_source, remember_source
 
 #: the first kernel code of the family; ``code_of(nd, nf)`` gives the others
 LEVANT = 20
@@ -132,10 +132,13 @@ def _source(nd: int, nf: int) -> str:
 def _compile(nd: int, nf: int):
     namespace = {"math": math}
     name = f"<sihd.kernels.levant {nd} {nf}>"
-    exec(compile(remember_source(name, _source(nd, nf)), name, "exec"), namespace)
+    text = _source(nd, nf)
+    exec(compile(remember_source(name, text), name, "exec"), namespace)
     # inlined into the loops, which numba caches under names that carry the source key
     jit = dict(nogil=True, inline="always", error_model="numpy")
-    return tuple(nb.njit(**jit)(namespace[f"{k}_l{nd}_{nf}"]) for k in ("step", "predict", "move"))
+    made = tuple(nb.njit(**jit)(namespace[f"{k}_l{nd}_{nf}"]) for k in ("step", "predict", "move"))
+    capture_source(made[0], text)  # the text step() is specialized from, kept with the step (not in linecache)
+    return made
 
 
 #: (nd, nf) -> (step, prediction, move), the state a tuple of 3 (nd + 1 + nf) floats

@@ -2,23 +2,52 @@
 
 Calling a numba function from Python costs more than the arithmetic of one
 step (argument typing and boxing, about a microsecond with array arguments),
-so :meth:`sihd.base.Differentiator.step` runs the step's own source as
-ordinary Python instead: :func:`python_version` takes a numba dispatcher and
-returns a Python function with the same code, whose references to other
-kernel functions are resolved to their Python versions too.
+so :meth:`sihd.base.Differentiator.step` runs the step as ordinary Python
+instead, in one of two forms:
+
+- :func:`python_version`: the dispatcher's own code object
+  (``py_func.__code__``, the bytecode numba compiles) as a Python function,
+  its references to other kernel functions resolved to their Python versions;
+- :func:`one_sample_step`: the step's source rewritten into one closure per
+  object (constants and state as closure variables, the signed power
+  inlined), the path ``step()`` takes.
+
+The rewriting needs a source, and it must be the source of the code numba
+compiled. So the source of every kernel function it reads (the step, and every
+kernel function the step calls, whether inlined like the signed power or kept
+as a call) is captured when the kernel is defined (:func:`capture_source`):
+read with :func:`inspect.getsource` as the kernel table is built
+(:mod:`.steps`) for the functions written in files, and kept as the text
+itself for the SIHD-n and Levant steps, which are generated and ``exec``'d.
+Before its first use the captured source is compiled again and its code object
+compared with the dispatcher's ``py_func.__code__``: bytecode, constants (of
+their exact type and bits), names, variables, flags and argument counts, nested
+code objects included (only line numbers and the file name may differ). The
+rewriting reads nothing else: no file, no :mod:`linecache` entry, so editing or
+removing a source after import cannot make ``step()`` differ from ``process()``.
+A kernel whose source could not be had at its definition (an install without
+``.py`` files) or does not compile to the code numba compiled (its file changed
+while it was imported) has no one-sample path: ``step()`` then goes through
+``process()``, with the same results, and a WARNING record of the logger
+``sihd.kernels`` says so once per kernel.
 
 The results are the same bits as the compiled loops: both evaluate the same
 IEEE-754 operations in the same order (numba compiles without fast-math, so
 nothing is reassociated or fused), and the only library calls (``exp2``,
 ``log2``, ``exp``, ``log``, ``sqrt``, ``hypot``, ``pow`` of :mod:`math`)
 are the C library's in both. ``tests/test_kernels.py`` checks it on every
-scheme and branch, from random states.
+scheme and branch, from random states; ``tests/test_step_source.py`` checks
+the capture and the check of the sources.
 """
 
+import __future__
 import ast
 import builtins
+import copy
+import functools
 import inspect
 import linecache
+import logging
 import math
 import textwrap
 import types
@@ -27,11 +56,15 @@ from numba.core.registry import CPUDispatcher
 
 _CACHE: dict = {}
 
+#: the logger of the record that a kernel's step() goes through process()
+LOG = logging.getLogger("sihd.kernels")
+
 
 def python_version(fn):
-    """The plain-Python function with the source of the numba function ``fn``.
+    """The plain-Python function with the code of the numba function ``fn``.
 
-    Globals of ``fn`` that are numba functions are replaced by their Python
+    Its code object is ``fn.py_func.__code__``, the bytecode numba compiles
+    (no source is read). Globals of ``fn`` that are numba functions are replaced by their Python
     versions (recursively); everything else (constants, :mod:`math`) is
     shared. Only bare names are resolved: kernel functions call each other by
     name, never as ``module.attribute``.
@@ -53,10 +86,245 @@ def python_version(fn):
 
 
 def remember_source(filename: str, source: str) -> str:
-    """Register the source of generated kernel code under ``filename`` (for
-    :func:`inspect.getsource`, hence :func:`one_sample_step`, and tracebacks); returns it."""
+    """Register the source of generated code under ``filename`` for tracebacks; returns it.
+
+    Only tracebacks and :mod:`inspect` read this :mod:`linecache` entry, which
+    :func:`linecache.clearcache` removes: the one-sample path reads the text
+    kept by :func:`capture_source` instead.
+    """
     linecache.cache[filename] = (len(source), None, source.splitlines(True), filename)
     return source
+
+
+# --------------------------------------------------------------------------
+# The sources the one-sample path is made from: captured when a kernel is
+# defined, checked against the code numba compiled, never read again.
+
+class Unsupported(Exception):
+    """The step's source uses a form :func:`one_sample_step` does not rewrite."""
+
+
+class SourceProblem(Unsupported):
+    """No source of the step (or of a kernel function it calls) was captured at its
+    definition, or the captured source is not that of the code numba compiled."""
+
+
+#: the flags of ``from __future__`` imports that a code object carries in ``co_flags``
+#: (the features with a flag of their own; the low bits are ordinary code flags)
+_FUTURE_FLAGS = 0
+for _name in __future__.all_feature_names:
+    if getattr(__future__, _name).compiler_flag > 0xFFFF:
+        _FUTURE_FLAGS |= getattr(__future__, _name).compiler_flag
+
+#: the attributes of a code object that decide what it computes (co_consts is compared
+#: apart, by type and bits, and recursively); line numbers and the file name are left out
+_CODE_FIELDS = ("co_name", "co_argcount", "co_posonlyargcount", "co_kwonlyargcount", "co_flags",
+                "co_nlocals", "co_stacksize", "co_code", "co_names", "co_varnames", "co_freevars",
+                "co_cellvars", "co_exceptiontable")
+
+
+def code_difference(a: types.CodeType, b: types.CodeType) -> str | None:
+    """The first attribute in which code objects ``a`` and ``b`` differ, or None if they compute the same.
+
+    Compares the attributes of :data:`_CODE_FIELDS` (those a build of the
+    interpreter lacks are skipped) and the constants, each of the same type
+    and, for floats and complex numbers, the same bits (``0.0`` and ``-0.0``,
+    ``1`` and ``1.0`` and ``True`` are different constants); nested code
+    objects (a comprehension, an inner function) are compared the same way.
+    The answer names the attribute, prefixed by the names of the nested code
+    objects that lead to it (``"f.<listcomp>.co_code"``).
+    """
+    for field in _CODE_FIELDS:
+        if getattr(a, field, None) != getattr(b, field, None):
+            return f"{a.co_name}.{field}"
+    if len(a.co_consts) != len(b.co_consts):
+        return f"{a.co_name}.co_consts"
+    for x, y in zip(a.co_consts, b.co_consts):
+        if isinstance(x, types.CodeType) and isinstance(y, types.CodeType):
+            inner = code_difference(x, y)
+            if inner is not None:
+                return f"{a.co_name}.{inner}"
+        elif not _same_constant(x, y):
+            return f"{a.co_name}.co_consts"
+    return None
+
+
+def _same_constant(x, y) -> bool:
+    if type(x) is not type(y):
+        return False
+    if isinstance(x, (float, complex)):
+        return repr(x) == repr(y)  # the bits: repr round-trips a float and tells -0.0 from 0.0
+    if isinstance(x, tuple):
+        return len(x) == len(y) and all(_same_constant(u, v) for u, v in zip(x, y))
+    if isinstance(x, frozenset):
+        key = lambda v: (type(v).__name__, repr(v))  # noqa: E731
+        return sorted(map(key, x)) == sorted(map(key, y))
+    if isinstance(x, types.CodeType):
+        return code_difference(x, y) is None
+    return x == y
+
+
+class KernelSource:
+    """The source of a numba kernel function, captured at its definition.
+
+    Parameters
+    ----------
+    fn : numba dispatcher
+        The kernel function (``@numba.njit``), defined at the top level of a
+        module or of a generated text.
+    text : str, optional
+        The text ``fn`` was made from, when it was generated and ``exec``'d
+        (it may hold other definitions too). Without it the source of ``fn``'s
+        module is read now with :func:`inspect.getsource`: build the record
+        when the function is defined, never later.
+
+    Attributes
+    ----------
+    fn : numba dispatcher
+    text : str or None
+        The captured source: the whole module (or generated text), since the
+        code Python compiles for a function depends on its module (a name bound
+        by an ``import`` there is compiled differently); None if none could be read.
+    callees : tuple of KernelSource
+        The records of the kernel functions ``fn`` calls (the globals its code
+        names that are numba functions), captured with it.
+
+    Notes
+    -----
+    :meth:`problem` compiles ``text`` once, on first use, and compares the code
+    object it holds for ``fn`` (the top-level definition of that name that
+    starts on ``fn``'s first line) with ``fn.py_func.__code__``
+    (:func:`code_difference`).
+    """
+
+    __slots__ = ("fn", "text", "callees", "_unread", "_checked")
+
+    def __init__(self, fn, text: str | None = None):
+        if not isinstance(fn, CPUDispatcher):
+            raise TypeError(f"fn={fn!r} is not a numba function (a dispatcher of numba.njit)")
+        self.fn = fn
+        self._unread = None
+        if text is None:
+            try:
+                module = inspect.getmodule(fn.py_func)
+                if module is None:
+                    raise TypeError(f"no module of {fn.py_func.__qualname__} is imported")
+                text = inspect.getsource(module)
+            except (OSError, TypeError) as exc:
+                self._unread = f"{type(exc).__name__}: {exc}"
+        self.text = text
+        self._checked = None
+        self.callees = ()
+
+    @property
+    def name(self) -> str:
+        """The function's name."""
+        return self.fn.py_func.__name__
+
+    def __repr__(self) -> str:
+        return f"<KernelSource of {self.name}: {self.problem() or 'checked'}>"
+
+    def problem(self) -> str | None:
+        """None if the source is that of the code numba compiled, for ``fn`` and every callee;
+        else why not (a sentence fragment naming the function)."""
+        return self._problem(set())
+
+    def _problem(self, seen: set) -> str | None:
+        if self._checked is None:
+            self._checked = self._check()
+        own = self._checked[0]
+        if own is not None:
+            return own
+        seen.add(id(self))
+        for callee in self.callees:
+            if id(callee) not in seen:
+                got = callee._problem(seen)
+                if got is not None:
+                    return got
+        return None
+
+    def definition(self) -> ast.FunctionDef:
+        """A fresh copy of the checked definition of ``fn``, its decorators removed.
+
+        Raises
+        ------
+        SourceProblem
+            If :meth:`problem` is not None.
+        """
+        why = self.problem()
+        if why is not None:
+            raise SourceProblem(why)
+        fdef = copy.deepcopy(self._checked[1])
+        fdef.decorator_list = []
+        return fdef
+
+    def _check(self):
+        """``(problem, definition)``: the captured text compiled, and its code of ``fn``
+        compared with the code numba compiled."""
+        py = self.fn.py_func
+        name, first = py.__name__, py.__code__.co_firstlineno
+        if self.text is None:
+            return f"no source of {name} could be read when it was defined ({self._unread})", None
+        try:
+            tree, module = _compiled(self.text, py.__code__.co_filename, py.__code__.co_flags & _FUTURE_FLAGS)
+        except (SyntaxError, ValueError) as exc:
+            return f"the source captured at the definition of {name} does not compile ({exc})", None
+        # the definition of that name starting on the function's first line (its first decorator's)
+        defs = [n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == name
+                and min([n.lineno] + [d.lineno for d in n.decorator_list]) == first]
+        codes = [c for c in module.co_consts
+                 if isinstance(c, types.CodeType) and c.co_name == name and c.co_firstlineno == first]
+        if len(defs) != 1 or len(codes) != 1:
+            return (f"the source captured at the definition of {name} has no definition of it "
+                    f"on line {first}"), None
+        diff = code_difference(codes[0], py.__code__)
+        if diff is not None:
+            return (f"the source of {name} captured at its definition does not compile to the code "
+                    f"numba compiled ({diff} differs)"), None
+        return None, defs[0]
+
+
+@functools.lru_cache(maxsize=8)
+def _compiled(text: str, filename: str, flags: int):
+    """``(syntax tree, module code)`` of ``text`` (the functions of one module share them)."""
+    tree = ast.parse(text, filename)
+    return tree, compile(tree, filename, "exec", flags=flags, dont_inherit=True)
+
+
+#: numba kernel function -> its :class:`KernelSource`, made by :func:`capture_source`
+CAPTURED: dict = {}
+
+
+def capture_source(fn, text: str | None = None) -> KernelSource:
+    """Capture the source of the numba function ``fn`` and of the kernel functions it calls.
+
+    Call it where ``fn`` is defined: with ``text``, the text a generated
+    function was ``exec``'d from, else the source is read now
+    (:class:`KernelSource`). The records go to :data:`CAPTURED`, where
+    :func:`one_sample_step` finds them; a function already captured keeps
+    its first record (a source is never read twice). Returns ``fn``'s record.
+    """
+    got = CAPTURED.get(fn)
+    if got is not None:
+        return got
+    rec = CAPTURED[fn] = KernelSource(fn, text)  # registered first: a function may call itself
+    rec.callees = tuple(capture_source(g) for g in _kernel_callees(fn.py_func))
+    return rec
+
+
+def _kernel_callees(py) -> list:
+    """The numba functions among the globals that ``py``'s code (nested code included) names."""
+    names, todo = [], [py.__code__]
+    while todo:
+        code = todo.pop()
+        names += code.co_names
+        todo += [c for c in code.co_consts if isinstance(c, types.CodeType)]
+    out = []
+    for name in dict.fromkeys(names):
+        v = py.__globals__.get(name)
+        if isinstance(v, CPUDispatcher) and v not in out:
+            out.append(v)
+    return out
 
 
 # --------------------------------------------------------------------------
@@ -69,17 +337,12 @@ def remember_source(filename: str, source: str) -> str:
 # bound once. Every operation is the compiled step's, in the same order, so the
 # bits are the same; a kernel the rewriting does not cover keeps the plain call.
 
-class Unsupported(Exception):
-    """The step's source uses a form :func:`one_sample_step` does not rewrite."""
-
-
-def _function_def(py) -> ast.FunctionDef:
-    src = textwrap.dedent(inspect.getsource(py))
-    for node in ast.parse(src).body:
-        if isinstance(node, ast.FunctionDef) and node.name == py.__name__:
-            node.decorator_list = []
-            return node
-    raise Unsupported(f"no definition of {py.__name__} in its source")
+def _function_def(fn) -> ast.FunctionDef:
+    """The definition of the kernel function ``fn``, from the source captured at its definition."""
+    rec = CAPTURED.get(fn)
+    if rec is None:
+        raise SourceProblem(f"no source of {fn.py_func.__name__} was captured when it was defined")
+    return rec.definition()
 
 
 def _body(fdef: ast.FunctionDef) -> list:
@@ -92,7 +355,7 @@ def _body(fdef: ast.FunctionDef) -> list:
 
 def _single_expression(fn):
     """``(parameter names, expression)`` of a kernel function that is one ``return``, else None."""
-    fdef = _function_def(fn.py_func)
+    fdef = _function_def(fn)
     body = _body(fdef)
     if len(body) == 1 and isinstance(body[0], ast.Return) and body[0].value is not None:
         return [a.arg for a in fdef.args.args], body[0].value
@@ -195,21 +458,51 @@ def _copy(node):
 def one_sample_step(fn, consts, state, k: int, fallback, general):
     """The one-sample path of :meth:`sihd.base.Differentiator.step` for the kernel step ``fn``.
 
-    Returns ``(step, state_getter)``. ``step(y, t=None)`` runs ``fn``'s source on
-    the closure's state for a finite float ``y`` without ``t`` and returns the
-    first ``k`` values of the new state; a non-finite sample or result, or an
-    exception of Python's float arithmetic, goes to ``fallback(y)``, any other
-    call to ``general(y, t)``. ``state_getter()`` is the current state, a tuple of
-    ``len(state)`` floats. Raises :class:`Unsupported` for a source it does not rewrite.
+    Parameters
+    ----------
+    fn : numba dispatcher
+        The kernel step ``(c, s, y) -> s`` (:data:`sihd.kernels.steps.KERNELS`).
+    consts : sequence of float
+        The kernel's constants ``c`` for the object's period.
+    state : tuple of float
+        The state to start from; its length is the kernel's state width.
+    k : int
+        The number of estimates ``step`` returns (the first ``k`` values of the state).
+    fallback : callable
+        ``fallback(y)``, called for a non-finite sample or result, or an
+        exception of Python's float arithmetic (an overflow), in place of the step.
+    general : callable
+        ``general(y, t)``, called for any other call (a timestamp, a value that
+        is not a Python float).
+
+    Returns
+    -------
+    step : callable
+        ``step(y, t=None)``: ``fn``'s source run on the closure's state for a
+        finite float ``y`` without ``t``; returns the first ``k`` values of the new state.
+    state_getter : callable
+        ``state_getter()``: the current state, a tuple of ``len(state)`` floats.
+
+    Raises
+    ------
+    Unsupported
+        For a source it does not rewrite; :class:`SourceProblem` (a subclass)
+        when ``fn``'s source, or that of a kernel function it calls, was not
+        captured at its definition or is not that of the code numba compiled
+        (:func:`capture_source`). Either way the caller's ``step()`` goes
+        through ``process()``; a :class:`SourceProblem` is logged once per kernel.
     """
     width = len(state)
     key = (fn, width, k)
-    if key not in _MADE:
+    made = _MADE.get(key)
+    if made is None:
         try:
-            _MADE[key] = _factory(fn, width, k)
+            made = _factory(fn, width, k)
         except Unsupported as exc:
-            _MADE[key] = exc
-    made = _MADE[key]
+            made = exc
+            if isinstance(exc, SourceProblem):
+                _log_once(fn, exc)
+        _MADE[key] = made
     if isinstance(made, Unsupported):
         raise made
     make, const_index, bound = made
@@ -220,11 +513,36 @@ def one_sample_step(fn, consts, state, k: int, fallback, general):
 #: the source is rewritten and compiled once per kernel, the constants and state bound per object
 _MADE: dict = {}
 
+#: the kernel steps whose SourceProblem has been logged
+_LOGGED: set = set()
+
+
+def _log_once(fn, exc: SourceProblem) -> None:
+    # WARNING, not INFO: the results stay those of process(), but step() then costs a compiled
+    # call per sample (several times slower), and the cause (a build without .py sources, or
+    # sources that changed while the package was imported) is one the user would want to know
+    # and fix; once per kernel, so that a stream of step() calls does not repeat it
+    if fn in _LOGGED:
+        return
+    _LOGGED.add(fn)
+    LOG.warning("step() of %s runs through process() (the same results, slower): %s",
+                _kernel_name(fn), exc)
+
+
+def _kernel_name(fn) -> str:
+    from .notice import scheme_name  # at call time: the table is built after this module
+    from .steps import KERNELS
+
+    for code, spec in KERNELS.items():
+        if spec.step is fn:
+            return scheme_name(code)
+    return fn.py_func.__name__
+
 
 def _factory(fn, width: int, k: int):
     py = fn.py_func
     spec = _Specialize(py.__globals__, width, k)
-    fdef = _function_def(py)
+    fdef = _function_def(fn)
     if [a.arg for a in fdef.args.args] != ["c", "s", "y"]:
         raise Unsupported(f"{py.__name__} does not take (c, s, y)")
     body = [spec.visit(s) for s in _body(fdef)]

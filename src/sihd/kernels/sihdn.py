@@ -41,7 +41,7 @@ import math
 
 import numba as nb
 
-from .python import remember_source
+from .python import capture_source, remember_source
 
 #: kernel code of order 2 (see :mod:`sihd.kernels.steps`); order n has code ``SIHDN + n - 2``
 SIHDN = 6
@@ -149,11 +149,13 @@ def _source(n: int) -> str:
 def _compile(n: int):
     namespace = {"math": math}
     name = f"<sihd.kernels.sihdn order {n}>"
-    exec(compile(remember_source(name, _source(n)), name, "exec"), namespace)
+    text = _source(n)
+    exec(compile(remember_source(name, text), name, "exec"), namespace)
     # inlined into the loops, which numba caches under names that carry the source key
     jit = dict(nogil=True, inline="always", error_model="numpy")
     step = nb.njit(**jit)(namespace[f"step_n{n}"])
     predict = nb.njit(**jit)(namespace[f"predict_n{n}"])
+    capture_source(step, text)  # the text step() is specialized from, kept with the step (not in linecache)
     return step, predict
 
 

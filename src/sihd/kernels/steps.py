@@ -14,18 +14,24 @@ integer code. Its :class:`Kernel` record says:
 - ``prior``: whether the state after a step predicts the next sample over one
   period (see :func:`sihd.kernels.loops.make_kernels`), and then ``move(c, s, dh)``:
   that prediction moved to the horizon of a period longer by ``dh`` (s), with
-  ``c`` the constants of the new period.
+  ``c`` the constants of the new period;
+- ``source``: the source of the step (and of the kernel functions it calls),
+  captured as the record is made (:func:`sihd.kernels.python.capture_source`):
+  the text the one-sample path of ``step()`` is specialized from, checked
+  against the code numba compiles.
 
 The loops are compiled for one code at a time, with these functions as their
 globals, so that each inlines the one step it runs
 (:func:`sihd.kernels.loops.make_kernels`). The same step functions run as
-plain Python for :meth:`sihd.base.Differentiator.step`.
+plain Python for :meth:`sihd.base.Differentiator.step`, from ``source``.
 
 Adding a scheme: write its step, prediction and constants in a module of this
 package and give it a code and a record in :data:`KERNELS`.
 """
 
 from typing import Callable, NamedTuple
+
+from .python import KernelSource, capture_source
 
 from .levant import N_CONSTS as LEVANT_CONSTS, STEPS as LEVANT_STEPS, code_of as levant_code, levant_consts
 from .linear import LINEAR_OBSERVER, linear_consts, linear_predict, step_linear_observer
@@ -59,6 +65,7 @@ class Kernel(NamedTuple):
     nconst: int
     prior: bool
     move: Callable | None = None
+    source: KernelSource | None = None
 
 
 #: kernel code -> its record
@@ -76,3 +83,7 @@ for _n, (_step, _predict) in SIHDN_STEPS.items():  # SIHD-n, one kernel per orde
 for (_nd, _nf), (_step, _predict, _move) in LEVANT_STEPS.items():  # Levant's, one kernel per order
     KERNELS[levant_code(_nd, _nf)] = Kernel(_step, _predict, levant_consts, width=3 * (_nd + 1 + _nf), nout=_nd + 1,
                                            nconst=LEVANT_CONSTS, prior=True, move=_move)
+# the source of each step, captured now that the kernel is defined (the generated steps of SIHD-n
+# and Levant's were captured with their text when they were made): step() is specialized from it
+for _code, _spec in KERNELS.items():
+    KERNELS[_code] = _spec._replace(source=capture_source(_spec.step))
