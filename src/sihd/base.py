@@ -495,7 +495,10 @@ class Differentiator:
         For a one-channel stream without timestamps the kernel schemes run
         their step's own source as plain Python (:mod:`sihd.kernels.python`),
         which is faster than calling compiled code for one sample and gives
-        the same bits.
+        the same bits: the source captured when the kernel was defined and
+        checked against the code numba compiled. A kernel without such a
+        source goes through :meth:`process` (the same values, slower), and a
+        warning of the logger ``sihd.kernels`` says so once.
         """
         fast = self._fast
         if fast is not None and t is None and type(y) is float:

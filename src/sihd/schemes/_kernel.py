@@ -93,7 +93,9 @@ class KernelScheme(Differentiator):
         return K.python_version(K.KERNELS[self.kernel].step), tuple(self._c.tolist()), K.KERNELS[self.kernel].width
 
     def _specialized_step(self, state, fallback, general):
-        # the kernel's step source with this object's constants bound (sihd.kernels.python)
+        # the kernel's step source with this object's constants bound (sihd.kernels.python); a
+        # source it does not rewrite, or none captured and checked at the kernel's definition
+        # (SourceProblem, logged there once per kernel), leaves step() on the process path
         try:
             return K.one_sample_step(K.KERNELS[self.kernel].step, self._c, state, self.n_estimates,
                                      fallback, general)
