@@ -166,3 +166,118 @@ def test_the_paper_table_is_defined_once():
 def test_user_facing_text_describes_the_software(word):
     hits = [f"{n}: {m.group(0)}" for n, p in MODULES.items() for m in re.finditer(word, p.read_text())]
     assert hits == []
+
+
+# --------------------------------------------------------------------------- user-facing text
+ROOT = SRC.parent.parent
+#: what user-facing text never says: workspace paths, the CI's own scripts, the load of the machine a figure
+#: was measured on, and the acceptance words of a checklist ("met" / "not met") or of the work tracker
+FORBIDDEN = {
+    "a workspace path": re.compile(r"\.\./shared|/work/"),
+    "the CI script": re.compile(r"\.ci/run"),
+    "the machine's load": re.compile(r"load average", re.I),
+    "an install-check tool": re.compile(r"fresh-install-check"),
+    "a pass/fail word": re.compile(r"\b(not )?met\b", re.I),
+    "the work tracker": re.compile(r"\bthe issue\b", re.I),
+}
+
+
+def _forbidden(name, text):
+    """``"name:line: what (the match)"`` for every forbidden pattern in ``text``."""
+    out = []
+    for what, rx in FORBIDDEN.items():
+        for m in rx.finditer(text):
+            out.append(f"{name}:{text.count(chr(10), 0, m.start()) + 1}: {what} ({m.group(0)!r})")
+    return out
+
+
+def test_the_forbidden_patterns_find_what_they_forbid():
+    # each pattern matches its example and leaves an ordinary sentence alone
+    examples = ["see ../shared/data", "in /work/main", "run .ci/run", "Load average 1.2",
+                "by fresh-install-check", "the bar: **met**", "as the issue says"]
+    assert [bool(_forbidden("x", e)) for e in examples] == [True] * len(FORBIDDEN) + [True]
+    assert _forbidden("x", "the method meets metadata; the shared folder; an issue of the journal") == []
+    assert _forbidden("x", "a\nnot met") == ["x:2: a pass/fail word ('not met')"]
+
+
+def _pages():
+    return [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+
+
+def test_the_readme_and_the_docs_serve_the_reader():
+    pages = _pages()
+    assert len(pages) >= 8  # the README and the guide were found
+    hits = [h for p in pages for h in _forbidden(p.relative_to(ROOT), p.read_text(encoding="utf-8"))]
+    assert hits == []
+
+
+def _helps():
+    """The --help text of ``sihd`` and of every sub-command, from the parsers the CLI builds."""
+    import argparse
+
+    from sihd.cli import COMMANDS, build_parser
+
+    parser = build_parser()
+    subs = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    out = {"sihd": parser.format_help()}
+    out.update({f"sihd {name}": p.format_help() for name, p in subs.choices.items()})
+    assert set(out) == {"sihd", *(f"sihd {c}" for c in COMMANDS)}
+    return out
+
+
+def test_every_cli_help_serves_the_reader():
+    helps = _helps()
+    assert len(helps) >= 7 and all("usage: sihd" in h for h in helps.values())
+    assert [h for name, text in helps.items() for h in _forbidden(name, text)] == []
+
+
+@pytest.fixture(scope="module")
+def written(tmp_path_factory):
+    """Every file ``sihd reproduce`` and ``sihd bench`` write, and what they print, from small runs.
+
+    ``sihd reproduce`` runs through the CLI with the options of
+    ``Config.quick()``; ``sihd bench`` through its Python API (the CLI's
+    ``--quick`` grid takes minutes) on two short signals and the servo
+    signal, which leaves its text for absent recordings when they are.
+    """
+    import contextlib
+    import io
+
+    from sihd import cli
+    from sihd.experiments import bench as B
+
+    base = tmp_path_factory.mktemp("written")
+    texts = {}
+    out = base / "reproduce"
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        code = cli.main(["reproduce", "--out", str(out), "--duration", "0.3", "--maxiter", "4", "--popsize", "4",
+                         "--restarts", "1", "--robust", "2", "--heldout", "2"])
+    assert code == 0
+    texts["sihd reproduce (printed)"] = buf.getvalue()
+    from sihd.experiments.bench.config import SignalSpec
+
+    cfg = B.Config(signals=[SignalSpec("rc", dict(h=2e-3, noise_std=0.05, duration=0.4)),
+                            SignalSpec("pynumdiff", dict(problem="sine", dt=0.01, noise_std=0.1)),
+                            SignalSpec("servo", {})],
+                   methods=("sihd2", "butterworth_highpass", "alpha_beta", "zero"), maxiter=2, popsize=3,
+                   heldout_seeds=(1,), throughput_samples=500, offline=False, label="custom")
+    res = B.run(cfg)
+    bench_out, docs = base / "bench", base / "benchmarks.md"
+    B.write_outputs(res, str(bench_out), docs=str(docs))
+    texts["sihd bench (printed)"] = B.report(res, out=str(bench_out))
+    for folder in (out, bench_out):
+        for p in sorted(folder.rglob("*")):
+            if p.suffix in (".md", ".json", ".csv", ".txt", ".toml") and p.stat().st_size < 2_000_000:
+                texts[str(p.relative_to(base))] = p.read_text(encoding="utf-8")
+    texts["benchmarks.md"] = docs.read_text(encoding="utf-8")
+    return texts
+
+
+def test_what_the_experiments_write_serves_the_reader(written):
+    names = set(written)
+    # the reports, the tables and the docs page were read, not only the data
+    assert {"reproduce/report.md", "reproduce/table.md", "bench/leaderboard.md", "benchmarks.md"} <= names
+    assert any(n.startswith("reproduce/theory/") for n in names)
+    assert all(written[n].strip() for n in ("sihd reproduce (printed)", "sihd bench (printed)"))
+    assert [h for name, text in written.items() for h in _forbidden(name, text)] == []
