@@ -11,8 +11,9 @@ Three parts:
    3- and 4-state schemes too, as the kernel's step is), ``math.copysign(abs(e)
    ** a, e)`` for the signed power, no numpy, one channel, a float in and a
    tuple out. Each is timed over the same --steps samples of the noisy RC
-   voltage (h = 2e-4 s), the median of --passes passes; the ratio is step() /
-   transcription. The transcriptions are checked against step() on the first
+   voltage (h = 2e-4 s), --passes passes of each, a pass of step() beside a
+   pass of its transcription; the ratio is the median of the passes' ratios
+   step() / transcription. The transcriptions are checked against step() on the first
    samples, so they compute the same estimates.
 2. ``process()`` of the same schemes on --n samples (one channel) against
    ``scipy.signal.lfilter`` running a 2nd-order Butterworth filter on the same
@@ -395,18 +396,16 @@ def cases():
     ]
 
 
-def _per_call(step, ys, passes):
-    times = []
-    for _ in range(passes):
-        t0 = time.perf_counter()
-        for v in ys:
-            step(v)
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times) / len(ys)
+def _one_pass(step, ys):
+    """Seconds per call of ``step`` over the samples ``ys``, one pass."""
+    t0 = time.perf_counter()
+    for v in ys:
+        step(v)
+    return (time.perf_counter() - t0) / len(ys)
 
 
 def part_step(args, ys):
-    """Rows (label, step() s per call, transcription s per call, ratio)."""
+    """Rows (label, step() s per call, transcription s per call, the median of the passes' ratios)."""
     rows = []
     for label, d, py_cls in cases():
         check, ref = type(d)(**d.params), py_cls(d)
@@ -418,9 +417,13 @@ def part_step(args, ys):
         fresh = [type(d)(**d.params), py_cls(d)]
         fresh[0].step(ys[0])
         fresh[1].step(ys[0])
-        t_sihd = _per_call(fresh[0].step, ys, args.passes)
-        t_py = _per_call(fresh[1].step, ys, args.passes)
-        rows.append((label, t_sihd, t_py, t_sihd / t_py))
+        ts, tp = [], []
+        for _ in range(args.passes):
+            # the two passes of a pair run back to back: their ratio is that of the same moment of the machine
+            ts.append(_one_pass(fresh[0].step, ys))
+            tp.append(_one_pass(fresh[1].step, ys))
+        ratio = statistics.median(a / b for a, b in zip(ts, tp))
+        rows.append((label, statistics.median(ts), statistics.median(tp), ratio))
     return rows
 
 
@@ -555,19 +558,20 @@ def markdown(args, step_rows, process, cold_rows) -> str:
     cmd = "python benchmarks/speed/bench_speed.py --markdown docs/performance.md"
     defaults = dict(steps=200_000, n=4_000_000, passes=5)
     extra = [f"--{k} {getattr(args, k)}" for k, v in defaults.items() if getattr(args, k) != v]
+    extra += ["--no-cold"] if args.no_cold else []
     cmd = " ".join([cmd, *extra])
     out = ["# Performance", "",
            f"Measured on {machine_line()}.", "",
            "Absolute times move by a factor of 1.5 or more between machines and between runs on a shared one, "
            "so every figure below is also given as a ratio to a yardstick timed in the same run, on the same "
-           "machine, beside the figure it divides. This page is written by", "",
-           "```sh", cmd, "```", "",
-           "which prints the same tables; a ratio measured on your machine is the one to trust for it.", ""]
+           f"machine, beside the figure it divides. This page is written by `{cmd}`, which prints the same "
+           "tables; the ratios measured on your machine are the ones to trust for it.", ""]
     if step_rows is not None:
         ratios = [r for *_, r in step_rows]
         out += ["## `step()`: one sample per call", "",
-                f"The median over {args.passes} passes of {args.steps} calls, one sample per call, a float in "
-                "and a tuple out, on the same samples of a noisy RC voltage (h = 2e-4 s, the paper's "
+                f"Medians over {args.passes} passes of {args.steps} calls, one sample per call, a float in "
+                "and a tuple out (the ratio: the median of the passes' ratios, each pass of `step()` run "
+                "beside one of its yardstick), on the same samples of a noisy RC voltage (h = 2e-4 s, the paper's "
                 "Section VI signal). The yardstick of each row is a plain-Python transcription of the same "
                 "step: a class whose constants are float attributes, with the kernel's branches written out "
                 "row by row (no loop and no list, for the wide-state schemes too) and the signed power "
@@ -588,9 +592,8 @@ def markdown(args, step_rows, process, cold_rows) -> str:
         out += ["## `process()`: a block of samples", "",
                 f"{args.n} samples of the same signal, one channel, median of {args.passes} passes. The "
                 "yardstick is `scipy.signal.lfilter` running a 2nd-order Butterworth low-pass "
-                "(`scipy.signal.butter(2, 0.1)`) over the same array, timed beside each pass: a compiled "
-                "linear recursion of about the same length, the cheapest causal filter there is in the "
-                "scientific Python stack.", "",
+                "(`scipy.signal.butter(2, 0.1)`) over the same array, timed beside each pass: the usual "
+                "compiled causal filter of scientific Python, a linear recursion with no branch and no power.", "",
                 "| scheme | ns per sample | ratio to `lfilter` |", "|---|---:|---:|",
                 f"| `lfilter`, 2nd-order Butterworth (yardstick) | {lf * 1e9:.1f} | 1 |"]
         out += [f"| {label} | {s * 1e9:.1f} | {r:.2f} |" for label, s, r in rows]
