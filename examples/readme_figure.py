@@ -4,10 +4,10 @@
 
 A position-like signal (two sines, 1.5 Hz and 4 Hz) sampled at 1 kHz with
 white noise of standard deviation 0.01 (1 % of its amplitude). Both methods
-are tuned by :func:`sihd.tune` with the same budget on the first half, scored
-against the true derivative there; the figure and the printed RMS errors are
-those of the second half, which the tuning did not see. The Butterworth
-method is ``butterworth_lowpass_difference``: a low-pass of tuned order and
+are tuned by :func:`sihd.tune` with the same optimizer settings on the first
+half, scored against the true derivative there (from 0.5 s on, past every
+method's start-up); the figure and the printed RMS errors are those of the
+second half, which the tuning did not see. The Butterworth method is ``butterworth_lowpass_difference``: a low-pass of tuned order and
 cutoff, then a backward difference, the usual way to get a speed from a
 position. Both run causally, one sample after the other.
 """

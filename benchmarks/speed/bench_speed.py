@@ -570,8 +570,8 @@ def markdown(args, step_rows, process, cold_rows) -> str:
         ratios = [r for *_, r in step_rows]
         out += ["## `step()`: one sample per call", "",
                 f"Medians over {args.passes} passes of {args.steps} calls, one sample per call, a float in "
-                "and a tuple out (the ratio: the median of the passes' ratios, each pass of `step()` run "
-                "beside one of its yardstick), on the same samples of a noisy RC voltage (h = 2e-4 s, the paper's "
+                "and a tuple out (the ratio: the median over the passes of `step()`'s time over the "
+                "yardstick's, the two timed back to back), on the same samples of a noisy RC voltage (h = 2e-4 s, the paper's "
                 "Section VI signal). The yardstick of each row is a plain-Python transcription of the same "
                 "step: a class whose constants are float attributes, with the kernel's branches written out "
                 "row by row (no loop and no list, for the wide-state schemes too) and the signed power "
@@ -583,8 +583,8 @@ def markdown(args, step_rows, process, cold_rows) -> str:
         out += [f"| {label} | {t_sihd * 1e6:.2f} | {t_py * 1e6:.2f} | {r:.2f} |" for label, t_sihd, t_py, r in step_rows]
         out += ["", f"`step()` takes {min(ratios):.2f} to {max(ratios):.2f} times as long as the "
                 "transcription. Beyond the transcription's arithmetic it checks that the sample and the results "
-                "are finite (a non-finite one goes to the general path, which applies the object's `nan_policy`) "
-                "and keeps the state where `state`, `reset()` and `process()` find it. Where one sample per "
+                "are finite (a non-finite one goes through `process()`, which applies the object's `nan_policy`) "
+                "and keeps the state that `state` reads and `process()` continues from. Where one sample per "
                 "Python call is too slow, `process()` takes blocks, and `sihd export-c` writes the step in C99 "
                 "([tools.md](tools.md)).", ""]
     if process is not None:
