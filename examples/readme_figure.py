@@ -7,9 +7,10 @@ white noise of standard deviation 0.01 (1 % of its amplitude). Both methods
 are tuned by :func:`sihd.tune` with the same optimizer settings on the first
 half, scored against the true derivative there (from 0.5 s on, past every
 method's start-up); the figure and the printed RMS errors are those of the
-second half, which the tuning did not see. The Butterworth method is ``butterworth_lowpass_difference``: a low-pass of tuned order and
-cutoff, then a backward difference, the usual way to get a speed from a
-position. Both run causally, one sample after the other.
+second half, which the tuning did not see. The Butterworth method is
+``butterworth_lowpass_difference``: a low-pass of tuned order and cutoff,
+then a backward difference, the usual way to get a speed from a position.
+Both run causally, one sample after the other.
 """
 
 import argparse
