@@ -1,11 +1,23 @@
-"""The kernels' steps run as plain Python give the compiled loops' bits, one step from random states.
+"""The kernels' steps run as plain Python give the compiled loops' bits, one step from drawn states.
 
-``step()`` runs each scheme's step as Python (sihd.kernels.python); the loops
-run it compiled. Both must agree bit for bit in every branch: inside and
-outside each projector's threshold, at e = 0, near alpha = 1/2 and 1.
+``step()`` runs each kernel's step as Python (sihd.kernels.python); ``process()``
+runs it compiled. Both must agree bit for bit in every branch of every kernel of
+the table (every SIHD-n order, every Levant order with and without filter
+states), from states of the kernel's own width.
+
+Which branch a step took is read from a copy of the plain-Python step whose
+source is instrumented here (a probe call at the head of every ``if`` and
+``else`` block and of both arms of every conditional expression); the draws
+are built so that every block is reached (the thresholds are set through the
+gains), and each test asserts how many finite states it compared and how many
+reached each block.
 """
 
+import ast
+import inspect
 import math
+import types
+from collections import Counter
 
 import numpy as np
 import pytest
@@ -15,76 +27,407 @@ from hypothesis import strategies as st
 
 import sihd
 from sihd import kernels as K
+from sihd.kernels import levant as levant_kernels
+from sihd.kernels import sihdn as sihdn_kernels
+from sihd.kernels.paper import TINY
 from sihd.methods import REGISTRY
 
 KERNEL_CLASSES = [c for c in REGISTRY.values() if c.kernel is not None]
+CODES = sorted(K.KERNELS)
+SIHDN_CODES = {sihdn_kernels.code_of(n): n for n in range(2, sihdn_kernels.N_MAX + 1)}
+LEVANT_CODES = {levant_kernels.code_of(*o): o for o in levant_kernels.ORDERS}
+
+#: finite states compared per kernel, and reaching each block of its step, at the least
+MIN_COMPARED = 50
+MIN_PER_BLOCK = 5
+#: hypothesis examples per kernel; each example draws one state per region of the step
+EXAMPLES = 100 if FULL else 20
 
 
-def _params(cls, draw):
-    sp = cls.search_space
-    out = {}
-    for p in sp.params:
-        u = draw(st.floats(0.0, 1.0))
-        lo, hi = p.internal_bounds
-        v = lo + u * (hi - lo)
-        out[p.name] = 10.0**v if p.log else v
-    out = {**sp.fixed, **out}
-    return {k: v for k, v in out.items() if k in cls.param_ranges}
+def _name(code: int) -> str:
+    if code in SIHDN_CODES:
+        return f"sihd-n{SIHDN_CODES[code]}"
+    if code in LEVANT_CODES:
+        return "levant-{}-{}".format(*LEVANT_CODES[code])
+    return {K.EXPLICIT: "explicit", K.SIHD1: "sihd1", K.SIHD2: "sihd2", K.IMPLICIT_LEVANT: "implicit-levant",
+            K.IMPLICIT_HOMOGENEOUS: "implicit-homogeneous", K.LINEAR_OBSERVER: "linear-observer"}[code]
+
+
+# --------------------------------------------------------------------------
+# The probe: the plain-Python step with a call at the head of every block
+
+def _step_source(code: int) -> str:
+    """The text the step of ``code`` was compiled from: its module's file, or the generated text of
+    the SIHD-n and Levant steps."""
+    if code in SIHDN_CODES:
+        return sihdn_kernels._source(SIHDN_CODES[code])
+    if code in LEVANT_CODES:
+        return levant_kernels._source(*LEVANT_CODES[code])
+    return inspect.getsource(inspect.getmodule(K.KERNELS[code].step.py_func))
+
+
+def _definition(code: int) -> tuple[list, ast.FunctionDef]:
+    """The module-level imports of the step's text and the step's definition (decorators removed)."""
+    py = K.KERNELS[code].step.py_func
+    tree = ast.parse(_step_source(code))
+    imports = [n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))]
+    (fdef,) = [n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == py.__name__]
+    fdef.decorator_list = []
+    return imports, fdef
+
+
+def _compile_def(imports: list, fdef: ast.FunctionDef, glb: dict, filename: str):
+    """The function ``fdef`` compiled as its module compiles it, with the globals ``glb``.
+
+    The imports are compiled with it, never run: CPython 3.11 compiles ``math.f(x)`` of an
+    imported module ``math`` to another bytecode (LOAD_ATTR) than of any other global (LOAD_METHOD).
+    """
+    module = compile(ast.fix_missing_locations(ast.Module([*imports, fdef], [])), filename, "exec",
+                     dont_inherit=True)
+    (code,) = [c for c in module.co_consts if isinstance(c, types.CodeType) and c.co_name == fdef.name]
+    return types.FunctionType(code, glb, fdef.name)
+
+
+class _Probe(ast.NodeTransformer):
+    """Inserts ``_probe(i)`` at the head of every block; ``blocks[i]`` describes block i."""
+
+    def __init__(self):
+        self.blocks: list[str] = []
+
+    def _call(self, node, what: str) -> ast.Call:
+        self.blocks.append(f"line {node.lineno}: {what}")
+        return ast.Call(ast.Name("_probe", ast.Load()), [ast.Constant(len(self.blocks) - 1)], [])
+
+    def visit_If(self, node):
+        self.generic_visit(node)
+        test = ast.unparse(node.test)
+        node.body.insert(0, ast.Expr(self._call(node, f"if {test}")))
+        if node.orelse:
+            node.orelse.insert(0, ast.Expr(self._call(node, f"else of if {test}")))
+        return node
+
+    def visit_IfExp(self, node):
+        self.generic_visit(node)
+        test = ast.unparse(node.test)
+        # ``_probe(i) or x`` is x (the probe returns None): the arm's arithmetic is unchanged
+        node.body = ast.BoolOp(ast.Or(), [self._call(node, f"{ast.unparse(node.body)} if {test}"), node.body])
+        node.orelse = ast.BoolOp(ast.Or(), [self._call(node, f"else {ast.unparse(node.orelse)} of {test}"),
+                                            node.orelse])
+        return node
+
+
+class Instrumented:
+    """The plain-Python step of kernel ``code`` with a probe in every block.
+
+    ``run(c, s, y)`` returns ``(new state, Counter of the blocks that ran)``;
+    :attr:`blocks` names every block of the step.
+    """
+
+    def __init__(self, code: int):
+        py = K.python_version(K.KERNELS[code].step)
+        imports, plain = _definition(code)
+        # the text is that of the code numba compiled (the same bytecode and names), so the
+        # blocks probed are the branches of the step that runs
+        again = _compile_def(imports, plain, dict(py.__globals__), py.__code__.co_filename)
+        assert again.__code__.co_code == py.__code__.co_code
+        assert again.__code__.co_names == py.__code__.co_names
+        probe = _Probe()
+        fdef = probe.visit(_definition(code)[1])
+        self.blocks = probe.blocks
+        self._ran: list[int] = []
+        self._fn = _compile_def(imports, fdef, {**py.__globals__, "_probe": self._ran.append},
+                                f"<probed {py.__name__}>")
+
+    def run(self, c, s, y):
+        self._ran.clear()
+        out = self._fn(c, s, y)
+        return out, Counter(self._ran)
+
+
+def test_the_probe_sees_every_block_of_sihd2():
+    """SIHD-2's step has four blocks: inside thr1 (and there inside thr2 or not), outside thr1
+    (the signed power it calls is a function of its own, not a block of the step)."""
+    ins = Instrumented(K.SIHD2)
+    names = [b.split(": ", 1)[1] for b in ins.blocks]
+    assert sorted(names) == sorted(["if ae < c[1]", "else of if ae < c[1]", "if ae < c[2]", "else of if ae < c[2]"])
+    d = sihd.SIHD2(h=2e-4, alpha=0.76, mu=0.74, theta1=0.98, theta2=0.37)
+    c = tuple(d._c.tolist())
+    thr1, thr2 = c[1], c[2]
+    assert thr2 < thr1
+    seen = [sorted(names[i] for i in ins.run(c, (0.3, 1.0), 0.3 + e)[1]) for e in (0.5 * thr2, 2.0 * thr2, 2.0 * thr1)]
+    assert seen == [["if ae < c[1]", "if ae < c[2]"], ["else of if ae < c[2]", "if ae < c[1]"], ["else of if ae < c[1]"]]
+
+
+# --------------------------------------------------------------------------
+# The draws: per kernel, differentiators whose thresholds are set through their gains, and
+# one state and sample per region of the step. Every region is aimed at with a margin of a
+# factor 10**0.1 or more from the thresholds (which the constants compute from logarithms,
+# within a few ulps of the targets); the probe records the branch actually taken.
+
+def _logu(draw, lo, hi):
+    return 10.0 ** draw(st.floats(lo, hi))
+
+
+def _signed(draw, mag):
+    return mag * draw(st.sampled_from([-1.0, 1.0]))
+
+
+def _value(draw, lo=-3.0, hi=3.0):
+    """A state value: 0 or a signed magnitude in [10**lo, 10**hi]."""
+    return draw(st.sampled_from([0.0, 1.0, 1.0, 1.0])) * _signed(draw, _logu(draw, lo, hi))
+
+
+def _period(draw):
+    return _logu(draw, -5.0, -1.0)
+
+
+def _error_aims(draw, thresholds):
+    """Errors in every region the decreasing ``thresholds`` cut [0, inf) into, 0 included."""
+    out = [0.0, _signed(draw, thresholds[-1] * 10.0 ** -draw(st.floats(0.1, 4.0)))]
+    for hi, lo in zip(thresholds, thresholds[1:]):
+        out.append(_signed(draw, lo * (hi / lo) ** draw(st.floats(0.1, 0.9))))
+    out.append(_signed(draw, thresholds[0] * 10.0 ** draw(st.floats(0.1, 3.0))))
+    return out
+
+
+def _decreasing(draw, n, lo=-4.0, hi=2.0):
+    """n thresholds, each smaller than the last by a factor 10**0.25 or more."""
+    t = [_logu(draw, lo, hi)]
+    for _ in range(n - 1):
+        t.append(t[-1] * 10.0 ** -draw(st.floats(0.25, 1.5)))
+    return t
+
+
+def _paper_common(draw):
+    h = _period(draw)
+    mu = _logu(draw, -2.0, 2.0)
+    return h, mu
 
 
 @st.composite
-def cases(draw, cls):
-    prm = _params(cls, draw)
-    h = 10.0 ** draw(st.floats(-5.0, -1.0))
+def _explicit(draw):
+    h, mu = _paper_common(draw)
+    gains = dict(mu=mu, lambda1=_logu(draw, -1.0, 6.0), lambda2=_logu(draw, -1.0, 6.0))
+    alphas = [1.0, draw(st.sampled_from([0.5, draw(st.floats(0.5, 0.999))]))]
+    out = []
+    for alpha in alphas:  # the linear branch (alpha = 1) and the homogeneous one
+        d = sihd.ExplicitHomogeneous(h=h, alpha=alpha, **gains)
+        for _ in range(3):
+            x1 = _value(draw)
+            out.append((d, (x1, _value(draw, -3.0, 5.0)), x1 + _value(draw, -12.0, 3.0)))
+    return out
+
+
+def _sihd_gains(draw, alpha, mu, h, thr1, thr2, theta1, theta2):
+    """lambda1, lambda2 whose projector thresholds are thr1, thr2 (the formulas of paper_consts)."""
+    l1 = thr1 ** (1.0 - alpha) * (1.0 - theta1) / (mu * h)
+    l2 = thr2 ** (2.0 - 2.0 * alpha) * (1.0 - theta2) / (mu * h) ** 2
+    return l1, l2
+
+
+@st.composite
+def _sihd12(draw, cls):
+    h, mu = _paper_common(draw)
+    alpha = draw(st.floats(0.5, 0.95))
+    theta1, theta2 = draw(st.floats(0.0, 0.99)), draw(st.floats(0.0, 0.99))
+    thr = _decreasing(draw, 2, -6.0, 2.0)
+    l1, l2 = _sihd_gains(draw, alpha, mu, h, *thr, theta1, theta2)
+    prm = dict(h=h, alpha=alpha, mu=mu, lambda1=l1, lambda2=l2, theta1=theta1)
+    if cls is sihd.SIHD2:
+        prm["theta2"] = theta2
+    d = cls(**prm)
+    out = []
+    for e in _error_aims(draw, thr):
+        x1 = _value(draw)
+        out.append((d, (x1, _value(draw, -3.0, 5.0)), x1 + e))
+    return out
+
+
+@st.composite
+def _implicit_levant(draw):
+    h, mu = _paper_common(draw)
+    dead = _logu(draw, -8.0, 1.0)  # h**2*lambda2*mu**2, the dead zone of b
+    d = sihd.ImplicitLevant(h=h, mu=mu, lambda1=_logu(draw, -1.0, 6.0), lambda2=dead / (h * mu) ** 2)
+    out = []
+    # b = y - x1 - h*x2 within the dead zone, outside it (both signs), and beyond 1e300 (the
+    # root taken with hypot); y is formed from the state so that b lands in the region
+    for b in (*_error_aims(draw, [dead]), _signed(draw, _logu(draw, 300.1, 307.0))):
+        x1, x2 = _value(draw), _value(draw, -3.0, 5.0)
+        out.append((d, (x1, x2), (x1 + h * x2) + b))
+    return out
+
+
+@st.composite
+def _implicit_homogeneous(draw):
+    h, mu = _paper_common(draw)
+    out = []
+    # a general alpha, with b = y - x1 - h*x2 on either side of h**2*lambda2*mu**2 (the root is a normal double)
+    alpha = draw(st.floats(0.55, 0.95))
+    h2l2 = _logu(draw, -8.0, 1.0)
+    d = sihd.ImplicitHomogeneous(h=h, alpha=alpha, mu=mu, lambda1=_logu(draw, -1.0, 6.0), lambda2=h2l2 / (h * mu) ** 2)
+    x2 = _value(draw, -3.0, 5.0)
+    out.append((d, (0.0, x2), h * x2))  # b = 0 exactly
+    for b in _error_aims(draw, [h2l2])[1:]:
+        x1, x2 = _value(draw), _value(draw, -3.0, 5.0)
+        out.append((d, (x1, x2), (x1 + h * x2) + b))
+    # alpha near 1/2 and |b| below h**2*lambda2*mu**2: the root u = r is below the normal doubles
+    # (about (|b|/(h**2*lambda2*mu**2))**(1/(2 alpha - 1))), x2 from the equation's rest t2 > 0
+    near = 0.5 + _logu(draw, -4.0, -3.0)
+    d = sihd.ImplicitHomogeneous(h=h, alpha=near, mu=mu, lambda1=_logu(draw, -1.0, 6.0), lambda2=h2l2 / (h * mu) ** 2)
+    for _ in range(2):
+        out.append((d, (0.0, 0.0), _signed(draw, h2l2 * 10.0 ** -draw(st.floats(1.0, 3.0)))))
+    # a subnormal root where the lambda1 term alone balances b (h**2*lambda2*mu**2 far below the
+    # rounding of b): the rest t2 is at the level of that rounding, positive or not (then x2 is held)
+    a = draw(st.floats(0.6, 0.95))
+    hl1 = _logu(draw, -3.0, 3.0)  # h*lambda1*mu
+    u = _logu(draw, -322.0, -309.0)
+    dd = sihd.ImplicitHomogeneous(h=h, alpha=a, mu=mu, lambda1=hl1 / (h * mu),
+                                  lambda2=hl1 * u ** (1.0 - a) * _logu(draw, -30.0, -18.0) / (h * mu) ** 2)
+    for _ in range(4):
+        out.append((dd, (0.0, 0.0), _signed(draw, hl1 * u ** a * 10.0 ** draw(st.floats(-0.3, 0.3)))))
+    assert TINY == 2.2250738585072014e-308  # the root's threshold the draws above are built around
+    return out
+
+
+@st.composite
+def _linear(draw):
+    d = sihd.LinearObserver(h=_period(draw), theta1=draw(st.floats(0.0, 0.99)), theta2=draw(st.floats(0.0, 0.99)))
+    out = []
+    for _ in range(5):
+        x1 = _value(draw)
+        out.append((d, (x1, _value(draw, -3.0, 5.0)), x1 + _value(draw, -12.0, 3.0)))
+    return out
+
+
+def _prediction0(c, s):
+    """z_0 of SIHD-n's prediction, the sum formed as the step forms it."""
+    z = s[0]
+    for j in range(1, len(s)):
+        z = z + c[sihdn_kernels.TAY + j] * s[j]
+    return z
+
+
+@st.composite
+def _sihdn(draw, n):
+    h = _period(draw)
+    lo = 1.0 - 1.0 / n
+    alpha = lo + draw(st.floats(0.0, 0.9)) * (1.0 - lo)
+    mu = _logu(draw, -2.0, 2.0)
+    coef = sihd.SIHDN(h=h, n=n).coefficients
+    # row q (k = q + 1) saturates beyond thr_k = (l_k (mu h)^k / |c_k|)^(1/(k(1-alpha))): thresholds
+    # that decrease with k make every row the first saturated one for some error
+    thr = _decreasing(draw, n)
+    lambdas = [t ** (k * (1.0 - alpha)) * abs(cq) / (mu * h) ** k for k, (t, cq) in enumerate(zip(thr, coef), 1)]
+    d = sihd.SIHDN(h=h, n=n, alpha=alpha, mu=mu, lambdas=lambdas, gate=draw(st.sampled_from(["E1", "none"])))
+    c = tuple(d._c.tolist())
+    out = []
+    for e in _error_aims(draw, thr):
+        s = tuple(_value(draw) for _ in range(n))
+        out.append((d, s, _prediction0(c, s) + e))
+    return out
+
+
+@st.composite
+def _levant(draw, nd, nf):
+    h = _period(draw)
+    n = nd + 1
+    d = sihd.Levant(h=h, n=n, L=_logu(draw, -3.0, 6.0)) if nf == 0 else \
+        sihd.LevantFiltering(h=h, n=n, nf=nf, L=_logu(draw, -3.0, 6.0))
+    m = nd + 1 + nf
+    out = []
+    # sigma = z_0 - y (nf = 0) or w_1 (nf >= 1): zero, or of any magnitude, subnormal included
+    for mag in (0.0, _logu(draw, -320.0, -300.0), _logu(draw, -12.0, 3.0), _logu(draw, -3.0, 3.0)):
+        sigma = _signed(draw, mag)
+        s = [_value(draw) for _ in range(3 * m)]
+        if nf == 0:
+            y = s[0] - sigma
+            if mag == 0.0:
+                y = s[0]
+        else:
+            s[nd + 1] = sigma
+            y = _value(draw)
+        out.append((d, tuple(s), y))
+    return out
+
+
+def _cases(code: int):
+    if code in SIHDN_CODES:
+        return _sihdn(SIHDN_CODES[code])
+    if code in LEVANT_CODES:
+        return _levant(*LEVANT_CODES[code])
+    return {K.EXPLICIT: _explicit(), K.SIHD1: _sihd12(sihd.SIHD1), K.SIHD2: _sihd12(sihd.SIHD2),
+            K.IMPLICIT_LEVANT: _implicit_levant(), K.IMPLICIT_HOMOGENEOUS: _implicit_homogeneous(),
+            K.LINEAR_OBSERVER: _linear()}[code]
+
+
+# --------------------------------------------------------------------------
+# The comparison
+
+def _compiled(d, state, y):
+    """The state after ``process`` of the one sample ``y`` from ``state`` (the full width), or None
+    when it overflows (process then raises OverflowError and keeps the state)."""
+    obj = type(d).from_state({**d.state, "internal": [list(state)]})
     try:
-        d = cls(h=h, **prm)
-    except (ValueError, OverflowError):
+        obj.process(np.array([y]))
+    except OverflowError:
+        assert obj.state["internal"] == [list(state)]
         return None
-    x1 = draw(st.floats(-1e3, 1e3, allow_nan=False))
-    x2 = draw(st.floats(-1e5, 1e5, allow_nan=False))
-    # errors spread over the thresholds' scales, e = 0 included
-    mag = draw(st.sampled_from([0.0] + [10.0**k for k in range(-12, 4)]))
-    e = mag * draw(st.sampled_from([-1.0, 1.0])) * draw(st.floats(0.5, 2.0))
-    return d, x1, x2, x1 + e
+    return tuple(obj.state["internal"][0])
 
 
-def _one_step_compiled(d, x1, x2, y):
-    d.reset(x1=x1, x2=x2)
-    est = d.process(np.array([y]))
-    return tuple(float(v) for v in est.x[0])
+def _bits(values) -> list[str]:
+    return [float(v).hex() for v in values]
 
 
-def _one_step_python(d, x1, x2, y):
-    fn, c, pair = d._python_step()
-    assert pair
-    return tuple(fn(c, (x1, x2), y))
+def _finite(values) -> bool:
+    return all(math.isfinite(v) for v in values)
 
 
-@pytest.mark.parametrize("cls", KERNEL_CLASSES, ids=lambda c: c.method)
-def test_python_step_is_the_compiled_step(cls):
-    @settings(max_examples=2000 if FULL else 200)
-    @given(case=cases(cls))
-    def check(case):
-        if case is None:
-            return
-        d, x1, x2, y = case
-        try:
-            want = _one_step_compiled(d, x1, x2, y)
-        except OverflowError:
-            return  # the state overflows: process raises, step does the same (through process)
-        try:
-            got = _one_step_python(d, x1, x2, y)
-        except (ArithmeticError, ValueError):
-            return  # Python refuses an overflow the kernel turns into inf: step() goes through process
-        assert got == want or all(math.isnan(a) and math.isnan(b) for a, b in zip(got, want))
-        # the one-sample path step() takes: the same source with the constants bound
-        fin = all(math.isfinite(v) for v in want)
-        fallback = lambda y: "fallback"  # noqa: E731
-        step, state = K.one_sample_step(K.KERNELS[d.kernel].step, d._c, (x1, x2), 2, fallback, None)
-        assert step(y) == (want if fin else "fallback")
-        assert state() == (want if fin else (x1, x2))
+@pytest.mark.parametrize("code", CODES, ids=_name)
+def test_python_step_is_the_compiled_step(code):
+    kern = K.KERNELS[code]
+    probe = Instrumented(code)
+    plain = K.python_version(kern.step)
+    reached: Counter = Counter()
+    tally = Counter()
+
+    @settings(max_examples=EXAMPLES)
+    @given(cases=_cases(code))
+    def check(cases):
+        for d, state, y in cases:
+            assert d.kernel == code and len(state) == kern.width
+            fn, c, width = d._python_step()
+            assert fn is plain and width == kern.width
+            want = _compiled(d, state, y)
+            try:
+                got = fn(c, state, y)
+            except OverflowError:
+                # Python's float power and exp2 raise where the compiled step gets an infinity (an
+                # intermediate of the bracket of the implicit root, say): step() then goes through
+                # process, checked below
+                got = None
+            if got is not None:
+                run, blocks = probe.run(c, state, y)
+                assert _bits(run) == _bits(got)  # the probe does not change the arithmetic
+            fallback = lambda y: "fallback"  # noqa: E731
+            step, live = K.one_sample_step(kern.step, d._c, state, kern.nout, fallback, None)
+            if want is not None and got is not None and _finite(got):
+                assert _bits(got) == _bits(want)
+                assert _bits(step(float(y))) == _bits(want[:kern.nout])
+                assert _bits(live()) == _bits(want)
+                tally["finite"] += 1
+                reached.update(blocks)
+            else:
+                # no finite state from the plain step (it overflowed or raised): the compiled step
+                # overflows too, or step() reaches process through its fallback
+                assert want is None or got is None
+                assert step(float(y)) == "fallback" and live() == state
+                tally["through process"] += 1
 
     check()
+    assert tally["finite"] >= MIN_COMPARED, tally
+    short = {b: reached[i] for i, b in enumerate(probe.blocks) if reached[i] < MIN_PER_BLOCK}
+    assert not short, f"blocks reached fewer than {MIN_PER_BLOCK} times: {short} ({tally})"
 
 
 @pytest.mark.parametrize("cls", KERNEL_CLASSES, ids=lambda c: c.method)
@@ -99,14 +442,10 @@ def test_every_kernel_step_is_specialized(cls):
     assert "step" not in vars(d)
 
 
-def test_every_branch_is_reached_and_compared():
-    """SIHD-2 at the paper's h1 parameters: the samples below cover the three branches of (35)-(37)."""
-    d = sihd.SIHD2(h=2e-4, alpha=0.76, mu=0.74, theta1=0.98, theta2=0.37)
-    c = d.consts
-    x1, x2 = 0.3, 1.0
-    for e in (0.0, 0.5 * c["thr2"], 2.0 * c["thr2"], 2.0 * c["thr1"], -0.7 * c["thr2"]):
-        assert _one_step_python(d, x1, x2, x1 + e) == _one_step_compiled(d, x1, x2, x1 + e)
-    assert c["thr2"] < c["thr1"] < math.inf
+def test_every_code_is_drawn():
+    """The parametrization above covers the whole kernel table: every SIHD-n order and every Levant order."""
+    assert set(CODES) == {*range(6), *SIHDN_CODES, *LEVANT_CODES}
+    assert len(SIHDN_CODES) == 7 and len(LEVANT_CODES) == len(levant_kernels.ORDERS) == 28
 
 
 def test_python_version_resolves_nested_kernel_functions():
