@@ -84,6 +84,11 @@ def _data_doc(modname: str, name: str, value) -> list[str]:
 
 
 _MISSING = object()
+#: values that may be one shared object under unrelated names (small ints, interned strings): not identified by id
+_SHARED_VALUES = (int, float, complex, str, bytes, bool, type(None))
+#: the canonical names of the last generation, for the references resolved by :func:`resolve_alias`
+_CANONICAL: dict[int, str] = {}
+_ALIVE: list = []
 _SECTIONS = (("module", "Modules"), ("class", "Classes"), ("function", "Functions"),
              ("exception", "Exceptions"), ("data", "Constants"))
 
@@ -95,9 +100,11 @@ def _title(text: str, char: str) -> list[str]:
 def collect(modules: list[str]):
     """The documented modules in order, their entries, and the canonical name of every object.
 
-    Returns ``(order, entries, canonical)``: ``entries[modname]`` is a list of
-    ``(name, kind, obj)`` and ``canonical[id(obj)]`` the full name of the page
-    of a class, function, exception or module.
+    Returns ``(order, entries, canonical, keep_alive)``: ``entries[modname]``
+    is a list of ``(name, kind, obj)``, ``canonical[id(obj)]`` the full name
+    under which an object is documented (classes, functions, exceptions and
+    modules on a page of their own, constants on their module's page), and
+    ``keep_alive`` the objects those ids belong to.
     """
     order: list[str] = []
     queue = list(modules)
@@ -121,7 +128,7 @@ def collect(modules: list[str]):
             if kind == "module":
                 if obj.__name__ not in entries and obj.__name__ not in queue:
                     queue.append(obj.__name__)
-            elif kind != "data":
+            elif kind != "data" or not isinstance(obj, _SHARED_VALUES):
                 canonical.setdefault(id(obj), f"{modname}.{name}")
         entries[modname] = rows
     return order, entries, canonical, keep_alive
@@ -192,7 +199,10 @@ def generate(app) -> None:
     modules = list(app.config.sihd_api_modules)
     out = os.path.join(app.srcdir, OUT_DIR)
     os.makedirs(out, exist_ok=True)
-    order, entries, canonical, _alive = collect(modules)
+    order, entries, canonical, alive = collect(modules)
+    _CANONICAL.clear()
+    _CANONICAL.update(canonical)
+    _ALIVE[:] = alive
     written: set[str] = set()
     n_objects = 0
     for modname in order:
@@ -212,7 +222,75 @@ def generate(app) -> None:
     logger.info(f"sihd API reference: {len(order)} modules, {n_objects} object pages")
 
 
+def _chain(name: str) -> list[tuple[int, object]]:
+    """The objects along a dotted name: ``[(number of parts, object), ...]``, empty if it does not import."""
+    parts = name.split(".")
+    for i in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:i]))
+        except ImportError:
+            continue
+        chain = [(i, obj)]
+        for j in range(i, len(parts)):
+            obj = getattr(obj, parts[j], _MISSING)
+            if obj is _MISSING:
+                return []
+            chain.append((j + 1, obj))
+        return chain
+    return []
+
+
+def canonical_name(name: str) -> str | None:
+    """The documented name of what ``name`` imports to (``sihd.tuning.tune`` -> ``sihd.tune``), if documented."""
+    parts = name.split(".")
+    for n, obj in reversed(_chain(name)):
+        full = _CANONICAL.get(id(obj))
+        if full is not None:
+            return ".".join([full] + parts[n:])
+    return None
+
+
+def resolve_alias(app, env, node, contnode):
+    """Resolve a Python reference left unresolved through the name its object is documented under.
+
+    A docstring may name an object by the module that defines it
+    (``sihd.base.Differentiator.step``, ``sihd.tuning.objectives.edge_weights``)
+    or relative to its own module; the reference then points to the page of
+    that object, wherever the reference documents it.
+    """
+    if node.get("refdomain") != "py":
+        return None
+    target = node["reftarget"].lstrip(".~")
+    if not target or any(c.isspace() for c in target):
+        return None
+    candidates = [target]
+    modname, clsname = node.get("py:module"), node.get("py:class")
+    # relative names are relative to the module that defines the documented object, often not the page's module
+    contexts = [modname] if modname else []
+    page = node["refdoc"].rsplit("/", 1)[-1]
+    if node["refdoc"].startswith(OUT_DIR.replace(os.sep, "/") + "/") and _chain(page):
+        documented = _chain(page)[-1][1]
+        defined_in = documented.__name__ if isinstance(documented, types.ModuleType) else getattr(documented, "__module__", None)
+        if isinstance(defined_in, str):
+            contexts.append(defined_in)
+    for context in contexts:
+        if clsname:
+            candidates.append(f"{context}.{clsname}.{target}")
+        parts = context.split(".")
+        candidates += [".".join(parts[:i] + [target]) for i in range(len(parts), 0, -1)]
+    domain = env.get_domain("py")
+    for cand in candidates:
+        full = canonical_name(cand)
+        if full is None or full == target:
+            continue
+        found = domain.resolve_xref(env, node["refdoc"], app.builder, "obj", full, node, contnode)
+        if found is not None:
+            return found
+    return None
+
+
 def setup(app):
     app.add_config_value("sihd_api_modules", [], "env")
     app.connect("builder-inited", generate)
+    app.connect("missing-reference", resolve_alias)
     return {"parallel_read_safe": True, "parallel_write_safe": True, "version": "1"}
