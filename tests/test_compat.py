@@ -1,4 +1,8 @@
-"""Adapters: PyNumDiff-style functions and the PySINDy/derivative object."""
+"""Adapters: PyNumDiff-style functions and the PySINDy/derivative object.
+
+The adapters' packages (pynumdiff, derivative, pysindy, scikit-learn) are test dependencies: the tests
+run against the real packages and fail, rather than skip, when one is missing.
+"""
 
 import warnings
 
@@ -42,7 +46,6 @@ def test_pynumdiff_style_functions_equal_api(name):
 
 
 def test_with_real_pynumdiff_optimize():
-    pytest.importorskip("pynumdiff")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         import pynumdiff.optimize as po
@@ -80,7 +83,8 @@ def test_differentiation_object_pysindy_protocol():
 
 
 def test_with_real_derivative_package():
-    derivative = pytest.importorskip("derivative")
+    import derivative
+
     sdv.register()
     kw = dict(method="sihd2", causal=True, init="first", alpha=0.8, theta1=0.9, theta2=0.9)
     Xm = np.vstack([X, 2 * X])  # derivative's convention: time along axis 1
@@ -168,13 +172,15 @@ def test_get_set_params_and_clone():
     assert d.get_params()["theta2"] == 0.8  # a refused change leaves the object as it was
     with pytest.raises(ValueError, match="init"):
         sdv.SIHDDifferentiation(init="zero")
-    sk = pytest.importorskip("sklearn.base")
-    c = sk.clone(d)
+    from sklearn.base import clone
+
+    c = clone(d)
     assert c is not d and c.get_params() == d.get_params()
 
 
 def test_pysindy_exposes_the_parameters():
-    ps = pytest.importorskip("pysindy")
+    import pysindy as ps
+
     model = ps.SINDy(differentiation_method=sdv.SIHDDifferentiation(theta1=0.5))
     p = model.get_params()
     assert p["differentiation_method__theta1"] == 0.5
@@ -204,9 +210,10 @@ def test_defaults_tune_reference_free():
 
 
 def test_unregistered_kind_message():
-    derivative = pytest.importorskip("derivative")
     import importlib
     import sys
+
+    import derivative
 
     from derivative.differentiation import methods
 
@@ -225,7 +232,6 @@ def test_unregistered_kind_message():
 
 
 def test_pysindy_lorenz_reduced():
-    pytest.importorskip("pysindy")
     import importlib.util
     from pathlib import Path
 
