@@ -24,8 +24,8 @@ Three parts:
    cache filled (a subprocess each, wall time of the whole process, imports
    included): the first ``SIHD2(...).step()``, the first ``process()`` of 1e4
    samples, and a first ``sihd differentiate`` of a 1e4-row CSV with given
-   parameters; as the yardstick, the same process doing
-   ``import numpy, scipy.signal`` and one lfilter call.
+   parameters; as the yardstick, a process doing ``import numpy,
+   scipy.signal`` and one lfilter call, run just before each timing.
 
 The first line printed (and of the Markdown page) names the machine (cores,
 CPU model, architecture), the versions of Python, numpy, scipy, numba and
@@ -387,7 +387,7 @@ def cases():
         ("HighGain", sihd.HighGain(h=H, **gains), PyExplicit),
         ("LinearObserver", sihd.LinearObserver(h=H, theta1=0.5, theta2=0.5), PyLinear),
         ("ImplicitLevant", sihd.ImplicitLevant(h=H, **gains), PyImplicitLevant),
-        ("ImplicitHomogeneous, alpha = 0.75", sihd.ImplicitHomogeneous(h=H, alpha=0.75, **gains),
+        ("ImplicitHomogeneous, alpha = 0.75 (a Newton solve per step)", sihd.ImplicitHomogeneous(h=H, alpha=0.75, **gains),
          PyImplicitHomogeneous),
         ("SIHD-3, lambdas = 1e2 (every row saturating)", sihd.SIHDN(h=H, n=3, lambdas=1e2), PySIHD3),
         ("SIHD-4, default parameters", sihd.SIHDN(h=H, n=4), PySIHD4),
@@ -490,7 +490,8 @@ def _timed(cmd, env):
 
 
 def part_cold(args):
-    """Rows (label, s with an empty numba cache, s with the cache filled); the yardstick's row first."""
+    """Rows (label, s with an empty numba cache, s with the cache filled, and the yardstick's s
+    timed just before each); the yardstick's own row first, its times the medians of all its runs."""
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         y = noisy_rc(10_000)
@@ -502,15 +503,21 @@ def part_cold(args):
                      [sys.executable, "-m", "sihd.cli", "differentiate", csv, "--column", "y", "--time-column", "t",
                       "--method", "sihd2", "--param", "alpha=0.76", "--param", "mu=0.74", "--param", "theta1=0.98",
                       "--param", "theta2=0.37", "-o", out, "--quiet"]))
+        (_, yard_cmd), runs = runs[0], runs[1:]
+        yard = [[], []]
         for label, cmd in runs:
             env = dict(os.environ, NUMBA_CACHE_DIR=tempfile.mkdtemp(dir=tmp))
-            times = []
-            for _ in range(2):  # empty cache, then the cache the first run filled
+            times, base = [], []
+            for k in range(2):  # empty cache, then the cache the first run filled
+                # the yardstick just before: the ratio is that of the same moment of the machine
+                base.append(_timed(yard_cmd, env))
+                yard[k].append(base[-1])
                 if os.path.exists(out):
                     os.remove(out)
                 times.append(_timed(cmd, env))
-            rows.append((label, *times))
-    return rows
+            rows.append((label, times[0], times[1], base[0], base[1]))
+    m0, m1 = statistics.median(yard[0]), statistics.median(yard[1])
+    return [(YARDSTICK_COLD, m0, m1, m0, m1)] + rows
 
 
 # ---------------------------------------------------------------- reports
@@ -535,22 +542,21 @@ def print_report(args, step_rows, process, cold_rows):
     print(machine_line())
     if step_rows is not None:
         print(f"\n1. step(): median of {args.passes} passes over {args.steps} samples, one call per sample")
-        print(f"{'scheme':48s} {'step() us':>10s} {'Python us':>10s} {'ratio':>7s}")
+        print(f"{'scheme':60s} {'step() us':>10s} {'Python us':>10s} {'ratio':>7s}")
         for label, t_sihd, t_py, r in step_rows:
-            print(f"{label:48s} {t_sihd * 1e6:10.3f} {t_py * 1e6:10.3f} {r:7.2f}")
+            print(f"{label:60s} {t_sihd * 1e6:10.3f} {t_py * 1e6:10.3f} {r:7.2f}")
     if process is not None:
         rows, lf, floor = process
         print(f"\n2. process() on {args.n} samples, one channel, median of {args.passes} passes")
-        print(f"{'scheme':48s} {'ns/sample':>10s} {'x lfilter':>10s}")
-        print(f"{'lfilter, 2nd-order Butterworth (yardstick)':48s} {lf * 1e9:10.2f} {1.0:10.2f}")
+        print(f"{'scheme':60s} {'ns/sample':>10s} {'x lfilter':>10s}")
+        print(f"{'lfilter, 2nd-order Butterworth (yardstick)':60s} {lf * 1e9:10.2f} {1.0:10.2f}")
         for label, s, r in rows + [floor]:
-            print(f"{label:48s} {s * 1e9:10.2f} {r:10.2f}")
+            print(f"{label:60s} {s * 1e9:10.2f} {r:10.2f}")
     if cold_rows is not None:
         print("\n3. first use in a new process, wall time of the whole process")
-        base = cold_rows[0]
-        for label, cold, warm in cold_rows:
-            print(f"{label:48s} empty cache {cold:6.2f} s ({cold / base[1]:4.2f}x), "
-                  f"filled {warm:6.2f} s ({warm / base[2]:4.2f}x)")
+        for label, cold, warm, y0, y1 in cold_rows:
+            print(f"{label:60s} empty cache {cold:6.2f} s ({cold / y0:4.2f}x), "
+                  f"filled {warm:6.2f} s ({warm / y1:4.2f}x)")
 
 
 def markdown(args, step_rows, process, cold_rows) -> str:
@@ -602,17 +608,17 @@ def markdown(args, step_rows, process, cold_rows) -> str:
                 "`log2`, an `exp2`, two multiply-adds; no branch, no check, no store per sample): a scheme "
                 "whose projector saturates evaluates `|e|^a` on the recursion's critical path, and no "
                 "implementation computing it with the C library's `exp2` and `log2` runs faster than this "
-                "loop. In the linear regime (no projector saturated, e.g. `LinearObserver`) no power is "
-                "evaluated.", ""]
+                "loop. In the linear regime (every projector inside its domain; `LinearObserver` is SIHD-2 "
+                "always there) no power is evaluated.", ""]
     if cold_rows is not None:
-        base = cold_rows[0]
         out += ["## First use", "",
                 "Each call in a new Python process with an empty numba cache, then again with the cache that "
-                "run filled; the wall time of the whole process, imports included. The yardstick (first row) is "
-                "the same process importing numpy and scipy.signal and making one `lfilter` call.", "",
+                "run filled; the wall time of the whole process, imports included. The yardstick is a process "
+                "importing numpy and scipy.signal and making one `lfilter` call, run just before each timing; "
+                "each ratio is to that run, and its first row gives the medians of its runs.", "",
                 "| first call | empty cache, s | ratio | cache filled, s | ratio |", "|---|---:|---:|---:|---:|"]
-        out += [f"| {label} | {cold:.2f} | {cold / base[1]:.2f} | {warm:.2f} | {warm / base[2]:.2f} |"
-                for label, cold, warm in cold_rows]
+        out += [f"| {label} | {cold:.2f} | {cold / y0:.2f} | {warm:.2f} | {warm / y1:.2f} |"
+                for label, cold, warm, y0, y1 in cold_rows]
         out += ["", "A stream of `step()` calls compiles no loop. The first `process()` of a scheme compiles "
                 "its loop once per machine (kept in numba's cache); while it compiles, the command line prints "
                 "one line on stderr and the library logs it at INFO level (logger `sihd.kernels`).", ""]
