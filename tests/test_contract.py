@@ -39,14 +39,11 @@ def _typical(cls):
     sp = get_space(cls.method, h=H)
     lo = np.array([b[0] for b in sp.internal_bounds()])
     hi = np.array([b[1] for b in sp.internal_bounds()])
-    for frac in (0.5, 0.3, 0.7):
-        prm = cls.from_search(sp.as_dict(sp.to_natural(lo + frac * (hi - lo))))
-        try:
-            cls(h=H, **prm).process(_signal())
-            return {k: v for k, v in prm.items() if k in cls.param_ranges}
-        except (OverflowError, ValueError):
-            continue
-    raise AssertionError(f"{cls.method}: no usable point in the middle of its search space")
+    prm = cls.from_search(sp.as_dict(sp.to_natural(lo + 0.5 * (hi - lo))))
+    # the middle of a search space is a usable candidate: it runs on the test signal (an error here,
+    # an overflow included, is a failure of the space's declaration, not a point to skip)
+    cls(h=H, **prm).process(_signal())
+    return {k: v for k, v in prm.items() if k in cls.param_ranges}
 
 
 @pytest.fixture(params=CLASSES, ids=lambda c: c.method, scope="module")

@@ -8,7 +8,7 @@ import os
 
 import numpy as np
 import pytest
-from hypothesis import assume, event, given, settings
+from hypothesis import assume, event, example, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import fsolve
 
@@ -204,13 +204,46 @@ def _check_theorem1(h, alpha, mu, p_M, hb, kind, w, margin, k0):
     assert r.status == "confirmed", r.message
     assert r.max_e2 <= bnd.e2 + r.tol_e2
     assert r.max_e1 <= bnd.e1 + r.tol_e1
-    # (28): on SD, e1 = h*e2 exactly (up to rounding)
-    np.testing.assert_allclose(r.e1[r.steady_start:], h * r.e2[r.steady_start:], rtol=0,
-                               atol=r.tol_e1 + h * r.tol_e2)
+    # (28): on SD, e1 = h*e2 exactly up to rounding
+    _assert_e1_is_h_e2(r, h, _perturbation(kind, p_M, w), x20)
+
+
+#: the unit roundoff of float64 (half an ulp of 1)
+_U = np.finfo(np.float64).eps / 2.0
+
+
+def _assert_e1_is_h_e2(r, h, p, x20):
+    """``e1 = h*e2`` (28) in the steady window, to the rounding of the recursion that forms both sides.
+
+    Inside SD with theta1 = 0, SIHD-1 sets ``x1h+ = y + h*x2h+`` and the truth is
+    ``x1+ = x1 + h*x2+`` with ``y = x1``, so ``e1 = x1+ - x1h+`` and ``h*e2 = h*(x2+ - x2h+)``
+    agree exactly in real arithmetic. Seven roundings separate the computed sides, each at
+    most u = eps/2 relative to the value it rounds: ``h*x2+`` and ``h*x2h+`` (the products),
+    ``x1+`` and ``x1h+`` (the sums), ``e1`` (the difference), ``e2`` and ``h*e2``. To first
+    order ``|e1 - h*e2| <= u*(|h x2+| + |h x2h+| + |x1+| + |x1h+| + |e1| + 2|h e2|)``, per sample,
+    with ``|x1h+| <= |x1+| + |e1|`` and ``|x2h+| <= |x2+| + |e2|``. The check allows that bound
+    plus 4 ulps of the compared values (4*eps*max(|e1|, |h e2|)) and 8 subnormal steps (the
+    relative bounds do not hold below the normal range). The scale is that of the estimates,
+    not only of the truth: in a limit cycle the errors dwarf the signal.
+    """
+    n = r.e1.size - 1
+    pa = np.asarray(p(r.t) if callable(p) else np.full(n + 1, p), dtype=np.float64)
+    x1, x2 = T.discrete_double_integrator(h, pa, 0.0, x20)
+    i = slice(r.steady_start, None)
+    e1, e2 = r.e1[i], r.e2[i]
+    he2 = h * e2
+    bound = _U * (2.0 * h * np.abs(x2[i]) + h * np.abs(e2) + 2.0 * np.abs(x1[i]) + 2.0 * np.abs(e1) + 2.0 * np.abs(he2))
+    tol = bound + 4.0 * 2.0 * _U * np.maximum(np.abs(e1), np.abs(he2)) + 8.0 * 5e-324
+    off = np.abs(e1 - he2)
+    worst = int(np.argmax(off - tol))
+    assert np.all(off <= tol), (f"e1 - h*e2 = {e1[worst] - he2[worst]!r} at steady sample {worst} (e1 = {e1[worst]!r}, "
+                                f"h*e2 = {he2[worst]!r}), allowed {tol[worst]!r}")
 
 
 test_sihd1_steady_state_satisfies_theorem1_when_conditions_hold = settings(max_examples=30)(
-    _T1_GIVEN(_check_theorem1))
+    # a limit cycle whose errors (0.02) dwarf the signal (2e-4): the rounding of e1 = h*e2 is that of the errors
+    example(h=0.021557914962813347, alpha=0.5, mu=1.0, p_M=0.125, hb=2.0, kind="sine", w=117.0, margin=1.0,
+            k0=0.0)(_T1_GIVEN(_check_theorem1)))
 test_sihd1_theorem1_exhaustive = pytest.mark.slow(settings(max_examples=500)(_T1_GIVEN(_check_theorem1)))
 
 

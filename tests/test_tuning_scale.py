@@ -57,13 +57,13 @@ def grid_best(run, grid, y_tune, ref_tune, y_test, ref_test):
     """Held-out SSE of the grid point with the lowest tuning SSE."""
     best, best_p = math.inf, None
     for p in grid:
-        try:
-            with np.errstate(all="ignore"):
-                s = held_out(run(y_tune, *p), ref_tune)
-        except (ValueError, OverflowError):
-            continue
+        # every grid point is a stable filter (the grids stay inside each filter's stable range):
+        # an error or a non-finite score is a failure, not a point to pass over
+        s = held_out(run(y_tune, *p), ref_tune)
+        assert math.isfinite(s), (p, s)
         if s < best:
             best, best_p = s, p
+    assert best_p is not None and len(grid) > 0
     return held_out(run(y_test, *best_p), ref_test), best_p
 
 
