@@ -18,6 +18,7 @@ H = 1e-3
 T = np.arange(1500) * H
 X = np.sin(2 * np.pi * 2 * T) + 1e-3 * np.random.default_rng(0).standard_normal(T.size)
 DX = 4 * np.pi * np.cos(4 * np.pi * T)
+EPS = np.finfo(float).eps  # one ulp of 1.0: tolerances are multiples of it times the compared scale
 
 
 @pytest.mark.parametrize("name", [pytest.param(m, marks=() if m == "sihd2" else pytest.mark.slow) for m in spd.METHODS])
@@ -53,7 +54,9 @@ def test_with_real_pynumdiff_optimize():
     params, value = po.optimize(spd.sihd2, X, H, dxdt_truth=DX, parallel=False, maxiter=3)
     _, dxdt = spd.sihd2(X, H, **params)  # PyNumDiff calls the function with the parameters alone
     rmse = float(np.sqrt(np.mean((dxdt - DX) ** 2)))
-    assert value == pytest.approx(rmse, rel=1e-6)  # pynumdiff's rmse, padding 0
+    # pynumdiff's rmse (padding 0) is the same mean of X.size squares, summed in another order: they differ by
+    # less than X.size ulps (the bound of a sum's rounding; about one ulp is typical)
+    assert value == pytest.approx(rmse, rel=X.size * EPS)
     assert rmse < 0.1 * np.sqrt(np.mean(DX**2))
 
 
@@ -120,7 +123,8 @@ def test_sihd2_at_sample_is_the_corrected_sample():
     est = d.process(y)
     at = so.at_samples(d, est.x)[:, 0]
     prior = np.r_[y[0], est.x1[:-1]]
-    np.testing.assert_allclose(at, y - 0.3 * (y - prior), rtol=0, atol=1e-12)
+    # x1 - h*x2 undoes the addition of h*x2 (|h*x2| <= 0.02 here): a rounding or two of values below 1.1
+    np.testing.assert_allclose(at, y - 0.3 * (y - prior), rtol=0, atol=8 * EPS * np.max(np.abs(y)))
 
 
 def test_zero_phase_mode_cancels_the_lag():
@@ -144,10 +148,12 @@ def test_zero_phase_mode_cancels_the_lag():
     assert rms(zero.x2) < 0.3 * rms(causal.x2)
     # linear in-domain scheme: theta = 0 zero-phase is the central difference, exactly up to rounding
     z0 = so.estimate(y, H, init="first", theta1=0.0, theta2=0.0).x2
-    np.testing.assert_allclose(z0[1:-1], (y[2:] - y[:-2]) / (2 * H), rtol=1e-9, atol=1e-6)
-    # time-reversal symmetry: the reversed record gives minus the reversed derivative
+    # both divide differences of samples by h: a few ulps of max|y| divided by h
+    np.testing.assert_allclose(z0[1:-1], (y[2:] - y[:-2]) / (2 * H), rtol=0, atol=8 * EPS * np.max(np.abs(y)) / H)
+    # time-reversal symmetry: the reversed record gives minus the reversed derivative, bit for bit (the same two
+    # passes, averaged in the other order: a sum of two floats does not depend on the order)
     zr = so.estimate(y[::-1], H, **p).x2
-    np.testing.assert_allclose(zr[::-1], -zero.x2, rtol=1e-9, atol=1e-9)
+    np.testing.assert_array_equal(zr[::-1], -zero.x2)
 
 
 def test_offline_arguments_are_checked():
@@ -202,7 +208,8 @@ def test_defaults_tune_reference_free():
     assert rms(got) < 0.1 * rms(backward)
     # explicit parameters win: no tuning
     d2 = sdv.SIHDDifferentiation(theta1=0.0, theta2=0.0, causal=True, init="first")
-    np.testing.assert_allclose(d2(y, H)[1:], np.diff(y) / H, rtol=1e-9, atol=1e-6)
+    # the backward difference, formed as x2 + (y - x1)/h: a few ulps of max|y| divided by h
+    np.testing.assert_allclose(d2(y, H)[1:], np.diff(y) / H, rtol=0, atol=8 * EPS * np.max(np.abs(y)) / H)
     assert d2.tuned_params_ is None
     # the PyNumDiff functions tune too when given no parameter
     _, dxp = spd.sihd2(y, H)
@@ -256,16 +263,22 @@ def test_flat_family_is_exact_for_cubics_zero_phase():
     assert fam.shape[1] == 2 and fam.shape[0] >= 30
     assert np.all(np.diff(fam[:, 0]) > 0) and np.all(np.diff(fam[:, 1]) > 0)  # one bandwidth parameter
     t = np.arange(3000) * H
+    checked = 0
     for th1, th2 in fam[::10]:
         # flat to fourth order: G(w) - 1 scales as w**4 (16 times larger at twice the frequency)
         g1, g2 = so.zero_phase_gain(th1, th2, np.array([1e-2, 2e-2])) - 1.0
         assert 14.0 < g2 / g1 < 18.0, (th1, th2, g1, g2)
         # the transfer function of zero_phase_gain is the kernel's: the zero-phase derivative of a cubic is exact
         e = so.estimate(t ** 3, H, "linear_observer", theta1=th1, theta2=th2)
+        # exact but for rounding: the state's roundings (a few ulps of |x2| <= 27 each step) accumulate over
+        # the map's memory, longer as theta1 grows; the largest error over these pairs is 1.1e-8 (theta1 = 0.85),
+        # and 1e-7 (5e-9 relative to max|3 t^2| = 18.7 on the compared samples) leaves ten times that
         np.testing.assert_allclose(e.x2[500:-500], 3 * t[500:-500] ** 2, rtol=0, atol=1e-7)
         # SIHD-2 with mu = 1e5 stays inside its sliding domain: the linear observer's estimates, bit for bit
         e2 = so.estimate(t ** 3, H, "sihd2", theta1=th1, theta2=th2, mu=1e5, alpha=0.75)
         np.testing.assert_array_equal(e2.x2, e.x2)
+        checked += 1
+    assert checked == len(fam[::10]) >= 3
 
 
 def test_zero_phase_alpha_beta_properties():
@@ -273,26 +286,38 @@ def test_zero_phase_alpha_beta_properties():
     # a quadratic is continued exactly at both ends: exact derivative and signal at every sample
     y = 1.0 + 2.0 * t + 3.0 * t ** 2
     x, dx, p = so.zero_phase_alpha_beta(y, H)
+    # away from the ends, rounding only: a few ulps of max|y| divided by h
+    u = EPS * np.max(np.abs(y)) / H
+    np.testing.assert_allclose(dx[50:-50], 2.0 + 6.0 * t[50:-50], rtol=0, atol=8 * u)
+    # at the ends, what is left of the start-up transient of each pass, which starts pad samples out where
+    # rho**pad <= 1e-6: 1e-6 of the start-up fit's error (a few 1e-2 here), 2.9e-8 measured; 1e-6 relative to
+    # max|dx| = 20 is 5e-8, 35 times that
     np.testing.assert_allclose(dx, 2.0 + 6.0 * t, rtol=0, atol=1e-6)
+    # x integrates dx: those end errors over a few samples of h (h * 2.9e-8 * a few, 3.8e-11 measured)
     np.testing.assert_allclose(x, y, rtol=0, atol=1e-9)
     assert set(p) == {"alpha", "mu", "theta1", "theta2"}
     # the signal is the antiderivative of the derivative (trapezoid rule): one filter for both
     rng = np.random.default_rng(4)
     yn = np.sin(2 * np.pi * 2 * t) + 1e-2 * rng.standard_normal(t.size)
     x, dx, p = so.zero_phase_alpha_beta(yn, H)
-    np.testing.assert_allclose(np.diff(x) / H, 0.5 * (dx[1:] + dx[:-1]), rtol=0, atol=1e-8)
-    assert abs(np.mean(yn - x)) < 1e-12  # the constant fits y best
+    # x is the trapezoid sum scaled back (three roundings of |x| each sample): differenced and divided by h,
+    # some ulps of max|x| divided by h (19 measured); 64 leaves three times that
+    un = EPS * np.max(np.abs(yn)) / H
+    np.testing.assert_allclose(np.diff(x) / H, 0.5 * (dx[1:] + dx[:-1]), rtol=0, atol=64 * un)
+    assert abs(np.mean(yn - x)) < 8 * EPS * np.max(np.abs(yn))  # the constant fits y best, to rounding
     # more noise, narrower bandwidth (larger theta1)
     th = [so.zero_phase_alpha_beta(np.sin(2 * np.pi * 2 * t) + s * rng.standard_normal(t.size), H)[2]["theta1"]
           for s in (1e-3, 1e-2, 1e-1)]
     assert th[0] < th[1] < th[2], th
     # accurate at the ends as in the middle
-    err = np.abs(dx - DX[: t.size] if t.size <= DX.size else dx - 4 * np.pi * np.cos(4 * np.pi * t))
-    assert err[:50].max() < 3 * err[500:-500].max() + 1e-9
+    err = np.abs(dx - 4 * np.pi * np.cos(4 * np.pi * t))
+    assert err[:50].max() < 3 * err[500:-500].max()
     # the columns: one parameter set, each column its own units
     x2, dx2, p2 = so.zero_phase_alpha_beta(np.c_[yn, 100.0 * yn], H)
-    np.testing.assert_allclose(dx2[:, 1], 100.0 * dx2[:, 0], rtol=1e-9, atol=1e-9)
-    np.testing.assert_allclose(dx2[:, 0], dx, rtol=1e-9, atol=1e-9)
+    # each column is scaled to unit RMS deviation, which rounds each sample by an ulp or so; the derivative
+    # divides those roundings by h: a few ulps of the column's max divided by h (0.2-0.3 measured)
+    np.testing.assert_allclose(dx2[:, 1], 100.0 * dx2[:, 0], rtol=0, atol=8 * 100.0 * un)
+    np.testing.assert_allclose(dx2[:, 0], dx, rtol=0, atol=8 * un)
     # irregular times
     ti = np.cumsum(np.r_[0.0, rng.uniform(0.5e-3, 1.5e-3, 2999)])
     xi, dxi, _ = so.zero_phase_alpha_beta(np.sin(2 * np.pi * 2 * ti), float(np.median(np.diff(ti))), t=ti)
