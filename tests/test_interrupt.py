@@ -178,20 +178,11 @@ REPRO = ["reproduce", "--maxiter", "2", "--popsize", "3", "--restarts", "1", "--
          "--duration", "0.2", "--quiet"]
 
 
-def _repro_available():
-    try:
-        import sihd.experiments.reproduce  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
 def _tmpdirs(directory, name):
     return glob.glob(os.path.join(directory, "." + name + ".*.tmp")) + \
         glob.glob(os.path.join(directory, "." + name + ".*.old"))
 
 
-@pytest.mark.skipif(not _repro_available(), reason="sihd.experiments.reproduce is not there")
 @pytest.mark.parametrize("existing", [False, True], ids=["new-output", "force-over-existing"])
 def test_sigint_reproduce_while_writing(tmp_path, existing):
     """SIGINT once ``sihd reproduce`` has started writing its output directory."""
@@ -218,7 +209,6 @@ def test_sigint_reproduce_while_writing(tmp_path, existing):
     assert sorted(os.listdir(tmp_path)) == (["rep"] if existing else [])
 
 
-@pytest.mark.skipif(not _repro_available(), reason="sihd.experiments.reproduce is not there")
 def test_sigint_reproduce_while_computing(tmp_path):
     """SIGINT while simulating/tuning (after start-up, before any output): nothing written."""
     out = tmp_path / "rep"
@@ -339,8 +329,6 @@ def test_atomic_open_interrupted_at_the_rename(tmp_path, monkeypatch, force, pyt
 
 @pytest.fixture(scope="module")
 def tiny_result():
-    if not _repro_available():
-        pytest.skip("sihd.experiments.reproduce is not there")
     from sihd.experiments import reproduce as rp
 
     return rp.run(rp.Config(duration=0.2, maxiter=2, popsize=3, restarts=1, robust=1, heldout=1))

@@ -97,9 +97,13 @@ def test_sse_of_records_is_the_mean_of_the_columns_sse():
     rng = np.random.default_rng(5)
     est, ref = rng.standard_normal((41, 3)), rng.standard_normal((41, 3))
     per = [M.sse(est[:, j], ref[:, j]) for j in range(3)]
-    assert M.sse(est, ref) == pytest.approx(np.mean(per), rel=1e-15)
+    # both sides sum the same nonnegative squares in different orders: each sum of k terms is within
+    # k*u of the exact one (u = eps/2, the bound of recursive summation), so 123 terms and the means'
+    # few roundings differ by at most about 2*123*u = 123*eps relative; 2*123*eps leaves a margin of 2
+    rel = 2 * est.size * np.finfo(np.float64).eps
+    assert M.sse(est, ref) == pytest.approx(np.mean(per), rel=rel, abs=0.0)
     assert M.sse(est[:, :1], ref[:, :1]) == M.sse(est[:, 0], ref[:, 0])
-    assert M.sse(est, ref, start=0) == pytest.approx(np.mean((est - ref) ** 2), rel=1e-15)
+    assert M.sse(est, ref, start=0) == pytest.approx(np.mean((est - ref) ** 2), rel=rel, abs=0.0)
     with pytest.raises(ValueError, match="shape"):
         M.sse(est, ref[:, 0])
     with pytest.raises(ValueError, match="shape"):

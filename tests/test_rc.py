@@ -207,8 +207,6 @@ def test_agrees_with_the_benchmark_baseline_on_the_scored_half():
     zero; past the transient both are the same filter, so the scored SSE is the same."""
     import sihd
 
-    if "butterworth_highpass" not in sihd.methods.REGISTRY:
-        pytest.skip("sihd.baselines.ButterworthHighpass is not available")
     rec = rc.rc_experiment(2e-4, seed=0)
     mine = butterworth_derivative(rec.v_c, rec.h)
     theirs = sihd.make("butterworth_highpass", rec.h).process(rec.v_c).x2

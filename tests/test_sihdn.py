@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 from conftest import FULL
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import sihd
@@ -93,6 +93,13 @@ def test_order_two_with_the_e1_gate_is_sihd2_one_step_from_any_state(case):
     sn.reset(x1=x1, x2=x2)  # the state predicts (x1, x2) at the sample
     b = sn.process(np.array([y])).x[0]
     z1 = b[0] + h * b[1]  # SIHD-n's prediction of the next sample, SIHD-2's x1
+    # The two compute the same map by other operations (SIHD-n: Taylor terms, a shared exp2/log2 chain for
+    # the powers, thresholds from other logarithms), each within a few tens of ulps of the exact value
+    # (sihd.kernels.power); 1e-12 relative to the largest term of the update (|x2|, the correction
+    # |e|/h, the result) is that with a margin of about 100. Errors this close to a threshold may take
+    # the other branch in one of the two (the thresholds themselves differ in their last bits): left out.
+    for thr in (s2.consts["thr1"], s2.consts["thr2"]):
+        assume(not (math.isfinite(thr) and abs(abs(y - x1) - thr) <= 1e-9 * thr))
     scale = abs(a[1]) + abs(x2) + abs(y - x1) / h
     assert abs(b[1] - a[1]) <= 1e-12 * scale + 1e-300
     assert abs(z1 - a[0]) <= 1e-12 * (abs(a[0]) + abs(y) + h * scale) + 1e-300
