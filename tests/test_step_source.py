@@ -45,7 +45,7 @@ SCHEMES = [
 
 
 def _signal(n=200):
-    # a sine with noise: the errors cross the SIHD thresholds both ways (both branches taken)
+    # a sine with a little noise, the same on every run (seeded)
     t = np.arange(n) * H
     return np.sin(7.0 * t) + 1e-3 * np.random.default_rng(0).standard_normal(n)
 

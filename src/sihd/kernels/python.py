@@ -49,6 +49,7 @@ import inspect
 import linecache
 import logging
 import math
+import struct
 import textwrap
 import types
 
@@ -152,8 +153,10 @@ def code_difference(a: types.CodeType, b: types.CodeType) -> str | None:
 def _same_constant(x, y) -> bool:
     if type(x) is not type(y):
         return False
-    if isinstance(x, (float, complex)):
-        return repr(x) == repr(y)  # the bits: repr round-trips a float and tells -0.0 from 0.0
+    if isinstance(x, float):
+        return struct.pack("<d", x) == struct.pack("<d", y)  # the bits: -0.0 is not 0.0, nor one NaN another
+    if isinstance(x, complex):
+        return _same_constant(x.real, y.real) and _same_constant(x.imag, y.imag)
     if isinstance(x, tuple):
         return len(x) == len(y) and all(_same_constant(u, v) for u, v in zip(x, y))
     if isinstance(x, frozenset):
