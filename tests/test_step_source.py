@@ -221,7 +221,8 @@ def _sihd2_takes_the_process_path(monkeypatch, caplog, rec, target, reason):
     assert len(records) == 1, [r.getMessage() for r in records]
     assert records[0].levelno == logging.WARNING
     msg = records[0].getMessage()
-    assert msg.startswith("step() of sihd2 runs through process() (the same results, slower): "), msg
+    assert msg.startswith("the kernel step step_sihd2 has no one-sample path; step() runs through process() "
+                          "(the same results, slower): "), msg
     assert reason in msg, msg
     with pytest.raises(K.SourceProblem, match="^" + re.escape(reason)):
         K.one_sample_step(step_sihd2, sihd.SIHD2(h=H)._c, (0.0, 0.0), 2, None, None)

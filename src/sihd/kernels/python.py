@@ -528,17 +528,13 @@ def _log_once(fn, exc: SourceProblem) -> None:
     if fn in _LOGGED:
         return
     _LOGGED.add(fn)
-    LOG.warning("step() of %s runs through process() (the same results, slower): %s",
+    LOG.warning("the kernel step %s has no one-sample path; step() runs through process() (the same results, slower): %s",
                 _kernel_name(fn), exc)
 
 
 def _kernel_name(fn) -> str:
-    from .notice import scheme_name  # at call time: the table is built after this module
-    from .steps import KERNELS
-
-    for code, spec in KERNELS.items():
-        if spec.step is fn:
-            return scheme_name(code)
+    # the step function's own name (``step_sihd2``, ``step_n3``): this module sits below the
+    # kernel table, so it does not look the scheme up there
     return fn.py_func.__name__
 
 
