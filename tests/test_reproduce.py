@@ -14,7 +14,7 @@ from sihd.cli import main
 from sihd.experiments import reproduce as rp
 from sihd.experiments import theory as th
 from sihd.experiments.reproduce.config import FIGURES, SIMULATION_ONLY, restarts_of
-from sihd.experiments.reproduce.report import _a_reduction, _survival_text, command_line, report_markdown, table_markdown
+from sihd.experiments.reproduce.text import _a_reduction, _survival_text, command_line, report_markdown, table_markdown
 from sihd.experiments.theory.config import FIGURES as THEORY_FIGURES
 from sihd.io import read_table
 from sihd.signals.rc import rc_experiment

@@ -36,7 +36,7 @@ run), :func:`check_out` (refuses an output directory before any work),
 the docs page written) and :data:`OUTPUT_FILES` (the names of the files a
 run writes). Modules: :mod:`.config` (also :data:`~.config.METHODS` and
 :class:`~.config.SignalSpec`), :mod:`.spaces` (the search spaces),
-:mod:`.experiment` (the computation), :mod:`.report` (the text of the
+:mod:`.experiment` (the computation), :mod:`.text` (the text of the
 leaderboard and the docs page) and :mod:`.outputs` (the files, and
 :func:`~.outputs.regenerate_docs`).
 """
@@ -44,6 +44,6 @@ leaderboard and the docs page) and :mod:`.outputs` (the files, and
 from .config import OUTPUT_FILES, Config
 from .experiment import run
 from .outputs import check_out, write_outputs
-from .report import report
+from .text import report
 
 __all__ = ["Config", "run", "report", "check_out", "write_outputs", "OUTPUT_FILES"]

@@ -19,7 +19,7 @@ from ...io import (atomic_write_bytes, atomic_write_text, check_new_file, check_
                   json_text, output_directory)
 from ...plots import bench as plots
 from .config import OUTPUT_FILES
-from .report import CSV_METRICS, docs_markdown, leaderboard_csv, leaderboard_markdown
+from .text import CSV_METRICS, docs_markdown, leaderboard_csv, leaderboard_markdown
 
 __all__ = ["write_outputs", "regenerate_docs", "check_out", "not_previous_run", "COMMAND"]
 
@@ -82,7 +82,7 @@ def write_outputs(results: dict, out, *, force: bool = False, docs=None) -> list
     force : bool
         Replace the output of an earlier run (and the docs page).
     docs : str or os.PathLike, optional
-        Also write the docs page (:func:`~.report.docs_markdown`) there.
+        Also write the docs page (:func:`~.text.docs_markdown`) there.
 
     Returns
     -------

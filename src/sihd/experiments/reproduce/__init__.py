@@ -34,7 +34,7 @@ work), :func:`write_outputs` (the results in, the output directory written)
 and :data:`OUTPUT_FILES` (the names of the files every run writes; the data
 files ``data_h<h>.csv``, ``train_h<h>.csv`` and ``heldout_h<h>.csv`` of
 each period and the ``theory/`` directory come beside them). Modules:
-:mod:`.config`, :mod:`.experiment` (the computation), :mod:`.report` (the
+:mod:`.config`, :mod:`.experiment` (the computation), :mod:`.text` (the
 text of ``table.md``, ``report.md`` and the summary) and :mod:`.outputs`
 (the files).
 """
@@ -42,6 +42,6 @@ text of ``table.md``, ``report.md`` and the summary) and :mod:`.outputs`
 from .config import OUTPUT_FILES, Config
 from .experiment import run
 from .outputs import check_out, write_outputs
-from .report import report
+from .text import report
 
 __all__ = ["Config", "run", "report", "check_out", "write_outputs", "OUTPUT_FILES"]

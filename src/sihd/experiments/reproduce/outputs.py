@@ -21,7 +21,7 @@ from ...plots import reproduce as plots
 from ..theory.config import OUTPUT_FILES as THEORY_FILES
 from ..theory.outputs import write_files as write_theory_files
 from .config import DATA_PREFIXES, MARKER, OUTPUT_FILES, h_name
-from .report import report_markdown, table_markdown
+from .text import report_markdown, table_markdown
 
 __all__ = ["write_outputs", "check_out", "not_previous_run", "COMMAND"]
 

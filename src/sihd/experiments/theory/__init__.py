@@ -33,13 +33,13 @@ summary printed at the end of a run), :func:`check_out` (refuses an output
 directory before any work), :func:`write_outputs` (the results in, the
 output directory written) and :data:`OUTPUT_FILES` (the names of the files a
 run writes). Modules: :mod:`.config`, :mod:`.experiment` (the computation),
-:mod:`.report` (the printed summary) and :mod:`.outputs` (the files;
+:mod:`.text` (the printed summary) and :mod:`.outputs` (the files;
 ``sihd reproduce`` adds the quick report's to its own).
 """
 
 from .config import OUTPUT_FILES, Config
 from .experiment import run
 from .outputs import check_out, write_outputs
-from .report import report
+from .text import report
 
 __all__ = ["Config", "run", "report", "check_out", "write_outputs", "OUTPUT_FILES"]
