@@ -218,7 +218,7 @@ def _explicit(draw):
     return out
 
 
-def _sihd_gains(draw, alpha, mu, h, thr1, thr2, theta1, theta2):
+def _sihd_gains(alpha, mu, h, thr1, thr2, theta1, theta2):
     """lambda1, lambda2 whose projector thresholds are thr1, thr2 (the formulas of paper_consts)."""
     l1 = thr1 ** (1.0 - alpha) * (1.0 - theta1) / (mu * h)
     l2 = thr2 ** (2.0 - 2.0 * alpha) * (1.0 - theta2) / (mu * h) ** 2
@@ -231,7 +231,7 @@ def _sihd12(draw, cls):
     alpha = draw(st.floats(0.5, 0.95))
     theta1, theta2 = draw(st.floats(0.0, 0.99)), draw(st.floats(0.0, 0.99))
     thr = _decreasing(draw, 2, -6.0, 2.0)
-    l1, l2 = _sihd_gains(draw, alpha, mu, h, *thr, theta1, theta2)
+    l1, l2 = _sihd_gains(alpha, mu, h, *thr, theta1, theta2)
     prm = dict(h=h, alpha=alpha, mu=mu, lambda1=l1, lambda2=l2, theta1=theta1)
     if cls is sihd.SIHD2:
         prm["theta2"] = theta2
