@@ -169,7 +169,7 @@ def test_user_facing_text_describes_the_software(word):
 
 
 # --------------------------------------------------------------------------- user-facing text
-ROOT = SRC.parent.parent
+ROOT = Path(__file__).resolve().parents[1]  # the checkout (sihd may be installed elsewhere)
 #: what user-facing text never says: workspace paths, the CI's own scripts, the load of the machine a figure
 #: was measured on, and the acceptance words of a checklist ("met" / "not met") or of the work tracker
 FORBIDDEN = {

@@ -11,7 +11,9 @@ malformed input, 130 interrupted, 141 standard output closed by its reader.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
+import logging
 import os
 import sys
 from typing import Iterable
@@ -86,8 +88,12 @@ def main(argv=None) -> int:
     if not getattr(args, "command", None):
         parser.print_help(sys.stderr)
         return 2
-    if not getattr(args, "quiet", False):
-        _show_compile_notices()
+    with _compile_notices(not getattr(args, "quiet", False)):
+        return _run(args)
+
+
+def _run(args) -> int:
+    """Run the parsed sub-command; its failures become one line on stderr and an exit code."""
     try:
         return int(_module(args.command).run(args) or 0)
     except (InputError, OutputExistsError) as exc:
@@ -111,13 +117,27 @@ def main(argv=None) -> int:
         return 1
 
 
-def _show_compile_notices() -> None:
-    """Print the kernels' compile notices (INFO records of ``sihd.kernels``) on stderr."""
-    import logging
+@contextlib.contextmanager
+def _compile_notices(show: bool):
+    """Print the kernels' compile notices (INFO records of ``sihd.kernels``) on stderr while
+    one command runs.
 
+    The logger is restored afterwards, so that a program (or a test) calling :func:`main`
+    in-process keeps its own logging set-up and no handler outlives the stream it writes to.
+    """
+    if not show:
+        yield
+        return
     log = logging.getLogger("sihd.kernels")
     handler = logging.StreamHandler(sys.stderr)
     handler.setFormatter(logging.Formatter("sihd: %(message)s"))
+    level, propagate = log.level, log.propagate
     log.addHandler(handler)
     log.setLevel(logging.INFO)
     log.propagate = False
+    try:
+        yield
+    finally:
+        log.removeHandler(handler)
+        log.setLevel(level)
+        log.propagate = propagate
