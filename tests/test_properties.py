@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -38,6 +39,9 @@ from hypothesis import strategies as st
 
 import sihd
 from sihd.schemes import SCHEMES
+
+#: unit roundoff of float64 (one ulp of 1.0)
+EPS = float(np.finfo(np.float64).eps)
 
 
 def prop(n_ci: int, n_full: int, **strategies):
@@ -157,7 +161,6 @@ test_streaming_equals_batch, test_streaming_equals_batch_full = _streaming_equal
 def _blocks_equal_whole_and_state_resumes(sp, y, cuts):
     cls, h, params = sp
     whole, _ = _run(cls(h=h, **params), y)
-    assume(not isinstance(whole, OverflowError))
     n = y.shape[0]
     idx = sorted({min(n - 1, max(1, int(c * n))) for c in cuts})
     bounds = [0, *idx, n]
@@ -170,9 +173,20 @@ def _blocks_equal_whole_and_state_resumes(sp, y, cuts):
             # save the state mid-stream through JSON and continue from a new object
             d = sihd.from_state(json.loads(json.dumps(d.state)))
             assert type(d) is cls
-        est = d.process(y[a:b])
+        if isinstance(whole, OverflowError):
+            # the whole run overflowed (rare: about 1 draw in 2000): the block holding
+            # that sample overflows too, and the blocks before it match the whole run's prefix
+            try:
+                est = d.process(y[a:b])
+            except OverflowError as exc:
+                k = int(re.search(r"at sample (\d+) \(", str(whole)).group(1))
+                assert a <= k < b and f"at sample {k - a} (" in str(exc)
+                return
+        else:
+            est = d.process(y[a:b])
         parts1.append(est.x1)
         parts2.append(est.x2)
+    assert not isinstance(whole, OverflowError), "the whole run overflowed, the blocks did not"
     assert np.array_equal(np.concatenate(parts1), whole.x1)
     assert np.array_equal(np.concatenate(parts2), whole.x2)
 
@@ -219,16 +233,34 @@ def _scale_equivariance_one_step(sp, x1, x2, y, k):
     ds = cls(h=h, **scaled)
     e = abs(y - x1)
     for thr in (d.consts["thr1"], d.consts["thr2"]):
-        # a branch decision this close to a threshold may flip on the rounding of the threshold
+        # A branch decision this close to a threshold may flip on the rounding of the threshold
+        # (exp of a sum of logs divided by 1-alpha: its relative error is eps times those logs
+        # over 1-alpha, up to about 1e-12 here). The band only discards draws; it is rare (the
+        # drawn errors and thresholds are spread over decades) and does not widen the comparison.
         assume(not (math.isfinite(thr) and abs(e - thr) <= 1e-9 * thr))
-    try:
-        n1, n2 = _one_step(d, x1, x2, y)
-        s1, s2 = _one_step(ds, a * x1, a * x2, a * y)
-    except OverflowError:
-        assume(False)
-    tol = 1e-9 if cls.method == "implicit_homogeneous" else 1e-12
+    # No overflow can occur here (an OverflowError fails the test): |x1|, |x2|, |y| <= 1e6, so
+    # |e| <= 2e6, and the largest gain h*lambda*mu**2 is 0.1*1e7*1e6 = 1e12, scaled by a <= 2**10:
+    # every term stays below 1e22.
+    n1, n2 = _one_step(d, x1, x2, y)
+    s1, s2 = _one_step(ds, a * x1, a * x2, a * y)
+    # Both sides agree to rounding. a is a power of two and every value is 0 or normal, so
+    # a*x1, a*x2, a*y and the error a*e are exact; what differs is mu*a**(1-alpha) (2 roundings,
+    # doubled in mu**2), the 2-4 roundings of the gains built from it, and each side's signed power
+    # spow(e, p) = exp2(p*log2|e|): its relative error is ln2*|p*log2|e||*eps plus 2 ulp, with
+    # |log2|e|| <= 82 (|e| from 2**-72, the smallest difference of two values >= 1e-6, times
+    # 2**-10, up to 2e6*2**10), i.e. at most 59*eps per side, 118*eps for the two. With the
+    # gains' 10*eps and the sums' roundings (each term bounded by the magnitudes m1, m2 below) the
+    # difference stays under 130*eps*a*m; 256*eps is that with a margin of two (the largest
+    # measured over 20000 draws is 13*eps).
+    # The implicit scheme solves for r = y - x1_new: a root found to the rounding of its equation
+    # (a few eps times the equation's scale |b|, b = y - x1 - h*x2; the slope of the equation is
+    # >= 1) moves x1 by that much and the x2 increment h*lambda2*[r]**(2a-1) by that much over h,
+    # so its x2 scale has |b|/h beside |x2| + |x2_new|.
+    tol = 256 * EPS
     m1 = abs(x1) + abs(y) + abs(n1) + h * (abs(x2) + abs(n2))
     m2 = abs(x2) + abs(n2)
+    if cls.method == "implicit_homogeneous":
+        m2 += abs(y - x1 - h * x2) / h
     assert abs(s1 - a * n1) <= tol * a * m1
     assert abs(s2 - a * n2) <= tol * a * m2
 
@@ -300,9 +332,15 @@ def test_scale_equivariance_trajectory_paper_parameters(method, h, params, a):
     alpha = params["alpha"]
     r = sihd.make(method, h, **params).process(y)
     rs = sihd.make(method, h, **{**params, "mu": params["mu"] * a ** (1 - alpha)}).process(a * y)
-    rms = np.sqrt(np.mean(r.x2**2))
-    assert np.max(np.abs(rs.x2 / a - r.x2)) <= 1e-9 * rms
-    assert np.max(np.abs(rs.x1 / a - r.x1)) <= 1e-9 * np.max(np.abs(y))
+    # a not a power of two: a*y, mu*a**(1-alpha) and rs/a are rounded, and each step's rounding
+    # differs. x1 follows y, so its difference is a few roundings of max|y|; x2 is a difference
+    # quotient of y, so a rounding of y shows in it divided by h: its scale is eps*max|y|/h. These
+    # recursions contract (1-ulp sensitivity below 1e-12, docs/robustness.md): the differences do
+    # not grow along the 4000 steps. Measured: x1 within 3.6*eps*max|y|, x2 within
+    # 1.3*eps*max|y|/h; 16 is a margin of about ten.
+    ymax = np.max(np.abs(y))
+    assert np.max(np.abs(rs.x2 / a - r.x2)) <= 16 * EPS * ymax / h
+    assert np.max(np.abs(rs.x1 / a - r.x1)) <= 16 * EPS * ymax
 
 
 def test_scale_equivariance_fails_with_the_wrong_exponent():
@@ -312,6 +350,9 @@ def test_scale_equivariance_fails_with_the_wrong_exponent():
     a = 10.0
     r = sihd.SIHD1(h=h, **params).process(y)
     rs = sihd.SIHD1(h=h, **{**params, "mu": params["mu"] * a}).process(a * y)
+    # not a rounding tolerance: the wrong exponent changes the gains by a**alpha = 5.9, and the
+    # estimates by 2.3 RMS(x2); 1e-3 RMS is ten orders above the rounding of the right exponent
+    # (the test above) and three below the measured difference
     assert np.max(np.abs(rs.x2 / a - r.x2)) > 1e-3 * np.sqrt(np.mean(r.x2**2))
 
 
@@ -328,6 +369,11 @@ def test_sensitivity_linear_observer_oracle():
     k = 700
     r = ulp_sensitivity("sihd2", {"alpha": 0.75, "mu": 1e3}, y, h, k=k)
     u = float(np.nextafter(y[k], np.inf) - y[k])
+    # not a rounding tolerance: the change is u/h up to the rounding of the perturbed steps,
+    # which can halve or double a 1-ulp difference (measured 1.02*u/h); a factor of four each
+    # way is the oracle's bracket. Relative to RMS(x2) (about 0.3 here) u/h is near 1e-15: a
+    # change above 1e-12 would be an amplification by a thousand, which a backward difference
+    # does not have.
     assert 0.25 * u / h <= r.abs_x2 <= 4 * u / h
     assert r.robust and r.rel_x2 < 1e-12 and r.k == k
 
@@ -342,6 +388,9 @@ def test_sensitivity_detects_chaos():
     ks = [500, 1000, 1500, 2000, 2500, 3000]
     r2 = ulp_sensitivity("sihd2", dict(alpha=0.76, mu=0.74, theta1=0.98, theta2=0.37), y, h, k=ks)
     r1 = ulp_sensitivity("sihd1", dict(alpha=0.64, mu=400.0, theta1=0.95), y, h, k=ks)
+    # not rounding tolerances: the chaotic recursion moves x2 by 0.34 RMS (measured), the robust
+    # one by nothing (0.0 measured); the bounds sit orders of magnitude from both, on either
+    # side of sihd.sensitivity.ROBUST_RTOL = 1e-6
     assert r2.rel_x2 > 1e-4 and not r2.robust
     assert r1.rel_x2 < 1e-12 and r1.robust
 
@@ -362,7 +411,14 @@ def _population_equals_single(sp, y, kf):
         assert np.all(np.isinf(out))
         return
     assert out[0, 1] == r.abs_x2 and out[1, 1] == r.abs_x2
-    assert out[0, 0] == pytest.approx(r.rel_x2, rel=1e-9, abs=0.0) or (math.isinf(r.rel_x2) and math.isinf(out[0, 0]))
+    # the relative change divides that same absolute change by RMS(x2[k:]), accumulated in
+    # another order: a sum of n - k <= 60 squares differs by at most (n - k)*eps relative, the
+    # square root halves it, the scalings and the division add 4 roundings; 2*(n - k + 4)*eps
+    # is that with a margin of two
+    if math.isinf(r.rel_x2):
+        assert math.isinf(out[0, 0])
+    else:
+        assert out[0, 0] == pytest.approx(r.rel_x2, rel=2 * (n - k + 4) * EPS, abs=0.0)
 
 
 test_sensitivity_population_equals_single, test_sensitivity_population_equals_single_full = _population_equals_single
@@ -389,6 +445,8 @@ def test_prefer_insensitive_breaks_ties_only():
     calm = [0.64, 400.0, 1e6, 1e6, 0.95, 0.0]
     P = np.array([chaotic, calm])
     s = sensitivity_population("sihd2", P, y, h)[:, 0]
+    # the chaotic and the calm rows of test_sensitivity_detects_chaos; the scores below are
+    # equal, within prefer_insensitive's default rtol = 1e-6 (1e-9 apart), or 1% apart
     assert s[0] > 1e-4 > 1e-12 > s[1]
     assert prefer_insensitive("sihd2", P, [1.0, 1.0], y, h) == 1
     assert prefer_insensitive("sihd2", P, [1.0, 1.0 + 1e-9], y, h) == 1
