@@ -7,6 +7,7 @@ from __future__ import annotations
 import glob
 import hashlib
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -110,10 +111,21 @@ def test_sigint_before_writing(tmp_path, big_input, delay):
     """
     out = str(tmp_path / "out.csv")
     before = _digest(big_input)
-    proc = _start(["differentiate", big_input, "-c", "y", "--h", "1e-4", "--raw", "-o", out, "-q"], str(tmp_path))
-    time.sleep(delay)
-    if proc.poll() is not None:
-        pytest.skip("the command ended before the interrupt")
+    argv = ["differentiate", big_input, "-c", "y", "--h", "1e-4", "--raw", "-o", out, "-q"]
+    # a run that ends before the signal (a fast machine) must have written the whole output;
+    # the interrupt is then tried again, earlier, so that the case is always exercised
+    for wait in (delay, delay / 4, 0.05):
+        proc = _start(argv, str(tmp_path))
+        time.sleep(wait)
+        if proc.poll() is None:
+            break
+        _, err = proc.communicate()
+        assert proc.returncode == 0, err
+        with open(out) as fh:
+            assert sum(1 for _ in fh) == N + 1, err
+        os.remove(out)
+    else:
+        pytest.fail(f"the command ended within {wait} s three times: no interrupt was sent")
     rc, err = _interrupt(proc)
     assert _digest(big_input) == before
     if rc == 0:
@@ -138,7 +150,9 @@ def test_sigint_before_writing(tmp_path, big_input, delay):
     # must be complete. A partial output or a temporary file left behind is a failure.
     left = os.listdir(tmp_path)
     if left == ["out.csv"]:
-        assert rc == 130, err
+        # 130 from sihd's handler; -SIGINT or 1 when the signal came after main returned
+        # (Python's own KeyboardInterrupt at exit)
+        assert rc in (130, -signal.SIGINT, 1), err
         with open(out) as fh:
             assert sum(1 for _ in fh) == N + 1, err
     else:
@@ -212,16 +226,26 @@ def test_sigint_reproduce_while_writing(tmp_path, existing):
 def test_sigint_reproduce_while_computing(tmp_path):
     """SIGINT while simulating/tuning (after start-up, before any output): nothing written."""
     out = tmp_path / "rep"
-    proc = _start(REPRO[:1] + ["--maxiter", "40", "--popsize", "8"] + REPRO[5:] + ["--out", str(out)], str(tmp_path))
-    t0 = time.monotonic()
-    # start-up takes about 1.5 s; interrupt at 2.5 s unless writing has already begun
-    _wait_for(lambda: time.monotonic() - t0 > 2.5 or _tmpdirs(str(tmp_path), "rep"), proc)
-    if proc.poll() is not None:
-        pytest.skip("reproduce ended before the interrupt")
-    writing = bool(_tmpdirs(str(tmp_path), "rep"))
-    rc, err = _interrupt(proc)
-    if rc == 0:
-        pytest.skip("reproduce finished before the interrupt arrived")
+    # a run that finishes before the signal arrives is repeated with four times the search, so
+    # that the interrupt always lands while it computes (or writes, which the last line allows)
+    for maxiter in (40, 160, 640):
+        proc = _start(REPRO[:1] + ["--maxiter", str(maxiter), "--popsize", "8"] + REPRO[5:] + ["--out", str(out)],
+                      str(tmp_path))
+        t0 = time.monotonic()
+        # start-up takes about 1.5 s; interrupt at 2.5 s unless writing has already begun
+        _wait_for(lambda: time.monotonic() - t0 > 2.5 or _tmpdirs(str(tmp_path), "rep"), proc)
+        if proc.poll() is None:
+            writing = bool(_tmpdirs(str(tmp_path), "rep"))
+            rc, err = _interrupt(proc)
+            if rc != 0:
+                break
+        else:
+            rc, err = proc.returncode, proc.communicate()[1]
+        assert rc == 0, err  # ended by itself, before the signal: then a complete run
+        assert (out / "results.json").exists(), err
+        shutil.rmtree(out)
+    else:
+        pytest.fail("reproduce finished before the interrupt three times, up to --maxiter 640")
     assert rc in (130, -signal.SIGINT, 1), err
     if "interrupted" in err:  # sihd's own handler ran: then its exit code, whatever CPython remembers
         assert rc == 130, err
