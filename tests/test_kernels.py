@@ -1,9 +1,13 @@
-"""The kernels' steps run as plain Python give the compiled loops' bits, one step from drawn states.
+"""The kernels' steps run as plain Python give the compiled steps' bits, one step from drawn states.
 
 ``step()`` runs each kernel's step as Python (sihd.kernels.python); ``process()``
-runs it compiled. Both must agree bit for bit in every branch of every kernel of
-the table (every SIHD-n order, every Levant order with and without filter
-states), from states of the kernel's own width.
+runs it compiled, inlined into a loop. For every kernel of the table (every
+SIHD-n order, every Levant order with and without filter states), from states
+of the kernel's own width, the plain-Python step, the one-sample path of
+``step()`` and the compiled step itself (its numba dispatcher, called from
+Python) must agree bit for bit in every branch of the step; for a few
+representative kernels the compiled loop of ``process()`` is compared with the
+compiled step as well (the loop of every code would take minutes to compile).
 
 Which branch a step took is read from a copy of the plain-Python step whose
 source is instrumented here (a probe call at the head of every ``if`` and
@@ -361,9 +365,18 @@ def _cases(code: int):
 
 
 # --------------------------------------------------------------------------
-# The comparison
+# The comparisons
 
-def _compiled(d, state, y):
+#: the kernels whose compiled loop (process) is compared with the compiled step as well: the two-state
+#: schemes the paper tunes, both implicit ones, one SIHD-n order and Levant's with and without filter
+#: states. The loop inlines the same step (numba IR, no fast-math: the same IEEE operations), so the
+#: others are covered by the step comparison; compiling a loop per code would cost minutes with a
+#: cold cache. The tests of the C export compile these loops too (their NaN sample runs process()).
+PROCESS_CODES = (K.SIHD1, K.SIHD2, K.IMPLICIT_LEVANT, K.IMPLICIT_HOMOGENEOUS, sihdn_kernels.code_of(3),
+                 levant_kernels.code_of(2, 0), levant_kernels.code_of(2, 2))
+
+
+def _process(d, state, y):
     """The state after ``process`` of the one sample ``y`` from ``state`` (the full width), or None
     when it overflows (process then raises OverflowError and keeps the state)."""
     obj = type(d).from_state({**d.state, "internal": [list(state)]})
@@ -383,8 +396,14 @@ def _finite(values) -> bool:
     return all(math.isfinite(v) for v in values)
 
 
+def _short_blocks(probe: Instrumented, reached: Counter) -> dict:
+    return {b: reached[i] for i, b in enumerate(probe.blocks) if reached[i] < MIN_PER_BLOCK}
+
+
 @pytest.mark.parametrize("code", CODES, ids=_name)
 def test_python_step_is_the_compiled_step(code):
+    """The plain-Python step, the compiled step (the numba dispatcher called from Python) and the
+    one-sample path of step() give the same bits."""
     kern = K.KERNELS[code]
     probe = Instrumented(code)
     plain = K.python_version(kern.step)
@@ -397,49 +416,101 @@ def test_python_step_is_the_compiled_step(code):
         for d, state, y in cases:
             assert d.kernel == code and len(state) == kern.width
             fn, c, width = d._python_step()
-            assert fn is plain and width == kern.width
-            want = _compiled(d, state, y)
+            assert fn is plain and width == kern.width and len(c) == kern.nconst
+            want = kern.step(c, state, y)
+            assert len(want) == kern.width
             try:
                 got = fn(c, state, y)
             except OverflowError:
                 # Python's float power and exp2 raise where the compiled step gets an infinity (an
                 # intermediate of the bracket of the implicit root, say): step() then goes through
-                # process, checked below
+                # process
                 got = None
             if got is not None:
                 run, blocks = probe.run(c, state, y)
                 assert _bits(run) == _bits(got)  # the probe does not change the arithmetic
+                assert _bits(got) == _bits(want)  # infinities and NaN included
             fallback = lambda y: "fallback"  # noqa: E731
             step, live = K.one_sample_step(kern.step, d._c, state, kern.nout, fallback, None)
-            if want is not None and got is not None and _finite(got):
-                assert _bits(got) == _bits(want)
+            if got is not None and _finite(got):
                 assert _bits(step(float(y))) == _bits(want[:kern.nout])
                 assert _bits(live()) == _bits(want)
                 tally["finite"] += 1
                 reached.update(blocks)
             else:
-                # no finite state from the plain step (it overflowed or raised): the compiled step
-                # overflows too, or step() reaches process through its fallback
-                assert want is None or got is None
+                # no finite state from the plain step (it overflowed or raised): step() reaches
+                # process through its fallback, and keeps the state
                 assert step(float(y)) == "fallback" and live() == state
                 tally["through process"] += 1
 
     check()
+    assert kern.step.signatures  # compiled by numba, not run as Python
     assert tally["finite"] >= MIN_COMPARED, tally
-    short = {b: reached[i] for i, b in enumerate(probe.blocks) if reached[i] < MIN_PER_BLOCK}
+    short = _short_blocks(probe, reached)
+    assert not short, f"blocks reached fewer than {MIN_PER_BLOCK} times: {short} ({tally})"
+
+
+@pytest.mark.parametrize("code", PROCESS_CODES, ids=_name)
+def test_compiled_loop_is_the_compiled_step(code):
+    """process() of one sample (the step inlined into the compiled loop) gives the compiled step's
+    bits, and raises OverflowError, keeping the state, exactly where that step's state is not finite."""
+    kern = K.KERNELS[code]
+    probe = Instrumented(code)
+    reached: Counter = Counter()
+    tally = Counter()
+
+    @settings(max_examples=EXAMPLES)
+    @given(cases=_cases(code))
+    def check(cases):
+        for d, state, y in cases:
+            assert d.kernel == code and len(state) == kern.width
+            c = tuple(d._c.tolist())
+            want = kern.step(c, state, y)
+            got = _process(d, state, y)
+            if not _finite(want):
+                assert got is None
+                tally["overflow"] += 1
+                continue
+            assert got is not None and _bits(got) == _bits(want)
+            tally["finite"] += 1
+            try:
+                reached.update(probe.run(c, state, y)[1])
+            except OverflowError:
+                # the plain step refuses what the compiled arithmetic gives (see above): the
+                # comparison stands, its branch is not read
+                tally["branch not read"] += 1
+
+    check()
+    assert tally["finite"] >= MIN_COMPARED, tally
+    short = _short_blocks(probe, reached)
     assert not short, f"blocks reached fewer than {MIN_PER_BLOCK} times: {short} ({tally})"
 
 
 @pytest.mark.parametrize("cls", KERNEL_CLASSES, ids=lambda c: c.method)
 def test_every_kernel_step_is_specialized(cls):
     """The one-sample path of every kernel scheme is the rewritten source (one Python call), not the
-    general closure, and step() is then an attribute of the instance until another call disarms it."""
+    general closure, and step() is then an attribute of the instance until a call that reads the
+    state disarms it (the state then holds what the path computed)."""
     d = cls(h=1e-3)
     for y in (0.0, 0.1, 0.3):
-        d.step(y)
+        last = d.step(y)
     assert "step" in vars(d)
-    d.process(np.array([0.4]))
+    internal = d.state["internal"]
     assert "step" not in vars(d)
+    assert _bits(internal[0][:len(last)]) == _bits(last)
+    d.step(0.2)
+    assert "step" in vars(d)
+    if d.kernel in PROCESS_CODES:  # a loop compiled above anyway; the other codes' loops are not compiled here
+        d.process(np.array([0.4]))
+        assert "step" not in vars(d)
+
+
+def test_process_codes_cover_the_families():
+    """The loops compared are among the kernel table's codes: an SIHD-n order and a Levant order
+    with and without filter states among them."""
+    assert set(PROCESS_CODES) <= set(CODES) and len(set(PROCESS_CODES)) == len(PROCESS_CODES) == 7
+    assert any(c in SIHDN_CODES for c in PROCESS_CODES)
+    assert {LEVANT_CODES[c][1] == 0 for c in PROCESS_CODES if c in LEVANT_CODES} == {True, False}
 
 
 def test_every_code_is_drawn():
