@@ -12,6 +12,18 @@ from sihd.methods import REGISTRY, get_method
 from sihd.signals.rc import rc_experiment
 from sihd.tuning import SPACES, Param, SearchSpace, SSEObjective, get_space, tune
 
+#: unit roundoff of float64 (one ulp of 1.0)
+EPS = float(np.finfo(np.float64).eps)
+
+
+def _sum_rtol(m: int) -> float:
+    """Relative tolerance between two sums of ``m`` positive terms accumulated in different orders.
+
+    Each order rounds ``m - 1`` partial sums by half an ulp of at most the total, so the two
+    differ by less than ``(m - 1)*eps`` of the total; 4 more ulps cover the final division.
+    """
+    return (m + 4) * EPS
+
 
 class Quadratic:
     """A synthetic objective with a known minimum at x = 10 (log scale), y = 2."""
@@ -30,10 +42,14 @@ class Quadratic:
 def test_finds_known_optimum_of_a_synthetic_objective():
     obj = Quadratic()
     r = tune("custom", None, 1.0, objective=obj, maxiter=80, popsize=10, seed=3)
-    assert r.params["x"] == pytest.approx(10.0, rel=1e-3)
-    assert r.params["y"] == pytest.approx(2.0, abs=1e-3)
+    # Convergence, not rounding: 80 generations of differential evolution on this bowl end
+    # within 6e-9 (x, relative) and 1.3e-9 (y) of the optimum (measured with this seed); 1e-6
+    # leaves a margin of over a hundred for another random stream of the optimizer. The score
+    # is then 1 + (distance)**2, within 1e-12 of 1.
+    assert r.params["x"] == pytest.approx(10.0, rel=1e-6, abs=0)
+    assert r.params["y"] == pytest.approx(2.0, rel=0, abs=1e-6)
     assert r.params["c"] == 1.0  # fixed values reported
-    assert r.score == pytest.approx(1.0, abs=1e-5)
+    assert r.score == pytest.approx(1.0, rel=0, abs=1e-12)
     assert r.on_bound == []
     # the whole population is scored per call (vectorized), 20 candidates per generation
     assert max(obj.calls) == 20 and r.nfev == sum(obj.calls)
@@ -43,7 +59,8 @@ def test_reports_a_parameter_that_ends_on_a_bound():
     obj = Quadratic(x0=1e5)  # outside the search range [1e-3, 1e3]
     r = tune("custom", None, 1.0, objective=obj, maxiter=40, popsize=8, seed=0)
     assert r.on_bound == ["x"]
-    assert r.params["x"] == pytest.approx(1e3, rel=1e-3)
+    # convergence to the bound (measured 4.9e-7 below it after 40 generations); margin twenty
+    assert r.params["x"] == pytest.approx(1e3, rel=1e-5, abs=0)
 
 
 def test_tie_break_picks_the_preferred_candidate_among_equals():
@@ -71,12 +88,16 @@ def test_sse_on_a_hand_computed_example():
     obj = SSEObjective("sihd2", y, 1.0, ref)
     s = obj.score_population([{"alpha": 0.75, "mu": 1.0, "theta1": 0.0, "theta2": 0.0}])
     # estimates 0, 1, 3, 5, 7, 9; second half = samples 3..5: (25 + 49 + 81) / 3
-    assert s[0] == pytest.approx(155.0 / 3.0, rel=1e-15)
-    assert metrics.sse([0, 1, 3, 5, 7, 9], ref) == pytest.approx(155.0 / 3.0, rel=1e-15)
+    # The estimates are exact small integers and so are their squares and sums: only the
+    # division by 3 rounds, half an ulp on each side, and averaging the records (s2 below) adds
+    # one more; 2 eps (one ulp of these values is at most eps of them) bounds that (measured:
+    # equal bits).
+    assert s[0] == pytest.approx(155.0 / 3.0, rel=2 * EPS, abs=0)
+    assert metrics.sse([0, 1, 3, 5, 7, 9], ref) == pytest.approx(155.0 / 3.0, rel=2 * EPS, abs=0)
     # several records are averaged
     obj2 = SSEObjective("sihd2", np.column_stack([y, 2 * y]), 1.0, np.zeros((6, 2)))
     s2 = obj2.score_population(np.array([[0.75, 1.0, 0.0, 0.0]]))
-    assert s2[0] == pytest.approx((155.0 / 3.0 + 4 * 155.0 / 3.0) / 2, rel=1e-15)
+    assert s2[0] == pytest.approx((155.0 / 3.0 + 4 * 155.0 / 3.0) / 2, rel=2 * EPS, abs=0)
 
 
 @pytest.mark.parametrize("method", sorted(SPACES))
@@ -90,16 +111,19 @@ def test_kernel_population_score_equals_process_then_sse(method, rc_small):
     X = sp.to_natural(lo + (hi - lo) * rng.random((12, sp.dim)))
     got = obj.score_population(X)
     cls = get_method(method)
+    # the population kernel runs the same steps (bit-equal estimates) and sums the squared errors of
+    # the scored second half in its own order (measured: within 3 eps)
+    rtol = _sum_rtol(rec.v_c.size - rec.v_c.size // 2)
     for x, g in zip(X, got):
         try:
             est = cls(h=rec.h, **obj.params_of(x)).process(rec.v_c).x2
             want = metrics.sse(est, rec.reference)
-        except OverflowError:
+        except OverflowError:  # a diverging candidate: the population scores it +inf
             want = math.inf
         if math.isinf(want):
             assert math.isinf(g)
         else:
-            assert g == pytest.approx(want, rel=1e-12)
+            assert g == pytest.approx(want, rel=rtol, abs=0)
 
 
 def test_generic_path_for_a_non_kernel_differentiator(monkeypatch, rc_small):
@@ -127,7 +151,8 @@ def test_generic_path_for_a_non_kernel_differentiator(monkeypatch, rc_small):
     got = obj.score_population(X)
     for x, g in zip(X, got):
         want = metrics.sse(Backward(h=rec.h, gain=x[0]).process(rec.v_c).x2, rec.reference)
-        assert g == pytest.approx(want, rel=1e-14)
+        # the generic path runs this same process() and metrics.sse: the same bits
+        assert g == want
     # an out-of-range candidate scores +inf instead of raising
     assert math.isinf(obj.score_population(np.array([[20.0]]))[0])
     r = tune("toy_backward", rec.v_c, rec.h, rec.reference, space=space, maxiter=15, popsize=6)
@@ -135,7 +160,9 @@ def test_generic_path_for_a_non_kernel_differentiator(monkeypatch, rc_small):
     d = Backward(h=rec.h, gain=1.0).process(rec.v_c).x2
     i0 = d.size // 2
     g_star = float(np.dot(d[i0:], rec.reference[i0:]) / np.dot(d[i0:], d[i0:]))
-    assert r.params["gain"] == pytest.approx(g_star, abs=2e-3)
+    # convergence, not rounding: 15 generations of 6 on this parabola end 3.1e-6 from its
+    # minimizer (measured, default seed); 1e-4 is a margin of thirty
+    assert r.params["gain"] == pytest.approx(g_star, rel=0, abs=1e-4)
 
 
 def test_tune_is_deterministic_and_reports_fixed_lambdas(rc_small):
@@ -147,7 +174,8 @@ def test_tune_is_deterministic_and_reports_fixed_lambdas(rc_small):
     assert set(a.params) == {"alpha", "mu", "lambda1", "lambda2", "theta1", "theta2"}
     # the score is the SSE of the returned parameters
     est = sihd.make("sihd2", rec.h, **a.params).process(rec.v_c).x2
-    assert metrics.sse(est, rec.reference) == pytest.approx(a.score, rel=1e-12)
+    # the score is the population kernel's sum, in its own order (measured 2.5 eps apart)
+    assert metrics.sse(est, rec.reference) == pytest.approx(a.score, rel=_sum_rtol(est.size - est.size // 2), abs=0)
     # and better than the paper's h2 parameters on this record
     paper = dict(alpha=0.65, mu=99.9, theta1=0.75, theta2=0.73)
     est_p = sihd.make("sihd2", rec.h, **paper).process(rec.v_c).x2
@@ -200,7 +228,11 @@ def test_spaces_are_admissible_for_their_classes():
         lo = np.array([b[0] for b in sp.internal_bounds()])
         hi = np.array([b[1] for b in sp.internal_bounds()])
         X = sp.to_natural(lo + (hi - lo) * U)
-        np.testing.assert_allclose(sp.to_natural(sp.to_internal(X)), X, rtol=1e-12)
+        # a log coordinate z = log10(x) is off by half an ulp of |z| <= L plus log10's own ulp;
+        # 10**z turns that into ln(10)*dz relative, plus its own half ulp; twice that sum
+        L = max([max(abs(b[0]), abs(b[1])) for p, b in zip(sp.params, sp.internal_bounds()) if p.log], default=0.0)
+        rtol = 2 * (math.log(10.0) * 1.5 * np.spacing(L) + EPS)
+        np.testing.assert_allclose(sp.to_natural(sp.to_internal(X)), X, rtol=rtol, atol=0)
 
 
 def test_space_validation_and_registry():
@@ -228,7 +260,8 @@ def test_space_validation_and_registry():
 
 def test_integer_parameters_are_rounded_and_cutoff_kept_below_nyquist():
     sp = get_space("butterworth_lowpass_difference", h=2e-3)
-    assert sp.params[sp.names.index("cutoff")].hi == pytest.approx(0.45 / 2e-3)
+    # CUTOFF_MAX/h, the same division: the same bits
+    assert sp.params[sp.names.index("cutoff")].hi == 0.45 / 2e-3
     U = np.array([[1.49, 1.0], [7.6, 2.0]])
     X = sp.to_natural(U)
     assert X[:, 0].tolist() == [1.0, 8.0]
@@ -248,6 +281,7 @@ def test_tuner_breaks_ties_by_sensitivity(monkeypatch):
 
     def spy(method, P, scores, y, h, **kw):
         seen.update(method=method, P=np.array(P), scores=np.array(scores), n=np.shape(y)[0], h=h)
+        # the tie rule of prefer_insensitive (its default rtol = 1e-6); the spy picks the last tie
         tied = np.flatnonzero(scores <= scores.min() * (1 + 1e-6))
         seen["pick"] = int(tied[-1])
         return seen["pick"]
