@@ -113,16 +113,30 @@ def test_c_matches_python_step(tmp_path_factory, method, single):
     h, y, res = _run_all_c(tmp_path_factory, single)
     d, x1, x2 = _python(_method(method), h, CASES[method], y)
     c = res[method]
-    assert c.shape == (y.size, 2)
-    tol = 1e-5 if single else 1e-12
-    s1 = np.max(np.abs(x1))
-    s2 = np.max(np.abs(x2))
-    np.testing.assert_allclose(c[:, 0], x1, rtol=tol, atol=tol * s1)
-    np.testing.assert_allclose(c[:, 1], x2, rtol=tol, atol=tol * s2)
+    assert c.shape == (y.size, 2) and np.all(np.isfinite(c))
+    py = np.column_stack([x1, x2])
+    if not single:
+        # the same IEEE double operations in the same order, and the same libm (pow, exp2, log2) as
+        # Python's float arithmetic; printed with 17 digits and read back exactly: bit for bit
+        # (the sign of zero included)
+        assert c.view(np.int64).tolist() == py.view(np.int64).tolist()
+    else:
+        # float arithmetic against the double step: each operation rounds to 2**-24 relative, and
+        # the recursion carries these roundings on (and the Taylor prediction of the SIHD-n orders
+        # sums terms much larger than their sum), so the difference is not a few ulps of the data.
+        # Bound: |c - x| <= K eps_f (max|x| + |x|) with K = 84 (1e-5 relative), a measured figure:
+        # the worst ratio over these records is 79 eps_f (SIHD-7's x2, poles 0.3: the longest
+        # prediction sum), every other case is below 19 eps_f
+        eps_f = float(np.finfo(np.float32).eps)
+        for q in range(2):
+            bound = 84 * eps_f * (np.max(np.abs(py[:, q])) + np.abs(py[:, q]))
+            assert np.all(np.abs(c[:, q] - py[:, q]) <= bound), (q, np.max(np.abs(c[:, q] - py[:, q]) / bound))
     if method == "sihd2":  # a meaningful estimate, not just agreement
         from sihd.signals.rc import rc_experiment
 
         ref = rc_experiment(h, duration=0.6, seed=11).reference_true
+        # an accuracy figure, not a rounding bound: these tuned parameters' RMS error on this record
+        # is 7.9% of the derivative's RMS (double and float alike); 15% says the estimate tracks
         assert np.sqrt(np.mean((c[150:, 1] - ref[150:]) ** 2)) < 0.15 * np.sqrt(np.mean(ref**2))
 
 
