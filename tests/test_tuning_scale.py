@@ -124,4 +124,10 @@ def test_the_tuned_filter_is_the_same_in_units_of_the_period(method):
         y, ref = chirp(h, 1)
         r = sihd.tune(method, y, h, reference=ref, seed=0, maxiter=30)
         out.append(r.score * h * h)  # SSE in (unit per sample)^2
-    assert out[0] == pytest.approx(out[1], rel=1e-3)
+    # Not a rounding tolerance. The two searches run in coordinates shifted by log10(h), so the
+    # points they try differ by rounding; where no comparison of the search flips, they end at
+    # the same filter and the scores agree to rounding (measured 1-5 eps: Butterworth, Kalman,
+    # alpha-beta), where one flips they end at two points of the same flat optimum (measured
+    # 4.8e-9 for Levant, 3.1e-7 for high_gain, whose lambda1 differs by 1e-4). 1e-4 is the
+    # search's convergence with a margin of 300 over the worst measured.
+    assert out[0] == pytest.approx(out[1], rel=1e-4, abs=0)
