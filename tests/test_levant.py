@@ -6,6 +6,8 @@ import pytest
 import sihd
 from sihd.schemes import design
 
+EPS = float(np.finfo(np.float64).eps)
+
 TABLE = {  # lambda_0 .. lambda_nd (Levant, Livne 2014), lambda_0 = 1.1 first
     1: (1.1, 1.5), 2: (1.1, 2.12, 2.0), 3: (1.1, 3.06, 4.16, 3.0), 4: (1.1, 4.57, 9.30, 10.03, 5.0),
     5: (1.1, 6.75, 20.26, 32.24, 23.72, 7.0),
@@ -14,12 +16,15 @@ TABLE = {  # lambda_0 .. lambda_nd (Levant, Livne 2014), lambda_0 = 1.1 first
 
 @pytest.mark.parametrize("nd", sorted(TABLE))
 def test_gains_follow_the_recursive_sequence_and_the_table(nd):
-    lam = design.levant_gains(nd)
-    np.testing.assert_allclose(lam, TABLE[nd], atol=0.006)
+    lam = np.array(design.levant_gains(nd))
+    table = np.array(TABLE[nd])
+    # the table prints two decimals: half a unit of the last one (0.005), and a few ulps of the
+    # values for the binary forms of the decimal literals and the subtraction
+    assert np.all(np.abs(lam - table) <= 0.005 + 4 * EPS * np.abs(table)), lam - table
     r = design.LEVANT_SEQUENCE
     assert lam[nd] == r[nd]
     for j in range(nd, 0, -1):
-        assert lam[j - 1] == pytest.approx(r[j - 1] * lam[j] ** ((j - 1) / j), rel=1e-15)
+        assert lam[j - 1] == r[j - 1] * lam[j] ** ((j - 1) / j)  # the recursion, as the module forms it
     assert design.LEVANT_SEQUENCE == (1.1, 1.5, 2.0, 3.0, 5.0, 7.0, 10.0, 12.0)
 
 
@@ -29,7 +34,14 @@ def test_two_states_is_the_explicit_super_twisting_differentiator():
     y = np.sin(3 * t) + 0.001 * np.random.default_rng(0).standard_normal(t.size)
     a = sihd.Levant(h=h, n=2, L=L).process(y)
     b = sihd.ExplicitLevant(h=h, mu=1.0, lambda1=1.5 * np.sqrt(L), lambda2=1.1 * L).process(y)
-    np.testing.assert_allclose(a.x, b.x, rtol=1e-9, atol=1e-9)
+    # the same recursion with its products grouped otherwise and [e]^(1/2) formed as exp2(log2|e|/2):
+    # x2 takes the same sign corrections (bit for bit here), x1 differs by the rounding of its
+    # correction term, below one ulp of x1 (0.84 ulp of max|x1| measured), which the next step
+    # does not amplify (its slope h lambda1 / (2 sqrt|e|) is below 2 for the errors of this noisy
+    # record); 4 ulps of each estimate's scale
+    for q in range(2):
+        scale = np.max(np.abs(b.x[:, q]))
+        assert np.max(np.abs(a.x[:, q] - b.x[:, q])) <= 4 * EPS * scale, q
 
 
 def _errors(h, eps=0.0, T=20.0, cls=sihd.Levant, **kw):
@@ -51,6 +63,8 @@ def test_noise_free_accuracy_is_h_squared_and_h():
     E = np.array([_errors(h) for h in hs])
     s1 = np.polyfit(np.log(hs), np.log(E[:, 0]), 1)[0]
     s2 = np.polyfit(np.log(hs), np.log(E[:, 1]), 1)[0]
+    # fitted orders, not roundings: the theory's h**2 and h are asymptotic, the fit over three
+    # periods measures 1.96 and 1.00; 0.2 still tells each order from the next integer one
     assert abs(s1 - 2.0) <= 0.2 and abs(s2 - 1.0) <= 0.2, (s1, s2)
 
 
@@ -59,6 +73,9 @@ def test_noisy_accuracy_is_eps_to_two_thirds_and_one_third():
     E = np.array([_errors(1e-4, e, T=10.0) for e in eps])
     s1 = np.polyfit(np.log(eps), np.log(E[:, 0]), 1)[0]
     s2 = np.polyfit(np.log(eps), np.log(E[:, 1]), 1)[0]
+    # fitted orders, not roundings: the theory's eps**(2/3) and eps**(1/3) are bounds' orders,
+    # the fit over five noise levels measures 0.655 and 0.324; 0.1, under a third of the gap
+    # between 1/3 and 2/3, tells the two orders apart and from 0 and 1
     assert abs(s1 - 2 / 3) <= 0.1 and abs(s2 - 1 / 3) <= 0.1, (s1, s2)
 
 
@@ -66,6 +83,7 @@ def test_noisy_accuracy_is_eps_to_two_thirds_and_one_third():
 def test_filtering_does_better_on_large_high_frequency_noise(nf):
     plain = _errors(1e-4, 1e-2, T=10.0)
     filt = _errors(1e-4, 1e-2, T=10.0, cls=sihd.LevantFiltering, nf=nf)
+    # measured ratios to the plain differentiator: 0.27 and 0.54 (nf = 1), 0.26 and 0.52 (nf = 2)
     assert filt[0] < 0.5 * plain[0] and filt[1] < plain[1], (plain, filt)
 
 
@@ -82,4 +100,6 @@ def test_orders_and_irregular_periods():
     # jittered periods: each prediction uses the period that elapsed, the derivative still follows
     tj = np.cumsum(h * (1 + 0.3 * np.random.default_rng(0).uniform(-1, 1, 3000)))
     e = sihd.Levant(h=h, L=200.0).process(np.sin(5 * tj), tj)
+    # an accuracy figure: the worst error is 0.032 (measured) on a derivative of amplitude 5;
+    # the bound is 1% of that amplitude
     assert np.max(np.abs(e.x2[1500:] - 5 * np.cos(5 * tj[1500:]))) < 0.05
