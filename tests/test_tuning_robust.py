@@ -11,6 +11,9 @@ from sihd.io import write_table
 from sihd.tuning import SSEObjective, tune
 from sihd.tuning.objectives import AmplitudeObjective, edge_weights
 
+#: unit roundoff of float64 (one ulp of 1.0)
+EPS = float(np.finfo(np.float64).eps)
+
 
 def rc_square(tau_samples=5.0, noise=1e-3, seed=1, half_period=100, n=4000, h=1e-5):
     """An RC low-pass (time constant tau_samples*h) driven by a +-1 square wave: (y, h, dy/dt)."""
@@ -29,7 +32,8 @@ def test_weighted_sse_is_the_mean_over_the_samples_kept():
     e = np.array([0.0, 0.0, 1.0, 3.0, 2.0, 5.0])
     r = np.zeros(6)
     w = np.array([1.0, 1.0, 1.0, 0.0, 1.0, 0.0])
-    assert metrics.sse(e, r, 2, weights=w) == pytest.approx((1.0 + 4.0) / 2)
+    # squares and sums of small integers, then a halving: every operation is exact
+    assert metrics.sse(e, r, 2, weights=w) == (1.0 + 4.0) / 2
     assert metrics.sse(e, r, 2, weights=np.ones(6)) == metrics.sse(e, r, 2)
     with pytest.raises(ValueError, match="weights"):
         metrics.sse(e, r, 2, weights=-w)
@@ -42,7 +46,11 @@ def test_weighted_objective_equals_weighted_sse_of_the_estimate(method):
     prm = {"sihd2": dict(alpha=0.8, mu=50.0, theta1=0.2, theta2=0.3), "butterworth_highpass": dict(cutoff=5e3)}[method]
     obj = SSEObjective(method, y, h, dv, weights=w[:, 0])
     est = sihd.make(method, h, **prm).process(y).x2
-    assert obj.score_params([prm])[0] == pytest.approx(metrics.sse(est, dv, weights=w[:, 0]), rel=1e-9)
+    # the same estimates; the objective sums the m = n/2 weighted squares of the scored half in its own
+    # order: m - 1 partial sums rounded by half an ulp of at most the total on each side, 4 more ulps
+    # for the weighting and the division (measured 3 eps)
+    m = y.size - y.size // 2
+    assert obj.score_params([prm])[0] == pytest.approx(metrics.sse(est, dv, weights=w[:, 0]), rel=(m + 4) * EPS, abs=0)
     assert obj.excluded == int(np.sum(w[y.size // 2:] == 0))
 
 
@@ -63,7 +71,7 @@ def test_tune_reports_what_was_excluded():
     r = tune("sihd1", y, h, reference=dv, exclude_edges=3, maxiter=10, popsize=6)
     # the second half's edges (2100..3900, 7 samples each) and the 4 scored samples of the one at 2000
     assert r.excluded == 19 * 7 + 4
-    assert r.excluded_fraction == pytest.approx(r.excluded / 2000)
+    assert r.excluded_fraction == r.excluded / 2000  # one division of the same integers
     w = np.ones_like(y)
     w[3000:3100] = 0.0
     r2 = tune("sihd1", y, h, reference=dv, weights=w, maxiter=10, popsize=6)
@@ -109,9 +117,13 @@ def test_amplitude_objective_is_the_mean_of_the_normalized_scaled_sse():
     prm = dict(alpha=0.7, mu=30.0, theta1=0.1, theta2=0.2)
     d = sihd.make("sihd2", h, **prm)
     want = np.mean([metrics.sse(d.process(a * y).x2, a * dv) / a**2 for a in (0.5, 1.0, 2.0)])
-    assert obj.score_params([prm])[0] == pytest.approx(want, rel=1e-9)
+    # each SSE is a sum of m = n/2 squares accumulated in its own order ((m + 4) eps, as above); the
+    # amplitudes are powers of two (the scalings are exact) and the mean of three adds 2 roundings
+    # (measured 0.5 eps)
+    rtol = (y.size - y.size // 2 + 8) * EPS
+    assert obj.score_params([prm])[0] == pytest.approx(want, rel=rtol, abs=0)
     X = np.array([[0.7, 30.0, 0.1, 0.2]])
-    assert obj.score_population(X)[0] == pytest.approx(want, rel=1e-9)
+    assert obj.score_population(X)[0] == pytest.approx(want, rel=rtol, abs=0)
     r = tune("sihd2", y, h, reference=dv, amplitudes=(0.5, 1, 2), maxiter=10, popsize=6)
     assert r.amplitudes == (0.5, 1.0, 2.0)
 
@@ -122,6 +134,8 @@ def test_sihd2_is_not_worse_than_sihd1_at_five_samples_per_time_constant(noise):
     y, h, dv = rc_square(tau_samples=5.0, noise=noise)
     s1 = tune("sihd1", y, h, reference=dv).score
     s2 = tune("sihd2", y, h, reference=dv).score
+    # a tuned figure, not rounding: SIHD-2 contains SIHD-1 only where N2 saturates (the mapping
+    # below), and each search ends near, not at, its optimum; 1% allows for both
     assert s2 <= 1.01 * s1
 
 
@@ -129,9 +143,12 @@ def test_sihd1_to_sihd2_mapping_gives_the_same_x2_correction_where_n2_saturates(
     h = 1e-4
     p1 = dict(alpha=0.8, mu=200.0, theta1=0.3, lambda1=1e6, lambda2=1e6)
     p2 = sihd.SIHD2.from_nested(p1, h)
-    assert p2["alpha"] == pytest.approx(0.9)
-    # (lambda2/lambda1)*mu1*(1-theta1) == h*lambda2*mu2**2
-    assert p1["mu"] * (1 - p1["theta1"]) == pytest.approx(h * 1e6 * p2["mu"] ** 2)
+    # (1 + 0.8)/2 and the literal 0.9 are each rounded once (halving is exact): within an ulp
+    assert p2["alpha"] == pytest.approx(0.9, rel=EPS, abs=0)
+    # (lambda2/lambda1)*mu1*(1-theta1) == h*lambda2*mu2**2, mu2 = sqrt(mu1*(1-theta1)/(lambda1*h)):
+    # 1-theta1, the products, the division and the square (counting the root's rounding twice) make
+    # about 8 half-ulps between the sides; 8 eps is a margin of two (measured: equal)
+    assert p1["mu"] * (1 - p1["theta1"]) == pytest.approx(h * 1e6 * p2["mu"] ** 2, rel=8 * EPS, abs=0)
     assert p2["theta1"] == p1["theta1"] and p2["theta2"] == 0.0
 
 
