@@ -29,7 +29,7 @@ from sihd.kernels import cachekey
 def _sihd_file(obj):
     try:
         f = inspect.getsourcefile(obj)
-    except TypeError:
+    except TypeError:  # a built-in (no source file): not one of sihd's
         return None
     if f is None:
         return None

@@ -42,7 +42,7 @@ def test_differentiate_channels_match_api(tmp_path, signal_csv):
         np.testing.assert_array_equal(got[f"{c}_derivative"], est.x2)
         np.testing.assert_array_equal(got[f"{c}_value"], est.x1)
         np.testing.assert_array_equal(got[c], cols[c])
-    np.testing.assert_allclose(got["t"], np.arange(600) * H, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(got["t"], np.arange(600) * H)  # k*h, written as repr(): the same bits
     # existing output: exit 2 and untouched; --force replaces it
     mtime = os.path.getmtime(out)
     assert main(["differentiate", src, "-c", "a", "--h", str(H), "-o", out, "-q"]) == 2
@@ -157,7 +157,10 @@ def test_tune_with_and_without_reference_then_reuse(tmp_path, signal_csv, capsys
     crit = float(out.split("SSE vs reference: ")[1].split()[0])
     h = params.pop("h")
     x2 = sihd.make(method, h, **params).process(cols["a"]).x2
-    assert np.mean((x2[300:] - cols["da"][300:]) ** 2) == pytest.approx(crit, rel=1e-5)
+    # the criterion is printed with 6 significant digits (half a unit of the 6th: 5e-6 relative); the
+    # mean of 300 squares summed in another order adds (300 + 4)*eps
+    rel = 5e-6 + 304 * float(np.finfo(np.float64).eps)
+    assert np.mean((x2[300:] - cols["da"][300:]) ** 2) == pytest.approx(crit, rel=rel, abs=0)
     # reference-free
     p_free = str(tmp_path / "free.toml")
     assert main(["tune", src, "-c", "a", "--time-column", "time", "-o", p_free, "--maxiter", "3",

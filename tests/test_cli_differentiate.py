@@ -369,6 +369,8 @@ def test_default_tuning_of_an_irregular_record_says_which_period(tmp_path, capsy
     method, params = load_params(str(tmp_path / "o.params.toml"))
     h = params.pop("h")
     tab = read_table(p)
-    assert h == pytest.approx(float(np.median(np.diff(tab["t"]))), rel=1e-9)  # the median step, as the input gives it
+    # the median step, as the input gives it, taken in its 12-significant-digit form when that is
+    # as near (decimal timestamps k*h): within half a unit of the 12th digit, 5e-12 relative
+    assert h == pytest.approx(float(np.median(np.diff(tab["t"]))), rel=5e-12, abs=0)
     np.testing.assert_array_equal(read_table(out)["y_derivative"],
                                   sihd.make(method, h, **params).process(tab["y"], tab["t"]).x2)

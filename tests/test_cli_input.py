@@ -140,7 +140,9 @@ def test_tune_accepts_logger_jitter(tmp_path, capsys, rel, regular):
     assert main(["tune", p, "-c", "y", "--time-column", "t", "-o", out, "--maxiter", "2", "--popsize", "5"]) == 0
     err = capsys.readouterr().err
     assert ("tuning runs at the median period" in err) is (not regular)
-    assert sihd.load_params(out)[1]["h"] == pytest.approx(H, rel=1e-12)
+    # the median step of the cumulated steps is H up to the rounding of the cumulated times
+    # (spacing(0.4)/H = 6e-14 relative), and its 12-significant-digit form is H itself
+    assert sihd.load_params(out)[1]["h"] == H
 
 
 # --------------------------------------------------------- the sampling period

@@ -244,7 +244,9 @@ def test_sampling_steps_tolerance(rel, regular):
     dt[37] = h * (1 + rel)
     t = np.concatenate([[0.0], np.cumsum(dt)])
     med, reg, k = sio.sampling_steps(t)
-    assert med == pytest.approx(h, rel=1e-12) and reg is regular and k == 38
+    # each step of the cumulated times is off by up to one ulp of max t (two rounded times)
+    rtol = 2 * np.spacing(t[-1]) / h
+    assert med == pytest.approx(h, rel=rtol, abs=0) and reg is regular and k == 38
     assert sio.REGULAR_RTOL == 1e-3
     assert sio.sampling_steps(np.arange(50) * 0.01)[1] is True
     assert not math.isnan(med)

@@ -98,8 +98,12 @@ def test_irregular_times_in_the_start_up():
     y = 3.0 * t
     d = sihd.SIHD2(h=H, init="fit", init_samples=10, theta1=0.9, theta2=0.9)
     est = d.process(y, t)
-    # a ramp: the fit gives its slope from the second sample on, and the scheme keeps it
-    np.testing.assert_allclose(est.x2[1:], 3.0, rtol=1e-6)
+    # a ramp: the fit gives its slope from the second sample on, and the scheme keeps it. Each y = 3t
+    # is rounded by up to half an ulp of max|y|, and a slope divides such roundings by a step of at
+    # least min(dt): relative to the slope 3, spacing(max|y|)/(3*min(dt)) = 3.3e-14 (the recursion
+    # contracts, theta = 0.9); twice that (measured 2.3e-14)
+    rtol = 2 * np.spacing(np.max(np.abs(y))) / (3.0 * np.min(np.diff(t)))
+    np.testing.assert_allclose(est.x2[1:], 3.0, rtol=rtol, atol=0)
     d2 = sihd.SIHD2(h=H, init="fit", init_samples=10, theta1=0.9, theta2=0.9)
     steps = np.array([d2.step(float(v), float(s)) for v, s in zip(y, t)])
     np.testing.assert_array_equal(steps, est.x)
