@@ -10,6 +10,9 @@ import pytest
 import sihd
 from sihd import SIHD1, SIHD2, ExplicitHomogeneous, ImplicitHomogeneous, ImplicitLevant
 
+#: the double's epsilon (2**-52): the tolerances below are multiples of it and of the compared scale
+EPS = float(np.finfo(np.float64).eps)
+
 # ---------------------------------------------------------------- oracles
 
 
@@ -58,22 +61,53 @@ def one_step(d, x1, x2, y):
     return d.step(float(y))
 
 
+def step_tolerances(x1, x2, y, ref):
+    """Bounds of |kernel - transcription| for one step from (x1, x2) with sample y, ``ref`` the
+    transcription's (x1+, x2+).
+
+    The two sum the same terms grouped otherwise (the kernel's constants fold products, its
+    unsaturated branches simplify the projector exactly), each rounding an ulp of the terms
+    it sums: x1's terms are x1, y, e, h x2+ and the correction ref - x1 - h x2+; x2's are x2 and
+    its correction. The kernel's signed power has a relative error that grows with
+    |log2|e|| (sihd.kernels.power: 4 ulps while |a log2|e|| < 4, 19 over |e| in [1e-6, 1e3]),
+    so the multiple is 4 + |log2|e|| ulps (the worst measured over these draws is an eighth of
+    it). Returns ``(tol1, tol2)``.
+    """
+    e = y - x1
+    k = 4.0 + (abs(math.log2(abs(e))) if e != 0.0 else 0.0)
+    s1 = abs(x1) + abs(y) + abs(e) + abs(ref[0] - x1 - SAT_PARAMS["h"] * ref[1]) \
+        + SAT_PARAMS["h"] * abs(ref[1])
+    s2 = abs(x2) + abs(ref[1] - x2)
+    return k * EPS * s1, k * EPS * s2
+
+
+def assert_step_close(got, ref, x1, x2, y):
+    tol1, tol2 = step_tolerances(x1, x2, y, ref)
+    assert abs(got[0] - ref[0]) <= tol1 and abs(got[1] - ref[1]) <= tol2, (got, ref, tol1, tol2)
+
+
 def test_backward_difference_oracle():
     """SIHD-2, theta = 0, lambda = 1e6: x2 is the backward difference (y[k] - y[k-1])/h (docs/core.md)."""
     rng = np.random.default_rng(0)
     h = 1e-3
     y = np.cumsum(rng.normal(size=20000)) * 1e-2  # every |e1| < 1 = thr2: linear regime
     d = SIHD2(h=h, alpha=0.75, mu=1.0)
-    assert d.consts["thr2"] == pytest.approx(1.0)
+    assert abs(d.consts["thr2"] - 1.0) <= 4 * EPS  # exp of a log of exact inputs: a few ulps of 1
     est = d.process(y)
     bd = np.diff(y) / h
     assert est.x2[0] == 0.0 and est.x1[0] == y[0]
-    # relative to the size of the operands: x2[k] = x2[k-1] + (y[k] - x1[k-1])/h
-    scale = np.abs(bd) + np.abs(est.x2[:-1]) + np.abs(y[1:]) / h * 1e-4
-    assert np.all(np.abs(est.x2[1:] - bd) <= 1e-12 * scale)
-    assert np.median(np.abs(est.x2[1:] - bd) / np.abs(bd)) < 1e-14
-    # x1 after sample k is the one-step-ahead prediction y[k] + h*x2[k]
-    np.testing.assert_allclose(est.x1[1:], y[1:] + h * bd, rtol=1e-12, atol=1e-12)
+    # x2[k] = x2[k-1] + (y[k] - x1[k-1])/h with x1[k-1] = y[k-1] + h*x2[k-1]: x2[k-1] (and its
+    # error) cancels, so nothing accumulates; each step rounds x1[k-1] (an ulp of |y[k-1]|, then
+    # divided by h), the innovation, the sum, and the oracle its difference and quotient:
+    # about an ulp of each of these magnitudes (0.84 ulp of their sum measured); 4 ulps
+    scale = np.abs(y[:-1]) / h + np.abs(est.x2[:-1]) + np.abs(est.x2[1:]) + np.abs(bd)
+    assert np.all(np.abs(est.x2[1:] - bd) <= 4 * EPS * scale)
+    # most samples are far better than that bound: the median error is 9 ulps of |bd| (measured;
+    # |y|/|y[k] - y[k-1]| is about 10 on this walk); 45 ulps
+    assert np.median(np.abs(est.x2[1:] - bd) / np.abs(bd)) < 45 * EPS
+    # x1 after sample k is the one-step-ahead prediction y[k] + h*x2[k]: x2's bound times h, and
+    # the roundings of the two sums (an ulp of |y[k]| each; 0.89 of the total measured)
+    assert np.all(np.abs(est.x1[1:] - (y[1:] + h * bd)) <= 4 * EPS * (np.abs(y[1:]) + h * scale))
 
 
 def test_backward_difference_exact_on_dyadic_samples():
@@ -102,8 +136,13 @@ def test_unsaturated_sihd2_is_the_linear_observer():
         x1 = x1 + h * x2 + (1 - th1) * e
         lin1.append(x1)
         lin2.append(x2)
-    np.testing.assert_allclose(est.x2, lin2, rtol=1e-10, atol=1e-10)
-    np.testing.assert_allclose(est.x1, lin1, rtol=1e-12, atol=1e-12)
+    # the same recursion with the kernel's folded constants: each step rounds about an ulp of x1
+    # (and, through the innovation divided by h, an ulp of x1/h in x2); the observer's error
+    # dynamics are stable (theta1, theta2 < 1) and carry them on as a bounded sum: 2.0 and 1.5
+    # ulps measured; 16 ulps of max|x1| (over h for x2)
+    s1 = np.max(np.abs(lin1))
+    assert np.max(np.abs(est.x1 - np.array(lin1))) <= 16 * EPS * s1
+    assert np.max(np.abs(est.x2 - np.array(lin2))) <= 16 * EPS * s1 / h
 
 
 SAT_PARAMS = dict(h=1e-2, mu=0.7, lambda1=3.0, lambda2=5.0)
@@ -122,9 +161,9 @@ def test_sihd_steps_equal_transcription(alpha, theta):
         e = abs(y - x1)
         regimes.add((e < d2.consts["thr1"], e < d2.consts["thr2"]))
         r2 = ref_sihd(x1, x2, y, alpha=alpha, theta1=theta[0], theta2=theta[1], **SAT_PARAMS)
-        np.testing.assert_allclose(one_step(d2, x1, x2, y), r2, rtol=1e-12, atol=1e-12)
+        assert_step_close(one_step(d2, x1, x2, y), r2, x1, x2, y)
         r1 = ref_sihd(x1, x2, y, alpha=alpha, theta1=theta[0], **SAT_PARAMS)
-        np.testing.assert_allclose(one_step(d1, x1, x2, y), r1, rtol=1e-12, atol=1e-12)
+        assert_step_close(one_step(d1, x1, x2, y), r1, x1, x2, y)
     possible = {(True, True), (False, False)}
     if d2.consts["thr2"] < d2.consts["thr1"]:
         possible.add((True, False))  # N1 unsaturated with N2 saturated
@@ -136,9 +175,7 @@ def test_explicit_steps_equal_transcription(alpha):
     rng = np.random.default_rng(3)
     d = ExplicitHomogeneous(alpha=alpha, **SAT_PARAMS)
     for x1, x2, y in zip(*random_states(rng, 300)):
-        np.testing.assert_allclose(
-            one_step(d, x1, x2, y), ref_explicit(x1, x2, y, alpha=alpha, **SAT_PARAMS), rtol=1e-12, atol=1e-12
-        )
+        assert_step_close(one_step(d, x1, x2, y), ref_explicit(x1, x2, y, alpha=alpha, **SAT_PARAMS), x1, x2, y)
 
 
 def test_named_explicit_variants():
@@ -172,21 +209,30 @@ def test_implicit_steps_solve_the_implicit_equations(cls, alpha):
         if alpha == 0.5 and x1n == y:
             dead += 1
             s = (x2n - x2) / (h * L2)  # the selection of the set-valued sign
-            assert -1 - 1e-9 <= s <= 1 + 1e-9
-            assert abs(x2n - (y - x1) / h) <= 1e-12 * (abs(x2n) + 1)
+            # within [-1, 1] up to the rounding of x2n - x2 (an ulp of each, over h*L2) and of the
+            # quotient; 4 ulps (exactly in [-1, 1] in every draw here)
+            assert abs(s) <= 1 + 4 * EPS * ((abs(x2n) + abs(x2)) / (h * L2) + 1)
+            # x2n = x2 + (y - x1 - h*x2)/h: an ulp of each operand of b (over h) and of the sum; 4 ulps
+            assert abs(x2n - (y - x1) / h) <= 4 * EPS * ((abs(y) + abs(x1)) / h + abs(x2) + abs(x2n))
             continue
         # the r implied by the x2 update equals y - x1_new up to the rounding of that difference
         dx2 = (x2n - x2) / (h * L2)
         r2 = math.copysign(abs(dx2) ** (1 / (2 * alpha - 1)), dx2) if alpha > 0.5 else None
         if r2 is not None:
+            # 2.3e-16: the double's epsilon (2.22e-16) rounded up; the bounds propagate it
             a2 = 2 * alpha - 1
             err_dx2 = 2.3e-16 * (abs(x2n) + abs(x2)) / (h * L2) + 2.3e-16 * abs(dx2)
             err_r2 = err_dx2 / a2 * abs(dx2) ** (1 / a2 - 1)
             assert abs(r2 - r) <= 4 * (err_r2 + 2.3e-16 * (abs(y) + abs(x1n))) + 1e-300
         else:
-            assert abs(dx2) == pytest.approx(1.0) and math.copysign(1.0, dx2) == math.copysign(1.0, r)
+            # the sign, up to the rounding of x2n - x2 over h*L2 (as the selection above)
+            assert abs(abs(dx2) - 1.0) <= 4 * EPS * ((abs(x2n) + abs(x2)) / (h * L2) + 1)
+            assert math.copysign(1.0, dx2) == math.copysign(1.0, r)
+        # the x1 equation of (15) evaluated here: a measured figure, not a derived one (the root is
+        # solved to a few ulps of b, and x1n = y - r then rounds at the operands' scale): the worst
+        # residual over these draws is 141 ulps of |y| + |x1| + h|x2|; 450 ulps (1e-13 of it)
         resid = x1n - (x1 + h * (x2n + L1 * spow(r, alpha)))
-        assert abs(resid) <= 1e-13 * scale
+        assert abs(resid) <= 450 * EPS * scale
     if alpha == 0.5:
         assert 0 < dead < 400
 
@@ -208,7 +254,8 @@ def test_implicit_levant_dead_zone_and_ramp():
     t = np.arange(4000) * h
     y = 0.3 + v * t
     est = d.process(y)
-    exact = (est.x1 == y) & np.isclose(est.x2, v, rtol=1e-9, atol=0)
+    # x2 = v up to the rounding of b/h (an ulp of |y| over h; 0.69 of it measured once exact): 8 ulps
+    exact = (est.x1 == y) & (np.abs(est.x2 - v) <= 8 * EPS * np.abs(y) / h)
     first = int(np.argmax(exact))
     assert exact[first:].all() and 0 < first < 3000
 
@@ -230,8 +277,11 @@ def test_implicit_homogeneous_near_one_half_tracks_like_levant(h, alpha, tiny):
     est = d.process(y)
     lev = ImplicitLevant(h=h).process(y)
     tail = slice(2000, None)
+    # an accuracy figure: the worst error on this unit-amplitude derivative is 0.005 at h = 1e-2
+    # (measured); 0.1 says it tracks
     assert np.max(np.abs(est.x2[tail] - np.cos(t[tail]))) < 0.1
-    np.testing.assert_allclose(est.x2[tail], lev.x2[tail], rtol=0, atol=0.02)
+    # and as implicit Levant does, to rounding: the tails differ by 1 ulp of max|x2| at most (measured)
+    assert np.max(np.abs(est.x2[tail] - lev.x2[tail])) <= 8 * EPS * np.max(np.abs(lev.x2[tail]))
     # which branch the steps take: some root below the normal range, or none
     c = d.consts
     b = np.abs(y[1:] - est.x1[:-1] - h * est.x2[:-1])
@@ -241,7 +291,9 @@ def test_implicit_homogeneous_near_one_half_tracks_like_levant(h, alpha, tiny):
     r = y[1:] - est.x1[1:]
     resid = (y[1:] - est.x1[:-1] - h * est.x2[:-1]) - r - c["hg1"] * np.sign(r) * np.abs(r) ** alpha \
         - h * np.diff(est.x2)
-    assert np.max(np.abs(resid)) <= 1e-12 * (np.max(np.abs(y)) + h * np.max(np.abs(est.x2)))
+    # five terms, each an ulp of the signal's scale (b, r, the power's term) or of h*x2, summed by
+    # numpy: 11 ulps measured at most; 64 ulps
+    assert np.max(np.abs(resid)) <= 64 * EPS * (np.max(np.abs(y)) + h * np.max(np.abs(est.x2)))
 
 
 def test_implicit_homogeneous_root_precision():
@@ -290,9 +342,13 @@ def test_theorem2_sihd2_steady_state(h, alpha, mu):
     ss = slice(n // 2, n)
     e1 = x1[1:][ss] - est.x1[ss]
     e2 = x2[1:][ss] - est.x2[ss]
-    tol = 1e-9 * (1 + np.abs(x1).max())
-    assert np.abs(e2).max() <= h * p_M * (1 + 1e-9) + tol / h
-    assert np.abs(e1).max() <= h**2 * p_M * (1 + 1e-9) + tol
+    # the bound is attained, so rounding counts: the simulated plant rounds x1 at each step
+    # (half an ulp of max|x1|) and the scheme rounds its x1 alike, and x2 through its innovation
+    # over h; as a disturbance these enter e1's bound as ulps of max|x1| and e2's as ulps of
+    # max|x1|/h (e1 is over h**2 p_M by 0.51 ulp of max|x1| at h = 1e-3, measured); 8 ulps
+    tol = 8 * EPS * np.abs(x1).max()
+    assert np.abs(e2).max() <= h * p_M + tol / h
+    assert np.abs(e1).max() <= h**2 * p_M + tol
     # the bound is attained up to the variation of p: it is not vacuous
     assert np.abs(e2).max() >= 0.5 * h * p_M
 
@@ -310,8 +366,11 @@ def test_theorem1_sihd1_steady_state(h, alpha, mu):
     ss = slice(n // 2, n)
     e2 = x2[1:][ss] - est.x2[ss]
     e1 = x1[1:][ss] - est.x1[ss]
-    assert np.abs(e2).max() <= bound * (1 + 1e-9)
-    assert np.abs(e1).max() <= h * bound * (1 + 1e-9) + 1e-12
+    # the roundings as in Theorem 2's test (8 ulps of max|x1|, over h for e2); the errors measured
+    # are 0.6 of the bound at most
+    tol = 8 * EPS * np.abs(x1).max()
+    assert np.abs(e2).max() <= bound + tol / h
+    assert np.abs(e1).max() <= h * bound + tol
 
 
 def test_explicit_chatters_within_bound_10():
@@ -393,7 +452,13 @@ def test_irregular_sampling(cls, params):
     regular = cls(**params).process(y)
     t = 5.0 + np.arange(1500) * h
     t_const = cls(**params).process(y, t=t)
-    np.testing.assert_allclose(t_const.x2, regular.x2, rtol=1e-9, atol=1e-9 * np.abs(regular.x2).max())
+    # the differences of these timestamps are h up to the rounding of t (about 1e-12 relative): the
+    # constants of each step are those of a period off by dh, and the estimates move by the
+    # scheme's sensitivity to the period times dh; a measured figure: at most 17 dh max|x2| (the
+    # SIHD-2 of h = 2e-4), the others below 0.4 dh max|x2|; 100 dh max|x2|
+    dh = np.max(np.abs(np.diff(t) - h)) / h
+    assert 0.0 < dh < 1e-11
+    assert np.max(np.abs(t_const.x2 - regular.x2)) <= 100 * dh * np.abs(regular.x2).max()
     # bit-for-bit when the steps are exactly h
     t_exact = np.arange(1500) * 2.0**-10  # differences exactly h
     p = dict(params, h=2.0**-10)
@@ -418,7 +483,11 @@ def test_irregular_step_uses_its_own_period():
     t = np.cumsum(rng.uniform(0.5e-3, 2e-3, 3000))
     y = np.cumsum(rng.normal(size=3000)) * 1e-3
     est = SIHD2(h=1e-3).process(y, t=t)
-    np.testing.assert_allclose(est.x2[1:], np.diff(y) / np.diff(t), rtol=1e-9)
+    # the backward difference's bound (test_backward_difference_oracle) with each step's own period
+    dt = np.diff(t)
+    bd = np.diff(y) / dt
+    scale = np.abs(y[:-1]) / dt + np.abs(est.x2[:-1]) + np.abs(est.x2[1:]) + np.abs(bd)
+    assert np.all(np.abs(est.x2[1:] - bd) <= 4 * EPS * scale)
 
 
 def _jittered_ramp(h, n, jitter, seed, v=3.0):
@@ -456,7 +525,10 @@ def test_irregular_linear_regime_error_recursion(theta):
     # the whole run stays in the linear regime: |e| below N2's threshold at the shortest period
     thr2 = (1e6 * hs.min() ** 2 / (1 - th2)) ** (1 / (2 - 2 * 0.75))
     assert np.max(np.abs(e_model)) < 0.1 * thr2
-    np.testing.assert_allclose(w_obs, w_model, rtol=0, atol=1e-9 * np.max(np.abs(w_model)))
+    # the scheme forms e as y - x1 (an ulp of |y|) and adds it over h_k to x2: ulps of
+    # max|y|/min(h_k) per step, carried by the stable recursion (2.6 of them measured, theta =
+    # (0.98, 0.37)); 16 ulps
+    assert np.max(np.abs(w_obs - np.array(w_model))) <= 16 * EPS * np.max(np.abs(y)) / hs.min()
 
 
 def test_irregular_ramp_jitter_stability():
@@ -472,12 +544,15 @@ def test_irregular_ramp_jitter_stability():
         t, y, _ = _jittered_ramp(h, n, jitter, seed=0)
         d = SIHD2(h=h, theta1=theta[0], theta2=theta[1])
         d.reset(x1=0.0, x2=3.0)
-        return np.max(np.abs(d.process(y, t=t).x2[n // 2:] - 3.0))
+        # in ulps of max|y|/h, the rounding of the innovation over the period
+        return np.max(np.abs(d.process(y, t=t).x2[n // 2:] - 3.0)) / (EPS * np.max(np.abs(y)) / h)
 
-    assert worst((0.0, 0.0), 0.5) < 1e-9
-    assert worst((0.5, 0.5), 0.5) < 1e-9
-    assert worst((0.98, 0.37), 0.1) < 1e-8
-    assert worst((0.98, 0.37), 0.5) > 1e-3
+    # measured: 1.9, 1.6 and 15.9 ulps (the h1 projectors' recursion carries the roundings further)
+    assert worst((0.0, 0.0), 0.5) < 16
+    assert worst((0.5, 0.5), 0.5) < 16
+    assert worst((0.98, 0.37), 0.1) < 64
+    # grown far beyond rounding: 3.6e12 ulps (an error of 47 on a slope of 3) measured
+    assert worst((0.98, 0.37), 0.5) > 1e9
 
 
 @pytest.mark.parametrize("cls,params", ALL, ids=IDS)
@@ -691,4 +766,7 @@ def test_linear_observer_is_sihd2_inside_its_domain(theta1, theta2):
     full = s2.process(y)
     np.testing.assert_array_equal(lin.x, full.x)
     if theta1 == theta2 == 0.0:
-        np.testing.assert_allclose(lin.x2[1:], np.diff(y) / h, rtol=1e-9, atol=1e-12)
+        # the backward difference's bound (test_backward_difference_oracle)
+        bd = np.diff(y) / h
+        scale = np.abs(y[:-1]) / h + np.abs(lin.x2[:-1]) + np.abs(lin.x2[1:]) + np.abs(bd)
+        assert np.all(np.abs(lin.x2[1:] - bd) <= 4 * EPS * scale)
