@@ -28,7 +28,13 @@ def test_proxy_exact_on_polynomials(window, degree):
     y = np.polyval(coef, t)
     d = C.future_derivative_proxy(y, h, window, degree)
     exact = np.polyval(np.polyder(coef), t[: len(d)])
-    np.testing.assert_allclose(d, exact, rtol=1e-8, atol=1e-8)
+    # exact in real arithmetic; in floating point d = sum(w_i*y_i)/h with weights summing to 0, so
+    # the half-ulp roundings of the samples y_i pass through as eps*sum|w|*max|y|/h, and the dot
+    # product's window roundings (and the weights' own few ulps) add at most window + 4 times that
+    # (measured 0.7 times that)
+    w = C.proxy_weights(window, degree)
+    atol = (window + 4) * np.finfo(np.float64).eps * np.sum(np.abs(w)) * np.max(np.abs(y)) / h
+    np.testing.assert_allclose(d, exact, rtol=0, atol=atol)
 
 
 def test_proxy_uses_only_future_samples():
@@ -39,7 +45,7 @@ def test_proxy_uses_only_future_samples():
     y2 = y.copy()
     y2[: j + 1] += 7.0  # change y[0..j]: d[j] must not move
     d1 = C.future_derivative_proxy(y2, h)
-    assert d1[j] == pytest.approx(d0[j], abs=1e-9)
+    assert d1[j] == d0[j]  # computed from y[j+1..] only: the same operations on the same samples
     assert d1[j - 1] != pytest.approx(d0[j - 1])  # d[j-1] uses y[j]
 
 
@@ -47,6 +53,8 @@ def test_noise_std_estimate():
     rng = np.random.default_rng(3)
     t = np.arange(20000) * 1e-3
     y = np.sin(2 * np.pi * t) + 0.02 * rng.standard_normal(t.size)
+    # statistical, not rounding: over 40 seeds this estimate's relative error has mean -0.13% and
+    # standard deviation 0.63%; 3% is almost five standard deviations (the seed is fixed)
     assert C.noise_std(y) == pytest.approx(0.02, rel=0.03)
 
 
@@ -65,6 +73,8 @@ def test_criterion_is_sse_plus_constant_in_expectation():
     true = SSEObjective("sihd2", y[:m], h, dx[:m], obj.start).score_population(cands)
     offset = crit - true
     expected = obj.proxy_noise_variance()
+    # statistical: the offset equals the proxy's noise variance in expectation; on this record of
+    # 40000 samples it is 1.8-2.5% below it (measured); 5% is twice that
     np.testing.assert_allclose(offset, expected, rtol=0.05)
     assert np.argmin(crit) == np.argmin(true)
     assert np.ptp(true) > 5 * np.ptp(offset)  # candidates differ far more than the offset does
@@ -105,7 +115,8 @@ def test_tune_reference_none_uses_criterion():
     y = np.sin(2 * np.pi * 2 * t) + 1e-3 * np.random.default_rng(0).standard_normal(t.size)
     r = tune("sihd2", y, h, reference=None, maxiter=3, popsize=5)
     obj = C.reference_free_objective("sihd2", y, h)
-    assert r.score == pytest.approx(float(obj.score_population([r.params])[0]))
+    # the same objective on the same record and parameters: the same bits
+    assert r.score == float(obj.score_population([r.params])[0])
 
 
 # ----------------------------------------------------------------- the measured bar
