@@ -77,7 +77,7 @@ def test_reference_free_leaves_out_the_kinks_of_a_square_wave_response():
     for k in range(401, n, 400):
         out[k - 15: k + 6] = True
     assert r.excluded == int(out[n // 10: m].sum())
-    assert r.excluded_fraction == pytest.approx(r.excluded / (m - n // 10))
+    assert r.excluded_fraction == r.excluded / (m - n // 10)  # one division of the same integers
     r0 = tune_reference_free(y, h, "sihd2", window=10, maxiter=15, popsize=6, exclude_edges=None)
     assert r0.excluded == 0
     # scored between the edges, the estimate tuned without them is the better one there
