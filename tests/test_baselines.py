@@ -14,6 +14,8 @@ import sihd
 from sihd import baselines as B
 
 H = 1e-3
+#: the double's epsilon (2**-52): the tolerances below are multiples of it and of the compared scale
+EPS = float(np.finfo(np.float64).eps)
 NAMES = ("backward_difference", "butterworth_highpass", "butterworth_lowpass_difference",
          "savitzky_golay_causal", "kalman_ca", "alpha_beta", "zero")
 #: a non-default, valid parameter set of each baseline
@@ -49,7 +51,7 @@ def test_backward_difference_is_diff():
     est = sihd.make("backward_difference", H).process(y)
     np.testing.assert_array_equal(est.x1, y)
     assert est.x2[0] == 0.0
-    np.testing.assert_allclose(est.x2[1:], np.diff(y) / H, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(est.x2[1:], np.diff(y) / H)  # the same two roundings
 
 
 def test_backward_difference_irregular():
@@ -57,7 +59,7 @@ def test_backward_difference_irregular():
     t = np.cumsum(rng.uniform(0.5e-3, 2e-3, 300))
     y = t**2
     est = sihd.make("backward_difference", H).process(y, t)
-    np.testing.assert_allclose(est.x2[1:], np.diff(y) / np.diff(t), rtol=1e-12)
+    np.testing.assert_array_equal(est.x2[1:], np.diff(y) / np.diff(t))  # the same three roundings
 
 
 @pytest.mark.parametrize("window,polyorder", [(2, 1), (9, 2), (31, 3), (12, 4)])
@@ -66,10 +68,14 @@ def test_savgol_matches_savgol_coeffs(window, polyorder):
     est = sihd.make("savitzky_golay_causal", H, window=window, polyorder=polyorder).process(y)
     c0 = sps.savgol_coeffs(window, polyorder, deriv=0, pos=window - 1, use="dot")
     c1 = sps.savgol_coeffs(window, polyorder, deriv=1, delta=H, pos=window - 1, use="dot")
+    # scipy fits on the raw powers of the offsets, sihd on Legendre polynomials (QR): the two sets of
+    # coefficients differ by scipy's rounding, which grows with the conditioning of its fit, and so
+    # is a measured figure: the worst is 1.6e4 ulps of |c|.|seg| (window 31, order 3; 14 to 4e3 in
+    # the other cases), the bound 1e6 ulps of that scale (2.2e-10 of it)
     for k in range(window - 1, y.size, 7):
         seg = y[k - window + 1:k + 1]
-        assert est.x1[k] == pytest.approx(c0 @ seg, rel=1e-9, abs=1e-12)
-        assert est.x2[k] == pytest.approx(c1 @ seg, rel=1e-9, abs=1e-9)
+        assert abs(est.x1[k] - c0 @ seg) <= 1e6 * EPS * (np.abs(c0) @ np.abs(seg))
+        assert abs(est.x2[k] - c1 @ seg) <= 1e6 * EPS * (np.abs(c1) @ np.abs(seg))
 
 
 def test_savgol_exact_on_polynomials_and_ramp_start():
@@ -78,8 +84,12 @@ def test_savgol_exact_on_polynomials_and_ramp_start():
     d = sihd.make("savitzky_golay_causal", H, window=15, polyorder=2)
     d.reset(x1=2.0, x2=-3.0)  # the window starts filled with the ramp 2 - 3 t
     est = d.process(y)
-    np.testing.assert_allclose(est.x2[15:], -3.0 + 80.0 * t[15:], rtol=0, atol=1e-6)
-    assert est.x2[0] == pytest.approx(-3.0, abs=1e-8)
+    # exact but for the rounding of the dot product: an ulp of max|y| times the coefficients'
+    # sum of magnitudes (0.63 of it measured); 4 ulps
+    c1 = sps.savgol_coeffs(15, 2, deriv=1, delta=H, pos=14, use="dot")
+    tol = 4 * EPS * np.max(np.abs(y)) * np.sum(np.abs(c1))
+    assert np.max(np.abs(est.x2[15:] - (-3.0 + 80.0 * t[15:]))) <= tol
+    assert abs(est.x2[0] + 3.0) <= tol
 
 
 def test_butterworth_highpass_matches_lfilter():
@@ -87,11 +97,14 @@ def test_butterworth_highpass_matches_lfilter():
     b, a = sps.butter(1, 100.0, btype="high", fs=1 / H)
     ref, _ = sps.lfilter(b, a, y, zi=sps.lfilter_zi(b, a) * y[0])
     est = sihd.make("butterworth_highpass", H).process(y)
-    np.testing.assert_allclose(est.x2, 2 * np.pi * 100.0 * ref, rtol=1e-12, atol=1e-9)
+    # a first-order recursion with a pole of 0.5: each step rounds an ulp of its operands, which
+    # the pole sums to about two; bit for bit here (measured), 4 ulps of the scale
+    # 2 pi fc max|y| (x2) and of max|y| (x1, the complement, formed otherwise: 1.3 ulps measured)
+    assert np.max(np.abs(est.x2 - 2 * np.pi * 100.0 * ref)) <= 4 * EPS * 2 * np.pi * 100.0 * np.max(np.abs(y))
     # x1 is the complementary first-order low-pass
     bl, al = sps.butter(1, 100.0, btype="low", fs=1 / H)
     lp, _ = sps.lfilter(bl, al, y, zi=sps.lfilter_zi(bl, al) * y[0])
-    np.testing.assert_allclose(est.x1, lp, rtol=1e-10, atol=1e-10)
+    assert np.max(np.abs(est.x1 - lp)) <= 4 * EPS * np.max(np.abs(y))
 
 
 def test_butterworth_highpass_ramp_gain():
@@ -100,7 +113,9 @@ def test_butterworth_highpass_ramp_gain():
     y = v * np.arange(400) * h
     est = sihd.make("butterworth_highpass", h, cutoff=fc).process(y)
     x = math.pi * fc * h
-    assert est.x2[-1] == pytest.approx(v * x / math.tan(x), rel=1e-9)
+    # settled (the pole (1 - tan x)/(1 + tan x) = 0.16 has decayed after 400 steps): the rounding
+    # of the output, ulps of max|y|/h (0.32 measured); 4 ulps
+    assert abs(est.x2[-1] - v * x / math.tan(x)) <= 4 * EPS * np.max(np.abs(y)) / h
 
 
 def test_butterworth_lowpass_difference_matches_sosfilt():
@@ -108,9 +123,13 @@ def test_butterworth_lowpass_difference_matches_sosfilt():
     sos = sps.butter(3, 55.0, btype="low", fs=1 / H, output="sos")
     lp, _ = sps.sosfilt(sos, y, zi=sps.sosfilt_zi(sos) * y[0])
     est = sihd.make("butterworth_lowpass_difference", H, order=3, cutoff=55.0).process(y)
-    np.testing.assert_allclose(est.x1, lp, rtol=1e-10, atol=1e-12)
-    np.testing.assert_allclose(est.x2[1:], np.diff(lp) / H, rtol=1e-9, atol=1e-8)
-    assert est.x2[0] == pytest.approx(0.0, abs=1e-9)
+    # sihd's sections have unit DC gain, scipy's carry the gain in the first: the same filter with
+    # other roundings, summed by the stable poles; 6.2 ulps of max|y| measured
+    # for x1 and 2.7 of max|y|/H for the difference; 32 and 16 ulps
+    scale = np.max(np.abs(y))
+    assert np.max(np.abs(est.x1 - lp)) <= 32 * EPS * scale
+    assert np.max(np.abs(est.x2[1:] - np.diff(lp) / H)) <= 16 * EPS * scale / H
+    assert abs(est.x2[0]) <= 4 * EPS * scale / H  # started in the steady state of y[0]
 
 
 @pytest.mark.parametrize("order", [1, 2, 4, 7])
@@ -120,9 +139,13 @@ def test_ramp_steady_state(order):
     zi, C, V = B.ramp_steady_state(b, a, c, v)
     n = np.arange(300)
     out, _ = sps.lfilter(b, a, c + v * n, zi=zi)
-    np.testing.assert_allclose(out, C + V * n, rtol=1e-9, atol=1e-9)
+    # lfilter's direct form rounds an ulp of its operands per step, and the poles (up to order 7 near
+    # 1 at a cutoff of 0.07) carry the roundings a long way: a measured figure, 0.9, 5.4, 555 and
+    # 5.3e5 ulps of max|C + V n| for orders 1, 2, 4, 7; bound 4e6 ulps (about 1e-9 of it)
+    assert np.max(np.abs(out - (C + V * n))) <= 4e6 * EPS * np.max(np.abs(C + V * n))
     zi0, C0, V0 = B.ramp_steady_state(b, a, c, 0.0)
-    np.testing.assert_allclose(zi0, sps.lfilter_zi(b, a) * c, rtol=1e-10)
+    # the same steady state without slope (bit for bit measured); 4 ulps
+    assert np.max(np.abs(zi0 - sps.lfilter_zi(b, a) * c)) <= 4 * EPS * np.max(np.abs(zi0))
     assert V0 == 0.0
 
 
@@ -140,7 +163,10 @@ def test_kalman_gain_against_iterated_riccati():
     h, q, r = 1e-2, 50.0, 0.01
     K = B.kalman_ca_gain(h, q, r)
     F, H_, Q = B.design.ca_model(h, q)
-    np.testing.assert_allclose(K, _riccati_iterated(F, H_, Q, np.array([[r]])), rtol=1e-7)
+    # the iteration has converged to its fixed point; the two solutions differ by their roundings,
+    # 3 ulps measured; 16 ulps of each gain
+    ref = _riccati_iterated(F, H_, Q, np.array([[r]]))
+    assert np.all(np.abs(K - ref) <= 16 * EPS * np.abs(ref))
 
 
 @pytest.mark.parametrize("lam", [0.01, 0.3, 2.0, 10.0])
@@ -156,8 +182,10 @@ def test_steady_state_gain_kalata_closed_form(lam):
     s = math.sqrt(lam**2 + 8 * lam)
     beta = (lam**2 + 4 * lam - lam * s) / 4
     alpha = -(lam**2 + 8 * lam - (lam + 4) * s) / 8
-    assert K[0] == pytest.approx(alpha, rel=1e-9)
-    assert K[1] * h == pytest.approx(beta, rel=1e-9)
+    # the Riccati solution against the closed form (whose subtractions cancel, by up to a factor
+    # 47 at lam = 10), a measured figure: 42 ulps at most (lam = 0.01); 256 ulps
+    assert abs(K[0] - alpha) <= 256 * EPS * alpha
+    assert abs(K[1] * h - beta) <= 256 * EPS * beta
 
 
 def test_kalman_process_matches_matrix_filter():
@@ -174,15 +202,20 @@ def test_kalman_process_matches_matrix_filter():
         ref.append(x.copy())
     ref = np.array(ref)
     est = sihd.make("kalman_ca", h, q=q, r=r).process(y)
-    np.testing.assert_allclose(est.x1, ref[:, 0], rtol=1e-9, atol=1e-9)
-    np.testing.assert_allclose(est.x2, ref[:, 1], rtol=1e-8, atol=1e-7)
+    # the same filter with the prediction unrolled: each step rounds an ulp of y's scale in x1 (and
+    # of y's scale over h in x2), which the filter's stable poles sum: 1.1 and 0.1 ulps measured; 8
+    scale = np.max(np.abs(y))
+    assert np.max(np.abs(est.x1 - ref[:, 0])) <= 8 * EPS * scale
+    assert np.max(np.abs(est.x2 - ref[:, 1])) <= 8 * EPS * scale / h
 
 
 def test_kalman_exact_on_quadratic():
     t = np.arange(3000) * H
     y = 1.0 + 2.0 * t - 5.0 * t**2
     est = sihd.make("kalman_ca", H, q=1e9, r=1.0).process(y)
-    np.testing.assert_allclose(est.x2[-500:], 2.0 - 10.0 * t[-500:], rtol=0, atol=1e-6)
+    # the transient has decayed: the rounding of the innovation over H remains (0.58 ulp of
+    # max|y|/H measured); 8 ulps
+    assert np.max(np.abs(est.x2[-500:] - (2.0 - 10.0 * t[-500:]))) <= 8 * EPS * np.max(np.abs(y)) / H
 
 
 def _abg_reference(y, t, h, a, b, g):
@@ -207,8 +240,11 @@ def test_alpha_beta_matches_transcription_irregular():
     p = PARAMS["alpha_beta"]
     est = sihd.make("alpha_beta", H, **p).process(y, t)
     ref = _abg_reference(y, t, H, p["alpha"], p["beta"], p["gamma"])
-    np.testing.assert_allclose(est.x1, ref[:, 0], rtol=1e-10, atol=1e-12)
-    np.testing.assert_allclose(est.x2, ref[:, 1], rtol=1e-9, atol=1e-9)
+    # as the Kalman filter above, with each step's own period: 0.98 ulp of max|y| (x1) and 0.2 of
+    # max|y| over the shortest period (x2) measured; 8 ulps
+    scale = np.max(np.abs(y))
+    assert np.max(np.abs(est.x1 - ref[:, 0])) <= 8 * EPS * scale
+    assert np.max(np.abs(est.x2 - ref[:, 1])) <= 8 * EPS * scale / np.diff(t).min()
 
 
 def test_zero():
