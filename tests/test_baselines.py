@@ -347,14 +347,17 @@ def test_nan_policy(name):
         ref = sihd.make(name, H, **PARAMS[name])
         ref.process(y[:50])
         x, v, a = ref.state["internal"][0]
-        assert est.x1[50] == pytest.approx(x + H * v + 0.5 * H * H * a, rel=1e-14)
-        assert est.x2[50] == pytest.approx(v + H * a, rel=1e-14)
+        # the prediction formed in the same order (bit for bit measured); 4 ulps of its terms
+        assert abs(est.x1[50] - (x + H * v + 0.5 * H * H * a)) <= 4 * EPS * (abs(x) + H * abs(v) + H * H * abs(a))
+        assert abs(est.x2[50] - (v + H * a)) <= 4 * EPS * (abs(v) + H * abs(a))
     # for the linear filters the NaN is replaced by that prediction
     if name in ("butterworth_highpass", "butterworth_lowpass_difference", "savitzky_golay_causal"):
         sub = y.copy()
         sub[50] = clean.x1[-1] + H * clean.x2[-1]
         ref = sihd.make(name, H, **PARAMS[name]).process(sub)
-        np.testing.assert_allclose(est.x2, ref.x2, rtol=1e-12, atol=1e-9)
+        # the substituted sample rounds as the prediction does (bit for bit measured); 4 ulps of
+        # the derivative's scale max|y|/H
+        assert np.max(np.abs(est.x2 - ref.x2)) <= 4 * EPS * np.nanmax(np.abs(y)) / H
 
 
 @pytest.mark.parametrize("name", [n for n in NAMES if n != "zero"])
