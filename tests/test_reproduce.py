@@ -19,6 +19,20 @@ from sihd.experiments.theory.config import FIGURES as THEORY_FIGURES
 from sihd.io import read_table
 from sihd.signals.rc import rc_experiment
 
+#: unit roundoff of float64 (one ulp of 1.0)
+EPS = float(np.finfo(np.float64).eps)
+
+
+def _sse_rtol(n: int, records: int = 1) -> float:
+    """Relative tolerance between an SSE (or a mean of ``records`` SSEs) and its rescoring.
+
+    The tables round-trip the doubles exactly (repr), so the estimates are the same bits; the two
+    sides sum the ``m = n - n//2`` squared errors of the scored half in their own orders: ``m - 1``
+    partial sums, half an ulp of at most the total each, on either side, ``(m - 1)*eps`` in all;
+    4 ulps cover the division by m, and the mean over records adds one rounding per record.
+    """
+    return (n - n // 2 + 4 + records) * EPS
+
 TINY = ["--duration", "0.3", "--maxiter", "4", "--popsize", "4", "--restarts", "1", "--robust", "2",
         "--heldout", "2", "--quiet"]
 TINY_DATA = ["--maxiter", "4", "--popsize", "4", "--restarts", "1", "--quiet"]  # --data: no simulation options
@@ -91,7 +105,8 @@ def test_end_to_end_writes_every_file(tiny_run):
             assert {"alpha", "mu", "theta1"} <= set(r["params"]) and {"alpha", "mu"} <= set(r["robust_params"])
             assert 0 <= r["params"]["theta1"] < 1 and 0.5 <= r["params"]["alpha"] < 1
             bw = next(b for b in rows if b["h"] == r["h"] and b["method"] == "butterworth")
-            assert r["normalized_sse"] == pytest.approx(r["sse"] / bw["sse"], rel=1e-12)
+            # the same division of the same two doubles (JSON keeps them exact), rounded on each side
+            assert r["normalized_sse"] == pytest.approx(r["sse"] / bw["sse"], rel=EPS, abs=0)
     table = (out / "table.md").read_text()
     assert "2.31e+03" in table and "SIHD-2" in table and "held-out" in table
     report = (out / "report.md").read_text()
@@ -107,8 +122,9 @@ def test_end_to_end_writes_every_file(tiny_run):
                                           "paper_params_normalized_sse"))
         assert math.isfinite(r["sse"]) and r["sse"] > 0 and math.isfinite(r["heldout_normalized_sse"])
         bw = next(b for b in rows if b["h"] == r["h"] and b["method"] == "butterworth")
-        assert r["normalized_sse"] == pytest.approx(r["sse"] / bw["sse"], rel=1e-12)
-        assert r["heldout_normalized_sse"] == pytest.approx(r["heldout_sse"] / bw["heldout_sse"], rel=1e-12)
+        # one division of the same two doubles on each side
+        assert r["normalized_sse"] == pytest.approx(r["sse"] / bw["sse"], rel=EPS, abs=0)
+        assert r["heldout_normalized_sse"] == pytest.approx(r["heldout_sse"] / bw["heldout_sse"], rel=EPS, abs=0)
         assert isinstance(r["on_bound"], list) and isinstance(r["robust_on_bound"], list)
         if r["method"] == "alpha_beta":  # the three-gain tracker: gamma searched, not fixed at 0
             assert set(r["params"]) == set(r["robust_params"]) == {"alpha", "beta", "gamma"}
@@ -149,13 +165,16 @@ def test_sihdn_rows_rebuild_the_object_and_rescore(tiny_run):
         rec = read_table(out / f"data_h{h:g}.csv")
         est = d.process(rec["v_c"])
         assert est.x.shape == (rec["v_c"].size, d.n)
-        assert metrics.sse(est.x2, rec["reference"]) == pytest.approx(r["sse"], rel=1e-9)
+        assert metrics.sse(est.x2, rec["reference"]) == pytest.approx(r["sse"], rel=_sse_rtol(rec["v_c"].size), abs=0)
         # rows_saturated: |e| >= thr_q with e = y[k] minus the first row of Phi(h) xhat_{k-1}
         y = rec["v_c"]
         z1 = np.array([sum(h ** j / math.factorial(j) * est.x[k - 1, j] for j in range(d.n)) for k in range(1, y.size)])
         e = np.abs(y[1:] - z1)[y.size // 2 - 1:]
         want = [float(np.mean(e >= t)) for t in d.consts["thr"]]
-        assert r["regime"]["rows_saturated"] == pytest.approx(want, abs=2.0 / e.size)
+        # a count, not a rounding: z1 is recomputed here with other roundings than the kernel's, so a
+        # sample whose |e| is within rounding of a threshold may count on the other side; two such
+        # samples per row are allowed
+        assert r["regime"]["rows_saturated"] == pytest.approx(want, rel=0, abs=2.0 / e.size)
         for role, k, key in (("heldout", cfg["heldout"], "heldout_sse"), ("train", cfg["robust"], None)):
             data = read_table(out / f"{role}_h{h:g}.csv")
             s, s_bw = [], []
@@ -163,11 +182,12 @@ def test_sihdn_rows_rebuild_the_object_and_rescore(tiny_run):
                 yi, ref = data[f"v_c_{i}"], data[f"reference_{i}"]
                 s.append(metrics.sse(sihd.SIHDN(h=h, **r["robust_params"]).process(yi).x2, ref))
                 s_bw.append(metrics.sse(butterworth_derivative(yi, h, cfg["cutoff"]), ref))
+            rtol = _sse_rtol(yi.size, k)
             if key:
-                assert float(np.mean(s)) == pytest.approx(r[key], rel=1e-9)
-            else:
+                assert float(np.mean(s)) == pytest.approx(r[key], rel=rtol, abs=0)
+            else:  # a ratio of two such means: their tolerances add, and one more rounding
                 assert float(np.mean(s)) / float(np.mean(s_bw)) == pytest.approx(r["robust_train_normalized_sse"],
-                                                                                 rel=1e-9)
+                                                                                 rel=2 * rtol + EPS, abs=0)
 
 
 def test_data_files_rescore_to_the_reported_sse(tiny_run):
@@ -182,7 +202,7 @@ def test_data_files_rescore_to_the_reported_sse(tiny_run):
             est = butterworth_derivative(d["v_c"], r["h"], r["params"]["cutoff"])
         else:
             est = sihd.make(r["method"], r["h"], **r["params"]).process(d["v_c"]).x2
-        assert metrics.sse(est, d["reference"]) == pytest.approx(r["sse"], rel=1e-9)
+        assert metrics.sse(est, d["reference"]) == pytest.approx(r["sse"], rel=_sse_rtol(d["v_c"].size), abs=0)
 
 
 def test_train_and_heldout_files_rescore_the_robust_figures(tiny_run):
@@ -210,13 +230,16 @@ def test_train_and_heldout_files_rescore_the_robust_figures(tiny_run):
                 sse_bw.append(metrics.sse(bw_est, ref))
             scores[role] = float(np.mean(sse)), float(np.mean(sse_bw))
         bw = next(b for b in res["rows"] if b["h"] == h and b["method"] == "butterworth")
-        assert scores["heldout"][0] == pytest.approx(r["heldout_sse"], rel=1e-9)
-        assert scores["heldout"][1] == pytest.approx(bw["heldout_sse"], rel=1e-9)
-        assert scores["heldout"][0] / scores["heldout"][1] == pytest.approx(r["heldout_normalized_sse"], rel=1e-9)
+        rtol = {role: _sse_rtol(y.size, k) for role, k in (("train", cfg["robust"]), ("heldout", cfg["heldout"]))}
+        assert scores["heldout"][0] == pytest.approx(r["heldout_sse"], rel=rtol["heldout"], abs=0)
+        assert scores["heldout"][1] == pytest.approx(bw["heldout_sse"], rel=rtol["heldout"], abs=0)
+        # ratios of two such means: their tolerances add, and one more rounding
+        assert scores["heldout"][0] / scores["heldout"][1] == pytest.approx(r["heldout_normalized_sse"],
+                                                                            rel=2 * rtol["heldout"] + EPS, abs=0)
         if r["method"] != "butterworth":
             # the tuner's own score of robust_params, on the training records
             train, train_bw = scores["train"]
-            assert train / train_bw == pytest.approx(r["robust_train_normalized_sse"], rel=1e-9)
+            assert train / train_bw == pytest.approx(r["robust_train_normalized_sse"], rel=2 * rtol["train"] + EPS, abs=0)
 
 
 def test_same_config_same_numbers():
@@ -349,11 +372,14 @@ def test_real_recording_end_to_end(tmp_path):
     _write(f, (rec.t, rec.v_c, rec.v_r))
     res = rp.run(_tiny_data_config(data=str(f), decimate=5))
     hs = sorted({r["h"] for r in res["rows"]})
-    assert hs == pytest.approx([2e-4, 1e-3])
+    # the median step of the recorded times k*h: each step off by up to one ulp of the last time,
+    # relative to h (the decimated period is 5 such steps: the same relative bound); twice that
+    rtol = 2 * float(np.spacing(rec.t[-1])) / 2e-4
+    assert hs == pytest.approx([2e-4, 1e-3], rel=rtol, abs=0)
     assert res["warnings"] == []
     cfg = res["config"]
     # the config records what determined the result: the file and its periods, not the simulation's fields
-    assert cfg["periods"] == pytest.approx([2e-4, 1e-3]) and len(cfg["data_sha256"]) == 64
+    assert cfg["periods"] == pytest.approx([2e-4, 1e-3], rel=rtol, abs=0) and len(cfg["data_sha256"]) == 64
     assert not set(SIMULATION_ONLY) & set(cfg)
     for r in res["rows"]:
         if r["method"] != "butterworth":  # tuned on the whole file: the held-out half is not held out
