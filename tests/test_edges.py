@@ -57,6 +57,19 @@ def _finite_or_clear(d, y):
     return est
 
 
+def _exp_log_rtol(*factors: float) -> float:
+    """Relative tolerance of a product taken as ``exp(sum(log(f)))`` (a factor repeated for a square).
+
+    Each log is off by up to an ulp of itself (rounding and the function's own error), each partial
+    sum by half an ulp of itself; exp turns that absolute error of its argument into the same relative
+    error and adds half an ulp. Twice that sum.
+    """
+    logs = [math.log(f) for f in factors]
+    partial = np.cumsum(logs)[1:]
+    err = sum(float(np.spacing(abs(v))) for v in logs) + 0.5 * sum(float(np.spacing(abs(v))) for v in partial)
+    return 2 * (err + 0.5 * float(np.finfo(np.float64).eps))
+
+
 def _rc(h, n, noise=2e-3, seed=1):
     t = np.arange(n) * h
     w, tau = 64.71, 0.01
@@ -115,7 +128,12 @@ def test_implicit_homogeneous_root_at_alpha_edges(alpha):
         r = y - n1
         lhs = r + h * l1 * mu * math.copysign(abs(r) ** alpha, r) + h * h * l2 * mu * mu * (
             math.copysign(abs(r) ** (2 * alpha - 1), r) if r != 0 else 0.0)
-        assert abs(lhs - b) <= 1e-9 * (abs(b) + abs(y) + abs(x1) + h * abs(x2))
+        # The root is found to the rounding of its equation; r = y - x1_new adds half an ulp of
+        # |y| + |x1_new|, and this evaluation of the left side five roundings and two powers (an ulp
+        # each) of terms which, having the sign of b, are each at most |b|: a few eps of the scale
+        # below; 16 eps is a margin of almost twenty over the largest measured (0.85 eps)
+        scale = abs(b) + abs(y) + abs(x1) + h * abs(x2)
+        assert abs(lhs - b) <= 16 * np.finfo(np.float64).eps * scale
 
 
 def test_sihd_thresholds_are_exact_limits_near_alpha_1():
@@ -173,7 +191,9 @@ def test_sihd_tiny_gains_hold_the_state():
     y = _rc(1e-3, 300)
     est = d.process(y)
     assert np.all(est.x2 == 0.0)
-    assert np.all(np.abs(est.x1 - y[0]) <= 1e-200)
+    # each step adds h*lambda1*mu*[e]^alpha, about 1e-297, far below half an ulp of |y[0]| (0.46):
+    # x1 never moves
+    assert y[0] != 0.0 and np.all(est.x1 == y[0])
 
 
 @pytest.mark.parametrize("mu", [1e144, 1e155, 1e200])
@@ -183,8 +203,10 @@ def test_implicit_levant_huge_gain_is_exact_not_silently_wrong(mu):
     d = sihd.ImplicitLevant(h=1e-3, mu=mu, lambda1=1e6, lambda2=1e-300)
     d.reset(x1=0.0, x2=0.0)
     x1, x2 = d.step(1e10)
-    # the exact step: y - x1_new = rho^2 with rho ~ (y - h*x2_new)/(h*l1*mu): x1_new ~ y
-    assert x1 == pytest.approx(1e10, rel=1e-12)
+    # the exact step: y - x1_new = rho^2 with rho ~ (y - h*x2_new)/(h*l1*mu): x1_new = y - 1e-274 or
+    # less, i.e. y in float64; the step forms it as h*x2_new + h*l1*mu*rho, rho from a hypot and a
+    # division: about four roundings of 1e10 (measured: exact)
+    assert x1 == pytest.approx(1e10, rel=4 * np.finfo(np.float64).eps, abs=0)
     assert np.isfinite(x2)
 
 
@@ -260,8 +282,10 @@ def test_sihd_gains_of_a_reachable_branch_must_be_finite():
         sihd.SIHD2(h=1e-310, alpha=0.5, mu=1e10, lambda1=1e200, lambda2=1e300)
     # a product whose factors overflow but which float64 holds is computed, not refused
     d = sihd.SIHD2(h=1e-300, mu=1e10, lambda1=1e308, lambda2=1e308)
-    assert d.consts["hg1"] == pytest.approx(1e18, rel=1e-12) and d.consts["hg2"] == pytest.approx(1e28, rel=1e-12)
-    assert sihd.SIHD2(h=1e-100, mu=1e150, lambda2=1e10).consts["hg2"] == pytest.approx(1e210, rel=1e-12)
+    assert d.consts["hg1"] == pytest.approx(1e18, rel=_exp_log_rtol(1e-300, 1e308, 1e10), abs=0)
+    assert d.consts["hg2"] == pytest.approx(1e28, rel=_exp_log_rtol(1e-300, 1e308, 1e10, 1e10), abs=0)
+    assert sihd.SIHD2(h=1e-100, mu=1e150, lambda2=1e10).consts["hg2"] == pytest.approx(
+        1e210, rel=_exp_log_rtol(1e-100, 1e10, 1e150, 1e150), abs=0)
     # a gain of a branch that cannot be reached is not checked: here SD is empty (thr1 = 0)
     d = sihd.SIHD1(h=1e-3, alpha=0.5, lambda1=1e-300, lambda2=1e10)
     assert d.consts["thr1"] == 0.0
@@ -303,7 +327,8 @@ def test_reset_values_are_checked_like_samples(value, exc):
     with pytest.raises(exc, match="x1"):
         d.reset(x1=value)
     d.reset(x1=np.float32(2.0), x2=3)
-    assert d.step(2.0) == (pytest.approx(2.0 + 1e-3 * 3.0), 3.0)
+    # e = 0: x2 is kept and x1 = (y - theta1*0) + h*x2, the same operations as here: the same bits
+    assert d.step(2.0) == (2.0 + 1e-3 * 3.0, 3.0)
 
 
 @pytest.mark.parametrize("t", [np.array([0.0, 0.01, 0.02]) + 1j, [False, True, True], ["0", "1", "2"], "012"])
