@@ -24,10 +24,14 @@ def test_chirp_reference_is_derivative():
     s = T.chirp(1e-3, duration=2.0, f0=0.5, f1=10.0, noise_std=0.0)
     c = s.clean
     d = (c[2:] - c[:-2]) / (2 * s.h)
-    # central difference error is O(h^2 * x''') <= h^2/6 * (2 pi f1)^3
-    assert np.max(np.abs(d - s.reference[1:-1])) <= 1e-6 / 6 * (2 * math.pi * 10) ** 3
+    # central difference error is O(h^2 * x''') <= h^2/6 * (2 pi f1)^3 (98.6% of it reached), plus the
+    # rounding of the two samples (an ulp of max|c| in all) over 2h
+    rounding = float(np.spacing(np.max(np.abs(c)))) / (2 * s.h)
+    assert np.max(np.abs(d - s.reference[1:-1])) <= 1e-6 / 6 * (2 * math.pi * 10) ** 3 + rounding
     assert s.name == "chirp_h1e-3_noise0"
     noisy = T.chirp(1e-3, noise_std=0.1, seed=4)
+    # statistical: a sample std of n = 2000 draws has a relative standard error of 1/sqrt(2n) = 1.6%;
+    # 5% is three of them (seeded: measured -0.8%)
     assert np.std(noisy.y - noisy.clean) == pytest.approx(0.1, rel=0.05)
     np.testing.assert_array_equal(noisy.y, T.chirp(1e-3, noise_std=0.1, seed=4).y)
 
@@ -37,15 +41,21 @@ def test_double_integrator_exact():
     s = T.double_integrator(h, duration=1.0, p_max=pm, period=0.1, noise_std=0.0)
     x, v = s.clean, s.reference
     dv = np.diff(v)
-    # the acceleration is +-p_max, switching half-way between samples
-    assert np.all(np.abs(dv) <= h * pm * (1 + 1e-9))
-    full = np.isclose(np.abs(dv), h * pm)
-    assert full.mean() > 0.9 and np.all(np.isclose(dv[~full], 0.0, atol=1e-12))
-    # exact kinematics on a full interval of constant acceleration: x(k+1) = x + h v + h^2/2 a
+    # the acceleration is +-p_max, switching half-way between samples: each dv is h*p_max or 0 up to
+    # the rounding of two samples of v (an ulp of max|v| = 0.25); twice that (measured: 8.7e-18)
+    ulp_v = float(np.spacing(np.max(np.abs(v))))
+    assert np.all(np.abs(dv) <= h * pm + 2 * ulp_v)
+    full = np.abs(np.abs(dv) - h * pm) <= 2 * ulp_v
+    assert full.mean() > 0.9 and np.all(np.abs(dv[~full]) <= 2 * ulp_v)
+    # exact kinematics on a full interval of constant acceleration: x(k+1) = x + h v + h^2/2 a, a few
+    # roundings of values up to max|x| on each side (4 half-ulps); 8 ulps (measured 2)
     k = np.flatnonzero(full)[:-1]
     a = dv[k] / h
-    np.testing.assert_allclose(x[k + 1], x[k] + h * v[k] + 0.5 * h * h * a, rtol=0, atol=1e-12)
-    assert abs(np.mean(v)) < 0.05 * pm * 0.1  # zero-mean triangle wave
+    np.testing.assert_allclose(x[k + 1], x[k] + h * v[k] + 0.5 * h * h * a, rtol=0,
+                               atol=8 * float(np.spacing(np.max(np.abs(x)))))
+    # zero-mean triangle wave: over whole periods the samples, half a step off the switching, average
+    # -h*p_max/2 (measured); twice that
+    assert abs(np.mean(v)) <= h * pm
 
 
 def test_rc_square_satisfies_ode():
@@ -53,23 +63,28 @@ def test_rc_square_satisfies_ode():
     s = T.rc_square(h, duration=0.3, amplitude=5.0, frequency=10.0, noise_std=0.0)
     vc, d = s.clean, s.reference
     vin = d * tau + vc
-    assert set(np.round(np.unique(vin), 9)) == {-5.0, 5.0}
+    # the input rebuilt from (39): +-5 up to two roundings of values up to 5 (measured: one ulp of 5)
+    ulp5 = float(np.spacing(5.0))
+    assert np.all(np.abs(np.abs(vin) - 5.0) <= 2 * ulp5) and vin.min() < 0 < vin.max()
     same = vin[1:] == vin[:-1]
-    # between two samples with the same input the exact step is exponential
+    # between two samples with the same input the exact step is exponential: the sides differ by a few
+    # roundings of values up to 10 (vin's error, the product, the sums); 8 ulps of 10 (measured 2 of them)
     np.testing.assert_allclose(vc[1:][same], (vin[:-1] + (vc[:-1] - vin[:-1]) * math.exp(-h / tau))[same],
-                               rtol=0, atol=1e-12)
+                               rtol=0, atol=8 * float(np.spacing(10.0)))
 
 
 def test_rc_sine_uses_shared_rc_module():
     s = T.rc_sine(2e-3, noise_std=0.05, seed=1)
     assert s.name == "rc_h2e-3_noise0.05"
     assert s.y.size == 500 and np.all(np.isfinite(s.reference))
+    # statistical: n = 500 draws, relative standard error 1/sqrt(2n) = 3.2%; 15% is 4.7 of them (measured -8.7%)
     assert np.std(s.y - s.clean) == pytest.approx(0.05, rel=0.15)
 
 
 def test_noise_only():
     s = T.noise_only(1e-3, n=5000, noise_std=2.0, seed=3)
     assert not np.any(s.reference)
+    # statistical: n = 5000 draws, relative standard error 1/sqrt(2n) = 1%; 5% is five of them (measured 0.6%)
     assert np.std(s.y) == pytest.approx(2.0, rel=0.05)
 
 
@@ -97,7 +112,7 @@ def test_servo_loader_on_shared_files():
     assert d.experiment.y.size == 1700 - d.lag
     # the aligned reference is the tach itself, scaled and shifted
     raw = servo.load_mat_columns(servo.default_folder() / "experiment3.mat", ("angle_real", "tach_raw"))
-    np.testing.assert_allclose(d.experiment.reference, d.gain * raw["tach_raw"][1:1701 - d.lag])
+    np.testing.assert_array_equal(d.experiment.reference, d.gain * raw["tach_raw"][1:1701 - d.lag])  # one product
     np.testing.assert_array_equal(d.experiment.y, raw["angle_real"][1 + d.lag:])
     # and it is close to the encoder's slope (RMS residual about the tach noise)
     bd = sihd.make("backward_difference", 0.01).process(d.experiment.y).x2
@@ -117,7 +132,9 @@ def test_fit_tach_alignment_recovers_shift():
     tach[-2:] = tach[-3]
     g, lag, _ = servo.fit_tach_alignment(angle, tach, h)
     assert lag == 2
-    assert g == pytest.approx(0.97, rel=1e-3)
+    # statistical: the tach noise (0.01 on speeds of about 20, over 3000 samples) leaves the fitted gain a
+    # relative standard error of about 1.3e-5 (measured 2e-5 off); 1e-4 is about seven of them
+    assert g == pytest.approx(0.97, rel=1e-4, abs=0)
 
 
 def test_servo_absent_and_malformed(tmp_path):
@@ -265,10 +282,15 @@ def test_bench_scores_reproducible(tiny_result, method):
     row = next(r for r in tiny_result["rows"] if r["signal"] == "rc_h2e-3_noise0.05" and r["method"] == method)
     tr = T.rc_sine(2e-3, noise_std=0.05, duration=0.4, seed=0)
     est = sihd.make(method, 2e-3, **row["params"]).process(tr.y).x2
-    assert sihd.metrics.sse(est, tr.reference) == pytest.approx(row["train_sse"], rel=1e-9)
+    # the same estimates; the bench's score sums the m = n/2 squares of the scored half in its own order:
+    # (m - 1) half-ulps of the total on either side, 4 more for the division
+    eps = float(np.finfo(np.float64).eps)
+    m = est.size - est.size // 2
+    assert sihd.metrics.sse(est, tr.reference) == pytest.approx(row["train_sse"], rel=(m + 4) * eps, abs=0)
     held = [T.rc_sine(2e-3, noise_std=0.05, duration=0.4, seed=s) for s in (1, 2)]
     rm = [sihd.metrics.rmse(sihd.make(method, 2e-3, **row["params"]).process(r.y).x2, r.reference) for r in held]
-    assert np.mean(rm) == pytest.approx(row["rmse"], rel=1e-9)
+    # an RMSE is the square root of such a mean (half its relative error), and the mean of two adds 2 roundings
+    assert np.mean(rm) == pytest.approx(row["rmse"], rel=(m + 8) * eps, abs=0)
 
 
 def test_max_lag_for_periodic_signal():
@@ -391,6 +413,9 @@ def test_servo_experiments_loader_aligns_every_run_like_experiment3():
         np.testing.assert_array_equal(r.y, raw["angle_real"][1 + d.lag:])
         # the encoder's slope follows the aligned tach (an RMS residual far below the speeds reached)
         bd = sihd.make("backward_difference", 0.01).process(r.y).x2
+        # a physical figure, not rounding: the backward difference of the encoder carries its quantization
+        # and the tach its noise, so the residual is that noise, far below the speeds reached; 20% of the
+        # largest speed bounds it
         assert np.sqrt(np.mean((bd[10:] - r.reference[10:]) ** 2)) < 0.2 * np.max(np.abs(r.reference))
 
 
