@@ -1,7 +1,7 @@
 """The experiments behind ``sihd reproduce``, ``sihd theory`` and ``sihd bench``.
 
 Each is a package with the same parts: ``config`` (every input of a run),
-``experiment`` (the computation; nothing written), ``report`` (text from
+``experiment`` (the computation; nothing written), ``text`` (text from
 results; nothing computed) and ``outputs`` (the files, written through
 :func:`sihd.io.output_directory`), and the same six names::
 
