@@ -129,7 +129,7 @@ def test_csv_loader_fuzz(tmp_path, text, allow, enc):
     p = str(tmp_path / "f.csv")
     try:
         data = text.encode(enc)
-    except UnicodeEncodeError:
+    except UnicodeEncodeError:  # latin-1 holds only part of the drawn text: that text as UTF-8 then
         data = text.encode("utf-8")
     _write(p, data)
     with alarm():
