@@ -56,7 +56,7 @@ def test_missing_samples_under_predict(tmp_path, cell):
 
 
 def test_pandas_csv_with_index_column_and_na(tmp_path):
-    pd = pytest.importorskip("pandas")
+    import pandas as pd  # a test dependency: absent, the test fails rather than skips
     t, y = _signal(100)
     df = pd.DataFrame({"t": t, "y": y})
     df.loc[0, "y"] = np.nan
@@ -201,7 +201,7 @@ def test_params_h_against_time_column(tmp_path, capsys, params_2ms):
 
 # ------------------------------------------------------------------ Parquet
 def test_parquet_in_and_out(tmp_path):
-    pytest.importorskip("pyarrow")
+    import pyarrow  # noqa: F401  # a test dependency: absent, the test fails rather than skips
     t, y = _signal()
     src = str(tmp_path / "in.parquet")
     write_table(src, {"t": t, "y": y})

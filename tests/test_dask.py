@@ -6,9 +6,10 @@ import re
 import numpy as np
 import pytest
 
-pytest.importorskip("dask")
-pytest.importorskip("dask.array")
-pytest.importorskip("dask.bag")
+# dask is a test dependency: absent, this module fails rather than skips
+import dask  # noqa: E402, F401
+import dask.array  # noqa: E402, F401
+import dask.bag  # noqa: E402, F401
 
 import sihd  # noqa: E402
 from sihd.io import read_table, write_table  # noqa: E402

@@ -5,11 +5,10 @@ import sys
 import warnings
 
 import numpy as np
+import pandas as pd  # a test dependency: absent, this module fails rather than skips
 import pytest
 
 import sihd
-
-pd = pytest.importorskip("pandas")
 
 H = 1e-3
 P = dict(theta1=0.5, theta2=0.25)

@@ -16,7 +16,7 @@ from sihd.io import read_table, write_table
 def engine(request, monkeypatch):
     """Every CSV test runs with pyarrow and with the reader and writer in Python."""
     if request.param == "pyarrow":
-        pytest.importorskip("pyarrow")
+        import pyarrow  # noqa: F401  # a test dependency: absent, the test fails rather than skips
     else:
         monkeypatch.setattr(sio, "_pyarrow", lambda: None)
     return request.param
@@ -137,7 +137,7 @@ def test_missing_cells_read_as_nan(tmp_path, engine, cell):
 
 
 def test_pandas_index_column_is_left_out(tmp_path, engine):
-    pd = pytest.importorskip("pandas")
+    import pandas as pd  # a test dependency: absent, the test fails rather than skips
     df = pd.DataFrame({"t": np.arange(5) * 0.1, "y": [np.nan, 1.0, np.nan, 3.0, 4.5]})
     p = str(tmp_path / "pd.csv")
     df.to_csv(p)  # header ",t,y"; missing values as empty cells
@@ -174,7 +174,7 @@ def test_crlf_bom_and_spaces(tmp_path, engine):
 
 
 def test_parquet_round_trip(tmp_path):
-    pytest.importorskip("pyarrow")
+    import pyarrow  # noqa: F401  # a test dependency: absent, the test fails rather than skips
     rng = np.random.default_rng(0)
     cols = {"t": np.arange(100) * 1e-3, "y": rng.standard_normal(100), "e": np.resize(EDGES, 100)}
     cols["y"][3] = np.nan
@@ -190,7 +190,7 @@ def test_parquet_round_trip(tmp_path):
 
 
 def test_parquet_nulls_integers_and_timestamps(tmp_path):
-    pa = pytest.importorskip("pyarrow")
+    import pyarrow as pa  # a test dependency: absent, the test fails rather than skips
     import pyarrow.parquet as pq
 
     base = np.datetime64("2024-03-01T12:00:00", "ns")
@@ -253,7 +253,7 @@ def test_sampling_steps_tolerance(rel, regular):
 
 
 def test_plain_files_are_parsed_by_pyarrow(tmp_path, monkeypatch):
-    pytest.importorskip("pyarrow")
+    import pyarrow  # noqa: F401  # a test dependency: absent, the test fails rather than skips
     p = str(tmp_path / "plain.csv")
     write_table(p, {"t": np.arange(20) * 0.5, "y": np.arange(20) ** 2.0})
 
@@ -296,7 +296,7 @@ def test_time_columns_of_dates_and_times(tmp_path, engine):
 def test_reading_and_writing_do_not_import_pandas(tmp_path):
     """pyarrow's own conversions from and to NumPy import pandas (slower than reading a large file): CSV input
     and output and Parquet output use none of them."""
-    pytest.importorskip("pyarrow")
+    import pyarrow  # noqa: F401  # a test dependency: absent, the test fails rather than skips
     import subprocess
     import sys
 
