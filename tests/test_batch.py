@@ -36,6 +36,7 @@ def test_jobs_2_is_bit_identical_to_jobs_1():
     recs = _records()
     one = sihd.differentiate_many(recs, H, "sihd2", jobs=1, **PARAMS)
     two = sihd.differentiate_many(recs, H, "sihd2", jobs=2, **PARAMS)
+    assert len(one) == len(two) == len(recs)  # zip below compares every record
     for a, b in zip(one, two):
         np.testing.assert_array_equal(a, b)
 
@@ -45,6 +46,7 @@ def test_period_and_timestamps_per_record():
     hs = [1e-3, 2e-3, 5e-4]
     t = [None, np.cumsum(np.full(700, 2e-3)) + np.linspace(0, 1e-4, 700), None]
     got = sihd.differentiate_many(recs, hs, "sihd1", t=t, theta1=0.5)
+    assert len(got) == len(recs) == 3  # zip below compares every record
     for y, h, tt, x in zip(recs, hs, t, got):
         np.testing.assert_array_equal(x, sihd.differentiate(y, h, "sihd1", t=tt, theta1=0.5))
 
