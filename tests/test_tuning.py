@@ -110,6 +110,7 @@ def test_kernel_population_score_equals_process_then_sse(method, rc_small):
     hi = np.array([b[1] for b in sp.internal_bounds()])
     X = sp.to_natural(lo + (hi - lo) * rng.random((12, sp.dim)))
     got = obj.score_population(X)
+    assert got.shape == (12,)  # one score per candidate: the loop below compares all twelve
     cls = get_method(method)
     # the population kernel runs the same steps (bit-equal estimates) and sums the squared errors of
     # the scored second half in its own order (measured: within 3 eps)
@@ -149,6 +150,7 @@ def test_generic_path_for_a_non_kernel_differentiator(monkeypatch, rc_small):
     obj = SSEObjective("toy_backward", rec.v_c, rec.h, rec.reference, space=space)
     X = np.array([[0.2], [1.0]])
     got = obj.score_population(X)
+    assert got.shape == (2,)
     for x, g in zip(X, got):
         want = metrics.sse(Backward(h=rec.h, gain=x[0]).process(rec.v_c).x2, rec.reference)
         # the generic path runs this same process() and metrics.sse: the same bits
