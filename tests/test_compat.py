@@ -311,6 +311,8 @@ def test_zero_phase_alpha_beta_properties():
     assert th[0] < th[1] < th[2], th
     # accurate at the ends as in the middle
     err = np.abs(dx - 4 * np.pi * np.cos(4 * np.pi * t))
+    # an accuracy figure, not rounding: the ends' largest error is 0.56 times the middle's (measured);
+    # 3 allows the noise's draw near the ends
     assert err[:50].max() < 3 * err[500:-500].max()
     # the columns: one parameter set, each column its own units
     x2, dx2, p2 = so.zero_phase_alpha_beta(np.c_[yn, 100.0 * yn], H)
@@ -321,6 +323,7 @@ def test_zero_phase_alpha_beta_properties():
     # irregular times
     ti = np.cumsum(np.r_[0.0, rng.uniform(0.5e-3, 1.5e-3, 2999)])
     xi, dxi, _ = so.zero_phase_alpha_beta(np.sin(2 * np.pi * 2 * ti), float(np.median(np.diff(ti))), t=ti)
+    # an accuracy figure: a noiseless sine at irregular steps, 0.59% of the amplitude off (measured); 5% bounds it
     assert np.max(np.abs(dxi - 4 * np.pi * np.cos(2 * np.pi * 2 * ti))[100:-100]) < 0.05 * 4 * np.pi
     with pytest.raises(ValueError, match="method"):
         so.zero_phase_alpha_beta(yn, H, "sihd3")
