@@ -281,6 +281,9 @@ def _scale_equivariance_exact_trajectories(sp, y, k):
     scaled["mu"] = params["mu"] * a ** (1.0 - alpha)
     r, _ = _run(cls(h=h, **params), y)
     rs, _ = _run(cls(h=h, **scaled), a * y)
+    # an overflowing run (about 1 draw in 2000, measured) has no trajectory to compare; the scaled run
+    # may overflow at another sample than the unscaled one, so the draw is discarded (the overflow
+    # itself is checked by test_finite_or_overflow_error and test_blocks_equal_whole_and_state_resumes)
     assume(not isinstance(r, OverflowError) and not isinstance(rs, OverflowError))
     assert np.array_equal(rs.x1, a * r.x1) and np.array_equal(rs.x2, a * r.x2)
 
