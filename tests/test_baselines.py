@@ -369,11 +369,15 @@ def test_reset_ramp_gives_slope_from_start(name):
     d = sihd.make(name, H, **PARAMS[name])
     d.reset(x1=1.0, x2=v)
     est = d.process(y)
+    ref = v
     if name == "butterworth_highpass":
         x = math.pi * PARAMS[name]["cutoff"] * H
-        np.testing.assert_allclose(est.x2, v * x / math.tan(x), rtol=1e-9)
-    else:
-        np.testing.assert_allclose(est.x2, v, rtol=1e-7)
+        ref = v * x / math.tan(x)
+    # exact but for rounding: the derivative is formed from differences of samples of size max|y|,
+    # so each rounding (of the ramp's samples, of the filter's sums) is an ulp of max|y|/H, which
+    # the stable poles sum: 1.6 ulps measured at most (the low-pass difference; 0.3 to 0.7 for
+    # the others); 8 ulps
+    assert np.max(np.abs(est.x2 - ref)) <= 8 * EPS * np.max(np.abs(y)) / H
 
 
 @settings(max_examples=25, deadline=None)
@@ -385,7 +389,12 @@ def test_linear_equivariance(scale, shift, name):
     y = _sig(200)
     e1 = sihd.make(name, H, **PARAMS[name]).process(y).x2
     e2 = sihd.make(name, H, **PARAMS[name]).process(scale * y + shift).x2
-    np.testing.assert_allclose(e2, scale * e1, rtol=1e-7, atol=1e-10 * (abs(shift) + scale) / H)
+    # equal but for rounding: that of scale*y + shift and of each run's filter (e1's scaled by
+    # scale), each an ulp of the derivative's scale (scale*max|y| + |shift|)/H summed by the stable
+    # poles; 4.1 ulps of it measured at most over 1575 draws of (scale, shift) across the drawn
+    # ranges (the low-pass difference; 1.2 at most for the others); 16 ulps
+    tol = 16 * EPS * (scale * np.max(np.abs(y)) + abs(shift)) / H
+    np.testing.assert_allclose(e2, scale * e1, rtol=0, atol=tol)
 
 
 # ------------------------------------------------------------ numerical limits of the parameters
@@ -410,6 +419,24 @@ def _savgol_last(d, y):
     return est.x1[0], est.x2[0]
 
 
+def _savgol_tolerances(d, mags):
+    """Bounds on the rounding of the fit's value (unit) and slope (unit/s) over a window whose
+    samples' magnitudes are ``mags`` (oldest first), in ulps of the dot products' scales
+    ``|b0|.|y|`` and ``|b1|.|y|/h``.
+
+    The value's taps sum to 1 and carry their own rounding (from the QR fit, and that of the data,
+    which they reproduce): a measured figure, at most 0.75 w ulps for a window of w samples (w =
+    1001, degree 60; 1.6e3 ulps at w = 10001), bound 4 w ulps (eight times the worst case of the
+    sum's own w roundings, w/2 ulps). The slope's taps sum to 0 and cancel the taps' and the
+    data's smooth errors: what remains is the random walk of the sum's w roundings, at most
+    0.25 sqrt(w) ulps measured (w = 10001; 0.2 sqrt(w) at w = 100001), bound 4 sqrt(w) ulps.
+    """
+    w = d._b0.size
+    a = np.asarray(mags, dtype=np.float64)[::-1]  # b[i] multiplies y(k - i)
+    return (4 * w * EPS * (np.abs(d._b0) @ a),
+            4 * math.sqrt(w) * EPS * (np.abs(d._b1) @ a) / d.h)
+
+
 @pytest.mark.parametrize("window,polyorder", [
     (2, 1), (5, 4), (20, 19), (30, 9), (30, 12), (30, 24), (101, 6), (101, 45), (201, 61), (1001, 121),
     (2001, 160), (10001, 281),
@@ -423,20 +450,30 @@ def test_savgol_reproduces_polynomials_up_to_polyorder(window, polyorder):
         y, val, der = _legendre_window(window, degree, h, seed)
         d = sihd.make("savitzky_golay_causal", h, window=window, polyorder=polyorder)
         x1, x2 = _savgol_last(d, y)
-        assert x1 == pytest.approx(val, rel=1e-9, abs=1e-9 * np.max(np.abs(y)))
-        assert x2 == pytest.approx(der, rel=1e-9)
+        tol1, tol2 = _savgol_tolerances(d, np.abs(y))
+        assert abs(x1 - val) <= tol1
+        assert abs(x2 - der) <= tol2
     # a ramp (the probe's case: window=30, polyorder=12 gave the value -4.2e-8 instead of 1.99, slope -2.6e-6)
     d = sihd.make("savitzky_golay_causal", h, window=window, polyorder=polyorder)
     d.reset(x1=1.0, x2=2.5)
-    est = d.process(1.0 + 2.5 * np.arange(5) * h)
-    np.testing.assert_allclose(est.x1, 1.0 + 2.5 * np.arange(5) * h, rtol=1e-9)
-    np.testing.assert_allclose(est.x2, 2.5, rtol=1e-9)
+    ramp = 1.0 + 2.5 * np.arange(5) * h
+    est = d.process(ramp)
+    # the windows hold the ramp continued backwards (down to 1 - 2.5 (w - 1) h) and its first
+    # samples: bounded by the largest magnitude of either in every slot (4.7 and 0.35 ulps of
+    # those scales measured at most)
+    biggest = max(abs(1.0 - 2.5 * (window - 1) * h), np.max(np.abs(ramp)))
+    tol1, tol2 = _savgol_tolerances(d, np.full(window, biggest))
+    assert np.max(np.abs(est.x1 - ramp)) <= tol1
+    assert np.max(np.abs(est.x2 - 2.5)) <= tol2
 
 
 def test_savgol_probe_ramp():
-    est = sihd.make("savitzky_golay_causal", 1e-2, window=30, polyorder=12).process(1 + np.arange(100) * 1e-2)
-    assert est.x1[-1] == pytest.approx(1.99, rel=1e-12)
-    assert est.x2[-1] == pytest.approx(1.0, rel=1e-9)
+    y = 1 + np.arange(100) * 1e-2
+    d = sihd.make("savitzky_golay_causal", 1e-2, window=30, polyorder=12)
+    est = d.process(y)
+    tol1, tol2 = _savgol_tolerances(d, np.abs(y[-30:]))  # the last window, past the start's transient
+    assert abs(est.x1[-1] - 1.99) <= tol1
+    assert abs(est.x2[-1] - 1.0) <= tol2
 
 
 @pytest.mark.parametrize("window,polyorder,top", [(30, 25, 24), (200, 100, 61), (2000, 1500, 160), (21, 20, 19)])
@@ -486,9 +523,15 @@ def test_trackers_at_extreme_periods_track_a_ramp(name, h, kw):
     d = sihd.make(name, h, **kw)
     est = d.process(y)
     assert np.all(np.isfinite(est.x2))
-    assert est.x2[-1] == pytest.approx(v, rel=1e-6)
+    # started at rest, the transient has decayed far below rounding after 200 steps (the
+    # alpha-beta's default poles have modulus sqrt(1 - alpha) = 0.71, the Kalman gain at these
+    # ratios is its r -> 0 limit, poles of modulus 0.43 at most): what remains is the rounding of
+    # differences of samples of size max|y|, ulps of max|y|/h (2.2 measured at most, Kalman at
+    # h = 1e100, for the transient as for the reset start); 8 ulps
+    tol = 8 * EPS * np.max(np.abs(y)) / h
+    assert abs(est.x2[-1] - v) <= tol
     d.reset(x1=0.0, x2=v)
-    np.testing.assert_allclose(d.process(y).x2, v, rtol=1e-9)
+    assert np.max(np.abs(d.process(y).x2 - v)) <= tol
 
 
 def test_alpha_beta_rejects_irregular_steps_out_of_range():
@@ -518,15 +561,23 @@ def test_kalman_rejects_ratio_too_small_for_float64():
 
 @pytest.mark.parametrize("ratio", [1e-60, 1e-54, 1e-48])
 def test_kalman_gain_small_ratio_against_asymptotics(ratio):
-    # for q*h^5/r -> 0 the gains (K0, K1*h, K2*h^2) tend to (2 w, 2 w^2, w^3) with w = (q*h^5/r)^(1/6),
-    # with relative corrections of order w; scipy's Schur solver was off by 2e-3 at 1e-50 and failed below
+    # for q*h^5/r -> 0 the gains (K0, K1*h, K2*h^2) tend to (2 w, 2 w^2, w^3) (1 - w) with
+    # w = (q*h^5/r)^(1/6); scipy's Schur solver was off by 2e-3 at 1e-50 and failed below
     h = 1e-2
     K = B.kalman_ca_gain(h, ratio / h**5, 1.0)
     w = ratio ** (1.0 / 6.0)
-    np.testing.assert_allclose(K * np.array([1.0, h, h * h]), [2 * w, 2 * w * w, w**3], rtol=1e-6)
+    ref = np.array([2 * w, 2 * w * w, w**3]) * (1.0 - w)
+    # the next term of the expansion is about 0.7 w^2 relative (measured from ratios of 1e-36 to
+    # 1e-30, where it dominates; 1e-16 at most here, below an ulp); the rest is the solver's
+    # rounding, a measured figure: 133 ulps of each gain at most (ratio 1e-48; 24 at 1e-60);
+    # bound w^2 + 512 ulps
+    np.testing.assert_allclose(K * np.array([1.0, h, h * h]), ref, rtol=w * w + 512 * EPS, atol=0)
     d = sihd.make("kalman_ca", h, q=ratio / h**5, r=1.0)
     d.reset(x1=1.0, x2=2.0)
-    np.testing.assert_allclose(d.process(1.0 + 2.0 * h * np.arange(50)).x2, 2.0, rtol=1e-9)
+    y = 1.0 + 2.0 * h * np.arange(50)
+    # started on the ramp: the rounding of differences of samples, ulps of max|y|/h (exact,
+    # measured); 8 ulps
+    assert np.max(np.abs(d.process(y).x2 - 2.0)) <= 8 * EPS * np.max(np.abs(y)) / h
 
 
 @pytest.mark.parametrize("q", [1e25, 1e40, 1e100, 1e300])
@@ -535,8 +586,12 @@ def test_kalman_gain_large_ratio_against_iterated_riccati(q):
     ref_q = 1e20  # there the gain equals the limit to rounding, and the plain recursion converges
     F, H_, Q = B.design.ca_model(1.0, ref_q)
     ref = _riccati_iterated(F, H_, Q, np.array([[1.0]]), n=200)
-    np.testing.assert_allclose(B.kalman_ca_gain(1.0, q, 1.0), ref, rtol=1e-9)
-    np.testing.assert_allclose(B.kalman_ca_gain(1e-3, q, 1e-15) * np.array([1.0, 1e-3, 1e-6]), ref, rtol=1e-9)
+    # at 1e20 the gain's departure from the limit (about 50/(q h^5/r) relative, measured from 1e12
+    # to 1e16) is far below an ulp, so the two solutions differ by their roundings: 9.3 ulps of
+    # each gain measured at most; 32 ulps
+    tol = 32 * EPS * np.abs(ref)
+    assert np.all(np.abs(B.kalman_ca_gain(1.0, q, 1.0) - ref) <= tol)
+    assert np.all(np.abs(B.kalman_ca_gain(1e-3, q, 1e-15) * np.array([1.0, 1e-3, 1e-6]) - ref) <= tol)
 
 
 @pytest.mark.parametrize("name,h,cutoff", [
@@ -565,15 +620,27 @@ def test_butterworth_at_the_margins_is_accurate(order, where):
     c, v = 2.0, 3.0
     lp = sihd.make("butterworth_lowpass_difference", h, order=order, cutoff=x / h)
     est = lp.process(np.full(300, c))
-    np.testing.assert_allclose(est.x1, c, rtol=1e-7)
-    assert np.max(np.abs(est.x2)) * h <= 1e-9 * c
+    # at the margins the coefficients' rounding is amplified by the poles' closeness to z = 1 or
+    # -1 (eps/x per pole): the steady state the filter starts from is off by up to the accuracy the
+    # design states there, about 1e-7 relative, and a pole near 1 keeps that error for the 300
+    # samples. A measured figure: 4.7e-8 of c at most (order 8 at the low margin; 0 at order 1,
+    # 300 ulps of c at the Nyquist side); bound the stated 1e-7
+    np.testing.assert_allclose(est.x1, c, rtol=1e-7, atol=0)
+    # x2*h is a difference of successive x1: their roundings (and the slow drift of the starting
+    # error), 599 ulps of c measured at most (order 8 at the Nyquist side, where the pole near -1
+    # keeps the roundings' alternating part); 4096 ulps
+    assert np.max(np.abs(est.x2)) * h <= 4096 * EPS * c
     lp.reset(x1=c, x2=v)
-    np.testing.assert_allclose(lp.process(c + v * h * np.arange(300)).x2, v, rtol=1e-6)
+    # the ramp's steady state carries the same stated accuracy: 4.8e-8 of v measured at most
+    # (order 8, low margin); bound 1e-7
+    np.testing.assert_allclose(lp.process(c + v * h * np.arange(300)).x2, v, rtol=1e-7, atol=0)
     if order == 1:
         hp = sihd.make("butterworth_highpass", h, cutoff=x / h)
         hp.reset(x1=c, x2=v)
         g = math.pi * x / math.tan(math.pi * x)
-        np.testing.assert_allclose(hp.process(c + v * h * np.arange(300)).x2, v * g, rtol=1e-6, atol=1e-12 * v)
+        # the same for the high-pass, relative to its settled output v*g: 1.7e-8 measured at the low
+        # margin, 3.2e-12 at the Nyquist side (where v*g = 1.5e-8); bound the stated 1e-7
+        np.testing.assert_allclose(hp.process(c + v * h * np.arange(300)).x2, v * g, rtol=1e-7, atol=0)
 
 
 def test_butterworth_lowpass_difference_keeps_tiny_signals():
@@ -583,10 +650,19 @@ def test_butterworth_lowpass_difference_keeps_tiny_signals():
     d = sihd.make("butterworth_lowpass_difference", h, order=8, cutoff=0.1)
     d.reset(x1=1e-290, x2=v)
     est = d.process(1e-290 + v * h * np.arange(400))
-    np.testing.assert_allclose(est.x2, v, rtol=1e-6)
+    # as accurate as a unit-size signal: the started steady state's error at cutoff*h = 1e-4 and
+    # order 8, 1.46e-10 of v measured (1.47e-10 for c = 1, v = 2); 1e-9
+    np.testing.assert_allclose(est.x2, v, rtol=1e-9, atol=0)
     bl = sps.butter(8, 2 * 0.1 * h, output="sos")
+    n_sec = 0
     for sec in d._sos:
-        assert math.fsum(sec[:3]) / math.fsum(sec[3:]) == pytest.approx(1.0, rel=1e-14)
+        # a low-pass section's numerator is g*(1, 2, 1), all of one sign, so each of its sums
+        # rounds once relative to itself: the rescaling (two fsums, a quotient, three products)
+        # and this check (two fsums and a quotient) are about 9 half-ulp roundings of 1 (0
+        # measured); 8 ulps
+        assert abs(math.fsum(sec[:3]) / math.fsum(sec[3:]) - 1.0) <= 8 * EPS
+        n_sec += 1
+    assert n_sec == 4  # order 8: four second-order sections
     assert np.array_equal(d._sos[:, 3:], bl[:, 3:])
 
 
