@@ -243,6 +243,10 @@ def _pattern(shown: str, quick: bool) -> re.Pattern:
     return re.compile("".join(rx) + r"\Z")
 
 
+#: the line the command line prints while a kernel loop compiles (sihd.cli, logger sihd.kernels)
+_COMPILE_NOTICE = re.compile(r"^sihd: compiling the .+ \(first use after installation; numba caches it\)$")
+
+
 def _printed_pairs(text: str):
     for m in re.finditer(r"\b([a-z_][a-z0-9_]*)\s?=\s?([-+]?\d[\d.]*(?:e[-+]?\d+)?)\b", text):
         yield m.group(1), m.group(2)
@@ -267,6 +271,9 @@ def test_shell_blocks_run(b, tmp_path):
         out = out.replace(env["SIHD_SERVO_DIR"], "$SIHD_SERVO_DIR")
     out = out.replace(str(tmp_path) + os.sep, "")
     got = out.rstrip("\n").split("\n") if out.strip() else []
+    # the notice a command prints while numba compiles a loop for the first time depends on what ran
+    # before on this machine (the cache), not on the command: the pages show a run with a warm cache
+    got = [g for g in got if not _COMPILE_NOTICE.match(g)]
     compared = 0
     for s in b.shown:
         if s.marker == "output":
