@@ -40,6 +40,7 @@ exclude_patterns = ["_ext", "api/generated/*.inc", "img", "bench/*.csv", "bench/
 # (its __all__) are documented automatically, and so are the modules named in an __all__
 sihd_api_modules = [
     "sihd",
+    "sihd.space",
     "sihd.tuning",
     "sihd.offline",
     "sihd.criteria",

@@ -10,7 +10,8 @@ import sihd
 from sihd import metrics
 from sihd.methods import REGISTRY, get_method
 from sihd.signals.rc import rc_experiment
-from sihd.tuning import SPACES, Param, SearchSpace, SSEObjective, get_space, tune
+from sihd.space import Param, SearchSpace
+from sihd.tuning import SPACES, SSEObjective, get_space, tune
 
 
 class Quadratic:

@@ -138,7 +138,7 @@ class Differentiator:
     supports_irregular: ClassVar[bool] = True
     #: the code of the numba kernel that runs the method (:mod:`sihd.kernels`), or None
     kernel: ClassVar[int | None] = None
-    #: the default search space of the tuner (:class:`sihd.tuning.SearchSpace`), or None
+    #: the default search space of the tuner (:class:`sihd.space.SearchSpace`), or None
     search_space: ClassVar[Any] = None
     #: the space the benchmark searches, when it differs from :attr:`search_space`
     bench_space: ClassVar[Any] = None

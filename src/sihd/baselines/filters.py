@@ -73,7 +73,7 @@ from .._validation import POSITIVE, Range, check_real
 from ..base import Differentiator
 from ..kernels import baselines as KB
 from ..kernels.sample import BAD_INF, BAD_NAN, BAD_OVERFLOW, BAD_STEP, OK
-from ..tuning.spaces import Param, SearchSpace
+from ..space import Param, SearchSpace
 from .design import (
     SG_GAIN_MAX,
     SG_MOMENT_TOL,

@@ -7,7 +7,7 @@ import numpy as np
 from .. import kernels as K
 from .._validation import POSITIVE, Range
 from ..kernels.levant import EW, EZ, GW, GZ, N_CONSTS, N_MAX, N_PARAMS, TAY, code_of
-from ..tuning.spaces import Param, SearchSpace
+from ..space import Param, SearchSpace
 from . import design
 from ._kernel import KernelScheme
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from .. import kernels as K
 from .._validation import THETA
-from ..tuning.spaces import THETA_MAX, Param, SearchSpace
+from ..space import THETA_MAX, Param, SearchSpace
 from ._kernel import KernelScheme
 
 __all__ = ["LinearObserver"]

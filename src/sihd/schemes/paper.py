@@ -18,7 +18,7 @@ import numpy as np
 
 from .. import kernels as K
 from .._validation import POSITIVE, THETA, Range
-from ..tuning.spaces import THETA_MAX, Param, SearchSpace
+from ..space import THETA_MAX, Param, SearchSpace
 from ._kernel import KernelScheme
 
 __all__ = ["ExplicitHomogeneous", "ExplicitLevant", "HighGain", "SIHD1", "SIHD2", "ImplicitLevant",

@@ -15,7 +15,7 @@ import numpy as np
 
 from .._validation import POSITIVE, Choice, Range, Vector, check_param, check_real
 from ..kernels.sihdn import CIN, COUT, EXP, N_CONSTS, N_MAX, N_PARAMS, THR, TAY, code_of
-from ..tuning.spaces import Param, SearchSpace
+from ..space import Param, SearchSpace
 from . import design
 from ._kernel import KernelScheme
 

@@ -1,8 +1,5 @@
 """Tuning a differentiator's parameters: search spaces, objectives, optimizer.
 
-- :mod:`.spaces`: :class:`Param` and :class:`SearchSpace`, which parameters
-  are searched, over which bounds, on a linear or a log scale, and which are
-  held fixed;
 - :mod:`.registry`: the space of each method by name (:data:`SPACES`,
   derived from the method classes; ``SPACES[method] = space`` registers one;
   :func:`get_space`);
@@ -14,8 +11,11 @@
   reference with the criterion's window (:func:`choose_window`) and the
   method chosen from the data.
 
-Only :mod:`.spaces` is imported with this package (the method classes build
-their spaces from it at import); the other names are loaded on first use.
+A space itself, :class:`~sihd.space.Param` and :class:`~sihd.space.SearchSpace`
+(which parameters are searched, over which bounds, on a linear or a log
+scale, and which are held fixed), is in :mod:`sihd.space`, a leaf the method
+classes build their spaces from without importing the tuner. The names here
+are loaded on first use.
 
 Examples
 --------
@@ -32,8 +32,6 @@ Examples
 """
 
 import importlib
-
-from .spaces import CUTOFF_MAX, THETA_MAX, Param, SearchSpace
 
 #: public name -> submodule that defines it (imported on first use)
 _LAZY = {
@@ -54,7 +52,7 @@ def __getattr__(name):
 
 
 __all__ = [
-    "Param", "SearchSpace", "THETA_MAX", "CUTOFF_MAX", "SPACES", "KERNEL_CODES",
+    "SPACES", "KERNEL_CODES",
     "get_space", "space_of", "Objective", "SSEObjective", "AmplitudeObjective", "edge_weights", "TuneResult", "tune",
     "tune_reference_free", "choose_window",
 ]

@@ -1,6 +1,6 @@
 """What the tuner minimizes: the paper's SSE against a reference.
 
-An *objective* is any object with a :class:`~sihd.tuning.SearchSpace`
+An *objective* is any object with a :class:`~sihd.space.SearchSpace`
 attribute ``space`` and a ``score_population(X) -> ndarray`` method (lower is
 better) scoring a whole population of candidates at once.
 :class:`SSEObjective` is the paper's SSE (footnote 2), evaluated for the
@@ -22,7 +22,7 @@ from .. import metrics
 from .._validation import POSITIVE, as_signal, check_int, check_real
 from ..methods import get_method
 from .registry import check_admissible, get_space
-from .spaces import SearchSpace
+from ..space import SearchSpace
 
 __all__ = ["Objective", "SSEObjective", "AmplitudeObjective", "records", "edge_weights", "EDGE_THRESHOLD"]
 

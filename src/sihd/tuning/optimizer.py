@@ -27,7 +27,7 @@ from .. import sensitivity
 from .._validation import POSITIVE, Range, check_int, check_real
 from ..methods import get_method
 from .objectives import AmplitudeObjective, Objective, SSEObjective, edge_weights
-from .spaces import SearchSpace
+from ..space import SearchSpace
 
 __all__ = ["TuneResult", "tune", "want_progress"]
 

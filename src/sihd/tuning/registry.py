@@ -17,7 +17,7 @@ import numpy as np
 
 from .._validation import POSITIVE, Range, check_param, check_real
 from ..methods import REGISTRY, RegistryView
-from .spaces import CUTOFF_MAX, SearchSpace
+from ..space import CUTOFF_MAX, SearchSpace
 
 __all__ = ["SPACES", "KERNEL_CODES", "get_space", "space_of", "check_fixed", "check_admissible"]
 

@@ -20,7 +20,8 @@ from ... import metrics as M
 from ...methods import get_method, make
 from ...signals import servo, testsignals
 from ...signals.testsignals import TestSignal, noise_only
-from ...tuning import Param, SearchSpace, SSEObjective, tune
+from ...space import Param, SearchSpace
+from ...tuning import SSEObjective, tune
 from .config import Config, SignalSpec
 from .spaces import space_for
 

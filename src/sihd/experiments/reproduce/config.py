@@ -11,7 +11,7 @@ from ..._validation import POSITIVE, Range, check_choice, check_real
 from ...paper import PAPER
 from ...signals import rc as rcmod
 from ...signals.filters import CUTOFF_DEFAULT
-from ...tuning.spaces import Param, SearchSpace
+from ...space import Param, SearchSpace
 
 __all__ = ["Config", "PAPER", "METHODS", "BEYOND", "BEYOND_SPACES", "PAPER_RESTARTS", "restarts_of",
            "SIMULATION_ONLY", "LABELS", "FIGURES", "OUTPUT_FILES", "DATA_PREFIXES", "MARKER", "OPTIONS", "h_name",

@@ -6,7 +6,8 @@ fixed values. Each method class declares its own (``search_space``, and
 :mod:`sihd.tuning.registry` for the space of a method by name.
 
 This module is a leaf (it imports nothing of sihd but the validation
-helpers), so that the method classes can build their spaces at import.
+helpers): the method classes build their spaces from it at import, and the
+tuner reads them, without either package importing the other.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .._validation import Range, check_real
+from ._validation import Range, check_real
 
 __all__ = ["Param", "SearchSpace", "THETA_MAX", "CUTOFF_MAX"]
 
