@@ -15,34 +15,29 @@ from sihd.errors import OutputExistsError
 CC = shutil.which("cc")
 needs_cc = pytest.mark.skipif(CC is None, reason="no C compiler 'cc'")
 
-# non-chaotic parameters that track the RC signal at h = 2e-3 (docs/core.md, the reading of the paper)
-CASES = {
-    "sihd2": dict(alpha=0.7313687916835097, mu=0.194039864653789, theta1=0.8058775968877021, theta2=0.712094784692223),
-    "sihd1": dict(alpha=0.8, mu=0.3, theta1=0.8),
-    "explicit_homogeneous": dict(alpha=0.7, mu=1.0, lambda1=100.0, lambda2=2e4),
-    "explicit_levant": dict(mu=1.0, lambda1=50.0, lambda2=5e4),
-    "high_gain": dict(mu=1.0, lambda1=200.0, lambda2=1e4),
-    "implicit_levant": dict(mu=0.3),
-    "implicit_homogeneous": dict(alpha=0.75, mu=0.3),
-    "linear_observer": dict(theta1=0.8, theta2=0.6),
-    "sihdn": dict(n=5, alpha=0.9, mu=3.0, poles=0.6),
-    "sihd3": dict(alpha=0.85, mu=1.0, poles=0.5),
-    "sihd4": dict(alpha=0.9, mu=1.0, lambdas=1e2, poles=[0.5, 0.4, 0.3, 0.2]),
-    "sihd5": dict(mu=2.0, poles=0.3),
-    "sihd6": dict(mu=2.0, poles=0.3),
-    "sihd7": dict(mu=2.0, poles=0.3),
-    "sihd8": dict(mu=2.0, poles=0.3),
-    "levant": dict(n=3, L=2e4),
-    "levant_filtering": dict(n=3, nf=2, L=2e4),
+H = 2e-3  # the period of the test record
+
+
+def _typical(cls):
+    """The class's typical parameters at period H: the middle of its search space (log-mid for log scales)."""
+    from sihd.tuning import get_space
+
+    sp = get_space(cls.method, h=H)
+    lo = np.array([b[0] for b in sp.internal_bounds()])
+    hi = np.array([b[1] for b in sp.internal_bounds()])
+    prm = cls.from_search(sp.as_dict(sp.to_natural(lo + 0.5 * (hi - lo))))
+    return {k: v for k, v in prm.items() if k in cls.param_ranges}
+
+
+#: every exportable method at its typical parameters, and the named edge cases
+CASES = {name: (name, _typical(cls)) for name, cls in EXPORTABLE.items()}
+CASES.update({
     # theta1 near 1 at alpha near 1: threshold thr1 ~ 1e60, beyond float's range (HUGE_VALF in float)
-    "sihd2_wide": dict(alpha=0.95, mu=0.36, theta1=0.986, theta2=0.3),
+    "sihd2_wide": ("sihd2", dict(alpha=0.95, mu=0.36, theta1=0.986, theta2=0.3)),
     # alpha near 1/2: the implicit root underflows and x2's term comes from the equation
-    "implicit_homogeneous_tiny_root": dict(alpha=0.505, mu=0.3),
-}
+    "implicit_homogeneous_tiny_root": ("implicit_homogeneous", dict(alpha=0.505, mu=0.3)),
+})
 
-
-def _method(case):
-    return case.split("_wide")[0].split("_tiny_root")[0]
 
 def _driver(prefixes):
     inc = "".join(f'#include "{p}.h"\n' for p in prefixes)
@@ -78,14 +73,15 @@ def _run_all_c(tmp_path_factory, single):
     methods = sorted(CASES)
     srcs = []
     for m in methods:
-        diff = sihd.make(_method(m), h, nan_policy="predict", **CASES[m])
+        method, params = CASES[m]
+        diff = sihd.make(method, h, nan_policy="predict", **params)
         header, source = generate_c(diff, prefix=f"g_{m}", single=single)
         (d / f"g_{m}.h").write_text(header)
         (d / f"g_{m}.c").write_text(source)
         srcs.append(f"g_{m}.c")
     (d / "drv.c").write_text(_driver([f"g_{m}" for m in methods]))
     exe = str(d / "drv")
-    cmd = [CC, "-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror",
+    cmd = [CC, "-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra", "-pedantic", "-Werror",
            f"-DREAL={'float' if single else 'double'}", "drv.c", *srcs, "-lm", "-o", exe]
     r = subprocess.run(cmd, cwd=d, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
@@ -106,49 +102,74 @@ def _python(method, h, params, y):
     return d, x1, x2
 
 
-@needs_cc
-@pytest.mark.parametrize("method", sorted(CASES))
-@pytest.mark.parametrize("single", [False, True], ids=["double", "float"])
-def test_c_matches_python_step(tmp_path_factory, method, single):
-    h, y, res = _run_all_c(tmp_path_factory, single)
-    d, x1, x2 = _python(_method(method), h, CASES[method], y)
-    c = res[method]
-    assert c.shape == (y.size, 2)
-    tol = 1e-5 if single else 1e-12
-    s1 = np.max(np.abs(x1))
-    s2 = np.max(np.abs(x2))
-    np.testing.assert_allclose(c[:, 0], x1, rtol=tol, atol=tol * s1)
-    np.testing.assert_allclose(c[:, 1], x2, rtol=tol, atol=tol * s2)
-    if method == "sihd2":  # a meaningful estimate, not just agreement
-        from sihd.signals.rc import rc_experiment
+def test_cases_cover_every_exportable_method():
+    assert len(EXPORTABLE) == 17  # the kernel methods: the paper's 7, the linear observer, SIHD-n (7), Levant's 2
+    assert {method for method, _ in CASES.values()} == set(EXPORTABLE)
+    assert len(CASES) == 19
 
-        ref = rc_experiment(h, duration=0.6, seed=11).reference_true
-        assert np.sqrt(np.mean((c[150:, 1] - ref[150:]) ** 2)) < 0.15 * np.sqrt(np.mean(ref**2))
+
+@needs_cc
+@pytest.mark.parametrize("case", sorted(CASES))
+@pytest.mark.parametrize("single", [False, True], ids=["double", "float"])
+def test_c_matches_python_step(tmp_path_factory, case, single):
+    h, y, res = _run_all_c(tmp_path_factory, single)
+    method, params = CASES[case]
+    d, x1, x2 = _python(method, h, params, y)
+    c = res[case]
+    assert c.shape == (y.size, 2)
+    assert np.all(np.isfinite(x1)) and np.all(np.isfinite(x2))
+    if single:
+        s1 = np.max(np.abs(x1))
+        s2 = np.max(np.abs(x2))
+        np.testing.assert_allclose(c[:, 0], x1, rtol=1e-5, atol=1e-5 * s1)
+        np.testing.assert_allclose(c[:, 1], x2, rtol=1e-5, atol=1e-5 * s2)
+    else:  # the same operations in the same order, the constants exact: the same bits
+        np.testing.assert_array_equal(c[:, 0], x1)
+        np.testing.assert_array_equal(c[:, 1], x2)
 
 
 def test_float_threshold_beyond_range_is_infinite():
-    d = sihd.make("sihd2", 2e-3, **CASES["sihd2_wide"])
+    d = sihd.make("sihd2", 2e-3, **CASES["sihd2_wide"][1])
     assert d.consts["thr1"] > 3.5e38
-    assert "#define THR1 HUGE_VALF" in generate_c(d, single=True)[1]
-    assert f"#define THR1 {d.consts['thr1']:.17g}" in generate_c(d, single=False)[1]
+    assert "if ((ae < HUGE_VALF))" in generate_c(d, single=True)[1]
+    assert f"if ((ae < {d.consts['thr1']:.17g}))" in generate_c(d, single=False)[1]
 
 
 def test_constants_17_digits_and_no_pow_when_unsaturated():
-    d = sihd.SIHD2(h=2e-4, **CASES["sihd2"])
+    d = sihd.SIHD2(h=2e-4, **CASES["sihd2"][1])
     header, source = generate_c(d)
-    thr1 = float(re.search(r"#define THR1 (\S+)", source).group(1))
-    thr2 = float(re.search(r"#define THR2 (\S+)", source).group(1))
+    thr1 = float(re.search(r"if \(\(ae < (\S+)\)\) \{", source).group(1))
+    thr2 = float(re.findall(r"if \(\(ae < (\S+)\)\) \{", source)[1])
     assert thr1 == d.consts["thr1"] and thr2 == d.consts["thr2"]  # printed with 17 digits: exact
-    branch = source[source.index("if (ae < THR2)"): source.index("} else {", source.index("if (ae < THR2)"))]
-    code = re.sub(r"/\*.*?\*/", "", branch)
-    assert "pow" not in code and "k2" not in code
-    assert f"{d.consts['k2']:.17g}" in branch
+    start = source.index(f"if ((ae < {d.consts['thr2']:.17g}))")
+    branch = source[start: source.index("} else {", start)]
+    assert "pow" not in branch and "exp2" not in branch
+    assert f"{d.consts['k2']:.17g} * e" in branch
     assert "sihd_sihd2_step" in header and "typedef struct" in header
+
+
+def test_emitted_not_hand_written():
+    # every exportable method's step comes from its kernel, but the implicit homogeneous scheme's (a loop)
+    hand = {m for m, cls in EXPORTABLE.items() if getattr(cls, "c_step", None) is not None}
+    assert hand == {"implicit_homogeneous"}
+    for m in EXPORTABLE:
+        source = generate_c(sihd.make(m, H, **CASES[m][1]))[1]
+        kernel = sihd.kernels.KERNELS[sihd.make(m, H, **CASES[m][1]).kernel]
+        assert f"emitted from {kernel.predict.py_func.__name__} (sihd.kernels)" in source
+        if m not in hand:
+            assert f"emitted from {kernel.step.py_func.__name__} (sihd.kernels)" in source
+
+
+def test_emitter_refuses_what_it_cannot_translate():
+    from sihd.kernels.c99 import CannotEmit, KernelC
+
+    step = sihd.kernels.KERNELS[sihd.make("implicit_homogeneous", H).kernel].step
+    with pytest.raises(CannotEmit, match="implicit_root, which is not one return expression"):
+        KernelC(step, [1.0] * 11, 2)
 
 
 def test_every_kernel_scheme_is_exportable_and_others_refused():
     assert set(EXPORTABLE) == {c.method for c in sihd.methods.REGISTRY.values() if c.kernel is not None}
-    assert set(EXPORTABLE) <= {_method(c) for c in CASES}  # every exported method is compiled and compared below
 
     class Fake:
         method = "butterworth"

@@ -1,10 +1,10 @@
 """Dependency-free C99 code for one differentiator with its parameters baked in.
 
 :func:`generate_c` turns a differentiator into a header/source pair. It covers
-every method whose class declares C support (``c_export = True`` with a
-``c_step``): the kernel schemes of :mod:`sihd.schemes`, the paper's, SIHD-n
-of every order and Levant's among them. :data:`EXPORTABLE` is derived from
-the classes, and :func:`exportable` lists its names::
+every kernel method whose class declares C support (``c_export = True``): the
+paper's schemes, the linear observer, SIHD-n of every order and Levant's.
+:data:`EXPORTABLE` is derived from the classes, and :func:`exportable` lists
+its names::
 
     python -c "import sihd.export_c as e; print(e.exportable())"
 
@@ -22,28 +22,35 @@ derivatives 0, and is then processed; afterwards the state holds ``x1``
 (estimate of y), ``x2`` (estimate of dy/dt, unit of y per second) and, for
 K > 2, the higher derivatives ``x3 .. xK`` (unit of y per s^(q-1)); the
 filter states of Levant's filtering differentiator follow as internal
-states. The step's body comes from the method's class (``c_step``, written
-with a :class:`CTarget`) and mirrors its numba step function of
-:mod:`sihd.kernels` operation by operation. The constants (thresholds of the
-projectors, gains) are the object's ``consts`` printed with 17 significant
-digits, so in double precision the C code reproduces Python to rounding. The
-unsaturated branches of SIHD-1/SIHD-2 use no power function (the exact
-simplifications of docs/core.md).
+states (the C state is the part of the kernel's state that the step and the
+prediction read). The step and the prediction over a missing sample are
+emitted from the kernel's own functions of :mod:`sihd.kernels`, the source
+``step()`` is specialized from (:mod:`sihd.kernels.c99`): the same operations
+in the same order, so with the constants (thresholds of the projectors,
+gains) printed with 17 significant digits, the C code compiled without
+floating-point contraction (``-ffp-contract=off``; no fast-math) gives in
+double precision the same bits as ``step()``. Only a step the emitter cannot
+translate is written by hand in its class (``c_step``, with a
+:class:`CTarget`): the implicit homogeneous scheme, whose root is found by
+Newton iterations (a loop). The unsaturated branches of SIHD-1/SIHD-2 use
+no power function (the exact simplifications of docs/core.md).
 
 Differences from Python, by design for embedded use: a non-finite sample
 (NaN or infinity) is treated as missing, as with ``nan_policy="predict"``
-(the state advanced by the method's model, ``x1 += h*x2`` for two
-estimates), instead of raising; overflow of the state is not checked. Only
+(the state advanced by the kernel's prediction, ``x1 += h*x2`` for the
+paper's schemes), instead of raising; overflow of the state is not checked. Only
 regular sampling at the baked-in period ``h``.
 """
 
 from __future__ import annotations
 
-import math
 import os
 import re
+
+from . import kernels as K
 from .errors import OutputExistsError
 from .io import atomic_write_text
+from .kernels.c99 import KernelC, helper as c99_helper, literal
 from .methods import RegistryView
 
 __all__ = ["generate_c", "EXPORTABLE", "exportable", "write_c", "CTarget"]
@@ -60,22 +67,6 @@ def exportable() -> list[str]:
 _IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
-def _lit(v: float, single: bool) -> str:
-    """A C literal for ``v`` with 17 significant digits (``f`` suffix in float)."""
-    if math.isinf(v):
-        return ("HUGE_VALF" if single else "HUGE_VAL") if v > 0 else ("(-HUGE_VALF)" if single else "(-HUGE_VAL)")
-    if math.isnan(v):  # pragma: no cover - consts are never NaN
-        raise ValueError("cannot export a NaN constant")
-    if single and abs(v) > 3.4028234663852886e38:  # rounds to +-inf in float, as the conversion would
-        return "HUGE_VALF" if v > 0 else "(-HUGE_VALF)"
-    s = f"{v:.17g}"
-    if not any(ch in s for ch in ".en"):
-        s += ".0"
-    if single:
-        s += "f"
-    return "(" + s + ")" if s.startswith("-") else s
-
-
 def _what(q: int) -> str:
     if q == 0:
         return "the signal"
@@ -85,16 +76,16 @@ def _what(q: int) -> str:
 
 
 class CTarget:
-    """What a method's C step is written with: the arithmetic type and its functions.
+    """What a hand-written C step is written with: the arithmetic type and its functions.
 
-    A method class that exports to C (``c_export = True``) implements
-    ``c_step(self, c)`` and returns ``(helpers, body)``: C text of helper
-    functions (or ``""``) and the body of the step, which reads ``y`` and the
-    estimates ``x1``, ``x2``, ... (``n_estimates`` of them) and declares and
-    sets ``nx1``, ``nx2``, ..., with its constants written by :meth:`lit`.
-    It may also give ``c_predict(self, c)`` (the body of a missing sample,
-    without ``y``; default ``x1 + h*x2``) and ``c_init_at(self, c)`` (the
-    state from the arguments of ``init_at``; default: as given).
+    Only a step that :mod:`sihd.kernels.c99` cannot emit is written by hand:
+    its class implements ``c_step(self, c)`` and returns ``(helpers, body)``,
+    C text of helper functions (or ``""``) and the body of the step, which
+    reads ``y`` and the estimates ``x1``, ``x2``, ... (``n_estimates`` of
+    them) and declares and sets ``nx1``, ``nx2``, ..., with its constants
+    written by :meth:`lit`. A class may also give ``c_init_at(self, c)``: the
+    statements that set the state ``s->x1``, ... from the arguments of
+    ``init_at`` (default: as given, the internal states 0).
 
     Attributes
     ----------
@@ -115,23 +106,52 @@ class CTarget:
 
     def lit(self, v) -> str:
         """A C literal for the number ``v`` (17 significant digits; ``f`` suffix in float)."""
-        return _lit(float(v), self.single)
+        return literal(v, self.single)
 
-    def spow(self) -> str:
-        """The helper ``spow_(e, a)``: ``[e]^a`` as the kernels compute it (:mod:`sihd.kernels.power`)."""
-        T = self.T
-        return (
-            f"static {T} spow_({T} e, {T} a)\n{{\n"
-            f"    /* [e]^a = |e|^a sign(e) as copysign(exp2(a*log2|e|), e); exactly 0 at e = 0 */\n"
-            f"    {T} ae = {self.fabs}(e);\n"
-            f"    if (ae == 0) return 0;\n"
-            f"    return {self.copysign}({self.exp2}(a * {self.log2}(ae)), e);\n}}\n"
-        )
 
-    def sign(self) -> str:
-        """The helper ``sgn_(e)``: -1, 0 or 1."""
-        T = self.T
-        return f"static {T} sgn_({T} e)\n{{\n    return (e > 0) ? ({T})1 : ((e < 0) ? ({T})-1 : ({T})0);\n}}\n"
+def _functions(diff, prefix: str, single: bool):
+    """``(helpers, advance, predict, fields)``: the C of the step and of a missing sample.
+
+    The step and the prediction are emitted from the kernel's functions
+    (:class:`sihd.kernels.c99.KernelC`), unless the class writes its step by
+    hand (``c_step``). The state kept in C is the part of the kernel's state
+    that the step or the prediction reads, the estimates first: ``fields``
+    maps its indices to the names ``x1``, ``x2``, ...
+    """
+    spec = K.KERNELS[diff.kernel]
+    consts = diff._c  # the kernel's constants at the nominal period, in the kernel's order
+    T = "float" if single else "double"
+    K_est = diff.n_estimates
+    hand = getattr(type(diff), "c_step", None)
+    predict = KernelC(spec.predict, consts, spec.width)
+    step = None if hand is not None else KernelC(spec.step, consts, spec.width)
+    live = set(range(K_est))
+    while True:  # what is read to compute what is kept, until nothing is added
+        more = live | predict.reads(live) | (step.reads(live) if step is not None else set())
+        if more == live:
+            break
+        live = more
+    fields = {j: f"x{j + 1}" for j in sorted(live)}
+    text_p, helpers = predict.emit(fields, single)
+    head = f"static void {prefix}_advance({prefix}_state *s, {T} y)\n{{\n"
+    if step is not None:
+        text_s, more = step.emit(fields, single)
+        helpers = helpers | more
+        advance = f"/* the step, emitted from {step.name} (sihd.kernels) */\n" + head + text_s + "}\n"
+        extra = ""
+    else:
+        if set(fields) != set(range(K_est)):  # pragma: no cover - a hand-written step keeps the estimates only
+            raise ValueError(f"{diff.method}: a hand-written C step keeps the estimates x1..x{K_est} only")
+        extra, body = hand(diff, CTarget(single))
+        est = [fields[j] for j in range(K_est)]
+        advance = (f"/* the step, written by hand ({type(diff).__name__}.c_step) */\n" + head
+                   + "".join(f"    {T} {x} = s->{x};\n" for x in est) + "    {\n"
+                   + "".join("    " + ln + "\n" for ln in body.rstrip("\n").split("\n"))
+                   + "".join(f"        s->{x} = n{x};\n" for x in est) + "    }\n}\n")
+    pred = (f"/* a missing sample, emitted from {predict.name} (sihd.kernels) */\n"
+            f"static void {prefix}_predict({prefix}_state *s)\n{{\n" + text_p + "}\n")
+    helpers = "".join(c99_helper(h, single) + "\n" for h in sorted(helpers)) + (extra + "\n" if extra else "")
+    return helpers, advance, pred, fields
 
 
 def generate_c(diff, *, prefix: str | None = None, single: bool = False,
@@ -160,6 +180,9 @@ def generate_c(diff, *, prefix: str | None = None, single: bool = False,
     ------
     ValueError
         The method cannot be exported or ``prefix`` is not a C identifier.
+    sihd.kernels.c99.CannotEmit
+        (a ValueError) The kernel's step uses a construct that has no C
+        translation, and its class writes none by hand.
     """
     method = getattr(diff, "method", None)
     if not getattr(diff, "c_export", False):
@@ -168,9 +191,9 @@ def generate_c(diff, *, prefix: str | None = None, single: bool = False,
     if not _IDENT.match(prefix):
         raise ValueError(f"prefix={prefix!r} is not a C identifier")
     header_name = header_name or prefix + ".h"
-    c = diff.consts
+    h = float(diff.h)
     T = "float" if single else "double"
-    helpers, body = diff.c_step(CTarget(single))
+    helpers, advance, predict, fields = _functions(diff, prefix, single)
     guard = re.sub(r"[^A-Z0-9_]", "_", prefix.upper()) + "_H_INCLUDED"
     params = ", ".join(f"{k}={v!r}" for k, v in diff.params.items())
     lead = (
@@ -179,58 +202,50 @@ def generate_c(diff, *, prefix: str | None = None, single: bool = False,
         + "".join(f" * {ln}\n" for ln in comment.splitlines() if ln)
         + " */\n"
     )
-    K = diff.n_estimates
-    est = [f"x{q}" for q in range(1, K + 1)]
-    extra = list(diff.c_extra_state()) if hasattr(diff, "c_extra_state") else []  # internal states beyond them
-    xs = est + extra
-    fields = "".join(
+    K_est = diff.n_estimates
+    est = [fields[j] for j in range(K_est)]
+    xs = list(fields.values())
+    extra = xs[K_est:]  # internal states beyond the estimates
+    fields_c = "".join(
         f"    {T} {x};{' ' * max(1, 6 - len(x))}/* estimate of {_what(q)} */\n" for q, x in enumerate(est))
-    fields += "".join(f"    {T} {x};{' ' * max(1, 6 - len(x))}/* internal state */\n" for x in extra)
+    fields_c += "".join(f"    {T} {x};{' ' * max(1, 6 - len(x))}/* internal state */\n" for x in extra)
     args = ", ".join(f"{T} {x}" for x in est)
-    predict = diff.c_predict(CTarget(single)) if hasattr(diff, "c_predict") else (
-        f"    {T} nx1 = x1 + {_lit(float(c['h']), single)} * x2;\n    {T} nx2 = x2;\n")
-    init_at = diff.c_init_at(CTarget(single)) if hasattr(diff, "c_init_at") else \
+    hook = getattr(type(diff), "c_init_at", None)
+    init_at = hook(diff, CTarget(single)) if hook is not None else \
         "".join(f"    s->{x} = {x};\n" for x in est) + "".join(f"    s->{x} = 0;\n" for x in extra)
-    load = "".join(f"    {x} = s->{x};\n" for x in xs)
-    store = "".join(f"        s->{x} = n{x};\n" for x in xs)
     header = (
         lead
         + f"#ifndef {guard}\n#define {guard}\n\n"
         + "#ifdef __cplusplus\nextern \"C\" {\n#endif\n\n"
         + "/* sampling period the constants were computed for, in seconds */\n"
-        + f"#define {prefix.upper()}_PERIOD {_lit(float(c['h']), single)}\n\n"
-        + "typedef struct {\n" + fields
+        + f"#define {prefix.upper()}_PERIOD {literal(h, single)}\n\n"
+        + "typedef struct {\n" + fields_c
         + f"    int started; /* 0 until the first sample */\n}} {prefix}_state;\n\n"
         + "/* Start a new stream: the next sample sets x1 = y, the derivatives 0 (like reset()). */\n"
         + f"void {prefix}_init({prefix}_state *s);\n\n"
         + f"/* Start a new stream from the given estimates (like reset({', '.join(x + '=' for x in est)})). */\n"
         + f"void {prefix}_init_at({prefix}_state *s, {args});\n\n"
-        + f"/* Use one sample y taken {_lit(float(c['h']), False)} s after the previous one;\n"
+        + f"/* Use one sample y taken {literal(h, False)} s after the previous one;\n"
         + " * returns the new derivative estimate x2 (s->x1 holds the signal estimate).\n"
         + " * A NaN or infinite y is treated as missing: the estimate is advanced by the model. */\n"
         + f"{T} {prefix}_step({prefix}_state *s, {T} y);\n\n"
         + "#ifdef __cplusplus\n}\n#endif\n\n"
         + f"#endif /* {guard} */\n"
     )
-    indent = lambda text: "".join("    " + ln + "\n" for ln in text.rstrip("\n").split("\n"))  # noqa: E731
     source = (
         lead
         + f"#include <math.h>\n#include \"{header_name}\"\n\n"
-        + (helpers + "\n" if helpers else "")
+        + helpers + advance + "\n" + predict + "\n"
         + f"void {prefix}_init({prefix}_state *s)\n{{\n" + "".join(f"    s->{x} = 0;\n" for x in xs)
         + "    s->started = 0;\n}\n\n"
         + f"void {prefix}_init_at({prefix}_state *s, {args})\n{{\n" + init_at + "    s->started = 1;\n}\n\n"
         + f"{T} {prefix}_step({prefix}_state *s, {T} y)\n{{\n"
-        + f"    {T} {', '.join(xs)};\n"
         + "    if (!isfinite(y)) {          /* missing sample: predict */\n"
-        + "        if (s->started) {\n"
-        + indent(load) + "            {\n" + indent(indent(indent(predict)))
-        + indent(store) + "            }\n"
-        + "        }\n        return s->x2;\n    }\n"
+        + f"        if (s->started) {{\n            {prefix}_predict(s);\n        }}\n"
+        + "        return s->x2;\n    }\n"
         + "    if (!s->started) {\n        s->x1 = y;\n" + "".join(f"        s->{x} = 0;\n" for x in xs[1:])
         + "        s->started = 1;\n    }\n"
-        + load
-        + "    {\n" + indent(body) + store + "    }\n"
+        + f"    {prefix}_advance(s, y);\n"
         + "    return s->x2;\n}\n"
     )
     return header, source

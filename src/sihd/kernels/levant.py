@@ -138,6 +138,7 @@ def _compile(nd: int, nf: int):
     jit = dict(nogil=True, inline="always", error_model="numpy")
     made = tuple(nb.njit(**jit)(namespace[f"{k}_l{nd}_{nf}"]) for k in ("step", "predict", "move"))
     capture_source(made[0], text)  # the text step() is specialized from, kept with the step (not in linecache)
+    capture_source(made[1], text)  # and the C export's prediction (sihd.kernels.c99)
     return made
 
 

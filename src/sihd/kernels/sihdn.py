@@ -156,6 +156,7 @@ def _compile(n: int):
     step = nb.njit(**jit)(namespace[f"step_n{n}"])
     predict = nb.njit(**jit)(namespace[f"predict_n{n}"])
     capture_source(step, text)  # the text step() is specialized from, kept with the step (not in linecache)
+    capture_source(predict, text)  # and the C export's prediction (sihd.kernels.c99)
     return step, predict
 
 

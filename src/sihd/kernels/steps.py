@@ -84,6 +84,8 @@ for (_nd, _nf), (_step, _predict, _move) in LEVANT_STEPS.items():  # Levant's, o
     KERNELS[levant_code(_nd, _nf)] = Kernel(_step, _predict, levant_consts, width=3 * (_nd + 1 + _nf), nout=_nd + 1,
                                            nconst=LEVANT_CONSTS, prior=True, move=_move)
 # the source of each step, captured now that the kernel is defined (the generated steps of SIHD-n
-# and Levant's were captured with their text when they were made): step() is specialized from it
+# and Levant's were captured with their text when they were made): step() is specialized from it;
+# the prediction's too, which the C export (sihd.kernels.c99) is emitted from with the step
 for _code, _spec in KERNELS.items():
     KERNELS[_code] = _spec._replace(source=capture_source(_spec.step))
+    capture_source(_spec.predict)

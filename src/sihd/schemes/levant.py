@@ -146,53 +146,6 @@ class Levant(KernelScheme):
         b[:, : nd + 1] = p[:, : nd + 1] @ design.taylor_matrix(nd + 1, -self.h).T
         return np.concatenate([p, b, np.zeros((m, width))], axis=1)
 
-    # ------------------------------------------------------------ C export
-    def c_extra_state(self):
-        """The filter states of the C state, beyond the estimates x1..xn."""
-        return [f"w{j}" for j in range(1, self._orders(self._params)[1] + 1)]
-
-    def _c_names(self):
-        nd, nf = self._orders(self._params)
-        return [f"x{i + 1}" for i in range(nd + 1)] + [f"w{j}" for j in range(1, nf + 1)]
-
-    def _c_taylor(self, c, corrected: bool) -> str:
-        nd, nf = self._orders(self._params)
-        k = self._c
-        v = self._c_names()
-        out = ""
-        for i in range(nd + 1):
-            terms = [v[i]] + [f"{c.lit(k[TAY + j])} * {v[i + j]}" for j in range(1, nd - i + 1)]
-            out += f"    {c.T} n{v[i]} = " + " + ".join(terms) + (f" + {c.lit(k[0])} * e{i}" if corrected else "") + ";\n"
-        for j in range(nf):
-            out += f"    {c.T} n{v[nd + 1 + j]} = {v[nd + 1 + j]}" + (f" + {c.lit(k[0])} * e{nd + 1 + j}" if corrected
-                                                                    else "") + ";\n"
-        return out
-
-    def c_step(self, c):
-        """The step in C (:mod:`sihd.export_c`): the operations of :mod:`sihd.kernels.levant`, in order,
-        for the regular period (the C state is the prediction and the filter states)."""
-        nd, nf = self._orders(self._params)
-        k = self._c
-        v = self._c_names()
-        sigma = "x1 - y" if nf == 0 else "w1"
-        body = (f"    {c.T} sg = {sigma};\n    {c.T} asg = {c.fabs}(sg);\n"
-                f"    {c.T} lg = (asg > 0) ? {c.log2}(asg) : ({c.T})0;\n")
-
-        def spw(idx):
-            return f"((asg > 0) ? {c.copysign}({c.exp2}({c.lit(k[idx])} * lg), sg) : ({c.T})0)"
-
-        for i in range(nd):
-            body += f"    {c.T} e{i} = -{c.lit(k[GZ + i])} * {spw(EZ + i)};\n"
-        body += f"    {c.T} e{nd} = -{c.lit(k[GZ + nd])} * ((asg > 0) ? {c.copysign}(({c.T})1, sg) : ({c.T})0);\n"
-        for j in range(1, nf + 1):
-            nxt = v[nd + 1 + j] if j < nf else "(x1 - y)"
-            body += f"    {c.T} e{nd + j} = -{c.lit(k[GW + j])} * {spw(EW + j)} + {nxt};\n"
-        return "", body + self._c_taylor(c, True)
-
-    def c_predict(self, c):
-        """A missing sample in C: the Taylor terms alone, the filter states held."""
-        return self._c_taylor(c, False)
-
     def _move_horizon(self, dh: float) -> None:
         # a regular block after an irregular one: redo each prediction over the nominal period
         st = self._st

@@ -63,12 +63,3 @@ class LinearObserver(KernelScheme):
                        {"theta1": (0.0, 0.999999), "theta2": (0.0, 0.999999)})
     c_export = True
 
-    def c_step(self, c):
-        k = self.consts
-        T = c.T
-        body = (
-            f"    {T} e = y - x1;\n"
-            f"    {T} nx2 = x2 + {c.lit(k['k2'])} * e;\n"
-            f"    {T} nx1 = (y - {c.lit(k['theta1'])} * e) + {c.lit(k['h'])} * nx2;\n"
-        )
-        return "", body

@@ -90,27 +90,6 @@ _G1 = ("h*lambda1*mu", "reduce mu, lambda1 or h")
 _G2 = ("h*lambda2*mu**2", "reduce mu, lambda2 or h")
 
 
-def _explicit_c(self, c):
-    k = self.consts
-    T = c.T
-    h = c.lit(k["h"])
-    if k["alpha"] == 1.0:
-        body = (
-            f"    {T} e = y - x1;\n"
-            f"    {T} nx1 = x1 + {h} * x2 + {c.lit(k['hg1'])} * e;\n"
-            f"    {T} nx2 = x2 + {c.lit(k['hg2'])} * e;\n"
-        )
-        return "", body
-    sign = k["alpha2m1"] == 0.0
-    corr2 = "sgn_(e)" if sign else f"spow_(e, {c.lit(k['alpha2m1'])})"
-    body = (
-        f"    {T} e = y - x1;\n"
-        f"    {T} nx1 = x1 + {h} * x2 + {c.lit(k['hg1'])} * spow_(e, {c.lit(k['alpha'])});\n"
-        f"    {T} nx2 = x2 + {c.lit(k['hg2'])} * {corr2};\n"
-    )
-    return c.spow() + (c.sign() if sign else ""), body
-
-
 class ExplicitHomogeneous(_PaperScheme):
     """Explicit Euler discretization (14) of the homogeneous differentiator (12).
 
@@ -168,7 +147,6 @@ class ExplicitHomogeneous(_PaperScheme):
     search_period_exponents = _PER_PERIOD
     pynumdiff_space = ({"alpha": [0.6, 0.8, 1.0], "mu": _PND_EXPLICIT_MU},
                        {"alpha": (0.5, 1.0), "mu": _MU_EXPLICIT_B})
-    c_step = _explicit_c
 
 
 class ExplicitLevant(ExplicitHomogeneous):
@@ -265,25 +243,6 @@ class SIHD1(_PaperScheme):
             names[4] = ("(lambda2/lambda1)*mu*(1-theta1)", "reduce lambda2 or mu, or raise lambda1 or theta1")
         return names
 
-    def c_step(self, c):
-        k = self.consts
-        T = c.T
-        a = c.lit(k["alpha"])
-        defines = (f"/* |e1| below THR1: projector N1 unsaturated, e1 in SD (20), (36) */\n"
-                   f"#define THR1 {c.lit(k['thr1'])}\n\n")
-        body = (
-            f"    {T} e = y - x1;\n"
-            f"    {T} ae = {c.fabs}(e);\n"
-            f"    {T} nx1, nx2;\n"
-            f"    if (ae < THR1) {{        /* e in SD (20): N1 unsaturated, E = 1 */\n"
-            f"        nx2 = x2 + {c.lit(k['q1'])} * spow_(e, {a});\n"
-            f"        nx1 = (y - {c.lit(k['theta1'])} * e) + {c.lit(k['h'])} * nx2;\n"
-            f"    }} else {{               /* N1 saturated, E = 0 */\n"
-            f"        nx2 = x2;\n"
-            f"        nx1 = x1 + {c.lit(k['h'])} * nx2 + {c.lit(k['hg1'])} * spow_(e, {a});\n"
-            f"    }}\n"
-        )
-        return defines + c.spow(), body
 
 
 class SIHD2(_PaperScheme):
@@ -385,31 +344,6 @@ class SIHD2(_PaperScheme):
                 names[6] = _G2
         return names
 
-    def c_step(self, c):
-        k = self.consts
-        T = c.T
-        h = c.lit(k["h"])
-        defines = (f"/* |e1| below THR1: projector N1 unsaturated, e1 in SD (20), (36) */\n"
-                   f"#define THR1 {c.lit(k['thr1'])}\n"
-                   f"/* |e1| below THR2: projector N2 unsaturated, (37) */\n"
-                   f"#define THR2 {c.lit(k['thr2'])}\n\n")
-        body = (
-            f"    {T} e = y - x1;\n"
-            f"    {T} ae = {c.fabs}(e);\n"
-            f"    {T} nx1, nx2;\n"
-            f"    if (ae < THR1) {{        /* e in SD (20): N1 unsaturated, E = 1 */\n"
-            f"        if (ae < THR2) {{    /* N2 unsaturated: linear observer, no pow */\n"
-            f"            nx2 = x2 + {c.lit(k['k2'])} * e;\n"
-            f"        }} else {{\n"
-            f"            nx2 = x2 + {c.lit(k['hg2'])} * spow_(e, {c.lit(k['alpha2m1'])});\n"
-            f"        }}\n"
-            f"        nx1 = (y - {c.lit(k['theta1'])} * e) + {h} * nx2;\n"
-            f"    }} else {{               /* N1 saturated, E = 0 */\n"
-            f"        nx2 = x2;\n"
-            f"        nx1 = x1 + {h} * nx2 + {c.lit(k['hg1'])} * spow_(e, {c.lit(k['alpha'])});\n"
-            f"    }}\n"
-        )
-        return defines + c.spow(), body
 
 
 class ImplicitLevant(_PaperScheme):
@@ -443,30 +377,6 @@ class ImplicitLevant(_PaperScheme):
     search_period_exponents = _PER_PERIOD
     pynumdiff_space = ({"mu": [0.01, 0.1, 1.0, 10.0]}, {"mu": _MU_B})
 
-    def c_step(self, c):
-        k = self.consts
-        T = c.T
-        h = c.lit(k["h"])
-        hl1 = c.lit(k["hg1"])
-        # below these the squares of the root cannot overflow (as in the kernel)
-        big1, big2 = ("1e18f", "1e36f") if c.single else ("1e150", "1e300")
-        body = (
-            f"    {T} b = y - x1 - {h} * x2;\n"
-            f"    {T} nx1, nx2;\n"
-            f"    if ({c.fabs}(b) <= {c.lit(k['h2g2'])}) {{   /* dead zone */\n"
-            f"        nx1 = y;\n"
-            f"        nx2 = (y - x1) / {h};\n"
-            f"    }} else {{\n"
-            f"        {T} s = (b > 0) ? ({T})1 : ({T})-1;\n"
-            f"        {T} cc = {c.fabs}(b) - {c.lit(k['h2g2'])};\n"
-            f"        {T} root = ({hl1} < {big1} && cc < {big2}) ? {c.sqrt}({hl1} * {hl1} + ({T})4 * cc)\n"
-            f"                                         : {c.hypot}({hl1}, ({T})2 * {c.sqrt}(cc));\n"
-            f"        {T} rho = ({T})2 * cc / ({hl1} + root);\n"
-            f"        nx2 = x2 + {c.lit(k['hg2'])} * s;\n"
-            f"        nx1 = x1 + {h} * nx2 + {hl1} * s * rho;\n"
-            f"    }}\n"
-        )
-        return "", body
 
 
 class ImplicitHomogeneous(_PaperScheme):
@@ -505,6 +415,10 @@ class ImplicitHomogeneous(_PaperScheme):
                        {"alpha": (0.501, 0.999), "mu": _MU_B})
 
     def c_step(self, c):
+        """The step in C, written by hand: :mod:`sihd.kernels.c99` emits loop-free steps only, and
+        this one finds its root by Newton iterations (:func:`sihd.kernels.paper.implicit_root`, a
+        loop). The same operations as the kernel, in its order (``min(a, b)`` as Python's, ``b``
+        if ``b < a``), so that in double the C gives the bits of ``step()``."""
         k = self.consts
         T = c.T
         h = c.lit(k["h"])

@@ -315,48 +315,11 @@ class SIHDN(KernelScheme):
         return z @ back.T if np.any(z[:, 1:]) else z
 
     # ------------------------------------------------------------ C export
-    def _c_prediction(self, c) -> str:
-        """C text of ``z_i = sum_j h^(j-i)/(j-i)! x_(j+1)``, the sums left to right as in the kernel."""
-        n = self._params["n"]
-        k = self._c
-        out = ""
-        for i in range(n):
-            terms = [f"x{i + 1}"] + [f"{c.lit(k[TAY + j - i])} * x{j + 1}" for j in range(i + 1, n)]
-            out += f"    {c.T} z{i} = " + " + ".join(terms) + ";\n"
-        return out
-
-    def c_step(self, c):
-        """The step in C (:mod:`sihd.export_c`): the operations of :mod:`sihd.kernels.sihdn`, in order."""
-        n = self._params["n"]
-        k = self._c
-        body = self._c_prediction(c) + (
-            f"    {c.T} e = y - z0;\n    {c.T} ae = {c.fabs}(e);\n"
-            f"    {c.T} " + ", ".join(f"a{j} = 0" for j in range(1, n + 1)) + ";\n    int have_powers = 0;\n"
-            f"    int gated = {1 if self._params['gate'] == 'E1' else 0} && !(ae < {c.lit(k[THR])});\n")
-        # |e|^(1 - j(1-alpha)) = |e| t^j with t = |e|^-(1-alpha), once per step, as the kernel
-        chain = " ".join(f"a{j} = {'ae' if j == 1 else f'a{j - 1}'} * t;" for j in range(1, n + 1))
-        for q in range(n):
-            row = (f"if (ae < {c.lit(k[THR + q])}) {{\n"
-                   f"    z{q} += {c.lit(k[CIN + q])} * e;\n"
-                   f"}} else if (ae > 0) {{\n"
-                   f"    if (!have_powers) {{\n"
-                   f"        {c.T} t = {c.exp2}({c.lit(k[EXP] - 1.0)} * {c.log2}(ae));\n"
-                   f"        {chain}\n        have_powers = 1;\n    }}\n"
-                   f"    z{q} += {c.lit(k[COUT + q])} * {c.copysign}(a{q + 1}, e);\n"
-                   f"}}\n")
-            if q >= 1:
-                row = "if (!gated) {\n" + "".join("    " + ln + "\n" for ln in row.rstrip("\n").split("\n")) + "}\n"
-            body += "".join("    " + ln + "\n" for ln in row.rstrip("\n").split("\n"))
-        body += "".join(f"    {c.T} nx{q + 1} = z{q};\n" for q in range(n))
-        return "", body
-
-    def c_predict(self, c):
-        """A missing sample in C: the prediction ``Phi(h) x``, no correction."""
-        n = self._params["n"]
-        return self._c_prediction(c) + "".join(f"    {c.T} nx{q + 1} = z{q};\n" for q in range(n))
-
     def c_init_at(self, c):
-        """``init_at``: the given estimates are the prediction at the first sample, as ``reset()``."""
+        """``init_at`` in C: the given estimates are the prediction at the first sample, as ``reset()``.
+
+        Written here, not emitted: the state is ``Phi(-h)`` times the estimates, computed by
+        :meth:`_init_state` with NumPy (not a kernel function); the matrix is printed in."""
         n = self._params["n"]
         back = design.taylor_matrix(n, -self.h)
         out = ""
