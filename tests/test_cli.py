@@ -222,7 +222,8 @@ print(json.dumps({"code": code, "modules": sorted(sys.modules)}), file=sys.stder
 #: modules no help text needs: the experiments, the tuner, the theory, the figures
 # the tuner (the search spaces, sihd.space, are a leaf the method classes build theirs from)
 _HEAVY = ("sihd.experiments", "sihd.plots", "sihd.tuning.registry", "sihd.tuning.objectives",
-          "sihd.tuning.optimizer", "sihd.theory", "sihd.sensitivity", "sihd.criteria", "sihd.export_c",
+          "sihd.tuning.optimizer", "sihd.tuning.criteria", "sihd.tuning.sensitivity", "sihd.theory",
+          "sihd.export_c",
           "scipy.optimize", "matplotlib")
 
 

@@ -1,4 +1,4 @@
-"""The reference-free criterion of sihd.criteria.
+"""The reference-free criterion of sihd.tuning.criteria.
 
 Run ``python tests/test_criteria.py`` to print the reference-free / reference-tuned
 SSE ratios quoted in docs/tools.md.
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import sihd
-from sihd import criteria as C
+from sihd.tuning import criteria as C
 from sihd.signals import servo
 from sihd.tuning import SSEObjective, tune
 

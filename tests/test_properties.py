@@ -356,8 +356,8 @@ def test_scale_equivariance_fails_with_the_wrong_exponent():
     assert np.max(np.abs(rs.x2 / a - r.x2)) > 1e-3 * np.sqrt(np.mean(r.x2**2))
 
 
-# ------------------------------------------------------------ 1-ulp sensitivity (sihd.sensitivity)
-from sihd.sensitivity import sensitivity_population, ulp_sensitivity  # noqa: E402
+# ------------------------------------------------------------ 1-ulp sensitivity (sihd.tuning.sensitivity)
+from sihd.tuning.sensitivity import sensitivity_population, ulp_sensitivity  # noqa: E402
 from sihd.tuning import KERNEL_CODES  # noqa: E402
 
 
@@ -390,7 +390,7 @@ def test_sensitivity_detects_chaos():
     r1 = ulp_sensitivity("sihd1", dict(alpha=0.64, mu=400.0, theta1=0.95), y, h, k=ks)
     # not rounding tolerances: the chaotic recursion moves x2 by 0.34 RMS (measured), the robust
     # one by nothing (0.0 measured); the bounds sit orders of magnitude from both, on either
-    # side of sihd.sensitivity.ROBUST_RTOL = 1e-6
+    # side of sihd.tuning.sensitivity.ROBUST_RTOL = 1e-6
     assert r2.rel_x2 > 1e-4 and not r2.robust
     assert r1.rel_x2 < 1e-12 and r1.robust
 
@@ -437,7 +437,7 @@ def test_sensitivity_population_bad_input():
 
 def test_prefer_insensitive_breaks_ties_only():
     """Equal SSE: the insensitive row wins; a clearly better SSE wins whatever its sensitivity."""
-    from sihd.sensitivity import prefer_insensitive
+    from sihd.tuning.sensitivity import prefer_insensitive
 
     h = 2e-4
     y = _rc_signal(h, 5000, noise=5e-4, seed=2) * 5.0

@@ -169,7 +169,7 @@ def test_reference_free_path_calls_criteria(monkeypatch, rc_small):
         seen.update(method=method, h=h, fixed=fixed)
         return Quadratic()
 
-    fake = types.ModuleType("sihd.criteria")
+    fake = types.ModuleType("sihd.tuning.criteria")
     fake.reference_free_objective = reference_free_objective
     monkeypatch.setattr(sihd.tuning.optimizer, "criteria", fake)
     r = tune("sihd2", rc_small.v_c, rc_small.h, None, fixed={"alpha": 0.8}, maxiter=5, popsize=5)
@@ -240,9 +240,9 @@ def test_integer_parameters_are_rounded_and_cutoff_kept_below_nyquist():
 
 def test_tuner_breaks_ties_by_sensitivity(monkeypatch):
     """The tuner hands its final population and scores to
-    sihd.sensitivity.prefer_insensitive and returns the row it picks (the
+    sihd.tuning.sensitivity.prefer_insensitive and returns the row it picks (the
     choice itself is tested in test_properties.py)."""
-    import sihd.sensitivity as sens
+    import sihd.tuning.sensitivity as sens
 
     rec = rc_experiment(2e-4, duration=0.2, seed=3)
     seen = {}
@@ -344,7 +344,7 @@ def test_search_spaces_are_checked_against_the_method(sine):
 
 
 def test_start_reaches_the_reference_free_criterion(sine, monkeypatch):
-    from sihd import criteria
+    from sihd.tuning import criteria
 
     y, h, _ = sine
     with pytest.raises(ValueError, match=r"start=1000000000 is out of range: start must be an integer in \[0, 189\]"):
@@ -476,7 +476,7 @@ def test_get_space_checks_its_arguments():
 
 
 def test_criteria_reject_non_finite_inputs(sine):
-    from sihd import criteria
+    from sihd.tuning import criteria
 
     y, h, _ = sine
     bad = y.copy()

@@ -9,15 +9,15 @@ circuit) the tuner (``sihd.tuning.tune``, differential evolution, 60
 generations, popsize 16, optimizer seed 0) is run once against the measured
 reference v_r/(RC) and once per reference-free proxy d[j] of the derivative,
 minimizing the mean of (x2[j] - d[j])^2 over j >= n//10 as
-``sihd.criteria`` does:
+``sihd.tuning.criteria`` does:
 
-- ``cubic-10`` the criterion of ``sihd.criteria`` (degree-3 least-squares fit
+- ``cubic-10`` the criterion of ``sihd.tuning.criteria`` (degree-3 least-squares fit
   to y[j+1..j+10], its derivative extrapolated back to t_j);
 - ``increment-m`` the future increment (y[j+1+m] - y[j+1]) / (m h), which
   estimates the derivative m/2 + 1 samples ahead (default m = 9: the same
   10 future samples as cubic-10);
 - ``quadratic-3`` a short window: degree-2 fit to y[j+1..j+3]
-  (``sihd.criteria.reference_free_objective(window=3, degree=2)``).
+  (``sihd.tuning.criteria.reference_free_objective(window=3, degree=2)``).
 
 Every result is scored like the table of docs/tools.md (``tests/test_criteria.py``):
 SSE of x2 against the measured reference over the second half of the
@@ -37,7 +37,7 @@ import argparse
 import numpy as np
 
 import sihd
-from sihd import criteria
+from sihd.tuning import criteria
 from sihd.signals.rc import rc_experiment
 from sihd.tuning import SSEObjective, tune
 

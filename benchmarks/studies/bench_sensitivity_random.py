@@ -7,7 +7,7 @@ Draws ``--rows`` random SIHD-2 parameter rows ``[alpha, mu, lambda1, lambda2,
 theta1, theta2]`` with one seeded generator (``numpy.random.default_rng(seed)``,
 in this order: alpha uniform in [0.5, 0.999], mu log-uniform in [0.1, 1000],
 theta1 and theta2 uniform in [0, 0.99]; lambda1 = lambda2 = 1e6) and scores
-them with :func:`sihd.sensitivity.sensitivity_population` (three perturbed
+them with :func:`sihd.tuning.sensitivity.sensitivity_population` (three perturbed
 positions, n/4, n/2, 3n/4) on the simulated RC record of Section VI
 (:func:`sihd.signals.rc.rc_experiment`, 1 s at h = 2e-4, 5000 samples, noise
 seed ``--seed``) at each noise level of ``--noise``. The same rows are then
@@ -17,7 +17,7 @@ Prints
 
 - per method and noise level, the number and percentage of rows whose
   relative change max|dx2| / RMS(x2) is above
-  :data:`sihd.sensitivity.ROBUST_RTOL` (1e-6), with the number of rows whose
+  :data:`sihd.tuning.sensitivity.ROBUST_RTOL` (1e-6), with the number of rows whose
   state overflows (relative change inf, counted among them) and the largest
   finite relative change;
 - the time of one call scoring the first ``--time-rows`` rows (default 64) of
@@ -43,7 +43,7 @@ import time
 import numpy as np
 
 import sihd.kernels as K
-from sihd.sensitivity import ROBUST_RTOL, sensitivity_population
+from sihd.tuning.sensitivity import ROBUST_RTOL, sensitivity_population
 from sihd.signals.rc import rc_experiment
 from sihd.tuning import KERNEL_CODES
 

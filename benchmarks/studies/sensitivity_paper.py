@@ -6,7 +6,7 @@
 
 For several noise seeds and perturbed positions, prints the worst relative
 and absolute change of x2 after one input sample moves by one ulp
-(:func:`sihd.sensitivity.ulp_sensitivity`), for the paper's parameter sets
+(:func:`sihd.tuning.sensitivity.ulp_sensitivity`), for the paper's parameter sets
 (:data:`sihd.paper.PAPER_PARAMETERS`), the tuned rows of ``sihd reproduce``
 results files, and parameter files. See docs/robustness.md.
 """
@@ -16,7 +16,7 @@ import json
 
 from sihd.paper import PAPER_PARAMETERS
 from sihd.params_io import load_params
-from sihd.sensitivity import ulp_sensitivity
+from sihd.tuning.sensitivity import ulp_sensitivity
 from sihd.tuning import KERNEL_CODES
 from sihd.signals.rc import rc_experiment
 

@@ -13,7 +13,7 @@ differentiated as independent channels of one differentiator.
 
 Parameters: ``--params FILE`` and ``--param K=V`` give them. Without either,
 the method (sihd2 unless ``--method``) is tuned on the file itself with the
-reference-free criterion of :mod:`sihd.criteria`; the command says which
+reference-free criterion of :mod:`sihd.tuning.criteria`; the command says which
 parameters it chose and writes them beside the output as
 ``<output stem>.params.toml`` (the format ``sihd tune`` writes), so that the
 run can be repeated with ``--params``. ``--raw`` skips the tuning and uses
@@ -200,7 +200,7 @@ def default_tuning(method: str | None, y: np.ndarray, h: float, *, progress=Fals
 
     The samples used are the longest stretch of rows without a missing
     sample, at most the first ``_TUNE_MAX_SAMPLES`` of it; the criterion is
-    :func:`sihd.tuning.tune_reference_free` (:mod:`sihd.criteria`, its window
+    :func:`sihd.tuning.tune_reference_free` (:mod:`sihd.tuning.criteria`, its window
     chosen from the signal, samples around kinks of the signal left out).
     """
     from ..tuning import get_space  # only when tuning: scipy.optimize is slow to import

@@ -5,7 +5,7 @@
 
 With ``--reference`` the SSE of the derivative estimate against that column
 (second half of the record, the paper's footnote 2) is minimized; without
-it, the reference-free criterion of :mod:`sihd.criteria`. Several
+it, the reference-free criterion of :mod:`sihd.tuning.criteria`. Several
 ``--column`` are tuned together as records of the same signal (one
 ``--reference`` per column, in the same order). The result is written as a
 TOML parameter file (``h`` included) that ``sihd differentiate --params`` and
@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from .. import criteria
+from ..tuning import criteria
 from ..errors import InputError
 from ..io import atomic_write_bytes
 from ..methods import make

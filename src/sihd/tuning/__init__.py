@@ -4,7 +4,11 @@
   derived from the method classes; ``SPACES[method] = space`` registers one;
   :func:`get_space`);
 - :mod:`.objectives`: what is minimized, the paper's SSE against a reference
-  (:class:`SSEObjective`); without a reference, :mod:`sihd.criteria`;
+  (:class:`SSEObjective`);
+- :mod:`.criteria`: the objective without a reference, the error against a
+  proxy of the derivative fitted to the next samples;
+- :mod:`.sensitivity`: the 1-ulp sensitivity of an output to one input
+  sample, with which the tuner breaks ties between equal scores;
 - :mod:`.optimizer`: :func:`tune`, seeded differential evolution, and its
   :class:`TuneResult`;
 - :mod:`.reference_free`: :func:`tune_reference_free`, tuning without a

@@ -7,7 +7,7 @@ better) scoring a whole population of candidates at once.
 methods run by the numba loops by one parallel call per population (the
 population loop of :mod:`sihd.kernels.loops`), and for any other method by
 building and running each candidate. The reference-free criterion of
-:mod:`sihd.criteria` wraps it.
+:mod:`sihd.tuning.criteria` wraps it.
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ reference, with lambda1 = lambda2 = 1e6 fixed. :func:`tune` is that
 procedure, written once for every method of :data:`sihd.METHODS`: scipy's
 differential evolution (seeded, vectorized, deferred updating) on an
 objective (:class:`~sihd.tuning.SSEObjective`, or without a reference the
-criterion of :mod:`sihd.criteria`), returning a :class:`TuneResult`.
+criterion of :mod:`sihd.tuning.criteria`), returning a :class:`TuneResult`.
 """
 
 from __future__ import annotations
@@ -21,9 +21,9 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .. import criteria
+from . import criteria
 from .. import metrics
-from .. import sensitivity
+from . import sensitivity
 from .._validation import POSITIVE, Range, check_int, check_real
 from ..methods import get_method
 from .objectives import AmplitudeObjective, Objective, SSEObjective, edge_weights
@@ -145,7 +145,7 @@ def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None 
     reference : array_like like ``y``, optional
         Reference derivative: minimize the SSE (:class:`SSEObjective`). When
         None, the reference-free criterion of
-        ``sihd.criteria.reference_free_objective`` is minimized.
+        ``sihd.tuning.criteria.reference_free_objective`` is minimized.
     space : SearchSpace, optional
         Default: ``SPACES[method]`` (lambda1 = lambda2 = 1e6 fixed as in the
         paper, mu on a log scale, theta in [0, 1 - 1e-9], alpha in (0.5, 1)).
@@ -193,7 +193,7 @@ def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None 
         For the kernel schemes, when no ``tie_break`` is given: among the
         final-population candidates whose score equals the best to 1e-6
         (relative), return the one whose output is least changed by a 1-ulp
-        change of one input sample (:func:`sihd.sensitivity.prefer_insensitive`;
+        change of one input sample (:func:`sihd.tuning.sensitivity.prefer_insensitive`;
         some admissible parameter sets make the recursion chaotic, see
         docs/robustness.md).
     tie_rtol : float

@@ -1,11 +1,11 @@
 """Tuning without a reference, with the criterion's window and the method chosen from the data.
 
-The reference-free criterion of :mod:`sihd.criteria` compares a candidate's
+The reference-free criterion of :mod:`sihd.tuning.criteria` compares a candidate's
 causal estimate with a future-only proxy: the derivative of the degree-3
 least-squares polynomial through the next ``window`` samples. Its error
 against the true derivative has two parts: the proxy's noise, of variance
 ``sigma**2 * ||w_W||**2 / h**2`` (``w_W`` the proxy's weights,
-:func:`sihd.criteria.proxy_weights`), which falls as ``W**-3``; and its
+:func:`sihd.tuning.criteria.proxy_weights`), which falls as ``W**-3``; and its
 polynomial bias, which grows as ``W**3`` for a smooth signal. A window of 10
 samples suits a signal that changes over tens of samples; on an oversampled
 one (thousands of samples per period) its noise swamps the differences
@@ -25,7 +25,8 @@ import time
 
 import numpy as np
 
-from .. import criteria, metrics
+from .. import metrics
+from . import criteria
 from .._validation import POSITIVE, as_signal, check_int, check_real
 from .objectives import SSEObjective, edge_weights, records
 
@@ -55,8 +56,8 @@ def choose_window(y, h: float, degree: int = criteria.DEGREE_DEFAULT, *, max_win
 
         b(W)**2 ~ (8/7)**2 * (mean((d_W - d_{W/2})**2) - sigma**2 * ||w_W - w_{W/2}||**2 / h**2)
 
-    (``d_W`` the proxy of window W, :func:`sihd.criteria.future_derivative_proxy`;
-    ``sigma`` the noise standard deviation, :func:`sihd.criteria.noise_std`;
+    (``d_W`` the proxy of window W, :func:`sihd.tuning.criteria.future_derivative_proxy`;
+    ``sigma`` the noise standard deviation, :func:`sihd.tuning.criteria.noise_std`;
     the subtracted term is the exact noise variance of the difference; the
     bias of a degree-3 extrapolation grows as ``W**3``, so ``d_{W/2}``'s is
     1/8 of ``d_W``'s). The bias is resolved at the first window where that

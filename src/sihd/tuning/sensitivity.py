@@ -33,7 +33,7 @@ means that individual output samples are determined by rounding (chaos).
 Examples
 --------
 >>> import numpy as np
->>> from sihd.sensitivity import ulp_sensitivity
+>>> from sihd.tuning.sensitivity import ulp_sensitivity
 >>> h = 1e-3
 >>> y = np.sin(np.arange(4000) * h * 10.0)
 >>> r = ulp_sensitivity("sihd2", {"alpha": 0.75, "mu": 1.0}, y, h)
@@ -48,9 +48,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import kernels as K
-from .methods import get_method, make
-from .tuning.registry import KERNEL_CODES
+from .. import kernels as K
+from ..methods import get_method, make
+from .registry import KERNEL_CODES
 
 __all__ = ["ROBUST_RTOL", "Sensitivity", "ulp_sensitivity", "sensitivity_population", "prefer_insensitive"]
 

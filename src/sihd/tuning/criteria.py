@@ -63,8 +63,8 @@ import math
 
 import numpy as np
 
-from ._validation import POSITIVE, Range, as_signal, check_int, check_real
-from .tuning.objectives import SSEObjective
+from .._validation import POSITIVE, Range, as_signal, check_int, check_real
+from .objectives import SSEObjective
 
 __all__ = [
     "proxy_weights", "future_derivative_proxy", "noise_std", "ReferenceFreeObjective",
