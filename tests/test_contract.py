@@ -200,7 +200,7 @@ def test_declared_spaces_and_exports_work(made):
     if cls.c_export:
         assert cls.method in EXPORTABLE
         header, source = generate_c(cls(h=H, **prm))
-        assert f"sihd_{cls.method}_step" in header and "nx2" in source
+        assert f"sihd_{cls.method}_step" in header and "s->x2 = " in source  # the step sets the derivative
     else:
         assert cls.method not in EXPORTABLE
         with pytest.raises(ValueError, match="cannot be exported"):
