@@ -7,7 +7,7 @@ import pytest
 
 from sihd.errors import InputError
 from sihd.signals import rc
-from sihd.signals.filters import butterworth_coefficients, butterworth_derivative
+from sihd.experiments.reproduce.baseline import butterworth_coefficients, butterworth_derivative
 from sihd.signals.recording import MIN_SAMPLES, load_rc_recording
 
 #: unit roundoff of float64 (one ulp of 1.0)

@@ -134,7 +134,7 @@ def test_sihdn_rows_rebuild_the_object_and_rescore(tiny_run):
     """The SIHD-3 and SIHD-4 rows: sihd.SIHDN(h=h, **params) rebuilds the tuned object, whose estimates on
     data_h<h>.csv give the row's SSE, and robust_params on heldout_h<h>.csv and train_h<h>.csv its held-out
     and training figures; the saturated fractions follow from those estimates and the object's thresholds."""
-    from sihd.signals.filters import butterworth_derivative
+    from sihd.experiments.reproduce.baseline import butterworth_derivative
 
     _, out = tiny_run
     res = json.loads((out / "results.json").read_text())
@@ -177,7 +177,7 @@ def test_data_files_rescore_to_the_reported_sse(tiny_run):
     for r in res["rows"]:
         d = read_table(out / f"data_h{r['h']:g}.csv")
         if r["method"] == "butterworth":
-            from sihd.signals.filters import butterworth_derivative
+            from sihd.experiments.reproduce.baseline import butterworth_derivative
 
             est = butterworth_derivative(d["v_c"], r["h"], r["params"]["cutoff"])
         else:
@@ -187,7 +187,7 @@ def test_data_files_rescore_to_the_reported_sse(tiny_run):
 
 def test_train_and_heldout_files_rescore_the_robust_figures(tiny_run):
     """train_h<h>.csv / heldout_h<h>.csv hold the records robust_params were tuned and scored on."""
-    from sihd.signals.filters import butterworth_derivative
+    from sihd.experiments.reproduce.baseline import butterworth_derivative
 
     _, out = tiny_run
     res = json.loads((out / "results.json").read_text())

@@ -78,7 +78,7 @@ def expected_sse_setup(h: float, noise: float):
     ``expected(estimate, impulse_response)`` (the expected SSE over the second half under
     white noise of std ``noise`` on v_c and on v_r) and the Butterworth baseline's value.
     """
-    from sihd.signals.filters import butterworth_derivative
+    from sihd.experiments.reproduce.baseline import butterworth_derivative
     from sihd.signals.rc import rc_experiment
 
     rec = rc_experiment(h, noise_std=0.0)
@@ -134,7 +134,7 @@ def alpha_beta_monte_carlo(h: float, noise: float, a: float, g: float, k: int) -
     """Ratio of the mean SSEs (tracker / Butterworth) over ``k`` fresh realizations, and its standard error."""
     from scipy.signal import lfilter
 
-    from sihd.signals.filters import butterworth_derivative
+    from sihd.experiments.reproduce.baseline import butterworth_derivative
     from sihd.signals.rc import rc_experiment
 
     s_ab, s_bw = [], []
@@ -158,7 +158,7 @@ def blind_search(seed: int, h: float, n: int, noise: float, refine: int = 0) -> 
     would step over. Returns ``(blind best, refined best, refined parameters)``
     (the refined best equals the blind one when ``refine == 0``).
     """
-    from sihd.signals.filters import butterworth_derivative
+    from sihd.experiments.reproduce.baseline import butterworth_derivative
     from sihd.signals.rc import rc_experiment
     from sihd.tuning import SSEObjective
 

@@ -6,7 +6,7 @@ By default the RC circuit and the scope are simulated (:mod:`sihd.signals.rc`)
 at the paper's two sampling periods; with ``--data FILE`` a real recording
 (columns t, v_c, v_r) replaces the simulation. For each period:
 
-1. the Butterworth baseline (:mod:`sihd.signals.filters`) gives the SSE that
+1. the Butterworth baseline (:mod:`.baseline`) gives the SSE that
    normalizes every other (Figs. 7-8);
 2. the paper's protocol: SIHD-1 and SIHD-2 are tuned (lambda1 = lambda2 = 1e6
    fixed, theta, alpha, mu searched by :func:`sihd.tuning.tune`) and scored
@@ -34,9 +34,10 @@ work), :func:`write_outputs` (the results in, the output directory written)
 and :data:`OUTPUT_FILES` (the names of the files every run writes; the data
 files ``data_h<h>.csv``, ``train_h<h>.csv`` and ``heldout_h<h>.csv`` of
 each period and the ``theory/`` directory come beside them). Modules:
-:mod:`.config`, :mod:`.experiment` (the computation), :mod:`.text` (the
-text of ``table.md``, ``report.md`` and the summary) and :mod:`.outputs`
-(the files).
+:mod:`.config`, :mod:`.baseline` (the paper's Butterworth baseline),
+:mod:`.experiment` (the computation), :mod:`.text` (the text of
+``table.md``, ``report.md`` and the summary) and :mod:`.outputs` (the
+files).
 """
 
 from .config import OUTPUT_FILES, Config

@@ -10,8 +10,8 @@ from typing import Any
 from ..._validation import POSITIVE, Range, check_choice, check_real
 from ...paper import PAPER
 from ...signals import rc as rcmod
-from ...signals.filters import CUTOFF_DEFAULT
 from ...space import Param, SearchSpace
+from .baseline import CUTOFF_DEFAULT
 
 __all__ = ["Config", "PAPER", "METHODS", "BEYOND", "BEYOND_SPACES", "PAPER_RESTARTS", "restarts_of",
            "SIMULATION_ONLY", "LABELS", "FIGURES", "OUTPUT_FILES", "DATA_PREFIXES", "MARKER", "OPTIONS", "h_name",

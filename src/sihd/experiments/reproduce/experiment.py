@@ -21,12 +21,12 @@ from ...errors import InputError
 from ...methods import make
 from ...metrics import sse
 from ...signals import rc as rcmod
-from ...signals.filters import butterworth_derivative
 from ...signals.recording import MIN_SAMPLES, load_rc_recording
 from ...tuning import SSEObjective, tune
 from ...tuning.optimizer import want_progress
 from ..theory import Config as TheoryConfig
 from ..theory import run as run_theory
+from .baseline import butterworth_derivative
 from .config import BEYOND_SPACES, LABELS, MARKER, PAPER, SIMULATION_ONLY, Config, restarts_of
 
 __all__ = ["run"]

@@ -7,13 +7,18 @@ first-order high-pass ``H(s) = s / (s + wc)`` times ``wc = 2 pi fc`` is
 so its output times ``2 pi fc`` estimates the derivative (docs/core.md, the
 reading of the paper).
 ``scipy.signal.butter`` uses the same bilinear design as Matlab's.
+
+The filter itself is the method :class:`sihd.baselines.ButterworthHighpass`;
+this module holds the experiment's use of it (the paper's cutoff, a start at
+rest as Matlab's ``filter``), beside the experiment rather than among the
+signals, so that the data layer does not import the methods.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..baselines import ButterworthHighpass
+from ...baselines import ButterworthHighpass
 
 __all__ = ["butterworth_coefficients", "butterworth_derivative", "CUTOFF_DEFAULT"]
 
