@@ -1,12 +1,12 @@
 """sihd differentiate / tune on users' files: missing data, time columns, the sampling period, Parquet."""
 
 import os
+import sys
 
 import numpy as np
 import pytest
 
 import sihd
-import sihd.io as sio
 from sihd.cli import main
 from sihd.io import read_table, write_table
 from sihd.params_io import dump_params
@@ -214,7 +214,7 @@ def test_parquet_without_pyarrow_exit_2_before_any_work(tmp_path, capsys, monkey
     t, y = _signal()
     src = str(tmp_path / "in.csv")
     write_table(src, {"t": t, "y": y})
-    monkeypatch.setattr(sio, "_pyarrow", lambda: None)
+    monkeypatch.setitem(sys.modules, "pyarrow", None)  # as if pyarrow were not installed
     out = str(tmp_path / "o.parquet")
     assert main(["differentiate", "--raw", src, "-c", "y", "--h", "1e-3", "-o", out]) == 2
     err = capsys.readouterr().err

@@ -2,6 +2,7 @@
 
 import math
 import os
+import sys
 
 import numpy as np
 import pytest
@@ -18,7 +19,7 @@ def engine(request, monkeypatch):
     if request.param == "pyarrow":
         pytest.importorskip("pyarrow")
     else:
-        monkeypatch.setattr(sio, "_pyarrow", lambda: None)
+        monkeypatch.setitem(sys.modules, "pyarrow", None)  # as if pyarrow were not installed
     return request.param
 
 
@@ -50,7 +51,7 @@ def test_blocks_written_in_parallel_keep_their_order(tmp_path, engine, monkeypat
     cols = {"k": np.arange(n, dtype=np.float64), "y": rng.standard_normal(n) * 10.0 ** rng.integers(-30, 30, n)}
     whole = str(tmp_path / "whole.csv")
     write_table(whole, cols)
-    monkeypatch.setattr(sio, "_WRITE_BLOCK", 97)  # 26 blocks, more than the threads formatting them
+    monkeypatch.setattr(sio._writer, "_WRITE_BLOCK", 97)  # 26 blocks, more than the threads formatting them
     blocks = str(tmp_path / "blocks.csv")
     write_table(blocks, cols)
     with open(whole, "rb") as a, open(blocks, "rb") as b:
@@ -74,14 +75,11 @@ def test_round_trip_property_both_engines(tmp_path_factory, values):
     v = np.array(values)
     for arrow in (True, False):
         p = str(tmp_path_factory.mktemp("rt") / "v.csv")
-        saved = sio._pyarrow
-        if not arrow:
-            sio._pyarrow = lambda: None
-        try:
+        with pytest.MonkeyPatch.context() as mp:
+            if not arrow:
+                mp.setitem(sys.modules, "pyarrow", None)  # as if pyarrow were not installed
             write_table(p, {"v": v, "w": v[::-1]})
             back = read_table(p)
-        finally:
-            sio._pyarrow = saved
         assert np.array_equal(_bits(back["v"]), _bits(v)) and np.array_equal(_bits(back["w"]), _bits(v[::-1]))
 
 
@@ -211,7 +209,7 @@ def test_parquet_without_pyarrow_names_the_package(tmp_path, monkeypatch):
     p = str(tmp_path / "a.parquet")
     with open(p, "wb") as fh:
         fh.write(b"PAR1")
-    monkeypatch.setattr(sio, "_pyarrow", lambda: None)
+    monkeypatch.setitem(sys.modules, "pyarrow", None)  # as if pyarrow were not installed
     with pytest.raises(InputError, match=r"a\.parquet: reading \.parquet files needs the package pyarrow"):
         read_table(p)
     with pytest.raises(InputError, match=r"writing \.parquet files needs the package pyarrow"):
@@ -220,7 +218,8 @@ def test_parquet_without_pyarrow_names_the_package(tmp_path, monkeypatch):
 
 
 def test_progress_bars_for_large_tables(tmp_path, engine, monkeypatch, capsys):
-    monkeypatch.setattr(sio, "_BAR_MIN_ROWS", 1000)
+    for where in (sio._formats, sio._readers):  # the bar, and the reader that sizes it from the bytes
+        monkeypatch.setattr(where, "_BAR_MIN_ROWS", 1000)
     n = 3000
     p = str(tmp_path / "big.csv")
     write_table(p, {"t": np.arange(n) * 1.0, "y": np.ones(n)}, progress=True)
@@ -258,7 +257,7 @@ def test_plain_files_are_parsed_by_pyarrow(tmp_path, monkeypatch):
     def no_python_reader(*args, **kwargs):
         raise AssertionError("the reader in Python was used for a plain file")
 
-    monkeypatch.setattr(sio, "_read_csv_text", no_python_reader)
+    monkeypatch.setattr(sio._readers, "_read_csv_text", no_python_reader)
     got = read_table(p)
     assert got["y"].tolist() == (np.arange(20) ** 2.0).tolist()
     with open(p, "a") as fh:
