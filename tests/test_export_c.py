@@ -188,3 +188,110 @@ def test_write_c_no_clobber(tmp_path):
         write_c(d, tmp_path / "out")
     write_c(d, tmp_path / "out", force=True, single=True)
     assert "float" in open(cp).read()
+
+
+_TOY = '''
+import math
+
+
+def toy_spow(e, a):
+    return math.copysign(math.exp2(a * math.log2(abs(e))), e) if e != 0.0 else 0.0
+
+
+def step_toy(c, s, y):
+    x1, x2, w = s
+    e = y - x1
+    big = abs(e) > c[1] and not w > 1.0
+    if big:
+        nx2 = x2 + c[2] * toy_spow(e, c[3])
+    elif e < 0.0:
+        nx2 = max(x2 - c[2], e, -1.0)
+    else:
+        nx2 = min(x2 + c[2] * e, c[1])
+    nx2 *= 1.0 - c[4]
+    nx1 = x1 + c[0] * nx2 if big else y - c[4] * e
+    return nx1, nx2, w * 0.5 + abs(e) ** c[3]
+
+
+def predict_toy(c, s):
+    return s[0] + c[0] * s[1], s[1], s[2]
+
+
+def step_loop(c, s, y):
+    x1, x2 = s
+    for _ in range(3):
+        x1 = x1 + c[0] * x2
+    return x1, x2
+
+
+def step_int_power(c, s, y):
+    x1, x2 = s
+    return x1 + (y - x1) ** 2, x2
+
+
+def step_number_and(c, s, y):
+    x1, x2 = s
+    g = x1 and y
+    return g, x2
+'''
+
+
+def _toy():
+    import math
+
+    import numba as nb
+
+    from sihd.kernels.python import capture_source
+
+    ns = {"math": math}
+    exec(compile(_TOY, "<sihd export-c toy>", "exec"), ns)
+    fns = {}
+    for name in ("toy_spow", "step_toy", "predict_toy", "step_loop", "step_int_power", "step_number_and"):
+        ns[name] = fns[name] = nb.njit(ns[name])  # the globals the steps call are the numba functions
+    for name, fn in fns.items():
+        capture_source(fn, _TOY)
+    return fns
+
+
+@needs_cc
+def test_emitter_toy_with_branches_min_max_and_an_inlined_power_is_bit_exact(tmp_path):
+    from sihd.kernels.c99 import KernelC, helper
+    from sihd.kernels.python import python_version
+
+    fns = _toy()
+    c = [0.01, 0.3, 2.5, 0.7, 0.2]
+    step = KernelC(fns["step_toy"], c, 3)
+    assert step.reads({0, 1, 2}) == {0, 1, 2}
+    assert step.reads({0, 1}) == {0, 1, 2}  # w decides a branch
+    body, helpers = step.emit({0: "x1", 1: "x2", 2: "x3"}, False)
+    assert helpers == {"min_", "max_"} and "toy_spow" not in body  # inlined
+    rng = np.random.default_rng(3)
+    rows = rng.standard_normal((400, 4)) * np.array([1.0, 3.0, 1.0, 1.5])
+    rows[::7, 3] = rows[::7, 0]  # e = 0 exactly
+    src = ("#include <math.h>\n#include <stdio.h>\ntypedef struct { double x1, x2, x3; } st;\n"
+           + helper("min_", False) + helper("max_", False)
+           + "static void adv(st *s, double y)\n{\n" + body + "}\n"
+           + "int main(void)\n{\n    st s; double y;\n"
+           + '    while (scanf("%lf %lf %lf %lf", &s.x1, &s.x2, &s.x3, &y) == 4) {\n'
+           + '        adv(&s, y);\n        printf("%.17g %.17g %.17g\\n", s.x1, s.x2, s.x3);\n    }\n    return 0;\n}\n')
+    (tmp_path / "toy.c").write_text(src)
+    subprocess.run([CC, "-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra", "-pedantic", "-Werror",
+                    "toy.c", "-lm", "-o", "toy"], cwd=tmp_path, check=True, capture_output=True)
+    text = "\n".join(" ".join(f"{v:.17g}" for v in r) for r in rows)
+    out = subprocess.run([str(tmp_path / "toy")], input=text, capture_output=True, text=True, check=True).stdout
+    got = np.array([ln.split() for ln in out.splitlines()], dtype=np.float64)
+    py = python_version(fns["step_toy"])
+    want = np.array([py(tuple(c), (r[0], r[1], r[2]), r[3]) for r in rows])
+    np.testing.assert_array_equal(got, want)
+
+
+@pytest.mark.parametrize("name, message", [
+    ("step_loop", "kind For"),
+    ("step_int_power", "integer exponent"),
+    ("step_number_and", "combines numbers with and/or"),
+])
+def test_emitter_refuses_naming_the_construct(name, message):
+    from sihd.kernels.c99 import CannotEmit, KernelC
+
+    with pytest.raises(CannotEmit, match=message):
+        KernelC(_toy()[name], [0.1], 2)

@@ -49,7 +49,7 @@ from numba.core.registry import CPUDispatcher
 
 from .python import _body, _function_def, _single_expression
 
-__all__ = ["CannotEmit", "KernelC", "MATH", "literal"]
+__all__ = ["CannotEmit", "KernelC", "MATH", "helper", "literal"]
 
 #: the functions of :mod:`math` translated to the <math.h> function of the same name
 MATH = ("exp", "exp2", "expm1", "log", "log2", "log10", "log1p", "sqrt", "cbrt", "hypot", "copysign", "pow",
@@ -272,15 +272,15 @@ class KernelC:
             return "(" + op.join(self._expr(v) for v in e.values) + ")"
         if isinstance(e, ast.IfExp):
             return f"({self._test(e.test)} ? {self._expr(e.body)} : {self._expr(e.orelse)})"
-        if isinstance(e, _Math):
-            args = ", ".join(self._expr(a) for a in e.args)
-            return f"{e.func}({args})" if e.func in _MATH_TESTS.values() else f"{self._fn(e.func)}({args})"
         if isinstance(e, _MinMax):
             self.helpers.add(e.func)
             out = self._expr(e.args[0])
             for a in e.args[1:]:
                 out = f"{e.func}({out}, {self._expr(a)})"
             return out
+        if isinstance(e, _Math):
+            args = ", ".join(self._expr(a) for a in e.args)
+            return f"{e.func}({args})" if e.func in _MATH_TESTS.values() else f"{self._fn(e.func)}({args})"
         raise CannotEmit(f"{self.name}: cannot emit {ast.unparse(e)}")  # pragma: no cover - refused by _Prepare
 
     # ------------------------------------------------------------ types
