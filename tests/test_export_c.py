@@ -229,6 +229,14 @@ def step_int_power(c, s, y):
     return x1 + (y - x1) ** 2, x2
 
 
+N = 3
+
+
+def step_global_int_power(c, s, y):
+    x1, x2 = s
+    return x1 + (y - x1) ** -N, x2
+
+
 def step_number_and(c, s, y):
     x1, x2 = s
     g = x1 and y
@@ -246,7 +254,8 @@ def _toy():
     ns = {"math": math}
     exec(compile(_TOY, "<sihd export-c toy>", "exec"), ns)
     fns = {}
-    for name in ("toy_spow", "step_toy", "predict_toy", "step_loop", "step_int_power", "step_number_and"):
+    for name in ("toy_spow", "step_toy", "predict_toy", "step_loop", "step_int_power", "step_global_int_power",
+                 "step_number_and"):
         ns[name] = fns[name] = nb.njit(ns[name])  # the globals the steps call are the numba functions
     for name, fn in fns.items():
         capture_source(fn, _TOY)
@@ -288,6 +297,7 @@ def test_emitter_toy_with_branches_min_max_and_an_inlined_power_is_bit_exact(tmp
 @pytest.mark.parametrize("name, message", [
     ("step_loop", "kind For"),
     ("step_int_power", "integer exponent"),
+    ("step_global_int_power", "integer exponent"),
     ("step_number_and", "combines numbers with and/or"),
 ])
 def test_emitter_refuses_naming_the_construct(name, message):

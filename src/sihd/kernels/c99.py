@@ -457,18 +457,29 @@ class _Prepare(ast.NodeTransformer):
 
     # expressions
     def visit_Constant(self, node):
-        if type(node.value) is bool or (isinstance(node.value, numbers.Real) and not isinstance(node.value, bool)):
-            return ast.Constant(node.value if type(node.value) is bool else float(node.value))
+        if isinstance(node.value, numbers.Real):  # a truth value stays one, an integer becomes a double
+            return ast.Constant(node.value if isinstance(node.value, bool) else float(node.value))
         self.refuse(node, "a constant that is not a number")
 
     def visit_BinOp(self, node):
         if isinstance(node.op, ast.Pow):
-            if isinstance(node.right, ast.Constant) and type(node.right.value) is int:
+            if self._integer(node.right):
                 self.refuse(node, "a power with an integer exponent (numba multiplies, Python calls pow: "
                                   "write the exponent as a float)")
         elif type(node.op) not in _BINOPS:
             self.refuse(node, f"the operator {type(node.op).__name__}")
         return self.generic_visit(node)
+
+    def _integer(self, e) -> bool:
+        """Whether numba types ``e`` as an integer: an integer literal or global, negated or not."""
+        if isinstance(e, ast.UnaryOp) and isinstance(e.op, (ast.USub, ast.UAdd)):
+            return self._integer(e.operand)
+        if isinstance(e, ast.Constant):
+            return type(e.value) is int
+        if isinstance(e, ast.Name) and (self.sub is not None or e.id not in self.o.assigned) \
+                and (self.sub is None or e.id not in self.sub):
+            return type(self.glb.get(e.id)) is int
+        return False
 
     def visit_UnaryOp(self, node):
         if isinstance(node.op, ast.Invert):
