@@ -2,7 +2,7 @@
 
 As :func:`scipy.signal.butter` designs a filter that
 :func:`scipy.signal.lfilter` runs, the functions here compute what the
-baseline classes of :mod:`sihd.baselines.filters` apply: Butterworth
+baseline classes of :mod:`sihd.baselines` apply: Butterworth
 coefficients checked against what float64 can realize, the steady state a
 linear filter starts from, the causal Savitzky-Golay taps (a least-squares
 fit on abscissae scaled to [-1, 1] in a Legendre basis, solved by QR), and
