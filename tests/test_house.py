@@ -109,6 +109,41 @@ def test_the_import_graph_has_no_cycle():
     assert cycles(graph) == []
 
 
+def folded(graph, depth):
+    """The graph with every module folded into its package ``depth`` names deep (``sihd.tuning`` at 2).
+
+    A module fewer names deep stays itself; an edge within a package is left
+    out. A cycle here is a cycle between packages (``sihd.schemes`` importing
+    ``sihd.tuning.spaces`` while ``sihd.tuning.registry`` imports
+    ``sihd.methods``, which imports ``sihd.schemes``), which the modules' own
+    graph does not show.
+    """
+    out = {}
+    for name, deps in graph.items():
+        node = ".".join(name.split(".")[:depth])
+        out.setdefault(node, set()).update(".".join(d.split(".")[:depth]) for d in deps)
+    for node, deps in out.items():
+        deps.discard(node)
+    return out
+
+
+def test_no_cycle_between_packages():
+    """At every depth of packages (``sihd.tuning``, then ``sihd.experiments.bench``...): no cycle."""
+    graph = import_graph()
+    depth = max(len(name.split(".")) for name in graph)
+    assert depth >= 3 and "sihd.experiments.bench" in folded(graph, 3)  # nested packages are folded too
+    found = {d: cycles(folded(graph, d)) for d in range(2, depth)}
+    assert found == {d: [] for d in range(2, depth)}
+
+
+def test_folding_shows_cycles_between_packages():
+    # no cycle of modules, but one of packages: p.a -> q.b -> p.c
+    graph = {"s.p.a": {"s.q.b"}, "s.q.b": {"s.p.c"}, "s.p.c": set(), "s.r": {"s.p.a"}}
+    assert cycles(graph) == []
+    assert folded(graph, 2) == {"s.p": {"s.q"}, "s.q": {"s.p"}, "s.r": {"s.p"}}
+    assert cycles(folded(graph, 2)) == [["s.p", "s.q"]]
+
+
 def test_the_cycle_finder_finds_cycles():
     # the test above can fail: a module importing its importer is a cycle, and so is a chain
     assert cycles({"a": {"b"}, "b": {"a"}, "c": set()}) == [["a", "b"]]
