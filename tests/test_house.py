@@ -113,10 +113,10 @@ def folded(graph, depth):
     """The graph with every module folded into its package ``depth`` names deep (``sihd.tuning`` at 2).
 
     A module fewer names deep stays itself; an edge within a package is left
-    out. A cycle here is a cycle between packages (``sihd.schemes`` importing
-    ``sihd.tuning.spaces`` while ``sihd.tuning.registry`` imports
-    ``sihd.methods``, which imports ``sihd.schemes``), which the modules' own
-    graph does not show.
+    out. A cycle here is a cycle between packages (a module of ``sihd.schemes``
+    importing a leaf of ``sihd.tuning`` while another module of ``sihd.tuning``
+    imports ``sihd.methods``, which imports ``sihd.schemes``), which the
+    modules' own graph does not show.
     """
     out = {}
     for name, deps in graph.items():
