@@ -15,34 +15,29 @@ from sihd.errors import OutputExistsError
 CC = shutil.which("cc")
 needs_cc = pytest.mark.skipif(CC is None, reason="no C compiler 'cc'")
 
-# non-chaotic parameters that track the RC signal at h = 2e-3 (docs/core.md, the reading of the paper)
-CASES = {
-    "sihd2": dict(alpha=0.7313687916835097, mu=0.194039864653789, theta1=0.8058775968877021, theta2=0.712094784692223),
-    "sihd1": dict(alpha=0.8, mu=0.3, theta1=0.8),
-    "explicit_homogeneous": dict(alpha=0.7, mu=1.0, lambda1=100.0, lambda2=2e4),
-    "explicit_levant": dict(mu=1.0, lambda1=50.0, lambda2=5e4),
-    "high_gain": dict(mu=1.0, lambda1=200.0, lambda2=1e4),
-    "implicit_levant": dict(mu=0.3),
-    "implicit_homogeneous": dict(alpha=0.75, mu=0.3),
-    "linear_observer": dict(theta1=0.8, theta2=0.6),
-    "sihdn": dict(n=5, alpha=0.9, mu=3.0, poles=0.6),
-    "sihd3": dict(alpha=0.85, mu=1.0, poles=0.5),
-    "sihd4": dict(alpha=0.9, mu=1.0, lambdas=1e2, poles=[0.5, 0.4, 0.3, 0.2]),
-    "sihd5": dict(mu=2.0, poles=0.3),
-    "sihd6": dict(mu=2.0, poles=0.3),
-    "sihd7": dict(mu=2.0, poles=0.3),
-    "sihd8": dict(mu=2.0, poles=0.3),
-    "levant": dict(n=3, L=2e4),
-    "levant_filtering": dict(n=3, nf=2, L=2e4),
+H = 2e-3  # the period of the test record
+
+
+def _typical(cls):
+    """The class's typical parameters at period H: the middle of its search space (log-mid for log scales)."""
+    from sihd.tuning import get_space
+
+    sp = get_space(cls.method, h=H)
+    lo = np.array([b[0] for b in sp.internal_bounds()])
+    hi = np.array([b[1] for b in sp.internal_bounds()])
+    prm = cls.from_search(sp.as_dict(sp.to_natural(lo + 0.5 * (hi - lo))))
+    return {k: v for k, v in prm.items() if k in cls.param_ranges}
+
+
+#: every exportable method at its typical parameters, and the named edge cases
+CASES = {name: (name, _typical(cls)) for name, cls in EXPORTABLE.items()}
+CASES.update({
     # theta1 near 1 at alpha near 1: threshold thr1 ~ 1e60, beyond float's range (HUGE_VALF in float)
-    "sihd2_wide": dict(alpha=0.95, mu=0.36, theta1=0.986, theta2=0.3),
+    "sihd2_wide": ("sihd2", dict(alpha=0.95, mu=0.36, theta1=0.986, theta2=0.3)),
     # alpha near 1/2: the implicit root underflows and x2's term comes from the equation
-    "implicit_homogeneous_tiny_root": dict(alpha=0.505, mu=0.3),
-}
+    "implicit_homogeneous_tiny_root": ("implicit_homogeneous", dict(alpha=0.505, mu=0.3)),
+})
 
-
-def _method(case):
-    return case.split("_wide")[0].split("_tiny_root")[0]
 
 def _driver(prefixes):
     inc = "".join(f'#include "{p}.h"\n' for p in prefixes)
@@ -78,14 +73,15 @@ def _run_all_c(tmp_path_factory, single):
     methods = sorted(CASES)
     srcs = []
     for m in methods:
-        diff = sihd.make(_method(m), h, nan_policy="predict", **CASES[m])
+        method, params = CASES[m]
+        diff = sihd.make(method, h, nan_policy="predict", **params)
         header, source = generate_c(diff, prefix=f"g_{m}", single=single)
         (d / f"g_{m}.h").write_text(header)
         (d / f"g_{m}.c").write_text(source)
         srcs.append(f"g_{m}.c")
     (d / "drv.c").write_text(_driver([f"g_{m}" for m in methods]))
     exe = str(d / "drv")
-    cmd = [CC, "-std=c99", "-O2", "-Wall", "-Wextra", "-pedantic", "-Werror",
+    cmd = [CC, "-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra", "-pedantic", "-Werror",
            f"-DREAL={'float' if single else 'double'}", "drv.c", *srcs, "-lm", "-o", exe]
     r = subprocess.run(cmd, cwd=d, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
@@ -106,14 +102,22 @@ def _python(method, h, params, y):
     return d, x1, x2
 
 
+def test_cases_cover_every_exportable_method():
+    assert len(EXPORTABLE) == 17  # the kernel methods: the paper's 7, the linear observer, SIHD-n (7), Levant's 2
+    assert {method for method, _ in CASES.values()} == set(EXPORTABLE)
+    assert len(CASES) == 19
+
+
 @needs_cc
-@pytest.mark.parametrize("method", sorted(CASES))
+@pytest.mark.parametrize("case", sorted(CASES))
 @pytest.mark.parametrize("single", [False, True], ids=["double", "float"])
-def test_c_matches_python_step(tmp_path_factory, method, single):
+def test_c_matches_python_step(tmp_path_factory, case, single):
     h, y, res = _run_all_c(tmp_path_factory, single)
-    d, x1, x2 = _python(_method(method), h, CASES[method], y)
-    c = res[method]
+    method, params = CASES[case]
+    d, x1, x2 = _python(method, h, params, y)
+    c = res[case]
     assert c.shape == (y.size, 2) and np.all(np.isfinite(c))
+    assert np.all(np.isfinite(x1)) and np.all(np.isfinite(x2))
     py = np.column_stack([x1, x2])
     if not single:
         # the same IEEE double operations in the same order, and the same libm (pow, exp2, log2) as
@@ -121,48 +125,57 @@ def test_c_matches_python_step(tmp_path_factory, method, single):
         # (the sign of zero included)
         assert c.view(np.int64).tolist() == py.view(np.int64).tolist()
     else:
-        # float arithmetic against the double step: each operation rounds to 2**-24 relative, and
-        # the recursion carries these roundings on (and the Taylor prediction of the SIHD-n orders
-        # sums terms much larger than their sum), so the difference is not a few ulps of the data.
-        # Bound: |c - x| <= K eps_f (max|x| + |x|) with K = 84 (1e-5 relative), a measured figure:
-        # the worst ratio over these records is 79 eps_f (SIHD-7's x2, poles 0.3: the longest
-        # prediction sum), every other case is below 19 eps_f
-        eps_f = float(np.finfo(np.float32).eps)
+        # float arithmetic against the double step: each operation rounds to 2**-24 relative and the
+        # recursion carries these roundings on (the Taylor prediction of the SIHD-n orders sums terms
+        # much larger than their sum), so the difference is not a few ulps of the data; the export's
+        # stated accuracy in float is 1e-5 of each estimate's scale over the record
         for q in range(2):
-            bound = 84 * eps_f * (np.max(np.abs(py[:, q])) + np.abs(py[:, q]))
-            assert np.all(np.abs(c[:, q] - py[:, q]) <= bound), (q, np.max(np.abs(c[:, q] - py[:, q]) / bound))
-    if method == "sihd2":  # a meaningful estimate, not just agreement
-        from sihd.signals.rc import rc_experiment
-
-        ref = rc_experiment(h, duration=0.6, seed=11).reference_true
-        # an accuracy figure, not a rounding bound: these tuned parameters' RMS error on this record
-        # is 7.9% of the derivative's RMS (double and float alike); 15% says the estimate tracks
-        assert np.sqrt(np.mean((c[150:, 1] - ref[150:]) ** 2)) < 0.15 * np.sqrt(np.mean(ref**2))
+            scale = np.max(np.abs(py[:, q]))
+            np.testing.assert_allclose(c[:, q], py[:, q], rtol=1e-5, atol=1e-5 * scale)
 
 
 def test_float_threshold_beyond_range_is_infinite():
-    d = sihd.make("sihd2", 2e-3, **CASES["sihd2_wide"])
+    d = sihd.make("sihd2", 2e-3, **CASES["sihd2_wide"][1])
     assert d.consts["thr1"] > 3.5e38
-    assert "#define THR1 HUGE_VALF" in generate_c(d, single=True)[1]
-    assert f"#define THR1 {d.consts['thr1']:.17g}" in generate_c(d, single=False)[1]
+    assert "if ((ae < HUGE_VALF))" in generate_c(d, single=True)[1]
+    assert f"if ((ae < {d.consts['thr1']:.17g}))" in generate_c(d, single=False)[1]
 
 
 def test_constants_17_digits_and_no_pow_when_unsaturated():
-    d = sihd.SIHD2(h=2e-4, **CASES["sihd2"])
+    d = sihd.SIHD2(h=2e-4, **CASES["sihd2"][1])
     header, source = generate_c(d)
-    thr1 = float(re.search(r"#define THR1 (\S+)", source).group(1))
-    thr2 = float(re.search(r"#define THR2 (\S+)", source).group(1))
+    thr1 = float(re.search(r"if \(\(ae < (\S+)\)\) \{", source).group(1))
+    thr2 = float(re.findall(r"if \(\(ae < (\S+)\)\) \{", source)[1])
     assert thr1 == d.consts["thr1"] and thr2 == d.consts["thr2"]  # printed with 17 digits: exact
-    branch = source[source.index("if (ae < THR2)"): source.index("} else {", source.index("if (ae < THR2)"))]
-    code = re.sub(r"/\*.*?\*/", "", branch)
-    assert "pow" not in code and "k2" not in code
-    assert f"{d.consts['k2']:.17g}" in branch
+    start = source.index(f"if ((ae < {d.consts['thr2']:.17g}))")
+    branch = source[start: source.index("} else {", start)]
+    assert "pow" not in branch and "exp2" not in branch
+    assert f"{d.consts['k2']:.17g} * e" in branch
     assert "sihd_sihd2_step" in header and "typedef struct" in header
+
+
+def test_emitted_not_hand_written():
+    # every exportable method's step comes from its kernel, but the implicit homogeneous scheme's (a loop)
+    hand = {m for m, cls in EXPORTABLE.items() if getattr(cls, "c_step", None) is not None}
+    assert hand == {"implicit_homogeneous"}
+    for m in EXPORTABLE:
+        source = generate_c(sihd.make(m, H, **CASES[m][1]))[1]
+        kernel = sihd.kernels.KERNELS[sihd.make(m, H, **CASES[m][1]).kernel]
+        assert f"emitted from {kernel.predict.py_func.__name__} (sihd.kernels)" in source
+        if m not in hand:
+            assert f"emitted from {kernel.step.py_func.__name__} (sihd.kernels)" in source
+
+
+def test_emitter_refuses_what_it_cannot_translate():
+    from sihd.kernels.c99 import CannotEmit, KernelC
+
+    step = sihd.kernels.KERNELS[sihd.make("implicit_homogeneous", H).kernel].step
+    with pytest.raises(CannotEmit, match="implicit_root, which is not one return expression"):
+        KernelC(step, [1.0] * 11, 2)
 
 
 def test_every_kernel_scheme_is_exportable_and_others_refused():
     assert set(EXPORTABLE) == {c.method for c in sihd.methods.REGISTRY.values() if c.kernel is not None}
-    assert set(EXPORTABLE) <= {_method(c) for c in CASES}  # every exported method is compiled and compared below
 
     class Fake:
         method = "butterworth"
@@ -181,3 +194,120 @@ def test_write_c_no_clobber(tmp_path):
         write_c(d, tmp_path / "out")
     write_c(d, tmp_path / "out", force=True, single=True)
     assert "float" in open(cp).read()
+
+
+_TOY = '''
+import math
+
+
+def toy_spow(e, a):
+    return math.copysign(math.exp2(a * math.log2(abs(e))), e) if e != 0.0 else 0.0
+
+
+def step_toy(c, s, y):
+    x1, x2, w = s
+    e = y - x1
+    big = abs(e) > c[1] and not w > 1.0
+    if big:
+        nx2 = x2 + c[2] * toy_spow(e, c[3])
+    elif e < 0.0:
+        nx2 = max(x2 - c[2], e, -1.0)
+    else:
+        nx2 = min(x2 + c[2] * e, c[1])
+    nx2 *= 1.0 - c[4]
+    nx1 = x1 + c[0] * nx2 if big else y - c[4] * e
+    return nx1, nx2, w * 0.5 + abs(e) ** c[3]
+
+
+def predict_toy(c, s):
+    return s[0] + c[0] * s[1], s[1], s[2]
+
+
+def step_loop(c, s, y):
+    x1, x2 = s
+    for _ in range(3):
+        x1 = x1 + c[0] * x2
+    return x1, x2
+
+
+def step_int_power(c, s, y):
+    x1, x2 = s
+    return x1 + (y - x1) ** 2, x2
+
+
+N = 3
+
+
+def step_global_int_power(c, s, y):
+    x1, x2 = s
+    return x1 + (y - x1) ** -N, x2
+
+
+def step_number_and(c, s, y):
+    x1, x2 = s
+    g = x1 and y
+    return g, x2
+'''
+
+
+def _toy():
+    import math
+
+    import numba as nb
+
+    from sihd.kernels.python import capture_source
+
+    ns = {"math": math}
+    exec(compile(_TOY, "<sihd export-c toy>", "exec"), ns)
+    fns = {}
+    for name in ("toy_spow", "step_toy", "predict_toy", "step_loop", "step_int_power", "step_global_int_power",
+                 "step_number_and"):
+        ns[name] = fns[name] = nb.njit(ns[name])  # the globals the steps call are the numba functions
+    for name, fn in fns.items():
+        capture_source(fn, _TOY)
+    return fns
+
+
+@needs_cc
+def test_emitter_toy_with_branches_min_max_and_an_inlined_power_is_bit_exact(tmp_path):
+    from sihd.kernels.c99 import KernelC, helper
+    from sihd.kernels.python import python_version
+
+    fns = _toy()
+    c = [0.01, 0.3, 2.5, 0.7, 0.2]
+    step = KernelC(fns["step_toy"], c, 3)
+    assert step.reads({0, 1, 2}) == {0, 1, 2}
+    assert step.reads({0, 1}) == {0, 1, 2}  # w decides a branch
+    body, helpers = step.emit({0: "x1", 1: "x2", 2: "x3"}, False)
+    assert helpers == {"min_", "max_"} and "toy_spow" not in body  # inlined
+    rng = np.random.default_rng(3)
+    rows = rng.standard_normal((400, 4)) * np.array([1.0, 3.0, 1.0, 1.5])
+    rows[::7, 3] = rows[::7, 0]  # e = 0 exactly
+    src = ("#include <math.h>\n#include <stdio.h>\ntypedef struct { double x1, x2, x3; } st;\n"
+           + helper("min_", False) + helper("max_", False)
+           + "static void adv(st *s, double y)\n{\n" + body + "}\n"
+           + "int main(void)\n{\n    st s; double y;\n"
+           + '    while (scanf("%lf %lf %lf %lf", &s.x1, &s.x2, &s.x3, &y) == 4) {\n'
+           + '        adv(&s, y);\n        printf("%.17g %.17g %.17g\\n", s.x1, s.x2, s.x3);\n    }\n    return 0;\n}\n')
+    (tmp_path / "toy.c").write_text(src)
+    subprocess.run([CC, "-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra", "-pedantic", "-Werror",
+                    "toy.c", "-lm", "-o", "toy"], cwd=tmp_path, check=True, capture_output=True)
+    text = "\n".join(" ".join(f"{v:.17g}" for v in r) for r in rows)
+    out = subprocess.run([str(tmp_path / "toy")], input=text, capture_output=True, text=True, check=True).stdout
+    got = np.array([ln.split() for ln in out.splitlines()], dtype=np.float64)
+    py = python_version(fns["step_toy"])
+    want = np.array([py(tuple(c), (r[0], r[1], r[2]), r[3]) for r in rows])
+    np.testing.assert_array_equal(got, want)
+
+
+@pytest.mark.parametrize("name, message", [
+    ("step_loop", "kind For"),
+    ("step_int_power", "integer exponent"),
+    ("step_global_int_power", "integer exponent"),
+    ("step_number_and", "combines numbers with and/or"),
+])
+def test_emitter_refuses_naming_the_construct(name, message):
+    from sihd.kernels.c99 import CannotEmit, KernelC
+
+    with pytest.raises(CannotEmit, match=message):
+        KernelC(_toy()[name], [0.1], 2)

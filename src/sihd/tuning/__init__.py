@@ -1,21 +1,25 @@
 """Tuning a differentiator's parameters: search spaces, objectives, optimizer.
 
-- :mod:`.spaces`: :class:`Param` and :class:`SearchSpace`, which parameters
-  are searched, over which bounds, on a linear or a log scale, and which are
-  held fixed;
 - :mod:`.registry`: the space of each method by name (:data:`SPACES`,
   derived from the method classes; ``SPACES[method] = space`` registers one;
   :func:`get_space`);
 - :mod:`.objectives`: what is minimized, the paper's SSE against a reference
-  (:class:`SSEObjective`); without a reference, :mod:`sihd.criteria`;
+  (:class:`SSEObjective`);
+- :mod:`.criteria`: the objective without a reference, the error against a
+  proxy of the derivative fitted to the next samples;
+- :mod:`.sensitivity`: the 1-ulp sensitivity of an output to one input
+  sample, with which the tuner breaks ties between equal scores;
 - :mod:`.optimizer`: :func:`tune`, seeded differential evolution, and its
   :class:`TuneResult`;
 - :mod:`.reference_free`: :func:`tune_reference_free`, tuning without a
   reference with the criterion's window (:func:`choose_window`) and the
   method chosen from the data.
 
-Only :mod:`.spaces` is imported with this package (the method classes build
-their spaces from it at import); the other names are loaded on first use.
+A space itself, :class:`~sihd.space.Param` and :class:`~sihd.space.SearchSpace`
+(which parameters are searched, over which bounds, on a linear or a log
+scale, and which are held fixed), is in :mod:`sihd.space`, a leaf the method
+classes build their spaces from without importing the tuner. The names here
+are loaded on first use.
 
 Examples
 --------
@@ -32,8 +36,6 @@ Examples
 """
 
 import importlib
-
-from .spaces import CUTOFF_MAX, THETA_MAX, Param, SearchSpace
 
 #: public name -> submodule that defines it (imported on first use)
 _LAZY = {
@@ -54,7 +56,7 @@ def __getattr__(name):
 
 
 __all__ = [
-    "Param", "SearchSpace", "THETA_MAX", "CUTOFF_MAX", "SPACES", "KERNEL_CODES",
+    "SPACES", "KERNEL_CODES",
     "get_space", "space_of", "Objective", "SSEObjective", "AmplitudeObjective", "edge_weights", "TuneResult", "tune",
     "tune_reference_free", "choose_window",
 ]
