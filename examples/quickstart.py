@@ -5,7 +5,7 @@
 The README's quickstart is the code between the two ``README`` marker lines
 below, byte for byte (``tests/test_examples.py`` compares them). No reference
 derivative is needed to tune: ``sihd.tune`` without one minimizes the
-reference-free criterion of ``sihd.criteria``. The true derivative is known
+reference-free criterion of ``sihd.tuning.criteria``. The true derivative is known
 here only to print the error.
 """
 # README quickstart begins
