@@ -28,7 +28,7 @@ COMMANDS = {
     "reproduce": ("sihd.cli.reproduce", "redo the paper's Section VI experiment"),
     "theory": ("sihd.cli.theory", "draw and check Section II and Theorems 1-2"),
     "bench": ("sihd.cli.bench", "benchmark every differentiator on simulated and real data"),
-    "differentiate": ("sihd.cli.differentiate", "differentiate columns of a CSV/npz/mat file"),
+    "differentiate": ("sihd.cli.differentiate", "differentiate columns of a CSV, npz, mat or Parquet file"),
     "tune": ("sihd.cli.tune", "tune a method's parameters on a file, with or without reference"),
     "export-c": ("sihd.cli.export_c", "write a dependency-free C99 step function"),
 }

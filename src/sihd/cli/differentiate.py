@@ -1,4 +1,4 @@
-"""Differentiate columns of CSV, .npz or .mat files (one file, several, a directory or a glob).
+"""Differentiate columns of CSV, .npz, .mat or Parquet files (one file, several, a directory or a glob).
 
     sihd differentiate IN [IN ...] --column NAME [--column NAME2 ...] (--h H | --time-column T)
         [--method M] [--param k=v ...] [--params FILE] [--raw] -o OUT [--jobs N]
@@ -65,7 +65,8 @@ _OUT_TAG = "_derivative"
 
 _EPILOG = ("exit status: 0 when every output was written; 2 for a bad argument or input, and with "
            "several inputs when any of them failed (each failure is reported on standard error "
-           "with its reason; the other files are still written); 1 for another failure of a single input.")
+           "with its reason; the other files are still written); 1 for another failure of a single input; "
+           "130 when interrupted (no partial output is left).")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -73,7 +74,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     for action in parser._actions:  # the shared IN positional, here taking one or more inputs
         if action.dest == "input":
             action.nargs = "+"
-            action.help = ("CSV (header row), .npz or .mat file; several files, a directory or a quoted glob "
+            action.help = ("CSV (header row), .npz, .mat or .parquet file; several files, a directory or a quoted glob "
                            "pattern; '-' = CSV on stdin")
     parser.add_argument("--output", "-o", required=True, metavar="OUT",
                         help="output CSV, .npz or .parquet ('-' = CSV on stdout; an existing directory receives "
