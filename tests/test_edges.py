@@ -348,7 +348,7 @@ def test_masked_samples_are_not_silently_used():
 
 
 def test_huge_python_int_parameter_names_the_parameter():
-    with pytest.raises(ValueError, match=r"h=<an integer of about 401 digits> is out of range: h must be \(0, inf\)"):
+    with pytest.raises(ValueError, match=r"h=<an integer of about 401 digits> is out of range: h must be in \(0, inf\)"):
         sihd.SIHD2(h=10**400)
     with pytest.raises(ValueError, match=r"mu=<an integer of about 5001 digits> is out of range"):
         sihd.SIHD2(h=1e-3, mu=10**5000)  # too long for Python to print

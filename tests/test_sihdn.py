@@ -54,7 +54,7 @@ def test_unstable_coefficients_and_bad_poles_are_refused():
         sihd.SIHDN(h=1e-3, n=3, poles=[0.5j, 0.1, 0.2])
     with pytest.raises(TypeError, match="at most one of coefficients, poles and theta"):
         sihd.SIHDN(h=1e-3, n=3, poles=0.5, theta=0.1)
-    with pytest.raises(ValueError, match=r"alpha=0.6 is out of range: alpha must be \[0.666667, 1\)"):
+    with pytest.raises(ValueError, match=r"alpha=0.6 is out of range: alpha must be in \[0.666667, 1\)"):
         sihd.SIHDN(h=1e-3, n=3, alpha=0.6)
     with pytest.raises(ValueError, match="coefficients has 2 values"):
         sihd.SIHDN(h=1e-3, n=3, coefficients=[1.0, 1.0])

@@ -313,9 +313,9 @@ FAST = dict(maxiter=2, popsize=4)
 
 
 @pytest.mark.parametrize("method, fixed, exc, match", [
-    ("sihd2", {"alpha": float("nan")}, ValueError, r"alpha=nan is out of range: alpha must be \[0.5, 1\)"),
-    ("sihd2", {"lambda1": -1.0}, ValueError, r"lambda1=-1.0 is out of range: lambda1 must be \(0, inf\)"),
-    ("sihd2", {"theta1": 2.0}, ValueError, r"theta1=2.0 is out of range: theta1 must be \[0, 1\)"),
+    ("sihd2", {"alpha": float("nan")}, ValueError, r"alpha=nan is out of range: alpha must be in \[0.5, 1\)"),
+    ("sihd2", {"lambda1": -1.0}, ValueError, r"lambda1=-1.0 is out of range: lambda1 must be in \(0, inf\)"),
+    ("sihd2", {"theta1": 2.0}, ValueError, r"theta1=2.0 is out of range: theta1 must be in \[0, 1\)"),
     ("sihd2", {"lamda1": 5}, ValueError, r"unknown parameter\(s\) \['lamda1'\].*'lambda1'"),
     ("sihd2", {"lambda1": "5"}, TypeError, r"lambda1 must be a real number, got '5'"),
     ("sihd2", {"alpha": True}, TypeError, "alpha must be a real number"),
@@ -356,7 +356,7 @@ def test_search_spaces_are_checked_against_the_method(sine):
         SSEObjective("sihd2", y, h, ref, space=SearchSpace((Param("mu", 1.0, 2.0),), {"lambda2": -3.0}))
     # the kernels do not check their parameters: a bound outside the range is refused up front
     wide = SPACES["sihd2"].with_bounds(alpha=(0.3, 0.9))
-    with pytest.raises(ValueError, match=r"search bound lo of 'alpha' = 0.3 is out of range: alpha must be \[0.5, 1\)"):
+    with pytest.raises(ValueError, match=r"search bound lo of 'alpha' = 0.3 is out of range: alpha must be in \[0.5, 1\)"):
         SSEObjective("sihd2", y, h, ref, space=wide)
     # and a candidate outside the range scores +inf on the kernel path too, as on the generic path
     obj = SSEObjective("sihd2", y, h, ref)
@@ -492,7 +492,7 @@ def test_spaces_reject_non_real_or_non_finite_values():
 
 
 def test_get_space_checks_its_arguments():
-    with pytest.raises(ValueError, match=r"h=0 is out of range: h must be \(0, inf\)"):
+    with pytest.raises(ValueError, match=r"h=0 is out of range: h must be in \(0, inf\)"):
         get_space("butterworth_highpass", h=0)
     with pytest.raises(ValueError, match=r"h=-1 is out of range"):
         get_space("butterworth_highpass", h=-1)

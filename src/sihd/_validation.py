@@ -29,7 +29,7 @@ class Range:
         right = "]" if self.hi_closed and math.isfinite(self.hi) else ")"
         lo = "-inf" if self.lo == -math.inf else f"{self.lo:g}"
         hi = "inf" if self.hi == math.inf else f"{self.hi:g}"
-        kind = "an integer in " if self.integer else ""
+        kind = "an integer in " if self.integer else "in "  # read after "must be"
         return f"{kind}{left}{lo}, {hi}{right}"
 
     def contains(self, v: float) -> bool:
@@ -134,7 +134,7 @@ class Vector:
     elem: Range = Range()
 
     def __str__(self) -> str:
-        return f"a list of numbers in {self.elem}"
+        return f"a list of numbers {self.elem}"
 
     def check(self, name: str, value):
         """``value`` as a tuple of floats (a scalar as a 1-tuple); the messages name the entry at fault."""

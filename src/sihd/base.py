@@ -187,7 +187,7 @@ class Differentiator:
             elif name in self.defaults:
                 values[name] = self.defaults[name]
             else:
-                raise TypeError(f"{type(self).__name__} requires parameter {name!r} ({name} in {rng})")
+                raise TypeError(f"{type(self).__name__} requires parameter {name!r} ({name} {rng})")
         self._params = values
         self._fast = None  # the armed one-sample path of step(), see _arm
         self._live = None  # its state getter while armed
