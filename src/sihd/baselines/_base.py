@@ -42,7 +42,7 @@ class _Baseline(Differentiator):
             a, b, which = float(t[0]), float(t_prev), "t[0] - (the last timestamp already processed)"
         raise ValueError(
             f"the step {which} = {a!r} - {b!r} = {a - b!r} s is out of range: "
-            f"{type(self).__name__} needs every step in {allowed} s"
+            f"{type(self).__name__} needs every step {allowed} s"
         )
 
     def _ensure_state(self, y2):

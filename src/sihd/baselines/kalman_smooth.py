@@ -32,7 +32,7 @@ class _Tracker(_Baseline):
     def _check_h(self):
         if not _TRACKER_STEPS.contains(self.h):
             raise ValueError(
-                f"h={self.h!r} is out of range: {type(self).__name__} needs h in {_TRACKER_STEPS} s "
+                f"h={self.h!r} is out of range: {type(self).__name__} needs h {_TRACKER_STEPS} s "
                 "(its recursion uses h**2 and 1/h**2, which must stay far from the float64 limits)"
             )
 
