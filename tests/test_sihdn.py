@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 from conftest import FULL
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 import sihd
@@ -83,6 +83,7 @@ def sihd2_cases(draw):
 
 @settings(max_examples=3000 if FULL else 300)
 @given(case=sihd2_cases())
+@example(case=(dict(alpha=0.5, mu=1.0, lambda1=1.0, lambda2=1.0, theta1=0.0, theta2=0.0), 1e-4, -4.0, 1.0, -4.0))
 def test_order_two_with_the_e1_gate_is_sihd2_one_step_from_any_state(case):
     p, h, x1, x2, y = case
     s2 = sihd.SIHD2(h=h, **p)
@@ -101,8 +102,13 @@ def test_order_two_with_the_e1_gate_is_sihd2_one_step_from_any_state(case):
     for thr in (s2.consts["thr1"], s2.consts["thr2"]):
         assume(not (math.isfinite(thr) and abs(abs(y - x1) - thr) <= 1e-9 * thr))
     scale = abs(a[1]) + abs(x2) + abs(y - x1) / h
-    assert abs(b[1] - a[1]) <= 1e-12 * scale + 1e-300
-    assert abs(z1 - a[0]) <= 1e-12 * (abs(a[0]) + abs(y) + h * scale) + 1e-300
+    # SIHD-n keeps the state at the previous sample (reset stores x1 - h*x2) and predicts x1 again by
+    # x1 - h*x2 + h*x2: two roundings of |x1| + h|x2|, so its error e may differ from SIHD-2's by up to
+    # eps (|x1| + h|x2|), which the linear correction divides by h (SIHD-2 gets e = 0 where SIHD-n gets
+    # an ulp of x1). 8 eps of that, over h, is the prediction's share with a margin of 4.
+    pred = 8 * EPS * (abs(x1) + abs(y) + h * abs(x2)) / h
+    assert abs(b[1] - a[1]) <= 1e-12 * scale + pred + 1e-300
+    assert abs(z1 - a[0]) <= 1e-12 * (abs(a[0]) + abs(y) + h * scale) + h * pred + 1e-300
 
 
 def test_order_two_follows_sihd2_along_a_trajectory():
