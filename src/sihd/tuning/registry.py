@@ -38,7 +38,7 @@ class _Spaces(MutableMapping):
 
     def __setitem__(self, method, space):
         """Register (or replace) the default search space of ``method``."""
-        if not isinstance(method, str) or not method:
+        if not isinstance(method, str) or method == "":
             raise TypeError(f"method must be a non-empty string, got {method!r} ({type(method).__name__})")
         if not isinstance(space, SearchSpace):
             raise TypeError(f"space must be a SearchSpace, got {type(space).__name__}")
