@@ -528,14 +528,9 @@ def _log_once(fn, exc: SourceProblem) -> None:
     if fn in _LOGGED:
         return
     _LOGGED.add(fn)
+    # named by the step function (``step_sihd2``): this module sits below the kernel table
     LOG.warning("the kernel step %s has no one-sample path; step() runs through process() (the same results, slower): %s",
-                _kernel_name(fn), exc)
-
-
-def _kernel_name(fn) -> str:
-    # the step function's own name (``step_sihd2``, ``step_n3``): this module sits below the
-    # kernel table, so it does not look the scheme up there
-    return fn.py_func.__name__
+                fn.py_func.__name__, exc)
 
 
 def _factory(fn, width: int, k: int):
