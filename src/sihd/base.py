@@ -136,8 +136,8 @@ class Differentiator:
     fixed: ClassVar[dict[str, float]] = {}
     #: whether ``process(y, t)`` accepts irregular timestamps
     supports_irregular: ClassVar[bool] = True
-    #: the code of the numba kernel that runs the method (:mod:`sihd.kernels`), or None
-    kernel: ClassVar[int | None] = None
+    #: the numba kernel that runs the method: its record (:func:`sihd.kernels.register`), or None
+    kernel: ClassVar[Any] = None
     #: the default search space of the tuner (:class:`sihd.space.SearchSpace`), or None
     search_space: ClassVar[Any] = None
     #: the space the benchmark searches, when it differs from :attr:`search_space`
@@ -226,8 +226,8 @@ class Differentiator:
         return st[:, : self.n_estimates].copy()
 
     @classmethod
-    def kernel_code(cls, params) -> int | None:
-        """The kernel that runs the method with these parameters (:attr:`kernel` unless it depends on them)."""
+    def kernel_for(cls, params):
+        """The kernel record that runs the method with these parameters (:attr:`kernel` unless it depends on them)."""
         return cls.kernel
 
     @classmethod

@@ -78,7 +78,7 @@ class Levant(KernelScheme):
         return n - 1, nf
 
     @classmethod
-    def kernel_code(cls, params) -> int:
+    def kernel_for(cls, params):
         return code_of(*cls._orders(params))
 
     @classmethod

@@ -235,7 +235,7 @@ class SIHDN(KernelScheme):
         return P
 
     @classmethod
-    def kernel_code(cls, params) -> int:
+    def kernel_for(cls, params):
         """The kernel of the order in ``params`` (each order has its own compiled loops)."""
         return code_of(cls._order(params))
 

@@ -184,7 +184,7 @@ class SSEObjective:
                     out[i] = math.inf
                     continue
                 P = self.cls.kernel_rows(prm, 1)
-                out[i] = K.sse_population(self.cls.kernel_code(prm), P, self.cls.kernel_sizes(prm), self.y,
+                out[i] = K.sse_population(self.cls.kernel_for(prm), P, self.cls.kernel_sizes(prm), self.y,
                                           self.reference, self.h, self.start, weights=self.weights)[0]
             else:
                 out[i] = self._score_params_one(prm)
@@ -205,7 +205,7 @@ class SSEObjective:
         cols = dict(self.space.fixed)
         cols.update({nm: X[ok, j] for j, nm in enumerate(self.space.names)})
         P = self.cls.kernel_rows(cols, int(ok.sum()))
-        out[ok] = K.sse_population(self.cls.kernel_code(cols), P, self.cls.kernel_sizes(cols), self.y,
+        out[ok] = K.sse_population(self.cls.kernel_for(cols), P, self.cls.kernel_sizes(cols), self.y,
                                    self.reference, self.h, self.start, weights=self.weights)
         return out
 

@@ -212,7 +212,7 @@ def sensitivity_population(method: str, P, y, h: float, k=None) -> np.ndarray:
     if not (isinstance(h, (int, float)) and math.isfinite(h) and h > 0):
         raise ValueError(f"h={h!r} must be a positive finite number of seconds")
     row = dict(zip(cls.kernel_params, PP[0])) if PP.shape[0] else {}
-    return K.sensitivity_population_scores(cls.kernel_code(row), np.ascontiguousarray(PP), cls.kernel_sizes(row),
+    return K.sensitivity_population_scores(cls.kernel_for(row), np.ascontiguousarray(PP), cls.kernel_sizes(row),
                                            np.ascontiguousarray(yy), float(h), ks)
 
 
