@@ -18,7 +18,7 @@ and the contract test derive from these attributes.
 from __future__ import annotations
 
 import math
-from typing import Any, ClassVar
+from typing import Any, Callable, ClassVar
 
 import numpy as np
 
@@ -163,6 +163,30 @@ class Differentiator:
     #: the time the values given to :meth:`reset` refer to, in periods from the first sample
     #: processed: 0 (they estimate that sample) or -1 (the state one period before it)
     reset_at: ClassVar[int] = 0
+
+    # ------------------------------------------------- optional hooks (None: not used)
+    #: the C export's step written by hand, for a kernel step :mod:`sihd.kernels.c99` cannot emit:
+    #: a method ``c_step(self, c)`` of the class, ``c`` a :class:`sihd.export_c.CTarget`, that returns
+    #: ``(helpers, body)``: C text of helper functions (or ``""``) and the body of the step, which reads
+    #: ``y`` and ``x1``, ``x2``, ... and declares and sets ``nx1``, ``nx2``, ...; None: the step is
+    #: emitted from the kernel's step function
+    c_step: ClassVar[Callable[..., tuple[str, str]] | None] = None
+    #: the C export's ``init_at`` written by hand: a method ``c_init_at(self, c)`` that returns the C
+    #: statements setting ``s->x1``, ... from the arguments ``x1``, ``x2``, ... of ``init_at``; None:
+    #: the estimates as given and the internal states 0
+    c_init_at: ClassVar[Callable[..., str] | None] = None
+    #: the tuner's nested search: the name of a simpler method in :data:`sihd.METHODS` whose behaviour
+    #: this one contains; the tuner tunes it too and, when this method scores more than 1 % above it,
+    #: searches again from its optimum mapped by :attr:`from_nested`; None: no nested search
+    tune_nested: ClassVar[str | None] = None
+    #: with :attr:`tune_nested`: a classmethod ``from_nested(params, h)`` that maps the simpler
+    #: method's tuned parameters (dict) at period ``h`` (s) to a point of this method's search space
+    #: (dict of its coordinates; a coordinate left out starts at the middle of its bounds)
+    from_nested: ClassVar[Callable[[dict, float], dict] | None] = None
+    #: the tuner's first stage: searched name -> value held while a first, smaller search finds the
+    #: others (a number, or ``"upper"``/``"lower"``: that end of its interval in the search space); the full search
+    #: starts from a population that holds the first stage's best point; None: one stage
+    tune_first: ClassVar[dict[str, Any] | None] = None
 
     def __init__(self, h: float, *, nan_policy: str = "raise", init: str = "first", init_samples: int | None = None,
                  **params: Any) -> None:

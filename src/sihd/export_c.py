@@ -122,7 +122,7 @@ def _functions(diff, prefix: str, single: bool):
     consts = diff._c  # the kernel's constants at the nominal period, in the kernel's order
     T = "float" if single else "double"
     K_est = diff.n_estimates
-    hand = getattr(type(diff), "c_step", None)
+    hand = type(diff).c_step
     predict = KernelC(spec.predict, consts, spec.width)
     step = None if hand is not None else KernelC(spec.step, consts, spec.width)
     live = set(range(K_est))
@@ -210,7 +210,7 @@ def generate_c(diff, *, prefix: str | None = None, single: bool = False,
         f"    {T} {x};{' ' * max(1, 6 - len(x))}/* estimate of {_what(q)} */\n" for q, x in enumerate(est))
     fields_c += "".join(f"    {T} {x};{' ' * max(1, 6 - len(x))}/* internal state */\n" for x in extra)
     args = ", ".join(f"{T} {x}" for x in est)
-    hook = getattr(type(diff), "c_init_at", None)
+    hook = type(diff).c_init_at
     init_at = hook(diff, CTarget(single)) if hook is not None else \
         "".join(f"    s->{x} = {x};\n" for x in est) + "".join(f"    s->{x} = 0;\n" for x in extra)
     header = (
