@@ -56,7 +56,7 @@ def test_declares_itself(made):
     cls, prm = made
     assert REGISTRY[cls.method] is cls and isinstance(cls.label, str) and cls.label
     assert cls.n_estimates >= 2
-    assert cls.family in ("sihd", "paper", "sliding-mode", "linear-observer", "baseline")
+    assert isinstance(cls.semi_implicit_homogeneous, bool)
     for name in cls.defaults:
         assert name in cls.param_ranges
     d = cls(h=H, **prm)

@@ -154,10 +154,9 @@ class Differentiator:
     c_export: ClassVar[bool] = False
     #: whether the benchmark ranks the method
     benchmarked: ClassVar[bool] = True
-    #: the family reports group the method in: ``"sihd"`` (the semi-implicit homogeneous
-    #: differentiators), ``"paper"`` (the paper's other schemes), ``"sliding-mode"``,
-    #: ``"linear-observer"`` or ``"baseline"``
-    family: ClassVar[str] = "baseline"
+    #: whether the method is one of the semi-implicit homogeneous differentiators (SIHD-1, SIHD-2,
+    #: SIHD-n), which the benchmark ranks as the package's own against the other methods
+    semi_implicit_homogeneous: ClassVar[bool] = False
     #: number of estimates per sample: the signal and its first ``n_estimates - 1`` derivatives
     n_estimates: ClassVar[int] = 2
     #: the time the values given to :meth:`reset` refer to, in periods from the first sample

@@ -57,7 +57,6 @@ class Levant(KernelScheme):
     """
 
     method = "levant"
-    family = "sliding-mode"
     label = "Levant"
     kernel = code_of(2, 0)
     n_default = 3

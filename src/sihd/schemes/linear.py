@@ -51,7 +51,6 @@ class LinearObserver(KernelScheme):
     """
 
     method = "linear_observer"
-    family = "linear-observer"
     label = "linear observer"
     kernel = K.LINEAR_OBSERVER
     kernel_params = ("theta1", "theta2")

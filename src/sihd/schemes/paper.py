@@ -134,7 +134,6 @@ class ExplicitHomogeneous(_PaperScheme):
     """
 
     method = "explicit_homogeneous"
-    family = "paper"
     label = "explicit homogeneous"
     kernel = K.EXPLICIT
     param_ranges = {"alpha": Range(0.5, 1.0), **_GAINS}
@@ -226,7 +225,7 @@ class SIHD1(_PaperScheme):
     """
 
     method = "sihd1"
-    family = "sihd"
+    semi_implicit_homogeneous = True
     label = "SIHD-1"
     kernel = K.SIHD1
     param_ranges = {"alpha": Range(0.5, 1.0, hi_closed=False), **_GAINS, "theta1": THETA}
@@ -302,7 +301,7 @@ class SIHD2(_PaperScheme):
     """
 
     method = "sihd2"
-    family = "sihd"
+    semi_implicit_homogeneous = True
     label = "SIHD-2"
     kernel = K.SIHD2
     param_ranges = {"alpha": Range(0.5, 1.0, hi_closed=False), **_GAINS, "theta1": THETA, "theta2": THETA}
@@ -365,7 +364,6 @@ class ImplicitLevant(_PaperScheme):
     """
 
     method = "implicit_levant"
-    family = "paper"
     label = "implicit Levant"
     reset_at = -1  # the state before a sample is the estimate one period before it
     kernel = K.IMPLICIT_LEVANT
@@ -402,7 +400,6 @@ class ImplicitHomogeneous(_PaperScheme):
     """
 
     method = "implicit_homogeneous"
-    family = "paper"
     label = "implicit homogeneous"
     reset_at = -1  # the state before a sample is the estimate one period before it
     kernel = K.IMPLICIT_HOMOGENEOUS

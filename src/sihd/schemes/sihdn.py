@@ -141,7 +141,7 @@ class SIHDN(KernelScheme):
     """
 
     method = "sihdn"
-    family = "sihd"
+    semi_implicit_homogeneous = True
     label = "SIHD-n"
     # the benchmark ranks each order as its own method (sihd3 ... sihd8), each with the same budget
     benchmarked = False

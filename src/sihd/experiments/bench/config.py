@@ -13,8 +13,8 @@ __all__ = ["METHODS", "SIHD_METHODS", "OUTPUT_FILES", "SignalSpec", "Config"]
 
 #: every causal method benchmarked, in display order: the classes that say so (``benchmarked``)
 METHODS = tuple(m for m, cls in REGISTRY.items() if cls.benchmarked)
-#: the semi-implicit homogeneous differentiators among them (the classes of the ``"sihd"`` family)
-SIHD_METHODS = tuple(m for m in METHODS if REGISTRY[m].family == "sihd")
+#: the semi-implicit homogeneous differentiators among them (``semi_implicit_homogeneous``)
+SIHD_METHODS = tuple(m for m in METHODS if REGISTRY[m].semi_implicit_homogeneous)
 
 OUTPUT_FILES = ("leaderboard.csv", "leaderboard.md", "results.json", "excerpts.png", "rmse_vs_noise.png",
                 "accuracy_vs_delay.png", "throughput.png")
