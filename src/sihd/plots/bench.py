@@ -10,22 +10,14 @@ import math
 
 import numpy as np
 
+from ._mpl import pyplot, save
+
 __all__ = ["draw_all", "excerpts", "rmse_vs_noise", "accuracy_vs_delay", "throughput"]
-
-
-def _plt():
-    import matplotlib  # only when a figure is drawn: slow to import, and the backend is set first
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def _png(fig) -> bytes:
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    _plt().close(fig)
+    save(fig, buf, format="png", dpi=110, bbox_inches="tight")
     return buf.getvalue()
 
 
@@ -34,14 +26,14 @@ def _methods(res):
 
 
 def _colors(methods):
-    plt = _plt()
+    plt = pyplot()
     cmap = plt.get_cmap("tab20")
     return {m: cmap(i % 20) for i, m in enumerate(methods)}
 
 
 def excerpts(res) -> bytes:
     """Estimate versus reference, an excerpt of the first held-out record of each signal."""
-    plt = _plt()
+    plt = pyplot()
     ex = res["excerpts"]
     names = list(ex)
     rows = {(r["signal"], r["method"]): r for r in res["rows"]}
@@ -78,7 +70,7 @@ def excerpts(res) -> bytes:
 
 def rmse_vs_noise(res) -> bytes:
     """Held-out RMSE versus noise level on the RC signals, one panel per period."""
-    plt = _plt()
+    plt = pyplot()
     rc = {n: i for n, i in res["signals"].items() if i["kind"] == "rc"}
     hs = sorted({i["h"] for i in rc.values()})
     fig, axes = plt.subplots(1, max(1, len(hs)), figsize=(5.5 * max(1, len(hs)), 3.6), squeeze=False)
@@ -106,7 +98,7 @@ def rmse_vs_noise(res) -> bytes:
 
 def accuracy_vs_delay(res) -> bytes:
     """nRMSE versus effective delay (ms), every (signal, method)."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.2))
     col = _colors(_methods(res))
     for m in _methods(res):
@@ -128,7 +120,7 @@ def accuracy_vs_delay(res) -> bytes:
 
 def throughput(res) -> bytes:
     """Median throughput (samples/s) per method, single channel."""
-    plt = _plt()
+    plt = pyplot()
     ms = _methods(res)
     v = []
     for m in ms:

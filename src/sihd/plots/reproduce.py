@@ -12,6 +12,8 @@ import os
 
 import numpy as np
 
+from ._mpl import pyplot, save
+
 __all__ = ["draw_all", "fig_signal", "fig_estimates", "fig_bars"]
 
 _LABELS = {"butterworth": "Butterworth", "sihd1": "SIHD-1", "sihd2": "SIHD-2", "sihd3": "SIHD-3", "sihd4": "SIHD-4",
@@ -28,23 +30,9 @@ def _beyond(rows: list, h: float) -> set:
     return {r["method"] for r in rows if r.get("beyond_paper") and math.isclose(r["h"], h, rel_tol=1e-12)}
 
 
-def _plt():
-    import matplotlib  # only when a figure is drawn: slow to import, and the backend is set first
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, path):
-    fig.savefig(path, dpi=110)
-    _plt().close(fig)
-
-
 def fig_signal(series: dict, path: str) -> None:
     """Fig. 4: the measured v_c versus time, and a 10 ms zoom on the noise."""
-    plt = _plt()
+    plt = pyplot()
     t, v = series["t"], series["v_c"]
     fig, (ax, az) = plt.subplots(2, 1, figsize=(7, 5), layout="constrained", height_ratios=(2, 1))
     ax.plot(t, v, lw=0.6, color="k")
@@ -60,7 +48,7 @@ def fig_signal(series: dict, path: str) -> None:
     az.set_ylabel("v_c (V)")
     az.set_title("zoom: the scope noise", fontsize=9)
     az.grid(alpha=0.3)
-    _save(fig, path)
+    save(fig, path, dpi=110)
 
 
 def _crest(ref: np.ndarray) -> int:
@@ -71,7 +59,7 @@ def _crest(ref: np.ndarray) -> int:
 
 def fig_estimates(series: dict, rows: list, path: str, number: int) -> None:
     """Figs. 5-6: the reference derivative and the three estimates, with a zoom."""
-    plt = _plt()
+    plt = pyplot()
     t, ref = series["t"], series["reference"]
     h = series["h"]
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.5, 6.5), layout="constrained")
@@ -102,7 +90,7 @@ def fig_estimates(series: dict, rows: list, path: str, number: int) -> None:
     a2.set_title("zoom on a crest in the second half (the scored part)")
     a2.legend(fontsize=7)
     a2.grid(alpha=0.3)
-    _save(fig, path)
+    save(fig, path, dpi=110)
 
 
 def fig_bars(rows: list, h: float, path: str, number: int) -> None:
@@ -111,7 +99,7 @@ def fig_bars(rows: list, h: float, path: str, number: int) -> None:
     The rows beyond the paper come last, in a grey band labelled "beyond the
     paper", their bars edged in black and cross-hatched.
     """
-    plt = _plt()
+    plt = pyplot()
     rs = [r for r in rows if math.isclose(r["h"], h, rel_tol=1e-12)]
     rs = [r for r in rs if not r.get("beyond_paper")] + [r for r in rs if r.get("beyond_paper")]
     nb = sum(1 for r in rs if r.get("beyond_paper"))
@@ -144,7 +132,7 @@ def fig_bars(rows: list, h: float, path: str, number: int) -> None:
     ax.set_ylim(0, 1.15 * max(max(ins), max(ho), 1.0))
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3, axis="y")
-    _save(fig, path)
+    save(fig, path, dpi=110)
 
 
 def draw_all(res: dict, out_dir: str) -> list[str]:

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._mpl import pyplot, save
+
 __all__ = ["fig1", "fig2", "fig3", "fig_theorem_vs_h", "fig_theorem_vs_theta", "fig_in_domain_map", "fig_accuracy",
            "fig_filtering"]
 
@@ -17,20 +19,6 @@ _COLORS = {"SIHD2": "tab:blue", "SIHD1": "tab:green", "Explicit": "tab:red", "Im
 _MARKERS = {"SIHD2": "o", "SIHD1": "s", "Explicit": "^", "ImplicitLevant": "v"}
 #: floor drawn for errors at rounding level (log axes cannot show 0)
 _FLOOR = 1e-16
-
-
-def _plt():
-    import matplotlib  # only when a figure is drawn: slow to import, and the backend is set first
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, target, dpi):
-    fig.savefig(target, dpi=dpi, format="png")
-    _plt().close(fig)
 
 
 def _quarters(ax, lim):
@@ -62,7 +50,7 @@ def _map_axes(ax, lim, title):
 
 def fig1(res: dict, target, dpi: int = 110) -> None:
     """Fig. 1: z+ versus z of (5) for alpha = 0.75, quarters, limit cycle and orbit from z0."""
-    plt = _plt()
+    plt = pyplot()
     r, s = res["fig1"], res["series"]["fig1"]
     lim = float(np.max(np.abs(s["z"])))
     fig, ax = plt.subplots(figsize=(5.2, 5.2), layout="constrained")
@@ -76,12 +64,12 @@ def fig1(res: dict, target, dpi: int = 110) -> None:
     _map_axes(ax, lim, f"Fig. 1: h*a = {r['ha']:g}, h*b = {r['hb']:g}, alpha = {r['alpha']:g}\n"
                        f"limit cycle of period {r['period']}, amplitude {r['amplitude']:.4f}")
     ax.legend(fontsize=7, loc="lower left")
-    _save(fig, target, dpi)
+    save(fig, target, dpi=dpi, format="png")
 
 
 def fig2(res: dict, target, dpi: int = 110) -> None:
     """Fig. 2: z versus t from z(0) = 1, with bound (9) and the measured amplitude."""
-    plt = _plt()
+    plt = pyplot()
     r, s = res["fig2"], res["series"]["fig2"]
     fig, ax = plt.subplots(figsize=(6.4, 3.4), layout="constrained")
     ax.plot(s["t"], s["z"], ".-", color="tab:blue", lw=0.8, ms=3, label="z (5)")
@@ -94,12 +82,12 @@ def fig2(res: dict, target, dpi: int = 110) -> None:
                  f"bound (9) = {r['bound9']:.4f}, bound (10) = {r['bound10']:.3g}", fontsize=8)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="upper right")
-    _save(fig, target, dpi)
+    save(fig, target, dpi=dpi, format="png")
 
 
 def fig3(res: dict, target, dpi: int = 110) -> None:
     """Fig. 3: z+ versus z for alpha = 2, the diamonds of the attraction domain, two orbits."""
-    plt = _plt()
+    plt = pyplot()
     r, s = res["fig3"], res["series"]["fig3"]
     lim = float(np.max(np.abs(s["z"])))
     fig, ax = plt.subplots(figsize=(5.2, 5.2), layout="constrained")
@@ -114,7 +102,7 @@ def fig3(res: dict, target, dpi: int = 110) -> None:
     _map_axes(ax, lim, f"Fig. 3: alpha = {r['alpha']:g}; e_eq stable (slope {r['slope']:.3f}),\n"
                        f"converges for |z| < {r['inner']:.3f}, diverges for |z| > {r['outer']:.3f}")
     ax.legend(fontsize=7, loc="lower left")
-    _save(fig, target, dpi)
+    save(fig, target, dpi=dpi, format="png")
 
 
 def _floor(v):
@@ -124,7 +112,7 @@ def _floor(v):
 
 def fig_theorem_vs_h(res: dict, target, dpi: int = 110) -> None:
     """Steady-state max|e1|, max|e2| versus h on log-log axes, with Theorem 1/2 bounds."""
-    plt = _plt()
+    plt = pyplot()
     rows = res["theorem2"]
     fig, axes = plt.subplots(1, 2, figsize=(10.5, 5.4), layout="constrained")
     for ax, k, unit in ((axes[0], "e1", "unit of y"), (axes[1], "e2", "unit of y / s")):
@@ -166,12 +154,12 @@ def fig_theorem_vs_h(res: dict, target, dpi: int = 110) -> None:
                  f"theta = 0, mu = {cfg['mu']:g} (SIHD-2), {cfg['mu_sihd1']:g} (SIHD-1); "
                  f"Levant gains {cfg['levant_gains']['lambda1']:.3g}, {cfg['levant_gains']['lambda2']:.3g}",
                  fontsize=8)
-    _save(fig, target, dpi)
+    save(fig, target, dpi=dpi, format="png")
 
 
 def fig_theorem_vs_theta(res: dict, target, dpi: int = 110) -> None:
     """Noise/convergence trade-off of Section V: noisy steady-state errors and clean settling time vs theta."""
-    plt = _plt()
+    plt = pyplot()
     th = res["theta"]
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.9), layout="constrained")
     for key in ("SIHD2", "SIHD1"):
@@ -194,7 +182,7 @@ def fig_theorem_vs_theta(res: dict, target, dpi: int = 110) -> None:
         ax.legend(fontsize=6.5)
     axes[2].set_title("missing point: not settled within the run", fontsize=7)
     fig.suptitle(f"Section V trade-off at h = {th['h']:g} s, noise std {th['noise_std']:g}", fontsize=9)
-    _save(fig, target, dpi)
+    save(fig, target, dpi=dpi, format="png")
 
 
 def _plain_log_axes(ax):
@@ -224,7 +212,7 @@ def _radius_panel(ax, sl, s):
 
 def fig_in_domain_map(res: dict, target, dpi: int = 110) -> None:
     """SIHD-n's in-domain map: its spectral radius over the n = 2 plane and an n = 3 slice; stable fractions vs n."""
-    plt = _plt()
+    plt = pyplot()
     r, s = res["in_domain"], res["series"]["in_domain"]
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.8), gridspec_kw={"width_ratios": [1, 1, 1.1]})
     fig.subplots_adjust(left=0.05, right=0.98, bottom=0.12, top=0.86, wspace=0.3)
@@ -256,7 +244,7 @@ def fig_in_domain_map(res: dict, target, dpi: int = 110) -> None:
     fig.suptitle("In-domain error map of SIHD-n, M(c) = P (I - c e_1^T): its spectrum does not depend on h "
                  f"(largest deviation over h in [{min(r['hs']):g}, {max(r['hs']):g}] s: "
                  f"{max(o['spectrum_h_deviation'] for o in r['orders']):.1e})", fontsize=9)
-    _save(fig, target, dpi)
+    save(fig, target, dpi=dpi, format="png")
 
 
 _ACC_STYLE = {"Levant": ("tab:red", "o"), "SIHDN_deadbeat": ("tab:blue", "s"), "SIHDN_poles05": ("tab:cyan", "D"),
@@ -269,7 +257,7 @@ def _slope_text(v):
 
 def fig_accuracy(res: dict, target, dpi: int = 110) -> None:
     """Errors of y' and y'' on sin t versus h (noise-free) and versus the noise amplitude, Levant and SIHD-n."""
-    plt = _plt()
+    plt = pyplot()
     acc = res["accuracy"]
     fig, axes = plt.subplots(2, 2, figsize=(11.5, 9.0))
     fig.subplots_adjust(left=0.07, right=0.98, bottom=0.17, top=0.94, wspace=0.22, hspace=0.28)
@@ -295,12 +283,12 @@ def fig_accuracy(res: dict, target, dpi: int = 110) -> None:
     fig.legend(handles=handles, loc="lower center", ncol=1, fontsize=7.5, frameon=False)
     fig.suptitle(f"Accuracy on y = {acc['signal']}, n = {acc['n']} states, started on the true state; Levant's "
                  f"estimates compared at t_(k+1), SIHD-n's at t_k", fontsize=9)
-    _save(fig, target, dpi)
+    save(fig, target, dpi=dpi, format="png")
 
 
 def fig_filtering(res: dict, target, dpi: int = 110) -> None:
     """Levant's filtering differentiator: y' and y'' errors versus the noise amplitude for each filtering order."""
-    plt = _plt()
+    plt = pyplot()
     fl = res["filtering"]
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.6))
     fig.subplots_adjust(left=0.07, right=0.98, bottom=0.24, top=0.91, wspace=0.22)
@@ -319,4 +307,4 @@ def fig_filtering(res: dict, target, dpi: int = 110) -> None:
     fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=7.5, frameon=False)
     fig.suptitle(f"Filtering differentiator, n = {fl['n']}, L = {fl['L']:g}, h = {fl['h']:g} s, y = sin t + noise",
                  fontsize=9)
-    _save(fig, target, dpi)
+    save(fig, target, dpi=dpi, format="png")
