@@ -37,7 +37,20 @@ def _quarters(ax, lim):
         ax.text(x * lim, y * lim, f"quarter {q}\n{kind}", ha="center", va="center", fontsize=7, color="0.3")
 
 
-def _map_axes(ax, lim, title):
+def _map_figure(s):
+    """A square figure of the curve z+(z) of (5) from the series ``s``, over the quarters; (fig, ax, lim).
+
+    ``lim`` is the largest |z| of the curve, the half-width of both axes.
+    """
+    lim = float(np.max(np.abs(s["z"])))
+    fig, ax = pyplot().subplots(figsize=(5.2, 5.2), layout="constrained")
+    _quarters(ax, lim)
+    ax.plot(s["z"], s["zp"], color="tab:blue", lw=1.5, label="z+ (5)")
+    return fig, ax, lim
+
+
+def _map_save(fig, ax, lim, title, target, dpi):
+    """Axes of :func:`_map_figure` with the zero lines, the title and the legend; write the figure."""
     ax.set_xlim(-lim, lim)
     ax.set_ylim(-lim, lim)
     ax.set_aspect("equal")
@@ -46,25 +59,21 @@ def _map_axes(ax, lim, title):
     ax.set_xlabel("z")
     ax.set_ylabel("z+")
     ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7, loc="lower left")
+    save(fig, target, dpi=dpi, format="png")
 
 
 def fig1(res: dict, target, dpi: int = 110) -> None:
     """Fig. 1: z+ versus z of (5) for alpha = 0.75, quarters, limit cycle and orbit from z0."""
-    plt = pyplot()
     r, s = res["fig1"], res["series"]["fig1"]
-    lim = float(np.max(np.abs(s["z"])))
-    fig, ax = plt.subplots(figsize=(5.2, 5.2), layout="constrained")
-    _quarters(ax, lim)
-    ax.plot(s["z"], s["zp"], color="tab:blue", lw=1.5, label="z+ (5)")
+    fig, ax, lim = _map_figure(s)
     orb = s["orbit"]
     ax.plot(orb[:-1], orb[1:], "o:", color="0.3", lw=0.6, ms=2.5, label="orbit (z_k, z_k+1) from z0")
     ax.plot([orb[0]], [orb[1]], "o", color="k", ms=6, label=f"z0 = {r['z0']:g}")
     ax.plot([r["z_os1"]], [r["z_os2"]], "D", color="green", ms=7, label=f"z_os1 = {r['z_os1']:.4f}")
     ax.plot([r["z_os2"]], [r["z_os1"]], "D", color="magenta", ms=7, label=f"z_os2 = {r['z_os2']:.4f}")
-    _map_axes(ax, lim, f"Fig. 1: h*a = {r['ha']:g}, h*b = {r['hb']:g}, alpha = {r['alpha']:g}\n"
-                       f"limit cycle of period {r['period']}, amplitude {r['amplitude']:.4f}")
-    ax.legend(fontsize=7, loc="lower left")
-    save(fig, target, dpi=dpi, format="png")
+    _map_save(fig, ax, lim, f"Fig. 1: h*a = {r['ha']:g}, h*b = {r['hb']:g}, alpha = {r['alpha']:g}\n"
+                            f"limit cycle of period {r['period']}, amplitude {r['amplitude']:.4f}", target, dpi)
 
 
 def fig2(res: dict, target, dpi: int = 110) -> None:
@@ -87,22 +96,16 @@ def fig2(res: dict, target, dpi: int = 110) -> None:
 
 def fig3(res: dict, target, dpi: int = 110) -> None:
     """Fig. 3: z+ versus z for alpha = 2, the diamonds of the attraction domain, two orbits."""
-    plt = pyplot()
     r, s = res["fig3"], res["series"]["fig3"]
-    lim = float(np.max(np.abs(s["z"])))
-    fig, ax = plt.subplots(figsize=(5.2, 5.2), layout="constrained")
-    _quarters(ax, lim)
-    ax.plot(s["z"], s["zp"], color="tab:blue", lw=1.5, label="z+ (5)")
+    fig, ax, lim = _map_figure(s)
     ax.plot([r["z_minus"]], [-r["z_minus"]], "D", color="green", ms=7, label=f"diamond z = {r['z_minus']:.4f}")
     ax.plot([r["z_plus"]], [-r["z_plus"]], "D", color="magenta", ms=7, label=f"diamond z = {r['z_plus']:.4f}")
     for key, color, lab in (("inside_orbit", "0.2", "from inside: converges"),
                             ("outside_orbit", "tab:red", "from outside: diverges")):
         orb = s[key][np.isfinite(s[key])]
         ax.plot(orb[:-1], orb[1:], "o:", color=color, ms=3, lw=0.7, label=lab)
-    _map_axes(ax, lim, f"Fig. 3: alpha = {r['alpha']:g}; e_eq stable (slope {r['slope']:.3f}),\n"
-                       f"converges for |z| < {r['inner']:.3f}, diverges for |z| > {r['outer']:.3f}")
-    ax.legend(fontsize=7, loc="lower left")
-    save(fig, target, dpi=dpi, format="png")
+    _map_save(fig, ax, lim, f"Fig. 3: alpha = {r['alpha']:g}; e_eq stable (slope {r['slope']:.3f}),\n"
+                            f"converges for |z| < {r['inner']:.3f}, diverges for |z| > {r['outer']:.3f}", target, dpi)
 
 
 def _floor(v):
