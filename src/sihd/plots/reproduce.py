@@ -12,16 +12,20 @@ import os
 
 import numpy as np
 
+from ..methods import get_method
 from ._mpl import pyplot, save
 
-__all__ = ["draw_all", "fig_signal", "fig_estimates", "fig_bars"]
+__all__ = ["draw_all", "fig_signal", "fig_estimates", "fig_bars", "LABELS"]
 
-_LABELS = {"butterworth": "Butterworth", "sihd1": "SIHD-1", "sihd2": "SIHD-2", "sihd3": "SIHD-3", "sihd4": "SIHD-4",
-           "alpha_beta": "alpha-beta-gamma"}
 _COLORS = {"butterworth": "tab:orange", "sihd1": "tab:green", "sihd2": "tab:blue", "sihd3": "tab:purple",
            "sihd4": "tab:red", "alpha_beta": "tab:brown"}
 #: the paper's curves first, then those beyond the paper (dashed, and in a grey band of the bar charts)
 _ORDER = ("butterworth", "sihd1", "sihd2", "sihd3", "sihd4", "alpha_beta")
+#: rows not named by their method class's ``label``: the paper's Butterworth baseline is not a registered
+#: method, and the tracker's row searches the acceleration gain its class fixes at 0
+_OWN_LABELS = {"butterworth": "Butterworth", "alpha_beta": "alpha-beta-gamma"}
+#: the name of each row in the figures and in the reports of ``sihd reproduce``
+LABELS = {m: _OWN_LABELS[m] if m in _OWN_LABELS else get_method(m).label for m in _ORDER}
 _BEYOND_NOTE = " (beyond the paper)"
 
 
@@ -69,7 +73,7 @@ def fig_estimates(series: dict, rows: list, path: str, number: int) -> None:
     methods = [m for m in _ORDER if m in series["estimates"]]
     for m in methods:
         a1.plot(t, series["estimates"][m], lw=0.7, color=_COLORS[m], alpha=0.85, ls="--" if m in beyond else "-",
-                label=f"{_LABELS[m]} (normalized SSE {sse.get(m, float('nan')):.3g})"
+                label=f"{LABELS[m]} (normalized SSE {sse.get(m, float('nan')):.3g})"
                 + (_BEYOND_NOTE if m in beyond else ""))
     a1.set_xlabel("time (s)")
     a1.set_ylabel("dv_c/dt (V/s)")
@@ -84,7 +88,7 @@ def fig_estimates(series: dict, rows: list, path: str, number: int) -> None:
         a2.plot(t[sl], series["reference_true"][sl], "--", color="0.5", lw=0.8, label="noiseless dv_c/dt")
     for m in methods:
         a2.plot(t[sl], series["estimates"][m][sl], lw=1.0, color=_COLORS[m], ls="--" if m in beyond else "-",
-                label=_LABELS[m] + (_BEYOND_NOTE if m in beyond else ""))
+                label=LABELS[m] + (_BEYOND_NOTE if m in beyond else ""))
     a2.set_xlabel("time (s)")
     a2.set_ylabel("dv_c/dt (V/s)")
     a2.set_title("zoom on a crest in the second half (the scored part)")
@@ -126,7 +130,7 @@ def fig_bars(rows: list, h: float, path: str, number: int) -> None:
     if any(p is not None for p in pap):
         ax.scatter([xi for xi, p in zip(x, pap) if p is not None], [p for p in pap if p is not None],
                    marker="D", color="k", zorder=3, label="paper")
-    ax.set_xticks(x, [_LABELS[r["method"]] for r in rs])
+    ax.set_xticks(x, [LABELS[r["method"]] for r in rs])
     ax.set_ylabel("SSE / SSE(Butterworth)")
     ax.set_title(f"Fig. {number}: normalized SSE, h = {h:g} s")
     ax.set_ylim(0, 1.15 * max(max(ins), max(ho), 1.0))

@@ -9,6 +9,7 @@ from typing import Any
 
 from ..._validation import POSITIVE, Range, check_choice, check_real
 from ...paper import PAPER
+from ...plots.reproduce import LABELS
 from ...signals import rc as rcmod
 from ...space import Param, SearchSpace
 from .baseline import CUTOFF_DEFAULT
@@ -36,8 +37,6 @@ PAPER_RESTARTS = ("alpha_beta",)
 #: config fields that only describe the simulation (rejected with ``data``)
 SIMULATION_ONLY = ("h1", "h2", "omega", "amplitude", "duration", "noise_std", "noise_std_r", "bits", "full_scale",
                    "hum_amplitude", "hum_frequency", "robust", "heldout")
-LABELS = {"butterworth": "Butterworth", "sihd1": "SIHD-1", "sihd2": "SIHD-2", "sihd3": "SIHD-3", "sihd4": "SIHD-4",
-          "alpha_beta": "alpha-beta-gamma"}
 FIGURES = ("fig4.png", "fig5.png", "fig6.png", "fig7.png", "fig8.png")
 OUTPUT_FILES = ("results.json", "table.md", "report.md") + FIGURES  # plus data_h, train_h, heldout_h<h>.csv per period
 DATA_PREFIXES = ("data_h", "train_h", "heldout_h")  # <prefix><h>.csv, one of each per period
