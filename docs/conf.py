@@ -67,7 +67,7 @@ sihd_api_modules = [
     "sihd.io",
     "sihd.params_io",
     "sihd.export_c",
-    "sihd.paper",
+    "sihd.published",
     "sihd.errors",
     "sihd.kernels",
     "sihd.experiments",

@@ -193,7 +193,7 @@ def test_the_paper_table_is_defined_once():
     """The paper's tuned SIHD parameters of Section VI (e.g. mu = 99.9 at h2, 400 for SIHD-1) stand in one module."""
     where = [name for name, path in MODULES.items()
              if re.search(r"\b99\.9\b", path.read_text()) and re.search(r"\b400(\.0)?\b", path.read_text())]
-    assert where == ["sihd.paper"]
+    assert where == ["sihd.published"]
 
 
 @pytest.mark.parametrize("word", [r"NOTES\.md", r"\bissue \d", r"the main job", r"the core issue", r"closing note",

@@ -1,6 +1,6 @@
-"""The paper's Section VI table is held once (sihd.paper); its two views are derived from it."""
+"""The paper's Section VI table is held once (sihd.published); its two views are derived from it."""
 
-import sihd.paper as P
+import sihd.published as P
 
 
 def test_views_are_derived_from_the_one_table():
@@ -35,4 +35,4 @@ def test_the_sensitivity_study_reads_the_one_table():
     import pathlib
 
     study = pathlib.Path(__file__).resolve().parents[1] / "benchmarks" / "studies" / "sensitivity_paper.py"
-    assert "from sihd.paper import PAPER_PARAMETERS" in study.read_text()
+    assert "from sihd.published import PAPER_PARAMETERS" in study.read_text()

@@ -493,7 +493,7 @@ def test_filtering_orders_against_the_noise_amplitude(quick_run):
 
 
 def test_printed_theorem1_fails_at_the_papers_periods_with_the_rc_circuits_p_M(quick_run):
-    from sihd.paper import PAPER
+    from sihd.published import PAPER
     from sihd.signals import rc
 
     _, doc = quick_run

@@ -7,14 +7,14 @@
 For several noise seeds and perturbed positions, prints the worst relative
 and absolute change of x2 after one input sample moves by one ulp
 (:func:`sihd.tuning.sensitivity.ulp_sensitivity`), for the paper's parameter sets
-(:data:`sihd.paper.PAPER_PARAMETERS`), the tuned rows of ``sihd reproduce``
+(:data:`sihd.published.PAPER_PARAMETERS`), the tuned rows of ``sihd reproduce``
 results files, and parameter files. See docs/robustness.md.
 """
 
 import argparse
 import json
 
-from sihd.paper import PAPER_PARAMETERS
+from sihd.published import PAPER_PARAMETERS
 from sihd.params_io import load_params
 from sihd.tuning.sensitivity import ulp_sensitivity
 from sihd.tuning import KERNEL_CODES

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..._validation import POSITIVE, Range, check_choice, check_real
-from ...paper import PAPER
+from ...published import PAPER
 from ...plots.reproduce import LABELS
 from ...signals import rc as rcmod
 from ...space import Param, SearchSpace

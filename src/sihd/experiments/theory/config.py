@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...paper import PAPER
+from ...published import PAPER
 
 __all__ = ["Config", "FIGURES", "ORDER_FIGURES", "OUTPUT_FILES"]
 
@@ -53,7 +53,7 @@ class Config:
     steady-state max|e2|.
 
     Theorem 1 at the paper's periods: SIHD-1 with the paper's Section VI
-    alpha and mu at each period of ``t1_periods`` (s) (:data:`sihd.paper.PAPER`,
+    alpha and mu at each period of ``t1_periods`` (s) (:data:`sihd.published.PAPER`,
     theta1 = 0 as Theorem 1 requires, lambda1 = lambda2 = 1e6) on (13) for
     ``t1_duration`` s, with p_M the bound of |d^2 v_c/dt^2| of the RC circuit
     (:mod:`sihd.signals.rc`) over the same duration (its maximum on a 10 us

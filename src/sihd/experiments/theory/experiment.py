@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from ... import theory as T
-from ...paper import PAPER
+from ...published import PAPER
 from ...schemes import SIHD1, SIHD2, SIHDN, ExplicitHomogeneous, ImplicitLevant, Levant, LevantFiltering, design
 from ...signals import rc
 from .config import Config
