@@ -14,6 +14,7 @@ import os
 
 import numpy as np
 
+from .._text import summary_report
 from .config import SIHD_METHODS
 from .experiment import overall_ranking
 
@@ -298,16 +299,9 @@ def docs_markdown(res: dict, figdir: str = ".") -> str:
     return "\n".join(L) + "\n"
 
 
+@summary_report(out="The output directory, named on the first line.")
 def report(results: dict, *, out=None) -> str:
-    """What ``sihd bench`` prints at the end of a run: the size of the run and the five best methods.
-
-    Parameters
-    ----------
-    results : dict
-        What :func:`~.experiment.run` returned.
-    out : str or os.PathLike, optional
-        The output directory, named on the first line.
-    """
+    """What ``sihd bench`` prints at the end of a run: the size of the run and the five best methods."""
     head = (f"sihd bench: {len(results['rows'])} rows, {len(results['signals'])} signals in "
             f"{results['elapsed_s']:.0f} s")
     lines = [head if out is None else f"{head} -> {os.fspath(out)}"]

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import os
 
+from .._text import summary_report
 from .config import LABELS, METHODS, OPTIONS, Config, h_name, restarts_of
 
 __all__ = ["table_markdown", "report_markdown", "report", "command_line"]
@@ -413,17 +414,10 @@ def _survival_text(res: dict) -> str:
     return " ".join(out)
 
 
+@summary_report(out="The output directory: a last line names it and the files written there (``theory/`` when "
+                    "``results`` holds the theory results).")
 def report(results: dict, *, out=None) -> str:
-    """The one-screen summary ``sihd reproduce`` prints at the end of a run.
-
-    Parameters
-    ----------
-    results : dict
-        What :func:`~.experiment.run` returned.
-    out : str or os.PathLike, optional
-        The output directory: a last line names it and the files written
-        there (``theory/`` when ``results`` holds the theory results).
-    """
+    """The one-screen summary ``sihd reproduce`` prints at the end of a run."""
     res = results
     L = [f"sihd reproduce: Section VI, seed {res['config']['seed']}, {res['elapsed_s']:.1f} s"]
     L.append(f"{'h [s]':>7} {'method':<12} {'SSE':>9} {'norm':>7} {'paper':>7} {'held-out':>9}  params")

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 
+from .._text import summary_report
 from .config import OUTPUT_FILES
 
 __all__ = ["report", "summary_lines", "in_domain_lines", "accuracy_lines", "filtering_lines", "theorem1_paper_lines"]
@@ -17,16 +18,9 @@ def _s(v, fmt=".2f"):
     return "n/a" if v is None else format(v, fmt)
 
 
+@summary_report(out="The output directory: a last line says how many files were written there.")
 def report(results: dict, *, out=None) -> str:
-    """The summary ``sihd theory`` prints at the end of a run: :func:`summary_lines`, one per line.
-
-    Parameters
-    ----------
-    results : dict
-        What :func:`~.experiment.run` returned.
-    out : str or os.PathLike, optional
-        The output directory: a last line says how many files were written there.
-    """
+    """The summary ``sihd theory`` prints at the end of a run: :func:`summary_lines`, one per line."""
     lines = summary_lines(results)
     if out is not None:
         lines.append(f"wrote {len(OUTPUT_FILES)} files to {os.fspath(out)}")
@@ -43,9 +37,7 @@ def summary_lines(res: dict) -> list[str]:
         f"{f3['converges_inside']}, diverges outside: {f3['diverges_outside']}",
     ]
     for row in res["theorem2"].values():
-        s1 = "n/a" if row["slope_e1"] is None else f"{row['slope_e1']:.2f}"
-        s2 = "n/a" if row["slope_e2"] is None else f"{row['slope_e2']:.2f}"
-        lines.append(f"{row['label']}: slopes of max|e1|, max|e2| vs h: {s1}, {s2}; "
+        lines.append(f"{row['label']}: slopes of max|e1|, max|e2| vs h: {_s(row['slope_e1'])}, {_s(row['slope_e2'])}; "
                      f"status {sorted(set(row['status']))}")
     parts = (("theorem1_paper", theorem1_paper_lines), ("in_domain", in_domain_lines),
              ("accuracy", accuracy_lines), ("filtering", filtering_lines))
