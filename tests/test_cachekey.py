@@ -23,6 +23,7 @@ import pytest
 from numba.core.registry import CPUDispatcher
 
 import sihd
+from sihd import kernels
 from sihd.kernels import cachekey
 
 
@@ -59,8 +60,8 @@ def _cached_dispatchers():
                     if isinstance(w, types.SimpleNamespace):
                         for u in vars(w).values():
                             add(u)
-    for code in kernels.KERNELS:
-        for u in vars(kernels.kernels_for(code)).values():
+    for kern in kernels.KERNELS.values():
+        for u in vars(kernels.kernels_for(kern)).values():
             add(u)
     return list(found.values())
 
@@ -90,9 +91,10 @@ def _reachable_files(d):
 
 def test_the_survey_finds_the_cached_loops():
     names = {d.py_func.__qualname__ for d in _cached_dispatchers()}
-    key = f"{cachekey.KEY:014x}"
-    for expected in (f"run_code2_{key}", f"run_grouped_code2_{key}", f"population_sse_code2_{key}",
-                     f"population_sensitivity_code2_{key}", "_make.<locals>.backward_difference",
+    sihd2 = kernels.KERNELS["sihd2"]
+    tail = f"k{sihd2.code}_sihd2_{sihd2.key:014x}"
+    for expected in (f"run_{tail}", f"run_grouped_{tail}", f"population_sse_{tail}",
+                     f"population_sensitivity_{tail}", "_make.<locals>.backward_difference",
                      "_make.<locals>.alpha_beta_gamma", "paper_consts", "iterate_kernel"):
         assert expected in names
 
@@ -110,7 +112,9 @@ def test_cached_functions_that_call_other_files_close_over_the_key(d):
     sources = {Path(p).resolve() for p in cachekey.SOURCES}
     assert others <= sources, f"{d.py_func.__qualname__} inlines {sorted(map(str, others - sources))}, not in SOURCES"
     cells = [c.cell_contents for c in (d.py_func.__closure__ or ())]
-    named = f"_{cachekey.KEY:014x}" in d.py_func.__qualname__  # numba names its cache files after it
+    # numba names its cache files after the qualified name: a kernel's loops carry its key, a hash of KEY
+    # and of the kernel's own sources (test_kernel_keys_follow_key_and_sources)
+    named = any(d.py_func.__qualname__.endswith(f"_{k.name}_{k.key:014x}") for k in kernels.KERNELS.values())
     assert named or any(c is cachekey.KEY or (type(c) is int and c == cachekey.KEY) for c in cells), (
         f"{d.py_func.__qualname__} calls into {sorted(p.name for p in others)} but does not carry KEY"
     )
@@ -189,21 +193,36 @@ def test_every_compiled_function_of_the_loops_has_a_name_of_its_own_scheme():
     and a loop loaded from the disk cache carries the symbols of the process that compiled it.
     Two schemes' helpers of the same name could then share a symbol when their loops, compiled in
     different processes, are loaded into one (a loop of SIHD-1 calling SIHD-2's helper). So every
-    function the loops call (not inline) carries the kernel code and the source key in its name."""
+    function the loops call (not inline) carries the kernel's code, name and key in its name."""
     from numba.core.registry import CPUDispatcher
 
     from sihd.kernels import loops
-    from sihd.kernels.cachekey import KEY
 
     seen = {}
-    for code in (0, 1, 2, 5):
-        ns = loops.make_kernels(code)
+    for kern in (kernels.KERNELS[n] for n in ("explicit", "sihd1", "sihd2", "linear_observer")):
+        code = kern.code
+        ns = loops.make_kernels(kern)
         g = ns.run.py_func.__globals__
         called = [v for v in g.values() if isinstance(v, CPUDispatcher) and not v.targetoptions.get("inline")
                   and v.py_func.__globals__ is g]
         assert {d.py_func.__name__ for d in called} >= {"_run_one", "_run_four", "_score_sse"}
         for d in called + [ns.run, ns.population_sse]:
             name = d.py_func.__qualname__
-            assert name.endswith(f"_code{code}_{KEY:014x}"), name
+            assert name.endswith(f"_k{code}_{kern.name}_{kern.key:014x}"), name
             assert name not in seen, (name, seen.get(name))
             seen[name] = code
+
+
+def test_kernel_keys_follow_key_and_sources(monkeypatch):
+    """A kernel's key hashes KEY (every source file of the package) and the captured sources of its
+    own functions: the paper's kernels share their functions' file but not their steps, and every
+    key is distinct; the key of the same record changes with KEY."""
+    from sihd.kernels import registry
+
+    keys = {k.key for k in kernels.KERNELS.values()}
+    assert len(keys) == len(kernels.KERNELS) >= 41
+    sihd2 = kernels.KERNELS["sihd2"]
+    sources = [kernels.capture_source(f) for f in (sihd2.step, sihd2.predict, sihd2.consts, sihd2.move)]
+    assert registry._key(sihd2, sources) == sihd2.key
+    monkeypatch.setattr(registry, "KEY", cachekey.KEY ^ 1)
+    assert registry._key(sihd2, sources) != sihd2.key

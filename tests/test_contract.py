@@ -65,7 +65,7 @@ def test_declares_itself(made):
         assert got == v or (isinstance(got, tuple) and np.size(v) == 1 and set(got) == {float(np.ravel(v)[0])})
     assert cls(**d.params).params == d.params  # the parameters rebuild the same object
     if cls.kernel is not None:
-        assert cls.kernel in sihd.kernels.KERNELS
+        assert sihd.kernels.registered(cls.kernel) is cls.kernel
     if cls.pynumdiff_space is not None:
         seeds, bounds = cls.pynumdiff_space
         assert set(seeds) == set(bounds) and set(seeds) <= set(cls.param_ranges)

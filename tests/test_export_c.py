@@ -160,7 +160,7 @@ def test_emitted_not_hand_written():
     assert hand == {"implicit_homogeneous"}
     for m in EXPORTABLE:
         source = generate_c(sihd.make(m, H, **CASES[m][1]))[1]
-        kernel = sihd.kernels.KERNELS[sihd.make(m, H, **CASES[m][1]).kernel]
+        kernel = sihd.make(m, H, **CASES[m][1]).kernel
         assert f"emitted from {kernel.predict.py_func.__name__} (sihd.kernels)" in source
         if m not in hand:
             assert f"emitted from {kernel.step.py_func.__name__} (sihd.kernels)" in source
@@ -169,7 +169,7 @@ def test_emitted_not_hand_written():
 def test_emitter_refuses_what_it_cannot_translate():
     from sihd.kernels.c99 import CannotEmit, KernelC
 
-    step = sihd.kernels.KERNELS[sihd.make("implicit_homogeneous", H).kernel].step
+    step = sihd.make("implicit_homogeneous", H).kernel.step
     with pytest.raises(CannotEmit, match="implicit_root, which is not one return expression"):
         KernelC(step, [1.0] * 11, 2)
 

@@ -37,9 +37,9 @@ from sihd.kernels.paper import TINY
 from sihd.methods import REGISTRY
 
 KERNEL_CLASSES = [c for c in REGISTRY.values() if c.kernel is not None]
-CODES = sorted(K.KERNELS)
-SIHDN_CODES = {sihdn_kernels.code_of(n): n for n in range(2, sihdn_kernels.N_MAX + 1)}
-LEVANT_CODES = {levant_kernels.code_of(*o): o for o in levant_kernels.ORDERS}
+CODES = list(K.KERNELS)  # the kernels' names, in registration order
+SIHDN_CODES = {sihdn_kernels.KERNELS[n].name: n for n in range(2, sihdn_kernels.N_MAX + 1)}
+LEVANT_CODES = {levant_kernels.KERNELS[o].name: o for o in levant_kernels.ORDERS}
 
 #: finite states compared per kernel, and reaching each block of its step, at the least
 MIN_COMPARED = 50
@@ -48,19 +48,18 @@ MIN_PER_BLOCK = 5
 EXAMPLES = 100 if FULL else 20
 
 
-def _name(code: int) -> str:
+def _name(code: str) -> str:
     if code in SIHDN_CODES:
         return f"sihd-n{SIHDN_CODES[code]}"
     if code in LEVANT_CODES:
         return "levant-{}-{}".format(*LEVANT_CODES[code])
-    return {K.EXPLICIT: "explicit", K.SIHD1: "sihd1", K.SIHD2: "sihd2", K.IMPLICIT_LEVANT: "implicit-levant",
-            K.IMPLICIT_HOMOGENEOUS: "implicit-homogeneous", K.LINEAR_OBSERVER: "linear-observer"}[code]
+    return code.replace("_", "-")
 
 
 # --------------------------------------------------------------------------
 # The probe: the plain-Python step with a call at the head of every block
 
-def _step_source(code: int) -> str:
+def _step_source(code: str) -> str:
     """The text the step of ``code`` was compiled from: its module's file, or the generated text of
     the SIHD-n and Levant steps."""
     if code in SIHDN_CODES:
@@ -70,7 +69,7 @@ def _step_source(code: int) -> str:
     return inspect.getsource(inspect.getmodule(K.KERNELS[code].step.py_func))
 
 
-def _definition(code: int) -> tuple[list, ast.FunctionDef]:
+def _definition(code: str) -> tuple[list, ast.FunctionDef]:
     """The module-level imports of the step's text and the step's definition (decorators removed)."""
     py = K.KERNELS[code].step.py_func
     tree = ast.parse(_step_source(code))
@@ -127,7 +126,7 @@ class Instrumented:
     :attr:`blocks` names every block of the step.
     """
 
-    def __init__(self, code: int):
+    def __init__(self, code: str):
         py = K.python_version(K.KERNELS[code].step)
         imports, plain = _definition(code)
         # the text is that of the code numba compiled (the same bytecode and names), so the
@@ -151,7 +150,7 @@ class Instrumented:
 def test_the_probe_sees_every_block_of_sihd2():
     """SIHD-2's step has four blocks: inside thr1 (and there inside thr2 or not), outside thr1
     (the signed power it calls is a function of its own, not a block of the step)."""
-    ins = Instrumented(K.SIHD2)
+    ins = Instrumented("sihd2")
     names = [b.split(": ", 1)[1] for b in ins.blocks]
     assert sorted(names) == sorted(["if ae < c[1]", "else of if ae < c[1]", "if ae < c[2]", "else of if ae < c[2]"])
     d = sihd.SIHD2(h=2e-4, alpha=0.76, mu=0.74, theta1=0.98, theta2=0.37)
@@ -354,14 +353,14 @@ def _levant(draw, nd, nf):
     return out
 
 
-def _cases(code: int):
+def _cases(code: str):
     if code in SIHDN_CODES:
         return _sihdn(SIHDN_CODES[code])
     if code in LEVANT_CODES:
         return _levant(*LEVANT_CODES[code])
-    return {K.EXPLICIT: _explicit(), K.SIHD1: _sihd12(sihd.SIHD1), K.SIHD2: _sihd12(sihd.SIHD2),
-            K.IMPLICIT_LEVANT: _implicit_levant(), K.IMPLICIT_HOMOGENEOUS: _implicit_homogeneous(),
-            K.LINEAR_OBSERVER: _linear()}[code]
+    return {"explicit": _explicit(), "sihd1": _sihd12(sihd.SIHD1), "sihd2": _sihd12(sihd.SIHD2),
+            "implicit_levant": _implicit_levant(), "implicit_homogeneous": _implicit_homogeneous(),
+            "linear_observer": _linear()}[code]
 
 
 # --------------------------------------------------------------------------
@@ -372,8 +371,8 @@ def _cases(code: int):
 #: states. The loop inlines the same step (numba IR, no fast-math: the same IEEE operations), so the
 #: others are covered by the step comparison; compiling a loop per code would cost minutes with a
 #: cold cache. The tests of the C export compile these loops too (their NaN sample runs process()).
-PROCESS_CODES = (K.SIHD1, K.SIHD2, K.IMPLICIT_LEVANT, K.IMPLICIT_HOMOGENEOUS, sihdn_kernels.code_of(3),
-                 levant_kernels.code_of(2, 0), levant_kernels.code_of(2, 2))
+PROCESS_CODES = ("sihd1", "sihd2", "implicit_levant", "implicit_homogeneous", sihdn_kernels.KERNELS[3].name,
+                 levant_kernels.KERNELS[2, 0].name, levant_kernels.KERNELS[2, 2].name)
 
 
 def _process(d, state, y):
@@ -414,7 +413,7 @@ def test_python_step_is_the_compiled_step(code):
     @given(cases=_cases(code))
     def check(cases):
         for d, state, y in cases:
-            assert d.kernel == code and len(state) == kern.width
+            assert d.kernel.name == code and len(state) == kern.width
             fn, c, width = d._python_step()
             assert fn is plain and width == kern.width and len(c) == kern.nconst
             want = kern.step(c, state, y)
@@ -463,7 +462,7 @@ def test_compiled_loop_is_the_compiled_step(code):
     @given(cases=_cases(code))
     def check(cases):
         for d, state, y in cases:
-            assert d.kernel == code and len(state) == kern.width
+            assert d.kernel.name == code and len(state) == kern.width
             c = tuple(d._c.tolist())
             want = kern.step(c, state, y)
             got = _process(d, state, y)
@@ -500,7 +499,7 @@ def test_every_kernel_step_is_specialized(cls):
     assert _bits(internal[0][:len(last)]) == _bits(last)
     d.step(0.2)
     assert "step" in vars(d)
-    if d.kernel in PROCESS_CODES:  # a loop compiled above anyway; the other codes' loops are not compiled here
+    if d.kernel.name in PROCESS_CODES:  # a loop compiled above anyway; the other codes' loops are not compiled here
         d.process(np.array([0.4]))
         assert "step" not in vars(d)
 
@@ -515,7 +514,8 @@ def test_process_codes_cover_the_families():
 
 def test_every_code_is_drawn():
     """The parametrization above covers the whole kernel table: every SIHD-n order and every Levant order."""
-    assert set(CODES) == {*range(6), *SIHDN_CODES, *LEVANT_CODES}
+    assert set(CODES) == {"explicit", "sihd1", "sihd2", "implicit_levant", "implicit_homogeneous", "linear_observer",
+                          *SIHDN_CODES, *LEVANT_CODES}
     assert len(SIHDN_CODES) == 7 and len(LEVANT_CODES) == len(levant_kernels.ORDERS) == 28
 
 

@@ -28,10 +28,10 @@ import pytest
 import sihd
 from sihd import kernels as K
 from sihd.kernels import python as kpy
-from sihd.kernels.levant import code_of as levant_code
+from sihd.kernels.levant import KERNELS as LEVANT
 from sihd.kernels.paper import SIHD2, step_sihd2
 from sihd.kernels.power import spow
-from sihd.kernels.sihdn import code_of as sihdn_code
+from sihd.kernels.sihdn import KERNELS as SIHDN
 
 H = 1e-3
 
@@ -39,8 +39,8 @@ H = 1e-3
 #: (SIHD-2 calls the signed power) and two generated ones (SIHD-3, Levant's of order 2)
 SCHEMES = [
     pytest.param(sihd.SIHD2, {}, SIHD2, id="sihd2"),
-    pytest.param(sihd.SIHDN, {"n": 3}, sihdn_code(3), id="sihdn3"),
-    pytest.param(sihd.Levant, {}, levant_code(2, 0), id="levant"),
+    pytest.param(sihd.SIHDN, {"n": 3}, SIHDN[3], id="sihdn3"),
+    pytest.param(sihd.Levant, {}, LEVANT[2, 0], id="levant"),
 ]
 
 
@@ -81,7 +81,7 @@ def test_every_kernel_of_the_table_has_a_checked_source():
         checked += 1
     assert checked == len(K.KERNELS) >= 41  # 6 paper/linear, 7 SIHD-n orders, 28 Levant orders
     # the signed power SIHD-2 inlines was captured with it
-    assert K.KERNELS[SIHD2].source.callees == (K.capture_source(spow),)
+    assert SIHD2.source.callees == (K.capture_source(spow),)
 
 
 def test_code_difference_compares_constants_by_type_and_bits_and_recurses():
@@ -236,7 +236,7 @@ def test_no_source_at_definition_takes_the_process_path_logged_once(monkeypatch,
     with monkeypatch.context() as m:
         m.setattr(inspect, "getsource", no_source)
         rec = K.KernelSource(step_sihd2)  # as at the definition of an install without .py files
-    rec.callees = K.KERNELS[SIHD2].source.callees
+    rec.callees = SIHD2.source.callees
     assert rec.text is None
     _sihd2_takes_the_process_path(monkeypatch, caplog, rec, step_sihd2,
                                   "no source of step_sihd2 could be read when it was defined (OSError")
@@ -245,11 +245,11 @@ def test_no_source_at_definition_takes_the_process_path_logged_once(monkeypatch,
 def test_a_generated_step_needs_its_own_text():
     """A generated step has no module to read it from (and no linecache entry is used):
     without the text it was exec'd from, no source can be had."""
-    rec = K.KernelSource(K.KERNELS[sihdn_code(3)].step)
+    rec = K.KernelSource(SIHDN[3].step)
     assert rec.text is None
     assert rec.problem() == ("no source of step_n3 could be read when it was defined "
                              "(TypeError: no module of step_n3 is imported)")
-    assert K.KERNELS[sihdn_code(3)].source.problem() is None  # the record made with the text
+    assert SIHDN[3].source.problem() is None  # the record made with the text
 
 
 @pytest.mark.parametrize("edit, reason", [
@@ -258,7 +258,7 @@ def test_a_generated_step_needs_its_own_text():
 ])
 def test_a_mismatching_step_source_takes_the_process_path_logged_once(edit, reason, monkeypatch, caplog):
     rec = K.KernelSource(step_sihd2, _paper_text_with(*edit))
-    rec.callees = K.KERNELS[SIHD2].source.callees
+    rec.callees = SIHD2.source.callees
     assert rec.problem().startswith("the source of step_sihd2 captured at its definition does not compile")
     _sihd2_takes_the_process_path(monkeypatch, caplog, rec, step_sihd2,
                                   "the source of step_sihd2 captured at its definition does not compile to "
@@ -273,9 +273,9 @@ def test_a_mismatching_callee_source_takes_the_process_path_logged_once(monkeypa
     rec = K.KernelSource(spow, text.replace(old, "math.exp2(a * math.log(abs(e)))"))
     assert rec.problem() == ("the source of spow captured at its definition does not compile to the code "
                              "numba compiled (spow.co_names differs)")
-    assert K.KERNELS[SIHD2].source.callees[0].fn is spow
-    monkeypatch.setattr(K.KERNELS[SIHD2].source, "callees", (rec,))
-    _sihd2_takes_the_process_path(monkeypatch, caplog, K.KERNELS[SIHD2].source, step_sihd2,
+    assert SIHD2.source.callees[0].fn is spow
+    monkeypatch.setattr(SIHD2.source, "callees", (rec,))
+    _sihd2_takes_the_process_path(monkeypatch, caplog, SIHD2.source, step_sihd2,
                                   "the source of spow captured at its definition")
 
 

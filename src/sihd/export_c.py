@@ -118,7 +118,7 @@ def _functions(diff, prefix: str, single: bool):
     that the step or the prediction reads, the estimates first: ``fields``
     maps its indices to the names ``x1``, ``x2``, ...
     """
-    spec = K.KERNELS[diff.kernel]
+    spec = diff.kernel
     consts = diff._c  # the kernel's constants at the nominal period, in the kernel's order
     T = "float" if single else "double"
     K_est = diff.n_estimates

@@ -52,7 +52,6 @@ import numpy as np
 
 from ._validation import POSITIVE, as_signal, as_times, check_choice, check_int, check_real
 from .base import Differentiator, Estimate, _start_fit
-from .kernels.steps import KERNELS
 from .methods import make
 
 __all__ = ["estimate", "differentiate", "at_samples", "predicts_next_sample", "zero_phase_gain", "flat_family",
@@ -61,8 +60,7 @@ __all__ = ["estimate", "differentiate", "at_samples", "predicts_next_sample", "z
 
 def predicts_next_sample(d: Differentiator) -> bool:
     """Whether the state of ``d`` after sample k estimates the signal at t_(k+1) (SIHD-1/2, explicit, Levant)."""
-    code = getattr(d, "kernel", None)
-    return code is not None and KERNELS[code].prior
+    return d.kernel is not None and d.kernel.prior
 
 
 def at_samples(d: Differentiator, x: np.ndarray, t=None) -> np.ndarray:

@@ -14,7 +14,7 @@ module                 holds
 ``linear``             the linear observer SIHD-2 reduces to inside SD
 ``sihdn``              SIHD-n, the semi-implicit homogeneous differentiator of order n
 ``levant``             Levant's arbitrary-order differentiator and its filtering version
-``steps``              the table of kernels: each code's step, prediction, constants
+``registry``           :func:`register`, the table of kernels by name
 ``loops``              blocks, interleaved channels, candidate populations
 ``baselines``          backward difference, alpha-beta-gamma, FIR pair, zero
 ``theory``             the scalar map (4)-(5) and the double integrator (13)
@@ -25,20 +25,16 @@ module                 holds
 
 import numpy as np
 
-from .levant import code_of as levant_code
-from .linear import LINEAR_OBSERVER
-from .sihdn import SIHDN
-from .sihdn import code_of as sihdn_code
+from .registry import KERNELS, Kernel, by_code, register, registered
+from . import paper, linear, sihdn, levant  # noqa: F401  (each registers its kernels)
 from .loops import make_kernels
-from .paper import EXPLICIT, IMPLICIT_HOMOGENEOUS, IMPLICIT_LEVANT, N_CONSTS, N_PARAMS, SIHD1, SIHD2
 from . import notice  # noqa: F401  (the compile notice: registered on import)
 from .python import KernelSource, SourceProblem, Unsupported, capture_source, one_sample_step, python_version
 from .sample import BAD_INF, BAD_NAN, BAD_OVERFLOW, BAD_STEP, OK
-from .steps import KERNELS, Kernel
 
 __all__ = [
-    "EXPLICIT", "SIHD1", "SIHD2", "IMPLICIT_LEVANT", "IMPLICIT_HOMOGENEOUS", "LINEAR_OBSERVER", "SIHDN", "sihdn_code", "levant_code", "N_CONSTS", "N_PARAMS",
-    "OK", "BAD_NAN", "BAD_INF", "BAD_OVERFLOW", "BAD_STEP", "KERNELS", "Kernel", "compute_consts",
+    "register", "registered", "Kernel", "KERNELS", "by_code",
+    "OK", "BAD_NAN", "BAD_INF", "BAD_OVERFLOW", "BAD_STEP", "compute_consts",
     "make_kernels", "kernels_for", "python_version", "one_sample_step", "Unsupported",
     "SourceProblem", "KernelSource", "capture_source", "sse_population", "sensitivity_population_scores",
 ]
@@ -47,21 +43,21 @@ _LOOPS: dict = {}
 _NO_WEIGHTS = np.empty((0, 0))
 
 
-def kernels_for(code: int):
-    """The loops of kernel ``code`` (:func:`make_kernels`), made on first use."""
-    got = _LOOPS.get(code)
+def kernels_for(kernel: Kernel):
+    """The loops of a registered kernel (:func:`make_kernels`), made on first use."""
+    got = _LOOPS.get(kernel.code)
     if got is None:
-        got = _LOOPS[code] = make_kernels(code)
+        got = _LOOPS[kernel.code] = make_kernels(registered(kernel))
     return got
 
 
-def compute_consts(code: int, p, h: float, c) -> None:
-    """Fill ``c`` with the constants of kernel ``code`` for parameters ``p`` at period ``h`` (s)."""
-    KERNELS[code].consts(code, p, h, c)
+def compute_consts(kernel: Kernel, p, h: float, c) -> None:
+    """Fill ``c`` with the constants of ``kernel`` for parameters ``p`` at period ``h`` (s)."""
+    kernel.consts(kernel.code, p, h, c)
 
 
-def sse_population(code: int, P, sizes, y, ref, h: float, i0: int, *, weights=None, col: int = 1):
-    """Score parameter rows ``P`` (npop, p) of kernel ``code`` by their SSE (in parallel).
+def sse_population(kernel: Kernel, P, sizes, y, ref, h: float, i0: int, *, weights=None, col: int = 1):
+    """Score parameter rows ``P`` (npop, p) of ``kernel`` by their SSE (in parallel).
 
     ``sizes`` is ``(number of constants, state width)`` of the kernel;
     ``y``/``ref`` (n, r) float64 hold r records and their references; each
@@ -72,12 +68,12 @@ def sse_population(code: int, P, sizes, y, ref, h: float, i0: int, *, weights=No
     """
     out = np.empty(P.shape[0])
     wt = _NO_WEIGHTS if weights is None else weights
-    kernels_for(code).population_sse(P, sizes[0], y, ref, wt, float(h), int(i0), int(col), out)
+    kernels_for(kernel).population_sse(P, sizes[0], y, ref, wt, float(h), int(i0), int(col), out)
     return out
 
 
-def sensitivity_population_scores(code: int, P, sizes, y, h: float, ks, *, col: int = 1):
-    """The 1-ulp sensitivity of parameter rows ``P`` (npop, p) of kernel ``code`` (in parallel).
+def sensitivity_population_scores(kernel: Kernel, P, sizes, y, h: float, ks, *, col: int = 1):
+    """The 1-ulp sensitivity of parameter rows ``P`` (npop, p) of ``kernel`` (in parallel).
 
     For each perturbed sample of ``ks`` (int64) and each record of ``y``
     (n, r): column 0 of the result is the largest change of the later
@@ -85,5 +81,5 @@ def sensitivity_population_scores(code: int, P, sizes, y, h: float, ks, *, col: 
     change; inf where the state overflows (:func:`make_kernels`).
     """
     out = np.empty((P.shape[0], 2))
-    kernels_for(code).population_sensitivity(P, sizes[0], y, float(h), ks, int(col), out)
+    kernels_for(kernel).population_sensitivity(P, sizes[0], y, float(h), ks, int(col), out)
     return out

@@ -34,9 +34,8 @@ import math
 import numba as nb
 
 from .python import capture_source, remember_source
+from .registry import Kernel, register
 
-#: the first kernel code of the family; ``code_of(nd, nf)`` gives the others
-LEVANT = 20
 #: largest N = nd + nf (the gains are tabled up to 7)
 N_MAX = 7
 N_PARAMS = 3 + N_MAX + 1
@@ -47,13 +46,8 @@ GW = EZ + N_MAX + 1
 EW = GW + N_MAX + 1
 N_CONSTS = EW + N_MAX + 1
 
-#: every (nd, nf) with nd >= 1, nf >= 0, nd + nf <= N_MAX, in code order
+#: every (nd, nf) with nd >= 1, nf >= 0, nd + nf <= N_MAX, in registration order
 ORDERS = tuple((nd, nf) for nd in range(1, N_MAX + 1) for nf in range(0, N_MAX - nd + 1))
-
-
-def code_of(nd: int, nf: int) -> int:
-    """The kernel code of the differentiator of order ``nd`` with ``nf`` filter states."""
-    return LEVANT + ORDERS.index((nd, nf))
 
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
@@ -139,8 +133,13 @@ def _compile(nd: int, nf: int):
     made = tuple(nb.njit(**jit)(namespace[f"{k}_l{nd}_{nf}"]) for k in ("step", "predict", "move"))
     capture_source(made[0], text)  # the text step() is specialized from, kept with the step (not in linecache)
     capture_source(made[1], text)  # and the C export's prediction (sihd.kernels.c99)
-    return made
+    capture_source(made[2], text)
+    step, predict, move = made
+    label = f"Levant's differentiator of order {nd}" + (f" with {nf} filter state(s)" if nf else "")
+    return register(Kernel(name=f"levant{nd}_{nf}", step=step, predict=predict, consts=levant_consts,
+                           width=3 * (nd + 1 + nf), nout=nd + 1, nconst=N_CONSTS, prior=True, move=move, label=label))
 
 
-#: (nd, nf) -> (step, prediction, move), the state a tuple of 3 (nd + 1 + nf) floats
-STEPS = {o: _compile(*o) for o in ORDERS}
+#: (nd, nf) -> the kernel (:func:`sihd.kernels.register`): step, prediction and move, the state a
+#: tuple of 3 (nd + 1 + nf) floats
+KERNELS = {o: _compile(*o) for o in ORDERS}

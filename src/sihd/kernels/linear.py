@@ -13,8 +13,8 @@ Parameter vector ``p = [theta1, theta2]``; constants ``c``::
 
 import numba as nb
 
-#: kernel code (see :mod:`sihd.kernels.steps`)
-LINEAR_OBSERVER = 5
+from .paper import paper_move
+from .registry import Kernel, register
 
 _JIT = dict(cache=True, nogil=True, inline="always", error_model="numpy")
 
@@ -47,3 +47,9 @@ def linear_predict(c, s):
     """The state after a missing sample: ``x1 <- x1 + h*x2``, x2 held."""
     x1, x2 = s
     return x1 + c[0] * x2, x2
+
+
+#: the kernel (:func:`sihd.kernels.register`); its state after a step predicts the next sample,
+#: moved to a longer horizon as SIHD-2's is
+LINEAR_OBSERVER = register(Kernel(name="linear_observer", step=step_linear_observer, predict=linear_predict,
+                                  consts=linear_consts, width=2, nout=2, nconst=3, prior=True, move=paper_move))

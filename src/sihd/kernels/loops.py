@@ -6,7 +6,7 @@ these.
 
 The loops are written once, below, and compiled for one scheme at a time by
 :func:`make_kernels`: each is given the scheme's step, prediction, constants
-and state layout (its :class:`~sihd.kernels.steps.Kernel` record) as global
+and state layout (its :class:`~sihd.kernels.registry.Kernel` record) as global
 names, so that it inlines the one step it runs. A loop that dispatched on the
 scheme at every sample would run three to four times slower, and a loop that
 inlined every scheme's step and kept one would take minutes to compile.
@@ -40,9 +40,7 @@ from types import SimpleNamespace
 import numba as nb
 import numpy as np
 
-from .cachekey import KEY
 from .sample import BAD_OVERFLOW, BIG, FINITE, MISSING, OK, classify, finite
-from .steps import KERNELS
 
 _INLINE = dict(nogil=True, inline="always", error_model="numpy")
 _CALLED = dict(nogil=True, error_model="numpy")
@@ -357,14 +355,15 @@ _CALLED_HELPERS = (_run_one, _run_four, _score_sse, _score_sensitivity)
 _LOOPS = (run, run_grouped, population_sse, population_sensitivity)
 
 
-def make_kernels(code):
-    """Compile-ready loops of the scheme ``code`` (a key of :data:`sihd.kernels.steps.KERNELS`).
+def make_kernels(spec):
+    """Compile-ready loops of the registered kernel ``spec`` (:func:`sihd.kernels.register`).
 
     Each loop below is the template of this module given the scheme's
-    functions and flags as globals. Its name carries the code and
-    :data:`sihd.kernels.cachekey.KEY`: numba files the machine code of a
-    cached function under its name, so another scheme, or an edit of any
-    kernel source, gets its own entry. Nothing is compiled here: numba
+    functions and flags as globals. Its name carries the kernel's name and
+    its ``key`` (a hash of :data:`sihd.kernels.cachekey.KEY` and of the
+    sources of its four functions): numba files the machine code of a cached
+    function under its name, so another kernel, or an edit of any kernel
+    source, gets its own entry, whatever order the kernels were registered in. Nothing is compiled here: numba
     compiles (or loads from its disk cache) a loop the first time it is
     called with a given kind of arguments.
 
@@ -410,7 +409,7 @@ def make_kernels(code):
         estimates relative to their RMS and ``out[i, 1]`` the largest
         absolute change.
     """
-    spec = KERNELS[code]
+    code = spec.code
     g = dict(globals())
     g.update(STEP=spec.step, PREDICT=spec.predict, CONSTS=spec.consts, CODE=code, PRIOR=spec.prior,
              MOVE=spec.move if spec.move is not None else _no_move)
@@ -424,9 +423,9 @@ def make_kernels(code):
         fn = types.FunctionType(f.__code__, g, f.__name__)
         # numba names a compiled function's symbol after its qualified name and a per-process
         # counter; a loop loaded from the disk cache carries the symbols of the process that
-        # compiled it, so without the code and key in the name a helper of another scheme
+        # compiled it, so without the kernel and its key in the name a helper of another scheme
         # compiled here could get the same symbol and be the one a cached loop calls
-        fn.__qualname__ = f"{f.__name__}_code{code}_{KEY:014x}"
+        fn.__qualname__ = f"{f.__name__}_k{code}_{spec.name}_{spec.key:014x}"
         g[f.__name__] = nb.njit(**_CALLED)(fn)
     loops = {}
     for f in _LOOPS:
@@ -436,7 +435,7 @@ def make_kernels(code):
             loops["run_grouped"] = loops["run"]
             continue
         fn = types.FunctionType(f.__code__, g, f.__name__)
-        fn.__qualname__ = f"{f.__name__}_code{code}_{KEY:014x}"
+        fn.__qualname__ = f"{f.__name__}_k{code}_{spec.name}_{spec.key:014x}"
         parallel = f.__name__.startswith("population")
         loops[f.__name__] = nb.njit(cache=True, nogil=True, parallel=parallel, error_model="numpy")(fn)
     return SimpleNamespace(code=code, prior=spec.prior, **loops)

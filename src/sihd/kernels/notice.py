@@ -13,11 +13,13 @@ import re
 
 from numba.core import event
 
+from .registry import by_code
+
 #: the logger of the records
 LOG = logging.getLogger("sihd.kernels")
 
-#: the loops' names carry their kernel code (sihd.kernels.loops.make_kernels)
-_LOOP = re.compile(r"^(run|run_grouped|population_sse|population_sensitivity)_code(\d+)_")
+#: the loops' names carry their kernel's code (sihd.kernels.loops.make_kernels)
+_LOOP = re.compile(r"^(run|run_grouped|population_sse|population_sensitivity)_k(\d+)_")
 
 _WHAT = {
     "run": "process() loop",
@@ -25,23 +27,6 @@ _WHAT = {
     "population_sse": "tuning loop",
     "population_sensitivity": "sensitivity loop",
 }
-
-
-def scheme_name(code: int) -> str:
-    """A readable name of kernel ``code``, from its step function's name."""
-    from .steps import KERNELS  # at call time: this module is imported before the table is built
-
-    spec = KERNELS.get(code)
-    name = getattr(getattr(spec, "step", None), "__name__", "")
-    name = name[5:] if name.startswith("step_") else f"kernel {code}"
-    m = re.fullmatch(r"n(\d+)", name)
-    if m:
-        return f"SIHD-{m.group(1)}"
-    m = re.fullmatch(r"l(\d+)_(\d+)", name)
-    if m:
-        nf = int(m.group(2))
-        return f"Levant's differentiator of order {m.group(1)}" + (f" with {nf} filter state(s)" if nf else "")
-    return name.replace("_", " ")
 
 
 class _Notice(event.Listener):
@@ -52,7 +37,7 @@ class _Notice(event.Listener):
         m = _LOOP.match(name)
         if m and LOG.isEnabledFor(logging.INFO):
             LOG.info("compiling the %s of %s (first use after installation; numba caches it)",
-                     _WHAT[m.group(1)], scheme_name(int(m.group(2))))
+                     _WHAT[m.group(1)], by_code(int(m.group(2))).label)
 
     def on_end(self, ev):
         pass

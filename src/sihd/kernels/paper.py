@@ -35,13 +35,7 @@ import math
 import numba as nb
 
 from .power import spow
-
-#: kernel codes of the paper's schemes (see :mod:`sihd.kernels.steps`)
-EXPLICIT = 0
-SIHD1 = 1
-SIHD2 = 2
-IMPLICIT_LEVANT = 3
-IMPLICIT_HOMOGENEOUS = 4
+from .registry import Kernel, register
 
 #: length of the parameter vector and of the constants of the family
 N_PARAMS = 6
@@ -303,3 +297,17 @@ def step_implicit_homogeneous(c, s, y):
         nx2 = x2 + sg * (t2 if t2 > 0.0 else 0.0) / h
     nx1 = y - sg * u
     return nx1, nx2
+
+
+def _paper(name, step, prior):
+    return register(Kernel(name=name, step=step, predict=paper_predict, consts=paper_consts, width=2, nout=2,
+                           nconst=N_CONSTS, prior=prior, move=paper_move if prior else None))
+
+
+#: the kernels of the paper's schemes (:func:`sihd.kernels.register`); the SIHD and explicit
+#: schemes' state after a step predicts the next sample (prior), the implicit ones' does not
+EXPLICIT = _paper("explicit", step_explicit, True)
+SIHD1 = _paper("sihd1", step_sihd1, True)
+SIHD2 = _paper("sihd2", step_sihd2, True)
+IMPLICIT_LEVANT = _paper("implicit_levant", step_implicit_levant, False)
+IMPLICIT_HOMOGENEOUS = _paper("implicit_homogeneous", step_implicit_homogeneous, False)

@@ -16,8 +16,8 @@ The rewriting needs a source, and it must be the source of the code numba
 compiled. So the source of every kernel function it reads (the step, and every
 kernel function the step calls, whether inlined like the signed power or kept
 as a call) is captured when the kernel is defined (:func:`capture_source`):
-read with :func:`inspect.getsource` as the kernel table is built
-(:mod:`.steps`) for the functions written in files, and kept as the text
+read with :func:`inspect.getsource` as the kernel is registered
+(:mod:`.registry`) for the functions written in files, and kept as the text
 itself for the SIHD-n and Levant steps, which are generated and ``exec``'d.
 Before its first use the captured source is compiled again and its code object
 compared with the dispatcher's ``py_func.__code__``: bytecode, constants (of
@@ -357,12 +357,22 @@ def _body(fdef: ast.FunctionDef) -> list:
 
 
 def _single_expression(fn):
-    """``(parameter names, expression)`` of a kernel function that is one ``return``, else None."""
+    """``(parameter names, expression)`` of a kernel function that is one ``return``, else None.
+
+    Read once per function (the callers copy the expression before they rewrite it).
+    """
+    if fn in _SINGLE:
+        return _SINGLE[fn]
     fdef = _function_def(fn)
     body = _body(fdef)
+    got = None
     if len(body) == 1 and isinstance(body[0], ast.Return) and body[0].value is not None:
-        return [a.arg for a in fdef.args.args], body[0].value
-    return None
+        got = [a.arg for a in fdef.args.args], body[0].value
+    _SINGLE[fn] = got
+    return got
+
+
+_SINGLE: dict = {}
 
 
 class _Specialize(ast.NodeTransformer):
@@ -464,7 +474,7 @@ def one_sample_step(fn, consts, state, k: int, fallback, general):
     Parameters
     ----------
     fn : numba dispatcher
-        The kernel step ``(c, s, y) -> s`` (:data:`sihd.kernels.steps.KERNELS`).
+        The kernel step ``(c, s, y) -> s`` (:func:`sihd.kernels.register`).
     consts : sequence of float
         The kernel's constants ``c`` for the object's period.
     state : tuple of float
@@ -533,13 +543,26 @@ def _log_once(fn, exc: SourceProblem) -> None:
                 fn.py_func.__name__, exc)
 
 
-def _factory(fn, width: int, k: int):
+def check_step_contract(fn, width: int) -> None:
+    """Raise :class:`Unsupported`, naming the construct, if the step ``fn``'s source is not one
+    :func:`one_sample_step` rewrites for a state of ``width`` values (the rules of
+    :mod:`sihd.kernels.registry`); :class:`SourceProblem` if it has no checked source."""
+    _rewritten(fn, width, width)
+
+
+def _rewritten(fn, width: int, k: int):
+    """``(rewriter, body)``: the step's statements specialized (see :class:`_Specialize`)."""
     py = fn.py_func
     spec = _Specialize(py.__globals__, width, k)
     fdef = _function_def(fn)
     if [a.arg for a in fdef.args.args] != ["c", "s", "y"]:
         raise Unsupported(f"{py.__name__} does not take (c, s, y)")
-    body = [spec.visit(s) for s in _body(fdef)]
+    return spec, [spec.visit(s) for s in _body(fdef)]
+
+
+def _factory(fn, width: int, k: int):
+    py = fn.py_func
+    spec, body = _rewritten(fn, width, k)
     body = [s for b in body for s in (b if isinstance(b, list) else [b])]
     free = {n.id for s in body for n in ast.walk(s) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Load)}
     assigned = {n.id for s in body for n in ast.walk(s) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store)}

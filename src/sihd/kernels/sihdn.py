@@ -42,9 +42,8 @@ import math
 import numba as nb
 
 from .python import capture_source, remember_source
+from .registry import Kernel, register
 
-#: kernel code of order 2 (see :mod:`sihd.kernels.steps`); order n has code ``SIHDN + n - 2``
-SIHDN = 6
 
 #: largest model order
 N_MAX = 8
@@ -157,16 +156,13 @@ def _compile(n: int):
     predict = nb.njit(**jit)(namespace[f"predict_n{n}"])
     capture_source(step, text)  # the text step() is specialized from, kept with the step (not in linecache)
     capture_source(predict, text)  # and the C export's prediction (sihd.kernels.c99)
-    return step, predict
+    return register(Kernel(name=f"sihdn{n}", step=step, predict=predict, consts=sihdn_consts, width=n, nout=n,
+                           nconst=N_CONSTS, prior=False, label=f"SIHD-{n}"))
 
 
-#: order -> (step, prediction): ``(c, s, y) -> s`` and ``(c, s) -> s``, the state a tuple of n floats.
-#: Each is the sequence of (4) below, at every row: the prediction, the error, the corrections
-#: (inside: ``c_q e / h^(q-1)``; outside: ``sign(c_q) h l_q mu^q [e]^(1-q(1-alpha))``, at e = 0
-#: nothing; with the E1 gate, rows >= 2 only while row 1 is inside).
-STEPS = {n: _compile(n) for n in range(2, N_MAX + 1)}
-
-
-def code_of(n: int) -> int:
-    """The kernel code of SIHD-n of order ``n``."""
-    return SIHDN + n - 2
+#: order -> the kernel of SIHD-n (:func:`sihd.kernels.register`): the step ``(c, s, y) -> s`` and the
+#: prediction ``(c, s) -> s``, the state a tuple of n floats. Each is the sequence of (4) below, at
+#: every row: the prediction, the error, the corrections (inside: ``c_q e / h^(q-1)``; outside:
+#: ``sign(c_q) h l_q mu^q [e]^(1-q(1-alpha))``, at e = 0 nothing; with the E1 gate, rows >= 2 only
+#: while row 1 is inside).
+KERNELS = {n: _compile(n) for n in range(2, N_MAX + 1)}

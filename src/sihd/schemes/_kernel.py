@@ -41,7 +41,7 @@ class KernelScheme(Differentiator):
     A subclass declares, besides the attributes of
     :class:`~sihd.base.Differentiator`:
 
-    - ``kernel``: its kernel code (:mod:`sihd.kernels.steps`);
+    - ``kernel``: its kernel record (:func:`sihd.kernels.register`);
     - ``kernel_params``: the names of the kernel's parameter vector, in order
       (a name the class neither has nor fixes is 0);
     - ``const_names``: the names of the kernel's constants (:attr:`consts`).
@@ -90,14 +90,14 @@ class KernelScheme(Differentiator):
         return dict(zip(self.const_names, (float(x) for x in self._c)))
 
     def _python_step(self):
-        return K.python_version(K.KERNELS[self.kernel].step), tuple(self._c.tolist()), K.KERNELS[self.kernel].width
+        return K.python_version(self.kernel.step), tuple(self._c.tolist()), self.kernel.width
 
     def _specialized_step(self, state, fallback, general):
         # the kernel's step source with this object's constants bound (sihd.kernels.python); a
         # source it does not rewrite, or none captured and checked at the kernel's definition
         # (SourceProblem, logged there once per kernel), leaves step() on the process path
         try:
-            return K.one_sample_step(K.KERNELS[self.kernel].step, self._c, state, self.n_estimates,
+            return K.one_sample_step(self.kernel.step, self._c, state, self.n_estimates,
                                      fallback, general)
         except K.Unsupported:
             return None

@@ -6,7 +6,8 @@ import numpy as np
 
 from .. import kernels as K
 from .._validation import POSITIVE, Range
-from ..kernels.levant import EW, EZ, GW, GZ, N_CONSTS, N_MAX, N_PARAMS, TAY, code_of
+from ..kernels.levant import EW, EZ, GW, GZ, N_CONSTS, N_MAX, N_PARAMS, TAY
+from ..kernels.levant import KERNELS as LEVANT_KERNELS
 from ..space import Param, SearchSpace
 from . import design
 from ._kernel import KernelScheme
@@ -59,7 +60,7 @@ class Levant(KernelScheme):
     method = "levant"
     family = "sliding-mode"
     label = "Levant"
-    kernel = code_of(2, 0)
+    kernel = LEVANT_KERNELS[2, 0]
     n_default = 3
     n_estimates = 3
     nf_default = 0
@@ -79,7 +80,7 @@ class Levant(KernelScheme):
 
     @classmethod
     def kernel_for(cls, params):
-        return code_of(*cls._orders(params))
+        return LEVANT_KERNELS[cls._orders(params)]
 
     @classmethod
     def kernel_rows(cls, params, npop: int) -> np.ndarray:
@@ -103,7 +104,7 @@ class Levant(KernelScheme):
             raise ValueError(f"n={self._params['n']} and nf={nf} are out of range: n - 1 + nf must be at most "
                              f"{N_MAX} (Levant's gains are tabled up to that order)")
         self.n_estimates = nd + 1
-        self.kernel = code_of(nd, nf)
+        self.kernel = LEVANT_KERNELS[nd, nf]
         super()._setup()
         c = self._c
         bad = [f"h**{j}/{j}!" for j in range(1, nd + 1) if not np.isfinite(c[TAY + j]) or c[TAY + j] == 0.0]
@@ -149,7 +150,7 @@ class Levant(KernelScheme):
     def _move_horizon(self, dh: float) -> None:
         # a regular block after an irregular one: redo each prediction over the nominal period
         st = self._st
-        move = K.python_version(K.KERNELS[self.kernel].move)
+        move = K.python_version(self.kernel.move)
         c = tuple(self._c.tolist())
         for i in range(st.shape[0]):
             st[i] = move(c, tuple(st[i].tolist()), dh)
@@ -190,7 +191,7 @@ class LevantFiltering(Levant):
 
     method = "levant_filtering"
     label = "Levant filtering"
-    kernel = code_of(2, 1)
+    kernel = LEVANT_KERNELS[2, 1]
     nf_default = 1
     param_ranges = {"n": Range(2, N_MAX + 1, integer=True), "nf": Range(1, N_MAX - 1, integer=True), "L": POSITIVE}
     defaults = {"n": 3, "nf": 1, "L": 1.0}

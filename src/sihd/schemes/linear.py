@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .. import kernels as K
+from ..kernels.linear import LINEAR_OBSERVER
 from .._validation import THETA
 from ..space import THETA_MAX, Param, SearchSpace
 from ._kernel import KernelScheme
@@ -53,7 +53,7 @@ class LinearObserver(KernelScheme):
     method = "linear_observer"
     family = "linear-observer"
     label = "linear observer"
-    kernel = K.LINEAR_OBSERVER
+    kernel = LINEAR_OBSERVER
     kernel_params = ("theta1", "theta2")
     const_names = ("h", "k2", "theta1")
     param_ranges = {"theta1": THETA, "theta2": THETA}

@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from .. import kernels as K
+from ..kernels import paper as KP
 from .._validation import POSITIVE, THETA, Range
 from ..space import THETA_MAX, Param, SearchSpace
 from ._kernel import KernelScheme
@@ -136,7 +137,7 @@ class ExplicitHomogeneous(_PaperScheme):
     method = "explicit_homogeneous"
     family = "paper"
     label = "explicit homogeneous"
-    kernel = K.EXPLICIT
+    kernel = KP.EXPLICIT
     param_ranges = {"alpha": Range(0.5, 1.0), **_GAINS}
     defaults = {"alpha": 0.5, **_GAIN_DEFAULTS}
     # both gains searched (mu = 1), in units of the period: with lambda1 = lambda2 = 1e6 fixed the
@@ -228,7 +229,7 @@ class SIHD1(_PaperScheme):
     method = "sihd1"
     family = "sihd"
     label = "SIHD-1"
-    kernel = K.SIHD1
+    kernel = KP.SIHD1
     param_ranges = {"alpha": Range(0.5, 1.0, hi_closed=False), **_GAINS, "theta1": THETA}
     defaults = {"alpha": 0.75, **_GAIN_DEFAULTS, "theta1": 0.0}
     search_space = SearchSpace((_ALPHA, _MU, _THETA1), _LAMBDAS)
@@ -304,7 +305,7 @@ class SIHD2(_PaperScheme):
     method = "sihd2"
     family = "sihd"
     label = "SIHD-2"
-    kernel = K.SIHD2
+    kernel = KP.SIHD2
     param_ranges = {"alpha": Range(0.5, 1.0, hi_closed=False), **_GAINS, "theta1": THETA, "theta2": THETA}
     defaults = {"alpha": 0.75, **_GAIN_DEFAULTS, "theta1": 0.0, "theta2": 0.0}
     search_space = SearchSpace((_ALPHA, _MU, _THETA1, _THETA2), _LAMBDAS)
@@ -368,7 +369,7 @@ class ImplicitLevant(_PaperScheme):
     family = "paper"
     label = "implicit Levant"
     reset_at = -1  # the state before a sample is the estimate one period before it
-    kernel = K.IMPLICIT_LEVANT
+    kernel = KP.IMPLICIT_LEVANT
     param_ranges = dict(_GAINS)
     defaults = dict(_GAIN_DEFAULTS)
     fixed = {"alpha": 0.5}
@@ -405,7 +406,7 @@ class ImplicitHomogeneous(_PaperScheme):
     family = "paper"
     label = "implicit homogeneous"
     reset_at = -1  # the state before a sample is the estimate one period before it
-    kernel = K.IMPLICIT_HOMOGENEOUS
+    kernel = KP.IMPLICIT_HOMOGENEOUS
     param_ranges = {"alpha": Range(0.5, 1.0, lo_closed=False, hi_closed=False), **_GAINS}
     defaults = {"alpha": 0.75, **_GAIN_DEFAULTS}
     search_space = SearchSpace((_ALPHA, _MU_PERIOD), _LAMBDAS)

@@ -14,7 +14,8 @@ import math
 import numpy as np
 
 from .._validation import POSITIVE, Choice, Range, Vector, check_param, check_real
-from ..kernels.sihdn import CIN, COUT, EXP, N_CONSTS, N_MAX, N_PARAMS, THR, TAY, code_of
+from ..kernels.sihdn import CIN, COUT, EXP, N_CONSTS, N_MAX, N_PARAMS, THR, TAY
+from ..kernels.sihdn import KERNELS as SIHDN_KERNELS
 from ..space import Param, SearchSpace
 from . import design
 from ._kernel import KernelScheme
@@ -145,7 +146,7 @@ class SIHDN(KernelScheme):
     label = "SIHD-n"
     # the benchmark ranks each order as its own method (sihd3 ... sihd8), each with the same budget
     benchmarked = False
-    kernel = code_of(3)
+    kernel = SIHDN_KERNELS[3]
     #: the order a subclass fixes (``sihd3``...), or None
     n_fixed: int | None = None
     n_default = 3
@@ -237,7 +238,7 @@ class SIHDN(KernelScheme):
     @classmethod
     def kernel_for(cls, params):
         """The kernel of the order in ``params`` (each order has its own compiled loops)."""
-        return code_of(cls._order(params))
+        return SIHDN_KERNELS[cls._order(params)]
 
     @classmethod
     def _order(cls, params) -> int:
@@ -267,7 +268,7 @@ class SIHDN(KernelScheme):
             raise ValueError(f"coefficients={list(c)} are out of range: their in-domain map has spectral radius "
                              f"{rho:.6g} >= 1 (the error would not decay); choose poles in the open unit disc")
         self.n_estimates = n
-        self.kernel = code_of(n)
+        self.kernel = SIHDN_KERNELS[n]
         super()._setup()
 
     def _check_consts(self) -> None:
@@ -362,7 +363,7 @@ def _fixed_order(n: int):
                    f"See :class:`SIHDN`.",
         "__module__": __name__,
         "method": f"sihd{n}", "label": f"SIHD-{n}", "n_fixed": n, "n_default": n, "n_estimates": n,
-        "kernel": code_of(n), "benchmarked": True,
+        "kernel": SIHDN_KERNELS[n], "benchmarked": True,
         "param_ranges": {**SIHDN.param_ranges, "n": Range(n, n, integer=True)},
         "search_space": _order_space(n), "search_ranges": _search_ranges(n),
     })

@@ -21,7 +21,6 @@ import numpy as np
 
 from .._validation import POSITIVE, Range, check_real
 from ..base import Differentiator
-from ..kernels.steps import KERNELS
 from ..kernels.theory import double_integrator_kernel
 from ..methods import REGISTRY
 from ._common import _COUNT, _EPS, _REAL
@@ -84,7 +83,7 @@ def alignment_of(scheme) -> int:
     the sample they used: 0; so do SIHD-n (its output is the corrected
     estimate at t_k) and the baselines. Levant's differentiators, explicit
     Euler, give 1. It is the kernel's ``prior`` flag
-    (:data:`sihd.kernels.steps.KERNELS`).
+    (:func:`sihd.kernels.register`).
 
     Parameters
     ----------
@@ -101,8 +100,8 @@ def alignment_of(scheme) -> int:
         raise TypeError(f"scheme must be a sihd differentiator or a method name, got {type(scheme).__name__}")
     if method not in REGISTRY:
         raise ValueError(f"scheme {method!r} is unknown: choose from {sorted(REGISTRY)}")
-    code = REGISTRY[method].kernel
-    return 1 if code is not None and KERNELS[code].prior else 0
+    kernel = REGISTRY[method].kernel
+    return 1 if kernel is not None and kernel.prior else 0
 
 
 @dataclass
