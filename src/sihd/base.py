@@ -13,6 +13,12 @@ public class attributes: its name and label, its parameters and their
 ranges, the kernel that runs it, its search spaces, whether it exports to C.
 The registry (:data:`sihd.METHODS`), the tuner, the benchmark, the C export
 and the contract test derive from these attributes.
+
+This module holds the interface and its validation; two private mixins of
+:class:`Differentiator` hold the rest of the machinery: :mod:`sihd._startup`
+how a stream's state starts (from the first sample, from the start-up fit
+of ``init="fit"``, each channel from its first non-NaN sample) and
+:mod:`sihd._fastpath` the one-sample path of :meth:`Differentiator.step`.
 """
 
 from __future__ import annotations
@@ -23,6 +29,9 @@ from typing import Any, Callable, ClassVar
 import numpy as np
 
 from . import _frames
+from ._fastpath import FastPath
+from ._startup import NO_TIMES, StartUp
+from ._startup import start_fit as _start_fit  # noqa: F401 - sihd.offline imports it from here
 from ._validation import (POSITIVE, Range, as_real_values, as_signal, as_times, check_choice, check_int, check_param,
                           check_real)
 
@@ -91,7 +100,7 @@ class Estimate:
         return f"Estimate(x with shape {self.x.shape})"
 
 
-class Differentiator:
+class Differentiator(StartUp, FastPath):
     """Base class: validation, state handling and the public interface.
 
     Parameters
@@ -183,8 +192,8 @@ class Differentiator:
     #: (dict of its coordinates; a coordinate left out starts at the middle of its bounds)
     from_nested: ClassVar[Callable[[dict, float], dict] | None] = None
     #: the tuner's first stage: searched name -> value held while a first, smaller search finds the
-    #: others (a number, or ``"upper"``/``"lower"``: that end of its interval in the search space); the full search
-    #: starts from a population that holds the first stage's best point; None: one stage
+    #: others (a number, or ``"upper"``/``"lower"``: that end of its interval in the search space);
+    #: the full search starts from a population that holds the first stage's best point; None: one stage
     tune_first: ClassVar[dict[str, Any] | None] = None
 
     def __init__(self, h: float, *, nan_policy: str = "raise", init: str = "first", init_samples: int | None = None,
@@ -214,7 +223,7 @@ class Differentiator:
         self._params = values
         self._fast = None  # the armed one-sample path of step(), see _arm
         self._live = None  # its state getter while armed
-        self.__st = None
+        self._state_array = None  # the state as stored; read it through _st, which disarms first
         self._setup()
         if self.init == "fit" and init_samples is None:
             init_samples = 10 * self.n_estimates
@@ -280,7 +289,7 @@ class Differentiator:
         # that path (Python floats), and reading it here first puts it back
         if self._live is not None:
             self._disarm()
-        return self.__st
+        return self._state_array
 
     @_st.setter
     def _st(self, st):
@@ -288,15 +297,7 @@ class Differentiator:
 
     def _set_state(self, st: np.ndarray | None) -> None:
         self._disarm()
-        self.__st = st
-
-    def _disarm(self) -> None:
-        live = self._live
-        if live is not None:
-            self._live = None
-            self._fast = None
-            self.__dict__.pop("step", None)
-            self.__st[0, : len(live())] = live()
+        self._state_array = st
 
     # ------------------------------------------------------------- interface
     @property
@@ -375,7 +376,7 @@ class Differentiator:
             y, t = self._plain_input(y, t)
         y2, one_d = as_signal(y)
         if t is None:
-            tt = _NO_TIMES
+            tt = NO_TIMES
         else:
             if not self.supports_irregular:
                 raise ValueError(f"{type(self).__name__} needs regular sampling: pass t=None")
@@ -437,56 +438,6 @@ class Differentiator:
             if not math.isnan(self._t_last):
                 self._t_last += n * self.h
 
-    def _start_up(self, y2: np.ndarray, tt: np.ndarray) -> np.ndarray:
-        """The samples of the start-up fit of ``init="fit"``, then the rest of the block as usual.
-
-        On an exception the stream is left as it was before the call.
-        """
-        buf = self._fit_buf
-        st = self._st
-        saved = (len(buf), None if st is None else st.copy(), self._t_last, self._h_last)
-        try:
-            return self._start_up_block(y2, tt)
-        except BaseException:
-            n_buf, st, self._t_last, self._h_last = saved
-            self._fit_buf = buf[:n_buf]
-            self._set_state(st)
-            raise
-
-    def _start_up_block(self, y2: np.ndarray, tt: np.ndarray) -> np.ndarray:
-        self._ensure_state(y2)
-        n, m = y2.shape
-        buf = self._fit_buf
-        n0 = min(n, self.init_samples - len(buf))
-        out = np.empty((n, m, self.n_estimates))
-        for i in range(n0):
-            row = y2[i]
-            bad = np.flatnonzero(np.isinf(row) | (np.isnan(row) & (self.nan_policy == "raise")))
-            if bad.size:
-                j = bad[0]
-                where = f"y[{i}]" if m == 1 else f"y[{i}, {j}]"
-                raise ValueError(f"{where}={float(row[j])!r} is "
-                                 + ("infinite; infinite samples are always rejected" if np.isinf(row[j]) else
-                                    "NaN; pass nan_policy='predict' to treat NaN samples as missing"))
-            buf.append((row.copy(), float(tt[i]) if tt.shape[0] else None))
-            vals = _start_fit(buf, self.h, self.n_estimates, self.reset_at)
-            # channel by channel: a channel's state is then the one it has in a stream of its own
-            st = np.concatenate([self._init_state(row[j:j + 1], *(v[j:j + 1] for v in vals)) for j in range(m)])
-            self._set_state(np.ascontiguousarray(st, dtype=np.float64))
-            # the sample is run as the first one of a stream (nominal period), from the fit
-            self._h_last = self.h
-            x = self._run(row[np.newaxis, :], _NO_TIMES, math.nan)
-            out[i] = np.stack(x, axis=-1)[0] if isinstance(x, tuple) else x[0]
-            if tt.shape[0]:
-                self._t_last = float(tt[i])
-            elif not math.isnan(self._t_last):
-                self._t_last += self.h
-        self._h_last = self.h
-        if len(buf) == self.init_samples:
-            self._fit_buf = None
-        if n0 < n:
-            out[n0:] = self._block(y2[n0:], tt[n0:] if tt.shape[0] else tt)
-        return out
 
     def _plain_input(self, y, t):
         """pandas input and datetimes as arrays of samples and of seconds (:mod:`sihd._frames`)."""
@@ -527,7 +478,8 @@ class Differentiator:
         if fast is not None and t is None and type(y) is float:
             return fast(y)
         if t is None and type(y) is float:
-            if self.__st is None and self._fit_buf is None and y - y == 0.0 and self._python_step() is not None:
+            if (self._state_array is None and self._fit_buf is None and y - y == 0.0
+                    and self._python_step() is not None):
                 # the stream's first sample: its state is made here, as process() makes it, so that
                 # the one-sample path runs the first step too (nothing compiled for a stream of step())
                 self._ensure_state(np.array([[y]]))
@@ -538,62 +490,6 @@ class Differentiator:
             return tuple(float(v) for v in est.x[0])
         est = self.process(np.asarray(y)[np.newaxis, :], None if t is None else [t])
         return tuple(est.x[0, :, q] for q in range(est.x.shape[-1]))
-
-    def _arm(self) -> bool:
-        """Start the one-sample path of :meth:`step` if this stream allows it.
-
-        It needs a started one-channel stream without timestamps whose last
-        step had the nominal period, and a method with a plain-Python step.
-        Any other call reading the state (``process``, ``state``...) puts the
-        state back in the array and disarms it.
-        """
-        st = self.__st
-        if (st is None or st.shape[0] != 1 or self._t_last == self._t_last or self._h_last != self.h
-                or self._fit_buf is not None):
-            return False
-        got = self._python_step()
-        if got is None:
-            return False
-        width = got[2]
-        state = tuple(float(v) for v in st[0, :width])
-        path = self._specialized_step(state, self._step_fallback, self._step_general)
-        if path is None:
-            return False
-        self._fast, self._live = path
-        # an attribute of the instance: ``d.step(y)`` is then one Python call
-        self.__dict__["step"] = self._fast
-        return True
-
-    def _specialized_step(self, state: tuple, fallback, general):
-        """``(step, state getter)``: the one-sample path as one function, or None.
-
-        ``step(y, t=None)`` must compute exactly what :meth:`_python_step`'s
-        function does, send a non-finite sample or result (or an arithmetic
-        exception) to ``fallback(y)`` and any other call to ``general(y, t)``.
-        """
-        return None
-
-    def _step_general(self, y, t):
-        """A call the one-sample path does not take (timestamps, arrays, numpy scalars)."""
-        self._disarm()
-        return type(self).step(self, y, t)
-
-    def __getstate__(self):
-        # the one-sample path is a closure over this object: a copy (copy, pickle)
-        # takes the state out of it and arms its own path on its first step()
-        self._disarm()
-        st = dict(self.__dict__)
-        st["_fast"] = st["_live"] = None
-        st.pop("step", None)
-        return st
-
-    def _step_fallback(self, y: float):
-        """The general path for one sample the one-sample path does not take
-        (NaN, infinity, overflow, or arithmetic Python refuses where the
-        kernel gives the IEEE result): through :meth:`process`."""
-        self._disarm()
-        est = self.process(np.array([y]))
-        return tuple(float(v) for v in est.x[0])
 
     @property
     def state(self) -> dict:
@@ -678,123 +574,8 @@ class Differentiator:
             args += f", init={self.init!r}, init_samples={self.init_samples!r}"
         return f"{type(self).__name__}({args})"
 
-    # -------------------------------------------------------------- private
-    def _start_at_first_sample(self, y2: np.ndarray):
-        """Start a stream whose first rows hold NaN (``nan_policy="predict"``).
-
-        The rule: each channel's state starts from its first non-NaN sample,
-        and its estimates before that sample are NaN; from that sample on
-        they are, bit for bit, those of a stream started there. Rows in which
-        every channel is NaN are skipped (the stream starts at the first row
-        with a sample); a channel that starts later is run as a stream of its
-        own from its first sample, and its state row taken from it. Returns None when
-        the block holds no sample at all (the stream is not started), else
-        ``(k0, late)``: the first row with a sample and the ``(channel, row)``
-        pairs of the channels that start after it.
-        """
-        has = ~np.isnan(y2)
-        if not has.any():
-            return None
-        first = np.argmax(has, axis=0)
-        empty = np.flatnonzero(~has.any(axis=0))
-        if empty.size:
-            raise ValueError(f"channel {int(empty[0])} of y has no sample (all NaN) in the first block while other "
-                             "channels have: each channel's state starts from its first sample")
-        k0 = int(first.min())
-        y0 = y2[first, np.arange(y2.shape[1])]
-        self._ensure_state(y0[np.newaxis, :])
-        late = tuple((j, int(k)) for j, k in enumerate(first) if k > k0)
-        return k0, late
-
-    def _channel_from(self, j: int, y: np.ndarray, t):
-        """Estimates and final state row of channel ``j`` run as a stream of its own on ``y`` (and ``t``)."""
-        sub = type(self)(h=self.h, nan_policy=self.nan_policy, **self._params)
-        names = ["x1", "x2"] + [f"x{q}" for q in range(3, self.n_estimates + 1)]
-        given = {name: (v[j] if np.ndim(v) == 1 else v) for name, v in zip(names, self._pending) if v is not None}
-        sub.reset(**given)
-        est = sub.process(y, t)
-        return est.x, sub._st[0]
-
-    def _ensure_state(self, y2: np.ndarray) -> None:
-        m = y2.shape[1]
-        st = self._st
-        if st is not None:
-            if st.shape[0] != m:
-                raise ValueError(
-                    f"y has {m} channel(s) but this stream has {st.shape[0]}; "
-                    "call reset() to start a stream with another channel count"
-                )
-            return
-        for q, v in enumerate(self._pending):
-            if v is not None and np.ndim(v) == 1 and np.shape(v)[0] != m:
-                raise ValueError(f"reset(x{q + 1}=...) has {np.shape(v)[0]} values but y has {m} channel(s)")
-        y0 = y2[0]
-        if self._pending[0] is None:
-            bad = np.flatnonzero(~np.isfinite(y0))
-            if bad.size:
-                raise ValueError(
-                    f"the first sample y[0] (channel {bad[0]}) is {float(y0[bad[0]])!r}: the state starts "
-                    "from the first sample, so it must be finite (or call reset(x1=...) first)"
-                )
-        self._set_state(np.ascontiguousarray(self._init_state(y0, *self._pending), dtype=np.float64))
-
-
-def _start_fit(buf, h: float, k: int, at: int, first: bool = False) -> tuple:
-    """The values of the start-up fit: ``k`` (m,) arrays, the fit and its derivatives 1..k-1.
-
-    ``buf`` holds the samples so far as ``(row, time or None)`` pairs (a
-    missing time is one period ``h`` from its neighbour). For each channel,
-    the least-squares polynomial of degree ``min(k - 1, j)`` through its
-    ``j + 1`` finite samples (in the variable ``s = (t - t_last)/(h*span)``,
-    span the length of the window in periods, for conditioning) is evaluated
-    with its derivatives at ``t_last + at*h`` (``first``: at
-    ``t_first + at*h``); derivatives above the degree are 0.
-    The sums run in sample order whatever the channel count, so a channel's
-    values do not depend on the others.
-    """
-    import math as _m
-
-    times = [t for _, t in buf]
-    known = [i for i, t in enumerate(times) if t is not None]
-    if known:
-        for i in range(len(times)):
-            if times[i] is None:
-                near = min(known, key=lambda q: abs(q - i))
-                times[i] = times[near] + (i - near) * h
-    else:
-        times = [i * h for i in range(len(times))]
-    tau = (np.array(times) - times[-1]) / h
-    span = max(1.0, -float(tau[0]))
-    s = tau / span
-    Y = np.array([r for r, _ in buf])
-    finite = np.isfinite(Y)
-    m = Y.shape[1]
-    out = np.zeros((k, m))
-    s_at = (at + (float(tau[0]) if first else 0.0)) / span
-    groups = {}
-    for j in range(m):
-        groups.setdefault(finite[:, j].tobytes(), []).append(j)
-    for key, cols in groups.items():
-        rows = np.flatnonzero(finite[:, cols[0]])
-        deg = min(k - 1, rows.size - 1)
-        V = np.vander(s[rows], deg + 1, increasing=True)
-        W = np.linalg.pinv(V)  # (deg+1, npts): coefficients = W @ y
-        # row q of E: the q-th derivative in t of sum_p c_p s^p at s_at
-        E = np.zeros((k, deg + 1))
-        for q in range(min(k, deg + 1)):
-            for pw in range(q, deg + 1):
-                E[q, pw] = _m.perm(pw, q) * s_at ** (pw - q) / (span * h) ** q
-        G = E @ W
-        acc = np.zeros((k, len(cols)))
-        for i, r in enumerate(rows):
-            acc += G[:, i:i + 1] * Y[r, cols][np.newaxis, :]
-        out[:, cols] = acc
-    return tuple(out[q] for q in range(k))
-
 
 def _jsonable(params: dict) -> dict:
     """Parameters as JSON values (tuples of numbers as lists)."""
     return {k: (list(v) if isinstance(v, tuple) else v) for k, v in params.items()}
 
-
-_NO_TIMES = np.empty(0, dtype=np.float64)
