@@ -16,7 +16,7 @@ docs/core.md; the docstrings give the paper's equation numbers.
 """
 
 from .base import Differentiator, Estimate
-from .methods import REGISTRY, differentiate, from_state, get_method, make, register
+from .methods import RegistryNames, differentiate, from_state, get_method, make, register
 from .schemes import (
     SIHD1,
     SIHD2,
@@ -33,8 +33,9 @@ from .schemes import (
 
 __version__ = "0.9.0"
 
-#: names accepted by :func:`differentiate` and :func:`make`
-METHODS = tuple(REGISTRY)
+#: names accepted by :func:`differentiate` and :func:`make`, in registration order: a live view of
+#: the registry (a tuple of names read on each access), so a class given to :func:`register` is in it
+METHODS = RegistryNames()
 
 #: attributes imported on first use, to keep ``import sihd`` light
 _LAZY = {

@@ -4,15 +4,18 @@ The registry is the one table of methods: it lists the classes, and
 everything the package knows about a method (its parameters, kernel, search
 spaces, C export, label) is read from its class. The tuner
 (:mod:`sihd.tuning`), the benchmark, the C export (:mod:`sihd.export_c`), the
-adapters (:mod:`sihd.compat`) and the contract test derive from it.
+adapters (:mod:`sihd.compat`) and the contract test derive from it, through
+live views (:class:`RegistryView`, :class:`RegistryNames`): a class given to
+:func:`register` after import is in every one of them.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
+from . import kernels as K
 from .base import Differentiator
 from .baselines import BASELINES
 from .schemes import SCHEMES, SIHD_N_CLASSES, SIHDN, Levant, LevantFiltering, LinearObserver
@@ -22,16 +25,49 @@ REGISTRY: dict[str, type[Differentiator]] = {}
 
 
 def register(cls: type[Differentiator]) -> type[Differentiator]:
-    """Add a differentiator class to the registry under ``cls.method``.
+    """Add a differentiator class to the registry under ``cls.method``, and its kernel if it is new.
 
-    The class must be a :class:`~sihd.base.Differentiator` with a non-empty
-    ``method`` name; it is then known to :func:`make`, :func:`from_state`,
-    the tuner and the benchmark. Returns ``cls`` (usable as a decorator).
+    The class must be a :class:`~sihd.base.Differentiator` with a
+    ``method`` name not yet registered; it is then known to :func:`make`,
+    :func:`from_state`, :data:`sihd.METHODS`, the tuner, the benchmark, the
+    C export and the adapters. When ``cls.kernel`` is a
+    :class:`~sihd.kernels.Kernel` record that is not registered yet (built
+    with ``Kernel(...)`` and not given to :func:`sihd.kernels.register`), it
+    is registered first and ``cls.kernel`` becomes the registered record,
+    so that a kernel method is its kernel functions, its class with
+    ``kernel = Kernel(...)`` and this one call.
+
+    Parameters
+    ----------
+    cls : type
+        A subclass of :class:`~sihd.base.Differentiator`.
+
+    Returns
+    -------
+    type
+        ``cls`` itself (so that ``register`` can decorate the class).
+
+    Raises
+    ------
+    TypeError
+        ``cls`` is not a Differentiator subclass (or its kernel's functions
+        are not numba functions).
+    ValueError
+        ``cls.method`` is empty or already registered, or the kernel is
+        refused by :func:`sihd.kernels.register` (a name already taken, a
+        layout out of range, a step outside the step contract); nothing is
+        registered then.
     """
     if not (isinstance(cls, type) and issubclass(cls, Differentiator)):
         raise TypeError(f"register() takes a Differentiator subclass, got {cls!r}")
     if not isinstance(cls.method, str) or not cls.method:
         raise ValueError(f"{cls.__name__}.method must be a non-empty name")
+    if cls.method in REGISTRY:
+        raise ValueError(f"a method named {cls.method!r} is already registered ({REGISTRY[cls.method].__name__}); "
+                         f"choose another name for {cls.__name__}.method")
+    kernel = cls.kernel
+    if isinstance(kernel, K.Kernel) and K.KERNELS.get(kernel.name) != kernel:
+        cls.kernel = K.register(kernel)
     REGISTRY[cls.method] = cls
     return cls
 
@@ -67,6 +103,44 @@ class RegistryView(Mapping):
 
     def __repr__(self):
         return f"{type(self).__name__}({sorted(self._all())})"
+
+
+class RegistryNames(Sequence):
+    """A read-only tuple of method names derived from the registry: those whose class ``keep(cls)`` accepts.
+
+    The names are in registration order and are read on each access, so
+    that a class registered later is in the view. It compares equal to the
+    tuple (or list) of the same names.
+    """
+
+    def __init__(self, keep=lambda cls: True):
+        self._keep = keep
+
+    def _all(self) -> tuple[str, ...]:
+        return tuple(m for m, cls in REGISTRY.items() if self._keep(cls))
+
+    def __getitem__(self, i):
+        return self._all()[i]
+
+    def __len__(self):
+        return len(self._all())
+
+    def __iter__(self):
+        return iter(self._all())
+
+    def __contains__(self, method):
+        cls = REGISTRY.get(method) if isinstance(method, str) else None
+        return cls is not None and bool(self._keep(cls))
+
+    def __eq__(self, other):
+        if isinstance(other, (RegistryNames, tuple, list)):
+            return self._all() == tuple(other)
+        return NotImplemented
+
+    __hash__ = None
+
+    def __repr__(self):
+        return repr(self._all())
 
 
 def get_method(method: str) -> type[Differentiator]:
