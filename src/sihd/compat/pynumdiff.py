@@ -55,16 +55,20 @@ raw value of ``mu``; the log-scaled differential evolution of
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
-from ..methods import REGISTRY
+from ..methods import RegistryNames, RegistryView
 from .derivative import _period, run
 
 #: method name -> (seed search space, bounds) in PyNumDiff's format, as each class declares it
-SEARCH_SPACES = {m: cls.pynumdiff_space for m, cls in REGISTRY.items() if cls.pynumdiff_space is not None}
+#: (``pynumdiff_space``); a live view of the registry
+SEARCH_SPACES = RegistryView(lambda cls: cls.pynumdiff_space, keep=lambda cls: cls.pynumdiff_space is not None)
 
-#: the methods offered in PyNumDiff's calling convention
-METHODS = tuple(SEARCH_SPACES)
+#: the methods offered in PyNumDiff's calling convention (a live view of the registry: the function of
+#: a method registered after import is made when it is first looked up, ``spd.<method>``)
+METHODS = RegistryNames(lambda cls: cls.pynumdiff_space is not None)
 
 
 def _run(method: str, x, dt, axis, causal, init, init_samples, params: dict):
@@ -111,7 +115,16 @@ def _make(method: str):
 for _m in METHODS:
     globals()[_m] = _make(_m)
 
+# the functions of the methods registered at import; a later one is made by __getattr__
 __all__ = [*METHODS, "SEARCH_SPACES", "register", "METHODS"]
+
+
+def __getattr__(name):
+    # a method registered after this module was imported: its function, made once
+    if name in METHODS:
+        fn = globals()[name] = _make(name)
+        return fn
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def register(methods=None) -> None:
@@ -126,4 +139,4 @@ def register(methods=None) -> None:
         raise ImportError("this PyNumDiff has no optimize.method_params_and_bounds (PyNumDiff 0.3 is supported)")
     for name in (methods or METHODS):
         seeds, bounds = SEARCH_SPACES[name]
-        table[globals()[name]] = ({k: list(v) for k, v in seeds.items()}, dict(bounds))
+        table[getattr(sys.modules[__name__], name)] = ({k: list(v) for k, v in seeds.items()}, dict(bounds))

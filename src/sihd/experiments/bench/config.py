@@ -5,16 +5,17 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
-from ...methods import REGISTRY
-
-REGISTERED_METHODS = tuple(REGISTRY)
+from ...methods import RegistryNames
 
 __all__ = ["METHODS", "SIHD_METHODS", "OUTPUT_FILES", "SignalSpec", "Config"]
 
-#: every causal method benchmarked, in display order: the classes that say so (``benchmarked``)
-METHODS = tuple(m for m, cls in REGISTRY.items() if cls.benchmarked)
-#: the semi-implicit homogeneous differentiators among them (``semi_implicit_homogeneous``)
-SIHD_METHODS = tuple(m for m in METHODS if REGISTRY[m].semi_implicit_homogeneous)
+#: every registered method (a live view of the registry)
+REGISTERED_METHODS = RegistryNames()
+#: every causal method benchmarked, in display order: the classes that say so (``benchmarked``);
+#: a live view of the registry, so a class registered later is benchmarked too
+METHODS = RegistryNames(lambda cls: cls.benchmarked)
+#: the semi-implicit homogeneous differentiators among them (``semi_implicit_homogeneous``), a live view
+SIHD_METHODS = RegistryNames(lambda cls: cls.benchmarked and cls.semi_implicit_homogeneous)
 
 OUTPUT_FILES = ("leaderboard.csv", "leaderboard.md", "results.json", "excerpts.png", "rmse_vs_noise.png",
                 "accuracy_vs_delay.png", "throughput.png")
@@ -44,7 +45,8 @@ class Config:
     ----------
     signals : list of SignalSpec
     methods : tuple of str
-        Methods to benchmark (names of :data:`sihd.METHODS`).
+        Methods to benchmark (names of :data:`sihd.METHODS`); default: the
+        methods of :data:`METHODS` when the configuration is made.
     maxiter, popsize : int
         Tuning budget, the same for every method (see :func:`sihd.tuning.tune`).
     train_seed : int
@@ -69,7 +71,7 @@ class Config:
     """
 
     signals: list = field(default_factory=list)
-    methods: tuple = METHODS
+    methods: tuple = field(default_factory=lambda: tuple(METHODS))
     maxiter: int = 40
     popsize: int = 8
     train_seed: int = 0

@@ -9,9 +9,8 @@ the paper's space). This module only looks them up.
 
 from __future__ import annotations
 
-from ...methods import REGISTRY
+from ...methods import RegistryView
 from ...tuning.registry import SPACES, get_space
-from .config import METHODS, SIHD_METHODS
 
 __all__ = ["BASELINE_SPACES", "BENCH_SPACES", "space_for"]
 
@@ -21,7 +20,10 @@ def space_for(method: str, h: float):
     return get_space(method, h=h, purpose="bench")
 
 
-#: the benchmark's own spaces, for the methods whose class declares one (``bench_space``)
-BENCH_SPACES = {m: REGISTRY[m].bench_space for m in METHODS if REGISTRY[m].bench_space is not None}
-#: the default spaces of every benchmarked method but SIHD's
-BASELINE_SPACES = {m: SPACES[m] for m in METHODS if m in SPACES and m not in SIHD_METHODS}
+#: the benchmark's own spaces, for the benchmarked methods whose class declares one (``bench_space``);
+#: a live view of the registry
+BENCH_SPACES = RegistryView(lambda cls: cls.bench_space, keep=lambda cls: cls.benchmarked and cls.bench_space is not None)
+#: the default spaces of every benchmarked method but SIHD's (a live view of the registry and of ``SPACES``)
+BASELINE_SPACES = RegistryView(lambda cls: SPACES[cls.method],
+                               keep=lambda cls: cls.benchmarked and not cls.semi_implicit_homogeneous
+                               and cls.method in SPACES)
