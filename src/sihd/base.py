@@ -179,10 +179,6 @@ class Differentiator(StartUp, FastPath):
     #: ``y`` and ``x1``, ``x2``, ... and declares and sets ``nx1``, ``nx2``, ...; None: the step is
     #: emitted from the kernel's step function
     c_step: ClassVar[Callable[..., tuple[str, str]] | None] = None
-    #: the C export's ``init_at`` written by hand: a method ``c_init_at(self, c)`` that returns the C
-    #: statements setting ``s->x1``, ... from the arguments ``x1``, ``x2``, ... of ``init_at``; None:
-    #: the estimates as given and the internal states 0
-    c_init_at: ClassVar[Callable[..., str] | None] = None
     #: the tuner's nested search: the name of a simpler method in :data:`sihd.METHODS` whose behaviour
     #: this one contains; the tuner tunes it too and, when this method scores more than 1 % above it,
     #: searches again from its optimum mapped by :attr:`from_nested`; None: no nested search
@@ -252,6 +248,15 @@ class Differentiator(StartUp, FastPath):
         the n_estimates (n, m) arrays.
         """
         raise NotImplementedError
+
+    def start_matrix(self) -> np.ndarray | None:
+        """The state :meth:`reset` sets from given estimates, as a matrix, or None.
+
+        ``M`` of shape (state width, :attr:`n_estimates`): the state is
+        ``M @ (x1, x2, ...)``, the map the C export's ``init_at`` is emitted
+        from. None (the default): the estimates as given, any internal state 0.
+        """
+        return None
 
     def _estimates(self, st: np.ndarray) -> np.ndarray:
         """The current estimates per channel, shape (m, n_estimates) (or a tuple of (m,) arrays)."""

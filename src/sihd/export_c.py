@@ -83,9 +83,7 @@ class CTarget:
     C text of helper functions (or ``""``) and the body of the step, which
     reads ``y`` and the estimates ``x1``, ``x2``, ... (``n_estimates`` of
     them) and declares and sets ``nx1``, ``nx2``, ..., with its constants
-    written by :meth:`lit`. A class may also give ``c_init_at(self, c)``: the
-    statements that set the state ``s->x1``, ... from the arguments of
-    ``init_at`` (default: as given, the internal states 0).
+    written by :meth:`lit`.
 
     Attributes
     ----------
@@ -107,6 +105,27 @@ class CTarget:
     def lit(self, v) -> str:
         """A C literal for the number ``v`` (17 significant digits; ``f`` suffix in float)."""
         return literal(v, self.single)
+
+
+def _init_at(diff, fields: dict, single: bool) -> str:
+    """The statements of ``init_at``: the state from the given estimates ``x1``, ``x2``, ...
+
+    ``s = M x`` with ``M = diff.start_matrix()`` (the map :meth:`~sihd.base.Differentiator.reset`
+    applies), row by row: the diagonal term first, then the others in order, zero terms left
+    out; without a matrix, the estimates as given and the internal states 0.
+    """
+    K_est = diff.n_estimates
+    M = diff.start_matrix()
+    lines = ""
+    for i, x in fields.items():
+        if M is None:
+            lines += f"    s->{x} = {x if i < K_est else 0};\n"
+            continue
+        order = ([i] if i < K_est else []) + [j for j in range(K_est) if j != i]
+        terms = [f"x{j + 1}" if M[i, j] == 1.0 else f"{literal(float(M[i, j]), single)} * x{j + 1}"
+                 for j in order if M[i, j] != 0.0]
+        lines += f"    s->{x} = {' + '.join(terms) if terms else 0};\n"
+    return lines
 
 
 def _functions(diff, prefix: str, single: bool):
@@ -210,9 +229,7 @@ def generate_c(diff, *, prefix: str | None = None, single: bool = False,
         f"    {T} {x};{' ' * max(1, 6 - len(x))}/* estimate of {_what(q)} */\n" for q, x in enumerate(est))
     fields_c += "".join(f"    {T} {x};{' ' * max(1, 6 - len(x))}/* internal state */\n" for x in extra)
     args = ", ".join(f"{T} {x}" for x in est)
-    hook = type(diff).c_init_at
-    init_at = hook(diff, CTarget(single)) if hook is not None else \
-        "".join(f"    s->{x} = {x};\n" for x in est) + "".join(f"    s->{x} = 0;\n" for x in extra)
+    init_at = _init_at(diff, fields, single)
     header = (
         lead
         + f"#ifndef {guard}\n#define {guard}\n\n"

@@ -312,22 +312,16 @@ class SIHDN(KernelScheme):
             v = vals[q] if q < len(vals) else None
             if v is not None:
                 z[:, q] = np.broadcast_to(np.asarray(v, dtype=np.float64), (m,))
-        back = design.taylor_matrix(n, -self.h)
-        return z @ back.T if np.any(z[:, 1:]) else z
+        return z @ self.start_matrix().T if np.any(z[:, 1:]) else z
 
-    # ------------------------------------------------------------ C export
-    def c_init_at(self, c):
-        """``init_at`` in C: the given estimates are the prediction at the first sample, as ``reset()``.
+    def start_matrix(self) -> np.ndarray:
+        """The state that :meth:`reset` sets from the given estimates, as a matrix: ``Phi(-h)``, (n, n).
 
-        Written here, not emitted: the state is ``Phi(-h)`` times the estimates, computed by
-        :meth:`_init_state` with NumPy (not a kernel function); the matrix is printed in."""
-        n = self._params["n"]
-        back = design.taylor_matrix(n, -self.h)
-        out = ""
-        for i in range(n):
-            terms = [f"x{i + 1}"] + [f"{c.lit(back[i, j])} * x{j + 1}" for j in range(i + 1, n)]
-            out += f"    s->x{i + 1} = " + " + ".join(terms) + ";\n"
-        return out
+        The estimates are the prediction at the first sample, so the state is
+        the estimate one period before: ``s = Phi(-h) x`` with ``Phi(t)`` the
+        Taylor matrix ``t**(j-i)/(j-i)!`` (upper triangular, unit diagonal).
+        """
+        return design.taylor_matrix(self._params["n"], -self.h)
 
     def _describe(self) -> str:
         return ", ".join(f"{k}={v}" if isinstance(v, str) else
