@@ -355,6 +355,11 @@ _CALLED_HELPERS = (_run_one, _run_four, _score_sse, _score_sensitivity)
 _LOOPS = (run, run_grouped, population_sse, population_sensitivity)
 
 
+#: each loop made by :func:`make_kernels` -> ``(template name, kernel record)`` (the compile notices
+#: of :mod:`sihd.kernels.notice` name the loop and the kernel from it)
+LOOPS_MADE: dict = {}
+
+
 def make_kernels(spec):
     """Compile-ready loops of the registered kernel ``spec`` (:func:`sihd.kernels.register`).
 
@@ -438,4 +443,5 @@ def make_kernels(spec):
         fn.__qualname__ = f"{f.__name__}_k{code}_{spec.name}_{spec.key:014x}"
         parallel = f.__name__.startswith("population")
         loops[f.__name__] = nb.njit(cache=True, nogil=True, parallel=parallel, error_model="numpy")(fn)
+        LOOPS_MADE[loops[f.__name__]] = (f.__name__, spec)
     return SimpleNamespace(code=code, prior=spec.prior, **loops)

@@ -9,17 +9,13 @@ nothing.
 """
 
 import logging
-import re
 
 from numba.core import event
 
-from .registry import by_code
+from .loops import LOOPS_MADE
 
 #: the logger of the records
 LOG = logging.getLogger("sihd.kernels")
-
-#: the loops' names carry their kernel's code (sihd.kernels.loops.make_kernels)
-_LOOP = re.compile(r"^(run|run_grouped|population_sse|population_sensitivity)_k(\d+)_")
 
 _WHAT = {
     "run": "process() loop",
@@ -32,12 +28,11 @@ _WHAT = {
 class _Notice(event.Listener):
     def on_start(self, ev):
         data = ev.data or {}
-        disp = data.get("dispatcher")
-        name = getattr(getattr(disp, "py_func", None), "__qualname__", "")
-        m = _LOOP.match(name)
-        if m and LOG.isEnabledFor(logging.INFO):
+        made = LOOPS_MADE.get(data.get("dispatcher"))
+        if made is not None and LOG.isEnabledFor(logging.INFO):
+            loop, kernel = made
             LOG.info("compiling the %s of %s (first use after installation; numba caches it)",
-                     _WHAT[m.group(1)], by_code(int(m.group(2))).label)
+                     _WHAT[loop], kernel.label)
 
     def on_end(self, ev):
         pass
