@@ -9,12 +9,16 @@ documentation lists this among the limits of caching): a loop of
 a reinstall that replaces ``paper.py`` but keeps the package's
 ``__pycache__`` and an unchanged ``loops.py`` would run the old steps.
 
-So every cached numba function that calls into a file other than its own is
-made by a factory and closes over :data:`KEY`, a hash of every source file of
-this package. numba hashes closure variables into the cache index, so any
-change to those sources gives a new entry and a fresh compilation.
-``tests/test_cachekey.py`` checks that each such function carries the
-key and that editing a step alone changes what a cached loop computes.
+So every cached numba function that calls into a file other than its own
+carries :data:`KEY`, a hash of every source file of this package: the loops
+of :mod:`sihd.kernels.loops` in their names, through the key of their kernel
+(:func:`sihd.kernels.register` hashes it with the captured sources of the
+kernel's own functions, which may live outside the package), the other
+functions by closing over it (numba hashes closure variables into the cache
+index). Any change to those sources gives a new entry and a fresh
+compilation. ``tests/test_cachekey.py`` checks that each such function
+carries the key and that editing a step alone changes what a cached loop
+computes.
 """
 
 import hashlib
