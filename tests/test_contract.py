@@ -5,6 +5,11 @@ bit; channels equal separate runs; the state survives a JSON round trip and
 the stream resumes exactly; NaN samples follow ``nan_policy``; bad parameters
 and bad samples raise errors that name them; what the class declares (label,
 search space, C export, PyNumDiff bounds) is usable.
+
+Each check is a function ``check_*(cls, prm)`` of a class and its typical
+parameters (:func:`typical`), listed in :data:`CHECKS`; the tests below run
+them on every registered class, and :func:`check_all` runs them on any class
+(tests/test_toy_method.py, on a method registered by the test itself).
 """
 
 import json
@@ -29,7 +34,7 @@ def _signal(n=400, seed=0, m=None):
     return np.column_stack([y * (1 + j) + 0.001 * j for j in range(m)])
 
 
-def _typical(cls):
+def typical(cls):
     """A parameter set of the class at period H: the middle of its search space (log-mid for log scales)."""
     sp = cls.search_space
     if sp is None:
@@ -49,11 +54,10 @@ def _typical(cls):
 @pytest.fixture(params=CLASSES, ids=lambda c: c.method, scope="module")
 def made(request):
     cls = request.param
-    return cls, _typical(cls)
+    return cls, typical(cls)
 
 
-def test_declares_itself(made):
-    cls, prm = made
+def check_declares_itself(cls, prm):
     assert REGISTRY[cls.method] is cls and isinstance(cls.label, str) and cls.label
     assert cls.n_estimates >= 2
     assert isinstance(cls.semi_implicit_homogeneous, bool)
@@ -71,8 +75,7 @@ def test_declares_itself(made):
         assert set(seeds) == set(bounds) and set(seeds) <= set(cls.param_ranges)
 
 
-def test_streaming_equals_batch_equals_blocks(made):
-    cls, prm = made
+def check_streaming_equals_batch_equals_blocks(cls, prm):
     y = _signal()
     whole = cls(h=H, **prm).process(y)
     d = cls(h=H, **prm)
@@ -87,8 +90,7 @@ def test_streaming_equals_batch_equals_blocks(made):
     assert len(rest) == cls.n_estimates - 2
 
 
-def test_steps_mixed_with_blocks(made):
-    cls, prm = made
+def check_steps_mixed_with_blocks(cls, prm):
     y = _signal()
     whole = cls(h=H, **prm).process(y)
     d = cls(h=H, **prm)
@@ -102,8 +104,7 @@ def test_steps_mixed_with_blocks(made):
     np.testing.assert_array_equal(resumed.process(y[20:]).x, whole.x[20:])
 
 
-def test_channels_equal_separate_runs(made):
-    cls, prm = made
+def check_channels_equal_separate_runs(cls, prm):
     Y = _signal(m=5)
     multi = cls(h=H, **prm).process(Y)
     assert multi.x.shape == (400, 5, cls.n_estimates)
@@ -115,8 +116,7 @@ def test_channels_equal_separate_runs(made):
     np.testing.assert_array_equal(np.array(steps[-1]).T, multi.x[11])
 
 
-def test_nan_policy(made):
-    cls, prm = made
+def check_nan_policy(cls, prm):
     y = _signal()
     y[100] = np.nan
     with pytest.raises(ValueError, match=r"y\[100\]=nan is NaN"):
@@ -149,8 +149,7 @@ def test_nan_policy(made):
     d.step(0.6)  # the stream goes on after a refused sample
 
 
-def test_bad_parameters_are_named(made):
-    cls, prm = made
+def check_bad_parameters_are_named(cls, prm):
     with pytest.raises(TypeError, match=r"unknown parameter\(s\) \['no_such_parameter'\]"):
         cls(h=H, no_such_parameter=1.0, **prm)
     with pytest.raises(ValueError, match=r"h=-1.0 is out of range"):
@@ -176,8 +175,7 @@ def test_bad_parameters_are_named(made):
             cls(h=H, **{**prm, name: bad})
 
 
-def test_regular_timestamps_equal_no_timestamps(made):
-    cls, prm = made
+def check_regular_timestamps_equal_no_timestamps(cls, prm):
     y = _signal()
     if not cls.supports_irregular:
         with pytest.raises(ValueError, match="needs regular sampling"):
@@ -188,11 +186,10 @@ def test_regular_timestamps_equal_no_timestamps(made):
     np.testing.assert_array_equal(cls(h=h, **prm).process(y, t).x, cls(h=h, **prm).process(y).x)
 
 
-def test_declared_spaces_and_exports_work(made):
-    cls, prm = made
+def check_declared_spaces_and_exports_work(cls, prm):
     if cls.search_space is not None:
         r = sihd.tune(cls.method, _signal(600), H, reference=2 * np.pi * 3.0 * np.cos(2 * np.pi * 3.0 * np.arange(600) * H),
-                      maxiter=2, popsize=3)
+                      options=dict(maxiter=2, popsize=3))
         assert math.isfinite(r.score) and set(r.params) <= set(cls.param_ranges)
         cls(h=H, **r.params)
     from sihd.export_c import EXPORTABLE, generate_c
@@ -205,3 +202,57 @@ def test_declared_spaces_and_exports_work(made):
         assert cls.method not in EXPORTABLE
         with pytest.raises(ValueError, match="cannot be exported"):
             generate_c(cls(h=H, **prm))
+
+
+
+#: every per-class check of the contract, in order
+CHECKS = (
+    check_declares_itself,
+    check_streaming_equals_batch_equals_blocks,
+    check_steps_mixed_with_blocks,
+    check_channels_equal_separate_runs,
+    check_nan_policy,
+    check_bad_parameters_are_named,
+    check_regular_timestamps_equal_no_timestamps,
+    check_declared_spaces_and_exports_work,
+)
+
+
+def check_all(cls) -> None:
+    """Run every check of the contract on ``cls`` at its typical parameters."""
+    prm = typical(cls)
+    for check in CHECKS:
+        check(cls, prm)
+
+
+# the contract over every registered class, one test per check
+def test_declares_itself(made):
+    check_declares_itself(*made)
+
+
+def test_streaming_equals_batch_equals_blocks(made):
+    check_streaming_equals_batch_equals_blocks(*made)
+
+
+def test_steps_mixed_with_blocks(made):
+    check_steps_mixed_with_blocks(*made)
+
+
+def test_channels_equal_separate_runs(made):
+    check_channels_equal_separate_runs(*made)
+
+
+def test_nan_policy(made):
+    check_nan_policy(*made)
+
+
+def test_bad_parameters_are_named(made):
+    check_bad_parameters_are_named(*made)
+
+
+def test_regular_timestamps_equal_no_timestamps(made):
+    check_regular_timestamps_equal_no_timestamps(*made)
+
+
+def test_declared_spaces_and_exports_work(made):
+    check_declared_spaces_and_exports_work(*made)
