@@ -147,26 +147,27 @@ class Config:
         """The perturbation p(t) (unit/s^2) at times ``t`` (s)."""
         return self.p_amp * np.cos(2.0 * np.pi * self.p_freq * np.asarray(t, dtype=np.float64))
 
+    def _check_positive(self, *names: str) -> None:
+        """Raise ValueError naming the first of the fields ``names`` that is not a finite number > 0."""
+        for name in names:
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{name}={v!r} must be a finite number > 0")
+
     def validate(self) -> None:
         """Raise ValueError naming the first inadmissible field."""
         if not 0.0 < self.p_amp < self.p_M:
             raise ValueError(f"p_amp={self.p_amp!r} must be in (0, p_M={self.p_M!r}) (Assumption 1: |p| < p_M)")
-        for name in ("map_h", "map_b", "duration", "theta_h", "noise_std", "mu", "mu_sihd1", "lambda1", "lambda2",
-                     "x2_0"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"{name}={v!r} must be a finite number > 0")
+        self._check_positive("map_h", "map_b", "duration", "theta_h", "noise_std", "mu", "mu_sihd1", "lambda1",
+                             "lambda2", "x2_0")
         if not self.hs or any(not (math.isfinite(h) and h > 0) for h in self.hs):
             raise ValueError(f"hs={self.hs!r} must be periods > 0")
         if any(not 0.0 <= th < 1.0 for th in self.thetas) or not self.thetas:
             raise ValueError(f"thetas={self.thetas!r} must be values in [0, 1)")
         if not 0.5 <= self.alpha < 1.0:
             raise ValueError(f"alpha={self.alpha!r} must be in [0.5, 1)")
-        for name in ("t1_duration", "map_box_scale", "acc_L", "acc_duration_h", "acc_h_noise", "acc_duration_noise",
-                     "acc_lambdas_linear"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"{name}={v!r} must be a finite number > 0")
+        self._check_positive("t1_duration", "map_box_scale", "acc_L", "acc_duration_h", "acc_h_noise",
+                             "acc_duration_noise", "acc_lambdas_linear")
         if not 0.0 < self.t1_p_fraction <= 1.0:
             raise ValueError(f"t1_p_fraction={self.t1_p_fraction!r} must be in (0, 1] (Assumption 1: |p| <= p_M)")
         if any(not any(math.isclose(h, hp, rel_tol=1e-12) for hp in PAPER) for h in self.t1_periods):
