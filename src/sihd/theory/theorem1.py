@@ -35,7 +35,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .._validation import POSITIVE, THETA, Range, check_real
+from .._validation import POSITIVE, THETA, Range, check_choice, check_real
 
 __all__ = [
     "sd_radius", "theorem1_e2O", "Bounds", "theorem1_bounds", "THEOREM1_READINGS", "Condition",
@@ -137,8 +137,7 @@ def theorem1_e2O(h, lambda1, lambda2, mu, alpha, p_M, reading="eq10"):
         e_2O1, e_2O2 in unit/s.
     """
     h, lambda1, lambda2, mu, alpha, p_M = _t1_args(h, lambda1, lambda2, mu, alpha, p_M)
-    if reading not in THEOREM1_READINGS:
-        raise ValueError(f"reading={reading!r} is not allowed: reading must be one of {list(THEOREM1_READINGS)}")
+    check_choice("reading", reading, THEOREM1_READINGS)
     a_over_b, hb, e2eq = _t1_parts(h, lambda1, lambda2, mu, alpha, p_M)
     if reading == "printed":
         return abs(a_over_b - hb), a_over_b + hb / 2.0
@@ -184,15 +183,11 @@ def theorem1_bounds(h, lambda1, lambda2, mu, alpha, p_M, reading="eq10"):
 
     Parameters
     ----------
-    h : float
-        Sampling period in seconds, > 0.
-    lambda1, lambda2, mu : float
-        Gains of SIHD-1, > 0.
-    alpha : float
-        1/2 <= alpha < 1.
-    p_M : float
-        |p| <= p_M, unit/s^2.
+    h, lambda1, lambda2, mu, alpha, p_M : float
+        As in :func:`theorem1_e2O`: the sampling period (s), SIHD-1's gains,
+        its exponent and the bound of the perturbation (unit/s^2).
     reading : {"eq10", "eq9", "printed"}
+        Which E, above.
 
     Returns
     -------
@@ -222,8 +217,7 @@ def theorem1_bounds(h, lambda1, lambda2, mu, alpha, p_M, reading="eq10"):
     >>> round(b.e2, 3), round(theorem1_bounds(2e-4, 1e6, 1e6, 400.0, 0.64, 32355.0, "eq9").e2, 3)
     (12.438, 11.186)
     """
-    if reading not in THEOREM1_READINGS:
-        raise ValueError(f"reading={reading!r} is not allowed: reading must be one of {list(THEOREM1_READINGS)}")
+    check_choice("reading", reading, THEOREM1_READINGS)
     h = check_real("h", h, POSITIVE)
     e2O1, e2O2 = theorem1_e2O(h, lambda1, lambda2, mu, alpha, p_M, reading=reading)
     e2 = e2O2 if reading == "eq9" else max(e2O1, e2O2)
@@ -307,12 +301,9 @@ def check_conditions(h, lambda1, mu, alpha, e2M, *, lambda2=None, p_M=None, theo
 
     Parameters
     ----------
-    h : float
-        Sampling period in seconds, > 0.
-    lambda1, mu : float
-        Gains, > 0.
-    alpha : float
-        1/2 <= alpha < 1.
+    h, lambda1, mu, alpha : float
+        As in :func:`sd_radius`: the sampling period in seconds and the
+        gains, > 0, and 1/2 <= alpha < 1.
     e2M : float
         Bound on |e2| over the whole run (unit/s), > 0; the paper takes
         ``2*ydot_M`` (Assumption 2.1).
