@@ -362,15 +362,13 @@ def bound10(h, a, b, alpha):
 
     Parameters
     ----------
-    h, a, b : float
-        As in :func:`error_map` (a is unused: (10) does not depend on it).
-    alpha : float
-        0 < alpha < 1.
+    h, a, b, alpha : float
+        As in :func:`bound9` (a is unused: (10) does not depend on it).
 
     Returns
     -------
     float
-        The bound, in the unit of e.
+        ``(h*b)^(1/(1-alpha))``, in the unit of e.
 
     Examples
     --------
