@@ -166,6 +166,26 @@ class Choice:
         return check_choice(name, value, self.choices)
 
 
+def _real_array(x, name: str, what: str, unit: str, masked: str) -> np.ndarray:
+    """``x`` as a numpy array of real numbers (bool excluded), not yet converted; else TypeError.
+
+    The messages say that ``name`` must be an array of ``what`` (``unit``
+    after it in the message on the dtype) and, for a masked array with masked
+    entries, ``masked``.
+    """
+    if isinstance(x, (str, bytes)):
+        raise TypeError(f"{name} must be an array of {what}, got {type(x).__name__}")
+    if isinstance(x, np.ma.MaskedArray) and np.ma.getmaskarray(x).any():
+        raise TypeError(f"{name} is a masked array with {masked}")
+    try:
+        a = np.asarray(x)
+    except Exception as exc:  # ragged lists and the like
+        raise TypeError(f"{name} must be an array of {what}: {exc}") from None
+    if a.dtype.kind == "b" or a.dtype.kind not in "fiu":
+        raise TypeError(f"{name} must hold {what}{unit}, got dtype {a.dtype}")
+    return a
+
+
 def as_signal(y, name: str = "y") -> tuple[np.ndarray, bool]:
     """Return ``y`` as a float64 (n, m) array and whether it was 1-D.
 
@@ -173,17 +193,8 @@ def as_signal(y, name: str = "y") -> tuple[np.ndarray, bool]:
     Values are not checked for finiteness here (the kernels do it per sample
     so that ``nan_policy`` applies).
     """
-    if isinstance(y, (str, bytes)):
-        raise TypeError(f"{name} must be an array of real numbers, got {type(y).__name__}")
-    if isinstance(y, np.ma.MaskedArray) and np.ma.getmaskarray(y).any():
-        raise TypeError(f"{name} is a masked array with masked samples: pass {name}.filled(np.nan) "
-                        "with nan_policy='predict' to treat them as missing")
-    try:
-        a = np.asarray(y)
-    except Exception as exc:  # ragged lists and the like
-        raise TypeError(f"{name} must be an array of real numbers: {exc}") from None
-    if a.dtype.kind == "b" or a.dtype.kind not in "fiu":
-        raise TypeError(f"{name} must hold real numbers, got dtype {a.dtype}")
+    a = _real_array(y, name, "real numbers", "", f"masked samples: pass {name}.filled(np.nan) with "
+                    "nan_policy='predict' to treat them as missing")
     if a.ndim not in (1, 2):
         raise ValueError(f"{name} must have shape (n,) or (n, m), got shape {a.shape}")
     if a.shape[0] == 0 or (a.ndim == 2 and a.shape[1] == 0):
@@ -195,16 +206,7 @@ def as_signal(y, name: str = "y") -> tuple[np.ndarray, bool]:
 
 def as_times(t, n: int, name: str = "t") -> np.ndarray:
     """Return timestamps as a float64 (n,) array, finite and strictly increasing."""
-    if isinstance(t, (str, bytes)):
-        raise TypeError(f"{name} must be an array of real timestamps, got {type(t).__name__}")
-    if isinstance(t, np.ma.MaskedArray) and np.ma.getmaskarray(t).any():
-        raise TypeError(f"{name} is a masked array with masked timestamps: give every timestamp")
-    try:
-        raw = np.asarray(t)
-    except Exception as exc:  # ragged lists and the like
-        raise TypeError(f"{name} must be an array of real timestamps: {exc}") from None
-    if raw.dtype.kind == "b" or raw.dtype.kind not in "fiu":
-        raise TypeError(f"{name} must hold real timestamps in seconds, got dtype {raw.dtype}")
+    raw = _real_array(t, name, "real timestamps", " in seconds", "masked timestamps: give every timestamp")
     a = raw.astype(np.float64)
     if a.ndim != 1 or a.shape[0] != n:
         raise ValueError(f"{name} must have shape ({n},) like the samples, got shape {a.shape}")
