@@ -20,6 +20,9 @@ import math
 
 import numpy as np
 
+from ._status import status_error
+from .kernels.sample import BAD_INF, BAD_NAN
+
 #: the timestamps of a regularly sampled block: none
 NO_TIMES = np.empty(0, dtype=np.float64)
 
@@ -83,10 +86,7 @@ class StartUp:
             bad = np.flatnonzero(np.isinf(row) | (np.isnan(row) & (self.nan_policy == "raise")))
             if bad.size:
                 j = bad[0]
-                where = f"y[{i}]" if m == 1 else f"y[{i}, {j}]"
-                raise ValueError(f"{where}={float(row[j])!r} is "
-                                 + ("infinite; infinite samples are always rejected" if np.isinf(row[j]) else
-                                    "NaN; pass nan_policy='predict' to treat NaN samples as missing"))
+                raise status_error(BAD_INF if np.isinf(row[j]) else BAD_NAN, i, j, y2)
             buf.append((row.copy(), float(tt[i]) if tt.shape[0] else None))
             vals = start_fit(buf, self.h, self.n_estimates, self.reset_at)
             # channel by channel: a channel's state is then the one it has in a stream of its own
