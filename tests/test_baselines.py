@@ -677,3 +677,56 @@ def test_initial_ramp_overflow_is_an_overflow_error_not_a_warning(name):
         warnings.simplefilter("error")
         with pytest.raises(OverflowError, match="overflowed at sample 0"):
             d.process(np.zeros(4))
+
+
+# ------------------------------------------------------------ the recursive baselines as kernel steps
+TRACKERS = ("backward_difference", "alpha_beta", "kalman_ca", "zero")
+
+
+@pytest.mark.parametrize("name", TRACKERS)
+def test_recursive_baselines_are_kernel_steps_tuned_through_process(name):
+    from sihd.kernels import trackers as KT
+
+    cls = sihd.get_method(name)
+    want = {"backward_difference": KT.BACKWARD_DIFFERENCE, "zero": KT.ZERO}.get(name, KT.ALPHA_BETA_GAMMA)
+    assert cls.kernel is want and sihd.kernels.registered(cls.kernel) is want
+    assert not cls.kernel.prior  # the state holds the estimates at the current sample
+    # the tuner builds each candidate (the constructor's checks) and scores it by process()
+    assert cls.tune_by_kernel is False
+    d = sihd.make(name, H, **PARAMS[name])
+    assert len(d.consts) == cls.kernel.nconst and d.consts["h"] == H
+
+
+def test_tracker_constants_are_the_gains_at_the_period():
+    d = sihd.make("alpha_beta", 0.3, alpha=0.4, beta=0.08, gamma=0.004)
+    assert d.consts == {"h": 0.3, "alpha": 0.4, "beta_h": 0.08 / 0.3, "gamma_h2": 2.0 * 0.004 / (0.3 * 0.3)}
+    k = sihd.make("kalman_ca", 0.3, q=2.0, r=0.5)
+    g = B.design.kalman_ca_unit_gain(0.3, 2.0, 0.5)
+    assert k.consts == {"h": 0.3, "alpha": g[0], "beta_h": g[1] / 0.3, "gamma_h2": 2.0 * (g[2] / 2.0) / (0.3 * 0.3)}
+    np.testing.assert_array_equal(k.gain, B.kalman_ca_gain(0.3, 2.0, 0.5))
+    rows = B.KalmanCA.kernel_rows({"q": np.array([2.0, 30.0]), "r": 0.5}, 2, h=0.3)
+    assert rows[0].tolist() == [g[0], g[1], g[2] / 2.0] and rows.shape == (2, 3)
+    with pytest.raises(TypeError, match="needs the period h"):
+        B.KalmanCA.kernel_rows({"q": 2.0}, 1)
+
+
+@pytest.mark.parametrize("name", TRACKERS)
+def test_recursive_baselines_channels_interleaved_equal_one_at_a_time(name):
+    # five channels: one group of four interleaved (two-state steps) and one alone
+    y = _sig(400, m=5, seed=4)
+    y[[17, 90], 2] = np.nan
+    d = sihd.make(name, H, nan_policy="predict", **PARAMS[name])
+    x = d.process(y).x
+    for j in range(5):
+        one = sihd.make(name, H, nan_policy="predict", **PARAMS[name]).process(y[:, j]).x
+        assert np.array_equal(x[:, j], one)
+
+
+@pytest.mark.parametrize("name", TRACKERS)
+def test_recursive_baselines_step_is_the_specialized_kernel_step(name):
+    y = _sig(50)
+    d = sihd.make(name, H, **PARAMS[name])
+    got = [d.step(float(v)) for v in y]
+    assert "step" in vars(d)  # the one-sample path made from the kernel's step source
+    want = sihd.make(name, H, **PARAMS[name]).process(y).x
+    assert np.array_equal(np.array(got), want)

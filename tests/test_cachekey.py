@@ -91,11 +91,13 @@ def _reachable_files(d):
 
 def test_the_survey_finds_the_cached_loops():
     names = {d.py_func.__qualname__ for d in _cached_dispatchers()}
-    sihd2 = kernels.KERNELS["sihd2"]
-    tail = f"k{sihd2.code}_sihd2_{sihd2.key:014x}"
+    tails = {name: f"k{kernels.KERNELS[name].code}_{name}_{kernels.KERNELS[name].key:014x}"
+             for name in ("sihd2", "backward_difference", "alpha_beta_gamma", "zero")}
+    tail = tails["sihd2"]
     for expected in (f"run_{tail}", f"run_grouped_{tail}", f"population_sse_{tail}",
-                     f"population_sensitivity_{tail}", "_make.<locals>.backward_difference",
-                     "_make.<locals>.alpha_beta_gamma", "paper_consts", "iterate_kernel"):
+                     f"population_sensitivity_{tail}", f"run_{tails['backward_difference']}",
+                     f"run_{tails['alpha_beta_gamma']}", f"run_grouped_{tails['zero']}", "fir_pair",
+                     "paper_consts", "iterate_kernel"):
         assert expected in names
 
 

@@ -27,10 +27,11 @@ quantities these are. The Butterworth filters are designed by
 :func:`scipy.signal.sosfilt` with their state ``zi`` kept per channel; the
 Savitzky-Golay taps are a least-squares fit (:mod:`sihd.baselines.design`,
 with the abscissae scaled to [-1, 1], a Legendre basis and a QR
-factorisation). The per-sample recursions that scipy does not run (the
-tracking filters, the backward difference with its NaN and timestamp
-handling, the two Savitzky-Golay FIR sums, the zero estimator) are the numba
-loops of :mod:`sihd.kernels.baselines`.
+factorisation). The recursions that scipy does not run (the tracking
+filters, the backward difference with its NaN and timestamp handling, the
+zero estimator) are kernel steps (:mod:`sihd.kernels.trackers`) run by the
+generic loops of :mod:`sihd.kernels.loops`, as the paper's schemes are; the
+two Savitzky-Golay FIR sums are the numba loop of :mod:`sihd.kernels.fir`.
 
 Initial state
 -------------

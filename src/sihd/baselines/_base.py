@@ -1,13 +1,20 @@
 """Machinery the baseline classes share: status handling, the state-shape check, the ramp start,
-and the linear filters' run over a block with NaN samples predicted.
+the linear filters' run over a block with NaN samples predicted, and the base of the baselines
+whose recursion is a kernel step (:mod:`sihd.kernels.trackers`).
 """
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 
+from .._status import status_error
+from .._validation import Range
 from ..base import Differentiator
-from ..kernels.sample import BAD_INF, BAD_NAN, BAD_OVERFLOW
+from ..kernels.sample import BAD_INF, BAD_NAN, BAD_OVERFLOW, BAD_STEP
+from ..schemes._kernel import KernelScheme
+
 
 class _Baseline(Differentiator):
     """Common plumbing: status handling and the state-shape check."""
@@ -23,27 +30,8 @@ class _Baseline(Differentiator):
             )
 
     def _raise(self, status, k, j, y):
-        m = self._st.shape[0]
-        where = f"y[{k}]" if m == 1 else f"y[{k}, {j}]"
-        if status == BAD_OVERFLOW:
-            raise OverflowError(
-                f"the estimate of {type(self).__name__} overflowed at sample {k} (channel {j})"
-            )
-        value = float(y[k, j])
-        if status == BAD_NAN:
-            raise ValueError(f"{where}={value!r} is NaN; pass nan_policy='predict' to treat NaN samples as missing")
-        raise ValueError(f"{where}={value!r} is infinite; infinite samples are always rejected")
-
-    def _raise_step(self, k, t, t_prev, allowed):
-        """ValueError for the step into sample ``k`` of timestamps ``t``, outside ``allowed``."""
-        if k > 0:
-            a, b, which = float(t[k]), float(t[k - 1]), f"t[{k}] - t[{k - 1}]"
-        else:
-            a, b, which = float(t[0]), float(t_prev), "t[0] - (the last timestamp already processed)"
-        raise ValueError(
-            f"the step {which} = {a!r} - {b!r} = {a - b!r} s is out of range: "
-            f"{type(self).__name__} needs every step {allowed} s"
-        )
+        raise status_error(status, k, j, y, overflow=f"the estimate of {type(self).__name__} overflowed at "
+                                                      f"sample {k} (channel {j})")
 
     def _ensure_state(self, y2):
         # an initial ramp too steep for float64 (x2*h, or a filter's steady state, overflowing) gives a
@@ -56,6 +44,39 @@ class _Baseline(Differentiator):
         c = y0.copy() if x1 is None else np.broadcast_to(np.asarray(x1, dtype=np.float64), (m,)).copy()
         v = np.zeros(m) if x2 is None else np.broadcast_to(np.asarray(x2, dtype=np.float64), (m,)).copy()
         return c, v
+
+
+class _KernelBaseline(_Baseline, KernelScheme):
+    """A baseline whose recursion is a kernel step, run by the generic loops (:class:`KernelScheme`).
+
+    It keeps the baselines' messages, their ramp start (each class's
+    ``_init_state``) and their tuning: each candidate built and scored by
+    :meth:`process` (``tune_by_kernel = False``), so that the tuner refuses
+    what the constructor refuses and sums the SSE as :func:`sihd.metrics.sse`.
+    """
+
+    tune_by_kernel = False
+    #: the periods (s) the step can use, or None (any period); an irregular step outside raises ValueError
+    steps: ClassVar[Range | None] = None
+
+    def _width(self) -> int:
+        return self.kernel.width
+
+    def _run(self, y, t, t_prev):
+        self._check_state()
+        if self.steps is not None and t.shape[0]:
+            # the step of each sample (sihd.kernels.loops.period), checked before the loop runs
+            hk = np.empty(t.shape[0])
+            hk[1:] = t[1:] - t[:-1]
+            hk[0] = t[0] - t_prev if t_prev == t_prev else self.h
+            r = self.steps
+            ok = (hk >= r.lo) if r.lo_closed else (hk > r.lo)
+            ok &= (hk <= r.hi) if r.hi_closed else (hk < r.hi)
+            bad = np.flatnonzero(~ok)
+            if bad.size:
+                raise status_error(BAD_STEP, int(bad[0]), 0, y, t=t, t_prev=t_prev,
+                                   needs=f"{type(self).__name__} needs every step {r} s")
+        return super()._run(y, t, t_prev)
 
 
 class _LinearFilter(_Baseline):

@@ -1,20 +1,20 @@
 """Finite differences: the backward difference and the always-zero estimate (the floor to beat).
 
-Both run per-sample numba loops (:mod:`sihd.kernels.baselines`), which
-handle NaN samples and, for the backward difference, irregular timestamps.
+Both are kernel steps (:mod:`sihd.kernels.trackers`) run by the generic loops,
+which handle NaN samples and irregular timestamps.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..kernels import baselines as KB
-from ..kernels.sample import OK
-from ._base import _Baseline
+from ..kernels.trackers import BACKWARD_DIFFERENCE, ZERO
+from ._base import _KernelBaseline
 
 __all__ = ["BackwardDifference", "Zero"]
 
-class BackwardDifference(_Baseline):
+
+class BackwardDifference(_KernelBaseline):
     """Backward difference: ``x2(k) = (y(k) - y(k-1)) / h``, ``x1(k) = y(k)``.
 
     The first sample is differenced against ``x1 - h*x2`` with ``x1``,
@@ -41,24 +41,16 @@ class BackwardDifference(_Baseline):
 
     method = "backward_difference"
     label = "backward difference"
+    kernel = BACKWARD_DIFFERENCE
+    const_names = ("h",)
 
     def _init_state(self, y0, x1, x2):
         c, v = self._ramp(y0, x1, x2)
         # the sample before the first one, on the ramp through x1 with slope x2
         return np.stack([c - v * self.h, v], axis=1)
 
-    def _run(self, y, t, t_prev):
-        self._check_state()
-        n, m = y.shape
-        out1 = np.empty((n, m))
-        out2 = np.empty((n, m))
-        s, k, j = KB.backward_difference(y, t, t_prev, self.h, self._st, self.nan_policy == "predict", out1, out2)
-        if s != OK:
-            self._raise(s, k, j, y)
-        return out1, out2
 
-
-class Zero(_Baseline):
+class Zero(_KernelBaseline):
     """The always-zero derivative estimate: ``x2 = 0``, ``x1(k) = y(k)``.
 
     The floor every differentiator must beat: its RMSE is the RMS of the
@@ -68,17 +60,9 @@ class Zero(_Baseline):
 
     method = "zero"
     label = "zero"
+    kernel = ZERO
+    const_names = ("h",)
 
     def _init_state(self, y0, x1, x2):
         c, _ = self._ramp(y0, x1, None)
         return np.stack([c, np.zeros_like(c)], axis=1)
-
-    def _run(self, y, t, t_prev):
-        self._check_state()
-        n, m = y.shape
-        out1 = np.empty((n, m))
-        out2 = np.empty((n, m))
-        s, k, j = KB.zero(y, self._st, self.nan_policy == "predict", out1, out2)
-        if s != OK:
-            self._raise(s, k, j, y)
-        return out1, out2

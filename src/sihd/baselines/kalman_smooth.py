@@ -1,9 +1,9 @@
 """Tracking filters: the alpha-beta(-gamma) filter and the steady-state Kalman filter.
 
-Both hold a state (x, v, a) per channel and run the same numba loop
-(:func:`sihd.kernels.baselines.alpha_beta_gamma`); the Kalman filter's gains
-are those of the stationary filter of a constant-acceleration model
-(:func:`sihd.baselines.design.kalman_ca_gain`).
+Both hold a state (x, v, a) per channel and run the same kernel step
+(:func:`sihd.kernels.trackers.step_alpha_beta_gamma`) through the generic
+loops; the Kalman filter's gains are those of the stationary filter of a
+constant-acceleration model (:func:`sihd.baselines.design.kalman_ca_gain`).
 """
 
 from __future__ import annotations
@@ -11,23 +11,29 @@ from __future__ import annotations
 import numpy as np
 
 from .._validation import POSITIVE, Range
-from ..kernels import baselines as KB
-from ..kernels.sample import BAD_STEP, OK
+from ..kernels.trackers import ALPHA_BETA_GAMMA, H_MAX, H_MIN
 from ..space import Param, SearchSpace
-from ._base import _Baseline
+from ._base import _KernelBaseline
 from .design import closed_loop, kalman_ca_unit_gain, scale_gain
 
 __all__ = ["AlphaBeta", "KalmanCA"]
 
 #: periods a tracking filter can use: h**2 and 1/h**2 then stay far from the float64 limits
-_TRACKER_STEPS = Range(KB.H_MIN, KB.H_MAX)
+_TRACKER_STEPS = Range(H_MIN, H_MAX)
 
 
-class _Tracker(_Baseline):
-    """State (x, v, a) per channel run by :func:`KB.alpha_beta_gamma`."""
+class _Tracker(_KernelBaseline):
+    """State (x, v, a) per channel, run by the kernel :data:`sihd.kernels.trackers.ALPHA_BETA_GAMMA`.
 
-    def _width(self):
-        return 3
+    The kernel's parameter vector is the gains ``(alpha, beta, gamma)`` of
+    the alpha-beta-gamma filter; its constants ``h``, ``alpha``, ``beta/h``
+    and ``2*gamma/h**2``.
+    """
+
+    kernel = ALPHA_BETA_GAMMA
+    kernel_params = ("alpha", "beta", "gamma")
+    const_names = ("h", "alpha", "beta_h", "gamma_h2")
+    steps = _TRACKER_STEPS
 
     def _check_h(self):
         if not _TRACKER_STEPS.contains(self.h):
@@ -36,27 +42,10 @@ class _Tracker(_Baseline):
                 "(its recursion uses h**2 and 1/h**2, which must stay far from the float64 limits)"
             )
 
-    def _gains(self) -> tuple[float, float, float]:
-        raise NotImplementedError
-
     def _init_state(self, y0, x1, x2):
         c, v = self._ramp(y0, x1, x2)
         # state before the first sample, so that the prediction lands on x1
         return np.stack([c - v * self.h, v, np.zeros_like(c)], axis=1)
-
-    def _run(self, y, t, t_prev):
-        self._check_state()
-        n, m = y.shape
-        out1 = np.empty((n, m))
-        out2 = np.empty((n, m))
-        ga, gb, gg = self._g
-        s, k, j = KB.alpha_beta_gamma(y, t, t_prev, self.h, ga, gb, gg, self._st, self.nan_policy == "predict", out1, out2)
-        if s == BAD_STEP:
-            self._raise_step(k, t, t_prev, _TRACKER_STEPS)
-        if s != OK:
-            self._raise(s, k, j, y)
-        return out1, out2
-
 
 
 class AlphaBeta(_Tracker):
@@ -107,8 +96,7 @@ class AlphaBeta(_Tracker):
     def _setup(self):
         self._check_h()
         p = self._params
-        self._g = (p["alpha"], p["beta"], p["gamma"])
-        A = closed_loop(*self._g, 1.0)
+        A = closed_loop(p["alpha"], p["beta"], p["gamma"], 1.0)
         if p["gamma"] == 0.0:
             A = A[:2, :2]  # the acceleration is not estimated
         rho = float(np.max(np.abs(np.linalg.eigvals(A))))
@@ -118,6 +106,7 @@ class AlphaBeta(_Tracker):
                 f"unstable (closed-loop spectral radius {rho:.6g} >= 1 in float64, which also rejects gains so "
                 "small that the radius rounds to 1); for gamma = 0 it needs 2*alpha + beta < 4"
             )
+        super()._setup()
 
 
 class KalmanCA(_Tracker):
@@ -166,9 +155,37 @@ class KalmanCA(_Tracker):
     param_ranges = {"q": POSITIVE, "r": POSITIVE}
     defaults = {"q": 1.0, "r": 1.0}
 
+    @classmethod
+    def kernel_rows(cls, params, npop: int, h: float | None = None) -> np.ndarray:
+        """The alpha-beta-gamma gains ``(K0, K1*h, K2*h**2/2)`` of ``npop`` candidates, shape (npop, 3).
+
+        ``params`` maps ``q`` and ``r`` to scalars or (npop,) arrays (the
+        defaults fill the rest); the gains depend on the period ``h`` (s),
+        which is therefore required. Each candidate's gain is solved in
+        NumPy (:func:`~sihd.baselines.design.kalman_ca_unit_gain`, which
+        raises ValueError for ``q*h**5/r < 1e-60``).
+        """
+        if h is None:
+            raise TypeError("KalmanCA.kernel_rows needs the period h: the Kalman gains depend on q*h**5/r")
+        full = {**cls.defaults, **cls.fixed, **params}
+        q = np.broadcast_to(np.asarray(full["q"], dtype=np.float64), (npop,))
+        r = np.broadcast_to(np.asarray(full["r"], dtype=np.float64), (npop,))
+        P = np.empty((npop, 3))
+        for i in range(npop):
+            P[i] = _tracker_gains(kalman_ca_unit_gain(h, float(q[i]), float(r[i])))
+        return P
+
+    def _kernel_vector(self) -> np.ndarray:
+        return np.array(_tracker_gains(self._unit_gain))
+
     def _setup(self):
         self._check_h()
         p = self._params
-        g = kalman_ca_unit_gain(self.h, p["q"], p["r"])
-        self.gain = scale_gain(g, self.h)
-        self._g = (float(g[0]), float(g[1]), float(g[2]) / 2.0)
+        self._unit_gain = kalman_ca_unit_gain(self.h, p["q"], p["r"])
+        self.gain = scale_gain(self._unit_gain, self.h)
+        super()._setup()
+
+
+def _tracker_gains(g) -> tuple[float, float, float]:
+    """The alpha-beta-gamma gains of the unit-period Kalman gain ``g = (K0, K1*h, K2*h**2)``."""
+    return float(g[0]), float(g[1]), float(g[2]) / 2.0

@@ -3,7 +3,7 @@
 The least-squares polynomial over a trailing window, evaluated (and
 differentiated) at the newest sample: two FIR filters whose taps are designed
 in :mod:`sihd.baselines.design` (:func:`~sihd.baselines.design.sg_end_taps`)
-and run by a numba loop of :mod:`sihd.kernels.baselines`.
+and run by the numba loop of :mod:`sihd.kernels.fir`.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._validation import Range, check_real
-from ..kernels import baselines as KB
+from ..kernels.fir import fir_pair
 from ..space import Param, SearchSpace
 from ._base import _LinearFilter
 from .design import SG_GAIN_MAX, SG_MOMENT_TOL, sg_end_taps, sg_max_degree
@@ -136,5 +136,5 @@ class SavitzkyGolayCausal(_LinearFilter):
         x1 = np.empty((n, m))
         x2 = np.empty((n, m))
         new = st.copy()
-        KB.fir_pair(y, self._b0, self._b1, self.h, new, x1, x2)
+        fir_pair(y, self._b0, self._b1, self.h, new, x1, x2)
         return x1, x2, new

@@ -1,4 +1,4 @@
-"""Every numba function of sihd: steps, loops, population scoring, baselines' loops.
+"""Every numba function of sihd: steps, loops, population scoring, the Savitzky-Golay FIR pair.
 
 Plain floats and arrays in, status codes and arrays out; no validation and no
 allocation per sample. The Python objects of :mod:`sihd.schemes`,
@@ -16,7 +16,8 @@ module                 holds
 ``levant``             Levant's arbitrary-order differentiator and its filtering version
 ``registry``           :func:`register`, the table of kernels by name
 ``loops``              blocks, interleaved channels, candidate populations
-``baselines``          backward difference, alpha-beta-gamma, FIR pair, zero
+``trackers``           the recursive baselines: backward difference, alpha-beta-gamma, zero
+``fir``                the FIR pair of the causal Savitzky-Golay filter (a window, not a step)
 ``theory``             the scalar map (4)-(5) and the double integrator (13)
 ``python``             the steps as plain Python, for one sample at a time, from checked sources
 ``cachekey``           the key that ties numba's disk cache to these sources
@@ -26,7 +27,7 @@ module                 holds
 import numpy as np
 
 from .registry import KERNELS, Kernel, by_code, register, registered
-from . import paper, linear, sihdn, levant  # noqa: F401  (each registers its kernels)
+from . import paper, linear, sihdn, levant, trackers  # noqa: F401  (each registers its kernels)
 from .loops import make_kernels
 from . import notice  # noqa: F401  (the compile notice: registered on import)
 from .python import KernelSource, SourceProblem, Unsupported, capture_source, one_sample_step, python_version

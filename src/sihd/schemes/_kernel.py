@@ -4,21 +4,18 @@ from __future__ import annotations
 
 import os
 from concurrent.futures import ThreadPoolExecutor
+from typing import ClassVar
 
 import numba
 import numpy as np
 
 from .. import kernels as K
+from .._status import status_error
 from ..base import Differentiator
 
 #: channel count and sample count above which channels run on several threads
 _PARALLEL_MIN_CHANNELS = 2
 _PARALLEL_MIN_WORK = 200_000
-
-_MESSAGES = {
-    K.BAD_NAN: "is NaN; pass nan_policy='predict' to treat NaN samples as missing",
-    K.BAD_INF: "is infinite; infinite samples are always rejected",
-}
 
 _POOL = None
 
@@ -54,6 +51,12 @@ class KernelScheme(Differentiator):
 
     kernel_params: tuple = ()
     const_names: tuple = ()
+    #: whether the tuner runs candidates through the kernel's population loops: the SSE of a whole
+    #: population in one parallel call (:func:`sihd.kernels.sse_population`), and among candidates
+    #: within 1e-6 of the best score the one least sensitive to a 1-ulp change of a sample
+    #: (:func:`sihd.tuning.sensitivity.prefer_insensitive`); False: each candidate is built (its
+    #: constructor's checks included) and scored by :meth:`process`, as a method without a kernel is
+    tune_by_kernel: ClassVar[bool] = True
 
     # ------------------------------------------------------------ the kernel
     @classmethod
@@ -72,10 +75,14 @@ class KernelScheme(Differentiator):
     @classmethod
     def kernel_sizes(cls, params) -> tuple[int, int]:
         """``(number of constants, state width)`` of the kernel for these parameters."""
-        return len(cls.const_names), 2
+        return len(cls.const_names), cls.kernel.width
+
+    def _kernel_vector(self) -> np.ndarray:
+        """This object's kernel parameter vector: :meth:`kernel_rows` of its parameters."""
+        return self.kernel_rows(self._params, 1)[0]
 
     def _setup(self) -> None:
-        self._p = np.ascontiguousarray(self.kernel_rows(self._params, 1)[0])
+        self._p = np.ascontiguousarray(self._kernel_vector(), dtype=np.float64)
         self._c = np.empty(self.kernel_sizes(self._params)[0])
         K.compute_consts(self.kernel, self._p, self.h, self._c)
         self._k = K.kernels_for(self.kernel)
@@ -113,15 +120,14 @@ class KernelScheme(Differentiator):
     def _describe(self) -> str:
         return ", ".join(f"{k}={v:g}" for k, v in self.params.items())
 
-    def _raise(self, status: int, k: int, j: int, value: float) -> None:
-        where = f"y[{k}]" if self._st.shape[0] == 1 else f"y[{k}, {j}]"
-        if status == K.BAD_OVERFLOW:
-            raise OverflowError(
-                f"the estimate overflowed to a non-finite value at sample {k} (channel {j}); "
+    def _overflow_text(self, k: int, j: int) -> str:
+        """The message of the OverflowError when the state overflows at sample ``k`` of channel ``j``."""
+        return (f"the estimate overflowed to a non-finite value at sample {k} (channel {j}); "
                 f"{type(self).__name__}({self._describe()}) is unstable on this input: "
-                "reduce the gains (mu, lambda1, lambda2) or h"
-            )
-        raise ValueError(f"{where}={value!r} {_MESSAGES[status]}")
+                "reduce the gains (mu, lambda1, lambda2) or h")
+
+    def _raise(self, status: int, k: int, j: int, y: np.ndarray) -> None:
+        raise status_error(status, k, j, y, overflow=self._overflow_text(k, j))
 
     def _run(self, y, t, t_prev):
         n, m = y.shape
@@ -144,7 +150,7 @@ class KernelScheme(Differentiator):
         if s != K.OK:
             if saved is not None:
                 st[:] = saved
-            self._raise(s, k, j, float(y[k, j]))
+            self._raise(s, k, j, y)
         return out
 
     def _run_threads(self, y, t, t_prev, h_prev, predict, out, nchunks):
