@@ -4,7 +4,8 @@ Build: ``python -m sphinx -W --keep-going -b html docs build/docs``
 (requires ``pip install ".[docs]"``). The guide is the Markdown of docs/*.md
 (MyST); the API reference is generated at build time from the numpydoc
 docstrings of the modules below (docs/_ext/sihd_api.py) and the command-line
-reference from the command's own parser (docs/_ext/sihd_cli.py).
+reference from the command's own parser (docs/_ext/sihd_cli.py), and the table of methods
+from the registry (docs/_ext/sihd_methods.py).
 """
 
 import os
@@ -29,6 +30,7 @@ extensions = [
     "sihd_api",
     "sihd_cli",
     "sihd_abs",
+    "sihd_methods",
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
