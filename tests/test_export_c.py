@@ -156,7 +156,7 @@ def test_constants_17_digits_and_no_pow_when_unsaturated():
 
 def test_emitted_not_hand_written():
     # every exportable method's step comes from its kernel, but the implicit homogeneous scheme's (a loop)
-    hand = {m for m, cls in EXPORTABLE.items() if getattr(cls, "c_step", None) is not None}
+    hand = {m for m, cls in EXPORTABLE.items() if cls.c_step is not None}
     assert hand == {"implicit_homogeneous"}
     for m in EXPORTABLE:
         source = generate_c(sihd.make(m, H, **CASES[m][1]))[1]

@@ -31,7 +31,6 @@ import numpy as np
 from . import _frames
 from ._fastpath import FastPath
 from ._startup import NO_TIMES, StartUp
-from ._startup import start_fit as _start_fit  # noqa: F401 - sihd.offline imports it from here
 from ._validation import (POSITIVE, Range, as_real_values, as_signal, as_times, check_choice, check_int, check_param,
                           check_real)
 

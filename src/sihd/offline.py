@@ -51,7 +51,8 @@ import math
 import numpy as np
 
 from ._validation import POSITIVE, as_signal, as_times, check_choice, check_int, check_real
-from .base import Differentiator, Estimate, _start_fit
+from ._startup import start_fit
+from .base import Differentiator, Estimate
 from .methods import make
 
 __all__ = ["estimate", "differentiate", "at_samples", "predicts_next_sample", "zero_phase_gain", "flat_family",
@@ -172,7 +173,7 @@ def estimate(y, h: float, method: str = "sihd2", *, t=None, causal: bool = False
             if not np.all(np.isfinite(yy[0])):
                 raise ValueError(f"the first sample of each pass (y[0] and y[-1]) must be finite, got {yy[0]!r}")
             rows = [(yy[i], None if ts is None else float(ts[i])) for i in range(k)]
-            vals = _start_fit(rows, obj.h, obj.n_estimates, obj.reset_at, first=True)
+            vals = start_fit(rows, obj.h, obj.n_estimates, obj.reset_at, first=True)
             obj.reset(*vals[:2], **{f"x{q + 1}": vals[q] for q in range(2, len(vals))})
         return at_samples(obj, obj.process(yy, ts).x, ts)
 
