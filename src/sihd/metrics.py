@@ -105,6 +105,52 @@ def rms(x, start: int | None = None) -> float:
     return float(np.sqrt(np.mean(a[i0:] * a[i0:])))
 
 
+def finite_rms(x, start: int | None = None) -> float:
+    """Root mean square of the finite values of ``x[start:]``, every record pooled.
+
+    The figure the command line reports for a whole file: samples where an
+    estimate is missing or overflowed (NaN, +-inf) are left out instead of
+    making the result NaN, and the records (columns) of an (n, r) array are
+    pooled into one mean (unlike :func:`sse`, which averages per-record
+    means).
+
+    Parameters
+    ----------
+    x : array_like, shape (n,) or (n, r)
+        Values (an error, a reference), n >= 1.
+    start : int, optional
+        First sample used, in [0, n - 1]; default ``n // 2``.
+
+    Returns
+    -------
+    float
+        ``sqrt(mean(v**2))`` over the finite values ``v`` of ``x[start:]``;
+        NaN when none is finite.
+
+    See Also
+    --------
+    rms : the same for a finite 1-D record.
+    rmse : the root of the paper's SSE.
+
+    Examples
+    --------
+    >>> finite_rms([9.0, 9.0, 3.0, float("nan"), -4.0], start=2)
+    3.5355339059327378
+    >>> finite_rms([[1.0, 1.0], [3.0, 4.0]], start=1)
+    3.5355339059327378
+    """
+    a = np.asarray(x, dtype=np.float64)
+    if a.ndim not in (1, 2) or a.shape[0] < 1:
+        raise ValueError(f"x must have shape (n,) or (n, r) with n >= 1, got shape {a.shape}")
+    seg = a[_start(a.shape[0], start):]
+    ok = np.isfinite(seg)
+    if not ok.all():
+        seg = seg[ok]
+    if seg.size == 0:
+        return float("nan")
+    return float(np.sqrt(np.mean(seg * seg)))
+
+
 def rmse(estimate, reference, start: int | None = None) -> float:
     """Root mean square error over the second half: ``sqrt(sse(...))``.
 
