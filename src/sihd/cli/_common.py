@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import io
 import math
 import os
 import sys
@@ -10,12 +11,12 @@ import sys
 import numpy as np
 
 from ..errors import InputError, OutputExistsError
-from ..io import REGULAR_RTOL, check_vectors, check_writable_format, read_table, sampling_steps
+from ..io import REGULAR_RTOL, atomic_write_bytes, check_vectors, check_writable_format, read_table, sampling_steps
 from ..methods import get_method
 from ..params_io import load_params, validate_params
 
 __all__ = ["add_common", "parse_kv", "resolve_method", "load_signal", "sampling_for", "complete_records",
-           "check_output", "want_bar", "isatty"]
+           "check_output", "write_figure", "want_bar", "isatty"]
 
 #: samples x channels above which a progress bar is shown (on a terminal)
 _BAR_MIN_WORK = 2_000_000
@@ -342,6 +343,20 @@ def check_output(path, force: bool) -> None:
     check_writable_format(path)
     if path != "-" and not force and os.path.lexists(path):
         raise OutputExistsError(f"{path}: already exists (use --force to replace it)")
+
+
+def write_figure(path, force: bool, draw, *args) -> None:
+    """Write the figure ``draw(target, *args, fmt=...)`` draws into ``path``, atomically.
+
+    The format is PDF or SVG when ``path`` ends so (in any case), PNG
+    otherwise; the figure is drawn into memory first, so that an
+    interrupted run leaves no partial file (:func:`sihd.io.atomic_write_bytes`).
+    """
+    low = str(path).lower()
+    fmt = low.rsplit(".", 1)[1] if low.endswith((".pdf", ".svg")) else "png"
+    buf = io.BytesIO()
+    draw(buf, *args, fmt=fmt)
+    atomic_write_bytes(path, buf.getvalue(), force=force)
 
 
 def want_bar(args, work: int) -> bool:
