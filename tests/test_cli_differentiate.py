@@ -8,7 +8,7 @@ import pytest
 import sihd
 from sihd.tuning.reference_free import tune_reference_free
 from sihd.cli import main
-from sihd.cli.differentiate import default_tuning
+from sihd.tuning.default import default_tuning
 from sihd.io import read_table, write_table
 from sihd.params_io import load_params
 

@@ -32,30 +32,19 @@ from __future__ import annotations
 
 import argparse
 import glob
-import io
-import math
 import os
 import sys
-import time
 
 import numpy as np
 
 from ..errors import InputError, OutputExistsError
-from ..io import atomic_write_bytes, check_new_file, table_format, write_table
+from ..io import check_new_file, table_format, write_table
 from ..methods import make
-from ._common import add_common, format_params, load_signal, resolve_method, sampling_for, want_bar
+from ..metrics import finite_rms
+from ._common import add_common, format_params, load_signal, resolve_method, sampling_for, want_bar, write_figure
 
 #: samples per block given to the differentiator (the progress bar moves once per block)
 _BLOCK = 500_000
-
-#: at most this many samples (the first ones) are used by the default tuning
-_TUNE_MAX_SAMPLES = 50_000
-
-#: fewest samples the default tuning accepts
-_TUNE_MIN_SAMPLES = 20
-
-#: points per curve drawn by --plot at most (longer records are drawn with a stride)
-_PLOT_MAX_POINTS = 50_000
 
 #: file name endings taken from a directory given as input
 _INPUT_SUFFIXES = (".csv", ".npz", ".mat", ".parquet")
@@ -168,82 +157,6 @@ def params_path(output: str) -> str:
     return (root if ext else output) + ".params.toml"
 
 
-# ------------------------------------------------------------------- the default tuning
-def default_tuning(method: str | None, y: np.ndarray, h: float, *, progress=False,
-                   derivatives: int = 1) -> tuple[str, dict, dict]:
-    """Choose the parameters for a file given without any: reference-free tuning.
-
-    Parameters
-    ----------
-    method : str or None
-        The method asked for (``--method``); None: the one of SIHD-2, SIHD-3
-        and SIHD-4 (those estimating ``derivatives`` derivatives) of least
-        reference-free criterion.
-    y : ndarray, shape (n, m)
-        The file's columns (channels, tuned together as records of one signal).
-    h : float
-        Sampling period in seconds.
-    progress : bool or None
-        Progress bar of the tuner (None: on a terminal).
-    derivatives : int
-        The derivatives the output needs (``--derivatives``).
-
-    Returns
-    -------
-    method : str
-        The method to run.
-    params : dict
-        Its parameters (``h`` excluded).
-    info : dict
-        ``criterion`` (text), ``first``/``last`` (the samples tuned on), ``of``
-        (the samples of the record), ``elapsed`` (seconds), ``score``;
-        ``note`` when nothing was tuned.
-
-    The samples used are the longest stretch of rows without a missing
-    sample, at most the first ``_TUNE_MAX_SAMPLES`` of it; the criterion is
-    :func:`sihd.tuning.tune_reference_free` (:mod:`sihd.tuning.criteria`, its window
-    chosen from the signal, samples around kinks of the signal left out).
-    """
-    from ..tuning import get_space  # only when tuning: scipy.optimize is slow to import
-    from ..tuning.reference_free import REFERENCE_FREE_METHODS, tune_reference_free
-
-    t0 = time.perf_counter()
-    if method is not None:
-        try:
-            get_space(method)
-        except (KeyError, ValueError):
-            return method, {}, {"note": f"{method} has no parameters to tune: its defaults are used",
-                                "elapsed": time.perf_counter() - t0}
-        methods = (method,)
-    else:
-        methods = tuple(m for m in REFERENCE_FREE_METHODS if make(m, h).n_estimates > derivatives)
-    ok = np.all(np.isfinite(y), axis=1)
-    first, last = _longest_run(ok)
-    last = min(last, first + _TUNE_MAX_SAMPLES - 1)
-    n = last - first + 1 if ok.any() else 0
-    if n < _TUNE_MIN_SAMPLES:
-        raise InputError(f"{n} samples without a missing value are too few to tune on (need at least "
-                         f"{_TUNE_MIN_SAMPLES}): give --param/--params, or --raw for the untuned method")
-    res = tune_reference_free(y[first:last + 1], h, method, methods=methods, progress=progress)
-    tried = "" if len(methods) == 1 else f", the best of {', '.join(methods)}"
-    return res.method, dict(res.params), {
-        "criterion": f"reference-free criterion, window {res.window} samples chosen from the signal{tried}",
-        "first": first, "last": last, "of": int(y.shape[0]), "elapsed": time.perf_counter() - t0,
-        "score": res.score,
-    }
-
-
-def _longest_run(ok: np.ndarray) -> tuple[int, int]:
-    """First and last index of the longest run of True in ``ok`` (0, -1 when none)."""
-    if not ok.any():
-        return 0, -1
-    edges = np.diff(np.concatenate(([0], ok.astype(np.int8), [0])))
-    starts = np.flatnonzero(edges == 1)
-    ends = np.flatnonzero(edges == -1)
-    k = int(np.argmax(ends - starts))
-    return int(starts[k]), int(ends[k]) - 1
-
-
 # ------------------------------------------------------------------- one file
 def _check_args(args) -> tuple[str, dict, bool]:
     """Checks that do not need the data: (method, params, tuned?)."""
@@ -291,11 +204,13 @@ def _differentiate_file(args, path: str, output: str, say, *, progress=None) -> 
     d = make(method, h, nan_policy=args.nan_policy, **params)
     _check_order(d, method, K)
     if tuned:
+        from ..tuning.default import default_tuning  # only when tuning: scipy.optimize is slow to import
+
         try:
             method, params, info = default_tuning(args.method, y, float(h), derivatives=K,
                                                   progress=False if args.quiet else progress)
-        except InputError as exc:
-            raise InputError(f"{label}: {exc}") from None
+        except InputError as exc:  # too few complete samples
+            raise InputError(f"{label}: {exc}: give --param/--params, or --raw for the untuned method") from None
         d = make(method, h, nan_policy=args.nan_policy, **params)
         _check_order(d, method, K)
     tt = t if t is not None else np.arange(n) * d.h
@@ -334,15 +249,15 @@ def _differentiate_file(args, path: str, output: str, say, *, progress=None) -> 
         if not args.quiet:
             i0 = n // 2
             for j, (c, r) in enumerate(zip(columns, args.reference)):
-                e = x[i0:, j, 1] - ref[i0:, j]
-                e = e[np.isfinite(e)]
-                rmse = float(np.sqrt(np.mean(e ** 2))) if e.size else math.nan
+                rmse = finite_rms(x[:, j, 1] - ref[:, j], i0)
                 say(f"sihd differentiate: {c}_derivative against {r}: RMS error {rmse:.4g} "
                     f"over samples {i0}..{n - 1}")
     else:
         ref = None
     if args.plot:
-        _plot(args.plot, columns, y, x, ref, tt, method, args.force)
+        from ..plots.differentiate import estimate_figure  # only for --plot: matplotlib is slow to import
+
+        write_figure(args.plot, args.force, estimate_figure, columns, y, x, tt, method, ref)
         if not args.quiet:
             say(f"sihd differentiate: wrote {args.plot}")
 
@@ -376,36 +291,6 @@ def _say_tuned(say, label, method, d, info, pfile, h, t, args) -> None:
         f"reference ({info['criterion']}, samples {info['first']}..{info['last']} of {info['of']}"
         + (", at the median sampling period" if irregular else "")
         + f", {info['elapsed']:.2f} s): {format_params(chosen)}; {where}; --raw skips the tuning")
-
-
-def _plot(path, columns, y, x, ref, t, method, force) -> None:
-    """Signal and x1 above, x2 (and the reference) below; PNG (or .pdf/.svg) written atomically."""
-    import matplotlib  # only for --plot: slow to import
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    n = y.shape[0]
-    s = max(1, -(-n // _PLOT_MAX_POINTS))
-    fig, (a1, a2) = plt.subplots(2, 1, sharex=True, figsize=(8, 5.5))
-    for j, c in enumerate(columns):
-        a1.plot(t[::s], y[::s, j], lw=0.8, color="0.55", label=f"{c} (measured)" if j == 0 else None)
-        a1.plot(t[::s], x[::s, j, 0], lw=0.9, color=f"C{2 * j % 10}", label=f"{c}_value (x1)")
-        if ref is not None:
-            a2.plot(t[::s], ref[::s, j], lw=0.8, color="0.55", label="reference" if j == 0 else None)
-        a2.plot(t[::s], x[::s, j, 1], lw=0.9, color=f"C{(2 * j + 1) % 10}", label=f"{c}_derivative ({method})")
-    a1.set_ylabel(", ".join(columns))
-    a1.legend(loc="upper right", fontsize=8)
-    a2.set_ylabel("derivative (per s)")
-    a2.set_xlabel("t (s)" + (f", every {s}th sample drawn" if s > 1 else ""))
-    a2.legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
-    buf = io.BytesIO()
-    low = str(path).lower()
-    fmt = low.rsplit(".", 1)[1] if low.endswith((".pdf", ".svg")) else "png"
-    fig.savefig(buf, format=fmt, dpi=110)
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue(), force=force)
 
 
 # ------------------------------------------------------------------- several files

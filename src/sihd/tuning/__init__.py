@@ -13,7 +13,9 @@
   :class:`TuneResult`;
 - :mod:`.reference_free`: :func:`tune_reference_free`, tuning without a
   reference with the criterion's window (:func:`choose_window`) and the
-  method chosen from the data.
+  method chosen from the data;
+- :mod:`.default`: :func:`default_tuning`, the parameters of a record given
+  without any (what ``sihd differentiate`` runs on such a file).
 
 A space itself, :class:`~sihd.space.Param` and :class:`~sihd.space.SearchSpace`
 (which parameters are searched, over which bounds, on a linear or a log
@@ -43,6 +45,7 @@ _LAZY = {
     "space_of": "registry", "Objective": "objectives", "SSEObjective": "objectives",
     "TuneResult": "optimizer", "tune": "optimizer", "AmplitudeObjective": "objectives",
     "edge_weights": "objectives", "tune_reference_free": "reference_free", "choose_window": "reference_free",
+    "default_tuning": "default",
 }
 
 
@@ -58,5 +61,5 @@ def __getattr__(name):
 __all__ = [
     "SPACES", "KERNEL_CODES",
     "get_space", "space_of", "Objective", "SSEObjective", "AmplitudeObjective", "edge_weights", "TuneResult", "tune",
-    "tune_reference_free", "choose_window",
+    "tune_reference_free", "choose_window", "default_tuning",
 ]

@@ -1,0 +1,113 @@
+"""The parameters of a record given without any: reference-free tuning on its longest complete stretch.
+
+:func:`default_tuning` is what ``sihd differentiate`` runs on a file given
+without ``--param``, ``--params`` or ``--raw``: the method asked for (or the
+best of SIHD-2, SIHD-3 and SIHD-4) tuned by
+:func:`~sihd.tuning.reference_free.tune_reference_free` on the record
+itself.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..errors import InputError
+from ..methods import make
+from .reference_free import REFERENCE_FREE_METHODS, tune_reference_free
+from .registry import get_space
+
+__all__ = ["default_tuning", "MAX_SAMPLES", "MIN_SAMPLES"]
+
+#: at most this many samples (the first ones of the longest complete stretch) are tuned on
+MAX_SAMPLES = 50_000
+
+#: fewest samples without a missing value that are tuned on
+MIN_SAMPLES = 20
+
+
+def default_tuning(method: str | None, y: np.ndarray, h: float, *, progress=False,
+                   derivatives: int = 1) -> tuple[str, dict, dict]:
+    """Choose the parameters of a record given without any: reference-free tuning.
+
+    The samples used are the longest stretch of rows of ``y`` without a
+    missing (non-finite) sample, at most its first :data:`MAX_SAMPLES`; the
+    criterion is that of :func:`~sihd.tuning.reference_free.tune_reference_free`
+    (:mod:`sihd.tuning.criteria`, its window chosen from the signal, the
+    samples around kinks of the signal left out), with its default search.
+
+    Parameters
+    ----------
+    method : str or None
+        The method to tune; None: the one of SIHD-2, SIHD-3 and SIHD-4 (those
+        of them estimating ``derivatives`` derivatives) of least
+        reference-free criterion.
+    y : ndarray, shape (n, m)
+        The record's channels, tuned together as records of one signal.
+    h : float
+        Sampling period in seconds.
+    progress : bool or None
+        Progress bar of the tuner (None: on a terminal).
+    derivatives : int
+        The order of the highest derivative the output needs (>= 1).
+
+    Returns
+    -------
+    method : str
+        The method to run.
+    params : dict
+        Its parameters (``h`` excluded); empty when it has none to tune.
+    info : dict
+        ``criterion`` (what was minimized, as text), ``first``/``last`` (the
+        first and last sample tuned on), ``of`` (the samples of the record),
+        ``elapsed`` (seconds), ``score`` (the criterion's value); or, for a
+        method with no parameters to tune, only ``note`` (a sentence saying
+        so) and ``elapsed``.
+
+    Raises
+    ------
+    sihd.errors.InputError
+        When fewer than :data:`MIN_SAMPLES` samples in a row have no missing
+        value (the message says how many do).
+
+    See Also
+    --------
+    sihd.tuning.tune_reference_free : the tuning run on the chosen samples.
+    sihd.tuning.tune : tuning against a reference derivative.
+    """
+    t0 = time.perf_counter()
+    if method is not None:
+        try:
+            get_space(method)
+        except (KeyError, ValueError):
+            return method, {}, {"note": f"{method} has no parameters to tune: its defaults are used",
+                                "elapsed": time.perf_counter() - t0}
+        methods = (method,)
+    else:
+        methods = tuple(m for m in REFERENCE_FREE_METHODS if make(m, h).n_estimates > derivatives)
+    ok = np.all(np.isfinite(y), axis=1)
+    first, last = _longest_run(ok)
+    last = min(last, first + MAX_SAMPLES - 1)
+    n = last - first + 1 if ok.any() else 0
+    if n < MIN_SAMPLES:
+        raise InputError(f"{n} samples without a missing value are too few to tune on (need at least "
+                         f"{MIN_SAMPLES})")
+    res = tune_reference_free(y[first:last + 1], h, method, methods=methods, progress=progress)
+    tried = "" if len(methods) == 1 else f", the best of {', '.join(methods)}"
+    return res.method, dict(res.params), {
+        "criterion": f"reference-free criterion, window {res.window} samples chosen from the signal{tried}",
+        "first": first, "last": last, "of": int(y.shape[0]), "elapsed": time.perf_counter() - t0,
+        "score": res.score,
+    }
+
+
+def _longest_run(ok: np.ndarray) -> tuple[int, int]:
+    """First and last index of the longest run of True in ``ok`` (0, -1 when none)."""
+    if not ok.any():
+        return 0, -1
+    edges = np.diff(np.concatenate(([0], ok.astype(np.int8), [0])))
+    starts = np.flatnonzero(edges == 1)
+    ends = np.flatnonzero(edges == -1)
+    k = int(np.argmax(ends - starts))
+    return int(starts[k]), int(ends[k]) - 1
