@@ -11,7 +11,7 @@ from sihd import metrics
 from sihd.methods import REGISTRY, get_method
 from sihd.signals.rc import rc_experiment
 from sihd.space import Param, SearchSpace
-from sihd.tuning import SPACES, SSEObjective, get_space, tune
+from sihd.tuning import SPACES, DEOptions, Scoring, SSEObjective, get_space, tune
 
 #: unit roundoff of float64 (one ulp of 1.0)
 EPS = float(np.finfo(np.float64).eps)
@@ -42,7 +42,7 @@ class Quadratic:
 
 def test_finds_known_optimum_of_a_synthetic_objective():
     obj = Quadratic()
-    r = tune("custom", None, 1.0, objective=obj, maxiter=80, popsize=10, seed=3)
+    r = tune("custom", None, 1.0, objective=obj, options=dict(maxiter=80, popsize=10, seed=3))
     # Convergence, not rounding: 80 generations of differential evolution on this bowl end
     # within 6e-9 (x, relative) and 1.3e-9 (y) of the optimum (measured with this seed); 1e-6
     # leaves a margin of over a hundred for another random stream of the optimizer. The score
@@ -58,7 +58,7 @@ def test_finds_known_optimum_of_a_synthetic_objective():
 
 def test_reports_a_parameter_that_ends_on_a_bound():
     obj = Quadratic(x0=1e5)  # outside the search range [1e-3, 1e3]
-    r = tune("custom", None, 1.0, objective=obj, maxiter=40, popsize=8, seed=0)
+    r = tune("custom", None, 1.0, objective=obj, options=dict(maxiter=40, popsize=8, seed=0))
     assert r.on_bound == ["x"]
     # convergence to the bound (measured 4.9e-7 below it after 40 generations); margin twenty
     assert r.params["x"] == pytest.approx(1e3, rel=1e-5, abs=0)
@@ -69,8 +69,9 @@ def test_tie_break_picks_the_preferred_candidate_among_equals():
         def score_population(self, X):
             return np.zeros(self.space.as_matrix(X).shape[0])
 
-    r = tune("custom", None, 1.0, objective=Flat(), maxiter=2, popsize=10, seed=0, tie_break=lambda p: -p["y"])
-    r0 = tune("custom", None, 1.0, objective=Flat(), maxiter=2, popsize=10, seed=0)
+    r = tune("custom", None, 1.0, objective=Flat(),
+             options=dict(maxiter=2, popsize=10, seed=0, tie_break=lambda p: -p["y"]))
+    r0 = tune("custom", None, 1.0, objective=Flat(), options=dict(maxiter=2, popsize=10, seed=0))
     assert r.params["y"] >= r0.params["y"]
     # it is the largest y in the final population: rerun the same search and compare
     assert r.params["y"] > 3.0
@@ -158,7 +159,7 @@ def test_generic_path_for_a_non_kernel_differentiator(monkeypatch, rc_small):
         assert g == want
     # an out-of-range candidate scores +inf instead of raising
     assert math.isinf(obj.score_population(np.array([[20.0]]))[0])
-    r = tune("toy_backward", rec.v_c, rec.h, rec.reference, space=space, maxiter=15, popsize=6)
+    r = tune("toy_backward", rec.v_c, rec.h, rec.reference, space=space, options=dict(maxiter=15, popsize=6))
     # the SSE is quadratic in the gain: the exact minimizer is <d, ref> / <d, d> on the second half
     d = Backward(h=rec.h, gain=1.0).process(rec.v_c).x2
     i0 = d.size // 2
@@ -170,8 +171,8 @@ def test_generic_path_for_a_non_kernel_differentiator(monkeypatch, rc_small):
 
 def test_tune_is_deterministic_and_reports_fixed_lambdas(rc_small):
     rec = rc_small
-    a = tune("sihd2", rec.v_c, rec.h, rec.reference, maxiter=8, popsize=6, seed=4)
-    b = tune("sihd2", rec.v_c, rec.h, rec.reference, maxiter=8, popsize=6, seed=4)
+    a = tune("sihd2", rec.v_c, rec.h, rec.reference, options=dict(maxiter=8, popsize=6, seed=4))
+    b = tune("sihd2", rec.v_c, rec.h, rec.reference, options=dict(maxiter=8, popsize=6, seed=4))
     assert a.params == b.params and a.score == b.score
     assert a.params["lambda1"] == 1e6 and a.params["lambda2"] == 1e6
     assert set(a.params) == {"alpha", "mu", "lambda1", "lambda2", "theta1", "theta2"}
@@ -187,7 +188,8 @@ def test_tune_is_deterministic_and_reports_fixed_lambdas(rc_small):
 
 def test_fixed_parameters_are_not_searched(rc_small):
     rec = rc_small
-    r = tune("sihd2", rec.v_c, rec.h, rec.reference, fixed={"alpha": 0.7, "theta2": 0.5}, maxiter=5, popsize=5)
+    r = tune("sihd2", rec.v_c, rec.h, rec.reference, fixed={"alpha": 0.7, "theta2": 0.5},
+             options=dict(maxiter=5, popsize=5))
     assert r.params["alpha"] == 0.7 and r.params["theta2"] == 0.5
     assert r.space.names == ("mu", "theta1")
 
@@ -202,7 +204,7 @@ def test_reference_free_path_calls_criteria(monkeypatch, rc_small):
     fake = types.ModuleType("sihd.tuning.criteria")
     fake.reference_free_objective = reference_free_objective
     monkeypatch.setattr(sihd.tuning.optimizer, "criteria", fake)
-    r = tune("sihd2", rc_small.v_c, rc_small.h, None, fixed={"alpha": 0.8}, maxiter=5, popsize=5)
+    r = tune("sihd2", rc_small.v_c, rc_small.h, None, fixed={"alpha": 0.8}, options=dict(maxiter=5, popsize=5))
     assert seen == {"method": "sihd2", "h": rc_small.h, "fixed": {"alpha": 0.8}}
     assert set(r.params) >= {"x", "y"}
 
@@ -258,7 +260,7 @@ def test_space_validation_and_registry():
         else:
             SPACES["toy_reg"] = old
     with pytest.raises(ValueError, match="maxiter"):
-        tune("custom", None, 1.0, objective=Quadratic(), maxiter=0)
+        tune("custom", None, 1.0, objective=Quadratic(), options=dict(maxiter=0))
 
 
 def test_integer_parameters_are_rounded_and_cutoff_kept_below_nyquist():
@@ -269,7 +271,7 @@ def test_integer_parameters_are_rounded_and_cutoff_kept_below_nyquist():
     X = sp.to_natural(U)
     assert X[:, 0].tolist() == [1.0, 8.0]
     r = tune("butterworth_lowpass_difference", np.sin(np.arange(400) * 0.05), 2e-3,
-             reference=25 * np.cos(np.arange(400) * 0.05), maxiter=3, popsize=4, seed=1)
+             reference=25 * np.cos(np.arange(400) * 0.05), options=dict(maxiter=3, popsize=4, seed=1))
     assert float(r.params["order"]).is_integer() and r.params["cutoff"] < 0.5 / 2e-3
 
 
@@ -290,13 +292,13 @@ def test_tuner_breaks_ties_by_sensitivity(monkeypatch):
         return seen["pick"]
 
     monkeypatch.setattr(sens, "prefer_insensitive", spy)
-    r = tune("sihd2", rec.v_c, 2e-4, reference=rec.reference, maxiter=3, popsize=5, seed=2)
+    r = tune("sihd2", rec.v_c, 2e-4, reference=rec.reference, options=dict(maxiter=3, popsize=5, seed=2))
     assert seen["method"] == "sihd2" and seen["h"] == 2e-4 and seen["n"] == rec.v_c.shape[0]
     row = seen["P"][seen["pick"]]  # [alpha, mu, lambda1, lambda2, theta1, theta2]
     assert [r.params[k] for k in ("alpha", "mu", "lambda1", "lambda2", "theta1", "theta2")] == list(row)
     assert r.score == seen["scores"][seen["pick"]]
-    off = tune("sihd2", rec.v_c, 2e-4, reference=rec.reference, maxiter=3, popsize=5, seed=2,
-               prefer_insensitive=False)
+    off = tune("sihd2", rec.v_c, 2e-4, reference=rec.reference,
+               options=dict(maxiter=3, popsize=5, seed=2, prefer_insensitive=False))
     assert off.score <= r.score
 
 
@@ -309,7 +311,7 @@ def sine():
     return y, h, 2 * np.pi * 5 * np.cos(2 * np.pi * 5 * t)
 
 
-FAST = dict(maxiter=2, popsize=4)
+FAST = dict(options=dict(maxiter=2, popsize=4))
 
 
 @pytest.mark.parametrize("method, fixed, exc, match", [
@@ -422,18 +424,88 @@ def test_start_reaches_the_reference_free_criterion(sine, monkeypatch):
     (dict(tie_rtol=-1.0, tie_break=lambda p: 0.0), ValueError, r"tie_rtol=-1.0 is out of range"),
     (dict(tie_break="mu"), TypeError, r"tie_break must be callable"),
     (dict(tie_break=lambda p: float("nan")), ValueError, r"tie_break returned nan"),
+    (dict(mutation=2.0), ValueError, r"mutation=2.0 is out of range: mutation must be in \[0, 2\)"),
+    (dict(mutation=(0.5, -1.0)), ValueError, r"mutation\[1\]=-1.0 is out of range"),
+    (dict(mutation=(0.1, 0.2, 0.3)), ValueError, r"a dithered mutation is a pair"),
+    (dict(mutation="big"), TypeError, r"mutation must be a real number or a pair"),
+    (dict(population="grid"), ValueError, r"population='grid' is not allowed: population must be one of "
+                                          r"\['latinhypercube', 'sobol', 'halton', 'random'\]"),
+    (dict(population=np.zeros((4, 4))), ValueError, r"population of shape \(4, 4\) is not allowed"),
+    (dict(population=np.full((5, 4), np.inf)), ValueError, r"population\[0, 0\]=inf is not finite"),
+    (dict(population=np.zeros((8, 3))), ValueError, r"population of shape \(8, 3\) does not fit the search space: "
+                                                     r"it needs 4 columns"),
+    (dict(prefer_insensitive=1), TypeError, r"prefer_insensitive must be True or False, got 1"),
+    (dict(nested="no"), TypeError, r"nested must be True or False"),
 ])
 def test_tune_arguments_are_checked(sine, kw, exc, match):
+    """Each search option is checked when the options are built (the message names it, its value and its
+    range), and tune() gives the same message for the same option in a dict."""
     y, h, ref = sine
-    args = {**FAST, "h": h, **kw}
+    opts = {"maxiter": 2, "popsize": 4, **{k: v for k, v in kw.items() if k != "start"}}
     with pytest.raises(exc, match=match):
-        tune("sihd2", y, reference=ref, **args)
+        tune("sihd2", y, h, reference=ref, start=kw.get("start"), options=opts)
+    if "start" not in kw and "returned" not in match and "does not fit" not in match:
+        with pytest.raises(exc, match=match):
+            DEOptions(**opts)
+
+
+@pytest.mark.parametrize("kw, exc, match", [
+    (dict(loss="l1"), ValueError, r"loss='l1' is not allowed: loss must be 'sse' or 'huber'"),
+    (dict(exclude_edges=-1), ValueError, r"exclude_edges=-1 is out of range: exclude_edges must be an integer"),
+    (dict(exclude_edges=2.0), TypeError, r"exclude_edges=2.0 \(float\) is not an integer"),
+    (dict(huber_delta=0.0, loss="huber"), ValueError, r"huber_delta=0.0 is out of range"),
+    (dict(huber_delta=1.0), ValueError, r"huber_delta=1.0 is the threshold of loss='huber'"),
+    (dict(amplitudes=()), ValueError, r"amplitudes must hold at least one factor > 0"),
+    (dict(amplitudes=(1.0, -2.0)), ValueError, r"amplitudes=-2.0 is out of range"),
+    (dict(amplitudes=2.0), TypeError, r"amplitudes must be a sequence of numbers > 0"),
+])
+def test_scoring_is_checked_when_built(sine, kw, exc, match):
+    y, h, ref = sine
+    with pytest.raises(exc, match=match):
+        Scoring(**kw)
+    with pytest.raises(exc, match=match):
+        tune("sihd2", y, h, reference=ref, scoring=kw, **FAST)
+
+
+def test_options_and_scoring_given_as_dicts_are_the_same_as_the_objects(sine):
+    y, h, ref = sine
+    a = tune("sihd2", y, h, reference=ref, scoring=dict(amplitudes=[0.5, 1]), options=dict(maxiter=2, popsize=4))
+    b = tune("sihd2", y, h, reference=ref, scoring=Scoring(amplitudes=(0.5, 1.0)),
+             options=DEOptions(maxiter=2, popsize=4))
+    assert (a.params, a.score, a.nfev, a.amplitudes) == (b.params, b.score, b.nfev, (0.5, 1.0))
+    assert DEOptions(maxiter=np.int64(3)) == DEOptions(maxiter=3) and type(DEOptions(maxiter=np.int64(3)).maxiter) is int
+    with pytest.raises(TypeError, match=r"options has unknown key\(s\) \['init'\]: the fields of DEOptions are "
+                                        r"\['maxiter', 'popsize', 'seed'"):
+        tune("sihd2", y, h, reference=ref, options={"init": "sobol"})
+    with pytest.raises(TypeError, match=r"scoring must be a Scoring, a dict of its fields or None, got 'huber'"):
+        tune("sihd2", y, h, reference=ref, scoring="huber")
+    with pytest.raises(TypeError, match=r"options must be a DEOptions"):
+        tune("sihd2", y, h, reference=ref, options=Scoring())
+
+
+def test_an_initial_population_starts_the_search(sine):
+    """A population of the searched coordinates (internal scale) is scipy's ``init``: the same array as
+    an array, a list of rows or in DEOptions gives the same search."""
+    y, h, ref = sine
+    sp = SPACES["sihd2"]
+    rng = np.random.default_rng(5)
+    lo, hi = np.array(sp.internal_bounds()).T
+    pop = lo + rng.random((12, sp.dim)) * (hi - lo)
+    a = tune("sihd2", y, h, reference=ref, options=dict(maxiter=2, population=pop, nested=False))
+    b = tune("sihd2", y, h, reference=ref, options=DEOptions(maxiter=2, population=pop.tolist(), nested=False))
+    lhs = tune("sihd2", y, h, reference=ref, options=dict(maxiter=2, nested=False))
+    # deferred updating scores the given population first, then one trial population per generation
+    assert a.nfev == b.nfev == 12 * 3 and (a.params, a.score) == (b.params, b.score)
+    assert lhs.nfev == 16 * sp.dim * 3
+    # with the nested search, SIHD-1's own search starts from its own Latin hypercube
+    nested = tune("sihd2", y, h, reference=ref, options=dict(maxiter=2, population=pop))
+    assert nested.nfev >= a.nfev and math.isfinite(nested.score)
 
 
 def test_numpy_integers_are_integers(sine):
     y, h, ref = sine
-    a = tune("sihd2", y, h, reference=ref, maxiter=np.int64(2), popsize=np.uint8(4), seed=np.int16(3))
-    b = tune("sihd2", y, h, reference=ref, maxiter=2, popsize=4, seed=3)
+    a = tune("sihd2", y, h, reference=ref, options=dict(maxiter=np.int64(2), popsize=np.uint8(4), seed=np.int16(3)))
+    b = tune("sihd2", y, h, reference=ref, options=dict(maxiter=2, popsize=4, seed=3))
     assert a.params == b.params and a.score == b.score and a.seed == 3 and type(a.seed) is int
 
 
@@ -541,6 +613,7 @@ def test_explicit_schemes_tuned_by_default_are_not_the_zero_estimator(method):
         w = 2 * np.pi / (400 * h)
         y = np.sin(w * t) + 1e-3 * np.random.default_rng(0).standard_normal(n)
         ref = w * np.cos(w * t)
-        for r in (tune(method, y, h, ref, maxiter=10, popsize=6), tune(method, y, h, maxiter=10, popsize=6)):
+        opts = dict(maxiter=10, popsize=6)
+        for r in (tune(method, y, h, ref, options=opts), tune(method, y, h, options=opts)):
             e = sihd.make(method, h, **r.params).process(y).x2[n // 2:] - ref[n // 2:]
             assert np.sqrt(np.mean(e**2)) < 0.1 * np.sqrt(np.mean(ref[n // 2:] ** 2)), (h, r.params)

@@ -68,21 +68,21 @@ def test_edges_of_a_square_wave_are_found_and_a_smooth_reference_has_none():
 
 def test_tune_reports_what_was_excluded():
     y, h, dv = rc_square()
-    r = tune("sihd1", y, h, reference=dv, exclude_edges=3, maxiter=10, popsize=6)
+    r = tune("sihd1", y, h, reference=dv, scoring=dict(exclude_edges=3), options=dict(maxiter=10, popsize=6))
     # the second half's edges (2100..3900, 7 samples each) and the 4 scored samples of the one at 2000
     assert r.excluded == 19 * 7 + 4
     assert r.excluded_fraction == r.excluded / 2000  # one division of the same integers
     w = np.ones_like(y)
     w[3000:3100] = 0.0
-    r2 = tune("sihd1", y, h, reference=dv, weights=w, maxiter=10, popsize=6)
+    r2 = tune("sihd1", y, h, reference=dv, weights=w, options=dict(maxiter=10, popsize=6))
     assert r2.excluded == 100
 
 
 def test_excluding_edges_tunes_for_accuracy_between_them():
     y, h, dv = rc_square(tau_samples=20.0, noise=5e-3, half_period=400, n=8000)
     keep = edge_weights(dv, 10)
-    plain = tune("sihd2", y, h, reference=dv, maxiter=30)
-    masked = tune("sihd2", y, h, reference=dv, exclude_edges=10, maxiter=30)
+    plain = tune("sihd2", y, h, reference=dv, options=dict(maxiter=30))
+    masked = tune("sihd2", y, h, reference=dv, scoring=dict(exclude_edges=10), options=dict(maxiter=30))
     err = {}
     for name, r in (("plain", plain), ("masked", masked)):
         est = sihd.make("sihd2", h, **r.params).process(y).x2
@@ -98,16 +98,16 @@ def test_huber_loss_resists_outliers_of_the_reference():
     bad = ref.copy()
     rng = np.random.default_rng(4)
     bad[rng.choice(t.size, 60, replace=False)] += rng.choice([-1, 1], 60) * 2000.0  # spikes of the reference
-    r_sse = tune("sihd2", y, h, reference=bad, maxiter=30)
-    r_hub = tune("sihd2", y, h, reference=bad, loss="huber", maxiter=30)
+    r_sse = tune("sihd2", y, h, reference=bad, options=dict(maxiter=30))
+    r_hub = tune("sihd2", y, h, reference=bad, scoring=dict(loss="huber"), options=dict(maxiter=30))
     assert r_hub.loss == "huber" and r_hub.huber_delta > 0
     true_err = {k: metrics.sse(sihd.make("sihd2", h, **r.params).process(y).x2, ref)
                 for k, r in (("sse", r_sse), ("huber", r_hub))}
     assert true_err["huber"] <= true_err["sse"]
     with pytest.raises(ValueError, match="loss"):
-        tune("sihd2", y, h, reference=ref, loss="l1")
+        tune("sihd2", y, h, reference=ref, scoring=dict(loss="l1"))
     with pytest.raises(ValueError, match="need reference"):
-        tune("sihd2", y, h, loss="huber")
+        tune("sihd2", y, h, scoring=dict(loss="huber"))
 
 
 def test_amplitude_objective_is_the_mean_of_the_normalized_scaled_sse():
@@ -124,7 +124,7 @@ def test_amplitude_objective_is_the_mean_of_the_normalized_scaled_sse():
     assert obj.score_params([prm])[0] == pytest.approx(want, rel=rtol, abs=0)
     X = np.array([[0.7, 30.0, 0.1, 0.2]])
     assert obj.score_population(X)[0] == pytest.approx(want, rel=rtol, abs=0)
-    r = tune("sihd2", y, h, reference=dv, amplitudes=(0.5, 1, 2), maxiter=10, popsize=6)
+    r = tune("sihd2", y, h, reference=dv, scoring=dict(amplitudes=(0.5, 1, 2)), options=dict(maxiter=10, popsize=6))
     assert r.amplitudes == (0.5, 1.0, 2.0)
 
 

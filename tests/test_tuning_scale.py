@@ -92,7 +92,7 @@ def direct(method, h):
 def check(method, h):
     y_tune, ref = chirp(h, 1)
     y_test, _ = chirp(h, 2)
-    r = sihd.tune(method, y_tune, h, reference=ref, seed=0)
+    r = sihd.tune(method, y_tune, h, reference=ref, options=dict(seed=0))
     ours = held_out(sihd.make(method, h, **r.params).process(y_test).x2, ref)
     run, grid = direct(method, h)
     theirs, p = grid_best(run, grid, y_tune, ref, y_test, ref)
@@ -122,7 +122,7 @@ def test_the_tuned_filter_is_the_same_in_units_of_the_period(method):
     out = []
     for h in (1e-6, 1.0):
         y, ref = chirp(h, 1)
-        r = sihd.tune(method, y, h, reference=ref, seed=0, maxiter=30)
+        r = sihd.tune(method, y, h, reference=ref, options=dict(seed=0, maxiter=30))
         out.append(r.score * h * h)  # SSE in (unit per sample)^2
     # Not a rounding tolerance. The two searches run in coordinates shifted by log10(h), so the
     # points they try differ by rounding; where no comparison of the search flips, they end at

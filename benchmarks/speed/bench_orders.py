@@ -71,7 +71,7 @@ def tuned_params(results_path):
     rec = rc_experiment(H, seed=0)
     out = {}
     for n in (3, 4):
-        r = sihd.tune(f"sihd{n}", rec.v_c, H, rec.reference, maxiter=20, popsize=8, seed=0)
+        r = sihd.tune(f"sihd{n}", rec.v_c, H, rec.reference, options=dict(maxiter=20, popsize=8, seed=0))
         out[n] = dict(r.params)
         out[n].pop("h", None)
     return out

@@ -43,7 +43,8 @@ def main():
         for m in ("sihd1", "sihd2"):
             cells = []
             for amps in (None, (0.5, 1, 2), (1, 2, 3)):
-                r = tune(m, y[:half], h, reference=ref[:half], start=half // 10, maxiter=40, amplitudes=amps)
+                r = tune(m, y[:half], h, reference=ref[:half], start=half // 10, scoring=dict(amplitudes=amps),
+                         options=dict(maxiter=40))
                 e = sihd.make(m, h, **r.params).process(y).x2
                 rmse = math.sqrt(np.mean((e[half:] - ref[half:]) ** 2))
                 cells.append(f"{'plain' if amps is None else amps}: {rmse:.4g} (alpha {r.params['alpha']:.3f})")

@@ -96,7 +96,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     hs = args.h or [2e-4, 2e-3]
     method = args.method
-    kw = dict(maxiter=args.maxiter, popsize=args.popsize, seed=0)
+    kw = dict(options=dict(maxiter=args.maxiter, popsize=args.popsize, seed=0))
 
     print(f"method {method}; tuner: {args.maxiter} generations, popsize {args.popsize}, optimizer seed 0")
     print("| record | criterion | SSE | ratio to reference-tuned | criterion prefers it to the reference-tuned |")

@@ -189,18 +189,19 @@ def run_record(name, rec, amplitude=False, maxiter=40):
 
     t0 = time.perf_counter()
     kw = {}
+    scoring = {}
     if name == "edges":
-        kw["exclude_edges"] = 5
+        scoring["exclude_edges"] = 5
     if miss.any():
         kw["weights"] = (~miss[:half]).astype(float)
     tuned = {}
     for m in SIHD_METHODS:
-        r = tune(m, y[:half], h, reference=ref[:half], start=start, maxiter=maxiter, **kw)
+        r = tune(m, y[:half], h, reference=ref[:half], start=start, scoring=scoring, options=dict(maxiter=maxiter), **kw)
         tuned[m] = r
         rows[m] = score(sihd.make(m, h, **r.params).process(y).x2)
         if amplitude:
-            ra = tune(m, y[:half], h, reference=ref[:half], start=start, maxiter=maxiter, amplitudes=(0.5, 1, 2),
-                      **kw)
+            ra = tune(m, y[:half], h, reference=ref[:half], start=start,
+                      scoring={**scoring, "amplitudes": (0.5, 1, 2)}, options=dict(maxiter=maxiter), **kw)
             rows[m + " amplitude-robust"] = score(sihd.make(m, h, **ra.params).process(y).x2)
     t_sihd = time.perf_counter() - t0
 

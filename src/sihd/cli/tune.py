@@ -15,19 +15,19 @@ TOML parameter file (``h`` included) that ``sihd differentiate --params`` and
 from __future__ import annotations
 
 import argparse
-import io
 import math
 
 import numpy as np
 
-from ..tuning import criteria
 from ..errors import InputError
-from ..io import atomic_write_bytes
 from ..methods import make
+from ..metrics import finite_rms
 from ..params_io import dump_params
-from ..tuning import get_space, tune
+from ..tuning import criteria
+from ..tuning import DEOptions, Scoring, get_space, tune
 from ..tuning.reference_free import choose_window, tune_reference_free
-from ._common import add_common, check_output, complete_records, load_signal, parse_kv, resolve_method, sampling_for
+from ._common import (add_common, check_output, complete_records, load_signal, parse_kv, resolve_method, sampling_for,
+                      write_figure)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -77,6 +77,36 @@ def run(args) -> int:
     method, given = resolve_method(args)
     columns = list(args.column)
     refs = list(args.reference)
+    _check_args(args, columns, refs)
+    y, t, h, fixed, table, label = _load(args, method, given, columns, refs)
+    progress = None if not args.quiet else False
+    if refs:
+        ref = np.column_stack([table[r] for r in refs])
+        res, crit_name = _tune_against(args, method, y, h, ref, fixed, table, label, progress)
+    else:
+        ref = None
+        res, objective = _tune_free(args, method, y, h, fixed, progress)
+        crit_name = "reference-free criterion"
+    est = make(method, h, **res.params).process(y)
+    comment = (f"written by sihd tune: {method} on {label} column(s) {', '.join(columns)}\n"
+               f"{crit_name} = {res.score!r}; seed {res.seed}, {res.nit} generations, {res.nfev} candidates"
+               + (f"\nexcluded {res.excluded} scored samples ({100 * res.excluded_fraction:.3g}%)" if res.excluded else ""))
+    dump_params(args.output, method, {"h": h, **res.params}, force=args.force, comment=comment)
+    quality = _quality_against(args, est, ref) if refs else _quality_free(args, res, y, objective)
+    if not args.quiet:
+        _report(args, method, h, res, crit_name, quality, bool(refs))
+    if args.plot:
+        from ..plots.differentiate import tuned_figure  # only for --plot: matplotlib is slow to import
+
+        write_figure(args.plot, args.force, tuned_figure, columns[0], y[:, 0], est.x1[:, 0], est.x2[:, 0],
+                     np.arange(y.shape[0]) * h if t is None else t, method, None if ref is None else ref[:, 0])
+        if not args.quiet:
+            print(f"wrote {args.plot}")
+    return 0
+
+
+def _check_args(args, columns, refs) -> None:
+    """The checks of the options that need no data (InputError)."""
     if refs and len(refs) != len(columns):
         raise InputError(f"give one --reference per --column: {len(columns)} column(s), {len(refs)} reference(s)")
     check_output(args.output, args.force)
@@ -96,6 +126,10 @@ def run(args) -> int:
         raise InputError(f"--huber-delta {args.huber_delta!r} is out of range: it must be finite and > 0")
     if args.huber_delta is not None and args.loss != "huber":
         raise InputError("--huber-delta sets the Huber loss: give --loss huber with it")
+
+
+def _load(args, method, given, columns, refs):
+    """The records to tune on: ``(y, t, h, fixed, table, label)``, ``y`` of shape (n, columns)."""
     wcol = [args.weight_column] if args.weight_column is not None else []
     table, t, h = load_signal(args, columns, refs + wcol)
     label = "<stdin>" if args.input == "-" else args.input
@@ -117,117 +151,90 @@ def run(args) -> int:
     if unknown:
         raise InputError(f"parameter(s) {unknown} can be neither searched nor fixed for {method!r} "
                          f"(searched: {sorted(space.names)}, fixed: {sorted(space.fixed)})")
-    fixed_space = fixed
-    progress = None if not args.quiet else False
-    if refs:
-        ref = np.column_stack([table[r] for r in refs])
-        objective = None
-        crit_name = "SSE vs reference"
-        weights = None
-        if wcol:
-            wv = table[args.weight_column]
-            bad = np.flatnonzero(~(np.isfinite(wv) & (wv >= 0)))
-            if bad.size:
-                raise InputError(f"{label}: column {args.weight_column!r}, row {int(bad[0]) + 1}: weight "
-                                 f"{float(wv[bad[0]])!r} is out of range: weights must be finite and >= 0")
-            weights = np.repeat(wv[:, None], len(columns), axis=1)
-        try:
-            res = tune(method, y, h, reference=ref, fixed=fixed_space or None, maxiter=args.maxiter,
-                       popsize=args.popsize, seed=args.seed, start=args.start, progress=progress,
-                       desc=f"tuning {method}", weights=weights, exclude_edges=args.exclude_edges, loss=args.loss,
-                       huber_delta=args.huber_delta, amplitudes=(0.5, 1.0, 2.0) if args.amplitude_robust else None)
-        except ValueError as exc:
-            if "weights" in str(exc):
-                raise InputError(f"{label}: {exc}") from None
-            raise
-        if res.loss == "huber":
-            crit_name = "Huber loss vs reference"
-        if args.amplitude_robust:
-            crit_name += " (mean over the record scaled by 0.5, 1, 2)"
+    return y, t, h, fixed, table, label
+
+
+def _tune_against(args, method, y, h, ref, fixed, table, label, progress):
+    """Tune against the reference columns ``ref``: ``(result, name of what was minimized)``."""
+    weights = None
+    if args.weight_column is not None:
+        wv = table[args.weight_column]
+        bad = np.flatnonzero(~(np.isfinite(wv) & (wv >= 0)))
+        if bad.size:
+            raise InputError(f"{label}: column {args.weight_column!r}, row {int(bad[0]) + 1}: weight "
+                             f"{float(wv[bad[0]])!r} is out of range: weights must be finite and >= 0")
+        weights = np.repeat(wv[:, None], y.shape[1], axis=1)
+    try:
+        options = DEOptions(maxiter=args.maxiter, popsize=args.popsize, seed=args.seed)
+        scoring = Scoring(exclude_edges=args.exclude_edges, loss=args.loss, huber_delta=args.huber_delta,
+                          amplitudes=(0.5, 1.0, 2.0) if args.amplitude_robust else None)
+        res = tune(method, y, h, reference=ref, weights=weights, fixed=fixed or None, start=args.start,
+                   scoring=scoring, options=options, progress=progress)
+    except ValueError as exc:
+        if "weights" in str(exc):
+            raise InputError(f"{label}: {exc}") from None
+        raise
+    crit_name = "Huber loss vs reference" if res.loss == "huber" else "SSE vs reference"
+    if args.amplitude_robust:
+        crit_name += " (mean over the record scaled by 0.5, 1, 2)"
+    return res, crit_name
+
+
+def _tune_free(args, method, y, h, fixed, progress):
+    """Tune with the reference-free criterion: ``(result, the criterion's objective)``."""
+    kw = {}
+    if args.degree is not None:
+        kw["degree"] = args.degree
+    # the window of least estimated proxy error (noise and polynomial bias) unless given
+    kw["window"] = args.window if args.window is not None else choose_window(y, h, **kw)
+    objective = criteria.reference_free_objective(method, y, h, fixed=fixed or None, start=args.start, **kw)
+    # the same criterion with the samples around kinks of the signal (square-wave edges) left out
+    res = tune_reference_free(y, h, method, fixed=fixed or None, start=args.start, maxiter=args.maxiter,
+                              popsize=args.popsize, seed=args.seed, progress=progress, **kw)
+    return res, objective
+
+
+def _quality_against(args, est, ref) -> str:
+    """The RMS error of the estimate ``est`` against the reference over the scored samples, as a sentence."""
+    n = ref.shape[0]
+    i0 = n // 2 if args.start is None else args.start
+    rms_ref = finite_rms(ref, i0)
+    rmse = finite_rms(est.x2 - ref, i0)
+    return (f"RMS error {rmse:.4g} = {100 * rmse / rms_ref:.3g}% of the reference RMS {rms_ref:.4g} "
+            f"(samples {i0}..{n - 1})") if rms_ref > 0 else f"RMS error {rmse:.4g}"
+
+
+def _quality_free(args, res, y, objective) -> str:
+    """The signal's noise and the estimated error of the derivative, from the criterion, as a sentence."""
+    sig = criteria.noise_std(y, objective.window, objective.degree)
+    est_sse = criteria.estimated_sse(objective, res.score)
+    if est_sse > 0:
+        err_txt = f"estimated RMS derivative error ~ {math.sqrt(est_sse):.3g} (rough: criterion minus the proxy's own noise)"
     else:
-        ref = None
-        kw = {}
-        if args.degree is not None:
-            kw["degree"] = args.degree
-        # the window of least estimated proxy error (noise and polynomial bias) unless given
-        kw["window"] = args.window if args.window is not None else choose_window(y, h, **kw)
-        objective = criteria.reference_free_objective(method, y, h, fixed=fixed_space or None, start=args.start, **kw)
-        crit_name = "reference-free criterion"
-        # the same criterion with the samples around kinks of the signal (square-wave edges) left out
-        res = tune_reference_free(y, h, method, fixed=fixed_space or None, start=args.start, maxiter=args.maxiter,
-                                  popsize=args.popsize, seed=args.seed, progress=progress, **kw)
-    params = {"h": h, **res.params}
-    d = make(method, h, **res.params)
-    est = d.process(y)
-    comment = (f"written by sihd tune: {method} on {label} column(s) {', '.join(columns)}\n"
-               f"{crit_name} = {res.score!r}; seed {res.seed}, {res.nit} generations, {res.nfev} candidates"
-               + (f"\nexcluded {res.excluded} scored samples ({100 * res.excluded_fraction:.3g}%)" if res.excluded else ""))
-    dump_params(args.output, method, params, force=args.force, comment=comment)
-
-    if refs:
-        i0 = n // 2 if args.start is None else args.start
-        err = est.x2[i0:] - ref[i0:]
-        rms_ref = float(np.sqrt(np.mean(ref[i0:] ** 2)))
-        rmse = float(np.sqrt(np.mean(err ** 2)))
-        quality = (f"RMS error {rmse:.4g} = {100 * rmse / rms_ref:.3g}% of the reference RMS {rms_ref:.4g} "
-                   f"(samples {i0}..{n - 1})") if rms_ref > 0 else f"RMS error {rmse:.4g}"
-    else:
-        sig = criteria.noise_std(y, objective.window, objective.degree)
-        est_sse = criteria.estimated_sse(objective, res.score)
-        if est_sse > 0:
-            err_txt = f"estimated RMS derivative error ~ {math.sqrt(est_sse):.3g} (rough: criterion minus the proxy's own noise)"
-        else:
-            err_txt = "RMS derivative error not resolvable (the criterion is within the proxy's own noise)"
-        quality = (f"signal noise std ~ {sig:.3g}; {err_txt}; criterion window {objective.window} samples"
-                   + ("" if args.window is not None else " (chosen from the signal)"))
-    if not args.quiet:
-        print(f"method {method}, h = {h!r} s")
-        for k, v in res.params.items():
-            print(f"  {k} = {v!r}")
-        print(f"{crit_name}: {res.score:.6g}" + (f"  (on a search bound: {', '.join(res.on_bound)})" if res.on_bound else ""))
-        if refs and (args.exclude_edges is not None or wcol):
-            what = " and ".join(x for x in (f"{args.exclude_edges} samples around each edge of the reference"
-                                            if args.exclude_edges is not None else "",
-                                            f"weight 0 in column {args.weight_column!r}" if wcol else "") if x)
-            print(f"excluded: {res.excluded} of the scored samples ({100 * res.excluded_fraction:.3g}%): {what}")
-        elif not refs and res.excluded:
-            print(f"excluded: {res.excluded} of the scored samples ({100 * res.excluded_fraction:.3g}%) around "
-                  "kinks of the signal (jumps of its slope)")
-        if res.loss == "huber":
-            print(f"Huber threshold delta = {res.huber_delta:.6g}")
-        for note in res.notes:
-            if not note.startswith(("Huber", "criterion window")):
-                print(f"note: {note}")
-        print(f"quality: {quality}")
-        print(f"wrote {args.output}")
-    if args.plot:
-        _plot(args.plot, columns[0], y[:, 0], est.x1[:, 0], est.x2[:, 0], None if ref is None else ref[:, 0],
-              np.arange(n) * h if t is None else t, method, args.force)
-        if not args.quiet:
-            print(f"wrote {args.plot}")
-    return 0
+        err_txt = "RMS derivative error not resolvable (the criterion is within the proxy's own noise)"
+    return (f"signal noise std ~ {sig:.3g}; {err_txt}; criterion window {objective.window} samples"
+            + ("" if args.window is not None else " (chosen from the signal)"))
 
 
-def _plot(path, name, y, x1, x2, ref, t, method, force):
-    import matplotlib  # only for --plot: slow to import
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (a1, a2) = plt.subplots(2, 1, sharex=True, figsize=(8, 5.5))
-    a1.plot(t, y, lw=0.8, color="0.5", label=f"{name} (measured)")
-    a1.plot(t, x1, lw=0.9, color="C0", label="x1 (estimate)")
-    a1.set_ylabel(name)
-    a1.legend(loc="upper right", fontsize=8)
-    if ref is not None:
-        a2.plot(t, ref, lw=0.8, color="0.5", label="reference")
-    a2.plot(t, x2, lw=0.9, color="C1", label=f"x2 ({method})")
-    a2.set_ylabel(f"d{name}/dt (per s)")
-    a2.set_xlabel("t (s)")
-    a2.legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fmt = "png" if not str(path).lower().endswith((".pdf", ".svg")) else str(path).rsplit(".", 1)[1].lower()
-    fig.savefig(buf, format=fmt, dpi=110)
-    plt.close(fig)
-    atomic_write_bytes(path, buf.getvalue(), force=force)
+def _report(args, method, h, res, crit_name, quality, with_reference) -> None:
+    """Print the tuned parameters, the score, what was left out, the tuner's notes and the quality."""
+    print(f"method {method}, h = {h!r} s")
+    for k, v in res.params.items():
+        print(f"  {k} = {v!r}")
+    print(f"{crit_name}: {res.score:.6g}" + (f"  (on a search bound: {', '.join(res.on_bound)})" if res.on_bound else ""))
+    wcol = args.weight_column is not None
+    if with_reference and (args.exclude_edges is not None or wcol):
+        what = " and ".join(x for x in (f"{args.exclude_edges} samples around each edge of the reference"
+                                        if args.exclude_edges is not None else "",
+                                        f"weight 0 in column {args.weight_column!r}" if wcol else "") if x)
+        print(f"excluded: {res.excluded} of the scored samples ({100 * res.excluded_fraction:.3g}%): {what}")
+    elif not with_reference and res.excluded:
+        print(f"excluded: {res.excluded} of the scored samples ({100 * res.excluded_fraction:.3g}%) around "
+              "kinks of the signal (jumps of its slope)")
+    if res.loss == "huber":
+        print(f"Huber threshold delta = {res.huber_delta:.6g}")
+    for note in res.notes:
+        if not note.startswith(("Huber", "criterion window")):
+            print(f"note: {note}")
+    print(f"quality: {quality}")
+    print(f"wrote {args.output}")

@@ -249,7 +249,7 @@ def run(method: str, a: np.ndarray, h: float, times, params: dict, causal: bool,
         x, dx, tuned = offline.zero_phase_alpha_beta(a, h, method, t=times, init_samples=init_samples)
         return x.reshape(a.shape), dx.reshape(a.shape), tuned
     if not params:
-        from ..tuning import tune  # imported here: the tuner imports scipy.optimize
+        from ..tuning import DEOptions, tune  # imported here: the tuner imports scipy.optimize
 
         y2 = a.reshape(a.shape[0], -1)
         mean = y2.mean(axis=0)
@@ -257,7 +257,7 @@ def run(method: str, a: np.ndarray, h: float, times, params: dict, causal: bool,
         dev = np.where(dev > 0, dev, 1.0)
         y = ((y2 - mean) / dev).reshape(a.shape)
         scale = (mean.reshape(a.shape[1:]), dev.reshape(a.shape[1:]))
-        params = tuned = dict(tune(method, y.reshape(a.shape[0], -1), h, seed=seed).params)
+        params = tuned = dict(tune(method, y.reshape(a.shape[0], -1), h, options=DEOptions(seed=seed)).params)
     est = offline.estimate(y, h, method, t=times, causal=causal, init=init, init_samples=init_samples, **params)
     x, dx = est.x1, est.x2
     if scale is not None:

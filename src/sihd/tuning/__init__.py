@@ -11,6 +11,9 @@
   sample, with which the tuner breaks ties between equal scores;
 - :mod:`.optimizer`: :func:`tune`, seeded differential evolution, and its
   :class:`TuneResult`;
+- :mod:`.options`: the settings of :func:`tune` beyond the data,
+  :class:`DEOptions` (the search) and :class:`Scoring` (what is minimized
+  against a reference);
 - :mod:`.reference_free`: :func:`tune_reference_free`, tuning without a
   reference with the criterion's window (:func:`choose_window`) and the
   method chosen from the data;
@@ -26,11 +29,11 @@ are loaded on first use.
 Examples
 --------
 >>> import numpy as np
->>> from sihd.tuning import tune
+>>> from sihd.tuning import DEOptions, tune
 >>> h = 1e-3
 >>> t = np.arange(2000) * h
 >>> y = np.sin(2 * np.pi * 2 * t) + 1e-3 * np.random.default_rng(0).standard_normal(t.size)
->>> r = tune("sihd2", y, h, reference=4 * np.pi * np.cos(4 * np.pi * t), maxiter=5, popsize=6)
+>>> r = tune("sihd2", y, h, reference=4 * np.pi * np.cos(4 * np.pi * t), options=DEOptions(maxiter=5, popsize=6))
 >>> sorted(r.params)
 ['alpha', 'lambda1', 'lambda2', 'mu', 'theta1', 'theta2']
 >>> r.params["lambda1"]
@@ -45,7 +48,7 @@ _LAZY = {
     "space_of": "registry", "Objective": "objectives", "SSEObjective": "objectives",
     "TuneResult": "optimizer", "tune": "optimizer", "AmplitudeObjective": "objectives",
     "edge_weights": "objectives", "tune_reference_free": "reference_free", "choose_window": "reference_free",
-    "default_tuning": "default",
+    "DEOptions": "options", "Scoring": "options", "default_tuning": "default",
 }
 
 
@@ -61,5 +64,5 @@ def __getattr__(name):
 __all__ = [
     "SPACES", "KERNEL_CODES",
     "get_space", "space_of", "Objective", "SSEObjective", "AmplitudeObjective", "edge_weights", "TuneResult", "tune",
-    "tune_reference_free", "choose_window", "default_tuning",
+    "DEOptions", "Scoring", "tune_reference_free", "choose_window", "default_tuning",
 ]

@@ -16,20 +16,21 @@ import math
 import numbers
 import sys
 import time
-from dataclasses import dataclass, field
-from typing import Any, Callable
+from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
 from . import criteria
 from .. import metrics
 from . import sensitivity
-from .._validation import POSITIVE, Range, check_int, check_real
+from .._validation import POSITIVE, check_int, check_real
 from ..methods import get_method
 from .objectives import AmplitudeObjective, Objective, SSEObjective, edge_weights
+from .options import DEOptions, Scoring, as_options
 from ..space import SearchSpace
 
-__all__ = ["TuneResult", "tune", "want_progress"]
+__all__ = ["TuneResult", "tune", "want_progress", "DEOptions", "Scoring"]
 
 #: score given to the optimizer for an unusable candidate (squares stay finite)
 _HUGE = 1e150
@@ -124,14 +125,10 @@ def want_progress(progress) -> bool:
     return bool(progress)
 
 
-def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None = None,
-         fixed: dict | None = None, maxiter: int = 60, popsize: int = 16, seed: int = 0,
-         start: int | None = None, progress: bool | None = False, objective: Objective | None = None,
-         tol: float = 0.0, init: str | np.ndarray = "latinhypercube", mutation=(0.5, 1.0),
-         recombination: float = 0.7, tie_break: Callable[[dict], float] | None = None,
-         tie_rtol: float = 1e-3, prefer_insensitive: bool = True, desc: str | None = None,
-         weights=None, exclude_edges: int | None = None, loss: str = "sse", huber_delta: float | None = None,
-         amplitudes=None, nested: bool = True) -> TuneResult:
+def tune(method: str, y, h: float, reference=None, *, weights=None, space: SearchSpace | None = None,
+         fixed: dict | None = None, start: int | None = None, objective: Objective | None = None,
+         scoring: Scoring | dict | None = None, options: DEOptions | dict | None = None,
+         progress: bool | None = False) -> TuneResult:
     """Tune ``method``'s parameters on records ``y`` by differential evolution.
 
     Parameters
@@ -146,6 +143,10 @@ def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None 
         Reference derivative: minimize the SSE (:class:`SSEObjective`). When
         None, the reference-free criterion of
         ``sihd.tuning.criteria.reference_free_objective`` is minimized.
+    weights : array_like like ``y``, optional
+        With a reference: the weight of each sample's squared error, finite
+        and >= 0; 0 leaves a sample out (each record's score is the weighted
+        mean, :func:`sihd.metrics.sse`).
     space : SearchSpace, optional
         Default: ``SPACES[method]`` (lambda1 = lambda2 = 1e6 fixed as in the
         paper, mu on a log scale, theta in [0, 1 - 1e-9], alpha in (0.5, 1)).
@@ -155,84 +156,29 @@ def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None 
         range (the messages of the method's constructor); the resulting
         parameter set must be accepted by the constructor
         (see :func:`get_space` and :class:`SSEObjective`).
-    maxiter : int
-        Differential-evolution generations, an integer >= 1.
-    popsize : int
-        Population size multiplier, an integer >= 2 (the population holds
-        ``popsize * d`` candidates).
-    seed : int
-        Seed of the optimizer, an integer >= 0; same inputs and seed give the
-        same result. ``None`` (an unseeded run) is rejected with a TypeError:
-        a tuning run is always reproducible, pass another integer for
-        another run.
     start : int, optional
         First scored sample, an integer >= 0 and below the number of scored
         samples: at most n - 1 with a reference (default n // 2); without
         one it is passed to the reference-free criterion, at most
         n - window - 1 (default n // 10).
-    progress : bool, None or a progress bar
-        Show a tqdm bar (None: only when stderr is a terminal). An object
-        with an ``update(n)`` method (e.g. a tqdm bar shared by several
-        runs) is advanced by 1 per generation instead, and not closed.
     objective : Objective, optional
         Minimize this instead (its ``space`` is used). It then holds the
         data, the search space and the scored samples: giving ``reference``,
         ``space``, ``fixed`` or ``start`` with it raises ValueError.
-    tol : float
-        Relative convergence tolerance of the population (scipy's ``tol``),
-        >= 0; 0 runs every generation.
-    init, mutation
-        Passed to :func:`scipy.optimize.differential_evolution`.
-    recombination : float
-        Crossover probability in [0, 1], passed to scipy.
-    tie_break : callable, optional
-        ``tie_break(params) -> float``: among final-population candidates whose
-        score is within ``tie_rtol`` (relative) of the best, return the one
-        with the smallest ``tie_break`` value (e.g. a sensitivity measure).
-    prefer_insensitive : bool
-        For the kernel schemes, when no ``tie_break`` is given: among the
-        final-population candidates whose score equals the best to 1e-6
-        (relative), return the one whose output is least changed by a 1-ulp
-        change of one input sample (:func:`sihd.tuning.sensitivity.prefer_insensitive`;
-        some admissible parameter sets make the recursion chaotic, see
-        docs/robustness.md).
-    tie_rtol : float
-        Relative score margin counted as a tie, >= 0.
-    desc : str, optional
-        Label of the progress bar.
-    weights : array_like like ``y``, optional
-        With a reference: the weight of each sample's squared error, finite
-        and >= 0; 0 leaves a sample out (each record's score is the weighted
-        mean, :func:`sihd.metrics.sse`).
-    exclude_edges : int, optional
-        With a reference: leave out this many samples on each side of every
-        discontinuity of the reference (a step beyond 8 robust standard
-        deviations of its steps, :func:`sihd.tuning.objectives.edge_weights`),
-        so that a few samples at the edges of a square wave do not decide the
-        parameters. Combined with ``weights`` by product.
-    loss : {"sse", "huber"}
-        With a reference: "sse" (the paper's SSE) or "huber", the mean Huber
-        loss ``e**2`` for ``|e| <= delta``, ``2*delta*|e| - delta**2`` beyond,
-        minimized by iteratively reweighted SSE (two reweighting rounds of
-        weights ``min(1, delta/|e|)``, each search started from the last
-        optimum). The reported ``score`` is then that loss.
-    huber_delta : float, optional
-        The Huber threshold ``delta`` (unit of the reference), > 0; default
-        1.345 robust standard deviations (1.4826 * MAD) of the errors of the
-        SSE optimum.
-    amplitudes : sequence of float, optional
-        With a reference: minimize ``mean_a SSE(a*y, a*reference)/a**2`` over
-        these factors (> 0), e.g. ``(0.5, 1, 2)``, for parameters that stay
-        good when the signal's amplitude changes between tuning and use
-        (:class:`~sihd.tuning.objectives.AmplitudeObjective`). The reported
-        ``score`` is that mean.
-    nested : bool
-        For a method whose class names a simpler method it nearly contains
-        (``tune_nested``: SIHD-2 contains SIHD-1's behaviour), with the
-        default space: also tune the simpler method, and when this method's
-        score exceeds it by more than 1 %, search again from its optimum
-        mapped into this method's space (``from_nested``), keeping the new
-        result if it is more than 0.1 % better.
+    scoring : Scoring or dict, optional
+        With a reference: what is minimized beyond the plain SSE (edges of
+        the reference left out, the Huber loss, several amplitudes); a dict
+        holds :class:`Scoring`'s fields. Default: the SSE.
+    options : DEOptions or dict, optional
+        The search: generations, population, seed, mutation, crossover, the
+        pick among equal scores and the nested search; a dict holds
+        :class:`DEOptions`'s fields, e.g. ``{"maxiter": 20, "seed": 1}``.
+        Default: ``DEOptions()`` (60 generations, popsize 16, seed 0).
+    progress : bool, None or a progress bar
+        Show a tqdm bar labelled ``tuning <method>`` (None: only when stderr
+        is a terminal). An object with an ``update(n)`` method (e.g. a tqdm
+        bar shared by several runs) is advanced by 1 per generation instead,
+        and not closed.
 
     Returns
     -------
@@ -244,53 +190,62 @@ def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None 
     TypeError, ValueError
         For a bad argument, with a message naming it, its value and the
         allowed range (integer arguments must be a Python or numpy integer,
-        not a bool or a float).
+        not a bool or a float); ``weights`` or a non-default ``scoring``
+        without a reference (or with ``objective``).
     RuntimeError
         If no candidate gave a finite score below 1e150 (e.g. samples so
         large that the squared error overflows).
+
+    See Also
+    --------
+    DEOptions : the search's settings.
+    Scoring : the changes to the SSE against a reference.
+    sihd.tuning.tune_reference_free : tuning without a reference, the
+        criterion's window and the method chosen from the data.
+    scipy.optimize.differential_evolution : the optimizer.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sihd.tuning import tune
+    >>> h = 1e-3
+    >>> t = np.arange(2000) * h
+    >>> y = np.sin(2 * np.pi * 2 * t)
+    >>> r = tune("sihd1", y, h, reference=4 * np.pi * np.cos(4 * np.pi * t), options={"maxiter": 5, "popsize": 6})
+    >>> sorted(r.params), r.nit
+    (['alpha', 'lambda1', 'lambda2', 'mu', 'theta1'], 5)
     """
     t0 = time.perf_counter()
-    check_int("maxiter", maxiter, 1)
-    check_int("popsize", popsize, 2)
-    check_int("seed", seed, 0)
+    opts = as_options(options, DEOptions, "options")
+    sc = as_options(scoring, Scoring, "scoring")
     if start is not None:
         check_int("start", start, 0)
-    if not isinstance(nested, (bool, np.bool_)):
-        raise TypeError(f"nested must be True or False, got {nested!r} ({type(nested).__name__})")
-    if loss not in ("sse", "huber"):
-        raise ValueError(f"loss={loss!r} is not allowed: loss must be 'sse' or 'huber'")
-    if huber_delta is not None:
-        huber_delta = check_real("huber_delta", huber_delta, POSITIVE)
-    robust = weights is not None or exclude_edges is not None or loss != "sse" or amplitudes is not None
-    common = dict(maxiter=maxiter, popsize=popsize, seed=seed, progress=progress, tol=tol, init=init,
-                  mutation=mutation, recombination=recombination, tie_break=tie_break, tie_rtol=tie_rtol,
-                  prefer_insensitive=prefer_insensitive, desc=desc)
     if objective is not None or reference is None:
-        if robust:
+        if weights is not None or sc.changed:
             raise ValueError("weights, exclude_edges, loss='huber' and amplitudes need reference= (and no "
                              "objective=): they change the SSE against the reference")
         res = _tune_one(method, y, h, reference, space=space, fixed=fixed, start=start, objective=objective,
-                        **common)
+                        options=opts, progress=progress)
         return res
     h = check_real("h", h, POSITIVE)
     base = SSEObjective(method, y, h, reference, start, space=space, fixed=fixed)
     w = base.weights
-    if exclude_edges is not None:
-        w = edge_weights(base.reference, exclude_edges)
+    if sc.exclude_edges is not None:
+        w = edge_weights(base.reference, sc.exclude_edges)
     if weights is not None:
         wu = SSEObjective(method, base.y, h, base.reference, base.start, space=base.space, weights=weights).weights
         w = wu if w is None else w * wu
     if w is not None:
         base = SSEObjective(method, base.y, h, base.reference, base.start, space=base.space, weights=w)
-    amps = (1.0,) if amplitudes is None else tuple(amplitudes)
-    obj = base if amplitudes is None else AmplitudeObjective(base, amps)
-    res = _tune_one(method, None, h, objective=obj, **common)
+    amps = (1.0,) if sc.amplitudes is None else sc.amplitudes
+    obj = base if sc.amplitudes is None else AmplitudeObjective(base, amps)
+    res = _tune_one(method, None, h, objective=obj, options=opts, progress=progress)
     notes = []
-    if nested and space is None and fixed is None:
-        res = _nested_search(method, obj, res, common, notes)
+    if opts.nested and space is None and fixed is None:
+        res = _nested_search(method, obj, res, opts, progress, notes)
     delta = None
-    if loss == "huber":
-        delta = huber_delta
+    if sc.loss == "huber":
+        delta = sc.huber_delta
         for _ in range(2):
             err = _errors(method, h, res.params, base.y, base.reference)
             if delta is None:
@@ -303,9 +258,10 @@ def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None 
             wh = np.minimum(1.0, delta / np.maximum(np.abs(err), 1e-300))
             wt = wh if base.weights is None else wh * base.weights
             inner = SSEObjective(method, base.y, h, base.reference, base.start, space=base.space, weights=wt)
-            inner = inner if amplitudes is None else AmplitudeObjective(inner, amps)
-            start_pop = _seeded_init(inner.space, popsize, seed, [res.point])
-            res = _tune_one(method, None, h, objective=inner, **{**common, "init": start_pop})
+            inner = inner if sc.amplitudes is None else AmplitudeObjective(inner, amps)
+            start_pop = _seeded_init(inner.space, opts.popsize, opts.seed, [res.point])
+            res = _tune_one(method, None, h, objective=inner, options=replace(opts, population=start_pop),
+                            progress=progress)
         err = _errors(method, h, res.params, base.y, base.reference)[base.start:]
         a = np.abs(err)
         rho = np.where(a <= delta, err * err, 2.0 * delta * a - delta * delta)
@@ -315,7 +271,7 @@ def tune(method: str, y, h: float, reference=None, *, space: SearchSpace | None 
         notes.append(f"Huber loss with delta = {delta:.6g}")
     res.excluded = base.excluded
     res.excluded_fraction = base.excluded / base.scored
-    res.loss, res.huber_delta, res.amplitudes, res.notes = loss, delta, amps, notes
+    res.loss, res.huber_delta, res.amplitudes, res.notes = sc.loss, delta, amps, notes
     res.elapsed = time.perf_counter() - t0
     return res
 
@@ -328,17 +284,18 @@ def _errors(method, h, params, y, reference) -> np.ndarray:
     return np.where(np.isfinite(err), err, 0.0)
 
 
-def _nested_search(method, obj, res, common, notes):
+def _nested_search(method, obj, res, opts, progress, notes):
     """SIHD-2 after SIHD-1: when this method scores more than 1 % above the simpler one (``tune_nested``),
     search again from the simpler one's optimum mapped into this method's space (``from_nested``), and keep
     the new result if it is more than 0.1 % better."""
     cls = get_method(method)
-    simpler = getattr(cls, "tune_nested", None)
-    with_method = getattr(obj, "with_method", None)
-    if simpler is None or with_method is None:
+    simpler = cls.tune_nested
+    if simpler is None:
         return res
-    sub = with_method(simpler)
-    rs = _tune_one(simpler, None, obj.h, objective=sub, **{**common, "desc": f"tuning {simpler}"})
+    sub = obj.with_method(simpler)
+    # a population given as rows is one of this method's space: the simpler method's search starts from its own
+    sub_opts = opts if isinstance(opts.population, str) else replace(opts, population="latinhypercube")
+    rs = _tune_one(simpler, None, obj.h, objective=sub, options=sub_opts, progress=progress)
     # a search that ends within 1 % of the simpler method's score has found its basin (the two schemes differ,
     # SIHD-2 cannot reach every SIHD-1 estimate): searching again would only move along a flat valley
     if not res.score > rs.score * (1.0 + _NESTED_TRIGGER):
@@ -350,8 +307,8 @@ def _nested_search(method, obj, res, common, notes):
     for j, p in enumerate(sp.params):
         x[j] = min(max(x[j], p.natural_bounds[0]), p.natural_bounds[1])
     seeds = [{n: float(v) for n, v in zip(sp.names, x)}, res.point]
-    pop = _seeded_init(sp, common["popsize"], common["seed"], seeds)
-    r2 = _tune_one(method, None, obj.h, objective=obj, **{**common, "init": pop})
+    pop = _seeded_init(sp, opts.popsize, opts.seed, seeds)
+    r2 = _tune_one(method, None, obj.h, objective=obj, options=replace(opts, population=pop), progress=progress)
     notes.append(f"{simpler} scored {rs.score:.6g} below {method}'s {res.score:.6g}: searched again from "
                  f"{simpler}'s optimum mapped into {method}'s space, score {r2.score:.6g}")
     # the second search replaces the first only if it gains more than 0.1 % (the same margin): a smaller gain is
@@ -363,28 +320,16 @@ def _nested_search(method, obj, res, common, notes):
 
 
 def _tune_one(method: str, y, h: float, reference=None, *, space: SearchSpace | None = None,
-              fixed: dict | None = None, maxiter: int = 60, popsize: int = 16, seed: int = 0,
-              start: int | None = None, progress: bool | None = False, objective: Objective | None = None,
-              tol: float = 0.0, init: str | np.ndarray = "latinhypercube", mutation=(0.5, 1.0),
-              recombination: float = 0.7, tie_break: Callable[[dict], float] | None = None,
-              tie_rtol: float = 1e-3, prefer_insensitive: bool = True, desc: str | None = None) -> TuneResult:
-    """One differential-evolution search (see :func:`tune`, which adds weights, losses and amplitudes)."""
+              fixed: dict | None = None, start: int | None = None, objective: Objective | None = None,
+              options: DEOptions, progress: bool | None = False) -> TuneResult:
+    """One differential-evolution search with ``options`` (see :func:`tune`, which adds weights, the scoring
+    and the nested search)."""
     from scipy.optimize import differential_evolution  # imported here: scipy.optimize is slow to import
 
     t0 = time.perf_counter()
-    maxiter = check_int("maxiter", maxiter, 1)
-    popsize = check_int("popsize", popsize, 2)
-    seed = check_int("seed", seed, 0)
     if start is not None:
         start = check_int("start", start, 0)  # the objective checks the upper end (it knows n)
     h = check_real("h", h, POSITIVE)
-    tol = check_real("tol", tol, Range(0.0, math.inf))
-    recombination = check_real("recombination", recombination, Range(0.0, 1.0))
-    tie_rtol = check_real("tie_rtol", tie_rtol, Range(0.0, math.inf))
-    if tie_break is not None and not callable(tie_break):
-        raise TypeError(f"tie_break must be callable or None, got {tie_break!r} ({type(tie_break).__name__})")
-    if desc is not None and not isinstance(desc, str):
-        raise TypeError(f"desc must be a string or None, got {desc!r} ({type(desc).__name__})")
     if objective is None:
         if reference is None:
             kw = {} if start is None else {"start": start}
@@ -397,6 +342,7 @@ def _tune_one(method: str, y, h: float, reference=None, *, space: SearchSpace | 
         if given:
             raise ValueError(f"{', '.join(given)} cannot be given with objective=: the objective holds its own "
                              "data, search space and scored samples (build it with them instead)")
+        # an objective is duck-typed (any object with these two members): check them before the search
         if not isinstance(getattr(objective, "space", None), SearchSpace) or not callable(
                 getattr(objective, "score_population", None)):
             raise TypeError(f"objective must have a SearchSpace attribute space and a score_population(X) "
@@ -404,11 +350,15 @@ def _tune_one(method: str, y, h: float, reference=None, *, space: SearchSpace | 
     sp = objective.space
     if sp.dim == 0:
         raise ValueError(f"nothing to tune for {method!r}: every parameter is fixed")
+    init = options.initial_population()
+    if not isinstance(init, str) and init.shape[1] != sp.dim:
+        raise ValueError(f"population of shape {init.shape} does not fit the search space: it needs {sp.dim} "
+                         f"columns, one per searched parameter {list(sp.names)}")
 
     count = [0]
-    seeds = _first_stage(method, objective, maxiter, popsize, seed, tol, mutation, recombination, count)
+    seeds = _first_stage(method, objective, options, count)
     if seeds:
-        init = _seeded_init(sp, popsize, seed, seeds)
+        init = _seeded_init(sp, options.popsize, options.seed, seeds)
 
     def func(U):  # U: (d, S) in internal coordinates
         count[0] += np.shape(U)[1] if np.ndim(U) == 2 else 1
@@ -417,6 +367,7 @@ def _tune_one(method: str, y, h: float, reference=None, *, space: SearchSpace | 
         return np.where(np.isfinite(f) & (f < _HUGE), f, _HUGE)
 
     bar = None
+    # a shared bar is any object with update(n) (duck-typed: tqdm, or the caller's own)
     shared = progress is not None and not isinstance(progress, bool) and callable(getattr(progress, "update", None))
     if shared:
         bar = progress
@@ -426,7 +377,7 @@ def _tune_one(method: str, y, h: float, reference=None, *, space: SearchSpace | 
         except ImportError:  # the bar is a convenience: run without it
             tqdm = None
         if tqdm is not None:
-            bar = tqdm(total=maxiter, desc=desc or f"tuning {method}", leave=False, file=sys.stderr)
+            bar = tqdm(total=options.maxiter, desc=f"tuning {method}", leave=False, file=sys.stderr)
 
     def callback(intermediate_result=None, *a):
         if bar is not None:
@@ -434,14 +385,14 @@ def _tune_one(method: str, y, h: float, reference=None, *, space: SearchSpace | 
         return False
 
     kw = dict(
-        strategy="best1bin", maxiter=maxiter, popsize=popsize, tol=tol, atol=0.0, mutation=mutation,
-        recombination=recombination, init=init, polish=False, updating="deferred", vectorized=True,
-        callback=callback,
+        strategy="best1bin", maxiter=options.maxiter, popsize=options.popsize, tol=options.tol, atol=0.0,
+        mutation=options.mutation, recombination=options.recombination, init=init, polish=False,
+        updating="deferred", vectorized=True, callback=callback,
     )
     if "rng" in inspect.signature(differential_evolution).parameters:
-        kw["rng"] = np.random.default_rng(seed)
+        kw["rng"] = np.random.default_rng(options.seed)
     else:  # pragma: no cover - older scipy
-        kw["seed"] = seed
+        kw["seed"] = options.seed
     try:
         res = differential_evolution(func, sp.internal_bounds(), **kw)
     finally:
@@ -458,40 +409,45 @@ def _tune_one(method: str, y, h: float, reference=None, *, space: SearchSpace | 
             + ("" if not isinstance(objective, (SSEObjective, AmplitudeObjective)) else " and of the reference")
             + " and the search space"
         )
-    if tie_break is not None:
+    # params_of (a candidate's full parameters) is optional on an objective: without it the search
+    # space's coordinates are the parameters, and the sensitivity tie-break (which needs them) is skipped
+    params_of = getattr(objective, "params_of", None)
+    if options.tie_break is not None:
         pop = sp.to_natural(np.asarray(res.population))
         en = np.asarray(res.population_energies, dtype=np.float64)
-        ok = np.flatnonzero(en <= score * (1.0 + tie_rtol) + 0.0)
+        ok = np.flatnonzero(en <= score * (1.0 + options.tie_rtol) + 0.0)
         keys = []
         for i in ok:
             cand = sp.as_dict(pop[i])
-            k = tie_break(cand)
+            k = options.tie_break(cand)
             if isinstance(k, (bool, np.bool_)) or not isinstance(k, numbers.Real) or not math.isfinite(k):
                 raise ValueError(f"tie_break returned {k!r} for {cand}: it must return a finite real number")
             keys.append(float(k))
         i = ok[int(np.argmin(keys))]
         x, score = pop[i], float(en[i])
-    elif prefer_insensitive and _kernel_of(method) is not None and hasattr(objective, "params_of"):
+    elif options.prefer_insensitive and _kernel_of(method) is not None and params_of is not None:
         cls = get_method(method)
         pop = sp.to_natural(np.asarray(res.population))
         en = np.asarray(res.population_energies, dtype=np.float64)
-        rows = np.vstack([cls.kernel_rows(objective.params_of(p), 1) for p in pop])
+        rows = np.vstack([cls.kernel_rows(params_of(p), 1) for p in pop])
+        # the records the objective scores (an SSE objective's, possibly scaled); an objective without
+        # them (``y`` is optional too) is scored on the records given to the tuner
         records = getattr(objective, "y", None)
         i = sensitivity.prefer_insensitive(method, rows, np.where(en < _HUGE, en, np.inf),
                                            y if records is None else records, h)
         if en[i] <= score * (1.0 + 1e-6):
             x, score = pop[i], float(en[i])
     params = sp.as_dict(x)
-    if hasattr(objective, "params_of"):
-        params = _complete(method, h, objective.params_of(x))
+    if params_of is not None:
+        params = _complete(method, h, params_of(x))
     return TuneResult(
         method=method, params=params, score=score, on_bound=sp.on_bound(x), nfev=count[0],
-        nit=int(res.nit), elapsed=time.perf_counter() - t0, seed=seed, space=sp,
+        nit=int(res.nit), elapsed=time.perf_counter() - t0, seed=options.seed, space=sp,
         message=str(res.message), point={n: float(v) for n, v in zip(sp.names, x)},
     )
 
 
-def _first_stage(method, objective, maxiter, popsize, seed, tol, mutation, recombination, count) -> list:
+def _first_stage(method, objective, options, count) -> list:
     """The best point of the method's first stage (``tune_first``), to seed the full search; or [].
 
     A class declares ``tune_first``, values to hold while a first, smaller
@@ -502,10 +458,12 @@ def _first_stage(method, objective, maxiter, popsize, seed, tol, mutation, recom
     """
     try:
         cls = get_method(method)
-    except ValueError:
+    except ValueError:  # a name outside the registry, tuned through its own objective: no class, no hook
         return []
-    first = getattr(cls, "tune_first", None)
+    first = cls.tune_first
     sp = objective.space
+    # with_space (the same objective over another space) is optional on an objective: without it there is
+    # no first stage
     with_space = getattr(objective, "with_space", None)
     if not first or with_space is None or not set(first) <= set(sp.names):
         return []
@@ -514,8 +472,10 @@ def _first_stage(method, objective, maxiter, popsize, seed, tol, mutation, recom
         p = sp.params[sp.names.index(name)]
         values[name] = p.natural_bounds[1] if v == "upper" else p.natural_bounds[0] if v == "lower" else v
     inner = with_space(sp.with_fixed(**values))
-    r = _tune_one(method, None, objective.h, objective=inner, maxiter=maxiter, popsize=popsize, seed=seed, tol=tol,
-             mutation=mutation, recombination=recombination, progress=False, prefer_insensitive=False)
+    # the first stage's own search: the same budget and seed, a fresh Latin hypercube (the given population
+    # is for the full space), no tie-break
+    stage = replace(options, population="latinhypercube", tie_break=None, prefer_insensitive=False)
+    r = _tune_one(method, None, objective.h, objective=inner, options=stage, progress=False)
     count[0] += r.nfev
     return [{**r.point, **values}]
 

@@ -29,6 +29,7 @@ from .. import metrics
 from . import criteria
 from .._validation import POSITIVE, as_signal, check_int, check_real
 from .objectives import SSEObjective, edge_weights, records
+from .options import DEOptions
 
 __all__ = ["choose_window", "tune_reference_free", "REFERENCE_FREE_METHODS", "WINDOW_MAX"]
 
@@ -157,9 +158,11 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
         The criterion's window in samples; default :func:`choose_window`.
     degree : int
         The proxy's polynomial degree (3).
-    maxiter, popsize, seed, start, progress
-        As :func:`sihd.tuning.tune` (fewer generations by default: 40 of
-        12 candidates per parameter).
+    maxiter, popsize, seed
+        The search's budget and seed, as in :class:`sihd.tuning.DEOptions`
+        (fewer generations by default: 40 of 12 candidates per parameter).
+    start, progress
+        As :func:`sihd.tuning.tune`.
     fixed : dict, optional
         Parameters held fixed, as :func:`sihd.tuning.tune`; only with one
         ``method``.
@@ -200,6 +203,7 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
 
     t0 = time.perf_counter()
     h = check_real("h", h, POSITIVE)
+    options = DEOptions(maxiter=maxiter, popsize=popsize, seed=seed)  # checked before the window is chosen
     if max_samples is not None:
         max_samples = check_int("max_samples", max_samples, 100)
         y = np.asarray(y)[:max_samples]
@@ -225,8 +229,7 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
             obj = inner
         else:
             excluded, scored = 0, 1
-        results.append(tune(m, None, h, objective=obj, maxiter=maxiter, popsize=popsize, seed=seed,
-                            progress=progress, desc=f"tuning {m}"))
+        results.append(tune(m, None, h, objective=obj, options=options, progress=progress))
     best = min(results, key=lambda r: r.score)
     best.window = int(window)
     best.excluded, best.excluded_fraction = excluded, excluded / scored

@@ -21,7 +21,7 @@ from ...methods import get_method, make
 from ...signals import servo, testsignals
 from ...signals.testsignals import TestSignal, noise_only
 from ...space import Param, SearchSpace
-from ...tuning import SSEObjective, tune
+from ...tuning import DEOptions, SSEObjective, tune
 from .config import Config, SignalSpec
 from .spaces import space_for
 
@@ -137,6 +137,11 @@ def _objective(method, y, h, ref, space):
     return SSEObjective(method, y, h, ref, space=space)
 
 
+def _options(cfg: Config) -> DEOptions:
+    """The search of every tuning run of the benchmark: its budget and its tuning seed."""
+    return DEOptions(maxiter=cfg.maxiter, popsize=cfg.popsize, seed=cfg.tune_seed)
+
+
 def tune_method(method: str, train, cfg: Config) -> tuple[dict, float, tuple]:
     """Tune ``method`` on the training record.
 
@@ -153,8 +158,7 @@ def tune_method(method: str, train, cfg: Config) -> tuple[dict, float, tuple]:
         return {}, M.sse(est, train.reference), ()
     sp = space_for(method, train.h)
     obj = _objective(method, train.y, train.h, train.reference, sp)
-    r = tune(method, train.y, train.h, objective=obj, maxiter=cfg.maxiter, popsize=cfg.popsize,
-             seed=cfg.tune_seed, progress=False)
+    r = tune(method, train.y, train.h, objective=obj, options=_options(cfg), progress=False)
     return dict(r.params), float(r.score), tuple(sp.names)
 
 
@@ -270,8 +274,7 @@ def _offline_block(signals, cfg, bar=None):  # pragma: no cover - optional depen
         for m, (fn, space, ints) in cands.items():
             try:
                 obj = _OfflineObjective(fn, space, train.y, train.h, train.reference, ints)
-                r = tune(m, train.y, train.h, objective=obj, maxiter=cfg.maxiter, popsize=cfg.popsize,
-                         seed=cfg.tune_seed, progress=False)
+                r = tune(m, train.y, train.h, objective=obj, options=_options(cfg), progress=False)
                 vals = []
                 for rec in held:
                     dx = obj.run(rec.y, r.params)

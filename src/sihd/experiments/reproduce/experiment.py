@@ -22,7 +22,7 @@ from ...methods import make
 from ...metrics import sse
 from ...signals import rc as rcmod
 from ...signals.recording import MIN_SAMPLES, load_rc_recording
-from ...tuning import SSEObjective, tune
+from ...tuning import DEOptions, SSEObjective, tune
 from ...tuning.optimizer import want_progress
 from ..theory import Config as TheoryConfig
 from ..theory import run as run_theory
@@ -110,7 +110,8 @@ def _tune_best(method, y, h, ref, cfg, progress, label, restarts=None, space=Non
     for k in range(restarts):
         if progress is not None:
             progress.set_description(f"{label} ({k + 1}/{restarts})", refresh=False)
-        r = tune(method, y, h, ref, space=space, maxiter=cfg.maxiter, popsize=cfg.popsize, seed=cfg.seed * 1000 + k,
+        r = tune(method, y, h, ref, space=space,
+                 options=DEOptions(maxiter=cfg.maxiter, popsize=cfg.popsize, seed=cfg.seed * 1000 + k),
                  progress=False if progress is None else progress)
         total += r.nfev
         if best is None or r.score < best.score:
