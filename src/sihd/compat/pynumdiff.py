@@ -1,9 +1,11 @@
 """PyNumDiff-style entry points: ``method(x, dt, **params) -> (x_hat, dxdt_hat)``.
 
-One function per kernel scheme of :mod:`sihd.schemes` (``sihd2``,
-``sihd1``, ``explicit_homogeneous``, ``explicit_levant``, ``high_gain``,
-``implicit_levant``, ``implicit_homogeneous``), taking the Python API's
-parameters as keywords, in PyNumDiff 0.3's calling convention::
+One function per method of :data:`METHODS`, the classes that declare
+``pynumdiff_space`` (``sihd2``, ``sihd1``, ``explicit_homogeneous``,
+``explicit_levant``, ``high_gain``, ``implicit_levant``,
+``implicit_homogeneous``, ``linear_observer``, and a method registered
+later), taking the Python API's parameters as keywords, in PyNumDiff 0.3's
+calling convention::
 
     x_hat, dxdt_hat = sihd2(x, dt, axis=0, causal=False, init="fit", **params)
 
