@@ -256,6 +256,9 @@ def test_the_worked_example_is_the_toy_and_one_call_registers_it():
     assert "kernel = Kernel(name=\"toy\"" in text and "spow(" in text and "if nw > c[4]:" in text
     # this process's registry is the package's: the toys ran in their own process
     assert "toy" not in sihd.METHODS and "toy" not in sihd.kernels.KERNELS
+    assert sihd.METHODS == tuple(sihd.methods.REGISTRY) and sihd.METHODS[0] == "sihd2"
+    with pytest.raises(ValueError, match="a method named 'sihd2' is already registered"):
+        sihd.register(sihd.SIHD2)  # a built-in class is registered once
 
 
 def test_toy_runs_through_the_tuner_the_benchmark_the_export_and_the_contract(toy_run):
