@@ -505,8 +505,11 @@ def _complete(method, h, params: dict) -> dict:
 
 
 def _kernel_of(method):
-    """The kernel code of ``method``, or None (an unknown name or a method without kernel)."""
+    """The kernel record the tuner scores ``method``'s candidates with, or None: an unknown name, a method
+    without kernel, or one whose class tunes through :meth:`process` (``tune_by_kernel`` False)."""
     try:
-        return get_method(method).kernel
+        cls = get_method(method)
     except ValueError:
         return None
+    # tune_by_kernel is declared by KernelScheme, the class of every method with a kernel
+    return cls.kernel if cls.kernel is not None and cls.tune_by_kernel else None
