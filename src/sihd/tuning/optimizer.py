@@ -206,12 +206,12 @@ def tune(method: str, y, h: float, reference=None, *, weights=None, space: Searc
 
     Examples
     --------
+    A sine of 10 rad/s sampled at 1 ms, its derivative as the reference:
+
     >>> import numpy as np
     >>> from sihd.tuning import tune
-    >>> h = 1e-3
-    >>> t = np.arange(2000) * h
-    >>> y = np.sin(2 * np.pi * 2 * t)
-    >>> r = tune("sihd1", y, h, reference=4 * np.pi * np.cos(4 * np.pi * t), options={"maxiter": 5, "popsize": 6})
+    >>> k = np.arange(2000)
+    >>> r = tune("sihd1", np.sin(0.01 * k), 1e-3, reference=10 * np.cos(0.01 * k), options={"maxiter": 5, "popsize": 6})
     >>> sorted(r.params), r.nit
     (['alpha', 'lambda1', 'lambda2', 'mu', 'theta1'], 5)
     """
