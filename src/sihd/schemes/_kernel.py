@@ -1,4 +1,8 @@
-"""The machinery shared by the schemes run by the numba loops of :mod:`sihd.kernels`."""
+"""The machinery shared by the methods run by the numba loops of :mod:`sihd.kernels`.
+
+The schemes of this package and the recursive baselines of :mod:`sihd.baselines`
+(backward difference, zero, the tracking filters) are its subclasses.
+"""
 
 from __future__ import annotations
 
@@ -33,7 +37,7 @@ def _threads() -> int:
 
 
 class KernelScheme(Differentiator):
-    """A scheme run by the loops of :mod:`sihd.kernels.loops`.
+    """A method run by the loops of :mod:`sihd.kernels.loops`.
 
     A subclass declares, besides the attributes of
     :class:`~sihd.base.Differentiator`:
@@ -41,7 +45,9 @@ class KernelScheme(Differentiator):
     - ``kernel``: its kernel record (:func:`sihd.kernels.register`);
     - ``kernel_params``: the names of the kernel's parameter vector, in order
       (a name the class neither has nor fixes is 0);
-    - ``const_names``: the names of the kernel's constants (:attr:`consts`).
+    - ``const_names``: the names of the kernel's constants (:attr:`consts`);
+    - ``tune_by_kernel``: whether the tuner scores it by the kernel's
+      population loops (default True).
 
     Attributes
     ----------
