@@ -175,7 +175,10 @@ def test_emitter_refuses_what_it_cannot_translate():
 
 
 def test_every_kernel_scheme_is_exportable_and_others_refused():
-    assert set(EXPORTABLE) == {c.method for c in sihd.methods.REGISTRY.values() if c.kernel is not None}
+    # the recursive baselines are kernel steps too, without a C export (their reset() starts one period
+    # before the first sample, which the generated init_at does not write)
+    baselines = {c.method for c in sihd.baselines.BASELINES}
+    assert set(EXPORTABLE) == {c.method for c in sihd.methods.REGISTRY.values() if c.kernel is not None} - baselines
 
     class Fake:
         method = "butterworth"

@@ -151,7 +151,7 @@ def test_the_cycle_finder_finds_cycles():
     assert cycles({"a": {"b"}, "b": set()}) == []
     graph = import_graph()
     assert "sihd.methods" in graph["sihd.tuning.registry"]  # function- and module-level imports are read
-    assert "sihd.kernels.loops" in graph["sihd.kernels.baselines"]
+    assert "sihd.kernels.registry" in graph["sihd.kernels.trackers"]
 
 
 _NUMBA_DECORATORS = re.compile(r"\b(njit|jit|cfunc|vectorize|guvectorize|stencil|overload|jitclass)\b")

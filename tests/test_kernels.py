@@ -30,6 +30,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import sihd
+from sihd import baselines as B
 from sihd import kernels as K
 from sihd.kernels import levant as levant_kernels
 from sihd.kernels import sihdn as sihdn_kernels
@@ -353,7 +354,31 @@ def _levant(draw, nd, nf):
     return out
 
 
+@st.composite
+def _trackers(draw, code):
+    """The recursive baselines' steps (sihd.kernels.trackers): no branch; states and samples of any size."""
+    h = _period(draw)
+    if code == "alpha_beta_gamma":
+        # stable gains, well inside the region (beta below alpha**2/2, gamma below beta**2/(4 alpha),
+        # 0 included: the two-gain tracker), and the Kalman filter's gains
+        alpha = draw(st.floats(0.05, 0.9))
+        beta = alpha * alpha * draw(st.floats(0.05, 0.5))
+        gamma = beta * beta / (2.0 * alpha) * draw(st.sampled_from([0.0, draw(st.floats(0.01, 0.5))]))
+        ds = [B.AlphaBeta(h=h, alpha=alpha, beta=beta, gamma=gamma),
+              B.KalmanCA(h=h, q=_logu(draw, -20.0, 6.0) / h ** 5)]
+    else:
+        ds = [sihd.make(code, h)]
+    out = []
+    for d in ds:
+        for _ in range(3):
+            s = tuple(_value(draw) for _ in range(d.kernel.width))
+            out.append((d, s, s[0] + _value(draw, -12.0, 3.0)))
+    return out
+
+
 def _cases(code: str):
+    if code in ("backward_difference", "alpha_beta_gamma", "zero"):
+        return _trackers(code)
     if code in SIHDN_CODES:
         return _sihdn(SIHDN_CODES[code])
     if code in LEVANT_CODES:
@@ -515,7 +540,7 @@ def test_process_codes_cover_the_families():
 def test_every_code_is_drawn():
     """The parametrization above covers the whole kernel table: every SIHD-n order and every Levant order."""
     assert set(CODES) == {"explicit", "sihd1", "sihd2", "implicit_levant", "implicit_homogeneous", "linear_observer",
-                          *SIHDN_CODES, *LEVANT_CODES}
+                          *SIHDN_CODES, *LEVANT_CODES, "backward_difference", "alpha_beta_gamma", "zero"}
     assert len(SIHDN_CODES) == 7 and len(LEVANT_CODES) == len(levant_kernels.ORDERS) == 28
 
 

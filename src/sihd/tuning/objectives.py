@@ -162,7 +162,7 @@ class SSEObjective:
         """
         X = self.space.as_matrix(X)
         self.nfev += X.shape[0]
-        if self.cls.kernel is not None:
+        if self.cls.kernel is not None and self.cls.tune_by_kernel:
             out = self._score_kernel(X)
         else:
             out = np.array([self._score_one(x) for x in X], dtype=np.float64)
@@ -177,7 +177,7 @@ class SSEObjective:
         out = np.empty(len(candidates))
         for i, prm in enumerate(candidates):
             prm = {k: v for k, v in prm.items() if k != "h"}
-            if self.cls.kernel is not None:
+            if self.cls.kernel is not None and self.cls.tune_by_kernel:
                 try:
                     self.cls(h=self.h, **prm)  # validates what the kernel does not check
                 except (ValueError, TypeError, OverflowError):
