@@ -12,10 +12,23 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Range:
-    """An allowed interval for a real parameter.
+    """An allowed interval for a real parameter (a class's ``param_ranges``).
 
-    ``lo``/``hi`` may be infinite; ``lo_closed``/``hi_closed`` say whether the
-    end point itself is allowed. ``integer`` restricts to whole numbers.
+    Parameters
+    ----------
+    lo, hi : float
+        The ends, in the parameter's unit; either may be infinite.
+    lo_closed, hi_closed : bool
+        Whether the end point itself is allowed (an infinite end never is).
+    integer : bool
+        Whole numbers only.
+
+    Examples
+    --------
+    >>> from sihd.space import Range
+    >>> r = Range(0.0, 1.0, lo_closed=False)
+    >>> str(r), r.contains(0.0), r.contains(1.0)
+    ('in (0, 1]', False, True)
     """
 
     lo: float = -math.inf
@@ -33,6 +46,7 @@ class Range:
         return f"{kind}{left}{lo}, {hi}{right}"
 
     def contains(self, v: float) -> bool:
+        """Whether the finite number ``v`` lies in the interval."""
         if not math.isfinite(v):
             return False
         if self.integer and v != int(v):

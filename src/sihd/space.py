@@ -3,7 +3,9 @@
 A :class:`SearchSpace` is a tuple of searched :class:`Param` and a dict of
 fixed values. Each method class declares its own (``search_space``, and
 ``bench_space`` where the benchmark searches differently): see
-:mod:`sihd.tuning.registry` for the space of a method by name.
+:mod:`sihd.tuning.registry` for the space of a method by name. A
+:class:`Range` is the interval a class allows a parameter (``param_ranges``),
+which its constructor checks.
 
 This module is a leaf (it imports nothing of sihd but the validation
 helpers): the method classes build their spaces from it at import, and the
@@ -22,7 +24,7 @@ import numpy as np
 
 from ._validation import Range, check_real
 
-__all__ = ["Param", "SearchSpace", "THETA_MAX", "CUTOFF_MAX"]
+__all__ = ["Param", "SearchSpace", "Range", "THETA_MAX", "CUTOFF_MAX"]
 
 #: largest theta searched: theta must stay in [0, 1) (the projectors divide by 1 - theta)
 THETA_MAX = 1.0 - 1e-9

@@ -115,11 +115,16 @@ class KernelScheme(Differentiator):
         except K.Unsupported:
             return None
 
-    def _init_state(self, y0, x1, x2):
+    def _init_state(self, y0, x1=None, x2=None, *higher):
+        # the estimates given to reset() (x1 defaults to the first sample, the others to 0), then
+        # the kernel's internal states, 0
         m = y0.shape[0]
-        st = np.empty((m, 2))
-        st[:, 0] = y0 if x1 is None else np.broadcast_to(np.asarray(x1, dtype=np.float64), (m,))
-        st[:, 1] = 0.0 if x2 is None else np.broadcast_to(np.asarray(x2, dtype=np.float64), (m,))
+        st = np.zeros((m, self.kernel.width))
+        for q, v in enumerate((x1, x2, *higher)[: self.n_estimates]):
+            if v is not None:
+                st[:, q] = np.broadcast_to(np.asarray(v, dtype=np.float64), (m,))
+            elif q == 0:
+                st[:, 0] = y0
         return st
 
     # ------------------------------------------------------------ running
