@@ -22,6 +22,8 @@ def _typical(cls):
     """The class's typical parameters at period H: the middle of its search space (log-mid for log scales)."""
     from sihd.tuning import get_space
 
+    if not cls.param_ranges:  # nothing to search (the backward difference, zero): its only parameters
+        return {}
     sp = get_space(cls.method, h=H)
     lo = np.array([b[0] for b in sp.internal_bounds()])
     hi = np.array([b[1] for b in sp.internal_bounds()])
@@ -39,12 +41,22 @@ CASES.update({
 })
 
 
-def _driver(prefixes):
+def _start(k: int) -> list:
+    """The estimates a stream is started from with ``init_at`` / ``reset``: ``k`` values, the signal
+    first (near the record's first sample), then derivatives of a few units."""
+    return [0.25, 3.0, -1.5, 0.75, -0.375, 0.1875, -0.09375, 0.046875][:k]
+
+
+def _driver(prefixes, starts):
+    """A program that runs each export twice over the samples of stdin: from ``init`` and from
+    ``init_at(starts[p])``, printing x1 and the returned x2 of both."""
     inc = "".join(f'#include "{p}.h"\n' for p in prefixes)
-    decl = "".join(f"    {p}_state s_{p};\n" for p in prefixes)
-    init = "".join(f"    {p}_init(&s_{p});\n" for p in prefixes)
+    decl = "".join(f"    {p}_state s_{p}, t_{p};\n" for p in prefixes)
+    init = "".join(f"    {p}_init(&s_{p});\n    {p}_init_at(&t_{p}, {', '.join(f'(REAL){v!r}' for v in starts[p])});\n"
+                   for p in prefixes)
     step = "".join(
         f'        {{ REAL r = {p}_step(&s_{p}, (REAL)y); printf(" %.17g %.17g", (double)s_{p}.x1, (double)r); }}\n'
+        f'        {{ REAL r = {p}_step(&t_{p}, (REAL)y); printf(" %.17g %.17g", (double)t_{p}.x1, (double)r); }}\n'
         for p in prefixes)
     return ("#include <stdio.h>\n" + inc + "int main(void)\n{\n    double y;\n" + decl + init
             + '    while (scanf("%lf", &y) == 1) {\n' + step + '        printf("\\n");\n    }\n    return 0;\n}\n')
@@ -72,6 +84,7 @@ def _run_all_c(tmp_path_factory, single):
     d = tmp_path_factory.mktemp("float" if single else "double")
     methods = sorted(CASES)
     srcs = []
+    starts = {}
     for m in methods:
         method, params = CASES[m]
         diff = sihd.make(method, h, nan_policy="predict", **params)
@@ -79,7 +92,8 @@ def _run_all_c(tmp_path_factory, single):
         (d / f"g_{m}.h").write_text(header)
         (d / f"g_{m}.c").write_text(source)
         srcs.append(f"g_{m}.c")
-    (d / "drv.c").write_text(_driver([f"g_{m}" for m in methods]))
+        starts[f"g_{m}"] = [float(np.float32(v)) if single else v for v in _start(diff.n_estimates)]
+    (d / "drv.c").write_text(_driver([f"g_{m}" for m in methods], starts))
     exe = str(d / "drv")
     cmd = [CC, "-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra", "-pedantic", "-Werror",
            f"-DREAL={'float' if single else 'double'}", "drv.c", *srcs, "-lm", "-o", exe]
@@ -88,13 +102,16 @@ def _run_all_c(tmp_path_factory, single):
     text = "\n".join("nan" if np.isnan(v) else f"{v:.17g}" for v in y)
     out = subprocess.run([exe], input=text, capture_output=True, text=True, check=True).stdout
     a = np.array([ln.split() for ln in out.splitlines()], dtype=np.float64)
-    res = {m: a[:, 2 * i: 2 * i + 2] for i, m in enumerate(methods)}
+    # per method: (x1, x2) from init, then (x1, x2) from init_at
+    res = {m: (a[:, 4 * i: 4 * i + 2], a[:, 4 * i + 2: 4 * i + 4]) for i, m in enumerate(methods)}
     _COMPILED[single] = (h, y, res)
     return _COMPILED[single]
 
 
-def _python(method, h, params, y):
+def _python(method, h, params, y, start=None):
     d = sihd.make(method, h, nan_policy="predict", **params)
+    if start is not None:
+        d.reset(**{f"x{q + 1}": v for q, v in enumerate(start)})
     x1 = np.empty_like(y)
     x2 = np.empty_like(y)
     for k, v in enumerate(y):  # step() one sample at a time, as the C code is called
@@ -103,9 +120,9 @@ def _python(method, h, params, y):
 
 
 def test_cases_cover_every_exportable_method():
-    assert len(EXPORTABLE) == 17  # the kernel methods: the paper's 7, the linear observer, SIHD-n (7), Levant's 2
+    assert len(EXPORTABLE) == 21  # the kernel methods: the paper's 7, the linear observer, SIHD-n (7), Levant's 2, the trackers (4)
     assert {method for method, _ in CASES.values()} == set(EXPORTABLE)
-    assert len(CASES) == 19
+    assert len(CASES) == 23
 
 
 @needs_cc
@@ -115,8 +132,25 @@ def test_c_matches_python_step(tmp_path_factory, case, single):
     h, y, res = _run_all_c(tmp_path_factory, single)
     method, params = CASES[case]
     d, x1, x2 = _python(method, h, params, y)
-    c = res[case]
-    assert c.shape == (y.size, 2) and np.all(np.isfinite(c))
+    c = res[case][0]
+    _compare(c, x1, x2, single)
+
+
+@needs_cc
+@pytest.mark.parametrize("case", sorted(CASES))
+@pytest.mark.parametrize("single", [False, True], ids=["double", "float"])
+def test_c_init_at_matches_python_reset(tmp_path_factory, case, single):
+    """A stream started by init_at from given estimates is the stream reset() starts from them."""
+    h, y, res = _run_all_c(tmp_path_factory, single)
+    method, params = CASES[case]
+    k = sihd.make(method, h, **params).n_estimates
+    start = [float(np.float32(v)) if single else v for v in _start(k)]
+    d, x1, x2 = _python(method, h, params, y, start=start)
+    _compare(res[case][1], x1, x2, single)
+
+
+def _compare(c, x1, x2, single):
+    assert c.shape == (x1.size, 2) and np.all(np.isfinite(c))
     assert np.all(np.isfinite(x1)) and np.all(np.isfinite(x2))
     py = np.column_stack([x1, x2])
     if not single:
@@ -175,10 +209,7 @@ def test_emitter_refuses_what_it_cannot_translate():
 
 
 def test_every_kernel_scheme_is_exportable_and_others_refused():
-    # the recursive baselines are kernel steps too, without a C export (their reset() starts one period
-    # before the first sample, which the generated init_at does not write)
-    baselines = {c.method for c in sihd.baselines.BASELINES}
-    assert set(EXPORTABLE) == {c.method for c in sihd.methods.REGISTRY.values() if c.kernel is not None} - baselines
+    assert set(EXPORTABLE) == {c.method for c in sihd.methods.REGISTRY.values() if c.kernel is not None}
 
     class Fake:
         method = "butterworth"

@@ -125,6 +125,9 @@ def _init_at(diff, fields: dict, single: bool) -> str:
         terms = [f"x{j + 1}" if M[i, j] == 1.0 else f"{literal(float(M[i, j]), single)} * x{j + 1}"
                  for j in order if M[i, j] != 0.0]
         lines += f"    s->{x} = {' + '.join(terms) if terms else 0};\n"
+    if M is not None:
+        lines += "".join(f"    (void)x{j + 1}; /* not used by this method's start */\n"
+                         for j in range(K_est) if not M[:, j].any())
     return lines
 
 

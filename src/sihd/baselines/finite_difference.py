@@ -44,10 +44,16 @@ class BackwardDifference(_KernelBaseline):
     kernel = BACKWARD_DIFFERENCE
     const_names = ("h",)
 
+    c_export = True
+
     def _init_state(self, y0, x1, x2):
         c, v = self._ramp(y0, x1, x2)
         # the sample before the first one, on the ramp through x1 with slope x2
         return np.stack([c - v * self.h, v], axis=1)
+
+    def start_matrix(self) -> np.ndarray:
+        """``(x1 - h*x2, x2)``: the sample before the first one, as :meth:`reset` sets it."""
+        return np.array([[1.0, -self.h], [0.0, 1.0]])
 
 
 class Zero(_KernelBaseline):
@@ -63,6 +69,12 @@ class Zero(_KernelBaseline):
     kernel = ZERO
     const_names = ("h",)
 
+    c_export = True
+
     def _init_state(self, y0, x1, x2):
         c, _ = self._ramp(y0, x1, None)
         return np.stack([c, np.zeros_like(c)], axis=1)
+
+    def start_matrix(self) -> np.ndarray:
+        """``(x1, 0)``: the derivative given to :meth:`reset` is not used."""
+        return np.array([[1.0, 0.0], [0.0, 0.0]])

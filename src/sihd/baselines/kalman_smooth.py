@@ -42,10 +42,16 @@ class _Tracker(_KernelBaseline):
                 "(its recursion uses h**2 and 1/h**2, which must stay far from the float64 limits)"
             )
 
+    c_export = True
+
     def _init_state(self, y0, x1, x2):
         c, v = self._ramp(y0, x1, x2)
         # state before the first sample, so that the prediction lands on x1
         return np.stack([c - v * self.h, v, np.zeros_like(c)], axis=1)
+
+    def start_matrix(self) -> np.ndarray:
+        """``(x1 - h*x2, x2, 0)``: the state one period before the first sample (:meth:`reset`)."""
+        return np.array([[1.0, -self.h], [0.0, 1.0], [0.0, 0.0]])
 
 
 class AlphaBeta(_Tracker):
