@@ -113,7 +113,7 @@ def test_tune_reference_none_uses_criterion():
     h = 1e-3
     t = np.arange(1500) * h
     y = np.sin(2 * np.pi * 2 * t) + 1e-3 * np.random.default_rng(0).standard_normal(t.size)
-    r = tune("sihd2", y, h, reference=None, maxiter=3, popsize=5)
+    r = tune("sihd2", y, h, reference=None, options=dict(maxiter=3, popsize=5))
     obj = C.reference_free_objective("sihd2", y, h)
     # the same objective on the same record and parameters: the same bits
     assert r.score == float(obj.score_population([r.params])[0])
@@ -127,8 +127,8 @@ def _sse(method, params, y, h, ref):
 
 
 def _ratio(method, y, h, ref, maxiter=60, popsize=16, detail=False):
-    r_ref = tune(method, y, h, reference=ref, maxiter=maxiter, popsize=popsize)
-    r_free = tune(method, y, h, reference=None, maxiter=maxiter, popsize=popsize)
+    r_ref = tune(method, y, h, reference=ref, options=dict(maxiter=maxiter, popsize=popsize))
+    r_free = tune(method, y, h, reference=None, options=dict(maxiter=maxiter, popsize=popsize))
     s_ref = _sse(method, r_ref.params, y, h, ref)
     s_free = _sse(method, r_free.params, y, h, ref)
     if detail:

@@ -31,7 +31,7 @@ def test_window_is_short_on_a_fast_signal_and_long_on_an_oversampled_one():
 
 def test_reference_free_on_an_oversampled_sine_is_close_to_reference_tuning():
     y, h, ref = oversampled()
-    r_ref = tune("sihd2", y, h, reference=ref, maxiter=40, popsize=12)
+    r_ref = tune("sihd2", y, h, reference=ref, options=dict(maxiter=40, popsize=12))
     r = tune_reference_free(y, h, "sihd2")
     assert isinstance(r, TuneResult) and r.method == "sihd2" and r.window >= 160 and r.elapsed > 0
     true = {k: metrics.sse(sihd.make("sihd2", h, **x.params).process(y).x2, ref) for k, x in (("ref", r_ref), ("rf", r))}
