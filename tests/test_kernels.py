@@ -39,8 +39,8 @@ from sihd.methods import REGISTRY
 
 KERNEL_CLASSES = [c for c in REGISTRY.values() if c.kernel is not None]
 CODES = list(K.KERNELS)  # the kernels' names, in registration order
-SIHDN_CODES = {sihdn_kernels.KERNELS[n].name: n for n in range(2, sihdn_kernels.N_MAX + 1)}
-LEVANT_CODES = {levant_kernels.KERNELS[o].name: o for o in levant_kernels.ORDERS}
+SIHDN_CODES = {sihdn_kernels.BY_ORDER[n].name: n for n in range(2, sihdn_kernels.N_MAX + 1)}
+LEVANT_CODES = {levant_kernels.BY_ORDER[o].name: o for o in levant_kernels.ORDERS}
 
 #: finite states compared per kernel, and reaching each block of its step, at the least
 MIN_COMPARED = 50
@@ -396,8 +396,8 @@ def _cases(code: str):
 #: states. The loop inlines the same step (numba IR, no fast-math: the same IEEE operations), so the
 #: others are covered by the step comparison; compiling a loop per code would cost minutes with a
 #: cold cache. The tests of the C export compile these loops too (their NaN sample runs process()).
-PROCESS_CODES = ("sihd1", "sihd2", "implicit_levant", "implicit_homogeneous", sihdn_kernels.KERNELS[3].name,
-                 levant_kernels.KERNELS[2, 0].name, levant_kernels.KERNELS[2, 2].name)
+PROCESS_CODES = ("sihd1", "sihd2", "implicit_levant", "implicit_homogeneous", sihdn_kernels.BY_ORDER[3].name,
+                 levant_kernels.BY_ORDER[2, 0].name, levant_kernels.BY_ORDER[2, 2].name)
 
 
 def _process(d, state, y):

@@ -71,19 +71,57 @@ def step_renamed(c, state, y):
     return y, x2
 
 
+@nb.njit(nogil=True, error_model="numpy")
+def step_called(c, s, y):
+    x1, x2 = s
+    return y, x2 + c[2] * (y - x1)
+
+
+@nb.njit(**_JIT)
+def step_numpy(c, s, y):
+    x1, x2 = s
+    return y, x2 + c[2] * np.tanh(y - x1)
+
+
+@nb.njit(cache=False, nogil=True, error_model="numpy")
+def consts_partial(code, p, h, c):
+    c[0] = h
+    c[2] = p[1] / h
+
+
+@nb.njit(**_JIT)
+def step_level(c, s, y):
+    x1, x2, w = s
+    e = y - x1
+    return x1 + c[0] * x2 + 0.5 * e, x2 + c[2] * e - 0.125 * w, 0.5 * w + abs(e)
+
+
+@nb.njit(**_JIT)
+def predict_level(c, s):
+    x1, x2, w = s
+    return x1 + c[0] * x2, x2, w
+
+
+@nb.njit(**_JIT)
+def move_level(c, s, dh):
+    # not the paper's move: the level w moves too
+    x1, x2, w = s
+    return x1 + dh * x2, x2, w + dh
+
+
 def _kernel(name, step=step_ok, **kw):
-    return K.Kernel(name=name, step=step, predict=predict_ok, consts=consts_ok,
-                    **{"width": 2, "nout": 2, "nconst": 3, **kw})
+    return K.Kernel(name=name, step=step, **{"predict": predict_ok, "consts": consts_ok, "width": 2, "nout": 2,
+                                             "nconst": 3, **kw})
 
 
 @pytest.fixture
 def table():
-    """The kernel table as it is, put back after the test."""
-    kernels, codes = dict(registry.KERNELS), list(registry._BY_CODE)
+    """The kernel table's names as they are, put back after the test (the codes given meanwhile stay
+    taken: a code names its compiled loops for the life of the process)."""
+    kernels = dict(registry.KERNELS)
     yield
     registry.KERNELS.clear()
     registry.KERNELS.update(kernels)
-    registry._BY_CODE[:] = codes
 
 
 def test_register_assigns_the_next_code_the_source_and_a_key_of_its_own(table):
@@ -115,7 +153,7 @@ def test_register_refuses_a_malformed_name(table, name):
 
 @pytest.mark.parametrize("field, value, message", [
     ("width", 0, r"width=0 must be an integer >= 1"),
-    ("nout", 3, r"nout=3 must be an integer \[1, 2\]"),
+    ("nout", 3, r"nout=3 must be an integer in \[1, 2\]"),
     ("nconst", 0, r"nconst=0 must be an integer >= 1"),
     ("width", 2.0, r"width=2.0 must be an integer >= 1"),
 ])
@@ -188,3 +226,60 @@ def test_a_step_without_source_is_registered_on_the_process_path(table, caplog):
     assert "step" not in vars(d)  # no one-sample path was armed: every step() went through process()
     np.testing.assert_array_equal(stepped, whole)
     assert stepped.shape == (40, 2)
+
+
+def test_register_refuses_a_step_not_inlined_and_an_attribute_call(table):
+    with pytest.raises(ValueError, match=r"step must be compiled with numba.njit\(inline=\"always\"\)"):
+        K.register(_kernel("toy_called", step=step_called))
+    with pytest.raises(ValueError) as got:
+        K.register(_kernel("toy_numpy", step=step_numpy))
+    assert str(got.value) == ("kernel 'toy_numpy': its step breaks the step contract: an attribute np.tanh: a step "
+                              "calls math functions and kernel functions by their bare names only")
+
+
+def _scheme(rec, **attrs):
+    return type("Toy", (KernelScheme,), {"method": "toy_scheme", "kernel": rec, "kernel_params": ("a", "b"),
+                                         "const_names": ("h", "band", "gain"), "param_ranges": {}, "defaults": {},
+                                         "fixed": {"a": 0.5, "b": 0.25}, **attrs})
+
+
+def test_a_class_that_does_not_match_its_kernel_or_leaves_constants_unset_is_refused(table):
+    rec = K.register(_kernel("toy_sizes"))
+    with pytest.raises(TypeError, match=r"does not match its kernel 'toy_sizes': n_estimates=2 and 1 const_names, "
+                                        r"the kernel has nout=2 and nconst=3"):
+        _scheme(rec, const_names=("h",))(h=0.01)
+    with pytest.raises(TypeError, match=r"n_estimates=3 and 3 const_names, the kernel has nout=2"):
+        _scheme(rec, n_estimates=3)(h=0.01)
+    partial = K.register(_kernel("toy_partial", consts=consts_partial))
+    with pytest.raises(ValueError, match=r"the constants \[1\] of kernel 'toy_partial' are NaN at h=0.01"):
+        _scheme(partial)(h=0.01)
+
+
+def test_a_method_whose_kernel_is_not_a_record_is_refused():
+    import sihd
+
+    bad = type("Stale", (KernelScheme,), {"method": "toy_stale", "kernel": 2})
+    with pytest.raises(TypeError, match=r"Stale.kernel=2 must be a Kernel record"):
+        sihd.register(bad)
+    nested = type("Nested", (KernelScheme,), {"method": "toy_nested", "kernel": None, "tune_nested": "sihd1"})
+    with pytest.raises(TypeError, match="tune_nested='sihd1' needs from_nested"):
+        sihd.register(nested)
+    assert "toy_stale" not in sihd.METHODS and "toy_nested" not in sihd.METHODS
+
+
+def test_a_prior_kernel_is_moved_by_its_own_move_between_blocks(table):
+    """A regular block after an irregular one starts by moving the state with the kernel's move (in
+    Python); within one block the compiled loop does (MOVE): both give the same bits."""
+    rec = K.register(K.Kernel(name="toy_level", step=step_level, predict=predict_level, consts=consts_ok,
+                              width=3, nout=2, nconst=3, prior=True, move=move_level))
+    cls = _scheme(rec)
+    h = 2.0 ** -7  # periods and times that are exact binary fractions: every t[k] - t[k-1] is exact
+    n = 60
+    t = np.cumsum(np.r_[0.0, np.full(19, 1.5 * h), np.full(n - 20, h)])
+    assert np.all(np.diff(t)[19:] == h)
+    y = np.sin(3.0 * t)
+    whole = cls(h=h).process(y, t).x
+    d = cls(h=h)
+    first = d.process(y[:20], t[:20]).x
+    rest = d.process(y[20:]).x  # regular at h: the period after t[19] is h
+    np.testing.assert_array_equal(np.vstack([first, rest]), whole)

@@ -28,10 +28,10 @@ import pytest
 import sihd
 from sihd import kernels as K
 from sihd.kernels import python as kpy
-from sihd.kernels.levant import KERNELS as LEVANT
+from sihd.kernels.levant import BY_ORDER as LEVANT
 from sihd.kernels.paper import SIHD2, step_sihd2
 from sihd.kernels.power import spow
-from sihd.kernels.sihdn import KERNELS as SIHDN
+from sihd.kernels.sihdn import BY_ORDER as SIHDN
 
 H = 1e-3
 
@@ -79,7 +79,8 @@ def test_every_kernel_of_the_table_has_a_checked_source():
         assert spec.source.text is not None, code
         assert spec.source.problem() is None, (code, spec.source.problem())
         checked += 1
-    assert checked == len(K.KERNELS) >= 41  # 6 paper/linear, 7 SIHD-n orders, 28 Levant orders
+    # 6 paper/linear, 7 SIHD-n orders, 28 Levant orders, 3 trackers (backward difference, alpha-beta-gamma, zero)
+    assert checked == len(K.KERNELS) >= 44
     # the signed power SIHD-2 inlines was captured with it
     assert SIHD2.source.callees == (K.capture_source(spow),)
 

@@ -29,7 +29,7 @@ import numpy as np
 import pytest
 
 import sihd
-from test_export_c import CC, _driver, _recorded_input, needs_cc
+from test_export_c import CC, _driver, _recorded_input, _start, needs_cc
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs" / "core.md"
@@ -124,7 +124,13 @@ tuned = Toy(h=h, **r.params).process(y).x2
 default = Toy(h=h).process(y).x2
 half = t.size // 2
 mse = lambda x2: float(np.mean((x2[half:] - ref[half:]) ** 2))  # noqa: E731
-assert mse(tuned) == r.score or abs(mse(tuned) - r.score) <= 1e-9 * r.score, (mse(tuned), r.score)
+# the score is the kernel loop's: the same x2 as process() (one step source), its squared errors summed
+# one sample after the other from the first scored one, over their count (one record: the mean over
+# records is that value); summed in that order here, it is the same float
+acc = 0.0
+for e2 in (tuned[half:] - ref[half:]) ** 2:
+    acc += float(e2)
+assert acc / (t.size - half) == r.score, (acc / (t.size - half), r.score)
 out["tuned"] = r.params
 out["tuned_mse"], out["default_mse"] = mse(tuned), mse(default)
 
@@ -277,7 +283,8 @@ def test_toy_runs_through_the_tuner_the_benchmark_the_export_and_the_contract(to
 @needs_cc
 def test_toy_c_export_is_bit_exact_against_step(toy_run):
     d, _, (h, y) = toy_run
-    (d / "c" / "drv.c").write_text(_driver(["sihd_toy"]))
+    # the driver runs the export from init and from init_at; the stream from init is compared here
+    (d / "c" / "drv.c").write_text(_driver(["sihd_toy"], {"sihd_toy": _start(2)}))
     # the flags of tests/test_export_c.py: C99, no floating-point contraction
     cmd = [CC, "-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra", "-pedantic", "-Werror", "-DREAL=double",
            "drv.c", "sihd_toy.c", "-lm", "-o", "drv"]
@@ -285,7 +292,7 @@ def test_toy_c_export_is_bit_exact_against_step(toy_run):
     assert r.returncode == 0, r.stderr
     text = "\n".join("nan" if np.isnan(v) else f"{v:.17g}" for v in y)
     printed = subprocess.run([str(d / "c" / "drv")], input=text, capture_output=True, text=True, check=True).stdout
-    c = np.array([ln.split() for ln in printed.splitlines()], dtype=np.float64)
+    c = np.array([ln.split() for ln in printed.splitlines()], dtype=np.float64)[:, :2]
     py = np.load(d / "python_steps.npy")
     assert c.shape == py.shape == (y.size, 2) and np.all(np.isfinite(py))
     assert c.view(np.int64).tolist() == py.view(np.int64).tolist()

@@ -190,6 +190,13 @@ class Differentiator(StartUp, FastPath):
     #: others (a number, or ``"upper"``/``"lower"``: that end of its interval in the search space);
     #: the full search starts from a population that holds the first stage's best point; None: one stage
     tune_first: ClassVar[dict[str, Any] | None] = None
+    #: whether the tuner runs candidates through the kernel's population loops: the SSE of a whole
+    #: population in one parallel call (:func:`sihd.kernels.sse_population`), and among candidates
+    #: within 1e-6 of the best score the one least sensitive to a 1-ulp change of a sample
+    #: (:func:`sihd.tuning.sensitivity.prefer_insensitive`); False: each candidate is built (its
+    #: constructor's checks included) and scored by :meth:`process`, as a method without a kernel is
+    #: (only methods with a kernel read it)
+    tune_by_kernel: ClassVar[bool] = True
 
     def __init__(self, h: float, *, nan_policy: str = "raise", init: str = "first", init_samples: int | None = None,
                  **params: Any) -> None:

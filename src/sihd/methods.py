@@ -50,8 +50,9 @@ def register(cls: type[Differentiator]) -> type[Differentiator]:
     Raises
     ------
     TypeError
-        ``cls`` is not a Differentiator subclass (or its kernel's functions
-        are not numba functions).
+        ``cls`` is not a Differentiator subclass, its ``kernel`` is neither
+        None nor a ``Kernel`` record (or its functions are not numba
+        functions), or it declares ``tune_nested`` without ``from_nested``.
     ValueError
         ``cls.method`` is empty or already registered, or the kernel is
         refused by :func:`sihd.kernels.register` (a name already taken, a
@@ -66,6 +67,11 @@ def register(cls: type[Differentiator]) -> type[Differentiator]:
         raise ValueError(f"a method named {cls.method!r} is already registered ({REGISTRY[cls.method].__name__}); "
                          f"choose another name for {cls.__name__}.method")
     kernel = cls.kernel
+    if kernel is not None and not isinstance(kernel, K.Kernel):
+        raise TypeError(f"{cls.__name__}.kernel={kernel!r} must be a Kernel record (sihd.kernels.Kernel) or None")
+    if cls.tune_nested is not None and not callable(cls.from_nested):
+        raise TypeError(f"{cls.__name__}.tune_nested={cls.tune_nested!r} needs from_nested, the map of the "
+                        "simpler method's tuned parameters into this method's search space")
     if isinstance(kernel, K.Kernel) and K.KERNELS.get(kernel.name) != kernel:
         cls.kernel = K.register(kernel)
     REGISTRY[cls.method] = cls

@@ -142,4 +142,4 @@ def _compile(nd: int, nf: int):
 
 #: (nd, nf) -> the kernel (:func:`sihd.kernels.register`): step, prediction and move, the state a
 #: tuple of 3 (nd + 1 + nf) floats
-KERNELS = {o: _compile(*o) for o in ORDERS}
+BY_ORDER = {o: _compile(*o) for o in ORDERS}

@@ -444,4 +444,4 @@ def make_kernels(spec):
         parallel = f.__name__.startswith("population")
         loops[f.__name__] = nb.njit(cache=True, nogil=True, parallel=parallel, error_model="numpy")(fn)
         LOOPS_MADE[loops[f.__name__]] = (f.__name__, spec)
-    return SimpleNamespace(code=code, prior=spec.prior, **loops)
+    return SimpleNamespace(code=code, kernel=spec, prior=spec.prior, **loops)

@@ -46,7 +46,10 @@ _JIT = dict(cache=True, nogil=True, inline="always", error_model="numpy")
 
 @nb.njit(cache=True, nogil=True, error_model="numpy")
 def paper_consts(code, p, h, c):
-    """Fill ``c`` with the constants of scheme ``code`` at period ``h``.
+    """Fill ``c`` with the constants of the paper's schemes at period ``h`` (s) from ``p``.
+
+    ``code`` is the kernel's code, which the loops pass to every consts
+    function; the paper's schemes share these constants and do not read it.
 
     The projector thresholds (docs/core.md): N1 is unsaturated iff
     ``|e| < (l1*mu*h/(1-theta1))**(1/(1-alpha))`` (the set SD of (20) with the

@@ -547,7 +547,13 @@ def check_step_contract(fn, width: int) -> None:
     """Raise :class:`Unsupported`, naming the construct, if the step ``fn``'s source is not one
     :func:`one_sample_step` rewrites for a state of ``width`` values (the rules of
     :mod:`sihd.kernels.registry`); :class:`SourceProblem` if it has no checked source."""
-    _rewritten(fn, width, width)
+    _, body = _rewritten(fn, width, width)
+    for node in (n for b in body for s in (b if isinstance(b, list) else [b]) for n in ast.walk(s)):
+        if isinstance(node, ast.Attribute):
+            # math.f was bound to a name by the rewriting: any attribute left is another module's or
+            # object's, which neither numba's nopython types nor the C export share with Python
+            raise Unsupported(f"an attribute {ast.unparse(node)}: a step calls math functions and kernel "
+                              "functions by their bare names only")
 
 
 def _rewritten(fn, width: int, k: int):

@@ -8,7 +8,9 @@ its functions. The record says:
 - ``predict(c, s) -> s``: one step over a missing sample
   (``nan_policy="predict"``);
 - ``consts(code, p, h, c)``: fill the constants ``c`` of the sampling period
-  ``h`` (s) from the parameter vector ``p``;
+  ``h`` (s) from the parameter vector ``p`` (``code`` is the kernel's code,
+  assigned in registration order: a consts function shared by several kernels
+  may read it, none of the package's does);
 - ``width``: the number of values of the state, a tuple carried in registers,
   ``nout`` the number of estimates (the first ``nout`` values), and ``nconst``
   the number of constants (the steps read them as a tuple);
@@ -29,13 +31,13 @@ share a loop in numba's disk cache, whatever order they were registered in.
 
 The step contract (checked by :func:`register`; docs/core.md):
 
-- ``step`` and ``predict`` are ``numba.njit`` functions with
+- ``step``, ``predict`` (and ``move``) are ``numba.njit`` functions with
   ``inline="always"`` defined at the top level of a module (or of a text that
   :func:`~sihd.kernels.python.capture_source` is given);
 - ``step`` takes exactly ``(c, s, y)``, reads the constants only as ``c[i]``
   with an integer literal ``i``, uses no name that starts with ``_``, and
   every ``return`` is a tuple of ``width`` values, and it calls only
-  :mod:`math` and other numba functions (the C export, :mod:`sihd.kernels.c99`,
+  :mod:`math`, ``abs``, ``min``, ``max`` and other numba functions by their bare names (the C export, :mod:`sihd.kernels.c99`,
   also needs it free of loops; branches are fine);
 - ``consts`` is a ``numba.njit`` function that fills every one of the
   ``nconst`` constants.
@@ -50,6 +52,7 @@ from __future__ import annotations
 
 import hashlib
 import logging
+import operator
 import re
 from typing import Callable, NamedTuple
 
@@ -94,10 +97,14 @@ _BY_CODE: list[Kernel] = []
 
 
 def by_code(code: int) -> Kernel:
-    """The registered kernel whose ``code`` is ``code`` (ValueError if there is none)."""
-    if type(code) is not int or not 0 <= code < len(_BY_CODE):
+    """The registered kernel whose ``code`` is ``code`` (an integer; ValueError if there is none)."""
+    try:
+        i = operator.index(code)
+    except TypeError:
+        raise TypeError(f"code={code!r} must be an integer") from None
+    if not 0 <= i < len(_BY_CODE):
         raise ValueError(f"no kernel is registered with code={code!r}; codes are 0 to {len(_BY_CODE) - 1}")
-    return _BY_CODE[code]
+    return _BY_CODE[i]
 
 
 def registered(kernel: Kernel) -> Kernel:
@@ -111,14 +118,18 @@ def registered(kernel: Kernel) -> Kernel:
 def _int_field(kernel: Kernel, field: str, lo: int, hi: float = float("inf")) -> None:
     v = getattr(kernel, field)
     if type(v) is not int or not lo <= v <= hi:
-        rng = f"[{lo}, {hi}]" if hi != float("inf") else f">= {lo}"
+        rng = f"in [{lo}, {hi}]" if hi != float("inf") else f">= {lo}"
         raise ValueError(f"kernel {kernel.name!r}: {field}={v!r} must be an integer {rng}")
 
 
-def _function_field(kernel: Kernel, field: str) -> None:
+def _function_field(kernel: Kernel, field: str, inline: bool = False) -> None:
     v = getattr(kernel, field)
     if not isinstance(v, CPUDispatcher):
         raise TypeError(f"kernel {kernel.name!r}: {field}={v!r} must be a numba function (numba.njit)")
+    if inline and v.targetoptions.get("inline") != "always":
+        # a step called, not inlined, costs a call per sample in every loop
+        raise ValueError(f"kernel {kernel.name!r}: {field} must be compiled with numba.njit(inline=\"always\"), "
+                         "so that the loops inline it")
 
 
 def _text_of(src: KernelSource) -> bytes:
@@ -130,14 +141,24 @@ def _text_of(src: KernelSource) -> bytes:
 
 
 def _key(kernel: Kernel, sources) -> int:
+    """The hash of KEY, the layout, and the sources of the kernel's functions and of every kernel
+    function they call (which may live in other files than theirs)."""
     h = hashlib.sha256()
     h.update(KEY.to_bytes(8, "little"))
     h.update(repr((kernel.name, kernel.width, kernel.nout, kernel.nconst, kernel.prior)).encode())
-    for src in sources:
+    seen: set = set()
+    todo = list(sources)
+    while todo:
+        src = todo.pop(0)
+        if src is not None and id(src) in seen:
+            continue
         h.update(_text_of(src) if src is not None else b"-")
         h.update(b"\0")
         h.update(src.fn.py_func.__qualname__.encode() if src is not None else b"-")
         h.update(b"\0")
+        if src is not None:
+            seen.add(id(src))
+            todo += list(src.callees)
     return int.from_bytes(h.digest()[:7], "little")
 
 
@@ -174,8 +195,9 @@ def register(kernel: Kernel) -> Kernel:
                          "starting with a letter")
     if kernel.name in KERNELS:
         raise ValueError(f"a kernel named {kernel.name!r} is already registered; choose another name")
-    for field in ("step", "predict", "consts"):
-        _function_field(kernel, field)
+    _function_field(kernel, "step", inline=True)
+    _function_field(kernel, "predict", inline=True)
+    _function_field(kernel, "consts")
     _int_field(kernel, "width", 1)
     _int_field(kernel, "nout", 1, kernel.width)
     _int_field(kernel, "nconst", 1)
@@ -185,7 +207,7 @@ def register(kernel: Kernel) -> Kernel:
         if kernel.move is None:
             raise ValueError(f"kernel {kernel.name!r}: prior=True needs move, the prediction moved "
                              "to a longer horizon (move(c, s, dh) -> s)")
-        _function_field(kernel, "move")
+        _function_field(kernel, "move", inline=True)
     elif kernel.move is not None:
         raise ValueError(f"kernel {kernel.name!r}: move is used only with prior=True")
     if not isinstance(kernel.label, str):

@@ -165,4 +165,4 @@ def _compile(n: int):
 #: every row: the prediction, the error, the corrections (inside: ``c_q e / h^(q-1)``; outside:
 #: ``sign(c_q) h l_q mu^q [e]^(1-q(1-alpha))``, at e = 0 nothing; with the E1 gate, rows >= 2 only
 #: while row 1 is inside).
-KERNELS = {n: _compile(n) for n in range(2, N_MAX + 1)}
+BY_ORDER = {n: _compile(n) for n in range(2, N_MAX + 1)}

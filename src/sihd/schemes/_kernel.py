@@ -57,12 +57,6 @@ class KernelScheme(Differentiator):
 
     kernel_params: tuple = ()
     const_names: tuple = ()
-    #: whether the tuner runs candidates through the kernel's population loops: the SSE of a whole
-    #: population in one parallel call (:func:`sihd.kernels.sse_population`), and among candidates
-    #: within 1e-6 of the best score the one least sensitive to a 1-ulp change of a sample
-    #: (:func:`sihd.tuning.sensitivity.prefer_insensitive`); False: each candidate is built (its
-    #: constructor's checks included) and scored by :meth:`process`, as a method without a kernel is
-    tune_by_kernel: ClassVar[bool] = True
 
     # ------------------------------------------------------------ the kernel
     @classmethod
@@ -81,17 +75,29 @@ class KernelScheme(Differentiator):
     @classmethod
     def kernel_sizes(cls, params) -> tuple[int, int]:
         """``(number of constants, state width)`` of the kernel for these parameters."""
-        return len(cls.const_names), cls.kernel.width
+        k = cls.kernel_for(params)
+        return k.nconst, k.width
 
     def _kernel_vector(self) -> np.ndarray:
         """This object's kernel parameter vector: :meth:`kernel_rows` of its parameters."""
         return self.kernel_rows(self._params, 1)[0]
 
     def _setup(self) -> None:
+        kern = self.kernel
+        # a class that does not match its kernel would have the loops write outside its arrays
+        if kern.nout != self.n_estimates or (self.const_names and len(self.const_names) != kern.nconst):
+            raise TypeError(f"{type(self).__name__} does not match its kernel {kern.name!r}: n_estimates="
+                            f"{self.n_estimates} and {len(self.const_names)} const_names, the kernel has "
+                            f"nout={kern.nout} and nconst={kern.nconst}")
         self._p = np.ascontiguousarray(self._kernel_vector(), dtype=np.float64)
-        self._c = np.empty(self.kernel_sizes(self._params)[0])
-        K.compute_consts(self.kernel, self._p, self.h, self._c)
-        self._k = K.kernels_for(self.kernel)
+        self._c = np.full(kern.nconst, np.nan)
+        K.compute_consts(kern, self._p, self.h, self._c)
+        unset = np.flatnonzero(np.isnan(self._c))
+        if unset.size:
+            raise ValueError(f"the constants {unset.tolist()} of kernel {kern.name!r} are NaN at h={self.h!r} "
+                             f"with {type(self).__name__}({self._describe()}): its consts function must set "
+                             f"all {kern.nconst} to numbers")
+        self._k = K.kernels_for(kern)
         self._check_consts()
 
     def _check_consts(self) -> None:
@@ -133,9 +139,11 @@ class KernelScheme(Differentiator):
 
     def _overflow_text(self, k: int, j: int) -> str:
         """The message of the OverflowError when the state overflows at sample ``k`` of channel ``j``."""
+        gains = [g for g in ("mu", "lambda1", "lambda2") if g in self._params]  # the paper's gains, if it has them
+        named = f" ({', '.join(gains)})" if gains else ""
         return (f"the estimate overflowed to a non-finite value at sample {k} (channel {j}); "
                 f"{type(self).__name__}({self._describe()}) is unstable on this input: "
-                "reduce the gains (mu, lambda1, lambda2) or h")
+                f"reduce the gains{named} or h")
 
     def _raise(self, status: int, k: int, j: int, y: np.ndarray) -> None:
         raise status_error(status, k, j, y, overflow=self._overflow_text(k, j))
@@ -182,8 +190,12 @@ class KernelScheme(Differentiator):
         return K.OK, -1, -1
 
     def _move_horizon(self, dh: float) -> None:
-        # the state of the SIHD and explicit schemes predicts the next sample over one
-        # period: move that prediction when the period changes (see make_kernels)
-        if self._k.prior:
+        # a state that predicts the next sample over one period (the kernel's prior: SIHD-1/2, the
+        # explicit schemes, Levant's) is moved by the kernel's own move when the period changes
+        # (see make_kernels), with the constants of the nominal period
+        if self.kernel.prior:
             st = self._st
-            st[:, 0] += dh * st[:, 1]
+            move = K.python_version(self.kernel.move)
+            c = tuple(self._c.tolist())
+            for i in range(st.shape[0]):
+                st[i] = move(c, tuple(st[i].tolist()), dh)

@@ -6,8 +6,8 @@ import numpy as np
 
 from .. import kernels as K
 from .._validation import POSITIVE, Range
-from ..kernels.levant import EW, EZ, GW, GZ, N_CONSTS, N_MAX, N_PARAMS, TAY
-from ..kernels.levant import KERNELS as LEVANT_KERNELS
+from ..kernels.levant import EW, EZ, GW, GZ, N_MAX, N_PARAMS, TAY
+from ..kernels.levant import BY_ORDER as LEVANT_KERNELS
 from ..space import Param, SearchSpace
 from . import design
 from ._kernel import KernelScheme
@@ -92,11 +92,6 @@ class Levant(KernelScheme):
         P[:, 3:3 + nd + nf + 1] = design.levant_gains(nd + nf)
         return P
 
-    @classmethod
-    def kernel_sizes(cls, params) -> tuple[int, int]:
-        nd, nf = cls._orders({**cls.defaults, **params})
-        return N_CONSTS, 3 * (nd + 1 + nf)
-
     def _setup(self) -> None:
         nd, nf = self._orders(self._params)
         if nd + nf > N_MAX:
@@ -145,14 +140,6 @@ class Levant(KernelScheme):
         b = p.copy()
         b[:, : nd + 1] = p[:, : nd + 1] @ design.taylor_matrix(nd + 1, -self.h).T
         return np.concatenate([p, b, np.zeros((m, width))], axis=1)
-
-    def _move_horizon(self, dh: float) -> None:
-        # a regular block after an irregular one: redo each prediction over the nominal period
-        st = self._st
-        move = K.python_version(self.kernel.move)
-        c = tuple(self._c.tolist())
-        for i in range(st.shape[0]):
-            st[i] = move(c, tuple(st[i].tolist()), dh)
 
 
 class LevantFiltering(Levant):

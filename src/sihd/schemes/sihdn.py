@@ -14,8 +14,8 @@ import math
 import numpy as np
 
 from .._validation import POSITIVE, Choice, Range, Vector, check_param, check_real
-from ..kernels.sihdn import CIN, COUT, EXP, N_CONSTS, N_MAX, N_PARAMS, THR, TAY
-from ..kernels.sihdn import KERNELS as SIHDN_KERNELS
+from ..kernels.sihdn import CIN, COUT, EXP, N_MAX, N_PARAMS, THR, TAY
+from ..kernels.sihdn import BY_ORDER as SIHDN_KERNELS
 from ..space import Param, SearchSpace
 from . import design
 from ._kernel import KernelScheme
@@ -243,10 +243,6 @@ class SIHDN(KernelScheme):
     @classmethod
     def _order(cls, params) -> int:
         return int(np.asarray(params.get("n", cls.n_fixed or cls.n_default)).ravel()[0])
-
-    @classmethod
-    def kernel_sizes(cls, params) -> tuple[int, int]:
-        return N_CONSTS, cls._order(params)
 
     def _setup(self) -> None:
         p = self._params
