@@ -153,6 +153,47 @@ def test_default_tuning_chooses_the_method_when_none_is_given():
     assert "the best of sihd3, sihd4" in info2["criterion"]
 
 
+def test_default_tuning_refuses_an_unknown_method():
+    """An unknown name is an error naming the known methods, not "no parameters to tune"."""
+    y = _signal(900, 3)["y"][:, None]
+    with pytest.raises(ValueError, match=r"method='nope' is unknown: choose one of \[.*'sihd2'"):
+        default_tuning("nope", y, H)
+    # a known method without parameters still runs with its defaults
+    assert default_tuning("zero", y, H)[:2] == ("zero", {})
+
+
+def test_default_tuning_checks_the_shape_of_y():
+    """A 1-D y is one channel (the same tuning as its column); any other shape names y and its shape."""
+    y = _signal(900, 3)["y"]
+    method, params, info = default_tuning("sihd2", y, H)
+    want = default_tuning("sihd2", y[:, None], H)
+    assert (method, params) == want[:2]
+    assert (info["first"], info["last"], info["of"]) == (0, 899, 900)
+    with pytest.raises(ValueError, match=r"y must have shape \(n,\) or \(n, m\), got shape \(900, 1, 1\)"):
+        default_tuning("sihd2", y[:, None, None], H)
+    with pytest.raises(ValueError, match=r"y is empty \(shape \(0, 1\)\)"):
+        default_tuning(None, y[:0, None], H)
+    with pytest.raises(TypeError, match="y must hold real numbers"):
+        default_tuning("sihd2", y.astype(complex), H)
+    with pytest.raises(TypeError, match=r"y is a masked array with masked samples: pass y.filled\(np.nan\)"):
+        default_tuning("sihd2", np.ma.masked_greater(y, 0.9), H)
+
+
+def test_default_tuning_checks_derivatives():
+    """derivatives beyond the orders SIHD-2/3/4 estimate, or below 1, names the value and the orders."""
+    y = _signal(900, 3)["y"][:, None]
+    with pytest.raises(ValueError, match=r"derivatives=9 is out of range: derivatives must be an integer in "
+                                         r"\[1, 3\] \(the orders estimated: sihd2 up to 1, sihd3 up to 2, "
+                                         r"sihd4 up to 3\)"):
+        default_tuning(None, y, H, derivatives=9)
+    with pytest.raises(ValueError, match=r"derivatives=0 is out of range"):
+        default_tuning("sihd2", y, H, derivatives=0)
+    with pytest.raises(TypeError, match=r"derivatives=1.5 \(float\) is not an integer"):
+        default_tuning(None, y, H, derivatives=1.5)
+    method, _, info = default_tuning(None, y, H, derivatives=3)  # the highest order: SIHD-4 alone
+    assert method == "sihd4" and "the best of" not in info["criterion"]
+
+
 # ------------------------------------------------------------------ several inputs
 def test_many_inputs_equal_single_runs_bit_for_bit(tmp_path, files, capsys):
     d = str(tmp_path / "many")

@@ -60,7 +60,15 @@ def made(request):
 def check_declares_itself(cls, prm):
     assert REGISTRY[cls.method] is cls and isinstance(cls.label, str) and cls.label
     assert cls.n_estimates >= 2
-    assert isinstance(cls.semi_implicit_homogeneous, bool)
+    if cls.__module__.split(".")[0] == "sihd":
+        # among the package's classes the semi-implicit homogeneous ones (the benchmark's SIHD family)
+        # are exactly SIHD-1, SIHD-2 and SIHD-n of every order
+        from sihd.schemes.paper import SIHD1, SIHD2
+        from sihd.schemes.sihdn import SIHD_N_CLASSES, SIHDN
+
+        assert cls.semi_implicit_homogeneous is (cls in (SIHD1, SIHD2, SIHDN, *SIHD_N_CLASSES)), cls.method
+    else:
+        assert isinstance(cls.semi_implicit_homogeneous, bool)
     for name in cls.defaults:
         assert name in cls.param_ranges
     d = cls(h=H, **prm)

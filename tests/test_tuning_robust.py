@@ -106,8 +106,14 @@ def test_huber_loss_resists_outliers_of_the_reference():
     assert true_err["huber"] <= true_err["sse"]
     with pytest.raises(ValueError, match="loss"):
         tune("sihd2", y, h, reference=ref, scoring=dict(loss="l1"))
-    with pytest.raises(ValueError, match="need reference"):
+    with pytest.raises(ValueError, match=r"^scoring= \(loss='huber'\) needs reference= and no objective= "
+                                         r"\(no reference= was given\): it changes the SSE against the reference$"):
         tune("sihd2", y, h, scoring=dict(loss="huber"))
+    with pytest.raises(ValueError, match=r"^weights= and scoring= \(exclude_edges=3, amplitudes=\(1.0, 2.0\)\) need "
+                                         r"reference= and no objective= \(no reference= was given\)"):
+        tune("sihd2", y, h, weights=np.ones_like(y), scoring=dict(exclude_edges=3, amplitudes=[1, 2]))
+    with pytest.raises(ValueError, match=r"^weights= needs reference= and no objective= \(objective= was given\)"):
+        tune("sihd2", None, h, weights=np.ones_like(y), objective=SSEObjective("sihd2", y, h, ref))
 
 
 def test_amplitude_objective_is_the_mean_of_the_normalized_scaled_sse():

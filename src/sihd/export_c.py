@@ -2,7 +2,9 @@
 
 :func:`generate_c` turns a differentiator into a header/source pair. It covers
 every kernel method whose class declares C support (``c_export = True``): the
-paper's schemes, the linear observer, SIHD-n of every order and Levant's.
+paper's schemes, the linear observer, SIHD-n of every order, Levant's, and
+the trackers (the backward difference, the zero differentiator, the
+alpha-beta filter and the constant-acceleration Kalman filter).
 :data:`EXPORTABLE` is derived from the classes, and :func:`exportable` lists
 its names::
 

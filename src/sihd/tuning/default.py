@@ -13,8 +13,9 @@ import time
 
 import numpy as np
 
+from .._validation import as_signal, check_int
 from ..errors import InputError
-from ..methods import make
+from ..methods import get_method, make
 from .reference_free import REFERENCE_FREE_METHODS, tune_reference_free
 from .registry import get_space
 
@@ -43,14 +44,17 @@ def default_tuning(method: str | None, y: np.ndarray, h: float, *, progress=Fals
         The method to tune; None: the one of SIHD-2, SIHD-3 and SIHD-4 (those
         of them estimating ``derivatives`` derivatives) of least
         reference-free criterion.
-    y : ndarray, shape (n, m)
-        The record's channels, tuned together as records of one signal.
+    y : array_like, shape (n,) or (n, m)
+        The record's channels, tuned together as records of one signal
+        (shape (n,): one channel).
     h : float
         Sampling period in seconds.
     progress : bool or None
         Progress bar of the tuner (None: on a terminal).
     derivatives : int
-        The order of the highest derivative the output needs (>= 1).
+        The order of the highest derivative the output needs, an integer
+        >= 1; with ``method`` None at most the highest order SIHD-2, SIHD-3
+        and SIHD-4 estimate (3).
 
     Returns
     -------
@@ -67,6 +71,13 @@ def default_tuning(method: str | None, y: np.ndarray, h: float, *, progress=Fals
 
     Raises
     ------
+    ValueError
+        When ``method`` is not a name of :data:`sihd.METHODS`,
+        ``derivatives`` is out of range, or ``y`` is not of shape (n,) or
+        (n, m) with n, m >= 1.
+    TypeError
+        When ``derivatives`` is not an integer, or ``y`` does not hold real
+        numbers or is a masked array with masked samples.
     sihd.errors.InputError
         When fewer than :data:`MIN_SAMPLES` samples in a row have no missing
         value (the message says how many do).
@@ -78,6 +89,19 @@ def default_tuning(method: str | None, y: np.ndarray, h: float, *, progress=Fals
     """
     t0 = time.perf_counter()
     if method is not None:
+        get_method(method)  # an unknown name raises here, naming the known ones
+        # the order a given method estimates may depend on its parameters (sihdn, levant): the caller
+        # checks it against the differentiator it builds
+        check_int("derivatives", derivatives, 1)
+    else:
+        orders = {m: make(m, h).n_estimates - 1 for m in REFERENCE_FREE_METHODS}
+        check_int("derivatives", derivatives, 1, max(orders.values()),
+                  note=" (the orders estimated: " + ", ".join(f"{m} up to {k}" for m, k in orders.items()) + ")")
+    if isinstance(y, np.ma.MaskedArray) and np.ma.getmaskarray(y).any():
+        raise TypeError("y is a masked array with masked samples: pass y.filled(np.nan) (the longest "
+                        "stretch without a missing sample is tuned on)")
+    y, _ = as_signal(y, "y")  # float64, shape (n, m): a 1-D y is one channel
+    if method is not None:
         try:
             get_space(method)
         except (KeyError, ValueError):
@@ -85,7 +109,7 @@ def default_tuning(method: str | None, y: np.ndarray, h: float, *, progress=Fals
                                 "elapsed": time.perf_counter() - t0}
         methods = (method,)
     else:
-        methods = tuple(m for m in REFERENCE_FREE_METHODS if make(m, h).n_estimates > derivatives)
+        methods = tuple(m for m, k in orders.items() if k >= derivatives)
     ok = np.all(np.isfinite(y), axis=1)
     first, last = _longest_run(ok)
     last = min(last, first + MAX_SAMPLES - 1)

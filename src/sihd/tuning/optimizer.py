@@ -222,8 +222,16 @@ def tune(method: str, y, h: float, reference=None, *, weights=None, space: Searc
         check_int("start", start, 0)
     if objective is not None or reference is None:
         if weights is not None or sc.changed:
-            raise ValueError("weights, exclude_edges, loss='huber' and amplitudes need reference= (and no "
-                             "objective=): they change the SSE against the reference")
+            given = ["weights="] if weights is not None else []
+            if sc.changed:
+                fields = [f"{k}={getattr(sc, k)!r}" for k, default in
+                          (("exclude_edges", None), ("loss", "sse"), ("amplitudes", None))
+                          if getattr(sc, k) != default]
+                given.append(f"scoring= ({', '.join(fields)})")
+            lack = "objective= was given" if objective is not None else "no reference= was given"
+            verb, it = ("needs", "it changes") if len(given) == 1 else ("need", "they change")
+            raise ValueError(f"{' and '.join(given)} {verb} reference= and no objective= ({lack}): {it} "
+                             "the SSE against the reference")
         res = _tune_one(method, y, h, reference, space=space, fixed=fixed, start=start, objective=objective,
                         options=opts, progress=progress)
         return res

@@ -118,7 +118,9 @@ class DEOptions:
     tie_rtol : float
         Relative score margin counted as a tie by ``tie_break``, >= 0.
     prefer_insensitive : bool
-        For the kernel schemes, when no ``tie_break`` is given: among the
+        For a method scored through its kernel's population loop (a class
+        with ``tune_by_kernel`` True; not the trackers, which are scored
+        through ``process()``), when no ``tie_break`` is given: among the
         final-population candidates whose score equals the best to 1e-6
         (relative), return the one whose output is least changed by a 1-ulp
         change of one input sample

@@ -59,7 +59,8 @@ class _Spaces(MutableMapping):
 
 #: method name -> default search space; ``SPACES[method] = space`` registers one in place of the class's
 SPACES = _Spaces()
-#: method name -> (kernel record, fixed parameters) for the methods scored by the population kernel
+#: method name -> (kernel record, fixed parameters) of every method with a kernel, the trackers included
+#: (which of them are scored through the kernel's population loop is each class's ``tune_by_kernel``)
 KERNEL_CODES = RegistryView(lambda cls: (cls.kernel, dict(cls.fixed)), keep=lambda cls: cls.kernel is not None)
 
 
