@@ -1,0 +1,446 @@
+"""Causality: an estimate of a causal mode is a function of the samples up to its own.
+
+The property, for a record ``y`` of ``n`` samples and every sample ``k``::
+
+    run(y[:k+1])[k] == run(y)[k]
+
+bit for bit (the int64 view of the float64 estimates, so that the sign of a
+zero and NaN's bits count), every estimate of row ``k`` (x1, x2 and the higher
+ones), ``run`` starting afresh each time. A difference at ``k`` means that the
+estimate there read a later sample: a look-ahead. It is checked for:
+
+- every registered method (the package's own classes), at its default
+  parameters and at the middle of its search space, with ``init="first"``
+  and ``init="fit"`` (``init_samples`` at its default), on a short noisy
+  record sampled regularly; from the first sample also on the same signal
+  at irregular timestamps (the methods that take them) and with NaN samples
+  under ``nan_policy="predict"`` (the estimates before the first sample are
+  NaN, and a prefix gives the same NaN), and with the start-up fit on the
+  first :data:`N_FIT` samples of those two records;
+- :func:`sihd.differentiate`, the one-call entry, with a period and with
+  datetimes;
+- ``causal=True`` of :func:`sihd.offline.estimate` (every method) and of
+  the two adapters (:mod:`sihd.compat.pynumdiff`,
+  :class:`sihd.compat.derivative.SIHDDifferentiation`: every method they
+  run with parameters given; SIHD-2 also at irregular times, with the
+  start-up fit, and without parameters, when the adapters tune it), on
+  their outputs (the signal and derivative estimates at the samples);
+- ``sihd differentiate`` on CSV files with ``--param`` and ``--raw``. Its
+  default, without parameters, tunes the method on the whole file first
+  (docs/tools.md, "Without parameters"), so that its output is not a
+  function of a prefix by design; it is not checked here.
+
+``step()`` one sample at a time against ``process()`` is checked for every
+method by tests/test_contract.py (``init="first"``) and tests/test_startup.py
+(``init="fit"``), and is not repeated.
+
+A case that looks ahead is marked ``xfail(strict=True)``; its reason gives
+the cause and the look-ahead measured on this file's record (the samples
+whose estimates change when later samples are appended, and by how much),
+from :data:`LOOK_AHEAD`.
+"""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import sihd
+from sihd import offline
+from sihd.cli import main
+from sihd.compat import derivative as sdv
+from sihd.compat import pynumdiff as spd
+from sihd.io import read_table, write_table
+from sihd.methods import CLASSES
+
+H = 1e-3
+N = 64
+
+#: the package's own methods by name, in registration order (a class a test registers later is not one of them)
+METHOD_CLASSES = {cls.method: cls for cls in CLASSES}
+
+
+def _records():
+    """The record (regular), the same signal at irregular times, and those times (s)."""
+    rng = np.random.default_rng(2024)
+    t = np.arange(N) * H
+    y = np.sin(2 * np.pi * 20.0 * t) + 3.0 * t + 0.02 * rng.standard_normal(N)
+    ti = np.concatenate([[0.0], np.cumsum(H * (1.0 + 0.3 * rng.uniform(-1.0, 1.0, N - 1)))])
+    yi = np.sin(2 * np.pi * 20.0 * ti) + 3.0 * ti + 0.02 * rng.standard_normal(N)
+    return y, yi, ti
+
+
+Y, YI, TI = _records()
+#: the irregular times as datetimes (whole nanoseconds after an epoch)
+TI_DATES = np.datetime64("2024-01-01T00:00:00", "ns") + np.round(TI * 1e9).astype("int64").astype("timedelta64[ns]")
+
+
+def _with_nan(init):
+    """The record with NaN samples: leading ones for init="first" (a stream may begin with NaN under
+    nan_policy="predict"), one inside the start-up fit for init="fit"; two in the middle for both."""
+    y = Y.copy()
+    y[[0, 1, 2] if init == "first" else [5]] = np.nan
+    y[30:32] = np.nan
+    return y
+
+
+def _bits(a):
+    return np.ascontiguousarray(a, dtype=np.float64).view(np.int64)
+
+
+def _look_ahead(run, ks, n=N):
+    """``(samples, largest difference of dx/dt, largest of any estimate)`` over the k of ``ks`` whose row
+    ``run(k + 1)[k]`` differs from ``run(n)[k]``.
+
+    ``run(m)`` returns the estimates of a fresh run on the first ``m`` samples, shape (m, K), dx/dt in column 1.
+    """
+    whole = np.asarray(run(n))
+    assert whole.shape[0] == n and whole.ndim == 2 and whole.shape[1] >= 2
+    differ, worst2, worst = [], 0.0, 0.0
+    for k in ks:
+        part = np.asarray(run(k + 1))
+        assert part.shape == (k + 1,) + whole.shape[1:]
+        if not np.array_equal(_bits(part[k]), _bits(whole[k])):
+            differ.append(k)
+            with np.errstate(invalid="ignore"):
+                gap = np.abs(part[k] - whole[k])
+            worst2 = max(worst2, float(np.nan_to_num(gap[1], nan=np.inf)))
+            worst = max(worst, float(np.max(np.nan_to_num(gap, nan=np.inf))))
+    return differ, worst2, worst
+
+
+def _spans(ks):
+    """``[0, 1, 2, 5]`` as ``"0..2, 5"``."""
+    out, i = [], 0
+    while i < len(ks):
+        j = i
+        while j + 1 < len(ks) and ks[j + 1] == ks[j] + 1:
+            j += 1
+        out.append(f"{ks[i]}" if i == j else f"{ks[i]}..{ks[j]}")
+        i = j + 1
+    return ", ".join(out)
+
+
+def _middle(cls):
+    """The middle of the class's search space at period H (log-mid for log scales), as tests/test_contract.py."""
+    if cls.search_space is None:
+        return {}
+    from sihd.tuning import get_space
+
+    sp = get_space(cls.method, h=H)
+    lo = np.array([b[0] for b in sp.internal_bounds()])
+    hi = np.array([b[1] for b in sp.internal_bounds()])
+    prm = cls.from_search(sp.as_dict(sp.to_natural(lo + 0.5 * (hi - lo))))
+    return {k: v for k, v in prm.items() if k in cls.param_ranges}
+
+
+def _param_sets(cls):
+    """``{"default": {}, "middle": ...}``: the defaults (when the class has one for every parameter) and the
+    middle of its search space (when it has one, or when a parameter is required)."""
+    sets = {}
+    try:
+        cls(h=H)
+        sets["default"] = {}
+    except TypeError:  # a required parameter: the middle of the space only
+        pass
+    mid = _middle(cls)
+    if mid or "default" not in sets:
+        sets["middle"] = mid
+    return sets
+
+
+PARAMS = {m: _param_sets(cls) for m, cls in METHOD_CLASSES.items()}
+
+
+def _prm(method):
+    """The parameters the adapters' and the offline cases run with: the middle of the search space."""
+    return PARAMS[method].get("middle", {})
+
+
+# ------------------------------------------------------------------ what each entry runs
+def _class_run(method, pset, init, record):
+    kw = dict(init=init, **PARAMS[method][pset])
+    if record == "regular":
+        return lambda m: sihd.make(method, H, **kw).process(Y[:m]).x
+    if record == "irregular":
+        return lambda m: sihd.make(method, H, **kw).process(YI[:m], TI[:m]).x
+    y = _with_nan(init)
+    return lambda m: sihd.make(method, H, nan_policy="predict", **kw).process(y[:m]).x
+
+
+def _differentiate_run(method, record):
+    prm = PARAMS[method].get("default", PARAMS[method].get("middle"))
+    if record == "regular":
+        return lambda m: np.column_stack([Y[:m], sihd.differentiate(Y[:m], H, method, **prm)])
+    if record == "irregular":
+        return lambda m: np.column_stack([YI[:m], sihd.differentiate(YI[:m], H, method, t=TI[:m], **prm)])
+
+    def run(m):  # datetimes: the period read from them
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # a method that needs regular sampling says it resamples
+            return np.column_stack([YI[:m], sihd.differentiate(YI[:m], method=method, t=TI_DATES[:m], **prm)])
+
+    return run
+
+
+def _offline_run(method, init, record):
+    prm = _prm(method)
+    if record == "regular":
+        return lambda m: offline.estimate(Y[:m], H, method, causal=True, init=init, **prm).x
+    return lambda m: offline.estimate(YI[:m], H, method, t=TI[:m], causal=True, init=init, **prm).x
+
+
+def _pynumdiff_run(method, init, record):
+    fn = getattr(spd, method)
+    # "tuned": no parameter and the adapter's default start, what spd.<method>(x, dt, causal=True) runs
+    kw = {} if init == "tuned" else dict(init=init, **_prm(method))
+    if record == "regular":
+        return lambda m: np.column_stack(fn(Y[:m], H, causal=True, **kw))
+    return lambda m: np.column_stack(fn(YI[:m], TI[:m], causal=True, **kw))
+
+
+def _derivative_run(method, init, record):
+    kw = {} if init == "tuned" else dict(init=init, **_prm(method))
+
+    def run(m):
+        d = sdv.SIHDDifferentiation(method, causal=True, **kw)
+        dx = d(Y[:m], H) if record == "regular" else d(YI[:m], TI[:m])
+        return np.column_stack([d.smoothed_x_, dx])
+
+    return run
+
+
+#: sihd differentiate's arguments by case: the documented causal runs (parameters given, or --raw)
+_MIDDLE_SIHD2 = [a for k, v in _prm("sihd2").items() for a in ("--param", f"{k}={v!r}")]
+CLI_ARGS = {"param": _MIDDLE_SIHD2, "raw": ["--raw"]}
+
+
+def _cli_run(case, record, directory):
+    y, t = (Y, np.arange(N) * H) if record == "regular" else (YI, TI)
+    timing = ["--h", repr(H)] if record == "regular" else ["--time-column", "t"]
+
+    def run(m):
+        src, out = str(directory / f"in{m}.csv"), str(directory / f"out{m}.csv")
+        write_table(src, {"t": t[:m], "y": y[:m]}, force=True)
+        assert main(["differentiate", src, "-c", "y", *timing, *CLI_ARGS[case], "-o", out, "-f", "-q"]) == 0
+        table = read_table(out)
+        return np.column_stack([table["y_value"], table["y_derivative"]])
+
+    return run
+
+
+def _ks(entry, init, record):
+    """The samples k checked: all of them, but for what cannot run on a prefix of k + 1 samples."""
+    if init == "tuned":
+        return range(19, N - 1, 10)  # fewer than 20 samples cannot be tuned; each prefix is a tuning of its own
+    if record == "datetimes" or (entry in ("pynumdiff", "derivative", "cli") and record == "irregular"):
+        return range(1, N)  # one timestamp gives no period: refused (an error that says so)
+    return range(N)
+
+
+# ------------------------------------------------------------------ the measured look-ahead
+#: (entry, method, init, record) -> (the samples k that differ, how many, largest difference of dx/dt, of any
+#: estimate), measured on this file's record with the cases run unmarked; the xfail reasons are made from it
+LOOK_AHEAD = {
+    ("differentiate", "butterworth_lowpass_difference", "first", "datetimes"): ("1..56, 58..60, 62", 60, 15.2, 15.2),
+    ("offline", "sihd2", "fit", "regular"): ("0..18", 19, 213.0, 213.0),
+    ("offline", "sihd1", "fit", "regular"): ("0..18", 19, 101.0, 101.0),
+    ("offline", "implicit_levant", "fit", "regular"): ("0", 1, 286.0, 286.0),
+    ("offline", "implicit_homogeneous", "fit", "regular"): ("0..18", 19, 110.0, 110.0),
+    ("offline", "explicit_levant", "fit", "regular"): ("0..18", 19, 100.0, 100.0),
+    ("offline", "high_gain", "fit", "regular"): ("0..18", 19, 99.8, 99.8),
+    ("offline", "explicit_homogeneous", "fit", "regular"): ("0..18", 19, 99.9, 99.9),
+    ("offline", "sihd3", "fit", "regular"): ("0..28", 29, 150.0, 18400.0),
+    ("offline", "sihd4", "fit", "regular"): ("0..38", 39, 428.0, 25100000.0),
+    ("offline", "sihd5", "fit", "regular"): ("0..48", 49, 389.0, 76900000000.0),
+    ("offline", "sihd6", "fit", "regular"): ("0..58", 59, 196.0, 140000000000000.0),
+    ("offline", "sihd7", "fit", "regular"): ("0..62", 63, 269.0, 1.48e+17),
+    ("offline", "sihd8", "fit", "regular"): ("0..62", 63, 343.0, 1.32e+20),
+    ("offline", "sihdn", "fit", "regular"): ("0..28", 29, 150.0, 18400.0),
+    ("offline", "levant", "fit", "regular"): ("0..28", 29, 150.0, 17200.0),
+    ("offline", "levant_filtering", "fit", "regular"): ("0..28", 29, 150.0, 17200.0),
+    ("offline", "linear_observer", "fit", "regular"): ("0..18", 19, 213.0, 213.0),
+    ("offline", "backward_difference", "fit", "regular"): ("0", 1, 286.0, 286.0),
+    ("offline", "butterworth_highpass", "fit", "regular"): ("0..18", 19, 109.0, 109.0),
+    ("offline", "butterworth_lowpass_difference", "fit", "regular"): ("0..18", 19, 99.7, 99.7),
+    ("offline", "savitzky_golay_causal", "fit", "regular"): ("0..18", 19, 113.0, 113.0),
+    ("offline", "kalman_ca", "fit", "regular"): ("0..18", 19, 101.0, 101.0),
+    ("offline", "alpha_beta", "fit", "regular"): ("0..18", 19, 99.8, 99.8),
+    ("pynumdiff", "sihd2", "first", "irregular"): ("1", 1, 9.19e-11, 9.19e-11),
+    ("pynumdiff", "sihd2", "fit", "regular"): ("0..18", 19, 213.0, 213.0),
+    ("pynumdiff", "sihd2", "fit", "irregular"): ("1..56, 58..60, 62", 60, 177.0, 177.0),
+    ("pynumdiff", "sihd2", "tuned", "regular"): ("19, 29, 39, 49, 59", 5, 173.0, 173.0),
+    ("derivative", "sihd2", "first", "irregular"): ("1", 1, 9.19e-11, 9.19e-11),
+    ("derivative", "sihd2", "fit", "regular"): ("0..18", 19, 213.0, 213.0),
+    ("derivative", "sihd2", "fit", "irregular"): ("1..56, 58..60, 62", 60, 177.0, 177.0),
+    ("derivative", "sihd2", "tuned", "regular"): ("19, 29, 39, 49, 59", 5, 173.0, 173.0),
+}
+
+_FIT = ("init='fit' starts each pass from the least-squares fit of its first init_samples = 10*n_estimates "
+        "samples evaluated at sample 0 (sihd.offline.estimate: 'this start looks ahead')")
+_PERIOD = ("the adapter reads the period from all the timestamps: their median step is the nominal period, which "
+           "with init='fit' moves every estimate after the start, and steps equal within 1e-9 (relative) run as "
+           "regular sampling at that step rounded to 12 digits, which a two-sample prefix always does")
+_MEDIAN = ("irregular datetimes and a method that needs regular sampling: it runs at the median step of all "
+           "the timestamps (documented, with a UserWarning)")
+_TUNED = "without parameters the method is tuned on the whole record first (reference-free criterion)"
+
+
+def _reason(entry, method, init, record):
+    causes = []
+    if init == "tuned":
+        causes.append(_TUNED)
+        start = "without parameters (init='fit', the adapters' default)"
+    else:
+        start = f"init={init!r}"
+    if init in ("fit", "tuned") and entry in ("offline", "pynumdiff", "derivative"):
+        causes.append(_FIT)
+    if record == "irregular" and entry in ("pynumdiff", "derivative"):
+        causes.append(_PERIOD)
+    if record == "datetimes":
+        causes.append(_MEDIAN)
+    spans, count, worst2, worst = LOOK_AHEAD[(entry, method, init, record)]
+    n_checked = len(_ks(entry, init, record))
+    more = f" (any estimate by up to {worst:.3g})" if worst > worst2 else ""
+    return (f"{entry} {method} {start}, {record} record: looks ahead; " + "; ".join(causes)
+            + f". Measured on {N} samples: the estimates at {count} of the {n_checked} samples checked "
+            f"(k = {spans}) change when later samples are appended, dx/dt by up to {worst2:.3g}{more}")
+
+
+def _case(entry, method, init, record, *extra):
+    key = (entry, method, init, record)
+    marks = [pytest.mark.xfail(strict=True, reason=_reason(*key))] if key in LOOK_AHEAD else []
+    return pytest.param(method, init, record, *extra, marks=marks, id=f"{method}-{init}-{record}")
+
+
+# ------------------------------------------------------------------ the cases
+def _class_cases():
+    """Every method: each parameter set with both starts on the regular record, and with init="first" on the
+    irregular (the methods that take timestamps) and NaN records; init="fit" on those two records with one
+    parameter set (the middle of the space, else the defaults) on their first N_FIT samples, since every
+    prefix runs the start-up fit sample by sample (in Python) again."""
+    cases = []
+    for m, cls in METHOD_CLASSES.items():
+        other = (*(("irregular",) if cls.supports_irregular else ()), "nan")
+        for pset in PARAMS[m]:
+            cases += [(m, pset, init, "regular") for init in ("first", "fit")]
+            cases += [(m, pset, "first", rec) for rec in other]
+        one = "middle" if "middle" in PARAMS[m] else "default"
+        cases += [(m, one, "fit", rec) for rec in other]
+    return [pytest.param(*c, id="-".join(c)) for c in cases]
+
+
+#: the length of the records the start-up fit runs on besides the regular one
+N_FIT = 40
+
+
+def _class_n(init, record):
+    return N_FIT if init == "fit" and record != "regular" else N
+
+
+CLASS_CASES = _class_cases()
+
+DIFFERENTIATE_CASES = ([_case("differentiate", m, "first", "regular") for m in METHOD_CLASSES]
+                       + [_case("differentiate", m, "first", rec)
+                          for m in ("sihd2", "butterworth_lowpass_difference") for rec in ("irregular", "datetimes")
+                          if rec == "datetimes" or METHOD_CLASSES[m].supports_irregular])
+
+
+#: the offline estimate: every method with both starts on the regular record, and from the first sample at
+#: irregular times (the methods that take them); the start-up fit at irregular times is checked past its window
+OFFLINE_CASES = [_case("offline", m, init, rec)
+                 for m, cls in METHOD_CLASSES.items()
+                 for init, rec in (("first", "regular"), ("fit", "regular"),
+                                   *((("first", "irregular"),) if cls.supports_irregular else ()))]
+
+
+def _adapter_cases(entry, methods):
+    """Every method the adapter runs, from the first sample on the regular record; SIHD-2 (the adapters'
+    default method) also at irregular times, with the start-up fit, and without parameters (tuned)."""
+    return ([_case(entry, m, "first", "regular") for m in methods]
+            + [_case(entry, "sihd2", init, rec) for init, rec in (("first", "irregular"), ("fit", "regular"),
+                                                                 ("fit", "irregular"), ("tuned", "regular"))])
+
+
+PYNUMDIFF_CASES = _adapter_cases("pynumdiff", [m for m in spd.METHODS if m in METHOD_CLASSES])
+#: the adapter tunes a method given no parameter: the methods without one (none to give) run only tuned,
+#: which needs a search space they do not have
+DERIVATIVE_CASES = _adapter_cases("derivative", [m for m in METHOD_CLASSES if _prm(m)])
+CLI_CASES = [_case("cli", c, "first", rec) for c in CLI_ARGS for rec in ("regular", "irregular")]
+
+
+def test_cases_cover_every_method():
+    # the package's methods: the paper's 7, SIHD-3..8 and SIHD-n, Levant's 2, the linear observer, 7 baselines
+    assert len(METHOD_CLASSES) == 24
+    assert {p.values[0] for p in CLASS_CASES} == set(METHOD_CLASSES)
+    assert len({p.id for p in CLASS_CASES}) == len(CLASS_CASES)
+    # every method at its defaults and, but for the backward difference and zero, at the middle of its search
+    # space: 46 parameter sets (38 of them of the 20 methods that take timestamps); each with both starts on the
+    # regular record and with init="first" on the NaN record and (20 methods) the irregular one; init="fit" on
+    # those two once per method
+    assert sum(len(s) for s in PARAMS.values()) == 46
+    assert len(CLASS_CASES) == 46 * 3 + 38 + 24 + 20 == 220
+    assert len(DIFFERENTIATE_CASES) == 24 + 3
+    assert len(OFFLINE_CASES) == 2 * 24 + 20 == 68
+    n_pnd = sum(1 for cls in CLASSES if cls.pynumdiff_space is not None)
+    # the adapter's methods: the package's classes that declare PyNumDiff's search space
+    assert [m for m in spd.METHODS if m in METHOD_CLASSES] == [c.method for c in CLASSES if c.pynumdiff_space]
+    assert len(PYNUMDIFF_CASES) == n_pnd + 4 and n_pnd >= 8
+    assert len(DERIVATIVE_CASES) == 22 + 4 == 26
+    assert len(CLI_CASES) == 4
+
+
+# ------------------------------------------------------------------ the tests
+def _assert_causal(run, ks, n=N):
+    differ, worst2, worst = _look_ahead(run, ks, n)
+    assert not differ, (f"look-ahead: the estimates at {len(differ)} of {len(ks)} samples change when later "
+                        f"samples are appended, at k = {_spans(differ)}, dx/dt by up to {worst2:.6g} "
+                        f"(any estimate {worst:.6g})")
+
+
+@pytest.mark.parametrize("method,pset,init,record", CLASS_CASES)
+def test_every_method_is_causal(method, pset, init, record):
+    run = _class_run(method, pset, init, record)
+    n = _class_n(init, record)
+    if record == "nan":
+        # the estimates before the first sample are NaN (init="first": rows 0..2), and only those
+        nan_rows = np.flatnonzero(np.isnan(run(n)).any(axis=1)).tolist()
+        assert nan_rows == ([0, 1, 2] if init == "first" else [])
+    _assert_causal(run, range(n), n)
+
+
+@pytest.mark.parametrize("method,init,record", DIFFERENTIATE_CASES)
+def test_differentiate_is_causal(method, init, record):
+    # the one-call entry at the method's defaults (for SIHD-2, theta1 = theta2 = 0) and its default start
+    _assert_causal(_differentiate_run(method, record), _ks("differentiate", init, record))
+
+
+@pytest.mark.parametrize("method,init,record", OFFLINE_CASES)
+def test_offline_causal_estimate_is_causal(method, init, record):
+    _assert_causal(_offline_run(method, init, record), _ks("offline", init, record))
+
+
+@pytest.mark.parametrize("method,init,record", PYNUMDIFF_CASES)
+def test_pynumdiff_adapter_causal_is_causal(method, init, record):
+    _assert_causal(_pynumdiff_run(method, init, record), _ks("pynumdiff", init, record))
+
+
+@pytest.mark.parametrize("method,init,record", DERIVATIVE_CASES)
+def test_derivative_adapter_causal_is_causal(method, init, record):
+    _assert_causal(_derivative_run(method, init, record), _ks("derivative", init, record))
+
+
+@pytest.mark.parametrize("method,record", [
+    (m, rec) for m, cls in METHOD_CLASSES.items()
+    if ("offline", m, "fit", "regular") in LOOK_AHEAD and 10 * cls.n_estimates < N  # the window ends in the record
+    for rec in ("regular", *(("irregular",) if cls.supports_irregular else ()))])
+def test_the_fit_start_looks_ahead_only_within_its_window(method, record):
+    # past the window of the start-up fit the offline estimate is causal: the look-ahead is the start's alone
+    K = METHOD_CLASSES[method].n_estimates
+    _assert_causal(_offline_run(method, "fit", record), range(min(10 * K, N) - 1, N))
+
+
+@pytest.mark.parametrize("case,init,record", CLI_CASES)
+def test_cli_differentiate_with_parameters_is_causal(case, init, record, tmp_path, capsys):
+    _assert_causal(_cli_run(case, record, tmp_path), _ks("cli", init, record))
+    assert capsys.readouterr().err == ""
