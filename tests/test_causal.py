@@ -128,9 +128,7 @@ def _middle(cls):
     from sihd.tuning import get_space
 
     sp = get_space(cls.method, h=H)
-    lo = np.array([b[0] for b in sp.internal_bounds()])
-    hi = np.array([b[1] for b in sp.internal_bounds()])
-    prm = cls.from_search(sp.as_dict(sp.to_natural(lo + 0.5 * (hi - lo))))
+    prm = cls.from_search(sp.middle())
     return {k: v for k, v in prm.items() if k in cls.param_ranges}
 
 

@@ -42,9 +42,7 @@ def typical(cls):
     from sihd.tuning import get_space
 
     sp = get_space(cls.method, h=H)
-    lo = np.array([b[0] for b in sp.internal_bounds()])
-    hi = np.array([b[1] for b in sp.internal_bounds()])
-    prm = cls.from_search(sp.as_dict(sp.to_natural(lo + 0.5 * (hi - lo))))
+    prm = cls.from_search(sp.middle())
     # the middle of a search space is a usable candidate: it runs on the test signal (an error here,
     # an overflow included, is a failure of the space's declaration, not a point to skip)
     cls(h=H, **prm).process(_signal())

@@ -201,6 +201,17 @@ class SearchSpace:
             out[p.name] = int(round(float(v))) if p.integer else float(v)
         return out
 
+    def middle(self) -> dict[str, float]:
+        """The middle of the space, as :meth:`as_dict` gives a candidate: fixed values included.
+
+        Each searched parameter is at the midpoint of its interval in the
+        optimizer's coordinate: ``(lo + hi)/2``, or ``sqrt(lo*hi)`` on a log
+        scale (an integer rounded).
+        """
+        lo = np.array([b[0] for b in self.internal_bounds()])
+        hi = np.array([b[1] for b in self.internal_bounds()])
+        return self.as_dict(self.to_natural(lo + 0.5 * (hi - lo)))
+
     def as_matrix(self, candidates) -> np.ndarray:
         """A population as an (npop, d) matrix of searched values.
 
