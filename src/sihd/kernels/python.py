@@ -43,7 +43,6 @@ the capture and the check of the sources.
 import __future__
 import ast
 import builtins
-import copy
 import functools
 import inspect
 import linecache
@@ -257,13 +256,34 @@ class KernelSource:
         why = self.problem()
         if why is not None:
             raise SourceProblem(why)
-        fdef = copy.deepcopy(self._checked[1])
-        fdef.decorator_list = []
-        return fdef
+        # parsed again from the definition's own text, its decorators left out: a fresh tree, as a
+        # deep copy of the checked one would be, at a fraction of the cost (the kernels are checked
+        # as they are registered, at import)
+        return ast.parse(self._checked[2]).body[0]
+
+    def parsed_definition(self) -> ast.FunctionDef:
+        """A fresh tree of ``fn``'s definition parsed from the captured text, its code not compared
+        with numba's (:meth:`definition` compares it): what the step contract is checked on when a
+        kernel is registered, at import, where compiling every captured text would cost time.
+
+        Raises
+        ------
+        SourceProblem
+            Without a captured text, or with no definition of ``fn`` on its first line.
+        """
+        py = self.fn.py_func
+        name, first = py.__name__, py.__code__.co_firstlineno
+        if self.text is None:
+            raise SourceProblem(f"no source of {name} could be read when it was defined ({self._unread})")
+        defs = _definitions(_parsed(self.text, py.__code__.co_filename), name, first)
+        if len(defs) != 1:
+            raise SourceProblem(f"the source captured at the definition of {name} has no definition of it "
+                                f"on line {first}")
+        return ast.parse(_segment(self.text, defs[0])).body[0]
 
     def _check(self):
-        """``(problem, definition)``: the captured text compiled, and its code of ``fn``
-        compared with the code numba compiled."""
+        """``(problem, definition, its text)``: the captured text compiled, and its code of ``fn``
+        compared with the code numba compiled (``(problem, None)`` when there is a problem)."""
         py = self.fn.py_func
         name, first = py.__name__, py.__code__.co_firstlineno
         if self.text is None:
@@ -273,8 +293,7 @@ class KernelSource:
         except (SyntaxError, ValueError) as exc:
             return f"the source captured at the definition of {name} does not compile ({exc})", None
         # the definition of that name starting on the function's first line (its first decorator's)
-        defs = [n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == name
-                and min([n.lineno] + [d.lineno for d in n.decorator_list]) == first]
+        defs = _definitions(tree, name, first)
         codes = [c for c in module.co_consts
                  if isinstance(c, types.CodeType) and c.co_name == name and c.co_firstlineno == first]
         if len(defs) != 1 or len(codes) != 1:
@@ -284,14 +303,36 @@ class KernelSource:
         if diff is not None:
             return (f"the source of {name} captured at its definition does not compile to the code "
                     f"numba compiled ({diff} differs)"), None
-        return None, defs[0]
+        return None, defs[0], _segment(self.text, defs[0])
 
 
 @functools.lru_cache(maxsize=8)
 def _compiled(text: str, filename: str, flags: int):
     """``(syntax tree, module code)`` of ``text`` (the functions of one module share them)."""
-    tree = ast.parse(text, filename)
+    tree = _parsed(text, filename)
     return tree, compile(tree, filename, "exec", flags=flags, dont_inherit=True)
+
+
+@functools.lru_cache(maxsize=64)
+def _parsed(text: str, filename: str) -> ast.Module:
+    """The syntax tree of a captured text (read only: callers parse a definition again to change it)."""
+    return ast.parse(text, filename)
+
+
+@functools.lru_cache(maxsize=64)
+def _lines(text: str) -> list:
+    return text.splitlines(True)
+
+
+def _definitions(tree: ast.Module, name: str, first: int) -> list:
+    """The top-level definitions of ``name`` whose first line (their first decorator's) is ``first``."""
+    return [n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == name
+            and min([n.lineno] + [d.lineno for d in n.decorator_list]) == first]
+
+
+def _segment(text: str, fdef: ast.FunctionDef) -> str:
+    """The text of a top-level definition, from its ``def`` line (decorators left out) to its end."""
+    return "".join(_lines(text)[fdef.lineno - 1:fdef.end_lineno])
 
 
 #: numba kernel function -> its :class:`KernelSource`, made by :func:`capture_source`
@@ -399,7 +440,10 @@ class _Specialize(ast.NodeTransformer):
             name = f"_m_{node.attr}"
             self.names[name] = getattr(math, node.attr)
             return ast.copy_location(ast.Name(name, ast.Load()), node)
-        return self.generic_visit(node)
+        # any other attribute is another module's or object's, which numba's nopython types, plain
+        # Python and the C export do not evaluate alike
+        raise Unsupported(f"an attribute {ast.unparse(node)}: a step calls math functions and kernel "
+                          "functions by their bare names only")
 
     def visit_Name(self, node):
         if node.id.startswith("_"):
@@ -547,20 +591,18 @@ def check_step_contract(fn, width: int) -> None:
     """Raise :class:`Unsupported`, naming the construct, if the step ``fn``'s source is not one
     :func:`one_sample_step` rewrites for a state of ``width`` values (the rules of
     :mod:`sihd.kernels.registry`); :class:`SourceProblem` if it has no checked source."""
-    _, body = _rewritten(fn, width, width)
-    for node in (n for b in body for s in (b if isinstance(b, list) else [b]) for n in ast.walk(s)):
-        if isinstance(node, ast.Attribute):
-            # math.f was bound to a name by the rewriting: any attribute left is another module's or
-            # object's, which neither numba's nopython types nor the C export share with Python
-            raise Unsupported(f"an attribute {ast.unparse(node)}: a step calls math functions and kernel "
-                              "functions by their bare names only")
+    rec = CAPTURED.get(fn)
+    if rec is None:
+        raise SourceProblem(f"no source of {fn.py_func.__name__} was captured when it was defined")
+    _rewritten(fn, width, width, rec.parsed_definition())
 
 
-def _rewritten(fn, width: int, k: int):
-    """``(rewriter, body)``: the step's statements specialized (see :class:`_Specialize`)."""
+def _rewritten(fn, width: int, k: int, fdef=None):
+    """``(rewriter, body)``: the step's statements specialized (see :class:`_Specialize`), from its
+    checked definition unless ``fdef`` is given."""
     py = fn.py_func
     spec = _Specialize(py.__globals__, width, k)
-    fdef = _function_def(fn)
+    fdef = _function_def(fn) if fdef is None else fdef
     if [a.arg for a in fdef.args.args] != ["c", "s", "y"]:
         raise Unsupported(f"{py.__name__} does not take (c, s, y)")
     return spec, [spec.visit(s) for s in _body(fdef)]

@@ -59,7 +59,7 @@ from typing import Callable, NamedTuple
 from numba.core.registry import CPUDispatcher
 
 from .cachekey import KEY
-from .python import KernelSource, Unsupported, capture_source, check_step_contract
+from .python import KernelSource, SourceProblem, Unsupported, capture_source, check_step_contract
 
 __all__ = ["Kernel", "register", "registered", "KERNELS", "by_code"]
 
@@ -214,15 +214,16 @@ def register(kernel: Kernel) -> Kernel:
         raise TypeError(f"kernel {kernel.name!r}: label={kernel.label!r} must be a string")
     source = capture_source(kernel.step)
     others = [capture_source(f) if f is not None else None for f in (kernel.predict, kernel.consts, kernel.move)]
-    problem = source.problem()
-    if problem is None:
-        try:
-            check_step_contract(kernel.step, kernel.width)
-        except Unsupported as exc:
-            raise ValueError(f"kernel {kernel.name!r}: its step breaks the step contract: {exc}") from None
-    else:
+    # the contract is checked on the captured text as parsed; whether that text compiles to the code
+    # numba compiled is checked when step() first needs it (sihd.kernels.python), as compiling every
+    # kernel's text at import would cost a noticeable part of the import
+    try:
+        check_step_contract(kernel.step, kernel.width)
+    except SourceProblem as exc:
         LOG.info("kernel %s is registered without a one-sample path (step() runs through process()): %s",
-                 kernel.name, problem)
+                 kernel.name, exc)
+    except Unsupported as exc:
+        raise ValueError(f"kernel {kernel.name!r}: its step breaks the step contract: {exc}") from None
     rec = kernel._replace(code=len(_BY_CODE), source=source, key=_key(kernel, [source, *others]),
                           label=kernel.label or kernel.name.replace("_", " "))
     KERNELS[rec.name] = rec
