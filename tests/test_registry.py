@@ -109,6 +109,14 @@ def move_level(c, s, dh):
     return x1 + dh * x2, x2, w + dh
 
 
+@nb.njit(**_JIT)
+def step_flush_left(c, s, y):
+    """A docstring whose second line starts at the first column:
+that line ends the quick reading of the definition's lines, and the whole text is parsed instead."""
+    x1, x2 = s
+    return y, x2 + c[2] * (y - x1)
+
+
 def _kernel(name, step=step_ok, **kw):
     return K.Kernel(name=name, step=step, **{"predict": predict_ok, "consts": consts_ok, "width": 2, "nout": 2,
                                              "nconst": 3, **kw})
@@ -283,3 +291,14 @@ def test_a_prior_kernel_is_moved_by_its_own_move_between_blocks(table):
     first = d.process(y[:20], t[:20]).x
     rest = d.process(y[20:]).x  # regular at h: the period after t[19] is h
     np.testing.assert_array_equal(np.vstack([first, rest]), whole)
+
+
+def test_a_definition_with_a_line_at_the_first_column_is_read_from_the_whole_text(table):
+    from sihd.kernels import python as kpy
+
+    src = K.capture_source(step_flush_left)
+    py = step_flush_left.py_func
+    assert kpy._quick_definition(src.text, py.__name__, py.__code__.co_firstlineno) is None
+    assert kpy._quick_definition(src.text, "step_ok", step_ok.py_func.__code__.co_firstlineno).name == "step_ok"
+    rec = K.register(_kernel("toy_flush_left", step=step_flush_left))
+    assert src.parsed_definition().name == "step_flush_left" and rec.source.problem() is None

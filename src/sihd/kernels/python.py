@@ -275,6 +275,9 @@ class KernelSource:
         name, first = py.__name__, py.__code__.co_firstlineno
         if self.text is None:
             raise SourceProblem(f"no source of {name} could be read when it was defined ({self._unread})")
+        quick = _quick_definition(self.text, name, first)
+        if quick is not None:
+            return quick
         defs = _definitions(_parsed(self.text, py.__code__.co_filename), name, first)
         if len(defs) != 1:
             raise SourceProblem(f"the source captured at the definition of {name} has no definition of it "
@@ -328,6 +331,30 @@ def _definitions(tree: ast.Module, name: str, first: int) -> list:
     """The top-level definitions of ``name`` whose first line (their first decorator's) is ``first``."""
     return [n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == name
             and min([n.lineno] + [d.lineno for d in n.decorator_list]) == first]
+
+
+def _quick_definition(text: str, name: str, first: int):
+    """The definition of ``name`` starting on line ``first`` parsed from its lines alone, or None.
+
+    Its lines run from its ``def`` (after any decorators) to the line before the next one that
+    starts at the first column and is neither blank nor a comment. None when that text is not one
+    definition of ``name`` (a body line at the first column, say): the caller then parses the
+    whole text, which costs more for the long generated texts.
+    """
+    lines = _lines(text)
+    i = first - 1
+    while i < len(lines) and lines[i].startswith("@"):
+        i += 1
+    j = i + 1
+    while j < len(lines) and (lines[j][:1] in (" ", "\t", "\n", "#") or not lines[j].strip()):
+        j += 1
+    try:
+        body = ast.parse("".join(lines[i:j])).body
+    except SyntaxError:
+        return None
+    if len(body) != 1 or not isinstance(body[0], ast.FunctionDef) or body[0].name != name:
+        return None
+    return body[0]
 
 
 def _segment(text: str, fdef: ast.FunctionDef) -> str:
