@@ -47,7 +47,8 @@ _NO_WEIGHTS = np.empty((0, 0))
 def kernels_for(kernel: Kernel):
     """The loops of a registered kernel (:func:`make_kernels`), made on first use."""
     got = _LOOPS.get(kernel.code)
-    if got is None or got.kernel is not kernel:
+    # loops are kept by code; an equal record (a copy of the registered one) reuses them
+    if got is None or got.kernel != kernel:
         got = _LOOPS[kernel.code] = make_kernels(registered(kernel))
     return got
 

@@ -617,7 +617,8 @@ def _log_once(fn, exc: SourceProblem) -> None:
 def check_step_contract(fn, width: int) -> None:
     """Raise :class:`Unsupported`, naming the construct, if the step ``fn``'s source is not one
     :func:`one_sample_step` rewrites for a state of ``width`` values (the rules of
-    :mod:`sihd.kernels.registry`); :class:`SourceProblem` if it has no checked source."""
+    :mod:`sihd.kernels.registry`), read from the text captured at its definition as parsed
+    (:meth:`KernelSource.parsed_definition`); :class:`SourceProblem` if no text was captured."""
     rec = CAPTURED.get(fn)
     if rec is None:
         raise SourceProblem(f"no source of {fn.py_func.__name__} was captured when it was defined")
