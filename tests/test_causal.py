@@ -40,6 +40,7 @@ whose estimates change when later samples are appended, and by how much),
 from :data:`LOOK_AHEAD`.
 """
 
+import re
 import warnings
 
 import numpy as np
@@ -173,10 +174,14 @@ def _differentiate_run(method, record):
     if record == "irregular":
         return lambda m: np.column_stack([YI[:m], sihd.differentiate(YI[:m], H, method, t=TI[:m], **prm)])
 
-    def run(m):  # datetimes: the period read from them
+    # datetimes: the period read from them when the method takes timestamps; a method that needs regular sampling
+    # refuses irregular ones without h (test_differentiate_refuses_irregular_datetimes_without_h) and runs at h
+    h = None if METHOD_CLASSES[method].supports_irregular else H
+
+    def run(m):
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)  # a method that needs regular sampling says it resamples
-            return np.column_stack([YI[:m], sihd.differentiate(YI[:m], method=method, t=TI_DATES[:m], **prm)])
+            warnings.simplefilter("ignore", UserWarning)  # it says that it takes the samples as h apart
+            return np.column_stack([YI[:m], sihd.differentiate(YI[:m], h, method, t=TI_DATES[:m], **prm)])
 
     return run
 
@@ -240,30 +245,6 @@ def _ks(entry, init, record):
 #: (entry, method, init, record) -> (the samples k that differ, how many, largest difference of dx/dt, of any
 #: estimate), measured on this file's record with the cases run unmarked; the xfail reasons are made from it
 LOOK_AHEAD = {
-    ("differentiate", "butterworth_lowpass_difference", "first", "datetimes"): ("1..56, 58..60, 62", 60, 15.2, 15.2),
-    ("offline", "sihd2", "fit", "regular"): ("0..18", 19, 213.0, 213.0),
-    ("offline", "sihd1", "fit", "regular"): ("0..18", 19, 101.0, 101.0),
-    ("offline", "implicit_levant", "fit", "regular"): ("0", 1, 286.0, 286.0),
-    ("offline", "implicit_homogeneous", "fit", "regular"): ("0..18", 19, 110.0, 110.0),
-    ("offline", "explicit_levant", "fit", "regular"): ("0..18", 19, 100.0, 100.0),
-    ("offline", "high_gain", "fit", "regular"): ("0..18", 19, 99.8, 99.8),
-    ("offline", "explicit_homogeneous", "fit", "regular"): ("0..18", 19, 99.9, 99.9),
-    ("offline", "sihd3", "fit", "regular"): ("0..28", 29, 150.0, 18400.0),
-    ("offline", "sihd4", "fit", "regular"): ("0..38", 39, 428.0, 25100000.0),
-    ("offline", "sihd5", "fit", "regular"): ("0..48", 49, 389.0, 76900000000.0),
-    ("offline", "sihd6", "fit", "regular"): ("0..58", 59, 196.0, 140000000000000.0),
-    ("offline", "sihd7", "fit", "regular"): ("0..62", 63, 269.0, 1.48e+17),
-    ("offline", "sihd8", "fit", "regular"): ("0..62", 63, 343.0, 1.32e+20),
-    ("offline", "sihdn", "fit", "regular"): ("0..28", 29, 150.0, 18400.0),
-    ("offline", "levant", "fit", "regular"): ("0..28", 29, 150.0, 17200.0),
-    ("offline", "levant_filtering", "fit", "regular"): ("0..28", 29, 150.0, 17200.0),
-    ("offline", "linear_observer", "fit", "regular"): ("0..18", 19, 213.0, 213.0),
-    ("offline", "backward_difference", "fit", "regular"): ("0", 1, 286.0, 286.0),
-    ("offline", "butterworth_highpass", "fit", "regular"): ("0..18", 19, 109.0, 109.0),
-    ("offline", "butterworth_lowpass_difference", "fit", "regular"): ("0..18", 19, 99.7, 99.7),
-    ("offline", "savitzky_golay_causal", "fit", "regular"): ("0..18", 19, 113.0, 113.0),
-    ("offline", "kalman_ca", "fit", "regular"): ("0..18", 19, 101.0, 101.0),
-    ("offline", "alpha_beta", "fit", "regular"): ("0..18", 19, 99.8, 99.8),
     ("pynumdiff", "sihd2", "first", "irregular"): ("1", 1, 9.19e-11, 9.19e-11),
     ("pynumdiff", "sihd2", "fit", "regular"): ("0..18", 19, 213.0, 213.0),
     ("pynumdiff", "sihd2", "fit", "irregular"): ("1..56, 58..60, 62", 60, 177.0, 177.0),
@@ -279,8 +260,6 @@ _FIT = ("init='fit' starts each pass from the least-squares fit of its first ini
 _PERIOD = ("the adapter reads the period from all the timestamps: their median step is the nominal period, which "
            "with init='fit' moves every estimate after the start, and steps equal within 1e-9 (relative) run as "
            "regular sampling at that step rounded to 12 digits, which a two-sample prefix always does")
-_MEDIAN = ("irregular datetimes and a method that needs regular sampling: it runs at the median step of all "
-           "the timestamps (documented, with a UserWarning)")
 _TUNED = "without parameters the method is tuned on the whole record first (reference-free criterion)"
 
 
@@ -291,12 +270,10 @@ def _reason(entry, method, init, record):
         start = "without parameters (init='fit', the adapters' default)"
     else:
         start = f"init={init!r}"
-    if init in ("fit", "tuned") and entry in ("offline", "pynumdiff", "derivative"):
+    if init in ("fit", "tuned") and entry in ("pynumdiff", "derivative"):
         causes.append(_FIT)
     if record == "irregular" and entry in ("pynumdiff", "derivative"):
         causes.append(_PERIOD)
-    if record == "datetimes":
-        causes.append(_MEDIAN)
     spans, count, worst2, worst = LOOK_AHEAD[(entry, method, init, record)]
     n_checked = len(_ks(entry, init, record))
     more = f" (any estimate by up to {worst:.3g})" if worst > worst2 else ""
@@ -344,12 +321,12 @@ DIFFERENTIATE_CASES = ([_case("differentiate", m, "first", "regular") for m in M
                           if rec == "datetimes" or METHOD_CLASSES[m].supports_irregular])
 
 
-#: the offline estimate: every method with both starts on the regular record, and from the first sample at
-#: irregular times (the methods that take them); the start-up fit at irregular times is checked past its window
+#: the offline estimate: every method with both starts on the regular record and, for the methods that take
+#: timestamps, at irregular times
 OFFLINE_CASES = [_case("offline", m, init, rec)
                  for m, cls in METHOD_CLASSES.items()
                  for init, rec in (("first", "regular"), ("fit", "regular"),
-                                   *((("first", "irregular"),) if cls.supports_irregular else ()))]
+                                   *((("first", "irregular"), ("fit", "irregular")) if cls.supports_irregular else ()))]
 
 
 def _adapter_cases(entry, methods):
@@ -379,7 +356,7 @@ def test_cases_cover_every_method():
     assert sum(len(s) for s in PARAMS.values()) == 46
     assert len(CLASS_CASES) == 46 * 3 + 38 + 24 + 20 == 220
     assert len(DIFFERENTIATE_CASES) == 24 + 3
-    assert len(OFFLINE_CASES) == 2 * 24 + 20 == 68
+    assert len(OFFLINE_CASES) == 2 * 24 + 2 * 20 == 88
     n_pnd = sum(1 for cls in CLASSES if cls.pynumdiff_space is not None)
     # the adapter's methods: the package's classes that declare PyNumDiff's search space
     assert [m for m in spd.METHODS if m in METHOD_CLASSES] == [c.method for c in CLASSES if c.pynumdiff_space]
@@ -410,7 +387,30 @@ def test_every_method_is_causal(method, pset, init, record):
 @pytest.mark.parametrize("method,init,record", DIFFERENTIATE_CASES)
 def test_differentiate_is_causal(method, init, record):
     # the one-call entry at the method's defaults (for SIHD-2, theta1 = theta2 = 0) and its default start
-    _assert_causal(_differentiate_run(method, record), _ks("differentiate", init, record))
+    ks = _ks("differentiate", init, record)
+    if record == "datetimes" and not METHOD_CLASSES[method].supports_irregular:
+        # run at the given h: two timestamps are one step, regular sampling by themselves, which h must match
+        with pytest.raises(ValueError, match="disagrees with the median step"):
+            _differentiate_run(method, record)(2)
+        ks = range(2, N)
+    _assert_causal(_differentiate_run(method, record), ks)
+
+
+@pytest.mark.parametrize("method", [m for m, cls in METHOD_CLASSES.items() if not cls.supports_irregular])
+def test_differentiate_refuses_irregular_datetimes_without_h(method):
+    # no period from all the timestamps (it would depend on the later ones): an error with the range of the steps
+    steps = np.diff(TI)
+    with pytest.raises(ValueError, match="the timestamps are not regular") as err:
+        sihd.differentiate(YI, method=method, t=TI_DATES)
+    msg = str(err.value)
+    assert f"{method} needs regular sampling" in msg and "pass h=" in msg and "resample" in msg
+    lo, hi = (float(v) for v in re.search(r"range from (\S+) s to (\S+) s", msg).groups())
+    # six significant digits of the steps (the datetimes are the times rounded to whole nanoseconds)
+    assert abs(lo / steps.min() - 1.0) <= 1e-5 and abs(hi / steps.max() - 1.0) <= 1e-5 and hi > 1.2 * lo
+    # with h: the samples taken as h apart, and a warning that says so
+    with pytest.warns(UserWarning, match="needs regular sampling and runs at h = 0.001 s"):
+        got = sihd.differentiate(YI, H, method, t=TI_DATES, **_prm(method))
+    np.testing.assert_array_equal(_bits(got), _bits(sihd.make(method, H, **_prm(method)).process(YI).x2))
 
 
 @pytest.mark.parametrize("method,init,record", OFFLINE_CASES)
@@ -429,13 +429,16 @@ def test_derivative_adapter_causal_is_causal(method, init, record):
 
 
 @pytest.mark.parametrize("method,record", [
-    (m, rec) for m, cls in METHOD_CLASSES.items()
-    if ("offline", m, "fit", "regular") in LOOK_AHEAD and 10 * cls.n_estimates < N  # the window ends in the record
-    for rec in ("regular", *(("irregular",) if cls.supports_irregular else ()))])
-def test_the_fit_start_looks_ahead_only_within_its_window(method, record):
-    # past the window of the start-up fit the offline estimate is causal: the look-ahead is the start's alone
-    K = METHOD_CLASSES[method].n_estimates
-    _assert_causal(_offline_run(method, "fit", record), range(min(10 * K, N) - 1, N))
+    (m, rec) for m, cls in METHOD_CLASSES.items() for rec in ("regular", *(("irregular",) if cls.supports_irregular else ()))])
+def test_the_offline_causal_fit_is_the_classes_start_up_fit(method, record):
+    # causal=True with init="fit" is the stream of init="fit" of the class, each estimate moved to its sample
+    prm = _prm(method)
+    y, t = (Y, None) if record == "regular" else (YI, TI)
+    d = METHOD_CLASSES[method](h=H, init="fit", **prm)
+    want = offline.at_samples(d, d.process(y, t).x, t)
+    got = offline.estimate(y, H, method, t=t, causal=True, init="fit", **prm).x
+    assert got.shape == (N, d.n_estimates)
+    np.testing.assert_array_equal(_bits(got), _bits(want))
 
 
 @pytest.mark.parametrize("case,init,record", CLI_CASES)

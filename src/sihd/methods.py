@@ -171,8 +171,9 @@ def differentiate(y, h: float | None = None, method: str = "sihd2", t=None, **pa
     h : float, optional
         Sampling period in seconds, > 0. Required unless the timestamps
         give it (``t`` of datetimes, or a pandas input's ``DatetimeIndex``
-        or datetime column): then it defaults to their median step and,
-        when given, must agree with it within 1e-3 (relative).
+        or datetime column): then, for regular datetimes, it defaults to
+        their median step and, when given, must agree with it within 1e-3
+        (relative); for irregular ones see the notes.
     method : str
         One of :data:`sihd.METHODS` (default ``"sihd2"``).
     t : array_like, shape (n,), optional
@@ -194,8 +195,11 @@ def differentiate(y, h: float | None = None, method: str = "sihd2", t=None, **pa
     -----
     Datetimes whose steps are within 1e-3 (relative) of their median are
     regular sampling at ``h``. Irregular ones go to the method as
-    timestamps when it takes them; a method that needs regular sampling
-    runs at the median step, with a :class:`UserWarning`.
+    timestamps when it takes them. A method that needs regular sampling
+    refuses them (ValueError, with the range of the steps) unless ``h`` is
+    given: it then runs at ``h``, the samples taken as ``h`` apart, with a
+    :class:`UserWarning`. It never runs at their median step, which would
+    make every estimate depend on the timestamps still to come.
 
     Examples
     --------
@@ -210,7 +214,10 @@ def differentiate(y, h: float | None = None, method: str = "sihd2", t=None, **pa
         y, t, kind = _frames.split(y, t)
     if _frames.is_datetime(t):
         sec, _ = _frames.seconds_since(t)
-        h, t, note = _frames.time_plan(sec, h, get_method(method).supports_irregular, strict=False)
+        irregular_ok = get_method(method).supports_irregular
+        if h is None and not irregular_ok:
+            _refuse_irregular(sec, method)
+        h, t, note = _frames.time_plan(sec, h, irregular_ok, strict=False)
         if note:
             import warnings
 
@@ -219,6 +226,30 @@ def differentiate(y, h: float | None = None, method: str = "sihd2", t=None, **pa
         raise TypeError("differentiate() needs h, the sampling period in seconds (or datetimes that give it)")
     x2 = make(method, h, **params).process(y, t).x2
     return x2 if kind is None else _frames.wrap_like(kind, x2)
+
+
+def _refuse_irregular(sec: np.ndarray, method: str) -> None:
+    """Raise ValueError when the timestamps ``sec`` (s) are irregular: ``method`` needs regular sampling at a given h.
+
+    A period read from the timestamps (their median step) would depend on
+    all of them, the later ones included, and the derivative would be off
+    by the ratio of each step to it; the caller decides instead.
+    """
+    from .io import sampling_steps
+
+    if sec.shape[0] < 2:
+        return  # one timestamp: the period is unknown, which time_plan says
+    med, regular, k = sampling_steps(sec)
+    if regular:
+        return
+    steps = np.diff(sec)
+    raise ValueError(
+        f"the timestamps are not regular: their steps range from {float(steps.min()):.6g} s to "
+        f"{float(steps.max()):.6g} s (median {med:.6g} s; the step at row {k} is {float(steps[k - 1]):.6g} s), and "
+        f"{method} needs regular sampling: resample the record to a regular grid, pass h= (the samples are then "
+        "taken as h apart, and each derivative is off by the ratio of its true step to h), or choose a method "
+        "that takes timestamps (such as 'sihd2')"
+    )
 
 
 def from_state(state: dict) -> Differentiator:

@@ -126,14 +126,19 @@ def estimate(y, h: float, method: str = "sihd2", *, t=None, causal: bool = False
         estimate at its own sample (what an online differentiator knows at
         t_k).
     init : {"fit", "first"}
-        How each pass starts. ``"fit"`` (default): from the least-squares
-        polynomial of degree ``n_estimates - 1`` through the pass's first
+        How each pass starts. ``"fit"`` (default) with ``causal=True``: the
+        start-up fit of the differentiator classes (``init="fit"`` of
+        :class:`~sihd.base.Differentiator`): over the first ``init_samples``
+        samples, each sample k starts from the least-squares polynomial of
+        degree ``min(n_estimates - 1, k)`` through samples 0..k and is run
+        as the first sample of a stream, so that every estimate depends on
+        its own and earlier samples only. ``"fit"`` with ``causal=False``:
+        each pass starts from the least-squares polynomial through its first
         ``init_samples`` samples, evaluated with its derivatives at its first
         sample (values given to ``reset``); the record is known in advance,
-        so this start looks ahead, unlike ``init="fit"`` of the
-        differentiator classes. It removes most of the start-up transient at
-        each end of the record. ``"first"``: the classes' default start
-        (the first sample, zero derivatives).
+        and this start uses samples after the first. Both remove most of the
+        start-up transient at the ends of the record. ``"first"``: the
+        classes' default start (the first sample, zero derivatives).
     init_samples : int, optional
         Length of that fit, an integer >= 1 (default ``10 * n_estimates``).
     nan_policy : {"raise", "predict"}
@@ -168,6 +173,12 @@ def estimate(y, h: float, method: str = "sihd2", *, t=None, causal: bool = False
         init_samples = check_int("init_samples", init_samples, 1)
     k = min(n, 10 * d.n_estimates if init_samples is None else init_samples)
 
+    if causal:
+        # the classes' own start-up fit: a growing fit, each sample the first of a stream (causal)
+        if init == "fit":
+            d = make(method, h, nan_policy=nan_policy, init="fit", init_samples=init_samples, **params)
+        return Estimate(_squeeze(at_samples(d, d.process(y2, tt).x, tt), one_d))
+
     def run(obj, yy, ts):
         if init == "fit":
             if not np.all(np.isfinite(yy[0])):
@@ -178,12 +189,15 @@ def estimate(y, h: float, method: str = "sihd2", *, t=None, causal: bool = False
         return at_samples(obj, obj.process(yy, ts).x, ts)
 
     fwd = run(d, y2, tt)
-    if not causal:
-        tb = None if tt is None else -tt[::-1]
-        bwd = run(make(method, h, nan_policy=nan_policy, **params), y2[::-1], tb)[::-1]
-        sign = np.array([(-1.0) ** q for q in range(fwd.shape[-1])])
-        fwd = 0.5 * (fwd + sign * bwd)
-    return Estimate(fwd[:, 0, :] if one_d else fwd)
+    tb = None if tt is None else -tt[::-1]
+    bwd = run(make(method, h, nan_policy=nan_policy, **params), y2[::-1], tb)[::-1]
+    sign = np.array([(-1.0) ** q for q in range(fwd.shape[-1])])
+    return Estimate(_squeeze(0.5 * (fwd + sign * bwd), one_d))
+
+
+def _squeeze(x: np.ndarray, one_d: bool) -> np.ndarray:
+    """``x`` of shape (n, 1, K) as (n, K) for a one-dimensional record."""
+    return x[:, 0, :] if one_d else x
 
 
 def differentiate(y, h: float, method: str = "sihd2", *, t=None, causal: bool = False, **kw) -> np.ndarray:
