@@ -21,11 +21,61 @@ DX = 4 * np.pi * np.cos(4 * np.pi * T)
 EPS = np.finfo(float).eps  # one ulp of 1.0: tolerances are multiples of it times the compared scale
 
 
-@pytest.mark.parametrize("name", [pytest.param(m, marks=() if m == "sihd2" else pytest.mark.slow) for m in spd.METHODS])
+def _params_of(name):
+    """Parameters to run ``name`` with: the middle of its PyNumDiff seeds when it declares them, else the
+    middle of its search space (its constructor's parameters), else none (a method without parameters)."""
+    cls = sihd.get_method(name)
+    if name in spd.SEARCH_SPACES:
+        seeds, _ = spd.SEARCH_SPACES[name]
+        return {k: v[len(v) // 2] for k, v in seeds.items()}
+    if cls.search_space is None:
+        return {}
+    from sihd.tuning import get_space
+
+    return {k: v for k, v in cls.from_search(get_space(name, h=H).middle()).items() if k in cls.param_ranges}
+
+
+def test_adapters_offer_every_registered_method():
+    # the registry's methods, in its order, as a live view (no hand list); the optimizer's table only for the
+    # classes that declare a PyNumDiff search space
+    assert list(spd.METHODS) == list(sihd.METHODS) and len(spd.METHODS) == 24
+    assert {"sihd1", "sihd2", "sihd3", "sihd8", "sihdn", "levant", "levant_filtering", "backward_difference",
+            "zero", "kalman_ca"} <= set(spd.METHODS)
+    assert set(spd.SEARCH_SPACES) == {c.method for c in sihd.methods.CLASSES if c.pynumdiff_space is not None}
+    with pytest.raises(ValueError, match="sihd3.*no PyNumDiff search space.*sihd.tune"):
+        spd.register(["sihd3"])
+
+
+def test_a_method_registered_later_is_in_both_adapters():
+    # in a process of its own: the registry is global and this class must not stay in it
+    import subprocess
+    import sys
+
+    code = """
+import numpy as np, sihd
+from sihd.compat import pynumdiff as spd, derivative as sdv
+assert "lo_later" not in spd.METHODS
+class Later(sihd.LinearObserver):
+    method = "lo_later"
+sihd.register(Later)
+y = np.sin(np.arange(50) * 0.1)
+x, dx = spd.lo_later(y, 0.01, causal=True, init="first", theta1=0.5, theta2=0.6)
+ref = sihd.make("linear_observer", 0.01, theta1=0.5, theta2=0.6).process(y)
+assert "lo_later" in spd.METHODS and spd.lo_later.__name__ == "lo_later"
+assert np.array_equal(dx, ref.x2)
+d = sdv.SIHDDifferentiation("lo_later", causal=True, init="first", theta1=0.5, theta2=0.6)
+assert np.array_equal(d(y, 0.01), ref.x2)
+print("ok")
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr
+
+
+@pytest.mark.parametrize("name", [pytest.param(m, marks=() if m in ("sihd2", "sihd3", "backward_difference")
+                                               else pytest.mark.slow) for m in spd.METHODS])
 def test_pynumdiff_style_functions_equal_api(name):
     fn = getattr(spd, name)
-    seeds, bounds = spd.SEARCH_SPACES[name]
-    params = {k: v[len(v) // 2] for k, v in seeds.items()}
+    params = _params_of(name)
     # the causal pass from the first sample: the API's estimates, x moved to its own sample
     x_hat, dxdt_hat = fn(X, H, causal=True, init="first", **params)
     d = sihd.make(name, H, **params)
@@ -33,9 +83,16 @@ def test_pynumdiff_style_functions_equal_api(name):
     np.testing.assert_array_equal(x_hat, so.at_samples(d, est.x)[:, 0])
     np.testing.assert_array_equal(dxdt_hat, est.x2)
     assert fn.__name__ == name
-    assert set(seeds) == set(bounds) and set(seeds) <= set(sihd.get_method(name).param_ranges)
-    for k, (lo, hi) in bounds.items():
-        assert sihd.get_method(name).param_ranges[k].contains(lo) and sihd.get_method(name).param_ranges[k].contains(hi)
+    # the object runs the same stream
+    dv = sdv.SIHDDifferentiation(name, causal=True, init="first", **params)
+    np.testing.assert_array_equal(dv(X, H), est.x2)
+    np.testing.assert_array_equal(dv.smoothed_x_, x_hat)
+    if name in spd.SEARCH_SPACES:
+        seeds, bounds = spd.SEARCH_SPACES[name]
+        assert set(seeds) == set(bounds) and set(seeds) <= set(sihd.get_method(name).param_ranges)
+        for k, (lo, hi) in bounds.items():
+            rng = sihd.get_method(name).param_ranges[k]
+            assert rng.contains(lo) and rng.contains(hi)
     # 2-D x with axis=, as PyNumDiff's own methods: each column on its own
     x2d, dx2d = fn(np.c_[X, 2 * X], H, causal=True, init="first", **params)
     np.testing.assert_array_equal(dx2d[:, 0], dxdt_hat)
@@ -44,6 +101,160 @@ def test_pynumdiff_style_functions_equal_api(name):
     np.testing.assert_array_equal(x2t, x2d.T)
     with pytest.raises(ValueError, match="dt"):
         fn(X, T[:-1], **params)
+
+
+@pytest.mark.parametrize("name", ["backward_difference", "zero"])
+def test_methods_without_parameters_run_untuned(name):
+    y = X[:400]
+    for causal in (False, True):
+        d = sdv.SIHDDifferentiation(name, causal=causal, init="first")
+        dx = d(y, H)
+        assert d.tuned_params_ is None
+        np.testing.assert_array_equal(spd.__getattr__(name)(y, H, causal=causal, init="first")[1], dx)
+        if name == "zero":
+            assert np.all(dx == 0.0)
+        elif causal:
+            # the backward difference divides differences of samples by h: a few ulps of max|y| divided by h
+            np.testing.assert_allclose(dx[1:], np.diff(y) / H, rtol=0, atol=8 * EPS * np.max(np.abs(y)) / H)
+        else:
+            # zero-phase: the mean of the forward and backward differences, the central difference
+            np.testing.assert_allclose(dx[1:-1], (y[2:] - y[:-2]) / (2 * H), rtol=0,
+                                       atol=8 * EPS * np.max(np.abs(y)) / H)
+    # the adapters' defaults (zero-phase, init="fit") run it too
+    assert spd.__getattr__(name)(y, H)[1].shape == y.shape and np.all(np.isfinite(spd.__getattr__(name)(y, H)[1]))
+
+
+# ------------------------------------------------------------ causal=True: each estimate from its prefix
+def _irregular_times(n, seed):
+    rng = np.random.default_rng(seed)
+    return np.cumsum(np.r_[0.0, H * (1.0 + 0.3 * rng.uniform(-1.0, 1.0, n - 1))])
+
+
+N_PREFIX = 40
+#: regular times first, then irregular steps from sample 12 on: the adapters run the first stretch as regular
+#: sampling and switch to the timestamps at the first step that is not within 1e-9 of the first one
+T_MIXED = np.r_[np.arange(12) * H, 11 * H + np.cumsum(H * (1.0 + 0.3 * np.sin(1.0 + np.arange(N_PREFIX - 12))))]
+
+PREFIX_CASES = [(m, init, rec) for m in ("sihd2", "sihd3", "backward_difference", "kalman_ca")
+                for init in ("first", "fit") for rec in ("period", "regular times", "irregular", "mixed")
+                if rec in ("period", "regular times") or sihd.get_method(m).supports_irregular]
+
+
+@pytest.mark.parametrize("method,init,record", PREFIX_CASES)
+def test_causal_estimate_depends_only_on_its_prefix(method, init, record):
+    n = N_PREFIX
+    t = {"period": None, "regular times": 5.0 + np.arange(n) * H, "irregular": _irregular_times(n, 7),
+         "mixed": T_MIXED}[record]
+    tt = np.arange(n) * H if t is None else t
+    y = np.sin(2 * np.pi * 20.0 * tt) + 3.0 * tt + 0.02 * np.random.default_rng(8).standard_normal(n)
+    params = _params_of(method)
+
+    def runs(m):
+        dt = H if t is None else t[:m]
+        x_p, dx_p = spd.__getattr__(method)(y[:m], dt, causal=True, init=init, **params)
+        d = sdv.SIHDDifferentiation(method, causal=True, init=init, **params)
+        dx_d = d(y[:m], dt)
+        return np.c_[x_p, dx_p], np.c_[d.smoothed_x_, dx_d]
+
+    whole = runs(n)
+    np.testing.assert_array_equal(whole[0], whole[1])  # both adapters: the same estimates
+    checked = 0
+    for k in range(0 if t is None else 1, n):  # one timestamp gives no period
+        part = runs(k + 1)
+        for got, ref in zip(part, whole):
+            # bit for bit (the int64 view: the sign of a zero and NaN's bits count)
+            assert np.array_equal(got[k].view(np.int64), ref[k].view(np.int64)), (k, got[k], ref[k])
+        checked += 1
+    assert checked == n - (0 if t is None else 1)
+
+
+def test_causal_times_run_as_the_stream_fed_each_time():
+    # the rule of the causal period: the nominal period is the first step; the samples up to the first step not
+    # within 1e-9 of it run as regular sampling, the rest are those of the stream given every timestamp
+    p = dict(theta1=0.8, theta2=0.9)
+    for init in ("first", "fit"):
+        got_x, got = spd.sihd2(np.sin(T_MIXED * 30.0), T_MIXED, causal=True, init=init, **p)
+        y = np.sin(T_MIXED * 30.0)
+        reg = sihd.make("sihd2", H, init=init, **p)
+        a = so.at_samples(reg, reg.process(y[:12]).x)
+        tim = sihd.make("sihd2", H, init=init, **p)
+        b = so.at_samples(tim, tim.process(y, T_MIXED).x, T_MIXED)
+        np.testing.assert_array_equal(got[:12], a[:, 1])
+        np.testing.assert_array_equal(got[12:], b[12:, 1])
+        np.testing.assert_array_equal(got_x[12:], b[12:, 0])
+        # a regular record given as times is regular sampling at the nominal period, bit for bit
+        ref = sihd.make("sihd2", H, init=init, **p)
+        np.testing.assert_array_equal(spd.sihd2(y, 3.0 + np.arange(y.size) * H, causal=True, init=init, **p)[1],
+                                      so.at_samples(ref, ref.process(y).x)[:, 1])
+
+
+def test_causal_fit_is_the_classes_start_up_fit():
+    # init="fit" with causal=True: the growing least-squares fit of the class, each sample the first of a stream
+    p = dict(theta1=0.8, theta2=0.9)
+    d = sihd.make("sihd2", H, init="fit", **p)
+    want = so.at_samples(d, d.process(X).x)
+    x, dx = spd.sihd2(X, H, causal=True, **p)
+    np.testing.assert_array_equal(np.c_[x, dx], want)
+    np.testing.assert_array_equal(np.c_[x, dx], so.estimate(X, H, causal=True, **p).x)  # the offline causal one
+    obj = sdv.SIHDDifferentiation(causal=True, init_samples=7, **p)
+    d7 = sihd.make("sihd2", H, init="fit", init_samples=7, **p)
+    np.testing.assert_array_equal(obj(X, T), d7.process(X).x2)
+
+
+def test_causal_without_parameters_is_refused():
+    for make_it in (lambda: spd.sihd2(X, H, causal=True), lambda: sdv.SIHDDifferentiation(causal=True),
+                    lambda: sdv.SIHDDifferentiation("kalman_ca").set_params(causal=True),
+                    lambda: spd.levant(X, T, causal=True, init="first")):
+        with pytest.raises(ValueError, match=r"causal=True without parameters.*later samples.*default_tuning"):
+            make_it()
+    d = sdv.SIHDDifferentiation("kalman_ca")
+    with pytest.raises(ValueError):
+        d.set_params(causal=True)
+    assert d.causal is False  # a refused change leaves the object as it was
+    # what the message says to do: parameters tuned on a training record, then the causal estimate
+    from sihd.tuning import default_tuning
+
+    _, params, _ = default_tuning("levant", X[:800], H)
+    dx = sdv.SIHDDifferentiation("levant", causal=True, init="first", **params)(X[800:], H)
+    np.testing.assert_array_equal(dx, sihd.make("levant", H, **params).process(X[800:]).x2)
+
+
+# ------------------------------------------------------------ NaN samples
+@pytest.mark.parametrize("causal", [True, False])
+@pytest.mark.parametrize("init", ["fit", "first"])
+def test_nan_predict_starts_each_column_at_its_first_sample(causal, init):
+    p = dict(theta1=0.8, theta2=0.9)
+    y = np.c_[X[:300], 2.0 * X[:300]]
+    y[:3, 0] = np.nan  # column 0 starts at sample 3, column 1 at 0
+    y[100, 1] = np.nan  # predicted over
+    y[-2:, 1] = np.nan  # column 1 ends at sample 297
+    ti = _irregular_times(300, 9)
+    for t in (H, ti):
+        x, dx = spd.sihd2(y, t, causal=causal, init=init, nan_policy="predict", **p)
+        obj = sdv.SIHDDifferentiation(causal=causal, init=init, nan_policy="predict", **p)
+        np.testing.assert_array_equal(obj(y, t), dx)
+        end = 300 if causal else 298
+        for j, (a, b) in enumerate(((3, 300), (0, end))):
+            # the column from its first sample (and, zero-phase, to its last): a record that begins there
+            tj = t if np.ndim(t) == 0 else t[a:b]
+            xr, dxr = spd.sihd2(y[a:b, j], tj, causal=causal, init=init, nan_policy="predict", **p)
+            np.testing.assert_array_equal(dx[a:b, j], dxr)
+            np.testing.assert_array_equal(x[a:b, j], xr)
+            assert np.all(np.isnan(dx[:a, j])) and np.all(np.isnan(dx[b:, j]))
+        assert np.all(np.isfinite(dx[3:end]))  # NaN inside a column's span is predicted over
+    with pytest.raises(ValueError, match=r"y\[0\]|sample 0"):  # the default nan_policy="raise"
+        spd.sihd2(y, H, causal=causal, init=init, **p)
+
+
+def test_nan_without_parameters_says_what_to_do():
+    y = X.copy()
+    y[0] = np.nan
+    with pytest.raises(ValueError, match=r"non-finite value nan at sample 0.*pass the method's parameters"):
+        spd.sihd2(y, H, nan_policy="predict")
+    with pytest.raises(ValueError, match="all NaN"):
+        spd.sihd2(np.c_[X, np.full(X.size, np.nan)], H, nan_policy="predict", theta1=0.5)
+    with pytest.raises(ValueError, match="nan_policy"):
+        sdv.SIHDDifferentiation(nan_policy="skip")
 
 
 def test_with_real_pynumdiff_optimize():
@@ -70,13 +281,17 @@ def test_differentiation_object_pysindy_protocol():
     np.testing.assert_array_equal(d.smoothed_x_, ref.x1 - H * ref.x2)
     np.testing.assert_array_equal(d(X, H), ref.x2[:, 0])  # scalar period
     # irregular times use each step's own period
+    # (the nominal period is the first step, rounded to 12 digits, the only period known at sample 1)
     ti = np.cumsum(np.r_[0.0, np.random.default_rng(1).uniform(0.5e-3, 1.5e-3, T.size - 1)])
     xi = np.sin(2 * np.pi * 2 * ti)
-    di = sihd.make("sihd2", float(np.median(np.diff(ti))), alpha=0.8, theta1=0.9, theta2=0.9)
+    di = sihd.make("sihd2", float(f"{ti[1] - ti[0]:.12g}"), alpha=0.8, theta1=0.9, theta2=0.9)
     ei = di.process(xi, ti)
-    np.testing.assert_array_equal(d(xi, ti), ei.x2)
+    dxi = d(xi, ti)
+    np.testing.assert_array_equal(dxi[2:], ei.x2[2:])  # samples 0 and 1 run as regular sampling at that period
+    np.testing.assert_array_equal(dxi[:2], sihd.make("sihd2", di.h, alpha=0.8, theta1=0.9, theta2=0.9).process(
+        xi[:2]).x2)
     # each x moved back over the period of its own step (the first: the nominal period)
-    np.testing.assert_array_equal(d.smoothed_x_, ei.x1 - np.r_[di.h, np.diff(ti)] * ei.x2)
+    np.testing.assert_array_equal(d.smoothed_x_[2:], (ei.x1 - np.r_[di.h, np.diff(ti)] * ei.x2)[2:])
     with pytest.raises(ValueError, match="strictly increasing"):
         d(X, T[::-1])
     with pytest.raises(TypeError, match="do not pass h"):
@@ -107,7 +322,12 @@ def test_smoothed_x_is_the_estimate_at_the_sample_on_clean_data(name):
     x = 10.0 * t + 0.05 * np.sin(2 * np.pi * t)
     params = {"sihd2": dict(theta1=0.5, theta2=0.5), "sihd1": dict(theta1=0.5), "implicit_levant": dict(mu=30.0),
               "explicit_homogeneous": dict(alpha=1.0, lambda1=200.0, lambda2=1e4), "levant": dict(L=50.0),
-              "kalman_ca": dict(q=1e8)}.get(name, {})
+              "kalman_ca": dict(q=1e8)}.get(name)
+    if params is None:
+        # causal=True needs parameters: tuned on a training record (the signal over the next 3 s)
+        from sihd.tuning import default_tuning
+
+        _, params, _ = default_tuning(name, 10.0 * (t + 3.0) + 0.05 * np.sin(2 * np.pi * (t + 3.0)), H)
     d = sdv.SIHDDifferentiation(name, causal=True, **params)
     dx = d(x, T[:1].item() + t)
     tail = slice(2000, None)
@@ -170,7 +390,7 @@ def test_get_set_params_and_clone():
     d = sdv.SIHDDifferentiation("sihd2", theta1=0.5, theta2=0.7)
     p = d.get_params()
     assert p == {"method": "sihd2", "causal": False, "init": "fit", "init_samples": None, "tune_seed": 0,
-                 "theta1": 0.5, "theta2": 0.7}
+                 "nan_policy": "raise", "theta1": 0.5, "theta2": 0.7}
     assert d.set_params(theta2=0.8, causal=True) is d
     assert d.params == {"theta1": 0.5, "theta2": 0.8} and d.causal is True
     with pytest.raises(TypeError, match="no parameter"):

@@ -34,12 +34,47 @@ lag, a gain error, an end transient or an over-smoothed bandwidth, and this
 estimate has none of them and nothing to tune. On PySINDy's Lorenz fits its
 coefficient error is 0.36-0.75 times that of PySINDy's
 ``SmoothedFiniteDifference`` (docs/tools.md, "Adapters").
-Other methods, and every method with ``causal=True`` or ``init="first"``,
-are tuned on the data of each call by the reference-free criterion
-(:func:`sihd.tune` without a reference; each column scaled to unit RMS
-deviation, one parameter set for all columns). ``causal=True`` gives the
-online estimates, each at its own sample. Given parameters are used as they
-are.
+Any method of :data:`sihd.METHODS` runs (the registry's names, a method
+registered later included). Given parameters are used as they are. Without
+parameters, the other methods with a search space, and SIHD-2 and the linear
+observer with ``init="first"``, are tuned on the data of each call by the
+reference-free criterion (:func:`sihd.tune` without a reference; each column
+scaled to zero mean and unit RMS deviation, one parameter set for all
+columns); a method without parameters (``backward_difference``, ``zero``)
+runs as it is. Choosing parameters on the record reads the whole record, so
+it is refused with ``causal=True`` (ValueError): tune on a training record
+(``from sihd.tuning import default_tuning``;
+``_, params, _ = default_tuning(method, y_train, dt)``) and pass ``**params``.
+
+``causal=True`` gives the online estimates, each at its own sample and a
+function of the samples and times up to it only (``run(x[:k+1])[k] ==
+run(x)[k]``, bit for bit): the differentiator's stream with its own start
+(``init="fit"``: the classes' growing start-up fit, each of the first
+``init_samples`` samples started from the least-squares fit of the samples
+so far; :func:`sihd.offline.estimate` with ``causal=True``), each estimate
+moved to its own sample (:func:`sihd.offline.at_samples`).
+
+The period. ``t`` a scalar: the sampling period in seconds. ``t`` an array
+of times (s, strictly increasing, at least two): zero-phase, the nominal
+period ``h`` is the median step, and times whose steps all lie within 1e-9
+(relative) of it are regular sampling at ``h``; with ``causal=True``, ``h`` is
+the first step ``t[1] - t[0]`` (the only step known at sample 1), the samples
+up to the first step not within 1e-9 of it run as regular sampling at ``h``,
+and from that sample on the estimates are those of the stream given every
+time (each step its own period). Either way ``h`` is rounded to 12
+significant digits when that moves it by at most 1e-9 (relative), so that
+times ``k*h`` stored with rounding give ``h`` itself.
+
+NaN samples. ``nan_policy="raise"`` (default): a NaN sample raises
+ValueError. ``nan_policy="predict"`` (with parameters given, or a method
+without any): a NaN sample advances the estimate without correction; each
+column starts from its own first non-NaN sample, with either ``init``, and,
+zero-phase, ends at its last (the backward pass starts there): the estimates
+are NaN outside that span and inside it are those of the span given as a
+record of its own (its period read from its own times), bit for bit. So
+``init="fit"`` fits the first samples of each column's span rather than
+refusing a NaN first sample. A column with no sample raises ValueError, and
+so does any non-finite sample when the parameters are chosen on the record.
 """
 
 from __future__ import annotations
@@ -48,6 +83,7 @@ import sys
 
 import numpy as np
 
+from .._validation import check_choice
 from ..methods import get_method
 from .. import offline
 
@@ -57,7 +93,7 @@ __all__ = ["SIHDDifferentiation", "register", "REGISTERED"]
 REGISTERED: set = set()
 
 #: the options of the object (the rest of its parameters are the method's)
-_OPTIONS = ("method", "causal", "init", "init_samples", "tune_seed")
+_OPTIONS = ("method", "causal", "init", "init_samples", "tune_seed", "nan_policy")
 
 
 class SIHDDifferentiation:
@@ -70,21 +106,42 @@ class SIHDDifferentiation:
     causal : bool
         False (default): zero-phase forward-backward estimate, for offline
         fits only (:func:`sihd.offline.estimate`). True: the online
-        (causal) estimate, each at its own sample.
+        (causal) estimate, each at its own sample and from the samples and
+        times up to it only (the module notes); it needs the method's
+        parameters (ValueError at construction without them, for a method
+        that has some).
     init : {"fit", "first"}
-        How each pass starts (:func:`sihd.offline.estimate`); default
-        ``"fit"``, a least-squares fit of the first ``init_samples`` samples.
+        How each pass starts; default ``"fit"``: zero-phase, each pass from
+        the least-squares fit of its first ``init_samples`` samples
+        (:func:`sihd.offline.estimate`); with ``causal=True``, the classes'
+        causal start-up fit (each of the first ``init_samples`` samples
+        started from the fit of the samples so far). ``"first"``: from the
+        first sample, zero derivatives.
     init_samples : int, optional
-        Length of that fit (default ``10 * n_estimates``).
+        Length of that fit, >= 1 (default ``10 * n_estimates``); only with
+        ``init="fit"``.
     tune_seed : int
         Seed of the tuner when no parameter is given and the tuner runs
         (default 0).
+    nan_policy : {"raise", "predict"}
+        What a NaN sample does (the module notes): ``"raise"`` (default)
+        raises ValueError; ``"predict"`` predicts over it, each column from
+        its first non-NaN sample.
     **params
         The method's parameters (``alpha``, ``mu``, ``theta1``...), without
         ``h``. None given: chosen on the data of each call (the module
         notes: :func:`sihd.offline.zero_phase_alpha_beta` for SIHD-2 and the
         linear observer zero-phase with ``init="fit"``, else the
-        reference-free tuner).
+        reference-free tuner; a method without parameters runs as it is).
+
+    Raises
+    ------
+    ValueError
+        An unknown method, ``init`` or ``nan_policy``, or ``causal=True``
+        without parameters for a method that has some.
+    TypeError
+        ``h``, or a parameter the method does not have, or ``causal`` not a
+        bool.
 
     Attributes
     ----------
@@ -95,16 +152,28 @@ class SIHDDifferentiation:
         docs/core.md); by :func:`sihd.offline.zero_phase_alpha_beta`, the
         antiderivative of the derivative estimate fitted to ``x``.
     tuned_params_ : dict or None
-        The parameters chosen at the last call (None when given).
+        The parameters chosen at the last call (None when given, or when
+        the method has none).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sihd.compat.derivative import SIHDDifferentiation
+    >>> t = np.arange(200) * 0.01
+    >>> d = SIHDDifferentiation("sihd2", causal=True, theta1=0.5, theta2=0.5)
+    >>> dx = d(3.0 * t, t)  # a ramp: the start-up fit is exact from the second sample on
+    >>> bool(np.allclose(dx[1:], 3.0)) and bool(np.allclose(d.smoothed_x_, 3.0 * t))
+    True
     """
 
     def __init__(self, method: str = "sihd2", causal: bool = False, init: str = "fit", init_samples=None,
-                 tune_seed: int = 0, **params):
+                 tune_seed: int = 0, nan_policy: str = "raise", **params):
         self.method = method
         self.causal = causal
         self.init = init
         self.init_samples = init_samples
         self.tune_seed = tune_seed
+        self.nan_policy = nan_policy
         self.params = dict(params)
         self._check()
         self.smoothed_x_ = None
@@ -122,6 +191,9 @@ class SIHDDifferentiation:
             raise TypeError(f"causal={self.causal!r} must be True or False")
         if self.init not in ("fit", "first"):
             raise ValueError(f"init={self.init!r} is not allowed: init must be one of ['first', 'fit']")
+        check_choice("nan_policy", self.nan_policy, ("raise", "predict"))
+        if self.causal and not self.params and _tunable(cls):
+            raise _causal_without_parameters(self.method)
 
     # ---------------------------------------------------------- scikit-learn
     def get_params(self, deep: bool = True) -> dict:
@@ -147,23 +219,39 @@ class SIHDDifferentiation:
 
     def __repr__(self) -> str:
         args = [f"method={self.method!r}"]
-        args += [f"{k}={getattr(self, k)!r}" for k, d in (("causal", False), ("init", "fit"), ("init_samples", None),
-                                                          ("tune_seed", 0)) if getattr(self, k) != d]
+        defaults = (("causal", False), ("init", "fit"), ("init_samples", None), ("tune_seed", 0), ("nan_policy", "raise"))
+        args += [f"{k}={getattr(self, k)!r}" for k, d in defaults if getattr(self, k) != d]
         args += [f"{k}={v!r}" for k, v in self.params.items()]
         return f"SIHDDifferentiation({', '.join(args)})"
 
     # -------------------------------------------------------------- PySINDy
     def __call__(self, x, t=1.0):
-        """dx/dt along axis 0 of ``x`` (n,) or (n, m); ``t`` times (n,) or a period (s)."""
+        """dx/dt along axis 0 of ``x``; sets :attr:`smoothed_x_` and :attr:`tuned_params_`.
+
+        Parameters
+        ----------
+        x : array_like, shape (n,) or (n, n_features)
+            Samples, time along axis 0, any unit.
+        t : float or array_like of shape (n,)
+            The sampling period (s, > 0) or the sample times (s, strictly
+            increasing, at least two; the module notes say how the period
+            is read from them).
+
+        Returns
+        -------
+        ndarray, shaped like ``x``
+            The estimate of dx/dt at each sample time (unit of x per second).
+        """
         a = np.asarray(x, dtype=np.float64)
         if a.ndim not in (1, 2):
             raise ValueError(f"x must have shape (n,) or (n, n_features), got {a.shape}")
         n = a.shape[0]
         if n < 1:
             raise ValueError("x has no samples")
-        h, times = _period(t, n, "t")
+        h, times = _period(t, n, "t", self.causal)
         self.smoothed_x_, dx, self.tuned_params_ = run(self.method, a, h, times, self.params, self.causal,
-                                                        self.init, self.init_samples, self.tune_seed)
+                                                        self.init, self.init_samples, self.tune_seed,
+                                                        self.nan_policy)
         return dx
 
     def _differentiate(self, x, t):  # PySINDy's BaseDifferentiation hook name
@@ -205,8 +293,33 @@ class SIHDDifferentiation:
             yield float(self.smoothed_x_[i])
 
 
-def _period(t, n: int, name: str):
-    """``(h, times or None)`` from a scalar period or an (n,) time array named ``name``."""
+def _round_period(h: float) -> float:
+    """``h`` rounded to 12 significant digits when that moves it by at most 1e-9 (relative).
+
+    Times ``k*h`` stored in a file or summed in floating point give steps a
+    few ulps away from ``h``; rounding recovers ``h`` itself.
+    """
+    short = float(f"{h:.12g}")
+    return short if abs(short - h) <= 1e-9 * h else h
+
+
+#: steps within this relative distance of the nominal period run as regular sampling
+_REGULAR_RTOL = 1e-9
+
+
+def _period(t, n: int, name: str, causal: bool = False):
+    """``(h, times or None)`` from a scalar period or an (n,) time array named ``name``.
+
+    A scalar is the period (s). From times: with ``causal`` False the
+    nominal period ``h`` is their median step, and times whose steps all lie
+    within 1e-9 (relative) of it are regular sampling (``times`` None);
+    with ``causal`` True ``h`` is the first step ``t[1] - t[0]``, known from
+    the second sample on, and ``times`` is None when every step lies within
+    1e-9 of it (otherwise :func:`run` runs the samples up to the first step
+    that does not as regular sampling, and the rest with their times).
+    ``h`` is rounded to 12 significant digits when that moves it by at most
+    1e-9 (relative).
+    """
     if np.ndim(t) == 0:
         h = float(t)
         if not (np.isfinite(h) and h > 0):
@@ -217,53 +330,173 @@ def _period(t, n: int, name: str):
         raise ValueError(f"{name} must be a period or have shape ({n},), got shape {times.shape}")
     if n < 2:
         raise ValueError(f"one time stamp gives no period; pass {name} as a scalar period")
+    if not np.all(np.isfinite(times)):
+        raise ValueError(f"{name} must hold finite times (s), got {name}[{int(np.argmax(~np.isfinite(times)))}]="
+                         f"{float(times[~np.isfinite(times)][0])!r}")
     dt = np.diff(times)
     if not np.all(dt > 0):
         raise ValueError(f"{name} must be strictly increasing")
-    h = float(np.median(dt))
-    short = float(f"{h:.12g}")  # times k*h rounded in storage: recover h itself
-    if abs(short - h) <= 1e-9 * h:
-        h = short
-    if np.allclose(dt, h, rtol=1e-9, atol=0.0):
+    h = _round_period(float(dt[0]) if causal else float(np.median(dt)))
+    if _first_irregular(times, h) == n:
         return h, None  # regular: use the nominal period exactly
     return h, times
 
 
+def _first_irregular(times: np.ndarray, h: float) -> int:
+    """The first sample k >= 1 whose step ``times[k] - times[k-1]`` is not within 1e-9 of ``h``; n if none."""
+    off = np.abs(np.diff(times) - h) > _REGULAR_RTOL * h
+    return int(np.argmax(off)) + 1 if off.any() else times.shape[0]
+
+
+def _tunable(cls) -> bool:
+    """Whether the class has parameters to choose on the data (a search space)."""
+    return cls.search_space is not None
+
+
+def _causal_without_parameters(method: str) -> ValueError:
+    return ValueError(
+        f"causal=True without parameters: {method} would be tuned on the whole record first, so that every "
+        "estimate would depend on later samples. Pass the method's parameters: for example tune them on a "
+        f"training record with `from sihd.tuning import default_tuning; _, params, _ = default_tuning({method!r}, "
+        "y_train, dt)` and pass **params (or use causal=False, the offline estimate, which tunes on the record)")
+
+
 def run(method: str, a: np.ndarray, h: float, times, params: dict, causal: bool, init: str, init_samples,
-        seed: int = 0):
+        seed: int = 0, nan_policy: str = "raise"):
     """``(x at the samples, dx/dt, chosen parameters or None)`` of ``a`` (n,) or (n, m) along axis 0.
 
-    With ``params`` empty, zero-phase (``causal`` False), ``init="fit"`` and
-    ``method`` in :data:`sihd.offline.ALPHA_BETA_METHODS`, the estimate is
-    :func:`sihd.offline.zero_phase_alpha_beta`'s. Otherwise, with ``params``
-    empty, ``method`` is tuned reference-free
-    (:func:`sihd.tune` without a reference, optimizer seed ``seed``) on the
-    columns of ``a``, each scaled to zero mean and unit RMS deviation, and
-    runs on those scaled columns (the estimates are scaled back): one
-    parameter set serves columns of different units.
+    Parameters
+    ----------
+    method : str
+        A name of :data:`sihd.METHODS`.
+    a : ndarray, shape (n,) or (n, m)
+        Samples, m channels in any unit.
+    h : float
+        Nominal sampling period (s), from :func:`_period`.
+    times : ndarray, shape (n,), or None
+        Sample times (s) when they are not regular at ``h``.
+    params : dict
+        The method's parameters; empty: chosen on ``a`` (below).
+    causal, init, init_samples, nan_policy
+        As :class:`SIHDDifferentiation`.
+    seed : int
+        Seed of the tuner.
+
+    Returns
+    -------
+    x, dx : ndarray, shaped like ``a``
+        The estimates of the signal and of dx/dt (unit of ``a`` per second)
+        at the sample times.
+    params : dict or None
+        The parameters chosen on ``a``, None when given (or when the method
+        has none).
+
+    Notes
+    -----
+    Without parameters, a method with a search space has them chosen on the
+    record (a look-ahead: refused with ``causal=True``, ValueError). With
+    ``init="fit"`` zero-phase and ``method`` in
+    :data:`sihd.offline.ALPHA_BETA_METHODS` the estimate is
+    :func:`sihd.offline.zero_phase_alpha_beta`'s; otherwise ``method`` is
+    tuned reference-free (:func:`sihd.tune` without a reference, optimizer
+    seed ``seed``) on the columns of ``a``, each scaled to zero mean and
+    unit RMS deviation, and runs on those scaled columns (the estimates are
+    scaled back): one parameter set serves columns of different units. A
+    method without a search space (no parameters) runs as it is.
+
+    ``causal=True`` runs the differentiator as a stream (its own
+    ``init``, the start-up fit of ``init="fit"`` included), each estimate
+    moved to its sample (:func:`sihd.offline.at_samples`). With ``times``,
+    the samples up to the first step that is not within 1e-9 (relative) of
+    ``h`` run as regular sampling at ``h``, and from that sample on the
+    estimates are those of the stream given every time: each estimate
+    depends on the samples and times up to its own.
+
+    With ``nan_policy="predict"`` each channel starts from its first
+    non-NaN sample (estimates NaN before it) and, zero-phase, ends at its
+    last (NaN after it); in between a NaN sample advances the estimate
+    without correction.
     """
+    cls = get_method(method)
+    if not isinstance(causal, (bool, np.bool_)):
+        raise TypeError(f"causal={causal!r} must be True or False")
+    init = check_choice("init", init, ("first", "fit"))
+    nan_policy = check_choice("nan_policy", nan_policy, ("raise", "predict"))
+    n = a.shape[0]
+    if n < 1:
+        raise ValueError("x has no samples")
+    y2 = a.reshape(n, -1)
     tuned = None
     scale = None
-    y = a
-    if not params and not causal and init == "fit" and method in offline.ALPHA_BETA_METHODS:
-        x, dx, tuned = offline.zero_phase_alpha_beta(a, h, method, t=times, init_samples=init_samples)
-        return x.reshape(a.shape), dx.reshape(a.shape), tuned
-    if not params:
+    if not params and _tunable(cls):
+        if causal:
+            raise _causal_without_parameters(method)
+        bad = np.argwhere(~np.isfinite(y2))
+        if bad.size:
+            k, j = (int(v) for v in bad[0])
+            raise ValueError(f"x has the non-finite value {float(y2[k, j])!r} at sample {k} (column {j}): without "
+                             f"parameters {method} is chosen on x, which needs every sample finite; pass the "
+                             "method's parameters (with nan_policy='predict' a NaN sample is then predicted over)")
+        if init == "fit" and method in offline.ALPHA_BETA_METHODS:
+            x, dx, tuned = offline.zero_phase_alpha_beta(a, h, method, t=times, init_samples=init_samples)
+            return x.reshape(a.shape), dx.reshape(a.shape), tuned
         from ..tuning import DEOptions, tune  # imported here: the tuner imports scipy.optimize
 
-        y2 = a.reshape(a.shape[0], -1)
         mean = y2.mean(axis=0)
         dev = np.sqrt(np.mean((y2 - mean) ** 2, axis=0))
         dev = np.where(dev > 0, dev, 1.0)
-        y = ((y2 - mean) / dev).reshape(a.shape)
-        scale = (mean.reshape(a.shape[1:]), dev.reshape(a.shape[1:]))
-        params = tuned = dict(tune(method, y.reshape(a.shape[0], -1), h, options=DEOptions(seed=seed)).params)
-    est = offline.estimate(y, h, method, t=times, causal=causal, init=init, init_samples=init_samples, **params)
-    x, dx = est.x1, est.x2
+        y2 = (y2 - mean) / dev
+        scale = (mean, dev)
+        params = tuned = dict(tune(method, y2, h, options=DEOptions(seed=seed)).params)
+    est = _estimates(method, y2, h, times, params, causal, init, init_samples, nan_policy)
+    x, dx = est[..., 0], est[..., 1]
     if scale is not None:
         x = x * scale[1] + scale[0]
         dx = dx * scale[1]
-    return x, dx, tuned
+    return x.reshape(a.shape), dx.reshape(a.shape), tuned
+
+
+def _estimates(method, y2, h, times, params, causal, init, init_samples, nan_policy) -> np.ndarray:
+    """The estimates of the (n, m) block ``y2`` at its samples, shape (n, m, K) (see :func:`run`)."""
+
+    def plain(y, ts, h):
+        if not causal:
+            return offline.estimate(y, h, method, t=ts, init=init, init_samples=init_samples,
+                                    nan_policy=nan_policy, **params).x
+
+        def stream(yy, tt):  # the differentiator's stream, its own start, each estimate at its sample
+            return offline.estimate(yy, h, method, t=tt, causal=True, init=init, init_samples=init_samples,
+                                    nan_policy=nan_policy, **params).x
+
+        j = y.shape[0] if ts is None else _first_irregular(ts, h)
+        if j == y.shape[0]:
+            return stream(y, None)
+        out = stream(y, ts)
+        out[:j] = stream(y[:j], None)  # the stream up to the first irregular step: regular sampling
+        return out
+
+    if nan_policy != "predict" or (not np.isnan(y2[0]).any() and (causal or not np.isnan(y2[-1]).any())):
+        return plain(y2, times, h)
+    # each channel from its first sample (and, zero-phase, to its last): channels with the same span together
+    n, m = y2.shape
+    has = ~np.isnan(y2)
+    empty = np.flatnonzero(~has.any(axis=0))
+    if empty.size:
+        raise ValueError(f"column {int(empty[0])} of x has no sample (all NaN)")
+    first = np.argmax(has, axis=0)
+    last = np.full(m, n - 1) if causal else n - 1 - np.argmax(has[::-1], axis=0)
+    out = None
+    for span in sorted(set(zip(first.tolist(), last.tolist()))):
+        cols = np.flatnonzero((first == span[0]) & (last == span[1]))
+        rows = slice(span[0], span[1] + 1)
+        ts, hs = None, h
+        if times is not None:  # the span as a record of its own: its period read from its own times
+            hs, ts = _period(times[rows], span[1] + 1 - span[0], "t", causal)
+        part = plain(y2[rows, cols], ts, hs)
+        if out is None:
+            out = np.full((n, m, part.shape[-1]), np.nan)
+        out[rows, cols] = part
+    return out
 
 
 def _placeholder(name: str):
