@@ -9,7 +9,9 @@ from sihd import metrics
 from sihd.cli import main
 from sihd.io import write_table
 from sihd.tuning import SSEObjective, tune
-from sihd.tuning.objectives import AmplitudeObjective, edge_weights
+from sihd.signals import testsignals
+from sihd.tuning.objectives import (AmplitudeObjective, RecoveryObjective, edge_objectives, edge_samples, edge_weights,
+                                    recovery_weights)
 
 #: unit roundoff of float64 (one ulp of 1.0)
 EPS = float(np.finfo(np.float64).eps)
@@ -57,25 +59,151 @@ def test_weighted_objective_equals_weighted_sse_of_the_estimate(method):
 def test_edges_of_a_square_wave_are_found_and_a_smooth_reference_has_none():
     y, h, dv = rc_square(half_period=100, n=4000)
     w = edge_weights(dv, 3)
-    # 39 edges (every 100 samples after the first), 7 samples each, and the record's first step (the
-    # largest of the decay the record starts in, with no earlier step): samples 0..4
-    assert int(np.sum(w == 0)) == 39 * 7 + 5
-    assert np.all(w[97:104] == 0) and w[96, 0] == 1 and w[104, 0] == 1
+    # 39 jumps (between samples 100j - 1 and 100j), 3 samples on each side of each; the record's first
+    # step (the largest of the decay the record starts in) is not one
+    assert int(np.sum(w == 0)) == 39 * 6
+    assert np.all(w[97:103] == 0) and w[96, 0] == 1 and w[103, 0] == 1 and np.all(w[:97] == 1)
+    assert [k.tolist() for k in edge_samples(dv)] == [list(range(100, 4000, 100))]
+    # window 0: the first sample after each jump only
+    assert np.flatnonzero(edge_weights(dv, 0)[:, 0] == 0).tolist() == list(range(100, 4000, 100))
     t = np.arange(5000) * 1e-3
     noisy_cos = np.cos(7 * t) + 1e-3 * np.random.default_rng(0).standard_normal(t.size)
     assert np.all(edge_weights(noisy_cos, 3) == 1)
 
 
+def _bench_rc_square(h, duration):
+    """The bench's square-wave RC record and the first sample after each switch of its source.
+
+    The source switches half-way between samples ``j P/2 - 1`` and ``j P/2`` (P, the period in samples,
+    from the generator's 10 Hz rounded to an even count): those are the true edges.
+    """
+    s = testsignals.rc_square(h, duration=duration, noise_std=0.05)
+    period = int(round(1.0 / (s.config["frequency"] * h)))
+    return s, np.arange(period // 2, s.y.size, period // 2)
+
+
+@pytest.mark.parametrize("spec", [dict(h=2e-4, duration=0.5), dict(h=1e-3, duration=0.4), dict(h=1e-5, duration=0.5)],
+                         ids=["full", "quick", "h=1e-5"])
+@pytest.mark.parametrize("variant", ["exact", "noisy", "quantized"])
+@pytest.mark.parametrize("window", [1, 7, 13])
+def test_exclusions_of_the_bench_rc_square_are_at_its_switches(spec, variant, window):
+    """Every excluded sample is within W samples of a switching instant, and every switch is excluded.
+
+    On the exact reference, with noise of 1 % of a jump on it, and quantized to 1 % of a jump (whose
+    steps of one level must not count as jumps)."""
+    s, switches = _bench_rc_square(**spec)
+    ref = s.reference
+    jump = 2.0 * s.config["amplitude"] / (s.config["R"] * s.config["C"])
+    if variant == "noisy":
+        ref = ref + 0.01 * jump * np.random.default_rng(7).standard_normal(ref.size)
+    elif variant == "quantized":
+        ref = np.round(ref / (0.01 * jump)) * (0.01 * jump)
+    assert switches.size >= 7
+    assert edge_samples(ref)[0].tolist() == switches.tolist()
+    w = edge_weights(ref, window)[:, 0]
+    out = np.flatnonzero(w == 0)
+    # the switch is at k - 1/2: the W samples before it and the W after it, nothing else
+    dist = np.min(np.abs(out[:, None] - (switches[None, :] - 0.5)), axis=1)
+    assert out.size == 2 * window * switches.size and np.all(dist <= window)
+    for k in switches:
+        assert np.all(w[k - window: k + window] == 0)
+
+
+def test_first_step_quantized_and_piecewise_constant_references():
+    # a piecewise-constant reference: every step is a jump (its smallest step is its range)
+    sq = np.repeat([0.0, 2.0, 0.0, 2.0, 0.0], 50)
+    assert edge_samples(sq)[0].tolist() == [50, 100, 150, 200]
+    # a smooth reference quantized to 1/4096 of its range: its steps of one level are not jumps
+    t = np.arange(20000) * 1e-4
+    q = 2.0 / 4096
+    assert edge_samples(np.round(np.sin(2 * np.pi * t) / q) * q)[0].size == 0
+    # a record that starts in a decay: its first step is the largest of the run, and not a jump
+    dec = 50.0 * np.exp(-np.arange(300) / 10.0)
+    assert edge_samples(dec)[0].size == 0
+    # records are independent
+    both = edge_samples(np.column_stack([sq, np.zeros(250)]))
+    assert both[0].tolist() == [50, 100, 150, 200] and both[1].size == 0
+
+
+def test_recovery_samples_follow_each_window_and_stay_out_of_the_next():
+    ref = np.repeat([0.0, 1.0, 0.0], [40, 10, 40])  # jumps before samples 40 and 50
+    w = recovery_weights(ref, 3)[:, 0]
+    # after the jump at 40: samples 43..48 (3 to 8 after it), but 47 is in the next jump's window (47..52)
+    # after the jump at 50: samples 53..58
+    assert np.flatnonzero(w).tolist() == [43, 44, 45, 46, 53, 54, 55, 56, 57, 58]
+    assert np.all(recovery_weights(ref, 0) == 0)
+
+
 def test_tune_reports_what_was_excluded():
     y, h, dv = rc_square()
-    r = tune("sihd1", y, h, reference=dv, scoring=dict(exclude_edges=3), options=dict(maxiter=10, popsize=6))
-    # the second half's edges (2100..3900, 7 samples each) and the 4 scored samples of the one at 2000
-    assert r.excluded == 19 * 7 + 4
+    r = tune("sihd1", y, h, reference=dv, start=2000, scoring=dict(exclude_edges=3),
+             options=dict(maxiter=10, popsize=6))
+    # the jumps at 2100..3900, 6 samples each, and the 3 scored samples of the one at 2000 (1997..2002)
+    assert r.excluded == 19 * 6 + 3
     assert r.excluded_fraction == r.excluded / 2000  # one division of the same integers
+    assert any(note.startswith("exclude_edges: 20 edge(s) of the reference, 3 sample(s) left out on each side; "
+                               "RMS error ") for note in r.notes)
     w = np.ones_like(y)
     w[3000:3100] = 0.0
     r2 = tune("sihd1", y, h, reference=dv, weights=w, options=dict(maxiter=10, popsize=6))
     assert r2.excluded == 100
+
+
+def test_a_reference_without_edges_tunes_as_the_plain_sse():
+    h = 1e-3
+    t = np.arange(3000) * h
+    y = np.sin(5 * t) + 1e-3 * np.random.default_rng(2).standard_normal(t.size)
+    ref = 5 * np.cos(5 * t)
+    opts = dict(maxiter=8, popsize=5)
+    plain = tune("sihd2", y, h, reference=ref, options=opts)
+    masked = tune("sihd2", y, h, reference=ref, scoring=dict(exclude_edges=5), options=opts)
+    assert masked.params == plain.params and masked.score == plain.score and masked.excluded == 0
+    assert masked.notes[-1] == "exclude_edges: no edge found in the scored part of the reference, nothing left out"
+
+
+def test_recovery_objective_scores_an_unrecovered_candidate_above_every_recovered_one():
+    y, h, dv = rc_square(tau_samples=20.0, noise=5e-3, half_period=400, n=8000)
+    base = SSEObjective("sihd2", y, h, dv, 0)
+    masked, recovery, edges = edge_objectives(base, 7)
+    assert edges == 19
+    plain = {"alpha": 0.8, "mu": 40.0, "theta1": 0.2, "theta2": 0.3}
+    obj = RecoveryObjective(masked, recovery, plain)
+    X = obj.space.to_natural(np.random.default_rng(3).uniform(
+        [b[0] for b in obj.space.internal_bounds()], [b[1] for b in obj.space.internal_bounds()], (60, 4)))
+    X = np.vstack([obj.space.to_natural(obj.internal_row()[None, :]), X])
+    s, r, f = masked.score_population(X), recovery.score_population(X), obj.score_population(X)
+    s0, r0 = obj.plain_score, obj.plain_recovery
+    assert f[0] == s0 and r[0] == r0  # the plain point, as the optimizer scores its row: the limits themselves
+    ok = r <= r0
+    assert ok.sum() >= 2 and (~ok).sum() >= 2  # both kinds compared
+    assert np.array_equal(f[ok], s[ok])  # a recovered candidate: the SSE outside the windows, unchanged
+    # one that has not recovered: 2 max(S, S0) (1 + (R - R0)/R0), above S0 and above every recovered one
+    # whose SSE outside the windows is at most S0's double (three roundings: 2 ulps of margin each)
+    want = 2.0 * np.maximum(s[~ok], s0) * (1.0 + (r[~ok] - r0) / r0)
+    assert f[~ok] == pytest.approx(want, rel=6 * EPS, abs=0)
+    assert np.all(f[~ok] > 2.0 * s0)
+
+
+@pytest.mark.parametrize("method", ["sihd1", "sihd2"])
+@pytest.mark.parametrize("window", [7, 13])
+def test_excluded_edges_hide_no_transient(method, window):
+    """Tuned with the edges left out, the estimate has recovered after each window at least as well as
+    the plain tuning's, and is at least as accurate outside the windows."""
+    s, switches = _bench_rc_square(h=2e-4, duration=0.5)
+    opts = dict(maxiter=15, popsize=6)
+    plain = tune(method, s.y, s.h, reference=s.reference, options=opts)
+    masked = tune(method, s.y, s.h, reference=s.reference, scoring=dict(exclude_edges=window), options=opts)
+    band = np.concatenate([np.arange(k + window, k + 3 * window) for k in switches])
+    keep = edge_weights(s.reference, window)[:, 0]
+    err = {}
+    for name, r in (("plain", plain), ("masked", masked)):
+        e = sihd.make(method, s.h, **r.params).process(s.y).x2 - s.reference
+        err[name] = (float(np.mean(e[band] ** 2)), metrics.sse(e + s.reference, s.reference, 0, weights=keep))
+    # the bound is checked on the optimizer's own rows (a log-scaled parameter through its logarithm and
+    # back): the figures of the rebuilt parameters may differ from them by a few ulps of each square summed
+    m = band.size
+    assert err["masked"][0] <= err["plain"][0] * (1 + (m + 8) * EPS)
+    assert err["masked"][1] <= err["plain"][1] * (1 + (s.y.size + 8) * EPS)
 
 
 def test_excluding_edges_tunes_for_accuracy_between_them():

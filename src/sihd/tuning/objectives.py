@@ -7,7 +7,10 @@ better) scoring a whole population of candidates at once.
 methods run by the numba loops by one parallel call per population (the
 population loop of :mod:`sihd.kernels.loops`), and for any other method by
 building and running each candidate. The reference-free criterion of
-:mod:`sihd.tuning.criteria` wraps it.
+:mod:`sihd.tuning.criteria` wraps it. :class:`RecoveryObjective` is the SSE
+with the edges of a square-wave reference left out (:func:`edge_weights`),
+bounded after each of them by the error of the plain tuning
+(``Scoring(exclude_edges=W)``, :func:`edge_objectives`).
 """
 
 from __future__ import annotations
@@ -24,7 +27,9 @@ from ..methods import get_method
 from .registry import check_admissible, get_space
 from ..space import SearchSpace
 
-__all__ = ["Objective", "SSEObjective", "AmplitudeObjective", "records", "edge_weights", "EDGE_THRESHOLD"]
+__all__ = ["Objective", "SSEObjective", "AmplitudeObjective", "RecoveryObjective", "records", "edge_samples",
+           "edge_weights", "recovery_weights", "edge_objectives", "exclusion_note",
+           "EDGE_THRESHOLD"]
 
 #: a step of the reference is a discontinuity when it exceeds its median by this many robust standard
 #: deviations (1.4826 * the median absolute deviation of the steps)
@@ -223,18 +228,85 @@ class SSEObjective:
         return v if math.isfinite(v) else math.inf
 
 
-def edge_weights(reference, window: int, threshold: float = EDGE_THRESHOLD) -> np.ndarray:
-    """Weights that leave out ``window`` samples around each discontinuity of ``reference``.
+def edge_samples(reference, threshold: float = EDGE_THRESHOLD) -> list:
+    """The discontinuities of each record of ``reference``: the first sample after each jump.
 
-    A step ``d_k = reference[k] - reference[k-1]`` of record j is a
-    discontinuity when ``|d_k - median(d)| > threshold * 1.4826 * MAD(d)``
-    (MAD, the median absolute deviation of the record's steps: the robust
-    standard deviation of a normal sample), ``|d_k| > 0``, and ``|d_k|`` is
-    not below either neighbouring step (the largest of a run: the decay after
-    a jump, e.g. an RC circuit's, is not a discontinuity of its own). Samples
-    ``k - window .. k + window`` of every discontinuity get weight 0, the
-    others 1. A smooth reference (a sine, a chirp) has steps within a few
-    MADs of their median, and nothing is left out.
+    A step ``d_k = reference[k] - reference[k-1]`` of record j is a jump
+    (between samples k - 1 and k) when
+
+    - ``|d_k - median(d)| > threshold * s``, where ``s`` is the robust
+      standard deviation of the record's steps, ``1.4826 * MAD(d)`` (MAD, the
+      median absolute deviation), raised to the reference's resolution (its
+      smallest non-zero ``|d_k - median(d)|``) when that resolution is under
+      ``1/threshold`` of the record's range: the steps of one level of a
+      quantized reference are not jumps, while every step of a
+      piecewise-constant one (a square wave, whose smallest step is its
+      range) is;
+    - ``|d_k| > 0`` and ``|d_k|`` is not below either neighbouring step (the
+      largest of a run: the decay after a jump, e.g. an RC circuit's, is not
+      a jump of its own);
+    - ``k >= 2``: the record's first step has no step before it, so it cannot
+      be told from the decay the record starts in, and is never a jump.
+
+    A smooth reference (a sine, a chirp) has steps within a few robust
+    standard deviations of their median: no jump. A jump smaller than about
+    ``threshold`` times the sample-to-sample noise of a noisy reference is
+    not found.
+
+    Parameters
+    ----------
+    reference : array_like, shape (n,) or (n, r)
+        Reference derivative, finite, any unit.
+    threshold : float
+        Robust standard deviations a step must exceed, > 0.
+
+    Returns
+    -------
+    list of ndarray
+        One int64 array per record: the samples ``k`` (in ``2 .. n - 1``,
+        increasing) that follow a jump.
+
+    Examples
+    --------
+    >>> edge_samples([0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0])[0].tolist()
+    [3, 6]
+    """
+    ref = records(reference, "reference")
+    threshold = check_real("threshold", threshold, POSITIVE)
+    out = []
+    for j, dj in enumerate(np.diff(ref, axis=0).T):
+        med = float(np.median(dj))
+        dev = np.abs(dj - med)
+        scale = 1.4826 * float(np.median(dev))
+        nonzero = dev[dev > 0.0]
+        if nonzero.size:
+            resolution = float(nonzero.min())
+            span = float(np.ptp(ref[:, j]))
+            # a quantized reference: its steps of one level are its resolution, not jumps
+            if resolution * threshold < span:
+                scale = max(scale, resolution)
+        # a scale of 0 (a piecewise-constant reference): every non-zero deviation is a jump
+        big = (dev > threshold * scale) & (np.abs(dj) > 0.0) if scale > 0.0 else (dev > 0.0)
+        # only the largest step of a run: the decay that follows a jump (an RC's exponential) is not one
+        a = np.abs(dj)
+        peak = np.ones(a.size, dtype=bool)
+        peak[1:] &= a[1:] >= a[:-1]
+        peak[:-1] &= a[:-1] >= a[1:]
+        peak[:1] = False  # the first step: nothing before it tells a jump from a decay
+        out.append((np.flatnonzero(big & peak) + 1).astype(np.int64))
+    return out
+
+
+def edge_weights(reference, window: int, threshold: float = EDGE_THRESHOLD) -> np.ndarray:
+    """Weights that leave out ``window`` samples on each side of each discontinuity of ``reference``.
+
+    A jump between samples ``k - 1`` and ``k`` (:func:`edge_samples`) leaves
+    out the ``window`` samples before it and the ``max(window, 1)`` after
+    it, samples ``k - window .. k + max(window, 1) - 1``: every sample left
+    out is within ``window`` samples of the switching instant
+    (``k - 1/2``), and ``window=0`` leaves out the first sample after the
+    jump only. Those samples get weight 0, the others 1. A smooth reference
+    (a sine, a chirp) has no jump, and nothing is left out.
 
     Parameters
     ----------
@@ -249,29 +321,249 @@ def edge_weights(reference, window: int, threshold: float = EDGE_THRESHOLD) -> n
     -------
     ndarray, shape (n, r)
         0.0 or 1.0 per sample.
+
+    Examples
+    --------
+    >>> edge_weights([0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0], 2)[:, 0].tolist()
+    [1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0]
     """
     ref = records(reference, "reference")
     window = check_int("exclude_edges", window, 0)
-    threshold = check_real("threshold", threshold, POSITIVE)
     n, r = ref.shape
     w = np.ones((n, r))
-    d = np.diff(ref, axis=0)
-    for j in range(r):
-        dj = d[:, j]
-        med = float(np.median(dj))
-        mad = 1.4826 * float(np.median(np.abs(dj - med)))
-        dev = np.abs(dj - med)
-        # a MAD of 0 (a piecewise-constant reference): every non-zero deviation is a jump
-        big = (dev > threshold * mad) & (np.abs(dj) > 0.0) if mad > 0.0 else (dev > 0.0)
-        # only the largest step of a run: the decay that follows a jump (an RC's exponential) is not one
-        a = np.abs(dj)
-        peak = np.ones(a.size, dtype=bool)
-        peak[1:] &= a[1:] >= a[:-1]
-        peak[:-1] &= a[:-1] >= a[1:]
-        jump = big & peak
-        for k in np.flatnonzero(jump) + 1:
-            w[max(0, k - window): min(n, k + window + 1), j] = 0.0
+    for j, ks in enumerate(edge_samples(ref, threshold)):
+        for k in ks:
+            w[max(0, k - window): min(n, k + max(window, 1)), j] = 0.0
     return w
+
+
+def recovery_weights(reference, window: int, threshold: float = EDGE_THRESHOLD) -> np.ndarray:
+    """Weights 1 on the ``2 * window`` samples that follow each window of :func:`edge_weights`, 0 elsewhere.
+
+    For a jump between samples ``k - 1`` and ``k`` (:func:`edge_samples`):
+    samples ``k + window .. k + 3 * window - 1``, those ``window`` to
+    ``3 * window`` samples after the switching instant, but none of another
+    jump's window. Where the estimate must have recovered from the jump
+    (:class:`RecoveryObjective`).
+
+    Parameters
+    ----------
+    reference : array_like, shape (n,) or (n, r)
+        Reference derivative, finite.
+    window : int
+        The window of :func:`edge_weights`, an integer >= 0 (0: no sample).
+    threshold : float
+        Robust standard deviations a step must exceed, > 0.
+
+    Returns
+    -------
+    ndarray, shape (n, r)
+        0.0 or 1.0 per sample.
+    """
+    ref = records(reference, "reference")
+    window = check_int("exclude_edges", window, 0)
+    n, r = ref.shape
+    w = np.zeros((n, r))
+    for j, ks in enumerate(edge_samples(ref, threshold)):
+        for k in ks:
+            w[min(n, k + window): min(n, k + 3 * window), j] = 1.0
+    if window:
+        w *= edge_weights(ref, window, threshold)
+    return w
+
+
+class RecoveryObjective:
+    """The SSE outside the edges' windows, for estimates that have recovered from the edges by their end.
+
+    ``masked`` scores the SSE with the windows of :func:`edge_weights` left
+    out (an :class:`SSEObjective` or :class:`AmplitudeObjective` weighted by
+    them), ``recovery`` the SSE over the ``2W`` samples that follow each
+    window (:func:`recovery_weights`), the same kind of objective. With
+    ``S0`` and ``R0`` the two scores of the parameters tuned on the plain SSE
+    (nothing left out), a candidate scores
+
+    ``S``                              if ``R <= R0`` (it has recovered),
+    ``2 * max(S, S0) * (1 + (R - R0) / R0)``   otherwise,
+
+    so that every candidate that has not recovered as well as the plain
+    tuning scores above every one that has, and above ``S0``: the tuned
+    estimate cannot hide a slow transient in the windows, since after them
+    its error is at most that of the plain tuning, and among the estimates
+    that recover so, it is the most accurate outside the windows. ``R`` and
+    ``R0`` are mean squared errors (the squared RMS error after the windows).
+
+    Parameters
+    ----------
+    masked, recovery : SSEObjective or AmplitudeObjective
+        Over the same records, search space and scored samples.
+    plain_point : dict
+        The plain tuning's result in the search space's coordinates
+        (``TuneResult.point``), scored by ``score_population`` as the
+        optimizer scores it, for ``S0`` and ``R0``.
+
+    Notes
+    -----
+    The optimizer's population should hold ``plain_point``: then the result
+    is at least as good as it on both counts. The objective has no
+    ``with_space``: a method's first stage (``tune_first``) would replace
+    that population.
+    """
+
+    def __init__(self, masked, recovery, plain_point: dict):
+        if masked.space.names != recovery.space.names:
+            raise ValueError(f"masked and recovery objectives search different spaces: {masked.space.names} "
+                             f"and {recovery.space.names}")
+        self.masked, self.recovery = masked, recovery
+        self.plain_point = dict(plain_point)
+        self.method, self.cls, self.h, self.space = masked.method, masked.cls, masked.h, masked.space
+        self.y, self.reference, self.start, self.weights = masked.y, masked.reference, masked.start, masked.weights
+        self.excluded, self.scored = masked.excluded, masked.scored
+        x0 = self._as_optimizer_sees(self.plain_point)
+        self.plain_score = float(masked.score_population(x0)[0])
+        self.plain_recovery = float(recovery.score_population(x0)[0])
+        if not (math.isfinite(self.plain_score) and math.isfinite(self.plain_recovery)):
+            raise ValueError(f"the plain tuning's parameters {plain_point} do not give a finite score")
+
+    def internal_row(self, point: dict | None = None) -> np.ndarray:
+        """``point`` (default the plain tuning's) as a row of the optimizer's population, shape (d,).
+
+        In the search space's internal scale (a log-scaled parameter by its
+        logarithm), clipped to its bounds: the row to seed the search with.
+        """
+        sp = self.space
+        point = self.plain_point if point is None else point
+        u = sp.to_internal(np.array([point[nm] for nm in sp.names], dtype=np.float64))
+        lo = np.array([b[0] for b in sp.internal_bounds()])
+        hi = np.array([b[1] for b in sp.internal_bounds()])
+        return np.clip(u, lo, hi)
+
+    def _as_optimizer_sees(self, point: dict) -> np.ndarray:
+        # the point as the optimizer scores it (its row taken back to the natural scale), so that the limits
+        # are bit for bit the scores of the seeded row
+        return self.space.to_natural(self.internal_row(point)[None, :])
+
+    @property
+    def nfev(self) -> int:
+        return self.masked.nfev
+
+    def with_method(self, method: str) -> "RecoveryObjective":
+        """The same data, windows and limits ``S0``, ``R0`` for another method (its default space).
+
+        The plain tuning's point does not exist in another method's space:
+        the limits are kept as numbers.
+        """
+        out = object.__new__(RecoveryObjective)
+        out.__dict__.update(self.__dict__)
+        out.masked, out.recovery = self.masked.with_method(method), self.recovery.with_method(method)
+        out.method, out.cls, out.space = out.masked.method, out.masked.cls, out.masked.space
+        out.plain_point = {}
+        return out
+
+    def with_weights(self, weights) -> "RecoveryObjective":
+        """The same recovery samples and limit ``R0``, the SSE outside the windows weighted by ``weights``.
+
+        ``S0`` is the plain tuning's score under the new weights (when its
+        point is in this objective's space), so that a candidate that has
+        not recovered still scores above it.
+        """
+        m = self.masked
+        base = m.base if isinstance(m, AmplitudeObjective) else m
+        nb = SSEObjective(base.method, base.y, base.h, base.reference, base.start, space=base.space,
+                          weights=weights)
+        out = object.__new__(RecoveryObjective)
+        out.__dict__.update(self.__dict__)
+        out.masked = AmplitudeObjective(nb, m.amplitudes) if isinstance(m, AmplitudeObjective) else nb
+        out.weights = out.masked.weights
+        if out.plain_point:
+            s0 = float(out.masked.score_population(self._as_optimizer_sees(out.plain_point))[0])
+            out.plain_score = s0 if math.isfinite(s0) else self.plain_score
+        return out
+
+    def params_of(self, x):
+        return self.masked.params_of(x)
+
+    def _combine(self, s: np.ndarray, r: np.ndarray) -> np.ndarray:
+        s0, r0 = self.plain_score, self.plain_recovery
+        with np.errstate(over="ignore", invalid="ignore"):
+            excess = (r - r0) / max(r0, np.finfo(np.float64).tiny)
+            out = np.where(r <= r0, s, 2.0 * np.maximum(s, s0) * (1.0 + excess))
+        return np.where(np.isnan(out), math.inf, out)
+
+    def score_population(self, X) -> np.ndarray:
+        """The score above of each candidate of ``X`` ((npop, d) or list of dicts); +inf if unusable."""
+        X = self.space.as_matrix(X)
+        return self._combine(self.masked.score_population(X), self.recovery.score_population(X))
+
+    def score_params(self, candidates) -> np.ndarray:
+        """The score above of each candidate given by its constructor parameters (a list of dicts)."""
+        return self._combine(self.masked.score_params(candidates), self.recovery.score_params(candidates))
+
+    def recovered(self, candidates) -> np.ndarray:
+        """The mean squared error over the recovery samples of each candidate (constructor parameters)."""
+        return self.recovery.score_params(candidates)
+
+
+def exclusion_note(window: int, edges: int, objective, params: dict) -> str:
+    """What ``Scoring(exclude_edges=window)`` did, as a sentence for :attr:`TuneResult.notes`.
+
+    ``objective`` is the one tuned (a :class:`RecoveryObjective` when the
+    recovery after the windows was bounded), ``params`` the tuned
+    parameters.
+    """
+    if edges == 0:
+        return "exclude_edges: no edge found in the scored part of the reference, nothing left out"
+    head = f"exclude_edges: {edges} edge(s) of the reference, {window} sample(s) left out on each side"
+    if not isinstance(objective, RecoveryObjective):
+        return head
+    r = float(objective.recovered([params])[0])
+    return (f"{head}; RMS error {math.sqrt(r):.4g} over the {2 * window} samples after each window, at most the "
+            f"{math.sqrt(objective.plain_recovery):.4g} of the tuning without exclusion")
+
+
+def edge_objectives(base: SSEObjective, window: int, amplitudes=None, threshold: float = EDGE_THRESHOLD):
+    """The objectives of ``Scoring(exclude_edges=window)``: ``(masked, recovery, edges)``.
+
+    Parameters
+    ----------
+    base : SSEObjective
+        The plain SSE (its ``weights``, if any, are the caller's and multiply
+        both objectives' weights).
+    window : int
+        Samples left out on each side of each jump, an integer >= 0.
+    amplitudes : sequence of float, optional
+        The factors of :class:`AmplitudeObjective`; None: the record only.
+    threshold : float
+        Robust standard deviations a step must exceed (:func:`edge_samples`).
+
+    Returns
+    -------
+    masked : SSEObjective or AmplitudeObjective
+        The SSE with the windows of :func:`edge_weights` left out.
+    recovery : SSEObjective or AmplitudeObjective or None
+        The SSE over the samples of :func:`recovery_weights` (the ``2 *
+        window`` samples after each window), or None when no scored sample
+        is one (no jump, ``window=0``, or only jumps before ``base.start``).
+    edges : int
+        Jumps found whose window reaches the scored samples (``>=
+        base.start``), over all records.
+    """
+    window = check_int("exclude_edges", window, 0)
+    user = np.ones_like(base.y) if base.weights is None else base.weights
+    ks = edge_samples(base.reference, threshold)
+    edges = int(sum(int(np.sum(k + max(window, 1) > base.start)) for k in ks))
+
+    def objective(w):
+        o = SSEObjective(base.method, base.y, base.h, base.reference, base.start, space=base.space, weights=w)
+        return o if amplitudes is None else AmplitudeObjective(o, amplitudes)
+
+    we = edge_weights(base.reference, window, threshold)
+    if np.all(we[base.start:] == 1.0):  # nothing left out: the plain objective itself, bit for bit
+        masked = base if amplitudes is None else AmplitudeObjective(base, amplitudes)
+        return masked, None, edges
+    masked = objective(we * user)
+    wr = recovery_weights(base.reference, window, threshold) * user
+    recovery = objective(wr) if np.any(wr[base.start:] > 0.0) else None
+    return masked, recovery, edges
 
 
 class AmplitudeObjective:

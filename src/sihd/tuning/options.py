@@ -205,12 +205,25 @@ class Scoring:
     Parameters
     ----------
     exclude_edges : int, optional
-        Leave out this many samples on each side of every discontinuity of
-        the reference (a step beyond 8 robust standard deviations of its
-        steps, :func:`sihd.tuning.objectives.edge_weights`), an integer
-        >= 0, so that a few samples at the edges of a square wave do not
-        decide the parameters. Combined by product with the ``weights`` of
-        ``tune``.
+        Leave out W (this value, an integer >= 0) samples on each side of
+        every jump of the reference (a step beyond 8 robust standard
+        deviations of its steps, :func:`sihd.tuning.objectives.edge_samples`;
+        the samples :func:`sihd.tuning.objectives.edge_weights` sets to 0),
+        so that a few samples at the edges of a square wave do not decide
+        the parameters, but not so that a slow transient can hide in them:
+        ``tune`` first tunes without leaving anything out, and the RMS error
+        of that result over the 2W samples after each window (samples W to
+        3W - 1 after the switch, :func:`~sihd.tuning.objectives.recovery_weights`)
+        bounds the masked tuning's. Among the parameters whose error there
+        is at most that bound, the SSE outside the windows is minimized
+        (:class:`~sihd.tuning.objectives.RecoveryObjective`); the search
+        starts from the plain optimum, which meets the bound, so the result
+        is at least as accurate outside the windows and has recovered at
+        least as well after them. This runs two tunings. The result's
+        ``notes`` give the edges found and both errors after the windows.
+        Combined by product with the ``weights`` of ``tune``. With no jump
+        in the scored part of the reference (a sine, a chirp) nothing is
+        left out and the result is the plain tuning's.
     loss : {"sse", "huber"}
         "sse" (the paper's SSE) or "huber", the mean Huber loss ``e**2``
         for ``|e| <= delta``, ``2*delta*|e| - delta**2`` beyond, minimized by
