@@ -16,7 +16,8 @@ SIGMAS = (0.01, 0.1, 0.5)
 SEEDS = (0, 1, 2, 3, 4)
 
 #: the causal track: sihd without parameters, SIHD-2 tuned with the truth (every sample scored, or
-#: the second half only), PyNumDiff's Kalman filter (forward estimate) optimized without and with the truth
+#: the second half only: ``start=n // 2``), PyNumDiff's Kalman filter (forward estimate) optimized
+#: without and with the truth
 CAUSAL_METHODS = ("sihd_default", "sihd2_truth", "sihd2_truth_half", "kalman_tvgamma", "kalman_truth")
 #: PyNumDiff's smoothers of the offline track (tvrdiff needs cvxpy)
 SMOOTHERS = ("rtsdiff", "savgoldiff", "butterdiff", "splinediff", "tvrdiff")

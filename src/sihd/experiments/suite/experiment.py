@@ -65,7 +65,7 @@ def _sihd2_truth(x, dt, truth, start):
     from ...methods import make
 
     c = _Clock()
-    r = tune("sihd2", x, dt, reference=truth, **({} if start is None else {"start": start}))
+    r = tune("sihd2", x, dt, reference=truth, start=start)
     tuned = c.lap()
     c = _Clock()
     est = make("sihd2", dt, **r.params).process(x).x2
@@ -115,7 +115,8 @@ def run_method(method: str, x, dt: float, truth, cfg: Config, *, bandlimit: floa
     if method == "sihd2_truth":
         return _sihd2_truth(x, dt, truth, 0)
     if method == "sihd2_truth_half":
-        return _sihd2_truth(x, dt, truth, None)
+        # the paper's score, the second half of the record (sihd.tune's default scores every sample)
+        return _sihd2_truth(x, dt, truth, x.size // 2)
     if method == "sihd_offline":
         return _sihd_offline(x, dt)
     base, how = method.rsplit("_", 1)
