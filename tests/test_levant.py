@@ -1,9 +1,12 @@
 """Levant's arbitrary-order differentiator and its filtering version: gains, reductions, accuracy slopes."""
 
+import math
+
 import numpy as np
 import pytest
 
 import sihd
+from sihd.offline import at_samples
 from sihd.schemes import design
 
 EPS = float(np.finfo(np.float64).eps)
@@ -33,15 +36,68 @@ def test_two_states_is_the_explicit_super_twisting_differentiator():
     t = np.arange(5000) * h
     y = np.sin(3 * t) + 0.001 * np.random.default_rng(0).standard_normal(t.size)
     a = sihd.Levant(h=h, n=2, L=L).process(y)
-    b = sihd.ExplicitLevant(h=h, mu=1.0, lambda1=1.5 * np.sqrt(L), lambda2=1.1 * L).process(y)
-    # the same recursion with its products grouped otherwise and [e]^(1/2) formed as exp2(log2|e|/2):
-    # x2 takes the same sign corrections (bit for bit here), x1 differs by the rounding of its
-    # correction term, below one ulp of x1 (0.84 ulp of max|x1| measured), which the next step
-    # does not amplify (its slope h lambda1 / (2 sqrt|e|) is below 2 for the errors of this noisy
-    # record); 4 ulps of each estimate's scale
-    for q in range(2):
-        scale = np.max(np.abs(b.x[:, q]))
-        assert np.max(np.abs(a.x[:, q] - b.x[:, q])) <= 4 * EPS * scale, q
+    e = sihd.ExplicitLevant(h=h, mu=1.0, lambda1=1.5 * np.sqrt(L), lambda2=1.1 * L)
+    b = e.process(y)
+    # ExplicitLevant's x1 predicts t_(k+1); Levant's estimates are at t_k: the same recursion with
+    # the prediction taken back one period, x1 - h*x2 (sihd.offline.at_samples)
+    bt = at_samples(e, b.x)
+    # x2 takes the same sign corrections (bit for bit here, 4 ulps asserted); x1 differs by the
+    # roundings of the prediction x1 + h*x2 and of the take-back, and a rounding of x1 decays only
+    # over the ~20 steps of its correction (2 sqrt|sigma| / (h lambda1 sqrt(L)) with |sigma| of
+    # the noise, 1e-3): 7.5 to 13.4 ulps of max|x1| measured over eight noise seeds, 40 asserted
+    # (two roundings per step over those 20 steps)
+    scale = np.max(np.abs(bt[:, 0]))
+    assert np.max(np.abs(a.x1 - bt[:, 0])) <= 40 * EPS * scale
+    assert np.max(np.abs(a.x2 - bt[:, 1])) <= 4 * EPS * np.max(np.abs(bt[:, 1]))
+
+
+def _poly(n, T, h, top):
+    """Samples of t in [0, T) at period h and the derivatives 0..n-1 of a polynomial of degree n - 1
+    centred in the record, its (n-1)-th derivative ``top``: a list of n arrays."""
+    t = np.arange(int(round(T / h))) * h
+    a = [0.5, -1.0, 0.75, -0.5, 0.25, -0.125, 0.0625][: n - 1] + [top]
+    s = t - T / 2
+    return [sum(a[j] * s ** (j - q) / math.factorial(j - q) for j in range(q, n)) for q in range(n)]
+
+
+@pytest.mark.parametrize("nf", [0, 1, 2])
+@pytest.mark.parametrize("n", [2, 3])
+def test_a_polynomial_of_degree_below_n_is_a_fixed_point_with_its_derivatives_at_the_samples(n, nf):
+    """Started on a polynomial of degree n - 1, the estimates after sample k are its value and
+    derivatives at t_k exactly, bit for bit: sigma = 0, so no correction, and the prediction
+    Phi(h) is exact for such a polynomial. Dyadic period and coefficients, and n <= 3 (the Taylor
+    terms h, h^2/2), so that every value of the recursion is a double without rounding."""
+    h = 2.0**-8
+    ders = _poly(n, 8.0, h, top=0.75)  # values up to 4**2, on the grid 2**-16: exact doubles
+    d = sihd.Levant(h=h, n=n, L=3.0) if nf == 0 else sihd.LevantFiltering(h=h, n=n, nf=nf, L=3.0)
+    d.reset(**{f"x{q + 1}": float(v[0]) for q, v in enumerate(ders)})
+    x = d.process(ders[0]).x
+    assert x.shape == (ders[0].size, n)
+    for q in range(n):
+        np.testing.assert_array_equal(x[:, q], ders[q])
+    # and one period late is not the same: the polynomial moves (the estimates do not predict t_(k+1))
+    assert np.all(x[:-1, n - 2] != ders[n - 2][1:])
+
+
+@pytest.mark.parametrize(("n", "nf"), [(2, 0), (3, 0), (4, 0), (2, 1), (3, 1), (4, 1), (2, 2), (3, 2)])
+def test_a_polynomial_of_degree_below_n_gives_its_derivatives_at_the_samples_after_convergence(n, nf):
+    """Noise-free, from an error of 1 in the top derivative: after convergence every estimate after
+    sample k is the polynomial's derivative at t_k, within the discrete differentiator's accuracy
+    ``K L h^(n-q)`` for derivative q (Levant: a constant K of the order and the gains)."""
+    h, L, T = 1e-2, 1.0, 40.0
+    ders = _poly(n, T, h, top=1.0)
+    d = sihd.Levant(h=h, n=n, L=L) if nf == 0 else sihd.LevantFiltering(h=h, n=n, nf=nf, L=L)
+    d.reset(**{f"x{q + 1}": float(v[0]) + (1.0 if q == n - 1 else 0.0) for q, v in enumerate(ders)})
+    x = d.process(ders[0]).x
+    i0 = x.shape[0] // 2  # converged within 1.7 s (measured for these orders), the second half checked
+    tol = 20.0 * L * h ** (n - np.arange(n))
+    # K measured over five polynomials per order: at most 2.1 (n = 2, 3), 5 (n = 4) without filter
+    # states and 9.7 with them; 20 asserted. The one-period misalignment of derivative n - 2,
+    # h |y^(n-1)| = 100 L h^2, is 5 times this tolerance: estimates of t_(k+1) would fail.
+    err = np.abs(x[i0:] - np.stack(ders, axis=1)[i0:])
+    assert np.all(err.max(axis=0) <= tol), err.max(axis=0) / (L * h ** (n - np.arange(n)))
+    late = np.abs(x[i0:-1, n - 2] - ders[n - 2][i0 + 1:])
+    assert late.max() > tol[n - 2]
 
 
 def _errors(h, eps=0.0, T=20.0, cls=sihd.Levant, **kw):
@@ -54,7 +110,7 @@ def _errors(h, eps=0.0, T=20.0, cls=sihd.Levant, **kw):
     d.reset(x1=0.0, x2=1.0, x3=0.0)
     e = d.process(y)
     i0 = t.size // 2
-    tt = t[i0:] + h  # the estimates after sample k predict t_(k+1)
+    tt = t[i0:]  # the estimates after sample k are those of t_k
     return np.max(np.abs(e.x2[i0:] - np.cos(tt))), np.max(np.abs(e.x3[i0:] + np.sin(tt)))
 
 

@@ -3,30 +3,40 @@
 The homogeneous discrete differentiator of Livne and Levant (2014), with
 ``n_d + 1`` states ``z_0..z_nd`` (estimates of y and its derivatives) and, in
 the filtering version, ``n_f`` filter states ``w_1..w_nf`` (``N = n_d + n_f``,
-gains ``lambda_0..lambda_N`` of the table of that N)::
+gains ``lambda_0..lambda_N`` of the table of that N). With ``z``, ``w`` the
+states at sample k (before ``y_k`` is used) and the correction ``D``::
 
-    sigma = z_0 - y                 (n_f = 0)      sigma = w_1        (n_f >= 1)
-    w_j+  = w_j + h(-lambda_(N+1-j) L^(j/(N+1)) [sigma]^((N+1-j)/(N+1)) + w_(j+1))       j < n_f
-    w_nf+ = w_nf + h(-lambda_(nd+1) L^(nf/(N+1)) [sigma]^((nd+1)/(N+1)) + z_0 - y)
-    z_i+  = z_i - h lambda_(nd-i) L^((nf+i+1)/(N+1)) [sigma]^((nd-i)/(N+1))
-                + sum_(j=1..nd-i) h^j/j! z_(i+j)                                         i < n_d
-    z_nd+ = z_nd - h lambda_0 L sign(sigma)
+    sigma = z_0 - y_k               (n_f = 0)      sigma = w_1        (n_f >= 1)
+    D_w_j  = -lambda_(N+1-j) L^(j/(N+1)) [sigma]^((N+1-j)/(N+1)) + w_(j+1)         j < n_f
+    D_w_nf = -lambda_(nd+1) L^(nf/(N+1)) [sigma]^((nd+1)/(N+1)) + z_0 - y_k
+    D_z_i  = -lambda_(nd-i) L^((nf+i+1)/(N+1)) [sigma]^((nd-i)/(N+1))               i < n_d
+    D_z_nd = -lambda_0 L sign(sigma)
 
-Each step is ``s+ = T(h) s + h D(s, y)``: a Taylor shift of the z states
-plus the correction ``D``. The state a loop carries (a tuple) is the
-prediction ``s+`` (z first, then w: the first n_d + 1 values are the
-estimates), the state it was made from, and ``D``: with timestamps, a step
-whose period differs from the previous one first redoes the prediction over
-the period that actually elapsed (``move``).
+Levant's step to the next sample is ``z+ = Phi(h) z + h D_z``, ``w+ = w + h D_w``
+(``Phi(h)_ij = h^(j-i)/(j-i)!``: the Taylor terms). ``z+`` estimates the
+signal at t_(k+1); what the step keeps, and returns as the estimates, is the
+same state taken back to the time of the sample it used::
 
+    xhat = Phi(-h) z+ = z + h Phi(-h) D_z,     what = w + h D_w
+
+and the next step predicts from it over the period that actually elapsed,
+``z = Phi(t_(k+1) - t_k) xhat``, ``w = what``. At a constant period this is
+Levant's recursion exactly (``Phi(h) Phi(-h) = I``), with the estimates at the
+sample times: noise-free, a polynomial of degree <= n_d is a fixed point
+(``sigma = 0``, ``D = 0``) with ``xhat`` its exact value and derivatives at t_k.
+With timestamps the correction of sample k is sized by the period into that
+sample, the one known when it arrives.
+
+State ``s``: ``xhat_0..xhat_nd`` (the estimates) then ``what_1..what_nf``.
 Parameter vector ``p = [nd, nf, L, lambda_0, ..., lambda_7]``. Constants ``c``::
 
     c[0] h, c[1] nd, c[2] nf
-    c[TAY + j]  h^j/j!, j = 0..7
+    c[TAY + j]  h^j/j!, j = 0..7                      (the prediction Phi(h))
     c[GZ + i]   lambda_(nd-i) L^((nf+i+1)/(N+1)), i = 0..nd (i = nd: lambda_0 L)
     c[EZ + i]   (nd-i)/(N+1)
     c[GW + j]   lambda_(N+1-j) L^(j/(N+1)), j = 1..nf (j = nf: lambda_(nd+1) L^(nf/(N+1)))
     c[EW + j]   (N+1-j)/(N+1) (j = nf: (nd+1)/(N+1))
+    c[BAK + j]  h (-h)^j/j!, j = 0..7                  (the correction taken back, h Phi(-h))
 """
 
 import math
@@ -44,7 +54,8 @@ GZ = TAY + N_MAX + 1
 EZ = GZ + N_MAX + 1
 GW = EZ + N_MAX + 1
 EW = GW + N_MAX + 1
-N_CONSTS = EW + N_MAX + 1
+BAK = EW + N_MAX + 1
+N_CONSTS = BAK + N_MAX + 1
 
 #: every (nd, nf) with nd >= 1, nf >= 0, nd + nf <= N_MAX, in registration order
 ORDERS = tuple((nd, nf) for nd in range(1, N_MAX + 1) for nf in range(0, N_MAX - nd + 1))
@@ -65,6 +76,7 @@ def levant_consts(code, p, h, c):
         if j > 0:
             t = t * h / j
         c[TAY + j] = t
+        c[BAK + j] = h * t if j % 2 == 0 else -(h * t)
     for i in range(N_MAX + 1):
         c[GZ + i] = 0.0
         c[EZ + i] = 0.0
@@ -79,31 +91,22 @@ def levant_consts(code, p, h, c):
 
 
 def _source(nd: int, nf: int) -> str:
-    """The source of the step, the prediction and the move of order ``nd`` with ``nf`` filter states.
+    """The source of the step and of the prediction of order ``nd`` with ``nf`` filter states.
 
-    State tuple: the prediction (z_0..z_nd, w_1..w_nf), the states it was made
-    from (same layout), the corrections D (same layout). Sums are formed left
-    to right; the powers share one logarithm.
+    State tuple: the estimates at the last sample ``xhat_0..xhat_nd``, then the
+    filter states ``what_1..what_nf``. Sums are formed left to right; the
+    powers share one logarithm.
     """
-    m = nd + 1 + nf
-    P = [f"p{i}" for i in range(m)]
-    B = [f"b{i}" for i in range(m)]
-    D = [f"d{i}" for i in range(m)]
-    unpack = f"    {', '.join(P + B + D)}, = s\n"
-
-    def taylor(src, inc):
-        """Lines ``q{i} = ...``: the prediction T(h) src + h inc, for z then w."""
-        out = ""
-        for i in range(nd + 1):
-            terms = [src[i]] + [f"c[{TAY + j}] * {src[i + j]}" for j in range(1, nd - i + 1)]
-            out += f"    q{i} = " + " + ".join(terms) + (f" + c[0] * {inc[i]}" if inc else "") + "\n"
-        for j in range(nf):
-            out += f"    q{nd + 1 + j} = {src[nd + 1 + j]}" + (f" + c[0] * {inc[nd + 1 + j]}" if inc else "") + "\n"
-        return out
-
-    Q = [f"q{i}" for i in range(m)]
-    pack = lambda a, b, d: f"    return ({', '.join(a + b + d)},)\n"  # noqa: E731
-    sigma = "p0 - y" if nf == 0 else f"p{nd + 1}"
+    X = [f"x{i}" for i in range(nd + 1)] + [f"w{j}" for j in range(1, nf + 1)]
+    unpack = f"    {', '.join(X)}, = s\n"
+    # the prediction z = Phi(h) xhat (the filter states are carried as they are)
+    pred = ""
+    for i in range(nd + 1):
+        terms = [f"x{i}"] + [f"c[{TAY + j}] * x{i + j}" for j in range(1, nd - i + 1)]
+        pred += f"    z{i} = " + " + ".join(terms) + "\n"
+    Z = [f"z{i}" for i in range(nd + 1)]
+    W = [f"w{j}" for j in range(1, nf + 1)]
+    sigma = "z0 - y" if nf == 0 else "w1"
     corr = f"    sg = {sigma}\n    asg = abs(sg)\n    lg = math.log2(asg) if asg > 0.0 else 0.0\n"
 
     def spw(exp_index):  # [sigma]^c[exp_index]
@@ -113,14 +116,19 @@ def _source(nd: int, nf: int) -> str:
         corr += f"    e{i} = -c[{GZ + i}] * {spw(EZ + i)}\n"
     corr += f"    e{nd} = -c[{GZ + nd}] * (math.copysign(1.0, sg) if asg > 0.0 else 0.0)\n"
     for j in range(1, nf + 1):
-        nxt = f"p{nd + 1 + j}" if j < nf else "(p0 - y)"
+        nxt = f"w{j + 1}" if j < nf else "(z0 - y)"
         corr += f"    e{nd + j} = -c[{GW + j}] * {spw(EW + j)} + {nxt}\n"
-    E = [f"e{i}" for i in range(m)]
-    step = (f"def step_l{nd}_{nf}(c, s, y):\n" + unpack + corr + taylor(P, E) + pack(Q, P, E))
-    zero = ["0.0"] * m
-    predict = (f"def predict_l{nd}_{nf}(c, s):\n" + unpack + taylor(P, None) + pack(Q, P, zero))
-    move = (f"def move_l{nd}_{nf}(c, s, dh):\n" + unpack + taylor(B, D) + pack(Q, B, D))
-    return step + "\n" + predict + "\n" + move
+    # the estimates at the sample: xhat = z + h Phi(-h) D_z (Levant's z+ taken back one period), what = w + h D_w
+    est = ""
+    for i in range(nd + 1):
+        terms = [f"c[{BAK + j}] * e{i + j}" for j in range(nd - i + 1)]
+        est += f"    r{i} = z{i} + (" + " + ".join(terms) + ")\n"
+    for j in range(1, nf + 1):
+        est += f"    v{j} = w{j} + c[0] * e{nd + j}\n"
+    R = [f"r{i}" for i in range(nd + 1)] + [f"v{j}" for j in range(1, nf + 1)]
+    step = (f"def step_l{nd}_{nf}(c, s, y):\n" + unpack + pred + corr + est + f"    return ({', '.join(R)},)\n")
+    predict = f"def predict_l{nd}_{nf}(c, s):\n" + unpack + pred + f"    return ({', '.join(Z + W)},)\n"
+    return step + "\n" + predict
 
 
 def _compile(nd: int, nf: int):
@@ -130,16 +138,16 @@ def _compile(nd: int, nf: int):
     exec(compile(remember_source(name, text), name, "exec"), namespace)
     # inlined into the loops, which numba caches under names that carry the source key
     jit = dict(nogil=True, inline="always", error_model="numpy")
-    made = tuple(nb.njit(**jit)(namespace[f"{k}_l{nd}_{nf}"]) for k in ("step", "predict", "move"))
-    capture_source(made[0], text)  # the text step() is specialized from, kept with the step (not in linecache)
-    capture_source(made[1], text)  # and the C export's prediction (sihd.kernels.c99)
-    capture_source(made[2], text)
-    step, predict, move = made
+    step, predict = (nb.njit(**jit)(namespace[f"{k}_l{nd}_{nf}"]) for k in ("step", "predict"))
+    capture_source(step, text)  # the text step() is specialized from, kept with the step (not in linecache)
+    capture_source(predict, text)  # and the C export's prediction (sihd.kernels.c99)
     label = f"Levant's differentiator of order {nd}" + (f" with {nf} filter state(s)" if nf else "")
+    # prior=False: the state after a step is the estimate at the sample just used, and each step
+    # predicts from it over its own period
     return register(Kernel(name=f"levant{nd}_{nf}", step=step, predict=predict, consts=levant_consts,
-                           width=3 * (nd + 1 + nf), nout=nd + 1, nconst=N_CONSTS, prior=True, move=move, label=label))
+                           width=nd + 1 + nf, nout=nd + 1, nconst=N_CONSTS, prior=False, label=label))
 
 
-#: (nd, nf) -> the kernel (:func:`sihd.kernels.register`): step, prediction and move, the state a
-#: tuple of 3 (nd + 1 + nf) floats
+#: (nd, nf) -> the kernel (:func:`sihd.kernels.register`): step and prediction, the state a tuple of
+#: nd + 1 + nf floats (the estimates at the last sample, then the filter states)
 BY_ORDER = {o: _compile(*o) for o in ORDERS}

@@ -6,13 +6,24 @@ import numpy as np
 
 from .. import kernels as K
 from .._validation import POSITIVE, Range
-from ..kernels.levant import EW, EZ, GW, GZ, N_MAX, N_PARAMS, TAY
+from ..kernels.levant import BAK, EW, EZ, GW, GZ, N_MAX, N_PARAMS, TAY
 from ..kernels.levant import BY_ORDER as LEVANT_KERNELS
 from ..space import Param, SearchSpace
 from . import design
 from ._kernel import KernelScheme
 
 __all__ = ["Levant", "LevantFiltering"]
+
+#: the largest order the tuner tries
+N_SEARCHED = 5
+#: the order searched over [1.5, 5.49], rounded: each of 2..5 gets about the same share of the interval (whole
+#: bounds would give the two ends half of it), and its middle is the default order 3
+_N = Param("n", 1.5, N_SEARCHED + 0.49, integer=True)
+#: ``L_root = L^(1/n)`` in 1/s at h = 1 s, i.e. per sample (scaled by 1/h). L bounds |y^(n)|: for a
+#: signal of amplitude A varying at w rad/s, L ~ A w^n and L_root ~ A^(1/n) w, with w h in
+#: [1e-4, pi] (from 1e4 samples per radian to Nyquist) and A in [1e-6, 1e6] units (A^(1/n) in
+#: [1e-3, 1e3] for n >= 2): [1e-7, 3e3] per sample
+_L_ROOT = Param("L_root", 1e-7, 3e3, log=True)
 
 
 class Levant(KernelScheme):
@@ -28,10 +39,17 @@ class Levant(KernelScheme):
 
     with the gains of :func:`sihd.schemes.design.levant_gains` (n_d = 2:
     1.1, 2.12, 2). L bounds ``|y^(n_d+1)|`` (the Lipschitz constant of the
-    n_d-th derivative). After sample k the estimates ``x1..xn`` are ``z+``,
-    the prediction at the next sample, as for the explicit scheme (14). With
-    timestamps each prediction is made over the period that actually
-    elapsed (the state keeps what it was made from).
+    n_d-th derivative). ``z`` is the estimate at t_k made before ``y_k`` is
+    used, ``z+`` the one at t_(k+1). After sample k the estimates ``x1..xn``
+    are those of the sample time t_k, as for every other method's
+    derivatives: ``z+`` taken back one period, ``Phi(-h) z+ = z + h Phi(-h) D``
+    (D the corrections above, ``Phi(t)_ij = t^(j-i)/(j-i)!``), and the next
+    step predicts ``z = Phi(h) xhat`` from them, so that at a constant period
+    the recursion is Levant's exactly. Noise-free, a polynomial of degree
+    ``<= n - 1`` is tracked with its exact derivatives at the sample times
+    once the differentiator has converged (``sigma = 0`` is a fixed point).
+    With timestamps each prediction is made over the period that actually
+    elapsed, and the correction of a sample is sized by the period into it.
 
     Parameters
     ----------
@@ -66,10 +84,24 @@ class Levant(KernelScheme):
     kernel_params = ("nd", "nf", "L", *(f"lambda_{i}" for i in range(N_MAX + 1)))
     param_ranges = {"n": Range(2, N_MAX + 1, integer=True), "L": POSITIVE}
     defaults = {"n": 3, "L": 1.0}
-    #: L*h**3 (L bounds the third derivative at n = 3), declared for h = 1 s: [1e-12, 1e5] is 1e-3..1e14 at h = 1 ms
-    search_space = SearchSpace((Param("L", 1e-12, 1e5, log=True),), {"n": 3})
-    search_period_exponents = {"L": -3}
+    #: the tuner searches the order n and ``L_root = L^(1/n)`` (see :meth:`from_search`)
+    search_space = SearchSpace((_N, _L_ROOT), {})
+    search_ranges = {"L_root": POSITIVE}
+    #: L_root is a rate (1/s): declared per period, scaled by 1/h, the same for every n
+    search_period_exponents = {"L_root": -1}
+    #: the orders are searched: a population mixes kernels, so the tuner builds each candidate
+    tune_by_kernel = False
     c_export = True
+
+    @classmethod
+    def from_search(cls, params: dict) -> dict:
+        """Constructor parameters of a tuner's candidate: ``L = L_root**n``."""
+        p = dict(params)
+        if "L_root" in p:
+            n = int(round(float(p.get("n", cls.n_default))))
+            p["n"] = n
+            p["L"] = float(p.pop("L_root")) ** n
+        return p
 
     @classmethod
     def _orders(cls, params) -> tuple[int, int]:
@@ -83,12 +115,14 @@ class Levant(KernelScheme):
 
     @classmethod
     def kernel_rows(cls, params, npop: int) -> np.ndarray:
+        """The kernel's parameter vectors (npop, N_PARAMS) of candidates of one order (columns or scalars;
+        ``L_root`` in the tuner's layout is taken to the power n)."""
         full = {**cls.defaults, **params}
         nd, nf = cls._orders(full)
         P = np.zeros((npop, N_PARAMS))
         P[:, 0] = nd
         P[:, 1] = nf
-        P[:, 2] = full["L"]
+        P[:, 2] = np.asarray(full["L_root"], dtype=np.float64) ** (nd + 1) if "L_root" in params else full["L"]
         P[:, 3:3 + nd + nf + 1] = design.levant_gains(nd + nf)
         return P
 
@@ -110,13 +144,15 @@ class Levant(KernelScheme):
 
     @property
     def consts(self) -> dict:
-        """The constants at the nominal period: the Taylor terms, the gains and exponents of each row."""
+        """The constants at the nominal period: the Taylor terms, the gains and exponents of each row, and
+        ``back``, the terms ``h (-h)^j/j!`` that take the correction back to the sample time."""
         nd, nf = self._orders(self._params)
         c = self._c
         return {"h": float(c[0]), "taylor": [float(c[TAY + j]) for j in range(nd + 1)],
                 "gains": [float(c[GZ + i]) for i in range(nd + 1)], "exponents": [float(c[EZ + i]) for i in range(nd)],
                 "filter_gains": [float(c[GW + j]) for j in range(1, nf + 1)],
-                "filter_exponents": [float(c[EW + j]) for j in range(1, nf + 1)]}
+                "filter_exponents": [float(c[EW + j]) for j in range(1, nf + 1)],
+                "back": [float(c[BAK + j]) for j in range(nd + 1)]}
 
     @property
     def gains(self) -> tuple[float, ...]:
@@ -125,21 +161,31 @@ class Levant(KernelScheme):
         return design.levant_gains(nd + nf)
 
     def _init_state(self, y0, x1=None, x2=None, *higher):
-        # the prediction at the first sample is what reset() gives (the signal, derivatives 0
-        # unless given); it was made, with no correction, from the state one period before
+        # the given estimates (the signal, derivatives 0 unless given) are the prediction at the
+        # first sample: the state is the estimate one period before, Phi(-h) times them; the
+        # filter states start at 0
         m = y0.shape[0]
         nd, nf = self._orders(self._params)
-        width = nd + 1 + nf
         vals = (x1, x2, *higher)
-        p = np.zeros((m, width))
-        p[:, 0] = y0 if x1 is None else np.broadcast_to(np.asarray(x1, dtype=np.float64), (m,))
+        z = np.zeros((m, nd + 1))
+        z[:, 0] = y0 if x1 is None else np.broadcast_to(np.asarray(x1, dtype=np.float64), (m,))
         for q in range(1, nd + 1):
             v = vals[q] if q < len(vals) else None
             if v is not None:
-                p[:, q] = np.broadcast_to(np.asarray(v, dtype=np.float64), (m,))
-        b = p.copy()
-        b[:, : nd + 1] = p[:, : nd + 1] @ design.taylor_matrix(nd + 1, -self.h).T
-        return np.concatenate([p, b, np.zeros((m, width))], axis=1)
+                z[:, q] = np.broadcast_to(np.asarray(v, dtype=np.float64), (m,))
+        st = np.zeros((m, nd + 1 + nf))
+        st[:, : nd + 1] = z @ self.start_matrix()[: nd + 1].T if np.any(z[:, 1:]) else z
+        return st
+
+    def start_matrix(self) -> np.ndarray:
+        """The state that :meth:`reset` sets from the given estimates, as a matrix, (n + nf, n).
+
+        The estimates are the prediction at the first sample, so the state is
+        the estimate one period before, ``Phi(-h) x`` (``Phi(t)_ij =
+        t^(j-i)/(j-i)!``); the filter states start at 0.
+        """
+        nd, nf = self._orders(self._params)
+        return np.vstack([design.taylor_matrix(nd + 1, -self.h), np.zeros((nf, nd + 1))])
 
 
 class LevantFiltering(Levant):
@@ -181,5 +227,4 @@ class LevantFiltering(Levant):
     nf_default = 1
     param_ranges = {"n": Range(2, N_MAX + 1, integer=True), "nf": Range(1, N_MAX - 1, integer=True), "L": POSITIVE}
     defaults = {"n": 3, "nf": 1, "L": 1.0}
-    search_space = SearchSpace((Param("L", 1e-12, 1e5, log=True),), {"n": 3, "nf": 1})
-    search_period_exponents = {"L": -3}
+    search_space = SearchSpace((_N, _L_ROOT), {"nf": 1})
