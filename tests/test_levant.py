@@ -156,6 +156,6 @@ def test_orders_and_irregular_periods():
     # jittered periods: each prediction uses the period that elapsed, the derivative still follows
     tj = np.cumsum(h * (1 + 0.3 * np.random.default_rng(0).uniform(-1, 1, 3000)))
     e = sihd.Levant(h=h, L=200.0).process(np.sin(5 * tj), tj)
-    # an accuracy figure: the worst error is 0.032 (measured) on a derivative of amplitude 5;
-    # the bound is 1% of that amplitude
-    assert np.max(np.abs(e.x2[1500:] - 5 * np.cos(5 * tj[1500:]))) < 0.05
+    # an accuracy figure: the worst error is 7.8e-4 (measured) on a derivative of amplitude 5;
+    # the bound is 0.1% of that amplitude
+    assert np.max(np.abs(e.x2[1500:] - 5 * np.cos(5 * tj[1500:]))) < 0.005
