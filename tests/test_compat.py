@@ -234,16 +234,51 @@ def test_nan_predict_starts_each_column_at_its_first_sample(causal, init):
         obj = sdv.SIHDDifferentiation(causal=causal, init=init, nan_policy="predict", **p)
         np.testing.assert_array_equal(obj(y, t), dx)
         end = 300 if causal else 298
+        # the record's nominal period: causal, its first step (rounded to 12 digits); zero-phase, its median step
+        h = H if np.ndim(t) == 0 else float(f"{(ti[1] - ti[0]) if causal else np.median(np.diff(ti)):.12g}")
         for j, (a, b) in enumerate(((3, 300), (0, end))):
             # the column from its first sample (and, zero-phase, to its last): a record that begins there
-            tj = t if np.ndim(t) == 0 else t[a:b]
-            xr, dxr = spd.sihd2(y[a:b, j], tj, causal=causal, init=init, nan_policy="predict", **p)
-            np.testing.assert_array_equal(dx[a:b, j], dxr)
-            np.testing.assert_array_equal(x[a:b, j], xr)
+            if np.ndim(t) == 0:
+                ref = np.c_[spd.sihd2(y[a:b, j], t, causal=causal, init=init, nan_policy="predict", **p)]
+            else:
+                kw = dict(causal=causal, init=init, nan_policy="predict", **p)
+                ref = so.estimate(y[a:b, j], h, t=t[a:b], **kw).x
+                if causal:  # the samples before its first step not within 1e-9 of h run as regular sampling
+                    off = np.flatnonzero(np.abs(np.diff(t[a:b]) - h) > 1e-9 * h)
+                    jj = int(off[0]) + 1
+                    assert jj == (2 if a == 0 else 1)  # the record's first step is h itself, the others are not
+                    ref[:jj] = so.estimate(y[a:a + jj, j], h, **kw).x
+            np.testing.assert_array_equal(np.c_[x[a:b, j], dx[a:b, j]], ref)
             assert np.all(np.isnan(dx[:a, j])) and np.all(np.isnan(dx[b:, j]))
         assert np.all(np.isfinite(dx[3:end]))  # NaN inside a column's span is predicted over
+        # a column without a sample: NaN estimates only, the other column unchanged
+        xn, dxn = spd.sihd2(np.c_[y[:, 1], np.full(300, np.nan)], t, causal=causal, init=init, nan_policy="predict",
+                            **p)
+        assert np.all(np.isnan(dxn[:, 1])) and np.all(np.isnan(xn[:, 1]))
+        np.testing.assert_array_equal(dxn[:, 0], dx[:, 1])
     with pytest.raises(ValueError, match=r"y\[0\]|sample 0"):  # the default nan_policy="raise"
         spd.sihd2(y, H, causal=causal, init=init, **p)
+
+
+@pytest.mark.parametrize("init", ["fit", "first"])
+def test_causal_with_nan_depends_only_on_its_prefix(init):
+    n = N_PREFIX
+    y = np.c_[X[:n], -X[:n]]
+    y[:4, 0] = np.nan  # column 0 starts at sample 4: the prefixes up to 3 have no sample of it
+    y[[9, 20], 1] = np.nan
+    p = dict(theta1=0.8, theta2=0.9)
+    checked = 0
+    for t in (None, _irregular_times(n, 3)):
+        def run(m):
+            return np.stack(spd.sihd2(y[:m], H if t is None else t[:m], causal=True, init=init,
+                                      nan_policy="predict", **p), axis=-1)
+
+        whole = run(n)
+        assert np.all(np.isnan(whole[:4, 0])) and np.all(np.isfinite(whole[4:]))
+        for k in range(0 if t is None else 1, n):
+            assert np.array_equal(run(k + 1)[k].view(np.int64), whole[k].view(np.int64)), k
+            checked += 1
+    assert checked == 2 * n - 1
 
 
 def test_nan_without_parameters_says_what_to_do():
@@ -251,8 +286,6 @@ def test_nan_without_parameters_says_what_to_do():
     y[0] = np.nan
     with pytest.raises(ValueError, match=r"non-finite value nan at sample 0.*pass the method's parameters"):
         spd.sihd2(y, H, nan_policy="predict")
-    with pytest.raises(ValueError, match="all NaN"):
-        spd.sihd2(np.c_[X, np.full(X.size, np.nan)], H, nan_policy="predict", theta1=0.5)
     with pytest.raises(ValueError, match="nan_policy"):
         sdv.SIHDDifferentiation(nan_policy="skip")
 

@@ -70,11 +70,11 @@ ValueError. ``nan_policy="predict"`` (with parameters given, or a method
 without any): a NaN sample advances the estimate without correction; each
 column starts from its own first non-NaN sample, with either ``init``, and,
 zero-phase, ends at its last (the backward pass starts there): the estimates
-are NaN outside that span and inside it are those of the span given as a
-record of its own (its period read from its own times), bit for bit. So
-``init="fit"`` fits the first samples of each column's span rather than
-refusing a NaN first sample. A column with no sample raises ValueError, and
-so does any non-finite sample when the parameters are chosen on the record.
+are NaN outside that span (all of them for a column without a sample) and
+inside it are those of the span run as a record of its own at the record's
+nominal period, bit for bit. So ``init="fit"`` fits the first samples of
+each column's span rather than refusing a NaN first sample. Any non-finite
+sample raises ValueError when the parameters are chosen on the record.
 """
 
 from __future__ import annotations
@@ -480,22 +480,15 @@ def _estimates(method, y2, h, times, params, causal, init, init_samples, nan_pol
     # each channel from its first sample (and, zero-phase, to its last): channels with the same span together
     n, m = y2.shape
     has = ~np.isnan(y2)
-    empty = np.flatnonzero(~has.any(axis=0))
-    if empty.size:
-        raise ValueError(f"column {int(empty[0])} of x has no sample (all NaN)")
+    some = has.any(axis=0)  # a column without a sample has NaN estimates only (none has started)
     first = np.argmax(has, axis=0)
     last = np.full(m, n - 1) if causal else n - 1 - np.argmax(has[::-1], axis=0)
-    out = None
-    for span in sorted(set(zip(first.tolist(), last.tolist()))):
-        cols = np.flatnonzero((first == span[0]) & (last == span[1]))
+    out = np.full((n, m, get_method(method).n_estimates), np.nan)
+    for span in sorted(set(zip(first[some].tolist(), last[some].tolist()))):
+        cols = np.flatnonzero(some & (first == span[0]) & (last == span[1]))
         rows = slice(span[0], span[1] + 1)
-        ts, hs = None, h
-        if times is not None:  # the span as a record of its own: its period read from its own times
-            hs, ts = _period(times[rows], span[1] + 1 - span[0], "t", causal)
-        part = plain(y2[rows, cols], ts, hs)
-        if out is None:
-            out = np.full((n, m, part.shape[-1]), np.nan)
-        out[rows, cols] = part
+        # the span as a record of its own at the record's nominal period
+        out[rows, cols] = plain(y2[rows, cols], None if times is None else times[rows], h)
     return out
 
 
