@@ -281,6 +281,18 @@ def test_causal_with_nan_depends_only_on_its_prefix(init):
     assert checked == 2 * n - 1
 
 
+def test_nan_predict_keeps_every_estimate_of_sihdn():
+    # SIHD-n of order 5 estimates x and four derivatives: the columns' spans keep all of them
+    y = np.c_[X[:200], X[:200]]
+    y[:2, 0] = np.nan
+    prm = dict(n=5)  # the other parameters at their defaults for that order
+    d = sihd.make("sihdn", H, **prm)
+    want = so.at_samples(d, d.process(y[:, 1]).x)
+    x, dx = spd.sihdn(y, H, causal=True, init="first", nan_policy="predict", **prm)
+    np.testing.assert_array_equal(np.c_[x[:, 1], dx[:, 1]], want[:, :2])
+    assert np.all(np.isnan(dx[:2, 0])) and np.all(np.isfinite(dx[2:, 0]))
+
+
 def test_nan_without_parameters_says_what_to_do():
     y = X.copy()
     y[0] = np.nan

@@ -84,7 +84,7 @@ import sys
 import numpy as np
 
 from .._validation import check_choice
-from ..methods import get_method
+from ..methods import get_method, make
 from .. import offline
 
 __all__ = ["SIHDDifferentiation", "register", "REGISTERED"]
@@ -483,7 +483,8 @@ def _estimates(method, y2, h, times, params, causal, init, init_samples, nan_pol
     some = has.any(axis=0)  # a column without a sample has NaN estimates only (none has started)
     first = np.argmax(has, axis=0)
     last = np.full(m, n - 1) if causal else n - 1 - np.argmax(has[::-1], axis=0)
-    out = np.full((n, m, get_method(method).n_estimates), np.nan)
+    # the estimates' count from the object (SIHD-n's depends on its order n)
+    out = np.full((n, m, make(method, h, **params).n_estimates), np.nan)
     for span in sorted(set(zip(first[some].tolist(), last[some].tolist()))):
         cols = np.flatnonzero(some & (first == span[0]) & (last == span[1]))
         rows = slice(span[0], span[1] + 1)
