@@ -159,3 +159,45 @@ def test_orders_and_irregular_periods():
     # an accuracy figure: the worst error is 7.8e-4 (measured) on a derivative of amplitude 5;
     # the bound is 0.1% of that amplitude
     assert np.max(np.abs(e.x2[1500:] - 5 * np.cos(5 * tj[1500:]))) < 0.005
+
+
+def test_the_tuner_searches_the_order_and_the_nth_root_of_L():
+    from sihd.tuning import get_space
+
+    for cls in (sihd.Levant, sihd.LevantFiltering):
+        spaces = [get_space(cls.method, h=h) for h in (1e-6, 1e-2, 1.0)]
+        for sp in spaces:
+            assert sp.names == ("n", "L_root")
+            n, r = sp.params
+            assert n.integer and n.natural_bounds == (2.0, 5.0) and r.log
+        # L_root is a rate: its bounds in units of 1/h are the same at every period (rounding of the
+        # scaling by 1/h only), so the search in samples does not depend on h, whatever the order
+        per_sample = np.array([[sp.params[1].lo * h, sp.params[1].hi * h] for sp, h in zip(spaces, (1e-6, 1e-2, 1.0))])
+        np.testing.assert_allclose(per_sample, np.broadcast_to(per_sample[-1], per_sample.shape), rtol=4 * EPS, atol=0)
+        assert cls.from_search({"n": 4, "L_root": 3.0}) == {"n": 4, "L": 81.0}
+        assert cls.from_search({"n": 2, "L_root": 3.0, "L": 5.0}) == {"n": 2, "L": 5.0}  # a fixed L is kept
+        assert spaces[0].middle()["n"] == 3  # the middle of the search is the default order
+
+
+@pytest.mark.parametrize("method", ["levant", "levant_filtering"])
+def test_the_tuned_order_and_L_score_at_least_as_well_as_a_fine_grid(method):
+    """On a noisy two-tone record the tuner's (n, L) is at least as good as the best point of a grid
+    of 20 values of L_root per decade at every searched order (measured 3.4 % and 2.2 % better)."""
+    from sihd import metrics
+
+    h = 1e-3
+    t = np.arange(3000) * h
+    y = np.sin(7 * t) + 0.3 * np.sin(23 * t) + 0.01 * np.random.default_rng(3).standard_normal(t.size)
+    ref = 7 * np.cos(7 * t) + 6.9 * np.cos(23 * t)
+    r = sihd.tune(method, y, h, reference=ref, start=t.size // 2)
+    extra = {"nf": 1} if method == "levant_filtering" else {}
+    scores = []
+    for n in (2, 3, 4, 5):
+        for root in np.logspace(-1, 5, 121):
+            try:
+                x2 = sihd.make(method, h, n=n, L=float(root) ** n, **extra).process(y).x2
+            except OverflowError:
+                continue
+            scores.append(metrics.sse(x2, ref, t.size // 2))
+    assert len(scores) > 300
+    assert r.params["n"] in (2, 3, 4, 5) and r.score <= min(scores), (r.params, r.score, min(scores))

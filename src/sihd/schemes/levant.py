@@ -69,6 +69,11 @@ class Levant(KernelScheme):
     with noise of amplitude eps, of order ``eps^((n_d+1-i)/(n_d+1))``
     (``tests/test_levant.py`` checks both slopes by simulation).
 
+    The tuner searches the order n (2 to 5) and ``L_root = L^(1/n)`` (a
+    rate, 1/s times the unit of y to the power 1/n) over
+    ``[1e-7, 3e3] / h`` on a log scale, and returns ``n`` and
+    ``L = L_root^n`` (docs/theory.md, "Tuning Levant's differentiators").
+
     See Also
     --------
     LevantFiltering : the same with filter states, for large noise.
@@ -95,9 +100,11 @@ class Levant(KernelScheme):
 
     @classmethod
     def from_search(cls, params: dict) -> dict:
-        """Constructor parameters of a tuner's candidate: ``L = L_root**n``."""
+        """Constructor parameters of a tuner's candidate: ``L = L_root**n`` (an L held fixed is kept)."""
         p = dict(params)
-        if "L_root" in p:
+        if "L" in p:
+            p.pop("L_root", None)
+        elif "L_root" in p:
             n = int(round(float(p.get("n", cls.n_default))))
             p["n"] = n
             p["L"] = float(p.pop("L_root")) ** n
@@ -202,6 +209,8 @@ class LevantFiltering(Levant):
 
     The filter states integrate the error before it drives the
     differentiator, which attenuates large zero-mean high-frequency noise.
+    As for :class:`Levant`, the estimates after sample k are those of t_k,
+    ``z+`` taken back one period; the filter states are kept as ``w+``.
 
     Parameters
     ----------
