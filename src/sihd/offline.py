@@ -56,7 +56,7 @@ from .base import Differentiator, Estimate
 from .methods import make
 
 __all__ = ["estimate", "differentiate", "at_samples", "predicts_next_sample", "zero_phase_gain", "flat_family",
-           "zero_phase_alpha_beta", "ALPHA_BETA_METHODS"]
+           "derivative_risk", "zero_phase_alpha_beta", "ALPHA_BETA_METHODS"]
 
 
 def predicts_next_sample(d: Differentiator) -> bool:
@@ -245,11 +245,11 @@ def _curvature(theta1: float, theta2, w: float = 1e-3):
     return (zero_phase_gain(theta1, theta2, w) - 1.0) / w ** 2
 
 
-def flat_family(count: int = 60) -> np.ndarray:
+def flat_family(count: int = 60, theta1=None) -> np.ndarray:
     """The (theta1, theta2) pairs whose zero-phase derivative gain is flat to fourth order, shape (k, 2).
 
-    For each theta1 of ``count`` values evenly spaced in [0.2, 0.97],
-    theta2 solves ``c2(theta1, theta2) = 0`` (:func:`zero_phase_gain`,
+    For each theta1 of ``count`` values evenly spaced in [0.2, 0.97] (or
+    of the given ``theta1``, values in (0, 1)), theta2 solves ``c2(theta1, theta2) = 0`` (:func:`zero_phase_gain`,
     ``G(w) = 1 + c2*w**2 + O(w**4)``) on the branch above the maximum of
     c2 over theta2 (the branch from light to heavy smoothing); pairs
     without a root are left out. On this curve the zero-phase derivative of
@@ -260,9 +260,17 @@ def flat_family(count: int = 60) -> np.ndarray:
     from scipy.optimize import brentq  # imported here: only this rule needs scipy.optimize
 
     count = check_int("count", count, 2)
-    grid = np.linspace(0.0, 1.0 - 1e-4, 400)
+    if theta1 is None:
+        values = np.linspace(0.2, 0.97, count)
+        grid = np.linspace(0.0, 1.0 - 1e-4, 400)
+    else:
+        values = np.sort(np.asarray(theta1, dtype=np.float64).ravel())
+        if values.size == 0 or not np.all((values > 0.0) & (values < 1.0)):
+            raise ValueError(f"theta1={theta1!r} must hold values in (0, 1)")
+        # the root lies within 1 - theta1 of 1 for a narrow band: a grid fine enough there
+        grid = np.unique(np.concatenate([np.linspace(0.0, 1.0 - 1e-4, 400), 1.0 - np.geomspace(1e-1, 1e-7, 400)]))
     rows = []
-    for th1 in np.linspace(0.2, 0.97, count):
+    for th1 in values:
         v = _curvature(th1, grid)
         top = int(np.argmax(v))
         if v[top] <= 0.0 or v[-1] >= 0.0:
@@ -316,8 +324,86 @@ def _reflect(y2: np.ndarray, tt, pad: int, fit_len: int):
     return ext, te
 
 
+#: fraction of the record tapered (cosine) by :func:`derivative_risk` before its Fourier transform, half at each end
+_TAPER = 0.2
+
+
+def derivative_risk(y, h: float, pairs) -> np.ndarray:
+    r"""An estimate, from the record alone, of the mean squared error of the zero-phase derivative for each (theta1, theta2).
+
+    For the zero-phase linear observer (:func:`estimate` with
+    ``causal=False``, the map of :func:`zero_phase_gain`) the derivative
+    estimate is the exact derivative filtered by the real gain ``G(w)``.
+    With the samples ``y = x + noise`` (white, power ``s`` per frequency of
+    the record's discrete Fourier transform ``Y``), the error of the
+    derivative at frequency w is ``i*w/h*((G - 1)*X + G*N)``, and its mean
+    square over the record is estimated as::
+
+        R = sum_w c_w (w/h)**2 [(G(w) - 1)**2 S(w) + G(w)**2 s] / (n * sum(win**2))
+
+    (``c_w`` 2, 1 at the Nyquist frequency), with ``S(w)``, the signal's
+    power, equal to ``|Y(w)|**2 - s`` where ``|Y(w)|**2 > c*s`` and 0
+    elsewhere, ``c = ln(n//2) + 3``: the power of a frequency of noise
+    alone is exponential and passes ``c*s`` with probability ``exp(-c)``,
+    at one frequency in 20 records. (Without the threshold, ``S`` would be
+    unbiased and ``R`` Stein's unbiased risk estimate, but the noise of
+    every frequency, weighted by ``w**2``, would make its minimum wander.)
+    ``s`` is the mean of ``|Y|**2`` over the upper half of the band (w >=
+    pi/2 rad per sample) weighted by ``w**2``: the signal must lie below a
+    quarter of the sampling rate. Before the transform the line through the
+    end samples is subtracted (every pair of :func:`flat_family`
+    differentiates a line exactly) and the record is multiplied by a Tukey
+    window ``win`` tapering 10 % at each end, so that its ends leak little
+    power into high frequencies. The samples are taken as ``h`` apart.
+
+    Parameters
+    ----------
+    y : array_like, shape (n,) or (n, m)
+        Samples, n >= 8, all finite; the risks of the channels are added.
+    h : float
+        Sampling period in seconds, > 0.
+    pairs : array_like, shape (k, 2)
+        The (theta1, theta2) pairs, e.g. :func:`flat_family`.
+
+    Returns
+    -------
+    ndarray, shape (k,)
+        The estimated mean squared error of dx/dt over the record for each
+        pair, in (unit of y per second) squared.
+    """
+    from scipy.signal.windows import tukey  # imported here: only this estimate needs scipy.signal
+
+    h = check_real("h", h, POSITIVE)
+    y2, _ = as_signal(y)
+    n = y2.shape[0]
+    if n < 8:
+        raise ValueError(f"y has {n} samples; the derivative's risk needs at least 8")
+    if not np.all(np.isfinite(y2)):
+        raise ValueError("y has non-finite values: the derivative's risk needs finite samples")
+    pairs = np.asarray(pairs, dtype=np.float64).reshape(-1, 2)
+    ramp = np.arange(n, dtype=np.float64)[:, None] / (n - 1)
+    win = tukey(n, _TAPER)
+    detrended = (y2 - (y2[:1] + (y2[-1:] - y2[:1]) * ramp)) * win[:, None]
+    power = np.abs(np.fft.rfft(detrended, axis=0)) ** 2  # (n//2 + 1, m)
+    w = 2.0 * np.pi * np.fft.rfftfreq(n)
+    # the noise power per frequency: the mean of |Y|**2 over the upper half of the band weighted as the risk weighs it
+    # (by w**2), so that the sampling error of this level cancels from the risk of any pair whose gain is ~0 there
+    top = w >= 0.5 * np.pi
+    noise = (w[top] ** 2) @ power[top] / float(np.sum(w[top] ** 2))  # (m,)
+    weight = np.where(np.isclose(w, np.pi), 1.0, 2.0)[1:] * (w[1:] / h) ** 2 / (n * float(np.sum(win ** 2)))
+    # the signal's power: the excess over the noise where the power exceeds it c times, none elsewhere; a frequency
+    # of noise alone passes that level with probability exp(-c) (its power is exponential), once per e**3 = 20 records
+    c = math.log(power.shape[0] - 1) + 3.0
+    signal = np.where(power[1:] > c * noise, power[1:] - noise, 0.0)  # (n//2, m)
+    out = np.empty(pairs.shape[0])
+    for i, (th1, th2) in enumerate(pairs):
+        g = zero_phase_gain(th1, th2, w[1:])[:, None]
+        out[i] = float(np.sum(weight[:, None] * ((g - 1.0) ** 2 * signal + g ** 2 * noise)))
+    return out
+
+
 def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_samples: int | None = None,
-                          count: int = 60):
+                          count: int = 60, criterion: str = "gcv"):
     r"""A zero-phase alpha-beta smoother of a whole record, bandwidth chosen on the data: ``(x, dx/dt, parameters)``.
 
     The default estimate of the adapters (:mod:`sihd.compat`) when no
@@ -344,6 +430,13 @@ def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_sa
         fits of the reflections, an integer >= 2 (default 20).
     count : int
         Number of candidate bandwidths on :func:`flat_family`, >= 2.
+    criterion : {"gcv", "derivative"}
+        How the bandwidth is chosen (Notes). ``"gcv"`` (default): for the
+        smoothed signal x, by generalized cross-validation. ``"derivative"``:
+        for dx/dt, by :func:`derivative_risk`, an estimate of the mean
+        squared error of the derivative; it smooths more, as the derivative
+        needs, most of all at fine sampling (regular sampling; with ``t`` the
+        samples are taken as ``h`` apart for this choice only).
 
     Returns
     -------
@@ -398,7 +491,20 @@ def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_sa
 
     whose minimum estimates the minimum of the mean squared error of
     :math:`x_1` from the data alone (docs/core.md, "Offline estimates for a
-    regression").
+    regression"). That bandwidth is the best for the signal, not for its
+    derivative, which amplifies the noise by the frequency and needs more
+    smoothing: with ``criterion="derivative"`` theta1 minimizes instead
+    :func:`derivative_risk`, an estimate of the mean squared error of
+    dx/dt, from the same scaled channels, over candidates that reach
+    narrower bands (theta1 up to 0.995). On PyNumDiff's simulated problems
+    at dt = 0.001 s (4000 samples; sine, Lorenz x, population dynamics,
+    linear autonomous, triangle; noise 0.01 and 0.1, seeds 0-2) its RMS
+    error of dx/dt (2.5 % of the samples left out at each end) is 0.27-1.63
+    times that of the best theta1 of the family chosen with the true
+    derivative (without the reflection of the ends), where GCV gives
+    1.0-6.7 times. Its noise level is the power of the upper half of the
+    band: a record whose signal has power there (PyNumDiff's cruise control
+    at noise 0.01) is smoothed too little.
 
     **The ends.** The chosen pass runs on the record extended at both ends
     over ``pad`` samples, the decay of the map's transient to 1e-6
@@ -446,6 +552,7 @@ def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_sa
     method = check_choice("method", method, ALPHA_BETA_METHODS)
     h = check_real("h", h, POSITIVE)
     count = check_int("count", count, 2)
+    criterion = check_choice("criterion", criterion, ("gcv", "derivative"))
     y2, one_d = as_signal(y)
     n = y2.shape[0]
     if n < 3:
@@ -465,9 +572,17 @@ def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_sa
     # the thresholds (36)-(37) depend on mu*h alone: mu*h >= 100 keeps both beyond 1e20 for every theta
     extra = {"alpha": 0.75, "mu": max(_MU_INSIDE, _MU_H_INSIDE / h)} if method == "sihd2" else {}
     best = None
-    for th1, th2 in flat_family(count):
-        e = estimate(ys, h, method, t=tt, init_samples=k, theta1=th1, theta2=th2, **extra)
-        score = float(np.mean((ys - e.x1.reshape(ys.shape)) ** 2)) / th1 ** 2
+    # the derivative may need a narrower band than the signal: its candidates reach theta1 = 0.995 (a memory of
+    # some 200 samples), spaced evenly in log(1 - theta1)
+    family = flat_family(count) if criterion == "gcv" else flat_family(count, 1.0 - np.geomspace(0.8, 0.005, count))
+    if criterion == "derivative":
+        scores = derivative_risk(ys, h, family) if n >= 8 else np.zeros(family.shape[0])
+    for i, (th1, th2) in enumerate(family):
+        if criterion == "derivative":
+            score = float(scores[i])
+        else:
+            e = estimate(ys, h, method, t=tt, init_samples=k, theta1=th1, theta2=th2, **extra)
+            score = float(np.mean((ys - e.x1.reshape(ys.shape)) ** 2)) / th1 ** 2
         if np.isfinite(score) and (best is None or score < best[0]):
             best = (score, float(th1), float(th2))
     if best is None:

@@ -1,0 +1,102 @@
+"""The offline estimates: the bandwidth of the zero-phase alpha-beta smoother chosen for the derivative."""
+
+import numpy as np
+import pytest
+
+from sihd import offline as so
+
+H = 1e-3
+
+
+def _sine(n, sigma, seed=0):
+    """A sum of two sines (1 and 1.7 Hz) sampled at H with white noise, and its derivative."""
+    t = np.arange(n) * H
+    x = 0.5 * (np.sin(2 * np.pi * t) + np.sin(2 * np.pi * 1.7 * t))
+    dx = 0.5 * (2 * np.pi * np.cos(2 * np.pi * t) + 2 * np.pi * 1.7 * np.cos(2 * np.pi * 1.7 * t))
+    return x + sigma * np.random.default_rng(seed).standard_normal(n), dx
+
+
+def test_risk_of_a_line_is_zero():
+    # every pair differentiates a line exactly, and the line through the end samples is all there is: no power
+    # left at any frequency, no noise, no error
+    t = np.arange(500) * H
+    risk = so.derivative_risk(3.0 + 2.0 * t, H, so.flat_family(60))
+    assert risk.shape == (60,)
+    np.testing.assert_allclose(risk, 0.0, rtol=0, atol=1e-20 * 2.0 ** 2)
+
+
+def test_risk_on_noise_falls_with_smoothing():
+    # on white noise (no signal) the error is the noise through the derivative's gain: the lightest smoothing has the
+    # largest, by far, and the estimate says so (its error is that of the noise level, common to every pair)
+    y = 0.3 * np.random.default_rng(7).standard_normal(4096)
+    pairs = so.flat_family(60)
+    risk = so.derivative_risk(y, H, pairs)
+    true = [float(np.mean(so.estimate(y, H, "linear_observer", causal=False, theta1=a, theta2=b).x2[200:-200] ** 2))
+            for a, b in pairs[[0, -1]]]
+    assert true[0] > 100.0 * true[1]
+    # the noise level is the median of 1024 exponential powers over ln 2: relative error 1.44/sqrt(1024) = 4.5 % at one
+    # standard deviation, which enters the difference twice (G ~ 1 over most of the band of the lightest pair): 3 sigma
+    assert abs((risk[0] - risk[-1]) / (true[0] - true[1]) - 1.0) < 3 * 2 * 1.44 / np.sqrt(1024)
+    assert int(np.argmin(risk)) >= 40
+
+
+def test_risk_adds_the_channels_and_scales_with_h():
+    y = _sine(2000, 0.01)[0]
+    pairs = so.flat_family(12)
+    one = so.derivative_risk(y, H, pairs)
+    np.testing.assert_allclose(so.derivative_risk(np.c_[y, y], H, pairs), 2.0 * one, rtol=1e-12)
+    np.testing.assert_allclose(so.derivative_risk(y, 2 * H, pairs), one / 4.0, rtol=1e-12)
+
+
+def test_derivative_criterion_smooths_for_the_derivative_at_fine_sampling():
+    # 4000 samples at 1 ms: GCV chooses the bandwidth of the signal, too light for its derivative
+    y, dx = _sine(4000, 0.01)
+    inner = slice(100, -100)
+    errors = {}
+    for criterion in ("gcv", "derivative"):
+        _, d, p = so.zero_phase_alpha_beta(y, H, criterion=criterion)
+        errors[criterion] = float(np.sqrt(np.mean((d - dx)[inner] ** 2)))
+        errors[criterion + "_theta1"] = p["theta1"]
+    best = min(float(np.sqrt(np.mean((so.estimate(y, H, "linear_observer", causal=False, theta1=a, theta2=b).x2
+                                        - dx)[inner] ** 2)))
+               for a, b in so.flat_family(60))
+    assert errors["derivative_theta1"] > errors["gcv_theta1"]
+    assert errors["derivative"] < 0.5 * errors["gcv"]
+    assert errors["derivative"] < 1.3 * best
+
+
+def test_derivative_criterion_keeps_the_exactness_for_quadratics():
+    t = np.arange(300) * 0.01
+    _, dx, p = so.zero_phase_alpha_beta(1.0 + 2.0 * t + 3.0 * t ** 2, 0.01, criterion="derivative")
+    np.testing.assert_allclose(dx, 2.0 + 6.0 * t, rtol=0, atol=1e-6)
+    assert sorted(p) == ["alpha", "mu", "theta1", "theta2"]
+
+
+def test_options_are_checked():
+    y = _sine(100, 0.01)[0]
+    with pytest.raises(ValueError, match="criterion='aic' is not allowed"):
+        so.zero_phase_alpha_beta(y, H, criterion="aic")
+    with pytest.raises(ValueError, match="y has 5 samples; the derivative's risk needs at least 8"):
+        so.derivative_risk(y[:5], H, so.flat_family(4))
+    bad = y.copy()
+    bad[3] = np.nan
+    with pytest.raises(ValueError, match="non-finite"):
+        so.derivative_risk(bad, H, so.flat_family(4))
+
+
+def test_flat_family_at_given_theta1_is_flat():
+    # the curvature c2 of the zero-phase gain vanishes on every row, up to 0.995 (where the band is some 200 samples)
+    want = 1.0 - np.geomspace(0.8, 0.005, 25)
+    fam = so.flat_family(25, want)
+    np.testing.assert_array_equal(fam[:, 0], np.sort(want))
+    w = 1e-3
+    band = 1.0 / (1.0 - fam[:, 0])  # the memory in samples; w * band <= 0.2
+    # G(w) = 1 + c2 w**2 + c4 w**4 + ...: on the curve c2 = 0, so 1 - G is below (w * band)**2 by far (the c4 term
+    # and the rounding of G near 1, 1e-14); a theta2 off the curve by 1 % of 1 - theta2 keeps a c2 of 0.0065 band**2
+    # or more
+    gain = so.zero_phase_gain(fam[:, 0], fam[:, 1], w)
+    assert np.all(np.abs(gain - 1.0) <= 1e-6 * (w * band) ** 2 + 1e-14)
+    off = so.zero_phase_gain(fam[:, 0], fam[:, 1] - 0.01 * (1.0 - fam[:, 1]), w)
+    assert np.all(np.abs(off - 1.0) >= 5e-3 * (w * band) ** 2)
+    with pytest.raises(ValueError, match=r"theta1=\[1.2\] must hold values in \(0, 1\)"):
+        so.flat_family(4, [1.2])
