@@ -12,7 +12,7 @@ import pytest
 import sihd
 from sihd.tuning import criteria as C
 from sihd.signals import servo
-from sihd.tuning import SSEObjective, tune
+from sihd.tuning import SSEObjective, choose_window, tune
 
 #: the folder of the servo recordings, as $SIHD_SERVO_DIR names it (None when unset; the servo test then skips)
 SERVO = servo.default_folder()
@@ -114,7 +114,9 @@ def test_tune_reference_none_uses_criterion():
     t = np.arange(1500) * h
     y = np.sin(2 * np.pi * 2 * t) + 1e-3 * np.random.default_rng(0).standard_normal(t.size)
     r = tune("sihd2", y, h, reference=None, options=dict(maxiter=3, popsize=5))
-    obj = C.reference_free_objective("sihd2", y, h)
+    # the window chosen from the signal (longer than the default 10 on this oversampled sine), no kink left out
+    assert r.window == choose_window(y, h) > C.WINDOW_DEFAULT and r.excluded == 0 and r.start == y.size // 10
+    obj = C.reference_free_objective("sihd2", y, h, window=r.window)
     # the same objective on the same record and parameters: the same bits
     assert r.score == float(obj.score_population([r.params])[0])
 
@@ -127,7 +129,8 @@ def _sse(method, params, y, h, ref):
 
 
 def _ratio(method, y, h, ref, maxiter=60, popsize=16, detail=False):
-    r_ref = tune(method, y, h, reference=ref, options=dict(maxiter=maxiter, popsize=popsize))
+    # tuned against the reference on the samples the bar scores, the second half (_sse)
+    r_ref = tune(method, y, h, reference=ref, start=len(y) // 2, options=dict(maxiter=maxiter, popsize=popsize))
     r_free = tune(method, y, h, reference=None, options=dict(maxiter=maxiter, popsize=popsize))
     s_ref = _sse(method, r_ref.params, y, h, ref)
     s_free = _sse(method, r_free.params, y, h, ref)

@@ -9,7 +9,8 @@ from sihd.cli import main
 from sihd.io import write_table
 from sihd.signals.rc import rc_experiment
 from sihd.tuning import TuneResult, choose_window, tune, tune_reference_free
-from sihd.tuning.reference_free import REFERENCE_FREE_METHODS
+from sihd.tuning import DEOptions, default_tuning
+from sihd.tuning.reference_free import REFERENCE_FREE_METHODS, REFERENCE_FREE_OPTIONS, reference_free_options
 
 
 def oversampled(n=60_000, h=1e-4, noise=1e-3):
@@ -31,7 +32,7 @@ def test_window_is_short_on_a_fast_signal_and_long_on_an_oversampled_one():
 
 def test_reference_free_on_an_oversampled_sine_is_close_to_reference_tuning():
     y, h, ref = oversampled()
-    r_ref = tune("sihd2", y, h, reference=ref, options=dict(maxiter=40, popsize=12))
+    r_ref = tune("sihd2", y, h, reference=ref, start=y.size // 2, options=dict(maxiter=40, popsize=12))
     r = tune_reference_free(y, h, "sihd2")
     assert isinstance(r, TuneResult) and r.method == "sihd2" and r.window >= 160 and r.elapsed > 0
     true = {k: metrics.sse(sihd.make("sihd2", h, **x.params).process(y).x2, ref) for k, x in (("ref", r_ref), ("rf", r))}
@@ -40,11 +41,11 @@ def test_reference_free_on_an_oversampled_sine_is_close_to_reference_tuning():
 
 def test_reference_free_chooses_the_method_of_least_criterion():
     e = rc_experiment(2e-3, seed=0)
-    r = tune_reference_free(e.v_c, 2e-3, maxiter=6, popsize=5)
+    r = tune_reference_free(e.v_c, 2e-3, options=dict(maxiter=6, popsize=5))
     assert r.method in REFERENCE_FREE_METHODS and r.window == 10
     scores = {}
     for m in REFERENCE_FREE_METHODS:
-        scores[m] = tune_reference_free(e.v_c, 2e-3, m, maxiter=6, popsize=5).score
+        scores[m] = tune_reference_free(e.v_c, 2e-3, m, options=dict(maxiter=6, popsize=5)).score
     assert r.score == min(scores.values())
     assert any(n.startswith("criterion window") for n in r.notes)
     with pytest.raises(ValueError, match="method="):
@@ -69,7 +70,7 @@ def test_reference_free_leaves_out_the_kinks_of_a_square_wave_response():
     from test_tuning_robust import rc_square
 
     y, h, dv = rc_square(tau_samples=20.0, noise=2e-3, half_period=400, n=8000)
-    r = tune_reference_free(y, h, "sihd2", window=10, maxiter=15, popsize=6)
+    r = tune_reference_free(y, h, "sihd2", window=10, options=dict(maxiter=15, popsize=6))
     # the slope of the RC voltage jumps at samples 401, 801, ... (the input switches at 400, 800, ...): 10 + 5
     # samples before and 5 after each are left out, counted over the scored samples n // 10 .. n - window - 1
     n, m = 8000, 8000 - 10
@@ -78,7 +79,7 @@ def test_reference_free_leaves_out_the_kinks_of_a_square_wave_response():
         out[k - 15: k + 6] = True
     assert r.excluded == int(out[n // 10: m].sum())
     assert r.excluded_fraction == r.excluded / (m - n // 10)  # one division of the same integers
-    r0 = tune_reference_free(y, h, "sihd2", window=10, maxiter=15, popsize=6, exclude_edges=None)
+    r0 = tune_reference_free(y, h, "sihd2", window=10, options=dict(maxiter=15, popsize=6), exclude_edges=None)
     assert r0.excluded == 0
     # scored between the edges, the estimate tuned without them is the better one there
     from sihd.tuning.objectives import edge_weights
@@ -89,4 +90,106 @@ def test_reference_free_leaves_out_the_kinks_of_a_square_wave_response():
     assert err["masked"] < err["plain"]
     # a smooth signal has no kink
     ys, hs, _ = oversampled(n=20_000)
-    assert tune_reference_free(ys, hs, "sihd1", window=10, maxiter=3, popsize=4).excluded == 0
+    assert tune_reference_free(ys, hs, "sihd1", window=10, options=dict(maxiter=3, popsize=4)).excluded == 0
+
+
+def test_tune_without_reference_is_the_default_tuning_of_sihd_differentiate():
+    """sihd.tune(method, y, h) takes the path of default_tuning (sihd differentiate without parameters): the same
+    window chosen from the signal, the same search, the same parameters."""
+    h = 1e-3
+    t = np.arange(400) * h
+    y = np.sin(2 * np.pi * 2 * t) + 0.02 * np.random.default_rng(1).standard_normal(t.size)
+    r = tune("sihd2", y, h)
+    method, params, info = default_tuning("sihd2", y, h)
+    assert method == r.method == "sihd2"
+    assert params == r.params
+    assert f"window {r.window} samples chosen from the signal" in info["criterion"]
+    assert info["score"] == r.score
+
+
+def test_tune_without_reference_leaves_out_the_kinks_as_tune_reference_free():
+    from test_tuning_robust import rc_square
+
+    y, h, _ = rc_square(tau_samples=20.0, noise=2e-3, half_period=400, n=4000)
+    opts = dict(maxiter=4, popsize=4)
+    a = tune("sihd2", y, h, options=opts)
+    b = tune_reference_free(y, h, "sihd2", options=opts)
+    assert a.excluded > 0 and a.excluded == b.excluded and a.window == b.window == choose_window(y, h)
+    assert a.params == b.params and a.score == b.score and a.start == b.start == y.size // 10
+
+
+def test_reference_free_options():
+    assert reference_free_options(None) is REFERENCE_FREE_OPTIONS
+    assert (REFERENCE_FREE_OPTIONS.maxiter, REFERENCE_FREE_OPTIONS.popsize, REFERENCE_FREE_OPTIONS.seed) == (40, 12, 0)
+    # a dict replaces fields of the reference-free search, an instance is taken as it is
+    assert reference_free_options({"seed": 3}) == DEOptions(maxiter=40, popsize=12, seed=3)
+    o = DEOptions(maxiter=2)
+    assert reference_free_options(o) is o
+    with pytest.raises(TypeError, match=r"options has unknown key\(s\) \['maxiters'\]"):
+        tune_reference_free(np.zeros(200), 1e-3, "sihd2", options={"maxiters": 3})
+    with pytest.raises(TypeError, match=r"maxiter=2.5 \(float\) is not an integer"):
+        tune_reference_free(np.zeros(200), 1e-3, "sihd2", options={"maxiter": 2.5})
+    with pytest.raises(TypeError, match=r"options must be a DEOptions"):
+        tune_reference_free(np.zeros(200), 1e-3, "sihd2", options=[3])
+    with pytest.raises(TypeError, match="maxiter"):
+        tune_reference_free(np.zeros(200), 1e-3, "sihd2", maxiter=3)  # the search is given by options= only
+
+
+def test_space_is_one_methods():
+    y, h, _ = oversampled(n=2000)
+    sp = sihd.tuning.get_space("sihd2").with_fixed(alpha=0.8, theta2=0.5)
+    r = tune_reference_free(y, h, "sihd2", space=sp, options=dict(maxiter=3, popsize=4))
+    assert r.params["alpha"] == 0.8 and r.params["theta2"] == 0.5 and r.space.names == ("mu", "theta1")
+    with pytest.raises(ValueError, match="space= is one method's search space: give method= with it"):
+        tune_reference_free(y, h, space=sp)
+
+
+def _cli_record(tmp_path, n=1500):
+    h = 1e-3
+    t = np.arange(n) * h
+    y = np.sin(2 * np.pi * 2 * t) + 0.01 * np.random.default_rng(0).standard_normal(n)
+    ref = 4 * np.pi * np.cos(4 * np.pi * t)
+    src = str(tmp_path / "s.csv")
+    write_table(src, {"y": y, "dy": ref})
+    return src, y, h, ref
+
+
+def test_cli_tune_without_method_is_the_best_of_sihd2_3_4(tmp_path, capsys):
+    from sihd.params_io import load_params
+
+    src, y, h, ref = _cli_record(tmp_path)
+    fast = ["--maxiter", "4", "--popsize", "4"]
+    opts = dict(maxiter=4, popsize=4)
+    # without a reference: tune_reference_free's choice, by the criterion
+    assert main(["tune", src, "-c", "y", "--h", str(h), "-o", str(tmp_path / "a.toml"), *fast]) == 0
+    out = capsys.readouterr().out
+    want = tune_reference_free(y[:, None], h, options=opts)
+    method, params = load_params(str(tmp_path / "a.toml"))
+    assert method == want.method and {k: v for k, v in params.items() if k != "h"} == _as_file(want.params)
+    assert all(f"note: {m}: criterion " in out for m in REFERENCE_FREE_METHODS)
+    # with a reference: the least SSE against it, every sample scored
+    assert main(["tune", src, "-c", "y", "--h", str(h), "-r", "dy", "-o", str(tmp_path / "b.toml"), *fast]) == 0
+    out = capsys.readouterr().out
+    each = {m: tune(m, y[:, None], h, reference=ref[:, None], options=opts) for m in REFERENCE_FREE_METHODS}
+    best = min(each, key=lambda m: each[m].score)
+    method, params = load_params(str(tmp_path / "b.toml"))
+    assert method == best and {k: v for k, v in params.items() if k != "h"} == _as_file(each[best].params)
+    assert "note: the least SSE vs reference of " + ", ".join(f"{m} {each[m].score:.6g}" for m in each) in out
+    assert f"(samples 0..{y.size - 1})" in out
+
+
+def _as_file(params):
+    """Parameters as a TOML file gives them back (a tuple as a list)."""
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in params.items()}
+
+
+def test_cli_tune_without_method_refuses_one_methods_parameters(tmp_path, capsys):
+    src, y, h, ref = _cli_record(tmp_path, n=300)
+    for extra in (["--fix", "alpha=0.8"], ["--param", "theta1=0.5"]):
+        assert main(["tune", src, "-c", "y", "--h", str(h), "-o", str(tmp_path / "a.toml"), *extra]) == 2
+        err = capsys.readouterr().err
+        assert "are one method's: give --method with them" in err
+    assert main(["tune", src, "-c", "y", "--h", str(h), "-r", "dy", "--loss", "huber",
+                 "-o", str(tmp_path / "a.toml")]) == 2
+    assert "give --method or --huber-delta" in capsys.readouterr().err
+    assert not (tmp_path / "a.toml").exists()

@@ -159,14 +159,17 @@ def test_generic_path_for_a_non_kernel_differentiator(monkeypatch, rc_small):
         assert g == want
     # an out-of-range candidate scores +inf instead of raising
     assert math.isinf(obj.score_population(np.array([[20.0]]))[0])
-    r = tune("toy_backward", rec.v_c, rec.h, rec.reference, space=space, options=dict(maxiter=15, popsize=6))
-    # the SSE is quadratic in the gain: the exact minimizer is <d, ref> / <d, d> on the second half
     d = Backward(h=rec.h, gain=1.0).process(rec.v_c).x2
-    i0 = d.size // 2
-    g_star = float(np.dot(d[i0:], rec.reference[i0:]) / np.dot(d[i0:], d[i0:]))
-    # convergence, not rounding: 15 generations of 6 on this parabola end 3.1e-6 from its
-    # minimizer (measured, default seed); 1e-4 is a margin of thirty
-    assert r.params["gain"] == pytest.approx(g_star, rel=0, abs=1e-4)
+    # the default scores every sample; start=n // 2 the paper's second half
+    for start, i0 in ((None, 0), (d.size // 2, d.size // 2)):
+        r = tune("toy_backward", rec.v_c, rec.h, rec.reference, space=space, start=start,
+                 options=dict(maxiter=30, popsize=6))
+        assert r.start == i0
+        # the SSE is quadratic in the gain: the exact minimizer is <d, ref> / <d, d> on the scored samples
+        g_star = float(np.dot(d[i0:], rec.reference[i0:]) / np.dot(d[i0:], d[i0:]))
+        # convergence, not rounding: 30 generations of 6 on these parabolas end 2.0e-9 (every sample) and 1.3e-9
+        # (second half) from their minimizers (measured, default seed); 1e-6 is a margin of several hundred
+        assert r.params["gain"] == pytest.approx(g_star, rel=0, abs=1e-6)
 
 
 def test_tune_is_deterministic_and_reports_fixed_lambdas(rc_small):
@@ -176,14 +179,15 @@ def test_tune_is_deterministic_and_reports_fixed_lambdas(rc_small):
     assert a.params == b.params and a.score == b.score
     assert a.params["lambda1"] == 1e6 and a.params["lambda2"] == 1e6
     assert set(a.params) == {"alpha", "mu", "lambda1", "lambda2", "theta1", "theta2"}
-    # the score is the SSE of the returned parameters
+    # the score is the SSE of the returned parameters over every sample (the default start)
+    assert a.start == 0
     est = sihd.make("sihd2", rec.h, **a.params).process(rec.v_c).x2
     # the score is the population kernel's sum, in its own order (measured 2.5 eps apart)
-    assert metrics.sse(est, rec.reference) == pytest.approx(a.score, rel=_sum_rtol(est.size - est.size // 2), abs=0)
+    assert metrics.sse(est, rec.reference, start=0) == pytest.approx(a.score, rel=_sum_rtol(est.size), abs=0)
     # and better than the paper's h2 parameters on this record
     paper = dict(alpha=0.65, mu=99.9, theta1=0.75, theta2=0.73)
     est_p = sihd.make("sihd2", rec.h, **paper).process(rec.v_c).x2
-    assert a.score <= metrics.sse(est_p, rec.reference)
+    assert a.score <= metrics.sse(est_p, rec.reference, start=0)
 
 
 def test_fixed_parameters_are_not_searched(rc_small):
@@ -194,19 +198,24 @@ def test_fixed_parameters_are_not_searched(rc_small):
     assert r.space.names == ("mu", "theta1")
 
 
-def test_reference_free_path_calls_criteria(monkeypatch, rc_small):
+def test_reference_free_path_is_tune_reference_free(monkeypatch, rc_small):
+    """Without a reference, tune() is tune_reference_free with the method: every argument passed on."""
+    from sihd.tuning import reference_free
+
     seen = {}
 
-    def reference_free_objective(method, y, h, space=None, fixed=None):
-        seen.update(method=method, h=h, fixed=fixed)
-        return Quadratic()
+    def spy(y, h, method=None, **kw):
+        seen.update(y=y, h=h, method=method, **kw)
+        return "result"
 
-    fake = types.ModuleType("sihd.tuning.criteria")
-    fake.reference_free_objective = reference_free_objective
-    monkeypatch.setattr(sihd.tuning.optimizer, "criteria", fake)
-    r = tune("sihd2", rc_small.v_c, rc_small.h, None, fixed={"alpha": 0.8}, options=dict(maxiter=5, popsize=5))
-    assert seen == {"method": "sihd2", "h": rc_small.h, "fixed": {"alpha": 0.8}}
-    assert set(r.params) >= {"x", "y"}
+    monkeypatch.setattr(reference_free, "tune_reference_free", spy)
+    sp = get_space("sihd2").with_fixed(theta2=0.5)
+    opts = dict(maxiter=5, popsize=5)
+    assert tune("sihd2", rc_small.v_c, rc_small.h, None, fixed={"alpha": 0.8}, space=sp, start=7,
+                options=opts, progress=False) == "result"
+    assert seen.pop("y") is rc_small.v_c
+    assert seen == {"h": rc_small.h, "method": "sihd2", "options": opts, "start": 7, "progress": False,
+                    "fixed": {"alpha": 0.8}, "space": sp}
 
 
 def test_spaces_are_admissible_for_their_classes():
@@ -390,14 +399,17 @@ def test_start_reaches_the_reference_free_criterion(sine, monkeypatch):
     with pytest.raises(TypeError, match=r"start=2.5 \(float\) is not an integer"):
         criteria.ReferenceFreeObjective("sihd2", y, h, start=2.5)
     r = tune("sihd2", y, h, start=150, **FAST)
+    # this short sine has no kink, and 10 samples is the window chosen for it: the plain criterion
     want = tune("sihd2", y, h, objective=criteria.reference_free_objective("sihd2", y, h, start=150), **FAST)
     default = tune("sihd2", y, h, **FAST)
+    assert r.window == 10 and r.excluded == 0 and r.start == 150 and default.start == y.size // 10
     assert r.score == want.score and r.params == want.params and r.score != default.score
     seen = {}
 
-    def spy(method, y, h, space=None, fixed=None, start=None):
+    def spy(method, y, h, space=None, fixed=None, start=None, window=None, degree=None):
         seen["start"] = start
-        return Quadratic()
+        return criteria.ReferenceFreeObjective(method, y, h, window=window, degree=degree, start=start,
+                                               space=space, fixed=fixed)
 
     monkeypatch.setattr(criteria, "reference_free_objective", spy)
     tune("sihd2", y, h, start=np.int32(7), **FAST)

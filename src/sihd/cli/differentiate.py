@@ -12,8 +12,11 @@ CSV from standard input or writes it to standard output. Several columns are
 differentiated as independent channels of one differentiator.
 
 Parameters: ``--params FILE`` and ``--param K=V`` give them. Without either,
-the method (sihd2 unless ``--method``) is tuned on the file itself with the
-reference-free criterion of :mod:`sihd.tuning.criteria`; the command says which
+the method of ``--method`` (without it each of sihd2, sihd3 and sihd4, the one
+of least criterion kept; ``sihd tune`` without ``--method`` makes the same
+choice) is tuned on the file itself with the reference-free criterion of
+:mod:`sihd.tuning.criteria` (:func:`sihd.tuning.default_tuning`, as
+``sihd.tune(method, y, h)`` without a reference); the command says which
 parameters it chose and writes them beside the output as
 ``<output stem>.params.toml`` (the format ``sihd tune`` writes), so that the
 run can be repeated with ``--params``. ``--raw`` skips the tuning and uses

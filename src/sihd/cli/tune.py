@@ -1,15 +1,21 @@
 """Tune a method's parameters on a file, with or without a reference derivative.
 
     sihd tune IN --column NAME (--h H | --time-column T) [--reference COLUMN]
-        --method M -o params.toml [--plot FILE.png] [--force] [--quiet]
+        [--method M] -o params.toml [--plot FILE.png] [--force] [--quiet]
 
 With ``--reference`` the SSE of the derivative estimate against that column
-(second half of the record, the paper's footnote 2) is minimized; without
-it, the reference-free criterion of :mod:`sihd.tuning.criteria`. Several
-``--column`` are tuned together as records of the same signal (one
-``--reference`` per column, in the same order). The result is written as a
-TOML parameter file (``h`` included) that ``sihd differentiate --params`` and
-``sihd export-c --params`` read.
+is minimized over the whole record, the start-up transient included
+(``--start N`` scores from sample N instead; ``--start`` n//2 is the paper's
+second half, footnote 2); without it, the reference-free criterion of
+:mod:`sihd.tuning.criteria`, its window chosen from the signal and the samples
+around kinks of the signal left out (as ``sihd differentiate`` tunes a file
+given without parameters). Without ``--method`` (nor a method in ``--params``)
+sihd2, sihd3 and sihd4 are each tuned and the one of least score is written:
+least reference-free criterion, or least SSE against ``--reference``, as
+``sihd differentiate`` chooses. Several ``--column`` are tuned together as
+records of the same signal (one ``--reference`` per column, in the same
+order). The result is written as a TOML parameter file (``h`` included) that
+``sihd differentiate --params`` and ``sihd export-c --params`` read.
 """
 
 from __future__ import annotations
@@ -22,16 +28,22 @@ import numpy as np
 from ..errors import InputError
 from ..methods import make
 from ..metrics import finite_rms
-from ..params_io import dump_params
+from ..params_io import dump_params, load_params
 from ..tuning import criteria
-from ..tuning import DEOptions, Scoring, get_space, tune
-from ..tuning.reference_free import choose_window, tune_reference_free
+from ..tuning import Scoring, get_space, tune
+from ..tuning.reference_free import REFERENCE_FREE_METHODS, choose_window, tune_reference_free
 from ._common import (add_common, check_output, complete_records, load_signal, parse_kv, resolve_method, sampling_for,
                       write_figure)
 
 
+_EPILOG = ("without --method (nor a method in --params): sihd2, sihd3 and sihd4 are each tuned and the one of "
+           "least score is written: least reference-free criterion, or with --reference least SSE against it "
+           "(the choice sihd differentiate makes on a file given without parameters)")
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_common(parser)
+    parser.epilog = _EPILOG
     parser.add_argument("--reference", "-r", action="append", default=[], metavar="COLUMN",
                         help="column holding the reference derivative (one per --column)")
     parser.add_argument("--output", "-o", required=True, metavar="FILE.toml", help="parameter file to write")
@@ -41,10 +53,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "column present, gaps filled by interpolation")
     parser.add_argument("--fix", action="append", default=[], metavar="K=V",
                         help="hold a searched parameter fixed, e.g. --fix alpha=0.75 (repeatable)")
-    parser.add_argument("--maxiter", type=int, default=60, help="generations of differential evolution (60)")
-    parser.add_argument("--popsize", type=int, default=16, help="population size per searched parameter (16)")
+    parser.add_argument("--maxiter", type=int, default=None,
+                        help="generations of differential evolution (60 with --reference, 40 without)")
+    parser.add_argument("--popsize", type=int, default=None,
+                        help="population size per searched parameter (16 with --reference, 12 without)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the optimizer (0)")
-    parser.add_argument("--start", type=int, help="first scored sample (default n//2 with a reference, n//10 without)")
+    parser.add_argument("--start", type=int,
+                        help="first scored sample (default: with a reference 0, the whole record, the start-up "
+                             "included; n//2 is the paper's protocol, the second half; without a reference n//10)")
     parser.add_argument("--window", type=int, default=None,
                         help="reference-free criterion: future samples per polynomial fit (default: chosen from "
                              "the signal, the window of least estimated proxy noise plus bias, 10 or more)")
@@ -74,25 +90,30 @@ def _tuning_h(t, h, label, quiet=False) -> float:
 
 
 def run(args) -> int:
+    methods = _candidates(args)
     method, given = resolve_method(args)
     columns = list(args.column)
     refs = list(args.reference)
     _check_args(args, columns, refs)
-    y, t, h, fixed, table, label = _load(args, method, given, columns, refs)
+    if len(methods) > 1 and refs and args.loss == "huber" and args.huber_delta is None:
+        raise InputError("--loss huber without --huber-delta sets each method's threshold from its own errors, so "
+                         "the losses of sihd2, sihd3 and sihd4 do not compare: give --method or --huber-delta")
+    y, t, h, fixed, table, label = _load(args, methods, given, columns, refs)
     progress = None if not args.quiet else False
     if refs:
         ref = np.column_stack([table[r] for r in refs])
-        res, crit_name = _tune_against(args, method, y, h, ref, fixed, table, label, progress)
+        res, crit_name = _tune_against(args, methods, y, h, ref, fixed, table, label, progress)
     else:
         ref = None
-        res, objective = _tune_free(args, method, y, h, fixed, progress)
+        res, objective = _tune_free(args, methods, y, h, fixed, progress)
         crit_name = "reference-free criterion"
+    method = res.method
     est = make(method, h, **res.params).process(y)
     comment = (f"written by sihd tune: {method} on {label} column(s) {', '.join(columns)}\n"
                f"{crit_name} = {res.score!r}; seed {res.seed}, {res.nit} generations, {res.nfev} candidates"
                + (f"\nexcluded {res.excluded} scored samples ({100 * res.excluded_fraction:.3g}%)" if res.excluded else ""))
     dump_params(args.output, method, {"h": h, **res.params}, force=args.force, comment=comment)
-    quality = _quality_against(args, est, ref) if refs else _quality_free(args, res, y, objective)
+    quality = _quality_against(args, res, est, ref) if refs else _quality_free(args, res, y, objective)
     if not args.quiet:
         _report(args, method, h, res, crit_name, quality, bool(refs))
     if args.plot:
@@ -128,7 +149,23 @@ def _check_args(args, columns, refs) -> None:
         raise InputError("--huber-delta sets the Huber loss: give --loss huber with it")
 
 
-def _load(args, method, given, columns, refs):
+def _candidates(args) -> tuple:
+    """The methods to tune: the one of ``--method`` or of the ``--params`` file, else sihd2, sihd3 and sihd4
+    (InputError when parameters to hold fixed are given without a method: they are one method's)."""
+    if args.method:
+        return (args.method,)
+    if getattr(args, "params", None):
+        method, _ = load_params(args.params)
+        if method is not None:
+            return (method,)
+    held = sorted({k for k in parse_kv(args.param) if k != "h"} | set(parse_kv(args.fix, "--fix")))
+    if held:
+        raise InputError(f"parameter(s) {held} are one method's: give --method with them (without it sihd2, "
+                         "sihd3 and sihd4 are each tuned)")
+    return tuple(REFERENCE_FREE_METHODS)
+
+
+def _load(args, methods, given, columns, refs):
     """The records to tune on: ``(y, t, h, fixed, table, label)``, ``y`` of shape (n, columns)."""
     wcol = [args.weight_column] if args.weight_column is not None else []
     table, t, h = load_signal(args, columns, refs + wcol)
@@ -145,17 +182,26 @@ def _load(args, method, given, columns, refs):
     n = y.shape[0]
     if n < 20:
         raise InputError(f"{label}: {n} samples are too few to tune (need at least 20)")
-    space = get_space(method)
-    allowed = set(space.names) | set(space.fixed)
-    unknown = sorted(set(fixed) - allowed)
-    if unknown:
-        raise InputError(f"parameter(s) {unknown} can be neither searched nor fixed for {method!r} "
-                         f"(searched: {sorted(space.names)}, fixed: {sorted(space.fixed)})")
+    for method in methods:
+        space = get_space(method)
+        allowed = set(space.names) | set(space.fixed)
+        unknown = sorted(set(fixed) - allowed)
+        if unknown:
+            raise InputError(f"parameter(s) {unknown} can be neither searched nor fixed for {method!r} "
+                             f"(searched: {sorted(space.names)}, fixed: {sorted(space.fixed)})")
     return y, t, h, fixed, table, label
 
 
-def _tune_against(args, method, y, h, ref, fixed, table, label, progress):
-    """Tune against the reference columns ``ref``: ``(result, name of what was minimized)``."""
+def _options(args) -> dict:
+    """The search options given on the command line (the others are the tuner's defaults: with a reference
+    those of DEOptions, without the reference-free tuning's)."""
+    return {k: v for k, v in (("maxiter", args.maxiter), ("popsize", args.popsize), ("seed", args.seed))
+            if v is not None}
+
+
+def _tune_against(args, methods, y, h, ref, fixed, table, label, progress):
+    """Tune each of ``methods`` against the reference columns ``ref``: ``(result of least score, name of what
+    was minimized)``."""
     weights = None
     if args.weight_column is not None:
         wv = table[args.weight_column]
@@ -164,40 +210,47 @@ def _tune_against(args, method, y, h, ref, fixed, table, label, progress):
             raise InputError(f"{label}: column {args.weight_column!r}, row {int(bad[0]) + 1}: weight "
                              f"{float(wv[bad[0]])!r} is out of range: weights must be finite and >= 0")
         weights = np.repeat(wv[:, None], y.shape[1], axis=1)
+    results = []
     try:
-        options = DEOptions(maxiter=args.maxiter, popsize=args.popsize, seed=args.seed)
         scoring = Scoring(exclude_edges=args.exclude_edges, loss=args.loss, huber_delta=args.huber_delta,
                           amplitudes=(0.5, 1.0, 2.0) if args.amplitude_robust else None)
-        res = tune(method, y, h, reference=ref, weights=weights, fixed=fixed or None, start=args.start,
-                   scoring=scoring, options=options, progress=progress)
+        for m in methods:
+            results.append(tune(m, y, h, reference=ref, weights=weights, fixed=fixed or None, start=args.start,
+                                scoring=scoring, options=_options(args), progress=progress))
     except ValueError as exc:
         if "weights" in str(exc):
             raise InputError(f"{label}: {exc}") from None
         raise
+    res = min(results, key=lambda r: r.score)
     crit_name = "Huber loss vs reference" if res.loss == "huber" else "SSE vs reference"
     if args.amplitude_robust:
         crit_name += " (mean over the record scaled by 0.5, 1, 2)"
+    if len(results) > 1:
+        res.notes = list(res.notes) + [f"the least {crit_name} of " + ", ".join(
+            f"{r.method} {r.score:.6g}" for r in results)]
     return res, crit_name
 
 
-def _tune_free(args, method, y, h, fixed, progress):
+def _tune_free(args, methods, y, h, fixed, progress):
     """Tune with the reference-free criterion: ``(result, the criterion's objective)``."""
     kw = {}
     if args.degree is not None:
         kw["degree"] = args.degree
     # the window of least estimated proxy error (noise and polynomial bias) unless given
     kw["window"] = args.window if args.window is not None else choose_window(y, h, **kw)
-    objective = criteria.reference_free_objective(method, y, h, fixed=fixed or None, start=args.start, **kw)
-    # the same criterion with the samples around kinks of the signal (square-wave edges) left out
-    res = tune_reference_free(y, h, method, fixed=fixed or None, start=args.start, maxiter=args.maxiter,
-                              popsize=args.popsize, seed=args.seed, progress=progress, **kw)
+    # the same criterion with the samples around kinks of the signal (square-wave edges) left out; the best
+    # of the methods by it (the same function of the same proxy for each, so the scores compare)
+    res = tune_reference_free(y, h, methods[0] if len(methods) == 1 else None, methods=methods,
+                              fixed=fixed or None, start=args.start, options=_options(args), progress=progress,
+                              **kw)
+    objective = criteria.reference_free_objective(res.method, y, h, fixed=fixed or None, start=args.start, **kw)
     return res, objective
 
 
-def _quality_against(args, est, ref) -> str:
+def _quality_against(args, res, est, ref) -> str:
     """The RMS error of the estimate ``est`` against the reference over the scored samples, as a sentence."""
     n = ref.shape[0]
-    i0 = n // 2 if args.start is None else args.start
+    i0 = res.start
     rms_ref = finite_rms(ref, i0)
     rmse = finite_rms(est.x2 - ref, i0)
     return (f"RMS error {rmse:.4g} = {100 * rmse / rms_ref:.3g}% of the reference RMS {rms_ref:.4g} "

@@ -278,7 +278,7 @@ class ReferenceFreeObjective:
 def reference_free_objective(method: str, y, h: float, *, space=None, fixed: dict | None = None,
                              window: int = WINDOW_DEFAULT, degree: int = DEGREE_DEFAULT,
                              start: int | None = None) -> ReferenceFreeObjective:
-    """Build the reference-free objective (called by ``sihd.tuning.tune(..., reference=None)``).
+    """Build the reference-free objective (of each method :func:`sihd.tuning.tune_reference_free` tunes).
 
     See :class:`ReferenceFreeObjective` and the module docstring for the
     criterion and why it works.

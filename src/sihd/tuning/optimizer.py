@@ -7,6 +7,8 @@ procedure, written once for every method of :data:`sihd.METHODS`: scipy's
 differential evolution (seeded, vectorized, deferred updating) on an
 objective (:class:`~sihd.tuning.SSEObjective`, or without a reference the
 criterion of :mod:`sihd.tuning.criteria`), returning a :class:`TuneResult`.
+Against a reference the SSE is scored by default over the whole record, the
+start-up transient included; ``start=n // 2`` scores the paper's second half.
 """
 
 from __future__ import annotations
@@ -80,6 +82,9 @@ class TuneResult:
         Factors the record was scaled by in the objective ((1.0,): the record only).
     window : int or None
         Reference-free tuning: the criterion's window in samples.
+    start : int or None
+        The first scored sample (None: set by the objective given to
+        :func:`tune`).
     notes : list of str
         What the tuner did beyond one search (a nested method's optimum tried, ...).
     """
@@ -101,6 +106,7 @@ class TuneResult:
     huber_delta: float | None = None
     amplitudes: tuple = (1.0,)
     window: int | None = None
+    start: int | None = None
     notes: list = field(default_factory=list)
 
     def as_dict(self) -> dict[str, Any]:
@@ -111,7 +117,7 @@ class TuneResult:
             "elapsed_s": self.elapsed, "seed": self.seed, "message": self.message,
             "excluded": self.excluded, "excluded_fraction": self.excluded_fraction, "loss": self.loss,
             "huber_delta": self.huber_delta, "amplitudes": list(self.amplitudes), "window": self.window,
-            "notes": list(self.notes),
+            "start": self.start, "notes": list(self.notes),
         }
 
 
@@ -141,8 +147,13 @@ def tune(method: str, y, h: float, reference=None, *, weights=None, space: Searc
         Sampling period in seconds.
     reference : array_like like ``y``, optional
         Reference derivative: minimize the SSE (:class:`SSEObjective`). When
-        None, the reference-free criterion of
-        ``sihd.tuning.criteria.reference_free_objective`` is minimized.
+        None (and no ``objective``), tune as
+        :func:`sihd.tuning.tune_reference_free` with ``method`` does (what
+        ``sihd differentiate`` runs on a file given without parameters): the
+        reference-free criterion of :mod:`sihd.tuning.criteria`, its window
+        chosen from the signal (:func:`sihd.tuning.choose_window`), the
+        samples around kinks of the signal left out; the result's ``window``
+        and ``excluded`` say which.
     weights : array_like like ``y``, optional
         With a reference: the weight of each sample's squared error, finite
         and >= 0; 0 leaves a sample out (each record's score is the weighted
@@ -158,9 +169,13 @@ def tune(method: str, y, h: float, reference=None, *, weights=None, space: Searc
         (see :func:`get_space` and :class:`SSEObjective`).
     start : int, optional
         First scored sample, an integer >= 0 and below the number of scored
-        samples: at most n - 1 with a reference (default n // 2); without
-        one it is passed to the reference-free criterion, at most
-        n - window - 1 (default n // 10).
+        samples. With a reference at most n - 1, default 0: every sample,
+        the start-up transient included, so that the parameters suit the
+        whole record (the first sample holds the initial state's derivative,
+        0, for every candidate: it changes no choice); the paper's protocol
+        (Section VI, the SSE of footnote 2 over the second half) is
+        ``start=n // 2``. Without a reference it is passed to the
+        reference-free criterion, at most n - window - 1 (default n // 10).
     objective : Objective, optional
         Minimize this instead (its ``space`` is used). It then holds the
         data, the search space and the scored samples: giving ``reference``,
@@ -173,7 +188,10 @@ def tune(method: str, y, h: float, reference=None, *, weights=None, space: Searc
         The search: generations, population, seed, mutation, crossover, the
         pick among equal scores and the nested search; a dict holds
         :class:`DEOptions`'s fields, e.g. ``{"maxiter": 20, "seed": 1}``.
-        Default: ``DEOptions()`` (60 generations, popsize 16, seed 0).
+        Default: ``DEOptions()`` (60 generations, popsize 16, seed 0) with a
+        reference or ``objective``; without,
+        :data:`sihd.tuning.reference_free.REFERENCE_FREE_OPTIONS` (40
+        generations, popsize 12, seed 0), a dict replacing its fields.
     progress : bool, None or a progress bar
         Show a tqdm bar labelled ``tuning <method>`` (None: only when stderr
         is a terminal). An object with an ``update(n)`` method (e.g. a tqdm
@@ -183,7 +201,7 @@ def tune(method: str, y, h: float, reference=None, *, weights=None, space: Searc
     Returns
     -------
     TuneResult
-        Its ``score`` is always finite.
+        Its ``score`` is always finite; ``start`` the first scored sample.
 
     Raises
     ------
@@ -216,10 +234,15 @@ def tune(method: str, y, h: float, reference=None, *, weights=None, space: Searc
     (['alpha', 'lambda1', 'lambda2', 'mu', 'theta1'], 5)
     """
     t0 = time.perf_counter()
-    opts = as_options(options, DEOptions, "options")
+    if objective is None and reference is None:
+        from .reference_free import reference_free_options
+
+        opts = reference_free_options(options)
+    else:
+        opts = as_options(options, DEOptions, "options")
     sc = as_options(scoring, Scoring, "scoring")
     if start is not None:
-        check_int("start", start, 0)
+        start = check_int("start", start, 0)  # a Python int from here (a numpy integer is accepted)
     if objective is not None or reference is None:
         if weights is not None or sc.changed:
             given = ["weights="] if weights is not None else []
@@ -232,11 +255,20 @@ def tune(method: str, y, h: float, reference=None, *, weights=None, space: Searc
             verb, it = ("needs", "it changes") if len(given) == 1 else ("need", "they change")
             raise ValueError(f"{' and '.join(given)} {verb} reference= and no objective= ({lack}): {it} "
                              "the SSE against the reference")
-        res = _tune_one(method, y, h, reference, space=space, fixed=fixed, start=start, objective=objective,
-                        options=opts, progress=progress)
-        return res
+        if objective is None:
+            # the path of tune_reference_free (and so of sihd differentiate without parameters): the
+            # criterion's window chosen from the signal, the samples around kinks of the signal left out
+            from .reference_free import tune_reference_free
+
+            return tune_reference_free(y, h, method, options=options, start=start, progress=progress,
+                                       fixed=fixed, space=space)
+        return _tune_one(method, y, h, reference, space=space, fixed=fixed, start=start, objective=objective,
+                         options=opts, progress=progress)
     h = check_real("h", h, POSITIVE)
-    base = SSEObjective(method, y, h, reference, start, space=space, fixed=fixed)
+    # every sample scored by default, the start-up transient included (the paper's second half would leave a
+    # short record's start-up out of the score and let the tuner choose a slow one). Sample 0 holds the
+    # initial state's derivative for every candidate started from it, so it changes no choice.
+    base = SSEObjective(method, y, h, reference, 0 if start is None else start, space=space, fixed=fixed)
     w = base.weights
     if sc.exclude_edges is not None:
         w = edge_weights(base.reference, sc.exclude_edges)
@@ -280,6 +312,7 @@ def tune(method: str, y, h: float, reference=None, *, weights=None, space: Searc
     res.excluded = base.excluded
     res.excluded_fraction = base.excluded / base.scored
     res.loss, res.huber_delta, res.amplitudes, res.notes = sc.loss, delta, amps, notes
+    res.start = base.start
     res.elapsed = time.perf_counter() - t0
     return res
 

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -29,12 +30,16 @@ from .. import metrics
 from . import criteria
 from .._validation import POSITIVE, as_signal, check_int, check_real
 from .objectives import SSEObjective, edge_weights, records
-from .options import DEOptions
+from .options import DEOptions, as_options
 
-__all__ = ["choose_window", "tune_reference_free", "REFERENCE_FREE_METHODS", "WINDOW_MAX"]
+__all__ = ["choose_window", "tune_reference_free", "REFERENCE_FREE_METHODS", "REFERENCE_FREE_OPTIONS", "WINDOW_MAX",
+           "reference_free_options"]
 
 #: the methods :func:`tune_reference_free` tries when ``method`` is None, in this order
 REFERENCE_FREE_METHODS = ("sihd2", "sihd3", "sihd4")
+#: the search of :func:`tune_reference_free` when ``options`` is None: 40 generations of 12 candidates per
+#: searched parameter, seed 0 (fewer than :class:`DEOptions`'s 60 of 16: up to three methods are tuned)
+REFERENCE_FREE_OPTIONS = DEOptions(maxiter=40, popsize=12, seed=0)
 #: largest window :func:`choose_window` returns, in samples
 WINDOW_MAX = 4096
 
@@ -138,9 +143,10 @@ def choose_window(y, h: float, degree: int = criteria.DEGREE_DEFAULT, *, max_win
 
 
 def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFERENCE_FREE_METHODS,
-                        window: int | None = None, degree: int = criteria.DEGREE_DEFAULT, maxiter: int = 40,
-                        popsize: int = 12, seed: int = 0, start: int | None = None, progress=False,
-                        fixed: dict | None = None, exclude_edges: int | None = 5, max_samples: int | None = None):
+                        window: int | None = None, degree: int = criteria.DEGREE_DEFAULT,
+                        options: DEOptions | dict | None = None, start: int | None = None, progress=False,
+                        fixed: dict | None = None, space=None, exclude_edges: int | None = 5,
+                        max_samples: int | None = None):
     """Tune without a reference: the criterion's window chosen from the data, the method too.
 
     Parameters
@@ -158,14 +164,22 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
         The criterion's window in samples; default :func:`choose_window`.
     degree : int
         The proxy's polynomial degree (3).
-    maxiter, popsize, seed
-        The search's budget and seed, as in :class:`sihd.tuning.DEOptions`
-        (fewer generations by default: 40 of 12 candidates per parameter).
-    start, progress
+    options : DEOptions or dict, optional
+        The search of each method, as in :func:`sihd.tuning.tune` (a dict
+        holds :class:`sihd.tuning.DEOptions`'s fields, the others those of
+        :data:`REFERENCE_FREE_OPTIONS`); default :data:`REFERENCE_FREE_OPTIONS`,
+        40 generations of 12 candidates per searched parameter, seed 0.
+    start : int, optional
+        First scored sample, an integer in [0, n - window - 1]; default
+        ``n // 10`` (:class:`sihd.tuning.criteria.ReferenceFreeObjective`).
+    progress
         As :func:`sihd.tuning.tune`.
     fixed : dict, optional
         Parameters held fixed, as :func:`sihd.tuning.tune`; only with one
         ``method``.
+    space : SearchSpace, optional
+        The search space, as :func:`sihd.tuning.tune`; only with one
+        ``method``. Default: the method's.
     exclude_edges : int or None
         Leave out of the criterion the samples around each kink of the
         signal (a jump of its slope, e.g. a square wave's edge seen through
@@ -195,7 +209,7 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
     >>> h = 1e-3
     >>> t = np.arange(4000) * h
     >>> y = np.sin(2 * np.pi * 2 * t) + 1e-3 * np.random.default_rng(0).standard_normal(t.size)
-    >>> r = tune_reference_free(y, h, "sihd2", maxiter=5, popsize=5)
+    >>> r = tune_reference_free(y, h, "sihd2", options={"maxiter": 5, "popsize": 5})
     >>> r.method, r.window >= 10
     ('sihd2', True)
     """
@@ -203,7 +217,9 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
 
     t0 = time.perf_counter()
     h = check_real("h", h, POSITIVE)
-    options = DEOptions(maxiter=maxiter, popsize=popsize, seed=seed)  # checked before the window is chosen
+    options = reference_free_options(options)  # checked before the window is chosen
+    if start is not None:
+        start = check_int("start", start, 0)  # the criterion checks the upper end (it knows n and the window)
     if max_samples is not None:
         max_samples = check_int("max_samples", max_samples, 100)
         y = np.asarray(y)[:max_samples]
@@ -214,16 +230,19 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
         raise ValueError("methods must name at least one method")
     if fixed and len(names) > 1:
         raise ValueError("fixed= holds one method's parameters: give method= with it")
+    if space is not None and len(names) > 1:
+        raise ValueError("space= is one method's search space: give method= with it")
     results = []
     weights = None
     if exclude_edges is not None:
         exclude_edges = check_int("exclude_edges", exclude_edges, 0)
         weights = _kink_weights(y, int(window), exclude_edges)
     for m in names:
-        obj = criteria.reference_free_objective(m, y, h, window=window, degree=degree, start=start, fixed=fixed)
+        obj = criteria.reference_free_objective(m, y, h, window=window, degree=degree, start=start, fixed=fixed,
+                                                space=space)
         if weights is not None:
             # the same criterion (the SSE against the proxy), with the samples around kinks left out
-            inner = SSEObjective(m, obj.y[: obj.proxy.shape[0]], h, obj.proxy, obj.start, fixed=fixed,
+            inner = SSEObjective(m, obj.y[: obj.proxy.shape[0]], h, obj.proxy, obj.start, space=obj.space,
                                  weights=weights[: obj.proxy.shape[0]])
             excluded, scored = inner.excluded, inner.scored
             obj = inner
@@ -232,6 +251,7 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
         results.append(tune(m, None, h, objective=obj, options=options, progress=progress))
     best = min(results, key=lambda r: r.score)
     best.window = int(window)
+    best.start = int(obj.start)
     best.excluded, best.excluded_fraction = excluded, excluded / scored
     best.notes = [f"criterion window {window} samples"] + [
         f"{r.method}: criterion {r.score:.6g}" for r in results] if len(results) > 1 else [
@@ -240,6 +260,22 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
     if not math.isfinite(best.score):  # pragma: no cover - tune raises first
         raise RuntimeError("no method gave a finite criterion")
     return best
+
+
+def reference_free_options(options) -> DEOptions:
+    """The search of a reference-free tuning: ``options`` as a :class:`DEOptions`.
+
+    None gives :data:`REFERENCE_FREE_OPTIONS`; an instance is returned as
+    it is; a dict replaces those of its fields in :data:`REFERENCE_FREE_OPTIONS`
+    (TypeError for a key that is not a field, the field's own ValueError for
+    a value out of range).
+    """
+    if options is None:
+        return REFERENCE_FREE_OPTIONS
+    if isinstance(options, DEOptions):
+        return options
+    as_options(options, DEOptions, "options")  # the keys and values checked, with DEOptions's messages
+    return replace(REFERENCE_FREE_OPTIONS, **options)
 
 
 def _kink_weights(y, window: int, after: int):
