@@ -499,12 +499,12 @@ def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_sa
     narrower bands (theta1 up to 0.995). On PyNumDiff's simulated problems
     at dt = 0.001 s (4000 samples; sine, Lorenz x, population dynamics,
     linear autonomous, triangle; noise 0.01 and 0.1, seeds 0-2) its RMS
-    error of dx/dt (2.5 % of the samples left out at each end) is 0.27-1.63
-    times that of the best theta1 of the family chosen with the true
-    derivative (without the reflection of the ends), where GCV gives
-    1.0-6.7 times. Its noise level is the power of the upper half of the
-    band: a record whose signal has power there (PyNumDiff's cruise control
-    at noise 0.01) is smoothed too little.
+    error of dx/dt (2.5 % of the samples left out at each end) is 0.17-1.08
+    times GCV's, and 0.35-1.67 times at dt = 0.01 s (docs/core.md,
+    "Offline estimates for a regression"). Its noise level is the power of
+    the upper half of the band: a record whose signal has power there
+    (PyNumDiff's cruise control at noise 0.01 and dt = 0.001 s) is smoothed
+    too little.
 
     **The ends.** The chosen pass runs on the record extended at both ends
     over ``pad`` samples, the decay of the map's transient to 1e-6
