@@ -119,7 +119,7 @@ def test_kalman_peer_is_rtsdiffs_filter(log_qr):
 def test_budget_thinning():
     space = peers.search_space(peers.kalman_forward, "bounded")
     assert space == {"log_qr_ratio": [-9.0, -5.0, -1.0, 3.0, 7.0, 12.0, 16.0]}
-    assert peers.search_space(peers.kalman_forward, "quick") == {"log_qr_ratio": [-9.0, 3.0, 16.0]}
+    assert peers.search_space(peers.kalman_forward, "quick") == {"log_qr_ratio": [-9.0, -1.0, 7.0, 16.0]}
     assert peers.search_space(peers.kalman_forward, "pynumdiff") == {}
     # a categorical choice (a set) is never thinned
     assert "order" not in peers.search_space(peers.smoother("rtsdiff"), "bounded")

@@ -50,7 +50,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--seeds", default=None, metavar="A-B|A,...", help="noise seeds, e.g. 0-4 or 0,3 (default: 0-1)")
     g.add_argument("--budget", default=None, choices=("bounded", "pynumdiff", "quick"),
                    help="starts of PyNumDiff's optimizer: bounded (default) every other seed of its search space, "
-                        "pynumdiff all of them, quick three per list")
+                        "pynumdiff all of them, quick fewer still")
 
 
 def _command(args) -> str:

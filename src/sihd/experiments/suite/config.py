@@ -40,7 +40,7 @@ RATIOS = (
 OUTPUT_FILES = ("leaderboard.csv", "ratios.csv", "results.json")
 
 #: budgets of PyNumDiff's optimizer: ``"pynumdiff"`` its own seed lists, ``"bounded"`` every other
-#: seed of each list (the first and the last kept), ``"quick"`` the first, middle and last seed only
+#: seed of each list (the first and the last kept), ``"quick"`` the bounded lists thinned once more
 BUDGETS = ("pynumdiff", "bounded", "quick")
 
 
@@ -66,7 +66,7 @@ class Config:
         How PyNumDiff's optimizer searches (:data:`BUDGETS`): ``"pynumdiff"``
         from every seed of its search space, ``"bounded"`` from every other
         seed of each numerical list (categorical choices all kept),
-        ``"quick"`` from three seeds per list.
+        ``"quick"`` from the bounded lists thinned once more.
     maxiter : int
         Nelder-Mead iterations per start of PyNumDiff's optimizer (its default 10).
     label : str

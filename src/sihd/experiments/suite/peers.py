@@ -167,19 +167,17 @@ def smoother(name: str):
 def _thin(values: list, budget: str) -> list:
     if budget == "pynumdiff" or len(values) <= 2:
         return list(values)
-    if budget == "bounded":
-        out = list(values[::2])
-        return out if out[-1] == values[-1] else out + [values[-1]]
-    # "quick": the first, the middle and the last seed
-    idx = sorted({0, len(values) // 2, len(values) - 1})
-    return [values[i] for i in idx]
+    out = list(values[::2])
+    out = out if out[-1] == values[-1] else out + [values[-1]]
+    # "quick": the bounded list thinned once more
+    return out if budget == "bounded" else _thin(out, "bounded")
 
 
 def search_space(func, budget: str) -> dict:
     """The ``search_space_updates`` of a budget: each list of seeds of ``func``'s space thinned.
 
     ``"pynumdiff"`` changes nothing; ``"bounded"`` keeps every other seed
-    (the first and the last always); ``"quick"`` the first, middle and last.
+    (the first and the last always); ``"quick"`` thins the bounded list once more.
     Categorical choices (sets) and fixed values are left as PyNumDiff has them.
     """
     pnd = _pynumdiff()

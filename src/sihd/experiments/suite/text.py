@@ -138,9 +138,9 @@ def docs_markdown(res: dict) -> str:
          f"with maxiter {cfg['maxiter']} from every start of the search space; budget `{cfg['budget']}`: "
          + {"pynumdiff": "PyNumDiff's own seed lists.",
             "bounded": "every other seed of each list of numerical seeds (the first and the last kept; categorical "
-                       "choices all kept), so that the default run takes about an hour on 2 cores; "
-                       "`--budget pynumdiff` searches from every seed.",
-            "quick": "the first, middle and last seed of each list (the reduced form)."}[cfg["budget"]]
+                       "choices all kept), which divides the starts by 1.5 (splinediff, tvrdiff) to 4.3 "
+                       "(savgoldiff), the cost of the run; `--budget pynumdiff` starts from every seed.",
+            "quick": "the bounded lists thinned once more (the reduced form)."}[cfg["budget"]]
          + " sihd's tuning runs with its own defaults.",
          "- **Ratios.** Per record, the ratio of the two RMSEs (below 1: sihd's is lower); per configuration "
          "(problem, dt, sigma) the geometric mean over seeds, and the geometric mean over all records.",
