@@ -100,3 +100,21 @@ def test_flat_family_at_given_theta1_is_flat():
     assert np.all(np.abs(off - 1.0) >= 5e-3 * (w * band) ** 2)
     with pytest.raises(ValueError, match=r"theta1=\[1.2\] must hold values in \(0, 1\)"):
         so.flat_family(4, [1.2])
+
+
+@pytest.mark.parametrize("causal", [False, True])
+def test_the_default_start_is_the_fit_for_two_estimates_only(causal):
+    y = _sine(300, 0.01)[0]
+    checked = 0
+    for method, prm, start in (("sihd2", dict(theta1=0.5, theta2=0.5), "fit"),
+                               ("linear_observer", dict(theta1=0.5, theta2=0.5), "fit"),
+                               ("sihd3", {}, "first"), ("levant", {}, "first")):
+        got = so.estimate(y, H, method, causal=causal, **prm).x
+        np.testing.assert_array_equal(got, so.estimate(y, H, method, causal=causal, init=start, **prm).x)
+        other = "first" if start == "fit" else "fit"
+        assert not np.array_equal(got, so.estimate(y, H, method, causal=causal, init=other, **prm).x)
+        checked += 1
+    # a length of the fit asks for the fit
+    np.testing.assert_array_equal(so.estimate(y, H, "sihd3", causal=causal, init_samples=12).x,
+                                  so.estimate(y, H, "sihd3", causal=causal, init="fit", init_samples=12).x)
+    assert checked == 4

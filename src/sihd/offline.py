@@ -106,7 +106,7 @@ def at_samples(d: Differentiator, x: np.ndarray, t=None) -> np.ndarray:
     return out
 
 
-def estimate(y, h: float, method: str = "sihd2", *, t=None, causal: bool = False, init: str = "fit",
+def estimate(y, h: float, method: str = "sihd2", *, t=None, causal: bool = False, init: str | None = None,
              init_samples: int | None = None, nan_policy: str = "raise", **params) -> Estimate:
     """The estimates of a whole record at its sample times, causal or zero-phase.
 
@@ -125,8 +125,14 @@ def estimate(y, h: float, method: str = "sihd2", *, t=None, causal: bool = False
         module notes, offline only. True: the forward pass alone, each
         estimate at its own sample (what an online differentiator knows at
         t_k).
-    init : {"fit", "first"}
-        How each pass starts. ``"fit"`` (default) with ``causal=True``: the
+    init : {"fit", "first"}, optional
+        How each pass starts. Default: ``"fit"`` for a method with two
+        estimates (x and dx/dt: SIHD-2, SIHD-1, the linear observer...) or
+        when ``init_samples`` is given, ``"first"`` otherwise: with SIHD-3
+        and up the higher derivatives of a short noisy fit are far off (the
+        second derivative of a fit of 30 samples at noise 0.1 and h = 1 ms:
+        thousands) and the scheme may not recover within the record.
+        ``"fit"`` with ``causal=True``: the
         start-up fit of the differentiator classes (``init="fit"`` of
         :class:`~sihd.base.Differentiator`): over the first ``init_samples``
         samples, each sample k starts from the least-squares polynomial of
@@ -161,11 +167,14 @@ def estimate(y, h: float, method: str = "sihd2", *, t=None, causal: bool = False
     """
     if not isinstance(causal, (bool, np.bool_)):
         raise TypeError(f"causal={causal!r} must be True or False")
-    init = check_choice("init", init, ("first", "fit"))
+    if init is not None:
+        init = check_choice("init", init, ("first", "fit"))
     y2, one_d = as_signal(y)
     n = y2.shape[0]
     tt = None if t is None else as_times(t, n)
     d = make(method, h, nan_policy=nan_policy, **params)
+    if init is None:
+        init = "fit" if init_samples is not None or d.n_estimates == 2 else "first"
     if init_samples is not None:
         if init != "fit":
             raise ValueError(f"init_samples={init_samples!r} is not allowed with init={init!r}: "
@@ -581,7 +590,7 @@ def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_sa
         if criterion == "derivative":
             score = float(scores[i])
         else:
-            e = estimate(ys, h, method, t=tt, init_samples=k, theta1=th1, theta2=th2, **extra)
+            e = estimate(ys, h, method, t=tt, init="fit", init_samples=k, theta1=th1, theta2=th2, **extra)
             score = float(np.mean((ys - e.x1.reshape(ys.shape)) ** 2)) / th1 ** 2
         if np.isfinite(score) and (best is None or score < best[0]):
             best = (score, float(th1), float(th2))
@@ -597,7 +606,7 @@ def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_sa
 
     pad = memory(1e-6)
     ye, te = _reflect(ys, tt, pad, max(k, memory(1e-2) + 1))
-    dx = estimate(ye, h, method, t=te, init_samples=k, **params).x2.reshape(ye.shape)[pad:pad + n]
+    dx = estimate(ye, h, method, t=te, init="fit", init_samples=k, **params).x2.reshape(ye.shape)[pad:pad + n]
     times = np.arange(n) * h if tt is None else tt
     steps = np.diff(times)[:, None] * 0.5 * (dx[1:] + dx[:-1])
     integral = np.concatenate([np.zeros((1, dx.shape[1])), np.cumsum(steps, axis=0)])
