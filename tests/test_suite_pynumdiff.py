@@ -189,6 +189,8 @@ def test_config_and_cli_errors(tmp_path, capsys):
     assert "--suite pynumdiff only" in capsys.readouterr().err
     assert cli.main(["bench", "--suite", "pynumdiff", "--dts", "0,1", "--out", str(tmp_path / "o")]) == 2
     assert "--dts" in capsys.readouterr().err
+    assert cli.main(["bench", "--suite", "pynumdiff", "--methods", "zero,nope", "--out", str(tmp_path / "o")]) == 2
+    assert "nope" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
 
 

@@ -2,7 +2,7 @@
 
     sihd bench [--quick] [--out DIR] [--force] [--quiet] [--docs FILE] [--servo-dir DIR]
     sihd bench --suite pynumdiff [--quick] [--problems P,...] [--dts DT,...] [--sigmas S,...]
-               [--seeds 0-4] [--budget {bounded,pynumdiff,quick}] [--out DIR] [--force] [--quiet] [--docs FILE]
+               [--seeds 0-4] [--methods M,...] [--budget {bounded,pynumdiff,quick}] [--out DIR] [--force] [--quiet] [--docs FILE]
 
 Runs :mod:`sihd.experiments.bench` (the quick or the full grid), or with
 ``--suite pynumdiff`` :mod:`sihd.experiments.suite` (sihd against PyNumDiff
@@ -23,7 +23,7 @@ from ..signals import servo
 #: the output directory of each suite when --out is not given
 _DEFAULT_OUT = {"default": "bench_results", "pynumdiff": "bench_pynumdiff"}
 #: the options of --suite pynumdiff only
-_SUITE_OPTIONS = ("problems", "dts", "sigmas", "seeds", "budget")
+_SUITE_OPTIONS = ("problems", "dts", "sigmas", "seeds", "methods", "budget")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -48,6 +48,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--dts", default=None, metavar="DT,...", help="sampling periods in seconds (default: 0.01)")
     g.add_argument("--sigmas", default=None, metavar="S,...", help="noise standard deviations (default: 0.01,0.1,0.5)")
     g.add_argument("--seeds", default=None, metavar="A-B|A,...", help="noise seeds, e.g. 0-4 or 0,3 (default: 0-1)")
+    g.add_argument("--methods", default=None, metavar="M,...",
+                   help="methods to run (default: all): zero, sihd_default, sihd2_truth, sihd2_truth_half, "
+                        "kalman_tvgamma, kalman_truth, sihd_offline, and <smoother>_tvgamma, <smoother>_truth for "
+                        "rtsdiff, savgoldiff, butterdiff, splinediff, tvrdiff")
     g.add_argument("--budget", default=None, choices=("bounded", "pynumdiff", "quick"),
                    help="starts of PyNumDiff's optimizer: bounded (default) every other seed of its search space, "
                         "pynumdiff all of them, quick fewer still")
@@ -90,7 +94,7 @@ def _seeds(text: str) -> tuple:
 def _suite_config(args):
     """The suite's Config from --quick and the suite's options (InputError naming the option)."""
     from ..experiments.suite import Config
-    from ..experiments.suite.config import PROBLEMS
+    from ..experiments.suite.config import METHODS, PROBLEMS
 
     cfg = Config.quick() if args.quick else Config.default()
     if args.problems is not None:
@@ -100,6 +104,13 @@ def _suite_config(args):
             raise InputError(f"--problems {args.problems!r}: {', '.join(bad) or 'none given'}: choose from "
                              f"{','.join(PROBLEMS)}")
         cfg.problems = probs
+    if args.methods is not None:
+        ms = tuple(m.strip() for m in args.methods.split(",") if m.strip())
+        bad = [m for m in ms if m not in METHODS]
+        if bad or not ms:
+            raise InputError(f"--methods {args.methods!r}: {', '.join(bad) or 'none given'}: choose from "
+                             f"{','.join(METHODS)}")
+        cfg.methods = ms
     if args.dts is not None:
         cfg.dts = _floats("dts", args.dts)
     if args.sigmas is not None:

@@ -1,7 +1,7 @@
 """The PyNumDiff suite: sihd against PyNumDiff on PyNumDiff's own test problems.
 
 ``sihd bench --suite pynumdiff [--quick] [--problems P,...] [--dts DT,...] [--sigmas S,...] [--seeds 0-4]
-[--budget {bounded,pynumdiff,quick}] [--out DIR] [--docs FILE] [--force] [--quiet]``
+[--methods M,...] [--budget {bounded,pynumdiff,quick}] [--out DIR] [--docs FILE] [--force] [--quiet]``
 
 Protocol (also written on the docs page the command writes with ``--docs``):
 
