@@ -2,7 +2,8 @@
 
     sihd bench [--quick] [--out DIR] [--force] [--quiet] [--docs FILE] [--servo-dir DIR]
     sihd bench --suite pynumdiff [--quick] [--problems P,...] [--dts DT,...] [--sigmas S,...]
-               [--seeds 0-4] [--methods M,...] [--budget {bounded,pynumdiff,quick}] [--out DIR] [--force] [--quiet] [--docs FILE]
+               [--seeds 0-4] [--methods M,...] [--budget {bounded,pynumdiff,quick}] [--out DIR] [--force]
+               [--quiet] [--docs FILE]
 
 Runs :mod:`sihd.experiments.bench` (the quick or the full grid), or with
 ``--suite pynumdiff`` :mod:`sihd.experiments.suite` (sihd against PyNumDiff
