@@ -338,15 +338,20 @@ def _levant(draw, nd, nf):
     d = sihd.Levant(h=h, n=n, L=_logu(draw, -3.0, 6.0)) if nf == 0 else \
         sihd.LevantFiltering(h=h, n=n, nf=nf, L=_logu(draw, -3.0, 6.0))
     m = nd + 1 + nf
+    c = [float(v) for v in d._c]
     out = []
     # sigma = z_0 - y (nf = 0) or w_1 (nf >= 1): zero, or of any magnitude, subnormal included
     for mag in (0.0, _logu(draw, -320.0, -300.0), _logu(draw, -12.0, 3.0), _logu(draw, -3.0, 3.0)):
         sigma = _signed(draw, mag)
-        s = [_value(draw) for _ in range(3 * m)]
+        s = [_value(draw) for _ in range(m)]
         if nf == 0:
-            y = s[0] - sigma
+            # z_0, the prediction Phi(h) xhat of the state, summed left to right as the step sums it
+            z0 = s[0]
+            for j in range(1, nd + 1):
+                z0 = z0 + c[levant_kernels.TAY + j] * s[j]
+            y = z0 - sigma
             if mag == 0.0:
-                y = s[0]
+                y = z0
         else:
             s[nd + 1] = sigma
             y = _value(draw)

@@ -52,7 +52,7 @@ def main(argv=None):
     def row(label, y, t, h):
         lo = int(round(10.0 / h))
         ex, si = pair(n, L, h)
-        a = max_errors(ex.process(y).x, t, lo, 1)
+        a = max_errors(ex.process(y).x, t, lo, 0)
         s = max_errors(si.process(y).x, t, lo, 0)
         print(f"{label:22s} {a[0]:10.3g} {a[1]:10.3g} {s[0]:14.3g} {s[1]:10.3g} {a[0] / s[0]:9.1f} {a[1] / s[1]:6.1f}")
 

@@ -35,8 +35,7 @@ What is translated (anything else raises :class:`CannotEmit` naming the construc
 Every local is a ``double`` (``float`` in the single-precision variant, with
 ``f`` literals and the ``f`` functions) or, if only truth values are assigned
 to it, an ``int``. Assignments whose value nothing reads are left out (the
-values of the state that the C state does not keep, such as the corrections
-of Levant's kept for timestamps, and what only they need).
+values of the state that the C state does not keep, and what only they need).
 """
 
 from __future__ import annotations

@@ -191,7 +191,7 @@ class KernelScheme(Differentiator):
 
     def _move_horizon(self, dh: float) -> None:
         # a state that predicts the next sample over one period (the kernel's prior: SIHD-1/2, the
-        # explicit schemes, Levant's) is moved by the kernel's own move when the period changes
+        # explicit schemes) is moved by the kernel's own move when the period changes
         # (see make_kernels), with the constants of the nominal period
         if self.kernel.prior:
             st = self._st

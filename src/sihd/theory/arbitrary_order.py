@@ -226,8 +226,9 @@ def sine_errors(scheme: Differentiator, duration: float, *, lead: int, eps: floa
         Length of the record in seconds (``round(duration/h)`` samples), > 0.
     lead : {0, 1}
         Which sample an estimate refers to: 1 when the estimate after sample k
-        predicts ``t_(k+1)`` (Levant's differentiators), 0 when it estimates
-        ``t_k`` (SIHD-n's ``xhat``).
+        predicts ``t_(k+1)`` (SIHD-1/2, the explicit schemes), 0 when it
+        estimates ``t_k`` (SIHD-n's ``xhat``, Levant's differentiators);
+        :func:`sihd.theory.simulate.alignment_of` gives it.
     eps : float
         Noise amplitude, >= 0 (unit of y).
     seed : int

@@ -81,8 +81,8 @@ def alignment_of(scheme) -> int:
     e1 of the paper's error dynamics (14), (21), (38). The implicit schemes
     (ImplicitLevant, ImplicitHomogeneous) solve for the state at the time of
     the sample they used: 0; so do SIHD-n (its output is the corrected
-    estimate at t_k) and the baselines. Levant's differentiators, explicit
-    Euler, give 1. It is the kernel's ``prior`` flag
+    estimate at t_k), Levant's differentiators (their step's result taken
+    back one period to t_k) and the baselines. It is the kernel's ``prior`` flag
     (:func:`sihd.kernels.register`).
 
     Parameters

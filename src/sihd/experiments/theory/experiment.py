@@ -319,7 +319,7 @@ def _accuracy(cfg):
     """Levant's differentiator and SIHD-n on sin t: errors and log-log slopes against h and the noise amplitude."""
     n, L, lin = cfg.acc_n, cfg.acc_L, cfg.acc_lambdas_linear
     rows = {
-        "Levant": _accuracy_row(f"Levant, n = {n}, L = {L:g}", 1, lambda h: Levant(h=h, n=n, L=L), cfg),
+        "Levant": _accuracy_row(f"Levant, n = {n}, L = {L:g}", 0, lambda h: Levant(h=h, n=n, L=L), cfg),
         "SIHDN_deadbeat": _accuracy_row(f"SIHD-{n}, deadbeat, lambdas = {lin:g} (linear)", 0,
                                         lambda h: SIHDN(h=h, n=n, poles=0.0, lambdas=lin), cfg),
         "SIHDN_poles05": _accuracy_row(f"SIHD-{n}, poles 0.5, lambdas = {lin:g} (linear)", 0,
@@ -357,7 +357,7 @@ def _filtering(cfg, acc):
             E = np.array([lev["err_d1_eps"], lev["err_d2_eps"]]).T
             gains = Levant(h=cfg.acc_h_noise, n=n, L=L).gains
         else:
-            E = _sine_run(lambda h, nf=nf: LevantFiltering(h=h, n=n, L=L, nf=nf), 1, cfg, eps=eps)
+            E = _sine_run(lambda h, nf=nf: LevantFiltering(h=h, n=n, L=L, nf=nf), 0, cfg, eps=eps)
             gains = LevantFiltering(h=cfg.acc_h_noise, n=n, L=L, nf=nf).gains
         rows[str(nf)] = {"nf": nf, "gains": list(gains), "err_d1": E[:, 0].tolist(), "err_d2": E[:, 1].tolist(),
                          "slope_d1": _slope(eps, E[:, 0]), "slope_d2": _slope(eps, E[:, 1])}
