@@ -11,8 +11,9 @@ second half, footnote 2); without it, the reference-free criterion of
 around kinks of the signal left out (as ``sihd differentiate`` tunes a file
 given without parameters). Without ``--method`` (nor a method in ``--params``)
 sihd2, sihd3 and sihd4 are each tuned and the one of least score is written:
-least reference-free criterion, or least SSE against ``--reference``, as
-``sihd differentiate`` chooses. Several ``--column`` are tuned together as
+with ``--reference`` least SSE against it; without, least reference-free
+criterion, the choice ``sihd differentiate`` makes on a file given without
+parameters. Several ``--column`` are tuned together as
 records of the same signal (one ``--reference`` per column, in the same
 order). The result is written as a TOML parameter file (``h`` included) that
 ``sihd differentiate --params`` and ``sihd export-c --params`` read.
@@ -37,8 +38,8 @@ from ._common import (add_common, check_output, complete_records, load_signal, p
 
 
 _EPILOG = ("without --method (nor a method in --params): sihd2, sihd3 and sihd4 are each tuned and the one of "
-           "least score is written: least reference-free criterion, or with --reference least SSE against it "
-           "(the choice sihd differentiate makes on a file given without parameters)")
+           "least score is written: with --reference least SSE against it, without least reference-free "
+           "criterion (the choice sihd differentiate makes on a file given without parameters)")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
