@@ -48,7 +48,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "lorenz_x)")
     g.add_argument("--dts", default=None, metavar="DT,...", help="sampling periods in seconds (default: 0.01)")
     g.add_argument("--sigmas", default=None, metavar="S,...", help="noise standard deviations (default: 0.01,0.1,0.5)")
-    g.add_argument("--seeds", default=None, metavar="A-B|A,...", help="noise seeds, e.g. 0-4 or 0,3 (default: 0-1)")
+    g.add_argument("--seeds", default=None, metavar="A-B|A,...", help="noise seeds, e.g. 0-4 or 0,3 (default: 0)")
     g.add_argument("--methods", default=None, metavar="M,...",
                    help="methods to run (default: all): zero, sihd_default, sihd2_truth, sihd2_truth_half, "
                         "kalman_tvgamma, kalman_truth, sihd_offline, and <smoother>_tvgamma, <smoother>_truth for "

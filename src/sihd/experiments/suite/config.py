@@ -76,7 +76,7 @@ class Config:
     problems: tuple = PROBLEMS
     dts: tuple = (0.01,)
     sigmas: tuple = SIGMAS
-    seeds: tuple = (0, 1)
+    seeds: tuple = (0,)
     duration: float = 4.0
     methods: tuple = METHODS
     budget: str = "bounded"
@@ -85,14 +85,18 @@ class Config:
 
     @classmethod
     def default(cls) -> "Config":
-        """The run of ``sihd bench --suite pynumdiff``: six problems, dt 0.01, three noise levels, seeds 0 and 1,
-        PyNumDiff's optimizer from every other seed (about an hour on 2 cores)."""
+        """The run of ``sihd bench --suite pynumdiff``: six problems, dt 0.01, three noise levels, seed 0,
+        PyNumDiff's optimizer from every other seed of its spaces.
+
+        About 160 CPU seconds per record (a third of them tvrdiff's), under an
+        hour for the 18 records; the whole grid (:meth:`full`) takes days.
+        """
         return cls(label="default")
 
     @classmethod
     def full(cls) -> "Config":
-        """The whole grid (6 problems x 2 periods x 3 noise levels x 5 seeds, PyNumDiff's own search):
-        days on 2 cores."""
+        """The whole grid (6 problems x 2 periods x 3 noise levels x 5 seeds, PyNumDiff's own search): days of
+        CPU (the records at dt 0.001 are ten times as long)."""
         return cls(dts=DTS, seeds=SEEDS, budget="pynumdiff", label="full")
 
     @classmethod
