@@ -22,9 +22,10 @@ estimate there read a later sample: a look-ahead. It is checked for:
 - ``causal=True`` of :func:`sihd.offline.estimate` (every method) and of
   the two adapters (:mod:`sihd.compat.pynumdiff`,
   :class:`sihd.compat.derivative.SIHDDifferentiation`: every method they
-  run with parameters given; SIHD-2 also at irregular times, with the
-  start-up fit, and without parameters, when the adapters tune it), on
-  their outputs (the signal and derivative estimates at the samples);
+  run with parameters given; SIHD-2 also at irregular times and with the
+  start-up fit), on their outputs (the signal and derivative estimates at
+  the samples); without parameters they refuse ``causal=True`` (tuning on
+  the record would read all of it);
 - ``sihd differentiate`` on CSV files with ``--param`` and ``--raw``. Its
   default, without parameters, tunes the method on the whole file first
   (docs/tools.md, "Without parameters"), so that its output is not a
@@ -34,10 +35,7 @@ estimate there read a later sample: a look-ahead. It is checked for:
 method by tests/test_contract.py (``init="first"``) and tests/test_startup.py
 (``init="fit"``), and is not repeated.
 
-A case that looks ahead is marked ``xfail(strict=True)``; its reason gives
-the cause and the look-ahead measured on this file's record (the samples
-whose estimates change when later samples are appended, and by how much),
-from :data:`LOOK_AHEAD`.
+Every case holds: no causal mode looks ahead, at its start or anywhere.
 """
 
 import re
@@ -234,58 +232,13 @@ def _cli_run(case, record, directory):
 
 def _ks(entry, init, record):
     """The samples k checked: all of them, but for what cannot run on a prefix of k + 1 samples."""
-    if init == "tuned":
-        return range(19, N - 1, 10)  # fewer than 20 samples cannot be tuned; each prefix is a tuning of its own
     if record == "datetimes" or (entry in ("pynumdiff", "derivative", "cli") and record == "irregular"):
         return range(1, N)  # one timestamp gives no period: refused (an error that says so)
     return range(N)
 
 
-# ------------------------------------------------------------------ the measured look-ahead
-#: (entry, method, init, record) -> (the samples k that differ, how many, largest difference of dx/dt, of any
-#: estimate), measured on this file's record with the cases run unmarked; the xfail reasons are made from it
-LOOK_AHEAD = {
-    ("pynumdiff", "sihd2", "first", "irregular"): ("1", 1, 9.19e-11, 9.19e-11),
-    ("pynumdiff", "sihd2", "fit", "regular"): ("0..18", 19, 213.0, 213.0),
-    ("pynumdiff", "sihd2", "fit", "irregular"): ("1..56, 58..60, 62", 60, 177.0, 177.0),
-    ("pynumdiff", "sihd2", "tuned", "regular"): ("19, 29, 39, 49, 59", 5, 173.0, 173.0),
-    ("derivative", "sihd2", "first", "irregular"): ("1", 1, 9.19e-11, 9.19e-11),
-    ("derivative", "sihd2", "fit", "regular"): ("0..18", 19, 213.0, 213.0),
-    ("derivative", "sihd2", "fit", "irregular"): ("1..56, 58..60, 62", 60, 177.0, 177.0),
-    ("derivative", "sihd2", "tuned", "regular"): ("19, 29, 39, 49, 59", 5, 173.0, 173.0),
-}
-
-_FIT = ("init='fit' starts each pass from the least-squares fit of its first init_samples = 10*n_estimates "
-        "samples evaluated at sample 0 (sihd.offline.estimate: 'this start looks ahead')")
-_PERIOD = ("the adapter reads the period from all the timestamps: their median step is the nominal period, which "
-           "with init='fit' moves every estimate after the start, and steps equal within 1e-9 (relative) run as "
-           "regular sampling at that step rounded to 12 digits, which a two-sample prefix always does")
-_TUNED = "without parameters the method is tuned on the whole record first (reference-free criterion)"
-
-
-def _reason(entry, method, init, record):
-    causes = []
-    if init == "tuned":
-        causes.append(_TUNED)
-        start = "without parameters (init='fit', the adapters' default)"
-    else:
-        start = f"init={init!r}"
-    if init in ("fit", "tuned") and entry in ("pynumdiff", "derivative"):
-        causes.append(_FIT)
-    if record == "irregular" and entry in ("pynumdiff", "derivative"):
-        causes.append(_PERIOD)
-    spans, count, worst2, worst = LOOK_AHEAD[(entry, method, init, record)]
-    n_checked = len(_ks(entry, init, record))
-    more = f" (any estimate by up to {worst:.3g})" if worst > worst2 else ""
-    return (f"{entry} {method} {start}, {record} record: looks ahead; " + "; ".join(causes)
-            + f". Measured on {N} samples: the estimates at {count} of the {n_checked} samples checked "
-            f"(k = {spans}) change when later samples are appended, dx/dt by up to {worst2:.3g}{more}")
-
-
 def _case(entry, method, init, record, *extra):
-    key = (entry, method, init, record)
-    marks = [pytest.mark.xfail(strict=True, reason=_reason(*key))] if key in LOOK_AHEAD else []
-    return pytest.param(method, init, record, *extra, marks=marks, id=f"{method}-{init}-{record}")
+    return pytest.param(method, init, record, *extra, id=f"{method}-{init}-{record}")
 
 
 # ------------------------------------------------------------------ the cases
@@ -331,16 +284,14 @@ OFFLINE_CASES = [_case("offline", m, init, rec)
 
 def _adapter_cases(entry, methods):
     """Every method the adapter runs, from the first sample on the regular record; SIHD-2 (the adapters'
-    default method) also at irregular times, with the start-up fit, and without parameters (tuned)."""
+    default method) also at irregular times and with the start-up fit."""
     return ([_case(entry, m, "first", "regular") for m in methods]
             + [_case(entry, "sihd2", init, rec) for init, rec in (("first", "irregular"), ("fit", "regular"),
-                                                                 ("fit", "irregular"), ("tuned", "regular"))])
+                                                                 ("fit", "irregular"))])
 
 
 PYNUMDIFF_CASES = _adapter_cases("pynumdiff", [m for m in spd.METHODS if m in METHOD_CLASSES])
-#: the adapter tunes a method given no parameter: the methods without one (none to give) run only tuned,
-#: which needs a search space they do not have
-DERIVATIVE_CASES = _adapter_cases("derivative", [m for m in METHOD_CLASSES if _prm(m)])
+DERIVATIVE_CASES = _adapter_cases("derivative", list(METHOD_CLASSES))
 CLI_CASES = [_case("cli", c, "first", rec) for c in CLI_ARGS for rec in ("regular", "irregular")]
 
 
@@ -359,9 +310,9 @@ def test_cases_cover_every_method():
     assert len(OFFLINE_CASES) == 2 * 24 + 2 * 20 == 88
     n_pnd = sum(1 for cls in CLASSES if cls.pynumdiff_space is not None)
     # the adapter's methods: the package's classes that declare PyNumDiff's search space
-    assert [m for m in spd.METHODS if m in METHOD_CLASSES] == [c.method for c in CLASSES if c.pynumdiff_space]
-    assert len(PYNUMDIFF_CASES) == n_pnd + 4 and n_pnd >= 8
-    assert len(DERIVATIVE_CASES) == 22 + 4 == 26
+    assert [m for m in spd.METHODS if m in METHOD_CLASSES] == [c.method for c in CLASSES]
+    assert len(PYNUMDIFF_CASES) == 24 + 3 and n_pnd >= 8
+    assert len(DERIVATIVE_CASES) == 24 + 3 == 27
     assert len(CLI_CASES) == 4
 
 
@@ -445,3 +396,11 @@ def test_the_offline_causal_fit_is_the_classes_start_up_fit(method, record):
 def test_cli_differentiate_with_parameters_is_causal(case, init, record, tmp_path, capsys):
     _assert_causal(_cli_run(case, record, tmp_path), _ks("cli", init, record))
     assert capsys.readouterr().err == ""
+
+
+@pytest.mark.parametrize("entry", ["pynumdiff", "derivative"])
+def test_adapters_refuse_causal_without_parameters(entry):
+    # tuning on the record would read the whole record: causal=True without parameters is refused
+    run = (_pynumdiff_run if entry == "pynumdiff" else _derivative_run)("sihd2", "tuned", "regular")
+    with pytest.raises(ValueError, match="causal=True without parameters"):
+        run(N)

@@ -158,12 +158,12 @@ def test_tune_with_and_without_reference_then_reuse(tmp_path, signal_csv, capsys
     h = params.pop("h")
     x2 = sihd.make(method, h, **params).process(cols["a"]).x2
     # the criterion is printed with 6 significant digits (half a unit of the 6th: 5e-6 relative); the
-    # mean of 300 squares summed in another order adds (300 + 4)*eps
-    rel = 5e-6 + 304 * float(np.finfo(np.float64).eps)
-    assert np.mean((x2[300:] - cols["da"][300:]) ** 2) == pytest.approx(crit, rel=rel, abs=0)
+    # mean of every sample's square (the default start, 0) summed in another order adds (600 + 4)*eps
+    rel = 5e-6 + 604 * float(np.finfo(np.float64).eps)
+    assert np.mean((x2 - cols["da"]) ** 2) == pytest.approx(crit, rel=rel, abs=0)
     # reference-free
     p_free = str(tmp_path / "free.toml")
-    assert main(["tune", src, "-c", "a", "--time-column", "time", "-o", p_free, "--maxiter", "3",
+    assert main(["tune", src, "-c", "a", "--time-column", "time", "-m", "sihd2", "-o", p_free, "--maxiter", "3",
                  "--popsize", "5", "-q", "--fix", "alpha=0.8"]) == 0
     m2, pr2 = load_params(p_free)
     assert pr2["alpha"] == 0.8 and pr2["h"] == H

@@ -72,9 +72,12 @@ def test_datetime_index_as_seconds_after_the_first():
     d = sihd.differentiate(s, **P)
     h = float(np.median(np.diff(t)))
     np.testing.assert_array_equal(d.to_numpy(), sihd.make("sihd2", float(f"{h:.12g}"), **P).process(y, t).x2)
+    # a method that needs regular sampling: no period is read from the irregular timestamps, h must be given
+    with pytest.raises(ValueError, match="the timestamps are not regular"):
+        sihd.differentiate(s, method="kalman_ca")
     with warnings.catch_warnings(record=True) as got:
         warnings.simplefilter("always")
-        b = sihd.differentiate(s, method="kalman_ca")
+        b = sihd.differentiate(s, h, method="kalman_ca")
     assert any("needs regular sampling and runs at h" in str(w.message) for w in got)
     assert b.index.equals(idx)
     # datetime64 timestamps given as t

@@ -118,11 +118,11 @@ h = 1e-3
 t = np.arange(600) * h
 y = np.sin(2 * np.pi * 3.0 * t) + 0.01 * np.random.default_rng(0).standard_normal(t.size)
 ref = 2 * np.pi * 3.0 * np.cos(2 * np.pi * 3.0 * t)
-r = sihd.tune("toy", y, h, reference=ref, options=dict(maxiter=3, popsize=4, seed=0))
+half = t.size // 2
+r = sihd.tune("toy", y, h, reference=ref, start=half, options=dict(maxiter=3, popsize=4, seed=0))
 assert math.isfinite(r.score) and set(r.params) <= set(Toy.param_ranges), r
 tuned = Toy(h=h, **r.params).process(y).x2
 default = Toy(h=h).process(y).x2
-half = t.size // 2
 mse = lambda x2: float(np.mean((x2[half:] - ref[half:]) ** 2))  # noqa: E731
 # the score is the kernel loop's: the same x2 as process() (one step source), its squared errors summed
 # one sample after the other from the first scored one, over their count (one record: the mean over

@@ -92,7 +92,7 @@ def direct(method, h):
 def check(method, h):
     y_tune, ref = chirp(h, 1)
     y_test, _ = chirp(h, 2)
-    r = sihd.tune(method, y_tune, h, reference=ref, options=dict(seed=0))
+    r = sihd.tune(method, y_tune, h, reference=ref, start=N // 2, options=dict(seed=0))  # scored as held_out
     ours = held_out(sihd.make(method, h, **r.params).process(y_test).x2, ref)
     run, grid = direct(method, h)
     theirs, p = grid_best(run, grid, y_tune, ref, y_test, ref)

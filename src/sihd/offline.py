@@ -1,8 +1,8 @@
 """Offline estimates of a recorded signal: aligned with the samples, causal or zero-phase.
 
 The online differentiators give, after each sample, the estimates of their
-own state; for SIHD-1, SIHD-2, the explicit schemes, the linear observer and
-Levant's differentiators that state *predicts the next sample* (x1 after
+own state; for SIHD-1, SIHD-2, the explicit schemes and the linear observer
+that state *predicts the next sample* (x1 after
 y(k) estimates x(t_(k+1)), docs/core.md). For a record processed as a
 whole (a regression of the derivative on the signal, a plot), the estimates
 that belong to each sample are wanted instead. :func:`estimate` gives them:
@@ -60,7 +60,7 @@ __all__ = ["estimate", "differentiate", "at_samples", "predicts_next_sample", "z
 
 
 def predicts_next_sample(d: Differentiator) -> bool:
-    """Whether the state of ``d`` after sample k estimates the signal at t_(k+1) (SIHD-1/2, explicit, Levant)."""
+    """Whether the state of ``d`` after sample k estimates the signal at t_(k+1) (SIHD-1/2, explicit)."""
     return d.kernel is not None and d.kernel.prior
 
 

@@ -33,8 +33,10 @@ def add_common(parser: argparse.ArgumentParser, *, multi_column: bool = True) ->
     g.add_argument("--time-column", metavar="T",
                    help="column of timestamps in seconds, or of ISO 8601 dates and times (read as seconds after "
                         "the first); steps within 1e-3 of their median are regular sampling")
-    parser.add_argument("--method", "-m", metavar="M", help="method name (default: the params file's; else sihd2 for tune, and for differentiate "
-                             "without parameters the best of sihd2, sihd3 and sihd4 on the file)")
+    parser.add_argument("--method", "-m", metavar="M",
+                        help="method name (default: the params file's; else the best of sihd2, sihd3 and sihd4 on "
+                             "the file: for tune by the SSE against --reference or the reference-free criterion, "
+                             "for differentiate without parameters by the criterion)")
     parser.add_argument("--param", "-p", action="append", default=[], metavar="K=V",
                         help="a parameter of the method, e.g. --param alpha=0.8 (repeatable)")
     parser.add_argument("--params", metavar="FILE", help="TOML parameter file written by 'sihd tune'")

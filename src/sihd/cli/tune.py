@@ -69,7 +69,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="reference-free criterion: polynomial degree (3)")
     parser.add_argument("--exclude-edges", type=int, default=None, metavar="W",
                         help="with --reference: leave out W samples on each side of every discontinuity of the "
-                             "reference (a step beyond 8 robust standard deviations of its steps)")
+                             "reference (a step beyond 8 robust standard deviations of its steps); the estimate "
+                             "must still recover after them as well as the tuning without exclusion (tunes twice)")
     parser.add_argument("--weight-column", default=None, metavar="NAME",
                         help="with --reference: column of per-sample weights >= 0 of the squared error "
                              "(0 leaves a sample out)")

@@ -28,7 +28,8 @@ from .. import metrics
 from . import sensitivity
 from .._validation import POSITIVE, check_int, check_real
 from ..methods import get_method
-from .objectives import AmplitudeObjective, Objective, SSEObjective, edge_weights
+from .objectives import (AmplitudeObjective, Objective, RecoveryObjective, SSEObjective, edge_objectives,
+                         exclusion_note)
 from .options import DEOptions, Scoring, as_options
 from ..space import SearchSpace
 
@@ -269,20 +270,30 @@ def tune(method: str, y, h: float, reference=None, *, weights=None, space: Searc
     # short record's start-up out of the score and let the tuner choose a slow one). Sample 0 holds the
     # initial state's derivative for every candidate started from it, so it changes no choice.
     base = SSEObjective(method, y, h, reference, 0 if start is None else start, space=space, fixed=fixed)
-    w = base.weights
-    if sc.exclude_edges is not None:
-        w = edge_weights(base.reference, sc.exclude_edges)
     if weights is not None:
-        wu = SSEObjective(method, base.y, h, base.reference, base.start, space=base.space, weights=weights).weights
-        w = wu if w is None else w * wu
-    if w is not None:
-        base = SSEObjective(method, base.y, h, base.reference, base.start, space=base.space, weights=w)
+        base = SSEObjective(method, base.y, h, base.reference, base.start, space=base.space, weights=weights)
     amps = (1.0,) if sc.amplitudes is None else sc.amplitudes
     obj = base if sc.amplitudes is None else AmplitudeObjective(base, amps)
-    res = _tune_one(method, None, h, objective=obj, options=opts, progress=progress)
-    notes = []
+    run_opts, plain, notes = opts, None, []
+    if sc.exclude_edges is not None:
+        obj, recovery, n_edges = edge_objectives(base, sc.exclude_edges, sc.amplitudes)
+        base = obj.base if isinstance(obj, AmplitudeObjective) else obj
+        if recovery is not None:
+            # tuned first without exclusion: its error over the 2W samples after each window bounds the masked
+            # tuning's, so that no transient hides in the windows (RecoveryObjective); the masked search starts
+            # from the plain optimum, which meets the bound
+            plain = tune(method, y, h, reference, weights=weights, space=space, fixed=fixed, start=start,
+                         scoring=replace(sc, exclude_edges=None), options=opts, progress=progress)
+            obj = RecoveryObjective(obj, recovery, plain.point)
+            init = opts.initial_population()
+            if isinstance(init, str):
+                init = _seeded_init(obj.space, opts.popsize, opts.seed, [plain.point])
+            else:
+                init[0] = obj.internal_row()
+            run_opts = replace(opts, population=init)
+    res = _tune_one(method, None, h, objective=obj, options=run_opts, progress=progress)
     if opts.nested and space is None and fixed is None:
-        res = _nested_search(method, obj, res, opts, progress, notes)
+        res = _nested_search(method, obj, res, run_opts, progress, notes)
     delta = None
     if sc.loss == "huber":
         delta = sc.huber_delta
@@ -297,8 +308,11 @@ def tune(method: str, y, h: float, reference=None, *, weights=None, space: Searc
                     delta = delta if delta > 0.0 else 1.0
             wh = np.minimum(1.0, delta / np.maximum(np.abs(err), 1e-300))
             wt = wh if base.weights is None else wh * base.weights
-            inner = SSEObjective(method, base.y, h, base.reference, base.start, space=base.space, weights=wt)
-            inner = inner if sc.amplitudes is None else AmplitudeObjective(inner, amps)
+            if isinstance(obj, RecoveryObjective):
+                inner = obj.with_weights(wt)
+            else:
+                inner = SSEObjective(method, base.y, h, base.reference, base.start, space=base.space, weights=wt)
+                inner = inner if sc.amplitudes is None else AmplitudeObjective(inner, amps)
             start_pop = _seeded_init(inner.space, opts.popsize, opts.seed, [res.point])
             res = _tune_one(method, None, h, objective=inner, options=replace(opts, population=start_pop),
                             progress=progress)
@@ -309,6 +323,11 @@ def tune(method: str, y, h: float, reference=None, *, weights=None, space: Searc
         den = ws.sum(axis=0)
         res.score = float(np.mean(np.divide((ws * rho).sum(axis=0), den, out=np.zeros_like(den), where=den > 0)))
         notes.append(f"Huber loss with delta = {delta:.6g}")
+    if sc.exclude_edges is not None:
+        notes.append(exclusion_note(sc.exclude_edges, n_edges, obj, res.params))
+    if plain is not None:
+        res.nfev += plain.nfev
+        res.nit += plain.nit
     res.excluded = base.excluded
     res.excluded_fraction = base.excluded / base.scored
     res.loss, res.huber_delta, res.amplitudes, res.notes = sc.loss, delta, amps, notes

@@ -110,7 +110,7 @@ def _tune_best(method, y, h, ref, cfg, progress, label, restarts=None, space=Non
     for k in range(restarts):
         if progress is not None:
             progress.set_description(f"{label} ({k + 1}/{restarts})", refresh=False)
-        r = tune(method, y, h, ref, space=space,
+        r = tune(method, y, h, ref, space=space, start=np.shape(y)[0] // 2,
                  options=DEOptions(maxiter=cfg.maxiter, popsize=cfg.popsize, seed=cfg.seed * 1000 + k),
                  progress=False if progress is None else progress)
         total += r.nfev
