@@ -629,3 +629,18 @@ def test_explicit_schemes_tuned_by_default_are_not_the_zero_estimator(method):
         for r in (tune(method, y, h, ref, options=opts), tune(method, y, h, options=opts)):
             e = sihd.make(method, h, **r.params).process(y).x2[n // 2:] - ref[n // 2:]
             assert np.sqrt(np.mean(e**2)) < 0.1 * np.sqrt(np.mean(ref[n // 2:] ** 2)), (h, r.params)
+
+
+def test_default_tuning_keeps_a_searched_order_that_gives_the_derivatives_asked_for():
+    # Levant's order n is searched (2..5) and estimates the derivatives up to n - 1: with derivatives=3 only
+    # n >= 4 is searched, and an order no searched n reaches is refused naming the range
+    from sihd.tuning.default import default_tuning
+
+    h = 1e-3
+    t = np.arange(400) * h
+    y = np.sin(5 * t) + 1e-3 * np.random.default_rng(0).standard_normal(t.size)
+    method, params, _ = default_tuning("levant", y, h, derivatives=3)
+    assert method == "levant" and params["n"] >= 4
+    assert sihd.make(method, h, **params).n_estimates - 1 >= 3
+    with pytest.raises(ValueError, match=r"derivatives=5 is out of range for levant: .*\(2\.\.5\)"):
+        default_tuning("levant", y, h, derivatives=5)

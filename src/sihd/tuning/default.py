@@ -101,13 +101,15 @@ def default_tuning(method: str | None, y: np.ndarray, h: float, *, progress=Fals
         raise TypeError("y is a masked array with masked samples: pass y.filled(np.nan) (the longest "
                         "stretch without a missing sample is tuned on)")
     y, _ = as_signal(y, "y")  # float64, shape (n, m): a 1-D y is one channel
+    space = None
     if method is not None:
         try:
-            get_space(method)
+            space = get_space(method)
         except (KeyError, ValueError):
             return method, {}, {"note": f"{method} has no parameters to tune: its defaults are used",
                                 "elapsed": time.perf_counter() - t0}
         methods = (method,)
+        space = _order_at_least(method, space, derivatives, h)
     else:
         methods = tuple(m for m, k in orders.items() if k >= derivatives)
     ok = np.all(np.isfinite(y), axis=1)
@@ -117,13 +119,39 @@ def default_tuning(method: str | None, y: np.ndarray, h: float, *, progress=Fals
     if n < MIN_SAMPLES:
         raise InputError(f"{n} samples without a missing value are too few to tune on (need at least "
                          f"{MIN_SAMPLES})")
-    res = tune_reference_free(y[first:last + 1], h, method, methods=methods, progress=progress)
+    res = tune_reference_free(y[first:last + 1], h, method, methods=methods, progress=progress, space=space)
     tried = "" if len(methods) == 1 else f", the best of {', '.join(methods)}"
     return res.method, dict(res.params), {
         "criterion": f"reference-free criterion, window {res.window} samples chosen from the signal{tried}",
         "first": first, "last": last, "of": int(y.shape[0]), "elapsed": time.perf_counter() - t0,
         "score": res.score,
     }
+
+
+def _order_at_least(method: str, space, derivatives: int, h: float):
+    """``space`` with a searched order ``n`` kept where the method estimates ``derivatives`` derivatives.
+
+    A method whose order is searched (Levant's differentiators: ``n`` states,
+    the derivatives up to n - 1) could otherwise be tuned to an order below
+    the one the output needs; the orders below are left out of the search.
+    Returns ``space`` itself when it searches no order, or when every order
+    it searches estimates enough derivatives.
+    """
+    by_name = {p.name: p for p in space.params}
+    p = by_name.get("n")
+    if p is None or not p.integer or derivatives <= 1:
+        return space
+    lo, hi = (int(v) for v in p.natural_bounds)
+    enough = [v for v in range(lo, hi + 1) if make(method, h, **{**space.fixed, "n": v}).n_estimates - 1 >= derivatives]
+    if not enough:
+        raise ValueError(f"derivatives={derivatives} is out of range for {method}: the orders its tuning searches "
+                         f"({lo}..{hi}) estimate the derivatives up to order "
+                         f"{make(method, h, **{**space.fixed, 'n': hi}).n_estimates - 1}")
+    if enough[0] == lo:
+        return space
+    # the integer parameter is searched on a continuous range and rounded: the new range gives each order kept
+    # the same share, as the class's own range does
+    return space.with_bounds(n=(enough[0] - 0.5, p.hi))
 
 
 def _longest_run(ok: np.ndarray) -> tuple[int, int]:
