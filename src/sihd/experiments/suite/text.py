@@ -80,14 +80,13 @@ def _overall(res):
     return {r["ratio"]: r for r in res["summary"] if r["problem"] == "all"}
 
 
-def _timings(res) -> list[tuple[str, float, float, int]]:
-    """Per method: median tuning CPU seconds, median tuning wall-clock seconds, records."""
+def _timings(res) -> list[tuple[str, float, float, float, int]]:
+    """Per method: median tuning CPU and wall-clock seconds, median CPU seconds of the final run, records."""
     by = {}
     for r in res["rows"]:
         if math.isfinite(r.get("tune_cpu_s", math.nan)):
-            by.setdefault(r["method"], []).append((r["tune_cpu_s"], r["tune_s"]))
-    return [(m, float(np.median([a for a, _ in v])), float(np.median([b for _, b in v])), len(v))
-            for m, v in by.items()]
+            by.setdefault(r["method"], []).append((r["tune_cpu_s"], r["tune_s"], r.get("run_cpu_s", math.nan)))
+    return [(m, *(float(np.median([t[i] for t in v])) for i in range(3)), len(v)) for m, v in by.items()]
 
 
 def docs_markdown(res: dict) -> str:
@@ -173,9 +172,11 @@ def docs_markdown(res: dict) -> str:
                 row.append("" if c is None else f"{_g(c['rmse'])} / {_g(c['rmse_auto'])}")
             L.append(f"| `{key[0]}` | {key[1]:g} | {key[2]:g} | " + " | ".join(row) + " |")
     L += ["", "## Tuning time per method (median over records)", "",
-          "| method | CPU s | wall-clock s | records |", "|---|---:|---:|---:|"]
-    for m, cpu, wall, n in _timings(res):
-        L.append(f"| `{m}` | {_g(cpu)} | {_g(wall)} | {n} |")
+          "The tuning chooses the parameters (sihd's default tuning, `sihd.tune`, `pynumdiff.optimize.optimize`); "
+          "the run applies them once (the offline default chooses its bandwidth inside its run).", "",
+          "| method | tuning, CPU s | tuning, wall-clock s | run, CPU s | records |", "|---|---:|---:|---:|---:|"]
+    for m, cpu, wall, run_cpu, n in _timings(res):
+        L.append(f"| `{m}` | {_g(cpu)} | {_g(wall)} | {_g(run_cpu)} | {n} |")
     failed = [r for r in res["rows"] if r.get("error")]
     if failed:
         L += ["", "## Failures", ""]
