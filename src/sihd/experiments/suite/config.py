@@ -88,8 +88,9 @@ class Config:
         """The run of ``sihd bench --suite pynumdiff``: six problems, dt 0.01, three noise levels, seed 0,
         PyNumDiff's optimizer from every other seed of its spaces.
 
-        About 160 CPU seconds per record (a third of them tvrdiff's), under an
-        hour for the 18 records; the whole grid (:meth:`full`) takes days.
+        Measured: about 200 CPU seconds per record (more than half of them
+        tvrdiff's), about an hour for the 18 records; the whole grid
+        (:meth:`full`) takes days.
         """
         return cls(label="default")
 

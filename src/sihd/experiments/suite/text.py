@@ -107,7 +107,7 @@ def docs_markdown(res: dict) -> str:
          f"sigma in {', '.join(f'{v:g}' for v in cfg['sigmas'])}; seeds {', '.join(str(s) for s in cfg['seeds'])}. "
          "The whole grid (dt 0.01 and 0.001, sigma 0.01, 0.1 and 0.5, seeds 0 to 4: 180 records) is "
          "`sihd bench --suite pynumdiff --dts 0.01,0.001 --seeds 0-4 --budget pynumdiff`, days of CPU; "
-         "`sihd bench --suite pynumdiff` without options is a reduction of it, chosen to run in under an hour: "
+         "`sihd bench --suite pynumdiff` without options is a reduction of it, chosen to run in about an hour: "
          "dt 0.01 and seed 0 only (18 records), PyNumDiff's optimizer on the bounded budget below.",
          "- **Metric.** `pynumdiff.utils.evaluate.rmse(dxdt_truth, dxdt_hat, padding=p)` against the exact "
          "derivative, with `p = 0` (every sample, the start-up transient of a causal method included) and "
