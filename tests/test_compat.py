@@ -610,8 +610,12 @@ def test_adapter_default_is_the_zero_phase_alpha_beta():
     np.testing.assert_array_equal(dx, ref)
     np.testing.assert_array_equal(d.smoothed_x_, x)
     assert d.tuned_params_ == p
+    # PyNumDiff's adapter: the bandwidth chosen for dx/dt (its users score dxdt_hat sample by sample)
+    xd, refd, _ = so.zero_phase_alpha_beta(y, H, criterion="derivative")
     xp, dxp = spd.sihd2(y, H)
-    np.testing.assert_array_equal(dxp, ref)
+    np.testing.assert_array_equal(dxp, refd)
+    np.testing.assert_array_equal(xp, xd)
+    assert not np.array_equal(refd, ref)  # the two criteria choose differently here
     # the causal estimate and explicit parameters are the plain estimates
     dc = sdv.SIHDDifferentiation(theta1=p["theta1"], theta2=p["theta2"], mu=1e5)
     np.testing.assert_array_equal(dc(y, t), so.estimate(y, H, theta1=p["theta1"], theta2=p["theta2"], mu=1e5).x2)

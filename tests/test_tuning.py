@@ -200,7 +200,7 @@ def test_fixed_parameters_are_not_searched(rc_small):
 
 def test_reference_free_path_is_tune_reference_free(monkeypatch, rc_small):
     """Without a reference, tune() is tune_reference_free with the method: every argument passed on."""
-    from sihd.tuning import reference_free
+    from sihd.tuning import optimizer
 
     seen = {}
 
@@ -208,7 +208,7 @@ def test_reference_free_path_is_tune_reference_free(monkeypatch, rc_small):
         seen.update(y=y, h=h, method=method, **kw)
         return "result"
 
-    monkeypatch.setattr(reference_free, "tune_reference_free", spy)
+    monkeypatch.setattr(optimizer, "tune_reference_free", spy)  # the name tune() calls
     sp = get_space("sihd2").with_fixed(theta2=0.5)
     opts = dict(maxiter=5, popsize=5)
     assert tune("sihd2", rc_small.v_c, rc_small.h, None, fixed={"alpha": 0.8}, space=sp, start=7,

@@ -362,7 +362,7 @@ def _causal_without_parameters(method: str) -> ValueError:
 
 
 def run(method: str, a: np.ndarray, h: float, times, params: dict, causal: bool, init: str, init_samples,
-        seed: int = 0, nan_policy: str = "raise"):
+        seed: int = 0, nan_policy: str = "raise", criterion: str = "gcv"):
     """``(x at the samples, dx/dt, chosen parameters or None)`` of ``a`` (n,) or (n, m) along axis 0.
 
     Parameters
@@ -381,6 +381,12 @@ def run(method: str, a: np.ndarray, h: float, times, params: dict, causal: bool,
         As :class:`SIHDDifferentiation`.
     seed : int
         Seed of the tuner.
+    criterion : {"gcv", "derivative"}
+        How :func:`sihd.offline.zero_phase_alpha_beta` chooses its bandwidth
+        when it gives the estimate (below): for the smoothed signal
+        (``"gcv"``, what a regression of dx/dt on x needs) or for dx/dt
+        itself (``"derivative"``, what a score of dx/dt sample by sample
+        needs).
 
     Returns
     -------
@@ -438,7 +444,8 @@ def run(method: str, a: np.ndarray, h: float, times, params: dict, causal: bool,
                              f"parameters {method} is chosen on x, which needs every sample finite; pass the "
                              "method's parameters (with nan_policy='predict' a NaN sample is then predicted over)")
         if init == "fit" and method in offline.ALPHA_BETA_METHODS:
-            x, dx, tuned = offline.zero_phase_alpha_beta(a, h, method, t=times, init_samples=init_samples)
+            x, dx, tuned = offline.zero_phase_alpha_beta(a, h, method, t=times, init_samples=init_samples,
+                                                         criterion=criterion)
             return x.reshape(a.shape), dx.reshape(a.shape), tuned
         from ..tuning import DEOptions, tune  # imported here: the tuner imports scipy.optimize
 

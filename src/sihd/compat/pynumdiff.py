@@ -19,9 +19,9 @@ convention::
 - given parameters are used as they are. Without parameters, ``sihd2`` and
   ``linear_observer`` zero-phase with ``init="fit"`` give
   :func:`sihd.offline.zero_phase_alpha_beta`'s estimate (a zero-phase
-  alpha-beta smoother, exact for cubics, bandwidth chosen on ``x`` by
-  generalized cross-validation; ``x_hat`` the antiderivative of
-  ``dxdt_hat``); the other methods with a search space are tuned on ``x``
+  alpha-beta smoother, exact for cubics, bandwidth chosen on ``x`` for
+  ``dxdt_hat``: ``criterion="derivative"``, the least estimated mean
+  squared error of dx/dt; ``x_hat`` the antiderivative of ``dxdt_hat``); the other methods with a search space are tuned on ``x``
   by the reference-free criterion (:func:`sihd.tune`); a method without
   parameters (``backward_difference``, ``zero``) runs as it is;
 - ``causal=False`` (default): the zero-phase forward-backward estimate of
@@ -113,8 +113,9 @@ def _run(method: str, x, dt, axis, causal, init, init_samples, nan_policy, param
     n = moved.shape[0]
     h, times = _period(dt, n, "dt", causal)
     flat = moved.reshape(n, -1)
+    # PyNumDiff's users score dxdt_hat sample by sample: the zero-phase default's bandwidth is chosen for it
     x_hat, dxdt_hat, _ = run(method, flat if a.ndim > 1 else flat[:, 0], h, times, params, causal, init,
-                             init_samples, nan_policy=nan_policy)
+                             init_samples, nan_policy=nan_policy, criterion="derivative")
     back = lambda v: np.moveaxis(np.reshape(v, moved.shape), 0, axis)  # noqa: E731
     return back(x_hat), back(dxdt_hat)
 

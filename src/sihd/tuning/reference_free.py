@@ -29,6 +29,7 @@ import numpy as np
 from .. import metrics
 from . import criteria
 from .._validation import POSITIVE, as_signal, check_int, check_real
+from ._search import _tune_one
 from .objectives import SSEObjective, edge_weights, records
 from .options import DEOptions, as_options
 
@@ -213,8 +214,6 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
     >>> r.method, r.window >= 10
     ('sihd2', True)
     """
-    from .optimizer import tune
-
     t0 = time.perf_counter()
     h = check_real("h", h, POSITIVE)
     options = reference_free_options(options)  # checked before the window is chosen
@@ -248,7 +247,7 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
             obj = inner
         else:
             excluded, scored = 0, 1
-        results.append(tune(m, None, h, objective=obj, options=options, progress=progress))
+        results.append(_tune_one(m, None, h, objective=obj, options=options, progress=progress))
     best = min(results, key=lambda r: r.score)
     best.window = int(window)
     best.start = int(obj.start)
