@@ -514,7 +514,8 @@ def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_sa
     noise-free signal has steps that its given derivative does not carry
     (their finite differences differ from it by 7.8 RMS, against 2.6 for
     the derivative itself), and the criterion follows the signal's power
-    (docs/core.md, "Offline estimates for a regression"). The noise level
+    (docs/core.md, "Offline estimates for a regression";
+    ``python benchmarks/studies/offline_bandwidth.py`` prints these ratios). The noise level
     is read from the upper half of the band: a record whose signal has
     power there is smoothed too little.
 
