@@ -318,35 +318,40 @@ def _sign(v):
 
 
 class PyLevant3:
-    """Levant's differentiator with 3 estimates (z0, z1, z2) written out: the corrections, then the Taylor shift."""
+    """Levant's differentiator with 3 estimates written out: the Taylor prediction, the corrections, the
+    corrected prediction taken back one period to the sample's time."""
 
     def __init__(self, d):
         c = d.consts
-        self.h = c["h"]
         _, self.t1, self.t2 = map(float, c["taylor"])
         self.g0, self.g1, self.g2 = map(float, c["gains"])
         self.e0, self.e1 = map(float, c["exponents"])
-        self.z0 = None
+        self.b0, self.b1, self.b2 = map(float, c["back"][:3])
+        self.x0 = None
 
     def step(self, y):
-        if self.z0 is None:
-            self.z0, self.z1, self.z2 = y, 0.0, 0.0
+        if self.x0 is None:
+            self.x0, self.x1, self.x2 = y, 0.0, 0.0
             return (y, 0.0, 0.0)
-        z0, z1, z2, h = self.z0, self.z1, self.z2, self.h
+        x0, x1, x2 = self.x0, self.x1, self.x2
+        z0 = x0 + self.t1 * x1 + self.t2 * x2
+        z1 = x1 + self.t1 * x2
+        z2 = x2
         sg = z0 - y
         asg = abs(sg)
         d0 = -self.g0 * math.copysign(asg ** self.e0, sg)
         d1 = -self.g1 * math.copysign(asg ** self.e1, sg)
         d2 = -self.g2 * _sign(sg)
-        n0 = z0 + self.t1 * z1 + self.t2 * z2 + h * d0
-        n1 = z1 + self.t1 * z2 + h * d1
-        n2 = z2 + h * d2
-        self.z0, self.z1, self.z2 = n0, n1, n2
-        return (n0, n1, n2)
+        r0 = z0 + (self.b0 * d0 + self.b1 * d1 + self.b2 * d2)
+        r1 = z1 + (self.b0 * d1 + self.b1 * d2)
+        r2 = z2 + self.b0 * d2
+        self.x0, self.x1, self.x2 = r0, r1, r2
+        return (r0, r1, r2)
 
 
 class PyLevantFiltering2:
-    """Levant's filtering differentiator with 2 estimates (z0, z1) and one filter state w1, written out."""
+    """Levant's filtering differentiator with 2 estimates and one filter state w1 written out: the
+    prediction, the corrections, the estimates taken back one period to the sample's time."""
 
     def __init__(self, d):
         c = d.consts
@@ -356,22 +361,25 @@ class PyLevantFiltering2:
         (self.e0,) = map(float, c["exponents"])
         (self.gw,) = map(float, c["filter_gains"])
         (self.ew,) = map(float, c["filter_exponents"])
-        self.z0 = None
+        self.b0, self.b1 = map(float, c["back"][:2])
+        self.x0 = None
 
     def step(self, y):
-        if self.z0 is None:
-            self.z0, self.z1, self.w1 = y, 0.0, 0.0
+        if self.x0 is None:
+            self.x0, self.x1, self.w1 = y, 0.0, 0.0
             return (y, 0.0)
-        z0, z1, w1, h = self.z0, self.z1, self.w1, self.h
+        x0, x1, w1 = self.x0, self.x1, self.w1
+        z0 = x0 + self.t1 * x1
+        z1 = x1
         sg = w1
         asg = abs(sg)
         d0 = -self.g0 * math.copysign(asg ** self.e0, sg)
         d1 = -self.g1 * _sign(sg)
         dw = -self.gw * math.copysign(asg ** self.ew, sg) + (z0 - y)
-        n0 = z0 + self.t1 * z1 + h * d0
-        n1 = z1 + h * d1
-        self.z0, self.z1, self.w1 = n0, n1, w1 + h * dw
-        return (n0, n1)
+        r0 = z0 + (self.b0 * d0 + self.b1 * d1)
+        r1 = z1 + self.b0 * d1
+        self.x0, self.x1, self.w1 = r0, r1, w1 + self.h * dw
+        return (r0, r1)
 
 
 def cases():
