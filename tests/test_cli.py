@@ -268,3 +268,17 @@ def test_every_command_parses_and_the_full_parser_builds():
 
 _MINIMAL = {"reproduce": [], "theory": [], "bench": [], "differentiate": ["x.csv", "-c", "y", "-o", "o.csv"],
             "tune": ["x.csv", "-c", "y", "-o", "p.toml"], "export-c": ["-o", "d"]}
+
+
+@pytest.mark.parametrize("with_reference", [False, True])
+def test_tune_without_method_refuses_a_params_file_without_one(tmp_path, signal_csv, capsys, with_reference):
+    # the file's parameters are one method's: without --method (and none in the file) they are refused, with a
+    # reference as without one, before anything is tuned
+    src, _ = signal_csv
+    pf = tmp_path / "p.toml"
+    pf.write_text("[params]\nalpha = 0.8\n")
+    out = tmp_path / "o.toml"
+    argv = ["tune", src, "--column", "a", "--time-column", "time", "--params", str(pf), "-o", str(out)]
+    assert main(argv + (["--reference", "da"] if with_reference else [])) == 2
+    assert "parameter(s) ['alpha'] are one method's: give --method" in capsys.readouterr().err
+    assert not out.exists()

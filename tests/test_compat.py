@@ -44,6 +44,8 @@ def test_adapters_offer_every_registered_method():
     assert set(spd.SEARCH_SPACES) == {c.method for c in sihd.methods.CLASSES if c.pynumdiff_space is not None}
     with pytest.raises(ValueError, match="sihd3.*no PyNumDiff search space.*sihd.tune"):
         spd.register(["sihd3"])
+    with pytest.raises(TypeError, match=r"one string: give a list of names, e\.g\. register\(\['sihd2'\]\)"):
+        spd.register("sihd2")
 
 
 def test_a_method_registered_later_is_in_both_adapters():

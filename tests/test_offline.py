@@ -118,3 +118,13 @@ def test_the_default_start_is_the_fit_for_two_estimates_only(causal):
     np.testing.assert_array_equal(so.estimate(y, H, "sihd3", causal=causal, init_samples=12).x,
                                   so.estimate(y, H, "sihd3", causal=causal, init="fit", init_samples=12).x)
     assert checked == 4
+
+
+def test_derivative_criterion_on_too_short_a_record_is_gcvs_choice():
+    # fewer than 8 samples carry no noise level for derivative_risk to read: the bandwidth is GCV's, the same
+    # estimate bit for bit, not the first candidate of the family
+    y = np.array([0.0, 0.11, 0.19, 0.32, 0.38, 0.52, 0.61])
+    a = so.zero_phase_alpha_beta(y, 0.1, criterion="derivative")
+    b = so.zero_phase_alpha_beta(y, 0.1, criterion="gcv")
+    np.testing.assert_array_equal(a[1], b[1])
+    assert a[2] == b[2]

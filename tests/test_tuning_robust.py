@@ -161,7 +161,7 @@ def test_a_reference_without_edges_tunes_as_the_plain_sse():
     assert masked.notes[-1] == "exclude_edges: no edge found in the scored part of the reference, nothing left out"
 
 
-def test_recovery_objective_scores_an_unrecovered_candidate_above_every_recovered_one():
+def test_recovery_objective_scores_an_unrecovered_candidate_above_the_plain_optimum():
     y, h, dv = rc_square(tau_samples=20.0, noise=5e-3, half_period=400, n=8000)
     base = SSEObjective("sihd2", y, h, dv, 0)
     masked, recovery, edges = edge_objectives(base, 7)

@@ -588,8 +588,13 @@ def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_sa
     # the derivative may need a narrower band than the signal: its candidates reach theta1 = 0.995 (a memory of
     # some 200 samples), spaced evenly in log(1 - theta1)
     family = flat_family(count) if criterion == "gcv" else flat_family(count, 1.0 - np.geomspace(0.8, 0.005, count))
+    if criterion == "derivative" and n < 8:
+        # the spectral estimate of derivative_risk needs a few periods of noise to read its level from: with fewer
+        # samples the bandwidth is the signal's (GCV's), the only one the data can choose
+        criterion = "gcv"
+        family = flat_family(count)
     if criterion == "derivative":
-        scores = derivative_risk(ys, h, family) if n >= 8 else np.zeros(family.shape[0])
+        scores = derivative_risk(ys, h, family)
     for i, (th1, th2) in enumerate(family):
         if criterion == "derivative":
             score = float(scores[i])

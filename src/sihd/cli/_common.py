@@ -36,7 +36,8 @@ def add_common(parser: argparse.ArgumentParser, *, multi_column: bool = True) ->
     parser.add_argument("--method", "-m", metavar="M",
                         help="method name (default: the params file's; else the best of sihd2, sihd3 and sihd4 on "
                              "the file: for tune by the SSE against --reference or the reference-free criterion, "
-                             "for differentiate without parameters by the criterion)")
+                             "for differentiate without parameters by the criterion; differentiate with --param "
+                             "values alone runs sihd2)")
     parser.add_argument("--param", "-p", action="append", default=[], metavar="K=V",
                         help="a parameter of the method, e.g. --param alpha=0.8 (repeatable)")
     parser.add_argument("--params", metavar="FILE", help="TOML parameter file written by 'sihd tune'")

@@ -156,11 +156,12 @@ def _candidates(args) -> tuple:
     (InputError when parameters to hold fixed are given without a method: they are one method's)."""
     if args.method:
         return (args.method,)
+    from_file = {}
     if getattr(args, "params", None):
-        method, _ = load_params(args.params)
+        method, from_file = load_params(args.params)
         if method is not None:
             return (method,)
-    held = sorted({k for k in parse_kv(args.param) if k != "h"} | set(parse_kv(args.fix, "--fix")))
+    held = sorted({k for k in {**from_file, **parse_kv(args.param)} if k != "h"} | set(parse_kv(args.fix, "--fix")))
     if held:
         raise InputError(f"parameter(s) {held} are one method's: give --method with them (without it sihd2, "
                          "sihd3 and sihd4 are each tuned)")

@@ -447,14 +447,14 @@ def run(method: str, a: np.ndarray, h: float, times, params: dict, causal: bool,
             x, dx, tuned = offline.zero_phase_alpha_beta(a, h, method, t=times, init_samples=init_samples,
                                                          criterion=criterion)
             return x.reshape(a.shape), dx.reshape(a.shape), tuned
-        from ..tuning import DEOptions, tune  # imported here: the tuner imports scipy.optimize
+        from ..tuning import tune  # imported here: the tuner imports scipy.optimize
 
         mean = y2.mean(axis=0)
         dev = np.sqrt(np.mean((y2 - mean) ** 2, axis=0))
         dev = np.where(dev > 0, dev, 1.0)
         y2 = (y2 - mean) / dev
         scale = (mean, dev)
-        params = tuned = dict(tune(method, y2, h, options=DEOptions(seed=seed)).params)
+        params = tuned = dict(tune(method, y2, h, options={"seed": seed}).params)
     est = _estimates(method, y2, h, times, params, causal, init, init_samples, nan_policy)
     x, dx = est[..., 0], est[..., 1]
     if scale is not None:

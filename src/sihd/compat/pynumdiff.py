@@ -222,12 +222,16 @@ def register(methods=None) -> None:
         PyNumDiff is not installed (or has no such table).
     ValueError
         A name without a PyNumDiff search space; nothing is added then.
+    TypeError
+        ``methods`` is a single string (give a list of names).
 
     Notes
     -----
     Idempotent. ``pynumdiff.optimize.optimize(spd.<method>, x, dt, ...)``
     then searches that method.
     """
+    if isinstance(methods, (str, bytes)):
+        raise TypeError(f"methods={methods!r} is one string: give a list of names, e.g. register([{methods!r}])")
     import pynumdiff.optimize as po
 
     table = getattr(po, "method_params_and_bounds", None)

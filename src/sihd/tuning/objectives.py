@@ -386,10 +386,12 @@ class RecoveryObjective:
     ``2 * max(S, S0) * (1 + (R - R0) / R0)``   otherwise,
 
     so that every candidate that has not recovered as well as the plain
-    tuning scores above every one that has, and above ``S0``: the tuned
-    estimate cannot hide a slow transient in the windows, since after them
-    its error is at most that of the plain tuning, and among the estimates
-    that recover so, it is the most accurate outside the windows. ``R`` and
+    tuning scores above ``S0``, the score of the plain tuning's parameters,
+    which have: the minimum is a candidate that has recovered (the search
+    starts from those parameters), so the tuned estimate cannot hide a slow
+    transient in the windows, since after them its error is at most that of
+    the plain tuning, and among the estimates that recover so, it is the
+    most accurate outside the windows. ``R`` and
     ``R0`` are mean squared errors (the squared RMS error after the windows).
 
     Parameters

@@ -134,7 +134,6 @@ def tune(method: str, y, h: float, reference=None, *, weights=None, space: Searc
     """
     t0 = time.perf_counter()
     if objective is None and reference is None:
-
         opts = reference_free_options(options)
     else:
         opts = as_options(options, DEOptions, "options")
@@ -208,7 +207,9 @@ def tune(method: str, y, h: float, reference=None, *, weights=None, space: Searc
             else:
                 inner = SSEObjective(method, base.y, h, base.reference, base.start, space=base.space, weights=wt)
                 inner = inner if sc.amplitudes is None else AmplitudeObjective(inner, amps)
-            start_pop = _seeded_init(inner.space, opts.popsize, opts.seed, [res.point])
+            # with edges left out the plain optimum is seeded too: it meets the recovery bound, so the minimum does
+            seeds = [res.point] if plain is None else [res.point, plain.point]
+            start_pop = _seeded_init(inner.space, opts.popsize, opts.seed, seeds)
             res = _tune_one(method, None, h, objective=inner, options=replace(opts, population=start_pop),
                             progress=progress)
         err = _errors(method, h, res.params, base.y, base.reference)[base.start:]

@@ -89,7 +89,7 @@ class Config:
         PyNumDiff's optimizer from every other seed of its spaces.
 
         Measured: about 200 CPU seconds per record (more than half of them
-        tvrdiff's), about an hour for the 18 records; the whole grid
+        tvrdiff's), about an hour of CPU time for the 18 records; the whole grid
         (:meth:`full`) takes days.
         """
         return cls(label="default")
@@ -120,19 +120,22 @@ class Config:
             if not vals:
                 raise ValueError(f"{name} is empty: give at least one value")
             for v in vals:
-                if not (isinstance(v, (int, float)) and v > 0 and v == v and v != float("inf")):
+                if isinstance(v, bool) or not (isinstance(v, (int, float)) and v > 0 and v == v and v != float("inf")):
                     raise ValueError(f"{name}: {v!r} must be a positive finite number")
         if not self.problems or not self.seeds:
             raise ValueError("problems and seeds must each name at least one value")
         for s in self.seeds:
             if not isinstance(s, int) or isinstance(s, bool) or s < 0:
                 raise ValueError(f"seeds: {s!r} must be an integer >= 0")
+        d = self.duration
+        if isinstance(d, bool) or not (isinstance(d, (int, float)) and d > 0 and d == d and d != float("inf")):
+            raise ValueError(f"duration={d!r} must be a positive finite number of seconds")
         for dt in self.dts:
             if self.duration / dt < 20:
                 raise ValueError(f"duration={self.duration} s over dt={dt} s gives fewer than 20 samples")
         if self.budget not in BUDGETS:
             raise ValueError(f"budget {self.budget!r} is unknown: choose from {', '.join(BUDGETS)}")
-        if not isinstance(self.maxiter, int) or self.maxiter < 1:
+        if not isinstance(self.maxiter, int) or isinstance(self.maxiter, bool) or self.maxiter < 1:
             raise ValueError(f"maxiter={self.maxiter!r} must be an integer >= 1")
         return self
 
