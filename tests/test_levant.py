@@ -176,6 +176,8 @@ def test_the_tuner_searches_the_order_and_the_nth_root_of_L():
         np.testing.assert_allclose(per_sample, np.broadcast_to(per_sample[-1], per_sample.shape), rtol=4 * EPS, atol=0)
         assert cls.from_search({"n": 4, "L_root": 3.0}) == {"n": 4, "L": 81.0}
         assert cls.from_search({"n": 2, "L_root": 3.0, "L": 5.0}) == {"n": 2, "L": 5.0}  # a fixed L is kept
+        # with L held fixed its root is not searched: the order alone is, and a tuning keeps that L
+        assert get_space(cls.method, fixed={"L": 5.0}, h=1e-3).names == ("n",)
         assert spaces[0].middle()["n"] == 3  # the middle of the search is the default order
 
 
@@ -201,3 +203,12 @@ def test_the_tuned_order_and_L_score_at_least_as_well_as_a_fine_grid(method):
             scores.append(metrics.sse(x2, ref, t.size // 2))
     assert len(scores) > 300
     assert r.params["n"] in (2, 3, 4, 5) and r.score <= min(scores), (r.params, r.score, min(scores))
+
+
+def test_tuning_with_L_fixed_searches_the_order_alone():
+    h = 1e-3
+    t = np.arange(1000) * h
+    y = np.sin(7 * t) + 0.01 * np.random.default_rng(4).standard_normal(t.size)
+    r = sihd.tune("levant", y, h, reference=7 * np.cos(7 * t), fixed={"L": 400.0},
+                  options={"maxiter": 5, "popsize": 5})
+    assert r.space.names == ("n",) and r.params["L"] == 400.0 and 2 <= r.params["n"] <= 5

@@ -152,6 +152,9 @@ class Differentiator(StartUp, FastPath):
     bench_space: ClassVar[Any] = None
     #: ranges of the names a search space may hold besides the parameters (e.g. poles), see :meth:`from_search`
     search_ranges: ClassVar[dict] = {}
+    #: searched name of :attr:`search_ranges` -> the parameter it stands for (Levant's ``L_root`` for ``L``):
+    #: with that parameter held fixed, the name is not searched (:func:`sihd.tuning.get_space`)
+    search_stands_for: ClassVar[dict] = {}
     #: searched name -> exponent k: the bounds of :attr:`search_space` and :attr:`bench_space` are declared
     #: for a period of 1 s and searched times ``h**k`` at period h (a cutoff in Hz: k = -1), so that the
     #: space covers the same filters in units of the sampling period at every h

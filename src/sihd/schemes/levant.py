@@ -92,6 +92,7 @@ class Levant(KernelScheme):
     #: the tuner searches the order n and ``L_root = L^(1/n)`` (see :meth:`from_search`)
     search_space = SearchSpace((_N, _L_ROOT), {})
     search_ranges = {"L_root": POSITIVE}
+    search_stands_for = {"L_root": "L"}
     #: L_root is a rate (1/s): declared per period, scaled by 1/h, the same for every n
     search_period_exponents = {"L_root": -1}
     #: the orders are searched: a population mixes kernels, so the tuner builds each candidate

@@ -133,6 +133,11 @@ def get_space(method: str, space: SearchSpace | None = None, fixed: dict | None 
     if fixed:
         space = space.with_fixed(**fixed)
     cls = REGISTRY.get(method) if isinstance(method, str) else None
+    if cls is not None:
+        # a searched coordinate standing for a parameter held fixed (Levant's L_root for L) is searched no more
+        gone = {name for name, param in cls.search_stands_for.items() if param in space.fixed and name in space.names}
+        if gone:
+            space = SearchSpace(tuple(p for p in space.params if p.name not in gone), space.fixed)
     exps = getattr(cls, "search_period_exponents", {}) if own and cls is not None else {}
     if h is not None and exps:
         scaled = {p.name: (p.lo * h ** exps[p.name], p.hi * h ** exps[p.name])
