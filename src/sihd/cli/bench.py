@@ -92,6 +92,15 @@ def _seeds(text: str) -> tuple:
     return vals
 
 
+def _names(option: str, text: str, allowed) -> tuple:
+    """The comma-separated names of ``--option``, each one of ``allowed`` (InputError naming the others)."""
+    names = tuple(v.strip() for v in text.split(",") if v.strip())
+    bad = [v for v in names if v not in allowed]
+    if bad or not names:
+        raise InputError(f"--{option} {text!r}: {', '.join(bad) or 'none given'}: choose from {','.join(allowed)}")
+    return names
+
+
 def _suite_config(args):
     """The suite's Config from --quick and the suite's options (InputError naming the option)."""
     from ..experiments.suite import Config
@@ -99,19 +108,9 @@ def _suite_config(args):
 
     cfg = Config.quick() if args.quick else Config.default()
     if args.problems is not None:
-        probs = tuple(p.strip() for p in args.problems.split(",") if p.strip())
-        bad = [p for p in probs if p not in PROBLEMS]
-        if bad or not probs:
-            raise InputError(f"--problems {args.problems!r}: {', '.join(bad) or 'none given'}: choose from "
-                             f"{','.join(PROBLEMS)}")
-        cfg.problems = probs
+        cfg.problems = _names("problems", args.problems, PROBLEMS)
     if args.methods is not None:
-        ms = tuple(m.strip() for m in args.methods.split(",") if m.strip())
-        bad = [m for m in ms if m not in METHODS]
-        if bad or not ms:
-            raise InputError(f"--methods {args.methods!r}: {', '.join(bad) or 'none given'}: choose from "
-                             f"{','.join(METHODS)}")
-        cfg.methods = ms
+        cfg.methods = _names("methods", args.methods, METHODS)
     if args.dts is not None:
         cfg.dts = _floats("dts", args.dts)
     if args.sigmas is not None:

@@ -55,7 +55,7 @@ file name, pyarrow imported on first use).
 from ._atomic import atomic_open, atomic_write_bytes, atomic_write_text, check_new_file, interrupts_deferred
 from ._formats import check_writable_format, table_format
 from ._json import json_ready, json_text, write_json
-from ._outdir import check_output_directory, files_of_a_run, output_directory
+from ._outdir import check_docs_page, check_output_directory, files_of_a_run, output_directory
 from ._readers import MISSING, check_vectors, read_table
 from ._sampling import REGULAR_RTOL, sampling_steps
 from ._writer import write_table
@@ -78,6 +78,7 @@ __all__ = [
     "json_ready",
     "json_text",
     "write_json",
+    "check_docs_page",
     "check_output_directory",
     "output_directory",
 ]

@@ -17,9 +17,24 @@ import tempfile
 from typing import Callable, Iterator
 
 from ..errors import InputError, OutputExistsError
-from ._atomic import _fsync_dir, interrupts_deferred
+from ._atomic import _fsync_dir, check_new_file, interrupts_deferred
 
-__all__ = ["check_output_directory", "files_of_a_run", "output_directory"]
+__all__ = ["check_docs_page", "check_output_directory", "files_of_a_run", "output_directory"]
+
+
+def check_docs_page(docs, out, force: bool = False) -> None:
+    """A docs page written beside an output directory: a file outside ``out``, not replaced without ``force``.
+
+    Raises :class:`~sihd.errors.InputError` when ``docs`` is ``out`` or lies
+    inside it (the directory is replaced as a whole), and as
+    :func:`~sihd.io.check_new_file` otherwise.
+    """
+    real_out = os.path.realpath(out)
+    real_docs = os.path.realpath(docs)
+    if real_docs == real_out or real_docs.startswith(real_out.rstrip(os.sep) + os.sep):
+        raise InputError(f"--docs {docs}: the docs page must be outside the output directory {out} "
+                         "(the directory is replaced as a whole)")
+    check_new_file(docs, force)
 
 def check_output_directory(out, force: bool = False, *, not_previous_run: Callable[[str], str], command: str,
                            option: str = "--out") -> None:

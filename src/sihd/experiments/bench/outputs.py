@@ -15,7 +15,7 @@ import math
 import os
 
 from ...errors import InputError
-from ...io import (atomic_write_bytes, atomic_write_text, check_new_file, check_output_directory, files_of_a_run,
+from ...io import (atomic_write_bytes, atomic_write_text, check_docs_page, check_output_directory, files_of_a_run,
                   json_text, output_directory)
 from ...plots import bench as plots
 from .config import OUTPUT_FILES
@@ -37,16 +37,6 @@ def not_previous_run(path: str) -> str:
     return files_of_a_run(path, OUTPUT_FILES, "results.json", _KEYS, "sihd bench")
 
 
-def _check_docs(docs: str, out: str, force: bool) -> None:
-    """The docs page: a file outside ``out``, in an existing directory, not replaced without ``force``."""
-    real_out = os.path.realpath(out)
-    real_docs = os.path.realpath(docs)
-    if real_docs == real_out or real_docs.startswith(real_out.rstrip(os.sep) + os.sep):
-        raise InputError(f"--docs {docs}: the docs page must be outside the output directory {out} "
-                         "(the directory is replaced as a whole)")
-    check_new_file(docs, force)
-
-
 def check_out(out, force: bool = False, *, docs=None) -> None:
     """Fail before any work if ``out`` (and ``docs``) may not receive a run's outputs.
 
@@ -58,7 +48,7 @@ def check_out(out, force: bool = False, *, docs=None) -> None:
     out = os.fspath(out)
     check_output_directory(out, force, not_previous_run=not_previous_run, command=COMMAND)
     if docs:
-        _check_docs(docs, out, force)
+        check_docs_page(docs, out, force)
 
 
 def write_outputs(results: dict, out, *, force: bool = False, docs=None) -> list[str]:

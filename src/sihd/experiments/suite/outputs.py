@@ -12,8 +12,7 @@ from __future__ import annotations
 
 import os
 
-from ...errors import InputError
-from ...io import atomic_write_text, check_new_file, check_output_directory, files_of_a_run, json_text, \
+from ...io import atomic_write_text, check_docs_page, check_output_directory, files_of_a_run, json_text, \
     output_directory
 from .config import OUTPUT_FILES
 from .text import docs_markdown, leaderboard_csv, ratios_csv
@@ -41,12 +40,7 @@ def check_out(out, force: bool = False, *, docs=None) -> None:
     out = os.fspath(out)
     check_output_directory(out, force, not_previous_run=not_previous_run, command=COMMAND)
     if docs:
-        real_out = os.path.realpath(out)
-        real_docs = os.path.realpath(docs)
-        if real_docs == real_out or real_docs.startswith(real_out.rstrip(os.sep) + os.sep):
-            raise InputError(f"--docs {docs}: the docs page must be outside the output directory {out} "
-                             "(the directory is replaced as a whole)")
-        check_new_file(docs, force)
+        check_docs_page(docs, out, force)
 
 
 def write_outputs(results: dict, out, *, force: bool = False, docs=None) -> list[str]:
