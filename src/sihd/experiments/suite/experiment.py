@@ -248,8 +248,9 @@ def run(config: Config | None = None, *, progress: bool | None = False) -> dict:
     peers._pynumdiff()  # ImportError now, before any work, when PyNumDiff is absent
     clock = _Clock()
     methods = [m for m in METHODS if m in cfg.methods or m == "zero"]
-    skipped = [{"method": m, "reason": _skip_reason(m)} for m in methods if _skip_reason(m)]
-    methods = [m for m in methods if not _skip_reason(m)]
+    reasons = {m: _skip_reason(m) for m in methods}
+    skipped = [{"method": m, "reason": why} for m, why in reasons.items() if why]
+    methods = [m for m in methods if not reasons[m]]
     grid = [(p, dt, s, seed) for p in cfg.problems for dt in cfg.dts for s in cfg.sigmas for seed in cfg.seeds]
     show = progress if progress is not None else sys.stderr.isatty()
     bar = None
@@ -284,9 +285,10 @@ def run(config: Config | None = None, *, progress: bool | None = False) -> dict:
         if bar is not None:
             bar.close()
     ratios = ratio_rows(rows)
+    wall, cpu = clock.lap()  # one reading: the two figures of the same span
     return {
         "rows": rows, "ratios": ratios, "summary": summary(ratios), "records": records, "skipped": skipped,
         "config": cfg.as_dict(), "versions": versions(),
         "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
-        "elapsed_s": clock.lap()[0], "elapsed_cpu_s": clock.lap()[1], "version": __version__,
+        "elapsed_s": wall, "elapsed_cpu_s": cpu, "version": __version__,
     }
