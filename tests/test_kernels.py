@@ -557,3 +557,36 @@ def test_python_version_resolves_nested_kernel_functions():
     assert not hasattr(py, "py_func")  # plain Python, down to the power it calls
     assert py.__globals__["spow"] is K.python_version(py.__globals__["spow"])
     assert not hasattr(py.__globals__["spow"], "py_func")
+
+
+def test_population_slices_on_threads_equal_one_serial_call(monkeypatch):
+    """sse_population and sensitivity_population_scores split the rows over threads: each row
+    gets bit for bit what one serial call of the loop gives it, diverging rows (inf) included."""
+    cls = sihd.methods.get_method("explicit_homogeneous")  # it diverges at large gains: +inf rows
+    kernel = cls.kernel
+    sizes = cls.kernel_sizes({})
+    rng = np.random.default_rng(5)
+    n = 3000
+    y = np.sin(np.arange(n) * 1e-3 * 7.0)[:, None] + 1e-3 * rng.standard_normal((n, 1))
+    ref = (7.0 * np.cos(np.arange(n) * 1e-3 * 7.0))[:, None]
+    P = cls.kernel_rows({"alpha": rng.uniform(0.55, 0.99, 64), "mu": 10.0 ** rng.uniform(-2, 3, 64),
+                         "theta1": rng.uniform(0, 0.99, 64), "theta2": rng.uniform(0, 0.99, 64)}, 64)
+    P[::9, cls.kernel_params.index("mu")] = 1e200  # gains whose chattering overflows the SSE: +inf rows
+    ks = np.array([10, 1500], dtype=np.int64)
+
+    # three threads whatever the machine has, and every slice counted, so the split path is the one taken
+    slices = []
+    pool = K._population_pool()
+    monkeypatch.setattr(K, "thread_count", lambda: 3)
+    monkeypatch.setattr(K, "_population_pool", lambda: types.SimpleNamespace(
+        submit=lambda fn, P_, *a: (slices.append(P_.shape[0]), pool.submit(fn, P_, *a))[1]))
+    threaded = K.sse_population(kernel, P, sizes, y, ref, 1e-3, 0)
+    threaded_sens = K.sensitivity_population_scores(kernel, P, sizes, y, 1e-3, ks)
+    assert len(slices) == 24 and sum(slices) == 2 * P.shape[0]
+    monkeypatch.setattr(K, "thread_count", lambda: 1)
+    serial = K.sse_population(kernel, P, sizes, y, ref, 1e-3, 0)
+    serial_sens = K.sensitivity_population_scores(kernel, P, sizes, y, 1e-3, ks)
+    assert len(slices) == 24  # one call each, on this thread
+    assert np.isinf(serial).sum() >= 7 and np.isfinite(serial).sum() >= 50
+    np.testing.assert_array_equal(threaded, serial)
+    np.testing.assert_array_equal(threaded_sens, serial_sens)

@@ -24,6 +24,10 @@ module                 holds
 =====================  =====================================================
 """
 
+import os
+from concurrent.futures import ThreadPoolExecutor
+
+import numba
 import numpy as np
 
 from .registry import KERNELS, Kernel, by_code, register, registered
@@ -38,10 +42,14 @@ __all__ = [
     "OK", "BAD_NAN", "BAD_INF", "BAD_OVERFLOW", "BAD_STEP", "compute_consts",
     "make_kernels", "kernels_for", "python_version", "one_sample_step", "Unsupported",
     "SourceProblem", "KernelSource", "capture_source", "sse_population", "sensitivity_population_scores",
+    "thread_count",
 ]
 
 _LOOPS: dict = {}
 _NO_WEIGHTS = np.empty((0, 0))
+_POOL = None
+#: rows x samples of a population call below which it runs on the calling thread alone
+_PARALLEL_MIN_WORK = 100_000
 
 
 def kernels_for(kernel: Kernel):
@@ -58,8 +66,46 @@ def compute_consts(kernel: Kernel, p, h: float, c) -> None:
     kernel.consts(kernel.code, p, h, c)
 
 
+def thread_count() -> int:
+    """Threads sihd runs its loops on (population scoring, channel groups): numba's thread count, at most the processor count."""
+    return max(1, min(int(numba.get_num_threads()), os.cpu_count() or 1))
+
+
+def _population_pool() -> ThreadPoolExecutor:
+    """The thread pool of the population loops (they release the GIL), made on first use.
+
+    A pool of its own, not the one :mod:`sihd.schemes` runs channel groups on:
+    a tuner running on one of those threads must not wait for a slot of its
+    own pool.
+    """
+    global _POOL
+    if _POOL is None:
+        _POOL = ThreadPoolExecutor(max_workers=thread_count(), thread_name_prefix="sihd-population")
+    return _POOL
+
+
+def _by_rows(loop, P, out, args) -> None:
+    """``loop(P[a:b], *args, out[a:b])`` over slices of the rows, on the population pool.
+
+    The loops are compiled serial (a ``prange`` loop costs seconds more to
+    compile, paid on a fresh install's first tuning) and score each row
+    independently, so a slice's rows get bit for bit what one call gives
+    them. Several slices per thread balance candidates that stop early (a
+    diverging state) against those that run to the end.
+    """
+    npop = P.shape[0]
+    nthreads = thread_count()
+    if nthreads == 1 or npop * max(1, args[1].size) < _PARALLEL_MIN_WORK:
+        loop(P, *args, out)
+        return
+    edges = np.linspace(0, npop, min(npop, 4 * nthreads) + 1).astype(np.int64)
+    jobs = [_population_pool().submit(loop, P[a:b], *args, out[a:b]) for a, b in zip(edges[:-1], edges[1:]) if b > a]
+    for job in jobs:
+        job.result()
+
+
 def sse_population(kernel: Kernel, P, sizes, y, ref, h: float, i0: int, *, weights=None, col: int = 1):
-    """Score parameter rows ``P`` (npop, p) of ``kernel`` by their SSE (in parallel).
+    """Score parameter rows ``P`` (npop, p) of ``kernel`` by their SSE (on several threads).
 
     ``sizes`` is ``(number of constants, state width)`` of the kernel;
     ``y``/``ref`` (n, r) float64 hold r records and their references; each
@@ -68,20 +114,22 @@ def sse_population(kernel: Kernel, P, sizes, y, ref, h: float, i0: int, *, weigh
     ``weights`` (n, r) when given. Returns the mean over records, (npop,);
     +inf where the state overflows (:func:`make_kernels`).
     """
+    P = np.ascontiguousarray(P, dtype=np.float64)
     out = np.empty(P.shape[0])
     wt = _NO_WEIGHTS if weights is None else weights
-    kernels_for(kernel).population_sse(P, sizes[0], y, ref, wt, float(h), int(i0), int(col), out)
+    _by_rows(kernels_for(kernel).population_sse, P, out, (sizes[0], y, ref, wt, float(h), int(i0), int(col)))
     return out
 
 
 def sensitivity_population_scores(kernel: Kernel, P, sizes, y, h: float, ks, *, col: int = 1):
-    """The 1-ulp sensitivity of parameter rows ``P`` (npop, p) of ``kernel`` (in parallel).
+    """The 1-ulp sensitivity of parameter rows ``P`` (npop, p) of ``kernel`` (on several threads).
 
     For each perturbed sample of ``ks`` (int64) and each record of ``y``
     (n, r): column 0 of the result is the largest change of the later
     estimates ``col`` relative to their RMS, column 1 the largest absolute
     change; inf where the state overflows (:func:`make_kernels`).
     """
+    P = np.ascontiguousarray(P, dtype=np.float64)
     out = np.empty((P.shape[0], 2))
-    kernels_for(kernel).population_sensitivity(P, sizes[0], y, float(h), ks, int(col), out)
+    _by_rows(kernels_for(kernel).population_sensitivity, P, out, (sizes[0], y, float(h), ks, int(col)))
     return out

@@ -307,7 +307,7 @@ def run_grouped(p, c0, y, t, t_prev, h_prev, state, nan_predict, out, j0, j1):
 
 
 def population_sse(P, nconst, y, ref, wt, h, i0, col, out):
-    for i in nb.prange(P.shape[0]):
+    for i in range(P.shape[0]):
         c = np.empty(nconst)
         CONSTS(CODE + 0, P[i], h, c)
         ct = _as_tuple(c)
@@ -322,7 +322,7 @@ def population_sse(P, nconst, y, ref, wt, h, i0, col, out):
 
 
 def population_sensitivity(P, nconst, y, h, ks, col, out):
-    for i in nb.prange(P.shape[0]):
+    for i in range(P.shape[0]):
         c = np.empty(nconst)
         CONSTS(CODE + 0, P[i], h, c)
         ct = _as_tuple(c)
@@ -401,7 +401,9 @@ def make_kernels(spec):
         The loops release the GIL (``nogil``): :mod:`sihd.schemes` runs
         groups of channels on Python threads, one ``run_grouped`` call each.
     ``population_sse(P, nconst, y, ref, wt, h, i0, col, out)``
-        Score the parameter rows ``P`` (npop, p) in parallel, each record
+        Score the parameter rows ``P`` (npop, p) one after the other (the
+        loop releases the GIL: :func:`sihd.kernels.sse_population` runs slices
+        of the rows on several threads), each record
         (column) of ``y`` (n, r) run from the default initial state (the
         first sample, derivatives 0) with ``nconst`` constants: ``out[i]`` is the mean over records of the mean of
         ``(estimate - ref)**2`` over samples ``i0..n-1`` (the paper's SSE,
@@ -441,7 +443,6 @@ def make_kernels(spec):
             continue
         fn = types.FunctionType(f.__code__, g, f.__name__)
         fn.__qualname__ = f"{f.__name__}_k{code}_{spec.name}_{spec.key:014x}"
-        parallel = f.__name__.startswith("population")
-        loops[f.__name__] = nb.njit(cache=True, nogil=True, parallel=parallel, error_model="numpy")(fn)
+        loops[f.__name__] = nb.njit(cache=True, nogil=True, error_model="numpy")(fn)
         LOOPS_MADE[loops[f.__name__]] = (f.__name__, spec)
     return SimpleNamespace(code=code, kernel=spec, prior=spec.prior, **loops)

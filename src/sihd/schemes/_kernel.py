@@ -6,11 +6,8 @@ The schemes of this package and the recursive baselines of :mod:`sihd.baselines`
 
 from __future__ import annotations
 
-import os
 from concurrent.futures import ThreadPoolExecutor
-from typing import ClassVar
 
-import numba
 import numpy as np
 
 from .. import kernels as K
@@ -28,12 +25,8 @@ def _pool():
     """The thread pool that runs channel groups (the kernels release the GIL)."""
     global _POOL
     if _POOL is None:
-        _POOL = ThreadPoolExecutor(max_workers=_threads(), thread_name_prefix="sihd")
+        _POOL = ThreadPoolExecutor(max_workers=K.thread_count(), thread_name_prefix="sihd")
     return _POOL
-
-
-def _threads() -> int:
-    return max(1, min(int(numba.get_num_threads()), os.cpu_count() or 1))
 
 
 class KernelScheme(Differentiator):
@@ -160,7 +153,7 @@ class KernelScheme(Differentiator):
             h_prev = self.h
         out = np.empty((n, m, self.n_estimates))
         predict = self.nan_policy == "predict"
-        nthreads = _threads()
+        nthreads = K.thread_count()
         if m >= _PARALLEL_MIN_CHANNELS and n * m >= _PARALLEL_MIN_WORK and nthreads > 1:
             s, k, j = self._run_threads(y, t, t_prev, h_prev, predict, out, min(nthreads, m))
         else:
