@@ -125,3 +125,40 @@ def test_the_start_up_transient_is_smaller():
     assert rms(fit, slice(0, 100)) < 0.75 * rms(first, slice(0, 100))
     assert rms(fit, slice(100, 200)) < 0.3 * rms(first, slice(100, 200))
     assert rms(fit, slice(1000, None)) <= 1.05 * rms(first, slice(1000, None))  # no harm later
+
+
+def test_leading_nan_then_the_fit(made):
+    """nan_policy="predict": rows of NaN before the first sample give NaN, and from that sample on
+    the stream is, bit for bit, one started there, in one block, in blocks and sample by sample."""
+    cls, prm = made
+    y = _signal(90)
+    y[:4] = np.nan
+    y[20] = np.nan  # a NaN inside the start-up fit is predicted, as in a stream without the leading NaN
+    k = 9
+
+    def fresh():
+        return cls(h=H, init="fit", init_samples=k, nan_policy="predict", **prm)
+
+    whole = fresh().process(y).x
+    assert np.all(np.isnan(whole[:4]))
+    np.testing.assert_array_equal(whole[4:], fresh().process(y[4:]).x)
+    assert np.all(np.isfinite(whole[4:]))
+    d = fresh()
+    parts = [d.process(y[:2]).x, d.process(y[2:6]).x, d.process(y[6:]).x]
+    np.testing.assert_array_equal(np.concatenate(parts), whole)
+    d = fresh()
+    np.testing.assert_array_equal(np.array([d.step(float(v)) for v in y]), whole)
+    if cls.supports_irregular:
+        t = H * np.arange(y.size) * (1.0 + 0.01 * np.sin(np.arange(y.size)))
+        np.testing.assert_array_equal(fresh().process(y, t).x[4:], fresh().process(y[4:], t[4:]).x)
+
+
+def test_channels_starting_in_different_rows_are_refused_with_the_fit():
+    Y = np.stack([_signal(40), _signal(40)], axis=1)
+    Y[:3, 1] = np.nan
+    Y[:2, 0] = np.nan
+    d = sihd.SIHD2(h=H, init="fit", nan_policy="predict")
+    with pytest.raises(ValueError, match=r"channel 1 of y has its first sample in row 3, channel 0 in row 2"):
+        d.process(Y)
+    Y[:3, 0] = np.nan  # the same first row: the stream starts there
+    np.testing.assert_array_equal(d.process(Y).x[3:], sihd.SIHD2(h=H, init="fit").process(Y[3:]).x)

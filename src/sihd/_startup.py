@@ -58,6 +58,35 @@ class StartUp:
                 )
         self._set_state(np.ascontiguousarray(self._init_state(y0, *self._pending), dtype=np.float64))
 
+    def _fit_start(self, y2: np.ndarray, tt: np.ndarray) -> np.ndarray:
+        """A block while the start-up fit of ``init="fit"`` runs, NaN rows before the first sample first.
+
+        With ``nan_policy="predict"``, rows in which every channel is NaN
+        before the stream's first sample get NaN estimates and are not part
+        of the fit: from its first sample on, the stream is, bit for bit, one
+        started there. Channels whose first samples are in different rows
+        are refused (the fit is one for all channels).
+        """
+        if not (self._st is None and not self._fit_buf and self.nan_policy == "predict"
+                and self._pending[0] is None and np.isnan(y2[0]).any()):
+            return self._start_up(y2, tt)
+        has = ~np.isnan(y2)
+        out = np.full((y2.shape[0], y2.shape[1], self.n_estimates), np.nan)
+        if not has.any():  # no sample yet: no state, no estimate
+            return out
+        first = np.argmax(has, axis=0)
+        k0 = int(first.min())
+        late = np.flatnonzero(first > k0)
+        if late.size:
+            j = int(late[0])
+            which = f"row {int(first[j])}" if has[:, j].any() else "no row of this block"
+            raise ValueError(
+                f"channel {j} of y has its first sample in {which}, channel {int(np.argmin(first))} in row {k0}: "
+                "with init='fit' the start-up fit is shared by the channels, so they must start in the same row "
+                "(run the channels as separate streams, or use init='first')")
+        out[k0:] = self._start_up(y2[k0:], tt[k0:] if tt.shape[0] else tt)
+        return out
+
     def _start_up(self, y2: np.ndarray, tt: np.ndarray) -> np.ndarray:
         """The samples of the start-up fit of ``init="fit"``, then the rest of the block as usual.
 

@@ -113,7 +113,10 @@ class Differentiator(StartUp, FastPath):
         always raise. With ``"predict"`` a stream may also begin with NaN
         samples: each channel's state starts from its first non-NaN sample,
         its estimates before that sample are NaN, and from that sample on
-        they are those of a stream started there, bit for bit.
+        they are those of a stream started there, bit for bit. With
+        ``init="fit"`` the start-up fit is shared by the channels, so they
+        must have their first sample in the same row (else ValueError: run
+        them as separate streams).
     **params
         The method's parameters (see each class); unknown names raise
         TypeError, out-of-range values raise ValueError.
@@ -405,7 +408,7 @@ class Differentiator(StartUp, FastPath):
                         f"t[0] - (the last timestamp already processed) = {float(tt[0])!r} - {self._t_last!r} "
                         "overflows float64: a sampling step must be a finite number of seconds")
         if self._fit_buf is not None:
-            x = self._start_up(y2, tt)
+            x = self._fit_start(y2, tt)
             return Estimate(x[:, 0, :] if one_d else x)
         k0, late = 0, ()
         if self._st is None and self.nan_policy == "predict" and self._pending[0] is None \
