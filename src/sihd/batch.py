@@ -48,8 +48,9 @@ def process_pool(jobs: int) -> Iterator[ProcessPoolExecutor]:
 
     The processes are started with the ``spawn`` method (a fresh interpreter:
     nothing of the caller's threads or locks is inherited), with
-    ``NUMBA_NUM_THREADS=1`` in their environment, so that the parallel
-    loops and the channel threads of each process use one core. As with any
+    ``NUMBA_NUM_THREADS=1`` in their environment, so that the tuner's
+    population threads and the channel threads of each process use one
+    core (:func:`sihd.kernels.thread_count`). As with any
     ``spawn`` pool, a script that calls this at import time must guard its
     main code with ``if __name__ == "__main__":``.
 
