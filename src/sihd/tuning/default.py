@@ -62,6 +62,12 @@ def default_tuning(method: str | None, y: np.ndarray, h: float, *, progress=Fals
         The method to run.
     params : dict
         Its parameters (``h`` excluded); empty when it has none to tune.
+        With ``method`` None they may hold ``init="fit"`` and
+        ``init_samples``: the start chosen by
+        :func:`~sihd.tuning.reference_free.choose_start` (each method
+        tuned is run from the first sample and from start-up fits of
+        several lengths, and the method and start of least criterion over
+        every sample, start-up included, are returned).
     info : dict
         ``criterion`` (what was minimized, as text), ``first``/``last`` (the
         first and last sample tuned on), ``of`` (the samples of the record),
@@ -119,8 +125,15 @@ def default_tuning(method: str | None, y: np.ndarray, h: float, *, progress=Fals
     if n < MIN_SAMPLES:
         raise InputError(f"{n} samples without a missing value are too few to tune on (need at least "
                          f"{MIN_SAMPLES})")
-    res = tune_reference_free(y[first:last + 1], h, method, methods=methods, progress=progress, space=space)
+    # without a method, the start is chosen too (the start-up fit or the first sample) and the methods compared
+    # over every sample: an estimate is judged over the whole record, start-up included
+    res = tune_reference_free(y[first:last + 1], h, method, methods=methods, progress=progress, space=space,
+                              startup=method is None)
     tried = "" if len(methods) == 1 else f", the best of {', '.join(methods)}"
+    if method is None:
+        tried += (f" (scored over every sample, its start chosen: "
+                  + (f"start-up fit of {res.params['init_samples']} samples)" if res.params.get("init") == "fit"
+                     else "from the first sample)"))
     return res.method, dict(res.params), {
         "criterion": f"reference-free criterion, window {res.window} samples chosen from the signal{tried}",
         "first": first, "last": last, "of": int(y.shape[0]), "elapsed": time.perf_counter() - t0,

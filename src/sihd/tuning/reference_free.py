@@ -29,12 +29,13 @@ import numpy as np
 from .. import metrics
 from . import criteria
 from .._validation import POSITIVE, as_signal, check_int, check_real
+from ..methods import get_method
 from ._search import _tune_one
 from .objectives import SSEObjective, edge_weights, records
 from .options import DEOptions, as_options
 
-__all__ = ["choose_window", "tune_reference_free", "REFERENCE_FREE_METHODS", "REFERENCE_FREE_OPTIONS", "WINDOW_MAX",
-           "reference_free_options"]
+__all__ = ["choose_window", "choose_start", "tune_reference_free", "REFERENCE_FREE_METHODS", "REFERENCE_FREE_OPTIONS",
+           "WINDOW_MAX", "START_FIT_SAMPLES", "reference_free_options"]
 
 #: the methods :func:`tune_reference_free` tries when ``method`` is None, in this order
 REFERENCE_FREE_METHODS = ("sihd2", "sihd3", "sihd4")
@@ -43,6 +44,9 @@ REFERENCE_FREE_METHODS = ("sihd2", "sihd3", "sihd4")
 REFERENCE_FREE_OPTIONS = DEOptions(maxiter=40, popsize=12, seed=0)
 #: largest window :func:`choose_window` returns, in samples
 WINDOW_MAX = 4096
+#: the lengths of the start-up fit (``init="fit"``, ``init_samples``) :func:`choose_start` tries beside the
+#: start from the first sample
+START_FIT_SAMPLES = (3, 4, 5, 6, 8, 10, 15, 20, 30)
 
 
 def _proxy_noise_gain(window: int, degree: int) -> np.ndarray:
@@ -143,11 +147,98 @@ def choose_window(y, h: float, degree: int = criteria.DEGREE_DEFAULT, *, max_win
     return int(min((W for W in fluct if W < W1), key=cost, default=grid[0]))
 
 
+def choose_start(method: str, params: dict, y, h: float, proxy, weights=None, *,
+                 degree: int = criteria.DEGREE_DEFAULT, fit_samples=START_FIT_SAMPLES) -> tuple[dict, float]:
+    """The start of a tuned method of least reference-free criterion over every sample.
+
+    The tuning scores the criterion from ``n // 10`` on, after the start-up;
+    an RMSE over the whole record counts the start-up too, where a method
+    started from the first sample (``init="first"``: derivatives 0) may be
+    far off for tens of samples. The candidates are that start and the
+    start-up fit (``init="fit"``) of each length of ``fit_samples``. Each is
+    run on ``y`` and scored by the criterion from sample 0,
+
+        c = mean_j w_j * (x2[j] - d[j])**2 / mean_j w_j ,   j = 0 .. n - window - 1
+
+    (``d`` the proxy, ``w`` the weights). A fit start differs from the first
+    start in its first samples only, where the proxy's own noise (variance
+    ``s2``, the noise standard deviation of ``y`` times the proxy's gain)
+    makes the difference of the two criteria fluctuate by about
+    ``2 * sqrt(s2 * D * window / m)`` (``D`` the mean square difference of
+    the two estimates, ``m`` the scored samples, the proxy correlated over
+    ``window`` samples). That term is added to a fit start's criterion: a
+    fit start is kept only when its gain stands out of the proxy's noise
+    (otherwise a realisation of the noise decides, and a noisy record is
+    then often given the fit's noisy first samples).
+
+    Parameters
+    ----------
+    method : str
+        A name of :data:`sihd.METHODS`.
+    params : dict
+        Its parameters (``h`` excluded), e.g. a tuning's.
+    y : ndarray, shape (n, r)
+        The tuned records.
+    h : float
+        Sampling period in seconds, > 0.
+    proxy : ndarray, shape (n - window, r)
+        The criterion's proxy (:func:`sihd.tuning.criteria.future_derivative_proxy`).
+    weights : ndarray, shape (n, r), optional
+        0/1 weight of each sample (0: left out of the criterion).
+    degree : int
+        The proxy's polynomial degree.
+    fit_samples : sequence of int
+        The lengths of the start-up fit tried.
+
+    Returns
+    -------
+    (start, score) : (dict, float)
+        ``start`` the keyword arguments of the start (``{}`` for the first
+        sample, ``{"init": "fit", "init_samples": k}``); ``score`` its
+        criterion over every sample, penalty included, in (unit of y / s)^2
+        (+inf when no candidate is finite).
+    """
+    Y = records(y, "y")
+    d = np.asarray(proxy, dtype=np.float64).reshape(proxy.shape[0], -1)
+    m = d.shape[0]
+    window = Y.shape[0] - m
+    w = np.ones_like(d) if weights is None else records(weights, "weights")[:m]
+    wsum = float(np.sum(w))
+    w_px = criteria.proxy_weights(window, degree)
+    sigma = criteria.noise_std(Y, window, degree)
+    s2 = sigma * sigma * float(np.dot(w_px, w_px)) / (h * h)  # the proxy's noise variance, (unit of y / s)^2
+    cls = get_method(method)
+
+    def run(start):
+        try:
+            with np.errstate(all="ignore"):
+                x2 = np.asarray(cls(h=h, **params, **start).process(Y).x2, dtype=np.float64).reshape(Y.shape)[:m]
+        except (ValueError, OverflowError, FloatingPointError, ZeroDivisionError, np.linalg.LinAlgError):
+            return None
+        return x2 if np.all(np.isfinite(x2)) else None
+
+    first = run({})
+    best = ({}, math.inf)
+    if first is not None:
+        best = ({}, float(np.sum(w * (first - d) ** 2) / wsum))
+    for k in fit_samples:
+        start = {"init": "fit", "init_samples": int(k)}
+        x2 = run(start)
+        if x2 is None:
+            continue
+        c = float(np.sum(w * (x2 - d) ** 2) / wsum)
+        if first is not None:
+            c += 2.0 * math.sqrt(s2 * float(np.sum(w * (x2 - first) ** 2) / wsum) * window / m)
+        if c < best[1]:
+            best = (start, c)
+    return best
+
+
 def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFERENCE_FREE_METHODS,
                         window: int | None = None, degree: int = criteria.DEGREE_DEFAULT,
                         options: DEOptions | dict | None = None, start: int | None = None, progress=False,
                         fixed: dict | None = None, space=None, exclude_edges: int | None = 5,
-                        max_samples: int | None = None):
+                        max_samples: int | None = None, startup: bool = False):
     """Tune without a reference: the criterion's window chosen from the data, the method too.
 
     Parameters
@@ -193,6 +284,14 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
     max_samples : int, optional
         Tune on the first ``max_samples`` samples only (an integer >= 100),
         to bound the time on a long record; default: every sample.
+    startup : bool
+        Also choose each tuned method's start (:func:`choose_start`: from
+        the first sample, or the start-up fit of ``init="fit"`` of some
+        length), by the criterion over every sample, start-up included; the
+        method returned is then the one of least such criterion and its
+        ``params`` hold ``init`` and ``init_samples`` when a fit start is
+        chosen. Default False: the start from the first sample, the methods
+        compared by the criterion after the start-up (from ``start``).
 
     Returns
     -------
@@ -239,6 +338,7 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
     for m in names:
         obj = criteria.reference_free_objective(m, y, h, window=window, degree=degree, start=start, fixed=fixed,
                                                 space=space)
+        proxy, yy = obj.proxy, obj.y
         if weights is not None:
             # the same criterion (the SSE against the proxy), with the samples around kinks left out
             inner = SSEObjective(m, obj.y[: obj.proxy.shape[0]], h, obj.proxy, obj.start, space=obj.space,
@@ -247,14 +347,28 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
             obj = inner
         else:
             excluded, scored = 0, 1
-        results.append(_tune_one(m, None, h, objective=obj, options=options, progress=progress))
+        res = _tune_one(m, None, h, objective=obj, options=options, progress=progress)
+        if startup:
+            begin, res.score = choose_start(m, res.params, yy, h, proxy, weights, degree=degree)
+            res.params = {**res.params, **begin}
+        results.append(res)
     best = min(results, key=lambda r: r.score)
     best.window = int(window)
     best.start = int(obj.start)
     best.excluded, best.excluded_fraction = excluded, excluded / scored
+    def began(r):
+        if not startup:
+            return ""
+        if r.params.get("init") == "fit":
+            return f" over every sample, from a start-up fit of {r.params['init_samples']} samples"
+        return " over every sample, from the first sample"
+
     best.notes = [f"criterion window {window} samples"] + [
-        f"{r.method}: criterion {r.score:.6g}" for r in results] if len(results) > 1 else [
-        f"criterion window {window} samples"]
+        f"{r.method}: criterion {r.score:.6g}{began(r)}" for r in results] if len(results) > 1 else [
+        f"criterion window {window} samples"] + ([f"{best.method}: criterion {best.score:.6g}{began(best)}"]
+                                                 if startup else [])
+    if startup:
+        best.start = 0
     best.elapsed = time.perf_counter() - t0
     if not math.isfinite(best.score):  # pragma: no cover - tune raises first
         raise RuntimeError("no method gave a finite criterion")
