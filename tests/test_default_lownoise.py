@@ -1,0 +1,79 @@
+"""The start chosen by the default tuning: the first sample, or a start-up fit when it lowers the criterion."""
+
+import numpy as np
+import pytest
+
+import sihd
+from sihd.tuning import criteria, default_tuning, tune_reference_free
+from sihd.tuning.reference_free import START_FIT_SAMPLES, choose_start
+
+H = 0.01
+PARAMS = {"alpha": 0.8, "mu": 1.0, "theta1": 0.85, "theta2": 0.9}
+
+
+def _criterion(method, params, y, window=10):
+    """The criterion over every sample, computed here from its definition (the mean square gap to the proxy)."""
+    d = criteria.future_derivative_proxy(y, H, window)
+    x2 = sihd.make(method, H, **params).process(y).x2[: d.size]
+    return float(np.mean((x2 - d) ** 2))
+
+
+def test_a_ramp_starts_from_the_fit():
+    """On a noise-free ramp the proxy is the slope; from the first sample x2 starts at 0, a fit of two samples or
+    more gives the slope exactly: a fit start, whose criterion is the gap of the first sample alone."""
+    v = 3.0
+    y = v * H * np.arange(200)
+    d = criteria.future_derivative_proxy(y, H, 10)
+    np.testing.assert_allclose(d, v, rtol=1e-9)
+    start, score = choose_start("sihd2", PARAMS, y[:, None], H, d[:, None])
+    assert start["init"] == "fit" and start["init_samples"] in START_FIT_SAMPLES
+    first = _criterion("sihd2", PARAMS, y)
+    fit = _criterion("sihd2", {**PARAMS, **start}, y)
+    # no noise: no penalty, the score is the criterion of that start
+    assert score == pytest.approx(fit, rel=1e-12)
+    # the fit of one sample is a constant (x2 = 0, off by v); every later sample is exact, to rounding
+    assert fit == pytest.approx(v * v / d.size, rel=1e-9)
+    assert fit < first / 3
+
+
+def test_noise_alone_starts_from_the_first_sample():
+    """A constant plus noise has derivative 0, the value of x2 from the first sample: a fit start only adds the
+    noise of its short fits and is not chosen."""
+    y = 1.0 + 0.05 * np.random.default_rng(3).standard_normal(400)
+    d = criteria.future_derivative_proxy(y, H, 10)
+    start, score = choose_start("sihd2", PARAMS, y[:, None], H, d[:, None])
+    assert start == {}
+    assert score == pytest.approx(_criterion("sihd2", PARAMS, y), rel=1e-12)
+
+
+def test_startup_tuning_returns_the_start_and_the_method_of_least_criterion():
+    t = np.arange(400) * H
+    y = np.sin(2 * np.pi * 0.5 * t + 1.0) + 0.01 * np.random.default_rng(0).standard_normal(t.size)
+    opts = dict(maxiter=5, popsize=5)
+    r = tune_reference_free(y, H, options=opts, startup=True)
+    assert r.start == 0
+    plain = {m: tune_reference_free(y, H, m, options=opts) for m in ("sihd2", "sihd3", "sihd4")}
+    w = r.window
+    d = criteria.future_derivative_proxy(y, H, w)
+    each = {m: choose_start(m, p.params, y[:, None], H, d[:, None]) for m, p in plain.items()}
+    assert r.score == min(s for _, s in each.values())
+    assert r.params == {**plain[r.method].params, **each[r.method][0]}
+    assert any("over every sample" in n for n in r.notes)
+
+
+def test_default_tuning_starts_fast_on_a_low_noise_sine():
+    """PyNumDiff's sine problem at noise 0.01 (400 samples): the start-up fit is chosen and it lowers the error
+    over every sample (against the exact derivative) below that of the same parameters started from the first
+    sample; the default stays causal (changing the samples after k leaves the estimates up to k as they are)."""
+    t = np.arange(400) * H
+    y = np.sin(2 * np.pi * t + 1.0) + 0.01 * np.random.default_rng(1).standard_normal(t.size)
+    dy = 2 * np.pi * np.cos(2 * np.pi * t + 1.0)
+    method, params, info = default_tuning(None, y, H)
+    assert params.get("init") == "fit" and "start-up fit" in info["criterion"]
+    fast = sihd.make(method, H, **params).process(y).x2
+    slow = sihd.make(method, H, **{k: v for k, v in params.items() if k not in ("init", "init_samples")}).process(y).x2
+    rms = lambda e: float(np.sqrt(np.mean(e ** 2)))  # noqa: E731
+    assert rms(fast - dy) < rms(slow - dy)
+    z = y.copy()
+    z[50:] += 1.0
+    np.testing.assert_array_equal(sihd.make(method, H, **params).process(z).x2[:50], fast[:50])
