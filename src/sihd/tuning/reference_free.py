@@ -45,7 +45,8 @@ REFERENCE_FREE_OPTIONS = DEOptions(maxiter=40, popsize=12, seed=0)
 #: largest window :func:`choose_window` returns, in samples
 WINDOW_MAX = 4096
 #: the lengths of the start-up fit (``init="fit"``, ``init_samples``) :func:`choose_start` tries beside the
-#: start from the first sample
+#: start from the first sample, those up to a tenth of the record (longer fits, up to 400 samples, were never
+#: chosen on PyNumDiff's problems at dt = 0.001 s: ``python benchmarks/studies/causal_suite.py --dts 0.001``)
 START_FIT_SAMPLES = (3, 4, 5, 6, 8, 10, 15, 20, 30)
 
 
@@ -188,7 +189,8 @@ def choose_start(method: str, params: dict, y, h: float, proxy, weights=None, *,
     degree : int
         The proxy's polynomial degree.
     fit_samples : sequence of int
-        The lengths of the start-up fit tried.
+        The lengths of the start-up fit tried (those up to a tenth of the
+        record, at least the first, are run).
 
     Returns
     -------
@@ -219,6 +221,7 @@ def choose_start(method: str, params: dict, y, h: float, proxy, weights=None, *,
 
     first = run({})
     best = ({}, math.inf)
+    fit_samples = [k for k in fit_samples if k <= max(START_FIT_SAMPLES[0], Y.shape[0] // 10)]
     if first is not None:
         best = ({}, float(np.sum(w * (first - d) ** 2) / wsum))
     for k in fit_samples:
