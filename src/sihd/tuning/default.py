@@ -4,7 +4,9 @@
 without ``--param``, ``--params`` or ``--raw``: the method asked for (or the
 best of SIHD-2, SIHD-3 and SIHD-4) tuned by
 :func:`~sihd.tuning.reference_free.tune_reference_free` on the record
-itself.
+itself; without a method, the start of each method tuned (from the first
+sample, or a start-up fit of ``init="fit"``) is chosen too, by the same
+criterion over every sample.
 """
 
 from __future__ import annotations

@@ -15,7 +15,12 @@ between candidates and the tuner fits the noise.
 window of least proxy error. :func:`tune_reference_free` tunes each method of
 a short list with that window and returns the best by the criterion (the
 criterion is the same function of the same proxy for every method, so the
-scores compare).
+scores compare). With ``startup=True`` (what :func:`sihd.tuning.default_tuning`
+runs without a method) :func:`choose_start` also chooses each tuned method's
+start, from the first sample or from a start-up fit, by the criterion over
+every sample, and the methods are compared over every sample
+(``python benchmarks/studies/causal_suite.py`` measures the result against
+PyNumDiff's Kalman filter).
 """
 
 from __future__ import annotations
