@@ -149,28 +149,30 @@ def slope_jump(y, L: int, degree: int) -> np.ndarray:
 def find_kinks(y, threshold: float = 8.0) -> np.ndarray:
     """Samples k (the first after a kink between k-1 and k) where the slope of y jumps.
 
-    For degree 1 and 2 and L in 4, 6, 8, 12, 16 samples, a kink is where
-    |J| (:func:`slope_jump`) exceeds ``threshold`` robust standard deviations
-    (1.4826 MAD) of J over the record and is the largest within L samples;
-    the union over the settings. Degree 2 absorbs the curvature of a fast
-    exponential (tau of a few samples), degree 1 with long fits resolves a
-    small slope jump in the noise (tau of tens of samples).
+    For degree 1 and L in 4, 6, 8, 12, 16 samples, and degree 2 and L in 4,
+    6, 8, a kink is where |J| (:func:`slope_jump`) exceeds ``threshold``
+    robust standard deviations (1.4826 MAD) of J over the record and is the
+    largest within L samples; the union over the settings. Degree 2 absorbs
+    the curvature of a fast exponential (tau of a few samples), degree 1 with
+    long fits resolves a small slope jump in the noise (tau of tens of
+    samples). Degree 2 over 12 or more samples is left out: on a chirp (0.5
+    to 20 Hz at 1 kHz) it takes the fast end's curvature, against the MAD of
+    the slow part, for about ten kinks.
     """
     y = np.asarray(y, float)
     n = y.size
     found = set()
-    for degree in (1, 2):
-        for L in (4, 6, 8, 12, 16):
-            if 2 * L + 2 > n or L <= degree + 1:
-                continue
-            J = slope_jump(y, L, degree)
-            core = J[L:n - L + 1]
-            scale = 1.4826 * float(np.median(np.abs(core - np.median(core))))
-            if scale <= 0:
-                continue
-            a = np.abs(J)
-            peak = a >= maximum_filter1d(a, 2 * L + 1, mode="nearest")
-            found.update(int(k) for k in np.flatnonzero((a > threshold * scale) & peak))
+    for degree, L in [(1, L) for L in (4, 6, 8, 12, 16)] + [(2, L) for L in (4, 6, 8)]:
+        if 2 * L + 2 > n:
+            continue
+        J = slope_jump(y, L, degree)
+        core = J[L:n - L + 1]
+        scale = 1.4826 * float(np.median(np.abs(core - np.median(core))))
+        if scale <= 0:
+            continue
+        a = np.abs(J)
+        peak = a >= maximum_filter1d(a, 2 * L + 1, mode="nearest")
+        found.update(int(k) for k in np.flatnonzero((a > threshold * scale) & peak))
     # one kink seen by several settings within a sample or two: keep the first of each cluster
     ks = sorted(found)
     out = []
