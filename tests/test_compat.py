@@ -612,8 +612,9 @@ def test_adapter_default_is_the_zero_phase_alpha_beta():
     np.testing.assert_array_equal(dx, ref)
     np.testing.assert_array_equal(d.smoothed_x_, x)
     assert d.tuned_params_ == p
-    # PyNumDiff's adapter: the bandwidth chosen for dx/dt (its users score dxdt_hat sample by sample)
-    xd, refd, _ = so.zero_phase_alpha_beta(y, H, criterion="derivative")
+    # PyNumDiff's adapter: the bandwidth chosen for dx/dt, two cascaded passes, each end's fit chosen on the record
+    # (its users score dxdt_hat sample by sample, every sample)
+    xd, refd, _ = so.zero_phase_alpha_beta(y, H, criterion="derivative", passes=2, ends="adaptive")
     xp, dxp = spd.sihd2(y, H)
     np.testing.assert_array_equal(dxp, refd)
     np.testing.assert_array_equal(xp, xd)

@@ -128,3 +128,95 @@ def test_derivative_criterion_on_too_short_a_record_is_gcvs_choice():
     b = so.zero_phase_alpha_beta(y, 0.1, criterion="gcv")
     np.testing.assert_array_equal(a[1], b[1])
     assert a[2] == b[2]
+
+
+def _amplitude(est, k, w, fn):
+    """Least-squares amplitude of ``fn(w*k)`` in ``est`` over the middle half of the record."""
+    mid = slice(k.size // 4, 3 * k.size // 4)
+    ref = fn(w * k[mid])
+    return float(est[mid] @ ref / (ref @ ref))
+
+
+@pytest.mark.parametrize("passes", [1, 2, 3])
+def test_gains_are_the_runs_gains(passes):
+    # a sinusoid far from the ends: the zero-phase smoothed sample is S(w) times it, the cascade's derivative
+    # G(w) S(w)**(passes - 1) times the exact derivative (unit period: w rad per sample, w per second)
+    k = np.arange(6000, dtype=np.float64)
+    compared = 0
+    for th1, th2 in so.flat_family(4, [0.5, 0.9], passes=passes):
+        for w in (0.05, 0.3, 1.2):
+            x1 = so.estimate(np.cos(w * k), 1.0, "linear_observer", theta1=th1, theta2=th2).x1
+            assert _amplitude(x1, k, w, np.cos) == pytest.approx(float(so.zero_phase_signal_gain(th1, th2, w)),
+                                                                  rel=1e-9, abs=1e-12)
+            z = np.sin(w * k)
+            for _ in range(passes - 1):
+                z = so.estimate(z, 1.0, "linear_observer", theta1=th1, theta2=th2).x1
+            dx = so.estimate(z, 1.0, "linear_observer", theta1=th1, theta2=th2).x2
+            assert _amplitude(dx, k, w, np.cos) / w == pytest.approx(float(so.zero_phase_gain(th1, th2, w, passes)),
+                                                                     rel=1e-9, abs=1e-12)
+            compared += 1
+    assert compared == 6
+
+
+@pytest.mark.parametrize("passes", [2, 3])
+def test_flat_family_of_a_cascade_is_flat(passes):
+    fam = so.flat_family(20, passes=passes)
+    assert fam.shape[0] >= 15
+    w = 1e-3
+    band = 1.0 / (1.0 - fam[:, 0])
+    gain = so.zero_phase_gain(fam[:, 0], fam[:, 1], w, passes)
+    assert np.all(np.abs(gain - 1.0) <= 1e-6 * (w * band) ** 2 + 1e-13)
+    # the one-pass family is not flat for the cascade: its smoothed sample bends the gain at second order
+    one = so.flat_family(20)
+    one_gain = so.zero_phase_gain(one[:, 0], one[:, 1], w, passes)
+    assert np.all(np.abs(one_gain - 1.0) >= 1e-3 * (w / (1.0 - one[:, 0])) ** 2)
+
+
+def test_cascade_diagonal_is_the_kernel_at_lag_zero():
+    # GCV's diagonal for a cascade: the weight of y(k) in its own smoothed sample, read from an impulse
+    z = np.zeros(4001)
+    z[2000] = 1.0
+    for th1, th2 in so.flat_family(3, [0.3, 0.8], passes=2):
+        x = so.estimate(so.estimate(z, 1.0, "linear_observer", theta1=th1, theta2=th2).x1, 1.0, "linear_observer",
+                        theta1=th1, theta2=th2).x1
+        assert so._diagonal(th1, th2, 2) == pytest.approx(float(x[2000]), rel=1e-9)
+    assert so._diagonal(0.3, 0.5, 1) == 0.7
+
+
+def test_adaptive_ends_and_cascades_keep_the_exactness_for_quadratics():
+    t = np.arange(300) * 0.01
+    checked = 0
+    for criterion in ("gcv", "derivative"):
+        for passes in (1, 2):
+            for ends in ("fixed", "adaptive"):
+                _, dx, _ = so.zero_phase_alpha_beta(1.0 + 2.0 * t + 3.0 * t ** 2, 0.01, criterion=criterion,
+                                                    passes=passes, ends=ends)
+                np.testing.assert_allclose(dx, 2.0 + 6.0 * t, rtol=0, atol=1e-6)
+                checked += 1
+    assert checked == 8
+
+
+def test_end_fit_length_follows_noise_and_curvature():
+    rng = np.random.default_rng(3)
+    s = np.arange(400, dtype=np.float64)
+    # a parabola: every length has an unbiased slope, the longest is kept; noise-free, the shortest (no noise to
+    # average, the fit of the fewest samples has the least bias)
+    quad = 1.0 + 0.01 * s - 1e-4 * s ** 2
+    assert so._fit_length(quad + 0.1 * rng.standard_normal(s.size), s, 0.1, 8, 300) >= 200
+    assert so._fit_length(quad, s, 0.0, 8, 300) == 8
+    # a fast sine at low noise: the parabola stops following it within a fraction of its period (63 samples)
+    fast = np.sin(0.1 * s) + 1e-3 * rng.standard_normal(s.size)
+    assert so._fit_length(fast, s, 1e-3, 8, 300) < 30
+    # the noise level read from third differences
+    lvl = so._noise_level(np.c_[quad + 0.1 * rng.standard_normal(s.size), 0.5 * rng.standard_normal(s.size)])
+    np.testing.assert_allclose(lvl, [0.1, 0.5], rtol=0.15)
+
+
+def test_cascade_options_are_checked():
+    y = _sine(100, 0.01)[0]
+    with pytest.raises(ValueError, match="passes"):
+        so.zero_phase_alpha_beta(y, H, passes=0)
+    with pytest.raises(ValueError, match="ends='both' is not allowed"):
+        so.zero_phase_alpha_beta(y, H, ends="both")
+    with pytest.raises(ValueError, match="passes"):
+        so.derivative_risk(y, H, so.flat_family(4), passes=0)

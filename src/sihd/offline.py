@@ -55,8 +55,8 @@ from ._startup import start_fit
 from .base import Differentiator, Estimate
 from .methods import make
 
-__all__ = ["estimate", "differentiate", "at_samples", "predicts_next_sample", "zero_phase_gain", "flat_family",
-           "derivative_risk", "zero_phase_alpha_beta", "ALPHA_BETA_METHODS"]
+__all__ = ["estimate", "differentiate", "at_samples", "predicts_next_sample", "zero_phase_gain",
+           "zero_phase_signal_gain", "flat_family", "derivative_risk", "zero_phase_alpha_beta", "ALPHA_BETA_METHODS"]
 
 
 def predicts_next_sample(d: Differentiator) -> bool:
@@ -228,7 +228,7 @@ _MU_INSIDE = 1e5
 _MU_H_INSIDE = 100.0
 
 
-def zero_phase_gain(theta1: float, theta2, w):
+def zero_phase_gain(theta1: float, theta2, w, passes: int = 1):
     """The zero-phase derivative gain ``G(w)`` of the linear observer (SIHD-2 inside its sliding domain).
 
     With ``a = 1 - theta2`` and ``u = 1 - z**-1``, the forward derivative
@@ -241,20 +241,50 @@ def zero_phase_gain(theta1: float, theta2, w):
 
     ``w`` in radians per sample (0 < w <= pi). Vectorized over ``theta2``
     and ``w``; dimensionless.
+
+    With ``passes`` = p > 1, the gain of the cascade that
+    :func:`zero_phase_alpha_beta` runs with ``passes=p``: the zero-phase
+    smoothed signal applied p - 1 times, then the zero-phase derivative,
+    ``G(w) * S(w)**(p - 1)`` with ``S`` of :func:`zero_phase_signal_gain`.
     """
     w = np.asarray(w, dtype=np.float64)
     zi = np.exp(-1j * w)
     u = 1.0 - zi
     a = 1.0 - np.asarray(theta2, dtype=np.float64)
-    return np.imag(a * u / (u * (1.0 - theta1 * zi) + a * zi)) / w
+    g = np.imag(a * u / (u * (1.0 - theta1 * zi) + a * zi)) / w
+    if passes == 1:
+        return g
+    return g * zero_phase_signal_gain(theta1, theta2, w) ** (check_int("passes", passes, 1) - 1)
 
 
-def _curvature(theta1: float, theta2, w: float = 1e-3):
+def zero_phase_signal_gain(theta1: float, theta2, w):
+    """The zero-phase gain ``S(w)`` of the linear observer's smoothed sample ``x1 = y - theta1*e``.
+
+    With ``a = 1 - theta2`` and ``u = 1 - z**-1``, the error after sample k
+    is ``e = u**2 / (u*(1 - theta1*z**-1) + a*z**-1) * y``, so the corrected
+    sample (the signal estimate of :func:`estimate` at its own sample) has
+    the transfer function ``X(z) = 1 - theta1*u**2 / (u*(1 - theta1*z**-1)
+    + a*z**-1)``; the zero-phase average of the forward and the
+    time-reversed pass keeps its real part::
+
+        S(w) = Re X(e^(iw)),
+
+    ``w`` in radians per sample. Vectorized over ``theta2`` and ``w``;
+    dimensionless, ``S(0) = 1``.
+    """
+    w = np.asarray(w, dtype=np.float64)
+    zi = np.exp(-1j * w)
+    u = 1.0 - zi
+    a = 1.0 - np.asarray(theta2, dtype=np.float64)
+    return np.real(1.0 - theta1 * u ** 2 / (u * (1.0 - theta1 * zi) + a * zi))
+
+
+def _curvature(theta1: float, theta2, w: float = 1e-3, passes: int = 1):
     """``c2`` of ``G(w) = 1 + c2*w**2 + O(w**4)`` (samples squared), by the gain at a small ``w``."""
-    return (zero_phase_gain(theta1, theta2, w) - 1.0) / w ** 2
+    return (zero_phase_gain(theta1, theta2, w, passes) - 1.0) / w ** 2
 
 
-def flat_family(count: int = 60, theta1=None) -> np.ndarray:
+def flat_family(count: int = 60, theta1=None, passes: int = 1) -> np.ndarray:
     """The (theta1, theta2) pairs whose zero-phase derivative gain is flat to fourth order, shape (k, 2).
 
     For each theta1 of ``count`` values evenly spaced in [0.2, 0.97] (or
@@ -265,10 +295,13 @@ def flat_family(count: int = 60, theta1=None) -> np.ndarray:
     a cubic is exact, as for a Savitzky-Golay filter of degree 3, and the
     gain error over the signal's band is of order ``w**4``; theta1 alone
     sets the bandwidth (larger: narrower). Rows sorted by theta1.
+    ``passes`` > 1: the same for the cascade's gain
+    (``zero_phase_gain(..., passes)``), a different theta2 for each theta1.
     """
     from scipy.optimize import brentq  # imported here: only this rule needs scipy.optimize
 
     count = check_int("count", count, 2)
+    passes = check_int("passes", passes, 1)
     if theta1 is None:
         values = np.linspace(0.2, 0.97, count)
         grid = np.linspace(0.0, 1.0 - 1e-4, 400)
@@ -280,13 +313,29 @@ def flat_family(count: int = 60, theta1=None) -> np.ndarray:
         grid = np.unique(np.concatenate([np.linspace(0.0, 1.0 - 1e-4, 400), 1.0 - np.geomspace(1e-1, 1e-7, 400)]))
     rows = []
     for th1 in values:
-        v = _curvature(th1, grid)
+        v = _curvature(th1, grid, passes=passes)
         top = int(np.argmax(v))
         if v[top] <= 0.0 or v[-1] >= 0.0:
             continue
         j = top + int(np.argmax(v[top:] < 0.0))
-        rows.append((th1, brentq(lambda b: float(_curvature(th1, b)), grid[j - 1], grid[j], xtol=1e-13)))
+        rows.append((th1, brentq(lambda b: float(_curvature(th1, b, passes=passes)), grid[j - 1], grid[j], xtol=1e-13)))
     return np.array(rows, dtype=np.float64).reshape(-1, 2)
+
+
+def _diagonal(theta1: float, theta2: float, passes: int) -> float:
+    """The weight of y(k) in the smoothed sample k of ``passes`` zero-phase passes (GCV's diagonal).
+
+    One pass: ``1 - theta1`` (the prediction of sample k does not depend on
+    it). A cascade's kernel is the inverse transform of ``S(w)**passes``
+    (:func:`zero_phase_signal_gain`), whose value at lag 0 is its mean over
+    ``0 <= w <= pi``, taken here on 4097 points (Simpson's rule).
+    """
+    if passes == 1:
+        return 1.0 - theta1
+    from scipy.integrate import simpson  # imported here: only a cascade's GCV needs it
+
+    w = np.linspace(0.0, np.pi, 4097)
+    return float(simpson(zero_phase_signal_gain(theta1, theta2, w) ** passes, x=w)) / np.pi
 
 
 def _spectral_radius(theta1: float, theta2: float) -> float:
@@ -294,7 +343,7 @@ def _spectral_radius(theta1: float, theta2: float) -> float:
     return float(np.max(np.abs(np.roots([1.0, -(theta1 + theta2), theta1]))))
 
 
-def _reflect(y2: np.ndarray, tt, pad: int, fit_len: int):
+def _reflect(y2: np.ndarray, tt, pad: int, fit_len: int, least: int | None = None):
     """``y2`` (n, channels) with ``pad`` samples of reflection added at each end, and its times (or None).
 
     At each end t_0, ``P`` is the least-squares parabola (in the time offset
@@ -309,14 +358,19 @@ def _reflect(y2: np.ndarray, tt, pad: int, fit_len: int):
     only. A reflection about a line (the odd padding of scipy's
     ``filtfilt``) flips the curvature at t_0 and leaves a transient there.
     The reflected times are ``2*t_0 - t``.
+
+    With ``least`` given, the length of each end's fit is chosen for each
+    channel between ``least`` and ``fit_len`` (:func:`_fit_length`).
     """
     n = y2.shape[0]
     times = np.arange(n, dtype=np.float64) if tt is None else tt
-    m = min(fit_len, n)
-    deg = min(2, m - 1)
+    top = min(fit_len, n)
+    sigma = None if least is None else _noise_level(y2)
 
-    def continuation(seg, ts):  # seg, ts ordered from the end sample inward
+    def continuation(seg, ts, c):  # seg, ts ordered from the end sample inward; c the channel
         s = np.abs(ts - ts[0])
+        m = top if sigma is None else _fit_length(seg, s, sigma[c], min(least, top), top)
+        deg = min(2, m - 1)
         scale = max(float(s[m - 1]), 1e-300)
         coef = np.linalg.lstsq(np.vander(s[:m] / scale, deg + 1, increasing=True), seg[:m], rcond=None)[0]
         out = s[1:pad + 1] / scale
@@ -324,8 +378,8 @@ def _reflect(y2: np.ndarray, tt, pad: int, fit_len: int):
         outside = np.vander(-out, deg + 1, increasing=True) @ coef
         return outside - (seg[1:pad + 1] - inside)
 
-    left = continuation(y2, times)[::-1]
-    right = continuation(y2[::-1], times[::-1])
+    left = np.stack([continuation(y2[:, c], times, c) for c in range(y2.shape[1])], axis=1)[::-1]
+    right = np.stack([continuation(y2[::-1, c], times[::-1], c) for c in range(y2.shape[1])], axis=1)
     ext = np.concatenate([left, y2, right])
     if tt is None:
         return ext, None
@@ -333,37 +387,91 @@ def _reflect(y2: np.ndarray, tt, pad: int, fit_len: int):
     return ext, te
 
 
-#: fraction of the record tapered (cosine) by :func:`derivative_risk` before its Fourier transform, half at each end
-_TAPER = 0.2
+def _noise_level(y2: np.ndarray) -> np.ndarray:
+    """The standard deviation of white noise in each channel of ``y2`` (n, m), from its third differences.
+
+    The third difference of white noise of variance ``s**2`` has variance
+    ``20 s**2`` (1 + 9 + 9 + 1), that of a smooth signal little: the level
+    is the median absolute third difference over 0.6745 (the median of
+    ``|N(0, 1)|``) and ``sqrt(20)``. Zero with fewer than 4 samples.
+    """
+    if y2.shape[0] < 4:
+        return np.zeros(y2.shape[1])
+    return np.median(np.abs(np.diff(y2, 3, axis=0)), axis=0) / (0.6745 * math.sqrt(20.0))
 
 
-def derivative_risk(y, h: float, pairs) -> np.ndarray:
+#: the shortest end fit of ``ends="adaptive"`` (samples)
+_END_LEAST = 8
+
+#: the fits that :func:`_fit_length` compares grow by this factor, and a slope differs from a shorter fit's
+#: significantly beyond this many of that fit's standard errors
+_FIT_GROWTH = 1.15
+_FIT_KAPPA = 3.0
+
+
+def _fit_length(seg: np.ndarray, s: np.ndarray, sigma: float, least: int, most: int) -> int:
+    """The length of an end's parabola fit: the longest whose slope at the end agrees with every shorter one's.
+
+    Lepski's rule: over fits of lengths growing geometrically from ``least``
+    to ``most`` samples (``seg`` and its time offsets ``s`` ordered from the
+    end inward), each gives the slope ``b_m`` at the end and its standard
+    error ``se_m`` for white noise of standard deviation ``sigma``; the
+    length kept is the longest m for which every shorter length l has
+    ``|b_m - b_l| <= 3 se_l``. A longer fit averages more noise; its slope
+    leaves the shorter ones' band when the parabola no longer follows the
+    signal (the bias then exceeds the noise). Without noise the shortest.
+    """
+    lengths = []
+    m = max(least, 3)
+    while m <= most:
+        lengths.append(m)
+        m = max(m + 1, int(round(m * _FIT_GROWTH)))
+    if not lengths:
+        return most
+    kept, seen = lengths[0], []
+    for m in lengths:
+        scale = max(float(s[m - 1]), 1e-300)
+        V = np.vander(s[:m] / scale, 3, increasing=True)
+        coef = np.linalg.lstsq(V, seg[:m], rcond=None)[0]
+        b = coef[1] / scale
+        se = sigma * math.sqrt(max(float(np.linalg.inv(V.T @ V)[1, 1]), 0.0)) / scale
+        if any(abs(b - b0) > _FIT_KAPPA * se0 for b0, se0 in seen):
+            break
+        seen.append((b, se))
+        kept = m
+    return kept
+
+
+#: the threshold of :func:`derivative_risk` over the noise power, ``c = ln(N) + _THRESHOLD`` for N coefficients
+_THRESHOLD = 3.0
+
+
+def derivative_risk(y, h: float, pairs, passes: int = 1) -> np.ndarray:
     r"""An estimate, from the record alone, of the mean squared error of the zero-phase derivative for each (theta1, theta2).
 
     For the zero-phase linear observer (:func:`estimate` with
     ``causal=False``, the map of :func:`zero_phase_gain`) the derivative
     estimate is the exact derivative filtered by the real gain ``G(w)``.
-    With the samples ``y = x + noise`` (white, power ``s`` per frequency of
-    the record's discrete Fourier transform ``Y``), the error of the
-    derivative at frequency w is ``i*w/h*((G - 1)*X + G*N)``, and its mean
-    square over the record is estimated as::
+    The record minus the line through its end samples (every pair of
+    :func:`flat_family` differentiates a line exactly) vanishes at both
+    ends; continued oddly about them it is periodic with a continuous
+    value and slope, so its sine transform (DST-I, orthonormal, of the
+    N = n - 2 inner samples, frequencies ``w_j = pi*j/(n - 1)``, j = 1..N)
+    leaks little power from the ends into high frequencies. With the
+    samples ``y = x + noise`` (white, variance ``s`` per coefficient ``Y_j``),
+    the error of the derivative at w is ``(w/h)*((G - 1)*X + G*N)``, and its
+    mean square over the record is estimated as::
 
-        R = sum_w c_w (w/h)**2 [(G(w) - 1)**2 S(w) + G(w)**2 s] / (n * sum(win**2))
+        R = sum_j (w_j/h)**2 [(G(w_j) - 1)**2 S_j + G(w_j)**2 s] / n
 
-    (``c_w`` 2, 1 at the Nyquist frequency), with ``S(w)``, the signal's
-    power, equal to ``|Y(w)|**2 - s`` where ``|Y(w)|**2 > c*s`` and 0
-    elsewhere, ``c = ln(n//2) + 3``: the power of a frequency of noise
-    alone is exponential and passes ``c*s`` with probability ``exp(-c)``,
-    at one frequency in 20 records. (Without the threshold, ``S`` would be
-    unbiased and ``R`` Stein's unbiased risk estimate, but the noise of
-    every frequency, weighted by ``w**2``, would make its minimum wander.)
-    ``s`` is the mean of ``|Y|**2`` over the upper half of the band (w >=
-    pi/2 rad per sample) weighted by ``w**2``: the signal must lie below a
-    quarter of the sampling rate. Before the transform the line through the
-    end samples is subtracted (every pair of :func:`flat_family`
-    differentiates a line exactly) and the record is multiplied by a Tukey
-    window ``win`` tapering 10 % at each end, so that its ends leak little
-    power into high frequencies. The samples are taken as ``h`` apart.
+    with ``S_j``, the signal's power, equal to ``Y_j**2 - s`` where
+    ``Y_j**2 > c*s`` and 0 elsewhere, ``c = ln(N) + 3``. (Without the
+    threshold, ``S`` would be unbiased and ``R`` Stein's unbiased risk
+    estimate, but the noise of every frequency, weighted by ``w**2``, would
+    make its minimum wander.) ``s`` is the mean of ``Y_j**2`` over the upper
+    half of the band (w >= pi/2 rad per sample) weighted by ``w**2``: the
+    signal must lie below a quarter of the sampling rate. The samples are
+    taken as ``h`` apart.
 
     Parameters
     ----------
@@ -373,6 +481,11 @@ def derivative_risk(y, h: float, pairs) -> np.ndarray:
         Sampling period in seconds, > 0.
     pairs : array_like, shape (k, 2)
         The (theta1, theta2) pairs, e.g. :func:`flat_family`.
+    passes : int
+        The cascade whose error is estimated, >= 1 (``G`` is then
+        ``zero_phase_gain(..., passes)``, the gain of
+        :func:`zero_phase_alpha_beta` with ``passes``; default 1, the
+        zero-phase derivative alone).
 
     Returns
     -------
@@ -380,9 +493,10 @@ def derivative_risk(y, h: float, pairs) -> np.ndarray:
         The estimated mean squared error of dx/dt over the record for each
         pair, in (unit of y per second) squared.
     """
-    from scipy.signal.windows import tukey  # imported here: only this estimate needs scipy.signal
+    from scipy.fft import dst  # imported here: only this estimate needs scipy.fft
 
     h = check_real("h", h, POSITIVE)
+    passes = check_int("passes", passes, 1)
     y2, _ = as_signal(y)
     n = y2.shape[0]
     if n < 8:
@@ -391,28 +505,26 @@ def derivative_risk(y, h: float, pairs) -> np.ndarray:
         raise ValueError("y has non-finite values: the derivative's risk needs finite samples")
     pairs = np.asarray(pairs, dtype=np.float64).reshape(-1, 2)
     ramp = np.arange(n, dtype=np.float64)[:, None] / (n - 1)
-    win = tukey(n, _TAPER)
-    detrended = (y2 - (y2[:1] + (y2[-1:] - y2[:1]) * ramp)) * win[:, None]
-    power = np.abs(np.fft.rfft(detrended, axis=0)) ** 2  # (n//2 + 1, m)
-    w = 2.0 * np.pi * np.fft.rfftfreq(n)
-    # the noise power per frequency: the mean of |Y|**2 over the upper half of the band weighted as the risk weighs it
+    detrended = y2 - (y2[:1] + (y2[-1:] - y2[:1]) * ramp)
+    power = dst(detrended[1:-1], type=1, norm="ortho", axis=0) ** 2  # (N, m), white noise: s per coefficient
+    w = np.pi * np.arange(1, n - 1) / (n - 1)
+    # the noise power per coefficient: the mean over the upper half of the band weighted as the risk weighs it
     # (by w**2), so that the sampling error of this level cancels from the risk of any pair whose gain is ~0 there
     top = w >= 0.5 * np.pi
     noise = (w[top] ** 2) @ power[top] / float(np.sum(w[top] ** 2))  # (m,)
-    weight = np.where(np.isclose(w, np.pi), 1.0, 2.0)[1:] * (w[1:] / h) ** 2 / (n * float(np.sum(win ** 2)))
-    # the signal's power: the excess over the noise where the power exceeds it c times, none elsewhere; a frequency
-    # of noise alone passes that level with probability exp(-c) (its power is exponential), once per e**3 = 20 records
-    c = math.log(power.shape[0] - 1) + 3.0
-    signal = np.where(power[1:] > c * noise, power[1:] - noise, 0.0)  # (n//2, m)
+    weight = (w / h) ** 2 / n
+    # the signal's power: the excess over the noise where the power exceeds it c times, none elsewhere
+    c = math.log(w.size) + _THRESHOLD
+    signal = np.where(power > c * noise, power - noise, 0.0)  # (N, m)
     out = np.empty(pairs.shape[0])
     for i, (th1, th2) in enumerate(pairs):
-        g = zero_phase_gain(th1, th2, w[1:])[:, None]
+        g = zero_phase_gain(th1, th2, w, passes)[:, None]
         out[i] = float(np.sum(weight[:, None] * ((g - 1.0) ** 2 * signal + g ** 2 * noise)))
     return out
 
 
 def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_samples: int | None = None,
-                          count: int = 60, criterion: str = "gcv"):
+                          count: int = 60, criterion: str = "gcv", passes: int = 1, ends: str = "fixed"):
     r"""A zero-phase alpha-beta smoother of a whole record, bandwidth chosen on the data: ``(x, dx/dt, parameters)``.
 
     The default estimate of the adapters (:mod:`sihd.compat`) when no
@@ -446,6 +558,26 @@ def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_sa
         squared error of the derivative; it smooths more, as the derivative
         needs, most of all at fine sampling (regular sampling; with ``t`` the
         samples are taken as ``h`` apart for this choice only).
+    passes : int
+        The number of zero-phase passes, >= 1 (default 1). With p > 1 the
+        zero-phase smoothed sample ``x1`` of a pass is run through the next
+        pass p - 1 times, and the last pass gives dx/dt: the gain is
+        ``G(w) S(w)**(p - 1)`` (:func:`zero_phase_gain`,
+        :func:`zero_phase_signal_gain`), the candidates are those of
+        ``flat_family(..., passes=p)`` (flat to fourth order again: exact
+        for cubics), and beyond the signal's band the gain falls faster, so
+        that less noise is left at the high frequencies that the derivative
+        weighs most. The PyNumDiff adapter runs 2.
+    ends : {"fixed", "adaptive"}
+        The length of the parabola fit about which each end is reflected
+        (Notes, "The ends"). ``"fixed"`` (default): the samples over which
+        the map's transient decays to 1e-2 (at least ``init_samples``).
+        ``"adaptive"``: for each end and channel, the longest fit, between
+        8 samples (``init_samples`` when given) and four times that memory,
+        whose slope at the end agrees with that of every shorter fit within
+        3 standard errors of the noise (Lepski's rule; the noise level read
+        from the third differences): long where the signal is nearly a
+        parabola or the noise high, short where it bends fast.
 
     Returns
     -------
@@ -519,15 +651,15 @@ def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_sa
     is read from the upper half of the band: a record whose signal has
     power there is smoothed too little.
 
-    **The ends.** The chosen pass runs on the record extended at both ends
-    over ``pad`` samples, the decay of the map's transient to 1e-6
-    (:math:`\rho^{pad} \le 10^{-6}`, :math:`\rho` the spectral radius of
-    :math:`z^2 - (\theta_1 + \theta_2) z + \theta_1`; at most n - 1), by
-    reflecting the residual about the least-squares parabola through the
-    samples over which the transient decays to 1e-2 (at least
-    ``init_samples``; :func:`_reflect`), and is cut back to the record: the
-    ends carry no start-up transient, and a quadratic record is
-    differentiated exactly at every sample.
+    **The ends.** The chosen passes run on the record extended at both ends
+    over ``pad`` samples, ``passes`` times the decay of the map's transient
+    to 1e-6 (:math:`\rho^{pad} \le 10^{-6}` per pass, :math:`\rho` the
+    spectral radius of :math:`z^2 - (\theta_1 + \theta_2) z + \theta_1`;
+    at most n - 1), by reflecting the residual about the least-squares
+    parabola through the samples nearest the end (``ends``;
+    :func:`_reflect`), and are cut back to the record: the ends carry no
+    start-up transient, and a quadratic record is differentiated exactly at
+    every sample.
 
     **Why it is the default.** A regression sees the whole record and
     averages the noise of the derivative over thousands of samples; what it
@@ -566,6 +698,8 @@ def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_sa
     h = check_real("h", h, POSITIVE)
     count = check_int("count", count, 2)
     criterion = check_choice("criterion", criterion, ("gcv", "derivative"))
+    passes = check_int("passes", passes, 1)
+    ends = check_choice("ends", ends, ("fixed", "adaptive"))
     y2, one_d = as_signal(y)
     n = y2.shape[0]
     if n < 3:
@@ -587,20 +721,25 @@ def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_sa
     best = None
     # the derivative may need a narrower band than the signal: its candidates reach theta1 = 0.995 (a memory of
     # some 200 samples), spaced evenly in log(1 - theta1)
-    family = flat_family(count) if criterion == "gcv" else flat_family(count, 1.0 - np.geomspace(0.8, 0.005, count))
     if criterion == "derivative" and n < 8:
         # the spectral estimate of derivative_risk needs a few periods of noise to read its level from: with fewer
         # samples the bandwidth is the signal's (GCV's), the only one the data can choose
         criterion = "gcv"
-        family = flat_family(count)
-    if criterion == "derivative":
-        scores = derivative_risk(ys, h, family)
+    if criterion == "gcv":
+        family = flat_family(count, passes=passes)
+    else:
+        family = flat_family(count, 1.0 - np.geomspace(0.8, 0.005, count), passes=passes)
+        scores = derivative_risk(ys, h, family, passes)
     for i, (th1, th2) in enumerate(family):
         if criterion == "derivative":
             score = float(scores[i])
         else:
             e = estimate(ys, h, method, t=tt, init="fit", init_samples=k, theta1=th1, theta2=th2, **extra)
-            score = float(np.mean((ys - e.x1.reshape(ys.shape)) ** 2)) / th1 ** 2
+            x1 = e.x1.reshape(ys.shape)
+            for _ in range(passes - 1):
+                x1 = estimate(x1, h, method, t=tt, init="fit", init_samples=k, theta1=th1, theta2=th2,
+                              **extra).x1.reshape(ys.shape)
+            score = float(np.mean((ys - x1) ** 2)) / (1.0 - _diagonal(th1, th2, passes)) ** 2
         if np.isfinite(score) and (best is None or score < best[0]):
             best = (score, float(th1), float(th2))
     if best is None:
@@ -613,8 +752,16 @@ def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_sa
     def memory(tol):
         return n - 1 if rho >= 1.0 else min(n - 1, max(1, math.ceil(math.log(tol) / math.log(max(rho, 1e-300)))))
 
-    pad = memory(1e-6)
-    ye, te = _reflect(ys, tt, pad, max(k, memory(1e-2) + 1))
+    # each pass carries the transient of the one before: the cascade's memory is the sum of theirs
+    pad = min(n - 1, passes * memory(1e-6))
+    if ends == "fixed":
+        ye, te = _reflect(ys, tt, pad, max(k, memory(1e-2) + 1))
+    else:
+        # each end's fit between _END_LEAST samples and four times the memory, by its own noise and curvature
+        least = _END_LEAST if init_samples is None else k
+        ye, te = _reflect(ys, tt, pad, max(least, 4 * (memory(1e-2) + 1)), least)
+    for _ in range(passes - 1):
+        ye = estimate(ye, h, method, t=te, init="fit", init_samples=k, **params).x1.reshape(ye.shape)
     dx = estimate(ye, h, method, t=te, init="fit", init_samples=k, **params).x2.reshape(ye.shape)[pad:pad + n]
     times = np.arange(n) * h if tt is None else tt
     steps = np.diff(times)[:, None] * 0.5 * (dx[1:] + dx[:-1])

@@ -362,7 +362,7 @@ def _causal_without_parameters(method: str) -> ValueError:
 
 
 def run(method: str, a: np.ndarray, h: float, times, params: dict, causal: bool, init: str, init_samples,
-        seed: int = 0, nan_policy: str = "raise", criterion: str = "gcv"):
+        seed: int = 0, nan_policy: str = "raise", criterion: str = "gcv", passes: int = 1, ends: str = "fixed"):
     """``(x at the samples, dx/dt, chosen parameters or None)`` of ``a`` (n,) or (n, m) along axis 0.
 
     Parameters
@@ -387,6 +387,11 @@ def run(method: str, a: np.ndarray, h: float, times, params: dict, causal: bool,
         (``"gcv"``, what a regression of dx/dt on x needs) or for dx/dt
         itself (``"derivative"``, what a score of dx/dt sample by sample
         needs).
+    passes, ends
+        The cascade and the end fits of
+        :func:`sihd.offline.zero_phase_alpha_beta` when it gives the
+        estimate (defaults 1 and ``"fixed"``, the smoother for a
+        regression).
 
     Returns
     -------
@@ -445,7 +450,7 @@ def run(method: str, a: np.ndarray, h: float, times, params: dict, causal: bool,
                              "method's parameters (with nan_policy='predict' a NaN sample is then predicted over)")
         if init == "fit" and method in offline.ALPHA_BETA_METHODS:
             x, dx, tuned = offline.zero_phase_alpha_beta(a, h, method, t=times, init_samples=init_samples,
-                                                         criterion=criterion)
+                                                         criterion=criterion, passes=passes, ends=ends)
             return x.reshape(a.shape), dx.reshape(a.shape), tuned
         from ..tuning import tune  # imported here: the tuner imports scipy.optimize
 

@@ -113,9 +113,10 @@ def _run(method: str, x, dt, axis, causal, init, init_samples, nan_policy, param
     n = moved.shape[0]
     h, times = _period(dt, n, "dt", causal)
     flat = moved.reshape(n, -1)
-    # PyNumDiff's users score dxdt_hat sample by sample: the zero-phase default's bandwidth is chosen for it
+    # PyNumDiff's users score dxdt_hat sample by sample, every sample: the zero-phase default is built for that
+    # (the bandwidth chosen for dx/dt, two cascaded passes, each end's fit chosen by its noise and curvature)
     x_hat, dxdt_hat, _ = run(method, flat if a.ndim > 1 else flat[:, 0], h, times, params, causal, init,
-                             init_samples, nan_policy=nan_policy, criterion="derivative")
+                             init_samples, nan_policy=nan_policy, criterion="derivative", passes=2, ends="adaptive")
     back = lambda v: np.moveaxis(np.reshape(v, moved.shape), 0, axis)  # noqa: E731
     return back(x_hat), back(dxdt_hat)
 
