@@ -5,7 +5,7 @@ import pytest
 
 import sihd
 from sihd.tuning import criteria, default_tuning, tune_reference_free
-from sihd.tuning.reference_free import START_FIT_SAMPLES, choose_start
+from sihd.tuning.reference_free import GAIN_HALVINGS, START_FIT_SAMPLES, choose_start, lower_gain
 
 H = 0.01
 PARAMS = {"alpha": 0.8, "mu": 1.0, "theta1": 0.85, "theta2": 0.9}
@@ -53,12 +53,37 @@ def test_startup_tuning_returns_the_start_and_the_method_of_least_criterion():
     r = tune_reference_free(y, H, options=opts, startup=True)
     assert r.start == 0
     plain = {m: tune_reference_free(y, H, m, options=opts) for m in ("sihd2", "sihd3", "sihd4")}
-    w = r.window
-    d = criteria.future_derivative_proxy(y, H, w)
+    d = criteria.future_derivative_proxy(y, H, r.window)
     each = {m: choose_start(m, p.params, y[:, None], H, d[:, None]) for m, p in plain.items()}
-    assert r.score == min(s for _, s in each.values())
-    assert r.params == {**plain[r.method].params, **each[r.method][0]}
+    assert r.method == min(each, key=lambda m: each[m][1])
+    started = {**plain[r.method].params, **each[r.method][0]}
+    # then the gain lowered within the proxy's noise: mu halved k times, the rest as started
+    assert (r.params, r.score) == lower_gain(r.method, started, y[:, None], H, d[:, None])
+    assert {k: v for k, v in r.params.items() if k != "mu"} == {k: v for k, v in started.items() if k != "mu"}
+    k = np.log2(started["mu"] / r.params["mu"])
+    assert k == round(k) and 0 <= k <= GAIN_HALVINGS
     assert any("over every sample" in n for n in r.notes)
+
+
+def test_the_gain_is_lowered_on_noise_and_kept_on_a_clean_signal():
+    """Noise alone (derivative 0): a lower gain follows less noise, the criterion falls, the lowest halving is
+    kept. A clean sine: the gain is lowered only down to where the estimate starts to lag (the proxy has
+    almost no noise: no band)."""
+    y = 1.0 + 0.05 * np.random.default_rng(3).standard_normal(400)
+    d = criteria.future_derivative_proxy(y, H, 10)
+    prm = {**PARAMS, "mu": 10.0}
+    low, score = lower_gain("sihd2", prm, y[:, None], H, d[:, None])
+    assert low["mu"] == 10.0 * 0.5 ** GAIN_HALVINGS
+    assert score < _criterion("sihd2", prm, y)
+    t = np.arange(400) * H
+    y = np.sin(2 * np.pi * t)
+    d = criteria.future_derivative_proxy(y, H, 10)
+    kept, score = lower_gain("sihd2", prm, y[:, None], H, d[:, None])
+    c0 = _criterion("sihd2", prm, y)
+    # above some mu these parameters give the same estimate (the criterion ties and the lowest tie is kept);
+    # the gain stops where the lag begins: half of it already lags
+    assert score == pytest.approx(c0, rel=1e-9) and kept["mu"] < prm["mu"]
+    assert _criterion("sihd2", {**kept, "mu": kept["mu"] / 2}, y) > c0 * (1 + 1e-3)
 
 
 def test_default_tuning_starts_fast_on_a_low_noise_sine():

@@ -39,7 +39,7 @@ from ._search import _tune_one
 from .objectives import SSEObjective, edge_weights, records
 from .options import DEOptions, as_options
 
-__all__ = ["choose_window", "choose_start", "tune_reference_free", "REFERENCE_FREE_METHODS", "REFERENCE_FREE_OPTIONS",
+__all__ = ["choose_window", "choose_start", "lower_gain", "tune_reference_free", "REFERENCE_FREE_METHODS", "REFERENCE_FREE_OPTIONS",
            "WINDOW_MAX", "START_FIT_SAMPLES", "reference_free_options"]
 
 #: the methods :func:`tune_reference_free` tries when ``method`` is None, in this order
@@ -53,6 +53,12 @@ WINDOW_MAX = 4096
 #: start from the first sample, those up to a tenth of the record (longer fits, up to 400 samples, were never
 #: chosen on PyNumDiff's problems at dt = 0.001 s: ``python benchmarks/studies/causal_suite.py --dts 0.001``)
 START_FIT_SAMPLES = (3, 4, 5, 6, 8, 10, 15, 20, 30)
+#: :func:`lower_gain`: the gain ``mu`` is halved up to this many times
+GAIN_HALVINGS = 10
+#: :func:`lower_gain`: a lower gain is kept while its criterion exceeds the tuned one's by less than this many
+#: standard deviations of the proxy's noise term (0.25 on PyNumDiff's problems at dt = 0.01 s, seeds 0-2:
+#: 0.1 left the noisiest records as tuned, 0.5 lowered the gain of some at noise 0.1 too far)
+GAIN_BAND = 0.25
 
 
 def _proxy_noise_gain(window: int, degree: int) -> np.ndarray:
@@ -242,6 +248,74 @@ def choose_start(method: str, params: dict, y, h: float, proxy, weights=None, *,
     return best
 
 
+def lower_gain(method: str, params: dict, y, h: float, proxy, weights=None, *,
+               degree: int = criteria.DEGREE_DEFAULT, band: float = GAIN_BAND,
+               halvings: int = GAIN_HALVINGS) -> tuple[dict, float]:
+    """The lowest gain ``mu`` (halved from the tuned one) whose criterion is within the proxy's noise of it.
+
+    On a noisy record the criterion is mostly the proxy's noise: the tuned
+    optimum is that of one realisation of it and its gain is too high (its
+    estimate follows the noise). The gains of the paper's schemes are
+    ``lambda1 * mu`` and ``lambda2 * mu**2``: a lower ``mu`` is a lower
+    bandwidth. Each halving ``mu / 2**k`` (k = 1 .. ``halvings``) is run on
+    ``y`` (the other parameters, start included, kept) and scored by the
+    criterion over every sample; the lowest ``mu`` whose criterion exceeds
+    the tuned one's by at most ``band`` times the standard deviation of the
+    noise term of the difference, ``2 * sqrt(s2 * D * window / m)`` (as in
+    :func:`choose_start`), is returned.
+
+    Parameters
+    ----------
+    method, params, y, h, proxy, weights, degree
+        As :func:`choose_start`; ``params`` hold ``mu`` (else they are
+        returned as they are).
+    band : float
+        Width of the band, in standard deviations, >= 0.
+    halvings : int
+        Number of halvings tried, >= 0.
+
+    Returns
+    -------
+    (params, score) : (dict, float)
+        The parameters with the ``mu`` kept and its criterion over every
+        sample, in (unit of y / s)^2.
+    """
+    Y = records(y, "y")
+    d = np.asarray(proxy, dtype=np.float64).reshape(proxy.shape[0], -1)
+    m = d.shape[0]
+    window = Y.shape[0] - m
+    w = np.ones_like(d) if weights is None else records(weights, "weights")[:m]
+    wsum = float(np.sum(w))
+    w_px = criteria.proxy_weights(window, degree)
+    sigma = criteria.noise_std(Y, window, degree)
+    s2 = sigma * sigma * float(np.dot(w_px, w_px)) / (h * h)
+    cls = get_method(method)
+
+    def run(prm):
+        try:
+            with np.errstate(all="ignore"):
+                x2 = np.asarray(cls(h=h, **prm).process(Y).x2, dtype=np.float64).reshape(Y.shape)[:m]
+        except (ValueError, OverflowError, FloatingPointError, ZeroDivisionError, np.linalg.LinAlgError):
+            return None
+        return x2 if np.all(np.isfinite(x2)) else None
+
+    base = run(params) if "mu" in params else None
+    if base is None:
+        return params, math.inf if "mu" in params else math.nan
+    c0 = float(np.sum(w * (base - d) ** 2) / wsum)
+    best = (params, c0)
+    for k in range(1, halvings + 1):
+        prm = {**params, "mu": params["mu"] * 0.5 ** k}
+        x2 = run(prm)
+        if x2 is None:
+            continue
+        c = float(np.sum(w * (x2 - d) ** 2) / wsum)
+        diff = float(np.sum(w * (x2 - base) ** 2) / wsum)
+        if c <= c0 + band * 2.0 * math.sqrt(s2 * diff * window / m):
+            best = (prm, c)
+    return best
+
+
 def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFERENCE_FREE_METHODS,
                         window: int | None = None, degree: int = criteria.DEGREE_DEFAULT,
                         options: DEOptions | dict | None = None, start: int | None = None, progress=False,
@@ -298,7 +372,9 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
         length), by the criterion over every sample, start-up included; the
         method returned is then the one of least such criterion and its
         ``params`` hold ``init`` and ``init_samples`` when a fit start is
-        chosen. Default False: the start from the first sample, the methods
+        chosen; the chosen method's gain ``mu`` is then lowered while the
+        criterion stays within the proxy's noise (:func:`lower_gain`).
+        Default False: the start from the first sample, the methods
         compared by the criterion after the start-up (from ``start``).
 
     Returns
@@ -339,6 +415,7 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
     if space is not None and len(names) > 1:
         raise ValueError("space= is one method's search space: give method= with it")
     results = []
+    proxies, yy_best = {}, {}
     weights = None
     if exclude_edges is not None:
         exclude_edges = check_int("exclude_edges", exclude_edges, 0)
@@ -347,6 +424,7 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
         obj = criteria.reference_free_objective(m, y, h, window=window, degree=degree, start=start, fixed=fixed,
                                                 space=space)
         proxy, yy = obj.proxy, obj.y
+        proxies[m], yy_best[m] = proxy, yy
         if weights is not None:
             # the same criterion (the SSE against the proxy), with the samples around kinks left out
             inner = SSEObjective(m, obj.y[: obj.proxy.shape[0]], h, obj.proxy, obj.start, space=obj.space,
@@ -361,6 +439,9 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
             res.params = {**res.params, **begin}
         results.append(res)
     best = min(results, key=lambda r: r.score)
+    if startup and "mu" in best.params:
+        best.params, best.score = lower_gain(best.method, best.params, yy_best[best.method], h,
+                                             proxies[best.method], weights, degree=degree)
     best.window = int(window)
     best.start = int(obj.start)
     best.excluded, best.excluded_fraction = excluded, excluded / scored
