@@ -6,7 +6,8 @@ best of SIHD-2, SIHD-3 and SIHD-4) tuned by
 :func:`~sihd.tuning.reference_free.tune_reference_free` on the record
 itself; without a method, the start of each method tuned (from the first
 sample, or a start-up fit of ``init="fit"``) is chosen too, by the same
-criterion over every sample.
+criterion over every sample, and the chosen method's gain is lowered while
+that criterion stays within the proxy's noise.
 """
 
 from __future__ import annotations
@@ -69,7 +70,9 @@ def default_tuning(method: str | None, y: np.ndarray, h: float, *, progress=Fals
         :func:`~sihd.tuning.reference_free.choose_start` (each method
         tuned is run from the first sample and from start-up fits of
         several lengths, and the method and start of least criterion over
-        every sample, start-up included, are returned).
+        every sample, start-up included, are returned), and its gain ``mu``
+        is the lowest halving of the tuned one whose criterion stays within
+        the proxy's noise (:func:`~sihd.tuning.reference_free.lower_gain`).
     info : dict
         ``criterion`` (what was minimized, as text), ``first``/``last`` (the
         first and last sample tuned on), ``of`` (the samples of the record),

@@ -18,9 +18,10 @@ criterion is the same function of the same proxy for every method, so the
 scores compare). With ``startup=True`` (what :func:`sihd.tuning.default_tuning`
 runs without a method) :func:`choose_start` also chooses each tuned method's
 start, from the first sample or from a start-up fit, by the criterion over
-every sample, and the methods are compared over every sample
-(``python benchmarks/studies/causal_suite.py`` measures the result against
-PyNumDiff's Kalman filter).
+every sample, the methods are compared over every sample, and
+:func:`lower_gain` lowers the chosen method's gain while the criterion stays
+within the proxy's noise (``python benchmarks/studies/causal_suite.py``
+measures the result against PyNumDiff's Kalman filter).
 """
 
 from __future__ import annotations
