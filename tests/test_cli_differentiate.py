@@ -61,8 +61,9 @@ def test_default_tunes_reference_free_and_says_so(tmp_path, files, capsys):
     assert os.path.isfile(pfile)
     method, params = load_params(pfile)
     y = read_table(src)["y"]
-    # the method and parameters are those of the reference-free tuner (the best of SIHD-2/3/4)
-    res = tune_reference_free(y[:, None], H)
+    # the method and parameters are those of the reference-free tuner (the best of SIHD-2/3/4, each
+    # from its best start, scored over every sample)
+    res = tune_reference_free(y[:, None], H, startup=True)
     assert method == res.method and params.pop("h") == H
     assert {k: (tuple(v) if isinstance(v, list) else v) for k, v in params.items()} == dict(res.params)
     # the message names the method, the chosen parameters, the window, the time taken and the parameter file
@@ -96,7 +97,7 @@ def test_default_tuning_never_clobbers_the_parameter_file(tmp_path, files, capsy
     assert "o.params.toml: already exists (use --force" in capsys.readouterr().err
     assert not os.path.exists(out) and _bytes(pfile) == b"# mine\n"
     assert main(["differentiate", src, "-c", "y", "--h", str(H), "-o", out, "-q", "--force"]) == 0
-    assert load_params(pfile)[0] == tune_reference_free(read_table(src)["y"][:, None], H).method
+    assert load_params(pfile)[0] == tune_reference_free(read_table(src)["y"][:, None], H, startup=True).method
 
 
 def test_raw_is_untuned_sihd2_and_excludes_parameters(tmp_path, files, capsys):
@@ -145,11 +146,11 @@ def test_default_tuning_chooses_the_method_when_none_is_given():
     """Without --method: the best of SIHD-2/3/4 by the criterion; with --derivatives 2 one of SIHD-3/4."""
     y = _signal(900, 3)["y"][:, None]
     method, params, info = default_tuning(None, y, H)
-    want = tune_reference_free(y, H)
+    want = tune_reference_free(y, H, startup=True)
     assert (method, params) == (want.method, dict(want.params))
     assert "the best of sihd2, sihd3, sihd4" in info["criterion"]
     method2, _, info2 = default_tuning(None, y, H, derivatives=2)
-    assert method2 == tune_reference_free(y, H, methods=("sihd3", "sihd4")).method
+    assert method2 == tune_reference_free(y, H, methods=("sihd3", "sihd4"), startup=True).method
     assert "the best of sihd3, sihd4" in info2["criterion"]
 
 
@@ -415,3 +416,27 @@ def test_default_tuning_of_an_irregular_record_says_which_period(tmp_path, capsy
     assert h == pytest.approx(float(np.median(np.diff(tab["t"]))), rel=5e-12, abs=0)
     np.testing.assert_array_equal(read_table(out)["y_derivative"],
                                   sihd.make(method, h, **params).process(tab["y"], tab["t"]).x2)
+
+
+def test_a_chosen_start_up_fit_is_written_and_repeats_the_run(tmp_path, capsys):
+    """A ramp plus a little noise: the default tuning starts from the start-up fit; the parameter file
+    holds init and init_samples, so --params repeats the run bit for bit; export-c refuses that start."""
+    rng = np.random.default_rng(3)
+    n = 400
+    t = H * np.arange(n)
+    y = 20.0 * t - 4.0 * t * t + 1e-4 * rng.standard_normal(n)
+    src = str(tmp_path / "ramp.csv")
+    np.savetxt(src, np.c_[t, y], delimiter=",", header="t,y", comments="")
+    out, out2 = str(tmp_path / "o.csv"), str(tmp_path / "o2.csv")
+    assert main(["differentiate", src, "-c", "y", "--time-column", "t", "-o", out]) == 0
+    err = capsys.readouterr().err
+    pfile = str(tmp_path / "o.params.toml")
+    method, params = load_params(pfile)
+    assert params["init"] == "fit" and isinstance(params["init_samples"], int) and params["init_samples"] >= 3
+    assert f"init=fit, init_samples={params['init_samples']}" in err
+    assert main(["differentiate", src, "-c", "y", "--time-column", "t", "--params", pfile, "-o", out2, "-q"]) == 0
+    assert _bytes(out) == _bytes(out2)
+    est = sihd.make(method, params.pop("h"), **params).process(y, t)
+    np.testing.assert_array_equal(read_table(out)["y_derivative"], est.x2)
+    assert main(["export-c", "--params", pfile, "-o", str(tmp_path / "c")]) == 2
+    assert "init='fit' cannot be exported to C" in capsys.readouterr().err

@@ -57,3 +57,18 @@ def test_without_method_and_missing():
         load_params("/nonexistent/p.toml")
     with pytest.raises(ValueError, match="bare key"):
         dumps_params(None, {"a b": 1.0})
+
+
+def test_the_start_round_trips_and_is_checked():
+    text = dumps_params("sihd2", {"h": 0.01, "alpha": 0.8, "init": "fit", "init_samples": 6})
+    method, params = loads_params(text)
+    assert params == {"h": 0.01, "alpha": 0.8, "init": "fit", "init_samples": 6}
+    d = sihd.make(method, params.pop("h"), **params)
+    assert (d.init, d.init_samples) == ("fit", 6)
+    for bad, match in [('init = "last"', r"init = 'last' must be one of \['first', 'fit'\]"),
+                       ("init = 1", r"init = 1 must be one of"),
+                       ("init_samples = 0", r"init_samples = 0 must be an integer >= 1"),
+                       ("init_samples = 2.5", r"init_samples = 2.5 must be an integer >= 1"),
+                       ("init_samples = true", r"init_samples = True must be an integer >= 1")]:
+        with pytest.raises(InputError, match=match):
+            loads_params(f'method = "sihd2"\n[params]\n{bad}\n')

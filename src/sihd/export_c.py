@@ -203,7 +203,9 @@ def generate_c(diff, *, prefix: str | None = None, single: bool = False,
     Raises
     ------
     ValueError
-        The method cannot be exported or ``prefix`` is not a C identifier.
+        The method cannot be exported, it starts from the start-up fit
+        (``init="fit"``, which the C code does not have), or ``prefix`` is
+        not a C identifier.
     sihd.kernels.c99.CannotEmit
         (a ValueError) The kernel's step uses a construct that has no C
         translation, and its class writes none by hand.
@@ -211,6 +213,10 @@ def generate_c(diff, *, prefix: str | None = None, single: bool = False,
     method = getattr(diff, "method", None)
     if not getattr(diff, "c_export", False):
         raise ValueError(f"method {method!r} cannot be exported to C; exportable: {sorted(exportable())}")
+    if getattr(diff, "init", "first") != "first":
+        raise ValueError(f"init={diff.init!r} cannot be exported to C: the C code starts from the first sample "
+                         "(PREFIX_init) or from given estimates (PREFIX_init_at); export the method without "
+                         "init/init_samples")
     prefix = prefix or f"sihd_{method}"
     if not _IDENT.match(prefix):
         raise ValueError(f"prefix={prefix!r} is not a C identifier")

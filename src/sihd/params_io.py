@@ -16,7 +16,9 @@ Format::
 
 ``method`` is optional (a tool then needs ``--method``); ``[params]`` holds the
 keyword arguments of the method's class in the Python API (``h`` in seconds
-included when known). Files are read with the standard library's
+included when known), and the stream's start when it is not the first sample
+(``init = "fit"`` and ``init_samples``, the length of the start-up fit, as
+``sihd differentiate`` writes them when its tuning chose that start). Files are read with the standard library's
 :mod:`tomllib`; :func:`dump_params` writes floats with :func:`repr`, so every
 value reads back bit for bit.
 """
@@ -37,6 +39,9 @@ from .methods import REGISTRY, get_method
 __all__ = ["load_params", "loads_params", "dump_params", "dumps_params", "validate_params"]
 
 _BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
+#: keys of [params] that set how the stream starts (keyword arguments of every method's class)
+START_KEYS = ("init", "init_samples")
+_INITS = ("first", "fit")
 
 
 def loads_params(text: str, *, source: str = "<string>") -> tuple[str | None, dict]:
@@ -78,6 +83,14 @@ def _kinds(name: str) -> set:
 def _value(where: str, v, name: str):
     """A parameter value of a file: a number, a list of numbers, or a word (e.g. ``gate = "E1"``),
     each only for a parameter that takes it in some method."""
+    if name == "init":
+        if not isinstance(v, str) or v not in _INITS:
+            raise InputError(f"{where} must be one of {list(_INITS)}")
+        return v
+    if name == "init_samples":
+        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            raise InputError(f"{where} must be an integer >= 1 (the samples of the start-up fit)")
+        return v
     kinds = _kinds(name)
     if isinstance(v, str) and Choice in kinds:
         return v
@@ -142,13 +155,16 @@ def validate_params(method: str, params: Mapping, *, source: str = "parameters")
         cls = get_method(method)
     except ValueError as exc:
         raise InputError(f"{source}: {exc}") from None
-    allowed = {"h", *cls.param_ranges}
+    allowed = {"h", *START_KEYS, *cls.param_ranges}
     unknown = sorted(set(params) - allowed)
     if unknown:
         raise InputError(
             f"{source}: unknown parameter(s) {unknown} for method {method!r}; its parameters are {sorted(allowed)}"
         )
     for k, v in params.items():  # the kind of each value (its range is checked when the method is built)
+        if k in START_KEYS:
+            _value(f"{source}: {k} = {v!r}", v, k)
+            continue
         rng = Range() if k == "h" else cls.param_ranges[k]
         if isinstance(rng, Choice):
             if not isinstance(v, str):
