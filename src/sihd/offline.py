@@ -41,7 +41,10 @@ fourth order: exact for cubics) and its bandwidth chosen on the record by
 generalized cross-validation, the record continued at both ends by
 reflection about a fitted parabola, and the signal estimate the
 antiderivative of the derivative estimate (docs/core.md, "Offline
-estimates for a regression").
+estimates for a regression"). The PyNumDiff adapter's default runs it with
+``criterion="derivative", passes=2, ends="adaptive"``: two cascaded
+passes, the bandwidth chosen for dx/dt, each end's fit chosen on the
+record.
 """
 
 from __future__ import annotations
@@ -403,23 +406,26 @@ def _noise_level(y2: np.ndarray) -> np.ndarray:
 #: the shortest end fit of ``ends="adaptive"`` (samples)
 _END_LEAST = 8
 
-#: the fits that :func:`_fit_length` compares grow by this factor, and a slope differs from a shorter fit's
+#: the fits that :func:`_fit_length` compares grow by this factor, and a value differs from a shorter fit's
 #: significantly beyond this many of that fit's standard errors
-_FIT_GROWTH = 1.15
+_FIT_GROWTH = 1.3
 _FIT_KAPPA = 3.0
 
 
 def _fit_length(seg: np.ndarray, s: np.ndarray, sigma: float, least: int, most: int) -> int:
-    """The length of an end's parabola fit: the longest whose slope at the end agrees with every shorter one's.
+    """The length of an end's parabola fit: the longest whose value at the end agrees with every shorter one's.
 
-    Lepski's rule: over fits of lengths growing geometrically from ``least``
-    to ``most`` samples (``seg`` and its time offsets ``s`` ordered from the
-    end inward), each gives the slope ``b_m`` at the end and its standard
-    error ``se_m`` for white noise of standard deviation ``sigma``; the
-    length kept is the longest m for which every shorter length l has
-    ``|b_m - b_l| <= 3 se_l``. A longer fit averages more noise; its slope
-    leaves the shorter ones' band when the parabola no longer follows the
-    signal (the bias then exceeds the noise). Without noise the shortest.
+    Lepski's rule: over fits of lengths growing geometrically (by 1.3) from
+    ``least`` to ``most`` samples (``seg`` and its time offsets ``s``
+    ordered from the end inward), each gives the value ``P_m(0)`` at the end
+    and its standard error ``se_m`` for white noise of standard deviation
+    ``sigma``; the length kept is the longest m for which every shorter
+    length l has ``|P_m(0) - P_l(0)| <= 3 se_l``. A longer fit averages more
+    noise; its value leaves the shorter ones' band when the parabola no
+    longer follows the signal (the bias then exceeds the noise). The value
+    is what the reflection keeps: ``P(-s) + P(s)`` is twice the even part of
+    the parabola, and the fitted slope cancels from it. Without noise the
+    shortest.
     """
     lengths = []
     m = max(least, 3)
@@ -432,12 +438,11 @@ def _fit_length(seg: np.ndarray, s: np.ndarray, sigma: float, least: int, most: 
     for m in lengths:
         scale = max(float(s[m - 1]), 1e-300)
         V = np.vander(s[:m] / scale, 3, increasing=True)
-        coef = np.linalg.lstsq(V, seg[:m], rcond=None)[0]
-        b = coef[1] / scale
-        se = sigma * math.sqrt(max(float(np.linalg.inv(V.T @ V)[1, 1]), 0.0)) / scale
-        if any(abs(b - b0) > _FIT_KAPPA * se0 for b0, se0 in seen):
+        value = float(np.linalg.lstsq(V, seg[:m], rcond=None)[0][0])
+        se = sigma * math.sqrt(max(float(np.linalg.inv(V.T @ V)[0, 0]), 0.0))
+        if any(abs(value - v0) > _FIT_KAPPA * se0 for v0, se0 in seen):
             break
-        seen.append((b, se))
+        seen.append((value, se))
         kept = m
     return kept
 
@@ -574,10 +579,11 @@ def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_sa
         the map's transient decays to 1e-2 (at least ``init_samples``).
         ``"adaptive"``: for each end and channel, the longest fit, between
         8 samples (``init_samples`` when given) and four times that memory,
-        whose slope at the end agrees with that of every shorter fit within
-        3 standard errors of the noise (Lepski's rule; the noise level read
-        from the third differences): long where the signal is nearly a
-        parabola or the noise high, short where it bends fast.
+        whose value at the end agrees with that of every shorter fit within
+        3 standard errors of the noise (Lepski's rule, :func:`_fit_length`;
+        the noise level read from the third differences): long where the
+        signal is nearly a parabola or the noise high, short where it bends
+        fast.
 
     Returns
     -------

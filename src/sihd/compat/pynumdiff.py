@@ -18,10 +18,14 @@ convention::
   (unit of x per second), both shaped like ``x``;
 - given parameters are used as they are. Without parameters, ``sihd2`` and
   ``linear_observer`` zero-phase with ``init="fit"`` give
-  :func:`sihd.offline.zero_phase_alpha_beta`'s estimate (a zero-phase
-  alpha-beta smoother, exact for cubics, bandwidth chosen on ``x`` for
-  ``dxdt_hat``: ``criterion="derivative"``, the least estimated mean
-  squared error of dx/dt; ``x_hat`` the antiderivative of ``dxdt_hat``); the other methods with a search space are tuned on ``x``
+  :func:`sihd.offline.zero_phase_alpha_beta`'s estimate with
+  ``criterion="derivative", passes=2, ends="adaptive"`` (two cascaded
+  zero-phase alpha-beta passes, exact for cubics, the bandwidth chosen on
+  ``x`` for ``dxdt_hat``, the least estimated mean squared error of dx/dt,
+  and each end's fit chosen on ``x``, since PyNumDiff scores every sample;
+  ``x_hat`` the antiderivative of ``dxdt_hat``;
+  ``python benchmarks/studies/offline_suite.py --seeds 0-2 --cache DIR``
+  compares it with PyNumDiff's smoothers on PyNumDiff's problems); the other methods with a search space are tuned on ``x``
   by the reference-free criterion (:func:`sihd.tune`); a method without
   parameters (``backward_difference``, ``zero``) runs as it is;
 - ``causal=False`` (default): the zero-phase forward-backward estimate of
