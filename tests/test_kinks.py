@@ -101,8 +101,8 @@ def test_no_kink_on_smooth_signals():
 
 
 SMOOTH_PROBLEMS = [("sine", s) for s in (0.01, 0.1, 0.5)] + [("pop_dyn", s) for s in (0.01, 0.1, 0.5)] + [
-    ("pi_cruise_control", s) for s in (0.01, 0.1, 0.5)] + [("linear_autonomous", 0.5), ("lorenz_x", 0.1),
-                                                           ("lorenz_x", 0.5)]
+    ("pi_cruise_control", s) for s in (0.01, 0.1, 0.5)] + [("linear_autonomous", 0.01), ("linear_autonomous", 0.5),
+                                                           ("lorenz_x", 0.1), ("lorenz_x", 0.5)]
 
 
 def _problem(problem, sigma, seed):
@@ -121,10 +121,9 @@ def test_no_kink_on_pynumdiff_smooth_problems(problem, sigma):
     assert n == 1200
 
 
-@pytest.mark.xfail(strict=True, reason="the first, fast swings (a quarter period of about 16 samples, noise "
-                                       "small) look like kinks to the degree-1 fits over 12 and 16 samples")
-@pytest.mark.parametrize("problem, sigma", [("linear_autonomous", 0.01), ("linear_autonomous", 0.1),
-                                            ("lorenz_x", 0.01)])
+@pytest.mark.xfail(strict=True, reason="the fastest turns (the slope reverses within a few samples), with the noise "
+                                       "small against them, look like kinks")
+@pytest.mark.parametrize("problem, sigma", [("linear_autonomous", 0.1), ("lorenz_x", 0.01)])
 def test_strongly_curved_pynumdiff_problems_at_low_noise(problem, sigma):
     x, _xt, _dx = _problem(problem, sigma, 0)
     assert not find_kinks(x).any()

@@ -31,7 +31,11 @@ KINK_SETTINGS: tuple[tuple[int, int], ...] = ((1, 4), (1, 6), (1, 8), (1, 12), (
 KINK_THRESHOLD = 8.0
 #: marks of different settings at most this many samples apart are one kink (the strongest is kept)
 KINK_MERGE = 2
+#: a mark's |J| must exceed this many times the |J| L samples before and after it (a kink's J is 0 there)
 KINK_SIDE_RATIO = 2.0
+#: a mark's |J| must not exceed this many times that of the fits over L/2 samples (equal for a kink, 2 or 4 times
+#: smaller for a smooth curvature)
+KINK_GROWTH = 1.5
 
 
 def _side_slope_weights(L: int, degree: int) -> np.ndarray:
@@ -119,7 +123,21 @@ def find_kinks(y, threshold: float = KINK_THRESHOLD) -> np.ndarray:
         \quad\text{and}\quad
         |J[k]| = \max_{|i - k| \le L} |J[i]|,
 
-    the median taken over the samples with L on each side, per record. The
+    the median taken over the samples with L on each side, per record, and
+    where J has the shape of a kink rather than of a smooth curvature: a
+    kink's J is a pulse 2 L samples wide whose height does not depend on L,
+    a smooth signal's J varies slowly and grows as
+    :math:`L^{\mathrm{degree}+1}`, so a mark also needs
+
+    .. math::
+
+        |J[k]| > 2 \max(|J[k - L]|, |J[k + L]|)
+        \quad\text{and}\quad
+        |J[k]| \le 1.5\, |J_{L/2}[k]|
+
+    (:data:`KINK_SIDE_RATIO`, :data:`KINK_GROWTH`; the second where the
+    setting (degree, L/2) is one of them: L = 8, 12, 16 for degree 1 and
+    L = 8 for degree 2). The
     marks of all settings are merged: marks at most :data:`KINK_MERGE`
     samples apart are one kink, marked where
     :math:`|J| / (1.4826\,\mathrm{MAD})` is largest. A record with
@@ -156,10 +174,11 @@ def find_kinks(y, threshold: float = KINK_THRESHOLD) -> np.ndarray:
     n, r = Y.shape
     strength = np.zeros((n, r))  # the largest |J| / scale of the settings that mark each sample, 0 elsewhere
     floor = 1e-9 * np.max(np.abs(Y), axis=0)  # (r,): rounding error of J on a noiseless record
+    jumps = {}
     for degree, L in KINK_SETTINGS:
         if n < 2 * L:
             continue
-        J = _jump(Y, L, degree)
+        J = jumps[degree, L] = _jump(Y, L, degree)
         a = np.abs(J)
         core = J[L: n - L + 1]  # the samples with L on each side
         scale = np.maximum(1.4826 * np.median(np.abs(core - np.median(core, axis=0)), axis=0), floor)
@@ -172,6 +191,10 @@ def find_kinks(y, threshold: float = KINK_THRESHOLD) -> np.ndarray:
         side[L: n - L] = np.maximum(a[: n - 2 * L], a[2 * L:])
         z = a / scale
         keep = (z > threshold) & (a >= local) & (a > 0) & (a > KINK_SIDE_RATIO * side)
+        if (degree, L // 2) in jumps and L % 2 == 0:
+            # a kink's J does not depend on L; a smooth signal's grows as L^(degree + 1) (its curvature, or its
+            # third derivative for parabolas): the fits over half as many samples must see about the same jump
+            keep &= a <= KINK_GROWTH * np.abs(jumps[degree, L // 2])
         strength = np.where(keep, np.maximum(strength, z), strength)
     out = np.zeros((n, r), dtype=bool)
     for j in range(r):
