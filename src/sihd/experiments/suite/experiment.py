@@ -72,6 +72,36 @@ def _sihd2_truth(x, dt, truth, start):
     return est, tuned, c.lap(), dict(r.params)
 
 
+def _sihd2_truth_start(x, dt, truth):
+    """SIHD-2 tuned with the truth, its start chosen with the truth too.
+
+    The candidates: the tuning of every sample from the first sample
+    (``start=0``), and the tunings scored after the start-up (from n // 20
+    and from n // 10) run from the first sample and from each start-up fit
+    the no-parameter default tries; the one of least RMSE against the truth
+    over every sample is kept.
+    """
+    from ... import tune
+    from ...methods import make
+    from ...tuning.reference_free import START_FIT_SAMPLES
+
+    c = _Clock()
+    n = x.size
+    cands = [dict(tune("sihd2", x, dt, reference=truth, start=0).params)]
+    for begin in (n // 20, n // 10):
+        after = dict(tune("sihd2", x, dt, reference=truth, start=begin).params)
+        cands.append(after)
+        cands += [{**after, "init": "fit", "init_samples": k} for k in START_FIT_SAMPLES if k <= max(3, n // 10)]
+    best, best_sse, best_est = None, math.inf, None
+    for p in cands:
+        est = make("sihd2", dt, **p).process(x).x2
+        sse = float(np.mean((est - truth) ** 2))
+        if sse < best_sse:
+            best, best_sse, best_est = p, sse, est
+    tuned = c.lap()
+    return best_est, tuned, (0.0, 0.0), best
+
+
 def _sihd_offline(x, dt):
     from ...compat import pynumdiff as spd
 
@@ -113,7 +143,7 @@ def run_method(method: str, x, dt: float, truth, cfg: Config, *, bandlimit: floa
     if method == "sihd_default":
         return _sihd_default(x, dt)
     if method == "sihd2_truth":
-        return _sihd2_truth(x, dt, truth, 0)
+        return _sihd2_truth_start(x, dt, truth)
     if method == "sihd2_truth_half":
         # the paper's score, the second half of the record (sihd.tune's default scores every sample)
         return _sihd2_truth(x, dt, truth, x.size // 2)
