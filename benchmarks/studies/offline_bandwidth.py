@@ -6,7 +6,8 @@ On PyNumDiff's simulated problems (``pynumdiff.utils.simulate``, duration 4 s,
 normal noise of standard deviation 0.01 and 0.1), prints for each record the
 RMS error of dx/dt (``pynumdiff.utils.evaluate.rmse``, 2.5 % of the samples
 left out at each end) of ``sihd.offline.zero_phase_alpha_beta`` with
-``criterion="derivative"`` over that with ``criterion="gcv"``, then per
+``criterion="derivative"`` over that with ``criterion="gcv"`` (one pass,
+fixed ends: the smoother's defaults otherwise), then per
 sampling period the range and the geometric mean of the ratios, with and
 without the cruise control at noise 0.01 (whose noise-free signal has steps
 that its given derivative does not carry). Needs ``pynumdiff``.

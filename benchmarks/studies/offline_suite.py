@@ -29,6 +29,7 @@ rtsdiff). Needs ``pynumdiff``.
 """
 
 import argparse
+import glob
 import json
 import math
 import os
@@ -66,8 +67,12 @@ class Cache:
 
     def table(self, name):
         if name not in self.data:
-            p = self._path(name)
-            self.data[name] = json.load(open(p)) if os.path.exists(p) else {}
+            tab = {}
+            # files of other runs in subdirectories are read too (several runs may fill a cache at once)
+            for p in sorted(glob.glob(os.path.join(self.root, "*", f"peers_{name}.json"))) + [self._path(name)]:
+                if os.path.exists(p):
+                    tab.update(json.load(open(p)))
+            self.data[name] = tab
         return self.data[name]
 
     def old(self, dt):
@@ -115,6 +120,8 @@ def main(argv=None):
     ap.add_argument("--smoothers", default=",".join(DEFAULT_SMOOTHERS))
     ap.add_argument("--cache", required=True, help="directory of the smoothers' cached results")
     ap.add_argument("--peers-only", action="store_true", help="only fill the cache")
+    ap.add_argument("--cached-only", action="store_true",
+                    help="compare with the smoothers' cached results only (a record's best among those cached)")
     args = ap.parse_args(argv)
     seeds = seeds_arg(args.seeds)
     sigmas = [float(v) for v in args.sigmas.split(",")]
@@ -131,6 +138,7 @@ def main(argv=None):
                         print(f"{p} {sigma:g} {seed} {s}: {r['rmse']:.4g}", flush=True)
         return
     rows = []
+    missing = 0
     cached_old = cache.old(dt)
     print(f"dt {dt:g}, seeds {seeds}, smoothers {', '.join(smoothers)}; RMSE of dx/dt, padding 0")
     print(f"{'problem':18s} {'sigma':>5s} {'best':>8s} {'old':>8s} {'new':>8s} {'old/best':>8s} "
@@ -140,10 +148,16 @@ def main(argv=None):
             r_old, r_new, r_pad, bests, olds, news, names = [], [], [], [], [], [], []
             for seed in seeds:
                 x, _, dxt = peers.simulate(p, dt, sigma, seed)
-                scores = {s: peer(cache, s, p, dt, sigma, seed)["rmse"] for s in smoothers}
+                k = key(p, dt, sigma, seed)
+                if args.cached_only:
+                    scores = {s: cache.table(s)[k]["rmse"] for s in smoothers if k in cache.table(s)}
+                    missing += len(smoothers) - len(scores)
+                    if not scores:
+                        raise SystemExit(f"no smoother's result is cached for {k}")
+                else:
+                    scores = {s: peer(cache, s, p, dt, sigma, seed)["rmse"] for s in smoothers}
                 name = min(scores, key=scores.get)
                 best = scores[name]
-                k = key(p, dt, sigma, seed)
                 old = cached_old[k]["rmse"] if k in cached_old else experiment.score(dxt, old_default(x, dt))["rmse"]
                 new = experiment.score(dxt, spd.sihd2(x, dt)[1])
                 r_old.append(old / best)
@@ -162,6 +176,8 @@ def main(argv=None):
           f"new {gmean(r['new'] for r in rows):.3f}; worst: old {max(r['old'] for r in rows):.3f}, "
           f"new {max(r['new'] for r in rows):.3f}; padding 0 / 'auto' of new: geometric mean "
           f"{gmean(r['pad'] for r in rows):.3f}, worst {max(r['pad'] for r in rows):.3f}")
+    if missing:
+        print(f"({missing} smoother results not cached were left out of the records' best)")
 
 
 def old_default(x, dt):

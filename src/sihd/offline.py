@@ -645,17 +645,21 @@ def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_sa
     dx/dt, from the same scaled channels, over candidates that reach
     narrower bands (theta1 up to 0.995). On PyNumDiff's simulated problems
     (sine, Lorenz x, population dynamics, linear autonomous, triangle,
-    cruise control; noise 0.01 and 0.1, seeds 0-2) its RMS error of dx/dt
-    (2.5 % of the samples left out at each end) is 0.35-1.67 times GCV's at
-    dt = 0.01 s (400 samples) and 0.17-1.08 times at dt = 0.001 s (4000
-    samples), but for the cruise control at noise 0.01 (3.6-14 times): its
+    cruise control; noise 0.01 and 0.1, seeds 0-2; one pass, fixed ends)
+    its RMS error of dx/dt (2.5 % of the samples left out at each end) is
+    0.33-1.97 times GCV's at dt = 0.01 s (400 samples, geometric mean 0.67)
+    and 0.16-1.08 times at dt = 0.001 s (4000 samples, geometric mean
+    0.40), but for the cruise control at noise 0.01 and dt = 0.001 s
+    (3.6-14 times): its
     noise-free signal has steps that its given derivative does not carry
     (their finite differences differ from it by 7.8 RMS, against 2.6 for
     the derivative itself), and the criterion follows the signal's power
     (docs/core.md, "Offline estimates for a regression";
     ``python benchmarks/studies/offline_bandwidth.py`` prints these ratios). The noise level
     is read from the upper half of the band: a record whose signal has
-    power there is smoothed too little.
+    power there is smoothed too little. With ``passes`` > 1, GCV's diagonal
+    is that of the cascade (the mean of ``S(w)**passes`` over the band) and
+    the risk is that of the cascade's gain.
 
     **The ends.** The chosen passes run on the record extended at both ends
     over ``pad`` samples, ``passes`` times the decay of the map's transient
