@@ -111,6 +111,11 @@ def gmean(values):
     return math.exp(sum(math.log(v) for v in values) / len(values))
 
 
+def worst(values):
+    values = [v for v in values if not math.isnan(v)]
+    return max(values) if values else math.nan
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", default="0-2", help="e.g. 0-2 or 3,4")
@@ -152,8 +157,8 @@ def main(argv=None):
                 if args.cached_only:
                     scores = {s: cache.table(s)[k]["rmse"] for s in smoothers if k in cache.table(s)}
                     missing += len(smoothers) - len(scores)
-                    if not scores:
-                        raise SystemExit(f"no smoother's result is cached for {k}")
+                    if not scores:  # the old and new RMSEs are still printed, the ratios are NaN
+                        scores = {"-": math.nan}
                 else:
                     scores = {s: peer(cache, s, p, dt, sigma, seed)["rmse"] for s in smoothers}
                 name = min(scores, key=scores.get)
@@ -173,9 +178,9 @@ def main(argv=None):
             print(f"{p:18s} {sigma:5g} {row['best']:8.4g} {gmean(olds):8.4g} {gmean(news):8.4g} {row['old']:8.3f} "
                   f"{row['new']:8.3f} {row['pad']:10.3f}  {' '.join(names)}", flush=True)
     print(f"geometric mean over {len(rows)} configurations: old {gmean(r['old'] for r in rows):.3f}, "
-          f"new {gmean(r['new'] for r in rows):.3f}; worst: old {max(r['old'] for r in rows):.3f}, "
-          f"new {max(r['new'] for r in rows):.3f}; padding 0 / 'auto' of new: geometric mean "
-          f"{gmean(r['pad'] for r in rows):.3f}, worst {max(r['pad'] for r in rows):.3f}")
+          f"new {gmean(r['new'] for r in rows):.3f}; worst: old {worst(r['old'] for r in rows):.3f}, "
+          f"new {worst(r['new'] for r in rows):.3f}; padding 0 / 'auto' of new: geometric mean "
+          f"{gmean(r['pad'] for r in rows):.3f}, worst {worst(r['pad'] for r in rows):.3f}")
     if missing:
         print(f"({missing} smoother results not cached were left out of the records' best)")
 

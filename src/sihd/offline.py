@@ -373,7 +373,7 @@ def _reflect(y2: np.ndarray, tt, pad: int, fit_len: int, least: int | None = Non
     def continuation(seg, ts, c):  # seg, ts ordered from the end sample inward; c the channel
         s = np.abs(ts - ts[0])
         m = top if sigma is None else _fit_length(seg, s, sigma[c], min(least, top), top)
-        deg = min(2, m - 1)
+        deg = min(_END_DEGREE, m - 1)
         scale = max(float(s[m - 1]), 1e-300)
         coef = np.linalg.lstsq(np.vander(s[:m] / scale, deg + 1, increasing=True), seg[:m], rcond=None)[0]
         out = s[1:pad + 1] / scale
@@ -410,6 +410,7 @@ _END_LEAST = 8
 #: significantly beyond this many of that fit's standard errors
 _FIT_GROWTH = 1.3
 _FIT_KAPPA = 3.0
+_END_DEGREE = 2
 
 
 def _fit_length(seg: np.ndarray, s: np.ndarray, sigma: float, least: int, most: int) -> int:
@@ -437,7 +438,7 @@ def _fit_length(seg: np.ndarray, s: np.ndarray, sigma: float, least: int, most: 
     kept, seen = lengths[0], []
     for m in lengths:
         scale = max(float(s[m - 1]), 1e-300)
-        V = np.vander(s[:m] / scale, 3, increasing=True)
+        V = np.vander(s[:m] / scale, _END_DEGREE + 1, increasing=True)
         value = float(np.linalg.lstsq(V, seg[:m], rcond=None)[0][0])
         se = sigma * math.sqrt(max(float(np.linalg.inv(V.T @ V)[0, 0]), 0.0))
         if any(abs(value - v0) > _FIT_KAPPA * se0 for v0, se0 in seen):
@@ -447,8 +448,8 @@ def _fit_length(seg: np.ndarray, s: np.ndarray, sigma: float, least: int, most: 
     return kept
 
 
-#: the threshold of :func:`derivative_risk` over the noise power, ``c = ln(N) + _THRESHOLD`` for N coefficients
-_THRESHOLD = 3.0
+#: fraction of the record tapered (cosine) by :func:`derivative_risk` before its Fourier transform, half at each end
+_TAPER = 0.2
 
 
 def derivative_risk(y, h: float, pairs, passes: int = 1) -> np.ndarray:
@@ -457,26 +458,27 @@ def derivative_risk(y, h: float, pairs, passes: int = 1) -> np.ndarray:
     For the zero-phase linear observer (:func:`estimate` with
     ``causal=False``, the map of :func:`zero_phase_gain`) the derivative
     estimate is the exact derivative filtered by the real gain ``G(w)``.
-    The record minus the line through its end samples (every pair of
-    :func:`flat_family` differentiates a line exactly) vanishes at both
-    ends; continued oddly about them it is periodic with a continuous
-    value and slope, so its sine transform (DST-I, orthonormal, of the
-    N = n - 2 inner samples, frequencies ``w_j = pi*j/(n - 1)``, j = 1..N)
-    leaks little power from the ends into high frequencies. With the
-    samples ``y = x + noise`` (white, variance ``s`` per coefficient ``Y_j``),
-    the error of the derivative at w is ``(w/h)*((G - 1)*X + G*N)``, and its
-    mean square over the record is estimated as::
+    With the samples ``y = x + noise`` (white, power ``s`` per frequency of
+    the record's discrete Fourier transform ``Y``), the error of the
+    derivative at frequency w is ``i*w/h*((G - 1)*X + G*N)``, and its mean
+    square over the record is estimated as::
 
-        R = sum_j (w_j/h)**2 [(G(w_j) - 1)**2 S_j + G(w_j)**2 s] / n
+        R = sum_w c_w (w/h)**2 [(G(w) - 1)**2 S(w) + G(w)**2 s] / (n * sum(win**2))
 
-    with ``S_j``, the signal's power, equal to ``Y_j**2 - s`` where
-    ``Y_j**2 > c*s`` and 0 elsewhere, ``c = ln(N) + 3``. (Without the
-    threshold, ``S`` would be unbiased and ``R`` Stein's unbiased risk
-    estimate, but the noise of every frequency, weighted by ``w**2``, would
-    make its minimum wander.) ``s`` is the mean of ``Y_j**2`` over the upper
-    half of the band (w >= pi/2 rad per sample) weighted by ``w**2``: the
-    signal must lie below a quarter of the sampling rate. The samples are
-    taken as ``h`` apart.
+    (``c_w`` 2, 1 at the Nyquist frequency), with ``S(w)``, the signal's
+    power, equal to ``|Y(w)|**2 - s`` where ``|Y(w)|**2 > c*s`` and 0
+    elsewhere, ``c = ln(n//2) + 3``: the power of a frequency of noise
+    alone is exponential and passes ``c*s`` with probability ``exp(-c)``,
+    at one frequency in 20 records. (Without the threshold, ``S`` would be
+    unbiased and ``R`` Stein's unbiased risk estimate, but the noise of
+    every frequency, weighted by ``w**2``, would make its minimum wander.)
+    ``s`` is the mean of ``|Y|**2`` over the upper half of the band (w >=
+    pi/2 rad per sample) weighted by ``w**2``: the signal must lie below a
+    quarter of the sampling rate. Before the transform the line through the
+    end samples is subtracted (every pair of :func:`flat_family`
+    differentiates a line exactly) and the record is multiplied by a Tukey
+    window ``win`` tapering 10 % at each end, so that its ends leak little
+    power into high frequencies. The samples are taken as ``h`` apart.
 
     Parameters
     ----------
@@ -498,7 +500,7 @@ def derivative_risk(y, h: float, pairs, passes: int = 1) -> np.ndarray:
         The estimated mean squared error of dx/dt over the record for each
         pair, in (unit of y per second) squared.
     """
-    from scipy.fft import dst  # imported here: only this estimate needs scipy.fft
+    from scipy.signal.windows import tukey  # imported here: only this estimate needs scipy.signal
 
     h = check_real("h", h, POSITIVE)
     passes = check_int("passes", passes, 1)
@@ -510,20 +512,22 @@ def derivative_risk(y, h: float, pairs, passes: int = 1) -> np.ndarray:
         raise ValueError("y has non-finite values: the derivative's risk needs finite samples")
     pairs = np.asarray(pairs, dtype=np.float64).reshape(-1, 2)
     ramp = np.arange(n, dtype=np.float64)[:, None] / (n - 1)
-    detrended = y2 - (y2[:1] + (y2[-1:] - y2[:1]) * ramp)
-    power = dst(detrended[1:-1], type=1, norm="ortho", axis=0) ** 2  # (N, m), white noise: s per coefficient
-    w = np.pi * np.arange(1, n - 1) / (n - 1)
-    # the noise power per coefficient: the mean over the upper half of the band weighted as the risk weighs it
+    win = tukey(n, _TAPER)
+    detrended = (y2 - (y2[:1] + (y2[-1:] - y2[:1]) * ramp)) * win[:, None]
+    power = np.abs(np.fft.rfft(detrended, axis=0)) ** 2  # (n//2 + 1, m)
+    w = 2.0 * np.pi * np.fft.rfftfreq(n)
+    # the noise power per frequency: the mean of |Y|**2 over the upper half of the band weighted as the risk weighs it
     # (by w**2), so that the sampling error of this level cancels from the risk of any pair whose gain is ~0 there
     top = w >= 0.5 * np.pi
     noise = (w[top] ** 2) @ power[top] / float(np.sum(w[top] ** 2))  # (m,)
-    weight = (w / h) ** 2 / n
-    # the signal's power: the excess over the noise where the power exceeds it c times, none elsewhere
-    c = math.log(w.size) + _THRESHOLD
-    signal = np.where(power > c * noise, power - noise, 0.0)  # (N, m)
+    weight = np.where(np.isclose(w, np.pi), 1.0, 2.0)[1:] * (w[1:] / h) ** 2 / (n * float(np.sum(win ** 2)))
+    # the signal's power: the excess over the noise where the power exceeds it c times, none elsewhere; a frequency
+    # of noise alone passes that level with probability exp(-c) (its power is exponential), once per e**3 = 20 records
+    c = math.log(power.shape[0] - 1) + 3.0
+    signal = np.where(power[1:] > c * noise, power[1:] - noise, 0.0)  # (n//2, m)
     out = np.empty(pairs.shape[0])
     for i, (th1, th2) in enumerate(pairs):
-        g = zero_phase_gain(th1, th2, w, passes)[:, None]
+        g = zero_phase_gain(th1, th2, w[1:], passes)[:, None]
         out[i] = float(np.sum(weight[:, None] * ((g - 1.0) ** 2 * signal + g ** 2 * noise)))
     return out
 
@@ -647,10 +651,9 @@ def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_sa
     (sine, Lorenz x, population dynamics, linear autonomous, triangle,
     cruise control; noise 0.01 and 0.1, seeds 0-2; one pass, fixed ends)
     its RMS error of dx/dt (2.5 % of the samples left out at each end) is
-    0.33-1.97 times GCV's at dt = 0.01 s (400 samples, geometric mean 0.67)
-    and 0.16-1.08 times at dt = 0.001 s (4000 samples, geometric mean
-    0.40), but for the cruise control at noise 0.01 and dt = 0.001 s
-    (3.6-14 times): its
+    0.35-1.67 times GCV's at dt = 0.01 s (400 samples) and 0.17-1.08 times
+    at dt = 0.001 s (4000 samples), but for the cruise control at noise
+    0.01 (3.6-14 times): its
     noise-free signal has steps that its given derivative does not carry
     (their finite differences differ from it by 7.8 RMS, against 2.6 for
     the derivative itself), and the criterion follows the signal's power
