@@ -410,6 +410,7 @@ _END_LEAST = 8
 #: significantly beyond this many of that fit's standard errors
 _FIT_GROWTH = 1.3
 _FIT_KAPPA = 3.0
+#: the degree of the end fits: a parabola, so that the reflection keeps the value and the curvature at the end
 _END_DEGREE = 2
 
 
@@ -673,6 +674,28 @@ def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_sa
     :func:`_reflect`), and are cut back to the record: the ends carry no
     start-up transient, and a quadratic record is differentiated exactly at
     every sample.
+
+    **For dx/dt sample by sample** (the PyNumDiff adapter: ``criterion=
+    "derivative", passes=2, ends="adaptive"``). A single pass's gain falls
+    slowly beyond its band, and the derivative weighs the noise left there
+    by the frequency squared; the second pass cuts it, with theta2 solved
+    again so that the cascade stays flat to fourth order. PyNumDiff scores
+    every sample, the first and the last included, where a fixed fit
+    length is too long for a fast signal at low noise and too short for a
+    slow one at high noise: each end chooses its own. On PyNumDiff's
+    problems (sine, triangle, population dynamics, linear autonomous,
+    cruise control, Lorenz x; dt = 0.01 s, noise 0.01, 0.1 and 0.5, seeds
+    0-2), against the best of PyNumDiff's savgoldiff, butterdiff,
+    splinediff and rtsdiff optimized without the truth on each record, the
+    RMS error of dx/dt over every sample is 1.0 times the best smoother's
+    (geometric mean over the 18 problems and noise levels; 1.38 with one
+    pass and fixed ends), from 0.42 (linear autonomous, noise 0.5) to 2.4
+    (population dynamics, noise 0.5, where rtsdiff's constant-velocity
+    smoother follows the slow logistic curve through the noise), and below
+    the one-pass estimate at every problem and noise level at dt = 0.001 s
+    (seed 0). ``python benchmarks/studies/offline_suite.py --seeds 0-2
+    --cache DIR`` prints these ratios (its first run optimizes the
+    smoothers, some 30 CPU seconds per record, and caches them in DIR).
 
     **Why it is the default.** A regression sees the whole record and
     averages the noise of the derivative over thousands of samples; what it
