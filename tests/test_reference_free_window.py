@@ -71,11 +71,18 @@ def test_reference_free_leaves_out_the_kinks_of_a_square_wave_response():
 
     y, h, dv = rc_square(tau_samples=20.0, noise=2e-3, half_period=400, n=8000)
     r = tune_reference_free(y, h, "sihd2", window=10, options=dict(maxiter=15, popsize=6))
-    # the slope of the RC voltage jumps at samples 401, 801, ... (the input switches at 400, 800, ...): 10 + 5
-    # samples before and 5 after each are left out, counted over the scored samples n // 10 .. n - window - 1
+    # the slope of the RC voltage jumps at samples 401, 801, ... (the input switches at 400, 800, ...): one kink
+    # found at each, within the detector's 2 samples (sihd.tuning.kinks.KINK_MERGE), and nowhere else
+    from sihd.tuning.kinks import KINK_MERGE, find_kinks
+
     n, m = 8000, 8000 - 10
+    marks = np.flatnonzero(find_kinks(y))
+    true = np.arange(401, n, 400)
+    assert marks.size == true.size == 19 and np.all(np.abs(marks - true) <= KINK_MERGE)
+    # 10 + 5 samples before and 5 after each kink are left out, counted over the scored samples
+    # n // 10 .. n - window - 1
     out = np.zeros(n, dtype=bool)
-    for k in range(401, n, 400):
+    for k in marks:
         out[k - 15: k + 6] = True
     assert r.excluded == int(out[n // 10: m].sum())
     assert r.excluded_fraction == r.excluded / (m - n // 10)  # one division of the same integers

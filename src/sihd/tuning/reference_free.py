@@ -37,7 +37,8 @@ from . import criteria
 from .._validation import POSITIVE, as_signal, check_int, check_real
 from ..methods import get_method
 from ._search import _tune_one
-from .objectives import SSEObjective, edge_weights, records
+from .kinks import find_kinks
+from .objectives import SSEObjective, records
 from .options import DEOptions, as_options
 
 __all__ = ["choose_window", "choose_start", "lower_gain", "tune_reference_free", "REFERENCE_FREE_METHODS", "REFERENCE_FREE_OPTIONS",
@@ -360,10 +361,12 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
         signal (a jump of its slope, e.g. a square wave's edge seen through
         an RC circuit): ``exclude_edges`` samples after it and the
         ``window + exclude_edges`` before it (whose proxy fits reach across
-        it). A kink is a step of the first difference of ``y`` found as by
-        :func:`sihd.tuning.objectives.edge_weights` (beyond 8 robust standard
-        deviations, the largest of its neighbours): noise alone almost never
-        gives one. None leaves nothing out. Default 5.
+        it). The kinks are found by :func:`sihd.tuning.kinks.find_kinks`
+        (a jump between the least-squares slopes fitted on each side of a
+        sample, beyond 8 robust standard deviations, with the shape of a
+        kink): it finds every switching edge of a square-wave-driven RC
+        circuit sampled at 5 to 50 samples per time constant, and none on
+        the smooth test signals. None leaves nothing out. Default 5.
     max_samples : int, optional
         Tune on the first ``max_samples`` samples only (an integer >= 100),
         to bound the time on a long record; default: every sample.
@@ -482,19 +485,14 @@ def reference_free_options(options) -> DEOptions:
 
 
 def _kink_weights(y, window: int, after: int):
-    """0/1 weights (n, r): 0 from ``window + after`` samples before each kink of ``y`` to ``after`` after it,
-    or None when ``y`` has no kink."""
+    """0/1 weights (n, r): 0 from ``window + after`` samples before each kink of ``y``
+    (:func:`sihd.tuning.kinks.find_kinks`) to ``after`` after it, or None when ``y`` has no kink."""
     Y = records(y, "y")
-    d = np.diff(Y, axis=0)
-    if d.shape[0] < 3:
-        return None
-    # a kink of y is a discontinuity of its first difference (edge_weights with no window marks the jumps)
-    jumps = edge_weights(d, 0) == 0.0
-    if not jumps.any():
+    marks = find_kinks(Y)
+    if not marks.any():
         return None
     n = Y.shape[0]
     w = np.ones_like(Y)
-    for i, j in np.argwhere(jumps):
-        k = int(i) + 1  # the difference d[i] ends at sample i + 1
-        w[max(0, k - window - after): min(n, k + after + 1), j] = 0.0
+    for k, j in np.argwhere(marks):
+        w[max(0, int(k) - window - after): min(n, int(k) + after + 1), j] = 0.0
     return w
