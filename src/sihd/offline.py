@@ -370,7 +370,7 @@ def _reflect(y2: np.ndarray, tt, pad: int, fit_len: int, least: int | None = Non
     top = min(fit_len, n)
     sigma = None if least is None else _noise_level(y2)
 
-    def continuation(seg, ts, c):  # seg, ts ordered from the end sample inward; c the channel
+    def continuation(seg, ts, c):  # seg, ts ordered from the end sample inward; c the channel (None: all)
         s = np.abs(ts - ts[0])
         m = top if sigma is None else _fit_length(seg, s, sigma[c], min(least, top), top)
         deg = min(_END_DEGREE, m - 1)
@@ -381,8 +381,12 @@ def _reflect(y2: np.ndarray, tt, pad: int, fit_len: int, least: int | None = Non
         outside = np.vander(-out, deg + 1, increasing=True) @ coef
         return outside - (seg[1:pad + 1] - inside)
 
-    left = np.stack([continuation(y2[:, c], times, c) for c in range(y2.shape[1])], axis=1)[::-1]
-    right = np.stack([continuation(y2[::-1, c], times[::-1], c) for c in range(y2.shape[1])], axis=1)
+    if sigma is None:  # one length for every channel: the channels' fits in one least-squares solve
+        left = continuation(y2, times, None)[::-1]
+        right = continuation(y2[::-1], times[::-1], None)
+    else:
+        left = np.stack([continuation(y2[:, c], times, c) for c in range(y2.shape[1])], axis=1)[::-1]
+        right = np.stack([continuation(y2[::-1, c], times[::-1], c) for c in range(y2.shape[1])], axis=1)
     ext = np.concatenate([left, y2, right])
     if tt is None:
         return ext, None
@@ -775,7 +779,8 @@ def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_sa
             for _ in range(passes - 1):
                 x1 = estimate(x1, h, method, t=tt, init="fit", init_samples=k, theta1=th1, theta2=th2,
                               **extra).x1.reshape(ys.shape)
-            score = float(np.mean((ys - x1) ** 2)) / (1.0 - _diagonal(th1, th2, passes)) ** 2
+            # GCV's denominator 1 - diagonal: theta1 for one pass (written so, the same bits as ever)
+            score = float(np.mean((ys - x1) ** 2)) / (th1 if passes == 1 else 1.0 - _diagonal(th1, th2, passes)) ** 2
         if np.isfinite(score) and (best is None or score < best[0]):
             best = (score, float(th1), float(th2))
     if best is None:
