@@ -408,7 +408,7 @@ def _noise_level(y2: np.ndarray) -> np.ndarray:
 
 
 #: the shortest end fit of ``ends="adaptive"`` (samples)
-_END_LEAST = 8
+_END_LEAST = 5
 
 #: the fits that :func:`_fit_length` compares grow by this factor, and a value differs from a shorter fit's
 #: significantly beyond this many of that fit's standard errors
@@ -587,7 +587,7 @@ def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_sa
         (Notes, "The ends"). ``"fixed"`` (default): the samples over which
         the map's transient decays to 1e-2 (at least ``init_samples``).
         ``"adaptive"``: for each end and channel, the longest fit, between
-        8 samples (``init_samples`` when given) and four times that memory,
+        5 samples (``init_samples`` when given) and four times that memory,
         whose value at the end agrees with that of every shorter fit within
         3 standard errors of the noise (Lepski's rule, :func:`_fit_length`;
         the noise level read from the third differences): long where the
@@ -691,7 +691,7 @@ def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_sa
     cruise control, Lorenz x; dt = 0.01 s, noise 0.01, 0.1 and 0.5, seeds
     0-2), against the best of PyNumDiff's savgoldiff, butterdiff,
     splinediff and rtsdiff optimized without the truth on each record, the
-    RMS error of dx/dt over every sample is 1.0 times the best smoother's
+    RMS error of dx/dt over every sample is 0.995 times the best smoother's
     (geometric mean over the 18 problems and noise levels; 1.38 with one
     pass and fixed ends), from 0.42 (linear autonomous, noise 0.5) to 2.4
     (population dynamics, noise 0.5, where rtsdiff's constant-velocity
