@@ -440,3 +440,30 @@ def test_a_chosen_start_up_fit_is_written_and_repeats_the_run(tmp_path, capsys):
     np.testing.assert_array_equal(read_table(out)["y_derivative"], est.x2)
     assert main(["export-c", "--params", pfile, "-o", str(tmp_path / "c")]) == 2
     assert "init='fit' cannot be exported to C" in capsys.readouterr().err
+    assert main(["tune", src, "-c", "y", "--time-column", "t", "--params", pfile, "-o", str(tmp_path / "t.toml")]) == 2
+    assert "init, init_samples set the stream's start" in capsys.readouterr().err
+
+
+def test_channels_starting_in_different_rows_start_from_their_first_sample(tmp_path, capsys):
+    """The start-up fit is one for all channels of a stream: when the channels' first samples are in
+    different rows, the default tuning keeps each channel's start at its first sample (and the run works)."""
+    rng = np.random.default_rng(4)
+    n = 400
+    t = H * np.arange(n)
+    a = 20.0 * t - 4.0 * t * t + 1e-4 * rng.standard_normal(n)
+    b = 15.0 * t - 3.0 * t * t + 1e-4 * rng.standard_normal(n)
+    b[:3] = np.nan
+    src = str(tmp_path / "two.csv")
+    np.savetxt(src, np.c_[t, a, b], delimiter=",", header="t,a,b", comments="")
+    out = str(tmp_path / "o.csv")
+    assert main(["differentiate", src, "--time-column", "t", "-c", "a", "-c", "b", "--nan-policy", "predict",
+                 "-o", out]) == 0
+    assert "its start chosen: from the first sample" in capsys.readouterr().err
+    method, params = load_params(str(tmp_path / "o.params.toml"))
+    assert "init" not in params
+    got = np.genfromtxt(out, delimiter=",", names=True)
+    assert np.all(np.isnan(got["b_derivative"][:3])) and np.all(np.isfinite(got["b_derivative"][3:]))
+    # the same records with the fit allowed pick the fit (a ramp starts from it): what was held back is real
+    ok = np.isfinite(b)
+    _, p_fit, _ = default_tuning(None, np.c_[a, b][ok], H)
+    assert p_fit.get("init") == "fit"

@@ -20,6 +20,8 @@ reached each block.
 import ast
 import inspect
 import math
+import os
+import signal
 import types
 from collections import Counter
 
@@ -590,3 +592,31 @@ def test_population_slices_on_threads_equal_one_serial_call(monkeypatch):
     assert np.isinf(serial).sum() >= 7 and np.isfinite(serial).sum() >= 50
     np.testing.assert_array_equal(threaded, serial)
     np.testing.assert_array_equal(threaded_sens, serial_sens)
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="no fork() on this platform")
+def test_population_threads_work_in_a_forked_child():
+    """A child of fork() inherits the pool object without its threads: it gets a pool of its own, and the
+    same scores, instead of waiting for threads that do not exist."""
+    cls = sihd.methods.get_method("sihd2")
+    n = 3000
+    y = np.sin(np.arange(n) * 7e-3)[:, None]
+    ref = (7.0 * np.cos(np.arange(n) * 7e-3))[:, None]
+    rng = np.random.default_rng(0)
+    P = cls.kernel_rows({"alpha": rng.uniform(0.55, 0.99, 64), "mu": 10.0 ** rng.uniform(-1, 1, 64)}, 64)
+    assert P.shape[0] * n >= K._PARALLEL_MIN_WORK
+    parent = K.sse_population(cls.kernel, P, cls.kernel_sizes({}), y, ref, 1e-3, 0)
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: at most 60 s, then its result through the pipe
+        try:
+            signal.alarm(60)
+            got = K.sse_population(cls.kernel, P, cls.kernel_sizes({}), y, ref, 1e-3, 0)
+            os.write(write, b"same" if np.array_equal(got, parent) else b"differ")
+        finally:
+            os._exit(0)
+    os.close(write)
+    _, status = os.waitpid(pid, 0)
+    with os.fdopen(read, "rb") as fh:
+        said = fh.read()
+    assert status == 0 and said == b"same"

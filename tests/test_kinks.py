@@ -163,3 +163,16 @@ def test_bad_input():
         slope_jump(np.zeros(20), 1, 1)
     with pytest.raises(ValueError, match="shape"):
         find_kinks(np.zeros((3, 3, 3)))
+
+
+def test_an_offset_and_a_constant_record():
+    """The marks do not depend on a constant added to the signal (up to 1e9 times its swing), and a constant
+    record has none, without a division by its zero spread."""
+    t = np.arange(600.0)
+    y = np.abs((t % 120.0) - 59.5) + 1e-3 * np.random.default_rng(2).standard_normal(t.size)
+    base = np.flatnonzero(find_kinks(y))
+    assert base.size == 9
+    for offset in (1e3, 1e7, 1e9):
+        np.testing.assert_array_equal(np.flatnonzero(find_kinks(y + offset)), base)
+    with np.errstate(all="raise"):
+        assert not find_kinks(np.zeros(100)).any() and not find_kinks(np.full((50, 2), 3.0)).any()

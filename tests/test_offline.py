@@ -65,10 +65,19 @@ def test_derivative_criterion_smooths_for_the_derivative_at_fine_sampling():
     assert errors["derivative"] < 1.3 * best
 
 
+#: what is left of a quadratic's derivative error at the ends: the record is continued over ``pad`` samples,
+#: the decay of the map's transient to 1e-6 of its start (docs/core.md, "The ends"), so the transient of an end
+#: fit enters the record at most 1e-6 times the derivative's start-up error, itself below the derivative's size
+#: at that end (2 here): 1e-6 absolute (measured 2.9e-7 at the first sample; rounding adds about an ulp of max|y|
+#: over h, 1e-12).
+END_TOL = 1e-6
+
+
 def test_derivative_criterion_keeps_the_exactness_for_quadratics():
     t = np.arange(300) * 0.01
-    _, dx, p = so.zero_phase_alpha_beta(1.0 + 2.0 * t + 3.0 * t ** 2, 0.01, criterion="derivative")
-    np.testing.assert_allclose(dx, 2.0 + 6.0 * t, rtol=0, atol=1e-6)
+    y = 1.0 + 2.0 * t + 3.0 * t ** 2
+    _, dx, p = so.zero_phase_alpha_beta(y, 0.01, criterion="derivative")
+    np.testing.assert_allclose(dx, 2.0 + 6.0 * t, rtol=0, atol=END_TOL)
     assert sorted(p) == ["alpha", "mu", "theta1", "theta2"]
 
 
@@ -189,9 +198,9 @@ def test_adaptive_ends_and_cascades_keep_the_exactness_for_quadratics():
     for criterion in ("gcv", "derivative"):
         for passes in (1, 2):
             for ends in ("fixed", "adaptive"):
-                _, dx, _ = so.zero_phase_alpha_beta(1.0 + 2.0 * t + 3.0 * t ** 2, 0.01, criterion=criterion,
-                                                    passes=passes, ends=ends)
-                np.testing.assert_allclose(dx, 2.0 + 6.0 * t, rtol=0, atol=1e-6)
+                y = 1.0 + 2.0 * t + 3.0 * t ** 2
+                _, dx, _ = so.zero_phase_alpha_beta(y, 0.01, criterion=criterion, passes=passes, ends=ends)
+                np.testing.assert_allclose(dx, 2.0 + 6.0 * t, rtol=0, atol=END_TOL)
                 checked += 1
     assert checked == 8
 
@@ -220,3 +229,19 @@ def test_cascade_options_are_checked():
         so.zero_phase_alpha_beta(y, H, ends="both")
     with pytest.raises(ValueError, match="passes"):
         so.derivative_risk(y, H, so.flat_family(4), passes=0)
+
+
+def test_zero_phase_near_the_largest_float():
+    """A record of amplitude 1e300 (its sum of squares overflows float64) gives 1e300 times the estimates of
+    the record of amplitude 1: the same filter, up to the rounding of the scaling."""
+    h = 0.01
+    y = np.sin(np.arange(400) * h) + 0.3 * np.cos(np.arange(400) * 3 * h)
+    x, dx, chosen = so.zero_phase_alpha_beta(y, h)
+    with np.errstate(all="raise"):
+        X, DX, chosen_big = so.zero_phase_alpha_beta(1e300 * y, h)
+    assert chosen_big == chosen
+    # the two runs differ by the scalings (a few roundings of each value) and their effect through the chosen
+    # bandwidth, the same for both (it is chosen on the record scaled to unit spread): 1e-12 relative to the
+    # largest value is that with a wide margin, and far below any change of bandwidth
+    np.testing.assert_allclose(np.asarray(X) / 1e300, x, rtol=0, atol=1e-12 * np.max(np.abs(x)))
+    np.testing.assert_allclose(np.asarray(DX) / 1e300, dx, rtol=0, atol=1e-12 * np.max(np.abs(dx)))

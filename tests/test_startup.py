@@ -160,5 +160,7 @@ def test_channels_starting_in_different_rows_are_refused_with_the_fit():
     d = sihd.SIHD2(h=H, init="fit", nan_policy="predict")
     with pytest.raises(ValueError, match=r"channel 1 of y has its first sample in row 3, channel 0 in row 2"):
         d.process(Y)
+    with pytest.raises(ValueError, match=r"channel 1 of y has its first sample in no row of this block, channel 0 in row 2"):
+        sihd.SIHD2(h=H, init="fit", nan_policy="predict").process(np.c_[Y[:, 0], np.full(40, np.nan)])
     Y[:3, 0] = np.nan  # the same first row: the stream starts there
     np.testing.assert_array_equal(d.process(Y).x[3:], sihd.SIHD2(h=H, init="fit").process(Y[3:]).x)

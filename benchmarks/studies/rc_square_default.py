@@ -50,7 +50,6 @@ import math
 import time
 
 import numpy as np
-from scipy.ndimage import maximum_filter1d
 
 from sihd.experiments.bench.config import METHODS, SIHD_METHODS
 from sihd.experiments.bench.spaces import space_for
@@ -58,6 +57,7 @@ from sihd.methods import get_method, make
 from sihd.signals.testsignals import rc_square
 from sihd.tuning import criteria, tune
 from sihd.tuning.default import default_tuning
+from sihd.tuning.kinks import find_kinks as library_find_kinks
 from sihd.tuning.objectives import SSEObjective, edge_samples, edge_weights
 from sihd.tuning.options import DEOptions
 from sihd.tuning.reference_free import REFERENCE_FREE_METHODS, REFERENCE_FREE_OPTIONS, choose_window
@@ -127,59 +127,10 @@ def best_of(methods, rec, protocol, W):
 
 
 # ------------------------------------------------------------------ kinks found in the signal
-def _side_slope_weights(L: int, degree: int) -> np.ndarray:
-    """Weights on y[k..k+L-1] giving the slope (per sample) at t = k - 1/2 of their degree-``degree`` LS fit."""
-    t = np.arange(L) + 0.5
-    return np.linalg.pinv(np.vander(t, degree + 1, increasing=True))[1]
-
-
-def slope_jump(y, L: int, degree: int) -> np.ndarray:
-    """J[k] = slope at k - 1/2 of the fit to the L samples from k on minus that of the L samples before k."""
-    y = np.asarray(y, float)
-    n = y.size
-    wr = _side_slope_weights(L, degree)
-    right = np.convolve(y, wr[::-1], mode="valid")  # right[i] = wr @ y[i:i+L]
-    # the fit to y[k-L..k-1] seen from its right end: time reversed, so the slope changes sign
-    left = -np.convolve(y, wr, mode="valid")  # left[i] = slope at the right end of y[i:i+L]
-    J = np.zeros(n)
-    J[L:n - L + 1] = right[L:] - left[:n - 2 * L + 1]
-    return J
-
-
-def find_kinks(y, threshold: float = 8.0) -> np.ndarray:
-    """Samples k (the first after a kink between k-1 and k) where the slope of y jumps.
-
-    For degree 1 and L in 4, 6, 8, 12, 16 samples, and degree 2 and L in 4,
-    6, 8, a kink is where |J| (:func:`slope_jump`) exceeds ``threshold``
-    robust standard deviations (1.4826 MAD) of J over the record and is the
-    largest within L samples; the union over the settings. Degree 2 absorbs
-    the curvature of a fast exponential (tau of a few samples), degree 1 with
-    long fits resolves a small slope jump in the noise (tau of tens of
-    samples). Degree 2 over 12 or more samples is left out: on a chirp (0.5
-    to 20 Hz at 1 kHz) it takes the fast end's curvature, against the MAD of
-    the slow part, for about ten kinks.
-    """
-    y = np.asarray(y, float)
-    n = y.size
-    found = set()
-    for degree, L in [(1, L) for L in (4, 6, 8, 12, 16)] + [(2, L) for L in (4, 6, 8)]:
-        if 2 * L + 2 > n:
-            continue
-        J = slope_jump(y, L, degree)
-        core = J[L:n - L + 1]
-        scale = 1.4826 * float(np.median(np.abs(core - np.median(core))))
-        if scale <= 0:
-            continue
-        a = np.abs(J)
-        peak = a >= maximum_filter1d(a, 2 * L + 1, mode="nearest")
-        found.update(int(k) for k in np.flatnonzero((a > threshold * scale) & peak))
-    # one kink seen by several settings within a sample or two: keep the first of each cluster
-    ks = sorted(found)
-    out = []
-    for k in ks:
-        if not out or k - out[-1] > 2:
-            out.append(k)
-    return np.asarray(out, dtype=np.int64)
+def find_kinks(y) -> np.ndarray:
+    """The samples of the kinks of ``y`` (the first after each), as the default's criterion finds them
+    (:func:`sihd.tuning.kinks.find_kinks`)."""
+    return np.flatnonzero(library_find_kinks(np.asarray(y, dtype=float)))
 
 
 def kink_mask(n: int, kinks, window: int, after: int) -> np.ndarray:
@@ -300,8 +251,8 @@ def diagnose(rec, ratio, seed, method, params, est, row):
     n = y.shape[0]
     edges = edge_samples(ref)[0]
     window = choose_window(y, h)
-    # what the default's criterion left out: tune_reference_free's kinks are the jumps of the first difference
-    builtin = int(np.sum(edge_weights(np.diff(y), 0)[:, 0] == 0.0))
+    # the kinks the default's criterion leaves out (tune_reference_free: sihd.tuning.kinks.find_kinks)
+    builtin = int(find_kinks(y).size)
     near = 1.0 - edge_weights(ref, SCORE_EDGES[0])[:, 0]
     sl = slice(n // 2, n)
     e2 = (est - ref) ** 2

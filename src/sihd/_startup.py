@@ -71,15 +71,16 @@ class StartUp:
                 and self._pending[0] is None and np.isnan(y2[0]).any()):
             return self._start_up(y2, tt)
         has = ~np.isnan(y2)
-        out = np.full((y2.shape[0], y2.shape[1], self.n_estimates), np.nan)
+        n = y2.shape[0]
+        out = np.full((n, y2.shape[1], self.n_estimates), np.nan)
         if not has.any():  # no sample yet: no state, no estimate
             return out
-        first = np.argmax(has, axis=0)
+        first = np.where(has.any(axis=0), np.argmax(has, axis=0), n)  # n: no sample in this block
         k0 = int(first.min())
         late = np.flatnonzero(first > k0)
         if late.size:
             j = int(late[0])
-            which = f"row {int(first[j])}" if has[:, j].any() else "no row of this block"
+            which = f"row {int(first[j])}" if first[j] < n else "no row of this block"
             raise ValueError(
                 f"channel {j} of y has its first sample in {which}, channel {int(np.argmin(first))} in row {k0}: "
                 "with init='fit' the start-up fit is shared by the channels, so they must start in the same row "

@@ -753,7 +753,17 @@ def zero_phase_alpha_beta(y, h: float, method: str = "sihd2", *, t=None, init_sa
     k = 20 if init_samples is None else check_int("init_samples", init_samples, 2)
     k = min(k, n)
     mean = y2.mean(axis=0)
-    dev = np.sqrt(np.mean((y2 - mean) ** 2, axis=0))
+    with np.errstate(over="ignore", invalid="ignore"):
+        dev = np.sqrt(np.mean((y2 - mean) ** 2, axis=0))
+    if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(dev))):
+        # |y| near the largest float64: its sum or squares overflow, so both are taken of y scaled to max |y| = 1
+        amp = np.max(np.abs(y2), axis=0)
+        unit = y2 / amp
+        mean_u = unit.mean(axis=0)
+        dev_u = np.sqrt(np.mean((unit - mean_u) ** 2, axis=0))
+        mean, dev = mean_u * amp, dev_u * amp
+        if not np.all(np.isfinite(dev)):
+            raise ValueError("y spans more than the largest float64 around its mean: scale it down first")
     dev = np.where(dev > 0, dev, 1.0)
     ys = (y2 - mean) / dev
     # the thresholds (36)-(37) depend on mu*h alone: mu*h >= 100 keeps both beyond 1e20 for every theta

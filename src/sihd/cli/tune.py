@@ -29,7 +29,7 @@ import numpy as np
 from ..errors import InputError
 from ..methods import make
 from ..metrics import finite_rms
-from ..params_io import dump_params, load_params
+from ..params_io import START_KEYS, dump_params, load_params
 from ..tuning import criteria
 from ..tuning import Scoring, get_space, tune
 from ..tuning.reference_free import REFERENCE_FREE_METHODS, choose_window, tune_reference_free
@@ -180,6 +180,10 @@ def _load(args, methods, given, columns, refs):
         raise InputError("the sampling period is unknown: give --h, --time-column, or h in the --params file")
     h = _tuning_h(t, float(h), label, quiet=args.quiet)
     given.pop("h", None)
+    start = sorted(set(given) & set(START_KEYS))
+    if start:
+        raise InputError(f"{args.params or '--param'}: {', '.join(start)} set the stream's start (the start-up fit), "
+                         "which sihd tune does not tune or hold: remove them from the parameters to tune with")
     fixed = {**given, **parse_kv(args.fix, "--fix")}
     y = np.column_stack([table[c] for c in columns])
     n = y.shape[0]

@@ -25,6 +25,7 @@ module                 holds
 """
 
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numba
@@ -48,6 +49,7 @@ __all__ = [
 _LOOPS: dict = {}
 _NO_WEIGHTS = np.empty((0, 0))
 _POOL = None
+_POOL_LOCK = threading.Lock()
 #: rows x samples of a population call below which it runs on the calling thread alone
 _PARALLEL_MIN_WORK = 100_000
 
@@ -79,9 +81,19 @@ def _population_pool() -> ThreadPoolExecutor:
     own pool.
     """
     global _POOL
-    if _POOL is None:
-        _POOL = ThreadPoolExecutor(max_workers=thread_count(), thread_name_prefix="sihd-population")
-    return _POOL
+    with _POOL_LOCK:
+        if _POOL is None:
+            _POOL = ThreadPoolExecutor(max_workers=thread_count(), thread_name_prefix="sihd-population")
+        return _POOL
+
+
+def _forget_pool() -> None:
+    # a child of fork() inherits the pool object but not its threads: work submitted there would never run
+    global _POOL, _POOL_LOCK
+    _POOL, _POOL_LOCK = None, threading.Lock()
+
+
+os.register_at_fork(after_in_child=_forget_pool)
 
 
 def _by_rows(loop, P, out, args) -> None:

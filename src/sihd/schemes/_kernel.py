@@ -6,6 +6,8 @@ The schemes of this package and the recursive baselines of :mod:`sihd.baselines`
 
 from __future__ import annotations
 
+import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -19,14 +21,25 @@ _PARALLEL_MIN_CHANNELS = 2
 _PARALLEL_MIN_WORK = 200_000
 
 _POOL = None
+_POOL_LOCK = threading.Lock()
 
 
 def _pool():
     """The thread pool that runs channel groups (the kernels release the GIL)."""
     global _POOL
-    if _POOL is None:
-        _POOL = ThreadPoolExecutor(max_workers=K.thread_count(), thread_name_prefix="sihd")
-    return _POOL
+    with _POOL_LOCK:
+        if _POOL is None:
+            _POOL = ThreadPoolExecutor(max_workers=K.thread_count(), thread_name_prefix="sihd")
+        return _POOL
+
+
+def _forget_pool() -> None:
+    # a child of fork() inherits the pool object but not its threads: work submitted there would never run
+    global _POOL, _POOL_LOCK
+    _POOL, _POOL_LOCK = None, threading.Lock()
+
+
+os.register_at_fork(after_in_child=_forget_pool)
 
 
 class KernelScheme(Differentiator):

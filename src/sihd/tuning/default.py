@@ -6,8 +6,9 @@ best of SIHD-2, SIHD-3 and SIHD-4) tuned by
 :func:`~sihd.tuning.reference_free.tune_reference_free` on the record
 itself; without a method, the start of each method tuned (from the first
 sample, or a start-up fit of ``init="fit"``) is chosen too, by the same
-criterion over every sample, and the chosen method's gain is lowered while
-that criterion stays within the proxy's noise.
+criterion over every sample, and the chosen method's gain is lowered to the
+lowest of a few halvings whose criterion stays within the proxy's noise
+(:func:`~sihd.tuning.reference_free.lower_gain`).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import numpy as np
 from .._validation import as_signal, check_int
 from ..errors import InputError
 from ..methods import get_method, make
-from .reference_free import REFERENCE_FREE_METHODS, tune_reference_free
+from .reference_free import REFERENCE_FREE_METHODS, START_FIT_SAMPLES, tune_reference_free
 from .registry import get_space
 
 __all__ = ["default_tuning", "MAX_SAMPLES", "MIN_SAMPLES"]
@@ -132,11 +133,15 @@ def default_tuning(method: str | None, y: np.ndarray, h: float, *, progress=Fals
                          f"{MIN_SAMPLES})")
     # without a method, the start is chosen too (the start-up fit or the first sample) and the methods compared
     # over every sample: an estimate is judged over the whole record, start-up included
+    # the start-up fit is shared by a stream's channels, which must then start in the same row: when the
+    # channels' first samples are in different rows, each starts from its first sample
+    has = np.isfinite(y)
+    starts = {int(k) for k in np.argmax(has, axis=0)[has.any(axis=0)]}
     res = tune_reference_free(y[first:last + 1], h, method, methods=methods, progress=progress, space=space,
-                              startup=method is None)
+                              startup=method is None, start_fits=START_FIT_SAMPLES if len(starts) <= 1 else ())
     tried = "" if len(methods) == 1 else f", the best of {', '.join(methods)}"
     if method is None:
-        tried += (f" (scored over every sample, its start chosen: "
+        tried += (" (scored over every sample, its start chosen: "
                   + (f"start-up fit of {res.params['init_samples']} samples)" if res.params.get("init") == "fit"
                      else "from the first sample)"))
     return res.method, dict(res.params), {

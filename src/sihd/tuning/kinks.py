@@ -173,7 +173,9 @@ def find_kinks(y, threshold: float = KINK_THRESHOLD) -> np.ndarray:
         raise ValueError(f"threshold must be a finite number > 0, got {threshold!r}")
     n, r = Y.shape
     strength = np.zeros((n, r))  # the largest |J| / scale of the settings that mark each sample, 0 elsewhere
-    floor = 1e-9 * np.max(np.abs(Y), axis=0)  # (r,): rounding error of J on a noiseless record
+    # (r,): above the rounding error of J on a noiseless record (a few ulps of the largest |y| per weight
+    # of the fits, which sum to a few units); 1000 ulps leaves the noise of any real record above it
+    floor = 1e3 * np.finfo(np.float64).eps * np.max(np.abs(Y), axis=0)
     jumps = {}
     for degree, L in KINK_SETTINGS:
         if n < 2 * L:
@@ -189,7 +191,7 @@ def find_kinks(y, threshold: float = KINK_THRESHOLD) -> np.ndarray:
         # samples on each side must be well below the peak
         side = np.zeros_like(a)
         side[L: n - L] = np.maximum(a[: n - 2 * L], a[2 * L:])
-        z = a / scale
+        z = np.divide(a, scale, out=np.zeros_like(a), where=scale > 0)  # a constant record: no kink
         keep = (z > threshold) & (a >= local) & (a > 0) & (a > KINK_SIDE_RATIO * side)
         if (degree, L // 2) in jumps and L % 2 == 0:
             # a kink's J does not depend on L; a smooth signal's grows as L^(degree + 1) (its curvature, or its

@@ -234,7 +234,7 @@ def choose_start(method: str, params: dict, y, h: float, proxy, weights=None, *,
 
     first = run({})
     best = ({}, math.inf)
-    fit_samples = [k for k in fit_samples if k <= max(START_FIT_SAMPLES[0], Y.shape[0] // 10)]
+    fit_samples = [k for k in fit_samples if k <= max(min(fit_samples, default=0), Y.shape[0] // 10)]
     if first is not None:
         best = ({}, float(np.sum(w * (first - d) ** 2) / wsum))
     for k in fit_samples:
@@ -322,7 +322,7 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
                         window: int | None = None, degree: int = criteria.DEGREE_DEFAULT,
                         options: DEOptions | dict | None = None, start: int | None = None, progress=False,
                         fixed: dict | None = None, space=None, exclude_edges: int | None = 5,
-                        max_samples: int | None = None, startup: bool = False):
+                        max_samples: int | None = None, startup: bool = False, start_fits=START_FIT_SAMPLES):
     """Tune without a reference: the criterion's window chosen from the data, the method too.
 
     Parameters
@@ -439,7 +439,8 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
             excluded, scored = 0, 1
         res = _tune_one(m, None, h, objective=obj, options=options, progress=progress)
         if startup:
-            begin, res.score = choose_start(m, res.params, yy, h, proxy, weights, degree=degree)
+            begin, res.score = choose_start(m, res.params, yy, h, proxy, weights, degree=degree,
+                                            fit_samples=start_fits)
             res.params = {**res.params, **begin}
         results.append(res)
     best = min(results, key=lambda r: r.score)

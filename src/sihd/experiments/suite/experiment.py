@@ -92,14 +92,16 @@ def _sihd2_truth_start(x, dt, truth):
         after = dict(tune("sihd2", x, dt, reference=truth, start=begin).params)
         cands.append(after)
         cands += [{**after, "init": "fit", "init_samples": k} for k in START_FIT_SAMPLES if k <= max(3, n // 10)]
-    best, best_sse, best_est = None, math.inf, None
+    best, best_sse = None, math.inf
     for p in cands:
         est = make("sihd2", dt, **p).process(x).x2
         sse = float(np.mean((est - truth) ** 2))
         if sse < best_sse:
-            best, best_sse, best_est = p, sse, est
+            best, best_sse = p, sse
     tuned = c.lap()
-    return best_est, tuned, (0.0, 0.0), best
+    c = _Clock()
+    est = make("sihd2", dt, **best).process(x).x2
+    return est, tuned, c.lap(), best
 
 
 def _sihd_offline(x, dt):
