@@ -161,6 +161,45 @@ def choose_window(y, h: float, degree: int = criteria.DEGREE_DEFAULT, *, max_win
     return int(min((W for W in fluct if W < W1), key=cost, default=grid[0]))
 
 
+def _whole_record_criterion(method, y, h, proxy, weights, degree):
+    """What :func:`choose_start` and :func:`lower_gain` score with: ``(Y, run, crit, noise)``.
+
+    ``run(kwargs)`` is the estimate x2 (m, r) of ``method`` built with
+    ``kwargs`` on the records ``Y`` (None when it fails or is not finite);
+    ``crit(x2)`` the criterion over every sample,
+    ``mean_j w_j (x2[j] - d[j])**2 / mean_j w_j``; ``noise(x2, x_ref)`` the
+    standard deviation of the proxy's noise term in the difference of two
+    such criteria, ``2 * sqrt(s2 * D * window / m)`` (``D`` the weighted mean
+    square of ``x2 - x_ref``, ``s2`` the proxy's noise variance).
+    """
+    Y = records(y, "y")
+    d = np.asarray(proxy, dtype=np.float64).reshape(proxy.shape[0], -1)
+    m = d.shape[0]
+    window = Y.shape[0] - m
+    w = np.ones_like(d) if weights is None else records(weights, "weights")[:m]
+    wsum = float(np.sum(w))
+    w_px = criteria.proxy_weights(window, degree)
+    sigma = criteria.noise_std(Y, window, degree)
+    s2 = sigma * sigma * float(np.dot(w_px, w_px)) / (h * h)  # the proxy's noise variance, (unit of y / s)^2
+    cls = get_method(method)
+
+    def run(kwargs):
+        try:
+            with np.errstate(all="ignore"):
+                x2 = np.asarray(cls(h=h, **kwargs).process(Y).x2, dtype=np.float64).reshape(Y.shape)[:m]
+        except (ValueError, OverflowError, FloatingPointError, ZeroDivisionError, np.linalg.LinAlgError):
+            return None
+        return x2 if np.all(np.isfinite(x2)) else None
+
+    def crit(x2):
+        return float(np.sum(w * (x2 - d) ** 2) / wsum)
+
+    def noise(x2, x_ref):
+        return 2.0 * math.sqrt(s2 * float(np.sum(w * (x2 - x_ref) ** 2) / wsum) * window / m)
+
+    return Y, run, crit, noise
+
+
 def choose_start(method: str, params: dict, y, h: float, proxy, weights=None, *,
                  degree: int = criteria.DEGREE_DEFAULT, fit_samples=START_FIT_SAMPLES) -> tuple[dict, float]:
     """The start of a tuned method of least reference-free criterion over every sample.
@@ -213,38 +252,21 @@ def choose_start(method: str, params: dict, y, h: float, proxy, weights=None, *,
         criterion over every sample, penalty included, in (unit of y / s)^2
         (+inf when no candidate is finite).
     """
-    Y = records(y, "y")
-    d = np.asarray(proxy, dtype=np.float64).reshape(proxy.shape[0], -1)
-    m = d.shape[0]
-    window = Y.shape[0] - m
-    w = np.ones_like(d) if weights is None else records(weights, "weights")[:m]
-    wsum = float(np.sum(w))
-    w_px = criteria.proxy_weights(window, degree)
-    sigma = criteria.noise_std(Y, window, degree)
-    s2 = sigma * sigma * float(np.dot(w_px, w_px)) / (h * h)  # the proxy's noise variance, (unit of y / s)^2
-    cls = get_method(method)
+    Y, run, crit, noise = _whole_record_criterion(method, y, h, proxy, weights, degree)
 
-    def run(start):
-        try:
-            with np.errstate(all="ignore"):
-                x2 = np.asarray(cls(h=h, **params, **start).process(Y).x2, dtype=np.float64).reshape(Y.shape)[:m]
-        except (ValueError, OverflowError, FloatingPointError, ZeroDivisionError, np.linalg.LinAlgError):
-            return None
-        return x2 if np.all(np.isfinite(x2)) else None
-
-    first = run({})
+    first = run(params)
     best = ({}, math.inf)
     fit_samples = [k for k in fit_samples if k <= max(min(fit_samples, default=0), Y.shape[0] // 10)]
     if first is not None:
-        best = ({}, float(np.sum(w * (first - d) ** 2) / wsum))
+        best = ({}, crit(first))
     for k in fit_samples:
         start = {"init": "fit", "init_samples": int(k)}
-        x2 = run(start)
+        x2 = run({**params, **start})
         if x2 is None:
             continue
-        c = float(np.sum(w * (x2 - d) ** 2) / wsum)
+        c = crit(x2)
         if first is not None:
-            c += 2.0 * math.sqrt(s2 * float(np.sum(w * (x2 - first) ** 2) / wsum) * window / m)
+            c += noise(x2, first)
         if c < best[1]:
             best = (start, c)
     return best
@@ -282,38 +304,19 @@ def lower_gain(method: str, params: dict, y, h: float, proxy, weights=None, *,
         The parameters with the ``mu`` kept and its criterion over every
         sample, in (unit of y / s)^2.
     """
-    Y = records(y, "y")
-    d = np.asarray(proxy, dtype=np.float64).reshape(proxy.shape[0], -1)
-    m = d.shape[0]
-    window = Y.shape[0] - m
-    w = np.ones_like(d) if weights is None else records(weights, "weights")[:m]
-    wsum = float(np.sum(w))
-    w_px = criteria.proxy_weights(window, degree)
-    sigma = criteria.noise_std(Y, window, degree)
-    s2 = sigma * sigma * float(np.dot(w_px, w_px)) / (h * h)
-    cls = get_method(method)
-
-    def run(prm):
-        try:
-            with np.errstate(all="ignore"):
-                x2 = np.asarray(cls(h=h, **prm).process(Y).x2, dtype=np.float64).reshape(Y.shape)[:m]
-        except (ValueError, OverflowError, FloatingPointError, ZeroDivisionError, np.linalg.LinAlgError):
-            return None
-        return x2 if np.all(np.isfinite(x2)) else None
-
+    _, run, crit, noise = _whole_record_criterion(method, y, h, proxy, weights, degree)
     base = run(params) if "mu" in params else None
     if base is None:
         return params, math.inf if "mu" in params else math.nan
-    c0 = float(np.sum(w * (base - d) ** 2) / wsum)
+    c0 = crit(base)
     best = (params, c0)
     for k in range(1, halvings + 1):
         prm = {**params, "mu": params["mu"] * 0.5 ** k}
         x2 = run(prm)
         if x2 is None:
             continue
-        c = float(np.sum(w * (x2 - d) ** 2) / wsum)
-        diff = float(np.sum(w * (x2 - base) ** 2) / wsum)
-        if c <= c0 + band * 2.0 * math.sqrt(s2 * diff * window / m):
+        c = crit(x2)
+        if c <= c0 + band * noise(x2, base):
             best = (prm, c)
     return best
 
