@@ -102,3 +102,22 @@ def test_default_tuning_starts_fast_on_a_low_noise_sine():
     z = y.copy()
     z[50:] += 1.0
     np.testing.assert_array_equal(sihd.make(method, H, **params).process(z).x2[:50], fast[:50])
+
+
+def test_start_and_gain_arguments_are_checked():
+    y = (3.0 * H * np.arange(200))[:, None]
+    d = criteria.future_derivative_proxy(y[:, 0], H, 10)[:, None]
+    with pytest.raises(ValueError, match=r"h=-0.01 is out of range: h must be in \(0, inf\)"):
+        choose_start("sihd2", PARAMS, y, -H, d)
+    with pytest.raises(ValueError, match=r"proxy has shape \(190, 2\) for y of shape \(200, 1\)"):
+        choose_start("sihd2", PARAMS, y, H, np.c_[d, d])
+    with pytest.raises(ValueError, match=r"fit_samples\[\]=0 is out of range: fit_samples\[\] must be an integer in \[1, inf\)"):
+        choose_start("sihd2", PARAMS, y, H, d, fit_samples=(0, 4))
+    with pytest.raises(TypeError, match=r"fit_samples\[\]=2.5"):
+        choose_start("sihd2", PARAMS, y, H, d, fit_samples=(2.5,))
+    with pytest.raises(ValueError, match=r"band=-1.0 is out of range: band must be in \[0, inf\)"):
+        lower_gain("sihd2", PARAMS, y, H, d, band=-1.0)
+    with pytest.raises(ValueError, match=r"halvings=-1 is out of range: halvings must be an integer in \[0, inf\)"):
+        lower_gain("sihd2", PARAMS, y, H, d, halvings=-1)
+    with pytest.raises(ValueError, match=r"unknown"):
+        choose_start("nope", PARAMS, y, H, d)

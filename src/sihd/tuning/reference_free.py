@@ -34,7 +34,7 @@ import numpy as np
 
 from .. import metrics
 from . import criteria
-from .._validation import POSITIVE, as_signal, check_int, check_real
+from .._validation import POSITIVE, Range, as_signal, check_int, check_real
 from ..methods import get_method
 from ._search import _tune_one
 from .kinks import find_kinks
@@ -173,9 +173,14 @@ def _whole_record_criterion(method, y, h, proxy, weights, degree):
     square of ``x2 - x_ref``, ``s2`` the proxy's noise variance).
     """
     Y = records(y, "y")
-    d = np.asarray(proxy, dtype=np.float64).reshape(proxy.shape[0], -1)
+    h = check_real("h", h, POSITIVE)
+    d = np.asarray(proxy, dtype=np.float64)
+    d = d.reshape(d.shape[0] if d.ndim else 0, -1)
     m = d.shape[0]
     window = Y.shape[0] - m
+    if d.shape[1] != Y.shape[1] or not 1 <= window < Y.shape[0]:
+        raise ValueError(f"proxy has shape {d.shape} for y of shape {Y.shape}: it must be (n - window, r), "
+                         "the criterion's proxy of y (sihd.tuning.criteria.future_derivative_proxy)")
     w = np.ones_like(d) if weights is None else records(weights, "weights")[:m]
     wsum = float(np.sum(w))
     w_px = criteria.proxy_weights(window, degree)
@@ -252,6 +257,7 @@ def choose_start(method: str, params: dict, y, h: float, proxy, weights=None, *,
         criterion over every sample, penalty included, in (unit of y / s)^2
         (+inf when no candidate is finite).
     """
+    fit_samples = [check_int("fit_samples[]", k, 1) for k in fit_samples]
     Y, run, crit, noise = _whole_record_criterion(method, y, h, proxy, weights, degree)
 
     first = run(params)
@@ -304,6 +310,8 @@ def lower_gain(method: str, params: dict, y, h: float, proxy, weights=None, *,
         The parameters with the ``mu`` kept and its criterion over every
         sample, in (unit of y / s)^2.
     """
+    band = check_real("band", band, Range(0.0, math.inf, hi_closed=False))
+    halvings = check_int("halvings", halvings, 0)
     _, run, crit, noise = _whole_record_criterion(method, y, h, proxy, weights, degree)
     base = run(params) if "mu" in params else None
     if base is None:
