@@ -578,9 +578,9 @@ def test_population_slices_on_threads_equal_one_serial_call(monkeypatch):
 
     # three threads whatever the machine has, and every slice counted, so the split path is the one taken
     slices = []
-    pool = K._population_pool()
+    pool = K.thread_pool("population")
     monkeypatch.setattr(K, "thread_count", lambda: 3)
-    monkeypatch.setattr(K, "_population_pool", lambda: types.SimpleNamespace(
+    monkeypatch.setattr(K, "thread_pool", lambda name: types.SimpleNamespace(
         submit=lambda fn, P_, *a: (slices.append(P_.shape[0]), pool.submit(fn, P_, *a))[1]))
     threaded = K.sse_population(kernel, P, sizes, y, ref, 1e-3, 0)
     threaded_sens = K.sensitivity_population_scores(kernel, P, sizes, y, 1e-3, ks)

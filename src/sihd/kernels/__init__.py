@@ -43,13 +43,13 @@ __all__ = [
     "OK", "BAD_NAN", "BAD_INF", "BAD_OVERFLOW", "BAD_STEP", "compute_consts",
     "make_kernels", "kernels_for", "python_version", "one_sample_step", "Unsupported",
     "SourceProblem", "KernelSource", "capture_source", "sse_population", "sensitivity_population_scores",
-    "thread_count",
+    "thread_count", "thread_pool",
 ]
 
 _LOOPS: dict = {}
 _NO_WEIGHTS = np.empty((0, 0))
-_POOL = None
-_POOL_LOCK = threading.Lock()
+_POOLS: dict = {}
+_POOLS_LOCK = threading.Lock()
 #: rows x samples of a population call below which it runs on the calling thread alone
 _PARALLEL_MIN_WORK = 100_000
 
@@ -73,27 +73,30 @@ def thread_count() -> int:
     return max(1, min(int(numba.get_num_threads()), os.cpu_count() or 1))
 
 
-def _population_pool() -> ThreadPoolExecutor:
-    """The thread pool of the population loops (they release the GIL), made on first use.
+def thread_pool(name: str) -> ThreadPoolExecutor:
+    """The pool of :func:`thread_count` threads called ``name``, made on first use (the loops release the GIL).
 
-    A pool of its own, not the one :mod:`sihd.schemes` runs channel groups on:
-    a tuner running on one of those threads must not wait for a slot of its
-    own pool.
+    One pool per use, not one shared: the population loops (``"population"``)
+    and the channel groups of :mod:`sihd.schemes` (``"channels"``) each have
+    their own, so that a tuner running on a thread of one never waits for a
+    slot of that same pool. A child of ``fork()`` starts without pools: it
+    inherits the pool objects but not their threads, and work submitted
+    there would never run.
     """
-    global _POOL
-    with _POOL_LOCK:
-        if _POOL is None:
-            _POOL = ThreadPoolExecutor(max_workers=thread_count(), thread_name_prefix="sihd-population")
-        return _POOL
+    with _POOLS_LOCK:
+        pool = _POOLS.get(name)
+        if pool is None:
+            pool = _POOLS[name] = ThreadPoolExecutor(max_workers=thread_count(), thread_name_prefix=f"sihd-{name}")
+        return pool
 
 
-def _forget_pool() -> None:
-    # a child of fork() inherits the pool object but not its threads: work submitted there would never run
-    global _POOL, _POOL_LOCK
-    _POOL, _POOL_LOCK = None, threading.Lock()
+def _forget_pools() -> None:
+    global _POOLS_LOCK
+    _POOLS.clear()
+    _POOLS_LOCK = threading.Lock()
 
 
-os.register_at_fork(after_in_child=_forget_pool)
+os.register_at_fork(after_in_child=_forget_pools)
 
 
 def _by_rows(loop, P, out, args) -> None:
@@ -111,7 +114,7 @@ def _by_rows(loop, P, out, args) -> None:
         loop(P, *args, out)
         return
     edges = np.linspace(0, npop, min(npop, 4 * nthreads) + 1).astype(np.int64)
-    jobs = [_population_pool().submit(loop, P[a:b], *args, out[a:b]) for a, b in zip(edges[:-1], edges[1:]) if b > a]
+    jobs = [thread_pool("population").submit(loop, P[a:b], *args, out[a:b]) for a, b in zip(edges[:-1], edges[1:]) if b > a]
     for job in jobs:
         job.result()
 

@@ -6,10 +6,6 @@ The schemes of this package and the recursive baselines of :mod:`sihd.baselines`
 
 from __future__ import annotations
 
-import os
-import threading
-from concurrent.futures import ThreadPoolExecutor
-
 import numpy as np
 
 from .. import kernels as K
@@ -19,28 +15,6 @@ from ..base import Differentiator
 #: channel count and sample count above which channels run on several threads
 _PARALLEL_MIN_CHANNELS = 2
 _PARALLEL_MIN_WORK = 200_000
-
-_POOL = None
-_POOL_LOCK = threading.Lock()
-
-
-def _pool():
-    """The thread pool that runs channel groups (the kernels release the GIL)."""
-    global _POOL
-    with _POOL_LOCK:
-        if _POOL is None:
-            _POOL = ThreadPoolExecutor(max_workers=K.thread_count(), thread_name_prefix="sihd")
-        return _POOL
-
-
-def _forget_pool() -> None:
-    # a child of fork() inherits the pool object but not its threads: work submitted there would never run
-    global _POOL, _POOL_LOCK
-    _POOL, _POOL_LOCK = None, threading.Lock()
-
-
-os.register_at_fork(after_in_child=_forget_pool)
-
 
 class KernelScheme(Differentiator):
     """A method run by the loops of :mod:`sihd.kernels.loops`.
@@ -185,7 +159,8 @@ class KernelScheme(Differentiator):
         work = st.copy()
         bounds = [((g * m) // nchunks, ((g + 1) * m) // nchunks) for g in range(nchunks)]
         futures = [
-            _pool().submit(self._k.run_grouped, self._p, self._c, y, t, t_prev, h_prev, work, predict, out, j0, j1)
+            K.thread_pool("channels").submit(self._k.run_grouped, self._p, self._c, y, t, t_prev, h_prev, work,
+                                             predict, out, j0, j1)
             for j0, j1 in bounds
         ]
         results = [f.result() for f in futures]

@@ -124,7 +124,8 @@ def default_tuning(method: str | None, y: np.ndarray, h: float, *, progress=Fals
         space = _order_at_least(method, space, derivatives, h)
     else:
         methods = tuple(m for m, k in orders.items() if k >= derivatives)
-    ok = np.all(np.isfinite(y), axis=1)
+    has = np.isfinite(y)
+    ok = has.all(axis=1)
     first, last = _longest_run(ok)
     last = min(last, first + MAX_SAMPLES - 1)
     n = last - first + 1 if ok.any() else 0
@@ -135,7 +136,6 @@ def default_tuning(method: str | None, y: np.ndarray, h: float, *, progress=Fals
     # over every sample: an estimate is judged over the whole record, start-up included
     # the start-up fit is shared by a stream's channels, which must then start in the same row: when the
     # channels' first samples are in different rows, each starts from its first sample
-    has = np.isfinite(y)
     starts = {int(k) for k in np.argmax(has, axis=0)[has.any(axis=0)]}
     res = tune_reference_free(y[first:last + 1], h, method, methods=methods, progress=progress, space=space,
                               startup=method is None, start_fits=START_FIT_SAMPLES if len(starts) <= 1 else ())
