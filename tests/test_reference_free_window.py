@@ -79,11 +79,11 @@ def test_reference_free_leaves_out_the_kinks_of_a_square_wave_response():
     marks = np.flatnonzero(find_kinks(y))
     true = np.arange(401, n, 400)
     assert marks.size == true.size == 19 and np.all(np.abs(marks - true) <= KINK_MERGE)
-    # 10 + 5 samples before and 5 after each kink are left out, counted over the scored samples
-    # n // 10 .. n - window - 1
+    # 10 + 5 samples before each kink and the kink are left out (the 5 after it are scored with rising weights:
+    # the kinks are 400 samples apart), counted over the scored samples n // 10 .. n - window - 1
     out = np.zeros(n, dtype=bool)
     for k in marks:
-        out[k - 15: k + 6] = True
+        out[k - 15: k + 1] = True
     assert r.excluded == int(out[n // 10: m].sum())
     assert r.excluded_fraction == r.excluded / (m - n // 10)  # one division of the same integers
     r0 = tune_reference_free(y, h, "sihd2", window=10, options=dict(maxiter=15, popsize=6), exclude_edges=None)
@@ -200,3 +200,65 @@ def test_cli_tune_without_method_refuses_one_methods_parameters(tmp_path, capsys
                  "-o", str(tmp_path / "a.toml")]) == 2
     assert "give --method or --huber-delta" in capsys.readouterr().err
     assert not (tmp_path / "a.toml").exists()
+
+
+def _zigzag(corners, n):
+    """A noiseless piecewise-linear record whose slope changes sign at each of ``corners`` (samples)."""
+    slope = np.ones(n)
+    for c in corners:
+        slope[c:] *= -1.0
+    return np.concatenate(([0.0], np.cumsum(slope[1:])))
+
+
+def test_kink_weights_score_the_recovery_after_sparse_kinks():
+    from sihd.tuning.kinks import find_kinks
+    from sihd.tuning.reference_free import RECOVERY_POWER, _kink_weights
+
+    window, after, n = 10, 5, 600
+    y = _zigzag([200, 400], n)
+    marks = np.flatnonzero(find_kinks(y))
+    assert marks.size == 2 and np.all(np.abs(marks - [200, 400]) <= 1)
+    w = _kink_weights(y, window, after)[:, 0]
+    expect = np.ones(n)
+    ramp = (np.arange(1, after + 1) / (after + 1)) ** RECOVERY_POWER
+    for k in marks:
+        expect[k - window - after: k + 1] = 0.0
+        expect[k + 1: k + after + 1] = ramp
+    np.testing.assert_array_equal(w, expect)
+    assert 0.0 < ramp[0] < ramp[-1] < 1.0
+
+
+def test_kink_weights_leave_out_the_recovery_between_dense_kinks():
+    from sihd.tuning.kinks import find_kinks
+    from sihd.tuning.reference_free import _kink_weights
+
+    window, after, n = 10, 5, 400
+    corners = np.arange(100, 300, 25)  # 25 samples apart, under 2 * (window + after + 1) = 32
+    y = _zigzag(corners, n)
+    marks = np.flatnonzero(find_kinks(y))
+    assert marks.size == corners.size and np.all(np.abs(marks - corners) <= 1)
+    w = _kink_weights(y, window, after)[:, 0]
+    expect = np.ones(n)
+    for k in marks:
+        expect[k - window - after: k + after + 1] = 0.0
+    np.testing.assert_array_equal(w, expect)
+
+
+def test_kink_weights_keep_the_start_up_scored():
+    from sihd.tuning.kinks import find_kinks
+    from sihd.tuning.reference_free import _kink_weights
+
+    window, after, n = 10, 5, 300
+    seen = {True: 0, False: 0}
+    for first in (10, 11, 12, 14, 15, 16, 17, 18, 19, 20, 21):
+        y = _zigzag([first, 150], n)
+        marks = np.flatnonzero(find_kinks(y))
+        assert marks.size == 2 and abs(marks[0] - first) <= 1
+        w = _kink_weights(y, window, after)[:, 0]
+        # a kink whose stretch (window + after samples before it) would reach sample 0 is not left out
+        reaches = marks[0] - window - after <= 0
+        assert w[0] == 1.0
+        assert bool(w[marks[0]] == 1.0) is bool(reaches)
+        assert w[marks[1]] == 0.0 and w[marks[1] - window - after] == 0.0 and w[marks[1] - window - after - 1] == 1.0
+        seen[bool(reaches)] += 1
+    assert seen[True] >= 3 and seen[False] >= 3  # both cases compared

@@ -370,9 +370,13 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
     exclude_edges : int or None
         Leave out of the criterion the samples around each kink of the
         signal (a jump of its slope, e.g. a square wave's edge seen through
-        an RC circuit): ``exclude_edges`` samples after it and the
-        ``window + exclude_edges`` before it (whose proxy fits reach across
-        it). The kinks are found by :func:`sihd.tuning.kinks.find_kinks`
+        an RC circuit): the ``window + exclude_edges`` before it (whose
+        proxy fits reach across it) and the kink; the ``exclude_edges``
+        after it are scored with weights rising from 0 to 1, so that the
+        recovery counts, or left out too where the kinks are less than
+        ``2 * (window + exclude_edges + 1)`` samples apart; a kink whose
+        stretch would reach the first sample is not left out (the
+        start-up is scored). The kinks are found by :func:`sihd.tuning.kinks.find_kinks`
         (a jump between the least-squares slopes fitted on each side of a
         sample, beyond 8 robust standard deviations, with the shape of a
         kink): it finds every switching edge of a square-wave-driven RC
@@ -496,15 +500,47 @@ def reference_free_options(options) -> DEOptions:
     return replace(REFERENCE_FREE_OPTIONS, **options)
 
 
+#: the weight of the i-th sample after a kink, of ``after``, is ``(i / (after + 1)) ** RECOVERY_POWER``
+RECOVERY_POWER = 3.0
+
+
 def _kink_weights(y, window: int, after: int):
-    """0/1 weights (n, r): 0 from ``window + after`` samples before each kink of ``y``
-    (:func:`sihd.tuning.kinks.find_kinks`) to ``after`` after it, or None when ``y`` has no kink."""
+    """Weights (n, r) of the criterion around the kinks of ``y`` (:func:`sihd.tuning.kinks.find_kinks`), or None.
+
+    Weight 0 from ``window + after`` samples before each kink to the kink
+    (the proxy's fits reach across it there), and over the ``after``
+    samples that follow it a weight rising from 0 to 1 as
+    ``(i / (after + 1)) ** 3`` (sample i after the kink): the estimator's
+    recovery is scored, lightly at first, so that its transient cannot hide
+    in the stretch left out. Where the kinks come closer together than
+    twice ``window + after + 1`` samples (a kink whose nearer neighbour is
+    that close), the few samples between two kinks are all recovery, and
+    scoring them would ask for an estimator that follows every edge at
+    once, noisy everywhere else: those ``after`` samples keep weight 0. Weight 1 elsewhere. A kink whose stretch would reach the
+    first sample (within the first ``window + after + 1`` samples) is not
+    left out: the start-up, which :func:`choose_start` and
+    :func:`lower_gain` judge by the criterion over every sample, would not
+    be scored at all (the fastest turn of a record that starts moving fast
+    can be taken for a kink there).
+    """
     Y = records(y, "y")
     marks = find_kinks(Y)
+    marks[: window + after + 1] = False
     if not marks.any():
         return None
     n = Y.shape[0]
     w = np.ones_like(Y)
-    for k, j in np.argwhere(marks):
-        w[max(0, int(k) - window - after): min(n, int(k) + after + 1), j] = 0.0
+    ramp = (np.arange(1, after + 1) / (after + 1)) ** RECOVERY_POWER
+    for j in range(Y.shape[1]):
+        ks = np.flatnonzero(marks[:, j])
+        for i, k in enumerate(ks):
+            k = int(k)
+            w[max(0, k - window - after): k + 1, j] = 0.0
+            # the spacing of the kinks about this one: the distance to the nearer neighbour (n: none)
+            gap = min(int(ks[i + 1]) - k if i + 1 < ks.size else n, k - int(ks[i - 1]) if i > 0 else n)
+            tail = w[k + 1: min(n, k + after + 1), j]
+            if gap > 2 * (window + after + 1):
+                tail[:] = np.minimum(tail, ramp[: tail.size])
+            else:
+                tail[:] = 0.0
     return w
