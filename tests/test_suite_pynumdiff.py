@@ -206,3 +206,23 @@ def test_out_refused_and_force(quick_run, tmp_path):
     suite.check_out(out, force=True)  # an earlier suite run's output may be replaced with force
     with pytest.raises(OutputExistsError):
         suite.check_out(out, force=False)
+
+
+def test_docs_page_names_the_smoothers_that_ran(quick_run):
+    from sihd.experiments.suite.config import METHODS, SMOOTHERS
+    from sihd.experiments.suite.text import _peers_sentence
+
+    _out, docs, res = quick_run
+    ran = [s for s in SMOOTHERS if any(m.startswith(s + "_") for m in res["config"]["methods"])]
+    assert _peers_sentence(res["config"]["methods"]) in docs.read_text(encoding="utf-8")
+    # the full list of methods: every smoother, both ways
+    full = _peers_sentence(METHODS)
+    assert all(f"`{s}`" in full for s in SMOOTHERS) and "(`*_tvgamma`) and with it (`*_truth`)" in full
+    assert "not run" not in full
+    # a subset: the ones run named, the others said not run, and only the way they were optimized
+    part = _peers_sentence(("zero", "savgoldiff_tvgamma", "splinediff_tvgamma"))
+    assert part.startswith("The peers: PyNumDiff's smoothers `savgoldiff` and `splinediff` (those `--methods` "
+                           "named: `rtsdiff`, `butterdiff`, `tvrdiff` not run)")
+    assert part.endswith("without the truth (`*_tvgamma`).")
+    assert _peers_sentence(("zero", "sihd_default")) == "No PyNumDiff smoother was run (`--methods`)."
+    assert ran  # the quick form runs some smoother: its page sentence was compared

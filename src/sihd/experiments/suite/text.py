@@ -15,7 +15,7 @@ import os
 import numpy as np
 
 from .._text import summary_report
-from .config import RATIOS
+from .config import RATIOS, SMOOTHERS
 
 __all__ = ["leaderboard_csv", "ratios_csv", "docs_markdown", "command_line", "report", "LEADERBOARD_COLUMNS",
            "RATIO_COLUMNS"]
@@ -89,6 +89,23 @@ def _timings(res) -> list[tuple[str, float, float, float, int]]:
     return [(m, *(float(np.median([t[i] for t in v])) for i in range(3)), len(v)) for m, v in by.items()]
 
 
+def _peers_sentence(methods) -> str:
+    """The offline track's peers as run: every smoother, or those ``--methods`` named, and how each was optimized."""
+    ways = [w for w in ("tvgamma", "truth") if any(f"{sm}_{w}" in methods for sm in SMOOTHERS)]
+    run = [sm for sm in SMOOTHERS if any(f"{sm}_{w}" in methods for w in ways)]
+    if not run:
+        return "No PyNumDiff smoother was run (`--methods`)."
+    if len(run) == len(SMOOTHERS):
+        names = "`rtsdiff`, `savgoldiff`, `butterdiff`, `splinediff` and `tvrdiff` (when cvxpy is installed)"
+    else:
+        left = ", ".join(f"`{sm}`" for sm in SMOOTHERS if sm not in run)
+        names = (", ".join(f"`{sm}`" for sm in run[:-1]) + (" and " if len(run) > 1 else "") + f"`{run[-1]}`"
+                 + f" (those `--methods` named: {left} not run)")
+    how = {"tvgamma": "without the truth (`*_tvgamma`)", "truth": "with it (`*_truth`)"}
+    return (f"The peers: PyNumDiff's smoothers {names}, each optimized by `pynumdiff.optimize.optimize` over its "
+            "own search space " + " and ".join(how[w] for w in ways) + ".")
+
+
 def docs_markdown(res: dict) -> str:
     """The docs page: protocol, the ratios over all records and per configuration, timings, versions."""
     cfg = res["config"]
@@ -128,9 +145,7 @@ def docs_markdown(res: dict) -> str:
          "`pynumdiff.optimize.optimize` over rtsdiff's search space (seeds -9, -7, ..., 9, 12, 16; bounds "
          "-10 to 20) without the truth (`kalman_tvgamma`) and with it (`kalman_truth`).",
          "- **Offline track.** `sihd_offline`: `sihd.compat.pynumdiff.sihd2(x, dt)` with its defaults "
-         "(zero-phase, no parameters). The peers: PyNumDiff's smoothers `rtsdiff`, `savgoldiff`, `butterdiff`, "
-         "`splinediff` and `tvrdiff` (when cvxpy is installed), each optimized by `pynumdiff.optimize.optimize` "
-         "over its own search space without the truth (`*_tvgamma`) and with it (`*_truth`). The best smoother "
+         "(zero-phase, no parameters). " + _peers_sentence(cfg["methods"]) + " The best smoother "
          "of a record is the one of least RMSE among those optimized the same way.",
          "- **PyNumDiff's optimizer without the truth.** PyNumDiff 0.3 takes the smoothness weight of its "
          "objective, tvgamma = exp(-5.1) bandlimit^-1.6 dt^-0.71 (van Breugel, Kutz and Brunton, 2020), "
