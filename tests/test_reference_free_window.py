@@ -202,63 +202,88 @@ def test_cli_tune_without_method_refuses_one_methods_parameters(tmp_path, capsys
     assert not (tmp_path / "a.toml").exists()
 
 
-def _zigzag(corners, n):
-    """A noiseless piecewise-linear record whose slope changes sign at each of ``corners`` (samples)."""
-    slope = np.ones(n)
-    for c in corners:
-        slope[c:] *= -1.0
-    return np.concatenate(([0.0], np.cumsum(slope[1:])))
+def _weights_for(monkeypatch, marks, n):
+    """``_kink_weights`` (window 10, after 5) of an n-sample record whose kinks are exactly ``marks`` (one list per
+    channel): the detector replaced, so that every boundary of the rule is placed where the test wants it."""
+    import sihd.tuning.reference_free as rf
+
+    found = np.zeros((n, len(marks)), dtype=bool)
+    for j, ks in enumerate(marks):
+        found[list(ks), j] = True
+    monkeypatch.setattr(rf, "find_kinks", lambda Y: found.copy())
+    return rf._kink_weights(np.zeros((n, len(marks))), 10, 5)
 
 
-def test_kink_weights_score_the_recovery_after_sparse_kinks():
+#: the weights of the 5 samples after a sparse kink: (i / 6) ** 3
+RAMP = np.array([1.0, 8.0, 27.0, 64.0, 125.0]) / 216.0
+
+
+def _same(actual, expected):
+    """Equal to within 4 ulps relative (the ramp's powers round differently from i**3 / 216), 0 and 1 exactly."""
+    np.testing.assert_allclose(actual, expected, rtol=4 * np.finfo(np.float64).eps, atol=0.0)
+
+
+def _expected(n, kinks, ramped):
+    w = np.ones(n)
+    for k in kinks:
+        w[k - 15: k + 1] = 0.0
+    for k in kinks:
+        w[k + 1: k + 6] = np.minimum(w[k + 1: k + 6], RAMP if k in ramped else 0.0)
+    return w
+
+
+def test_kink_weights_score_the_recovery_after_sparse_kinks(monkeypatch):
+    # kinks more than 2 * (10 + 5 + 1) = 32 samples apart: each recovery scored with the (i/6)^3 ramp
+    w = _weights_for(monkeypatch, [[100, 133, 300]], 400)
+    _same(w[:, 0], _expected(400, [100, 133, 300], {100, 133, 300}))
+    _same(w[101:106, 0], RAMP)
+    assert w[99, 0] == 0.0 and w[84, 0] == 1.0 and w[85, 0] == 0.0 and w[106, 0] == 1.0
+
+
+def test_kink_weights_leave_out_the_recovery_between_dense_kinks(monkeypatch):
+    # 32 samples apart (at most twice window + after + 1): the samples after both stay left out; the third kink,
+    # 167 samples on, keeps its ramp
+    w = _weights_for(monkeypatch, [[100, 132, 299]], 400)
+    _same(w[:, 0], _expected(400, [100, 132, 299], {299}))
+    # evenly 25 apart, as the square wave at 5 samples per time constant: all left out
+    ks = list(range(100, 300, 25))
+    w = _weights_for(monkeypatch, [ks], 400)
+    _same(w[:, 0], _expected(400, ks, set()))
+    # a lone kink in a record shorter than that spacing is still sparse
+    w = _weights_for(monkeypatch, [[20]], 30)
+    _same(w[:, 0], _expected(30, [20], {20}))
+
+
+def test_kink_weights_keep_the_start_up_scored(monkeypatch):
+    # a kink at sample 15 would leave out samples 0..15: it is not left out; one at 16 leaves out 1..16
+    w = _weights_for(monkeypatch, [[15, 200]], 300)
+    _same(w[:, 0], _expected(300, [200], {200}))
+    w = _weights_for(monkeypatch, [[16, 200]], 300)
+    _same(w[:, 0], _expected(300, [16, 200], {16, 200}))
+    assert w[0, 0] == 1.0 and w[1, 0] == 0.0
+    # only a kink of the start-up: no weights at all
+    assert _weights_for(monkeypatch, [[10]], 300) is None
+
+
+def test_kink_weights_per_channel(monkeypatch):
+    # each channel its own kinks and spacing: sparse in the first, dense in the second, none in the third
+    w = _weights_for(monkeypatch, [[100, 200], [100, 120], []], 300)
+    assert w.shape == (300, 3)
+    _same(w[:, 0], _expected(300, [100, 200], {100, 200}))
+    _same(w[:, 1], _expected(300, [100, 120], set()))
+    _same(w[:, 2], np.ones(300))
+
+
+def test_kink_weights_of_a_detected_zigzag():
+    # the detector itself on a noiseless zigzag: the weights follow its marks
     from sihd.tuning.kinks import find_kinks
-    from sihd.tuning.reference_free import RECOVERY_POWER, _kink_weights
+    from sihd.tuning.reference_free import _kink_weights
 
-    window, after, n = 10, 5, 600
-    y = _zigzag([200, 400], n)
+    n = 600
+    slope = np.ones(n)
+    for c in (200, 400):
+        slope[c:] *= -1.0
+    y = np.concatenate(([0.0], np.cumsum(slope[1:])))
     marks = np.flatnonzero(find_kinks(y))
     assert marks.size == 2 and np.all(np.abs(marks - [200, 400]) <= 1)
-    w = _kink_weights(y, window, after)[:, 0]
-    expect = np.ones(n)
-    ramp = (np.arange(1, after + 1) / (after + 1)) ** RECOVERY_POWER
-    for k in marks:
-        expect[k - window - after: k + 1] = 0.0
-        expect[k + 1: k + after + 1] = ramp
-    np.testing.assert_array_equal(w, expect)
-    assert 0.0 < ramp[0] < ramp[-1] < 1.0
-
-
-def test_kink_weights_leave_out_the_recovery_between_dense_kinks():
-    from sihd.tuning.kinks import find_kinks
-    from sihd.tuning.reference_free import _kink_weights
-
-    window, after, n = 10, 5, 400
-    corners = np.arange(100, 300, 25)  # 25 samples apart, under 2 * (window + after + 1) = 32
-    y = _zigzag(corners, n)
-    marks = np.flatnonzero(find_kinks(y))
-    assert marks.size == corners.size and np.all(np.abs(marks - corners) <= 1)
-    w = _kink_weights(y, window, after)[:, 0]
-    expect = np.ones(n)
-    for k in marks:
-        expect[k - window - after: k + after + 1] = 0.0
-    np.testing.assert_array_equal(w, expect)
-
-
-def test_kink_weights_keep_the_start_up_scored():
-    from sihd.tuning.kinks import find_kinks
-    from sihd.tuning.reference_free import _kink_weights
-
-    window, after, n = 10, 5, 300
-    seen = {True: 0, False: 0}
-    for first in (10, 11, 12, 14, 15, 16, 17, 18, 19, 20, 21):
-        y = _zigzag([first, 150], n)
-        marks = np.flatnonzero(find_kinks(y))
-        assert marks.size == 2 and abs(marks[0] - first) <= 1
-        w = _kink_weights(y, window, after)[:, 0]
-        # a kink whose stretch (window + after samples before it) would reach sample 0 is not left out
-        reaches = marks[0] - window - after <= 0
-        assert w[0] == 1.0
-        assert bool(w[marks[0]] == 1.0) is bool(reaches)
-        assert w[marks[1]] == 0.0 and w[marks[1] - window - after] == 0.0 and w[marks[1] - window - after - 1] == 1.0
-        seen[bool(reaches)] += 1
-    assert seen[True] >= 3 and seen[False] >= 3  # both cases compared
+    _same(_kink_weights(y, 10, 5)[:, 0], _expected(n, list(marks), set(marks)))

@@ -214,15 +214,26 @@ def test_docs_page_names_the_smoothers_that_ran(quick_run):
 
     _out, docs, res = quick_run
     ran = [s for s in SMOOTHERS if any(m.startswith(s + "_") for m in res["config"]["methods"])]
+    assert ran  # the quick form runs some smoother: its page's sentence is compared here
     assert _peers_sentence(res["config"]["methods"]) in docs.read_text(encoding="utf-8")
-    # the full list of methods: every smoother, both ways
+    # every method: every smoother, both ways, nothing said not run
     full = _peers_sentence(METHODS)
     assert all(f"`{s}`" in full for s in SMOOTHERS) and "(`*_tvgamma`) and with it (`*_truth`)" in full
-    assert "not run" not in full
-    # a subset: the ones run named, the others said not run, and only the way they were optimized
-    part = _peers_sentence(("zero", "savgoldiff_tvgamma", "splinediff_tvgamma"))
-    assert part.startswith("The peers: PyNumDiff's smoothers `savgoldiff` and `splinediff` (those `--methods` "
-                           "named: `rtsdiff`, `butterdiff`, `tvrdiff` not run)")
-    assert part.endswith("without the truth (`*_tvgamma`).")
+    assert "not run" not in full and "best smoother" in full
+    # a subset optimized one way: those run named with that way, the others said not run
+    assert _peers_sentence(("zero", "savgoldiff_tvgamma", "splinediff_tvgamma")) == (
+        "The peers: PyNumDiff's smoothers named by `--methods`, each optimized by `pynumdiff.optimize.optimize` "
+        "over its own search space: `savgoldiff` and `splinediff` without the truth (`*_tvgamma`). `rtsdiff`, "
+        "`butterdiff` and `tvrdiff` were not run. The best smoother of a record is the one of least RMSE among "
+        "those optimized the same way.")
+    # one smoother, with the truth only
+    one = _peers_sentence(("savgoldiff_truth",))
+    assert one.startswith("The peers: PyNumDiff's smoother named by `--methods`, optimized by ")
+    assert "`savgoldiff` with the truth (`*_truth`)." in one and "without" not in one
+    # each smoother with the ways it was run, tvrdiff with its condition
+    mixed = _peers_sentence(("savgoldiff_tvgamma", "butterdiff_truth", "tvrdiff_tvgamma", "tvrdiff_truth"))
+    assert ("`savgoldiff` without the truth (`*_tvgamma`); `butterdiff` with the truth (`*_truth`); `tvrdiff` "
+            "(when cvxpy is installed) without the truth (`*_tvgamma`) and with the truth (`*_truth`).") in mixed
+    assert "`rtsdiff` and `splinediff` were not run." in mixed
+    # none: no sentence about a best smoother
     assert _peers_sentence(("zero", "sihd_default")) == "No PyNumDiff smoother was run (`--methods`)."
-    assert ran  # the quick form runs some smoother: its page sentence was compared

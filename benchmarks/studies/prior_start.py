@@ -1,6 +1,6 @@
 """What the start-up costs the no-parameter default at fine sampling, and what a start with a prior would save.
 
-    python benchmarks/studies/prior_start.py [--seeds 0] [--cache DIR]
+    python benchmarks/studies/prior_start.py [--seeds 0-4] [--cache DIR]
 
 On PyNumDiff's problems at dt = 0.001 s (4000 samples) the default
 (``sihd.tuning.default.default_tuning(None, x, dt)``, what ``sihd
@@ -22,9 +22,15 @@ DIR as ``causal_suite.py`` caches it), for
   ``tau_q**2 / (tau_q**2 + var_q)`` (``var_q`` the variance of the fitted
   derivative for white noise of the record's level, ``tau_1`` the RMS of the
   criterion's proxy of dx/dt, ``tau_2`` a tenth of the RMS of its time
-  derivative, 0 above): a Bayesian start, as the Kalman filter's
-  ``P0 = 100 I`` is. The library has no such start: this run replaces the
-  fit of ``sihd._startup.start_fit`` for the purpose of the measurement.
+  derivative, 0 above): each derivative shrunk on its own (the correlation
+  of the fitted coefficients ignored), a diagonal form of what the Kalman
+  filter's prior ``P0 = 100 I`` does to its first estimates. The library has
+  no such start: this run replaces ``sihd._startup.start_fit`` for the
+  purpose of the measurement, for regularly sampled records without
+  missing samples (PyNumDiff's).
+
+Printed per record, then per configuration the geometric mean over the
+seeds.
 
 Needs ``pynumdiff``; the first run optimizes the Kalman filter of each record
 (some 20 s) unless DIR holds it.
@@ -81,12 +87,15 @@ def prior_fit(sigma: float, tau):
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--seeds", default="0", help="comma-separated seeds (default 0)")
+    ap.add_argument("--seeds", default="0", help="seeds, e.g. 0-4 or 0,3 (default 0)")
     ap.add_argument("--dt", type=float, default=0.001)
     ap.add_argument("--cache", default=os.path.join(os.path.expanduser("~"), ".cache", "sihd_causal_suite"),
                     help="directory of the cached Kalman results (shared with causal_suite.py)")
     args = ap.parse_args(argv)
-    seeds = [int(s) for s in args.seeds.split(",")]
+    seeds = []
+    for part in args.seeds.split(","):
+        a, _, b = part.partition("-")
+        seeds.extend(range(int(a), int(b or a) + 1))
     os.makedirs(args.cache, exist_ok=True)
     cfg = Config()
     dt = args.dt
@@ -94,6 +103,7 @@ def main(argv=None) -> int:
     print(f"{'problem':18s} {'sigma':>5s} {'seed':>4s} {'method':7s} {'default':>8s} {'after 100':>9s} "
           + " ".join(f"{'fit ' + str(k):>8s}" for k in LENGTHS) + " " + " ".join(f"{'prior ' + str(k):>9s}"
                                                                            for k in LENGTHS))
+    rows = {}
     for problem, sigma in CONFIGS:
         for seed in seeds:
             x, _xt, truth = peers.simulate(problem, dt, sigma, seed, cfg.duration)
@@ -119,6 +129,13 @@ def main(argv=None) -> int:
                 priors.append(experiment.score(truth, e)["rmse"] / kr)
             print(f"{problem:18s} {sigma:5g} {seed:4d} {method:7s} {rmse / kr:8.3f} {late / kr:9.3f} "
                   + " ".join(f"{v:8.3g}" for v in fits) + " " + " ".join(f"{v:9.3g}" for v in priors), flush=True)
+            rows.setdefault((problem, sigma), []).append([rmse / kr, late / kr, *fits, *priors])
+    print(f"\ngeometric mean over seeds {args.seeds}")
+    for (problem, sigma), v in rows.items():
+        g = np.exp(np.mean(np.log(np.asarray(v)), axis=0))
+        print(f"{problem:18s} {sigma:5g} {'':4s} {'':7s} {g[0]:8.3f} {g[1]:9.3f} "
+              + " ".join(f"{x:8.3g}" for x in g[2:2 + len(LENGTHS)]) + " "
+              + " ".join(f"{x:9.3g}" for x in g[2 + len(LENGTHS):]))
     return 0
 
 

@@ -242,7 +242,7 @@ def choose_start(method: str, params: dict, y, h: float, proxy, weights=None, *,
     proxy : ndarray, shape (n - window, r)
         The criterion's proxy (:func:`sihd.tuning.criteria.future_derivative_proxy`).
     weights : ndarray, shape (n, r), optional
-        0/1 weight of each sample (0: left out of the criterion).
+        Weight >= 0 of each sample (0: left out of the criterion).
     degree : int
         The proxy's polynomial degree.
     fit_samples : sequence of int
@@ -373,7 +373,7 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
         an RC circuit): the ``window + exclude_edges`` before it (whose
         proxy fits reach across it) and the kink; the ``exclude_edges``
         after it are scored with weights rising from 0 to 1, so that the
-        recovery counts, or left out too where the kinks are less than
+        recovery counts, or left out too where the kinks are at most
         ``2 * (window + exclude_edges + 1)`` samples apart; a kink whose
         stretch would reach the first sample is not left out (the
         start-up is scored). The kinks are found by :func:`sihd.tuning.kinks.find_kinks`
@@ -512,11 +512,12 @@ def _kink_weights(y, window: int, after: int):
     samples that follow it a weight rising from 0 to 1 as
     ``(i / (after + 1)) ** 3`` (sample i after the kink): the estimator's
     recovery is scored, lightly at first, so that its transient cannot hide
-    in the stretch left out. Where the kinks come closer together than
-    twice ``window + after + 1`` samples (a kink whose nearer neighbour is
-    that close), the few samples between two kinks are all recovery, and
-    scoring them would ask for an estimator that follows every edge at
-    once, noisy everywhere else: those ``after`` samples keep weight 0. Weight 1 elsewhere. A kink whose stretch would reach the
+    in the stretch left out. Where the kinks are at most twice
+    ``window + after + 1`` samples apart (a kink whose nearer neighbour
+    left out is that close), the few samples between two kinks are
+    all recovery, and scoring them would ask for an estimator that follows
+    every edge at once, noisy everywhere else: those ``after`` samples keep
+    weight 0. Weight 1 elsewhere. A kink whose stretch would reach the
     first sample (within the first ``window + after + 1`` samples) is not
     left out: the start-up, which :func:`choose_start` and
     :func:`lower_gain` judge by the criterion over every sample, would not
@@ -524,22 +525,24 @@ def _kink_weights(y, window: int, after: int):
     can be taken for a kink there).
     """
     Y = records(y, "y")
-    marks = find_kinks(Y)
-    marks[: window + after + 1] = False
-    if not marks.any():
+    found = find_kinks(Y)
+    start = window + after + 1  # a kink before this sample would leave out sample 0
+    if not found[start:].any():
         return None
     n = Y.shape[0]
-    w = np.ones_like(Y)
+    w = np.ones((n, Y.shape[1]))
     ramp = (np.arange(1, after + 1) / (after + 1)) ** RECOVERY_POWER
+    dense = 2 * (window + after + 1)
     for j in range(Y.shape[1]):
-        ks = np.flatnonzero(marks[:, j])
+        ks = np.flatnonzero(found[start:, j]) + start  # the kinks left out (those of the start-up are not)
         for i, k in enumerate(ks):
             k = int(k)
-            w[max(0, k - window - after): k + 1, j] = 0.0
-            # the spacing of the kinks about this one: the distance to the nearer neighbour (n: none)
-            gap = min(int(ks[i + 1]) - k if i + 1 < ks.size else n, k - int(ks[i - 1]) if i > 0 else n)
+            w[k - window - after: k + 1, j] = 0.0
+            # the distance to the nearer neighbouring kink left out (none: no limit)
+            gap = min(int(ks[i + 1]) - k if i + 1 < ks.size else math.inf,
+                      k - int(ks[i - 1]) if i > 0 else math.inf)
             tail = w[k + 1: min(n, k + after + 1), j]
-            if gap > 2 * (window + after + 1):
+            if gap > dense:
                 tail[:] = np.minimum(tail, ramp[: tail.size])
             else:
                 tail[:] = 0.0

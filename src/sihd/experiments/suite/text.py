@@ -89,21 +89,39 @@ def _timings(res) -> list[tuple[str, float, float, float, int]]:
     return [(m, *(float(np.median([t[i] for t in v])) for i in range(3)), len(v)) for m, v in by.items()]
 
 
+def _join(items) -> str:
+    """``a``, ``a and b``, ``a, b and c``."""
+    items = list(items)
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
 def _peers_sentence(methods) -> str:
-    """The offline track's peers as run: every smoother, or those ``--methods`` named, and how each was optimized."""
-    ways = [w for w in ("tvgamma", "truth") if any(f"{sm}_{w}" in methods for sm in SMOOTHERS)]
-    run = [sm for sm in SMOOTHERS if any(f"{sm}_{w}" in methods for w in ways)]
+    """The offline track's peers as run: every smoother or those ``--methods`` named, each with how it was optimized."""
+    how = {"tvgamma": "without the truth (`*_tvgamma`)", "truth": "with the truth (`*_truth`)"}
+    ways = {sm: [w for w in how if f"{sm}_{w}" in methods] for sm in SMOOTHERS}
+    run = [sm for sm in SMOOTHERS if ways[sm]]
     if not run:
         return "No PyNumDiff smoother was run (`--methods`)."
-    if len(run) == len(SMOOTHERS):
-        names = "`rtsdiff`, `savgoldiff`, `butterdiff`, `splinediff` and `tvrdiff` (when cvxpy is installed)"
-    else:
-        left = ", ".join(f"`{sm}`" for sm in SMOOTHERS if sm not in run)
-        names = (", ".join(f"`{sm}`" for sm in run[:-1]) + (" and " if len(run) > 1 else "") + f"`{run[-1]}`"
-                 + f" (those `--methods` named: {left} not run)")
-    how = {"tvgamma": "without the truth (`*_tvgamma`)", "truth": "with it (`*_truth`)"}
-    return (f"The peers: PyNumDiff's smoothers {names}, each optimized by `pynumdiff.optimize.optimize` over its "
-            "own search space " + " and ".join(how[w] for w in ways) + ".")
+    if len(run) == len(SMOOTHERS) and all(len(ways[sm]) == len(how) for sm in run):
+        return ("The peers: PyNumDiff's smoothers `rtsdiff`, `savgoldiff`, `butterdiff`, `splinediff` and "
+                "`tvrdiff` (when cvxpy is installed), each optimized by `pynumdiff.optimize.optimize` over its own "
+                "search space without the truth (`*_tvgamma`) and with it (`*_truth`). The best smoother of a "
+                "record is the one of least RMSE among those optimized the same way.")
+    # the smoothers grouped by the ways they were optimized, in the order of SMOOTHERS
+    groups = {}
+    for sm in run:
+        groups.setdefault(tuple(ways[sm]), []).append(sm)
+    parts = []
+    for w, sms in groups.items():
+        names = _join([f"`{sm}`" + (" (when cvxpy is installed)" if sm == "tvrdiff" else "") for sm in sms])
+        parts.append(f"{names} {' and '.join(how[x] for x in w)}")
+    left = [f"`{sm}`" for sm in SMOOTHERS if sm not in run]
+    one = len(run) == 1
+    return (f"The peers: PyNumDiff's {'smoother' if one else 'smoothers'} named by `--methods`, "
+            f"{'' if one else 'each '}optimized by `pynumdiff.optimize.optimize` over its own search space: "
+            + "; ".join(parts) + "."
+            + (f" {_join(left)} {'was' if len(left) == 1 else 'were'} not run." if left else "")
+            + " The best smoother of a record is the one of least RMSE among those optimized the same way.")
 
 
 def docs_markdown(res: dict) -> str:
@@ -145,8 +163,7 @@ def docs_markdown(res: dict) -> str:
          "`pynumdiff.optimize.optimize` over rtsdiff's search space (seeds -9, -7, ..., 9, 12, 16; bounds "
          "-10 to 20) without the truth (`kalman_tvgamma`) and with it (`kalman_truth`).",
          "- **Offline track.** `sihd_offline`: `sihd.compat.pynumdiff.sihd2(x, dt)` with its defaults "
-         "(zero-phase, no parameters). " + _peers_sentence(cfg["methods"]) + " The best smoother "
-         "of a record is the one of least RMSE among those optimized the same way.",
+         "(zero-phase, no parameters). " + _peers_sentence(cfg["methods"]),
          "- **PyNumDiff's optimizer without the truth.** PyNumDiff 0.3 takes the smoothness weight of its "
          "objective, tvgamma = exp(-5.1) bandlimit^-1.6 dt^-0.71 (van Breugel, Kutz and Brunton, 2020), "
          "from a bandlimit in Hz (`optimize(..., bandlimit=f)`). The suite reads it from the noisy record "
