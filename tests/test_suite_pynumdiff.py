@@ -55,6 +55,7 @@ def test_outputs_and_columns(quick_run):
     assert res["command"].startswith("sihd bench --suite pynumdiff --quick")
     page = docs.read_text(encoding="utf-8")
     assert page.startswith("# PyNumDiff suite") and res["command"] in page
+    assert page.splitlines()[0] == "# PyNumDiff suite: dt 0.01 s, sigma 0.1, seed 0"  # the grid of the quick form
     assert not any(r.get("error") for r in res["rows"]), [r["error"] for r in res["rows"] if r.get("error")]
 
 
