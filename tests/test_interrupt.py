@@ -384,3 +384,74 @@ def test_reproduce_outputs_interrupted_between_the_renames(tmp_path, monkeypatch
     assert (out / "table.md").read_text() != "previous run\n"  # the swap completed: the new run, whole
     again = tmp_path / "again"
     assert sorted(os.listdir(out)) == sorted(os.path.relpath(p, again) for p in rp.write_outputs(tiny_result, again))
+
+
+# ------------------------------------------------------------------ an interrupt Python swallows
+class _InterruptInFinalizer:
+    """Raises SIGINT in its own finalizer: Python runs the handler there, and prints and ignores its exception."""
+
+    def __del__(self):
+        os.kill(os.getpid(), signal.SIGINT)
+        for _ in range(10_000):  # the handler runs at one of these bytecodes, inside the finalizer
+            pass
+
+
+@pytest.fixture
+def default_sigint():
+    """Python's own SIGINT handler for the test (a test runner may have set another), put back after it."""
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, before)
+
+
+def test_an_interrupt_swallowed_in_a_finalizer_still_stops_the_write(tmp_path, default_sigint, capsys):
+    from sihd.io import atomic_write_text, interrupts_recorded, output_directory
+
+    target = tmp_path / "a.txt"
+    with interrupts_recorded() as seen:
+        _InterruptInFinalizer()  # collected at once: its KeyboardInterrupt is lost, but recorded
+        assert seen == [signal.SIGINT]
+        with pytest.raises(KeyboardInterrupt):
+            atomic_write_text(target, "x")
+        with pytest.raises(KeyboardInterrupt):
+            with output_directory(tmp_path / "out", not_previous_run=lambda p: "", command="test") as d:
+                (tmp_path / d / "f.txt").write_text("y")
+    assert os.listdir(tmp_path) == []  # neither output, nor a temporary file or directory
+    assert "KeyboardInterrupt" not in capsys.readouterr().err  # not reported as an ignored exception
+    # outside the block the record is gone, and the same write succeeds
+    atomic_write_text(target, "x")
+    assert target.read_text() == "x"
+
+
+def test_without_the_block_the_finalizers_interrupt_is_only_reported(tmp_path, default_sigint):
+    # what Python does on its own: the exception is printed and ignored, and the write goes on (the block above
+    # is what makes the interrupt count)
+    from sihd.io import atomic_write_text
+
+    seen = []
+    before = sys.unraisablehook
+    sys.unraisablehook = lambda u: seen.append(u.exc_type)
+    try:
+        _InterruptInFinalizer()
+    finally:
+        sys.unraisablehook = before
+    assert seen == [KeyboardInterrupt]
+    atomic_write_text(tmp_path / "a.txt", "x")
+    assert (tmp_path / "a.txt").read_text() == "x"
+
+
+def test_cli_exits_130_when_the_interrupt_was_swallowed(tmp_path, default_sigint, capsys, monkeypatch):
+    # the interrupt lost in a finalizer after the last output: the command still says it was interrupted
+    import sihd.cli.differentiate as cmd
+    from sihd import cli
+
+    def run(args):
+        _InterruptInFinalizer()
+        return 0
+
+    monkeypatch.setattr(cmd, "run", run)
+    src = tmp_path / "in.csv"
+    src.write_text("y\n1\n2\n3\n")
+    assert cli.main(["differentiate", str(src), "-c", "y", "--h", "0.1", "--raw", "-o", str(tmp_path / "o.csv")]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted" in err and "Traceback" not in err, err

@@ -20,6 +20,7 @@ from typing import Iterable
 
 from .. import __version__
 from ..errors import InputError, OutputExistsError
+from ..io import interrupts_recorded
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
@@ -95,7 +96,11 @@ def main(argv=None) -> int:
 def _run(args) -> int:
     """Run the parsed sub-command; its failures become one line on stderr and an exit code."""
     try:
-        return int(_module(args.command).run(args) or 0)
+        with interrupts_recorded() as seen:
+            code = int(_module(args.command).run(args) or 0)
+            if seen:  # an interrupt that Python swallowed (in a finalizer) after the last output was put in place
+                raise KeyboardInterrupt
+        return code
     except (InputError, OutputExistsError) as exc:
         print(f"sihd {args.command}: error: {exc}", file=sys.stderr)
         return 2

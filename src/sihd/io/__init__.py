@@ -46,13 +46,14 @@ Modules
 The code is in private modules by topic, and every public name is imported
 here: :mod:`._readers` (:func:`read_table`, :func:`check_vectors`),
 :mod:`._writer` (:func:`write_table`, its CSV blocks formatted on several
-cores), :mod:`._atomic` (atomic writes and :func:`interrupts_deferred`),
+cores), :mod:`._atomic` (atomic writes, :func:`interrupts_deferred` and :func:`interrupts_recorded`),
 :mod:`._json` (the JSON rule), :mod:`._outdir` (the output-directory policy),
 :mod:`._sampling` (:func:`sampling_steps`) and :mod:`._formats` (formats by
 file name, pyarrow imported on first use).
 """
 
-from ._atomic import atomic_open, atomic_write_bytes, atomic_write_text, check_new_file, interrupts_deferred
+from ._atomic import (atomic_open, atomic_write_bytes, atomic_write_text, check_new_file, interrupts_deferred,
+                      interrupts_recorded)
 from ._formats import check_writable_format, table_format
 from ._json import json_ready, json_text, write_json
 from ._outdir import check_docs_page, check_output_directory, files_of_a_run, output_directory
@@ -75,6 +76,7 @@ __all__ = [
     "atomic_write_text",
     "table_format",
     "interrupts_deferred",
+    "interrupts_recorded",
     "json_ready",
     "json_text",
     "write_json",

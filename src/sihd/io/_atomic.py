@@ -24,7 +24,61 @@ from typing import Iterator
 from ..errors import InputError, OutputExistsError
 from ._formats import _STDIO
 
-__all__ = ["interrupts_deferred", "atomic_open", "atomic_write_bytes", "atomic_write_text", "check_new_file"]
+__all__ = ["interrupts_deferred", "interrupts_recorded", "atomic_open", "atomic_write_bytes", "atomic_write_text",
+           "check_new_file"]
+
+#: the SIGINTs received inside :func:`interrupts_recorded` (the handler only appends to it)
+_RECORDED: list = []
+
+
+def _record_interrupt(signum, frame):
+    _RECORDED.append(signum)
+    raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def interrupts_recorded() -> Iterator[list]:
+    """Remember every SIGINT of the block, so that an interrupt Python swallowed still stops the output.
+
+    Inside the block SIGINT raises ``KeyboardInterrupt`` as Python's default
+    handler does, and is also appended to the list the block receives.
+    Python prints and ignores an exception raised inside a finalizer or a
+    weakref callback (the import machinery runs one), so an interrupt that
+    arrives there would be lost and the run would go on to write its output.
+    Within the block such an interrupt is not reported as an unraisable
+    exception, and the commit steps of :func:`atomic_open` and
+    :func:`sihd.io.output_directory` find it recorded and raise
+    ``KeyboardInterrupt`` instead of putting the output in place. It applies
+    in the main thread while SIGINT has Python's default handler; elsewhere
+    the block runs as is (the list stays empty).
+    """
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+        yield []
+        return
+    saved = _RECORDED[:]
+    _RECORDED.clear()
+    previous_hook = sys.unraisablehook
+
+    def hook(unraisable):
+        if not (unraisable.exc_type is KeyboardInterrupt and _RECORDED):
+            previous_hook(unraisable)
+
+    signal.signal(signal.SIGINT, _record_interrupt)
+    sys.unraisablehook = hook
+    try:
+        yield _RECORDED
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        sys.unraisablehook = previous_hook
+        _RECORDED[:] = saved
+
+
+def raise_if_interrupted() -> None:
+    """Raise ``KeyboardInterrupt`` if :func:`interrupts_recorded` saw a SIGINT (a commit step calls it first)."""
+    if _RECORDED:
+        raise KeyboardInterrupt
+
 
 @contextlib.contextmanager
 def interrupts_deferred() -> Iterator[None]:
@@ -110,6 +164,7 @@ def atomic_open(path, mode: str = "w", *, force: bool = False, encoding: str | N
         except OSError:  # pragma: no cover - best effort
             pass
         with interrupts_deferred():  # the output is in place exactly when ``done`` says so
+            raise_if_interrupted()
             if force:
                 os.replace(tmp, path)
             else:

@@ -17,7 +17,7 @@ import tempfile
 from typing import Callable, Iterator
 
 from ..errors import InputError, OutputExistsError
-from ._atomic import _fsync_dir, check_new_file, interrupts_deferred
+from ._atomic import _fsync_dir, check_new_file, interrupts_deferred, raise_if_interrupted
 
 __all__ = ["check_docs_page", "check_output_directory", "files_of_a_run", "output_directory"]
 
@@ -152,6 +152,7 @@ def output_directory(out, force: bool = False, *, not_previous_run: Callable[[st
                 with open(os.path.join(dirpath, name), "rb") as fh:
                     os.fsync(fh.fileno())
         with interrupts_deferred():  # the swap of directories is not cut in the middle
+            raise_if_interrupted()
             if os.path.lexists(out_abs):  # still what it was when checked (it may have appeared meanwhile)
                 check_output_directory(out_abs, force, not_previous_run=not_previous_run, command=command,
                                        option=option)
