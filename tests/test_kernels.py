@@ -595,9 +595,10 @@ def test_population_slices_on_threads_equal_one_serial_call(monkeypatch):
 
 
 @pytest.mark.skipif(not hasattr(os, "fork"), reason="no fork() on this platform")
-def test_population_threads_work_in_a_forked_child():
+def test_population_threads_work_in_a_forked_child(monkeypatch):
     """A child of fork() inherits the pool object without its threads: it gets a pool of its own, and the
     same scores, instead of waiting for threads that do not exist."""
+    monkeypatch.setattr(K, "thread_count", lambda: 3)  # a pool on any machine, one core included
     cls = sihd.methods.get_method("sihd2")
     n = 3000
     y = np.sin(np.arange(n) * 7e-3)[:, None]
@@ -606,6 +607,7 @@ def test_population_threads_work_in_a_forked_child():
     P = cls.kernel_rows({"alpha": rng.uniform(0.55, 0.99, 64), "mu": 10.0 ** rng.uniform(-1, 1, 64)}, 64)
     assert P.shape[0] * n >= K._PARALLEL_MIN_WORK
     parent = K.sse_population(cls.kernel, P, cls.kernel_sizes({}), y, ref, 1e-3, 0)
+    assert "population" in K._POOLS  # the parent ran on its pool: the child inherits the pool object
     read, write = os.pipe()
     pid = os.fork()
     if pid == 0:  # the child: at most 60 s, then its result through the pipe

@@ -185,7 +185,9 @@ def test_cascade_diagonal_is_the_kernel_at_lag_zero():
     # GCV's diagonal for a cascade: the weight of y(k) in its own smoothed sample, read from an impulse
     z = np.zeros(4001)
     z[2000] = 1.0
-    for th1, th2 in so.flat_family(3, [0.3, 0.8], passes=2):
+    pairs = so.flat_family(3, [0.3, 0.8], passes=2)
+    assert len(pairs) == 2  # both bandwidths compared
+    for th1, th2 in pairs:
         x = so.estimate(so.estimate(z, 1.0, "linear_observer", theta1=th1, theta2=th2).x1, 1.0, "linear_observer",
                         theta1=th1, theta2=th2).x1
         assert so._diagonal(th1, th2, 2) == pytest.approx(float(x[2000]), rel=1e-9)

@@ -32,6 +32,7 @@ import tomllib
 from typing import Mapping
 
 from ._validation import Choice, Range, Vector
+from .base import INITS
 from .errors import InputError
 from .io import atomic_write_text
 from .methods import REGISTRY, get_method
@@ -41,7 +42,6 @@ __all__ = ["load_params", "loads_params", "dump_params", "dumps_params", "valida
 _BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
 #: keys of [params] that set how the stream starts (keyword arguments of every method's class)
 START_KEYS = ("init", "init_samples")
-_INITS = ("first", "fit")
 
 
 def loads_params(text: str, *, source: str = "<string>") -> tuple[str | None, dict]:
@@ -84,8 +84,8 @@ def _value(where: str, v, name: str):
     """A parameter value of a file: a number, a list of numbers, or a word (e.g. ``gate = "E1"``),
     each only for a parameter that takes it in some method."""
     if name == "init":
-        if not isinstance(v, str) or v not in _INITS:
-            raise InputError(f"{where} must be one of {list(_INITS)}")
+        if not isinstance(v, str) or v not in INITS:
+            raise InputError(f"{where} must be one of {list(INITS)}")
         return v
     if name == "init_samples":
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:

@@ -67,7 +67,7 @@ from .._validation import POSITIVE, Range, as_signal, check_int, check_real
 from .objectives import SSEObjective
 
 __all__ = [
-    "proxy_weights", "future_derivative_proxy", "noise_std", "ReferenceFreeObjective",
+    "proxy_weights", "future_derivative_proxy", "noise_std", "proxy_noise_variance", "ReferenceFreeObjective",
     "reference_free_objective", "estimated_sse", "WINDOW_DEFAULT", "DEGREE_DEFAULT",
 ]
 
@@ -198,6 +198,19 @@ def noise_std(y, window: int = WINDOW_DEFAULT, degree: int = DEGREE_DEFAULT) -> 
     return math.sqrt(rss / dof)
 
 
+def proxy_noise_variance(y, h: float, window: int = WINDOW_DEFAULT, degree: int = DEGREE_DEFAULT) -> float:
+    r"""The variance of the proxy's noise, :math:`\sigma^2 \lVert w \rVert^2 / h^2`, in (unit of y / s)^2.
+
+    The proxy (:func:`future_derivative_proxy`) is the FIR filter ``w``
+    (:func:`proxy_weights`) of the samples over ``h``; white noise of
+    standard deviation :math:`\sigma` (:func:`noise_std`) gives it this
+    variance, the candidate-independent part of the reference-free score.
+    """
+    w = proxy_weights(window, degree)
+    s = noise_std(y, window, degree)
+    return float(s * s * np.dot(w, w) / (h * h))
+
+
 class ReferenceFreeObjective:
     """The reference-free criterion as an objective for :func:`sihd.tuning.tune`.
 
@@ -270,9 +283,7 @@ class ReferenceFreeObjective:
 
     def proxy_noise_variance(self) -> float:
         """Estimate of ``E[w**2]``, the candidate-independent part of the score ((unit/s)^2)."""
-        w = proxy_weights(self.window, self.degree)
-        s = noise_std(self.y, self.window, self.degree)
-        return float(s * s * np.dot(w, w) / (self.h * self.h))
+        return proxy_noise_variance(self.y, self.h, self.window, self.degree)
 
 
 def reference_free_objective(method: str, y, h: float, *, space=None, fixed: dict | None = None,

@@ -41,8 +41,8 @@ from .kinks import find_kinks
 from .objectives import SSEObjective, records
 from .options import DEOptions, as_options
 
-__all__ = ["choose_window", "choose_start", "lower_gain", "tune_reference_free", "REFERENCE_FREE_METHODS", "REFERENCE_FREE_OPTIONS",
-           "WINDOW_MAX", "START_FIT_SAMPLES", "reference_free_options"]
+__all__ = ["choose_window", "choose_start", "lower_gain", "tune_reference_free", "REFERENCE_FREE_METHODS",
+           "REFERENCE_FREE_OPTIONS", "WINDOW_MAX", "START_FIT_SAMPLES", "reference_free_options"]
 
 #: the methods :func:`tune_reference_free` tries when ``method`` is None, in this order
 REFERENCE_FREE_METHODS = ("sihd2", "sihd3", "sihd4")
@@ -183,9 +183,7 @@ def _whole_record_criterion(method, y, h, proxy, weights, degree):
                          "the criterion's proxy of y (sihd.tuning.criteria.future_derivative_proxy)")
     w = np.ones_like(d) if weights is None else records(weights, "weights")[:m]
     wsum = float(np.sum(w))
-    w_px = criteria.proxy_weights(window, degree)
-    sigma = criteria.noise_std(Y, window, degree)
-    s2 = sigma * sigma * float(np.dot(w_px, w_px)) / (h * h)  # the proxy's noise variance, (unit of y / s)^2
+    s2 = criteria.proxy_noise_variance(Y, h, window, degree)
     cls = get_method(method)
 
     def run(kwargs):
@@ -434,7 +432,6 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
     if space is not None and len(names) > 1:
         raise ValueError("space= is one method's search space: give method= with it")
     results = []
-    proxies, yy_best = {}, {}
     weights = None
     if exclude_edges is not None:
         exclude_edges = check_int("exclude_edges", exclude_edges, 0)
@@ -442,8 +439,7 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
     for m in names:
         obj = criteria.reference_free_objective(m, y, h, window=window, degree=degree, start=start, fixed=fixed,
                                                 space=space)
-        proxy, yy = obj.proxy, obj.y
-        proxies[m], yy_best[m] = proxy, yy
+        proxy, yy = obj.proxy, obj.y  # the same for every method (one record, one window)
         if weights is not None:
             # the same criterion (the SSE against the proxy), with the samples around kinks left out
             inner = SSEObjective(m, obj.y[: obj.proxy.shape[0]], h, obj.proxy, obj.start, space=obj.space,
@@ -460,8 +456,7 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
         results.append(res)
     best = min(results, key=lambda r: r.score)
     if startup and "mu" in best.params:
-        best.params, best.score = lower_gain(best.method, best.params, yy_best[best.method], h,
-                                             proxies[best.method], weights, degree=degree)
+        best.params, best.score = lower_gain(best.method, best.params, yy, h, proxy, weights, degree=degree)
     best.window = int(window)
     best.start = int(obj.start)
     best.excluded, best.excluded_fraction = excluded, excluded / scored

@@ -91,7 +91,8 @@ def _sihd2_truth_start(x, dt, truth):
     for begin in (n // 20, n // 10):
         after = dict(tune("sihd2", x, dt, reference=truth, start=begin).params)
         cands.append(after)
-        cands += [{**after, "init": "fit", "init_samples": k} for k in START_FIT_SAMPLES if k <= max(3, n // 10)]
+        cands += [{**after, "init": "fit", "init_samples": k} for k in START_FIT_SAMPLES
+                  if k <= max(min(START_FIT_SAMPLES), n // 10)]  # the lengths choose_start runs
     best, best_sse = None, math.inf
     for p in cands:
         est = make("sihd2", dt, **p).process(x).x2
