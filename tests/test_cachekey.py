@@ -195,7 +195,8 @@ def test_every_compiled_function_of_the_loops_has_a_name_of_its_own_scheme():
     and a loop loaded from the disk cache carries the symbols of the process that compiled it.
     Two schemes' helpers of the same name could then share a symbol when their loops, compiled in
     different processes, are loaded into one (a loop of SIHD-1 calling SIHD-2's helper). So every
-    function the loops call (not inline) carries the kernel's code, name and key in its name."""
+    function the loops call (not inline), the scheme's step and prediction included, carries the
+    kernel's code, name and key in its name."""
     from numba.core.registry import CPUDispatcher
 
     from sihd.kernels import loops
@@ -205,9 +206,12 @@ def test_every_compiled_function_of_the_loops_has_a_name_of_its_own_scheme():
         code = kern.code
         ns = loops.make_kernels(kern)
         g = ns.run.py_func.__globals__
-        called = [v for v in g.values() if isinstance(v, CPUDispatcher) and not v.targetoptions.get("inline")
-                  and v.py_func.__globals__ is g]
+        # the helpers made for this kernel: those of the loops' own namespace, the step and the prediction
+        # (their globals are the scheme's) and the interleaved loop (its namespace inlines the step)
+        called = [v for k, v in g.items() if isinstance(v, CPUDispatcher) and not v.targetoptions.get("inline")
+                  and (v.py_func.__globals__ is g or k in ("STEP", "PREDICT", "_run_four"))]
         assert {d.py_func.__name__ for d in called} >= {"_run_one", "_run_four", "_score_sse"}
+        assert len(called) == len({id(d) for d in called}) >= 6, [d.py_func.__qualname__ for d in called]
         for d in called + [ns.run, ns.population_sse]:
             name = d.py_func.__qualname__
             assert name.endswith(f"_k{code}_{kern.name}_{kern.key:014x}"), name

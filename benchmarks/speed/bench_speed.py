@@ -511,6 +511,9 @@ def part_cold(args):
                      [sys.executable, "-m", "sihd.cli", "differentiate", csv, "--column", "y", "--time-column", "t",
                       "--method", "sihd2", "--param", "alpha=0.76", "--param", "mu=0.74", "--param", "theta1=0.98",
                       "--param", "theta2=0.37", "-o", out, "--quiet"]))
+        runs.append(("first no-parameter `sihd differentiate` of a 10^4-row CSV (tuned on the data)",
+                     [sys.executable, "-m", "sihd.cli", "differentiate", csv, "--column", "y", "--time-column", "t",
+                      "-o", out, "--quiet"]))
         (_, yard_cmd), runs = runs[0], runs[1:]
         yard = [[], []]
         for label, cmd in runs:
@@ -629,7 +632,11 @@ def markdown(args, step_rows, process, cold_rows) -> str:
                 for label, cold, warm, y0, y1 in cold_rows]
         out += ["", "A stream of `step()` calls compiles no loop. The first `process()` of a scheme compiles "
                 "its loop once per machine (kept in numba's cache); while it compiles, the command line prints "
-                "one line on stderr and the library logs it at INFO level (logger `sihd.kernels`).", ""]
+                "one line on stderr and the library logs it at INFO level (logger `sihd.kernels`). Without "
+                "parameters, `sihd differentiate` tunes SIHD-2, SIHD-3 and SIHD-4 on the data and keeps the "
+                "best ([tools.md](tools.md)): the first time, it compiles the running and the scoring loops of "
+                "all three, which is most of its first call; the tuning itself is the time of the call with "
+                "the cache filled.", ""]
     out += ["## Other speed measurements", "",
             "Each of these scripts prints its own figures, as ratios to a yardstick of the same run "
             "where there is one (every script takes `--help`):", "",

@@ -12,13 +12,17 @@ scheme at every sample would run three to four times slower, and a loop that
 inlined every scheme's step and kept one would take minutes to compile.
 numba caches each specialisation on disk.
 
-Compilation time is what the structure below is for: the step is inlined
-(numba IR) into the function that handles one sample, ``_sample``, and that
-into the per-channel loop; the loops over channels and records call those
-compiled helpers instead of inlining them again, since each inlined copy of
-an eight-state step costs seconds to compile. The four-channel interleaved
-loop is made only for the two-state schemes, whose recursions are latency
-bound; an n-state step has independent arithmetic of its own to overlap.
+Compilation time is what the structure below is for. The step and the
+prediction are compiled once per scheme, as functions of their own, and the
+loops of one channel (running, scoring, the sensitivity) call them: LLVM
+inlines each into its caller, where inlining them in numba's IR would compile
+them again in every loop. The function that handles one sample, ``_sample``, is inlined
+(numba IR) into the per-channel loop; the loops over channels and records
+call those compiled helpers instead of inlining them again. The four-channel
+interleaved loop inlines its four steps in numba's IR, so that they are
+scheduled together; it is made only for the two-state schemes, whose
+recursions are latency bound (an n-state step has independent arithmetic of
+its own to overlap).
 
 State layout: ``state`` is (m, W), one row per channel; a loop carries it in
 registers as a tuple of W floats (the schemes of the paper: (x1, x2)).
@@ -417,23 +421,38 @@ def make_kernels(spec):
         absolute change.
     """
     code = spec.code
-    g = dict(globals())
-    g.update(STEP=spec.step, PREDICT=spec.predict, CONSTS=spec.consts, CODE=code, PRIOR=spec.prior,
-             MOVE=spec.move if spec.move is not None else _no_move)
-    exec(compile(_state_source(spec.width, spec.nout, spec.nconst), f"<sihd.kernels.loops state of {spec.width}>",
-                 "exec"), g)
-    for name in ("_as_tuple", "_load", "_save", "_emit", "_finite_state", "_start"):
-        g[name] = nb.njit(**_INLINE)(g[name])
-    for f in _INLINED:
-        g[f.__name__] = nb.njit(**_INLINE)(types.FunctionType(f.__code__, g, f.__name__))
-    for f in _CALLED_HELPERS:
+
+    def own(f, g, name=None):
+        """``f`` compiled with the globals ``g`` under a name of its own, called (not inlined)."""
         fn = types.FunctionType(f.__code__, g, f.__name__)
+        fn.__module__ = f.__module__ or __name__  # a step made from generated source has none
         # numba names a compiled function's symbol after its qualified name and a per-process
         # counter; a loop loaded from the disk cache carries the symbols of the process that
         # compiled it, so without the kernel and its key in the name a helper of another scheme
         # compiled here could get the same symbol and be the one a cached loop calls
-        fn.__qualname__ = f"{f.__name__}_k{code}_{spec.name}_{spec.key:014x}"
-        g[f.__name__] = nb.njit(**_CALLED)(fn)
+        fn.__qualname__ = f"{name or f.__name__}_k{code}_{spec.name}_{spec.key:014x}"
+        return nb.njit(**_CALLED)(fn)
+
+    def namespace(step, predict):
+        g = dict(globals())
+        g.update(STEP=step, PREDICT=predict, CONSTS=spec.consts, CODE=code, PRIOR=spec.prior,
+                 MOVE=spec.move if spec.move is not None else _no_move)
+        exec(compile(_state_source(spec.width, spec.nout, spec.nconst),
+                     f"<sihd.kernels.loops state of {spec.width}>", "exec"), g)
+        for name in ("_as_tuple", "_load", "_save", "_emit", "_finite_state", "_start"):
+            g[name] = nb.njit(**_INLINE)(g[name])
+        for f in _INLINED:
+            g[f.__name__] = nb.njit(**_INLINE)(types.FunctionType(f.__code__, g, f.__name__))
+        return g
+
+    # One compiled step for the loops of one channel: they call it and LLVM inlines it into each,
+    # where inlining it in numba's IR would compile it once per loop. The interleaved loop of
+    # four channels inlines it in numba's IR: its four copies are then scheduled together.
+    g = namespace(own(spec.step.py_func, spec.step.py_func.__globals__, "step"),
+                  own(spec.predict.py_func, spec.predict.py_func.__globals__, "predict"))
+    g4 = namespace(spec.step, spec.predict)
+    for f in _CALLED_HELPERS:
+        g[f.__name__] = own(f, g4 if f is _run_four else g)
     loops = {}
     for f in _LOOPS:
         if f is run_grouped and spec.width > 2:

@@ -67,6 +67,22 @@ def _proxy_noise_gain(window: int, degree: int) -> np.ndarray:
     return criteria.proxy_weights(window, degree)
 
 
+def _convolve_valid(a, b):
+    """The convolution of ``a`` (n,) with ``b`` (k,), k <= n, where they overlap fully, (n - k + 1,).
+
+    Computed as ``scipy.signal.fftconvolve(a, b, mode="valid")`` computes it
+    (the product of real FFTs of the next fast length), with :mod:`scipy.fft`
+    alone: importing :mod:`scipy.signal` takes about a second.
+    """
+    from scipy import fft
+
+    n, k = a.shape[0], b.shape[0]
+    full = n + k - 1
+    size = fft.next_fast_len(full, True)
+    out = fft.irfftn(fft.rfftn(a, [size], axes=[0]) * fft.rfftn(b, [size], axes=[0]), [size], axes=[0])
+    return out[k - 1: n]
+
+
 def choose_window(y, h: float, degree: int = criteria.DEGREE_DEFAULT, *, max_window: int | None = None) -> int:
     """The window (samples) of least estimated proxy error for the reference-free criterion.
 
@@ -108,8 +124,6 @@ def choose_window(y, h: float, degree: int = criteria.DEGREE_DEFAULT, *, max_win
         A window in samples, >= 10 (the criterion's default when the signal
         is too short for a longer one).
     """
-    from scipy.signal import fftconvolve
-
     arr, _ = as_signal(y, "y")
     if not np.all(np.isfinite(arr)):
         raise ValueError("y must be finite to choose the window of the reference-free criterion")
@@ -132,7 +146,7 @@ def choose_window(y, h: float, degree: int = criteria.DEGREE_DEFAULT, *, max_win
         w = _proxy_noise_gain(W, degree)
         m = n - W
         # d[j] = sum_i w[i] * y[j + 1 + i] / h, j = 0 .. n - W - 1
-        out = np.stack([fftconvolve(Y[1:, c], w[::-1], mode="valid")[:m] for c in range(Y.shape[1])], axis=1)
+        out = np.stack([_convolve_valid(Y[1:, c], w[::-1])[:m] for c in range(Y.shape[1])], axis=1)
         return out / h, w
 
     prev_d, prev_w = proxy(grid[0])
