@@ -30,6 +30,27 @@ def test_window_is_short_on_a_fast_signal_and_long_on_an_oversampled_one():
         choose_window(np.array([0.0, np.nan] * 100), h)
 
 
+@pytest.mark.parametrize("n", [10, 11, 97, 400, 4000, 10_007])
+def test_the_window_choices_convolution_is_fftconvolves_bit_for_bit(n):
+    """choose_window convolves with scipy.fft alone; its values are those of scipy.signal.fftconvolve."""
+    from scipy.signal import fftconvolve
+
+    from sihd.tuning import criteria
+    from sihd.tuning.reference_free import _convolve_valid
+
+    a = np.random.default_rng(n).standard_normal(n) * 37.0
+    compared = 0
+    for W in (10, 13, 20, 160, 640):  # the windows it is given are >= criteria.WINDOW_DEFAULT (10)
+        if W > n:
+            continue
+        w = criteria.proxy_weights(W, 3)[::-1]
+        got, want = _convolve_valid(a, w), fftconvolve(a, w, mode="valid")
+        assert got.shape == want.shape == (n - W + 1,)
+        np.testing.assert_array_equal(got, want)
+        compared += 1
+    assert compared >= (1 if n < 13 else 2)
+
+
 def test_reference_free_on_an_oversampled_sine_is_close_to_reference_tuning():
     y, h, ref = oversampled()
     r_ref = tune("sihd2", y, h, reference=ref, start=y.size // 2, options=dict(maxiter=40, popsize=12))

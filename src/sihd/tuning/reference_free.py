@@ -71,8 +71,8 @@ def _convolve_valid(a, b):
     """The convolution of ``a`` (n,) with ``b`` (k,), k <= n, where they overlap fully, (n - k + 1,).
 
     Computed as ``scipy.signal.fftconvolve(a, b, mode="valid")`` computes it
-    (the product of real FFTs of the next fast length), with :mod:`scipy.fft`
-    alone: importing :mod:`scipy.signal` takes about a second.
+    for k >= 2 (the product of real FFTs of the next fast length), with
+    :mod:`scipy.fft` alone: importing :mod:`scipy.signal` takes about a second.
     """
     from scipy import fft
 
