@@ -49,6 +49,19 @@ def test_the_first_sample_is_the_default_start(made):
     np.testing.assert_array_equal(a, b)
 
 
+def test_start_holds_the_starts_keyword_arguments(made):
+    cls, prm = made
+    y = _signal(60)
+    assert cls(h=H, **prm).start == {}
+    d = cls(h=H, init="fit", init_samples=7, **prm)
+    assert d.start == {"init": "fit", "init_samples": 7}
+    assert cls(h=H, init="fit", **prm).start == {"init": "fit", "init_samples": 10 * d.n_estimates}
+    # the parameters and the start rebuild the same stream
+    again = cls(**d.params, **d.start)
+    np.testing.assert_array_equal(again.process(y).x, d.process(y).x)
+    assert repr(again) == repr(d) and "init_samples=7" in repr(d)
+
+
 def test_reset_values_replace_the_fit():
     y = _signal(200)
     d = sihd.SIHD2(h=H, init="fit", theta1=0.5, theta2=0.5)

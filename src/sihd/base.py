@@ -131,6 +131,9 @@ class Differentiator(StartUp, FastPath):
         The start-up fit's length (None with ``init="first"``).
     params : dict
         The parameters, ``h`` included.
+    start : dict
+        ``init`` and ``init_samples`` as keyword arguments, ``{}`` for the
+        default start from the first sample.
     state : dict
         A JSON-serialisable snapshot (:meth:`from_state` resumes from it).
     """
@@ -321,6 +324,12 @@ class Differentiator(StartUp, FastPath):
     def params(self) -> dict[str, Any]:
         """The parameters, ``h`` included, as keyword arguments of the class."""
         return {"h": self.h, **self._params}
+
+    @property
+    def start(self) -> dict[str, Any]:
+        """How the stream starts, as keyword arguments of the class: ``{}`` from the first sample
+        (``init="first"``), else ``{"init": "fit", "init_samples": k}``."""
+        return {} if self.init == "first" else {"init": self.init, "init_samples": self.init_samples}
 
     @property
     def channels(self) -> int | None:
@@ -516,11 +525,10 @@ class Differentiator(StartUp, FastPath):
         """
         st = self._st
         pending = [None if v is None else np.asarray(v, dtype=np.float64).tolist() for v in self._pending]
-        start = {}
-        if self.init != "first":  # the keys of the default start are left out: its state is unchanged
-            start = {"init": self.init, "init_samples": self.init_samples,
-                     "start_up": None if self._fit_buf is None else
-                     [[np.asarray(r).tolist(), t] for r, t in self._fit_buf]}
+        start = self.start  # the keys of the default start are left out: its state is unchanged
+        if start:
+            start["start_up"] = None if self._fit_buf is None else [[np.asarray(r).tolist(), t]
+                                                                    for r, t in self._fit_buf]
         return {
             "method": self.method,
             "params": _jsonable(self.params),
@@ -586,9 +594,7 @@ class Differentiator(StartUp, FastPath):
         return tuple(x[:, q] for q in range(x.shape[1]))
 
     def __repr__(self) -> str:
-        args = ", ".join(f"{k}={v!r}" for k, v in self.params.items())
-        if self.init != "first":
-            args += f", init={self.init!r}, init_samples={self.init_samples!r}"
+        args = ", ".join(f"{k}={v!r}" for k, v in {**self.params, **self.start}.items())
         return f"{type(self).__name__}({args})"
 
 

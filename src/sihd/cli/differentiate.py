@@ -245,8 +245,7 @@ def _differentiate_file(args, path: str, output: str, say, *, progress=None) -> 
         _say_tuned(say, label, method, d, info, pfile, h, t, args)
     where = "stdout" if output == "-" else output
     if not args.quiet:
-        start = {} if d.init == "first" else {"init": d.init, "init_samples": d.init_samples}
-        say(f"sihd differentiate: {method} ({format_params({**d.params, **start})}); "
+        say(f"sihd differentiate: {method} ({format_params({**d.params, **d.start})}); "
             f"{n} samples x {len(columns)} column(s) -> {where}")
     if args.reference:
         ref = np.column_stack([table[r] for r in args.reference])
@@ -280,9 +279,8 @@ def _say_tuned(say, label, method, d, info, pfile, h, t, args) -> None:
         if not args.quiet:
             say(f"sihd differentiate: {label}: no parameters given; {info['note']}")
         return
-    chosen = {k: v for k, v in d.params.items() if k != "h"}
-    if d.init == "fit":  # the start the tuning chose: part of what repeats the run
-        chosen.update(init="fit", init_samples=int(d.init_samples))
+    # the start the tuning chose is part of what repeats the run
+    chosen = {**{k: v for k, v in d.params.items() if k != "h"}, **d.start}
     irregular = t is not None and t.shape[0] > 2 and float(np.max(np.abs(np.diff(t) - h))) > 1e-6 * h
     if pfile is not None:
         comment = (f"written by sihd differentiate: {method} tuned on {label} column(s) {', '.join(args.column)}, "
