@@ -250,11 +250,8 @@ def zero_phase_gain(theta1: float, theta2, w, passes: int = 1):
     smoothed signal applied p - 1 times, then the zero-phase derivative,
     ``G(w) * S(w)**(p - 1)`` with ``S`` of :func:`zero_phase_signal_gain`.
     """
-    w = np.asarray(w, dtype=np.float64)
-    zi = np.exp(-1j * w)
-    u = 1.0 - zi
-    a = 1.0 - np.asarray(theta2, dtype=np.float64)
-    g = np.imag(a * u / (u * (1.0 - theta1 * zi) + a * zi)) / w
+    w, u, a, den = _observer_terms(theta1, theta2, w)
+    g = np.imag(a * u / den) / w
     if passes == 1:
         return g
     return g * zero_phase_signal_gain(theta1, theta2, w) ** (check_int("passes", passes, 1) - 1)
@@ -275,11 +272,18 @@ def zero_phase_signal_gain(theta1: float, theta2, w):
     ``w`` in radians per sample. Vectorized over ``theta2`` and ``w``;
     dimensionless, ``S(0) = 1``.
     """
+    _w, u, _a, den = _observer_terms(theta1, theta2, w)
+    return np.real(1.0 - theta1 * u ** 2 / den)
+
+
+def _observer_terms(theta1: float, theta2, w):
+    """``(w, u, a, den)`` of the linear observer's transfer functions at ``z = e^(iw)``: ``w`` as
+    float64, ``u = 1 - z**-1``, ``a = 1 - theta2``, ``den = u*(1 - theta1*z**-1) + a*z**-1``."""
     w = np.asarray(w, dtype=np.float64)
     zi = np.exp(-1j * w)
     u = 1.0 - zi
     a = 1.0 - np.asarray(theta2, dtype=np.float64)
-    return np.real(1.0 - theta1 * u ** 2 / (u * (1.0 - theta1 * zi) + a * zi))
+    return w, u, a, u * (1.0 - theta1 * zi) + a * zi
 
 
 def _curvature(theta1: float, theta2, w: float = 1e-3, passes: int = 1):
