@@ -54,6 +54,7 @@ sihd_api_modules = [
     "sihd.signals.recording",
     "sihd.signals.servo",
     "sihd.signals.testsignals",
+    "sihd.signals.events",
     "sihd.baselines",
     "sihd.baselines.finite_difference",
     "sihd.baselines.smooth_finite_difference",

@@ -1,0 +1,172 @@
+"""Derivative error against the number of samples: send-on-delta events beside periodic sampling.
+
+    python benchmarks/studies/send_on_delta.py [--methods sihd2,sihd3] [--servo-dir DIR] [--seeds 0-2]
+
+Each record is a regular one with its reference derivative: the paper's
+sine-driven RC circuit (:func:`sihd.signals.testsignals.rc_sine`, h = 2e-4 s,
+noise 0.05 V, one record per seed) and the Inteco servo's four experiments
+(encoder angle at h = 0.01 s, the tachometer as reference; when the
+recordings are found, by ``--servo-dir`` or ``SIHD_SERVO_DIR``). From it, two
+ways of sending fewer samples:
+
+- ``events``: :func:`sihd.signals.events.send_on_delta` with threshold
+  delta, for a grid of deltas;
+- ``periodic``: every q-th sample, for a grid of q.
+
+Each sampled stream is differentiated causally by ``process(y, t=t)`` (each
+step over the interval that elapsed) and the estimate held between samples
+(:meth:`Events.hold`: what a controller reading the last estimate at every
+period of the record sees). The method's parameters are tuned on the first
+half of the record by ``sihd.tune(..., objective=)``, the objective being
+the mean squared error of the held estimate against the reference over
+samples n/10 .. n/2 of the regular grid (the same objective for both
+samplings), and scored by the RMS error over the second half.
+
+Printed per record: for each stream its kept fraction of the samples and its
+held-out RMS error; then, for each periodic rate, the kept fraction the
+events need for the same error (interpolated in log-log between the deltas
+of the grid) and its ratio to the periodic one: below 1, the events need
+fewer samples for the same error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+
+import numpy as np
+
+import sihd
+from sihd.methods import get_method
+from sihd.signals.events import Events, send_on_delta
+from sihd.signals.testsignals import rc_sine
+from sihd.tuning import DEOptions
+from sihd.tuning.objectives import SSEObjective
+
+OPTIONS = DEOptions(maxiter=25, popsize=8, seed=0)
+PERIODS = (2, 3, 4, 6, 8, 12, 16)
+
+
+class HeldObjective:
+    """Mean squared error of the held estimate of ``method`` run on ``ev`` against ``reference`` over
+    regular samples ``i0 .. i1 - 1`` (only the events before ``i1`` are run)."""
+
+    def __init__(self, method: str, ev: Events, reference: np.ndarray, i0: int, i1: int):
+        m = int(np.searchsorted(ev.index, i1))
+        self.ev = Events(ev.index[:m], ev.t[:m], ev.y[:m], i1, ev.delta)
+        self.h = float(np.mean(np.diff(self.ev.t)))  # the nominal period: the mean interval
+        # the method's search space and its candidates' parameters, as the tuner's own objective has them
+        self._base = SSEObjective(method, self.ev.y, self.h, np.zeros(m))
+        self.space = self._base.space
+        self.cls = get_method(method)
+        self.ref = reference[i0:i1]
+        self.i0 = i0
+
+    def score_population(self, X) -> np.ndarray:
+        X = self.space.as_matrix(X)
+        return np.array([self.score(self._base.params_of(x)) for x in X])
+
+    def score(self, params: dict) -> float:
+        try:
+            with np.errstate(all="ignore"):
+                x2 = self.cls(h=self.h, **params).process(self.ev.y, t=self.ev.t).x2
+        except (ValueError, OverflowError, FloatingPointError, ZeroDivisionError):
+            return math.inf
+        e = self.ev.hold(np.asarray(x2))[self.i0:] - self.ref
+        v = float(np.mean(e * e))
+        return v if math.isfinite(v) else math.inf
+
+
+def periodic(y, h: float, q: int) -> Events:
+    idx = np.arange(0, y.shape[0], q, dtype=np.int64)
+    return Events(idx, idx * h, y[idx], y.shape[0], math.nan)
+
+
+def held_out(method: str, ev: Events, reference: np.ndarray) -> float:
+    """RMS error over the second half of the record, the method tuned on the first half."""
+    n = ev.n
+    obj = HeldObjective(method, ev, reference, n // 10, n // 2)
+    r = sihd.tune(method, ev.y[:2], obj.h, objective=obj, options=OPTIONS)
+    full = HeldObjective(method, ev, reference, n // 2, n)
+    full.h = obj.h
+    cls = get_method(method)
+    params = {k: v for k, v in cls.from_search(r.params).items() if k in cls.param_ranges}
+    return math.sqrt(full.score(params))
+
+
+def deltas_for(y, fractions) -> list[float]:
+    """Thresholds whose send-on-delta keeps about each of ``fractions`` of the samples (bisection)."""
+    out = []
+    span = float(np.ptp(y)) or 1.0
+    for f in fractions:
+        lo, hi = 0.0, span
+        for _ in range(40):
+            mid = 0.5 * (lo + hi)
+            if send_on_delta(y, mid, h=1.0).rate > f:
+                lo = mid
+            else:
+                hi = mid
+        out.append(hi)
+    return out
+
+
+def study(name: str, y, h: float, reference, methods) -> None:
+    n = y.shape[0]
+    fractions = [1.0 / q for q in PERIODS] + [1.0 / (2 * PERIODS[-1]), 1.0 / (4 * PERIODS[-1])]
+    print(f"\n{name}: {n} samples at h = {h:g} s")
+    for method in methods:
+        per = [(1.0 / q, held_out(method, periodic(y, h, q), reference)) for q in PERIODS]
+        evs = []
+        for d in deltas_for(y, fractions):
+            ev = send_on_delta(y, d, h=h)
+            evs.append((ev.rate, held_out(method, ev, reference), d))
+        print(f"  {method}:")
+        print("    periodic: " + ", ".join(f"1/{q} {e:.4g}" for q, (_f, e) in zip(PERIODS, per)))
+        print("    events:   " + ", ".join(f"{f:.3f} (delta {d:.3g}) {e:.4g}" for f, e, d in evs))
+        evs.sort()
+        fr = np.log([f for f, _e, _d in evs])
+        er = np.log([e for _f, e, _d in evs])
+        ratios = []
+        for f, e in per:
+            # the kept fraction at which the events' error equals e: the first crossing from the sparse end
+            need = math.nan
+            for i in range(len(evs) - 1):
+                a, b = er[i], er[i + 1]
+                if (a - math.log(e)) * (b - math.log(e)) <= 0.0 and a != b:
+                    need = math.exp(fr[i] + (math.log(e) - a) * (fr[i + 1] - fr[i]) / (b - a))
+                    break
+            if math.isnan(need) and er[0] <= math.log(e):
+                need = -math.exp(fr[0])  # even the sparsest events do better: at most this
+            ratios.append(need / f if not math.isnan(need) else math.nan)
+            shown = "not reached" if math.isnan(need) else (f"< {-need:.3f}" if need < 0 else f"{need:.3f}")
+            print(f"    periodic {f:.3f} (error {e:.4g}): events need {shown}"
+                  + ("" if math.isnan(need) or need < 0 else f", {need / f:.2f} x the samples"))
+        good = [r for r in ratios if math.isfinite(r) and r > 0]
+        if good:
+            print(f"    geometric mean of the ratios where reached: {math.exp(np.mean(np.log(good))):.2f}")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--methods", default="sihd2", help="comma-separated method names (default sihd2)")
+    ap.add_argument("--servo-dir", default=os.environ.get("SIHD_SERVO_DIR"))
+    ap.add_argument("--seeds", default="0", help="noise seeds of the RC record, e.g. 0-2 (default 0)")
+    args = ap.parse_args(argv)
+    methods = [m for m in args.methods.split(",") if m]
+    a, _, b = args.seeds.partition("-")
+    for seed in range(int(a), int(b or a) + 1):
+        s = rc_sine(2e-4, seed=seed)
+        study(f"{s.name} seed {seed}", s.y, s.h, s.reference, methods)
+    if args.servo_dir:
+        from sihd.signals.servo import load_servo_experiments, servo_available
+
+        if servo_available(args.servo_dir):
+            for name, rec in load_servo_experiments(args.servo_dir).items():
+                study(name, rec.y, rec.h, rec.reference, methods)
+        else:
+            print(f"\nthe servo recordings are not in {args.servo_dir}: skipped")
+
+
+if __name__ == "__main__":
+    main()

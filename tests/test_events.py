@@ -1,0 +1,96 @@
+"""The send-on-delta sampler of :mod:`sihd.signals.events`: its rule against a plain-Python oracle,
+the band it guarantees between events, the hold, and its input checks."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import sihd
+from sihd.signals.events import Events, send_on_delta
+
+
+def oracle(y, delta):
+    """The rule as written: sample 0, then each sample farther than delta from the last kept one."""
+    kept = [0]
+    for k in range(1, len(y)):
+        if abs(y[k] - y[kept[-1]]) > delta:
+            kept.append(k)
+    return kept
+
+
+values = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False)
+
+
+@given(st.lists(values, min_size=1, max_size=200), st.floats(0.0, 1e5, allow_nan=False))
+def test_the_kept_samples_are_the_rules(y, delta):
+    ev = send_on_delta(y, delta, h=0.5)
+    assert ev.index.tolist() == oracle(y, delta)
+    np.testing.assert_array_equal(ev.y, np.asarray(y)[ev.index])
+    np.testing.assert_array_equal(ev.t, ev.index * 0.5)
+    assert ev.n == len(y) and ev.delta == delta and ev.rate == len(ev.index) / len(y)
+    # between two kept samples (and after the last) every sample is within delta of the last kept one
+    held = ev.hold(ev.y)
+    assert held.shape == (len(y),)
+    assert np.all(np.abs(np.asarray(y) - held) <= delta)
+
+
+def test_a_ramp_is_sampled_every_delta_over_its_slope():
+    y = 0.01 * np.arange(1000)  # 0.01 per sample
+    ev = send_on_delta(y, 0.095, h=1e-3)
+    # the first sample past 0.095 from the last kept one is 10 samples later (0.1 > 0.095)
+    np.testing.assert_array_equal(ev.index, np.arange(0, 1000, 10))
+    assert ev.rate == 0.1
+    assert send_on_delta(y, 0.0, h=1e-3).index.size == 1000  # every sample moved
+    assert send_on_delta(np.ones(50), 0.0, h=1e-3).index.tolist() == [0]  # nothing moved
+
+
+def test_times_are_taken_from_t():
+    t = np.cumsum(np.linspace(0.5, 1.5, 40))
+    y = np.sin(t)
+    ev = send_on_delta(y, 0.2, t=t)
+    np.testing.assert_array_equal(ev.t, t[ev.index])
+    assert ev.index[0] == 0 and np.all(np.diff(ev.index) > 0)
+
+
+def test_hold_repeats_each_events_row_until_the_next():
+    ev = Events(index=np.array([0, 3, 4]), t=np.array([0.0, 0.3, 0.4]), y=np.array([1.0, 2.0, 3.0]), n=7,
+                delta=0.5)
+    assert ev.hold(np.array([10.0, 20.0, 30.0])).tolist() == [10.0, 10.0, 10.0, 20.0, 30.0, 30.0, 30.0]
+    rows = np.arange(6.0).reshape(3, 2)
+    np.testing.assert_array_equal(ev.hold(rows), rows[[0, 0, 0, 1, 2, 2, 2]])
+    with pytest.raises(ValueError, match="one row per event, 3 rows"):
+        ev.hold(np.zeros(4))
+    with pytest.raises(ValueError, match="one row per event"):
+        ev.hold(1.0)
+
+
+def test_a_differentiator_runs_on_the_events_times():
+    h = 1e-3
+    y = 2.0 * np.arange(3000) * h  # a ramp of slope 2: every sihd method follows it exactly once settled
+    ev = send_on_delta(y, 0.01, h=h)
+    x2 = sihd.SIHD2(h=float(np.mean(np.diff(ev.t))), alpha=0.8, mu=5.0, theta1=0.5, theta2=0.5).process(
+        ev.y, t=ev.t).x2
+    tail = np.asarray(x2)[-20:]
+    np.testing.assert_allclose(tail, 2.0, rtol=1e-9)
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(y=[0.0, math.nan], delta=0.1, h=1.0), r"y\[1\]=nan is not finite"),
+    (dict(y=[0.0, math.inf], delta=0.1, h=1.0), r"y\[1\]=inf is not finite"),
+    (dict(y=[[0.0, 1.0]], delta=0.1, h=1.0), "1-D"),
+    (dict(y=[], delta=0.1, h=1.0), "non-empty"),
+    (dict(y=[0.0, 1.0], delta=-0.1, h=1.0), r"delta=-0.1 is out of range"),
+    (dict(y=[0.0, 1.0], delta=math.inf, h=1.0), r"delta=inf is out of range"),
+    (dict(y=[0.0, 1.0], delta=0.1), "period h or its sample times t"),
+    (dict(y=[0.0, 1.0], delta=0.1, h=1.0, t=[0.0, 1.0]), "period h or its sample times t"),
+    (dict(y=[0.0, 1.0], delta=0.1, h=0.0), r"h=0"),
+    (dict(y=[0.0, 1.0], delta=0.1, t=[0.0]), "shape of y"),
+    (dict(y=[0.0, 1.0, 2.0], delta=0.1, t=[0.0, 1.0, 1.0]), r"t\[2\]=1.0 follows t\[1\]=1.0"),
+    (dict(y=[0.0, 1.0], delta=0.1, t=[0.0, math.nan]), r"t\[1\]=nan is not finite"),
+])
+def test_bad_input_is_refused_with_its_name(kw, match):
+    with pytest.raises(ValueError, match=match):
+        send_on_delta(**kw)
