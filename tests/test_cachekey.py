@@ -202,21 +202,61 @@ def test_every_compiled_function_of_the_loops_has_a_name_of_its_own_scheme():
     from sihd.kernels import loops
 
     seen = {}
-    for kern in (kernels.KERNELS[n] for n in ("explicit", "sihd1", "sihd2", "linear_observer")):
+    # the paper's schemes, a generated step whose state the loops call (SIHD-3, Levant's of width 4)
+    # and one they inline (SIHD-5)
+    names = ("explicit", "sihd1", "sihd2", "linear_observer", "sihdn3", "levant2_1", "sihdn5")
+    for kern in (kernels.KERNELS[n] for n in names):
         code = kern.code
         ns = loops.make_kernels(kern)
         g = ns.run.py_func.__globals__
-        # the helpers made for this kernel: those of the loops' own namespace, the step and the prediction
-        # (their globals are the scheme's) and the interleaved loop (its namespace inlines the step)
-        called = [v for k, v in g.items() if isinstance(v, CPUDispatcher) and not v.targetoptions.get("inline")
-                  and (v.py_func.__globals__ is g or k in ("STEP", "PREDICT", "_run_four"))]
-        assert {d.py_func.__name__ for d in called} >= {"_run_one", "_run_four", "_score_sse"}
-        assert len(called) == len({id(d) for d in called}) >= 6, [d.py_func.__qualname__ for d in called]
+        four = g["_run_four"].py_func.__globals__  # the interleaved loop's own namespace
+        assert four is not g
+        # the helpers made for this kernel: those of the loops' own namespace and of the interleaved
+        # loop's, and the step and the prediction (their globals are the scheme's) where they are called
+        called = [v for k, v in {**four, **g}.items() if isinstance(v, CPUDispatcher)
+                  and not v.targetoptions.get("inline")
+                  and (v.py_func.__globals__ in (g, four) or k in ("STEP", "PREDICT"))]
+        assert {d.py_func.__name__ for d in called} >= {"_run_one", "_run_four", "_score_sse", "_score_sensitivity"}
+        step_called = kern.width <= loops.CALLED_STEP_WIDTH
+        for k in ("STEP", "PREDICT"):
+            assert (g[k] in called) == step_called, (kern.name, k)
+            assert four[k] is getattr(kern, k.lower())  # inlined in numba's IR there
+        assert len(called) == len({id(d) for d in called}) == 4 + 2 * step_called
         for d in called + [ns.run, ns.population_sse]:
             name = d.py_func.__qualname__
             assert name.endswith(f"_k{code}_{kern.name}_{kern.key:014x}"), name
             assert name not in seen, (name, seen.get(name))
             seen[name] = code
+
+
+@pytest.mark.parametrize("name", ["sihd2", "sihdn4", "levant3_0", "alpha_beta_gamma"])
+def test_llvm_inlines_the_step_the_loops_call(name):
+    """Where the single-channel loops call the step rather than inline it in numba's IR, LLVM inlines
+    it: no call to the step or the prediction is left in the optimized code of the running and the
+    scoring loop (a call per sample would cost more than a short step). Compiled afresh (not from the
+    disk cache, which keeps no IR)."""
+    import re
+
+    import numba as nb
+
+    from sihd.kernels import loops
+
+    kern = kernels.KERNELS[name]
+    assert kern.width <= loops.CALLED_STEP_WIDTH
+    ns = loops.make_kernels(kern)
+    step, predict = (ns.run.py_func.__globals__[k].py_func.__qualname__ for k in ("STEP", "PREDICT"))
+    W, n = kern.width, 8
+    run = nb.njit(nogil=True, error_model="numpy")(ns.run.py_func)
+    run(np.zeros(64), np.full(kern.nconst, 1e-3), np.zeros((n, 1)), np.empty(0), np.nan, 1e-3, np.zeros((1, W)),
+        False, np.zeros((n, 1, kern.nout)), 0, 1)
+    score = nb.njit(nogil=True, error_model="numpy")(ns.population_sse.py_func)
+    score(np.zeros((1, 64)), kern.nconst, np.zeros((n, 1)), np.zeros((n, 1)), np.empty((0, 0)), 1e-3, 0, 1,
+          np.zeros(1))
+    for d in (run, score):
+        ir = d.inspect_llvm(d.signatures[0])
+        called = re.findall(r"call [^@\n]*@\"?([^\"(\s]+)", ir)
+        assert called, "no call at all: the pattern no longer matches numba's IR"
+        assert not [c for c in called if step in c or predict in c], (name, d.py_func.__name__)
 
 
 def test_kernel_keys_follow_key_and_sources(monkeypatch):

@@ -67,10 +67,11 @@ def test_hold_repeats_each_events_row_until_the_next():
         ev.hold(1.0)
 
 
-def test_a_differentiator_runs_on_the_events_times():
+def test_a_differentiator_follows_a_ramp_on_the_events_times():
     h = 1e-3
     y = 2.0 * np.arange(3000) * h  # a ramp of slope 2: every sihd method follows it exactly once settled
     ev = send_on_delta(y, 0.01, h=h)
+    assert 0.1 < ev.rate < 0.5  # a stream of events, not every sample
     x2 = sihd.SIHD2(h=float(np.mean(np.diff(ev.t))), alpha=0.8, mu=5.0, theta1=0.5, theta2=0.5).process(
         ev.y, t=ev.t).x2
     tail = np.asarray(x2)[-20:]
@@ -80,17 +81,42 @@ def test_a_differentiator_runs_on_the_events_times():
 @pytest.mark.parametrize("kw, match", [
     (dict(y=[0.0, math.nan], delta=0.1, h=1.0), r"y\[1\]=nan is not finite"),
     (dict(y=[0.0, math.inf], delta=0.1, h=1.0), r"y\[1\]=inf is not finite"),
-    (dict(y=[[0.0, 1.0]], delta=0.1, h=1.0), "1-D"),
-    (dict(y=[], delta=0.1, h=1.0), "non-empty"),
+    (dict(y=[[0.0, 1.0]], delta=0.1, h=1.0), r"shape \(n,\): one signal"),
+    (dict(y=[], delta=0.1, h=1.0), "empty"),
     (dict(y=[0.0, 1.0], delta=-0.1, h=1.0), r"delta=-0.1 is out of range"),
     (dict(y=[0.0, 1.0], delta=math.inf, h=1.0), r"delta=inf is out of range"),
     (dict(y=[0.0, 1.0], delta=0.1), "period h or its sample times t"),
     (dict(y=[0.0, 1.0], delta=0.1, h=1.0, t=[0.0, 1.0]), "period h or its sample times t"),
     (dict(y=[0.0, 1.0], delta=0.1, h=0.0), r"h=0"),
-    (dict(y=[0.0, 1.0], delta=0.1, t=[0.0]), "shape of y"),
-    (dict(y=[0.0, 1.0, 2.0], delta=0.1, t=[0.0, 1.0, 1.0]), r"t\[2\]=1.0 follows t\[1\]=1.0"),
+    (dict(y=[0.0, 1.0], delta=0.1, t=[0.0]), r"t must have shape \(2,\)"),
+    (dict(y=[0.0, 1.0, 2.0], delta=0.1, t=[0.0, 1.0, 1.0]), r"t\[2\]=1.0 <= t\[1\]=1.0"),
     (dict(y=[0.0, 1.0], delta=0.1, t=[0.0, math.nan]), r"t\[1\]=nan is not finite"),
 ])
 def test_bad_input_is_refused_with_its_name(kw, match):
     with pytest.raises(ValueError, match=match):
         send_on_delta(**kw)
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(y=["a", "b"], delta=0.1, h=1.0), "y must hold real numbers"),
+    (dict(y=[True, False], delta=0.1, h=1.0), "y must hold real numbers"),
+    (dict(y=[1j, 2.0], delta=0.1, h=1.0), "y must hold real numbers"),
+    (dict(y=[0.0, 1.0], delta=0.1, t=["0", "1"]), "t must hold real timestamps"),
+    (dict(y=[0.0, 1.0], delta="0.1", h=1.0), "delta"),
+])
+def test_input_of_the_wrong_type_is_refused_with_its_name(kw, match):
+    with pytest.raises(TypeError, match=match):
+        send_on_delta(**kw)
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(index=np.array([1, 2]), t=np.zeros(2), y=np.zeros(2), n=5), "increase from 0"),
+    (dict(index=np.array([0, 2, 2]), t=np.zeros(3), y=np.zeros(3), n=5), "increase from 0"),
+    (dict(index=np.array([0, 5]), t=np.zeros(2), y=np.zeros(2), n=5), "below n=5"),
+    (dict(index=np.array([0, 1]), t=np.zeros(3), y=np.zeros(2), n=5), "t has shape"),
+    (dict(index=np.array([0.0, 1.0]), t=np.zeros(2), y=np.zeros(2), n=5), "integers"),
+    (dict(index=np.array([], dtype=int), t=np.zeros(0), y=np.zeros(0), n=5), "non-empty"),
+])
+def test_events_are_checked_when_made(kw, match):
+    with pytest.raises(ValueError, match=match):
+        Events(delta=0.1, **kw)

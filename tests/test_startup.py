@@ -55,6 +55,9 @@ def test_start_holds_the_starts_keyword_arguments(made):
     assert cls(h=H, **prm).start == {}
     d = cls(h=H, init="fit", init_samples=7, **prm)
     assert d.start == {"init": "fit", "init_samples": 7}
+    e = cls(h=H, init="fit", init_samples=7, **prm)
+    e.process(y[:3])
+    assert "start_up" in e.state and e.start == {"init": "fit", "init_samples": 7}  # state adds to a copy
     assert cls(h=H, init="fit", **prm).start == {"init": "fit", "init_samples": 10 * d.n_estimates}
     # the parameters and the start rebuild the same stream
     again = cls(**d.params, **d.start)

@@ -513,7 +513,7 @@ def part_cold(args):
                       "--param", "theta2=0.37", "-o", out, "--quiet"]))
         runs.append(("first no-parameter `sihd differentiate` of a 10^4-row CSV (tuned on the data)",
                      [sys.executable, "-m", "sihd.cli", "differentiate", csv, "--column", "y", "--time-column", "t",
-                      "-o", out, "--quiet"]))
+                      "-o", out, "--force", "--quiet"]))  # --force: it writes a parameter file beside the output
         (_, yard_cmd), runs = runs[0], runs[1:]
         yard = [[], []]
         for label, cmd in runs:

@@ -44,7 +44,8 @@ from sihd.signals.testsignals import rc_sine
 from sihd.tuning import DEOptions
 from sihd.tuning.objectives import SSEObjective
 
-OPTIONS = DEOptions(maxiter=25, popsize=8, seed=0)
+#: the search of every stream; no tie-break by the sensitivity to the samples, which the objective does not hold
+OPTIONS = DEOptions(maxiter=25, popsize=8, seed=0, prefer_insensitive=False)
 PERIODS = (2, 3, 4, 6, 8, 12, 16)
 
 
@@ -54,6 +55,8 @@ class HeldObjective:
 
     def __init__(self, method: str, ev: Events, reference: np.ndarray, i0: int, i1: int):
         m = int(np.searchsorted(ev.index, i1))
+        if m < 2:
+            raise ValueError(f"{m} event(s) before sample {i1}: too few to tune on (a smaller delta keeps more)")
         self.ev = Events(ev.index[:m], ev.t[:m], ev.y[:m], i1, ev.delta)
         self.h = float(np.mean(np.diff(self.ev.t)))  # the nominal period: the mean interval
         # the method's search space and its candidates' parameters, as the tuner's own objective has them
@@ -133,7 +136,7 @@ def study(name: str, y, h: float, reference, methods) -> None:
             need = math.nan
             for i in range(len(evs) - 1):
                 a, b = er[i], er[i + 1]
-                if (a - math.log(e)) * (b - math.log(e)) <= 0.0 and a != b:
+                if a > math.log(e) >= b:  # the error falls to e between these two rates
                     need = math.exp(fr[i] + (math.log(e) - a) * (fr[i + 1] - fr[i]) / (b - a))
                     break
             if math.isnan(need) and er[0] <= math.log(e):

@@ -12,11 +12,14 @@ scheme at every sample would run three to four times slower, and a loop that
 inlined every scheme's step and kept one would take minutes to compile.
 numba caches each specialisation on disk.
 
-Compilation time is what the structure below is for. The step and the
-prediction are compiled once per scheme, as functions of their own, and the
-loops of one channel (running, scoring, the sensitivity) call them: LLVM
-inlines each into its caller, where inlining them in numba's IR would compile
-them again in every loop. The function that handles one sample, ``_sample``, is inlined
+Compilation time is what the structure below is for. For the states of up
+to :data:`CALLED_STEP_WIDTH` values the step and the prediction are compiled
+once per scheme, as functions of their own, and the loops of one channel
+(running, scoring, the sensitivity) call them: LLVM inlines each into its
+caller, where inlining them in numba's IR would compile them again in every
+loop (``tests/test_cachekey.py`` checks that no call is left). Longer steps,
+which LLVM's inliner would leave as a call per sample, are inlined in
+numba's IR. The function that handles one sample, ``_sample``, is inlined
 (numba IR) into the per-channel loop; the loops over channels and records
 call those compiled helpers instead of inlining them again. The four-channel
 interleaved loop inlines its four steps in numba's IR, so that they are
@@ -351,8 +354,11 @@ def _no_move(c, s, dh):
     return s
 
 
-#: inlined into their callers (numba IR): the step, once per call site
+#: inlined into their callers (numba IR), with the step they call (:func:`make_kernels`)
 _INLINED = (_move, _sample)
+#: the widest state whose step the single-channel loops call (LLVM inlines it) rather than inline in
+#: numba's IR: the steps of wider states are longer than LLVM's inliner takes
+CALLED_STEP_WIDTH = 4
 #: compiled once each and called: inlining them too would copy every step they hold
 #: into every caller, and compilation time grows faster than the code
 _CALLED_HELPERS = (_run_one, _run_four, _score_sse, _score_sensitivity)
@@ -424,7 +430,7 @@ def make_kernels(spec):
 
     def own(f, g, name=None):
         """``f`` compiled with the globals ``g`` under a name of its own, called (not inlined)."""
-        fn = types.FunctionType(f.__code__, g, f.__name__)
+        fn = types.FunctionType(f.__code__, g, f.__name__, f.__defaults__, f.__closure__)
         fn.__module__ = f.__module__ or __name__  # a step made from generated source has none
         # numba names a compiled function's symbol after its qualified name and a per-process
         # counter; a loop loaded from the disk cache carries the symbols of the process that
@@ -446,10 +452,15 @@ def make_kernels(spec):
         return g
 
     # One compiled step for the loops of one channel: they call it and LLVM inlines it into each,
-    # where inlining it in numba's IR would compile it once per loop. The interleaved loop of
-    # four channels inlines it in numba's IR: its four copies are then scheduled together.
-    g = namespace(own(spec.step.py_func, spec.step.py_func.__globals__, "step"),
-                  own(spec.predict.py_func, spec.predict.py_func.__globals__, "predict"))
+    # where inlining it in numba's IR would compile it once per loop. LLVM's inliner leaves a
+    # call per sample to the longer steps (SIHD-5 and up), which are inlined in numba's IR as
+    # before. The interleaved loop of four channels inlines its steps in numba's IR: its four
+    # copies are then scheduled together.
+    if spec.width <= CALLED_STEP_WIDTH:
+        g = namespace(own(spec.step.py_func, spec.step.py_func.__globals__, "step"),
+                      own(spec.predict.py_func, spec.predict.py_func.__globals__, "predict"))
+    else:
+        g = namespace(spec.step, spec.predict)
     g4 = namespace(spec.step, spec.predict)
     for f in _CALLED_HELPERS:
         g[f.__name__] = own(f, g4 if f is _run_four else g)

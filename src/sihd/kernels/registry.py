@@ -127,7 +127,8 @@ def _function_field(kernel: Kernel, field: str, inline: bool = False) -> None:
     if not isinstance(v, CPUDispatcher):
         raise TypeError(f"kernel {kernel.name!r}: {field}={v!r} must be a numba function (numba.njit)")
     if inline and v.targetoptions.get("inline") != "always":
-        # a step called, not inlined, costs a call per sample in every loop
+        # the loops inline it in numba's IR where LLVM would not (long steps, the interleaved loop):
+        # a step called there costs a call per sample
         raise ValueError(f"kernel {kernel.name!r}: {field} must be compiled with numba.njit(inline=\"always\"), "
                          "so that the loops inline it")
 

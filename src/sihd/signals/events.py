@@ -32,13 +32,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validation import POSITIVE, Range, check_real
+from .._validation import POSITIVE, Range, as_signal, as_times, check_int, check_real
 from ..kernels.events import send_on_delta_mask
 
 __all__ = ["Events", "send_on_delta"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Events:
     """The samples kept from a regular record by an event-triggered sampler.
 
@@ -61,6 +61,21 @@ class Events:
     y: np.ndarray
     n: int
     delta: float
+
+    def __post_init__(self):
+        n = check_int("n", self.n, 1)
+        index = np.asarray(self.index)
+        if index.ndim != 1 or index.shape[0] < 1 or index.dtype.kind not in "iu":
+            raise ValueError(f"index must be a non-empty 1-D array of integers, got {index.dtype} of shape "
+                             f"{index.shape}")
+        if index[0] != 0 or not np.all(np.diff(index) > 0) or index[-1] >= n:
+            raise ValueError(f"index must increase from 0 and stay below n={n}: got {index[0]} .. {index[-1]}")
+        for name in ("t", "y"):
+            v = np.asarray(getattr(self, name))
+            if v.shape != index.shape:
+                raise ValueError(f"{name} has shape {v.shape}: it must have one value per event, {index.shape}")
+        object.__setattr__(self, "index", index.astype(np.int64, copy=False))
+        object.__setattr__(self, "n", n)
 
     @property
     def rate(self) -> float:
@@ -92,13 +107,13 @@ def send_on_delta(y, delta: float, *, h: float | None = None, t=None) -> Events:
     Parameters
     ----------
     y : array_like, shape (n,)
-        The regular record, finite, n >= 1 (signal unit).
+        The regular record, real and finite, n >= 1 (signal unit).
     delta : float
         The threshold, finite, >= 0 (signal unit).
     h : float, optional
         The record's sampling period (s), > 0: sample k is at ``k*h``.
     t : array_like, shape (n,), optional
-        The record's sample times (s), finite and increasing; instead of ``h``.
+        The record's sample times (s), finite and strictly increasing; instead of ``h``.
 
     Returns
     -------
@@ -109,9 +124,10 @@ def send_on_delta(y, delta: float, *, h: float | None = None, t=None) -> Events:
     --------
     sihd.base.Differentiator.process : runs on irregular times with ``t=``.
     """
-    arr = np.asarray(y, dtype=np.float64)
-    if arr.ndim != 1 or arr.shape[0] < 1:
-        raise ValueError(f"y must be a non-empty 1-D array, got shape {arr.shape}")
+    arr, one_d = as_signal(y, "y")
+    if not one_d:
+        raise ValueError(f"y must have shape (n,): one signal, got shape {np.shape(y)}")
+    arr = arr[:, 0]
     bad = np.flatnonzero(~np.isfinite(arr))
     if bad.size:
         raise ValueError(f"y[{bad[0]}]={float(arr[bad[0]])!r} is not finite: send-on-delta compares "
@@ -124,16 +140,7 @@ def send_on_delta(y, delta: float, *, h: float | None = None, t=None) -> Events:
         h = check_real("h", h, POSITIVE)
         times = np.arange(n, dtype=np.float64) * h
     else:
-        times = np.asarray(t, dtype=np.float64)
-        if times.shape != arr.shape:
-            raise ValueError(f"t has shape {times.shape}: it must have the shape of y, {arr.shape}")
-        bad = np.flatnonzero(~np.isfinite(times))
-        if bad.size:
-            raise ValueError(f"t[{bad[0]}]={float(times[bad[0]])!r} is not finite")
-        if n > 1 and not np.all(np.diff(times) > 0.0):
-            k = int(np.flatnonzero(~(np.diff(times) > 0.0))[0]) + 1
-            raise ValueError(f"t must be increasing: t[{k}]={float(times[k])!r} follows "
-                             f"t[{k - 1}]={float(times[k - 1])!r}")
+        times = as_times(t, n)
     keep = np.empty(n, dtype=np.bool_)
     send_on_delta_mask(np.ascontiguousarray(arr), delta, keep)
     index = np.flatnonzero(keep).astype(np.int64)
