@@ -1,10 +1,11 @@
 """Derivative error against the number of samples: send-on-delta events beside periodic sampling.
 
     python benchmarks/studies/send_on_delta.py [--methods sihd2,sihd3] [--servo-dir DIR] [--seeds 0-2]
+                                               [--rc-noise 0.05]
 
 Each record is a regular one with its reference derivative: the paper's
 sine-driven RC circuit (:func:`sihd.signals.testsignals.rc_sine`, h = 2e-4 s,
-noise 0.05 V, one record per seed) and the Inteco servo's four experiments
+noise 0.05 V or ``--rc-noise``, one record per seed) and the Inteco servo's four experiments
 (encoder angle at h = 0.01 s, the tachometer as reference; when the
 recordings are found, by ``--servo-dir`` or ``SIHD_SERVO_DIR``). From it, two
 ways of sending fewer samples:
@@ -155,11 +156,13 @@ def main(argv=None):
     ap.add_argument("--methods", default="sihd2", help="comma-separated method names (default sihd2)")
     ap.add_argument("--servo-dir", default=os.environ.get("SIHD_SERVO_DIR"))
     ap.add_argument("--seeds", default="0", help="noise seeds of the RC record, e.g. 0-2 (default 0)")
+    ap.add_argument("--rc-noise", type=float, default=0.05,
+                    help="noise standard deviation of the RC record in V (default 0.05; 0: noise-free)")
     args = ap.parse_args(argv)
     methods = [m for m in args.methods.split(",") if m]
     a, _, b = args.seeds.partition("-")
     for seed in range(int(a), int(b or a) + 1):
-        s = rc_sine(2e-4, seed=seed)
+        s = rc_sine(2e-4, noise_std=args.rc_noise, seed=seed)
         study(f"{s.name} seed {seed}", s.y, s.h, s.reference, methods)
     if args.servo_dir:
         from sihd.signals.servo import load_servo_experiments, servo_available
