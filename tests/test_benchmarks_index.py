@@ -99,7 +99,7 @@ def test_the_performance_page_is_what_bench_speed_writes(tmp_path):
     n_step = len(want["## `step()`: one sample per call"])
     n_process = len(want["## `process()`: a block of samples"])
     assert n_step == 13 and n_process == n_step + 2  # every scheme; and the yardstick and the floor
-    assert len(got["## First use"]) == 4
+    assert len(got["## First use"]) == 5  # the yardstick, step(), process(), differentiate with and without parameters
 
 
 def _step_and_lfilter_ratios(text):

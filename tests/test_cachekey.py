@@ -248,7 +248,7 @@ def test_llvm_inlines_the_step_the_loops_call(name):
     W, n = kern.width, 8
     run = nb.njit(nogil=True, error_model="numpy")(ns.run.py_func)
     run(np.zeros(64), np.full(kern.nconst, 1e-3), np.zeros((n, 1)), np.empty(0), np.nan, 1e-3, np.zeros((1, W)),
-        False, np.zeros((n, 1, kern.nout)), 0, 1)
+        False, np.inf, np.empty((0, 0)), np.zeros((n, 1, kern.nout)), 0, 1)
     score = nb.njit(nogil=True, error_model="numpy")(ns.population_sse.py_func)
     score(np.zeros((1, 64)), kern.nconst, np.zeros((n, 1)), np.zeros((n, 1)), np.empty((0, 0)), 1e-3, 0, 1,
           np.zeros(1))

@@ -23,11 +23,19 @@ the mean squared error of the held estimate against the reference over
 samples n/10 .. n/2 of the regular grid (the same objective for both
 samplings), and scored by the RMS error over the second half.
 
+The events are used in two ways: ``held``, the differentiator run on the
+events alone (their times) and its estimate held between them; ``with
+band``, the differentiator stepping at every period of the record on
+:meth:`Events.grid` (NaN where nothing was sent) with
+``nan_policy="predict", band=delta``: at a sample not sent it takes its own
+prediction clipped to the band the events guarantee (delta around the last
+value sent), so that it corrects itself when its prediction leaves the band.
+
 Printed per record: for each stream its kept fraction of the samples and its
-held-out RMS error; then, for each periodic rate, the kept fraction the
-events need for the same error (interpolated in log-log between the deltas
-of the grid) and its ratio to the periodic one: below 1, the events need
-fewer samples for the same error.
+held-out RMS error; then, for each periodic rate and each use of the events,
+the kept fraction the events need for the same error (interpolated in
+log-log between the deltas of the grid) and its ratio to the periodic one:
+below 1, the events need fewer samples for the same error.
 """
 
 from __future__ import annotations
@@ -51,10 +59,13 @@ PERIODS = (2, 3, 4, 6, 8, 12, 16)
 
 
 class HeldObjective:
-    """Mean squared error of the held estimate of ``method`` run on ``ev`` against ``reference`` over
-    regular samples ``i0 .. i1 - 1`` (only the events before ``i1`` are run)."""
+    """Mean squared error of the estimate of ``method`` on ``ev`` against ``reference`` over regular
+    samples ``i0 .. i1 - 1`` (only the events before ``i1`` are used).
 
-    def __init__(self, method: str, ev: Events, reference: np.ndarray, i0: int, i1: int):
+    ``band=False``: run on the events' times, the estimate held between events. ``band=True``: run
+    at every regular sample on :meth:`Events.grid` with ``nan_policy="predict", band=delta``."""
+
+    def __init__(self, method: str, ev: Events, reference: np.ndarray, i0: int, i1: int, band: bool = False):
         m = int(np.searchsorted(ev.index, i1))
         if m < 2:
             raise ValueError(f"{m} event(s) before sample {i1}: too few to tune on (a smaller delta keeps more)")
@@ -66,6 +77,9 @@ class HeldObjective:
         self.cls = get_method(method)
         self.ref = reference[i0:i1]
         self.i0 = i0
+        self.band = band
+        self.grid = self.ev.grid()
+        self.h_grid = float(ev.t[1] - ev.t[0]) / float(ev.index[1] - ev.index[0])  # the record's period
 
     def score_population(self, X) -> np.ndarray:
         X = self.space.as_matrix(X)
@@ -74,10 +88,14 @@ class HeldObjective:
     def score(self, params: dict) -> float:
         try:
             with np.errstate(all="ignore"):
-                x2 = self.cls(h=self.h, **params).process(self.ev.y, t=self.ev.t).x2
+                if self.band:
+                    x2 = self.cls(h=self.h_grid, nan_policy="predict", band=self.ev.delta, **params).process(
+                        self.grid).x2
+                else:
+                    x2 = self.ev.hold(np.asarray(self.cls(h=self.h, **params).process(self.ev.y, t=self.ev.t).x2))
         except (ValueError, OverflowError, FloatingPointError, ZeroDivisionError):
             return math.inf
-        e = self.ev.hold(np.asarray(x2))[self.i0:] - self.ref
+        e = np.asarray(x2)[self.i0:] - self.ref
         v = float(np.mean(e * e))
         return v if math.isfinite(v) else math.inf
 
@@ -87,12 +105,12 @@ def periodic(y, h: float, q: int) -> Events:
     return Events(idx, idx * h, y[idx], y.shape[0], math.nan)
 
 
-def held_out(method: str, ev: Events, reference: np.ndarray) -> float:
+def held_out(method: str, ev: Events, reference: np.ndarray, band: bool = False) -> float:
     """RMS error over the second half of the record, the method tuned on the first half."""
     n = ev.n
-    obj = HeldObjective(method, ev, reference, n // 10, n // 2)
-    r = sihd.tune(method, ev.y[:2], obj.h, objective=obj, options=OPTIONS)
-    full = HeldObjective(method, ev, reference, n // 2, n)
+    obj = HeldObjective(method, ev, reference, n // 10, n // 2, band)
+    r = sihd.tune(method, ev.y[:2], obj.h_grid if band else obj.h, objective=obj, options=OPTIONS)
+    full = HeldObjective(method, ev, reference, n // 2, n, band)
     full.h = obj.h
     cls = get_method(method)
     params = {k: v for k, v in cls.from_search(r.params).items() if k in cls.param_ranges}
@@ -115,40 +133,49 @@ def deltas_for(y, fractions) -> list[float]:
     return out
 
 
+def need_for(evs, e: float) -> float:
+    """The kept fraction at which the events' error equals ``e`` (log-log interpolation between the
+    rates of ``evs``, (fraction, error) sorted by fraction; the first crossing from the sparse end);
+    minus the sparsest fraction when even it does better, NaN when no rate reaches ``e``."""
+    fr = np.log([f for f, _e in evs])
+    er = np.log([v for _f, v in evs])
+    for i in range(len(evs) - 1):
+        a, b = er[i], er[i + 1]
+        if a > math.log(e) >= b:  # the error falls to e between these two rates
+            return math.exp(fr[i] + (math.log(e) - a) * (fr[i + 1] - fr[i]) / (b - a))
+    if er[0] <= math.log(e):
+        return -math.exp(fr[0])
+    return math.nan
+
+
 def study(name: str, y, h: float, reference, methods) -> None:
     n = y.shape[0]
     fractions = [1.0 / q for q in PERIODS] + [1.0 / (2 * PERIODS[-1]), 1.0 / (4 * PERIODS[-1])]
     print(f"\n{name}: {n} samples at h = {h:g} s")
     for method in methods:
         per = [(1.0 / q, held_out(method, periodic(y, h, q), reference)) for q in PERIODS]
-        evs = []
+        rows = []
         for d in deltas_for(y, fractions):
             ev = send_on_delta(y, d, h=h)
-            evs.append((ev.rate, held_out(method, ev, reference), d))
+            rows.append((ev.rate, d, held_out(method, ev, reference), held_out(method, ev, reference, band=True)))
+        rows.sort()
         print(f"  {method}:")
-        print("    periodic: " + ", ".join(f"1/{q} {e:.4g}" for q, (_f, e) in zip(PERIODS, per)))
-        print("    events:   " + ", ".join(f"{f:.3f} (delta {d:.3g}) {e:.4g}" for f, e, d in evs))
-        evs.sort()
-        fr = np.log([f for f, _e, _d in evs])
-        er = np.log([e for _f, e, _d in evs])
-        ratios = []
-        for f, e in per:
-            # the kept fraction at which the events' error equals e: the first crossing from the sparse end
-            need = math.nan
-            for i in range(len(evs) - 1):
-                a, b = er[i], er[i + 1]
-                if a > math.log(e) >= b:  # the error falls to e between these two rates
-                    need = math.exp(fr[i] + (math.log(e) - a) * (fr[i + 1] - fr[i]) / (b - a))
-                    break
-            if math.isnan(need) and er[0] <= math.log(e):
-                need = -math.exp(fr[0])  # even the sparsest events do better: at most this
-            ratios.append(need / f if not math.isnan(need) else math.nan)
-            shown = "not reached" if math.isnan(need) else (f"< {-need:.3f}" if need < 0 else f"{need:.3f}")
-            print(f"    periodic {f:.3f} (error {e:.4g}): events need {shown}"
-                  + ("" if math.isnan(need) or need < 0 else f", {need / f:.2f} x the samples"))
-        good = [r for r in ratios if math.isfinite(r) and r > 0]
-        if good:
-            print(f"    geometric mean of the ratios where reached: {math.exp(np.mean(np.log(good))):.2f}")
+        print("    periodic:          " + ", ".join(f"1/{q} {e:.4g}" for q, (_f, e) in zip(PERIODS, per)))
+        print("    events, held:      " + ", ".join(f"{f:.3f} (delta {d:.3g}) {e:.4g}" for f, d, e, _b in rows))
+        print("    events, with band: " + ", ".join(f"{f:.3f} {b:.4g}" for f, _d, _e, b in rows))
+        for label, col in (("held", 2), ("with band", 3)):
+            evs = [(r[0], r[col]) for r in rows]
+            ratios = []
+            for f, e in per:
+                need = need_for(evs, e)
+                ratios.append(need / f if math.isfinite(need) and need > 0 else math.nan)
+                shown = "not reached" if math.isnan(need) else (f"< {-need:.3f}" if need < 0 else f"{need:.3f}")
+                print(f"    periodic {f:.3f} (error {e:.4g}): events {label} need {shown}"
+                      + ("" if math.isnan(need) or need < 0 else f", {need / f:.2f} x the samples"))
+            good = [r for r in ratios if math.isfinite(r)]
+            if good:
+                print(f"    events {label}: geometric mean of the ratios where reached "
+                      f"{math.exp(np.mean(np.log(good))):.2f} ({len(good)} of {len(per)} rates)")
 
 
 def main(argv=None):

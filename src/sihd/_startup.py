@@ -166,7 +166,7 @@ class StartUp:
 
     def _channel_from(self, j: int, y: np.ndarray, t):
         """Estimates and final state row of channel ``j`` run as a stream of its own on ``y`` (and ``t``)."""
-        sub = type(self)(h=self.h, nan_policy=self.nan_policy, **self._params)
+        sub = type(self)(h=self.h, nan_policy=self.nan_policy, band=self.band, **self._params)
         names = ["x1", "x2"] + [f"x{q}" for q in range(3, self.n_estimates + 1)]
         given = {name: (v[j] if np.ndim(v) == 1 else v) for name, v in zip(names, self._pending) if v is not None}
         sub.reset(**given)

@@ -117,6 +117,17 @@ class Differentiator(StartUp, FastPath):
         ``init="fit"`` the start-up fit is shared by the channels, so they
         must have their first sample in the same row (else ValueError: run
         them as separate streams).
+    band : float, optional
+        With ``nan_policy="predict"``: a NaN sample means that no sample was
+        sent because the signal stayed within ``band`` of the last sample
+        sent (an event-triggered, send-on-delta sensor, see
+        :func:`sihd.signals.events.send_on_delta`). The step at a NaN sample
+        then takes as its sample its own prediction ``z`` of it clipped to
+        that band, ``min(max(z, v - band), v + band)`` (``v`` the last finite
+        sample of the channel): no correction while the prediction stays in
+        the band, a correction toward its edge when it leaves it. Finite,
+        >= 0, in the unit of y; default None: the prediction alone. For the
+        kernel schemes (:attr:`supports_band`).
     **params
         The method's parameters (see each class); unknown names raise
         TypeError, out-of-range values raise ValueError.
@@ -134,6 +145,8 @@ class Differentiator(StartUp, FastPath):
     start : dict
         ``init`` and ``init_samples`` as keyword arguments, ``{}`` for the
         default start from the first sample.
+    band : float or None
+        The band of a NaN sample (see the parameter), None without.
     state : dict
         A JSON-serialisable snapshot (:meth:`from_state` resumes from it).
     """
@@ -150,6 +163,8 @@ class Differentiator(StartUp, FastPath):
     fixed: ClassVar[dict[str, float]] = {}
     #: whether ``process(y, t)`` accepts irregular timestamps
     supports_irregular: ClassVar[bool] = True
+    #: whether the method takes ``band=`` (the NaN samples of an event-triggered stream, see the class)
+    supports_band: ClassVar[bool] = False
     #: the numba kernel that runs the method: its record (:func:`sihd.kernels.register`), or None
     kernel: ClassVar[Any] = None
     #: the default search space of the tuner (:class:`sihd.space.SearchSpace`), or None
@@ -208,9 +223,18 @@ class Differentiator(StartUp, FastPath):
     tune_by_kernel: ClassVar[bool] = True
 
     def __init__(self, h: float, *, nan_policy: str = "raise", init: str = "first", init_samples: int | None = None,
-                 **params: Any) -> None:
+                 band: float | None = None, **params: Any) -> None:
         self.h = check_real("h", h, POSITIVE)
         self.nan_policy = check_choice("nan_policy", nan_policy, NAN_POLICIES)
+        if band is not None:
+            band = check_real("band", band, Range(0.0, math.inf, hi_closed=False))
+            if not self.supports_band:
+                raise ValueError(f"band={band!r}: {type(self).__name__} does not take band= (the kernel schemes "
+                                 "do, e.g. sihd.SIHD2)")
+            if self.nan_policy != "predict":
+                raise ValueError(f"band={band!r} needs nan_policy='predict' (a NaN sample is the one not sent), "
+                                 f"got nan_policy={self.nan_policy!r}")
+        self.band = band
         self.init = check_choice("init", init, INITS)
         if init_samples is not None:
             if self.init != "fit":
@@ -365,6 +389,7 @@ class Differentiator(StartUp, FastPath):
         self._set_state(None)
         self._t_last = math.nan  # timestamp of the last sample, if known
         self._h_last = self.h  # period of the last step
+        self._sent = None  # with band: the last finite sample of each channel, (m,)
 
     def process(self, y, t=None) -> Estimate:
         """Differentiate a block of samples, continuing from the current state.
@@ -418,6 +443,7 @@ class Differentiator(StartUp, FastPath):
                         "overflows float64: a sampling step must be a finite number of seconds")
         if self._fit_buf is not None:
             x = self._fit_start(y2, tt)
+            self._note_sent(y2)
             return Estimate(x[:, 0, :] if one_d else x)
         k0, late = 0, ()
         if self._st is None and self.nan_policy == "predict" and self._pending[0] is None \
@@ -431,6 +457,7 @@ class Differentiator(StartUp, FastPath):
             self._ensure_state(y2)
         if not (k0 or late):
             x = self._block(y2, tt)
+            self._note_sent(y2)
             return Estimate(x[:, 0, :] if one_d else x)
         n = y2.shape[0]
         x = self._block(y2[k0:], tt[k0:] if tt.shape[0] else tt)
@@ -439,7 +466,34 @@ class Differentiator(StartUp, FastPath):
         for j, kj in late:  # a channel that starts later: its own stream from its first sample
             full[:kj, j, :] = np.nan
             full[kj:, j, :], self._st[j] = self._channel_from(j, y2[kj:, j], tt[kj:] if tt.shape[0] else None)
+        self._note_sent(y2)
         return Estimate(full[:, 0, :] if one_d else full)
+
+    def _sent_rows(self, y2: np.ndarray) -> np.ndarray:
+        """(n, m): the last finite sample of each channel at or before each row of the block ``y2``.
+
+        Before the first finite sample of the block, the last one of the
+        stream so far (at the stream's start, the state's x1: its first sample
+        or the value given to :meth:`reset`).
+        """
+        n, m = y2.shape
+        prev = self._sent if self._sent is not None and self._sent.shape[0] == m else self._st[:, 0]
+        rows = np.where(np.isfinite(y2), np.arange(n)[:, None], -1)
+        np.maximum.accumulate(rows, axis=0, out=rows)
+        return np.where(rows >= 0, y2[np.maximum(rows, 0), np.arange(m)], prev[np.newaxis, :])
+
+    def _sent_one(self, y: float, out):
+        """``out`` of a one-channel step of the finite sample ``y``, noted as the last sample sent."""
+        if self._sent is None or self._sent.shape != (1,):
+            self._sent = np.array([y])
+        else:
+            self._sent[0] = y
+        return out
+
+    def _note_sent(self, y2: np.ndarray) -> None:
+        """After a block: the last finite sample of each channel, what a NaN of the next block is within band of."""
+        if self.band is not None and self._st is not None:
+            self._sent = self._sent_rows(y2)[-1].copy()
 
     def _block(self, y2: np.ndarray, tt: np.ndarray) -> np.ndarray:
         """Run a checked (n, m) block from the current state and advance the clock; (n, m, K) estimates."""
@@ -502,7 +556,9 @@ class Differentiator(StartUp, FastPath):
         """
         fast = self._fast
         if fast is not None and t is None and type(y) is float:
-            return fast(y)
+            if self.band is None or y != y:  # a NaN goes through process(), which notes what was sent
+                return fast(y)
+            return self._sent_one(y, fast(y))
         if t is None and type(y) is float:
             if (self._state_array is None and self._fit_buf is None and y - y == 0.0
                     and self._python_step() is not None):
@@ -510,7 +566,9 @@ class Differentiator(StartUp, FastPath):
                 # the one-sample path runs the first step too (nothing compiled for a stream of step())
                 self._ensure_state(np.array([[y]]))
             if self._arm():
-                return self._fast(y)
+                if self.band is None or y != y:
+                    return self._fast(y)
+                return self._sent_one(y, self._fast(y))
         if np.ndim(y) == 0:
             est = self.process(np.reshape(np.asarray(y), (1,)), None if t is None else [t])
             return tuple(float(v) for v in est.x[0])
@@ -538,6 +596,8 @@ class Differentiator(StartUp, FastPath):
             "h_last": self._h_last,
             "pending": pending,
             **start,
+            **({} if self.band is None else
+               {"band": self.band, "sent": None if self._sent is None else self._sent.tolist()}),
         }
 
     @classmethod
@@ -548,7 +608,8 @@ class Differentiator(StartUp, FastPath):
         if state.get("method", cls.method) != cls.method:
             raise ValueError(f"state is for method {state.get('method')!r}, not {cls.method!r}")
         start = {"init": state["init"], "init_samples": state.get("init_samples")} if "init" in state else {}
-        obj = cls(nan_policy=state.get("nan_policy", "raise"), **start, **state["params"])
+        band = {"band": state["band"]} if state.get("band") is not None else {}
+        obj = cls(nan_policy=state.get("nan_policy", "raise"), **start, **band, **state["params"])
         pending = list(state.get("pending") or ())
         names = ["x1", "x2"] + [f"x{q}" for q in range(3, obj.n_estimates + 1)]
         obj.reset(**{n: v for n, v in zip(names, pending) if v is not None})
@@ -578,6 +639,12 @@ class Differentiator(StartUp, FastPath):
             obj._t_last = check_real("state['t_last']", state["t_last"], Range())
         if state.get("h_last") is not None:
             obj._h_last = check_real("state['h_last']", state["h_last"], POSITIVE)
+        if state.get("sent") is not None and obj.band is not None:
+            sent = np.asarray(state["sent"], dtype=np.float64)
+            if obj._st is None or sent.shape != (obj._st.shape[0],) or not np.all(np.isfinite(sent)):
+                raise ValueError(f"state['sent'] must hold one finite sample per channel of state['internal'], "
+                                 f"got shape {sent.shape}")
+            obj._sent = sent
         return obj
 
     @property
@@ -594,7 +661,8 @@ class Differentiator(StartUp, FastPath):
         return tuple(x[:, q] for q in range(x.shape[1]))
 
     def __repr__(self) -> str:
-        args = ", ".join(f"{k}={v!r}" for k, v in {**self.params, **self.start}.items())
+        band = {} if self.band is None else {"nan_policy": self.nan_policy, "band": self.band}
+        args = ", ".join(f"{k}={v!r}" for k, v in {**self.params, **self.start, **band}.items())
         return f"{type(self).__name__}({args})"
 
 

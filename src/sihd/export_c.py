@@ -204,8 +204,8 @@ def generate_c(diff, *, prefix: str | None = None, single: bool = False,
     ------
     ValueError
         The method cannot be exported, it starts from the start-up fit
-        (``init="fit"``, which the C code does not have), or ``prefix`` is
-        not a C identifier.
+        (``init="fit"``, which the C code does not have), it takes a
+        ``band`` (likewise), or ``prefix`` is not a C identifier.
     sihd.kernels.c99.CannotEmit
         (a ValueError) The kernel's step uses a construct that has no C
         translation, and its class writes none by hand.
@@ -217,6 +217,9 @@ def generate_c(diff, *, prefix: str | None = None, single: bool = False,
         raise ValueError(f"init={diff.init!r} cannot be exported to C: the C code starts from the first sample "
                          "(PREFIX_init) or from given estimates (PREFIX_init_at); export the method without "
                          "init/init_samples")
+    if getattr(diff, "band", None) is not None:
+        raise ValueError(f"band={diff.band!r} cannot be exported to C: the C code predicts a missing sample "
+                         "without a band; export the method without band")
     prefix = prefix or f"sihd_{method}"
     if not _IDENT.match(prefix):
         raise ValueError(f"prefix={prefix!r} is not a C identifier")

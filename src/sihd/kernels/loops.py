@@ -144,9 +144,17 @@ def _sample(c, s, yk, nan_predict):
     return kind, s
 
 
-def _run_one(p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, out):
+def _within(c, s, v, band):
+    """The sample a step takes where none came but the signal is known to be within ``band`` of ``v``
+    (the last sample sent): the step's own prediction of it, clipped to ``[v - band, v + band]``."""
+    z1 = s[0] if PRIOR else PREDICT(c, s)[0]
+    return min(max(z1, v - band), v + band)
+
+
+def _run_one(p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, band, last, out):
     """Channel ``j`` of ``y`` from state row ``w[i]``; returns ``(status, k)``."""
     irregular = t.shape[0] > 0
+    banded = last.shape[0] > 0
     _copy_into(c0, c)
     ct = _as_tuple(c)
     hl = c0[0]
@@ -162,7 +170,10 @@ def _run_one(p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, out):
             if PRIOR and hk != hp:
                 s = _move(ct, s, hk - hp)
             hp = hk
-        st, s = _sample(ct, s, y[k, j], nan_predict)
+        yk = y[k, j]
+        if banded and yk != yk and nan_predict:
+            yk = _within(ct, s, last[k, j], band)
+        st, s = _sample(ct, s, yk, nan_predict)
         if st:
             return st, k
         _emit(out, k, j, s)
@@ -170,10 +181,11 @@ def _run_one(p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, out):
     return OK, -1
 
 
-def _run_four(p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, out):
+def _run_four(p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, band, last, out):
     """Channels ``j..j+3`` interleaved, from state rows ``w[i..i+3]``;
     returns ``(status, k, channel)``."""
     irregular = t.shape[0] > 0
+    banded = last.shape[0] > 0
     _copy_into(c0, c)
     ct = _as_tuple(c)
     hl = c0[0]
@@ -195,10 +207,23 @@ def _run_four(p, c0, c, y, t, t_prev, h_prev, w, i, j, nan_predict, out):
                 sd = _move(ct, sd, hk - hp)
                 se = _move(ct, se, hk - hp)
             hp = hk
-        ra, sa = _sample(ct, sa, y[k, j], nan_predict)
-        rb, sb = _sample(ct, sb, y[k, j + 1], nan_predict)
-        rd, sd = _sample(ct, sd, y[k, j + 2], nan_predict)
-        re, se = _sample(ct, se, y[k, j + 3], nan_predict)
+        ya = y[k, j]
+        yb = y[k, j + 1]
+        yd = y[k, j + 2]
+        ye = y[k, j + 3]
+        if banded and nan_predict:
+            if ya != ya:
+                ya = _within(ct, sa, last[k, j], band)
+            if yb != yb:
+                yb = _within(ct, sb, last[k, j + 1], band)
+            if yd != yd:
+                yd = _within(ct, sd, last[k, j + 2], band)
+            if ye != ye:
+                ye = _within(ct, se, last[k, j + 3], band)
+        ra, sa = _sample(ct, sa, ya, nan_predict)
+        rb, sb = _sample(ct, sb, yb, nan_predict)
+        rd, sd = _sample(ct, sd, yd, nan_predict)
+        re, se = _sample(ct, se, ye, nan_predict)
         if ra | rb | rd | re:
             if ra:
                 return ra, k, j
@@ -283,29 +308,29 @@ def _score_sensitivity(c, y, k, col, j):
     return math.inf, dmax
 
 
-def run(p, c0, y, t, t_prev, h_prev, state, nan_predict, out, j0, j1):
+def run(p, c0, y, t, t_prev, h_prev, state, nan_predict, band, last, out, j0, j1):
     c = np.empty(c0.shape[0])
     w = _rows(state, j0, j1)
     for j in range(j0, j1):
-        s, k = _run_one(p, c0, c, y, t, t_prev, h_prev, w, j - j0, j, nan_predict, out)
+        s, k = _run_one(p, c0, c, y, t, t_prev, h_prev, w, j - j0, j, nan_predict, band, last, out)
         if s:
             return s, k, j
     _commit(state, j0, w)
     return OK, -1, -1
 
 
-def run_grouped(p, c0, y, t, t_prev, h_prev, state, nan_predict, out, j0, j1):
+def run_grouped(p, c0, y, t, t_prev, h_prev, state, nan_predict, band, last, out, j0, j1):
     c = np.empty(c0.shape[0])
     w = _rows(state, j0, j1)
     j = j0
     while j < j1:
         if j + 4 <= j1:
-            s, k, jj = _run_four(p, c0, c, y, t, t_prev, h_prev, w, j - j0, j, nan_predict, out)
+            s, k, jj = _run_four(p, c0, c, y, t, t_prev, h_prev, w, j - j0, j, nan_predict, band, last, out)
             if s:
                 return s, k, jj
             j += 4
         else:
-            s, k = _run_one(p, c0, c, y, t, t_prev, h_prev, w, j - j0, j, nan_predict, out)
+            s, k = _run_one(p, c0, c, y, t, t_prev, h_prev, w, j - j0, j, nan_predict, band, last, out)
             if s:
                 return s, k, j
             j += 1
@@ -355,7 +380,7 @@ def _no_move(c, s, dh):
 
 
 #: inlined into their callers (numba IR), with the step they call (:func:`make_kernels`)
-_INLINED = (_move, _sample)
+_INLINED = (_move, _sample, _within)
 #: the widest state whose step the single-channel loops call (LLVM inlines it) rather than inline in
 #: numba's IR: the steps of wider states are longer than LLVM's inliner takes
 CALLED_STEP_WIDTH = 4
@@ -393,7 +418,7 @@ def make_kernels(spec):
 
     Returns a namespace with:
 
-    ``run(p, c0, y, t, t_prev, h_prev, state, nan_predict, out, j0, j1)``
+    ``run(p, c0, y, t, t_prev, h_prev, state, nan_predict, band, last, out, j0, j1)``
         Run channels ``j0:j1`` of ``y`` (n, m) from ``state`` (m, W), writing
         the estimates after each sample to ``out`` (n, m, K) and the final
         state back to ``state``. ``c0`` holds the constants at the nominal
@@ -401,8 +426,13 @@ def make_kernels(spec):
         uses sample ``k`` has period ``t[k] - t[k-1]`` (``t[0] - t_prev`` for
         the first one, the nominal period when ``t_prev`` is NaN) and the
         constants are recomputed for it; ``h_prev`` is the period of the step
-        before this block. Channels run one after the other. Returns
-        ``(status, k, j)``.
+        before this block. A NaN sample with ``nan_predict`` is predicted;
+        with ``last`` (n, m) not empty, the prediction is then corrected into
+        the band the sample is known to lie in: the step is run on its own
+        prediction of the sample clipped to ``[last[k, j] - band,
+        last[k, j] + band]`` (no correction while the prediction stays in it;
+        ``last[k, j]`` the last sample sent, ``band`` >= 0). Channels run one
+        after the other. Returns ``(status, k, j)``.
     ``run_grouped(...)``
         The same, with the channels four at a time, so that their independent
         recursions overlap in the processor (bit for bit the result of

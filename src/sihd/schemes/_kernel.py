@@ -6,6 +6,8 @@ The schemes of this package and the recursive baselines of :mod:`sihd.baselines`
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .. import kernels as K
@@ -14,6 +16,8 @@ from ..base import Differentiator
 
 #: channel count and sample count above which channels run on several threads
 _PARALLEL_MIN_CHANNELS = 2
+#: ``last`` of the loops without a band: empty (no band)
+_NO_LAST = np.empty((0, 0))
 _PARALLEL_MIN_WORK = 200_000
 
 class KernelScheme(Differentiator):
@@ -34,6 +38,8 @@ class KernelScheme(Differentiator):
     consts : dict
         The constants of the nominal period, by name (thresholds, gains).
     """
+
+    supports_band = True
 
     kernel_params: tuple = ()
     const_names: tuple = ()
@@ -140,19 +146,20 @@ class KernelScheme(Differentiator):
             h_prev = self.h
         out = np.empty((n, m, self.n_estimates))
         predict = self.nan_policy == "predict"
+        band, last = (math.inf, _NO_LAST) if self.band is None else (self.band, self._sent_rows(y))
         nthreads = K.thread_count()
         if m >= _PARALLEL_MIN_CHANNELS and n * m >= _PARALLEL_MIN_WORK and nthreads > 1:
-            s, k, j = self._run_threads(y, t, t_prev, h_prev, predict, out, min(nthreads, m))
+            s, k, j = self._run_threads(y, t, t_prev, h_prev, predict, band, last, out, min(nthreads, m))
         else:
             run = self._k.run_grouped if m >= 4 else self._k.run
-            s, k, j = run(self._p, self._c, y, t, t_prev, h_prev, st, predict, out, 0, m)
+            s, k, j = run(self._p, self._c, y, t, t_prev, h_prev, st, predict, band, last, out, 0, m)
         if s != K.OK:
             if saved is not None:
                 st[:] = saved
             self._raise(s, k, j, y)
         return out
 
-    def _run_threads(self, y, t, t_prev, h_prev, predict, out, nchunks):
+    def _run_threads(self, y, t, t_prev, h_prev, predict, band, last, out, nchunks):
         # channel groups on threads; the state is committed only if every group succeeded
         m = y.shape[1]
         st = self._st
@@ -160,7 +167,7 @@ class KernelScheme(Differentiator):
         bounds = [((g * m) // nchunks, ((g + 1) * m) // nchunks) for g in range(nchunks)]
         futures = [
             K.thread_pool("channels").submit(self._k.run_grouped, self._p, self._c, y, t, t_prev, h_prev, work,
-                                             predict, out, j0, j1)
+                                             predict, band, last, out, j0, j1)
             for j0, j1 in bounds
         ]
         results = [f.result() for f in futures]

@@ -11,7 +11,11 @@ an irregularly sampled record: every differentiator of sihd runs on it with
 ``process(y, t=t)`` (each step over the interval that elapsed), and
 :meth:`Events.hold` puts an estimate made at the events back on the
 record's regular grid, as a controller that reads the last estimate at each
-of its own periods would.
+of its own periods would. A differentiator can also step at every period of
+the record: :meth:`Events.grid` is the stream it then receives (NaN where
+nothing was sent), and with ``nan_policy="predict", band=delta`` the kernel
+schemes correct their prediction into the band the events guarantee
+(:class:`sihd.Differentiator`).
 
 Examples
 --------
@@ -23,6 +27,8 @@ Examples
 ([0, 2, 5], [0.0, 0.02, 0.05])
 >>> ev.hold(ev.y).tolist()
 [0.0, 0.0, 0.2, 0.2, 0.2, 0.5]
+>>> ev.grid().tolist()
+[0.0, nan, 0.2, nan, nan, 0.5]
 """
 
 from __future__ import annotations
@@ -81,6 +87,18 @@ class Events:
     def rate(self) -> float:
         """The fraction of the record's samples kept, ``m / n``, in (0, 1]."""
         return self.index.shape[0] / self.n
+
+    def grid(self) -> np.ndarray:
+        """The events on the record's regular grid, (n,): the value sent at each event's sample, NaN elsewhere.
+
+        What a differentiator stepping at every period of the record receives:
+        with ``nan_policy="predict"`` and ``band=delta`` (the kernel schemes) it
+        also uses what a NaN tells, that the signal stayed within delta of the
+        last value sent.
+        """
+        out = np.full(self.n, np.nan)
+        out[self.index] = self.y
+        return out
 
     def hold(self, values) -> np.ndarray:
         """``values`` given at the events, held over the record's samples (zero-order hold).
