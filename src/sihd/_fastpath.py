@@ -32,7 +32,8 @@ class FastPath:
         """
         st = self._state_array
         if (st is None or st.shape[0] != 1 or self._t_last == self._t_last or self._h_last != self.h
-                or self._fit_buf is not None):
+                or self._fit_buf is not None or self.band is not None):
+            # with a band every sample counts as the last one sent, which process() keeps
             return False
         got = self._python_step()
         if got is None:

@@ -57,6 +57,11 @@ class StartUp:
                     "from the first sample, so it must be finite (or call reset(x1=...) first)"
                 )
         self._set_state(np.ascontiguousarray(self._init_state(y0, *self._pending), dtype=np.float64))
+        if self.band is not None:
+            # the last sample sent before the stream's first row: the x1 given to reset(), else that row
+            x1 = self._pending[0]
+            self._sent = (np.array(y0, dtype=np.float64) if x1 is None
+                          else np.broadcast_to(np.asarray(x1, dtype=np.float64), (m,)).copy())
 
     def _fit_start(self, y2: np.ndarray, tt: np.ndarray) -> np.ndarray:
         """A block while the start-up fit of ``init="fit"`` runs, NaN rows before the first sample first.

@@ -121,13 +121,16 @@ class Differentiator(StartUp, FastPath):
         With ``nan_policy="predict"``: a NaN sample means that no sample was
         sent because the signal stayed within ``band`` of the last sample
         sent (an event-triggered, send-on-delta sensor, see
-        :func:`sihd.signals.events.send_on_delta`). The step at a NaN sample
-        then takes as its sample its own prediction ``z`` of it clipped to
-        that band, ``min(max(z, v - band), v + band)`` (``v`` the last finite
-        sample of the channel): no correction while the prediction stays in
-        the band, a correction toward its edge when it leaves it. Finite,
-        >= 0, in the unit of y; default None: the prediction alone. For the
-        kernel schemes (:attr:`supports_band`).
+        :func:`sihd.signals.events.send_on_delta`). At a NaN sample, while
+        the step's own prediction ``z`` of the sample is strictly inside
+        ``[v - band, v + band]`` (``v`` the last finite sample of the
+        channel) the sample is predicted, as without band; when ``z`` leaves
+        the band, the step takes ``min(max(z, v - band), v + band)`` as its
+        sample: a correction toward the band's edge (a band of 0: the last
+        sample sent, held). Finite, >= 0, in the unit of y; default None: the
+        prediction alone. For the kernel
+        schemes (:attr:`supports_band`); ``step()`` then runs through
+        :meth:`process`.
     **params
         The method's parameters (see each class); unknown names raise
         TypeError, out-of-range values raise ValueError.
@@ -443,7 +446,6 @@ class Differentiator(StartUp, FastPath):
                         "overflows float64: a sampling step must be a finite number of seconds")
         if self._fit_buf is not None:
             x = self._fit_start(y2, tt)
-            self._note_sent(y2)
             return Estimate(x[:, 0, :] if one_d else x)
         k0, late = 0, ()
         if self._st is None and self.nan_policy == "predict" and self._pending[0] is None \
@@ -457,7 +459,6 @@ class Differentiator(StartUp, FastPath):
             self._ensure_state(y2)
         if not (k0 or late):
             x = self._block(y2, tt)
-            self._note_sent(y2)
             return Estimate(x[:, 0, :] if one_d else x)
         n = y2.shape[0]
         x = self._block(y2[k0:], tt[k0:] if tt.shape[0] else tt)
@@ -466,34 +467,20 @@ class Differentiator(StartUp, FastPath):
         for j, kj in late:  # a channel that starts later: its own stream from its first sample
             full[:kj, j, :] = np.nan
             full[kj:, j, :], self._st[j] = self._channel_from(j, y2[kj:, j], tt[kj:] if tt.shape[0] else None)
-        self._note_sent(y2)
         return Estimate(full[:, 0, :] if one_d else full)
 
     def _sent_rows(self, y2: np.ndarray) -> np.ndarray:
         """(n, m): the last finite sample of each channel at or before each row of the block ``y2``.
 
         Before the first finite sample of the block, the last one of the
-        stream so far (at the stream's start, the state's x1: its first sample
-        or the value given to :meth:`reset`).
+        stream so far (:attr:`_sent`, set when the stream starts: its first
+        sample, or the x1 given to :meth:`reset`). The method that runs the
+        block keeps the last row as :attr:`_sent` once the block succeeded.
         """
         n, m = y2.shape
-        prev = self._sent if self._sent is not None and self._sent.shape[0] == m else self._st[:, 0]
         rows = np.where(np.isfinite(y2), np.arange(n)[:, None], -1)
         np.maximum.accumulate(rows, axis=0, out=rows)
-        return np.where(rows >= 0, y2[np.maximum(rows, 0), np.arange(m)], prev[np.newaxis, :])
-
-    def _sent_one(self, y: float, out):
-        """``out`` of a one-channel step of the finite sample ``y``, noted as the last sample sent."""
-        if self._sent is None or self._sent.shape != (1,):
-            self._sent = np.array([y])
-        else:
-            self._sent[0] = y
-        return out
-
-    def _note_sent(self, y2: np.ndarray) -> None:
-        """After a block: the last finite sample of each channel, what a NaN of the next block is within band of."""
-        if self.band is not None and self._st is not None:
-            self._sent = self._sent_rows(y2)[-1].copy()
+        return np.where(rows >= 0, y2[np.maximum(rows, 0), np.arange(m)], self._sent[np.newaxis, :])
 
     def _block(self, y2: np.ndarray, tt: np.ndarray) -> np.ndarray:
         """Run a checked (n, m) block from the current state and advance the clock; (n, m, K) estimates."""
@@ -556,9 +543,7 @@ class Differentiator(StartUp, FastPath):
         """
         fast = self._fast
         if fast is not None and t is None and type(y) is float:
-            if self.band is None or y != y:  # a NaN goes through process(), which notes what was sent
-                return fast(y)
-            return self._sent_one(y, fast(y))
+            return fast(y)
         if t is None and type(y) is float:
             if (self._state_array is None and self._fit_buf is None and y - y == 0.0
                     and self._python_step() is not None):
@@ -566,9 +551,7 @@ class Differentiator(StartUp, FastPath):
                 # the one-sample path runs the first step too (nothing compiled for a stream of step())
                 self._ensure_state(np.array([[y]]))
             if self._arm():
-                if self.band is None or y != y:
-                    return self._fast(y)
-                return self._sent_one(y, self._fast(y))
+                return self._fast(y)
         if np.ndim(y) == 0:
             est = self.process(np.reshape(np.asarray(y), (1,)), None if t is None else [t])
             return tuple(float(v) for v in est.x[0])
@@ -639,11 +622,14 @@ class Differentiator(StartUp, FastPath):
             obj._t_last = check_real("state['t_last']", state["t_last"], Range())
         if state.get("h_last") is not None:
             obj._h_last = check_real("state['h_last']", state["h_last"], POSITIVE)
-        if state.get("sent") is not None and obj.band is not None:
-            sent = np.asarray(state["sent"], dtype=np.float64)
-            if obj._st is None or sent.shape != (obj._st.shape[0],) or not np.all(np.isfinite(sent)):
-                raise ValueError(f"state['sent'] must hold one finite sample per channel of state['internal'], "
-                                 f"got shape {sent.shape}")
+        if obj.band is not None and obj._st is not None:
+            try:
+                sent = np.asarray(state.get("sent"), dtype=np.float64)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"state['sent'] must hold the last sample sent of each channel: {exc}") from None
+            if sent.shape != (obj._st.shape[0],) or not np.all(np.isfinite(sent)):
+                raise ValueError(f"state['sent'] must hold one finite sample per channel of state['internal'] "
+                                 f"({obj._st.shape[0]}), got {state.get('sent')!r}")
             obj._sent = sent
         return obj
 

@@ -146,8 +146,12 @@ def _sample(c, s, yk, nan_predict):
 
 def _within(c, s, v, band):
     """The sample a step takes where none came but the signal is known to be within ``band`` of ``v``
-    (the last sample sent): the step's own prediction of it, clipped to ``[v - band, v + band]``."""
+    (the last sample sent): NaN (predicted, no correction) while the step's own prediction of it is
+    strictly inside ``[v - band, v + band]``, else that prediction clipped to the band (a band of 0:
+    ``v``)."""
     z1 = s[0] if PRIOR else PREDICT(c, s)[0]
+    if v - band < z1 < v + band:
+        return math.nan
     return min(max(z1, v - band), v + band)
 
 
@@ -427,12 +431,12 @@ def make_kernels(spec):
         the first one, the nominal period when ``t_prev`` is NaN) and the
         constants are recomputed for it; ``h_prev`` is the period of the step
         before this block. A NaN sample with ``nan_predict`` is predicted;
-        with ``last`` (n, m) not empty, the prediction is then corrected into
-        the band the sample is known to lie in: the step is run on its own
-        prediction of the sample clipped to ``[last[k, j] - band,
-        last[k, j] + band]`` (no correction while the prediction stays in it;
-        ``last[k, j]`` the last sample sent, ``band`` >= 0). Channels run one
-        after the other. Returns ``(status, k, j)``.
+        with ``last`` (n, m) not empty, it is corrected into the band the
+        sample is known to lie in: while the step's own prediction of the
+        sample is strictly inside ``[last[k, j] - band, last[k, j] + band]``
+        the sample is predicted, else the step runs on the prediction clipped
+        to the band (``last[k, j]`` the last sample sent, ``band`` >= 0; a band
+        of 0 gives ``last[k, j]``). Channels run one after the other. Returns ``(status, k, j)``.
     ``run_grouped(...)``
         The same, with the channels four at a time, so that their independent
         recursions overlap in the processor (bit for bit the result of

@@ -157,6 +157,8 @@ class KernelScheme(Differentiator):
             if saved is not None:
                 st[:] = saved
             self._raise(s, k, j, y)
+        if last.shape[0]:
+            self._sent = last[-1].copy()
         return out
 
     def _run_threads(self, y, t, t_prev, h_prev, predict, band, last, out, nchunks):
