@@ -467,3 +467,33 @@ def test_channels_starting_in_different_rows_start_from_their_first_sample(tmp_p
     ok = np.isfinite(b)
     _, p_fit, _ = default_tuning(None, np.c_[a, b][ok], H)
     assert p_fit.get("init") == "fit"
+
+
+def test_band_runs_an_event_triggered_column_as_the_library_does(tmp_path, capsys):
+    from sihd.signals.events import send_on_delta
+
+    n = 500
+    t = H * np.arange(n)
+    y = np.sin(2 * np.pi * 2.0 * t)
+    grid = send_on_delta(y, 0.05, h=H).grid()  # NaN where the sensor sent nothing
+    src = str(tmp_path / "events.csv")
+    np.savetxt(src, np.c_[t, grid], delimiter=",", header="t,y", comments="")
+    prm = ["--param", "alpha=0.8", "--param", "mu=3", "--param", "theta1=0.5", "--param", "theta2=0.5"]
+    out = str(tmp_path / "o.csv")
+    assert main(["differentiate", src, "--h", str(H), "-c", "y", "--method", "sihd2", *prm,
+                 "--nan-policy", "predict", "--band", "0.05", "-o", out, "--quiet"]) == 0
+    got = np.genfromtxt(out, delimiter=",", names=True)["y_derivative"]
+    want = sihd.SIHD2(h=H, alpha=0.8, mu=3.0, theta1=0.5, theta2=0.5, nan_policy="predict", band=0.05).process(
+        grid).x2
+    np.testing.assert_array_equal(got, want)
+    plain = sihd.SIHD2(h=H, alpha=0.8, mu=3.0, theta1=0.5, theta2=0.5, nan_policy="predict").process(grid).x2
+    assert not np.array_equal(got, plain)
+    for argv, msg in ((["--band", "0.05"], "--band needs --nan-policy predict"),
+                      (["--nan-policy", "predict", "--band", "-1"], "--band -1.0: give a finite number >= 0"),
+                      (["--nan-policy", "predict", "--band", "0.05", "--method", "butterworth_lowpass_difference",
+                        "--raw"], "does not take a band")):
+        base = ["differentiate", src, "--h", str(H), "-c", "y", "-o", str(tmp_path / "x.csv")]
+        if "--method" not in argv:
+            base += ["--method", "sihd2", *prm]
+        assert main(base + argv) == 2
+        assert msg in capsys.readouterr().err

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import argparse
 import glob
+import math
 import os
 import sys
 
@@ -42,7 +43,7 @@ import numpy as np
 
 from ..errors import InputError, OutputExistsError
 from ..io import check_new_file, table_format, write_table
-from ..methods import make
+from ..methods import get_method, make
 from ..metrics import finite_rms
 from ._common import add_common, format_params, load_signal, resolve_method, sampling_for, want_bar, write_figure
 
@@ -74,6 +75,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "parent exists)")
     parser.add_argument("--nan-policy", choices=("raise", "predict"), default="raise",
                         help="NaN samples (empty cells, NA, NaN...): error (default) or treated as missing")
+    parser.add_argument("--band", type=float, default=None, metavar="DELTA",
+                        help="with --nan-policy predict: a NaN sample is one an event-triggered (send-on-delta) "
+                             "sensor did not send, the signal within DELTA (unit of the column) of the last "
+                             "value sent; the estimate is corrected when its prediction leaves that band")
     parser.add_argument("--derivatives", type=int, default=1, metavar="K",
                         help="write the derivatives of orders 1..K (NAME_derivative, NAME_derivative2, ...; "
                              "default 1); the method must estimate them (e.g. sihd4 for K <= 3)")
@@ -180,6 +185,13 @@ def _check_args(args) -> tuple[str, dict, bool]:
                          f"{len(args.reference)} reference(s)")
     if args.jobs < 1:
         raise InputError(f"--jobs {args.jobs}: give an integer >= 1")
+    if args.band is not None:
+        if not (math.isfinite(args.band) and args.band >= 0.0):
+            raise InputError(f"--band {args.band}: give a finite number >= 0")
+        if args.nan_policy != "predict":
+            raise InputError("--band needs --nan-policy predict (a NaN sample is the one not sent)")
+        if method is not None and not get_method(method).supports_band:
+            raise InputError(f"--band: {method} does not take a band (the kernel schemes do, e.g. sihd2)")
     return method, params, not (given or args.raw)
 
 
@@ -204,7 +216,8 @@ def _differentiate_file(args, path: str, output: str, say, *, progress=None) -> 
         raise InputError(f"{label}: the input has no samples")
     y = np.column_stack([table[c] for c in columns])
     n = y.shape[0]
-    d = make(method, h, nan_policy=args.nan_policy, **params)
+    band = {} if args.band is None else {"band": args.band}
+    d = make(method, h, nan_policy=args.nan_policy, **band, **params)
     _check_order(d, method, K)
     if tuned:
         from ..tuning.default import default_tuning  # only when tuning: scipy.optimize is slow to import
@@ -214,7 +227,7 @@ def _differentiate_file(args, path: str, output: str, say, *, progress=None) -> 
                                                   progress=False if args.quiet else progress)
         except InputError as exc:  # too few complete samples
             raise InputError(f"{label}: {exc}: give --param/--params, or --raw for the untuned method") from None
-        d = make(method, h, nan_policy=args.nan_policy, **params)
+        d = make(method, h, nan_policy=args.nan_policy, **band, **params)
         _check_order(d, method, K)
     tt = t if t is not None else np.arange(n) * d.h
     t = sampling_for(method, t, d.h, "<stdin>" if args.input == "-" else args.input, quiet=args.quiet)
