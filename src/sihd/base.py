@@ -127,10 +127,9 @@ class Differentiator(StartUp, FastPath):
         channel) the sample is predicted, as without band; when ``z`` leaves
         the band, the step takes ``min(max(z, v - band), v + band)`` as its
         sample: a correction toward the band's edge (a band of 0: the last
-        sample sent, held). Finite, >= 0, in the unit of y; default None: the
-        prediction alone. For the kernel
-        schemes (:attr:`supports_band`); ``step()`` then runs through
-        :meth:`process`.
+        sample sent, held). Finite, >= 0, in the unit of y; default None:
+        the prediction alone. For the kernel schemes (:attr:`supports_band`);
+        ``step()`` then runs through :meth:`process`.
     **params
         The method's parameters (see each class); unknown names raise
         TypeError, out-of-range values raise ValueError.

@@ -436,7 +436,8 @@ def make_kernels(spec):
         sample is strictly inside ``[last[k, j] - band, last[k, j] + band]``
         the sample is predicted, else the step runs on the prediction clipped
         to the band (``last[k, j]`` the last sample sent, ``band`` >= 0; a band
-        of 0 gives ``last[k, j]``). Channels run one after the other. Returns ``(status, k, j)``.
+        of 0 gives ``last[k, j]``). Channels run one after the other.
+        Returns ``(status, k, j)``.
     ``run_grouped(...)``
         The same, with the channels four at a time, so that their independent
         recursions overlap in the processor (bit for bit the result of
@@ -487,8 +488,8 @@ def make_kernels(spec):
 
     # One compiled step for the loops of one channel: they call it and LLVM inlines it into each,
     # where inlining it in numba's IR would compile it once per loop. LLVM's inliner leaves a
-    # call per sample to the longer steps (SIHD-5 and up), which are inlined in numba's IR as
-    # before. The interleaved loop of four channels inlines its steps in numba's IR: its four
+    # call per sample to the longer steps (SIHD-5 and up), which are inlined in numba's IR
+    # instead. The interleaved loop of four channels inlines its steps in numba's IR: its four
     # copies are then scheduled together.
     if spec.width <= CALLED_STEP_WIDTH:
         g = namespace(own(spec.step.py_func, spec.step.py_func.__globals__, "step"),
