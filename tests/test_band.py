@@ -15,7 +15,16 @@ import pytest
 import sihd
 from sihd.signals.events import send_on_delta
 
-from test_contract import H, _signal, made  # noqa: F401  (made: the contract test's fixture, every method)
+from test_contract import CLASSES, H, _signal, typical
+
+#: the methods that take band= (the kernel schemes); the others refuse it (test_band_is_checked_when_made)
+BANDED = [c for c in CLASSES if c.supports_band]
+
+
+@pytest.fixture(params=BANDED, ids=lambda c: c.method, scope="module")
+def made(request):
+    cls = request.param
+    return cls, typical(cls)
 
 
 def sent(n=400, delta=0.05, m=None):
@@ -36,10 +45,14 @@ def forward_filled(g):
 
 
 def banded(made):
-    cls, prm = made
-    if not cls.supports_band:
-        pytest.skip(f"{cls.__name__} does not take band=")
-    return cls, prm
+    return made
+
+
+def test_the_kernel_schemes_take_a_band():
+    from sihd.schemes._kernel import KernelScheme
+
+    assert len(BANDED) >= 15 and all(issubclass(c, KernelScheme) for c in BANDED)
+    assert {"sihd1", "sihd2", "sihd3", "levant", "kalman_ca"} <= {c.method for c in BANDED}
 
 
 def test_a_band_of_zero_holds_the_last_sample_sent(made):
@@ -157,8 +170,6 @@ def test_consecutive_samples_then_gaps_in_steps_blocks_and_the_start_up_fit(name
     """Runs of samples sent one after the other, then gaps: step() (which runs through process() with a
     band), blocks cut anywhere and the start-up fit (init="fit") all keep the last sample sent."""
     cls = sihd.methods.REGISTRY[name]
-    from test_contract import typical
-
     prm = typical(cls)
     y = _signal(200)
     y[[7, 8, 9, 30, 31, 32, 33, 90, 150, 151]] = np.nan
@@ -194,8 +205,6 @@ def test_a_stream_started_from_given_estimates_is_within_band_of_the_given_x1():
 
 def test_channels_with_their_own_gaps_equal_separate_streams():
     cls = sihd.methods.REGISTRY["sihd2"]
-    from test_contract import typical
-
     prm = typical(cls)
     rng = np.random.default_rng(3)
     Y = np.column_stack([_signal(300) * (1 + j) for j in range(7)])
