@@ -180,3 +180,19 @@ def test_channels_starting_in_different_rows_are_refused_with_the_fit():
         sihd.SIHD2(h=H, init="fit", nan_policy="predict").process(np.c_[Y[:, 0], np.full(40, np.nan)])
     Y[:3, 0] = np.nan  # the same first row: the stream starts there
     np.testing.assert_array_equal(d.process(Y).x[3:], sihd.SIHD2(h=H, init="fit").process(Y[3:]).x)
+
+
+def test_a_first_block_that_fails_leaves_the_stream_unstarted(made):
+    """An exception leaves the stream as it was, the very first block included: not started, so that the
+    next block starts it from its own first sample."""
+    cls, prm = made
+    y = _signal(40)
+    bad = y.copy()
+    bad[5] = np.inf
+    for kw, block in ((dict(), bad), (dict(nan_policy="predict"), np.column_stack([bad, np.r_[np.nan, y[1:]]]))):
+        d = cls(h=H, **kw, **prm)
+        with pytest.raises(ValueError, match="infinite"):
+            d.process(block)
+        assert d.channels is None
+        good = y if block.ndim == 1 else np.column_stack([y, y])
+        np.testing.assert_array_equal(d.process(good).x, cls(h=H, **kw, **prm).process(good).x)

@@ -446,6 +446,21 @@ class Differentiator(StartUp, FastPath):
         if self._fit_buf is not None:
             x = self._fit_start(y2, tt)
             return Estimate(x[:, 0, :] if one_d else x)
+        if self._state_array is not None:
+            return self._process_rows(y2, tt, one_d)
+        try:
+            return self._process_rows(y2, tt, one_d)
+        except BaseException:
+            # the stream's first block failed: it has not started (the state made from its first row,
+            # and the clock, are undone)
+            self._set_state(None)
+            self._sent = None
+            self._t_last = math.nan
+            self._h_last = self.h
+            raise
+
+    def _process_rows(self, y2: np.ndarray, tt: np.ndarray, one_d: bool) -> Estimate:
+        """:meth:`process` of a checked block once the start-up fit is over (or without one)."""
         k0, late = 0, ()
         if self._st is None and self.nan_policy == "predict" and self._pending[0] is None \
                 and np.isnan(y2[0]).any():
