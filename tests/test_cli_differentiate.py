@@ -488,12 +488,16 @@ def test_band_runs_an_event_triggered_column_as_the_library_does(tmp_path, capsy
     np.testing.assert_array_equal(got, want)
     plain = sihd.SIHD2(h=H, alpha=0.8, mu=3.0, theta1=0.5, theta2=0.5, nan_policy="predict").process(grid).x2
     assert not np.array_equal(got, plain)
-    for argv, msg in ((["--band", "0.05"], "--band needs --nan-policy predict"),
-                      (["--nan-policy", "predict", "--band", "-1"], "--band -1.0: give a finite number >= 0"),
+    # checked where the library checks it, when the differentiator is made (a NaN cell without
+    # --nan-policy predict is refused when the column is read, first): exit 2 and the message
+    import re
+
+    for argv, msg in ((["--band", "0.05"], r"nan.policy.predict"),
+                      (["--nan-policy", "predict", "--band", "-1"], r"band=-1\.0 is out of range"),
                       (["--nan-policy", "predict", "--band", "0.05", "--method", "butterworth_lowpass_difference",
-                        "--raw"], "does not take a band")):
+                        "--raw"], r"does not take band=")):
         base = ["differentiate", src, "--h", str(H), "-c", "y", "-o", str(tmp_path / "x.csv")]
         if "--method" not in argv:
             base += ["--method", "sihd2", *prm]
         assert main(base + argv) == 2
-        assert msg in capsys.readouterr().err
+        assert re.search(msg, capsys.readouterr().err)

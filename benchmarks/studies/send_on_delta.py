@@ -65,12 +65,13 @@ class HeldObjective:
     ``band=False``: run on the events' times, the estimate held between events. ``band=True``: run
     at every regular sample on :meth:`Events.grid` with ``nan_policy="predict", band=delta``."""
 
-    def __init__(self, method: str, ev: Events, reference: np.ndarray, i0: int, i1: int, band: bool = False):
+    def __init__(self, method: str, ev: Events, reference: np.ndarray, i0: int, i1: int, h: float,
+                 band: bool = False):
         m = int(np.searchsorted(ev.index, i1))
         if m < 2:
             raise ValueError(f"{m} event(s) before sample {i1}: too few to tune on (a smaller delta keeps more)")
         self.ev = Events(ev.index[:m], ev.t[:m], ev.y[:m], i1, ev.delta)
-        self.h = float(np.mean(np.diff(self.ev.t)))  # the nominal period: the mean interval
+        self.h = h  # the nominal period of the objects made
         # the method's search space and its candidates' parameters, as the tuner's own objective has them
         self._base = SSEObjective(method, self.ev.y, self.h, np.zeros(m))
         self.space = self._base.space
@@ -79,7 +80,6 @@ class HeldObjective:
         self.i0 = i0
         self.band = band
         self.grid = self.ev.grid()
-        self.h_grid = float(ev.t[1] - ev.t[0]) / float(ev.index[1] - ev.index[0])  # the record's period
 
     def score_population(self, X) -> np.ndarray:
         X = self.space.as_matrix(X)
@@ -89,7 +89,7 @@ class HeldObjective:
         try:
             with np.errstate(all="ignore"):
                 if self.band:
-                    x2 = self.cls(h=self.h_grid, nan_policy="predict", band=self.ev.delta, **params).process(
+                    x2 = self.cls(h=self.h, nan_policy="predict", band=self.ev.delta, **params).process(
                         self.grid).x2
                 else:
                     x2 = self.ev.hold(np.asarray(self.cls(h=self.h, **params).process(self.ev.y, t=self.ev.t).x2))
@@ -105,13 +105,15 @@ def periodic(y, h: float, q: int) -> Events:
     return Events(idx, idx * h, y[idx], y.shape[0], math.nan)
 
 
-def held_out(method: str, ev: Events, reference: np.ndarray, band: bool = False) -> float:
+def held_out(method: str, ev: Events, reference: np.ndarray, h_record: float, band: bool = False) -> float:
     """RMS error over the second half of the record, the method tuned on the first half."""
     n = ev.n
-    obj = HeldObjective(method, ev, reference, n // 10, n // 2, band)
-    r = sihd.tune(method, ev.y[:2], obj.h_grid if band else obj.h, objective=obj, options=OPTIONS)
-    full = HeldObjective(method, ev, reference, n // 2, n, band)
-    full.h = obj.h
+    # with the band the objects step at every sample of the record; otherwise at the events, their
+    # nominal period the mean interval between the events of the tuning half
+    h = h_record if band else float(np.mean(np.diff(ev.t[ev.index < n // 2])))
+    obj = HeldObjective(method, ev, reference, n // 10, n // 2, h, band)
+    r = sihd.tune(method, ev.y[:2], h, objective=obj, options=OPTIONS)
+    full = HeldObjective(method, ev, reference, n // 2, n, h, band)
     cls = get_method(method)
     params = {k: v for k, v in cls.from_search(r.params).items() if k in cls.param_ranges}
     return math.sqrt(full.score(params))
@@ -153,11 +155,11 @@ def study(name: str, y, h: float, reference, methods) -> None:
     fractions = [1.0 / q for q in PERIODS] + [1.0 / (2 * PERIODS[-1]), 1.0 / (4 * PERIODS[-1])]
     print(f"\n{name}: {n} samples at h = {h:g} s")
     for method in methods:
-        per = [(1.0 / q, held_out(method, periodic(y, h, q), reference)) for q in PERIODS]
+        per = [(1.0 / q, held_out(method, periodic(y, h, q), reference, h)) for q in PERIODS]
         rows = []
         for d in deltas_for(y, fractions):
             ev = send_on_delta(y, d, h=h)
-            rows.append((ev.rate, d, held_out(method, ev, reference), held_out(method, ev, reference, band=True)))
+            rows.append((ev.rate, d, held_out(method, ev, reference, h), held_out(method, ev, reference, h, band=True)))
         rows.sort()
         print(f"  {method}:")
         print("    periodic:          " + ", ".join(f"1/{q} {e:.4g}" for q, (_f, e) in zip(PERIODS, per)))

@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import argparse
 import glob
-import math
 import os
 import sys
 
@@ -43,7 +42,7 @@ import numpy as np
 
 from ..errors import InputError, OutputExistsError
 from ..io import check_new_file, table_format, write_table
-from ..methods import get_method, make
+from ..methods import make
 from ..metrics import finite_rms
 from ._common import add_common, format_params, load_signal, resolve_method, sampling_for, want_bar, write_figure
 
@@ -78,7 +77,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--band", type=float, default=None, metavar="DELTA",
                         help="with --nan-policy predict: a NaN sample is one an event-triggered (send-on-delta) "
                              "sensor did not send, the signal within DELTA (unit of the column) of the last "
-                             "value sent; the estimate is corrected when its prediction leaves that band")
+                             "value sent; the estimate is corrected when its prediction leaves that band "
+                             "(the kernel schemes, e.g. sihd2)")
     parser.add_argument("--derivatives", type=int, default=1, metavar="K",
                         help="write the derivatives of orders 1..K (NAME_derivative, NAME_derivative2, ...; "
                              "default 1); the method must estimate them (e.g. sihd4 for K <= 3)")
@@ -185,13 +185,6 @@ def _check_args(args) -> tuple[str, dict, bool]:
                          f"{len(args.reference)} reference(s)")
     if args.jobs < 1:
         raise InputError(f"--jobs {args.jobs}: give an integer >= 1")
-    if args.band is not None:
-        if not (math.isfinite(args.band) and args.band >= 0.0):
-            raise InputError(f"--band {args.band}: give a finite number >= 0")
-        if args.nan_policy != "predict":
-            raise InputError("--band needs --nan-policy predict (a NaN sample is the one not sent)")
-        if method is not None and not get_method(method).supports_band:
-            raise InputError(f"--band: {method} does not take a band (the kernel schemes do, e.g. sihd2)")
     return method, params, not (given or args.raw)
 
 
