@@ -36,6 +36,43 @@ def test_chirp_reference_is_derivative():
     np.testing.assert_array_equal(noisy.y, T.chirp(1e-3, noise_std=0.1, seed=4).y)
 
 
+def _five_point(c, h):
+    """The fourth-order central difference of ``c`` at its interior samples 2..n-3."""
+    return (c[:-4] - 8 * c[1:-3] + 8 * c[3:-1] - c[4:]) / (12 * h)
+
+
+@pytest.mark.parametrize("make", [
+    lambda: T.noise_step(1e-3, noise_std=0.0),
+    lambda: T.growing_chirp(1e-3, noise_std=0.0),
+])
+def test_changing_records_reference_is_derivative(make):
+    s = make()
+    # the five-point stencil's error is h^4/30 |x^(5)|: below 1e-5 of the derivative's peak here
+    # (x^(5) <= 3 (2 pi 4 + 40)^5 for the chirp, whose envelope step has tau = 0.1 s); a wrong term of
+    # the reference is of the order of the peak itself
+    np.testing.assert_allclose(_five_point(s.clean, s.h), s.reference[2:-2], rtol=0,
+                               atol=1e-5 * np.max(np.abs(s.reference)))
+
+
+def test_noise_step_and_growing_chirp_change_half_way():
+    s = T.noise_step(1e-3, noise_std=0.01, factor=10.0, seed=3)
+    n = s.y.size
+    e = s.y - s.clean
+    # sample stds of 2000 draws: a relative standard error of 1.6 %, 5 % is three of them
+    assert np.std(e[: n // 2]) == pytest.approx(0.01, rel=0.05)
+    assert np.std(e[n // 2:]) == pytest.approx(0.1, rel=0.05)
+    assert s.name == "noise_step_h1e-3_noise0.01x10"
+    np.testing.assert_array_equal(s.y, T.noise_step(1e-3, noise_std=0.01, factor=10.0, seed=3).y)
+    c = T.growing_chirp(1e-3, noise_std=0.0, growth=3.0)
+    m = c.y.size
+    # the envelope: A at the start, 3 A at the end (tanh(+-20) = +-1 within 1e-17), 2 A half-way
+    assert np.max(np.abs(c.clean[: m // 10])) <= 1.0 and np.max(np.abs(c.clean[-m // 10:])) > 2.9
+    # the halves' RMS ratio: below 3 because the envelope's step (tau = T/40) spreads across the middle;
+    # measured 2.83
+    ratio = np.sqrt(np.mean(c.clean[m // 2:] ** 2) / np.mean(c.clean[: m // 2] ** 2))
+    assert 2.6 < ratio < 3.0
+
+
 def test_double_integrator_exact():
     h, pm = 1e-3, 10.0
     s = T.double_integrator(h, duration=1.0, p_max=pm, period=0.1, noise_std=0.0)

@@ -296,23 +296,23 @@ CLI_CASES = [_case("cli", c, "first", rec) for c in CLI_ARGS for rec in ("regula
 
 
 def test_cases_cover_every_method():
-    # the package's methods: the paper's 7, SIHD-3..8 and SIHD-n, Levant's 2, the linear observer, 7 baselines
-    assert len(METHOD_CLASSES) == 24
+    # the package's methods: the paper's 7, SIHD-3..8 and SIHD-n, Levant's 2, the linear observer, 8 baselines
+    assert len(METHOD_CLASSES) == 25
     assert {p.values[0] for p in CLASS_CASES} == set(METHOD_CLASSES)
     assert len({p.id for p in CLASS_CASES}) == len(CLASS_CASES)
     # every method at its defaults and, but for the backward difference and zero, at the middle of its search
-    # space: 46 parameter sets (38 of them of the 20 methods that take timestamps); each with both starts on the
+    # space: 48 parameter sets (38 of them of the 20 methods that take timestamps); each with both starts on the
     # regular record and with init="first" on the NaN record and (20 methods) the irregular one; init="fit" on
     # those two once per method
-    assert sum(len(s) for s in PARAMS.values()) == 46
-    assert len(CLASS_CASES) == 46 * 3 + 38 + 24 + 20 == 220
-    assert len(DIFFERENTIATE_CASES) == 24 + 3
-    assert len(OFFLINE_CASES) == 2 * 24 + 2 * 20 == 88
+    assert sum(len(s) for s in PARAMS.values()) == 48
+    assert len(CLASS_CASES) == 48 * 3 + 38 + 25 + 20 == 227
+    assert len(DIFFERENTIATE_CASES) == 25 + 3
+    assert len(OFFLINE_CASES) == 2 * 25 + 2 * 20 == 90
     n_pnd = sum(1 for cls in CLASSES if cls.pynumdiff_space is not None)
     # the adapter's methods: the package's classes that declare PyNumDiff's search space
     assert [m for m in spd.METHODS if m in METHOD_CLASSES] == [c.method for c in CLASSES]
-    assert len(PYNUMDIFF_CASES) == 24 + 3 and n_pnd >= 8
-    assert len(DERIVATIVE_CASES) == 24 + 3 == 27
+    assert len(PYNUMDIFF_CASES) == 25 + 3 and n_pnd >= 8
+    assert len(DERIVATIVE_CASES) == 25 + 3 == 28
     assert len(CLI_CASES) == 4
 
 

@@ -38,7 +38,7 @@ def _params_of(name):
 def test_adapters_offer_every_registered_method():
     # the registry's methods, in its order, as a live view (no hand list); the optimizer's table only for the
     # classes that declare a PyNumDiff search space
-    assert list(spd.METHODS) == list(sihd.METHODS) and len(spd.METHODS) == 24
+    assert list(spd.METHODS) == list(sihd.METHODS) and len(spd.METHODS) == 25
     assert {"sihd1", "sihd2", "sihd3", "sihd8", "sihdn", "levant", "levant_filtering", "backward_difference",
             "zero", "kalman_ca"} <= set(spd.METHODS)
     assert set(spd.SEARCH_SPACES) == {c.method for c in sihd.methods.CLASSES if c.pynumdiff_space is not None}

@@ -1,5 +1,5 @@
 """Machinery the baseline classes share: status handling, the state-shape check, the ramp start,
-the linear filters' run over a block with NaN samples predicted, and the base of the baselines
+the regular filters' run over a block with NaN samples predicted, and the base of the baselines
 whose recursion is a kernel step (:mod:`sihd.kernels.trackers`).
 """
 
@@ -79,12 +79,14 @@ class _KernelBaseline(_Baseline, KernelScheme):
         return super()._run(y, t, t_prev)
 
 
-class _LinearFilter(_Baseline):
-    """A baseline that is a fixed linear filter run with scipy.signal.
+class _RegularFilter(_Baseline):
+    """A baseline run over regular blocks by a filter function of its own.
 
-    Subclasses define ``_filter(y, st) -> (x1, x2, new_st)`` on a finite
-    (n, m) block. NaN samples (policy "predict") are replaced one at a time
-    by the prediction ``x1 + h*x2``.
+    The Butterworth filters (scipy.signal), the causal Savitzky-Golay FIR pair
+    and the optimal robust exact differentiator (numba loops). Subclasses
+    define ``_filter(y, st) -> (x1, x2, new_st)`` on a finite (n, m) block.
+    NaN samples (policy "predict") are replaced one at a time by the
+    prediction ``x1 + h*x2``.
     """
 
     supports_irregular = False

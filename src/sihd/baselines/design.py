@@ -7,7 +7,8 @@ coefficients checked against what float64 can realize, the steady state a
 linear filter starts from, the causal Savitzky-Golay taps (a least-squares
 fit on abscissae scaled to [-1, 1] in a Legendre basis, solved by QR), and
 the steady-state gain of the constant-acceleration Kalman filter (solved by
-doubling on a model rescaled to unit period).
+doubling on a model rescaled to unit period), and the memory and worst-case
+error of the optimal robust exact differentiator.
 """
 
 from __future__ import annotations
@@ -20,7 +21,8 @@ from .._validation import POSITIVE, check_real
 
 __all__ = ["ramp_steady_state", "sos_ramp_state", "steady_state_gain", "kalman_ca_gain", "kalman_ca_unit_gain",
            "scale_gain", "ca_model", "closed_loop", "butterworth_design", "check_steady_state",
-           "sg_end_taps", "sg_max_degree", "SG_GAIN_MAX", "SG_MOMENT_TOL"]
+           "sg_end_taps", "sg_max_degree", "SG_GAIN_MAX", "SG_MOMENT_TOL", "ored_memory", "ored_error_bound",
+           "ORED_MEMORY_MAX"]
 
 def ramp_steady_state(b, a, c, v):
     """Steady state of a direct-form-II-transposed filter driven by a ramp.
@@ -418,3 +420,69 @@ def closed_loop(ga, gb, gg, h):
     Hm = np.array([[1.0, 0.0, 0.0]])
     return (np.eye(3) - K @ Hm) @ F
 
+
+#: the longest memory of the optimal robust exact differentiator, in samples: its work per sample
+#: grows as the square of the memory (about 5e5 operations at this length)
+ORED_MEMORY_MAX = 1000
+
+
+def ored_memory(N, L, h) -> int:
+    """The memory of the optimal robust exact differentiator, in samples.
+
+    ``kbar = ceil(sqrt(2 N / (L h^2)) + 1)``, the memory Aldana-López et al.
+    (IEEE TAC 2025) give for a noise bound ``N`` and ``|f''| <= L``: the
+    samples over which the noise is estimated, and the longest window the
+    difference quotient may span (the window the estimate calls for,
+    ``ceil(2 sqrt(N_hat/L)/h)``, is cut to it).
+
+    Parameters
+    ----------
+    N : float
+        Bound on the noise amplitude, unit of the signal, >= 0.
+    L : float
+        Bound on ``|f''|``, unit of the signal per s^2, > 0.
+    h : float
+        Sampling period (s), > 0.
+
+    Returns
+    -------
+    int
+        ``kbar``, at least 1.
+
+    Raises
+    ------
+    ValueError
+        If ``kbar`` exceeds :data:`ORED_MEMORY_MAX`.
+    """
+    r = math.sqrt(2.0 * N / L) / h  # sqrt(2N/(L h^2)) without forming h^2
+    if not r + 1.0 <= ORED_MEMORY_MAX:
+        raise ValueError(f"N={N!r}, L={L!r} and h={h!r} give a memory of ceil(sqrt(2*N/(L*h**2)) + 1) = "
+                         f"{_memory_text(r)} samples, more than {ORED_MEMORY_MAX} (the work per sample grows as its "
+                         "square): use a smaller N, a larger L or a longer h")
+    return max(int(math.ceil(r + 1.0)), 1)
+
+
+def _memory_text(r: float) -> str:
+    return f"{math.ceil(r + 1.0):d}" if r < 1e15 else f"{r:.3g}"
+
+
+def ored_error_bound(N, L, h) -> float:
+    """The worst-case error of the optimal robust exact differentiator, unit of the signal per second.
+
+    ``2 sqrt(2 N L) + L h / 2``: the bound on ``|x2(k) - f'(t_k)|`` for noise
+    of amplitude at most ``N`` and ``|f''| <= L`` sampled every ``h`` seconds,
+    reached by the difference quotient once the window holds enough samples
+    and kept by the output filter once it has caught up (its ``gamma >= L``).
+    The second term is the sampling's: without noise the bound is the
+    backward difference's ``L h / 2``.
+
+    Parameters
+    ----------
+    N, L, h : float
+        As in :func:`ored_memory`.
+
+    Returns
+    -------
+    float
+    """
+    return 2.0 * math.sqrt(2.0 * N * L) + 0.5 * L * h

@@ -13,12 +13,12 @@ import numpy as np
 from .._validation import Range, check_real
 from ..kernels.fir import fir_pair
 from ..space import Param, SearchSpace
-from ._base import _LinearFilter
+from ._base import _RegularFilter
 from .design import SG_GAIN_MAX, SG_MOMENT_TOL, sg_end_taps, sg_max_degree
 
 __all__ = ["SavitzkyGolayCausal"]
 
-class SavitzkyGolayCausal(_LinearFilter):
+class SavitzkyGolayCausal(_RegularFilter):
     """Causal Savitzky-Golay: polynomial fit over a trailing window, at its end.
 
     At each sample, the least-squares polynomial of degree ``polyorder``

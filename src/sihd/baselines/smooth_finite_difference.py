@@ -17,7 +17,7 @@ import numpy as np
 
 from .._validation import POSITIVE, Range
 from ..space import Param, SearchSpace
-from ._base import _LinearFilter
+from ._base import _RegularFilter
 from .design import butterworth_design, check_steady_state, ramp_steady_state, sos_ramp_state
 
 __all__ = ["ButterworthHighpass", "ButterworthLowpassDifference"]
@@ -29,7 +29,7 @@ _CUTOFF = Param("cutoff", 1e-4, 0.45, log=True)
 _PER_PERIOD = {"cutoff": -1}
 
 
-class ButterworthHighpass(_LinearFilter):
+class ButterworthHighpass(_RegularFilter):
     """First-order Butterworth high-pass scaled by 2*pi*fc: the paper's baseline.
 
     Section VI compares SIHD with ``butter(1, fc, 'high')`` at fc = 100 Hz,
@@ -99,7 +99,7 @@ class ButterworthHighpass(_LinearFilter):
         return x1, x2, new
 
 
-class ButterworthLowpassDifference(_LinearFilter):
+class ButterworthLowpassDifference(_RegularFilter):
     """Butterworth low-pass of chosen order, then a backward difference.
 
     ``x1 = LP(y)``, the Butterworth low-pass of order ``order`` and cutoff

@@ -1,4 +1,4 @@
-"""Every numba function of sihd: steps, loops, population scoring, the Savitzky-Golay FIR pair.
+"""Every numba function of sihd: steps, loops, population scoring, the window filters, the event sampler.
 
 Plain floats and arrays in, status codes and arrays out; no validation and no
 allocation per sample. The Python objects of :mod:`sihd.schemes`,
@@ -18,6 +18,8 @@ module                 holds
 ``loops``              blocks, interleaved channels, candidate populations
 ``trackers``           the recursive baselines: backward difference, alpha-beta-gamma, zero
 ``fir``                the FIR pair of the causal Savitzky-Golay filter (a window, not a step)
+``ored``               the window search of the optimal robust exact differentiator (not a step)
+``events``             the send-on-delta sampler's loop
 ``theory``             the scalar map (4)-(5) and the double integrator (13)
 ``python``             the steps as plain Python, for one sample at a time, from checked sources
 ``cachekey``           the key that ties numba's disk cache to these sources

@@ -12,7 +12,9 @@ reference), all at period ``h``, every random draw from ``seed``.
   transients), integrated exactly;
 - :func:`rc_sine`: the paper's sine-driven RC circuit, from
   :func:`sihd.signals.rc.rc_experiment`;
-- :func:`noise_only`: white noise alone (zero derivative), for noise gains.
+- :func:`noise_only`: white noise alone (zero derivative), for noise gains;
+- :func:`noise_step` and :func:`growing_chirp`: records whose noise level or
+  motion changes half-way, for differentiators that adapt.
 
 Discontinuities of the square waves fall half-way between two samples, so
 the reference derivative at every sample time is unambiguous.
@@ -28,7 +30,8 @@ import numpy as np
 from .._validation import POSITIVE, Range, check_real
 from .rc import rc_experiment
 
-__all__ = ["TestSignal", "chirp", "double_integrator", "rc_square", "rc_sine", "noise_only"]
+__all__ = ["TestSignal", "chirp", "double_integrator", "rc_square", "rc_sine", "noise_only", "noise_step",
+           "growing_chirp"]
 
 NONNEG = Range(0.0, math.inf)
 
@@ -257,3 +260,88 @@ def noise_only(h: float, *, n: int = 20000, noise_std: float = 1.0, seed: int = 
     y, _ = _noisy(np.zeros(n), s, seed)
     return TestSignal(f"noise_h{_fmt(h)}", h, y, np.zeros(n), np.zeros(n), s,
                       dict(kind="noise", h=h, n=n, noise_std=s, seed=seed))
+
+
+def noise_step(h: float, *, duration: float = 4.0, amplitude: float = 1.0, noise_std: float = 0.005,
+               factor: float = 10.0, seed: int = 0) -> TestSignal:
+    """Two sines whose noise steps by ``factor`` half-way through the record.
+
+    ``x(t) = A (sin(2 pi t) + 0.5 sin(2 pi 2.3 t + 1))``, exact derivative
+    ``x'(t) = 2 pi A (cos(2 pi t) + 1.15 cos(2 pi 2.3 t + 1))``; white Gaussian
+    noise of standard deviation ``noise_std`` on the first ``n // 2`` samples
+    and ``factor * noise_std`` on the others (one draw of ``n`` standard
+    normals from ``seed``, scaled).
+
+    Parameters
+    ----------
+    h : float
+        Sampling period (s), > 0.
+    duration, amplitude : float
+        Length (s) and the scale A (signal unit), > 0.
+    noise_std : float
+        Noise standard deviation of the first half (signal unit), >= 0.
+    factor : float
+        Ratio of the second half's noise to the first's, > 0.
+    seed : int
+        Seed of the noise.
+    """
+    h, n = _n(h, duration)
+    A = check_real("amplitude", amplitude, POSITIVE)
+    s = check_real("noise_std", noise_std, NONNEG)
+    f = check_real("factor", factor, POSITIVE)
+    t = np.arange(n) * h
+    w = 2.0 * math.pi
+    x = A * (np.sin(w * t) + 0.5 * np.sin(w * 2.3 * t + 1.0))
+    dx = A * w * (np.cos(w * t) + 1.15 * np.cos(w * 2.3 * t + 1.0))
+    level = np.where(np.arange(n) < n // 2, s, f * s)
+    y = x + level * np.random.default_rng(int(seed)).standard_normal(n)
+    return TestSignal(f"noise_step_h{_fmt(h)}_noise{_fmt(s)}x{_fmt(f)}", h, y, dx, x, s,
+                      dict(kind="noise_step", h=h, duration=duration, amplitude=A, noise_std=s, factor=f,
+                           seed=seed))
+
+
+def growing_chirp(h: float, *, duration: float = 4.0, f0: float = 0.5, f1: float = 4.0, amplitude: float = 1.0,
+                  growth: float = 3.0, noise_std: float = 0.01, seed: int = 0) -> TestSignal:
+    """A linear chirp whose amplitude grows by ``growth`` around the middle of the record.
+
+    ``x(t) = A(t) sin(phi(t))`` with the phase of :func:`chirp` and the
+    envelope ``A(t) = A (1 + (growth - 1) s(t))``, ``s`` the smooth step
+    ``(1 + tanh((t - T/2) / tau)) / 2`` with ``tau = T / 40``; exact
+    derivative ``A'(t) sin(phi) + A(t) phi'(t) cos(phi)``. The first half's
+    motion is about ``1/growth`` of the second's.
+
+    Parameters
+    ----------
+    h : float
+        Sampling period (s), > 0.
+    duration, f0, f1, amplitude : float
+        Length T (s), start and end frequencies (Hz, >= 0, below Nyquist),
+        the first half's peak A (signal unit, > 0).
+    growth : float
+        Ratio of the final to the initial amplitude, > 0.
+    noise_std : float
+        White Gaussian noise standard deviation (signal unit), >= 0.
+    seed : int
+        Seed of the noise.
+    """
+    h, n = _n(h, duration)
+    f0 = check_real("f0", f0, NONNEG)
+    f1 = check_real("f1", f1, NONNEG)
+    if not f1 < 0.5 / h:
+        raise ValueError(f"f1={f1} Hz must be below the Nyquist frequency 1/(2h) = {0.5 / h:g} Hz")
+    A = check_real("amplitude", amplitude, POSITIVE)
+    g = check_real("growth", growth, POSITIVE)
+    t = np.arange(n) * h
+    T = n * h
+    tau = T / 40.0
+    phi = 2.0 * math.pi * (f0 * t + (f1 - f0) * t * t / (2.0 * T))
+    dphi = 2.0 * math.pi * (f0 + (f1 - f0) * t / T)
+    th = np.tanh((t - 0.5 * T) / tau)
+    env = A * (1.0 + (g - 1.0) * 0.5 * (1.0 + th))
+    denv = A * (g - 1.0) * 0.5 * (1.0 - th * th) / tau
+    x = env * np.sin(phi)
+    y, s = _noisy(x, noise_std, seed)
+    return TestSignal(f"growing_chirp_h{_fmt(h)}_noise{_fmt(s)}x{_fmt(g)}", h, y, denv * np.sin(phi) + env * dphi * np.cos(phi),
+                      x, s, dict(kind="growing_chirp", h=h, duration=duration, f0=f0, f1=f1, amplitude=A, growth=g,
+                                 noise_std=s, seed=seed))
+

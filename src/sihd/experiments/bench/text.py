@@ -15,6 +15,7 @@ import os
 import numpy as np
 
 from .._text import summary_report
+from ...methods import REGISTRY
 from .config import SIHD_METHODS
 from .experiment import overall_ranking
 
@@ -49,8 +50,12 @@ def leaderboard_csv(res: dict) -> str:
 
 
 def _params_text(r):
-    """The searched parameters of a row (fixed ones are in leaderboard.csv)."""
-    keep = r.get("searched") or list(r["params"])
+    """The searched parameters of a row, and those a searched name stands for (Levant's L for L_root);
+    fixed ones are in leaderboard.csv."""
+    keep = set(r.get("searched") or r["params"])
+    cls = REGISTRY.get(r["method"])
+    if cls is not None:
+        keep |= {cls.search_stands_for[name] for name in keep if name in cls.search_stands_for}
     return ", ".join(f"{k}={_g(v, 4)}" for k, v in sorted(r["params"].items()) if k in keep)
 
 
