@@ -1,10 +1,11 @@
 """The optimal robust exact differentiator: its equations, its exactness and its worst-case bound.
 
 The bound is checked on the authors' own example (f = sin t, L = 1, h = 0.01,
-noise amplitude 0.08, 20 s), under uniform noise and under the alternating
-+-N sequence, the worst of the noises tried (square waves of every period
-from 2 to 400 samples and every phase, and a greedy sample-by-sample
-adversary): it drives the error to about 0.74 of the bound.
+noise amplitude 0.08, 20 s), under uniform noise, under the alternating +-N
+sequence (the worst square wave of benchmarks/studies/ored_bound.py, about
+0.74 of the bound) and under a noise arc that makes the samples before a
+time where f'' = -L fit a parabola of curvature +L, which drives the error to
+0.97 of the bound at the sample it aims at.
 """
 
 import math
@@ -107,6 +108,31 @@ def test_alternating_noise_drives_the_error_towards_the_bound():
         assert 0.7 * bound <= err.max() <= bound * (1 + 1e-12)
 
 
+def test_the_noise_arc_nearly_reaches_the_bound():
+    k = int(round(4.5 * math.pi / H))  # f'' = -sin t = -1 there
+    s = T[k] - T
+    arc = N - math.sqrt(8 * N * L) * s + L * s * s  # from +N at t_k down to -N, slope 0 there
+    eta = np.where((s >= 0) & (s <= math.sqrt(2 * N / L)), arc, -N)
+    assert np.all(np.abs(eta) <= N * (1 + 1e-15))
+    bound = ored_error_bound(N, L, H)
+    for gamma in (1.96, 1e9):
+        x2 = OptimalRobustExact(h=H, L=L, N=N, gamma_over_L=gamma).process(np.sin(T) + eta).x2
+        err = np.abs(x2 - np.cos(T))
+        assert err[T >= 2.0].max() <= bound * (1 + 1e-12)
+        assert err[k] >= 0.95 * bound  # measured 0.969
+
+
+def test_the_quotient_is_within_the_bound_once_the_memory_is_full():
+    bound = ored_error_bound(N, L, H)
+    d = OptimalRobustExact(h=H, L=L, N=N, gamma_over_L=1e12)  # no filter: x2 is the quotient
+    alternating = N * np.where(np.arange(T.size) % 2 == 0, 1.0, -1.0)
+    for eta in (alternating, N * (2 * np.random.default_rng(1).random(T.size) - 1)):
+        d.reset()
+        err = np.abs(d.process(np.sin(T) + eta).x2 - np.cos(T))
+        assert err[d.memory:].max() <= bound * (1 + 1e-12)
+        assert err[1:5].max() > bound  # the first samples, with little to estimate the noise from, are not
+
+
 def test_overestimated_noise_bound_keeps_the_bound():
     # N sets only the memory: windows are chosen from the estimate, never from N
     rng = np.random.default_rng(7)
@@ -121,7 +147,7 @@ def test_overestimated_noise_bound_keeps_the_bound():
 
 @settings(max_examples=60, deadline=None, derandomize=True)
 @given(y=st.lists(st.floats(-1e3, 1e3), min_size=2, max_size=80),
-       gamma=st.floats(1.0, 50.0), lam=st.floats(1e-3, 1e3), noise=st.floats(0.0, 10.0))
+       gamma=st.floats(1.0, 50.0, exclude_min=True), lam=st.floats(1e-3, 1e3), noise=st.floats(0.0, 10.0))
 def test_output_increments_never_exceed_gamma_h(y, gamma, lam, noise):
     h = 0.01
     try:
@@ -133,6 +159,33 @@ def test_output_increments_never_exceed_gamma_h(y, gamma, lam, noise):
     step = gamma * lam * h
     assert np.all(np.abs(np.diff(x2)) <= step * (1 + 1e-12))
     np.testing.assert_array_equal(d.process(np.array([y[-1]])).x1, [y[-1]])  # x1 is the sample
+
+
+def test_a_restored_state_needs_a_usable_count():
+    d = OptimalRobustExact(h=H, L=L, N=N)
+    d.process(np.sin(T[:50]))
+    st = d.state
+    for bad in (-1.0, 2.5, 42.0, 1e30):
+        st["internal"][0][2] = bad
+        with pytest.raises(ValueError, match=r"number of past samples held, must be whole numbers in \[0, 41\]"):
+            sihd.from_state(st)
+    st["internal"][0][2] = 41.0
+    assert sihd.from_state(st).process(np.sin(T[50:60])).x2.shape == (10,)
+
+
+def test_an_overflowing_quotient_is_an_overflow_error():
+    y = np.where(np.arange(40) % 2 == 0, 1e308, -1e308)
+    with pytest.raises(OverflowError, match="sample 1"):
+        OptimalRobustExact(h=H, L=L, N=N).process(y)
+
+
+def test_gamma_over_l_must_exceed_one_and_design_inputs_are_checked():
+    with pytest.raises(ValueError, match=r"gamma_over_L=1\.0 is out of range"):
+        OptimalRobustExact(h=H, gamma_over_L=1.0)
+    for args, name in (((-1.0, 1.0, H), "N"), ((N, 0.0, H), "L"), ((N, L, 0.0), "h"), ((math.nan, L, H), "N")):
+        for fn in (ored_memory, ored_error_bound):
+            with pytest.raises(ValueError, match=rf"^{name}="):
+                fn(*args)
 
 
 def test_irregular_timestamps_are_refused():

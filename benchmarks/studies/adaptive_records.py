@@ -18,8 +18,8 @@ second half, where the record has changed:
 default) with the best first-half score (the one a user tuning on the first half picks);
 "retuned" is that order tuned again on the second half itself, run over the whole record and
 scored on the second half: about the best a fixed-parameter SIHD-n can do in the new regime (an
-oracle: it sees the truth of the scored half). Printed: per record, each method's RMSE (geometric mean over seeds) and its ratio to
-the best fixed SIHD-n; an adaptive differentiator is asked for at most 0.8 of it.
+oracle: it sees the truth of the scored half). Printed: per record, each method's RMSE
+(geometric mean over seeds) and its ratio to the best fixed SIHD-n.
 """
 
 from __future__ import annotations

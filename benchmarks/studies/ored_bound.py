@@ -13,8 +13,15 @@ up after 1/(gamma - L) s). Printed:
 - noise-free: the error against the sampling term ``L h / 2``;
 - uniform noise in [-N, N], each seed: the error with the authors' filter
   (gamma = 1.96), the default (2) and without filter (gamma_over_L = 1e9);
-- square-wave noise +-N of every period from 2 to 400 samples and several
-  phases: the worst one (the alternating sequence, period 2);
+- square-wave noise +-N (15 periods from 2 to 400 samples, 4 phases each):
+  the worst one (the alternating sequence, period 2);
+- the noise arc: ``-N`` except on the ``sqrt(2N/L)`` s before a target time
+  ``t_k`` where ``f'' = -L``, where it is ``N - sqrt(8 N L) s + L s^2``
+  (``s = t_k - t``, from ``+N`` at ``t_k`` down to ``-N``): the samples then fit
+  a parabola of curvature ``+L`` through data whose truth bends at ``-L``, the
+  construction that makes two admissible signals indistinguishable; the
+  worst over 40 target samples around ``t = 9 pi / 2`` and three slopes
+  (1, 0.99, 0.97 of ``sqrt(8 N L)``);
 - unless ``--no-tuning``: SIHD-2, Levant's n = 2 differentiator and this one,
   each tuned with the truth on seed 0 (``sihd.tune(..., reference=cos t)``,
   the tuner's default budget) and scored on the other seeds: RMSE and largest
@@ -45,6 +52,14 @@ def seeds(text: str) -> list[int]:
 
 def uniform(seed: int) -> np.ndarray:
     return N * (2.0 * np.random.default_rng(seed).random(T.size) - 1.0)
+
+
+def arc(k: int, scale: float = 1.0) -> np.ndarray:
+    """The noise arc aimed at sample ``k`` (see the module's notes), within [-N, N]."""
+    s = T[k] - T
+    slope = scale * np.sqrt(8.0 * N * L)
+    inside = (s >= 0.0) & (s <= slope / (2.0 * L))
+    return np.where(inside, np.clip(N - slope * s + L * s * s, -N, N), -N)
 
 
 def worst(x2) -> float:
@@ -87,6 +102,16 @@ def main(argv=None) -> None:
     e, (period, phase, g) = top
     print(f"square-wave noise +-N, the worst: period {period} samples, phase {phase}, "
           f"{'gamma 1.96' if g == GAMMA else 'no filter'}: {e:.4f} ({e / bound:.3f} of the bound)")
+    top = (0.0, None)
+    centre = int(round(4.5 * np.pi / H))
+    for k in range(centre - 20, centre + 20):
+        for scale in (1.0, 0.99, 0.97):
+            e = worst(ored(f + arc(k, scale)))
+            if e > top[0]:
+                top = (e, (k, scale))
+    e, (k, scale) = top
+    print(f"noise arc, the worst: target t = {T[k]:.2f} s, slope {scale:g} x sqrt(8 N L): {e:.4f} "
+          f"({e / bound:.3f} of the bound)")
     if args.no_tuning:
         return
     train, test = seeds(args.seeds)[0], seeds(args.seeds)[1:]

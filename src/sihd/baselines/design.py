@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from .._validation import POSITIVE, check_real
+from .._validation import POSITIVE, Range, check_real
 
 __all__ = ["ramp_steady_state", "sos_ramp_state", "steady_state_gain", "kalman_ca_gain", "kalman_ca_unit_gain",
            "scale_gain", "ca_model", "closed_loop", "butterworth_design", "check_steady_state",
@@ -424,6 +424,7 @@ def closed_loop(ga, gb, gg, h):
 #: the longest memory of the optimal robust exact differentiator, in samples: its work per sample
 #: grows as the square of the memory (about 5e5 operations at this length)
 ORED_MEMORY_MAX = 1000
+_NONNEG = Range(0.0, math.inf, hi_closed=False)
 
 
 def ored_memory(N, L, h) -> int:
@@ -454,6 +455,9 @@ def ored_memory(N, L, h) -> int:
     ValueError
         If ``kbar`` exceeds :data:`ORED_MEMORY_MAX`.
     """
+    N = check_real("N", N, _NONNEG)
+    L = check_real("L", L, POSITIVE)
+    h = check_real("h", h, POSITIVE)
     r = math.sqrt(2.0 * N / L) / h  # sqrt(2N/(L h^2)) without forming h^2
     if not r + 1.0 <= ORED_MEMORY_MAX:
         raise ValueError(f"N={N!r}, L={L!r} and h={h!r} give a memory of ceil(sqrt(2*N/(L*h**2)) + 1) = "
@@ -470,11 +474,11 @@ def ored_error_bound(N, L, h) -> float:
     """The worst-case error of the optimal robust exact differentiator, unit of the signal per second.
 
     ``2 sqrt(2 N L) + L h / 2``: the bound on ``|x2(k) - f'(t_k)|`` for noise
-    of amplitude at most ``N`` and ``|f''| <= L`` sampled every ``h`` seconds,
-    reached by the difference quotient once the window holds enough samples
-    and kept by the output filter once it has caught up (its ``gamma >= L``).
-    The second term is the sampling's: without noise the bound is the
-    backward difference's ``L h / 2``.
+    of amplitude at most ``N`` and ``|f''| <= L`` sampled every ``h`` seconds.
+    It holds for the difference quotient once the memory is full (from
+    sample ``kbar`` on), and for the filtered output once the filter has
+    caught up (``gamma > L``; the bound is kept from then on). The second term is the sampling's: without
+    noise the bound is the backward difference's ``L h / 2``.
 
     Parameters
     ----------
@@ -484,5 +488,9 @@ def ored_error_bound(N, L, h) -> float:
     Returns
     -------
     float
+        The bound (unit of the signal per second).
     """
+    N = check_real("N", N, _NONNEG)
+    L = check_real("L", L, POSITIVE)
+    h = check_real("h", h, POSITIVE)
     return 2.0 * math.sqrt(2.0 * N * L) + 0.5 * L * h

@@ -49,12 +49,14 @@ class OptimalRobustExact(_RegularFilter):
     sample itself (this differentiator does not estimate the signal).
 
     Guarantees (Aldana-López et al., who show this worst-case error
-    optimal): once the output filter has caught up (``gamma >= L``; from a
-    start off by ``e`` it gains at least ``(gamma - L) h`` per sample),
-    ``|x2(k) - f'(t_k)| <= 2 sqrt(2 N L) + L h / 2``
-    (:func:`sihd.baselines.design.ored_error_bound`); without noise the
-    difference quotient is the backward difference, within ``L h / 2`` of
-    the derivative from the second sample on. ``N`` only sets how far back
+    optimal): once the memory is full (from sample ``kbar`` on) the
+    difference quotient ``d_k`` is within ``2 sqrt(2 N L) + L h / 2`` of
+    ``f'(t_k)`` (:func:`sihd.baselines.design.ored_error_bound`; on the
+    first samples, with few samples to estimate the noise from, it can be
+    far off); without noise it is the backward difference, within
+    ``L h / 2``, from the second sample on. The output ``x2`` keeps the
+    same bound once it has caught up with the quotient (see
+    ``gamma_over_L``). ``N`` only sets how far back
     the windows may reach (the estimate ``N_hat`` chooses them), so
     overestimating it does not loosen the bound: it costs memory and work,
     ``O(kbar**2)`` per sample.
@@ -76,9 +78,11 @@ class OptimalRobustExact(_RegularFilter):
         Bound on the noise amplitude, unit of y, >= 0; sets the memory
         ``kbar`` (at most 1000 samples, ValueError beyond). Default 0.1.
     gamma_over_L : float
-        The output's Lipschitz constant ``gamma`` in units of ``L``, >= 1
-        (the bound above needs ``gamma >= L``; a larger value follows faster
-        changes of the estimate). Default 2.
+        The output's Lipschitz constant ``gamma`` in units of ``L``, > 1: the
+        output gains at least ``(gamma - L) h`` per sample on a difference
+        quotient it lags, so it catches up from a start off by ``e`` within
+        ``e / (gamma - L)`` seconds; a larger value follows faster changes of
+        the estimate. Default 2.
     nan_policy : {"raise", "predict"}
         With ``"predict"`` a NaN sample is replaced by ``x1 + h*x2``.
 
@@ -96,7 +100,7 @@ class OptimalRobustExact(_RegularFilter):
     -----
     The tuner searches ``L`` over ``[1e-9, 10] / h^2``, ``N / L`` over
     ``[1e-3, 5e3] h^2`` (memories of at most 101 samples) and
-    ``gamma_over_L`` over [1, 100], on log scales.
+    ``gamma_over_L`` over [1.01, 100], on log scales.
 
     The first sample of a stream gives the start's estimates (``reset``'s
     ``x1`` and ``x2``, by default the sample and 0); from the second on the
@@ -116,13 +120,13 @@ class OptimalRobustExact(_RegularFilter):
     method = "ored"
     label = "optimal robust exact (Aldana-López et al.)"
     param_ranges = {"L": POSITIVE, "N": Range(0.0, np.inf, hi_closed=False),
-                    "gamma_over_L": Range(1.0, np.inf, hi_closed=False)}
+                    "gamma_over_L": Range(1.0, np.inf, lo_closed=False, hi_closed=False)}
     defaults = {"L": 1.0, "N": 0.1, "gamma_over_L": 2.0}
     #: the tuner searches L, ``N_over_L = N / L`` (s^2, see :meth:`from_search`) and gamma_over_L; L is
     #: declared per unit of h^-2 and N_over_L of h^2, so that the memory ``sqrt(2 N_over_L)/h + 1`` of a
     #: candidate is at most 101 samples at every h (the work per sample grows as its square)
     search_space = SearchSpace((Param("L", 1e-9, 1e1, log=True), Param("N_over_L", 1e-3, 5e3, log=True),
-                                Param("gamma_over_L", 1.0, 100.0, log=True)))
+                                Param("gamma_over_L", 1.01, 100.0, log=True)))
     search_ranges = {"N_over_L": POSITIVE}
     search_stands_for = {"N_over_L": "N"}
     search_period_exponents = {"L": -2, "N_over_L": 2}
@@ -143,6 +147,15 @@ class OptimalRobustExact(_RegularFilter):
 
     def _width(self):
         return 3 + self.memory
+
+    def _set_state(self, st):
+        # the loop reads the count of past samples as an index: a restored state must hold a usable one
+        if st is not None and st.ndim == 2 and st.shape[1] == self._width():
+            cnt = st[:, 2]
+            if not np.all((cnt >= 0) & (cnt <= self.memory) & (cnt == np.floor(cnt))):
+                raise ValueError(f"state['internal'][:, 2], the number of past samples held, must be whole numbers "
+                                 f"in [0, {self.memory}] (the memory), got {cnt.tolist()!r}")
+        super()._set_state(st)
 
     def _init_state(self, y0, x1, x2):
         c, v = self._ramp(y0, x1, x2)

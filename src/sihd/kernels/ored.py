@@ -37,8 +37,10 @@ def ored_filter(y, L, gstep, kbar, h, st, out1, out2):
     first. ``L`` bounds ``|f''|`` (unit/s^2), ``gstep = gamma*h`` is the
     largest increment of x2 per sample, ``h`` the period (s). The first
     sample of a stream (count 0) keeps the estimates of the state (its
-    start) and enters the window. Work per sample: ``O(kbar**2)``; nothing
-    is allocated.
+    start) and enters the window; ``count`` must be a whole number in
+    [0, kbar] (the caller checks a restored state). A quotient that overflows
+    is written to x2 as it is (non-finite), for the caller to report. Work
+    per sample: ``O(kbar**2)``; nothing is allocated.
     """
     n, m = y.shape
     curv = 0.5 * L * h * h
@@ -65,7 +67,8 @@ def ored_filter(y, L, gstep, kbar, h, st, out1, out2):
                     w = lmax if r >= lmax else max(int(math.ceil(r)), 1)
                 d = (mk - st[j, base - w]) / (w * h)
                 e = d - x2
-                if abs(e) <= gstep:
+                if abs(e) <= gstep or not math.isfinite(d):
+                    # an overflowing quotient is passed on, so that the caller reports it, not saturated away
                     x2 = d
                 else:
                     x2 = x2 + math.copysign(gstep, e)

@@ -327,8 +327,9 @@ def growing_chirp(h: float, *, duration: float = 4.0, f0: float = 0.5, f1: float
     h, n = _n(h, duration)
     f0 = check_real("f0", f0, NONNEG)
     f1 = check_real("f1", f1, NONNEG)
-    if not f1 < 0.5 / h:
-        raise ValueError(f"f1={f1} Hz must be below the Nyquist frequency 1/(2h) = {0.5 / h:g} Hz")
+    for name, f in (("f0", f0), ("f1", f1)):
+        if not f < 0.5 / h:
+            raise ValueError(f"{name}={f} Hz must be below the Nyquist frequency 1/(2h) = {0.5 / h:g} Hz")
     A = check_real("amplitude", amplitude, POSITIVE)
     g = check_real("growth", growth, POSITIVE)
     t = np.arange(n) * h
@@ -341,7 +342,7 @@ def growing_chirp(h: float, *, duration: float = 4.0, f0: float = 0.5, f1: float
     denv = A * (g - 1.0) * 0.5 * (1.0 - th * th) / tau
     x = env * np.sin(phi)
     y, s = _noisy(x, noise_std, seed)
-    return TestSignal(f"growing_chirp_h{_fmt(h)}_noise{_fmt(s)}x{_fmt(g)}", h, y, denv * np.sin(phi) + env * dphi * np.cos(phi),
-                      x, s, dict(kind="growing_chirp", h=h, duration=duration, f0=f0, f1=f1, amplitude=A, growth=g,
+    dx = denv * np.sin(phi) + env * dphi * np.cos(phi)
+    return TestSignal(f"growing_chirp_h{_fmt(h)}_noise{_fmt(s)}x{_fmt(g)}", h, y, dx, x, s, dict(kind="growing_chirp", h=h, duration=duration, f0=f0, f1=f1, amplitude=A, growth=g,
                                  noise_std=s, seed=seed))
 
