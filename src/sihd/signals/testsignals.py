@@ -98,6 +98,23 @@ def _fmt(v: float) -> str:
     return f"{v:g}"
 
 
+def _chirp_phase(h, n, f0, f1):
+    """``(f0, f1, t, phi, phi')`` of the linear chirp over ``n`` samples, the frequencies checked (Hz, below Nyquist).
+
+    ``phi = 2 pi (f0 t + (f1 - f0) t^2 / (2 T))`` with ``T = n h``.
+    """
+    f0 = check_real("f0", f0, NONNEG)
+    f1 = check_real("f1", f1, NONNEG)
+    for name, f in (("f0", f0), ("f1", f1)):
+        if not f < 0.5 / h:
+            raise ValueError(f"{name}={f} Hz must be below the Nyquist frequency 1/(2h) = {0.5 / h:g} Hz")
+    t = np.arange(n) * h
+    T = n * h
+    phi = 2.0 * math.pi * (f0 * t + (f1 - f0) * t * t / (2.0 * T))
+    dphi = 2.0 * math.pi * (f0 + (f1 - f0) * t / T)
+    return f0, f1, t, phi, dphi
+
+
 def chirp(h: float, *, duration: float = 2.0, f0: float = 0.5, f1: float = 20.0, amplitude: float = 1.0,
           noise_std: float = 0.01, seed: int = 0) -> TestSignal:
     """Linear chirp from ``f0`` to ``f1`` Hz over ``duration`` seconds.
@@ -117,15 +134,8 @@ def chirp(h: float, *, duration: float = 2.0, f0: float = 0.5, f1: float = 20.0,
         Seed of the noise.
     """
     h, n = _n(h, duration)
-    f0 = check_real("f0", f0, NONNEG)
-    f1 = check_real("f1", f1, NONNEG)
-    if not f1 < 0.5 / h:
-        raise ValueError(f"f1={f1} Hz must be below the Nyquist frequency 1/(2h) = {0.5 / h:g} Hz")
+    f0, f1, t, phi, dphi = _chirp_phase(h, n, f0, f1)
     A = check_real("amplitude", amplitude, POSITIVE)
-    t = np.arange(n) * h
-    T = n * h
-    phi = 2.0 * math.pi * (f0 * t + (f1 - f0) * t * t / (2.0 * T))
-    dphi = 2.0 * math.pi * (f0 + (f1 - f0) * t / T)
     x = A * np.sin(phi)
     y, s = _noisy(x, noise_std, seed)
     return TestSignal(f"chirp_h{_fmt(h)}_noise{_fmt(s)}", h, y, A * dphi * np.cos(phi), x, s,
@@ -325,18 +335,11 @@ def growing_chirp(h: float, *, duration: float = 4.0, f0: float = 0.5, f1: float
         Seed of the noise.
     """
     h, n = _n(h, duration)
-    f0 = check_real("f0", f0, NONNEG)
-    f1 = check_real("f1", f1, NONNEG)
-    for name, f in (("f0", f0), ("f1", f1)):
-        if not f < 0.5 / h:
-            raise ValueError(f"{name}={f} Hz must be below the Nyquist frequency 1/(2h) = {0.5 / h:g} Hz")
+    f0, f1, t, phi, dphi = _chirp_phase(h, n, f0, f1)
     A = check_real("amplitude", amplitude, POSITIVE)
     g = check_real("growth", growth, POSITIVE)
-    t = np.arange(n) * h
     T = n * h
     tau = T / 40.0
-    phi = 2.0 * math.pi * (f0 * t + (f1 - f0) * t * t / (2.0 * T))
-    dphi = 2.0 * math.pi * (f0 + (f1 - f0) * t / T)
     th = np.tanh((t - 0.5 * T) / tau)
     env = A * (1.0 + (g - 1.0) * 0.5 * (1.0 + th))
     denv = A * (g - 1.0) * 0.5 * (1.0 - th * th) / tau
