@@ -120,3 +120,64 @@ def test_input_of_the_wrong_type_is_refused_with_its_name(kw, match):
 def test_events_are_checked_when_made(kw, match):
     with pytest.raises(ValueError, match=match):
         Events(delta=0.1, **kw)
+
+
+# ------------------------------------------------------------------ tuning on an event stream
+def _stream(n=3000, h=1e-3, delta=0.01):
+    t = np.arange(n) * h
+    y = np.sin(2 * np.pi * t) + 0.002 * np.random.default_rng(0).standard_normal(n)
+    return send_on_delta(y, delta, h=h), 2 * np.pi * np.cos(2 * np.pi * t), h
+
+
+def test_event_objective_scores_the_held_estimate_and_the_banded_one():
+    from sihd.tuning import EventObjective
+
+    ev, ref, h = _stream()
+    prm = {"alpha": 0.8, "mu": 0.05, "theta1": 0.9, "theta2": 0.5}
+    obj = EventObjective("sihd2", ev, ref, start=300, stop=1500)
+    m = int(np.searchsorted(ev.index, 1500))
+    assert obj.used == m and obj.h == float(np.mean(np.diff(ev.t[:m])))
+    x2 = sihd.SIHD2(h=obj.h, **prm).process(ev.y[:m], t=ev.t[:m]).x2
+    held = x2[np.searchsorted(ev.index[:m], np.arange(1500), side="right") - 1]
+    assert obj.score(prm) == float(np.mean((held[300:] - ref[300:1500]) ** 2))
+    banded = EventObjective("sihd2", ev, ref, h=h, start=300, stop=1500, band=True)
+    grid = np.full(1500, np.nan)
+    grid[ev.index[:m]] = ev.y[:m]
+    x2b = sihd.SIHD2(h=h, nan_policy="predict", band=ev.delta, **prm).process(grid).x2
+    assert banded.score(prm) == float(np.mean((x2b[300:] - ref[300:1500]) ** 2))
+    assert banded.score(prm) != obj.score(prm)
+    assert obj.score({**prm, "alpha": 2.0}) == math.inf  # a candidate the constructor refuses
+
+
+def test_event_objective_refuses_what_it_cannot_run():
+    from sihd.tuning import EventObjective
+
+    ev, ref, h = _stream()
+    with pytest.raises(ValueError, match=r"1 event\(s\) before sample 1: at least 2"):
+        EventObjective("sihd2", ev, ref, stop=1)
+    with pytest.raises(ValueError, match=r"reference has shape \(10,\)"):
+        EventObjective("sihd2", ev, ref[:10])
+    with pytest.raises(ValueError, match="give its period h"):
+        EventObjective("sihd2", ev, ref, band=True)
+    with pytest.raises(ValueError, match="does not take band="):
+        EventObjective("butterworth_highpass", ev, ref, h=h, band=True)
+    with pytest.raises(ValueError, match="needs regular sampling"):
+        EventObjective("ored", ev, ref)
+    with pytest.raises(TypeError, match="must be an Events stream"):
+        EventObjective("sihd2", ev.y, ref)
+    with pytest.raises(ValueError, match=r"start=1500 is out of range"):
+        EventObjective("sihd2", ev, ref, start=1500, stop=1500)
+
+
+def test_tune_on_events_returns_constructor_parameters_without_the_regular_tie_break(monkeypatch):
+    from sihd.tuning import DEOptions, EventObjective, sensitivity
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("the 1-ulp tie-break measures regular records: not for an event stream")
+
+    monkeypatch.setattr(sensitivity, "prefer_insensitive", refuse)
+    ev, ref, h = _stream()
+    obj = EventObjective("levant", ev, ref, start=300, stop=1500, fixed={"n": 2})
+    r = sihd.tune("levant", obj.y, obj.h, objective=obj, options=DEOptions(maxiter=6, popsize=5, seed=0))
+    assert set(r.params) == {"n", "L"} and r.params["n"] == 2  # L, not the searched L_root
+    assert r.score == obj.score(r.params) < obj.score({"n": 2, "L": 1.0})

@@ -18,7 +18,7 @@ Each sampled stream is differentiated causally by ``process(y, t=t)`` (each
 step over the interval that elapsed) and the estimate held between samples
 (:meth:`Events.hold`: what a controller reading the last estimate at every
 period of the record sees). The method's parameters are tuned on the first
-half of the record by ``sihd.tune(..., objective=)``, the objective being
+half of the record by ``sihd.tune(..., objective=sihd.tuning.EventObjective(...))``,
 the mean squared error of the held estimate against the reference over
 samples n/10 .. n/2 of the regular grid (the same objective for both
 samplings), and scored by the RMS error over the second half.
@@ -50,54 +50,11 @@ import sihd
 from sihd.methods import get_method
 from sihd.signals.events import Events, send_on_delta
 from sihd.signals.testsignals import rc_sine
-from sihd.tuning import DEOptions
-from sihd.tuning.objectives import SSEObjective
+from sihd.tuning import DEOptions, EventObjective
 
-#: the search of every stream; no tie-break by the sensitivity to the samples, which the objective does not hold
-OPTIONS = DEOptions(maxiter=25, popsize=8, seed=0, prefer_insensitive=False)
+#: the search of every stream
+OPTIONS = DEOptions(maxiter=25, popsize=8, seed=0)
 PERIODS = (2, 3, 4, 6, 8, 12, 16)
-
-
-class HeldObjective:
-    """Mean squared error of the estimate of ``method`` on ``ev`` against ``reference`` over regular
-    samples ``i0 .. i1 - 1`` (only the events before ``i1`` are used).
-
-    ``band=False``: run on the events' times, the estimate held between events. ``band=True``: run
-    at every regular sample on :meth:`Events.grid` with ``nan_policy="predict", band=delta``."""
-
-    def __init__(self, method: str, ev: Events, reference: np.ndarray, i0: int, i1: int, h: float,
-                 band: bool = False):
-        m = int(np.searchsorted(ev.index, i1))
-        if m < 2:
-            raise ValueError(f"{m} event(s) before sample {i1}: too few to tune on (a smaller delta keeps more)")
-        self.ev = Events(ev.index[:m], ev.t[:m], ev.y[:m], i1, ev.delta)
-        self.h = h  # the nominal period of the objects made
-        # the method's search space and its candidates' parameters, as the tuner's own objective has them
-        self._base = SSEObjective(method, self.ev.y, self.h, np.zeros(m))
-        self.space = self._base.space
-        self.cls = get_method(method)
-        self.ref = reference[i0:i1]
-        self.i0 = i0
-        self.band = band
-        self.grid = self.ev.grid()
-
-    def score_population(self, X) -> np.ndarray:
-        X = self.space.as_matrix(X)
-        return np.array([self.score(self._base.params_of(x)) for x in X])
-
-    def score(self, params: dict) -> float:
-        try:
-            with np.errstate(all="ignore"):
-                if self.band:
-                    x2 = self.cls(h=self.h, nan_policy="predict", band=self.ev.delta, **params).process(
-                        self.grid).x2
-                else:
-                    x2 = self.ev.hold(np.asarray(self.cls(h=self.h, **params).process(self.ev.y, t=self.ev.t).x2))
-        except (ValueError, OverflowError, FloatingPointError, ZeroDivisionError):
-            return math.inf
-        e = np.asarray(x2)[self.i0:] - self.ref
-        v = float(np.mean(e * e))
-        return v if math.isfinite(v) else math.inf
 
 
 def periodic(y, h: float, q: int) -> Events:
@@ -110,12 +67,12 @@ def held_out(method: str, ev: Events, reference: np.ndarray, h_record: float, ba
     n = ev.n
     # with the band the objects step at every sample of the record; otherwise at the events, their
     # nominal period the mean interval between the events of the tuning half
-    h = h_record if band else float(np.mean(np.diff(ev.t[ev.index < n // 2])))
-    obj = HeldObjective(method, ev, reference, n // 10, n // 2, h, band)
-    r = sihd.tune(method, ev.y[:2], h, objective=obj, options=OPTIONS)
-    full = HeldObjective(method, ev, reference, n // 2, n, h, band)
+    h = h_record if band else None
+    obj = EventObjective(method, ev, reference, h=h, start=n // 10, stop=n // 2, band=band)
+    r = sihd.tune(method, obj.y, obj.h, objective=obj, options=OPTIONS)
+    full = EventObjective(method, ev, reference, h=obj.h, start=n // 2, band=band)
     cls = get_method(method)
-    params = {k: v for k, v in cls.from_search(r.params).items() if k in cls.param_ranges}
+    params = {k: v for k, v in r.params.items() if k in cls.param_ranges}
     return math.sqrt(full.score(params))
 
 

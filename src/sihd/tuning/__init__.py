@@ -7,6 +7,9 @@
   (:class:`SSEObjective`);
 - :mod:`.criteria`: the objective without a reference, the error against a
   proxy of the derivative fitted to the next samples;
+- :mod:`.events`: the SSE of a method run on an event stream
+  (:class:`EventObjective`, the samples of
+  :func:`sihd.signals.events.send_on_delta`);
 - :mod:`.sensitivity`: the 1-ulp sensitivity of an output to one input
   sample, with which the tuner breaks ties between equal scores;
 - :mod:`.optimizer`: :func:`tune`, seeded differential evolution, and its
@@ -48,7 +51,7 @@ _LAZY = {
     "space_of": "registry", "Objective": "objectives", "SSEObjective": "objectives",
     "TuneResult": "optimizer", "tune": "optimizer", "AmplitudeObjective": "objectives",
     "edge_weights": "objectives", "tune_reference_free": "reference_free", "choose_window": "reference_free",
-    "DEOptions": "options", "Scoring": "options", "default_tuning": "default",
+    "DEOptions": "options", "Scoring": "options", "default_tuning": "default", "EventObjective": "events",
 }
 
 
@@ -64,5 +67,5 @@ def __getattr__(name):
 __all__ = [
     "SPACES", "KERNEL_CODES",
     "get_space", "space_of", "Objective", "SSEObjective", "AmplitudeObjective", "edge_weights", "TuneResult", "tune",
-    "DEOptions", "Scoring", "tune_reference_free", "choose_window", "default_tuning",
+    "DEOptions", "Scoring", "tune_reference_free", "choose_window", "default_tuning", "EventObjective",
 ]

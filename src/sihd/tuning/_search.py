@@ -273,7 +273,8 @@ def _tune_one(method: str, y, h: float, reference=None, *, space: SearchSpace | 
             keys.append(float(k))
         i = ok[int(np.argmin(keys))]
         x, score = pop[i], float(en[i])
-    elif options.prefer_insensitive and _kernel_of(method) is not None and params_of is not None:
+    elif (options.prefer_insensitive and getattr(objective, "prefers_insensitive", True)
+          and _kernel_of(method) is not None and params_of is not None):
         cls = get_method(method)
         pop = sp.to_natural(np.asarray(res.population))
         en = np.asarray(res.population_energies, dtype=np.float64)

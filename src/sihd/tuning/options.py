@@ -126,6 +126,9 @@ class DEOptions:
         change of one input sample
         (:func:`sihd.tuning.sensitivity.prefer_insensitive`; some admissible
         parameter sets make the recursion chaotic, see docs/robustness.md).
+        An objective whose ``prefers_insensitive`` attribute is False (the
+        event streams' :class:`~sihd.tuning.EventObjective`, whose candidates
+        do not run on regular records) is not tie-broken this way.
     nested : bool
         With a reference and the method's default space, for a method whose
         class names a simpler method it nearly contains
