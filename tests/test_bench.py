@@ -73,6 +73,25 @@ def test_noise_step_and_growing_chirp_change_half_way():
     assert 2.6 < ratio < 3.0
 
 
+def test_records_that_change_are_tuned_before_the_change_and_scored_after():
+    from sihd.experiments.bench.config import Config
+    from sihd.experiments.bench.experiment import _records
+
+    cfg = Config.full()
+    kinds = [sp for sp in cfg.signals if sp.kind in ("noise_step", "growing_chirp")]
+    assert [sp.kind for sp in kinds] == ["noise_step", "growing_chirp"]
+    for sp in kinds:
+        train, held, _s = _records(sp, cfg)
+        whole = {"noise_step": T.noise_step, "growing_chirp": T.growing_chirp}[sp.kind]
+        kw = {k: v for k, v in sp.kwargs.items() if k != "h"}
+        first = whole(sp.kwargs["h"], seed=cfg.train_seed, **kw)
+        n = first.y.size
+        np.testing.assert_array_equal(train.y, first.y[: n // 2])
+        np.testing.assert_array_equal(train.reference, first.reference[: n // 2])
+        assert [r.y.size for r in held] == [n] * len(cfg.heldout_seeds)
+        np.testing.assert_array_equal(held[0].y, whole(sp.kwargs["h"], seed=cfg.heldout_seeds[0], **kw).y)
+
+
 def test_double_integrator_exact():
     h, pm = 1e-3, 10.0
     s = T.double_integrator(h, duration=1.0, p_max=pm, period=0.1, noise_std=0.0)

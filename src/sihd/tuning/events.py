@@ -14,6 +14,7 @@ from typing import Sequence
 
 import numpy as np
 
+from .. import metrics
 from .._validation import POSITIVE, as_signal, check_int, check_real
 from ..methods import get_method
 from ..signals.events import Events
@@ -34,7 +35,8 @@ class EventObjective:
         J = \frac{1}{k_1 - k_0} \sum_{k = k_0}^{k_1 - 1} \big(\hat x_2(k) - r(k)\big)^2
 
     with ``r`` the reference (unit of y per second) and ``[k0, k1)`` the
-    scored samples (``start``, ``stop``). How the estimate is made:
+    scored samples (``start``, ``stop``): :func:`sihd.metrics.sse` of the
+    estimate from ``start``. How the estimate is made:
 
     - ``band=False``: the candidate runs on the events alone, at their times
       (``process(events.y, t=events.t)``), with the nominal period ``h``;
@@ -61,7 +63,8 @@ class EventObjective:
     events : sihd.signals.events.Events
         The stream (``send_on_delta``'s result).
     reference : array_like, shape (events.n,)
-        The derivative at every sample of the record, finite.
+        The derivative at every sample of the record, finite (the samples
+        ``0 .. stop - 1`` are kept).
     h : float, optional
         The nominal period of the candidates (s), > 0. With ``band=True`` the
         record's period, required; otherwise by default the mean interval
@@ -143,7 +146,7 @@ class EventObjective:
             raise ValueError(f"{self.cls.__name__} needs regular sampling: run it with band=True on the grid")
         t = np.asarray(self.events.t, dtype=np.float64)
         self.h = check_real("h", h if h is not None else float(np.mean(np.diff(t))), POSITIVE)
-        self.reference = np.ascontiguousarray(ref[self.start:self.stop], dtype=np.float64)
+        self.reference = np.ascontiguousarray(ref[:self.stop], dtype=np.float64)
         self._grid = self.events.grid() if self.band else None
         self.y = np.asarray(self.events.y, dtype=np.float64)  # what the tuner is given as y
         self.space = get_space(method, space, fixed, h=self.h)
@@ -172,8 +175,7 @@ class EventObjective:
         """The score ``J`` of one candidate given by its constructor parameters; +inf if unusable."""
         try:
             with np.errstate(over="ignore", invalid="ignore"):
-                e = self.estimate(params)[self.start:] - self.reference
-                v = float(np.mean(e * e))
+                v = metrics.sse(self.estimate(params), self.reference, self.start)
         except (ValueError, OverflowError, FloatingPointError, ZeroDivisionError):
             return math.inf
         return v if math.isfinite(v) else math.inf

@@ -26,8 +26,10 @@ class SignalSpec:
     """One benchmark signal: a generator of :mod:`sihd.signals.testsignals`.
 
     ``kind`` is ``"rc"``, ``"chirp"``, ``"double_integrator"``, ``"rc_square"``,
-    ``"servo"``, ``"servo_loo"`` or ``"pynumdiff"``; ``kwargs`` go to the generator (``h``
-    included); records differ only by their noise seed. ``"servo"`` tunes on the
+    ``"noise_step"``, ``"growing_chirp"``, ``"servo"``, ``"servo_loo"`` or ``"pynumdiff"``;
+    ``kwargs`` go to the generator (``h`` included); records differ only by their noise
+    seed. ``"noise_step"`` and ``"growing_chirp"`` change half-way: they are tuned on the
+    first half of the training record and scored on the second half of the held-out ones. ``"servo"`` tunes on the
     identification file and scores on experiment3; ``"servo_loo"`` tunes on the
     position run ``kwargs["train"]`` (``"experiment1"`` to ``"experiment4"``) and
     scores on the other runs.
@@ -92,6 +94,8 @@ class Config:
             SignalSpec("chirp", dict(h=1e-3, duration=4.0, f0=0.5, f1=20.0, noise_std=0.01)),
             SignalSpec("double_integrator", dict(h=1e-3, duration=2.0, p_max=10.0, period=0.2, noise_std=1e-3)),
             SignalSpec("rc_square", dict(h=2e-4, duration=0.5, noise_std=0.05)),
+            SignalSpec("noise_step", dict(h=1e-3, duration=4.0, noise_std=0.005, factor=10.0)),
+            SignalSpec("growing_chirp", dict(h=1e-3, duration=4.0, f0=0.5, f1=4.0, noise_std=0.01, growth=3.0)),
             SignalSpec("servo", {}),
         ]
         # leave-one-out over the servo's four position runs: tuned on one, scored on the three others

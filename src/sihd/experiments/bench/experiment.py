@@ -75,14 +75,30 @@ def _records(spec: SignalSpec, cfg: Config):
             return None
         return _pynumdiff_records(spec, cfg)
     gen = {"rc": testsignals.rc_sine, "chirp": testsignals.chirp, "double_integrator": testsignals.double_integrator,
-           "rc_square": testsignals.rc_square}.get(kind)
+           "rc_square": testsignals.rc_square, "noise_step": testsignals.noise_step,
+           "growing_chirp": testsignals.growing_chirp}.get(kind)
     if gen is None:
         raise ValueError(f"signal kind {kind!r} is unknown")
     kw = dict(spec.kwargs)
     h = kw.pop("h")
     train = gen(h, seed=cfg.train_seed, **kw)
     held = [gen(h, seed=s, **kw) for s in cfg.heldout_seeds]
+    if kind in CHANGING_KINDS:
+        # tuned before the change, scored after it: the training record is the first half of its record
+        # (whose second half, the tuner's, lies before the change), the held-out records are whole (scored
+        # on their second half, after it)
+        train = _first_half(train)
     return train, held, train.noise_std
+
+
+#: the kinds of record whose noise or motion changes half-way (:func:`_records`)
+CHANGING_KINDS = ("noise_step", "growing_chirp")
+
+
+def _first_half(rec: TestSignal) -> TestSignal:
+    m = rec.y.shape[0] // 2
+    return TestSignal(rec.name, rec.h, rec.y[:m], rec.reference[:m], None if rec.clean is None else rec.clean[:m],
+                      rec.noise_std, {**rec.config, "first_half": True})
 
 
 def _servo_loo_records(spec, cfg):

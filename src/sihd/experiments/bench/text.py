@@ -223,8 +223,11 @@ def docs_markdown(res: dict, figdir: str = ".") -> str:
          f"seeds ({', '.join(str(s) for s in cfg['heldout_seeds'])}; training seed {cfg['train_seed']}) of "
          "each simulated signal; for the servo, tuned on `identification_tacho.mat` and scored on "
          "`experiment3.mat`, and, leave-one-out over the four position runs `experiment1.mat` to "
-         "`experiment4.mat` (`servo_loo_<run>`), tuned on one run and scored on the three others. Both the training RMSE and the held-out RMSE are reported: a method that only "
-         "shines on its training record shows a large gap.",
+         "`experiment4.mat` (`servo_loo_<run>`), tuned on one run and scored on the three others. The "
+         "records that change half-way (`noise_step_*`: noise stepping tenfold; `growing_chirp_*`: the "
+         "amplitude growing threefold) are tuned on the first half of the training record and scored on "
+         "the second half of the held-out ones, after the change. Both the training RMSE and the held-out "
+         "RMSE are reported: a method that only shines on its training record shows a large gap.",
          "- **Metrics** (second half of each held-out record, averaged over records): RMSE and SSE of the "
          "derivative; nRMSE = RMSE / RMS of the reference (the `zero` estimator scores 1); peak error; the "
          "effective delay (integer lag, in samples, that minimizes the mean square error between the "
