@@ -147,15 +147,6 @@ def test_band_is_checked_when_made():
     assert repr(sihd.SIHD2(nan_policy="predict", band=0.25, **mk)).endswith("nan_policy='predict', band=0.25)")
 
 
-def test_the_c_export_refuses_a_band():
-    from sihd.export_c import generate_c
-
-    d = sihd.SIHD2(h=H, alpha=0.8, mu=1.0, theta1=0.5, theta2=0.5, nan_policy="predict", band=0.1)
-    with pytest.raises(ValueError, match=r"band=0.1 cannot be exported to C"):
-        generate_c(d)
-    generate_c(sihd.SIHD2(h=H, alpha=0.8, mu=1.0, theta1=0.5, theta2=0.5, nan_policy="predict"))
-
-
 def _split_equals_whole(cls, prm, y, cuts, **kw):
     whole = cls(h=H, **kw, **prm).process(y).x
     d = cls(h=H, **kw, **prm)

@@ -176,6 +176,18 @@ def test_tune_with_and_without_reference_then_reuse(tmp_path, signal_csv, capsys
     assert main(["tune", src, "-c", "a", "--h", str(H), "-o", p_free, "-q", "--maxiter", "2"]) == 2
 
 
+def test_export_c_with_a_band(tmp_path, capsys):
+    out = tmp_path / "c"
+    assert main(["export-c", "--method", "sihd2", "--h", "1e-3", "--band", "0.01", "-o", str(out), "-q"]) == 0
+    header = (out / "sihd_sihd2.h").read_text()
+    assert "sent;" in header and "within\n * 0.01 of the last one received" in header
+    assert main(["export-c", "--method", "sihd2", "--h", "1e-3", "--band", "-1", "-o", str(tmp_path / "d")]) == 2
+    assert "band=-1.0 is out of range" in capsys.readouterr().err
+    assert not os.path.exists(tmp_path / "d")
+    assert main(["export-c", "--method", "sihd2", "--h", "1e-3", "-o", str(tmp_path / "e"), "-q"]) == 0
+    assert "sent" not in (tmp_path / "e" / "sihd_sihd2.h").read_text()
+
+
 def test_tune_bad_arguments(tmp_path, signal_csv, capsys):
     src, _ = signal_csv
     o = str(tmp_path / "p.toml")

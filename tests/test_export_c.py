@@ -166,6 +166,69 @@ def _compare(c, x1, x2, single):
             np.testing.assert_allclose(c[:, q], py[:, q], rtol=1e-5, atol=1e-5 * scale)
 
 
+_BANDED = {}
+
+
+def _run_banded_c(tmp_path_factory):
+    """Every exportable method with ``band=`` on a send-on-delta stream of the recorded input, compiled once."""
+    if _BANDED:
+        return _BANDED["res"]
+    from sihd.signals.events import send_on_delta
+
+    h, y = _recorded_input()
+    y = y[np.isfinite(y)]
+    ev = send_on_delta(y, 0.1 * float(np.ptp(y)), h=h)  # about 3 samples in 10 sent
+    g = ev.grid()
+    d = tmp_path_factory.mktemp("banded")
+    methods = sorted(CASES)
+    starts = {}
+    for m in methods:
+        method, params = CASES[m]
+        diff = sihd.make(method, h, nan_policy="predict", band=ev.delta, **params)
+        header, source = generate_c(diff, prefix=f"b_{m}")
+        (d / f"b_{m}.h").write_text(header)
+        (d / f"b_{m}.c").write_text(source)
+        starts[f"b_{m}"] = _start(diff.n_estimates)
+    (d / "drv.c").write_text(_driver([f"b_{m}" for m in methods], starts))
+    cmd = [CC, "-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra", "-pedantic", "-Werror", "-DREAL=double",
+           "drv.c", *(f"b_{m}.c" for m in methods), "-lm", "-o", str(d / "drv")]
+    r = subprocess.run(cmd, cwd=d, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    text = "\n".join("nan" if np.isnan(v) else f"{v:.17g}" for v in g)
+    out = subprocess.run([str(d / "drv")], input=text, capture_output=True, text=True, check=True).stdout
+    a = np.array([ln.split() for ln in out.splitlines()], dtype=np.float64)
+    _BANDED["res"] = (h, g, ev, {m: (a[:, 4 * i: 4 * i + 2], a[:, 4 * i + 2: 4 * i + 4])
+                                 for i, m in enumerate(methods)})
+    return _BANDED["res"]
+
+
+@needs_cc
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_c_with_a_band_matches_python(tmp_path_factory, case):
+    h, g, ev, res = _run_banded_c(tmp_path_factory)
+    assert 0.05 < ev.rate < 0.5  # most samples are not sent: the band is exercised
+    method, params = CASES[case]
+    for i, start in enumerate((None, _start(sihd.get_method(method).n_estimates))):
+        d = sihd.make(method, h, nan_policy="predict", band=ev.delta, **params)
+        if start is not None:
+            d.reset(**{f"x{q + 1}": v for q, v in enumerate(start)})
+        x = d.process(g).x
+        _compare(res[case][i], x[:, 0], x[:, 1], False)
+    # the band changes the estimates: without it the stream gives others; but for the zero differentiator,
+    # whose prediction of a sample is the last one sent, which never leaves the band
+    plain = sihd.make(method, h, nan_policy="predict", **params).process(g).x[:, :2]
+    assert bool(np.any(plain != res[case][0])) == (method != "zero")
+
+
+def test_the_c_export_of_a_band_says_so():
+    d = sihd.SIHD2(h=H, alpha=0.8, mu=1.0, theta1=0.5, theta2=0.5, nan_policy="predict", band=0.1)
+    header, source = generate_c(d)
+    assert "sent;" in header and "within\n * 0.10000000000000001 of the last one received" in header
+    assert "lo = s->sent - 0.10000000000000001;" in source
+    header0, source0 = generate_c(sihd.SIHD2(h=H, alpha=0.8, mu=1.0, theta1=0.5, theta2=0.5, nan_policy="predict"))
+    assert "sent" not in header0 and "sent" not in source0
+
+
 def test_float_threshold_beyond_range_is_infinite():
     d = sihd.make("sihd2", 2e-3, **CASES["sihd2_wide"][1])
     assert d.consts["thr1"] > 3.5e38

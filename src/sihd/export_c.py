@@ -42,6 +42,13 @@ Differences from Python, by design for embedded use: a non-finite sample
 (the state advanced by the kernel's prediction, ``x1 += h*x2`` for the
 paper's schemes), instead of raising; overflow of the state is not checked. Only
 regular sampling at the baked-in period ``h``.
+
+An object with ``band=`` (a send-on-delta sensor's stream) is exported with
+it: the state gains ``sent``, the last sample received, and a missing sample
+follows the rule of ``band=`` (the step's own prediction of the sample
+predicted over while strictly inside ``(sent - band, sent + band)``, else
+clipped to it and stepped on), the same operations as
+:mod:`sihd.kernels.loops` runs.
 """
 
 from __future__ import annotations
@@ -204,8 +211,8 @@ def generate_c(diff, *, prefix: str | None = None, single: bool = False,
     ------
     ValueError
         The method cannot be exported, it starts from the start-up fit
-        (``init="fit"``, which the C code does not have), it takes a
-        ``band`` (likewise), or ``prefix`` is not a C identifier.
+        (``init="fit"``, which the C code does not have), or ``prefix`` is
+        not a C identifier.
     sihd.kernels.c99.CannotEmit
         (a ValueError) The kernel's step uses a construct that has no C
         translation, and its class writes none by hand.
@@ -217,9 +224,6 @@ def generate_c(diff, *, prefix: str | None = None, single: bool = False,
         raise ValueError(f"init={diff.init!r} cannot be exported to C: the C code starts from the first sample "
                          "(PREFIX_init) or from given estimates (PREFIX_init_at); export the method without "
                          "init/init_samples")
-    if getattr(diff, "band", None) is not None:
-        raise ValueError(f"band={diff.band!r} cannot be exported to C: the C code predicts a missing sample "
-                         "without a band; export the method without band")
     prefix = prefix or f"sihd_{method}"
     if not _IDENT.match(prefix):
         raise ValueError(f"prefix={prefix!r} is not a C identifier")
@@ -242,6 +246,9 @@ def generate_c(diff, *, prefix: str | None = None, single: bool = False,
     fields_c = "".join(
         f"    {T} {x};{' ' * max(1, 6 - len(x))}/* estimate of {_what(q)} */\n" for q, x in enumerate(est))
     fields_c += "".join(f"    {T} {x};{' ' * max(1, 6 - len(x))}/* internal state */\n" for x in extra)
+    band = getattr(diff, "band", None)
+    if band is not None:
+        fields_c += f"    {T} sent;  /* the last sample received (the band's centre) */\n"
     args = ", ".join(f"{T} {x}" for x in est)
     init_at = _init_at(diff, fields, single)
     header = (
@@ -258,7 +265,12 @@ def generate_c(diff, *, prefix: str | None = None, single: bool = False,
         + f"void {prefix}_init_at({prefix}_state *s, {args});\n\n"
         + f"/* Use one sample y taken {literal(h, False)} s after the previous one;\n"
         + " * returns the new derivative estimate x2 (s->x1 holds the signal estimate).\n"
-        + " * A NaN or infinite y is treated as missing: the estimate is advanced by the model. */\n"
+        + (" * A NaN or infinite y is treated as missing: the estimate is advanced by the model. */\n"
+           if band is None else
+           " * A NaN or infinite y is a sample not sent because the signal stayed within\n"
+           f" * {literal(band, False)} of the last one received (send-on-delta): the estimate is advanced by\n"
+           " * the model while its prediction of the sample stays strictly inside that band, and\n"
+           " * corrected toward the band's edge when it leaves it (like band=). */\n")
         + f"{T} {prefix}_step({prefix}_state *s, {T} y);\n\n"
         + "#ifdef __cplusplus\n}\n#endif\n\n"
         + f"#endif /* {guard} */\n"
@@ -268,18 +280,51 @@ def generate_c(diff, *, prefix: str | None = None, single: bool = False,
         + f"#include <math.h>\n#include \"{header_name}\"\n\n"
         + helpers + advance + "\n" + predict + "\n"
         + f"void {prefix}_init({prefix}_state *s)\n{{\n" + "".join(f"    s->{x} = 0;\n" for x in xs)
+        + ("" if band is None else "    s->sent = 0;\n")
         + "    s->started = 0;\n}\n\n"
-        + f"void {prefix}_init_at({prefix}_state *s, {args})\n{{\n" + init_at + "    s->started = 1;\n}\n\n"
+        + f"void {prefix}_init_at({prefix}_state *s, {args})\n{{\n" + init_at
+        + ("" if band is None else "    s->sent = x1;\n")
+        + "    s->started = 1;\n}\n\n"
         + f"{T} {prefix}_step({prefix}_state *s, {T} y)\n{{\n"
-        + "    if (!isfinite(y)) {          /* missing sample: predict */\n"
-        + f"        if (s->started) {{\n            {prefix}_predict(s);\n        }}\n"
-        + "        return s->x2;\n    }\n"
+        + (_missing(prefix) if band is None else _missing_in_band(prefix, T, literal(band, single),
+                                                                     diff.kernel.prior))
         + "    if (!s->started) {\n        s->x1 = y;\n" + "".join(f"        s->{x} = 0;\n" for x in xs[1:])
+        + ("" if band is None else "        s->sent = y;\n")
         + "        s->started = 1;\n    }\n"
         + f"    {prefix}_advance(s, y);\n"
+        + ("" if band is None else "    s->sent = y;\n")
         + "    return s->x2;\n}\n"
     )
     return header, source
+
+
+def _missing(prefix: str) -> str:
+    """The start of ``PREFIX_step``: a missing sample advances the estimate by the model."""
+    return ("    if (!isfinite(y)) {          /* missing sample: predict */\n"
+            f"        if (s->started) {{\n            {prefix}_predict(s);\n        }}\n"
+            "        return s->x2;\n    }\n")
+
+
+def _missing_in_band(prefix: str, T: str, band: str, prior: bool) -> str:
+    """The start of ``PREFIX_step`` with a band: the operations of ``band=`` (sihd.kernels.loops._within).
+
+    The step's own prediction ``z`` of the sample (``x1`` of a state that predicts the next
+    sample, else ``x1`` after the prediction) is predicted over while strictly inside
+    ``(sent - band, sent + band)``, else clipped to the band and stepped on, the clip
+    ``min(max(z, lo), hi)`` as Python computes it.
+    """
+    z = ("        z = s->x1;\n" if prior else
+         f"        {{\n            {prefix}_state p = *s;\n            {prefix}_predict(&p);\n"
+         "            z = p.x1;\n        }\n")
+    return ("    if (!isfinite(y)) {          /* not sent: the signal stayed within the band */\n"
+            "        if (s->started) {\n"
+            f"            {T} z, lo, hi;\n"
+            + "".join("    " + ln + "\n" for ln in z.rstrip("\n").split("\n"))
+            + f"            lo = s->sent - {band};\n            hi = s->sent + {band};\n"
+            f"            if (lo < z && z < hi) {{\n                {prefix}_predict(s);\n            }} else {{\n"
+            "                z = (lo > z) ? lo : z;\n                z = (hi < z) ? hi : z;\n"
+            f"                {prefix}_advance(s, z);\n            }}\n"
+            "        }\n        return s->x2;\n    }\n")
 
 
 def write_c(diff, directory, *, prefix: str | None = None, single: bool = False, force: bool = False,

@@ -1,6 +1,6 @@
 """Write a dependency-free C99 step function with the parameters baked in.
 
-    sihd export-c --method M --params FILE [--float|--double] -o DIR [--name PREFIX] [--force]
+    sihd export-c --method M --params FILE [--float|--double] [--band DELTA] -o DIR [--name PREFIX] [--force]
 
 Writes ``DIR/PREFIX.h`` and ``DIR/PREFIX.c`` (PREFIX defaults to
 ``sihd_<method>``): a state struct, ``PREFIX_init``, ``PREFIX_init_at`` and
@@ -29,6 +29,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--param", "-p", action="append", default=[], metavar="K=V",
                         help="a parameter, overriding the file's (repeatable)")
     parser.add_argument("--h", type=float, metavar="H", help="sampling period in seconds (overrides the file's)")
+    parser.add_argument("--band", type=float, default=None, metavar="DELTA",
+                        help="a missing sample is one a send-on-delta sensor did not send: the signal stayed "
+                             "within DELTA of the last value sent (the kernel schemes' band=)")
     prec = parser.add_mutually_exclusive_group()
     prec.add_argument("--double", dest="single", action="store_false", help="double arithmetic (default)")
     prec.add_argument("--float", dest="single", action="store_true", help="float (single precision) arithmetic")
@@ -50,7 +53,8 @@ def run(args) -> int:
         raise InputError("the sampling period is unknown: put h in the --params file or pass --h")
     params.pop("h", None)
     _check_directory(args.output)
-    d = make(method, h, **params)
+    band = {} if args.band is None else {"nan_policy": "predict", "band": args.band}
+    d = make(method, h, **band, **params)
     hpath, cpath = write_c(d, args.output, prefix=args.name, single=args.single, force=args.force,
                            comment=f"parameters from {args.params}" if args.params else "")
     if not args.quiet:
