@@ -175,9 +175,45 @@ def test_tune_on_events_returns_constructor_parameters_without_the_regular_tie_b
     def refuse(*args, **kwargs):
         raise AssertionError("the 1-ulp tie-break measures regular records: not for an event stream")
 
-    monkeypatch.setattr(sensitivity, "prefer_insensitive", refuse)
     ev, ref, h = _stream()
+    opts = DEOptions(maxiter=6, popsize=5, seed=0)
+    # sihd2 is scored through its kernel: the tuner would break ties by the 1-ulp sensitivity; it must not here
+    spied = []
+    monkeypatch.setattr(sensitivity, "prefer_insensitive", lambda *a, **k: spied.append(1) or 0)
+    reg = sihd.tune("sihd2", ev.y[:200], h, reference=ref[:200], start=0, options=opts)
+    assert spied and reg.params  # the spy sees the tie-break of a regular record
+    monkeypatch.setattr(sensitivity, "prefer_insensitive", refuse)
+    obj = EventObjective("sihd2", ev, ref, start=300, stop=1500)
+    r = sihd.tune("sihd2", obj.y, obj.h, objective=obj, options=opts)
+    assert r.score == obj.score(r.params) < obj.score({})
     obj = EventObjective("levant", ev, ref, start=300, stop=1500, fixed={"n": 2})
-    r = sihd.tune("levant", obj.y, obj.h, objective=obj, options=DEOptions(maxiter=6, popsize=5, seed=0))
+    r = sihd.tune("levant", obj.y, obj.h, objective=obj, options=opts)
     assert set(r.params) == {"n", "L"} and r.params["n"] == 2  # L, not the searched L_root
     assert r.score == obj.score(r.params) < obj.score({"n": 2, "L": 1.0})
+
+
+def test_tune_on_events_runs_the_first_stage_of_sihd_n(monkeypatch):
+    from sihd.tuning import DEOptions, EventObjective
+
+    ev, ref, h = _stream()
+    obj = EventObjective("sihd3", ev, ref, start=300, stop=1500)
+    stages = []
+    real = EventObjective.with_space
+    monkeypatch.setattr(EventObjective, "with_space", lambda self, sp: stages.append(sp) or real(self, sp))
+    r = sihd.tune("sihd3", obj.y, obj.h, objective=obj, options=DEOptions(maxiter=4, popsize=4, seed=0))
+    assert len(stages) == 1 and "mu" in stages[0].fixed  # SIHD-n's first stage holds mu at its upper end
+    assert math.isfinite(r.score)
+
+
+def test_event_objective_with_a_band_needs_the_records_grid():
+    from sihd.tuning import EventObjective
+
+    ev, ref, h = _stream()
+    assert EventObjective("sihd2", ev, ref, h=h, band=True).h == h
+    with pytest.raises(ValueError, match=r"not on that grid: event 1 \(sample \d+\) is at t="):
+        EventObjective("sihd2", ev, ref, h=2 * h, band=True)
+    t = np.cumsum(np.full(ev.n, h) * (1 + 0.2 * np.sin(np.arange(ev.n))))  # an irregular record
+    y = np.sin(2 * np.pi * t)
+    irregular = send_on_delta(y, 0.01, t=t)
+    with pytest.raises(ValueError, match="not on that grid"):
+        EventObjective("sihd2", irregular, 2 * np.pi * np.cos(2 * np.pi * t), h=h, band=True)

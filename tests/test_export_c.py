@@ -223,10 +223,21 @@ def test_c_with_a_band_matches_python(tmp_path_factory, case):
 def test_the_c_export_of_a_band_says_so():
     d = sihd.SIHD2(h=H, alpha=0.8, mu=1.0, theta1=0.5, theta2=0.5, nan_policy="predict", band=0.1)
     header, source = generate_c(d)
-    assert "sent;" in header and "within\n * 0.10000000000000001 of the last one received" in header
+    assert "sent;" in header and "within\n * 0.1 of the last one received" in header
+    assert "band=0.1)" in header.splitlines()[0]
     assert "lo = s->sent - 0.10000000000000001;" in source
     header0, source0 = generate_c(sihd.SIHD2(h=H, alpha=0.8, mu=1.0, theta1=0.5, theta2=0.5, nan_policy="predict"))
     assert "sent" not in header0 and "sent" not in source0
+
+
+def test_float_literals_of_constants_float_cannot_hold():
+    from sihd.kernels.c99 import literal
+
+    assert literal(1e-50, True) == "0.0f" and literal(-1e-50, True) == "(-0.0f)"
+    assert literal(2.0 ** -150, True) == "0.0f"  # half the smallest subnormal: rounds to 0 (ties to even)
+    assert literal(2.0 ** -149, True) == f"{2.0 ** -149:.17g}f"  # the smallest subnormal itself
+    assert literal(1e-50, False) == "1e-50"  # double holds it
+    assert literal(1e39, True) == "HUGE_VALF"
 
 
 def test_float_threshold_beyond_range_is_infinite():

@@ -76,7 +76,9 @@ def literal(v: float, single: bool) -> str:
     """A C literal for the double ``v``: 17 significant digits (exact), ``f`` suffix in float.
 
     A value beyond float's range is ``HUGE_VALF`` in float (as the conversion
-    would round it); infinities are ``HUGE_VAL``/``HUGE_VALF``, NaN is ``NAN``.
+    would round it), one that the conversion rounds to zero (at most half of
+    float's smallest subnormal, 2**-150) a signed ``0.0f``; infinities are
+    ``HUGE_VAL``/``HUGE_VALF``, NaN is ``NAN``.
     """
     v = float(v)
     if math.isnan(v):
@@ -84,6 +86,8 @@ def literal(v: float, single: bool) -> str:
     if math.isinf(v) or (single and abs(v) > 3.4028234663852886e38):
         big = "HUGE_VALF" if single else "HUGE_VAL"
         return big if v > 0 else f"(-{big})"
+    if single and v != 0.0 and abs(v) <= 2.0 ** -150:
+        return "0.0f" if v > 0 else "(-0.0f)"
     s = f"{v:.17g}"
     if not any(ch in s for ch in ".en"):
         s += ".0"

@@ -54,7 +54,7 @@ class EventObjective:
     ``y`` and the same ``h``::
 
         obj = EventObjective("sihd2", ev, reference, stop=n // 2)
-        r = sihd.tune("sihd2", ev.y, obj.h, objective=obj)
+        r = sihd.tune("sihd2", obj.y, obj.h, objective=obj)
 
     Parameters
     ----------
@@ -63,8 +63,8 @@ class EventObjective:
     events : sihd.signals.events.Events
         The stream (``send_on_delta``'s result).
     reference : array_like, shape (events.n,)
-        The derivative at every sample of the record, finite (the samples
-        ``0 .. stop - 1`` are kept).
+        The derivative at every sample of the record (finite on the scored
+        samples; those from ``stop`` on are not used).
     h : float, optional
         The nominal period of the candidates (s), > 0. With ``band=True`` the
         record's period, required; otherwise by default the mean interval
@@ -95,9 +95,10 @@ class EventObjective:
     ------
     ValueError
         Fewer than two events before ``stop``; a reference of another length
-        or not finite; ``start``/``stop`` out of range; ``band=True``
-        without ``h`` or for a method without band; ``band=False`` for a
-        method that needs regular sampling.
+        or not finite on the scored samples; ``start``/``stop`` out of range;
+        ``band=True`` without ``h``, with events whose times are not on the
+        grid of period ``h``, or for a method without band; ``band=False``
+        for a method that needs regular sampling.
 
     See Also
     --------
@@ -123,10 +124,11 @@ class EventObjective:
             raise ValueError(f"reference has shape {np.shape(reference)}: it must hold the derivative at each of "
                              f"the record's {n} samples, shape ({n},)")
         ref = ref[:, 0]
-        if not np.all(np.isfinite(ref)):
-            raise ValueError(f"reference[{int(np.flatnonzero(~np.isfinite(ref))[0])}] is not finite")
         self.stop = n if stop is None else check_int("stop", stop, 1, n)
         self.start = check_int("start", start, 0, self.stop - 1)
+        if not np.all(np.isfinite(ref[self.start:self.stop])):
+            bad = self.start + int(np.flatnonzero(~np.isfinite(ref[self.start:self.stop]))[0])
+            raise ValueError(f"reference[{bad}]={float(ref[bad])!r} is not finite (a scored sample)")
         m = int(np.searchsorted(events.index, self.stop))
         if m < 2:
             raise ValueError(f"{m} event(s) before sample {self.stop}: at least 2 are needed to tune on "
@@ -146,12 +148,30 @@ class EventObjective:
             raise ValueError(f"{self.cls.__name__} needs regular sampling: run it with band=True on the grid")
         t = np.asarray(self.events.t, dtype=np.float64)
         self.h = check_real("h", h if h is not None else float(np.mean(np.diff(t))), POSITIVE)
+        if self.band:
+            # the grid is the record's: the events' times must be its samples' times
+            off = np.abs(t - t[0] - self.events.index * self.h)
+            tol = 1e-6 * self.h * np.maximum(self.events.index, 1)
+            if np.any(off > tol):
+                i = int(np.flatnonzero(off > tol)[0])
+                raise ValueError(f"band=True steps at every period h={self.h!r} s of the record, but the events' "
+                                 f"times are not on that grid: event {i} (sample {int(self.events.index[i])}) is "
+                                 f"at t={float(t[i])!r} s, not {float(t[0] + self.events.index[i] * self.h)!r} s")
         self.reference = np.ascontiguousarray(ref[:self.stop], dtype=np.float64)
         self._grid = self.events.grid() if self.band else None
         self.y = np.asarray(self.events.y, dtype=np.float64)  # what the tuner is given as y
         self.space = get_space(method, space, fixed, h=self.h)
         check_admissible(self.cls, method, self.h, self.space)
         self.nfev = 0
+        self._given = events  # the stream as given (with_space rebuilds from it)
+
+    def with_space(self, space: SearchSpace) -> "EventObjective":
+        """The same objective (stream, reference, scored samples, period, band) over another search space
+        (the tuner's first stage, ``tune_first``, searches through it)."""
+        ref = np.full(self._given.n, 0.0)
+        ref[:self.stop] = self.reference
+        return EventObjective(self.method, self._given, ref, h=self.h, start=self.start, stop=self.stop,
+                              band=self.band, space=space)
 
     def params_of(self, x: Sequence[float]) -> dict:
         """Full keyword parameters of one candidate, in the Python API's names."""
@@ -174,7 +194,7 @@ class EventObjective:
     def score(self, params: dict) -> float:
         """The score ``J`` of one candidate given by its constructor parameters; +inf if unusable."""
         try:
-            with np.errstate(over="ignore", invalid="ignore"):
+            with np.errstate(all="ignore"):
                 v = metrics.sse(self.estimate(params), self.reference, self.start)
         except (ValueError, OverflowError, FloatingPointError, ZeroDivisionError):
             return math.inf

@@ -29,8 +29,8 @@ class SignalSpec:
     ``"noise_step"``, ``"growing_chirp"``, ``"servo"``, ``"servo_loo"`` or ``"pynumdiff"``;
     ``kwargs`` go to the generator (``h`` included); records differ only by their noise
     seed. ``"noise_step"`` and ``"growing_chirp"`` change half-way: they are tuned on the
-    first half of the training record and scored on the second half of the held-out
-    ones. ``"servo"`` tunes on the identification file and scores on experiment3;
+    first half of the training record (its second half scored: samples n/4 to n/2) and
+    scored on the second half of the held-out ones. ``"servo"`` tunes on the identification file and scores on experiment3;
     ``"servo_loo"`` tunes on the position run ``kwargs["train"]`` (``"experiment1"`` to
     ``"experiment4"``) and scores on the other runs.
     """

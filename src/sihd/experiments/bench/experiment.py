@@ -83,12 +83,14 @@ def _records(spec: SignalSpec, cfg: Config):
     h = kw.pop("h")
     train = gen(h, seed=cfg.train_seed, **kw)
     held = [gen(h, seed=s, **kw) for s in cfg.heldout_seeds]
+    noise = train.noise_std
     if kind in CHANGING_KINDS:
         # tuned before the change, scored after it: the training record is the first half of its record
-        # (whose second half, the tuner's, lies before the change), the held-out records are whole (scored
-        # on their second half, after it)
+        # (the tuner scores its second half: the second quarter of the whole), the held-out records are
+        # whole (scored on their second half); the noise gain is measured at the scored half's level
         train = _first_half(train)
-    return train, held, train.noise_std
+        noise = noise * float(train.config.get("factor", 1.0))
+    return train, held, noise
 
 
 #: the kinds of record whose noise or motion changes half-way (:func:`_records`)
@@ -376,7 +378,8 @@ def run(config: Config | None = None, *, progress: bool | None = False) -> dict:
             bar.close()
     _add_ranks(rows)
     sig_info = {n: {"kind": tr.config.get("kind"), "h": tr.h, "noise_std": noise, "n_train": int(tr.y.size),
-                    "n_heldout": [int(r.y.size) for r in held], "train": tr.name,
+                    "n_heldout": [int(r.y.size) for r in held],
+                    "train": f"the first half of {tr.name}" if tr.config.get("first_half") else tr.name,
                     "heldout": [f"{r.name} (seed {r.config.get('seed')})" if r.config.get("seed") is not None
                                 else r.name for r in held],
                     **({"gain": tr.config["gain"], "lag": tr.config["lag"]} if tr.config.get("kind") == "servo" else {})}
