@@ -105,9 +105,9 @@ def test_sigint_before_writing(tmp_path, big_input, delay):
     Before ``sihd.cli.main`` runs (interpreter start-up, importing numpy and
     numba) Python itself handles the interrupt: exit code 1 or -SIGINT with its
     own KeyboardInterrupt report; before Python has installed its handler (a
-    loaded machine), -SIGINT and nothing printed; inside numpy's C-extension
-    import, exit code 1 and numpy's ImportError. From ``main`` on, exit code
-    130 and one line.
+    loaded machine), -SIGINT and nothing printed; inside numpy's or numba's
+    C-extension imports, exit code 1 and that module's ImportError. From
+    ``main`` on, exit code 130 and one line.
     """
     out = str(tmp_path / "out.csv")
     before = _digest(big_input)
@@ -143,6 +143,10 @@ def test_sigint_before_writing(tmp_path, big_input, delay):
         elif "numpy" in err and err.strip().splitlines()[-1].startswith("Original error was"):
             # inside numpy's C-extension import the interrupt becomes numpy's ImportError
             assert rc == 1 and "ImportError" in err, err
+        elif err.strip().splitlines()[-1].startswith("ImportError: numba."):
+            # inside one of numba's C-extension imports (numba._devicearray, ...) the interrupt becomes that
+            # module's ImportError, chained to the KeyboardInterrupt that caused it
+            assert rc == 1 and "KeyboardInterrupt" in err, err
         else:
             assert err.strip().endswith("KeyboardInterrupt"), err
     # On a loaded machine the run can reach the write before the signal arrives; the
