@@ -19,6 +19,7 @@ from .._validation import POSITIVE, as_signal, check_int, check_real
 from ..methods import get_method
 from ..signals.events import Events
 from ..space import SearchSpace
+from .objectives import candidate_params
 from .registry import check_admissible, get_space
 
 __all__ = ["EventObjective"]
@@ -175,8 +176,7 @@ class EventObjective:
 
     def params_of(self, x: Sequence[float]) -> dict:
         """Full keyword parameters of one candidate, in the Python API's names."""
-        d = self.cls.from_search(self.space.as_dict(x))
-        return {k: v for k, v in d.items() if k in self.cls.param_ranges}
+        return candidate_params(self.cls, self.space, x)
 
     def estimate(self, params: dict) -> np.ndarray:
         """The candidate's derivative estimate on the record's grid, samples ``0 .. stop - 1``.

@@ -27,7 +27,7 @@ from ..methods import get_method
 from .registry import check_admissible, get_space
 from ..space import SearchSpace
 
-__all__ = ["Objective", "SSEObjective", "AmplitudeObjective", "RecoveryObjective", "records", "edge_samples",
+__all__ = ["Objective", "SSEObjective", "candidate_params", "AmplitudeObjective", "RecoveryObjective", "records", "edge_samples",
            "edge_weights", "recovery_weights", "edge_objectives", "exclusion_note",
            "EDGE_THRESHOLD"]
 
@@ -59,6 +59,13 @@ def records(a, name: str) -> np.ndarray:
         i, j = (int(k) for k in np.argwhere(~np.isfinite(arr))[0])
         raise ValueError(f"{name}[{i}, {j}]={float(arr[i, j])!r} is not finite")
     return np.ascontiguousarray(arr)
+
+
+def candidate_params(cls, space: SearchSpace, x: Sequence[float]) -> dict:
+    """The constructor parameters of ``cls`` for the point ``x`` of ``space`` (its searched coordinates
+    mapped by ``cls.from_search``, fixed values included, names that are not parameters left out)."""
+    d = cls.from_search(space.as_dict(x))
+    return {k: v for k, v in d.items() if k in cls.param_ranges}
 
 
 class SSEObjective:
@@ -156,8 +163,7 @@ class SSEObjective:
 
     def params_of(self, x: Sequence[float]) -> dict:
         """Full keyword parameters of one candidate, in the Python API's names."""
-        d = self.cls.from_search(self.space.as_dict(x))
-        return {k: v for k, v in d.items() if k in self.cls.param_ranges}
+        return candidate_params(self.cls, self.space, x)
 
     def score_population(self, X) -> np.ndarray:
         """SSE of each candidate of ``X`` ((npop, d) or list of dicts); +inf if unusable.
