@@ -188,6 +188,21 @@ def test_export_c_with_a_band(tmp_path, capsys):
     assert "sent" not in (tmp_path / "e" / "sihd_sihd2.h").read_text()
 
 
+def test_export_c_with_timestamps(tmp_path, capsys):
+    out = tmp_path / "c"
+    assert main(["export-c", "--method", "sihd3", "--h", "1e-3", "--timestamps", "-o", str(out), "-q"]) == 0
+    header = (out / "sihd_sihd3.h").read_text()
+    assert "double sihd_sihd3_step_at(sihd_sihd3_state *s, double y, double t);" in header
+    assert "sihd_sihd3_consts(" in (out / "sihd_sihd3.c").read_text()
+    assert main(["export-c", "--method", "kalman_ca", "--h", "1e-3", "--timestamps", "-o", str(tmp_path / "d")]) == 2
+    assert "method 'kalman_ca' needs regular sampling" in capsys.readouterr().err
+    assert not os.path.exists(tmp_path / "d")
+    assert main(["export-c", "--method", "implicit_homogeneous", "--h", "1e-3", "--timestamps",
+                 "-o", str(tmp_path / "e")]) == 2
+    assert "written by hand with the constants of one period" in capsys.readouterr().err
+    assert not os.path.exists(tmp_path / "e" / "sihd_implicit_homogeneous.h")
+
+
 def test_tune_bad_arguments(tmp_path, signal_csv, capsys):
     src, _ = signal_csv
     o = str(tmp_path / "p.toml")

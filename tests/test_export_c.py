@@ -220,6 +220,240 @@ def test_c_with_a_band_matches_python(tmp_path_factory, case):
     assert bool(np.any(plain != res[case][0])) == (method != "zero")
 
 
+#: the cases whose export takes timestamps: those that run on irregular times, but for the hand-written step
+TIMED = sorted(m for m, (method, _) in CASES.items()
+               if EXPORTABLE[method].supports_irregular and EXPORTABLE[method].c_step is None)
+
+
+def _timed_driver(prefixes, starts):
+    """A program that runs each timestamped export twice over the ``t y`` lines of stdin: from ``init``
+    and from ``init_at(starts[p])``, printing x1 and the returned x2 of both."""
+    inc = "".join(f'#include "{p}.h"\n' for p in prefixes)
+    decl = "".join(f"    {p}_state s_{p}, t_{p};\n" for p in prefixes)
+    init = "".join(f"    {p}_init(&s_{p});\n    {p}_init_at(&t_{p}, {', '.join(f'(REAL){v!r}' for v in starts[p])});\n"
+                   for p in prefixes)
+    step = "".join(
+        f'        {{ REAL r = {p}_step_at(&s_{p}, (REAL)y, t); printf(" %.17g %.17g", (double)s_{p}.x1, (double)r); }}\n'
+        f'        {{ REAL r = {p}_step_at(&t_{p}, (REAL)y, t); printf(" %.17g %.17g", (double)t_{p}.x1, (double)r); }}\n'
+        for p in prefixes)
+    return ("#include <stdio.h>\n" + inc + "int main(void)\n{\n    double t, y;\n" + decl + init
+            + '    while (scanf("%lf %lf", &t, &y) == 2) {\n' + step + '        printf("\\n");\n    }\n'
+            "    return 0;\n}\n")
+
+
+def _timed_streams():
+    """Three streams of ``(t, y)``: the recorded input at jittered times (periods from 0.9h to 1.1h, a timer's
+    jitter, and from h/2 to 2h; some exactly h; one sample missing) and the events of a send-on-delta sensor
+    on it (its kept samples at their times, gaps of 1 to 9 periods)."""
+    from sihd.signals.events import send_on_delta
+
+    h, y = _recorded_input()
+    streams = {}
+    for name, lo, hi in (("jittered", 0.9, 1.1), ("irregular", 0.5, 2.0)):
+        dt = h * np.random.default_rng(5).uniform(lo, hi, y.size)
+        dt[::7] = h  # steps of the nominal period between others: the constants go back to it
+        streams[name] = (0.125 + np.cumsum(dt), y)
+    ev = send_on_delta(y[np.isfinite(y)], 0.05 * float(np.nanmax(y) - np.nanmin(y)), h=h)
+    streams["events"] = (ev.t + 1.0, ev.y)
+    return h, streams
+
+
+_TIMED = {}
+
+
+def _run_timed_c(tmp_path_factory, single):
+    """Every timestamped export on both streams, one program per precision."""
+    if single in _TIMED:
+        return _TIMED[single]
+    h, streams = _timed_streams()
+    d = tmp_path_factory.mktemp("timed_float" if single else "timed_double")
+    starts = {}
+    for m in TIMED:
+        method, params = CASES[m]
+        diff = sihd.make(method, h, nan_policy="predict", **params)
+        header, source = generate_c(diff, prefix=f"t_{m}", single=single, timestamps=True)
+        (d / f"t_{m}.h").write_text(header)
+        (d / f"t_{m}.c").write_text(source)
+        starts[f"t_{m}"] = [float(np.float32(v)) if single else v for v in _start(diff.n_estimates)]
+    (d / "drv.c").write_text(_timed_driver([f"t_{m}" for m in TIMED], starts))
+    cmd = [CC, "-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra", "-pedantic", "-Werror",
+           f"-DREAL={'float' if single else 'double'}", "drv.c", *(f"t_{m}.c" for m in TIMED), "-lm",
+           "-o", str(d / "drv")]
+    r = subprocess.run(cmd, cwd=d, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    res = {}
+    for name, (t, y) in streams.items():
+        if single:
+            y = y.astype(np.float32).astype(np.float64)
+        text = "\n".join(f"{tk:.17g} " + ("nan" if np.isnan(v) else f"{v:.17g}") for tk, v in zip(t, y))
+        out = subprocess.run([str(d / "drv")], input=text, capture_output=True, text=True, check=True).stdout
+        a = np.array([ln.split() for ln in out.splitlines()], dtype=np.float64)
+        res[name] = (t, y, {m: (a[:, 4 * i: 4 * i + 2], a[:, 4 * i + 2: 4 * i + 4]) for i, m in enumerate(TIMED)})
+    _TIMED[single] = (h, res)
+    return _TIMED[single]
+
+
+def test_timed_cases_cover_the_irregular_methods():
+    assert len(TIMED) == 20  # every case but the implicit homogeneous scheme's two and the Kalman filter's
+    assert "kalman_ca" not in TIMED and not any(m.startswith("implicit_homogeneous") for m in TIMED)
+
+
+@needs_cc
+@pytest.mark.parametrize("case", TIMED)
+@pytest.mark.parametrize("stream, single", [("jittered", False), ("irregular", False), ("events", False),
+                                            ("jittered", True)],
+                         ids=["double-jittered", "double-irregular", "double-events", "float-jittered"])
+def test_c_with_timestamps_matches_python_process(tmp_path_factory, case, stream, single):
+    """step_at(y, t) sample by sample is process(y, t): each step over its own period, from init and init_at.
+
+    In double bit for bit on every stream. In float on the timer's jitter only: with periods that vary
+    twofold or jump by whole periods, SIHD-n of order 3 and more at these (untuned) parameters grow by
+    factors of 10**3 to 10**10 in Python too (each change of period rescales the state's higher
+    derivatives), and float's roundings then grow with them."""
+    h, res = _run_timed_c(tmp_path_factory, single)
+    t, y, out = res[stream]
+    assert np.unique(np.round(np.diff(t) / h, 6)).size > 5  # the periods vary: the constants are recomputed
+    method, params = CASES[case]
+    for i, start in enumerate((None, _start(sihd.get_method(method).n_estimates))):
+        d = sihd.make(method, h, nan_policy="predict", **params)
+        if start is not None:
+            d.reset(**{f"x{q + 1}": (float(np.float32(v)) if single else v) for q, v in enumerate(start)})
+        x = d.process(y, t=t).x
+        _compare(out[case][i], x[:, 0], x[:, 1], single)
+
+
+@needs_cc
+def test_c_constants_of_any_period_are_the_kernels(tmp_path):
+    """The C consts of every timestamped case give the kernel's constants bit for bit, at periods from 1e-7 s to 1 s."""
+    from sihd.kernels.c99 import ConstsC
+
+    periods = [1e-7, 3.3e-6, 1.7e-3, 2e-3, 0.013, 0.5, 1.0]
+    compared = 0
+    for m in TIMED:
+        method, params = CASES[m]
+        diff = sihd.make(method, H, **params)
+        k = diff.kernel
+        body, written = ConstsC(k.consts, k.code, diff._p, k.nconst).emit(False)
+        assert written == set(range(k.nconst))
+        src = ("#include <stdio.h>\n#include <math.h>\n"
+               f"static void f(const double *p, double h, double *c)\n{{\n{body}}}\n"
+               f"int main(void)\n{{\n    double p[{len(diff._p)}] = {{{', '.join(repr(float(v)) for v in diff._p)}}};\n"
+               f"    double c[{k.nconst}], h;\n    int i;\n"
+               '    while (scanf("%lf", &h) == 1) {\n'
+               f'        for (i = 0; i < {k.nconst}; ++i) c[i] = 12345.0;  /* what is not assigned stays */\n'
+               f'        f(p, h, c);\n        for (i = 0; i < {k.nconst}; ++i) printf(" %a", c[i]);\n'
+               '        printf("\\n");\n    }\n    return 0;\n}\n')
+        (tmp_path / f"{m}.c").write_text(src)
+        exe = str(tmp_path / m)
+        r = subprocess.run([CC, "-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Werror", f"{m}.c", "-lm", "-o", exe],
+                           cwd=tmp_path, capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        out = subprocess.run([exe], input="\n".join(repr(v) for v in periods), capture_output=True, text=True,
+                             check=True).stdout.splitlines()
+        assert len(out) == len(periods)
+        for hk, line in zip(periods, out):
+            want = np.full(k.nconst, 12345.0)
+            k.consts(k.code, diff._p, hk, want)
+            got = np.array([float.fromhex(v) for v in line.split()])
+            assert got.view(np.int64).tolist() == want.view(np.int64).tolist(), (m, hk)
+            compared += 1
+    assert compared == len(TIMED) * len(periods)
+
+
+@needs_cc
+def test_c_with_timestamps_ignores_a_sample_not_after_the_previous(tmp_path):
+    """A time that does not increase (repeated, earlier, NaN) leaves the state as it is: the stream goes on as
+    if that line had not come."""
+    h, y = _recorded_input()
+    y = y[:60].copy()
+    t = 0.5 + h * np.arange(60) * 1.3
+    diff = sihd.make("sihd2", h, nan_policy="predict", alpha=0.8, mu=1.0, theta1=0.5, theta2=0.5)
+    header, source = generate_c(diff, prefix="g", timestamps=True)
+    (tmp_path / "g.h").write_text(header)
+    (tmp_path / "g.c").write_text(source)
+    (tmp_path / "drv.c").write_text(_timed_driver(["g"], {"g": [0.25, 3.0]}))
+    exe = str(tmp_path / "drv")
+    r = subprocess.run([CC, "-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Werror", "-DREAL=double", "drv.c",
+                        "g.c", "-lm", "-o", exe], cwd=tmp_path, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    bad = {20: float(t[19]), 30: float(t[10]), 40: float("nan")}  # inserted before these samples
+    lines = []
+    for k in range(60):
+        if k in bad:
+            lines.append(f"{bad[k]!r} 7.5")
+        lines.append(f"{float(t[k])!r} {float(y[k])!r}")
+    out = subprocess.run([exe], input="\n".join(lines), capture_output=True, text=True, check=True).stdout
+    a = np.array([ln.split() for ln in out.splitlines()], dtype=np.float64)
+    assert a.shape == (63, 4)
+    keep = [i for i, ln in enumerate(lines) if not ln.endswith(" 7.5")]
+    ignored = [i for i in range(63) if i not in keep]
+    assert a[ignored, 1].tolist() == a[[i - 1 for i in ignored], 1].tolist()  # x2 returned as it was
+    x = diff.process(y, t=t).x
+    _compare(a[keep, :2], x[:, 0], x[:, 1], False)
+
+
+@needs_cc
+def test_c_with_timestamps_and_a_band_matches_python(tmp_path):
+    """A send-on-delta sensor checked at jittered times: the samples it did not send are NaN at their times,
+    and band= with timestamps is the same in C (double, bit for bit) as in process(y, t)."""
+    from sihd.signals.events import send_on_delta
+
+    h, streams = _timed_streams()
+    t, y = streams["jittered"]
+    t, y = t[np.isfinite(y)], y[np.isfinite(y)]
+    ev = send_on_delta(y, 0.1 * float(np.ptp(y)), t=t)
+    g = np.full(y.size, np.nan)
+    g[ev.index] = ev.y
+    names = ["sihd2", "sihd3", "linear_observer", "levant", "explicit_levant"]
+    starts = {}
+    for m in names:
+        method, params = CASES[m]
+        diff = sihd.make(method, h, nan_policy="predict", band=ev.delta, **params)
+        header, source = generate_c(diff, prefix=f"b_{m}", timestamps=True)
+        (tmp_path / f"b_{m}.h").write_text(header)
+        (tmp_path / f"b_{m}.c").write_text(source)
+        starts[f"b_{m}"] = _start(diff.n_estimates)
+    (tmp_path / "drv.c").write_text(_timed_driver([f"b_{m}" for m in names], starts))
+    exe = str(tmp_path / "drv")
+    r = subprocess.run([CC, "-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra", "-pedantic", "-Werror",
+                        "-DREAL=double", "drv.c", *(f"b_{m}.c" for m in names), "-lm", "-o", exe],
+                       cwd=tmp_path, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    text = "\n".join(f"{tk:.17g} " + ("nan" if np.isnan(v) else f"{v:.17g}") for tk, v in zip(t, g))
+    out = subprocess.run([exe], input=text, capture_output=True, text=True, check=True).stdout
+    a = np.array([ln.split() for ln in out.splitlines()], dtype=np.float64)
+    assert 0.05 < ev.rate < 0.5 and a.shape == (t.size, 4 * len(names))
+    for i, m in enumerate(names):
+        method, params = CASES[m]
+        for j, start in enumerate((None, _start(sihd.get_method(method).n_estimates))):
+            d = sihd.make(method, h, nan_policy="predict", band=ev.delta, **params)
+            if start is not None:
+                d.reset(**{f"x{q + 1}": v for q, v in enumerate(start)})
+            x = d.process(g, t=t).x
+            _compare(a[:, 4 * i + 2 * j: 4 * i + 2 * j + 2], x[:, 0], x[:, 1], False)
+
+
+def test_export_with_timestamps_refused_where_it_cannot_be():
+    with pytest.raises(ValueError, match="'kalman_ca' needs regular sampling"):
+        generate_c(sihd.make("kalman_ca", H), timestamps=True)
+    with pytest.raises(ValueError, match="written by hand with the constants of one period"):
+        generate_c(sihd.make("implicit_homogeneous", H, alpha=0.7, mu=0.5), timestamps=True)
+
+
+def test_the_c_export_with_timestamps_says_so():
+    header, source = generate_c(sihd.SIHD2(h=H, alpha=0.8, mu=1.0, theta1=0.5, theta2=0.5), timestamps=True)
+    assert "step_at(sihd_sihd2_state *s, double y, double t);" in header
+    assert "_step(sihd_sihd2_state *s, double y);" not in header
+    assert "taken at time t" in header and "steps over SIHD_SIHD2_PERIOD" in header
+    assert "static void sihd_sihd2_consts(const double *p, double h, double *c)" in source
+    assert "static void sihd_sihd2_move(sihd_sihd2_state *s, double dh)" in source  # its state predicts
+    assert "s->c[" in source and "0.80000000000000004" not in source.split("_consts(")[1].split("}")[0]
+    _, plain = generate_c(sihd.SIHD2(h=H, alpha=0.8, mu=1.0, theta1=0.5, theta2=0.5))
+    assert "s->c[" not in plain and "_consts" not in plain
+    _, lev = generate_c(sihd.make("levant", H), timestamps=True)
+    assert "_move" not in lev  # Levant's state is the estimate at the last sample: nothing to move
+
+
 def test_the_c_export_of_a_band_says_so():
     d = sihd.SIHD2(h=H, alpha=0.8, mu=1.0, theta1=0.5, theta2=0.5, nan_policy="predict", band=0.1)
     header, source = generate_c(d)
@@ -353,6 +587,48 @@ def step_number_and(c, s, y):
     x1, x2 = s
     g = x1 and y
     return g, x2
+
+
+def consts_toy(code, p, h, c):
+    n = int(p[0])
+    acc = 1.0
+    for q in range(4):
+        if q >= n:
+            c[1 + q] = 0.0
+            continue
+        acc = acc * h / (q + 1)
+        c[1 + q] = p[1] ** ((q + 1) / 3) * acc if q % 2 == 0 else -acc
+    c[0] = h
+    if p[1] < 1.0 and not c[1] > 0.5:
+        c[0] = math.exp(math.log(h) - abs(p[1]))
+
+
+def consts_while(code, p, h, c):
+    while h > 1.0:
+        h = h / 2.0
+    c[0] = h
+
+
+def consts_int_under_test(code, p, h, c):
+    k = 1
+    if h > p[0]:
+        k = 2
+    c[0] = k * h
+
+
+def consts_continue_under_test(code, p, h, c):
+    for q in range(2):
+        if h > 1.0:
+            continue
+        c[q] = h
+
+
+def consts_real_index(code, p, h, c):
+    c[0] = p[int(h)]
+
+
+def consts_unset(code, p, h, c):
+    c[0] = h
 '''
 
 
@@ -367,7 +643,8 @@ def _toy():
     exec(compile(_TOY, "<sihd export-c toy>", "exec"), ns)
     fns = {}
     for name in ("toy_spow", "step_toy", "predict_toy", "step_loop", "step_int_power", "step_global_int_power",
-                 "step_number_and"):
+                 "step_number_and", "consts_toy", "consts_while", "consts_int_under_test",
+                 "consts_continue_under_test", "consts_real_index", "consts_unset"):
         ns[name] = fns[name] = nb.njit(ns[name])  # the globals the steps call are the numba functions
     for name, fn in fns.items():
         capture_source(fn, _TOY)
@@ -417,3 +694,54 @@ def test_emitter_refuses_naming_the_construct(name, message):
 
     with pytest.raises(CannotEmit, match=message):
         KernelC(_toy()[name], [0.1], 2)
+
+
+@needs_cc
+@pytest.mark.parametrize("p0", [1.0, 2.0, 4.0])
+def test_consts_emitter_toy_with_loops_integer_tests_and_real_tests_is_bit_exact(tmp_path, p0):
+    """Loops unrolled, integer tests and continue decided, int / int and int * real as numba computes them,
+    a test of real numbers (reading a constant just set) in C: the kernel's constants bit for bit."""
+    from sihd.kernels.c99 import ConstsC
+
+    fn = _toy()["consts_toy"]
+    periods = [1e-6, 0.003, 0.37, 0.9, 2.5]
+    outs = []
+    for p1 in (0.4, 0.97, 3.0):
+        p = [p0, p1]
+        cc = ConstsC(fn, 0, p, 5)
+        body, written = cc.emit(False)
+        assert written == set(range(5)) and cc.params_read == [1]  # p[0] only sets the order, now
+        assert "for" not in body and "continue" not in body
+        src = ("#include <math.h>\n#include <stdio.h>\n"
+               f"static void f(const double *p, double h, double *c)\n{{\n{body}}}\n"
+               f"int main(void)\n{{\n    double p[2] = {{{p0!r}, {p1!r}}}, c[5], h;\n"
+               '    while (scanf("%lf", &h) == 1) {\n        c[0] = c[1] = c[2] = c[3] = c[4] = 12345.0;\n'
+               '        f(p, h, c);\n'
+               '        printf("%a %a %a %a %a\\n", c[0], c[1], c[2], c[3], c[4]);\n    }\n    return 0;\n}\n')
+        (tmp_path / "k.c").write_text(src)
+        r = subprocess.run([CC, "-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra", "-pedantic", "-Werror",
+                            "k.c", "-lm", "-o", "k"], cwd=tmp_path, capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        out = subprocess.run([str(tmp_path / "k")], input="\n".join(repr(v) for v in periods),
+                             capture_output=True, text=True, check=True).stdout.splitlines()
+        for hk, line in zip(periods, out, strict=True):
+            want = np.full(5, 12345.0)
+            fn(0, np.array(p), hk, want)
+            got = np.array([float.fromhex(v) for v in line.split()])
+            assert got.view(np.int64).tolist() == want.view(np.int64).tolist(), (p, hk)
+            outs.append(got)
+    assert len(outs) == 15 and len({tuple(o) for o in outs}) == 15  # every input gave constants of its own
+
+
+@pytest.mark.parametrize("name, message", [
+    ("consts_while", "kind While"),
+    ("consts_int_under_test", "integer or truth value .k. assigned under a test of real numbers"),
+    ("consts_continue_under_test", "continue or break under a test of real numbers"),
+    ("consts_real_index", "int.. of a value computed from the period"),
+    ("consts_unset", r"constants \[1\] are never assigned"),
+])
+def test_consts_emitter_refuses_naming_the_construct(name, message):
+    from sihd.kernels.c99 import CannotEmit, ConstsC
+
+    with pytest.raises(CannotEmit, match=message):
+        ConstsC(_toy()[name], 0, [0.5], 2).emit(False)

@@ -40,8 +40,26 @@ no power function (the exact simplifications of docs/core.md).
 Differences from Python, by design for embedded use: a non-finite sample
 (NaN or infinity) is treated as missing, as with ``nan_policy="predict"``
 (the state advanced by the kernel's prediction, ``x1 += h*x2`` for the
-paper's schemes), instead of raising; overflow of the state is not checked. Only
-regular sampling at the baked-in period ``h``.
+paper's schemes), instead of raising; overflow of the state is not checked.
+
+By default the samples are regular, at the baked-in period ``h``. With
+``timestamps=True`` (``sihd export-c --timestamps``; every kernel method that
+takes timestamps, but for the implicit homogeneous scheme, whose step is
+written by hand) each sample comes with its time::
+
+    double PREFIX_step_at(PREFIX_state *s, double y, double t);  /* like process(y, t) */
+
+and each step uses its own period, the time since the previous sample (the
+first one after ``init`` or ``init_at`` the nominal ``h``, as in Python).
+The state then holds the parameters and the constants of the current
+period; ``PREFIX_consts`` recomputes them when the period changes, emitted
+from the kernel's consts function (:class:`sihd.kernels.c99.ConstsC`), and
+a kernel whose state predicts the next sample (SIHD-1/2, the explicit
+schemes) first moves that prediction to the new horizon with its own
+``move``. In double the output equals ``process(y, t)`` bit for bit. Times
+are doubles also with ``--float``, and the constants are computed in double
+and rounded to float once per period. A sample whose time is not after the
+previous one (or not finite) is ignored, where Python raises.
 
 An object with ``band=`` (a send-on-delta sensor's stream) is exported with
 it: the state gains ``sent``, the last sample received, and a missing sample
@@ -59,7 +77,7 @@ import re
 from . import kernels as K
 from .errors import OutputExistsError
 from .io import atomic_write_text
-from .kernels.c99 import KernelC, helper as c99_helper, literal
+from .kernels.c99 import CannotEmit, ConstsC, KernelC, helper as c99_helper, literal
 from .methods import RegistryView
 
 __all__ = ["generate_c", "EXPORTABLE", "exportable", "write_c", "CTarget"]
@@ -140,7 +158,7 @@ def _init_at(diff, fields: dict, single: bool) -> str:
     return lines
 
 
-def _functions(diff, prefix: str, single: bool):
+def _functions(diff, prefix: str, single: bool, timed: bool = False):
     """``(helpers, advance, predict, fields)``: the C of the step and of a missing sample.
 
     The step and the prediction are emitted from the kernel's functions
@@ -148,22 +166,56 @@ def _functions(diff, prefix: str, single: bool):
     hand (``c_step``). The state kept in C is the part of the kernel's state
     that the step or the prediction reads, the estimates first: ``fields``
     maps its indices to the names ``x1``, ``x2``, ...
+
+    With ``timed``, the steps read the constants of the current period from
+    the state (``s->c[i]``), ``PREFIX_consts`` computes them from the
+    kernel's consts function (:class:`sihd.kernels.c99.ConstsC`) and, for a
+    kernel whose state predicts the next sample, ``PREFIX_move`` is emitted
+    from its ``move``; they come first in ``helpers``.
     """
     spec = diff.kernel
-    consts = diff._c  # the kernel's constants at the nominal period, in the kernel's order
+    # the kernel's constants at the nominal period, in the kernel's order, or (timed) their number
+    consts = spec.nconst if timed else diff._c
     T = "float" if single else "double"
     K_est = diff.n_estimates
     hand = type(diff).c_step
+    if timed and hand is not None:
+        raise CannotEmit(f"method {diff.method!r}: its C step is written by hand with the constants of one "
+                         "period, so it cannot be exported with timestamps; export it without them")
     predict = KernelC(spec.predict, consts, spec.width)
     step = None if hand is not None else KernelC(spec.step, consts, spec.width)
+    move = KernelC(spec.move, consts, spec.width) if timed and spec.prior else None
     live = set(range(K_est))
     while True:  # what is read to compute what is kept, until nothing is added
         more = live | predict.reads(live) | (step.reads(live) if step is not None else set())
+        if move is not None:
+            more |= move.reads(live)
         if more == live:
             break
         live = more
     fields = {j: f"x{j + 1}" for j in sorted(live)}
     text_p, helpers = predict.emit(fields, single)
+    timing = ""
+    if timed:
+        cc = ConstsC(spec.consts, spec.code, diff._p, spec.nconst)
+        body, _ = cc.emit(False)  # in double, also for a float step: the constants of a period are rounded once
+        if not cc.params_read:
+            body = "    (void)p;\n" + body
+        what = f"emitted from {spec.consts.py_func.__name__} (sihd.kernels)"
+        if single:  # computed in double, then rounded to float as the constants of a fixed period are
+            timing = (f"/* the constants of the period h (s), {what}, in double */\n"
+                      f"static void {prefix}_consts(const double *p, double h, float *cf)\n{{\n"
+                      f"    double c[{spec.nconst}];\n    int i;\n" + body
+                      + f"    for (i = 0; i < {spec.nconst}; ++i) {{\n        cf[i] = (float)c[i];\n    }}\n}}\n\n")
+        else:
+            timing = (f"/* the constants of the period h (s), {what} */\n"
+                      f"static void {prefix}_consts(const double *p, double h, double *c)\n{{\n" + body + "}\n\n")
+        if move is not None:
+            text_m, more = move.emit(fields, single)
+            helpers = helpers | more
+            timing += (f"/* the state's prediction of the next sample moved to a horizon longer by dh (s),\n"
+                       f" * emitted from {move.name} (sihd.kernels) */\n"
+                       f"static void {prefix}_move({prefix}_state *s, {T} dh)\n{{\n" + text_m + "}\n\n")
     head = f"static void {prefix}_advance({prefix}_state *s, {T} y)\n{{\n"
     if step is not None:
         text_s, more = step.emit(fields, single)
@@ -182,11 +234,11 @@ def _functions(diff, prefix: str, single: bool):
     pred = (f"/* a missing sample, emitted from {predict.name} (sihd.kernels) */\n"
             f"static void {prefix}_predict({prefix}_state *s)\n{{\n" + text_p + "}\n")
     helpers = "".join(c99_helper(h, single) + "\n" for h in sorted(helpers)) + (extra + "\n" if extra else "")
-    return helpers, advance, pred, fields
+    return helpers + timing, advance, pred, fields
 
 
 def generate_c(diff, *, prefix: str | None = None, single: bool = False,
-               header_name: str | None = None, comment: str = "") -> tuple[str, str]:
+               header_name: str | None = None, comment: str = "", timestamps: bool = False) -> tuple[str, str]:
     """C99 header and source for the differentiator object ``diff``.
 
     Parameters
@@ -202,6 +254,11 @@ def generate_c(diff, *, prefix: str | None = None, single: bool = False,
         File name the source includes (default ``prefix + ".h"``).
     comment : str
         Extra line(s) for the files' leading comment.
+    timestamps : bool
+        Each sample comes with its time (``PREFIX_step_at(s, y, t)``, the
+        module notes) and every step uses its own period, as
+        ``process(y, t)`` does, instead of ``PREFIX_step(s, y)`` at the
+        period ``h``.
 
     Returns
     -------
@@ -211,11 +268,14 @@ def generate_c(diff, *, prefix: str | None = None, single: bool = False,
     ------
     ValueError
         The method cannot be exported, it starts from the start-up fit
-        (``init="fit"``, which the C code does not have), or ``prefix`` is
-        not a C identifier.
+        (``init="fit"``, which the C code does not have), ``prefix`` is
+        not a C identifier, or ``timestamps`` for a method that needs
+        regular sampling.
     sihd.kernels.c99.CannotEmit
         (a ValueError) The kernel's step uses a construct that has no C
-        translation, and its class writes none by hand.
+        translation, and its class writes none by hand (with
+        ``timestamps``: or its constants cannot be computed in C, or its
+        step is written by hand).
     """
     method = getattr(diff, "method", None)
     if not getattr(diff, "c_export", False):
@@ -224,15 +284,19 @@ def generate_c(diff, *, prefix: str | None = None, single: bool = False,
         raise ValueError(f"init={diff.init!r} cannot be exported to C: the C code starts from the first sample "
                          "(PREFIX_init) or from given estimates (PREFIX_init_at); export the method without "
                          "init/init_samples")
+    if timestamps and not diff.supports_irregular:
+        raise ValueError(f"method {method!r} needs regular sampling, so it cannot be exported with timestamps; "
+                         "export it without them")
     prefix = prefix or f"sihd_{method}"
     if not _IDENT.match(prefix):
         raise ValueError(f"prefix={prefix!r} is not a C identifier")
     header_name = header_name or prefix + ".h"
     h = float(diff.h)
     T = "float" if single else "double"
-    helpers, advance, predict, fields = _functions(diff, prefix, single)
+    helpers, advance, predict, fields = _functions(diff, prefix, single, timestamps)
     guard = re.sub(r"[^A-Z0-9_]", "_", prefix.upper()) + "_H_INCLUDED"
     band = getattr(diff, "band", None)
+    prior = diff.kernel.prior
     params = ", ".join(f"{k}={v!r}" for k, v in diff.params.items())
     if band is not None:
         params += f", nan_policy='predict', band={band!r}"
@@ -251,51 +315,100 @@ def generate_c(diff, *, prefix: str | None = None, single: bool = False,
     fields_c += "".join(f"    {T} {x};{' ' * max(1, 6 - len(x))}/* internal state */\n" for x in extra)
     if band is not None:
         fields_c += f"    {T} sent;  /* the last sample received (the band's centre) */\n"
+    P = f"{prefix.upper()}_PERIOD"
+    if timestamps:
+        npar, nconst = max(1, len(diff._p)), diff.kernel.nconst  # C has no array of length 0
+        fields_c += (f"    double p[{npar}];  /* the parameters, read by the constants */\n"
+                     f"    {T} c[{nconst}];  /* the constants of the period hc */\n"
+                     "    double hc;     /* the period of the constants, s */\n"
+                     + ("    double hp;     /* the period of the last step, s */\n" if prior else "")
+                     + "    double t_last; /* the time of the last sample used, s */\n"
+                     "    int clocked; /* 1 once t_last holds a time */\n")
     args = ", ".join(f"{T} {x}" for x in est)
     init_at = _init_at(diff, fields, single)
+    if timestamps:
+        use = (f"/* Use one sample y taken at time t (s, on a clock that increases): the step uses\n"
+               " * its own period, the time since the previous sample; the first sample after\n"
+               f" * {prefix}_init or {prefix}_init_at steps over {P} (like process(y, t)).\n"
+               " * A sample whose t is not after the previous one (or not finite) is ignored.\n"
+               " * Returns the new derivative estimate x2 (s->x1 holds the signal estimate).\n")
+        api = f"{T} {prefix}_step_at({prefix}_state *s, {T} y, double t);\n\n"
+    else:
+        use = (f"/* Use one sample y taken {literal(h, False)} s after the previous one;\n"
+               " * returns the new derivative estimate x2 (s->x1 holds the signal estimate).\n")
+        api = f"{T} {prefix}_step({prefix}_state *s, {T} y);\n\n"
+    use += (" * A NaN or infinite y is treated as missing: the estimate is advanced by the model. */\n"
+            if band is None else
+            " * A NaN or infinite y is a sample not sent because the signal stayed within\n"
+            f" * {band!r} of the last one received (send-on-delta): the estimate is advanced by\n"
+            " * the model while its prediction of the sample stays strictly inside that band, and\n"
+            " * corrected toward the band's edge when it leaves it (like band=). */\n")
     header = (
         lead
         + f"#ifndef {guard}\n#define {guard}\n\n"
         + "#ifdef __cplusplus\nextern \"C\" {\n#endif\n\n"
-        + "/* sampling period the constants were computed for, in seconds */\n"
-        + f"#define {prefix.upper()}_PERIOD {literal(h, single)}\n\n"
+        + ("/* sampling period the constants were computed for, in seconds */\n" if not timestamps else
+           "/* the nominal sampling period, in seconds: the period of a stream's first step */\n")
+        + f"#define {P} {literal(h, single)}\n\n"
         + "typedef struct {\n" + fields_c
         + f"    int started; /* 0 until the first sample */\n}} {prefix}_state;\n\n"
         + "/* Start a new stream: the next sample sets x1 = y, the derivatives 0 (like reset()). */\n"
         + f"void {prefix}_init({prefix}_state *s);\n\n"
         + f"/* Start a new stream from the given estimates (like reset({', '.join(x + '=' for x in est)})). */\n"
         + f"void {prefix}_init_at({prefix}_state *s, {args});\n\n"
-        + f"/* Use one sample y taken {literal(h, False)} s after the previous one;\n"
-        + " * returns the new derivative estimate x2 (s->x1 holds the signal estimate).\n"
-        + (" * A NaN or infinite y is treated as missing: the estimate is advanced by the model. */\n"
-           if band is None else
-           " * A NaN or infinite y is a sample not sent because the signal stayed within\n"
-           f" * {band!r} of the last one received (send-on-delta): the estimate is advanced by\n"
-           " * the model while its prediction of the sample stays strictly inside that band, and\n"
-           " * corrected toward the band's edge when it leaves it (like band=). */\n")
-        + f"{T} {prefix}_step({prefix}_state *s, {T} y);\n\n"
+        + use + api
         + "#ifdef __cplusplus\n}\n#endif\n\n"
         + f"#endif /* {guard} */\n"
     )
+    clock = ""
+    if timestamps:
+        clock = ("".join(f"    s->p[{i}] = {literal(float(v), False)};\n" for i, v in enumerate(diff._p))
+                 + ("" if len(diff._p) else "    s->p[0] = 0;\n")
+                 + f"    s->hc = {literal(h, False)};\n    {prefix}_consts(s->p, s->hc, s->c);\n"
+                 + (f"    s->hp = {literal(h, False)};\n" if prior else "")
+                 + "    s->t_last = 0;\n    s->clocked = 0;\n")
+    start = ("        s->x1 = y;\n" + "".join(f"        s->{x} = 0;\n" for x in xs[1:])
+             + ("" if band is None else "        s->sent = y;\n") + "        s->started = 1;\n")
+    missing = (_missing(prefix) if band is None else
+               _missing_in_band(prefix, T, literal(band, single), prior))
+    if timestamps:
+        step = (f"{T} {prefix}_step_at({prefix}_state *s, {T} y, double t)\n{{\n"
+                f"    double hk = {literal(h, False)};\n"
+                "    if (!s->started) {\n"
+                "        if (!isfinite(y) || !isfinite(t)) {  /* no sample yet: nothing to start from */\n"
+                "            return s->x2;\n        }\n" + start
+                + "    } else if (s->clocked) {\n"
+                "        double dt = t - s->t_last;\n"
+                "        if (!(dt > 0) || !isfinite(dt)) {  /* not after the previous sample: ignored */\n"
+                "            return s->x2;\n        }\n"
+                "        hk = dt;\n"
+                "    } else if (!isfinite(t)) {\n        return s->x2;\n    }\n"
+                "    s->t_last = t;\n    s->clocked = 1;\n"
+                f"    if (hk != s->hc) {{  /* the constants of this step's own period */\n"
+                f"        {prefix}_consts(s->p, hk, s->c);\n        s->hc = hk;\n    }}\n"
+                + (f"    if (hk != s->hp) {{  /* the prediction made for the last period, moved to this one */\n"
+                   f"        {prefix}_move(s, ({T})(hk - s->hp));\n    }}\n    s->hp = hk;\n" if prior else "")
+                + missing
+                + f"    {prefix}_advance(s, y);\n"
+                + ("" if band is None else "    s->sent = y;\n")
+                + "    return s->x2;\n}\n")
+    else:
+        step = (f"{T} {prefix}_step({prefix}_state *s, {T} y)\n{{\n" + missing
+                + "    if (!s->started) {\n" + start + "    }\n"
+                + f"    {prefix}_advance(s, y);\n"
+                + ("" if band is None else "    s->sent = y;\n")
+                + "    return s->x2;\n}\n")
     source = (
         lead
         + f"#include <math.h>\n#include \"{header_name}\"\n\n"
         + helpers + advance + "\n" + predict + "\n"
         + f"void {prefix}_init({prefix}_state *s)\n{{\n" + "".join(f"    s->{x} = 0;\n" for x in xs)
         + ("" if band is None else "    s->sent = 0;\n")
-        + "    s->started = 0;\n}\n\n"
+        + clock + "    s->started = 0;\n}\n\n"
         + f"void {prefix}_init_at({prefix}_state *s, {args})\n{{\n" + init_at
         + ("" if band is None else "    s->sent = x1;\n")
-        + "    s->started = 1;\n}\n\n"
-        + f"{T} {prefix}_step({prefix}_state *s, {T} y)\n{{\n"
-        + (_missing(prefix) if band is None else _missing_in_band(prefix, T, literal(band, single),
-                                                                     diff.kernel.prior))
-        + "    if (!s->started) {\n        s->x1 = y;\n" + "".join(f"        s->{x} = 0;\n" for x in xs[1:])
-        + ("" if band is None else "        s->sent = y;\n")
-        + "        s->started = 1;\n    }\n"
-        + f"    {prefix}_advance(s, y);\n"
-        + ("" if band is None else "    s->sent = y;\n")
-        + "    return s->x2;\n}\n"
+        + clock + "    s->started = 1;\n}\n\n"
+        + step
     )
     return header, source
 
@@ -330,14 +443,14 @@ def _missing_in_band(prefix: str, T: str, band: str, prior: bool) -> str:
 
 
 def write_c(diff, directory, *, prefix: str | None = None, single: bool = False, force: bool = False,
-            comment: str = "") -> tuple[str, str]:
-    """Write ``PREFIX.h`` and ``PREFIX.c`` into ``directory`` (created if absent), atomically.
+            comment: str = "", timestamps: bool = False) -> tuple[str, str]:
+    """Write ``PREFIX.h`` and ``PREFIX.c`` of :func:`generate_c` into ``directory`` (created if absent), atomically.
 
     Returns the two paths. Neither file is written if either exists and
     ``force`` is False (:class:`sihd.errors.OutputExistsError`).
     """
     prefix = prefix or f"sihd_{getattr(diff, 'method', '')}"
-    header, source = generate_c(diff, prefix=prefix, single=single, comment=comment)
+    header, source = generate_c(diff, prefix=prefix, single=single, comment=comment, timestamps=timestamps)
     directory = os.fspath(directory)
     if os.path.exists(directory) and not os.path.isdir(directory):
         raise OutputExistsError(f"{directory}: exists and is not a directory")

@@ -1,10 +1,13 @@
 """Write a dependency-free C99 step function with the parameters baked in.
 
-    sihd export-c --method M --params FILE [--float|--double] [--band DELTA] -o DIR [--name PREFIX] [--force]
+    sihd export-c --method M --params FILE [--float|--double] [--band DELTA] [--timestamps] -o DIR
+        [--name PREFIX] [--force]
 
 Writes ``DIR/PREFIX.h`` and ``DIR/PREFIX.c`` (PREFIX defaults to
 ``sihd_<method>``): a state struct, ``PREFIX_init``, ``PREFIX_init_at`` and
-``PREFIX_step``, with the semantics of ``step()`` (see :mod:`sihd.export_c`).
+``PREFIX_step``, with the semantics of ``step()`` (see :mod:`sihd.export_c`);
+with ``--timestamps``, ``PREFIX_step_at(s, y, t)`` instead, each step over
+the time since the previous sample, as ``process(y, t)``.
 The parameter file must give ``h`` (or pass ``--h``). DIR is created when
 it is missing and its parent directory exists (a missing parent is an error,
 as for the other commands' outputs); files already in DIR are replaced only
@@ -32,6 +35,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--band", type=float, default=None, metavar="DELTA",
                         help="a missing sample is one a send-on-delta sensor did not send: the signal stayed "
                              "within DELTA of the last value sent (the kernel schemes' band=)")
+    parser.add_argument("--timestamps", action="store_true",
+                        help="each sample comes with its time: PREFIX_step_at(s, y, t) steps over the time since "
+                             "the previous sample (the constants of each period computed in C), as process(y, t) "
+                             "does; for the methods that take timestamps")
     prec = parser.add_mutually_exclusive_group()
     prec.add_argument("--double", dest="single", action="store_false", help="double arithmetic (default)")
     prec.add_argument("--float", dest="single", action="store_true", help="float (single precision) arithmetic")
@@ -55,8 +62,11 @@ def run(args) -> int:
     _check_directory(args.output)
     band = {} if args.band is None else {"nan_policy": "predict", "band": args.band}
     d = make(method, h, **band, **params)
+    if args.timestamps and not d.supports_irregular:
+        raise InputError(f"--timestamps: method {method!r} needs regular sampling; export it without --timestamps")
     hpath, cpath = write_c(d, args.output, prefix=args.name, single=args.single, force=args.force,
-                           comment=f"parameters from {args.params}" if args.params else "")
+                           comment=f"parameters from {args.params}" if args.params else "",
+                           timestamps=args.timestamps)
     if not args.quiet:
         print(f"sihd export-c: {d!r} ({'float' if args.single else 'double'}) -> {hpath}, {cpath}", file=sys.stderr)
     return 0

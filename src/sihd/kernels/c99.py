@@ -43,12 +43,14 @@ from __future__ import annotations
 import ast
 import math
 import numbers
+import operator
+import re
 
 from numba.core.registry import CPUDispatcher
 
 from .python import _body, _function_def, _single_expression
 
-__all__ = ["CannotEmit", "KernelC", "MATH", "helper", "literal"]
+__all__ = ["CannotEmit", "ConstsC", "KernelC", "MATH", "helper", "literal"]
 
 #: the functions of :mod:`math` translated to the <math.h> function of the same name
 MATH = ("exp", "exp2", "expm1", "log", "log2", "log10", "log1p", "sqrt", "cbrt", "hypot", "copysign", "pow",
@@ -104,8 +106,10 @@ class KernelC:
     fn : numba dispatcher
         A kernel function whose source was captured at its definition
         (:func:`sihd.kernels.python.capture_source`).
-    consts : sequence of float
-        The constants ``c`` baked in (those of one sampling period).
+    consts : sequence of float or int
+        The constants ``c`` baked in (those of one sampling period), or
+        their number: ``c[i]`` is then read in C as ``state->c[i]``, the
+        constants of the current period (:class:`ConstsC` computes them).
     width : int
         The length of the state tuple ``s``.
 
@@ -119,12 +123,15 @@ class KernelC:
 
     def __init__(self, fn, consts, width: int):
         self.name = fn.py_func.__name__
-        self.consts = [float(v) for v in consts]
+        self.symbolic = isinstance(consts, numbers.Integral)
+        self.consts = [0.0] * int(consts) if self.symbolic else [float(v) for v in consts]
         self.width = width
         fdef = _function_def(fn)
         self.args = [a.arg for a in fdef.args.args]
-        if self.args not in (["c", "s", "y"], ["c", "s"]):
-            raise CannotEmit(f"{self.name} takes ({', '.join(self.args)}), not (c, s, y) or (c, s)")
+        if self.args not in (["c", "s", "y"], ["c", "s"], ["c", "s", "dh"]):
+            raise CannotEmit(f"{self.name} takes ({', '.join(self.args)}), not (c, s, y), (c, s) or (c, s, dh)")
+        #: the real argument after the state (the sample y, the change of horizon dh), if any
+        self.real_arg = self.args[2] if len(self.args) == 3 else None
         self.glb = fn.py_func.__globals__
         body = _body(fdef)
         #: the names the function assigns (its locals; any other name it reads is a global)
@@ -182,8 +189,8 @@ class KernelC:
         self.used = self._used(set(names))
         decl = [n for n in self.types if n in self.used]
         lines = [f"    {'int' if self.types[n] == BOOL else self.T} {_cname(n)} = 0;\n" for n in decl]
-        if "y" in self.args and "y" not in self.used:
-            lines.append("    (void)y;\n")
+        if self.real_arg is not None and self.real_arg not in self.used:
+            lines.append(f"    (void){self.real_arg};\n")
         lines += self._block(self.body, 1)
         return "".join(lines), self.helpers
 
@@ -226,7 +233,7 @@ class KernelC:
         targets, value = st.targets[0].elts, st.value
         vals = value.elts if isinstance(value, ast.Tuple) else None
         pairs = [(t.id, v) for t, v in zip(targets, vals) if t.id in self.used]
-        if len(pairs) <= 1 or all(isinstance(v, _State) for _, v in pairs):
+        if len(pairs) <= 1 or all(isinstance(v, (_State, _Const)) for _, v in pairs):
             return [f"{ind}{_cname(t)} = {self._expr(v)};\n" for t, v in pairs]
         # a, b = b, a: every value before any assignment, as Python evaluates it
         tmp = [f"{ind}{{\n"] + [f"{ind}    {self._type(v)} t{k}_ = {self._expr(v)};\n" for k, (_, v) in enumerate(pairs)]
@@ -247,6 +254,8 @@ class KernelC:
     def _expr(self, e) -> str:
         if isinstance(e, _State):
             return f"{self.state}->{self.fields[e.index]}"
+        if isinstance(e, _Const):
+            return f"{self.state}->c[{e.index}]"
         if isinstance(e, ast.Constant):
             if type(e.value) is bool:
                 return "1" if e.value else "0"
@@ -316,14 +325,14 @@ class KernelC:
             raise CannotEmit(f"{self.name}: {name} is assigned both a number and a truth value")
 
     def _kind(self, e) -> str:
-        if isinstance(e, (_State, _MinMax)):
+        if isinstance(e, (_State, _Const, _MinMax)):
             for a in getattr(e, "args", ()):
                 self._real(a)
             return REAL
         if isinstance(e, ast.Constant):
             return BOOL if type(e.value) is bool else REAL
         if isinstance(e, ast.Name):
-            if e.id == "y":
+            if e.id == self.real_arg:
                 return REAL
             if e.id not in self.types:
                 raise CannotEmit(f"{self.name}: {e.id} is read before it is assigned")
@@ -380,6 +389,16 @@ def helper(name: str, single: bool) -> str:
 
 class _State(ast.expr):
     """A read of the state's value ``index``."""
+
+    _fields = ()
+
+    def __init__(self, index: int):
+        super().__init__()
+        self.index = index
+
+
+class _Const(ast.expr):
+    """A read of the constant ``index`` of the current period (``state->c[index]``)."""
 
     _fields = ()
 
@@ -503,6 +522,8 @@ class _Prepare(ast.NodeTransformer):
             if v.id == "c":
                 if not 0 <= i.value < len(self.o.consts):
                     self.refuse(node, f"a constant index beyond the {len(self.o.consts)} constants")
+                if self.o.symbolic:
+                    return _Const(i.value)
                 return ast.Constant(self.o.consts[i.value])
             if not 0 <= i.value < self.o.width:
                 self.refuse(node, f"a state index beyond the state's width {self.o.width}")
@@ -563,8 +584,8 @@ class _Prepare(ast.NodeTransformer):
 
 def _copy(node):
     """A deep copy of an expression (the nodes made here included)."""
-    if isinstance(node, _State):
-        return _State(node.index)
+    if isinstance(node, (_State, _Const)):
+        return type(node)(node.index)
     if isinstance(node, _Math):
         return type(node)(node.func, [_copy(a) for a in node.args])
     if isinstance(node, ast.AST):
@@ -592,7 +613,7 @@ def _targets(st) -> set:
 def _children(e):
     if isinstance(e, _Math):
         return list(e.args)
-    if isinstance(e, _State):
+    if isinstance(e, (_State, _Const)):
         return []
     return list(ast.iter_child_nodes(e))
 
@@ -626,3 +647,354 @@ def _walk_kept(body, used):
 def _cname(name: str) -> str:
     """A Python local's name in C (prefixed where it would be a keyword or a function used)."""
     return "v_" + name if name in _C_RESERVED or name.startswith("v_") else name
+
+
+# --------------------------------------------------------------------------
+# The constants of a period, computed in C: a kernel's consts function, evaluated
+# as far as the parameters allow when the C is written, the rest emitted.
+
+INT = "int"
+
+
+class _Stop(Exception):
+    """``continue`` (or ``break``) reached in a loop that is unrolled."""
+
+    def __init__(self, kind: str):
+        super().__init__(kind)
+        self.kind = kind
+        self.lines: list[str] = []  # the C of the iteration's statements before it
+
+
+class _V:
+    """A value of the consts function: an integer or truth value known when the C is written
+    (``py``), or a number (``REAL``) or truth value (``BOOL``) computed in C (``text``)."""
+
+    __slots__ = ("kind", "py", "text")
+
+    def __init__(self, kind: str, py=None, text: str | None = None):
+        self.kind, self.py, self.text = kind, py, text
+
+    @property
+    def known(self) -> bool:
+        return self.text is None
+
+
+class ConstsC:
+    """The C translation of a kernel's consts function ``(code, p, h, c)``, for one parameter vector.
+
+    What depends on integers only (the model order read from ``p``, loop
+    counters, the indices of ``c``) is evaluated now: loops over
+    ``range(...)`` are unrolled, tests of integers decided, ``continue``
+    taken. Every real number is computed in C, in the order and with the
+    operations of the Python source: the parameters are read from the array
+    ``p`` passed at run time (not printed as literals, which a C compiler
+    may fold with its own, differently rounded, ``exp`` or ``log``), the
+    period is the argument ``h``, and a test of real numbers is a C ``if``.
+    An integer meeting a real is converted to a double as numba converts it
+    (``k * x`` is ``3.0 * x``), and an integer divided by an integer is the
+    correctly rounded quotient that numba computes from the two doubles.
+
+    Parameters
+    ----------
+    fn : numba dispatcher
+        The consts function, its source captured at its definition.
+    code : int
+        The kernel's code (the first argument the loops pass).
+    p : sequence of float
+        The parameter vector.
+    nconst : int
+        The number of constants the function fills.
+
+    Raises
+    ------
+    CannotEmit
+        A construct without a translation: a loop over something other
+        than ``range`` of integers, an integer assigned or ``continue`` under
+        a test of real numbers, an index of ``p`` or ``c`` that is not an
+        integer, an integer power, ...
+    """
+
+    def __init__(self, fn, code: int, p, nconst: int):
+        self.name = fn.py_func.__name__
+        self.glb = fn.py_func.__globals__
+        self.code = int(code)
+        self.p = [float(v) for v in p]
+        self.nconst = int(nconst)
+        fdef = _function_def(fn)
+        self.args = [a.arg for a in fdef.args.args]
+        if len(self.args) != 4:
+            raise CannotEmit(f"{self.name} takes ({', '.join(self.args)}), not (code, p, h, c)")
+        self.body = _body(fdef)
+
+    def emit(self, single: bool) -> tuple[str, set[int]]:
+        """The C statements of the function's body (indented by four spaces) and the indices of
+        ``c`` they assign. The C arguments are ``p`` (the parameters), ``h`` and ``c``; the
+        indices of ``p`` the statements read are then :attr:`params_read`."""
+        self.single = single
+        self.T = "float" if single else "double"
+        self.env: dict[str, _V] = {}
+        self.reals: dict[str, None] = {}  # the C locals, in the order they are first assigned
+        self.written: set[int] = set()
+        self.under_test = 0  # the depth of C ifs the statements are in
+        code, p, h, c = self.args
+        self.roles = {code: "code", p: "p", h: "h", c: "c"}
+        lines = self._block(self.body, 1)
+        decl = [f"    {self.T} {_cname(n)} = 0;\n" for n in self.reals]
+        missing = sorted(set(range(self.nconst)) - self.written)
+        if missing:
+            raise CannotEmit(f"{self.name}: constants {missing} are never assigned")
+        text = "".join(decl + lines)
+        #: the indices of ``p`` that the C reads (an int() of a parameter is read now)
+        self.params_read = sorted({int(i) for i in re.findall(r"\bp\[(\d+)\]", text)})
+        if not re.search(r"\bh\b", text):
+            text = "    (void)h;\n" + text
+        return text, self.written
+
+    # ------------------------------------------------------------ statements
+    def _block(self, body, depth) -> list[str]:
+        out: list[str] = []
+        for st in body:
+            try:
+                out += self._statement(st, depth)
+            except _Stop as stop:
+                stop.lines = out + stop.lines
+                raise
+        return out
+
+    def _statement(self, st, depth) -> list[str]:
+        ind = "    " * depth
+        if isinstance(st, ast.Assign):
+            if len(st.targets) != 1:
+                self._refuse(st, "an assignment to several targets")
+            return self._store(st.targets[0], self._eval(st.value), ind)
+        if isinstance(st, ast.AugAssign):
+            t = st.target
+            load = ast.Subscript(t.value, t.slice, ast.Load()) if isinstance(t, ast.Subscript) else ast.Name(t.id, ast.Load())
+            return self._store(t, self._binop(st.op, self._eval(load), self._eval(st.value), st), ind)
+        if isinstance(st, ast.For):
+            return self._loop(st, depth)
+        if isinstance(st, ast.If):
+            test = self._eval(st.test)
+            if test.known:
+                return self._block(st.body if test.py else st.orelse, depth)
+            self.under_test += 1
+            try:
+                out = [f"{ind}if ({self._truth(test)}) {{\n"] + self._block(st.body, depth + 1)
+                if st.orelse:
+                    out += [f"{ind}}} else {{\n"] + self._block(st.orelse, depth + 1)
+            finally:
+                self.under_test -= 1
+            return out + [f"{ind}}}\n"]
+        if isinstance(st, (ast.Continue, ast.Break)):
+            if self.under_test:
+                self._refuse(st, "a continue or break under a test of real numbers")
+            raise _Stop("continue" if isinstance(st, ast.Continue) else "break")
+        if isinstance(st, ast.Pass):
+            return []
+        if isinstance(st, ast.Return) and st.value is None:
+            self._refuse(st, "a return inside the constants")  # the loops read every constant after it
+        self._refuse(st, f"a statement of kind {type(st).__name__}")
+
+    def _loop(self, st, depth) -> list[str]:
+        it = st.iter
+        if not (isinstance(it, ast.Call) and isinstance(it.func, ast.Name) and it.func.id == "range"
+                and self.glb.get("range") is None and not it.keywords and 1 <= len(it.args) <= 3
+                and isinstance(st.target, ast.Name) and not st.orelse):
+            self._refuse(st, "a loop other than for name in range(...)")
+        if self.under_test:
+            self._refuse(st, "a loop under a test of real numbers")
+        bounds = [self._int(a) for a in it.args]
+        out: list[str] = []
+        for v in range(*bounds):
+            self.env[st.target.id] = _V(INT, v)
+            try:
+                out += self._block(st.body, depth)
+            except _Stop as stop:
+                out += stop.lines
+                if stop.kind == "break":
+                    break
+        return out
+
+    def _store(self, target, v: _V, ind) -> list[str]:
+        if isinstance(target, ast.Name):
+            if target.id in self.roles:
+                self._refuse(target, f"an assignment to the argument {target.id}")
+            if v.kind == INT or (v.kind == BOOL and v.known):
+                if self.under_test:
+                    self._refuse(target, f"an integer or truth value ({target.id}) assigned under a test of "
+                                         "real numbers")
+                self.env[target.id] = v
+                return []
+            if v.kind == BOOL:
+                self._refuse(target, f"a truth value of real numbers assigned to {target.id}")
+            self.reals.setdefault(target.id)
+            self.env[target.id] = _V(REAL, text=_cname(target.id))
+            return [f"{ind}{_cname(target.id)} = {v.text};\n"]
+        if isinstance(target, ast.Subscript) and self._role(target.value) == "c":
+            i = self._int(target.slice)
+            if not 0 <= i < self.nconst:
+                self._refuse(target, f"a constant index {i} beyond the {self.nconst} constants")
+            self.written.add(i)
+            return [f"{ind}c[{i}] = {self._real(v, target)};\n"]
+        self._refuse(target, "an assignment to something other than a name or c[i]")
+
+    # ------------------------------------------------------------ expressions
+    def _role(self, node):
+        return self.roles.get(node.id) if isinstance(node, ast.Name) else None
+
+    def _refuse(self, node, what: str):
+        raise CannotEmit(f"{self.name}: {what} ({ast.unparse(node)}) has no C translation")
+
+    def _int(self, node) -> int:
+        v = self._eval(node)
+        if v.kind != INT:
+            self._refuse(node, "an index or bound that is not an integer known from the parameters")
+        return v.py
+
+    def _lit(self, x: float) -> str:
+        return literal(float(x), self.single)
+
+    def _real(self, v: _V, node) -> str:
+        """The C text of ``v`` as a real number (an integer converted as numba converts it)."""
+        if v.kind == REAL:
+            return v.text
+        if v.kind == INT:
+            return self._lit(v.py)
+        self._refuse(node, "arithmetic on a truth value")
+
+    def _truth(self, v: _V) -> str:
+        if v.known:
+            return "1" if v.py else "0"
+        return v.text if v.kind == BOOL else f"({v.text} != {self._lit(0.0)})"
+
+    def _fn(self, name: str) -> str:
+        return name + ("f" if self.single else "")
+
+    def _eval(self, e) -> _V:
+        if isinstance(e, ast.Constant):
+            if type(e.value) is bool:
+                return _V(BOOL, e.value)
+            if type(e.value) is int:
+                return _V(INT, e.value)
+            if isinstance(e.value, float):
+                return _V(REAL, text=self._lit(e.value))
+            self._refuse(e, "a constant that is not a number")
+        if isinstance(e, ast.Name):
+            role = self.roles.get(e.id)
+            if role == "code":
+                return _V(INT, self.code)
+            if role == "h":
+                return _V(REAL, text="h")
+            if role in ("p", "c"):
+                self._refuse(e, f"{e.id} used other than indexed")
+            if e.id in self.env:
+                return self.env[e.id]
+            g = self.glb.get(e.id)
+            if type(g) is int:
+                return _V(INT, g)
+            if isinstance(g, float):
+                return _V(REAL, text=self._lit(g))
+            self._refuse(e, f"the name {e.id}, neither a local nor a number of the module")
+        if isinstance(e, ast.Subscript):
+            role = self._role(e.value)
+            if role not in ("p", "c"):
+                self._refuse(e, "an index of something other than p or c")
+            i = self._int(e.slice)
+            if role == "p":
+                if not 0 <= i < len(self.p):
+                    self._refuse(e, f"a parameter index {i} beyond the {len(self.p)} parameters")
+                return _V(REAL, self.p[i], f"p[{i}]")  # py: what int() of it is
+            if not 0 <= i < self.nconst:
+                self._refuse(e, f"a constant index {i} beyond the {self.nconst} constants")
+            return _V(REAL, text=f"c[{i}]")
+        if isinstance(e, ast.Attribute):
+            if isinstance(e.value, ast.Name) and self.glb.get(e.value.id) is math and e.attr in _MATH_NUMBERS:
+                return _V(REAL, text=self._lit(_MATH_NUMBERS[e.attr]))
+            self._refuse(e, "an attribute other than math.pi, math.e, math.tau, math.inf")
+        if isinstance(e, ast.BinOp):
+            return self._binop(e.op, self._eval(e.left), self._eval(e.right), e)
+        if isinstance(e, ast.UnaryOp):
+            v = self._eval(e.operand)
+            if isinstance(e.op, ast.Not):
+                return _V(BOOL, not v.py) if v.known and v.kind != REAL else _V(BOOL, text=f"(!{self._truth(v)})")
+            if isinstance(e.op, ast.UAdd):
+                return v
+            if isinstance(e.op, ast.USub):
+                return _V(INT, -v.py) if v.kind == INT else _V(REAL, text=f"(-{self._real(v, e)})")
+            self._refuse(e, "the operator ~")
+        if isinstance(e, ast.Compare):
+            vals = [self._eval(x) for x in [e.left, *e.comparators]]
+            if any(type(op) not in _CMPOPS for op in e.ops):
+                self._refuse(e, "a comparison other than < <= > >= == !=")
+            if all(v.kind == INT for v in vals):
+                ok = all(_COMPARE[type(op)](a.py, b.py) for op, a, b in zip(e.ops, vals, vals[1:]))
+                return _V(BOOL, ok)
+            parts = [f"({self._real(a, e)} {_CMPOPS[type(op)]} {self._real(b, e)})"
+                     for op, a, b in zip(e.ops, vals, vals[1:])]
+            return _V(BOOL, text=parts[0] if len(parts) == 1 else "(" + " && ".join(parts) + ")")
+        if isinstance(e, ast.BoolOp):
+            vals = [self._eval(x) for x in e.values]
+            if any(v.kind not in (BOOL,) for v in vals):
+                self._refuse(e, "and/or of something other than truth values")
+            if all(v.known for v in vals):
+                return _V(BOOL, all(v.py for v in vals) if isinstance(e.op, ast.And) else any(v.py for v in vals))
+            op = " && " if isinstance(e.op, ast.And) else " || "
+            return _V(BOOL, text="(" + op.join(self._truth(v) for v in vals) + ")")
+        if isinstance(e, ast.IfExp):
+            t = self._eval(e.test)
+            if t.known and t.kind != REAL:
+                return self._eval(e.body if t.py else e.orelse)
+            a, b = self._eval(e.body), self._eval(e.orelse)
+            return _V(REAL, text=f"({self._truth(t)} ? {self._real(a, e)} : {self._real(b, e)})")
+        if isinstance(e, ast.Call):
+            return self._call(e)
+        self._refuse(e, f"an expression of kind {type(e).__name__}")
+
+    def _binop(self, op, a: _V, b: _V, node) -> _V:
+        if a.kind == INT and b.kind == INT:
+            if isinstance(op, ast.Div):
+                if b.py == 0:
+                    self._refuse(node, "an integer division by zero")
+                return _V(REAL, text=self._lit(a.py / b.py))  # the quotient of the two doubles, rounded once
+            fold = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
+                    ast.FloorDiv: operator.floordiv, ast.Mod: operator.mod}.get(type(op))
+            if fold is None or (type(op) in (ast.FloorDiv, ast.Mod) and b.py == 0):
+                self._refuse(node, f"the integer operator {type(op).__name__}")
+            return _V(INT, fold(a.py, b.py))
+        if isinstance(op, ast.Pow):
+            if b.kind == INT:
+                self._refuse(node, "a power with an integer exponent (numba multiplies, C calls pow: "
+                                   "write the exponent as a float)")
+            return _V(REAL, text=f"{self._fn('pow')}({self._real(a, node)}, {self._real(b, node)})")
+        if type(op) not in _BINOPS:
+            self._refuse(node, f"the operator {type(op).__name__} on real numbers")
+        return _V(REAL, text=f"({self._real(a, node)} {_BINOPS[type(op)]} {self._real(b, node)})")
+
+    def _call(self, e) -> _V:
+        f = e.func
+        if e.keywords or any(isinstance(a, ast.Starred) for a in e.args):
+            self._refuse(e, "a call with keyword or starred arguments")
+        args = [self._eval(a) for a in e.args]
+        if isinstance(f, ast.Attribute) and isinstance(f.value, ast.Name) and self.glb.get(f.value.id) is math:
+            if f.attr in MATH:
+                return _V(REAL, text=f"{self._fn(f.attr)}({', '.join(self._real(a, e) for a in args)})")
+            if f.attr in _MATH_TESTS:
+                return _V(BOOL, text=f"{_MATH_TESTS[f.attr]}({', '.join(self._real(a, e) for a in args)})")
+            self._refuse(e, f"the function math.{f.attr}")
+        if isinstance(f, ast.Name) and self.glb.get(f.id) is None and len(args) == 1:
+            (a,) = args
+            if f.id == "int":
+                if a.kind == INT:
+                    return a
+                if a.kind == REAL and a.py is not None:  # a parameter: the integer the loops read from it
+                    return _V(INT, int(a.py))
+                self._refuse(e, "int() of a value computed from the period")
+            if f.id == "float":
+                return _V(REAL, text=self._real(a, e))
+            if f.id == "abs":
+                return _V(INT, abs(a.py)) if a.kind == INT else _V(REAL, text=f"{self._fn('fabs')}({self._real(a, e)})")
+        self._refuse(e, "a call of something other than math.f, abs, int or float")
+
+
+_COMPARE = {ast.Lt: operator.lt, ast.LtE: operator.le, ast.Gt: operator.gt, ast.GtE: operator.ge,
+            ast.Eq: operator.eq, ast.NotEq: operator.ne}
