@@ -155,7 +155,7 @@ def test_the_counts_of_blocks_run_and_not_run():
 
 #: (kind, run or not) -> blocks, over README.md and docs/*.md
 EXPECTED_COUNTS = {("python", "run"): 7, ("python", "not run"): 3, ("shell", "run"): 7,
-                   ("shell", "not run"): 12, ("shown", "-"): 15}
+                   ("shell", "not run"): 12, ("shown", "-"): 16}
 
 
 # --------------------------------------------------------------------------- python blocks
