@@ -329,14 +329,17 @@ def test_c_constants_of_any_period_are_the_kernels(tmp_path):
 
     periods = [1e-7, 3.3e-6, 1.7e-3, 2e-3, 0.013, 0.5, 1.0]
     compared = 0
-    for m in TIMED:
-        method, params = CASES[m]
+    # and parameters where the C compiler's own (folded) log1p differs from libm's by ulps
+    folded = {"sihd2_folded": ("sihd2", dict(alpha=0.8, mu=1.3, lambda1=2.0, lambda2=1.5, theta1=0.8122, theta2=0.4))}
+    for m in [*TIMED, *folded]:
+        method, params = CASES[m] if m in CASES else folded[m]
         diff = sihd.make(method, H, **params)
         k = diff.kernel
-        body, written = ConstsC(k.consts, k.code, diff._p, k.nconst).emit(False)
-        assert written == set(range(k.nconst))
-        src = ("#include <stdio.h>\n#include <math.h>\n"
-               f"static void f(const double *p, double h, double *c)\n{{\n{body}}}\n"
+        cc = ConstsC(k.consts, k.code, diff._p, k.nconst)
+        assert cc.emit(False)[1] == set(range(k.nconst))
+        src = ("#include <stdio.h>\n#include <math.h>\n" + cc.function("f") +
+               # the parameters in an initialised local array, the call inlined: what a compiler could fold
+
                f"int main(void)\n{{\n    double p[{len(diff._p)}] = {{{', '.join(repr(float(v)) for v in diff._p)}}};\n"
                f"    double c[{k.nconst}], h;\n    int i;\n"
                '    while (scanf("%lf", &h) == 1) {\n'
@@ -357,7 +360,7 @@ def test_c_constants_of_any_period_are_the_kernels(tmp_path):
             got = np.array([float.fromhex(v) for v in line.split()])
             assert got.view(np.int64).tolist() == want.view(np.int64).tolist(), (m, hk)
             compared += 1
-    assert compared == len(TIMED) * len(periods)
+    assert compared == (len(TIMED) + len(folded)) * len(periods)
 
 
 @needs_cc
@@ -445,9 +448,11 @@ def test_the_c_export_with_timestamps_says_so():
     assert "step_at(sihd_sihd2_state *s, double y, double t);" in header
     assert "_step(sihd_sihd2_state *s, double y);" not in header
     assert "taken at time t" in header and "steps over SIHD_SIHD2_PERIOD" in header
-    assert "static void sihd_sihd2_consts(const double *p, double h, double *c)" in source
+    assert "static void sihd_sihd2_consts(const volatile double *p, double sihd_period, double *c)" in source
     assert "static void sihd_sihd2_move(sihd_sihd2_state *s, double dh)" in source  # its state predicts
-    assert "s->c[" in source and "0.80000000000000004" not in source.split("_consts(")[1].split("}")[0]
+    consts = source.split("_consts(")[1].split("\n}\n")[0]
+    assert "p[0]" in consts and "0.80000000000000004" not in consts  # the parameters read, never printed there
+    assert "s->c[" in source
     _, plain = generate_c(sihd.SIHD2(h=H, alpha=0.8, mu=1.0, theta1=0.5, theta2=0.5))
     assert "s->c[" not in plain and "_consts" not in plain
     _, lev = generate_c(sihd.make("levant", H), timestamps=True)
@@ -629,6 +634,20 @@ def consts_real_index(code, p, h, c):
 
 def consts_unset(code, p, h, c):
     c[0] = h
+
+
+def consts_int_then_real(code, p, h, c):
+    x = 2
+    if h > 1.0:
+        x = 0.5
+    c[0] = x
+    c[1] = h
+
+
+def consts_one_branch(code, p, h, c):
+    c[0] = h
+    if h > 1.0:
+        c[1] = h
 '''
 
 
@@ -644,7 +663,8 @@ def _toy():
     fns = {}
     for name in ("toy_spow", "step_toy", "predict_toy", "step_loop", "step_int_power", "step_global_int_power",
                  "step_number_and", "consts_toy", "consts_while", "consts_int_under_test",
-                 "consts_continue_under_test", "consts_real_index", "consts_unset"):
+                 "consts_continue_under_test", "consts_real_index", "consts_unset", "consts_int_then_real",
+                 "consts_one_branch"):
         ns[name] = fns[name] = nb.njit(ns[name])  # the globals the steps call are the numba functions
     for name, fn in fns.items():
         capture_source(fn, _TOY)
@@ -712,8 +732,7 @@ def test_consts_emitter_toy_with_loops_integer_tests_and_real_tests_is_bit_exact
         body, written = cc.emit(False)
         assert written == set(range(5)) and cc.params_read == [1]  # p[0] only sets the order, now
         assert "for" not in body and "continue" not in body
-        src = ("#include <math.h>\n#include <stdio.h>\n"
-               f"static void f(const double *p, double h, double *c)\n{{\n{body}}}\n"
+        src = ("#include <math.h>\n#include <stdio.h>\n" + cc.function("f") +
                f"int main(void)\n{{\n    double p[2] = {{{p0!r}, {p1!r}}}, c[5], h;\n"
                '    while (scanf("%lf", &h) == 1) {\n        c[0] = c[1] = c[2] = c[3] = c[4] = 12345.0;\n'
                '        f(p, h, c);\n'
@@ -738,7 +757,9 @@ def test_consts_emitter_toy_with_loops_integer_tests_and_real_tests_is_bit_exact
     ("consts_int_under_test", "integer or truth value .k. assigned under a test of real numbers"),
     ("consts_continue_under_test", "continue or break under a test of real numbers"),
     ("consts_real_index", "int.. of a value computed from the period"),
-    ("consts_unset", r"constants \[1\] are never assigned"),
+    ("consts_unset", r"constants \[1\] are not assigned$"),
+    ("consts_int_then_real", "x assigned both an integer or truth value and a real number"),
+    ("consts_one_branch", r"constants \[1\] are not assigned on every path"),
 ])
 def test_consts_emitter_refuses_naming_the_construct(name, message):
     from sihd.kernels.c99 import CannotEmit, ConstsC

@@ -198,18 +198,9 @@ def _functions(diff, prefix: str, single: bool, timed: bool = False):
     timing = ""
     if timed:
         cc = ConstsC(spec.consts, spec.code, diff._p, spec.nconst)
-        body, _ = cc.emit(False)  # in double, also for a float step: the constants of a period are rounded once
-        if not cc.params_read:
-            body = "    (void)p;\n" + body
         what = f"emitted from {spec.consts.py_func.__name__} (sihd.kernels)"
-        if single:  # computed in double, then rounded to float as the constants of a fixed period are
-            timing = (f"/* the constants of the period h (s), {what}, in double */\n"
-                      f"static void {prefix}_consts(const double *p, double h, float *cf)\n{{\n"
-                      f"    double c[{spec.nconst}];\n    int i;\n" + body
-                      + f"    for (i = 0; i < {spec.nconst}; ++i) {{\n        cf[i] = (float)c[i];\n    }}\n}}\n\n")
-        else:
-            timing = (f"/* the constants of the period h (s), {what} */\n"
-                      f"static void {prefix}_consts(const double *p, double h, double *c)\n{{\n" + body + "}\n\n")
+        timing = (f"/* the constants of a period (s), emitted from {spec.consts.py_func.__name__} (sihd.kernels)"
+                  + (", in double */\n" if single else " */\n") + cc.function(f"{prefix}_consts", single) + "\n")
         if move is not None:
             text_m, more = move.emit(fields, single)
             helpers = helpers | more
@@ -328,10 +319,11 @@ def generate_c(diff, *, prefix: str | None = None, single: bool = False,
     init_at = _init_at(diff, fields, single)
     if timestamps:
         use = (f"/* Use one sample y taken at time t (s, on a clock that increases): the step uses\n"
-               " * its own period, the time since the previous sample; the first sample after\n"
+               " * its own period, t minus the time of the previous sample; the first sample after\n"
                f" * {prefix}_init or {prefix}_init_at steps over {P} (like process(y, t)).\n"
                " * A sample whose t is not after the previous one (or not finite) is ignored.\n"
-               " * Returns the new derivative estimate x2 (s->x1 holds the signal estimate).\n")
+               " * Returns the new derivative estimate x2 (s->x1 holds the signal estimate;\n"
+               " * before the first finite sample after init both are 0).\n")
         api = f"{T} {prefix}_step_at({prefix}_state *s, {T} y, double t);\n\n"
     else:
         use = (f"/* Use one sample y taken {literal(h, False)} s after the previous one;\n"
@@ -349,7 +341,7 @@ def generate_c(diff, *, prefix: str | None = None, single: bool = False,
         + "#ifdef __cplusplus\nextern \"C\" {\n#endif\n\n"
         + ("/* sampling period the constants were computed for, in seconds */\n" if not timestamps else
            "/* the nominal sampling period, in seconds: the period of a stream's first step */\n")
-        + f"#define {P} {literal(h, single)}\n\n"
+        + f"#define {P} {literal(h, single and not timestamps)}\n\n"
         + "typedef struct {\n" + fields_c
         + f"    int started; /* 0 until the first sample */\n}} {prefix}_state;\n\n"
         + "/* Start a new stream: the next sample sets x1 = y, the derivatives 0 (like reset()). */\n"

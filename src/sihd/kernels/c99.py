@@ -687,9 +687,10 @@ class ConstsC:
     ``range(...)`` are unrolled, tests of integers decided, ``continue``
     taken. Every real number is computed in C, in the order and with the
     operations of the Python source: the parameters are read from the array
-    ``p`` passed at run time (not printed as literals, which a C compiler
-    may fold with its own, differently rounded, ``exp`` or ``log``), the
-    period is the argument ``h``, and a test of real numbers is a C ``if``.
+    ``p`` and the period from the argument ``h`` at run time, through
+    ``volatile`` (a value a C compiler can see may be folded with its own,
+    differently rounded, ``exp`` or ``log``; :meth:`function`), and a test
+    of real numbers is a C ``if``.
     An integer meeting a real is converted to a double as numba converts it
     (``k * x`` is ``3.0 * x``), and an integer divided by an integer is the
     correctly rounded quotient that numba computes from the two doubles.
@@ -734,7 +735,9 @@ class ConstsC:
         self.T = "float" if single else "double"
         self.env: dict[str, _V] = {}
         self.reals: dict[str, None] = {}  # the C locals, in the order they are first assigned
-        self.written: set[int] = set()
+        self.kinds: dict[str, str] = {}  # local -> "real" or "known", the kind of its first value
+        self.written: set[int] = set()  # the constants assigned on every path
+        self.touched: set[int] = set()  # the constants assigned on some path
         self.under_test = 0  # the depth of C ifs the statements are in
         code, p, h, c = self.args
         self.roles = {code: "code", p: "p", h: "h", c: "c"}
@@ -742,13 +745,34 @@ class ConstsC:
         decl = [f"    {self.T} {_cname(n)} = 0;\n" for n in self.reals]
         missing = sorted(set(range(self.nconst)) - self.written)
         if missing:
-            raise CannotEmit(f"{self.name}: constants {missing} are never assigned")
+            some = " on every path" if set(missing) & self.touched else ""
+            raise CannotEmit(f"{self.name}: constants {missing} are not assigned{some}")
         text = "".join(decl + lines)
         #: the indices of ``p`` that the C reads (an int() of a parameter is read now)
         self.params_read = sorted({int(i) for i in re.findall(r"\bp\[(\d+)\]", text)})
         if not re.search(r"\bh\b", text):
             text = "    (void)h;\n" + text
-        return text, self.written
+        return text, set(self.written)
+
+    def function(self, name: str, single: bool = False) -> str:
+        """The C function ``static void NAME(const volatile double *p, double sihd_period, T *c)``.
+
+        The constants are computed in double (:meth:`emit`) and, with
+        ``single``, each rounded to float once into the ``float`` array ``c``.
+        The parameters are read through a ``volatile`` pointer and the period
+        from a ``volatile`` copy, so that no compiler folds them (the class notes).
+        """
+        body, _ = self.emit(False)
+        head = ("" if self.params_read else "    (void)p;\n") + \
+            "    volatile double sihd_hv = sihd_period;  /* read at run time: never folded */\n" \
+            "    double h = sihd_hv;\n"
+        if not single:
+            return (f"static void {name}(const volatile double *p, double sihd_period, double *c)\n{{\n"
+                    + head + body + "}\n")
+        return (f"static void {name}(const volatile double *p, double sihd_period, float *sihd_cf)\n{{\n"
+                f"    double c[{self.nconst}];\n    int sihd_i;\n" + head + body
+                + f"    for (sihd_i = 0; sihd_i < {self.nconst}; ++sihd_i) {{\n"
+                "        sihd_cf[sihd_i] = (float)c[sihd_i];\n    }\n}\n")
 
     # ------------------------------------------------------------ statements
     def _block(self, body, depth) -> list[str]:
@@ -778,10 +802,13 @@ class ConstsC:
             if test.known:
                 return self._block(st.body if test.py else st.orelse, depth)
             self.under_test += 1
+            before = set(self.written)
             try:
                 out = [f"{ind}if ({self._truth(test)}) {{\n"] + self._block(st.body, depth + 1)
+                after_body, self.written = self.written, set(before)
                 if st.orelse:
                     out += [f"{ind}}} else {{\n"] + self._block(st.orelse, depth + 1)
+                self.written = after_body & self.written  # assigned on both paths
             finally:
                 self.under_test -= 1
             return out + [f"{ind}}}\n"]
@@ -819,6 +846,10 @@ class ConstsC:
         if isinstance(target, ast.Name):
             if target.id in self.roles:
                 self._refuse(target, f"an assignment to the argument {target.id}")
+            kind = "real" if v.kind == REAL else "known"
+            if self.kinds.setdefault(target.id, kind) != kind:
+                # a C local holds reals only, and an integer is known only where it is never a real
+                self._refuse(target, f"{target.id} assigned both an integer or truth value and a real number")
             if v.kind == INT or (v.kind == BOOL and v.known):
                 if self.under_test:
                     self._refuse(target, f"an integer or truth value ({target.id}) assigned under a test of "
@@ -835,6 +866,7 @@ class ConstsC:
             if not 0 <= i < self.nconst:
                 self._refuse(target, f"a constant index {i} beyond the {self.nconst} constants")
             self.written.add(i)
+            self.touched.add(i)
             return [f"{ind}c[{i}] = {self._real(v, target)};\n"]
         self._refuse(target, "an assignment to something other than a name or c[i]")
 
@@ -955,7 +987,7 @@ class ConstsC:
             if isinstance(op, ast.Div):
                 if b.py == 0:
                     self._refuse(node, "an integer division by zero")
-                return _V(REAL, text=self._lit(a.py / b.py))  # the quotient of the two doubles, rounded once
+                return _V(REAL, text=self._lit(float(a.py) / float(b.py)))  # numba divides the two doubles
             fold = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
                     ast.FloorDiv: operator.floordiv, ast.Mod: operator.mod}.get(type(op))
             if fold is None or (type(op) in (ast.FloorDiv, ast.Mod) and b.py == 0):
