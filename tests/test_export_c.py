@@ -147,6 +147,48 @@ def test_c_init_at_matches_python_reset(tmp_path_factory, case, single):
     _compare(res[case][1], x1, x2, single)
 
 
+@needs_cc
+def test_c_init_at_state_is_python_reset_state_in_every_estimate(tmp_path):
+    """init_at then a missing sample gives every estimate x1..xK of reset() then a NaN sample, bit for bit
+    (the start state is M x summed in one order on both sides: sihd.schemes.design.apply_start_matrix)."""
+    prefixes, expected = [], {}
+    for m in sorted(CASES):
+        method, params = CASES[m]
+        diff = sihd.make(method, H, nan_policy="predict", **params)
+        k = diff.n_estimates
+        header, source = generate_c(diff, prefix=f"r_{m}")
+        (tmp_path / f"r_{m}.h").write_text(header)
+        (tmp_path / f"r_{m}.c").write_text(source)
+        prefixes.append((f"r_{m}", k))
+        start = [v * 3.7 for v in _start(k)]  # derivatives large enough that the start matrix mixes them
+        diff.reset(**{f"x{q + 1}": v for q, v in enumerate(start)})
+        expected[f"r_{m}"] = (start, diff.process(np.array([np.nan])).x[0])
+    drv = "#include <stdio.h>\n#include <math.h>\n" + "".join(f'#include "{p}.h"\n' for p, _ in prefixes)
+    drv += "int main(void)\n{\n"
+    for p, k in prefixes:
+        args = ", ".join(repr(v) for v in expected[p][0])
+        prints = "".join(f'    printf(" %a", s_{p}.x{q + 1});\n' for q in range(k))
+        drv += (f"    {{\n    {p}_state s_{p};\n    {p}_init_at(&s_{p}, {args});\n    {p}_step(&s_{p}, NAN);\n"
+                + prints + '    printf("\\n");\n    }\n')
+    drv += "    return 0;\n}\n"
+    (tmp_path / "drv.c").write_text(drv)
+    exe = str(tmp_path / "drv")
+    r = subprocess.run([CC, "-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra", "-pedantic", "-Werror",
+                        "drv.c", *(f"{p}.c" for p, _ in prefixes), "-lm", "-o", exe],
+                       cwd=tmp_path, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    out = subprocess.run([exe], capture_output=True, text=True, check=True).stdout.splitlines()
+    assert len(out) == len(prefixes)
+    compared = 0
+    for (p, k), line in zip(prefixes, out):
+        got = np.array([float.fromhex(v) for v in line.split()])
+        want = np.asarray(expected[p][1], dtype=np.float64)
+        assert got.shape == (k,) and np.all(np.isfinite(want))
+        assert got.view(np.int64).tolist() == want.view(np.int64).tolist(), p
+        compared += k
+    assert compared == sum(k for _, k in prefixes) == 70  # 23 cases; SIHD-n and Levant's higher estimates included
+
+
 def _compare(c, x1, x2, single):
     assert c.shape == (x1.size, 2) and np.all(np.isfinite(c))
     assert np.all(np.isfinite(x1)) and np.all(np.isfinite(x2))

@@ -139,7 +139,8 @@ def _init_at(diff, fields: dict, single: bool) -> str:
 
     ``s = M x`` with ``M = diff.start_matrix()`` (the map :meth:`~sihd.base.Differentiator.reset`
     applies), row by row: the diagonal term first, then the others in order, zero terms left
-    out; without a matrix, the estimates as given and the internal states 0.
+    out, the sums and the order of :func:`sihd.schemes.design.apply_start_matrix`, which
+    :meth:`reset` evaluates; without a matrix, the estimates as given and the internal states 0.
     """
     K_est = diff.n_estimates
     M = diff.start_matrix()

@@ -31,6 +31,33 @@ def taylor_matrix(n: int, h: float = 1.0) -> np.ndarray:
     return P
 
 
+def apply_start_matrix(M, z) -> np.ndarray:
+    """``s = M z`` row by row in a fixed order: the start state from given estimates, (m, rows).
+
+    ``M`` is (rows, k) (a class's ``start_matrix()``), ``z`` (m, k) the
+    estimates of m channels. Each value is the sum, formed left to right, of
+    the diagonal term ``M_ii z_i`` (for ``i < k``) and then the terms
+    ``M_ij z_j`` with ``M_ij != 0`` in increasing j; a term with ``M_ij = 1``
+    is ``z_j`` itself. The C export's ``init_at`` evaluates the same sums in
+    the same order, so both give the same bits (a matrix product leaves its
+    order, and any fused multiply-add, to the library).
+    """
+    M = np.asarray(M, dtype=np.float64)
+    z = np.asarray(z, dtype=np.float64)
+    out = np.zeros((z.shape[0], M.shape[0]))
+    for i in range(M.shape[0]):
+        order = ([i] if i < M.shape[1] else []) + [j for j in range(M.shape[1]) if j != i]
+        acc = None
+        for j in order:
+            if M[i, j] == 0.0:
+                continue
+            term = z[:, j] if M[i, j] == 1.0 else M[i, j] * z[:, j]
+            acc = term.copy() if acc is None else acc + term
+        if acc is not None:
+            out[:, i] = acc
+    return out
+
+
 def in_domain_map(c) -> np.ndarray:
     """``M(c) = P (I - c e_1^T)``, the in-domain error map of SIHD-n in scaled coordinates, (n, n)."""
     c = np.asarray(c, dtype=np.float64)

@@ -182,7 +182,7 @@ class Levant(KernelScheme):
             if v is not None:
                 z[:, q] = np.broadcast_to(np.asarray(v, dtype=np.float64), (m,))
         st = np.zeros((m, nd + 1 + nf))
-        st[:, : nd + 1] = z @ self.start_matrix()[: nd + 1].T if np.any(z[:, 1:]) else z
+        st[:, : nd + 1] = design.apply_start_matrix(self.start_matrix()[: nd + 1], z) if np.any(z[:, 1:]) else z
         return st
 
     def start_matrix(self) -> np.ndarray:

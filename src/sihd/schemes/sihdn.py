@@ -308,7 +308,7 @@ class SIHDN(KernelScheme):
             v = vals[q] if q < len(vals) else None
             if v is not None:
                 z[:, q] = np.broadcast_to(np.asarray(v, dtype=np.float64), (m,))
-        return z @ self.start_matrix().T if np.any(z[:, 1:]) else z
+        return design.apply_start_matrix(self.start_matrix(), z) if np.any(z[:, 1:]) else z
 
     def start_matrix(self) -> np.ndarray:
         """The state that :meth:`reset` sets from the given estimates, as a matrix: ``Phi(-h)``, (n, n).
