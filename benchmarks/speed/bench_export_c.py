@@ -6,7 +6,13 @@ For every exportable method, the generated double and float code is compiled
 with ``cc -O2`` together with a driver that runs the step function over the
 paper's RC record (h = 2e-4 s, simulated scope, repeated to N samples) and
 reports the best of R runs in nanoseconds per step (clock_gettime, monotonic
-clock). The Python costs are printed for comparison: ``step()`` per call over
+clock). A second table times ``PREFIX_step_at(s, y, t)`` of the export with
+timestamps (``--timestamps``) on the same samples, at times whose differences
+are exact (``k * 2**-12`` s: the constants of the period are kept), at
+``k * h`` (whose differences vary in their last bits, so that most steps
+recompute the constants of their period, as Python does), and at jittered
+times (periods drawn uniformly in h*[0.9, 1.1], seed 0), each as a ratio to
+the regular ``PREFIX_step`` of the same method measured in the same run. The Python costs are printed for comparison: ``step()`` per call over
 20,000 samples (the record repeated; best of R passes; on one channel ``step()``
 runs the kernel's step function as plain Python), and ``process()`` per sample on
 the record repeated to 10^6 samples (best of R). Nothing is asserted: these are
@@ -77,6 +83,35 @@ int main(int argc, char **argv)
 }
 """
 
+#: the methods timed with timestamps: SIHD-2 (whose state is moved when the period changes), SIHD-n, Levant's
+TIMED = {
+    "sihd2": CASES["sihd2"],
+    "sihd3": dict(),
+    "sihd4": dict(),
+    "levant": dict(),
+    "linear_observer": CASES["linear_observer"],
+}
+
+DRIVER_AT = DRIVER.replace("double *buf, best", "double *buf, *tt, best").replace(
+    "    buf = malloc(sizeof(double) * n);\n",
+    "    buf = malloc(sizeof(double) * n);\n    tt = malloc(sizeof(double) * n);\n").replace(
+    "    m = (long)fread(buf, sizeof(double), n, f);\n",
+    "    m = (long)fread(buf, sizeof(double), n, f);\n    f = freopen(argv[4], \"rb\", f);\n"
+    "    if (!f || (long)fread(tt, sizeof(double), n, f) != n) return 1;\n").replace(
+    "sink += gen_step(&s, y[k]);", "sink += gen_step_at(&s, y[k], tt[k]);")
+
+
+def _compile_and_time(cc, tmp, d, a, data, driver, timestamps, times=None):
+    """ns per step of the export of ``d`` (double) run by ``driver`` over the samples (and times) files."""
+    hdr, src = generate_c(d, prefix="gen", timestamps=timestamps)
+    for name, text in (("gen.h", hdr), ("gen.c", src), ("drv.c", driver)):
+        with open(os.path.join(tmp, name), "w") as fh:
+            fh.write(text)
+    exe = os.path.join(tmp, "drv")
+    subprocess.run([cc, "-std=c99", "-O2", "-DREAL=double", "drv.c", "gen.c", "-lm", "-o", exe], cwd=tmp, check=True)
+    args = [exe, str(a.n), str(a.repeat), data] + ([times] if times else [])
+    return float(subprocess.run(args, capture_output=True, text=True, check=True).stdout.split()[0])
+
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -138,6 +173,21 @@ def main(argv=None) -> int:
                 t_proc = min(t_proc, time.perf_counter() - t0)
             t_proc = t_proc / yb.size * 1e9
             print(f"| {label} | {row[0]:.2f} | {row[1]:.2f} | {t_step:.2f} | {t_proc:.1f} |")
+        print()
+        print("| method (double) | step (ns/step) | step_at, t = k 2^-12 (ns/step, x step) "
+              "| step_at, t = k h | step_at, jittered |")
+        print("|---|---|---|---|---|")
+        streams = {"exact": np.arange(a.n) * 2.0 ** -12, "kh": np.arange(a.n) * h,
+                   "jittered": np.cumsum(h * np.random.default_rng(0).uniform(0.9, 1.1, a.n))}
+        paths = {}
+        for name, t in streams.items():
+            paths[name] = os.path.join(tmp, f"t_{name}.bin")
+            t.astype(np.float64).tofile(paths[name])
+        for method, params in TIMED.items():
+            d = sihd.make(method, h, **params)
+            base = _compile_and_time(cc, tmp, d, a, data, DRIVER, False)
+            cells = [_compile_and_time(cc, tmp, d, a, data, DRIVER_AT, True, paths[name]) for name in streams]
+            print(f"| {method} | {base:.2f} | " + " | ".join(f"{v:.2f} ({v / base:.2f}x)" for v in cells) + " |")
     return 0
 
 
