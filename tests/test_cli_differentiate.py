@@ -420,7 +420,7 @@ def test_default_tuning_of_an_irregular_record_says_which_period(tmp_path, capsy
 
 def test_a_chosen_start_up_fit_is_written_and_repeats_the_run(tmp_path, capsys):
     """A ramp plus a little noise: the default tuning starts from the start-up fit; the parameter file
-    holds init and init_samples, so --params repeats the run bit for bit; export-c refuses that start."""
+    holds init, init_samples and init_noise, so --params repeats the run bit for bit; export-c refuses that start."""
     rng = np.random.default_rng(3)
     n = 400
     t = H * np.arange(n)
@@ -433,7 +433,8 @@ def test_a_chosen_start_up_fit_is_written_and_repeats_the_run(tmp_path, capsys):
     pfile = str(tmp_path / "o.params.toml")
     method, params = load_params(pfile)
     assert params["init"] == "fit" and isinstance(params["init_samples"], int) and params["init_samples"] >= 3
-    assert f"init=fit, init_samples={params['init_samples']}" in err
+    assert 0.0 < params["init_noise"] < 1e-3  # the record's noise level (1e-4 and the curvature's share)
+    assert f"init=fit, init_samples={params['init_samples']}, init_noise=" in err
     assert main(["differentiate", src, "-c", "y", "--time-column", "t", "--params", pfile, "-o", out2, "-q"]) == 0
     assert _bytes(out) == _bytes(out2)
     est = sihd.make(method, params.pop("h"), **params).process(y, t)
@@ -441,7 +442,7 @@ def test_a_chosen_start_up_fit_is_written_and_repeats_the_run(tmp_path, capsys):
     assert main(["export-c", "--params", pfile, "-o", str(tmp_path / "c")]) == 2
     assert "init='fit' cannot be exported to C" in capsys.readouterr().err
     assert main(["tune", src, "-c", "y", "--time-column", "t", "--params", pfile, "-o", str(tmp_path / "t.toml")]) == 2
-    assert "init, init_samples set the stream's start" in capsys.readouterr().err
+    assert "init, init_noise, init_samples set the stream's start" in capsys.readouterr().err
 
 
 def test_channels_starting_in_different_rows_start_from_their_first_sample(tmp_path, capsys):

@@ -96,7 +96,8 @@ def test_default_tuning_starts_fast_on_a_low_noise_sine():
     method, params, info = default_tuning(None, y, H)
     assert params.get("init") == "fit" and "start-up fit" in info["criterion"]
     fast = sihd.make(method, H, **params).process(y).x2
-    slow = sihd.make(method, H, **{k: v for k, v in params.items() if k not in ("init", "init_samples")}).process(y).x2
+    slow = sihd.make(method, H, **{k: v for k, v in params.items()
+                                   if k not in ("init", "init_samples", "init_noise")}).process(y).x2
     rms = lambda e: float(np.sqrt(np.mean(e ** 2)))  # noqa: E731
     assert rms(fast - dy) < rms(slow - dy)
     z = y.copy()

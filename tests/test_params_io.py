@@ -60,15 +60,19 @@ def test_without_method_and_missing():
 
 
 def test_the_start_round_trips_and_is_checked():
-    text = dumps_params("sihd2", {"h": 0.01, "alpha": 0.8, "init": "fit", "init_samples": 6})
+    sigma = 0.1 / 3.0  # a float that only repr writes exactly
+    text = dumps_params("sihd2", {"h": 0.01, "alpha": 0.8, "init": "fit", "init_samples": 6, "init_noise": sigma})
     method, params = loads_params(text)
-    assert params == {"h": 0.01, "alpha": 0.8, "init": "fit", "init_samples": 6}
+    assert params == {"h": 0.01, "alpha": 0.8, "init": "fit", "init_samples": 6, "init_noise": sigma}
     d = sihd.make(method, params.pop("h"), **params)
-    assert (d.init, d.init_samples) == ("fit", 6)
+    assert (d.init, d.init_samples, d.init_noise) == ("fit", 6, sigma)
     for bad, match in [('init = "last"', r"init = 'last' must be one of \['first', 'fit'\]"),
                        ("init = 1", r"init = 1 must be one of"),
                        ("init_samples = 0", r"init_samples = 0 must be an integer >= 1"),
                        ("init_samples = 2.5", r"init_samples = 2.5 must be an integer >= 1"),
-                       ("init_samples = true", r"init_samples = True must be an integer >= 1")]:
+                       ("init_samples = true", r"init_samples = True must be an integer >= 1"),
+                       ("init_noise = -0.5", r"init_noise = -0.5 must be >= 0"),
+                       ('init_noise = "low"', r"init_noise = 'low' is not a number"),
+                       ("init_noise = inf", r"init_noise = inf is not finite")]:
         with pytest.raises(InputError, match=match):
             loads_params(f'method = "sihd2"\n[params]\n{bad}\n')

@@ -196,3 +196,66 @@ def test_a_first_block_that_fails_leaves_the_stream_unstarted(made):
         assert d.channels is None
         good = y if block.ndim == 1 else np.column_stack([y, y])
         np.testing.assert_array_equal(d.process(good).x, cls(h=H, **kw, **prm).process(good).x)
+
+
+# ------------------------------------------------------------------ the fit's derivatives shrunk by the noise
+def test_noise_shrunk_fit_streaming_equals_batch_and_is_causal(made):
+    cls, prm = made
+    y = _signal(120) + 0.05 * np.random.default_rng(2).standard_normal(120)
+    kw = dict(init="fit", init_samples=9, init_noise=0.05)
+    whole = cls(h=H, **kw, **prm).process(y).x
+    d = cls(h=H, **kw, **prm)
+    np.testing.assert_array_equal(np.array([d.step(float(v)) for v in y]), whole)
+    d = cls(h=H, **kw, **prm)
+    parts = [d.process(y[:4]).x]
+    state = json.loads(json.dumps(d.state))
+    assert state["init_noise"] == 0.05
+    d = sihd.from_state(state)  # resumed within the start-up
+    parts += [d.process(y[4:30]).x, d.process(y[30:]).x]
+    np.testing.assert_array_equal(np.concatenate(parts), whole)
+    y2 = y.copy()
+    y2[4:] += 1.0
+    np.testing.assert_array_equal(cls(h=H, **kw, **prm).process(y2).x[:4], whole[:4])
+    # no noise level, or 0: the fit as it is
+    plain = cls(h=H, init="fit", init_samples=9, **prm).process(y).x
+    np.testing.assert_array_equal(cls(h=H, init="fit", init_samples=9, init_noise=0.0, **prm).process(y).x, plain)
+    assert cls(h=H, **kw, **prm).start == {"init": "fit", "init_samples": 9, "init_noise": 0.05}
+
+
+def test_noise_shrunk_fit_is_the_positive_part_rule():
+    """Each derivative x_q = g_q . y of the fit becomes x_q max(0, 1 - sigma^2 |g_q|^2 / x_q^2): checked against
+    the weights g_q measured by fitting unit samples (the fit is linear in y)."""
+    from sihd._startup import start_fit
+
+    rng = np.random.default_rng(7)
+    h, k, sigma = 0.01, 4, 0.02
+    checked = 0
+    for npts in (2, 3, 5, 12, 30):
+        rows = 0.3 * np.arange(npts) * h + 1.5 * (np.arange(npts) * h) ** 2 + sigma * rng.standard_normal(npts)
+        buf = [(np.array([v]), None) for v in rows]
+        plain = np.array(start_fit(buf, h, k, 0))[:, 0]
+        shrunk = np.array(start_fit(buf, h, k, 0, sigma=sigma))[:, 0]
+        g = np.array([np.array(start_fit([(np.array([float(i == j)]), None) for j in range(npts)], h, k, 0))[:, 0]
+                      for i in range(npts)]).T  # (k, npts): the weights of each value
+        np.testing.assert_allclose(g @ rows, plain, rtol=1e-9, atol=1e-9 * np.abs(plain).max())
+        assert shrunk[0] == plain[0]  # the value itself is not shrunk
+        for q in range(1, k):
+            var = sigma ** 2 * float(np.sum(g[q] ** 2))
+            want = plain[q] * max(0.0, 1.0 - var / plain[q] ** 2) if plain[q] != 0.0 else 0.0
+            assert shrunk[q] == pytest.approx(want, rel=1e-9, abs=1e-12 * abs(plain[q]))
+            checked += 1
+        if npts <= 3:  # two or three noisy samples: the higher derivatives do not stand out of their noise
+            assert shrunk[2] == 0.0 and shrunk[3] == 0.0
+    assert checked == 15
+
+
+def test_noise_shrunk_fit_options_are_validated():
+    with pytest.raises(ValueError, match="init_noise=0.1 is not allowed with init='first'"):
+        sihd.SIHD2(h=H, init_noise=0.1)
+    with pytest.raises(ValueError, match=r"init_noise=-1.0 is out of range"):
+        sihd.SIHD2(h=H, init="fit", init_noise=-1.0)
+    with pytest.raises(ValueError, match=r"init_noise=inf is out of range"):
+        sihd.SIHD2(h=H, init="fit", init_noise=float("inf"))
+    with pytest.raises(ValueError, match=r"init_noise=nan"):
+        sihd.SIHD2(h=H, init="fit", init_noise=float("nan"))
+    assert sihd.SIHD2(h=H, init="fit").init_noise is None

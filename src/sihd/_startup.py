@@ -123,7 +123,7 @@ class StartUp:
                 j = bad[0]
                 raise status_error(BAD_INF if np.isinf(row[j]) else BAD_NAN, i, j, y2)
             buf.append((row.copy(), float(tt[i]) if tt.shape[0] else None))
-            vals = start_fit(buf, self.h, self.n_estimates, self.reset_at)
+            vals = start_fit(buf, self.h, self.n_estimates, self.reset_at, sigma=self.init_noise)
             # channel by channel: a channel's state is then the one it has in a stream of its own
             st = np.concatenate([self._init_state(row[j:j + 1], *(v[j:j + 1] for v in vals)) for j in range(m)])
             self._set_state(np.ascontiguousarray(st, dtype=np.float64))
@@ -179,7 +179,7 @@ class StartUp:
         return est.x, sub._st[0]
 
 
-def start_fit(buf, h: float, k: int, at: int, first: bool = False) -> tuple:
+def start_fit(buf, h: float, k: int, at: int, first: bool = False, sigma: float | None = None) -> tuple:
     """The values of the start-up fit: ``k`` (m,) arrays, the fit and its derivatives 1..k-1.
 
     ``buf`` holds the samples so far as ``(row, time or None)`` pairs (a
@@ -188,7 +188,12 @@ def start_fit(buf, h: float, k: int, at: int, first: bool = False) -> tuple:
     ``j + 1`` finite samples (in the variable ``s = (t - t_last)/(h*span)``,
     span the length of the window in periods, for conditioning) is evaluated
     with its derivatives at ``t_last + at*h`` (``first``: at
-    ``t_first + at*h``); derivatives above the degree are 0.
+    ``t_first + at*h``); derivatives above the degree are 0. With ``sigma``
+    (the noise's standard deviation, unit of y), each derivative
+    ``x_q = g_q . y`` (q >= 1) is shrunk to
+    ``x_q * max(0, 1 - sigma**2 |g_q|**2 / x_q**2)``: its noise variance
+    ``sigma**2 |g_q|**2`` is taken off its square (positive part), so that a
+    derivative that does not stand out of its noise is 0.
     The sums run in sample order whatever the channel count, so a channel's
     values do not depend on the others.
     """
@@ -226,6 +231,12 @@ def start_fit(buf, h: float, k: int, at: int, first: bool = False) -> tuple:
         acc = np.zeros((k, len(cols)))
         for i, r in enumerate(rows):
             acc += G[:, i:i + 1] * Y[r, cols][np.newaxis, :]
+        if sigma:
+            var = sigma * sigma * np.sum(G * G, axis=1)  # the noise variance of each value of the fit
+            for q in range(1, k):
+                sq = acc[q] * acc[q]
+                keep = sq > var[q]
+                acc[q] = np.where(keep, acc[q] * (1.0 - var[q] / np.where(keep, sq, 1.0)), 0.0)
         out[:, cols] = acc
     return tuple(out[q] for q in range(k))
 

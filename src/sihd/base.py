@@ -117,6 +117,21 @@ class Differentiator(StartUp, FastPath):
         ``init="fit"`` the start-up fit is shared by the channels, so they
         must have their first sample in the same row (else ValueError: run
         them as separate streams).
+    init : {"first", "fit"}, optional
+        How a stream starts: from its first sample with zero derivatives
+        (default), or from the causal start-up fit (docs/core.md).
+    init_samples : int, optional
+        With ``init="fit"``: the length of the start-up fit, >= 1 (default
+        ``10 * n_estimates``).
+    init_noise : float, optional
+        With ``init="fit"``: the standard deviation sigma of the noise of y
+        (unit of y, finite, >= 0). Each derivative the fit gives is then
+        shrunk toward 0 by its own noise: ``x_q <- x_q * max(0, 1 -
+        sigma**2 * |g_q|**2 / x_q**2)``, ``g_q`` the fit's weights of
+        derivative q (``x_q = g_q . y``, so that ``sigma**2 |g_q|**2`` is
+        the variance the noise gives it); a derivative that does not stand
+        out of its noise is 0, as from the first sample. Default None (and
+        0): no shrinkage.
     band : float, optional
         With ``nan_policy="predict"``: a NaN sample means that no sample was
         sent because the signal stayed within ``band`` of the last sample
@@ -142,11 +157,13 @@ class Differentiator(StartUp, FastPath):
     init : str
     init_samples : int or None
         The start-up fit's length (None with ``init="first"``).
+    init_noise : float or None
+        The noise level the start-up fit's derivatives are shrunk by (None: none).
     params : dict
         The parameters, ``h`` included.
     start : dict
-        ``init`` and ``init_samples`` as keyword arguments, ``{}`` for the
-        default start from the first sample.
+        ``init``, ``init_samples`` (and ``init_noise`` when given) as keyword
+        arguments, ``{}`` for the default start from the first sample.
     band : float or None
         The band of a NaN sample (see the parameter), None without.
     state : dict
@@ -225,7 +242,7 @@ class Differentiator(StartUp, FastPath):
     tune_by_kernel: ClassVar[bool] = True
 
     def __init__(self, h: float, *, nan_policy: str = "raise", init: str = "first", init_samples: int | None = None,
-                 band: float | None = None, **params: Any) -> None:
+                 init_noise: float | None = None, band: float | None = None, **params: Any) -> None:
         self.h = check_real("h", h, POSITIVE)
         self.nan_policy = check_choice("nan_policy", nan_policy, NAN_POLICIES)
         if band is not None:
@@ -243,6 +260,12 @@ class Differentiator(StartUp, FastPath):
                 raise ValueError(f"init_samples={init_samples!r} is not allowed with init={self.init!r}: "
                                  "init_samples is the length of the start-up fit of init='fit'")
             init_samples = check_int("init_samples", init_samples, 1)
+        if init_noise is not None:
+            if self.init != "fit":
+                raise ValueError(f"init_noise={init_noise!r} is not allowed with init={self.init!r}: "
+                                 "init_noise is the noise level that shrinks the start-up fit of init='fit'")
+            init_noise = check_real("init_noise", init_noise, Range(0.0, math.inf, hi_closed=False))
+        self.init_noise = init_noise
         unknown = sorted(set(params) - set(self.param_ranges))
         if unknown:
             raise TypeError(
@@ -354,8 +377,12 @@ class Differentiator(StartUp, FastPath):
     @property
     def start(self) -> dict[str, Any]:
         """How the stream starts, as keyword arguments of the class: ``{}`` from the first sample
-        (``init="first"``), else ``{"init": "fit", "init_samples": k}``."""
-        return {} if self.init == "first" else {"init": self.init, "init_samples": self.init_samples}
+        (``init="first"``), else ``{"init": "fit", "init_samples": k}`` (with ``"init_noise": sigma``
+        when it was given)."""
+        if self.init == "first":
+            return {}
+        noise = {} if self.init_noise is None else {"init_noise": self.init_noise}
+        return {"init": self.init, "init_samples": self.init_samples, **noise}
 
     @property
     def channels(self) -> int | None:
@@ -604,7 +631,8 @@ class Differentiator(StartUp, FastPath):
             raise TypeError("state must be a dict as returned by the .state property")
         if state.get("method", cls.method) != cls.method:
             raise ValueError(f"state is for method {state.get('method')!r}, not {cls.method!r}")
-        start = {"init": state["init"], "init_samples": state.get("init_samples")} if "init" in state else {}
+        start = {"init": state["init"], "init_samples": state.get("init_samples"),
+                 "init_noise": state.get("init_noise")} if "init" in state else {}
         band = {"band": state["band"]} if state.get("band") is not None else {}
         obj = cls(nan_policy=state.get("nan_policy", "raise"), **start, **band, **state["params"])
         pending = list(state.get("pending") or ())

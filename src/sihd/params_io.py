@@ -17,7 +17,8 @@ Format::
 ``method`` is optional (a tool then needs ``--method``); ``[params]`` holds the
 keyword arguments of the method's class in the Python API (``h`` in seconds
 included when known), and the stream's start when it is not the first sample
-(``init = "fit"`` and ``init_samples``, the length of the start-up fit, as
+(``init = "fit"``, ``init_samples``, the length of the start-up fit, and
+``init_noise``, the noise level that shrinks its derivatives, as
 ``sihd differentiate`` writes them when its tuning chose that start). Files are read with the standard library's
 :mod:`tomllib`; :func:`dump_params` writes floats with :func:`repr`, so every
 value reads back bit for bit.
@@ -41,7 +42,7 @@ __all__ = ["load_params", "loads_params", "dump_params", "dumps_params", "valida
 
 _BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
 #: keys of [params] that set how the stream starts (keyword arguments of every method's class)
-START_KEYS = ("init", "init_samples")
+START_KEYS = ("init", "init_samples", "init_noise")
 
 
 def loads_params(text: str, *, source: str = "<string>") -> tuple[str | None, dict]:
@@ -91,6 +92,11 @@ def _value(where: str, v, name: str):
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:
             raise InputError(f"{where} must be an integer >= 1 (the samples of the start-up fit)")
         return v
+    if name == "init_noise":
+        v = _number(where, v)
+        if v < 0:
+            raise InputError(f"{where} must be >= 0 (the noise level of the start-up fit, unit of y)")
+        return float(v)
     kinds = _kinds(name)
     if isinstance(v, str) and Choice in kinds:
         return v

@@ -66,8 +66,8 @@ def default_tuning(method: str | None, y: np.ndarray, h: float, *, progress=Fals
         The method to run.
     params : dict
         Its parameters (``h`` excluded); empty when it has none to tune.
-        With ``method`` None they may hold ``init="fit"`` and
-        ``init_samples``: the start chosen by
+        With ``method`` None they may hold ``init="fit"``,
+        ``init_samples`` and ``init_noise``: the start chosen by
         :func:`~sihd.tuning.reference_free.choose_start` (each method
         tuned is run from the first sample and from start-up fits of
         several lengths, and the method and start of least criterion over
@@ -142,7 +142,9 @@ def default_tuning(method: str | None, y: np.ndarray, h: float, *, progress=Fals
     tried = "" if len(methods) == 1 else f", the best of {', '.join(methods)}"
     if method is None:
         tried += (" (scored over every sample, its start chosen: "
-                  + (f"start-up fit of {res.params['init_samples']} samples)" if res.params.get("init") == "fit"
+                  + (f"start-up fit of {res.params['init_samples']} samples"
+                     + (f", its derivatives shrunk by the noise level {res.params['init_noise']:.3g})"
+                        if "init_noise" in res.params else ")") if res.params.get("init") == "fit"
                      else "from the first sample)"))
     return res.method, dict(res.params), {
         "criterion": f"reference-free criterion, window {res.window} samples chosen from the signal{tried}",

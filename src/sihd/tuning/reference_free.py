@@ -225,7 +225,11 @@ def choose_start(method: str, params: dict, y, h: float, proxy, weights=None, *,
     an RMSE over the whole record counts the start-up too, where a method
     started from the first sample (``init="first"``: derivatives 0) may be
     far off for tens of samples. The candidates are that start and the
-    start-up fit (``init="fit"``) of each length of ``fit_samples``. Each is
+    start-up fit (``init="fit"``) of each length of ``fit_samples``, its
+    derivatives shrunk by the record's noise level (``init_noise`` =
+    :func:`sihd.tuning.criteria.noise_std` of ``y``: the first estimates of
+    a growing fit are fits of 2, 3, ... noisy samples, whose derivatives
+    carry the noise divided by h, h^2, ...). Each is
     run on ``y`` and scored by the criterion from sample 0,
 
         c = mean_j w_j * (x2[j] - d[j])**2 / mean_j w_j ,   j = 0 .. n - window - 1
@@ -265,12 +269,16 @@ def choose_start(method: str, params: dict, y, h: float, proxy, weights=None, *,
     -------
     (start, score) : (dict, float)
         ``start`` the keyword arguments of the start (``{}`` for the first
-        sample, ``{"init": "fit", "init_samples": k}``); ``score`` its
+        sample, ``{"init": "fit", "init_samples": k, "init_noise": sigma}``,
+        without ``init_noise`` for a record without noise); ``score`` its
         criterion over every sample, penalty included, in (unit of y / s)^2
         (+inf when no candidate is finite).
     """
     fit_samples = [check_int("fit_samples[]", k, 1) for k in fit_samples]
     Y, run, crit, noise = _whole_record_criterion(method, y, h, proxy, weights, degree)
+    # the fits' derivatives are shrunk by the record's noise level (init_noise)
+    sigma = criteria.noise_std(Y) if Y.shape[0] >= criteria.WINDOW_DEFAULT else 0.0
+    shrink = {"init_noise": sigma} if sigma > 0.0 else {}
 
     first = run(params)
     best = ({}, math.inf)
@@ -278,7 +286,7 @@ def choose_start(method: str, params: dict, y, h: float, proxy, weights=None, *,
     if first is not None:
         best = ({}, crit(first))
     for k in fit_samples:
-        start = {"init": "fit", "init_samples": int(k)}
+        start = {"init": "fit", "init_samples": int(k), **shrink}
         x2 = run({**params, **start})
         if x2 is None:
             continue
