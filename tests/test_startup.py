@@ -219,6 +219,9 @@ def test_noise_shrunk_fit_streaming_equals_batch_and_is_causal(made):
     # no noise level, or 0: the fit as it is
     plain = cls(h=H, init="fit", init_samples=9, **prm).process(y).x
     np.testing.assert_array_equal(cls(h=H, init="fit", init_samples=9, init_noise=0.0, **prm).process(y).x, plain)
+    # the shrinkage changes the start-up of every method whose step reads the derivatives of its start: not the
+    # zero differentiator (x2 = 0) nor the implicit Levant scheme (its step sets x2 from the sample)
+    assert np.array_equal(whole, plain) == (cls.method in ("zero", "implicit_levant"))
     assert cls(h=H, **kw, **prm).start == {"init": "fit", "init_samples": 9, "init_noise": 0.05}
 
 
@@ -259,3 +262,50 @@ def test_noise_shrunk_fit_options_are_validated():
     with pytest.raises(ValueError, match=r"init_noise=nan"):
         sihd.SIHD2(h=H, init="fit", init_noise=float("nan"))
     assert sihd.SIHD2(h=H, init="fit").init_noise is None
+
+
+def test_noise_shrunk_fit_is_the_state_a_stream_starts_from():
+    """At the second sample the fit is the line through two samples: with a noise level far above its slope's,
+    the state is the fit's value with x2 = 0, and the sample is run from there."""
+    from sihd._startup import start_fit
+
+    y = np.array([0.3, 0.31, 0.33])
+    d = sihd.SIHD2(h=H, init="fit", init_samples=5, init_noise=10.0, theta1=0.5, theta2=0.5)
+    got = d.process(y[:2]).x[1]
+    vals = start_fit([(np.array([v]), None) for v in y[:2]], H, 2, d.reset_at, sigma=10.0)
+    assert vals[1][0] == 0.0 and start_fit([(np.array([v]), None) for v in y[:2]], H, 2, d.reset_at)[1][0] != 0.0
+    e = sihd.SIHD2(h=H, theta1=0.5, theta2=0.5)
+    e.reset(x1=float(vals[0][0]), x2=0.0)
+    np.testing.assert_array_equal(got, e.process(y[1:2]).x[0])
+
+
+def test_noise_shrunk_fit_is_safe_at_any_scale():
+    """The shrinkage is formed as ratios: a huge or tiny scale of y and sigma gives the same start-up fit."""
+    from sihd._startup import start_fit
+
+    y = np.array([0.0, 1.0, 2.0, 3.0, 4.5])
+    base = np.array(start_fit([(np.array([v]), None) for v in y], H, 3, 0, sigma=0.3))[:, 0]
+    assert np.all(np.isfinite(base)) and base[1] != 0.0
+    for scale in (1e150, 1e-150):
+        got = np.array(start_fit([(np.array([v * scale]), None) for v in y], H, 3, 0, sigma=0.3 * scale))[:, 0]
+        np.testing.assert_allclose(got / scale, base, rtol=1e-12)
+    with np.errstate(all="raise"):  # no overflow, no invalid operation, whatever the noise level
+        huge = np.array(start_fit([(np.array([v]), None) for v in y], H, 3, 0, sigma=1e300))[:, 0]
+    assert huge[1] == 0.0 and huge[2] == 0.0 and np.isfinite(huge[0])
+
+
+def test_offline_estimate_takes_the_noise_level():
+    import sihd.offline as so
+
+    y = _signal(200) + 0.05 * np.random.default_rng(3).standard_normal(200)
+    for causal in (True, False):
+        a = so.estimate(y, H, "sihd2", causal=causal, init="fit", init_samples=10, init_noise=0.05,
+                        theta1=0.5, theta2=0.5).x2
+        b = so.estimate(y, H, "sihd2", causal=causal, init="fit", init_samples=10, theta1=0.5, theta2=0.5).x2
+        assert not np.array_equal(a, b)
+    c = so.estimate(y, H, "sihd2", causal=True, init="fit", init_samples=10, init_noise=0.05, theta1=0.5, theta2=0.5)
+    d = sihd.SIHD2(h=H, init="fit", init_samples=10, init_noise=0.05, theta1=0.5, theta2=0.5)
+    from sihd.offline import at_samples
+    np.testing.assert_array_equal(c.x, at_samples(d, d.process(y).x, None))
+    with pytest.raises(ValueError, match="init_noise=0.1 is not allowed with init='first'"):
+        so.estimate(y, H, "sihd2", init="first", init_noise=0.1)

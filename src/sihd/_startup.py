@@ -232,11 +232,16 @@ def start_fit(buf, h: float, k: int, at: int, first: bool = False, sigma: float 
         for i, r in enumerate(rows):
             acc += G[:, i:i + 1] * Y[r, cols][np.newaxis, :]
         if sigma:
-            var = sigma * sigma * np.sum(G * G, axis=1)  # the noise variance of each value of the fit
-            for q in range(1, k):
-                sq = acc[q] * acc[q]
-                keep = sq > var[q]
-                acc[q] = np.where(keep, acc[q] * (1.0 - var[q] / np.where(keep, sq, 1.0)), 0.0)
+            for q in range(1, min(k, deg + 1)):  # rows above the degree are 0 already
+                # r = sigma |g_q| / |x_q|, the noise's share of the value, formed as ratios (no square
+                # of sigma or of the weights, which overflow or underflow first)
+                g = np.abs(G[q])
+                top = float(g.max())
+                norm = top * math.sqrt(float(np.sum((g / top) ** 2))) if top > 0.0 else 0.0
+                mag = np.abs(acc[q])
+                with np.errstate(divide="ignore", over="ignore"):
+                    r = np.where(mag > 0.0, (sigma / np.where(mag > 0.0, mag, 1.0)) * norm, np.inf)
+                acc[q] = np.where(r < 1.0, acc[q] * (1.0 - np.minimum(r, 1.0) ** 2), 0.0)
         out[:, cols] = acc
     return tuple(out[q] for q in range(k))
 

@@ -53,7 +53,7 @@ import math
 
 import numpy as np
 
-from ._validation import POSITIVE, as_signal, as_times, check_choice, check_int, check_real
+from ._validation import POSITIVE, Range, as_signal, as_times, check_choice, check_int, check_real
 from ._startup import start_fit
 from .base import Differentiator, Estimate
 from .methods import make
@@ -110,7 +110,8 @@ def at_samples(d: Differentiator, x: np.ndarray, t=None) -> np.ndarray:
 
 
 def estimate(y, h: float, method: str = "sihd2", *, t=None, causal: bool = False, init: str | None = None,
-             init_samples: int | None = None, nan_policy: str = "raise", **params) -> Estimate:
+             init_samples: int | None = None, init_noise: float | None = None, nan_policy: str = "raise",
+             **params) -> Estimate:
     """The estimates of a whole record at its sample times, causal or zero-phase.
 
     Parameters
@@ -150,6 +151,10 @@ def estimate(y, h: float, method: str = "sihd2", *, t=None, causal: bool = False
         classes' default start (the first sample, zero derivatives).
     init_samples : int, optional
         Length of that fit, an integer >= 1 (default ``10 * n_estimates``).
+    init_noise : float, optional
+        With ``init="fit"``: the noise's standard deviation (unit of y,
+        finite, >= 0), by which each derivative of the fit is shrunk
+        (``init_noise`` of :class:`~sihd.base.Differentiator`); default none.
     nan_policy : {"raise", "predict"}
     **params
         The method's parameters.
@@ -183,12 +188,18 @@ def estimate(y, h: float, method: str = "sihd2", *, t=None, causal: bool = False
             raise ValueError(f"init_samples={init_samples!r} is not allowed with init={init!r}: "
                              "init_samples is the length of the start-up fit of init='fit'")
         init_samples = check_int("init_samples", init_samples, 1)
+    if init_noise is not None:
+        if init != "fit":
+            raise ValueError(f"init_noise={init_noise!r} is not allowed with init={init!r}: "
+                             "init_noise is the noise level that shrinks the start-up fit of init='fit'")
+        init_noise = check_real("init_noise", init_noise, Range(0.0, math.inf, hi_closed=False))
     k = min(n, 10 * d.n_estimates if init_samples is None else init_samples)
 
     if causal:
         # the classes' own start-up fit: a growing fit, each sample the first of a stream (causal)
         if init == "fit":
-            d = make(method, h, nan_policy=nan_policy, init="fit", init_samples=init_samples, **params)
+            d = make(method, h, nan_policy=nan_policy, init="fit", init_samples=init_samples,
+                     init_noise=init_noise, **params)
         return Estimate(_squeeze(at_samples(d, d.process(y2, tt).x, tt), one_d))
 
     def run(obj, yy, ts):
@@ -196,7 +207,7 @@ def estimate(y, h: float, method: str = "sihd2", *, t=None, causal: bool = False
             if not np.all(np.isfinite(yy[0])):
                 raise ValueError(f"the first sample of each pass (y[0] and y[-1]) must be finite, got {yy[0]!r}")
             rows = [(yy[i], None if ts is None else float(ts[i])) for i in range(k)]
-            vals = start_fit(rows, obj.h, obj.n_estimates, obj.reset_at, first=True)
+            vals = start_fit(rows, obj.h, obj.n_estimates, obj.reset_at, first=True, sigma=init_noise)
             obj.reset(*vals[:2], **{f"x{q + 1}": vals[q] for q in range(2, len(vals))})
         return at_samples(obj, obj.process(yy, ts).x, ts)
 

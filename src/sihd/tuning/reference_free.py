@@ -227,7 +227,8 @@ def choose_start(method: str, params: dict, y, h: float, proxy, weights=None, *,
     far off for tens of samples. The candidates are that start and the
     start-up fit (``init="fit"``) of each length of ``fit_samples``, its
     derivatives shrunk by the record's noise level (``init_noise`` =
-    :func:`sihd.tuning.criteria.noise_std` of ``y``: the first estimates of
+    :func:`sihd.tuning.criteria.noise_std` of ``y``, of its quietest channel
+    when it has several: the first estimates of
     a growing fit are fits of 2, 3, ... noisy samples, whose derivatives
     carry the noise divided by h, h^2, ...). Each is
     run on ``y`` and scored by the criterion from sample 0,
@@ -276,8 +277,10 @@ def choose_start(method: str, params: dict, y, h: float, proxy, weights=None, *,
     """
     fit_samples = [check_int("fit_samples[]", k, 1) for k in fit_samples]
     Y, run, crit, noise = _whole_record_criterion(method, y, h, proxy, weights, degree)
-    # the fits' derivatives are shrunk by the record's noise level (init_noise)
-    sigma = criteria.noise_std(Y) if Y.shape[0] >= criteria.WINDOW_DEFAULT else 0.0
+    # the fits' derivatives are shrunk by the record's noise level (init_noise), one for all channels: the
+    # quietest channel's, so that no channel loses derivatives its own noise would leave it
+    sigma = min(criteria.noise_std(Y[:, j]) for j in range(Y.shape[1])) \
+        if Y.shape[0] >= criteria.WINDOW_DEFAULT else 0.0
     shrink = {"init_noise": sigma} if sigma > 0.0 else {}
 
     first = run(params)
@@ -410,8 +413,8 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
         the first sample, or the start-up fit of ``init="fit"`` of some
         length), by the criterion over every sample, start-up included; the
         method returned is then the one of least such criterion and its
-        ``params`` hold ``init`` and ``init_samples`` when a fit start is
-        chosen; the chosen method's gain ``mu`` is then lowered while the
+        ``params`` hold ``init``, ``init_samples`` and ``init_noise`` when a
+        fit start is chosen; the chosen method's gain ``mu`` is then lowered while the
         criterion stays within the proxy's noise (:func:`lower_gain`).
         Default False: the start from the first sample, the methods
         compared by the criterion after the start-up (from ``start``).
@@ -486,7 +489,9 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
         if not startup:
             return ""
         if r.params.get("init") == "fit":
-            return f" over every sample, from a start-up fit of {r.params['init_samples']} samples"
+            shrunk = (f", its derivatives shrunk by the noise level {r.params['init_noise']:.3g}"
+                      if "init_noise" in r.params else "")
+            return f" over every sample, from a start-up fit of {r.params['init_samples']} samples{shrunk}"
         return " over every sample, from the first sample"
 
     best.notes = [f"criterion window {window} samples"] + [
