@@ -45,19 +45,20 @@ def _start(k: int) -> list:
     return [0.25, 3.0, -1.5, 0.75, -0.375, 0.1875, -0.09375, 0.046875][:k]
 
 
-def _driver(prefixes, starts):
-    """A program that runs each export twice over the samples of stdin: from ``init`` and from
-    ``init_at(starts[p])``, printing x1 and the returned x2 of both."""
+def _driver(prefixes, starts, timed=False):
+    """A program that runs each export twice over the lines of stdin (``y``, or ``t y`` for an export with
+    timestamps, ``timed``): from ``init`` and from ``init_at(starts[p])``, printing x1 and the returned x2 of both."""
     inc = "".join(f'#include "{p}.h"\n' for p in prefixes)
     decl = "".join(f"    {p}_state s_{p}, t_{p};\n" for p in prefixes)
     init = "".join(f"    {p}_init(&s_{p});\n    {p}_init_at(&t_{p}, {', '.join(f'(REAL){v!r}' for v in starts[p])});\n"
                    for p in prefixes)
+    call, read = ("_step_at", ", t") if timed else ("_step", "")
     step = "".join(
-        f'        {{ REAL r = {p}_step(&s_{p}, (REAL)y); printf(" %.17g %.17g", (double)s_{p}.x1, (double)r); }}\n'
-        f'        {{ REAL r = {p}_step(&t_{p}, (REAL)y); printf(" %.17g %.17g", (double)t_{p}.x1, (double)r); }}\n'
-        for p in prefixes)
-    return ("#include <stdio.h>\n" + inc + "int main(void)\n{\n    double y;\n" + decl + init
-            + '    while (scanf("%lf", &y) == 1) {\n' + step + '        printf("\\n");\n    }\n    return 0;\n}\n')
+        f'        {{ REAL r = {p}{call}(&{s}_{p}, (REAL)y{read}); printf(" %.17g %.17g", (double){s}_{p}.x1, (double)r); }}\n'
+        for p in prefixes for s in ("s", "t"))
+    loop = ('    while (scanf("%lf %lf", &t, &y) == 2) {\n' if timed else '    while (scanf("%lf", &y) == 1) {\n')
+    return ("#include <stdio.h>\n" + inc + "int main(void)\n{\n    double " + ("t, y" if timed else "y") + ";\n"
+            + decl + init + loop + step + '        printf("\\n");\n    }\n    return 0;\n}\n')
 
 
 def _recorded_input():
@@ -267,22 +268,6 @@ TIMED = sorted(m for m, (method, _) in CASES.items()
                if EXPORTABLE[method].supports_irregular and EXPORTABLE[method].c_step is None)
 
 
-def _timed_driver(prefixes, starts):
-    """A program that runs each timestamped export twice over the ``t y`` lines of stdin: from ``init``
-    and from ``init_at(starts[p])``, printing x1 and the returned x2 of both."""
-    inc = "".join(f'#include "{p}.h"\n' for p in prefixes)
-    decl = "".join(f"    {p}_state s_{p}, t_{p};\n" for p in prefixes)
-    init = "".join(f"    {p}_init(&s_{p});\n    {p}_init_at(&t_{p}, {', '.join(f'(REAL){v!r}' for v in starts[p])});\n"
-                   for p in prefixes)
-    step = "".join(
-        f'        {{ REAL r = {p}_step_at(&s_{p}, (REAL)y, t); printf(" %.17g %.17g", (double)s_{p}.x1, (double)r); }}\n'
-        f'        {{ REAL r = {p}_step_at(&t_{p}, (REAL)y, t); printf(" %.17g %.17g", (double)t_{p}.x1, (double)r); }}\n'
-        for p in prefixes)
-    return ("#include <stdio.h>\n" + inc + "int main(void)\n{\n    double t, y;\n" + decl + init
-            + '    while (scanf("%lf %lf", &t, &y) == 2) {\n' + step + '        printf("\\n");\n    }\n'
-            "    return 0;\n}\n")
-
-
 def _timed_streams():
     """Three streams of ``(t, y)``: the recorded input at jittered times (periods from 0.9h to 1.1h, a timer's
     jitter, and from h/2 to 2h; some exactly h; one sample missing) and the events of a send-on-delta sensor
@@ -317,7 +302,7 @@ def _run_timed_c(tmp_path_factory, single):
         (d / f"t_{m}.h").write_text(header)
         (d / f"t_{m}.c").write_text(source)
         starts[f"t_{m}"] = [float(np.float32(v)) if single else v for v in _start(diff.n_estimates)]
-    (d / "drv.c").write_text(_timed_driver([f"t_{m}" for m in TIMED], starts))
+    (d / "drv.c").write_text(_driver([f"t_{m}" for m in TIMED], starts, timed=True))
     cmd = [CC, "-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra", "-pedantic", "-Werror",
            f"-DREAL={'float' if single else 'double'}", "drv.c", *(f"t_{m}.c" for m in TIMED), "-lm",
            "-o", str(d / "drv")]
@@ -416,7 +401,7 @@ def test_c_with_timestamps_ignores_a_sample_not_after_the_previous(tmp_path):
     header, source = generate_c(diff, prefix="g", timestamps=True)
     (tmp_path / "g.h").write_text(header)
     (tmp_path / "g.c").write_text(source)
-    (tmp_path / "drv.c").write_text(_timed_driver(["g"], {"g": [0.25, 3.0]}))
+    (tmp_path / "drv.c").write_text(_driver(["g"], {"g": [0.25, 3.0]}, timed=True))
     exe = str(tmp_path / "drv")
     r = subprocess.run([CC, "-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Werror", "-DREAL=double", "drv.c",
                         "g.c", "-lm", "-o", exe], cwd=tmp_path, capture_output=True, text=True)
@@ -458,7 +443,7 @@ def test_c_with_timestamps_and_a_band_matches_python(tmp_path):
         (tmp_path / f"b_{m}.h").write_text(header)
         (tmp_path / f"b_{m}.c").write_text(source)
         starts[f"b_{m}"] = _start(diff.n_estimates)
-    (tmp_path / "drv.c").write_text(_timed_driver([f"b_{m}" for m in names], starts))
+    (tmp_path / "drv.c").write_text(_driver([f"b_{m}" for m in names], starts, timed=True))
     exe = str(tmp_path / "drv")
     r = subprocess.run([CC, "-std=c99", "-O2", "-ffp-contract=off", "-Wall", "-Wextra", "-pedantic", "-Werror",
                         "-DREAL=double", "drv.c", *(f"b_{m}.c" for m in names), "-lm", "-o", exe],

@@ -557,12 +557,11 @@ class _Prepare(ast.NodeTransformer):
         if node.keywords or any(isinstance(a, ast.Starred) for a in node.args):
             self.refuse(node, "a call with keyword or starred arguments")
         args = [self.visit(a) for a in node.args]
-        if isinstance(f, ast.Attribute) and isinstance(f.value, ast.Name) and self.glb.get(f.value.id) is math:
-            if f.attr in MATH:
-                return _Math(f.attr, args)
-            if f.attr in _MATH_TESTS:
-                return _Math(_MATH_TESTS[f.attr], args)
-            self.refuse(node, f"the function math.{f.attr}")
+        got = _math_function(f, self.glb)
+        if got is not None:
+            if not got[0]:
+                self.refuse(node, f"the function math.{f.attr}")
+            return _Math(got[0], args)
         if isinstance(f, ast.Name):
             v = self.glb.get(f.id)
             if isinstance(v, CPUDispatcher):
@@ -580,6 +579,18 @@ class _Prepare(ast.NodeTransformer):
                 if f.id in ("min", "max") and len(args) >= 2:
                     return _MinMax(f.id + "_", args)
         self.refuse(node, "a call of something other than math.f, abs, min, max or a one-expression kernel function")
+
+
+def _math_function(f, glb):
+    """``(C name, is a test)`` of a call of ``math.<name>``, ``("", False)`` for one without a C
+    translation, None when ``f`` is not an attribute of :mod:`math`."""
+    if not (isinstance(f, ast.Attribute) and isinstance(f.value, ast.Name) and glb.get(f.value.id) is math):
+        return None
+    if f.attr in MATH:
+        return f.attr, False
+    if f.attr in _MATH_TESTS:
+        return _MATH_TESTS[f.attr], True
+    return "", False
 
 
 def _copy(node):
@@ -1007,12 +1018,13 @@ class ConstsC:
         if e.keywords or any(isinstance(a, ast.Starred) for a in e.args):
             self._refuse(e, "a call with keyword or starred arguments")
         args = [self._eval(a) for a in e.args]
-        if isinstance(f, ast.Attribute) and isinstance(f.value, ast.Name) and self.glb.get(f.value.id) is math:
-            if f.attr in MATH:
-                return _V(REAL, text=f"{self._fn(f.attr)}({', '.join(self._real(a, e) for a in args)})")
-            if f.attr in _MATH_TESTS:
-                return _V(BOOL, text=f"{_MATH_TESTS[f.attr]}({', '.join(self._real(a, e) for a in args)})")
-            self._refuse(e, f"the function math.{f.attr}")
+        got = _math_function(f, self.glb)
+        if got is not None:
+            name, test = got
+            if not name:
+                self._refuse(e, f"the function math.{f.attr}")
+            text = ", ".join(self._real(a, e) for a in args)
+            return _V(BOOL, text=f"{name}({text})") if test else _V(REAL, text=f"{self._fn(name)}({text})")
         if isinstance(f, ast.Name) and self.glb.get(f.id) is None and len(args) == 1:
             (a,) = args
             if f.id == "int":
