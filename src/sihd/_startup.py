@@ -237,7 +237,9 @@ def start_fit(buf, h: float, k: int, at: int, first: bool = False, sigma: float 
                 # of sigma or of the weights, which overflow or underflow first)
                 g = np.abs(G[q])
                 top = float(g.max())
-                norm = top * math.sqrt(float(np.sum((g / top) ** 2))) if top > 0.0 else 0.0
+                if top == 0.0:  # the fit does not weigh the samples for this value: it is 0, noiseless
+                    continue
+                norm = top * math.sqrt(float(np.sum((g / top) ** 2)))
                 mag = np.abs(acc[q])
                 with np.errstate(divide="ignore", over="ignore"):
                     r = np.where(mag > 0.0, (sigma / np.where(mag > 0.0, mag, 1.0)) * norm, np.inf)

@@ -199,7 +199,6 @@ def _functions(diff, prefix: str, single: bool, timed: bool = False):
     timing = ""
     if timed:
         cc = ConstsC(spec.consts, spec.code, diff._p, spec.nconst)
-        what = f"emitted from {spec.consts.py_func.__name__} (sihd.kernels)"
         timing = (f"/* the constants of a period (s), emitted from {spec.consts.py_func.__name__} (sihd.kernels)"
                   + (", in double */\n" if single else " */\n") + cc.function(f"{prefix}_consts", single) + "\n")
         if move is not None:
