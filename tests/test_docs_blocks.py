@@ -205,6 +205,8 @@ def test_python_blocks_run(page, tmp_path, monkeypatch):
                 ns[n] = GIVEN[n](tmp_path)
         else:
             assert b.marker is None, f"{b.where()}: marker {b.marker!r} on a python block"
+        if "load_servo_experiments" in b.text or "SIHD_SERVO_DIR" in b.text:
+            _servo_needed()  # a block on the servo recordings, which the reader may not have
         if "dask" in b.text:
             pytest.importorskip("dask")
             import dask
