@@ -122,3 +122,17 @@ def test_start_and_gain_arguments_are_checked():
         lower_gain("sihd2", PARAMS, y, H, d, halvings=-1)
     with pytest.raises(ValueError, match=r"unknown"):
         choose_start("nope", PARAMS, y, H, d)
+
+
+def test_the_start_noise_is_the_quietest_channels():
+    from sihd.tuning.reference_free import start_noise
+
+    rng = np.random.default_rng(5)
+    t = np.arange(400) * H
+    y = np.column_stack([np.sin(t) + 0.3 * rng.standard_normal(400), np.cos(t) + 1e-3 * rng.standard_normal(400)])
+    assert start_noise(y) == criteria.noise_std(y[:, 1]) and start_noise(y) < 0.1 * criteria.noise_std(y[:, 0])
+    assert start_noise(y[:, 0]) == criteria.noise_std(y[:, 0])
+    assert start_noise(y[:9]) == 0.0  # fewer samples than the estimate's window: no shrinkage
+    d = criteria.future_derivative_proxy(y[:, 1], H, 10)[:, None]
+    with pytest.raises(ValueError, match=r"init_noise=-1.0 is out of range"):
+        choose_start("sihd2", PARAMS, y[:, 1:], H, d, init_noise=-1.0)

@@ -363,7 +363,7 @@ def test_c_constants_of_any_period_are_the_kernels(tmp_path):
         diff = sihd.make(method, H, **params)
         k = diff.kernel
         cc = ConstsC(k.consts, k.code, diff._p, k.nconst)
-        assert cc.emit(False)[1] == set(range(k.nconst))
+        assert cc.emit()[1] == set(range(k.nconst))
         src = ("#include <stdio.h>\n#include <math.h>\n" + cc.function("f") +
                # the parameters in an initialised local array, the call inlined: what a compiler could fold
 
@@ -756,7 +756,7 @@ def test_consts_emitter_toy_with_loops_integer_tests_and_real_tests_is_bit_exact
     for p1 in (0.4, 0.97, 3.0):
         p = [p0, p1]
         cc = ConstsC(fn, 0, p, 5)
-        body, written = cc.emit(False)
+        body, written = cc.emit()
         assert written == set(range(5)) and cc.params_read == [1]  # p[0] only sets the order, now
         assert "for" not in body and "continue" not in body
         src = ("#include <math.h>\n#include <stdio.h>\n" + cc.function("f") +
@@ -792,4 +792,4 @@ def test_consts_emitter_refuses_naming_the_construct(name, message):
     from sihd.kernels.c99 import CannotEmit, ConstsC
 
     with pytest.raises(CannotEmit, match=message):
-        ConstsC(_toy()[name], 0, [0.5], 2).emit(False)
+        ConstsC(_toy()[name], 0, [0.5], 2).emit()

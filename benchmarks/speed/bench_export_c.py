@@ -92,13 +92,23 @@ TIMED = {
     "linear_observer": CASES["linear_observer"],
 }
 
-DRIVER_AT = DRIVER.replace("double *buf, best", "double *buf, *tt, best").replace(
-    "    buf = malloc(sizeof(double) * n);\n",
-    "    buf = malloc(sizeof(double) * n);\n    tt = malloc(sizeof(double) * n);\n").replace(
-    "    m = (long)fread(buf, sizeof(double), n, f);\n",
-    "    m = (long)fread(buf, sizeof(double), n, f);\n    f = freopen(argv[4], \"rb\", f);\n"
-    "    if (!f || (long)fread(tt, sizeof(double), n, f) != n) return 1;\n").replace(
-    "sink += gen_step(&s, y[k]);", "sink += gen_step_at(&s, y[k], tt[k]);")
+def _edited(text: str, *edits) -> str:
+    """``text`` with each ``(old, new)`` replaced, every ``old`` present exactly once."""
+    for old, rep in edits:
+        assert text.count(old) == 1, old
+        text = text.replace(old, rep)
+    return text
+
+
+#: the driver of step_at: the times read from a second file, each sample stepped at its time
+DRIVER_AT = _edited(
+    DRIVER,
+    ("double *buf, best", "double *buf, *tt, best"),
+    ("    buf = malloc(sizeof(double) * n);\n", "    buf = malloc(sizeof(double) * n);\n    tt = malloc(sizeof(double) * n);\n"),
+    ("    m = (long)fread(buf, sizeof(double), n, f);\n",
+     "    m = (long)fread(buf, sizeof(double), n, f);\n    f = freopen(argv[4], \"rb\", f);\n"
+     "    if (!f || (long)fread(tt, sizeof(double), n, f) != n) return 1;\n"),
+    ("sink += gen_step(&s, y[k]);", "sink += gen_step_at(&s, y[k], tt[k]);"))
 
 
 def _compile_and_time(cc, tmp, d, a, data, driver, timestamps, times=None):

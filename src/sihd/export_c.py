@@ -172,7 +172,7 @@ def _functions(diff, prefix: str, single: bool, timed: bool = False):
     the state (``s->c[i]``), ``PREFIX_consts`` computes them from the
     kernel's consts function (:class:`sihd.kernels.c99.ConstsC`) and, for a
     kernel whose state predicts the next sample, ``PREFIX_move`` is emitted
-    from its ``move``; they come first in ``helpers``.
+    from its ``move``; they close ``helpers``, which the source puts before the step.
     """
     spec = diff.kernel
     # the kernel's constants at the nominal period, in the kernel's order, or (timed) their number

@@ -738,12 +738,12 @@ class ConstsC:
             raise CannotEmit(f"{self.name} takes ({', '.join(self.args)}), not (code, p, h, c)")
         self.body = _body(fdef)
 
-    def emit(self, single: bool) -> tuple[str, set[int]]:
-        """The C statements of the function's body (indented by four spaces) and the indices of
-        ``c`` they assign. The C arguments are ``p`` (the parameters), ``h`` and ``c``; the
-        indices of ``p`` the statements read are then :attr:`params_read`."""
-        self.single = single
-        self.T = "float" if single else "double"
+    def emit(self) -> tuple[str, set[int]]:
+        """The C statements of the function's body in double (indented by four spaces) and the
+        indices of ``c`` they assign. They read ``p`` (the parameters), ``h`` and ``c``; the
+        indices of ``p`` they read are then :attr:`params_read`."""
+        self.single = False  # the constants are computed in double (:meth:`function` rounds them)
+        self.T = "double"
         self.env: dict[str, _V] = {}
         self.reals: dict[str, None] = {}  # the C locals, in the order they are first assigned
         self.kinds: dict[str, str] = {}  # local -> "real" or "known", the kind of its first value
@@ -773,7 +773,7 @@ class ConstsC:
         The parameters are read through a ``volatile`` pointer and the period
         from a ``volatile`` copy, so that no compiler folds them (the class notes).
         """
-        body, _ = self.emit(False)
+        body, _ = self.emit()
         head = ("" if self.params_read else "    (void)p;\n") + \
             "    volatile double sihd_hv = sihd_period;  /* read at run time: never folded */\n" \
             "    double h = sihd_hv;\n"

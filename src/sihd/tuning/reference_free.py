@@ -42,7 +42,7 @@ from .objectives import SSEObjective, records
 from .options import DEOptions, as_options
 
 __all__ = ["choose_window", "choose_start", "lower_gain", "tune_reference_free", "REFERENCE_FREE_METHODS",
-           "REFERENCE_FREE_OPTIONS", "WINDOW_MAX", "START_FIT_SAMPLES", "reference_free_options"]
+           "REFERENCE_FREE_OPTIONS", "WINDOW_MAX", "START_FIT_SAMPLES", "reference_free_options", "start_noise"]
 
 #: the methods :func:`tune_reference_free` tries when ``method`` is None, in this order
 REFERENCE_FREE_METHODS = ("sihd2", "sihd3", "sihd4")
@@ -217,8 +217,23 @@ def _whole_record_criterion(method, y, h, proxy, weights, degree):
     return Y, run, crit, noise
 
 
+def start_noise(y) -> float:
+    """The noise level :func:`choose_start` shrinks its fits' derivatives by (``init_noise``), unit of y.
+
+    :func:`sihd.tuning.criteria.noise_std` of the records ``y`` (n, r), one
+    for all channels: the quietest channel's, so that no channel loses
+    derivatives its own noise would leave it; 0 for fewer samples than the
+    estimate's window.
+    """
+    Y = records(y, "y")
+    if Y.shape[0] < criteria.WINDOW_DEFAULT:
+        return 0.0
+    return min(criteria.noise_std(Y[:, j]) for j in range(Y.shape[1]))
+
+
 def choose_start(method: str, params: dict, y, h: float, proxy, weights=None, *,
-                 degree: int = criteria.DEGREE_DEFAULT, fit_samples=START_FIT_SAMPLES) -> tuple[dict, float]:
+                 degree: int = criteria.DEGREE_DEFAULT, fit_samples=START_FIT_SAMPLES,
+                 init_noise: float | None = None) -> tuple[dict, float]:
     """The start of a tuned method of least reference-free criterion over every sample.
 
     The tuning scores the criterion from ``n // 10`` on, after the start-up;
@@ -265,6 +280,9 @@ def choose_start(method: str, params: dict, y, h: float, proxy, weights=None, *,
     fit_samples : sequence of int
         The lengths of the start-up fit tried (those up to a tenth of the
         record, at least the first, are run).
+    init_noise : float, optional
+        The noise level the fits' derivatives are shrunk by (unit of y,
+        >= 0); default :func:`start_noise` of ``y``.
 
     Returns
     -------
@@ -277,10 +295,8 @@ def choose_start(method: str, params: dict, y, h: float, proxy, weights=None, *,
     """
     fit_samples = [check_int("fit_samples[]", k, 1) for k in fit_samples]
     Y, run, crit, noise = _whole_record_criterion(method, y, h, proxy, weights, degree)
-    # the fits' derivatives are shrunk by the record's noise level (init_noise), one for all channels: the
-    # quietest channel's, so that no channel loses derivatives its own noise would leave it
-    sigma = min(criteria.noise_std(Y[:, j]) for j in range(Y.shape[1])) \
-        if Y.shape[0] >= criteria.WINDOW_DEFAULT else 0.0
+    sigma = start_noise(Y) if init_noise is None else check_real("init_noise", init_noise,
+                                                                 Range(0.0, math.inf, hi_closed=False))
     shrink = {"init_noise": sigma} if sigma > 0.0 else {}
 
     first = run(params)
@@ -458,6 +474,7 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
         raise ValueError("space= is one method's search space: give method= with it")
     results = []
     weights = None
+    noise = start_noise(y) if startup else None  # one record: the same for every method's starts
     if exclude_edges is not None:
         exclude_edges = check_int("exclude_edges", exclude_edges, 0)
         weights = _kink_weights(y, int(window), exclude_edges)
@@ -476,7 +493,7 @@ def tune_reference_free(y, h: float, method: str | None = None, *, methods=REFER
         res = _tune_one(m, None, h, objective=obj, options=options, progress=progress)
         if startup:
             begin, res.score = choose_start(m, res.params, yy, h, proxy, weights, degree=degree,
-                                            fit_samples=start_fits)
+                                            fit_samples=start_fits, init_noise=noise)
             res.params = {**res.params, **begin}
         results.append(res)
     best = min(results, key=lambda r: r.score)
